@@ -11,6 +11,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 STDLIB_FORBIDDEN_IN_CORE = {"asyncio", "socket", "time", "random", "pymavlink", "rerun", "logging"}
 PURE_CORE = ("estimation", "control", "guidance", "commander")
+# Leaves of firmware_sim that the other packages may import (the bus contract, the one copy of
+# the rotation helpers, the one copy of the configuration loader).
+SIM_LEAVES = ("firmware_sim.bus", "firmware_sim.rotations", "firmware_sim.schema")
 
 
 def _imports(path: Path) -> set[str]:
@@ -43,7 +46,7 @@ def _violations(path: Path, root: Path = ROOT) -> list[str]:
                 bad.append(name)
         elif parts[0] == "mission":
             in_client = len(parts) > 1 and parts[1] == "client"
-            if top in {"quadsitl", "firmware_sim", "rerun"}:
+            if top in {"quadsitl", "rerun"} or (top == "firmware_sim" and name not in SIM_LEAVES):
                 bad.append(name)
             elif not in_client and top in {"pymavlink", "asyncio", "socket"}:
                 # mavlink_items.py may use pymavlink's enum constants only
@@ -54,14 +57,14 @@ def _violations(path: Path, root: Path = ROOT) -> list[str]:
             if sub in PURE_CORE or rel in ("quadsitl/params.py", "quadsitl/config.py"):
                 if top in STDLIB_FORBIDDEN_IN_CORE:
                     bad.append(name)
-                if top == "firmware_sim" and name not in ("firmware_sim.bus", "firmware_sim.rotations"):
+                if top == "firmware_sim" and name not in SIM_LEAVES:
                     bad.append(name)
                 if name.startswith("mission.client"):
                     bad.append(name)
             elif sub == "link":
                 if top == "asyncio" and rel != "quadsitl/link/endpoint.py":
                     bad.append(name)
-                if top == "firmware_sim" and name not in ("firmware_sim.bus", "firmware_sim.rotations"):
+                if top == "firmware_sim" and name not in SIM_LEAVES:
                     bad.append(name)
     return bad
 

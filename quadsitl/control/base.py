@@ -51,3 +51,16 @@ class Controller(Protocol):
 
     def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
         """One control step; ``ref`` is a FlatReference (GPI, PID) or a PathReference (TFL)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Setpoint:
+    """What the flight stack is asked to fly at one control tick (from guidance/commander)."""
+
+    controller: str  # "pid" | "gpi" | "tfl"
+    ref: object  # FlatReference (pid, gpi) or mission.path.PathReference (tfl)
+    armed: bool = True  # False → rotors commanded to zero
+
+
+class SetpointSource(Protocol):
+    def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint: ...

@@ -1,0 +1,86 @@
+"""Pacing simulated time against the wall clock — the only module that reads a real clock.
+
+``Pacer(speed)`` with ``speed = 1`` runs in real time, ``N`` at N× real time and ``None``
+(``--speed max``) in lockstep, as fast as the CPU allows. Deadlines are absolute: the wall
+time at which simulated time ``t`` is due is ``anchor_wall + (t − anchor_sim) / speed``, so
+sleeping never accumulates drift. A chunk of simulated time that finishes later than its
+deadline by more than the tolerance counts as a missed deadline.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+
+def parse_speed(text: str) -> float | None:
+    """``"max"`` → None (lockstep); ``"1"``, ``"2.5"`` → a positive speed factor."""
+    if text.strip().lower() == "max":
+        return None
+    try:
+        speed = float(text)
+    except ValueError:
+        raise ValueError(f"speed must be a positive number or 'max', got {text!r}") from None
+    if not speed > 0 or speed != speed or speed == float("inf"):
+        raise ValueError(f"speed must be a positive number or 'max', got {text!r}")
+    return speed
+
+
+class Pacer:
+    def __init__(
+        self,
+        speed: float | None,
+        *,
+        tolerance_s: float = 0.005,
+        now: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self._now = now
+        self.tolerance_s = tolerance_s
+        self.missed_deadlines = 0
+        self.max_lateness_s = 0.0
+        self._speed = speed
+        self._anchor_wall = now()
+        self._anchor_sim_us = 0
+
+    @property
+    def speed(self) -> float | None:
+        return self._speed
+
+    def wall_s(self) -> float:
+        return self._now()
+
+    def set_speed(self, speed: float | None, sim_t_us: int) -> None:
+        """Change speed without a jump: re-anchor at the current simulated time."""
+        self._speed = speed
+        self.reanchor(sim_t_us)
+
+    def reanchor(self, sim_t_us: int) -> None:
+        self._anchor_wall = self._now()
+        self._anchor_sim_us = sim_t_us
+
+    def deadline_s(self, sim_t_us: int) -> float:
+        if self._speed is None:
+            return self._now()
+        return self._anchor_wall + (sim_t_us - self._anchor_sim_us) * 1e-6 / self._speed
+
+    def delay_s(self, sim_t_us: int) -> float:
+        """Seconds to wait before simulated time may pass ``sim_t_us`` (0 if late or lockstep)."""
+        if self._speed is None:
+            return 0.0
+        lateness = self._now() - self.deadline_s(sim_t_us)
+        if lateness > self.tolerance_s:
+            self.missed_deadlines += 1
+            if lateness > self.max_lateness_s:
+                self.max_lateness_s = lateness
+        return max(0.0, -lateness)
+
+
+class Stopwatch:
+    """Wall time elapsed, for reporting real-time factors."""
+
+    def __init__(self, now: Callable[[], float] = time.perf_counter) -> None:
+        self._now = now
+        self._start = now()
+
+    def elapsed_s(self) -> float:
+        return self._now() - self._start

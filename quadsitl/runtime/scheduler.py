@@ -1,0 +1,59 @@
+"""Fixed-rate tasks in integer-microsecond simulated time.
+
+Every task has a period and an offset in µs; at each tick the scheduler runs, in the order
+they were added, the tasks with ``(t_us - offset_us) % period_us == 0``. Integer time keeps
+1000/500/250/50 Hz schedules exact for ever and makes lockstep runs bit-for-bit repeatable.
+The base tick is the greatest common divisor of all periods; periods must be multiples of it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class Task:
+    name: str
+    period_us: int
+    fn: Callable[[int], None]
+    offset_us: int = 0
+
+
+def period_us_from_hz(rate_hz: float) -> int:
+    """Period of a rate, which must divide a second into whole microseconds."""
+    if not rate_hz > 0:
+        raise ValueError(f"rate must be > 0 Hz, got {rate_hz}")
+    period = round(1e6 / rate_hz)
+    if abs(period * rate_hz - 1e6) > 1e-3:
+        raise ValueError(f"{rate_hz} Hz is not a whole number of microseconds")
+    return period
+
+
+class Scheduler:
+    def __init__(self) -> None:
+        self._tasks: list[Task] = []
+        self._due: list[tuple[int, int, Callable[[int], None]]] = []
+        self.tick_us = 0
+
+    @property
+    def tasks(self) -> tuple[Task, ...]:
+        return tuple(self._tasks)
+
+    def add(self, name: str, period_us: int, fn: Callable[[int], None], offset_us: int = 0) -> None:
+        if period_us <= 0:
+            raise ValueError(f"task {name!r}: period must be > 0 µs")
+        if not 0 <= offset_us < period_us:
+            raise ValueError(f"task {name!r}: offset must be in [0, period)")
+        self._tasks.append(Task(name, period_us, fn, offset_us))
+        self._due.append((period_us, offset_us, fn))
+        self.tick_us = math.gcd(self.tick_us, period_us, offset_us) if offset_us else math.gcd(
+            self.tick_us, period_us
+        )
+
+    def run(self, t_us: int) -> None:
+        """Run every task due at ``t_us`` (which must be a multiple of ``tick_us``)."""
+        for period, offset, fn in self._due:
+            if (t_us - offset) % period == 0:
+                fn(t_us)

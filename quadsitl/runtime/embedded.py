@@ -1,0 +1,135 @@
+"""The embedded simulator wired to the flight stack, stepped one physics tick at a time.
+
+One tick at simulated time ``t`` runs, in this order: the sensors due at ``t`` (sampled from
+the true state at ``t``, delivered after their latency), the estimator (250 Hz), the
+controller (500 Hz) with the setpoint its source gives for ``t``, the observers (telemetry,
+logging, metrics, at their own decimated rates), and finally the physics from ``t`` to
+``t + dt`` under the actuator command just computed — so a command computed at ``t`` acts
+from ``t`` on, as a zero-order hold, and nothing reads the future.
+
+Used by ``quadsitl fly`` (lockstep, in a plain loop) and by the daemon (paced, in chunks
+between network awaits).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from firmware_sim.bus import GroundEvent, SensorId, SensorStatus, TrueState
+from firmware_sim.simulator import Simulator
+from quadsitl.control.base import ControlOutput, Setpoint, SetpointSource
+from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.runtime.scheduler import Scheduler, period_us_from_hz
+from quadsitl.runtime.stack import FlightStack
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Rates:
+    controller_hz: float = 500.0
+    estimator_hz: float = 250.0
+
+    def __post_init__(self) -> None:
+        for name in ("controller_hz", "estimator_hz"):
+            period_us_from_hz(getattr(self, name))  # raises ValueError with the reason
+
+
+class EmbeddedSim:
+    def __init__(
+        self,
+        sim: Simulator,
+        stack: FlightStack,
+        source: SetpointSource,
+        rates: Rates = Rates(),
+    ) -> None:
+        self.sim = sim
+        self.stack = stack
+        self.source = source
+        self.rates = rates
+        self.t_us = 0
+        self.dt_us = sim.physics_period_us
+        self.last_setpoint: Setpoint | None = None
+        self._events: list[GroundEvent] = []
+        self._cmd = stack.command
+        self._sched = Scheduler()
+        self._sched.add("physics", self.dt_us, self._noop)  # the base tick; physics runs last
+        for sensor in SensorId:
+            period = sim.sensor_period_us(sensor)
+            if period:
+                self._sched.add(f"sensor:{sensor.value}", period, self._make_poll(sensor))
+        self._sched.add("estimator", period_us_from_hz(rates.estimator_hz), self._estimate)
+        self._sched.add("controller", period_us_from_hz(rates.controller_hz), self._control)
+        for task in self._sched.tasks:
+            if task.period_us % self.dt_us:
+                raise ValueError(
+                    f"task {task.name!r}: period {task.period_us} µs is not a multiple of the "
+                    f"physics step {self.dt_us} µs"
+                )
+        stack.update_estimate(0)
+
+    # ---------------------------------------------------------------- tasks
+    @staticmethod
+    def _noop(t_us: int) -> None:
+        pass
+
+    def _make_poll(self, sensor: SensorId) -> Callable[[int], None]:
+        poll = self.sim.poll
+        on_sample = self.stack.on_sample
+
+        def task(t_us: int) -> None:
+            sample = poll(sensor, t_us)
+            if sample is not None:
+                on_sample(sample)
+
+        return task
+
+    def _estimate(self, t_us: int) -> None:
+        self.stack.update_estimate(t_us)
+
+    def _control(self, t_us: int) -> None:
+        est = self.stack.estimate
+        sp = self.source.setpoint(t_us, est)
+        self.last_setpoint = sp
+        self._cmd = self.stack.control(t_us, sp)
+
+    # ---------------------------------------------------------------- public
+    def add_observer(self, period_us: int, fn: Callable[["EmbeddedSim"], None]) -> None:
+        """Call ``fn(self)`` every ``period_us`` of simulated time, after control, before physics."""
+        if period_us <= 0 or period_us % self.dt_us:
+            raise ValueError(f"observer period must be a positive multiple of {self.dt_us} µs")
+        self._sched.add(f"observer:{len(self._sched.tasks)}", period_us, lambda _t: fn(self))
+
+    def step(self) -> None:
+        t = self.t_us
+        self._sched.run(t)
+        self.sim.step_physics(t, self._cmd)
+        self.t_us = t + self.dt_us
+
+    def run_until(self, t_end_us: int, stop: Callable[[], bool] | None = None) -> None:
+        """Step until ``t_us >= t_end_us`` (or ``stop()`` turns true, checked every tick)."""
+        step = self.step
+        if stop is None:
+            while self.t_us < t_end_us:
+                step()
+        else:
+            while self.t_us < t_end_us and not stop():
+                step()
+
+    @property
+    def truth(self) -> TrueState:
+        return self.sim.truth
+
+    @property
+    def estimate(self) -> StateEstimate:
+        return self.stack.estimate
+
+    @property
+    def last_output(self) -> ControlOutput:
+        return self.stack.output
+
+    @property
+    def sensor_status(self) -> SensorStatus:
+        return self.sim.sensor_status
+
+    def drain_events(self) -> list[GroundEvent]:
+        return self.sim.drain_events()

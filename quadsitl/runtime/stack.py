@@ -1,0 +1,90 @@
+"""The flight stack of one vehicle: estimator, controllers and allocation, wired in order.
+
+Pure and synchronous (no clock, no I/O): the embedded runtime and the daemon call it from
+their tick. It owns which controller is active and makes every switch bumpless: a controller
+is engaged on its first step and whenever the selected one changes or the vehicle is
+re-armed, with the collective thrust currently commanded.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from firmware_sim.bus import (
+    ActuatorCommand,
+    BaroSample,
+    ImuSample,
+    MagSample,
+    PositionFixSample,
+    SensorSample,
+)
+from quadsitl.control.allocation import Allocator
+from quadsitl.control.base import ControlOutput, Controller, Setpoint, WrenchCommand
+from quadsitl.control.model import VehicleModel
+from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.estimation.estimator import Estimator
+
+_IDLE_OUTPUT = ControlOutput(wrench=WrenchCommand(thrust_n=0.0, torque_frd_n_m=(0.0, 0.0, 0.0)))
+
+
+class UnknownControllerError(KeyError):
+    pass
+
+
+class FlightStack:
+    def __init__(
+        self,
+        model: VehicleModel,
+        estimator: Estimator,
+        controllers: Mapping[str, Controller],
+    ) -> None:
+        self.model = model
+        self.estimator = estimator
+        self.controllers = dict(controllers)
+        self.allocator = Allocator(model)
+        self._n_rotors = len(model.rotors)
+        self.active: str | None = None
+        self.estimate: StateEstimate | None = None
+        self.output: ControlOutput = _IDLE_OUTPUT
+        self.command = ActuatorCommand(t_us=0, rotor_thrust_n=(0.0,) * self._n_rotors)
+
+    # ---------------------------------------------------------------- estimation
+    def on_sample(self, sample: SensorSample) -> None:
+        est = self.estimator
+        # Dispatch by type once per sample; cheaper than a dict of bound methods per tick.
+        if type(sample) is ImuSample:
+            est.on_imu(sample)
+        elif type(sample) is PositionFixSample:
+            est.on_position(sample)
+        elif type(sample) is BaroSample:
+            est.on_baro(sample)
+        elif type(sample) is MagSample:
+            est.on_mag(sample)
+
+    def update_estimate(self, t_us: int) -> StateEstimate:
+        self.estimate = self.estimator.estimate(t_us)
+        return self.estimate
+
+    # ---------------------------------------------------------------- control
+    def control(self, t_us: int, setpoint: Setpoint) -> ActuatorCommand:
+        est = self.estimate
+        if est is None:
+            est = self.update_estimate(t_us)
+        if not setpoint.armed:
+            self.active = None
+            self.output = _IDLE_OUTPUT
+            self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=(0.0,) * self._n_rotors)
+            return self.command
+        ctrl = self.controllers.get(setpoint.controller)
+        if ctrl is None:
+            raise UnknownControllerError(
+                f"controller {setpoint.controller!r} is not loaded "
+                f"(loaded: {', '.join(sorted(self.controllers))})"
+            )
+        if self.active != setpoint.controller:
+            ctrl.engage(t_us, est, sum(self.command.rotor_thrust_n))
+            self.active = setpoint.controller
+        self.output = ctrl.step(t_us, est, setpoint.ref)
+        thrusts = self.allocator.allocate(self.output.wrench)
+        self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=thrusts)
+        return self.command

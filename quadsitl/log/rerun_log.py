@@ -1,0 +1,474 @@
+"""Rerun recording of a flight: live to a viewer, to an ``.rrd`` file, or both.
+
+The logger is an observer the runtime calls at a decimated rate
+(``es.add_observer(period_us, logger)``). Each call only keeps references to the frozen state
+objects (see ``quadsitl.log.sample``); every ``max_rows`` calls (or every ``max_latency_s`` of
+wall time when a viewer watches live) the block is turned into arrays and sent column-wise
+with ``RecordingStream.send_columns``, so rerun costs the control loop a few list appends per
+logged sample and one batched send per block.
+
+Scene: the world is NED, shown as it is (``ViewCoordinates.RIGHT_HAND_Z_DOWN``, so up is up);
+the vehicle entity carries the pose (translation ``pos_ned_m``, rotation ``q_ned_frd``, which
+maps body FRD to NED, i.e. rerun's parent-from-child) and the airframe is drawn in FRD from
+the rotor positions of the vehicle model or profile.
+
+Entities (``ENTITIES`` lists them; ``quadsitl report`` reads them back):
+
+- ``/world/vehicle`` pose; ``/world/vehicle/airframe/{arms,rotors}`` static;
+  ``/world/vehicle/thrust`` one arrow per rotor, length ∝ thrust
+- ``/world/trail`` flown path; ``/world/reference/trail`` path of the reference;
+  ``/world/reference/path`` the whole reference, when the runtime gives it;
+  ``/world/reference/target`` the point steered to; ``/world/wind`` wind arrow at the vehicle
+- ``/plots/position/{north,east,down}``, ``/plots/velocity/{north,east,down}``:
+  [truth, reference, estimate]; ``/plots/attitude_deg/{roll,pitch}``: [truth, estimate],
+  ``/plots/attitude_deg/yaw``: [truth, reference, estimate] (degrees: display only)
+- ``/plots/error``: [along-track, transverse, norm] in metres
+- ``/plots/thrust/rotors``: one series per rotor; ``/plots/thrust/total``: [actual, commanded]
+- ``/plots/signals/<name>``: the controller's ``ControlOutput.signals`` (GPI v_*, u; TFL ξ, η)
+- ``/plots/wind``: [north, east, down] m/s
+- ``/events``: mode changes, STATUSTEXT, controller/status changes, liftoff/touchdown
+
+Timelines: ``sim_time`` (duration since boot) and ``wall_time`` (timestamp).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from quadsitl.log.sample import Batch, Record, capture, to_batch, tracking_errors
+
+APPLICATION_ID = "quadsitl"
+AXES = ("north", "east", "down")
+TRIPLE = ("truth", "reference", "estimate")
+ENTITIES = (
+    "/world/vehicle",
+    "/world/vehicle/airframe/arms",
+    "/world/vehicle/airframe/rotors",
+    "/world/vehicle/thrust",
+    "/world/trail",
+    "/world/reference/trail",
+    "/world/reference/target",
+    "/world/wind",
+    *(f"/plots/position/{a}" for a in AXES),
+    *(f"/plots/velocity/{a}" for a in AXES),
+    *(f"/plots/attitude_deg/{a}" for a in ("roll", "pitch", "yaw")),
+    "/plots/error",
+    "/plots/thrust/rotors",
+    "/plots/thrust/total",
+    "/plots/wind",
+    "/events",
+)
+_CCW = (66, 135, 245)
+_CW = (245, 130, 48)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Airframe:
+    """What is drawn of the vehicle: rotor hubs (FRD, metres), spin and thrust scale."""
+
+    rotor_pos_frd_m: tuple[tuple[float, float, float], ...]
+    rotor_ccw: tuple[bool, ...]
+    max_thrust_n: float  # a rotor at this thrust draws an arrow one arm long
+
+    @property
+    def arm_m(self) -> float:
+        return max((math.hypot(p[0], p[1]) for p in self.rotor_pos_frd_m), default=0.25) or 0.25
+
+
+def airframe_from(vehicle: Any) -> Airframe:
+    """An airframe from a ``VehicleModel`` (``yaw_torque_sign``) or a ``VehicleProfile`` (``spin``)."""
+    pos, ccw, tmax = [], [], []
+    for r in vehicle.rotors:
+        pos.append(tuple(float(v) for v in r.pos_frd_m))
+        if hasattr(r, "yaw_torque_sign"):
+            ccw.append(r.yaw_torque_sign > 0)
+        else:
+            spin = getattr(r, "spin", "ccw")
+            ccw.append(str(getattr(spin, "value", spin)).lower() == "ccw")
+        tmax.append(float(getattr(r, "max_thrust_n", 0.0) or 0.0))
+    return Airframe(
+        rotor_pos_frd_m=tuple(pos), rotor_ccw=tuple(ccw), max_thrust_n=max(tmax, default=0.0) or 1.0
+    )
+
+
+def default_blueprint(signal_names: Iterable[str] = ()) -> rrb.Blueprint:
+    """The layout the viewer opens on: scene and events left, plots in tabs right."""
+
+    def ts(origin: str, name: str) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(origin=origin, name=name)
+
+    def per_axis(group: str, label: str, axes: Sequence[str] = AXES) -> rrb.Vertical:
+        return rrb.Vertical(
+            *(ts(f"/plots/{group}/{a}", f"{label} {a}") for a in axes), name=label
+        )
+
+    signals: list[rrb.TimeSeriesView] = [ts("/plots/signals", "controller signals")]
+    names = list(signal_names)
+    if names:  # one plot per signal family (v_*, u_*, xi_*, eta*) reads better than one
+        families: dict[str, list[str]] = {}
+        for n in names:
+            families.setdefault(n.split("_")[0], []).append(n)
+        signals = [
+            rrb.TimeSeriesView(
+                origin="/plots/signals",
+                contents=[f"/plots/signals/{rr.escape_entity_path_part(n)}" for n in group],
+                name=fam,
+            )
+            for fam, group in families.items()
+        ]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(origin="/world", name="scene"),
+                rrb.TextLogView(origin="/events", name="events"),
+                row_shares=[3, 1],
+            ),
+            rrb.Tabs(
+                per_axis("position", "position"),
+                rrb.Vertical(
+                    ts("/plots/error", "tracking error (m)"),
+                    ts("/plots/thrust/total", "total thrust (N)"),
+                    ts("/plots/thrust/rotors", "rotor thrust (N)"),
+                    name="error & thrust",
+                ),
+                per_axis("velocity", "velocity"),
+                per_axis("attitude_deg", "attitude", ("roll", "pitch", "yaw")),
+                rrb.Vertical(*signals, name="controller"),
+                ts("/plots/wind", "wind (m/s)"),
+            ),
+            column_shares=[1, 1],
+        ),
+        rrb.TimePanel(timeline="sim_time"),
+        collapse_panels=True,
+    )
+
+
+def open_recording(
+    *,
+    rrd_path: str | Path | None = None,
+    live: bool = False,
+    url: str | None = None,
+    spawn: bool | None = None,
+    recording_id: str | None = None,
+) -> rr.RecordingStream:
+    """A recording stream with its sinks: an ``.rrd`` file, a live viewer, or both.
+
+    Live: connect to ``url`` (default: a viewer on 127.0.0.1:9876); ``spawn=None`` spawns a
+    local viewer when a display exists, ``True`` always, ``False`` never.
+    """
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+    sinks: list[Any] = []
+    if live:
+        if spawn is None:
+            spawn = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+        if spawn and url is None:
+            rec.spawn(connect=False)
+        sinks.append(rr.GrpcSink(url) if url else rr.GrpcSink())
+    if rrd_path is not None:
+        sinks.append(rr.FileSink(str(rrd_path)))
+    if sinks:
+        rec.set_sinks(*sinks)
+    return rec
+
+
+class RerunLogger:
+    """Observer that records a flight to rerun in batches.
+
+    Call it with the ``EmbeddedSim`` (``logger(es)``) at the logging rate; call :meth:`text` /
+    :meth:`mode` for STATUSTEXT and mode changes, :meth:`close` at the end.
+    """
+
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        *,
+        airframe: Airframe | None = None,
+        max_rows: int = 250,
+        max_latency_s: float | None = None,
+        trail_points: int = 4000,
+        blueprint: rrb.Blueprint | None = None,
+    ) -> None:
+        self.rec = rec
+        self.airframe = airframe
+        self.max_rows = max_rows
+        self.max_latency_s = max_latency_s
+        self.trail_points = trail_points
+        self._records: list[Record] = []
+        self._texts: list[tuple[int, float, str, str]] = []
+        self._trail: list[np.ndarray] = []
+        self._ref_trail: list[np.ndarray] = []
+        self._signal_names: set[str] = set()
+        self._last_flush_wall = time.monotonic()
+        self._last = {"controller": "", "status": "", "on_ground": None, "mode": ""}
+        self._tangent: np.ndarray | None = None
+        self._blueprint_given = blueprint is not None
+        self.rows_sent = 0
+        self._closed = False
+        self._static_setup(blueprint or default_blueprint())
+
+    # ------------------------------------------------------------------ runtime hooks
+
+    def __call__(self, es: Any) -> None:
+        self._records.append(capture(es))
+        if len(self._records) >= self.max_rows or (
+            self.max_latency_s is not None
+            and time.monotonic() - self._last_flush_wall >= self.max_latency_s
+        ):
+            self.flush()
+
+    def attach(self, es: Any, period_us: int) -> RerunLogger:
+        es.add_observer(period_us, self)
+        return self
+
+    def text(self, t_us: int, text: str, level: str = "INFO") -> None:
+        """A text entry (STATUSTEXT, operator action): ``level`` is a rerun TextLogLevel name."""
+        self._texts.append((int(t_us), time.time(), str(text), level.upper()))
+
+    def mode(self, t_us: int, mode: str) -> None:
+        """A flight-mode change (the daemon's commander) as an event; repeats are dropped."""
+        if mode != self._last["mode"]:
+            self._last["mode"] = mode
+            self.text(t_us, f"mode: {mode}", "INFO")
+
+    def set_reference_path(self, points_ned_m: Sequence[Sequence[float]]) -> None:
+        """The whole reference (trajectory or path sampled densely), drawn static."""
+        pts = np.asarray(points_ned_m, dtype=np.float64).reshape(-1, 3)
+        self.rec.log(
+            "/world/reference/path",
+            rr.LineStrips3D([pts], colors=[(200, 200, 200)], radii=[0.01]),
+            static=True,
+        )
+
+    def flush(self) -> None:
+        records, self._records = self._records, []
+        self._last_flush_wall = time.monotonic()
+        if records:
+            self._send(to_batch(records))
+        if self._texts:
+            self._send_texts()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self.flush()
+        self._closed = True
+        self.rec.flush()
+        self.rec.disconnect()  # finalises an .rrd (writes its footer)
+
+    def __enter__(self) -> RerunLogger:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ internals
+
+    def _static_setup(self, blueprint: rrb.Blueprint) -> None:
+        rec = self.rec
+        rec.send_blueprint(blueprint)
+        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+        names = {
+            **{f"/plots/position/{a}": TRIPLE for a in AXES},
+            **{f"/plots/velocity/{a}": TRIPLE for a in AXES},
+            "/plots/attitude_deg/roll": ("truth", "estimate"),
+            "/plots/attitude_deg/pitch": ("truth", "estimate"),
+            "/plots/attitude_deg/yaw": TRIPLE,
+            "/plots/error": ("along-track", "transverse", "norm"),
+            "/plots/thrust/total": ("actual", "commanded"),
+            "/plots/wind": AXES,
+        }
+        palette = [(31, 119, 180), (214, 39, 40), (44, 160, 44)]
+        for path, labels in names.items():
+            rec.log(
+                path,
+                rr.SeriesLines(names=list(labels), colors=palette[: len(labels)]),
+                static=True,
+            )
+        if self.airframe is not None:
+            self._log_airframe(self.airframe)
+
+    def _log_airframe(self, af: Airframe) -> None:
+        rec = self.rec
+        hubs = [np.asarray(p) for p in af.rotor_pos_frd_m]
+        rec.log(
+            "/world/vehicle/airframe/arms",
+            rr.LineStrips3D([[np.zeros(3), h] for h in hubs], colors=[(60, 60, 60)], radii=[0.01]),
+            static=True,
+        )
+        r = 0.35 * af.arm_m
+        ang = np.linspace(0.0, 2.0 * math.pi, 25)
+        circles = [np.c_[h[0] + r * np.cos(ang), h[1] + r * np.sin(ang), np.full(25, h[2])] for h in hubs]
+        rec.log(
+            "/world/vehicle/airframe/rotors",
+            rr.LineStrips3D(
+                circles,
+                colors=[_CCW if c else _CW for c in af.rotor_ccw],
+                radii=[0.008],
+                labels=[f"{i + 1} {'ccw' if c else 'cw'}" for i, c in enumerate(af.rotor_ccw)],
+            ),
+            static=True,
+        )
+        rec.log("/world/vehicle", rr.TransformAxes3D(axis_length=0.5 * af.arm_m), static=True)
+
+    def _indexes(self, t_s: np.ndarray, wall_s: np.ndarray) -> list[rr.TimeColumn]:
+        return [
+            rr.TimeColumn("sim_time", duration=t_s),
+            rr.TimeColumn("wall_time", timestamp=wall_s),
+        ]
+
+    def _scalars(self, path: str, idx: list[rr.TimeColumn], values: np.ndarray) -> None:
+        self.rec.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=values))
+
+    def _send(self, b: Batch) -> None:
+        rec, n = self.rec, len(b)
+        idx = self._indexes(b.t_s, b.wall_s)
+        quat_xyzw = b.q_ned_frd[:, [1, 2, 3, 0]]
+        rec.send_columns(
+            "/world/vehicle",
+            indexes=idx,
+            columns=rr.Transform3D.columns(translation=b.pos_ned_m, quaternion=quat_xyzw),
+        )
+        self._send_scene(b, idx)
+        for i, a in enumerate(AXES):
+            self._scalars(
+                f"/plots/position/{a}",
+                idx,
+                np.c_[b.pos_ned_m[:, i], b.ref_pos_ned_m[:, i], b.est_pos_ned_m[:, i]],
+            )
+            self._scalars(
+                f"/plots/velocity/{a}",
+                idx,
+                np.c_[b.vel_ned_m_s[:, i], b.ref_vel_ned_m_s[:, i], b.est_vel_ned_m_s[:, i]],
+            )
+        deg, est_deg = np.degrees(b.euler_rad), np.degrees(b.est_euler_rad)
+        self._scalars("/plots/attitude_deg/roll", idx, np.c_[deg[:, 0], est_deg[:, 0]])
+        self._scalars("/plots/attitude_deg/pitch", idx, np.c_[deg[:, 1], est_deg[:, 1]])
+        self._scalars(
+            "/plots/attitude_deg/yaw", idx, np.c_[deg[:, 2], np.degrees(b.ref_yaw_rad), est_deg[:, 2]]
+        )
+        along, transverse, norm, self._tangent = tracking_errors(
+            b.pos_ned_m, b.ref_pos_ned_m, b.ref_vel_ned_m_s, prev_tangent=self._tangent
+        )
+        self._scalars("/plots/error", idx, np.c_[along, transverse, norm])
+        if b.rotor_thrust_n.shape[1]:
+            self._scalars("/plots/thrust/rotors", idx, b.rotor_thrust_n)
+        self._scalars(
+            "/plots/thrust/total", idx, np.c_[np.nansum(b.rotor_thrust_n, axis=1), b.cmd_thrust_n]
+        )
+        self._scalars("/plots/wind", idx, b.wind_ned_m_s)
+        for name, values in b.signals.items():
+            ok = np.isfinite(values)
+            if ok.any():
+                self._signal_names.add(name)
+                self._scalars(
+                    f"/plots/signals/{rr.escape_entity_path_part(name)}",
+                    self._indexes(b.t_s[ok], b.wall_s[ok]),
+                    values[ok],
+                )
+        self._detect_events(b)
+        self.rows_sent += n
+
+    def _send_scene(self, b: Batch, idx: list[rr.TimeColumn]) -> None:
+        rec, n = self.rec, len(b)
+        af = self.airframe
+        if af is not None and b.rotor_thrust_n.shape[1] == len(af.rotor_pos_frd_m):
+            k = len(af.rotor_pos_frd_m)
+            origins = np.tile(np.asarray(af.rotor_pos_frd_m), (n, 1))
+            # FRD −z is up: an arrow one arm long at max thrust
+            up = -np.nan_to_num(b.rotor_thrust_n.reshape(-1)) / af.max_thrust_n * af.arm_m
+            vectors = np.c_[np.zeros(n * k), np.zeros(n * k), up]
+            rec.send_columns(
+                "/world/vehicle/thrust",
+                indexes=idx,
+                columns=rr.Arrows3D.columns(origins=origins, vectors=vectors).partition([k] * n),
+            )
+        rec.send_columns(
+            "/world/wind",
+            indexes=idx,
+            columns=rr.Arrows3D.columns(origins=b.pos_ned_m, vectors=0.2 * b.wind_ned_m_s),
+        )
+        have_ref = np.isfinite(b.ref_pos_ned_m).all(axis=1)
+        if have_ref.any():
+            rec.send_columns(
+                "/world/reference/target",
+                indexes=self._indexes(b.t_s[have_ref], b.wall_s[have_ref]),
+                columns=rr.Points3D.columns(positions=b.ref_pos_ned_m[have_ref]),
+            )
+            self._ref_trail.append(b.ref_pos_ned_m[have_ref])
+        self._trail.append(b.pos_ned_m)
+        last = self._indexes(b.t_s[-1:], b.wall_s[-1:])
+        for path, parts, color in (
+            ("/world/trail", self._trail, (31, 119, 180)),
+            ("/world/reference/trail", self._ref_trail, (214, 39, 40)),
+        ):
+            if not parts:
+                continue
+            pts = np.concatenate(parts)
+            if len(pts) > self.trail_points:  # keep the newest, drop every other older point
+                pts = pts[-self.trail_points :]
+            parts[:] = [pts]
+            rec.send_columns(
+                path,
+                indexes=last,
+                columns=rr.LineStrips3D.columns(strips=[pts], colors=[color]),
+            )
+
+    def _detect_events(self, b: Batch) -> None:
+        last = self._last
+        for i in range(len(b)):
+            t = int(b.t_us[i])
+            if b.controller[i] != last["controller"] and b.controller[i]:
+                self.text(t, f"controller: {b.controller[i]}", "INFO")
+            last["controller"] = b.controller[i] or last["controller"]
+            if b.status[i] != last["status"] and b.status[i]:
+                level = "INFO" if b.status[i] == "ok" else "WARN"
+                why = f" ({b.reason[i]})" if b.reason[i] else ""
+                self.text(t, f"control status: {b.status[i]}{why}", level)
+                last["status"] = b.status[i]
+            g = bool(b.on_ground[i])
+            if last["on_ground"] is not None and g != last["on_ground"]:
+                self.text(t, "touchdown" if g else "liftoff", "INFO")
+            last["on_ground"] = g
+
+    def _send_texts(self) -> None:
+        texts, self._texts = sorted(self._texts), []
+        t_s = np.asarray([t[0] for t in texts], dtype=np.float64) * 1e-6
+        wall = np.asarray([t[1] for t in texts])
+        self.rec.send_columns(
+            "/events",
+            indexes=self._indexes(t_s, wall),
+            columns=rr.TextLog.columns(text=[t[2] for t in texts], level=[t[3] for t in texts]),
+        )
+
+    @property
+    def signal_names(self) -> tuple[str, ...]:
+        return tuple(sorted(self._signal_names))
+
+
+def rerun_observer(
+    *,
+    rrd_path: str | Path | None = None,
+    live: bool = False,
+    url: str | None = None,
+    vehicle: Any = None,
+    live_latency_s: float = 0.2,
+    max_rows: int = 250,
+) -> RerunLogger:
+    """The logger ``quadsitl fly --rrd`` / ``quadsitl up --rerun`` attach with ``es.add_observer``."""
+    rec = open_recording(rrd_path=rrd_path, live=live, url=url)
+    return RerunLogger(
+        rec,
+        airframe=airframe_from(vehicle) if vehicle is not None else None,
+        max_rows=max_rows,
+        max_latency_s=live_latency_s if live else None,
+    )

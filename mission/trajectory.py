@@ -1,0 +1,351 @@
+"""Smooth time-parameterised trajectories (flat outputs x, y, z, ψ in NED) for GPI and PID.
+
+- ``point_to_point``: a rest-to-rest move, position and yaw along the same degree-9
+  polynomial  s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹,  whose first four derivatives
+  vanish at both ends (C⁴ at rest), with the duration set by speed, acceleration and yaw
+  rate limits (peak ṡ = 630/256 at τ = ½).
+- ``through_waypoints``: a clamped degree-9 interpolating spline through waypoints at given
+  (or speed-allocated) times: C⁸ at the interior knots (so C⁴ and better across joins),
+  first to fourth derivatives zero at both ends (rest-to-rest). It is the minimiser of
+  ∫‖x⁽⁵⁾‖² among such interpolants (the "minimum-crackle" spline; minimum-snap's degree-7
+  cousin is only C⁶). A hold (or stop) is a boundary between two such legs.
+- Yaw is either given at waypoints or faces the direction of travel; it is a spline of the
+  same kind through the knot headings, so ψ̇ and ψ̈ are smooth too.
+- ``Sequence`` concatenates finite pieces; ``Hold`` keeps a point; ``TimeScaled`` slows a
+  trajectory by a factor α (velocity /α, acceleration /α², ...), which is how feasibility
+  repairs an over-fast reference.
+
+``sample(t_s)`` is plain Python floats (Horner on precomputed coefficient tuples): about
+20–40 µs per call. Set-up uses numpy/scipy.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Sequence as Seq
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+from mission.reference import FlatReference, Vec3
+
+DEGREE = 9
+_FACT = tuple(math.factorial(k) for k in range(DEGREE + 1))
+_S9 = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)  # s(τ), ascending powers
+_S9_POLY = np.polynomial.Polynomial(_S9)
+_S9_AT_HALF = tuple(float(_S9_POLY.deriv(k)(0.5)) if k else 0.5 for k in range(DEGREE + 1))
+S9_PEAK_RATE = 630.0 / 256.0  # max ds/dτ, at τ = ½
+S9_PEAK_ACC = float(max(abs(_S9_POLY.deriv(2)(np.linspace(0.0, 1.0, 20001)))))  # max |d²s/dτ²|
+
+
+class TrajectoryError(ValueError):
+    """A trajectory cannot be built from the given points/times/limits."""
+
+
+class PolyChannel:
+    """A scalar piecewise polynomial (degree ≤ 9) on knots; value and 4 derivatives."""
+
+    __slots__ = ("knots", "_mids", "_coefs")
+
+    def __init__(self, knots: Seq[float], mids: Seq[float], taylor: Seq[Seq[float]]) -> None:
+        # taylor[i][k] = f⁽ᵏ⁾(mid_i)/k!  (exact for polynomials of degree ≤ 9)
+        self.knots = tuple(float(k) for k in knots)
+        self._mids = tuple(float(m) for m in mids)
+        coefs = []
+        for c in taylor:
+            c = [float(v) for v in c] + [0.0] * (DEGREE + 1 - len(c))
+            per_deriv = []
+            for m in range(5):  # m-th derivative, descending powers for Horner
+                d = [c[k] * _FACT[k] / _FACT[k - m] for k in range(m, DEGREE + 1)]
+                per_deriv.append(tuple(reversed(d)))
+            coefs.append(tuple(per_deriv))
+        self._coefs = tuple(coefs)
+
+    def segment(self, t: float) -> int:
+        i = bisect.bisect_right(self.knots, t) - 1
+        return min(max(i, 0), len(self._coefs) - 1)
+
+    def eval(self, t: float) -> tuple[float, float, float, float, float]:
+        i = self.segment(t)
+        u = t - self._mids[i]
+        out = []
+        for d in self._coefs[i]:
+            acc = 0.0
+            for c in d:
+                acc = acc * u + c
+            out.append(acc)
+        return out[0], out[1], out[2], out[3], out[4]
+
+    @classmethod
+    def constant(cls, t0: float, t1: float, value: float) -> PolyChannel:
+        return cls((t0, t1), (0.5 * (t0 + t1),), ((value,),))
+
+    @classmethod
+    def smoothstep(cls, t0: float, t1: float, a: float, b: float) -> PolyChannel:
+        """a → b rest-to-rest along s(τ), τ = (t − t0)/(t1 − t0), on [t0, t1]."""
+        duration = t1 - t0
+        coefs = [(b - a) * _S9_AT_HALF[k] / duration**k / _FACT[k] for k in range(DEGREE + 1)]
+        coefs[0] += a
+        return cls((t0, t1), (0.5 * (t0 + t1),), (coefs,))
+
+    @classmethod
+    def interpolating(cls, times: Seq[float], values: Seq[float]) -> PolyChannel:
+        """Clamped degree-9 spline through (times, values), derivatives 1..4 zero at the ends."""
+        t = np.asarray(times, dtype=float)
+        if len(t) == 2:  # the spline through two points is exactly the smoothstep
+            return cls.smoothstep(float(t[0]), float(t[1]), float(values[0]), float(values[1]))
+        zero = [(k, 0.0) for k in range(1, 5)]
+        spl = make_interp_spline(t, np.asarray(values, dtype=float), k=DEGREE, bc_type=(zero, zero))
+        mids = 0.5 * (t[:-1] + t[1:])
+        taylor = [[float(spl(m, nu=k)) / _FACT[k] for k in range(DEGREE + 1)] for m in mids]
+        return cls(tuple(t), tuple(mids), taylor)
+
+
+@dataclass(frozen=True, slots=True)
+class SplineTrajectory:
+    """x, y, z, ψ channels on [0, duration]; sample clamps t to that interval."""
+
+    x: PolyChannel
+    y: PolyChannel
+    z: PolyChannel
+    yaw: PolyChannel
+
+    @property
+    def duration_s(self) -> float:
+        return self.x.knots[-1]
+
+    @property
+    def knots_s(self) -> tuple[float, ...]:
+        return self.x.knots
+
+    def sample(self, t_s: float) -> FlatReference:
+        t = min(max(t_s, 0.0), self.x.knots[-1])
+        x, y, z, w = self.x.eval(t), self.y.eval(t), self.z.eval(t), self.yaw.eval(t)
+        return FlatReference(
+            pos_ned_m=(x[0], y[0], z[0]),
+            vel_ned_m_s=(x[1], y[1], z[1]),
+            acc_ned_m_s2=(x[2], y[2], z[2]),
+            jerk_ned_m_s3=(x[3], y[3], z[3]),
+            snap_ned_m_s4=(x[4], y[4], z[4]),
+            yaw_rad=w[0],
+            yaw_rate_rad_s=w[1],
+            yaw_acc_rad_s2=w[2],
+        )
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def point_to_point(
+    start_ned: Vec3,
+    goal_ned: Vec3,
+    *,
+    max_speed_m_s: float = 2.0,
+    max_acc_m_s2: float | None = None,
+    max_vertical_speed_m_s: float | None = None,
+    yaw_start_rad: float = 0.0,
+    yaw_goal_rad: float | None = None,
+    max_yaw_rate_rad_s: float = math.radians(60.0),
+    min_duration_s: float = 0.0,
+) -> SplineTrajectory:
+    """A C⁴ rest-to-rest move from ``start_ned`` to ``goal_ned`` (straight line).
+
+    The duration is the least that keeps the peak speed ≤ ``max_speed_m_s`` (and the vertical
+    speed, acceleration and yaw rate under theirs). Yaw goes the short way round to
+    ``yaw_goal_rad`` (None: keep ``yaw_start_rad``).
+    """
+    if not max_speed_m_s > 0.0:
+        raise TrajectoryError(f"max_speed_m_s must be > 0, got {max_speed_m_s}")
+    d = [g - s for s, g in zip(start_ned, goal_ned)]
+    dist = math.sqrt(sum(c * c for c in d))
+    yaw_goal = yaw_start_rad if yaw_goal_rad is None else yaw_start_rad + wrap_pi(yaw_goal_rad - yaw_start_rad)
+    dyaw = abs(yaw_goal - yaw_start_rad)
+    duration = max(min_duration_s, dist * S9_PEAK_RATE / max_speed_m_s, dyaw * S9_PEAK_RATE / max_yaw_rate_rad_s)
+    if max_vertical_speed_m_s:
+        duration = max(duration, abs(d[2]) * S9_PEAK_RATE / max_vertical_speed_m_s)
+    if max_acc_m_s2:
+        duration = max(duration, math.sqrt(dist * S9_PEAK_ACC / max_acc_m_s2))
+    if duration <= 0.0:
+        duration = 1e-3  # a zero move: a point, still a valid trajectory
+    return SplineTrajectory(
+        x=PolyChannel.smoothstep(0.0, duration, start_ned[0], goal_ned[0]),
+        y=PolyChannel.smoothstep(0.0, duration, start_ned[1], goal_ned[1]),
+        z=PolyChannel.smoothstep(0.0, duration, start_ned[2], goal_ned[2]),
+        yaw=PolyChannel.smoothstep(0.0, duration, yaw_start_rad, yaw_goal),
+    )
+
+
+def allocate_times(points: Seq[Vec3], cruise_speed_m_s: float) -> list[float]:
+    """Knot times proportional to chord length, before the speed rescaling."""
+    times = [0.0]
+    for a, b in zip(points[:-1], points[1:]):
+        chord = math.dist(a, b)
+        if chord < 1e-6:
+            raise TrajectoryError(f"two consecutive waypoints coincide at {tuple(round(c, 3) for c in a)}")
+        times.append(times[-1] + chord / cruise_speed_m_s)
+    return times
+
+
+def through_waypoints(
+    points_ned: Seq[Vec3],
+    *,
+    cruise_speed_m_s: float = 2.0,
+    times_s: Seq[float] | None = None,
+    max_acc_m_s2: float | None = None,
+    yaws_rad: Seq[float | None] | None = None,
+    yaw_start_rad: float | None = None,
+) -> SplineTrajectory:
+    """Rest-to-rest C⁸ trajectory through ``points_ned`` (≥ 2 points).
+
+    With ``times_s`` the waypoints are passed exactly at those times. Otherwise times are
+    chord-proportional and then scaled so the peak speed equals ``cruise_speed_m_s`` (and the
+    peak acceleration stays ≤ ``max_acc_m_s2``). ``yaws_rad[i]`` is the yaw at point i, None
+    meaning "face the direction of travel" there; ``yaw_start_rad`` (if given) overrides the
+    first yaw so a leg can start at the heading the vehicle has.
+    """
+    pts = [tuple(float(c) for c in p) for p in points_ned]
+    if len(pts) < 2:
+        raise TrajectoryError("need at least two waypoints")
+    if times_s is None:
+        if not cruise_speed_m_s > 0.0:
+            raise TrajectoryError(f"cruise speed must be > 0, got {cruise_speed_m_s}")
+        times = allocate_times(pts, cruise_speed_m_s)
+        channels = _position_channels(times, pts)
+        v_peak, a_peak = _peaks(channels, times[-1])
+        scale = max(v_peak / cruise_speed_m_s, math.sqrt(a_peak / max_acc_m_s2) if max_acc_m_s2 else 0.0)
+        times = [t * scale for t in times]
+    else:
+        times = [float(t) for t in times_s]
+        if len(times) != len(pts):
+            raise TrajectoryError(f"{len(times)} times for {len(pts)} waypoints")
+        if any(b <= a for a, b in zip(times[:-1], times[1:])):
+            raise TrajectoryError("waypoint times must increase strictly")
+        if times[0] != 0.0:
+            raise TrajectoryError("the first waypoint time must be 0")
+    x, y, z = _position_channels(times, pts)
+    yaw = PolyChannel.interpolating(times, _knot_yaws(pts, times, (x, y), yaws_rad, yaw_start_rad))
+    return SplineTrajectory(x=x, y=y, z=z, yaw=yaw)
+
+
+def _position_channels(times: list[float], pts: list[tuple[float, ...]]) -> tuple[PolyChannel, ...]:
+    return tuple(PolyChannel.interpolating(times, [p[i] for p in pts]) for i in range(3))
+
+
+def _peaks(channels: tuple[PolyChannel, ...], duration: float, n: int = 2000) -> tuple[float, float]:
+    v2 = a2 = 0.0
+    for k in range(n + 1):
+        t = duration * k / n
+        ev = [c.eval(t) for c in channels]
+        v2 = max(v2, sum(e[1] ** 2 for e in ev))
+        a2 = max(a2, sum(e[2] ** 2 for e in ev))
+    return math.sqrt(v2), math.sqrt(a2)
+
+
+def _knot_yaws(
+    pts: list[tuple[float, ...]],
+    times: list[float],
+    xy: tuple[PolyChannel, PolyChannel],
+    yaws: Seq[float | None] | None,
+    yaw_start: float | None,
+) -> list[float]:
+    n = len(pts)
+    given = list(yaws) if yaws is not None else [None] * n
+    if len(given) != n:
+        raise TrajectoryError(f"{len(given)} yaws for {n} waypoints")
+    if yaw_start is not None:
+        given[0] = yaw_start
+    heading: list[float | None] = []
+    for i in range(n):
+        if given[i] is not None:
+            heading.append(given[i])
+            continue
+        if i == 0 or i == n - 1:
+            a, b = (pts[0], pts[1]) if i == 0 else (pts[-2], pts[-1])
+            dn, de = b[0] - a[0], b[1] - a[1]
+        else:
+            dn, de = xy[0].eval(times[i])[1], xy[1].eval(times[i])[1]
+        heading.append(math.atan2(de, dn) if math.hypot(dn, de) > 1e-3 else None)
+    # vertical moves have no heading: keep the previous one (or the next, at the start)
+    last = next((h for h in heading if h is not None), 0.0)
+    out = []
+    for h in heading:
+        last = last if h is None else h
+        out.append(last)
+    # unwrap so the spline turns the short way between knots
+    for i in range(1, n):
+        out[i] = out[i - 1] + wrap_pi(out[i] - out[i - 1])
+    return out
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Hold:
+    """Stay at a point with a heading for ``duration_s`` (may be ``math.inf``)."""
+
+    pos_ned_m: Vec3
+    yaw_rad: float = 0.0
+    duration_s: float = math.inf
+
+    def sample(self, t_s: float) -> FlatReference:
+        return FlatReference(pos_ned_m=self.pos_ned_m, yaw_rad=self.yaw_rad)
+
+
+@dataclass(frozen=True, slots=True)
+class TimeScaled:
+    """``base`` slowed down by ``scale`` ≥ 1 (same geometry, every derivative scaled)."""
+
+    base: object
+    scale: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.base.duration_s * self.scale
+
+    def sample(self, t_s: float) -> FlatReference:
+        r = self.base.sample(t_s / self.scale)
+        k1 = 1.0 / self.scale
+        k2, k3, k4 = k1 * k1, k1 * k1 * k1, k1 * k1 * k1 * k1
+        return FlatReference(
+            pos_ned_m=r.pos_ned_m,
+            vel_ned_m_s=tuple(v * k1 for v in r.vel_ned_m_s),
+            acc_ned_m_s2=tuple(v * k2 for v in r.acc_ned_m_s2),
+            jerk_ned_m_s3=tuple(v * k3 for v in r.jerk_ned_m_s3),
+            snap_ned_m_s4=tuple(v * k4 for v in r.snap_ned_m_s4),
+            yaw_rad=r.yaw_rad,
+            yaw_rate_rad_s=r.yaw_rate_rad_s * k1,
+            yaw_acc_rad_s2=r.yaw_acc_rad_s2 * k2,
+        )
+
+
+class Sequence:
+    """Finite trajectories one after another; after the last, its final sample is held."""
+
+    __slots__ = ("pieces", "starts_s", "_duration")
+
+    def __init__(self, pieces: Seq[object]) -> None:
+        if not pieces:
+            raise TrajectoryError("empty sequence")
+        self.pieces = tuple(pieces)
+        starts, t = [], 0.0
+        for p in self.pieces:
+            starts.append(t)
+            t += p.duration_s
+        self.starts_s = tuple(starts)
+        self._duration = t
+
+    @property
+    def duration_s(self) -> float:
+        return self._duration
+
+    def piece_at(self, t_s: float) -> int:
+        return max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
+
+    def sample(self, t_s: float) -> FlatReference:
+        i = self.piece_at(t_s)
+        piece = self.pieces[i]
+        local = t_s - self.starts_s[i]
+        if local > piece.duration_s and i == len(self.pieces) - 1:
+            local = piece.duration_s
+        return piece.sample(local)

@@ -1,0 +1,1 @@
+"""Commander: arming, modes, failsafes and mission execution (pure core)."""

@@ -1,0 +1,674 @@
+"""The commander: arming, flight modes, failsafes and mission execution — the SetpointSource.
+
+Pure and synchronous. The daemon calls ``update(t_us, est, on_ground, sensors, thrust)`` a few
+tens of times per simulated second (timers, failsafes, step sequencing, landing detection) and
+the embedded runtime calls ``setpoint(t_us, est)`` at the control rate (it only samples the
+current smooth reference). The MAVLink link calls the request methods (``arm``, ``set_mode``,
+``takeoff``, ...) which answer with a ``Reply``; what the vehicle has to say (STATUSTEXT,
+MISSION_ITEM_REACHED) is queued as events, drained by the link.
+
+Positions are NED metres relative to home (flat ground at z = 0). Every move is planned from
+the end of the current reference as a queue of steps (go-to, wait, descend, item reached),
+each turned into a smooth ``motion`` trajectory when it starts, so requests can re-plan at any
+time. Mission items (``mission.mavlink_items.MissionItem``, PX4 semantics: seq 0 is flown)
+become steps one item at a time.
+
+Link-loss timers run on simulated time, scaled: ``time_scale`` is simulated seconds per wall
+second (the ``--speed`` factor, or the measured one at ``--speed max``), because the peers'
+heartbeats come at wall-clock rates. A 10 s ``COM_DL_LOSS_T`` at ``--speed 10`` is thus
+100 s of simulated time, i.e. 10 s of the operator's time, as with a real vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from firmware_sim.bus import SensorId, SensorStatus
+from mission.geo import GeoPoint, ned_from_geodetic
+from mission.mavlink_items import Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES, CONTROLLERS
+from mission.reference import FlatReference, Trajectory, Vec3
+from quadsitl.commander.battery import Battery
+from quadsitl.commander.motion import Descend, Hold, Limits, Move
+from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
+from quadsitl.commander.state import (
+    ARMABLE_MODES,
+    OK,
+    Event,
+    ItemReached,
+    LandedState,
+    MissionState,
+    Mode,
+    Need,
+    Reply,
+    Result,
+    Severity,
+    StatusText,
+    check_transition,
+)
+from quadsitl.control.base import Setpoint
+from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.params import ParamTable
+
+_ACCEPT_TIMEOUT_S = 10.0  # a go-to that never gets within its radius moves on after this
+_LAND_FINAL_ALT_M = 2.0  # fast descent down to here, then MPC_LAND_SPEED
+
+
+# --------------------------------------------------------------------------- steps
+@dataclass(frozen=True, slots=True)
+class Goto:
+    pos_ned_m: Vec3
+    yaw_rad: float | None = None  # None: keep the heading
+    speed_m_s: float | None = None  # None: cruise speed (or the climb speed for take-off)
+    accept_m: float = 1.0
+    takeoff: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Wait:
+    seconds: float
+
+
+@dataclass(frozen=True, slots=True)
+class Land:
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Reached:
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
+class MissionDone:
+    pass
+
+
+Step = Goto | Wait | Land | Reached | MissionDone
+
+
+class Commander:
+    def __init__(
+        self,
+        params: ParamTable,
+        home: GeoPoint,
+        *,
+        controllers: Sequence[str] = CONTROLLERS,
+        time_scale: float = 1.0,
+    ) -> None:
+        self.params = params
+        self.home = home
+        self.controllers = tuple(controllers)
+        self.time_scale = time_scale
+        self.armed = False
+        self.mode = Mode.HOLD
+        self.flying = False  # rotors commanded (Setpoint.armed)
+        self.on_ground = True
+        self.mission: tuple[MissionItem, ...] = ()
+        self.mission_seq = 0
+        self.mission_state = MissionState.NO_MISSION
+        self.speed_override_m_s: float | None = None
+        self.controller_override: str | None = None
+        self.est: StateEstimate | None = None
+        self.sensors: SensorStatus | None = None
+        self.battery = Battery(
+            params.get("BAT1_CAPACITY"), params.get_int("BAT1_N_CELLS"),
+            params.get("BAT1_R_INTERNAL"), params.get("QS_HOVER_POWER"),
+        )
+        self._events: list[Event] = []
+        self._steps: list[Step] = []
+        self._step: Step | None = None
+        self._step_t0_us = 0
+        self._traj: Trajectory = Hold((0.0, 0.0, 0.0), 0.0)
+        self._traj_t0_us = 0
+        self._offboard: OffboardFilter | None = None
+        self._offboard_target: OffboardTarget | None = None
+        self._offboard_t_us: int | None = None
+        self._gcs_t_us: int | None = None
+        self._gcs_lost = False
+        self._fence_breached = False
+        self._landed_t_us: int | None = None
+        self._battery_warned = False
+        self._t_us = 0
+
+    # ================================================================ runtime side
+    def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
+        """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
+        if self.mode is Mode.OFFBOARD and self._offboard is not None:
+            ref = self._offboard.step(t_us)
+        else:
+            ref = self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
+        return Setpoint(controller=self.controller_name(), ref=ref, armed=self.armed and self.flying)
+
+    def controller_name(self) -> str:
+        name = self.controller_override or self.params.controller_name()
+        if name == "tfl":
+            name = "gpi"  # TFL flies paths; the commander's own moves are flat references
+        if name not in self.controllers:
+            name = self.controllers[0]
+        return name
+
+    def reference(self, t_us: int) -> FlatReference:
+        if self.mode is Mode.OFFBOARD and self._offboard is not None:
+            return self._offboard.step(t_us)
+        return self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
+
+    def update(
+        self,
+        t_us: int,
+        est: StateEstimate,
+        on_ground: bool,
+        sensors: SensorStatus | None,
+        thrust_n: float,
+    ) -> None:
+        """Timers, failsafes, landing detection and step sequencing (a few tens of Hz)."""
+        dt = max(0.0, (t_us - self._t_us) * 1e-6)
+        self._t_us = t_us
+        self.est = est
+        self.sensors = sensors
+        self.on_ground = on_ground
+        self.battery.step(dt, thrust_n, self.armed)
+        self._check_landing(t_us, est, on_ground)
+        if self.armed:
+            self._check_link_loss(t_us)
+            self._check_offboard_loss(t_us)
+            self._check_geofence(t_us, est)
+            self._check_battery()
+        self._sequence(t_us, est)
+
+    def drain_events(self) -> list[Event]:
+        ev, self._events = self._events, []
+        return ev
+
+    def say(self, severity: Severity, text: str) -> None:
+        self._events.append(StatusText(severity, text))
+
+    # ================================================================ derived state
+    @property
+    def landed_state(self) -> LandedState:
+        if not self.flying and self.on_ground:
+            return LandedState.ON_GROUND
+        if isinstance(self._step, Goto) and self._step.takeoff:
+            return LandedState.TAKEOFF
+        if isinstance(self._step, Land):
+            return LandedState.LANDING
+        return LandedState.ON_GROUND if self.on_ground and not self.flying else LandedState.IN_AIR
+
+    def _satisfied(self) -> frozenset[Need]:
+        s = {Need.HOME}
+        if self.mission:
+            s.add(Need.MISSION)
+        if self.est is None or self.est.position_valid:
+            s.add(Need.POSITION)
+        if self.flying:
+            s.add(Need.AIRBORNE)
+        if self._offboard_fresh(self._t_us):
+            s.add(Need.OFFBOARD_STREAM)
+        return frozenset(s)
+
+    def prearm_reason(self) -> str | None:
+        """None when arming is allowed, else why not (also SYS_STATUS PREARM_CHECK)."""
+        est = self.est
+        if est is None:
+            return "no state estimate yet"
+        if not est.attitude_valid:
+            return "attitude estimate not valid"
+        if not est.position_valid and not self.params.get_int("COM_ARM_WO_GPS"):
+            return "no valid position estimate"
+        st = self.sensors
+        if st is not None:
+            for sensor in (SensorId.IMU, SensorId.MAG, SensorId.BARO, SensorId.POSITION):
+                if sensor in st.present and sensor not in st.healthy:
+                    if sensor is SensorId.POSITION and self.params.get_int("COM_ARM_WO_GPS"):
+                        continue
+                    return f"{sensor.value} sensor unhealthy"
+            if SensorId.IMU not in st.present:
+                return "no IMU"
+        if self.battery.soc <= self.params.get("BAT_LOW_THR"):
+            return f"battery low ({self.battery.soc * 100:.0f} %)"
+        return None
+
+    # ================================================================ requests (from the link)
+    def arm(self, t_us: int, *, force: bool = False) -> Reply:
+        if self.armed:
+            return OK
+        if not force:
+            if not self.on_ground:
+                return self._deny("Arming denied: not landed")
+            if self.mode not in ARMABLE_MODES:
+                return self._deny(f"Arming denied: not in {self.mode.value} mode")
+            reason = self.prearm_reason()
+            if reason:
+                return self._deny(f"Preflight Fail: {reason}", Result.DENIED)
+            if self.mode is Mode.MISSION and not self.mission:
+                return self._deny("Preflight Fail: no mission")
+        self.armed = True
+        self.flying = False
+        self._landed_t_us = None
+        self._gcs_lost = False
+        self._fence_breached = False
+        self.say(Severity.INFO, "Armed")
+        self._enter(self.mode, t_us)  # Takeoff/Mission/Offboard start flying on arm
+        return OK
+
+    def disarm(self, t_us: int, *, force: bool = False, reason: str = "") -> Reply:
+        if not self.armed:
+            return OK
+        if self.flying and not self.on_ground and not force:
+            return self._deny("Disarming denied: not landed")
+        self.armed = False
+        self.flying = False
+        self._steps.clear()
+        self._step = None
+        self._hold_here(t_us)
+        self.say(Severity.INFO, f"Disarmed{(' (' + reason + ')') if reason else ''}")
+        return OK
+
+    def set_mode(self, mode: Mode, t_us: int) -> Reply:
+        if mode is self.mode and mode not in (Mode.TAKEOFF, Mode.LAND, Mode.RTL):
+            return OK
+        reason = check_transition(mode, self._satisfied())
+        if reason:
+            return self._deny(f"Mode change denied: {reason}")
+        if mode is Mode.RTL and not self.flying:
+            return self._deny("RTL denied: not flying", Result.TEMPORARILY_REJECTED)
+        if mode is Mode.LAND and not self.flying and not self.armed:
+            return self._deny("Land denied: landed", Result.TEMPORARILY_REJECTED)
+        self._enter(mode, t_us)
+        return OK
+
+    def takeoff(self, t_us: int, alt_above_home_m: float | None = None) -> Reply:
+        if alt_above_home_m is not None:
+            if not 0.5 <= alt_above_home_m <= 500.0:
+                return self._deny(f"Takeoff denied: altitude {alt_above_home_m:.1f} m above home out of range")
+            self._takeoff_alt_m = alt_above_home_m
+        else:
+            self._takeoff_alt_m = self.params.get("MIS_TAKEOFF_ALT")
+        if self.flying and not self.on_ground:
+            # in the air: climb/descend to the altitude, as PX4's Takeoff mode does
+            pass
+        reason = check_transition(Mode.TAKEOFF, self._satisfied())
+        if reason:
+            return self._deny(f"Takeoff denied: {reason}")
+        self._enter(Mode.TAKEOFF, t_us)
+        return OK
+
+    def land(self, t_us: int) -> Reply:
+        if not self.armed:
+            return self._deny("Land denied: disarmed", Result.TEMPORARILY_REJECTED)
+        self._enter(Mode.LAND, t_us)
+        return OK
+
+    def start_mission(self, t_us: int, first: int | None = None) -> Reply:
+        if not self.mission:
+            return self._deny("Mission start denied: no mission")
+        if first is not None and 0 <= first < len(self.mission):
+            self.mission_seq = first
+        if self.mission_state is MissionState.COMPLETE:
+            self.mission_seq = 0 if first is None else self.mission_seq
+        return self.set_mode(Mode.MISSION, t_us) if self.mode is not Mode.MISSION else self._restart_mission(t_us)
+
+    def _restart_mission(self, t_us: int) -> Reply:
+        self._enter(Mode.MISSION, t_us)
+        return OK
+
+    def set_mission(self, items: Sequence[MissionItem], t_us: int) -> None:
+        """A new mission was accepted by the mission server (the old one is replaced)."""
+        self.mission = tuple(items)
+        self.mission_seq = 0
+        self.speed_override_m_s = None
+        self.controller_override = None
+        self.mission_state = MissionState.NOT_STARTED if items else MissionState.NO_MISSION
+        if self.mode is Mode.MISSION:
+            self._enter(Mode.HOLD, t_us)
+            self.say(Severity.WARNING, "Mission changed: holding")
+
+    def set_mission_current(self, seq: int, t_us: int) -> Reply:
+        if not 0 <= seq < len(self.mission):
+            return self._deny(f"Mission item {seq} does not exist ({len(self.mission)} items)")
+        self.mission_seq = seq
+        if self.mode is Mode.MISSION and self.armed:
+            self._enter(Mode.MISSION, t_us)
+        elif self.mission_state is MissionState.COMPLETE:
+            self.mission_state = MissionState.PAUSED
+        return OK
+
+    def reposition(self, t_us: int, pos_ned_m: Vec3 | None, yaw_rad: float | None, speed_m_s: float | None) -> Reply:
+        if not self.flying:
+            return self._deny("Reposition denied: not flying", Result.TEMPORARILY_REJECTED)
+        self._enter(Mode.HOLD, t_us)
+        if pos_ned_m is not None or yaw_rad is not None:
+            end = self._ref_end()
+            target = pos_ned_m if pos_ned_m is not None else end[0]
+            self._plan(t_us, [Goto(target, yaw_rad, speed_m_s, self.params.get("NAV_ACC_RAD"))])
+        return OK
+
+    def change_speed(self, speed_m_s: float) -> Reply:
+        if not 0.0 < speed_m_s <= 50.0:
+            return self._deny(f"Speed {speed_m_s:g} m/s out of range")
+        self.speed_override_m_s = speed_m_s
+        return OK
+
+    def on_gcs_heartbeat(self, t_us: int) -> None:
+        self._gcs_t_us = t_us
+        if self._gcs_lost:
+            self._gcs_lost = False
+            self.say(Severity.INFO, "Data link regained")
+
+    def on_offboard_target(self, t_us: int, target: OffboardTarget) -> None:
+        self._offboard_target = target
+        self._offboard_t_us = t_us
+        if self._offboard is not None:
+            self._offboard.target = target
+
+    # ================================================================ internals
+    def _deny(self, text: str, result: Result = Result.DENIED) -> Reply:
+        self.say(Severity.CRITICAL, text)
+        return Reply(result, text)
+
+    def _limits(self, speed_h: float | None = None, climb: float | None = None) -> Limits:
+        p = self.params
+        cruise = speed_h or self.speed_override_m_s or p.get("MPC_XY_CRUISE")
+        return Limits(
+            speed_h_m_s=cruise,
+            speed_up_m_s=climb or p.get("MPC_Z_VEL_MAX_UP"),
+            speed_down_m_s=p.get("MPC_Z_VEL_MAX_DN"),
+            acc_h_m_s2=p.get("MPC_ACC_HOR"),
+            acc_v_m_s2=p.get("MPC_ACC_VERT"),
+            yaw_rate_rad_s=math.radians(p.get("MPC_YAWRAUTO_MAX")),
+        )
+
+    def _ref_end(self) -> tuple[Vec3, float]:
+        """Where the current reference is now (new moves start here)."""
+        ref = self.reference(self._t_us)
+        return ref.pos_ned_m, ref.yaw_rad
+
+    def _set_traj(self, traj: Trajectory, t_us: int) -> None:
+        self._traj = traj
+        self._traj_t0_us = t_us
+
+    def _hold_here(self, t_us: int) -> None:
+        if self.flying:
+            pos, yaw = self._ref_end()
+        elif self.est is not None:
+            pos, yaw = self.est.pos_ned_m, self.est.yaw_rad
+        else:
+            pos, yaw = (0.0, 0.0, 0.0), 0.0
+        self._set_traj(Hold(pos, yaw), t_us)
+
+    def _plan(self, t_us: int, steps: list[Step]) -> None:
+        self._steps = list(steps)
+        self._step = None
+        self._start_next(t_us)
+
+    def _enter(self, mode: Mode, t_us: int) -> None:
+        previous = self.mode
+        self.mode = mode
+        if previous is Mode.MISSION and mode is not Mode.MISSION and self.mission_state is MissionState.ACTIVE:
+            self.mission_state = MissionState.PAUSED
+        if previous is not mode:
+            self.say(Severity.INFO, f"Mode {mode.value}")
+        self._steps.clear()
+        self._step = None
+        if mode is not Mode.OFFBOARD:
+            self._offboard = None
+        if not self.armed:
+            self._hold_here(t_us)
+            return
+        if mode in (Mode.HOLD, Mode.POSITION):
+            self._hold_here(t_us)
+        elif mode is Mode.TAKEOFF:
+            alt = getattr(self, "_takeoff_alt_m", None) or self.params.get("MIS_TAKEOFF_ALT")
+            self._start_flying(t_us)
+            (x, y, _), _yaw = self._ref_end()
+            self._plan(t_us, [Goto((x, y, -alt), None, None, 0.3, takeoff=True)])
+        elif mode is Mode.LAND:
+            if not self.flying:
+                self._hold_here(t_us)
+                return
+            self._plan(t_us, self._land_steps())
+        elif mode is Mode.RTL:
+            self._plan(t_us, self._rtl_steps())
+        elif mode is Mode.MISSION:
+            self.mission_state = MissionState.ACTIVE
+            steps: list[Step] = []
+            if not self.flying:
+                self._start_flying(t_us)
+                first = self.mission[self.mission_seq] if self.mission else None
+                if first is None or first.command != Cmd.NAV_TAKEOFF:
+                    (x, y, _), _ = self._ref_end()
+                    steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.3, takeoff=True))
+            self._plan(t_us, steps)
+        elif mode is Mode.OFFBOARD:
+            pos, yaw = self._ref_end() if self.flying else (self.est.pos_ned_m if self.est else (0.0, 0.0, 0.0), self.est.yaw_rad if self.est else 0.0)
+            p = self.params
+            f = OffboardFilter(pos, yaw, p.get("MPC_OFF_TAU"), max(p.get("MPC_XY_CRUISE"), 1.0) * 2.0, p.get("MPC_ACC_HOR") * 2.0)
+            if self._offboard_target is not None:
+                f.target = self._offboard_target
+            f.step(t_us)
+            self._offboard = f
+            self._start_flying(t_us)
+
+    def _start_flying(self, t_us: int) -> None:
+        if not self.flying:
+            self.flying = True
+            self._landed_t_us = None
+            est = self.est
+            pos = est.pos_ned_m if est is not None else (0.0, 0.0, 0.0)
+            yaw = est.yaw_rad if est is not None else 0.0
+            # start from the ground under the vehicle: the reference must not pull it down
+            self._set_traj(Hold((pos[0], pos[1], min(pos[2], 0.0)), yaw), t_us)
+
+    def _land_steps(self) -> list[Step]:
+        (x, y, z), _ = self._ref_end()
+        steps: list[Step] = []
+        if -z > _LAND_FINAL_ALT_M + 1.0:
+            steps.append(Goto((x, y, -_LAND_FINAL_ALT_M), None, None, 0.5))
+        steps.append(Land())
+        return steps
+
+    def _rtl_steps(self) -> list[Step]:
+        (x, y, z), _ = self._ref_end()
+        p = self.params
+        alt = max(-z, p.get("RTL_RETURN_ALT"))
+        acc = p.get("NAV_ACC_RAD")
+        steps: list[Step] = []
+        if math.hypot(x, y) > 2.0:
+            steps += [Goto((x, y, -alt), None, None, acc), Goto((0.0, 0.0, -alt), None, None, acc)]
+        steps += [Goto((0.0, 0.0, -min(alt, p.get("RTL_DESCEND_ALT"))), None, None, acc)]
+        steps += [Goto((0.0, 0.0, -_LAND_FINAL_ALT_M), None, None, 0.5), Land()]
+        return steps
+
+    # ---------------------------------------------------------------- step sequencing
+    def _start_next(self, t_us: int) -> None:
+        while True:
+            if not self._steps:
+                if self.mode is Mode.MISSION and self.mission_state is MissionState.ACTIVE:
+                    more = self._expand_item(t_us)
+                    if more is None:
+                        return
+                    self._steps = more
+                    continue
+                self._step = None
+                if self.mode is Mode.TAKEOFF:
+                    self.mode = Mode.HOLD  # PX4: Takeoff ends in Hold
+                    self.say(Severity.INFO, "Takeoff complete: holding")
+                return
+            step = self._steps.pop(0)
+            self._step = step
+            self._step_t0_us = t_us
+            pos, yaw = self._ref_end()
+            if isinstance(step, Goto):
+                lim = self._limits(step.speed_m_s, self.params.get("MPC_TKO_SPEED") if step.takeoff else None)
+                yaw1 = yaw if step.yaw_rad is None else step.yaw_rad
+                self._set_traj(Move(pos, step.pos_ned_m, yaw, yaw1, lim), t_us)
+                return
+            if isinstance(step, Wait):
+                self._set_traj(Hold(pos, yaw), t_us)
+                return
+            if isinstance(step, Land):
+                self._set_traj(Descend(pos, yaw, self.params.get("MPC_LAND_SPEED"), self.params.get("MPC_ACC_VERT")), t_us)
+                return
+            if isinstance(step, Reached):
+                self._events.append(ItemReached(step.seq))
+                if step.seq + 1 < len(self.mission):
+                    self.mission_seq = step.seq + 1
+                continue
+            if isinstance(step, MissionDone):
+                self.mission_state = MissionState.COMPLETE
+                self.say(Severity.INFO, "Mission finished")
+                self._set_traj(Hold(pos, yaw), t_us)
+                self._step = None
+                return
+
+    def _sequence(self, t_us: int, est: StateEstimate) -> None:
+        step = self._step
+        if step is None:
+            if self._steps or (self.mode is Mode.MISSION and self.mission_state is MissionState.ACTIVE and self.armed):
+                self._start_next(t_us)
+            return
+        elapsed = (t_us - self._step_t0_us) * 1e-6
+        done = False
+        if isinstance(step, Goto):
+            dur = self._traj.duration_s
+            if elapsed >= dur:
+                p, q = est.pos_ned_m, step.pos_ned_m
+                err = math.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2)
+                done = err <= step.accept_m or elapsed >= dur + _ACCEPT_TIMEOUT_S
+        elif isinstance(step, Wait):
+            done = elapsed >= step.seconds
+        # Land completes in _check_landing
+        if done:
+            self._start_next(t_us)
+
+    def _expand_item(self, t_us: int) -> list[Step] | None:
+        """Steps for mission item ``mission_seq``; None when the mission is over."""
+        if self.mission_seq >= len(self.mission) or self.mission_state is not MissionState.ACTIVE:
+            return None
+        seq = self.mission_seq
+        item = self.mission[seq]
+        steps: list[Step] = []
+        cmd = item.command
+        acc = item.param2 if cmd == Cmd.NAV_WAYPOINT and item.param2 else self.params.get("NAV_ACC_RAD")
+        yaw = None if item.param4 is None or cmd not in (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF) else math.radians(item.param4)
+        if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_SPLINE_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.USER_1_PATH_CIRCLE):
+            steps.append(Goto(self._item_ned(item), yaw, None, acc))
+            hold = item.param1 or 0.0
+            if hold > 0:
+                steps.append(Wait(hold))
+            if cmd == Cmd.USER_1_PATH_CIRCLE:
+                self.say(Severity.WARNING, f"item {seq}: path circle flown as its centre (no path guidance)")
+        elif cmd == Cmd.NAV_TAKEOFF:
+            (x, y, _), _ = self._ref_end()
+            target = self._item_ned(item)
+            steps.append(Goto((x, y, target[2]), yaw, None, 0.5, takeoff=True))
+        elif cmd == Cmd.NAV_LAND:
+            if item.has_position:
+                (_, _, z), _ = self._ref_end()
+                t = self._item_ned(item)
+                steps.append(Goto((t[0], t[1], z), None, None, acc))
+            steps.append(Reached(seq))
+            steps.append(Land())
+            self.mission_seq = seq
+            return steps
+        elif cmd == Cmd.NAV_RETURN_TO_LAUNCH:
+            steps += self._rtl_steps()
+            steps.insert(0, Reached(seq))
+            return steps
+        elif cmd == Cmd.NAV_DELAY:
+            steps.append(Wait(item.param1 or 0.0))
+        elif cmd == Cmd.CONDITION_YAW:
+            pos, yaw0 = self._ref_end()
+            target = math.radians(item.param1 or 0.0) + (yaw0 if item.param4 == 1.0 else 0.0)
+            steps.append(Goto(pos, target, None, 10.0))
+        elif cmd == Cmd.DO_CHANGE_SPEED:
+            if item.param2 is not None and item.param2 > 0 and item.param1 in (None, 0.0, 1.0):
+                self.speed_override_m_s = item.param2
+        elif cmd == Cmd.USER_4_CONTROLLER:
+            self.controller_override = CONTROLLERS[int(item.param1 or 0)]
+        steps.append(Reached(seq))
+        if seq == len(self.mission) - 1:
+            steps.append(MissionDone())
+        return steps
+
+    def _item_ned(self, item: MissionItem) -> Vec3:
+        if item.frame == Frame.LOCAL_NED:
+            return item.local_ned_m
+        cur, _ = self._ref_end()
+        z = item.z if item.z is not None else -cur[2]
+        alt_amsl = z + self.home.alt_amsl_m if item.frame in RELATIVE_ALT_FRAMES else z
+        if not item.has_position:
+            return (cur[0], cur[1], -(alt_amsl - self.home.alt_amsl_m))
+        n, e, d = ned_from_geodetic(item.lat_deg, item.lon_deg, alt_amsl, self.home)
+        return (n, e, d)
+
+    # ---------------------------------------------------------------- monitors
+    def _check_landing(self, t_us: int, est: StateEstimate, on_ground: bool) -> None:
+        if not self.armed:
+            return
+        v = est.vel_ned_m_s
+        slow = abs(v[2]) < 0.5 and math.hypot(v[0], v[1]) < 0.5
+        if self.flying and isinstance(self._step, Land) and on_ground and slow:
+            self.flying = False
+            self._landed_t_us = t_us
+            self.say(Severity.INFO, "Landing detected")
+            self._step = None
+            self._steps.clear()
+            self._hold_here(t_us)
+            if self.mode is Mode.MISSION:
+                self.mission_state = MissionState.COMPLETE
+        if not self.flying and self._landed_t_us is not None:
+            delay = self.params.get("COM_DISARM_LAND")
+            if delay >= 0 and (t_us - self._landed_t_us) * 1e-6 >= delay:
+                self.disarm(t_us, reason="landed")
+                self._landed_t_us = None
+                if self.mode is not Mode.MISSION:
+                    self.mode = Mode.HOLD
+
+    def _wall_timeout_us(self, seconds: float) -> float:
+        return seconds * 1e6 * max(self.time_scale, 1e-3)
+
+    def _check_link_loss(self, t_us: int) -> None:
+        if self._gcs_t_us is None or self._gcs_lost or not self.flying:
+            return
+        if t_us - self._gcs_t_us > self._wall_timeout_us(self.params.get("COM_DL_LOSS_T")):
+            self._gcs_lost = True
+            act = self.params.get_int("NAV_DLL_ACT")
+            self.say(Severity.CRITICAL, "Data link lost" + ("" if act else " (no action: NAV_DLL_ACT 0)"))
+            self._failsafe(act, t_us, "data link lost")
+
+    def _offboard_fresh(self, t_us: int) -> bool:
+        return self._offboard_t_us is not None and t_us - self._offboard_t_us <= self._wall_timeout_us(self.params.get("COM_OF_LOSS_T"))
+
+    def _check_offboard_loss(self, t_us: int) -> None:
+        if self.mode is Mode.OFFBOARD and not self._offboard_fresh(t_us):
+            self.say(Severity.CRITICAL, "Offboard setpoints lost: holding")
+            self._enter(Mode.HOLD, t_us)
+
+    def _check_geofence(self, t_us: int, est: StateEstimate) -> None:
+        p = self.params
+        x, y, z = est.pos_ned_m
+        r_max, h_max = p.get("GF_MAX_HOR_DIST"), p.get("GF_MAX_VER_DIST")
+        out = (r_max > 0 and math.hypot(x, y) > r_max) or (h_max > 0 and -z > h_max)
+        if out and not self._fence_breached:
+            self._fence_breached = True
+            act = p.get_int("GF_ACTION")
+            self.say(Severity.CRITICAL, "Geofence breached")
+            if act >= 2:
+                self._failsafe({2: 1, 3: 2}[act], t_us, "geofence")
+        elif not out:
+            self._fence_breached = False
+
+    def _check_battery(self) -> None:
+        if not self._battery_warned and self.battery.soc <= self.params.get("BAT_LOW_THR"):
+            self._battery_warned = True
+            self.say(Severity.WARNING, f"Battery low: {self.battery.soc * 100:.0f} %")
+
+    def _failsafe(self, action: int, t_us: int, why: str) -> None:
+        """action: 0 none, 1 hold, 2 return, 3 land."""
+        if action == 0 or not self.flying:
+            return
+        target = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}[action]
+        self.say(Severity.WARNING, f"Failsafe ({why}): {target.value}")
+        self._enter(target, t_us)

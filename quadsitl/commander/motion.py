@@ -1,0 +1,156 @@
+"""Smooth references for the commander's own moves: go-to, hold, descend, and chains of them.
+
+Every move is a ``mission.reference.Trajectory`` in NED metres relative to home, sampled as a
+``FlatReference`` with derivatives to snap, so GPI and the baseline can fly it directly.
+
+A go-to is a rest-to-rest straight line with the 9th-order "smootherstep" profile
+``s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹`` (zero velocity, acceleration, jerk and snap
+at both ends: C⁴ joins, what a differentially flat controller needs). Its duration is the
+shortest that keeps peak speed and acceleration within the given limits:
+``max|s'| = 630/256`` and ``max|s''| ≈ 7.51`` (computed below).
+
+A descent starts from rest, ramps its velocity with the same profile and then sinks at a
+constant rate for ever; the commander stops it when the vehicle is on the ground.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mission.reference import FlatReference, Vec3
+
+# s(τ) and its derivatives up to the 4th, as polynomial coefficients (index = power)
+_S = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)
+
+
+def _deriv(c: tuple[float, ...]) -> tuple[float, ...]:
+    return tuple(i * c[i] for i in range(1, len(c)))
+
+
+_SD = [_S]
+for _ in range(4):
+    _SD.append(_deriv(_SD[-1]))
+# ∫ s dτ (for the descent ramp), zero at τ = 0
+_S_INT = (0.0,) + tuple(c / (i + 1) for i, c in enumerate(_S))
+
+
+def _poly(c: tuple[float, ...], x: float) -> float:
+    acc = 0.0
+    for coef in reversed(c):
+        acc = acc * x + coef
+    return acc
+
+
+S_VEL_PEAK = 630.0 / 256.0
+S_ACC_PEAK = max(abs(_poly(_SD[2], i / 2000.0)) for i in range(2001))
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Limits:
+    """Speed/acceleration limits of one move (m/s, m/s², rad/s)."""
+
+    speed_h_m_s: float
+    speed_up_m_s: float
+    speed_down_m_s: float
+    acc_h_m_s2: float
+    acc_v_m_s2: float
+    yaw_rate_rad_s: float
+
+
+class Hold:
+    """Stay at one point and heading for ever."""
+
+    duration_s = math.inf
+
+    def __init__(self, pos_ned_m: Vec3, yaw_rad: float) -> None:
+        self.end_pos_ned_m = pos_ned_m
+        self.end_yaw_rad = yaw_rad
+        self._ref = FlatReference(pos_ned_m=pos_ned_m, yaw_rad=yaw_rad)
+
+    def sample(self, t_s: float) -> FlatReference:
+        return self._ref
+
+
+class Move:
+    """Rest-to-rest straight line from ``p0`` to ``p1`` turning from ``yaw0`` to ``yaw1``."""
+
+    def __init__(self, p0: Vec3, p1: Vec3, yaw0: float, yaw1: float, lim: Limits) -> None:
+        self.p0 = p0
+        self.end_pos_ned_m = p1
+        self.d = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
+        self.yaw0 = yaw0
+        self.dyaw = wrap_pi(yaw1 - yaw0)
+        self.end_yaw_rad = yaw0 + self.dyaw
+        h = math.hypot(self.d[0], self.d[1])
+        v = self.d[2]
+        v_speed = lim.speed_down_m_s if v > 0 else lim.speed_up_m_s
+        self.duration_s = max(
+            0.5,
+            S_VEL_PEAK * h / lim.speed_h_m_s,
+            math.sqrt(S_ACC_PEAK * h / lim.acc_h_m_s2),
+            S_VEL_PEAK * abs(v) / v_speed,
+            math.sqrt(S_ACC_PEAK * abs(v) / lim.acc_v_m_s2),
+            S_VEL_PEAK * abs(self.dyaw) / lim.yaw_rate_rad_s,
+        )
+
+    def sample(self, t_s: float) -> FlatReference:
+        T = self.duration_s
+        tau = min(max(t_s / T, 0.0), 1.0)
+        s = [_poly(c, tau) for c in _SD]
+        if tau >= 1.0 or tau <= 0.0:
+            s[1:] = [0.0, 0.0, 0.0, 0.0]
+        d = self.d
+        p0 = self.p0
+        k = (1.0, 1.0 / T, 1.0 / (T * T), 1.0 / T**3, 1.0 / T**4)
+        der = [(d[0] * s[i] * k[i], d[1] * s[i] * k[i], d[2] * s[i] * k[i]) for i in range(5)]
+        return FlatReference(
+            pos_ned_m=(p0[0] + der[0][0], p0[1] + der[0][1], p0[2] + der[0][2]),
+            vel_ned_m_s=der[1],
+            acc_ned_m_s2=der[2],
+            jerk_ned_m_s3=der[3],
+            snap_ned_m_s4=der[4],
+            yaw_rad=wrap_pi(self.yaw0 + self.dyaw * s[0]),
+            yaw_rate_rad_s=self.dyaw * s[1] * k[1],
+            yaw_acc_rad_s2=self.dyaw * s[2] * k[2],
+        )
+
+
+class Descend:
+    """From rest at ``p0``, ramp to ``speed`` down over ``ramp_s``, then sink steadily."""
+
+    duration_s = math.inf
+
+    def __init__(self, p0: Vec3, yaw_rad: float, speed_m_s: float, acc_m_s2: float) -> None:
+        self.p0 = p0
+        self.end_pos_ned_m = p0
+        self.end_yaw_rad = yaw_rad
+        self.v = speed_m_s
+        self.ramp_s = max(0.2, S_VEL_PEAK * speed_m_s / acc_m_s2)
+
+    def sample(self, t_s: float) -> FlatReference:
+        T, v = self.ramp_s, self.v
+        t = max(t_s, 0.0)
+        if t < T:
+            tau = t / T
+            dz = v * T * _poly(_S_INT, tau)
+            vz = v * _poly(_SD[0], tau)
+            az = v * _poly(_SD[1], tau) / T
+            jz = v * _poly(_SD[2], tau) / (T * T)
+            sz = v * _poly(_SD[3], tau) / T**3
+        else:
+            dz = v * T * 0.5 + v * (t - T)
+            vz, az, jz, sz = v, 0.0, 0.0, 0.0
+        x, y, z = self.p0
+        return FlatReference(
+            pos_ned_m=(x, y, z + dz),
+            vel_ned_m_s=(0.0, 0.0, vz),
+            acc_ned_m_s2=(0.0, 0.0, az),
+            jerk_ned_m_s3=(0.0, 0.0, jz),
+            snap_ned_m_s4=(0.0, 0.0, sz),
+            yaw_rad=self.end_yaw_rad,
+        )

@@ -1,0 +1,173 @@
+"""The vehicle's parameter table: every runtime-tunable value, with type, range and meaning.
+
+Pure core: no I/O here. The MAVLink parameter service (``quadsitl.link.params``) serves this
+table on the wire (PARAM_VALUE, PARAM_SET with bytewise-encoded integers, PX4 convention) and
+``quadsitl.link.store`` persists it atomically in ``--state-dir``.
+
+Names the real clients touch keep their PX4 names (MIS_TAKEOFF_ALT, MPC_XY_CRUISE,
+RTL_RETURN_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, GF_*); quadsitl's own are prefixed ``QS_``.
+
+``QS_CTRL`` selects the controller that flies Mission mode and every other flight mode:
+0 = baseline cascaded PID (``pid``), 1 = GPI (``gpi``), 2 = transverse feedback
+linearisation (``tfl``). TFL flies paths only, so outside Mission mode (take-off, hold, land,
+return, offboard) a TFL vehicle flies its flat reference with GPI.
+
+Units: SI (metres, seconds, m/s) unless the unit column says otherwise.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+
+class ParamType(enum.IntEnum):
+    """The MAV_PARAM_TYPE values used on the wire (kept as plain ints: no pymavlink here)."""
+
+    INT32 = 6
+    REAL32 = 9
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ParamSpec:
+    name: str  # ≤ 16 characters (MAVLink param_id)
+    type: ParamType
+    default: float
+    min: float
+    max: float
+    unit: str
+    description: str
+
+    def __post_init__(self) -> None:
+        if not 0 < len(self.name) <= 16:
+            raise ValueError(f"parameter name {self.name!r} must have 1..16 characters")
+        if not self.min <= self.default <= self.max:
+            raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
+
+
+CONTROLLER_NAMES: tuple[str, ...] = ("pid", "gpi", "tfl")  # index = QS_CTRL value
+
+_I, _F = ParamType.INT32, ParamType.REAL32
+
+
+def _p(name: str, t: ParamType, default: float, lo: float, hi: float, unit: str, desc: str):
+    return ParamSpec(name=name, type=t, default=default, min=lo, max=hi, unit=unit, description=desc)
+
+
+PARAMS: tuple[ParamSpec, ...] = (
+    # --- controller choice and limits
+    _p("QS_CTRL", _I, 1, 0, 2, "", "Controller: 0=pid (baseline), 1=gpi, 2=tfl (paths; gpi elsewhere)"),
+    _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
+    _p("MPC_XY_CRUISE", _F, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in Mission/RTL/goto"),
+    _p("MPC_ACC_HOR", _F, 3.0, 0.5, 15.0, "m/s^2", "Horizontal acceleration limit of auto moves"),
+    _p("MPC_Z_VEL_MAX_UP", _F, 3.0, 0.5, 8.0, "m/s", "Climb speed limit of auto moves"),
+    _p("MPC_Z_VEL_MAX_DN", _F, 1.5, 0.5, 4.0, "m/s", "Descent speed limit of auto moves"),
+    _p("MPC_ACC_VERT", _F, 3.0, 0.5, 15.0, "m/s^2", "Vertical acceleration limit of auto moves"),
+    _p("MPC_TKO_SPEED", _F, 1.5, 0.5, 5.0, "m/s", "Take-off climb speed"),
+    _p("MPC_LAND_SPEED", _F, 0.7, 0.2, 3.0, "m/s", "Final landing descent speed"),
+    _p("MPC_YAWRAUTO_MAX", _F, 45.0, 5.0, 360.0, "deg/s", "Yaw rate limit of auto moves"),
+    _p("MPC_OFF_TAU", _F, 0.3, 0.05, 5.0, "s", "Offboard setpoint smoothing time constant"),
+    _p("NAV_ACC_RAD", _F, 1.0, 0.05, 50.0, "m", "Default waypoint acceptance radius"),
+    # --- mission, take-off, return
+    _p("MIS_TAKEOFF_ALT", _F, 2.5, 0.5, 100.0, "m", "Take-off altitude above home"),
+    _p("RTL_RETURN_ALT", _F, 30.0, 1.0, 500.0, "m", "Return altitude above home"),
+    _p("RTL_DESCEND_ALT", _F, 10.0, 1.0, 500.0, "m", "Altitude above home where RTL starts to land"),
+    _p("COM_DISARM_LAND", _F, 2.0, -1.0, 20.0, "s", "Disarm this long after landing (-1 never)"),
+    # --- failsafes
+    _p("COM_DL_LOSS_T", _F, 10.0, 1.0, 300.0, "s", "GCS heartbeat loss timeout (wall-clock seconds)"),
+    _p("NAV_DLL_ACT", _I, 2, 0, 3, "", "GCS link loss action: 0=none 1=hold 2=return 3=land"),
+    _p("COM_OF_LOSS_T", _F, 1.0, 0.1, 60.0, "s", "Offboard setpoint loss timeout (wall-clock s)"),
+    _p("COM_ARM_WO_GPS", _I, 0, 0, 1, "", "Allow arming without a healthy position fix"),
+    _p("GF_ACTION", _I, 2, 0, 3, "", "Geofence action: 0=none 1=warning 2=hold 3=return"),
+    _p("GF_MAX_HOR_DIST", _F, 500.0, 0.0, 10000.0, "m", "Geofence radius from home (0 off)"),
+    _p("GF_MAX_VER_DIST", _F, 120.0, 0.0, 10000.0, "m", "Geofence height above home (0 off)"),
+    # --- battery model
+    _p("BAT1_CAPACITY", _F, 5000.0, 100.0, 100000.0, "mAh", "Battery capacity"),
+    _p("BAT1_N_CELLS", _I, 4, 1, 12, "", "Battery cells in series"),
+    _p("BAT1_R_INTERNAL", _F, 0.02, 0.0, 1.0, "Ohm", "Battery internal resistance"),
+    _p("QS_HOVER_POWER", _F, 15.0, 1.0, 10000.0, "W/kg", "Electrical power per kg of thrust/g"),
+    _p("BAT_LOW_THR", _F, 0.15, 0.0, 0.5, "", "Battery fraction that raises a warning"),
+)
+
+
+class ParamError(ValueError):
+    """A parameter write was refused; ``name`` and ``reason`` say why (the value is kept)."""
+
+    def __init__(self, name: str, reason: str) -> None:
+        self.name = name
+        self.reason = reason
+        super().__init__(f"{name}: {reason}")
+
+
+class ParamTable:
+    """Current values by name and index; writes are checked against type and range."""
+
+    def __init__(self, specs: tuple[ParamSpec, ...] = PARAMS) -> None:
+        self.specs = specs
+        self._by_name = {s.name: s for s in specs}
+        if len(self._by_name) != len(specs):
+            raise ValueError("duplicate parameter names")
+        self._index = {s.name: i for i, s in enumerate(specs)}
+        self._values: dict[str, float] = {s.name: float(s.default) for s in specs}
+        self.version = 0  # bumped on every change, so readers can cache derived values
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._by_name
+
+    def spec(self, name: str) -> ParamSpec:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise ParamError(name, "no such parameter") from None
+
+    def index_of(self, name: str) -> int:
+        return self._index[self.spec(name).name]
+
+    def get(self, name: str) -> float:
+        """The value as a float (integers are exact in a float)."""
+        return self._values[self.spec(name).name]
+
+    def get_int(self, name: str) -> int:
+        return int(self.get(name))
+
+    def set(self, name: str, value: float) -> float:
+        """Set ``name`` to ``value``; returns the stored value or raises ParamError."""
+        spec = self.spec(name)
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ParamError(name, f"value {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ParamError(name, f"value {v} is not finite")
+        if spec.type is ParamType.INT32 and v != int(v):
+            raise ParamError(name, f"value {v} is not an integer")
+        if not spec.min <= v <= spec.max:
+            raise ParamError(name, f"value {v:g} outside [{spec.min:g}, {spec.max:g}] {spec.unit}")
+        if v != self._values[name]:
+            self._values[name] = v
+            self.version += 1
+        return v
+
+    def to_mapping(self) -> dict[str, float]:
+        return dict(self._values)
+
+    def load_mapping(self, values: Mapping[str, object]) -> list[str]:
+        """Apply stored values; each one that is unknown or invalid is skipped with a warning."""
+        warnings = []
+        for name, value in values.items():
+            if name not in self._by_name:
+                warnings.append(f"{name}: unknown parameter, ignored")
+                continue
+            try:
+                self.set(name, value)  # type: ignore[arg-type]
+            except ParamError as exc:
+                warnings.append(f"{exc}; default {self.spec(name).default:g} kept")
+        return warnings
+
+    def controller_name(self) -> str:
+        return CONTROLLER_NAMES[self.get_int("QS_CTRL")]

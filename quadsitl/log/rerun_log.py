@@ -45,7 +45,14 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from quadsitl.log.sample import Batch, Record, capture, to_batch, tracking_errors
+from quadsitl.log.sample import (
+    Batch,
+    EventDetector,
+    Record,
+    capture,
+    to_batch,
+    tracking_errors,
+)
 
 APPLICATION_ID = "quadsitl"
 AXES = ("north", "east", "down")
@@ -209,7 +216,8 @@ class RerunLogger:
         self._ref_trail: list[np.ndarray] = []
         self._signal_names: set[str] = set()
         self._last_flush_wall = time.monotonic()
-        self._last = {"controller": "", "status": "", "on_ground": None, "mode": ""}
+        self._detector = EventDetector()
+        self._mode = ""
         self._tangent: np.ndarray | None = None
         self._blueprint_given = blueprint is not None
         self.rows_sent = 0
@@ -236,8 +244,8 @@ class RerunLogger:
 
     def mode(self, t_us: int, mode: str) -> None:
         """A flight-mode change (the daemon's commander) as an event; repeats are dropped."""
-        if mode != self._last["mode"]:
-            self._last["mode"] = mode
+        if mode != self._mode:
+            self._mode = mode
             self.text(t_us, f"mode: {mode}", "INFO")
 
     def set_reference_path(self, points_ned_m: Sequence[Sequence[float]]) -> None:
@@ -320,9 +328,10 @@ class RerunLogger:
         )
         rec.log("/world/vehicle", rr.TransformAxes3D(axis_length=0.5 * af.arm_m), static=True)
 
-    def _indexes(self, t_s: np.ndarray, wall_s: np.ndarray) -> list[rr.TimeColumn]:
+    def _indexes(self, t_us: np.ndarray, wall_s: np.ndarray) -> list[rr.TimeColumn]:
+        # integer µs, so sim_time is exact (float seconds would land a hair off the tick)
         return [
-            rr.TimeColumn("sim_time", duration=t_s),
+            rr.TimeColumn("sim_time", duration=np.asarray(t_us, dtype=np.int64).astype("timedelta64[us]")),
             rr.TimeColumn("wall_time", timestamp=wall_s),
         ]
 
@@ -331,7 +340,7 @@ class RerunLogger:
 
     def _send(self, b: Batch) -> None:
         rec, n = self.rec, len(b)
-        idx = self._indexes(b.t_s, b.wall_s)
+        idx = self._indexes(b.t_us, b.wall_s)
         quat_xyzw = b.q_ned_frd[:, [1, 2, 3, 0]]
         rec.send_columns(
             "/world/vehicle",
@@ -372,7 +381,7 @@ class RerunLogger:
                 self._signal_names.add(name)
                 self._scalars(
                     f"/plots/signals/{rr.escape_entity_path_part(name)}",
-                    self._indexes(b.t_s[ok], b.wall_s[ok]),
+                    self._indexes(b.t_us[ok], b.wall_s[ok]),
                     values[ok],
                 )
         self._detect_events(b)
@@ -401,12 +410,12 @@ class RerunLogger:
         if have_ref.any():
             rec.send_columns(
                 "/world/reference/target",
-                indexes=self._indexes(b.t_s[have_ref], b.wall_s[have_ref]),
+                indexes=self._indexes(b.t_us[have_ref], b.wall_s[have_ref]),
                 columns=rr.Points3D.columns(positions=b.ref_pos_ned_m[have_ref]),
             )
             self._ref_trail.append(b.ref_pos_ned_m[have_ref])
         self._trail.append(b.pos_ned_m)
-        last = self._indexes(b.t_s[-1:], b.wall_s[-1:])
+        last = self._indexes(b.t_us[-1:], b.wall_s[-1:])
         for path, parts, color in (
             ("/world/trail", self._trail, (31, 119, 180)),
             ("/world/reference/trail", self._ref_trail, (214, 39, 40)),
@@ -424,29 +433,16 @@ class RerunLogger:
             )
 
     def _detect_events(self, b: Batch) -> None:
-        last = self._last
-        for i in range(len(b)):
-            t = int(b.t_us[i])
-            if b.controller[i] != last["controller"] and b.controller[i]:
-                self.text(t, f"controller: {b.controller[i]}", "INFO")
-            last["controller"] = b.controller[i] or last["controller"]
-            if b.status[i] != last["status"] and b.status[i]:
-                level = "INFO" if b.status[i] == "ok" else "WARN"
-                why = f" ({b.reason[i]})" if b.reason[i] else ""
-                self.text(t, f"control status: {b.status[i]}{why}", level)
-                last["status"] = b.status[i]
-            g = bool(b.on_ground[i])
-            if last["on_ground"] is not None and g != last["on_ground"]:
-                self.text(t, "touchdown" if g else "liftoff", "INFO")
-            last["on_ground"] = g
+        for t_us, level, text in self._detector.events(b):
+            self.text(t_us, text, level)
 
     def _send_texts(self) -> None:
         texts, self._texts = sorted(self._texts), []
-        t_s = np.asarray([t[0] for t in texts], dtype=np.float64) * 1e-6
+        t_us = np.asarray([t[0] for t in texts], dtype=np.int64)
         wall = np.asarray([t[1] for t in texts])
         self.rec.send_columns(
             "/events",
-            indexes=self._indexes(t_s, wall),
+            indexes=self._indexes(t_us, wall),
             columns=rr.TextLog.columns(text=[t[2] for t in texts], level=[t[3] for t in texts]),
         )
 

@@ -202,3 +202,33 @@ def tracking_errors(
     transverse = np.linalg.norm(err - along[:, None] * tangent, axis=1)
     last = tangent[-1].copy() if n and (have[-1] or prev_tangent is not None) else prev_tangent
     return along, transverse, norm, last
+
+
+class EventDetector:
+    """Turns state changes seen in batches into text events: controller switches, control
+    status changes (with the reason), liftoff and touchdown. State carries across batches."""
+
+    def __init__(self) -> None:
+        self._controller = ""
+        self._status = ""
+        self._on_ground: bool | None = None
+
+    def events(self, b: Batch) -> list[tuple[int, str, str]]:
+        """``(t_us, level, text)`` for each change in the batch."""
+        out: list[tuple[int, str, str]] = []
+        for i in range(len(b)):
+            t = int(b.t_us[i])
+            c = b.controller[i]
+            if c and c != self._controller:
+                out.append((t, "INFO", f"controller: {c}"))
+                self._controller = c
+            st = b.status[i]
+            if st and st != self._status:
+                why = f" ({b.reason[i]})" if b.reason[i] else ""
+                out.append((t, "INFO" if st == "ok" else "WARN", f"control status: {st}{why}"))
+                self._status = st
+            g = bool(b.on_ground[i])
+            if self._on_ground is not None and g != self._on_ground:
+                out.append((t, "INFO", "touchdown" if g else "liftoff"))
+            self._on_ground = g
+        return out

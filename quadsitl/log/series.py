@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from quadsitl.log.sample import Batch, Record, capture, to_batch
+from quadsitl.log.sample import Batch, EventDetector, Record, capture, to_batch
 
 ARRAY_FIELDS = (
     "pos_ned_m",
@@ -114,18 +114,25 @@ class SeriesRecorder:
         self._batches: list[Batch] = []
         self._events: list[tuple[float, str, str]] = []
         self.reference_path_ned_m: np.ndarray | None = None
+        self._detector = EventDetector()
 
     def __call__(self, es: Any) -> None:
         self._records.append(capture(es))
         if len(self._records) >= self.chunk_rows:
-            self._batches.append(to_batch(self._records))
-            self._records = []
+            self._convert()
+
+    def _convert(self) -> None:
+        b = to_batch(self._records)
+        self._records = []
+        self._batches.append(b)
+        self._events += [(t * 1e-6, lvl, text) for t, lvl, text in self._detector.events(b)]
 
     def attach(self, es: Any, period_us: int) -> SeriesRecorder:
         es.add_observer(period_us, self)
         return self
 
     def text(self, t_us: int, text: str, level: str = "INFO") -> None:
+        """A text entry (STATUSTEXT, mode change), as the rerun logger's."""
         self._events.append((t_us * 1e-6, level.upper(), str(text)))
 
     def set_reference_path(self, points_ned_m: Any) -> None:
@@ -133,8 +140,7 @@ class SeriesRecorder:
 
     def to_series(self, meta: Mapping[str, Any] | None = None) -> FlightSeries:
         if self._records:
-            self._batches.append(to_batch(self._records))
-            self._records = []
+            self._convert()
         s = series_from_batches(self._batches)
         s.events = sorted(self._events)
         s.reference_path_ned_m = self.reference_path_ned_m

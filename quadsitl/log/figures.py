@@ -1,0 +1,319 @@
+"""Flight-report figures in the papers' style, and a one-page summary of the metrics.
+
+All figures draw from a :class:`~quadsitl.log.series.FlightSeries`; a figure whose data the
+source lacks is skipped. Plots are shown z-up (east, north, altitude = −down, a right-handed
+frame), like both papers; everything else is NED, SI, angles in degrees on the axes.
+
+- ``path3d.png``          3-D flown path (bold) against the reference (dashed), start as a dot
+                          (TFL paper Fig. 2)
+- ``position_errors.png`` north/east/down error and along-track / transverse / total error
+- ``tfl_fig3.png``        along-path speed η₁₂ and yaw η₂₁ against their references (TFL paper
+                          Fig. 3); without TFL's signals, the speed along the reference's
+                          direction and the yaw against the reference yaw
+- ``thrust.png``          rotor thrusts, total and commanded collective thrust
+- ``attitude.png``        roll, pitch, yaw (truth, estimate, reference yaw)
+- ``summary.md`` / ``summary.png``  the metrics table
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from quadsitl.log.sample import tracking_errors  # noqa: E402
+from quadsitl.log.series import FlightSeries  # noqa: E402
+
+FIG3_SIGNALS = ("eta12_speed_m_s", "eta12_ref_m_s", "eta21_yaw_rad", "eta21_ref_rad")
+
+
+def _title(s: FlightSeries, what: str) -> str:
+    name = s.meta.get("scenario") or (Path(s.source).name if s.source else "")
+    ctrl = s.meta.get("controller") or _controllers(s)
+    return " — ".join(p for p in (what, str(name), str(ctrl)) if p)
+
+
+def _controllers(s: FlightSeries) -> str:
+    if s.controller is None or not len(s.controller):
+        return ""
+    seen = dict.fromkeys(c for c in s.controller.tolist() if c)
+    return "+".join(seen)
+
+
+def _enu(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return p[:, 1], p[:, 0], -p[:, 2]
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _has(a: np.ndarray | None) -> bool:
+    return a is not None and len(a) > 0 and bool(np.isfinite(a).any())
+
+
+def fig_path3d(s: FlightSeries, path: Path) -> Path | None:
+    if not _has(s.pos_ned_m):
+        return None
+    fig = plt.figure(figsize=(7.5, 6.0))
+    ax = fig.add_subplot(projection="3d")
+    ref = s.reference_path_ned_m if _has(s.reference_path_ned_m) else s.ref_pos_ned_m
+    if _has(ref):
+        ok = np.isfinite(ref).all(axis=1)
+        ax.plot(*_enu(ref[ok]), "--", color="tab:red", lw=1.2, label="reference")
+    ax.plot(*_enu(s.pos_ned_m), "-", color="tab:blue", lw=2.0, label="flown")
+    e, n, u = _enu(s.pos_ned_m[:1])
+    ax.scatter(e, n, u, color="k", s=30, label="start", depthshade=False)
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.set_zlabel("altitude (m)")
+    _equal_3d(ax, s.pos_ned_m, ref)
+    ax.legend(loc="upper left")
+    ax.set_title(_title(s, "path"))
+    return _save(fig, path)
+
+
+def _equal_3d(ax: Any, *arrays: np.ndarray | None) -> None:
+    pts = np.concatenate([a[np.isfinite(a).all(axis=1)] for a in arrays if _has(a)])
+    e, n, u = _enu(pts)
+    centre = np.array([e.mean(), n.mean(), u.mean()]) if len(pts) else np.zeros(3)
+    half = max(np.ptp(e), np.ptp(n), np.ptp(u), 0.5) / 2.0 * 1.05
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(max(centre[2] - half, min(u.min(), 0.0) if len(u) else 0.0), centre[2] + half)
+
+
+def errors(s: FlightSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(NED error (n,3), along-track, transverse, norm) against the per-sample reference."""
+    if not (_has(s.pos_ned_m) and _has(s.ref_pos_ned_m)):
+        return None
+    ref_vel = s.ref_vel_ned_m_s if s.ref_vel_ned_m_s is not None else np.gradient(
+        s.ref_pos_ned_m, s.t_s, axis=0
+    )
+    along, transverse, norm, _ = tracking_errors(s.pos_ned_m, s.ref_pos_ned_m, ref_vel)
+    return s.pos_ned_m - s.ref_pos_ned_m, along, transverse, norm
+
+
+def fig_position_errors(s: FlightSeries, path: Path) -> Path | None:
+    got = errors(s)
+    if got is None:
+        return None
+    e_ned, along, transverse, norm = got
+    fig, axes = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
+    for i, name in enumerate(("north", "east", "down")):
+        axes[i].plot(s.t_s, e_ned[:, i], color="tab:blue")
+        axes[i].set_ylabel(f"e_{name} (m)")
+        axes[i].grid(alpha=0.3)
+    axes[3].plot(s.t_s, transverse, label="transverse", color="tab:red")
+    axes[3].plot(s.t_s, along, label="along-track", color="tab:green")
+    axes[3].plot(s.t_s, norm, label="|e|", color="k", lw=0.8)
+    axes[3].set_ylabel("error (m)")
+    axes[3].set_xlabel("t (s)")
+    axes[3].legend(loc="upper right")
+    axes[3].grid(alpha=0.3)
+    axes[0].set_title(_title(s, "position error (truth − reference)"))
+    return _save(fig, path)
+
+
+def fig3_data(s: FlightSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool] | None:
+    """(η₁₂, η₁₂ref, η₂₁, η₂₁ref, from_tfl): TFL's own signals, or an equivalent from states."""
+    sig = [s.signal(n) for n in FIG3_SIGNALS]
+    if all(_has(v) for v in sig):
+        return sig[0], sig[1], sig[2], sig[3], True
+    if not (_has(s.vel_ned_m_s) and _has(s.ref_vel_ned_m_s) and _has(s.euler_rad)):
+        return None
+    ref_speed = np.linalg.norm(s.ref_vel_ned_m_s, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_hat = s.ref_vel_ned_m_s / ref_speed[:, None]
+    t_hat[~(ref_speed > 1e-3)] = np.nan
+    speed = np.einsum("ij,ij->i", s.vel_ned_m_s, np.nan_to_num(t_hat))
+    speed[~(ref_speed > 1e-3)] = np.linalg.norm(s.vel_ned_m_s[~(ref_speed > 1e-3)], axis=1)
+    yaw_ref = s.ref_yaw_rad if s.ref_yaw_rad is not None else np.full(len(s), np.nan)
+    return speed, ref_speed, s.euler_rad[:, 2], yaw_ref, False
+
+
+def fig_tfl_fig3(s: FlightSeries, path: Path) -> Path | None:
+    got = fig3_data(s)
+    if got is None:
+        return None
+    eta12, eta12_ref, eta21, eta21_ref, from_tfl = got
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    a1.plot(s.t_s, eta12, color="tab:blue", label="η₁₂" if from_tfl else "speed along reference")
+    a1.plot(s.t_s, eta12_ref, "--", color="tab:red", label="η₁₂ref" if from_tfl else "reference speed")
+    a1.set_ylabel("along-path speed (m/s)")
+    a1.legend(loc="upper right")
+    a1.grid(alpha=0.3)
+    a2.plot(s.t_s, eta21, color="tab:blue", label="η₂₁ (yaw)")
+    a2.plot(s.t_s, eta21_ref, "--", color="tab:red", label="η₂₁ref")
+    a2.set_ylabel("yaw (rad)")
+    a2.set_xlabel("t (s)")
+    a2.legend(loc="upper right")
+    a2.grid(alpha=0.3)
+    a1.set_title(_title(s, "reference vs actual states (TFL Fig. 3)" if from_tfl else "speed and yaw"))
+    return _save(fig, path)
+
+
+def fig_thrust(s: FlightSeries, path: Path) -> Path | None:
+    if not (_has(s.rotor_thrust_n) or _has(s.cmd_thrust_n)):
+        return None
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    if _has(s.rotor_thrust_n):
+        for i in range(s.rotor_thrust_n.shape[1]):
+            a1.plot(s.t_s, s.rotor_thrust_n[:, i], lw=1.0, label=f"rotor {i + 1}")
+        a2.plot(s.t_s, np.nansum(s.rotor_thrust_n, axis=1), color="tab:blue", label="total (actual)")
+    a1.set_ylabel("rotor thrust (N)")
+    a1.legend(loc="upper right", ncol=4)
+    a1.grid(alpha=0.3)
+    if _has(s.cmd_thrust_n):
+        a2.plot(s.t_s, s.cmd_thrust_n, "--", color="tab:red", label="commanded")
+    weight = s.meta.get("weight_n")
+    if isinstance(weight, (int, float)):
+        a2.axhline(weight, color="0.5", lw=0.8, label="weight")
+    a2.set_ylabel("collective thrust (N)")
+    a2.set_xlabel("t (s)")
+    a2.legend(loc="upper right")
+    a2.grid(alpha=0.3)
+    a1.set_title(_title(s, "thrust"))
+    return _save(fig, path)
+
+
+def fig_attitude(s: FlightSeries, path: Path) -> Path | None:
+    if not _has(s.euler_rad):
+        return None
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, name in enumerate(("roll", "pitch", "yaw")):
+        axes[i].plot(s.t_s, np.degrees(s.euler_rad[:, i]), color="tab:blue", label="truth")
+        if _has(s.est_euler_rad):
+            axes[i].plot(s.t_s, np.degrees(s.est_euler_rad[:, i]), ":", color="tab:green", label="estimate")
+        if i == 2 and _has(s.ref_yaw_rad):
+            axes[i].plot(s.t_s, np.degrees(s.ref_yaw_rad), "--", color="tab:red", label="reference")
+        axes[i].set_ylabel(f"{name} (deg)")
+        axes[i].grid(alpha=0.3)
+        axes[i].legend(loc="upper right")
+    axes[2].set_xlabel("t (s)")
+    axes[0].set_title(_title(s, "attitude"))
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ metrics
+
+
+def _rms(a: np.ndarray) -> float:
+    a = a[np.isfinite(a)]
+    return float(np.sqrt(np.mean(a * a))) if len(a) else math.nan
+
+
+def _max(a: np.ndarray) -> float:
+    a = a[np.isfinite(a)]
+    return float(np.max(np.abs(a))) if len(a) else math.nan
+
+
+def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
+    """(name, formatted value) rows computed from the series, samples before ``after_s`` left out."""
+    rows: list[tuple[str, str]] = []
+    if not len(s):
+        return [("samples", "0")]
+    keep = s.t_s >= after_s
+    rows.append(("duration", f"{s.t_s[-1] - s.t_s[0]:.2f} s ({len(s)} samples)"))
+    if after_s:
+        rows.append(("metrics from", f"t ≥ {after_s:g} s"))
+    got = errors(s)
+    if got is not None:
+        _, along, transverse, norm = (g[keep] for g in got)
+        rows += [
+            ("position error RMS / max / final", f"{_rms(norm):.3f} / {_max(norm):.3f} / {norm[-1]:.3f} m"),
+            ("transverse error RMS / max", f"{_rms(transverse):.3f} / {_max(transverse):.3f} m"),
+            ("along-track error RMS / max", f"{_rms(along):.3f} / {_max(along):.3f} m"),
+        ]
+    f3 = fig3_data(s)
+    if f3 is not None:
+        eta12, eta12_ref, eta21, eta21_ref, from_tfl = f3
+        label = "η₁₂ speed" if from_tfl else "along-reference speed"
+        rows.append((f"{label} error RMS", f"{_rms((eta12 - eta12_ref)[keep]):.3f} m/s"))
+        dyaw = np.angle(np.exp(1j * (eta21 - eta21_ref)))[keep]
+        rows.append(("yaw error RMS / max", f"{math.degrees(_rms(dyaw)):.2f} / {math.degrees(_max(dyaw)):.2f} deg"))
+    if _has(s.euler_rad):
+        r, p = s.euler_rad[keep, 0], s.euler_rad[keep, 1]
+        tilt = np.arccos(np.clip(np.cos(r) * np.cos(p), -1.0, 1.0))
+        rows.append(("max tilt", f"{math.degrees(_max(tilt)):.1f} deg"))
+    if _has(s.rotor_thrust_n):
+        rows.append(
+            ("rotor thrust min / max", f"{np.nanmin(s.rotor_thrust_n[keep]):.2f} / {np.nanmax(s.rotor_thrust_n[keep]):.2f} N")
+        )
+    if _has(s.wind_ned_m_s):
+        rows.append(("max wind speed", f"{np.nanmax(np.linalg.norm(s.wind_ned_m_s, axis=1)):.2f} m/s"))
+    ctrl = _controllers(s)
+    if ctrl:
+        rows.append(("controller", ctrl))
+    fly = s.meta.get("fly_json") or {}
+    extra = fly.get("metrics") if isinstance(fly, dict) else None
+    for source in (s.meta.get("metrics"), extra):
+        if isinstance(source, dict):
+            for k, v in source.items():
+                rows.append((f"fly: {k}", f"{v:.4g}" if isinstance(v, float) else str(v)))
+    warn = [e for e in s.events if e[1] in ("WARN", "ERROR", "CRITICAL")]
+    rows.append(("events (warnings)", f"{len(s.events)} ({len(warn)})"))
+    return rows
+
+
+def write_summary(s: FlightSeries, out_dir: Path, *, after_s: float = 0.0) -> list[Path]:
+    rows = metrics(s, after_s=after_s)
+    title = _title(s, "flight summary")
+    md = [f"# {title}", "", "| metric | value |", "|---|---|"]
+    md += [f"| {k} | {v} |" for k, v in rows]
+    if s.events:
+        md += ["", "## Events", ""]
+        md += [f"- {t:8.3f} s  {lvl:<5} {text}" for t, lvl, text in s.events[:60]]
+        if len(s.events) > 60:
+            md.append(f"- … {len(s.events) - 60} more")
+    md_path = out_dir / "summary.md"
+    md_path.write_text("\n".join(md) + "\n")
+    fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait: one page
+    fig.text(0.06, 0.96, title, fontsize=13, weight="bold", va="top")
+    ax = fig.add_axes((0.06, 0.45, 0.88, 0.48))
+    ax.axis("off")
+    table = ax.table(cellText=[list(r) for r in rows], colLabels=["metric", "value"], loc="upper left", cellLoc="left", colWidths=[0.5, 0.5])
+    table.auto_set_font_size(False)
+    table.set_fontsize(9)
+    table.scale(1.0, 1.4)
+    lines = [f"{t:8.3f} s  {lvl:<5} {text}" for t, lvl, text in s.events[:30]]
+    fig.text(0.06, 0.42, "events\n" + ("\n".join(lines) if lines else "(none)"), family="monospace", fontsize=7.5, va="top")
+    png_path = out_dir / "summary.png"
+    fig.savefig(png_path, dpi=100)
+    plt.close(fig)
+    return [md_path, png_path]
+
+
+def write_report(s: FlightSeries, out_dir: str | Path, *, after_s: float = 0.0) -> list[Path]:
+    """All figures the series allows, and the summary; returns the files written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, fn in (
+        ("path3d.png", fig_path3d),
+        ("position_errors.png", fig_position_errors),
+        ("tfl_fig3.png", fig_tfl_fig3),
+        ("thrust.png", fig_thrust),
+        ("attitude.png", fig_attitude),
+    ):
+        p = fn(s, out / name)
+        if p is not None:
+            written.append(p)
+    written += write_summary(s, out, after_s=after_s)
+    return written
+
+
+def plot_fig3(series: Any, path: str | Path) -> Path | None:
+    """What ``quadsitl fly --plot FILE.png`` calls: the TFL Fig. 3 plot of a series (a
+    ``FlightSeries`` or a ``SeriesRecorder``). Returns None if the run has nothing to plot."""
+    s = series.to_series() if hasattr(series, "to_series") else series
+    return fig_tfl_fig3(s, Path(path))

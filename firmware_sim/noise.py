@@ -1,0 +1,61 @@
+"""Block-drawn random streams: one seeded ``numpy.random.Generator`` per noise source.
+
+Drawing normals one by one from a Generator costs ~1 µs a call; drawing 1024 at a time and
+handing them out as Python floats costs ~0.1 µs a value. The sequence depends only on the
+generator's seed, so runs stay bit-for-bit repeatable.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BLOCK = 1024
+
+
+class NormalStream:
+    """Standard normal floats from ``rng``, drawn in blocks."""
+
+    __slots__ = ("_rng", "_buf", "_i", "_n")
+
+    def __init__(self, rng: np.random.Generator, block: int = BLOCK) -> None:
+        self._rng = rng
+        self._n = block
+        self._buf: list[float] = []
+        self._i = block
+
+    def next(self) -> float:
+        i = self._i
+        if i >= self._n:
+            self._buf = self._rng.standard_normal(self._n).tolist()
+            i = 0
+        self._i = i + 1
+        return self._buf[i]
+
+    def next3(self) -> tuple[float, float, float]:
+        i = self._i
+        if i + 3 > self._n:
+            self._buf = self._rng.standard_normal(self._n).tolist()
+            i = 0
+        self._i = i + 3
+        b = self._buf
+        return b[i], b[i + 1], b[i + 2]
+
+
+class UniformStream:
+    """Uniform [0, 1) floats from ``rng``, drawn in blocks."""
+
+    __slots__ = ("_rng", "_buf", "_i", "_n")
+
+    def __init__(self, rng: np.random.Generator, block: int = BLOCK) -> None:
+        self._rng = rng
+        self._n = block
+        self._buf: list[float] = []
+        self._i = block
+
+    def next(self) -> float:
+        i = self._i
+        if i >= self._n:
+            self._buf = self._rng.random(self._n).tolist()
+            i = 0
+        self._i = i + 1
+        return self._buf[i]

@@ -1,0 +1,224 @@
+"""Rotors as data: geometry, spin, thrust/torque constants, motor lag and limits; the physics wrench.
+
+Frames and units: body FRD, newtons, newton-metres, seconds. Each rotor pushes along body −z
+(up for a level vehicle) with thrust ``T ≥ 0``; its force at ``r = (x, y, z)`` gives the torque
+``r × (0, 0, −T) = (−y T, x T, 0)``; its drag (reaction) torque about body z is
+``yaw_torque_sign · torque_per_thrust_m · T``. Yaw sign convention (shared with
+``quadsitl/control/model.py``): a rotor spinning counter-clockwise seen from above pushes the
+body clockwise seen from above, which is +z in FRD, so ``spin: ccw`` → +1, ``spin: cw`` → −1.
+
+Layouts generate the rotor table:
+
+- ``plus``: front, right, back, left, spins alternating from ``first_spin``. With
+  ``first_spin: ccw`` this is exactly the TFL paper's thrust mixer, eq. (3) of Akhtar,
+  Waslander & Nielsen (CDC 2012), with ``T1`` front, ``T2`` right, ``T3`` back, ``T4`` left:
+  ``u_c = ΣT``, ``u_φ = T4 − T2`` (roll torque ``L u_φ``), ``u_θ = T1 − T3`` (pitch torque
+  ``L u_θ``), ``u_ψ = T1 − T2 + T3 − T4`` (yaw torque ``u_ψ``: the paper's ``C_z = 1/I_z``
+  carries no arm length, i.e. ``torque_per_thrust_m = 1``). See :func:`tfl_mixer_matrix`.
+- ``x``: front-right, back-right, back-left, front-left (clockwise seen from above), spins
+  alternating from ``first_spin``; arms at ±45°.
+
+Motor dynamics: a first-order lag on thrust (``time_constant_s`` spinning up,
+``time_constant_down_s`` spinning down), integrated exactly over each physics step, after
+clipping the command to ``[min_thrust_n, max_thrust_n]``. A thrust-loss fault scales a rotor's
+delivered thrust (and so its drag torque) by ``1 − fraction``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from firmware_sim.rotations import Vec3
+
+
+class Spin(enum.Enum):
+    CW = "cw"
+    CCW = "ccw"
+
+
+class LayoutKind(enum.Enum):
+    PLUS = "plus"
+    X = "x"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RotorSpec:
+    """One rotor of the profile's ``rotors:`` table."""
+
+    pos_frd_m: Vec3
+    spin: Spin
+    max_thrust_n: float
+    min_thrust_n: float = 0.0
+    time_constant_s: float = 0.02  # first-order thrust lag, spinning up
+    time_constant_down_s: float | None = None  # spinning down; None: same as up
+    torque_per_thrust_m: float = 0.016  # drag torque / thrust (N·m per N)
+    # thrust = k ω² (N per (rad/s)²): informational, for rotor-speed telemetry; None if unknown
+    thrust_coeff_n_s2_rad2: float | None = None
+
+    def __post_init__(self) -> None:
+        if not self.max_thrust_n > 0.0:
+            raise ValueError("max_thrust_n: must be > 0")
+        if not 0.0 <= self.min_thrust_n < self.max_thrust_n:
+            raise ValueError("min_thrust_n: must be >= 0 and < max_thrust_n")
+        if not self.time_constant_s > 0.0:
+            raise ValueError("time_constant_s: must be > 0")
+        if self.time_constant_down_s is not None and not self.time_constant_down_s > 0.0:
+            raise ValueError("time_constant_down_s: must be > 0")
+        if not self.torque_per_thrust_m >= 0.0:
+            raise ValueError("torque_per_thrust_m: must be >= 0")
+        if self.thrust_coeff_n_s2_rad2 is not None and not self.thrust_coeff_n_s2_rad2 > 0.0:
+            raise ValueError("thrust_coeff_n_s2_rad2: must be > 0")
+
+    @property
+    def yaw_torque_sign(self) -> int:
+        """+1 for ccw (pushes the body to +z FRD), −1 for cw; see the module docstring."""
+        return 1 if self.spin is Spin.CCW else -1
+
+    @property
+    def tau_down_s(self) -> float:
+        return self.time_constant_s if self.time_constant_down_s is None else self.time_constant_down_s
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LayoutSpec:
+    """A symmetric ``plus`` or ``x`` quadrotor: four identical rotors on arms of one length."""
+
+    kind: LayoutKind
+    arm_length_m: float
+    max_thrust_n: float
+    first_spin: Spin = Spin.CCW
+    height_frd_m: float = 0.0  # rotor plane offset along body z (negative: above the c.o.m.)
+    min_thrust_n: float = 0.0
+    time_constant_s: float = 0.02
+    time_constant_down_s: float | None = None
+    torque_per_thrust_m: float = 0.016
+    thrust_coeff_n_s2_rad2: float | None = None
+
+    def __post_init__(self) -> None:
+        if not self.arm_length_m > 0.0:
+            raise ValueError("arm_length_m: must be > 0")
+
+    def rotors(self) -> tuple[RotorSpec, ...]:
+        L = self.arm_length_m
+        if self.kind is LayoutKind.PLUS:
+            xy = [(L, 0.0), (0.0, L), (-L, 0.0), (0.0, -L)]
+        else:
+            d = L / math.sqrt(2.0)
+            xy = [(d, d), (-d, d), (-d, -d), (d, -d)]
+        other = Spin.CW if self.first_spin is Spin.CCW else Spin.CCW
+        return tuple(
+            RotorSpec(
+                pos_frd_m=(x, y, self.height_frd_m),
+                spin=self.first_spin if i % 2 == 0 else other,
+                max_thrust_n=self.max_thrust_n,
+                min_thrust_n=self.min_thrust_n,
+                time_constant_s=self.time_constant_s,
+                time_constant_down_s=self.time_constant_down_s,
+                torque_per_thrust_m=self.torque_per_thrust_m,
+                thrust_coeff_n_s2_rad2=self.thrust_coeff_n_s2_rad2,
+            )
+            for i, (x, y) in enumerate(xy)
+        )
+
+
+def tfl_mixer_matrix() -> tuple[tuple[float, ...], ...]:
+    """Eq. (3) of the TFL paper: ``(u_c, u_φ, u_θ, u_ψ) = M (T1, T2, T3, T4)``.
+
+    Rebuilt from the garbled extraction (16 entries, column order) and checked against the
+    physics: with the ``plus`` layout above, ``wrench_from_thrusts`` gives
+    ``(u_c, L u_φ, L u_θ, u_ψ · torque_per_thrust_m)``.
+    """
+    return (
+        (1.0, 1.0, 1.0, 1.0),
+        (0.0, -1.0, 0.0, 1.0),
+        (1.0, 0.0, -1.0, 0.0),
+        (1.0, -1.0, 1.0, -1.0),
+    )
+
+
+def wrench_matrix(rotors: Sequence[RotorSpec]) -> tuple[tuple[float, ...], ...]:
+    """Rows map rotor thrusts to (collective thrust, τx, τy, τz) in body FRD."""
+    return (
+        tuple(1.0 for _ in rotors),
+        tuple(-r.pos_frd_m[1] for r in rotors),
+        tuple(r.pos_frd_m[0] for r in rotors),
+        tuple(r.yaw_torque_sign * r.torque_per_thrust_m for r in rotors),
+    )
+
+
+def wrench_from_thrusts(
+    rotors: Sequence[RotorSpec], thrusts_n: Sequence[float]
+) -> tuple[float, Vec3]:
+    """Physics side: rotor thrusts → (collective thrust along body −z, torque FRD)."""
+    if len(thrusts_n) != len(rotors):
+        raise ValueError(f"expected {len(rotors)} rotor thrusts, got {len(thrusts_n)}")
+    f = tx = ty = tz = 0.0
+    for r, t in zip(rotors, thrusts_n):
+        f += t
+        tx -= r.pos_frd_m[1] * t
+        ty += r.pos_frd_m[0] * t
+        tz += r.yaw_torque_sign * r.torque_per_thrust_m * t
+    return f, (tx, ty, tz)
+
+
+class RotorBank:
+    """Motor states: commanded thrust → clipped → first-order lag → thrust loss → wrench.
+
+    Plain floats; :meth:`step` runs once per physics tick.
+    """
+
+    __slots__ = ("rotors", "n", "thrust_n", "_lo", "_hi", "_a_up", "_a_down", "_loss",
+                 "_cx", "_cy", "_cz", "_dt_s")
+
+    def __init__(self, rotors: Sequence[RotorSpec], dt_s: float,
+                 initial_thrust_n: Sequence[float] | None = None) -> None:
+        self.rotors = tuple(rotors)
+        self.n = len(self.rotors)
+        self._dt_s = dt_s
+        self._lo = [r.min_thrust_n for r in self.rotors]
+        self._hi = [r.max_thrust_n for r in self.rotors]
+        # exact discretisation of dT/dt = (T_cmd − T)/τ with T_cmd held over the step
+        self._a_up = [1.0 - math.exp(-dt_s / r.time_constant_s) for r in self.rotors]
+        self._a_down = [1.0 - math.exp(-dt_s / r.tau_down_s) for r in self.rotors]
+        self._loss = [1.0] * self.n
+        m = wrench_matrix(self.rotors)
+        self._cx, self._cy, self._cz = list(m[1]), list(m[2]), list(m[3])
+        self.thrust_n = [0.0] * self.n if initial_thrust_n is None else [float(t) for t in initial_thrust_n]
+        if len(self.thrust_n) != self.n:
+            raise ValueError(f"expected {self.n} initial rotor thrusts")
+
+    def set_thrust_loss(self, rotor_index: int, fraction: float) -> None:
+        if not 0 <= rotor_index < self.n:
+            raise ValueError(f"rotor_index {rotor_index} out of range 0..{self.n - 1}")
+        if not 0.0 <= fraction <= 1.0:
+            raise ValueError("thrust loss fraction must be in [0, 1]")
+        self._loss[rotor_index] = 1.0 - fraction
+
+    def step(self, cmd_n: Sequence[float]) -> tuple[float, float, float, float]:
+        """Advance the motors one step; return the wrench (thrust, τx, τy, τz) they deliver."""
+        th = self.thrust_n
+        lo, hi, aup, adn, loss = self._lo, self._hi, self._a_up, self._a_down, self._loss
+        cx, cy, cz = self._cx, self._cy, self._cz
+        f = tx = ty = tz = 0.0
+        for i in range(self.n):
+            c = cmd_n[i]
+            if not c >= lo[i]:  # also catches NaN: an unusable command idles the motor
+                c = lo[i]
+            elif c > hi[i]:
+                c = hi[i]
+            t = th[i]
+            t += (c - t) * (aup[i] if c > t else adn[i])
+            th[i] = t
+            t *= loss[i]
+            f += t
+            tx += cx[i] * t
+            ty += cy[i] * t
+            tz += cz[i] * t
+        return f, tx, ty, tz
+
+    def delivered_thrust_n(self) -> tuple[float, ...]:
+        """Actual thrust per rotor after the lag and any thrust-loss fault."""
+        return tuple(t * k for t, k in zip(self.thrust_n, self._loss))

@@ -1,0 +1,308 @@
+"""The sensor bus: IMU, position fix (GPS-like or motion-capture-like), barometer, magnetometer.
+
+Each sensor measures the true state when it is due (its own rate, on the integer-µs grid),
+adds its noise, and delivers the sample ``latency`` later; the sample's ``t_us`` is the time of
+measurement. Frames and units as in ``firmware_sim.bus`` (NED, FRD, SI).
+
+Noise models (discrete, per sample at rate ``f``):
+
+- IMU: ``gyro = ω + b_g + σ_g n`` with ``σ_g = N_g √f`` (noise density ``N_g`` in
+  rad/s/√Hz) and a random-walk bias ``b_g ← b_g + K_g √(1/f) n`` (``K_g`` in rad/s²/√Hz);
+  the accelerometer likewise, on the specific force in FRD.
+- Position fix: white noise of the configured 1-σ per axis (horizontal, vertical), velocity
+  noise where the source gives velocity (GPS), independent per-sample dropouts.
+- Barometer: altitude above home with white noise and a random-walk drift, pressure from the
+  ISA troposphere ``p = p0 (1 − 2.25577e-5 h)^5.25588``.
+- Magnetometer: earth field rotated into FRD plus white noise, and the heading (yaw against
+  north, declination zero) plus white noise.
+
+Faults (``firmware_sim.bus``), applied after the noise is drawn so a fault never shifts the
+random sequence of later samples: ``SensorDropout`` (nothing delivered in the window),
+``SensorStuck`` (the last good sample's values repeat, with fresh timestamps),
+``SensorBiasStep`` (added to the sensor's main vector: gyro for the IMU, position for the fix;
+first component to baro altitude and to mag heading). Dropout and stuck windows mark the
+sensor unhealthy in ``SensorStatus``; a bias step does not (a real sensor cannot tell).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+
+import numpy as np
+
+from firmware_sim.bus import (
+    BaroSample,
+    FixKind,
+    ImuSample,
+    MagSample,
+    PositionFixSample,
+    SensorBiasStep,
+    SensorDropout,
+    SensorId,
+    SensorSample,
+    SensorStatus,
+    SensorStuck,
+)
+from firmware_sim.noise import NormalStream, UniformStream
+from firmware_sim.profile import BaroConfig, ImuConfig, MagConfig, PositionFixConfig, SensorsConfig
+
+# Order of the per-source generators spawned from the run's seed; fixed, so adding a sensor
+# or a gust never changes the noise another source sees.
+SEED_SLOTS = ("imu", "gps", "mocap", "baro", "mag", "wind", "spare1", "spare2")
+
+_END = 1 << 62
+
+
+class _Channel:
+    """Scheduling, latency queue and faults shared by every sensor."""
+
+    __slots__ = ("sid", "enabled", "period_us", "latency_us", "next_us", "queue", "dropouts",
+                 "stucks", "biases", "last_good", "drop_p", "uniform")
+
+    def __init__(self, sid: SensorId, enabled: bool, rate_hz: float, latency_s: float,
+                 physics_period_us: int, drop_p: float, rng: np.random.Generator | None) -> None:
+        self.sid = sid
+        self.enabled = enabled
+        # a multiple of the physics period, so every measurement falls on a physics tick
+        self.period_us = max(1, round(1e6 / rate_hz / physics_period_us)) * physics_period_us
+        self.latency_us = round(latency_s * 1e6)
+        self.next_us = 0
+        self.queue: deque[tuple[int, SensorSample]] = deque()
+        self.dropouts: list[tuple[int, int]] = []
+        self.stucks: list[tuple[int, int]] = []
+        self.biases: list[tuple[int, tuple[float, float, float]]] = []
+        self.last_good: SensorSample | None = None
+        self.drop_p = drop_p
+        self.uniform = UniformStream(rng) if rng is not None and drop_p > 0.0 else None
+
+    def in_window(self, windows: list[tuple[int, int]], t_us: int) -> bool:
+        for a, b in windows:
+            if a <= t_us < b:
+                return True
+        return False
+
+    def bias_at(self, t_us: int) -> tuple[float, float, float] | None:
+        bx = by = bz = 0.0
+        hit = False
+        for start, (x, y, z) in self.biases:
+            if t_us >= start:
+                bx, by, bz, hit = bx + x, by + y, bz + z, True
+        return (bx, by, bz) if hit else None
+
+
+class SensorBus:
+    """All sensors of one vehicle; ``poll`` is called by the simulator facade."""
+
+    def __init__(self, cfg: SensorsConfig, *, position_source: FixKind | None,
+                 physics_period_us: int, seeds: dict[str, np.random.SeedSequence],
+                 faults: Sequence[object] = ()) -> None:
+        self.cfg = cfg
+        self.imu_cfg: ImuConfig = cfg.imu
+        self.fix_cfg: PositionFixConfig = cfg.position(position_source)
+        self.baro_cfg: BaroConfig = cfg.baro
+        self.mag_cfg: MagConfig = cfg.mag
+        fix_slot = "gps" if self.fix_cfg.kind is FixKind.GPS else "mocap"
+        # per source: one generator for the noise, one for the dropouts
+        gens = {k: [np.random.default_rng(c) for c in seeds[k].spawn(2)]
+                for k in ("imu", fix_slot, "baro", "mag")}
+        pp = physics_period_us
+        self.channels = {
+            SensorId.IMU: _Channel(SensorId.IMU, self.imu_cfg.enabled, self.imu_cfg.rate_hz,
+                                   self.imu_cfg.latency_s, pp, 0.0, None),
+            SensorId.POSITION: _Channel(SensorId.POSITION, self.fix_cfg.enabled, self.fix_cfg.rate_hz,
+                                        self.fix_cfg.latency_s, pp, self.fix_cfg.dropout_probability,
+                                        gens[fix_slot][1]),
+            SensorId.BARO: _Channel(SensorId.BARO, self.baro_cfg.enabled, self.baro_cfg.rate_hz,
+                                    self.baro_cfg.latency_s, pp, 0.0, None),
+            SensorId.MAG: _Channel(SensorId.MAG, self.mag_cfg.enabled, self.mag_cfg.rate_hz,
+                                   self.mag_cfg.latency_s, pp, 0.0, None),
+        }
+        self._n_imu = NormalStream(gens["imu"][0])
+        self._n_fix = NormalStream(gens[fix_slot][0])
+        self._n_baro = NormalStream(gens["baro"][0])
+        self._n_mag = NormalStream(gens["mag"][0])
+        ic = self.imu_cfg
+        dt = self.channels[SensorId.IMU].period_us * 1e-6
+        self._sg = ic.gyro_noise_density_rad_s_rthz / math.sqrt(dt)
+        self._sa = ic.accel_noise_density_m_s2_rthz / math.sqrt(dt)
+        self._kg = ic.gyro_bias_random_walk_rad_s2_rthz * math.sqrt(dt)
+        self._ka = ic.accel_bias_random_walk_m_s3_rthz * math.sqrt(dt)
+        self.gyro_bias = list(ic.gyro_initial_bias_rad_s)
+        self.accel_bias = list(ic.accel_initial_bias_m_s2)
+        self._kb = self.baro_cfg.drift_random_walk_m_rts * math.sqrt(
+            self.channels[SensorId.BARO].period_us * 1e-6)
+        self.baro_drift_m = 0.0
+        for f in faults:
+            self._add_fault(f)
+        self._present = frozenset(s for s, ch in self.channels.items() if ch.enabled)
+        self._status_cache: dict[frozenset[SensorId], SensorStatus] = {}
+
+    def _add_fault(self, f: object) -> None:
+        if isinstance(f, (SensorDropout, SensorStuck, SensorBiasStep)):
+            ch = self.channels[f.sensor]
+            if isinstance(f, SensorBiasStep):
+                ch.biases.append((f.start_us, tuple(float(b) for b in f.bias)))
+            else:
+                window = (f.start_us, _END if f.end_us is None else f.end_us)
+                (ch.dropouts if isinstance(f, SensorDropout) else ch.stucks).append(window)
+
+    # ------------------------------------------------------------------ status
+
+    def status(self, t_us: int) -> SensorStatus:
+        bad = frozenset(s for s, ch in self.channels.items()
+                        if ch.in_window(ch.dropouts, t_us) or ch.in_window(ch.stucks, t_us))
+        st = self._status_cache.get(bad)
+        if st is None:
+            st = SensorStatus(present=self._present, healthy=self._present - bad)
+            self._status_cache[bad] = st
+        return st
+
+    def period_us(self, sid: SensorId) -> int:
+        return self.channels[sid].period_us
+
+    # ------------------------------------------------------------------ polling
+
+    def poll(self, sid: SensorId, t_us: int, state: Sequence[float], sim) -> SensorSample | None:
+        """Measure if due at ``t_us``; return the oldest sample whose latency has elapsed.
+
+        ``state`` is the 13-float rigid-body state measured; ``sim`` gives the specific force
+        (``sim.specific_force_frd()``), only asked for when the IMU measures.
+        """
+        ch = self.channels[sid]
+        if not ch.enabled:
+            return None
+        if t_us >= ch.next_us:
+            ch.next_us = (t_us // ch.period_us + 1) * ch.period_us
+            sample = self._measure(sid, ch, t_us, state, sim)
+            if sample is not None:
+                if ch.latency_us == 0 and not ch.queue:
+                    return sample
+                ch.queue.append((t_us + ch.latency_us, sample))
+        q = ch.queue
+        if q and q[0][0] <= t_us:
+            return q.popleft()[1]
+        return None
+
+    def _measure(self, sid, ch: _Channel, t_us: int, state, sim) -> SensorSample | None:
+        if sid is SensorId.IMU:
+            sample = self._imu(t_us, state, sim.specific_force_frd())
+        elif sid is SensorId.POSITION:
+            sample = self._fix(t_us, state)
+        elif sid is SensorId.BARO:
+            sample = self._baro(t_us, state)
+        else:
+            sample = self._mag(t_us, state)
+        if ch.uniform is not None and ch.uniform.next() < ch.drop_p:
+            return None
+        if ch.dropouts and ch.in_window(ch.dropouts, t_us):
+            return None
+        if ch.stucks and ch.in_window(ch.stucks, t_us):
+            return _restamp(ch.last_good, t_us) if ch.last_good is not None else None
+        if ch.biases:
+            b = ch.bias_at(t_us)
+            if b is not None:
+                sample = _with_bias(sample, b, self.baro_cfg)
+        ch.last_good = sample
+        return sample
+
+    def _imu(self, t_us: int, s, sf) -> ImuSample:
+        n = self._n_imu.next3
+        bg, ba = self.gyro_bias, self.accel_bias
+        g1, g2, g3 = n()
+        a1, a2, a3 = n()
+        sg, sa = self._sg, self._sa
+        gyro = (s[10] + bg[0] + sg * g1, s[11] + bg[1] + sg * g2, s[12] + bg[2] + sg * g3)
+        accel = (sf[0] + ba[0] + sa * a1, sf[1] + ba[1] + sa * a2, sf[2] + ba[2] + sa * a3)
+        kg, ka = self._kg, self._ka
+        if kg > 0.0:
+            r1, r2, r3 = n()
+            bg[0] += kg * r1
+            bg[1] += kg * r2
+            bg[2] += kg * r3
+        if ka > 0.0:
+            r1, r2, r3 = n()
+            ba[0] += ka * r1
+            ba[1] += ka * r2
+            ba[2] += ka * r3
+        return ImuSample(t_us=t_us, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro)
+
+    def _fix(self, t_us: int, s) -> PositionFixSample:
+        c = self.fix_cfg
+        sh, sv = c.pos_noise_std_m, c.vertical_std_m
+        n1, n2, n3 = self._n_fix.next3()
+        pos = (s[0] + sh * n1, s[1] + sh * n2, s[2] + sv * n3)
+        vel = None
+        if c.has_velocity:
+            m1, m2, m3 = self._n_fix.next3()
+            sw = c.vel_noise_std_m_s
+            vel = (s[3] + sw * m1, s[4] + sw * m2, s[5] + sw * m3)
+        return PositionFixSample(t_us=t_us, kind=c.kind, pos_ned_m=pos, vel_ned_m_s=vel,
+                                 pos_std_m=sh, vel_std_m_s=c.vel_noise_std_m_s)
+
+    def _baro(self, t_us: int, s) -> BaroSample:
+        c = self.baro_cfg
+        if self._kb > 0.0:
+            self.baro_drift_m += self._kb * self._n_baro.next()
+        alt = -s[2] + self.baro_drift_m + c.alt_noise_std_m * self._n_baro.next()
+        return _baro_sample(t_us, alt, c)
+
+    def _mag(self, t_us: int, s) -> MagSample:
+        c = self.mag_cfg
+        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+        bn, be, bd = c.earth_field_ned_gauss
+        xx, yy, zz = qx * qx, qy * qy, qz * qz
+        # Rᵀ b: world → body
+        fx = (1.0 - 2.0 * (yy + zz)) * bn + 2.0 * (qx * qy + qw * qz) * be + 2.0 * (qx * qz - qw * qy) * bd
+        fy = 2.0 * (qx * qy - qw * qz) * bn + (1.0 - 2.0 * (xx + zz)) * be + 2.0 * (qy * qz + qw * qx) * bd
+        fz = 2.0 * (qx * qz + qw * qy) * bn + 2.0 * (qy * qz - qw * qx) * be + (1.0 - 2.0 * (xx + yy)) * bd
+        n1, n2, n3 = self._n_mag.next3()
+        sf = c.field_noise_std_gauss
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (yy + zz))
+        heading = yaw + c.heading_noise_std_rad * self._n_mag.next()
+        heading = (heading + math.pi) % (2.0 * math.pi) - math.pi
+        return MagSample(t_us=t_us, heading_rad=heading,
+                         field_frd_gauss=(fx + sf * n1, fy + sf * n2, fz + sf * n3))
+
+
+def _baro_sample(t_us: int, alt_m: float, c: BaroConfig) -> BaroSample:
+    base = 1.0 - 2.25577e-5 * alt_m
+    p = c.home_pressure_pa * (base ** 5.25588 if base > 0.0 else 0.0)
+    return BaroSample(t_us=t_us, pressure_pa=p, alt_m=alt_m,
+                      temperature_c=c.temperature_c - 0.0065 * alt_m)
+
+
+def _restamp(sample: SensorSample, t_us: int) -> SensorSample:
+    if isinstance(sample, ImuSample):
+        return ImuSample(t_us=t_us, accel_frd_m_s2=sample.accel_frd_m_s2,
+                         gyro_frd_rad_s=sample.gyro_frd_rad_s)
+    if isinstance(sample, PositionFixSample):
+        return PositionFixSample(t_us=t_us, kind=sample.kind, pos_ned_m=sample.pos_ned_m,
+                                 vel_ned_m_s=sample.vel_ned_m_s, pos_std_m=sample.pos_std_m,
+                                 vel_std_m_s=sample.vel_std_m_s)
+    if isinstance(sample, BaroSample):
+        return BaroSample(t_us=t_us, pressure_pa=sample.pressure_pa, alt_m=sample.alt_m,
+                          temperature_c=sample.temperature_c)
+    return MagSample(t_us=t_us, heading_rad=sample.heading_rad,
+                     field_frd_gauss=sample.field_frd_gauss)
+
+
+def _add3(v, b):
+    return (v[0] + b[0], v[1] + b[1], v[2] + b[2])
+
+
+def _with_bias(sample: SensorSample, b: tuple[float, float, float], baro: BaroConfig) -> SensorSample:
+    if isinstance(sample, ImuSample):
+        return ImuSample(t_us=sample.t_us, accel_frd_m_s2=sample.accel_frd_m_s2,
+                         gyro_frd_rad_s=_add3(sample.gyro_frd_rad_s, b))
+    if isinstance(sample, PositionFixSample):
+        return PositionFixSample(t_us=sample.t_us, kind=sample.kind,
+                                 pos_ned_m=_add3(sample.pos_ned_m, b),
+                                 vel_ned_m_s=sample.vel_ned_m_s, pos_std_m=sample.pos_std_m,
+                                 vel_std_m_s=sample.vel_std_m_s)
+    if isinstance(sample, BaroSample):
+        # the fault shifts the altitude the sensor computes; its pressure follows
+        return _baro_sample(sample.t_us, sample.alt_m + b[0], baro)
+    h = (sample.heading_rad + b[0] + math.pi) % (2.0 * math.pi) - math.pi
+    return MagSample(t_us=sample.t_us, heading_rad=h, field_frd_gauss=sample.field_frd_gauss)

@@ -1,0 +1,221 @@
+"""The simulated vehicle as the runtime drives it: physics, rotors, ground, wind, sensors.
+
+One object per run. The runtime advances it one physics period at a time and polls each
+sensor on its own schedule, all in integer-µs simulated time::
+
+    sim = Simulator(profile, wind=WindConfig(...), faults=(...), seed=7)
+    for each tick t (multiples of sim.physics_period_us):
+        for sid due at t:  sample = sim.poll(sid, t)   # state at t; None if nothing delivered
+        ...
+        sim.step_physics(t, ActuatorCommand(...))      # truth t → t + period
+
+Poll a tick's sensors *before* stepping it (then ``sample.t_us`` equals the state's time).
+Samples are stamped with the time of the state they measured (``sim.t_us``).
+
+Ground contact (flat ground at NED z = 0, the home altitude): the vehicle starts resting on
+it when ``initial_pos_ned_m[2] == 0``. While resting it is held (velocity and rates zero,
+attitude level at its yaw) until the net vertical force points up — thrust exceeds weight —
+then it lifts off (``LIFTOFF``). A step that ends below the ground ends in contact: position
+clamped to the surface, velocity and rates set to zero, attitude levelled — a perfectly
+inelastic contact, so it never adds energy — and a ``TOUCHDOWN`` event with the impact speed,
+followed by ``HARD_IMPACT`` if that speed exceeds ``ground.hard_impact_speed_m_s``.
+
+Randomness: ``SeedSequence(seed).spawn`` gives one generator per source (``sensors.SEED_SLOTS``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from firmware_sim.bus import (
+    ActuatorCommand,
+    FixKind,
+    GroundEvent,
+    GroundEventKind,
+    RotorThrustLoss,
+    SensorId,
+    SensorSample,
+    SensorStatus,
+    TrueState,
+)
+from firmware_sim.environment import WindConfig, WindModel
+from firmware_sim.profile import VehicleProfile
+from firmware_sim.rigid_body import make_rk4, make_state
+from firmware_sim.rotations import Vec3, quat_from_euler
+from firmware_sim.rotors import RotorBank
+from firmware_sim.sensors import SEED_SLOTS, SensorBus
+
+
+class Simulator:
+    """Facade over the plant and the sensor bus (see the module docstring)."""
+
+    def __init__(
+        self,
+        profile: VehicleProfile,
+        wind: WindConfig | None = None,
+        faults: Sequence[object] = (),
+        seed: int | None = None,
+        physics_hz: int = 1000,
+        initial_pos_ned_m: Vec3 = (0.0, 0.0, 0.0),
+        initial_yaw_rad: float = 0.0,
+        *,
+        position_source: FixKind | None = None,
+        initial_vel_ned_m_s: Vec3 = (0.0, 0.0, 0.0),
+        initial_rotor_thrust_n: Sequence[float] | None = None,
+    ) -> None:
+        if physics_hz <= 0 or 1_000_000 % physics_hz:
+            raise ValueError(f"physics_hz must divide 1e6 exactly, got {physics_hz}")
+        if initial_pos_ned_m[2] > 0.0 and profile.ground.enabled:
+            raise ValueError("initial_pos_ned_m: z > 0 is below the ground")
+        self.profile = profile
+        self.seed = profile.seed if seed is None else int(seed)
+        self.physics_period_us = 1_000_000 // physics_hz
+        self._dt_s = self.physics_period_us * 1e-6
+        seeds = dict(zip(SEED_SLOTS, np.random.SeedSequence(self.seed).spawn(len(SEED_SLOTS))))
+        self.wind_config = WindConfig() if wind is None else wind
+        self._wind = WindModel(self.wind_config, np.random.default_rng(seeds["wind"]))
+        d = profile.drag
+        self._rk4, self._specific_force = make_rk4(
+            profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
+            d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad)
+        self._rotors = RotorBank(profile.rotors, self._dt_s, initial_rotor_thrust_n)
+        self._g = profile.gravity_m_s2
+        self._inv_m = 1.0 / profile.mass_kg
+        self._ground = profile.ground.enabled
+        self._hard_speed = profile.ground.hard_impact_speed_m_s
+        self._state = make_state(initial_pos_ned_m, initial_vel_ned_m_s,
+                                 quat_from_euler(0.0, 0.0, initial_yaw_rad))
+        self._on_ground = self._ground and initial_pos_ned_m[2] == 0.0
+        if self._on_ground:
+            self._state = self._rest(self._state)
+        self._t_us = 0
+        self._thrust = sum(self._rotors.thrust_n)
+        self._wind_now = self._wind.wind_ned(0)
+        self._events: list[GroundEvent] = []
+        for f in faults:
+            if isinstance(f, RotorThrustLoss) and not 0 <= f.rotor_index < len(profile.rotors):
+                raise ValueError(f"RotorThrustLoss.rotor_index {f.rotor_index} out of range")
+        self._rotor_faults = sorted((f for f in faults if isinstance(f, RotorThrustLoss)),
+                                    key=lambda f: f.start_us)
+        self.sensors = SensorBus(profile.sensors, position_source=position_source,
+                                 physics_period_us=self.physics_period_us, seeds=seeds,
+                                 faults=faults)
+        self._truth: TrueState | None = None
+        self._sf: Vec3 | None = None
+
+    # ------------------------------------------------------------------ queries
+
+    @property
+    def t_us(self) -> int:
+        return self._t_us
+
+    @property
+    def on_ground(self) -> bool:
+        return self._on_ground
+
+    @property
+    def state(self) -> tuple[float, ...]:
+        """The raw 13-float state (pos NED, vel NED, q_ned_frd, rate FRD)."""
+        return self._state
+
+    def sensor_period_us(self, sensor: SensorId) -> int:
+        return self.sensors.period_us(sensor)
+
+    @property
+    def sensor_status(self) -> SensorStatus:
+        return self.sensors.status(self._t_us)
+
+    def specific_force_frd(self) -> Vec3:
+        """What an ideal accelerometer reads now (includes the ground's support)."""
+        sf = self._sf
+        if sf is None:
+            s = self._state
+            if self._on_ground:
+                # at rest: the ground carries the weight, f = Rᵀ (0, 0, −g)
+                qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+                g = -self._g
+                sf = (2.0 * (qx * qz - qw * qy) * g, 2.0 * (qy * qz + qw * qx) * g,
+                      (1.0 - 2.0 * (qx * qx + qy * qy)) * g)
+            else:
+                sf = self._specific_force(s, self._thrust, self._wind_now)
+            self._sf = sf
+        return sf
+
+    @property
+    def truth(self) -> TrueState:
+        tr = self._truth
+        if tr is None:
+            s = self._state
+            tr = TrueState(
+                t_us=self._t_us, pos_ned_m=(s[0], s[1], s[2]), vel_ned_m_s=(s[3], s[4], s[5]),
+                q_ned_frd=(s[6], s[7], s[8], s[9]), rate_frd_rad_s=(s[10], s[11], s[12]),
+                specific_force_frd_m_s2=self.specific_force_frd(),
+                rotor_thrust_n=self._rotors.delivered_thrust_n(), wind_ned_m_s=self._wind_now,
+                on_ground=self._on_ground)
+            self._truth = tr
+        return tr
+
+    def drain_events(self) -> list[GroundEvent]:
+        ev, self._events = self._events, []
+        return ev
+
+    # ------------------------------------------------------------------ stepping
+
+    def poll(self, sensor: SensorId, t_us: int) -> SensorSample | None:
+        """Measure ``sensor`` if it is due at ``t_us``; deliver what its latency releases."""
+        return self.sensors.poll(sensor, t_us, self._state, self)
+
+    def step_physics(self, t_us: int, cmd: ActuatorCommand) -> None:
+        """Advance the truth from ``t_us`` to ``t_us + physics_period_us`` under ``cmd``."""
+        if t_us != self._t_us:
+            raise ValueError(f"step_physics(t_us={t_us}) but the simulator is at {self._t_us}")
+        thrusts = cmd.rotor_thrust_n
+        if len(thrusts) != self._rotors.n:
+            raise ValueError(f"ActuatorCommand has {len(thrusts)} rotors, vehicle has {self._rotors.n}")
+        while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
+            f = self._rotor_faults.pop(0)
+            self._rotors.set_thrust_loss(f.rotor_index, f.fraction)
+        thrust, tx, ty, tz = self._rotors.step(thrusts)
+        wn, we, wd = self._wind_now = self._wind.wind_ned(t_us)
+        self._thrust = thrust
+        s = self._state
+        if self._on_ground and not self._lifts_off(s, thrust):
+            pass  # held by the ground
+        else:
+            if self._on_ground:
+                self._on_ground = False
+                self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.LIFTOFF,
+                                                impact_speed_m_s=0.0))
+            s = self._rk4(s, thrust, tx, ty, tz, wn, we, wd, self._dt_s)
+            if self._ground and s[2] > 0.0:
+                s = self._touchdown(s, t_us + self.physics_period_us)
+        self._state = s
+        self._t_us = t_us + self.physics_period_us
+        self._truth = None
+        self._sf = None
+
+    # ------------------------------------------------------------------ ground
+
+    def _lifts_off(self, s, thrust: float) -> bool:
+        # vertical (NED down) acceleration of the free body at rest: g − R₂₂ T / m
+        qx, qy = s[7], s[8]
+        r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        return self._g - r22 * thrust * self._inv_m < 0.0
+
+    def _rest(self, s) -> tuple[float, ...]:
+        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return make_state((s[0], s[1], 0.0), (0.0, 0.0, 0.0), quat_from_euler(0.0, 0.0, yaw))
+
+    def _touchdown(self, s, t_us: int) -> tuple[float, ...]:
+        speed = math.sqrt(s[3] * s[3] + s[4] * s[4] + s[5] * s[5])
+        self._on_ground = True
+        self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.TOUCHDOWN,
+                                        impact_speed_m_s=speed))
+        if speed > self._hard_speed:
+            self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.HARD_IMPACT,
+                                            impact_speed_m_s=speed))
+        return self._rest(s)

@@ -1,0 +1,264 @@
+"""The GPI trajectory-tracking controller (Fernández-Caballero et al. 2015), one step per tick.
+
+Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
+
+1. Feedback, as the sensors deliver it — no derivative observer:
+   - position: ``est.pos_meas_ned_m`` (the latest raw fix) → errors e_x, e_y, e_z of eq. 51;
+     the reference is taken at the fix's timestamp ``est.pos_meas_t_us`` (Taylor shift with
+     the reference's own derivatives), so feedback and reference describe the same instant;
+   - yaw: ``est.heading_meas_rad`` → e_ψ of the yaw block (Fig. 2);
+   - attitude (``est.q_ned_frd`` → φ, θ, ψ) and body rates (``est.rate_frd_rad_s`` → φ̇, θ̇, ψ̇ by
+     the Euler-rate kinematics) → N and B of eq. 34 (``flatness.py``), and the rate loop;
+   - u, u̇ are the controller's own states (the second-order dynamic extension, eq. 15/16).
+2. Compensators (eq. 51, Tustin, ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ.
+   The feed-forward y*⁽⁴⁾, ψ̈* is the reference at the control instant.
+3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
+4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
+   in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts on an axis its compensator
+   state is frozen (conditional integration: the anti-windup) and the status says SATURATED.
+5. Dynamic extension: u, u̇ integrated exactly over the period (ü held); the thrust sent is
+   the mean of u over the coming period.
+6. Rotational realisation, body FRD: ω̇* = W(φ, θ) η̈* + Ẇ η̇ (η̈* = commanded Euler accelerations),
+   then an inner body-rate loop following ω_ref = ∫ω̇*: τ = J (ω̇* + k_ω (ω_ref − ω)) + ω × Jω.
+   With k_ω = 0 this is the paper's plain "torques are angular accelerations" through J.
+7. WrenchCommand(thrust, torque) → the shared allocation (``quadsitl.control.allocation``).
+
+Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹
+(status DEGRADED, reason says which). Engagement is bumpless: u = the thrust being commanded,
+u̇ = 0, ω_ref = ω, and each compensator state is the smallest one whose output makes
+(ü, τθ, τφ) = 0 at that instant. Engaged below half the weight (on the ground, rotors idle),
+the controller first spools the thrust up to m·g along a smoothstep (rates damped, no
+position feedback) and then engages the GPI from m·g — N is singular at u = 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+from firmware_sim.rotations import quat_to_euler, wrap_pi
+from mission.reference import FlatReference
+from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
+from quadsitl.control.gpi.design import DiscreteCompensator, GpiConfig, design_axis
+from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
+from quadsitl.control.model import VehicleModel
+from quadsitl.estimation.estimate import StateEstimate
+
+_MAX_FIX_AGE_S = 0.2
+
+
+class GpiController:
+    name = "gpi"
+
+    def __init__(self, model: VehicleModel, cfg: GpiConfig, dt_s: float, path: str = "controller_profile") -> None:
+        self.model = model
+        self.cfg = cfg
+        self.dt = dt_s
+        self.comps: tuple[DiscreteCompensator, ...] = (
+            design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
+            design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
+            design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z"),
+            design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw"),
+        )
+        self.mass = model.mass_kg
+        self.g = model.gravity_m_s2
+        self.weight = model.weight_n
+        self.inertia = model.inertia_kg_m2
+        self.u_min = cfg.thrust_min_frac_weight * self.weight
+        self.u_max = cfg.thrust_max_frac * model.max_total_thrust_n
+        self.max_tilt = cfg.max_tilt_rad if cfg.max_tilt_rad is not None else model.max_tilt_rad
+        self.cguard = math.cos(cfg.singular_guard_rad)
+        wb = cfg.tilt_barrier_rad_s
+        self.kb1, self.kb2 = wb * wb, 2.0 * wb
+        self.k_rate = cfg.rate_loop_rad_s
+        self._reset(0.0)
+
+    # ------------------------------------------------------------------ state
+    def _reset(self, thrust_n: float) -> None:
+        self.u = thrust_n
+        self.du = 0.0
+        self.xc: list[list[float]] = [[0.0] * len(c.b) for c in self.comps]
+        self.w_ref = [0.0, 0.0, 0.0]
+        self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
+        self._pending_bumpless = False
+        self.last_signals: tuple[tuple[str, float], ...] = ()
+
+    def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
+        self._reset(max(thrust_n, 0.0))
+        self.w_ref = list(est.rate_frd_rad_s)
+        if thrust_n < 0.5 * self.weight:
+            self.spool = (max(thrust_n, 0.0), self.cfg.spool_up_s, t_us)
+        else:
+            self.u = min(max(thrust_n, self.u_min), self.u_max)
+            self._pending_bumpless = True
+
+    # ------------------------------------------------------------------ step
+    def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
+        assert isinstance(ref, FlatReference)
+        if self.spool is not None:
+            return self._spool_step(t_us, est, ref)
+        return self._gpi_step(t_us, est, ref)
+
+    def _spool_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
+        u0, dur, t0 = self.spool  # type: ignore[misc]
+        tau = (t_us - t0) * 1e-6 / dur
+        if tau >= 1.0:
+            self.spool = None
+            self.u, self.du = self.weight, 0.0
+            self._pending_bumpless = True
+            return self._gpi_step(t_us, est, ref)
+        s = tau * tau * (3.0 - 2.0 * tau)
+        thrust = u0 + (self.weight - u0) * s
+        p, q, r = est.rate_frd_rad_s
+        k = self.k_rate if self.k_rate > 0.0 else 20.0
+        tq = self._torque((-k * p, -k * q, -k * r), (p, q, r))
+        self.u = thrust
+        return ControlOutput(
+            wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tq),
+            status=ControlStatus.DEGRADED,
+            reason="gpi: spooling thrust up to m·g before engaging (N is singular at u = 0)",
+            target=ref,
+            signals=(("u_thrust_n", thrust), ("u_dot", 0.0), ("spool", tau)),
+        )
+
+    def _torque(self, wdot: tuple[float, float, float], w: tuple[float, float, float]) -> tuple[float, float, float]:
+        """τ = J ω̇ + ω × J ω (body FRD)."""
+        j = self.inertia
+        a0, a1, a2 = wdot
+        p, q, r = w
+        h0 = j[0][0] * p + j[0][1] * q + j[0][2] * r
+        h1 = j[1][0] * p + j[1][1] * q + j[1][2] * r
+        h2 = j[2][0] * p + j[2][1] * q + j[2][2] * r
+        return (
+            j[0][0] * a0 + j[0][1] * a1 + j[0][2] * a2 + q * h2 - r * h1,
+            j[1][0] * a0 + j[1][1] * a1 + j[1][2] * a2 + r * h0 - p * h2,
+            j[2][0] * a0 + j[2][1] * a1 + j[2][2] * a2 + p * h1 - q * h0,
+        )
+
+    def _gpi_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
+        dt = self.dt
+        comps = self.comps
+        # --- feedback (NED/FRD → P) ------------------------------------------------
+        roll, pitch_n, yaw_n = quat_to_euler(est.q_ned_frd)
+        p_r, q_r, r_r = est.rate_frd_rad_s
+        droll, dpitch_n, dyaw_n, g_pitch = euler_rates(roll, pitch_n, p_r, q_r, r_r, self.cguard)
+        th, ph, psi = -pitch_n, roll, -yaw_n
+        dth, dph, dpsi = -dpitch_n, droll, -dyaw_n
+        # reference at the fix's timestamp (feedback) and at t (feed-forward)
+        lag = (t_us - est.pos_meas_t_us) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
+        lag = min(max(lag, 0.0), _MAX_FIX_AGE_S)
+        pr, vr, ar, jr, sr = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
+        l1, l2, l3, l4 = -lag, lag * lag / 2.0, -(lag**3) / 6.0, lag**4 / 24.0
+        pm = est.pos_meas_ned_m
+        # errors e = y − y* in P (y and z flip)
+        e = (
+            pm[0] - (pr[0] + l1 * vr[0] + l2 * ar[0] + l3 * jr[0] + l4 * sr[0]),
+            -(pm[1] - (pr[1] + l1 * vr[1] + l2 * ar[1] + l3 * jr[1] + l4 * sr[1])),
+            -(pm[2] - (pr[2] + l1 * vr[2] + l2 * ar[2] + l3 * jr[2] + l4 * sr[2])),
+        )
+        yaw_ref_at_fix = ref.yaw_rad - ref.yaw_rate_rad_s * lag + ref.yaw_acc_rad_s2 * lag * lag / 2.0
+        e_psi = -wrap_pi(est.heading_meas_rad - yaw_ref_at_fix)
+        snap_p = (sr[0], -sr[1], -sr[2])
+        ddpsi_ref_p = -ref.yaw_acc_rad_s2
+
+        if self._pending_bumpless:
+            self._pending_bumpless = False
+            self._bumpless(e, e_psi, snap_p, ddpsi_ref_p, th, ph, psi, dth, dph, dpsi)
+
+        # --- compensators (eq. 51 / Fig. 2), v = ff − (C x + D e) ------------------
+        v = [0.0, 0.0, 0.0]
+        for i in range(3):
+            c, x = comps[i], self.xc[i]
+            v[i] = snap_p[i] - (c.c[0] * x[0] + c.c[1] * x[1] + c.c[2] * x[2] + c.d * e[i])
+        cy, xy = comps[3], self.xc[3]
+        tau_psi = ddpsi_ref_p - (cy.c[0] * xy[0] + cy.d * e_psi)
+
+        # --- input transformation (eq. 35) ---------------------------------------
+        ddu, tau_th, tau_ph, g_n = invert(
+            self.mass, self.u, self.du, th, ph, psi, dth, dph, dpsi, tau_psi,
+            (v[0], v[1], v[2]), self.u_min, self.cguard * self.cguard,
+        )
+        # --- limits and anti-windup ----------------------------------------------
+        sat_xy = False
+        lim = self.max_tilt
+        hi = self.kb1 * (lim - th) - self.kb2 * dth
+        lo = -self.kb1 * (lim + th) - self.kb2 * dth
+        if tau_th > hi:
+            tau_th, sat_xy = hi, True
+        elif tau_th < lo:
+            tau_th, sat_xy = lo, True
+        hi = self.kb1 * (lim - ph) - self.kb2 * dph
+        lo = -self.kb1 * (lim + ph) - self.kb2 * dph
+        if tau_ph > hi:
+            tau_ph, sat_xy = hi, True
+        elif tau_ph < lo:
+            tau_ph, sat_xy = lo, True
+        u0, du0 = self.u, self.du
+        u1 = u0 + dt * du0 + 0.5 * dt * dt * ddu
+        du1 = du0 + dt * ddu
+        thrust = u0 + 0.5 * dt * du0 + dt * dt * ddu / 6.0  # mean of u over the period
+        sat_u = False
+        if u1 > self.u_max or thrust > self.u_max:
+            u1, du1, thrust, sat_u = self.u_max, min(du1, 0.0), min(thrust, self.u_max), True
+        elif u1 < self.u_min or thrust < self.u_min:
+            u1, du1, thrust, sat_u = self.u_min, max(du1, 0.0), max(thrust, self.u_min), True
+        self.u, self.du = u1, du1
+
+        # --- compensator state update (frozen where a limit acts) -----------------
+        for i in range(3):
+            if sat_u or (sat_xy and i < 2):
+                continue
+            c, x = comps[i], self.xc[i]
+            ei = e[i]
+            a = c.a
+            self.xc[i] = [
+                a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2] + c.b[0] * ei,
+                a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2] + c.b[1] * ei,
+                a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2] + c.b[2] * ei,
+            ]
+        xy[0] = cy.a[0][0] * xy[0] + cy.b[0] * e_psi
+
+        # --- rotational realisation (FRD) -----------------------------------------
+        wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, tau_ph, -tau_th, -tau_psi)
+        wr = self.w_ref
+        k = self.k_rate
+        if k > 0.0:
+            cmd = (wd[0] + k * (wr[0] - p_r), wd[1] + k * (wr[1] - q_r), wd[2] + k * (wr[2] - r_r))
+            self.w_ref = [wr[0] + dt * wd[0], wr[1] + dt * wd[1], wr[2] + dt * wd[2]]
+        else:
+            cmd = wd
+        torque = self._torque(cmd, (p_r, q_r, r_r))
+
+        status, reason = ControlStatus.OK, ""
+        if g_n or g_pitch:
+            status = ControlStatus.DEGRADED
+            reason = "gpi: near a singularity (u → 0 or |φ|, |θ| → π/2): guard floors active"
+        elif sat_u or sat_xy:
+            status = ControlStatus.SATURATED
+            reason = "gpi: " + ("thrust limit" if sat_u else "tilt limit") + " active, compensators frozen"
+        signals = (
+            ("v_x", v[0]), ("v_y", v[1]), ("v_z", v[2]), ("v_psi", tau_psi),
+            ("u_thrust_n", thrust), ("u_dot", self.du), ("u_ddot", ddu),
+            ("tau_theta", tau_th), ("tau_phi", tau_ph),
+            ("e_x_m", e[0]), ("e_y_m", e[1]), ("e_z_m", e[2]), ("e_psi_rad", e_psi),
+        )
+        return ControlOutput(
+            wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=torque),
+            status=status, reason=reason, target=ref, signals=signals,
+        )
+
+    def _bumpless(
+        self, e: tuple[float, float, float], e_psi: float, snap_p: tuple[float, float, float],
+        ddpsi_ref_p: float, th: float, ph: float, psi: float, dth: float, dph: float, dpsi: float,
+    ) -> None:
+        """Compensator states whose outputs give (ü, τθ, τφ, τψ) = 0 now (min-norm solution)."""
+        from quadsitl.control.gpi.flatness import n_and_b
+
+        _, b = n_and_b(self.mass, self.u, 0.0, th, ph, psi, dth, dph, dpsi, 0.0)
+        for i in range(3):
+            c = self.comps[i]
+            target = snap_p[i] - b[i] - c.d * e[i]  # want C x = ff − B − D e
+            nn = sum(ci * ci for ci in c.c)
+            self.xc[i] = [ci * target / nn for ci in c.c]
+        cy = self.comps[3]
+        target = ddpsi_ref_p - cy.d * e_psi
+        self.xc[3] = [target / cy.c[0]] if cy.c[0] != 0.0 else [0.0]

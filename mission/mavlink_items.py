@@ -92,10 +92,9 @@ class Cmd(enum.IntEnum):
 class YawProfileKind(enum.IntEnum):
     """``USER_3_YAW_PROFILE`` param1: yaw along a path as a function of arc length λ."""
 
-    TANGENT = 0  # face the direction of travel along the path
+    TANGENT = 0  # ψ = heading of the path tangent + p2
     CONSTANT = 1  # ψ = p2
-    LINEAR = 2  # ψ = p2 + p3·λ            (p3 in deg/m)
-    SINE = 3  # ψ = p2 + p3·sin(p4·λ)      (p3 in deg, p4 in rad/m)
+    SINE = 2  # ψ = p2 + p3·sin(p4·λ)      (p3 in deg, p4 in rad/m)
 
 
 CONTROLLERS = ("pid", "gpi", "tfl")  # USER_4_CONTROLLER param1 indexes this
@@ -288,13 +287,13 @@ COMMANDS: dict[int, CommandSpec] = {
         ("radius m", "direction 1 clockwise seen from above (default), −1 counter-clockwise", "turns (default 1)", "start bearing deg from the centre (default 0 = north)"),
     ),
     Cmd.USER_2_SPEED_PROFILE: CommandSpec(
-        "USER_2_SPEED_PROFILE", ANY_FRAME, False, False, (_signed_speed, _ge0, _ge0, _unused),
-        ("speed m/s along the path (negative: reverse)", "duration s (NaN: until the path ends)", "blend s from the previous speed (default 1)", ""),
+        "USER_2_SPEED_PROFILE", ANY_FRAME, False, False, (_signed_speed, _gt0, _unused, _unused),
+        ("speed m/s along the path (negative: reverse)", "duration s (NaN: until the path ends)", "", ""),
     ),
     Cmd.USER_3_YAW_PROFILE: CommandSpec(
         "USER_3_YAW_PROFILE", ANY_FRAME, False, False,
         (_one_of(*(float(k) for k in YawProfileKind), required=True), _any, _any, _any),
-        ("kind 0 tangent, 1 constant, 2 linear, 3 sine", "ψ0 deg", "slope deg/m (linear) or amplitude deg (sine)", "frequency rad/m (sine)"),
+        ("kind 0 tangent, 1 constant, 2 sine", "ψ0 deg (offset for tangent and sine)", "amplitude deg (sine)", "wavenumber rad/m (sine)"),
     ),
     Cmd.USER_4_CONTROLLER: CommandSpec(
         "USER_4_CONTROLLER", ANY_FRAME, False, False,

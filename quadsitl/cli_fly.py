@@ -1,0 +1,108 @@
+"""``quadsitl fly SCENARIO.yaml``: one headless flight in lockstep, scored on the true state.
+
+Prints one JSON object with ``--json`` (metrics, see ``quadsitl.runtime.flight.fly``), else
+a short human summary. ``--rrd``, ``--series`` and ``--plot`` record the flight through the
+observers of ``quadsitl.log`` at ``--log-hz``; a progress bar appears on a terminal only.
+Exit status: 0 flown, 1 crashed, 2 bad scenario or options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fly", help="fly a scenario file headless, in lockstep, and score it")
+    p.add_argument("scenario", help="scenario YAML file (see mission/examples/)")
+    p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    p.add_argument("--controller", help="fly this controller instead (pid, gpi, tfl)")
+    p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument("--duration", type=float, metavar="S", help="override the duration (s)")
+    p.add_argument("--rrd", metavar="FILE", help="record the flight to a rerun .rrd file")
+    p.add_argument("--series", metavar="FILE", help="save time series (.npz) for `quadsitl report`")
+    p.add_argument("--plot", metavar="PNG", help="write the along-path speed/yaw figure (TFL Fig. 3)")
+    p.add_argument("--log-hz", type=float, default=50.0, help="recording rate (default 50 Hz)")
+    p.set_defaults(func=run)
+
+
+def _finite_or_none(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from firmware_sim.schema import SchemaError
+    from quadsitl.control.registry import UnknownControllerName
+    from quadsitl.runtime.flight import build_flight, fly
+    from quadsitl.runtime.scheduler import period_us_from_hz
+    from quadsitl.scenario import load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.duration is not None:
+            if not args.duration > 0:
+                raise SchemaError("--duration", "must be > 0")
+            scenario = dataclasses.replace(scenario, duration_s=args.duration)
+        flight = build_flight(scenario, controller=args.controller, seed=args.seed)
+        log_period_us = period_us_from_hz(args.log_hz)
+    except (SchemaError, UnknownControllerName, ValueError) as exc:
+        print(f"quadsitl fly: {exc}", file=sys.stderr)
+        return 2
+
+    observers: list[Any] = []
+    rerun_logger = series = None
+    if args.rrd:
+        from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
+
+        rec = open_recording(rrd_path=args.rrd)
+        rerun_logger = RerunLogger(rec, airframe=airframe_from(scenario.vehicle))
+        rerun_logger.attach(flight.es, log_period_us)
+        observers.append(rerun_logger)
+    if args.series or args.plot:
+        from quadsitl.log.series import SeriesRecorder
+
+        series = SeriesRecorder().attach(flight.es, log_period_us)
+    from quadsitl.log.progress import ProgressBar
+
+    bar = ProgressBar(scenario.duration_s)
+    metrics = fly(flight, progress=lambda frac: bar.update(frac * scenario.duration_s))
+    bar.close()
+
+    if rerun_logger is not None:
+        rerun_logger.close()
+    if series is not None:
+        meta = {k: v for k, v in metrics.items() if not isinstance(v, float) or math.isfinite(v)}
+        s = series.to_series(meta)
+        if args.series:
+            from quadsitl.log.series import save_series
+
+            save_series(s, args.series)
+        if args.plot:
+            from quadsitl.log.figures import plot_fig3
+
+            if plot_fig3(s, args.plot) is None:
+                print("quadsitl fly: --plot needs a path-following (TFL) flight", file=sys.stderr)
+
+    clean = {k: _finite_or_none(v) for k, v in metrics.items()}
+    if args.json:
+        print(json.dumps(clean, sort_keys=True))
+    else:
+        _print_summary(clean)
+    return 1 if metrics["crashed"] else 0
+
+
+def _print_summary(m: dict[str, Any]) -> None:
+    print(f"{m['scenario']}: controller {m['controller']}, seed {m['seed']}, "
+          f"{m['sim_s']:.1f} s simulated in {m['wall_s']:.2f} s ({m['real_time_factor']:.0f}× real time)")
+    for key in ("rms_pos_err_m", "max_pos_err_m", "final_pos_err_m", "rms_transverse_err_m",
+                "max_transverse_err_m", "rms_speed_err_m_s", "rms_yaw_err_rad"):
+        if m.get(key) is not None:
+            print(f"  {key:22s} {m[key]:.4f}")
+    print(f"  crashed                {m['crashed']}" + (f" ({m['crash_reason']})" if m["crashed"] else ""))

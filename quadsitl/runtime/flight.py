@@ -1,0 +1,187 @@
+"""A headless flight of one scenario in lockstep: build the sim and the stack, fly, score.
+
+This is what ``quadsitl fly`` runs, and what scenario tests call in-process. Metrics are
+computed on the true state at a fixed 100 Hz, from the scenario's ``metrics_after_s`` on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from firmware_sim.bus import GroundEventKind
+from firmware_sim.simulator import Simulator
+from mission.reference import FlatReference, Trajectory
+from quadsitl.control.base import Controller, Setpoint
+from quadsitl.control.model import VehicleModel
+from quadsitl.control.registry import make_controller
+from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.estimation.estimator import Estimator, EstimatorConfig
+from quadsitl.metrics import PositionErrorAccumulator, crash_reason
+from quadsitl.runtime.clock import Stopwatch
+from quadsitl.runtime.embedded import EmbeddedSim, Rates
+from quadsitl.runtime.stack import FlightStack
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.scenario import Scenario
+
+METRICS_PERIOD_US = 10_000  # 100 Hz
+
+
+class TrajectorySource:
+    """Setpoints from a time-parameterised reference, for one controller."""
+
+    def __init__(self, controller: str, trajectory: Trajectory) -> None:
+        self.controller = controller
+        self.trajectory = trajectory
+
+    def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
+        return Setpoint(controller=self.controller, ref=self.trajectory.sample(t_us * 1e-6))
+
+
+class PathSource:
+    """Setpoints for path following: the path reference carries its own motion profile."""
+
+    def __init__(self, controller: str, path_ref: object) -> None:
+        self.controller = controller
+        self._sp = Setpoint(controller=controller, ref=path_ref)
+
+    def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
+        return self._sp
+
+
+@dataclass
+class Flight:
+    scenario: Scenario
+    controller: str
+    seed: int
+    model: VehicleModel
+    es: EmbeddedSim
+    trajectory: Trajectory | None
+    path_ref: object | None
+    crashed: bool = False
+    crash_reason: str = ""
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def build_controller(name: str, model: VehicleModel, cfg: dict, controller_hz: float) -> Controller:
+    return make_controller(name, model, cfg, 1.0 / controller_hz)
+
+
+def build_flight(
+    scenario: Scenario, *, controller: str | None = None, seed: int | None = None
+) -> Flight:
+    name = controller or scenario.controller
+    seed = scenario.seed if seed is None else seed
+    model = vehicle_model_from_profile(scenario.vehicle, scenario.model_error)
+    sim = Simulator(
+        scenario.vehicle,
+        wind=scenario.wind,
+        faults=scenario.faults,
+        seed=seed,
+        physics_hz=scenario.rates.physics_hz,
+        initial_pos_ned_m=scenario.start_pos_ned_m,
+        initial_yaw_rad=scenario.start_yaw_rad,
+    )
+    # A scenario's controller_profile belongs to the scenario's controller; an override
+    # flies the other controller with that one's defaults.
+    cfg = dict(scenario.controller_profile) if name == scenario.controller else {}
+    ctrl = build_controller(name, model, cfg, scenario.rates.controller_hz)
+    estimator = Estimator(
+        EstimatorConfig(), scenario.start_pos_ned_m, scenario.start_yaw_rad
+    )
+    stack = FlightStack(model, estimator, {name: ctrl})
+    trajectory = path_ref = None
+    if scenario.is_path:
+        from mission.path import path_reference_from_spec
+
+        path_ref = path_reference_from_spec(scenario.reference_spec)
+        source: Any = PathSource(name, path_ref)
+    else:
+        from mission.references import trajectory_from_spec
+
+        trajectory = trajectory_from_spec(scenario.reference_spec)
+        source = TrajectorySource(name, trajectory)
+    rates = Rates(
+        controller_hz=scenario.rates.controller_hz, estimator_hz=scenario.rates.estimator_hz
+    )
+    es = EmbeddedSim(sim, stack, source, rates)
+    return Flight(
+        scenario=scenario, controller=name, seed=seed, model=model, es=es,
+        trajectory=trajectory, path_ref=path_ref,
+    )
+
+
+def fly(
+    flight: Flight,
+    *,
+    progress: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
+    """Fly the scenario to its end (or a crash); return the metrics dictionary."""
+    sc = flight.scenario
+    es = flight.es
+    pos_acc = PositionErrorAccumulator(sc.metrics_after_s)
+    path_acc = _path_metrics(flight)
+    traj = flight.trajectory
+    state = {"impact": 0.0}
+
+    def observe(e: EmbeddedSim) -> None:
+        t_s = e.t_us * 1e-6
+        truth = e.truth
+        for ev in e.drain_events():
+            if ev.kind is GroundEventKind.HARD_IMPACT or ev.kind is GroundEventKind.TOUCHDOWN:
+                state["impact"] = max(state["impact"], ev.impact_speed_m_s)
+        if traj is not None:
+            ref: FlatReference = traj.sample(t_s)
+            pos_acc.add(t_s, truth.pos_ned_m, ref.pos_ned_m)
+        if path_acc is not None:
+            path_acc.add(t_s, truth, flight.path_ref)
+        reason = crash_reason(sc.crash, truth.q_ned_frd, state["impact"])
+        if reason is not None:
+            flight.crashed = True
+            flight.crash_reason = reason
+
+    es.add_observer(METRICS_PERIOD_US, observe)
+    end_us = round(sc.duration_s * 1e6)
+    chunk_us = 1_000_000
+    watch = Stopwatch()
+    while es.t_us < end_us and not flight.crashed:
+        es.run_until(min(end_us, es.t_us + chunk_us), stop=lambda: flight.crashed)
+        if progress is not None:
+            progress(es.t_us / end_us)
+    wall_s = watch.elapsed_s()
+    sim_s = es.t_us * 1e-6
+    metrics: dict[str, Any] = {
+        "scenario": sc.name,
+        "controller": flight.controller,
+        "seed": flight.seed,
+        "sim_s": sim_s,
+        "wall_s": wall_s,
+        "real_time_factor": sim_s / wall_s if wall_s > 0 else math.inf,
+        "crashed": flight.crashed,
+        "crash_reason": flight.crash_reason or None,
+        "metrics_after_s": sc.metrics_after_s,
+    }
+    if traj is not None:
+        s = pos_acc.summary()
+        metrics.update(
+            rms_pos_err_m=s.rms_pos_err_m,
+            max_pos_err_m=s.max_pos_err_m,
+            final_pos_err_m=s.final_pos_err_m,
+        )
+    if path_acc is not None:
+        metrics.update(path_acc.summary())
+    truth = es.truth
+    metrics["final_pos_ned_m"] = list(truth.pos_ned_m)
+    metrics["status"] = es.last_output.status.value
+    flight.metrics = metrics
+    return metrics
+
+
+def _path_metrics(flight: Flight) -> Any:
+    if flight.path_ref is None:
+        return None
+    from quadsitl.control.tfl.metrics import PathMetrics
+
+    return PathMetrics(after_s=flight.scenario.metrics_after_s)

@@ -1,0 +1,91 @@
+"""Scenario files: resolved into typed objects; bad files name the key that is wrong."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from firmware_sim.bus import RotorThrustLoss, SensorDropout, SensorId
+from firmware_sim.schema import SchemaError
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.scenario import ModelError, deep_merge, load_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples"
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_example_hover_resolves() -> None:
+    sc = load_scenario(EXAMPLES / "hover.yaml")
+    assert sc.vehicle.name == "iris" and sc.controller == "pid"
+    assert sc.reference_spec["kind"] == "hover"
+    assert sc.wind.steady_ned_m_s == (1.0, 0.5, 0.0)
+
+
+def test_overrides_apply_to_every_rotor_and_noise_can_be_switched_off(tmp_path) -> None:
+    p = _write(tmp_path, """
+vehicle: iris
+vehicle_overrides: {rotors: {time_constant_s: 0.02}}
+sensor_noise: false
+reference: {kind: hover, pos_ned_m: [0, 0, -1]}
+faults:
+  - {kind: rotor_thrust_loss, rotor_index: 2, fraction: 0.25, start_s: 3}
+  - {kind: sensor_dropout, sensor: position, start_s: 1, end_s: 2}
+""")
+    sc = load_scenario(p)
+    assert all(r.time_constant_s == 0.02 for r in sc.vehicle.rotors)
+    imu = sc.vehicle.sensors.imu
+    assert imu.gyro_noise_density_rad_s_rthz == 0.0 and imu.accel_bias_random_walk_m_s3_rthz == 0.0
+    assert sc.vehicle.sensors.gps.pos_noise_std_m == 0.0
+    assert sc.faults == (
+        RotorThrustLoss(rotor_index=2, fraction=0.25, start_us=3_000_000),
+        SensorDropout(sensor=SensorId.POSITION, start_us=1_000_000, end_us=2_000_000),
+    )
+
+
+@pytest.mark.parametrize(
+    ("body", "key_path"),
+    [
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nduraton_s: 3\n", "duraton_s"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nduration_s: -1\n", "<root>"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nmodel_error: {mass_scale: 0}\n", "model_error"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nvehicle_overrides: {mass_kg: -1}\n", "vehicle"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nfaults: [{kind: melt, sensor: imu}]\n", "faults[0].kind"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nfaults: [{kind: rotor_thrust_loss, rotor_index: 7}]\n",
+         "faults[0].rotor_index"),
+        ("reference: {pos_ned_m: [0, 0, -1]}\n", "reference.kind"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nstart: {pos_ned_m: [0, 0, 1]}\n", "start"),
+    ],
+)
+def test_bad_scenarios_name_the_key(tmp_path, body: str, key_path: str) -> None:
+    with pytest.raises(SchemaError) as info:
+        load_scenario(_write(tmp_path, body))
+    assert info.value.key_path == key_path
+
+
+def test_broken_yaml_is_a_schema_error_with_a_line(tmp_path) -> None:
+    with pytest.raises(SchemaError) as info:
+        load_scenario(_write(tmp_path, "reference: {kind: hover\n"))
+    assert info.value.key_path.startswith("line ")
+
+
+def test_model_error_scales_what_the_controller_believes() -> None:
+    sc = load_scenario(EXAMPLES / "hover.yaml")
+    m = vehicle_model_from_profile(sc.vehicle, ModelError(mass_scale=1.01, inertia_scale=1.1, arm_scale=0.9))
+    assert m.mass_kg == pytest.approx(1.01 * sc.vehicle.mass_kg)
+    assert m.inertia_kg_m2[2][2] == pytest.approx(1.1 * sc.vehicle.inertia_kg_m2[2][2])
+    r0, p0 = m.rotors[0], sc.vehicle.rotors[0]
+    assert math.hypot(*r0.pos_frd_m[:2]) == pytest.approx(0.9 * math.hypot(*p0.pos_frd_m[:2]))
+
+
+def test_deep_merge_keeps_the_base_unchanged() -> None:
+    base = {"a": {"b": 1, "c": [{"x": 1}, {"x": 2}]}}
+    merged = deep_merge(base, {"a": {"c": {"x": 5}}})
+    assert merged == {"a": {"b": 1, "c": [{"x": 5}, {"x": 5}]}}
+    assert base == {"a": {"b": 1, "c": [{"x": 1}, {"x": 2}]}}

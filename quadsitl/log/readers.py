@@ -173,7 +173,7 @@ def read_rrd(path: str | Path) -> FlightSeries:
         texts = texts.flatten().to_pylist() if hasattr(texts, "flatten") else texts.to_pylist()
         levels = levels.flatten().to_pylist() if levels is not None else ["INFO"] * len(texts)
         s.events.extend(zip((t * 1e-9).tolist(), levels, texts, strict=True))
-    s.events.sort()
+    s.events.sort(key=lambda e: e[0])
     for comps in static.get("/world/reference/path", []):
         strips = comps.get("LineStrips3D:strips")
         if strips is not None:
@@ -235,7 +235,7 @@ def read_tlog_series(path: str | Path) -> FlightSeries:
                 last_mode = mode
     lp = np.asarray(sorted(rows["LOCAL_POSITION_NED"]), dtype=np.float64)
     t = lp[:, 0]
-    s = FlightSeries(t_s=t, pos_ned_m=lp[:, 1:4], vel_ned_m_s=lp[:, 4:7], events=sorted(events), source=str(path))
+    s = FlightSeries(t_s=t, pos_ned_m=lp[:, 1:4], vel_ned_m_s=lp[:, 4:7], events=sorted(events, key=lambda e: e[0]), source=str(path))
     if rows["ATTITUDE"]:
         att = np.asarray(sorted(rows["ATTITUDE"]), dtype=np.float64)
         s.euler_rad = _hold(att[:, 0], att[:, 1:4], t)

@@ -437,7 +437,7 @@ class RerunLogger:
             self.text(t_us, text, level)
 
     def _send_texts(self) -> None:
-        texts, self._texts = sorted(self._texts), []
+        texts, self._texts = sorted(self._texts, key=lambda e: e[0]), []
         t_us = np.asarray([t[0] for t in texts], dtype=np.int64)
         wall = np.asarray([t[1] for t in texts])
         self.rec.send_columns(

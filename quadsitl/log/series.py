@@ -142,7 +142,7 @@ class SeriesRecorder:
         if self._records:
             self._convert()
         s = series_from_batches(self._batches)
-        s.events = sorted(self._events)
+        s.events = sorted(self._events, key=lambda e: e[0])
         s.reference_path_ned_m = self.reference_path_ned_m
         s.meta = dict(meta or {})
         return s

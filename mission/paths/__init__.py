@@ -1,0 +1,1 @@
+"""Geometric paths for TFL path following; see ``mission.path`` for the public API."""

@@ -1,0 +1,71 @@
+"""TFL controller profile (poles, guards) and the gains computed from it at load time.
+
+Auxiliary controllers (paper eqs. 18–20) as pole placements on the chains of integrators
+the feedback (17) leaves: ξⱼ⁽⁴⁾ = v_ξⱼ (j = 1, 2), η₁⁽⁴⁾ = v_η₁, π₂⁽²⁾ = v_η₂. With one pole
+more than the chain length, the chain gets integral action on its lowest error (∫ξ: the
+paper's (18) has none, and a 1 % mass error then leaves a constant offset).
+
+Gains: the characteristic polynomial ∏(s − pᵢ) = sⁿ + a_{n−1}sⁿ⁻¹ + … + a₀ gives
+v = −(a₀ e₀ + … + a_{n−1} e_{n−1}) with e the error chain (integral first if present).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TflConfig:
+    # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default)
+    transverse_poles: tuple[float, ...] = (-1.2, -1.6, -2.0, -2.4, -0.8)
+    point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
+    speed_poles: tuple[float, ...] = (-1.0, -1.3, -1.6)  # ṡ → v_ref (3 or 4)
+    accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
+    yaw_poles: tuple[float, ...] = (-2.0, -2.5)  # π₂ → 0 (2 or 3)
+    # Gentle entry: the transverse position error fed to (18) is clipped to this, so a
+    # vehicle off the path approaches at a bounded rate instead of with the full linear gain.
+    transverse_clip_m: float = 1.0
+    tube_radius_m: float = 10.0  # projection is trusted within this distance of the path
+    engage_max_dist_m: float = 5.0  # CANNOT_ENGAGE farther than this from the path
+    engage_max_tilt_rad: float = 0.6
+    singular_tilt_rad: float = 1.2  # DEGRADED (attitude hold) beyond this tilt (D → singular at 90°)
+    min_thrust_frac: float = 0.15  # ζ₁ ≥ this × weight (D ∝ ζ₁², singular at zero thrust)
+    max_thrust_frac: float = 0.95  # ζ₁ ≤ this × the sum of rotor maxima
+    rotor_lag_compensation: bool = True  # command ζ₁ + τ_rotor ζ₂ so lagged rotors deliver ζ₁
+    integral_limit: float = 2.0  # |∫ξ| clamp, m·s
+
+    def __post_init__(self) -> None:
+        chains = {"transverse_poles": (4, 5), "point_poles": (4, 5), "speed_poles": (3, 4),
+                  "accel_poles": (2, 3), "yaw_poles": (2, 3)}
+        for name, lengths in chains.items():
+            poles = getattr(self, name)
+            if len(poles) not in lengths:
+                raise ValueError(f"{name}: needs {lengths[0]} poles (or {lengths[1]} with integral action)")
+            if any(not p < 0.0 for p in poles):
+                raise ValueError(f"{name}: poles must be negative real numbers")
+        for name in ("transverse_clip_m", "tube_radius_m", "engage_max_dist_m", "integral_limit"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name}: must be > 0")
+        if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
+            raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
+        if not 0.0 < self.min_thrust_frac < 1.0:
+            raise ValueError("min_thrust_frac must be in (0, 1)")
+        if not 0.0 < self.max_thrust_frac <= 1.0:
+            raise ValueError("max_thrust_frac must be in (0, 1]")
+
+
+@dataclass(frozen=True, slots=True)
+class ChainGains:
+    """v = −Σ kᵢ eᵢ; ``integral`` says whether e₀ is the integral of the lowest error."""
+
+    k: tuple[float, ...]
+    integral: bool
+
+
+def chain_gains(poles: tuple[float, ...], chain_len: int) -> ChainGains:
+    coeffs = np.real(np.poly(np.asarray(poles, dtype=float)))  # [1, a_{n-1}, ..., a_0]
+    k = tuple(float(a) for a in coeffs[1:][::-1])  # a_0 .. a_{n-1}
+    return ChainGains(k=k, integral=len(poles) == chain_len + 1)

@@ -1,0 +1,246 @@
+"""TFL path-following controller (Akhtar, Waslander, Nielsen, CDC 2012), NED/FRD.
+
+One step: project the position on the path (eq. 9, warm-started), evaluate the outputs,
+their Lie derivatives and D (``outputs.evaluate``, eqs. 10–16), choose the auxiliary inputs
+(eqs. 18–20 with integral action, gains from poles at load time), apply the feedback (17)
+u = D⁻¹(v − L_f⁴), and integrate the dynamic extension (eq. 7: ζ̇₁ = ζ₂, ζ̇₂ = u₁); the
+wrench is thrust ζ₁ (plus a rotor-lag lead τ_r ζ₂) and torques (u₂, u₃, u₄).
+
+Guards: ζ₁ is kept in [min_thrust_frac·W, max_thrust_frac·ΣT_max] (D ∝ ζ₁²); beyond
+``singular_tilt_rad`` (D → singular at ±90°), near a centre of curvature (G_λ → 0) or with a
+singular D the controller holds a level attitude at hover thrust and reports DEGRADED; rotor
+feasibility is checked every step (SATURATED, integrators frozen). It engages (ζ₁ = the
+thrust it is handed, or hover thrust; ζ₂ = 0; integrators 0) only near the path and near
+level, else CANNOT_ENGAGE with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from firmware_sim.rotations import quat_mul, quat_from_euler, quat_to_dcm
+from mission.paths.projection import G_MARGIN, project
+from mission.paths.reference import MotionMode, PathReference
+from mission.reference import FlatReference
+from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
+from quadsitl.control.model import VehicleModel
+from quadsitl.control.tfl.config import TflConfig, chain_gains
+from quadsitl.control.tfl.outputs import evaluate
+from quadsitl.estimation.estimate import StateEstimate
+
+_HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
+
+
+def solve4(A, b):
+    """Solve the 4×4 system A x = b (partial pivoting); None if (numerically) singular."""
+    M = [list(A[i]) + [b[i]] for i in range(4)]
+    scale = max(abs(v) for row in A for v in row) or 1.0
+    for col in range(4):
+        piv = max(range(col, 4), key=lambda r: abs(M[r][col]))
+        if abs(M[piv][col]) < 1e-9 * scale:
+            return None
+        M[col], M[piv] = M[piv], M[col]
+        pr = M[col]
+        inv = 1.0 / pr[col]
+        for r in range(col + 1, 4):
+            row = M[r]
+            f = row[col] * inv
+            if f != 0.0:
+                for k in range(col, 5):
+                    row[k] -= f * pr[k]
+    x = [0.0] * 4
+    for r in range(3, -1, -1):
+        row = M[r]
+        acc = row[4]
+        for k in range(r + 1, 4):
+            acc -= row[k] * x[k]
+        x[r] = acc / row[r]
+    return x
+
+
+class TflController:
+    name = "tfl"
+
+    def __init__(self, model: VehicleModel, cfg: TflConfig, dt_s: float) -> None:
+        self.model, self.cfg, self.dt_s = model, cfg, dt_s
+        J = np.asarray(model.inertia_kg_m2, dtype=float)
+        self._J = tuple(tuple(float(v) for v in row) for row in J)
+        self._Jinv = tuple(tuple(float(v) for v in row) for row in np.linalg.inv(J))
+        self._m, self._g = model.mass_kg, model.gravity_m_s2
+        self._weight = model.weight_n
+        self._tmin = cfg.min_thrust_frac * self._weight
+        self._tmax = cfg.max_thrust_frac * model.max_total_thrust_n
+        self._tau_r = sum(r.time_constant_s for r in model.rotors) / len(model.rotors)
+        # wrench (T, τx, τy, τz) = W · rotor thrusts (FRD: force −T e₃ at r gives τ = (−r_y T, r_x T, 0))
+        W = np.array([[1.0] * len(model.rotors),
+                      [-r.pos_frd_m[1] for r in model.rotors],
+                      [r.pos_frd_m[0] for r in model.rotors],
+                      [r.yaw_torque_sign * r.torque_per_thrust_m for r in model.rotors]])
+        self._mix = tuple(tuple(float(v) for v in row) for row in np.linalg.pinv(W))
+        self._rotor_lim = tuple((r.min_thrust_n, r.max_thrust_n) for r in model.rotors)
+        self._gx = chain_gains(cfg.transverse_poles, 4)
+        self._gmode = {MotionMode.POINT: chain_gains(cfg.point_poles, 4),
+                       MotionMode.SPEED: chain_gains(cfg.speed_poles, 3),
+                       MotionMode.ACCEL: chain_gains(cfg.accel_poles, 2)}
+        self._gyaw = chain_gains(cfg.yaw_poles, 2)
+        self._hold_kp, self._hold_kd = _HOLD_WN ** 2, 2.0 * _HOLD_ZETA * _HOLD_WN
+        self._reset(model.weight_n)
+
+    # ------------------------------------------------------------------ state
+    def _reset(self, thrust_n: float) -> None:
+        self._z1 = min(max(thrust_n, self._tmin), self._tmax)
+        self._z2 = 0.0
+        self._lam: float | None = None
+        self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
+        self._mode: MotionMode | None = None
+        self._engaged = False
+        self._last_t_us: int | None = None
+
+    def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
+        """Bumpless start: ζ₁ = the thrust handed over (hover thrust if it is too small)."""
+        if not thrust_n >= self._tmin:
+            r22 = 1.0 - 2.0 * (est.q_ned_frd[1] ** 2 + est.q_ned_frd[2] ** 2)
+            thrust_n = self._weight / max(r22, 0.5)
+        self._reset(thrust_n)
+        self._last_t_us = t_us
+
+    # ------------------------------------------------------------------ fallbacks
+    def _hold(self, est: StateEstimate, status: ControlStatus, reason: str) -> ControlOutput:
+        """Level attitude at the current heading, hover thrust: what we do when TFL cannot act."""
+        q = est.q_ned_frd
+        qd = quat_from_euler(0.0, 0.0, est.yaw_rad)
+        qe = quat_mul((qd[0], -qd[1], -qd[2], -qd[3]), q)
+        sgn = 2.0 if qe[0] >= 0.0 else -2.0
+        w = est.rate_frd_rad_s
+        a = [-(self._hold_kp * sgn * qe[i + 1] + self._hold_kd * w[i]) for i in range(3)]
+        J = self._J
+        tau = tuple(J[i][0] * a[0] + J[i][1] * a[1] + J[i][2] * a[2] for i in range(3))
+        r22 = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
+        # hover thrust, with vertical-speed damping so the hold neither climbs nor sinks away
+        thrust = self._m * (self._g + _HOLD_KV * est.vel_ned_m_s[2]) / max(r22, 0.5)
+        thrust = min(max(thrust, self._tmin), self._tmax)
+        self._z1, self._z2 = min(max(thrust, self._tmin), self._tmax), 0.0
+        return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau),
+                             status=status, reason=reason)
+
+    # ------------------------------------------------------------------ step
+    def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
+        if not isinstance(ref, PathReference):
+            return self._hold(est, ControlStatus.CANNOT_ENGAGE, "tfl needs a PathReference")
+        if not (est.attitude_valid and est.position_valid):
+            self._engaged = False
+            return self._hold(est, ControlStatus.CANNOT_ENGAGE, "no valid attitude/position estimate")
+        dt = self.dt_s
+        if self._last_t_us is not None and t_us > self._last_t_us:
+            dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)
+        self._last_t_us = t_us
+        cfg, path = self.cfg, ref.path
+        p = est.pos_ned_m
+        R = quat_to_dcm(est.q_ned_frd)
+        tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
+        proj = project(path, p, self._lam, tube_radius_m=cfg.tube_radius_m)
+        if not self._engaged:
+            why = ""
+            if not proj.in_tube or proj.dist_m > cfg.engage_max_dist_m:
+                why = proj.reason or f"{proj.dist_m:.2f} m from the path (limit {cfg.engage_max_dist_m:.2f} m)"
+            elif tilt > cfg.engage_max_tilt_rad:
+                why = f"tilt {tilt:.2f} rad above {cfg.engage_max_tilt_rad:.2f} rad"
+            if why:
+                self._lam = None
+                return self._hold(est, ControlStatus.CANNOT_ENGAGE, why)
+            self._engaged = True
+        if tilt > cfg.singular_tilt_rad:
+            return self._hold(est, ControlStatus.DEGRADED, f"tilt {tilt:.2f} rad near the singular attitude")
+        sp = path.derivs(proj.lam, 1)[1]
+        if proj.g_lam <= G_MARGIN * (sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]):
+            self._lam = None
+            return self._hold(est, ControlStatus.DEGRADED, proj.reason)
+        self._lam = proj.lam
+        s0 = proj.lam if path.unit_speed else path.arc_length(proj.lam)
+        xi1, xi2, eta1, eta2, lf4, D, extra = evaluate(
+            path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
+            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw)
+        mode, value = ref.motion_at(t_us * 1e-6)
+        if mode is not self._mode:
+            self._mode, self._ieta = mode, 0.0
+        if mode is MotionMode.SPEED and not path.closed:  # stop past the ends of an open path
+            lo, hi = path.param_range
+            if (proj.lam >= hi and value > 0.0) or (proj.lam <= lo and value < 0.0):
+                value = 0.0
+        # ---- auxiliary controllers (eqs. 18–20)
+        clip = cfg.transverse_clip_m
+        kx = self._gx.k
+        off = 1 if self._gx.integral else 0
+        v = [0.0] * 4
+        for j, (xi, integ) in enumerate(((xi1, self._ix1), (xi2, self._ix2))):
+            e0 = min(max(xi[0], -clip), clip)
+            acc = kx[off] * e0 + kx[off + 1] * xi[1] + kx[off + 2] * xi[2] + kx[off + 3] * xi[3]
+            if off:
+                acc += kx[0] * integ
+            v[j] = -acc
+        ge = self._gmode[mode]
+        if mode is MotionMode.POINT:
+            err = (eta1[0] - value, eta1[1], eta1[2], eta1[3])
+        elif mode is MotionMode.SPEED:
+            err = (eta1[1] - value, eta1[2], eta1[3])
+        else:
+            err = (eta1[2] - value, eta1[3])
+        offe = 1 if ge.integral else 0
+        acc = sum(ge.k[offe + i] * e for i, e in enumerate(err))
+        if offe:
+            acc += ge.k[0] * self._ieta
+        v[2] = -acc
+        gy = self._gyaw
+        offy = 1 if gy.integral else 0
+        acc = gy.k[offy] * eta2[0] + gy.k[offy + 1] * eta2[1]
+        if offy:
+            acc += gy.k[0] * self._iyaw
+        v[3] = -acc
+        # ---- feedback (17)
+        u = solve4(D, [v[i] - lf4[i] for i in range(4)])
+        if u is None:
+            return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")
+        thrust = self._z1 + (self._tau_r * self._z2 if cfg.rotor_lag_compensation else 0.0)
+        tau = (u[1], u[2], u[3])
+        status, reason = ControlStatus.OK, ""
+        wrench = (thrust, tau[0], tau[1], tau[2])
+        for (lo_n, hi_n), row in zip(self._rotor_lim, self._mix):
+            f = row[0] * wrench[0] + row[1] * wrench[1] + row[2] * wrench[2] + row[3] * wrench[3]
+            if f < lo_n - 1e-9 or f > hi_n + 1e-9:
+                status, reason = ControlStatus.SATURATED, f"rotor thrust {f:.2f} N outside [{lo_n:.2f}, {hi_n:.2f}]"
+                break
+        if not proj.in_tube and status is ControlStatus.OK:
+            status, reason = ControlStatus.DEGRADED, proj.reason
+        # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
+        if status is ControlStatus.OK:
+            lim = cfg.integral_limit
+            if abs(xi1[0]) < clip:
+                self._ix1 = min(max(self._ix1 + xi1[0] * dt, -lim), lim)
+            if abs(xi2[0]) < clip:
+                self._ix2 = min(max(self._ix2 + xi2[0] * dt, -lim), lim)
+            self._ieta = min(max(self._ieta + err[0] * dt, -lim), lim)
+            self._iyaw = min(max(self._iyaw + eta2[0] * dt, -lim), lim)
+        z1 = self._z1 + self._z2 * dt + 0.5 * u[0] * dt * dt
+        z2 = self._z2 + u[0] * dt
+        if z1 < self._tmin or z1 > self._tmax:
+            z1 = min(max(z1, self._tmin), self._tmax)
+            z2 = 0.0
+            if status is ControlStatus.OK:
+                status, reason = ControlStatus.SATURATED, "collective thrust at its limit"
+        self._z1, self._z2 = z1, z2
+        sig = path.derivs(proj.lam, 0)[0]
+        psi, f = extra[0], extra[1]
+        ref_speed = value if mode is MotionMode.SPEED else 0.0
+        signals = (
+            ("eta11_lambda_m", eta1[0]), ("eta11_ref_m", value if mode is MotionMode.POINT else eta1[0]),
+            ("eta12_speed_m_s", eta1[1]), ("eta12_ref_m_s", ref_speed if mode is MotionMode.SPEED else eta1[1]),
+            ("eta21_yaw_rad", psi), ("eta21_ref_rad", f),
+            ("xi_transverse_1_m", xi1[0]), ("xi_transverse_2_m", xi2[0]),
+            ("zeta1_thrust_n", self._z1), ("zeta2_thrust_rate_n_s", self._z2),
+            ("path_param", proj.lam), ("path_dist_m", proj.dist_m),
+        )
+        target = FlatReference(pos_ned_m=sig, yaw_rad=f)
+        return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau), status=status,
+                             reason=reason, target=target, signals=signals)

@@ -1,0 +1,209 @@
+"""TFL virtual outputs, their Lie derivatives and the decoupling matrix, in NED/FRD.
+
+Model (re-derived in our frames rather than copied: the paper's R₁, R₂ of eq. 1 as extracted
+describe a *mirrored* horizontal frame — paper (Ẍ, Ÿ) = −(Ÿ, Ẍ) of a right-handed ZYX
+vehicle, a reflection): world NED, body FRD, thrust T along body −z,
+
+    p̈ = g e_d − (T/m) b₃,   b₃ = R e₃ (body down axis in NED),   Ṙ = R [ω]×,
+    J ω̇ = τ − ω × Jω.
+
+Dynamic extension (eq. 7): T = ζ₁, ζ̇₁ = ζ₂, ζ̇₂ = u₁; inputs u = (u₁, τ_x, τ_y, τ_z). Torques
+replace the paper's (u_φ, u_θ, u_ψ) = τ/L scaling, so det D below lacks eq. 13's L².
+
+Virtual outputs (eq. 10), using the projection λ = ϖ(p) (eq. 9) of ``mission.paths``:
+
+- transverse α = (s₁, s₂): the offset e = p − σ(λ) in the frame built from the tangent and
+  the vertical (``mission.paths.frame``): s₁ = e·n₁ = (e_y σ′_x − e_x σ′_y)/|σ′_h| (right of
+  the path), s₂ = e·n₂ = e_z |σ′|/|σ′_h| (below it) — the closed forms use e·σ′ = 0;
+- tangential π₁ = S(ϖ(p)), the arc length (so η₁₂ is the true speed along the path; the
+  paper's graph curve has λ = x, which is up to 2.6 % off);
+- yaw in constraint form π₂ = ψ − f(S) (Assumption 2: ∂π₂/∂ψ = 1), ψ the ZYX Euler yaw.
+
+Lie derivatives — the verifiable way, no path-specific algebra: the position derivatives
+p, ṗ, p̈, p⃛ and the drift part of p⁽⁴⁾ come from the extended state; they form a truncated
+Taylor series ("jet") of p(t) to order 4, which is pushed through ϖ (solving the implicit
+projection Φ = (σ(λ) − p)·σ′(λ) = 0 order by order: each order is linear in the new
+coefficient with slope G_λ), through σ, σ′, the frame and the arc length. Jet coefficient k
+times k! is L_fᵏ of the output; the order-4 coefficient, computed with the drift part of
+p⁽⁴⁾, gives L_f⁴. Every output's input coefficient at order 4 is ∇F(p)·L_g L_f³ p, so
+
+    D = [∇s₁; ∇s₂; ∇S]·L_g L_f³ p   (rows 1–3, eq. 12),   row 4 = L_g L_f π₂ = ∂ψ̈/∂τ,
+
+with analytic gradients ∇F. Tests check all of it against finite differences.
+det D = −(c_φ/c_θ) T² det[∇s₁; ∇s₂; ∇S] / (m³ I_x I_y I_z) for diagonal J (cf. eq. 13).
+
+Plain floats throughout: this runs every control tick.
+"""
+
+from __future__ import annotations
+
+import math
+
+from mission.paths.reference import YawMode
+
+_INV_FACT = (1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0)
+
+
+def _mul(a, b, n=5):
+    """Truncated product of two jets (coefficient lists) to ``n`` coefficients."""
+    return [sum(a[i] * b[k - i] for i in range(k + 1)) for k in range(n)]
+
+
+def _rsqrt(a, n=5):
+    """Jet of a^(-1/2) (a[0] > 0)."""
+    # y = a^(-1/2):  a y' = -½ a' y  → coefficient recurrence
+    y = [a[0] ** -0.5] + [0.0] * (n - 1)
+    for k in range(1, n):
+        acc = 0.0
+        for j in range(1, k + 1):
+            acc += (-0.5 * j - (k - j)) * a[j] * y[k - j]  # from k a₀ y_k = Σ (−½ j − (k−j)) a_j y_{k−j}
+        y[k] = acc / (k * a[0])
+    return y
+
+
+def _atan2_jet2(x0, x1, x2, y0, y1, y2):
+    """Heading atan2(y, x) and its 1st, 2nd time derivatives from jets (coefficients)."""
+    xd, yd, xdd, ydd = x1, y1, 2.0 * x2, 2.0 * y2
+    d = x0 * x0 + y0 * y0
+    rate = (x0 * yd - y0 * xd) / d
+    ddot = 2.0 * (x0 * xd + y0 * yd)
+    acc = (x0 * ydd - y0 * xdd) / d - rate * ddot / d
+    return math.atan2(y0, x0), rate, acc
+
+
+def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_cmd):
+    """All TFL quantities at one state (plain floats).
+
+    Parameters: ``path`` a curve; ``lam0`` = ϖ(p) and ``g_lam`` its G_λ; ``s0`` = S(lam0);
+    p, v NED; R = R_ned_frd rows; w body rate FRD; T, Tdot = ζ₁, ζ₂; m, grav; J, Jinv as
+    3×3 row tuples; ``yaw_cmd`` a ``mission.paths.reference.YawCommand``.
+
+    Returns ``(xi1, xi2, eta1, eta2, lf4, D, extras)``: xi1, xi2, eta1 4-tuples
+    (value, 1st, 2nd, 3rd time derivative), eta2 = (π₂, π̇₂), lf4 = (L_f⁴s₁, L_f⁴s₂, L_f⁴S,
+    L_f²π₂), D the 4×4 decoupling matrix (tuple of rows), extras = (ψ, f, ḟ, speed ṡ).
+    """
+    # ---- position jet of p(t) from the extended state (drift part at order 4)
+    r1 = (R[0][0], R[1][0], R[2][0])
+    r2 = (R[0][1], R[1][1], R[2][1])
+    b3 = (R[0][2], R[1][2], R[2][2])
+    wx, wy, wz = w
+    Jw = (J[0][0] * wx + J[0][1] * wy + J[0][2] * wz, J[1][0] * wx + J[1][1] * wy + J[1][2] * wz,
+          J[2][0] * wx + J[2][1] * wy + J[2][2] * wz)
+    cx, cy, cz = wy * Jw[2] - wz * Jw[1], wz * Jw[0] - wx * Jw[2], wx * Jw[1] - wy * Jw[0]
+    wdx = -(Jinv[0][0] * cx + Jinv[0][1] * cy + Jinv[0][2] * cz)  # drift ω̇
+    wdy = -(Jinv[1][0] * cx + Jinv[1][1] * cy + Jinv[1][2] * cz)
+    wdz = -(Jinv[2][0] * cx + Jinv[2][1] * cy + Jinv[2][2] * cz)
+    tm, tdm = T / m, Tdot / m
+    a1, a2, a3 = wx * wz, wy * wz, -(wx * wx + wy * wy)  # ω×(ω×e₃) in body
+    c = [[0.0] * 5 for _ in range(3)]
+    for i in range(3):
+        db3 = wy * r1[i] - wx * r2[i]
+        ddb3 = a1 * r1[i] + a2 * r2[i] + a3 * b3[i] + wdy * r1[i] - wdx * r2[i]
+        acc = -tm * b3[i] + (grav if i == 2 else 0.0)
+        jerk = -tdm * b3[i] - tm * db3
+        snap = -2.0 * tdm * db3 - tm * ddb3
+        ci = c[i]
+        ci[0], ci[1], ci[2], ci[3], ci[4] = p[i], v[i], 0.5 * acc, jerk / 6.0, snap / 24.0
+
+    # ---- projection jet λ(t): solve Φ(t) = (σ(λ(t)) − p(t))·σ′(λ(t)) = 0 order by order
+    d = path.derivs(lam0, 5)
+    dk = [[d[k][i] * _INV_FACT[k] for i in range(3)] for k in range(6)]  # σ⁽ᵏ⁾/k!
+    sig = [[d[0][i], 0.0, 0.0, 0.0, 0.0] for i in range(3)]  # σ(λ(t)) jet
+    sgp = [[d[1][i], 0.0, 0.0, 0.0, 0.0] for i in range(3)]  # σ′(λ(t)) jet
+    lam = [lam0, 0.0, 0.0, 0.0, 0.0]
+    pw = [None, lam, [0.0] * 5, [0.0] * 5, [0.0] * 5]  # powers of δ = λ − λ₀
+    for n in range(1, 5):
+        for k in range(2, n + 1):
+            prev = pw[k - 1]
+            pw[k][n] = sum(lam[i] * prev[n - i] for i in range(1, n - k + 2))
+        for i in range(3):
+            sn = spn = 0.0
+            for k in range(2, n + 1):
+                sn += dk[k][i] * pw[k][n]
+                spn += (k + 1) * dk[k + 1][i] * pw[k][n]  # σ⁽ᵏ⁺¹⁾/k! = (k+1)·dk[k+1]
+            sig[i][n] = sn
+            sgp[i][n] = spn
+        phi = 0.0
+        for i in range(3):
+            si, gi, ci = sig[i], sgp[i], c[i]
+            for j in range(n + 1):
+                phi += (si[j] - ci[j]) * gi[n - j]
+        ln = -phi / g_lam
+        lam[n] = ln
+        for i in range(3):
+            sig[i][n] += d[1][i] * ln
+            sgp[i][n] += d[2][i] * ln
+    ex = [c[0][k] - sig[0][k] for k in range(5)]  # e = p − σ
+    ey = [c[1][k] - sig[1][k] for k in range(5)]
+    ez = [c[2][k] - sig[2][k] for k in range(5)]
+    gx, gy, gz = sgp
+
+    # ---- transverse outputs s₁, s₂ and arc length S
+    h2 = [a + b for a, b in zip(_mul(gx, gx), _mul(gy, gy))]
+    inv_h = _rsqrt(h2)
+    num1 = [a - b for a, b in zip(_mul(ey, gx), _mul(ex, gy))]
+    s1 = _mul(num1, inv_h)
+    if path.unit_speed:
+        speed = [1.0, 0.0, 0.0, 0.0, 0.0]
+        S = [s0, lam[1], lam[2], lam[3], lam[4]]
+    else:
+        sp2 = [a + b for a, b in zip(h2, _mul(gz, gz))]
+        speed = _mul(sp2, _rsqrt(sp2))  # |σ′(λ(t))|
+        lamdot = [lam[1], 2.0 * lam[2], 3.0 * lam[3], 4.0 * lam[4]]
+        q = _mul(speed, lamdot, 4)
+        S = [s0, q[0], 0.5 * q[1], q[2] / 3.0, 0.25 * q[3]]
+    s2 = _mul(ez, _mul(speed, inv_h))
+
+    # ---- gradients ∇F(p) (λ held by the projection: ∇λ = σ′/G_λ)
+    d0, d1, d2 = d[0], d[1], d[2]
+    rho = speed[0]
+    h0 = math.sqrt(h2[0])
+    hp = (d1[0] * d2[0] + d1[1] * d2[1]) / h0
+    rhop = (d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]) / rho
+    gl = (d1[0] / g_lam, d1[1] / g_lam, d1[2] / g_lam)
+    e0x, e0y, e0z = ex[0], ey[0], ez[0]
+    k1 = (e0y * d2[0] - e0x * d2[1]) / h0 - s1[0] * hp / h0
+    k2 = -d1[2] * rho / h0 + e0z * (rhop / h0 - rho * hp / (h0 * h0))
+    grads = (
+        (-d1[1] / h0 + k1 * gl[0], d1[0] / h0 + k1 * gl[1], k1 * gl[2]),
+        (k2 * gl[0], k2 * gl[1], rho / h0 + k2 * gl[2]),
+        (rho * gl[0], rho * gl[1], rho * gl[2]),
+    )
+
+    # ---- yaw: ψ = atan2(R10, R00) to 2nd order, and the reference f
+    x0, y0 = R[0][0], R[1][0]
+    xd = wz * R[0][1] - wy * R[0][2]
+    yd = wz * R[1][1] - wy * R[1][2]
+    q1, q2 = wx * wy + wdz, wx * wz - wdy  # r̈₁ (drift) = −(ω_y²+ω_z²) r₁ + q1 r₂ + q2 r₃
+    q0 = -(wy * wy + wz * wz)
+    xdd = q0 * R[0][0] + q1 * R[0][1] + q2 * R[0][2]
+    ydd = q0 * R[1][0] + q1 * R[1][1] + q2 * R[1][2]
+    psi, psid, psidd = _atan2_jet2(x0, xd, 0.5 * xdd, y0, yd, 0.5 * ydd)
+    dd = x0 * x0 + y0 * y0
+    cyaw_y = (y0 * R[0][2] - x0 * R[1][2]) / dd  # ∂ψ̈/∂ω̇_y
+    cyaw_z = (x0 * R[1][1] - y0 * R[0][1]) / dd  # ∂ψ̈/∂ω̇_z  (= c_φ/c_θ)
+    if yaw_cmd.mode is YawMode.TANGENT:
+        f, fd, fdd = _atan2_jet2(gx[0], gx[1], gx[2], gy[0], gy[1], gy[2])
+        f += yaw_cmd.yaw_rad
+    else:
+        f0, f1, f2 = yaw_cmd.profile(S[0])
+        sd, sdd = S[1], 2.0 * S[2]
+        f, fd, fdd = f0, f1 * sd, f2 * sd * sd + f1 * sdd
+    pi2 = (psi - f + math.pi) % (2.0 * math.pi) - math.pi
+
+    # ---- decoupling matrix D (eq. 12) and L_f⁴ (eq. 16)
+    rows = []
+    for gF in grads:
+        gb = gF[0] * b3[0] + gF[1] * b3[1] + gF[2] * b3[2]
+        g1 = gF[0] * r1[0] + gF[1] * r1[1] + gF[2] * r1[2]
+        g2 = gF[0] * r2[0] + gF[1] * r2[1] + gF[2] * r2[2]
+        rows.append((-gb / m, -tm * (Jinv[1][0] * g1 - Jinv[0][0] * g2),
+                     -tm * (Jinv[1][1] * g1 - Jinv[0][1] * g2),
+                     -tm * (Jinv[1][2] * g1 - Jinv[0][2] * g2)))
+    rows.append((0.0, cyaw_y * Jinv[1][0] + cyaw_z * Jinv[2][0],
+                 cyaw_y * Jinv[1][1] + cyaw_z * Jinv[2][1], cyaw_y * Jinv[1][2] + cyaw_z * Jinv[2][2]))
+    xi1 = (s1[0], s1[1], 2.0 * s1[2], 6.0 * s1[3])
+    xi2 = (s2[0], s2[1], 2.0 * s2[2], 6.0 * s2[3])
+    eta1 = (S[0], S[1], 2.0 * S[2], 6.0 * S[3])
+    lf4 = (24.0 * s1[4], 24.0 * s2[4], 24.0 * S[4], psidd - fdd)
+    return xi1, xi2, eta1, (pi2, psid - fd), lf4, tuple(rows), (psi, f, fd, S[1], grads)

@@ -1,0 +1,486 @@
+"""Mission items → one plan: which controller flies what, the reference at each time, progress.
+
+``plan_mission(items, home=..., limits=..., params=..., start_pos_ned_m=..., start_yaw_rad=...)``
+walks the items in order (PX4 semantics: seq 0 is flown, no home item; the mission starts
+from where the vehicle is) and builds a sequence of *pieces*:
+
+- trajectory pieces (``mission.trajectory``: C⁴ degree-9 splines through fly-through
+  waypoints, rest at holds and stops, yaw given or facing travel) flown by GPI or PID;
+- path pieces (``mission.path``: a C⁶ spline through a run of NAV_SPLINE_WAYPOINTs — or of
+  waypoints when the controller is TFL — or a USER_1 circle) flown by TFL with a speed profile
+  along the arc length (DO_CHANGE_SPEED, or USER_2 segments that may stop and reverse), a
+  yaw command (USER_3), and a point-stabilising hold at the end. Each path is reached by a
+  trajectory piece to its first point.
+
+Every piece is checked through flatness (``mission.feasibility``): trajectories that are too
+fast are time-scaled, paths too fast for their curvature (v²κ against the tilt) are slowed,
+and both are reported as STATUSTEXT lines; what cannot be flown raises ``PlanError``.
+
+``MissionPlan.setpoint(t_s)`` returns ``(controller_name, ref)`` (a ``FlatReference`` or a
+``mission.path.PathReference``) at ``t_s`` seconds of mission time; ``reached`` lists when
+each item is nominally reached (for MISSION_ITEM_REACHED / MISSION_CURRENT). Positions are
+NED metres relative to home (ground at z = 0); the item table is ``mission.mavlink_items``.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from mission.feasibility import Limits, Verdict, check_trajectory
+from mission.geo import GeoPoint, ned_from_geodetic
+from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
+from mission.reference import FlatReference, Vec3
+from mission.trajectory import Hold, TimeScaled, point_to_point, through_waypoints, wrap_pi
+from quadsitl.control.model import VehicleModel
+from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
+
+
+class PlanError(ValueError):
+    """The mission cannot be flown; ``seq`` is the offending item (None: the whole mission)."""
+
+    def __init__(self, seq: int | None, reason: str) -> None:
+        self.seq = seq
+        self.reason = reason
+        super().__init__(f"item {seq}: {reason}" if seq is not None else reason)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionParams:
+    """The planner's tunables; ``from_params`` reads the PX4-named parameters."""
+
+    cruise_speed_m_s: float = 5.0  # MPC_XY_CRUISE
+    acc_hor_m_s2: float = 3.0  # MPC_ACC_HOR
+    climb_speed_m_s: float = 1.5  # MPC_TKO_SPEED
+    descent_speed_m_s: float = 1.0  # MPC_Z_VEL_MAX_DN (clamped by MPC_LAND_SPEED near ground)
+    yaw_rate_rad_s: float = math.radians(45.0)  # MPC_YAWRAUTO_MAX
+    takeoff_alt_m: float = 2.5  # MIS_TAKEOFF_ALT
+    rtl_alt_m: float = 30.0  # RTL_RETURN_ALT
+    controller: str = "gpi"  # QS_CTRL
+    trajectory_controller: str = "gpi"  # flies the non-path pieces when the controller is tfl
+    turn_in_place_deg: float = 10.0  # heading change at a stop above which the vehicle turns first
+
+    @classmethod
+    def from_params(cls, get: Callable[[str], float], **override) -> MissionParams:
+        ctrl = CONTROLLERS[int(get("QS_CTRL"))] if 0 <= int(get("QS_CTRL")) < len(CONTROLLERS) else "gpi"
+        values = dict(
+            cruise_speed_m_s=get("MPC_XY_CRUISE"), acc_hor_m_s2=get("MPC_ACC_HOR"),
+            climb_speed_m_s=get("MPC_TKO_SPEED"), descent_speed_m_s=get("MPC_Z_VEL_MAX_DN"),
+            yaw_rate_rad_s=math.radians(get("MPC_YAWRAUTO_MAX")), takeoff_alt_m=get("MIS_TAKEOFF_ALT"),
+            rtl_alt_m=get("RTL_RETURN_ALT"), controller=ctrl,
+            trajectory_controller="pid" if ctrl == "pid" else "gpi",
+        )
+        values.update(override)
+        return cls(**values)
+
+
+def limits_from_model(model: VehicleModel, **override) -> Limits:
+    """Feasibility limits (plain numbers) from the controller's vehicle model."""
+    return Limits(mass_kg=model.mass_kg, gravity_m_s2=model.gravity_m_s2,
+                  max_thrust_n=model.max_total_thrust_n,
+                  min_thrust_n=sum(r.min_thrust_n for r in model.rotors),
+                  max_tilt_rad=model.max_tilt_rad, **override)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Report:
+    """What ``quadsitl mission validate`` prints and what the vehicle says before flying."""
+
+    length_m: float
+    duration_s: float
+    peak_speed_m_s: float
+    peak_thrust_n: float
+    peak_tilt_rad: float
+    peak_rate_rad_s: float
+    controllers: tuple[str, ...]
+    notes: tuple[str, ...]  # slow-downs and approximations, one STATUSTEXT each
+
+    def lines(self) -> list[str]:
+        out = [
+            f"length {self.length_m:.1f} m, duration {self.duration_s:.1f} s, peak speed {self.peak_speed_m_s:.2f} m/s",
+            f"peak thrust {self.peak_thrust_n:.2f} N, tilt {math.degrees(self.peak_tilt_rad):.1f}°, "
+            f"roll/pitch rate {math.degrees(self.peak_rate_rad_s):.0f}°/s",
+            f"controllers: {', '.join(self.controllers)}",
+        ]
+        return out + list(self.notes)
+
+
+@dataclass(frozen=True, slots=True)
+class _Piece:
+    controller: str
+    body: object  # a finite Trajectory or a PathPiece
+    duration_s: float
+
+
+class MissionPlan:
+    """The planned mission: setpoints in mission time, item progress, the feasibility report."""
+
+    def __init__(self, pieces: Sequence[_Piece], reached: Sequence[tuple[int, float]], report: Report,
+                 end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool) -> None:
+        self.pieces = tuple(pieces)
+        starts, t = [], 0.0
+        for p in self.pieces:
+            starts.append(t)
+            t += p.duration_s
+        self.starts_s = tuple(starts)
+        self.duration_s = t
+        self.reached = tuple(reached)  # (seq, t_s), in time order
+        self.report = report
+        self.end_pos_ned_m = end_pos_ned_m
+        self.end_yaw_rad = end_yaw_rad
+        self.lands = lands  # True when the mission ends on the ground (LAND, RTL)
+        self._final = Hold(pos_ned_m=end_pos_ned_m, yaw_rad=end_yaw_rad)
+
+    @property
+    def controller(self) -> str:
+        """The controller that flies most of the mission (by time)."""
+        by: dict[str, float] = {}
+        for p in self.pieces:
+            by[p.controller] = by.get(p.controller, 0.0) + p.duration_s
+        return max(by, key=by.get) if by else "gpi"
+
+    @property
+    def statustexts(self) -> tuple[str, ...]:
+        return self.report.notes
+
+    def setpoint(self, t_s: float, *, mission_start_s: float = 0.0) -> tuple[str, object]:
+        """(controller, ref) at ``t_s`` seconds after the mission started.
+
+        ``mission_start_s`` is the start in the time base the controller sees (simulated
+        seconds since boot): a ``PathReference``'s speed profile runs from there.
+        """
+        if not self.pieces or t_s >= self.duration_s:
+            last = self.pieces[-1] if self.pieces else None
+            if last is not None and isinstance(last.body, PathPiece):
+                i = len(self.pieces) - 1
+                return last.controller, last.body.final_ref(mission_start_s + self.starts_s[i])
+            ctrl = last.controller if last else "gpi"
+            return ctrl, self._final.sample(0.0)
+        i = max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
+        p = self.pieces[i]
+        if isinstance(p.body, PathPiece):
+            return p.controller, p.body.ref(t_s - self.starts_s[i], mission_start_s + self.starts_s[i])
+        return p.controller, p.body.sample(t_s - self.starts_s[i])
+
+    def current_seq(self, t_s: float) -> int:
+        """The item being flown at ``t_s`` (MISSION_CURRENT): one past the last reached."""
+        last = -1
+        for seq, t in self.reached:
+            if t <= t_s:
+                last = seq
+        return last + 1
+
+    def reached_between(self, t0_s: float, t1_s: float) -> list[int]:
+        """Items reached in (t0, t1] — what to announce with MISSION_ITEM_REACHED this tick."""
+        return [seq for seq, t in self.reached if t0_s < t <= t1_s]
+
+
+# ------------------------------------------------------------------------ the walk
+@dataclass
+class _Walk:
+    home: GeoPoint
+    lim: Limits
+    prm: MissionParams
+    pos: Vec3
+    yaw: float
+    t: float = 0.0
+    speed: float = 0.0
+    climb: float = 0.0
+    descent: float = 0.0
+    yaw_lock: float | None = None
+    controller: str | None = None  # chosen by USER_4 (None: params)
+    speed_profile: list[tuple[float, float | None]] = field(default_factory=list)
+    yaw_profile: tuple[int, float, float, float] | None = None
+    pieces: list[_Piece] = field(default_factory=list)
+    reached: list[tuple[int, float]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
+    path_peak_speed: float = 0.0
+    length_m: float = 0.0
+    lands: bool = False
+
+    @property
+    def ctrl(self) -> str:
+        return self.controller or self.prm.controller
+
+    @property
+    def traj_ctrl(self) -> str:
+        c = self.ctrl
+        return c if c != "tfl" else self.prm.trajectory_controller
+
+    def add_traj(self, traj, seq: int | None, what: str) -> float:
+        """Append a trajectory piece after the feasibility check; returns its time scale."""
+        v = check_trajectory(traj, self.lim)
+        if not v.feasible:
+            raise PlanError(seq, f"{what} cannot be flown: {v.reason}")
+        if v.time_scale > 1.0 + 1e-6:
+            traj = TimeScaled(traj, v.time_scale)
+            self.notes.append(f"item {seq}: {what} slowed {v.time_scale:.2f}x ({v.reason})")
+        self.verdicts.append(v)
+        self.pieces.append(_Piece(self.traj_ctrl, traj, traj.duration_s))
+        end = traj.sample(traj.duration_s)
+        self.length_m += _traj_length(traj)
+        self.t += traj.duration_s
+        self.pos, self.yaw = end.pos_ned_m, end.yaw_rad
+        return v.time_scale
+
+    def move_to(self, goal: Vec3, seq: int | None, *, yaw: float | None = None, vertical: bool = False,
+                what: str = "move") -> None:
+        if math.dist(goal, self.pos) < 1e-3 and (yaw is None or abs(wrap_pi(yaw - self.yaw)) < 1e-3):
+            return
+        if not vertical and yaw is None and self.yaw_lock is None and math.hypot(goal[0] - self.pos[0], goal[1] - self.pos[1]) > 0.5:
+            self.turn_to(math.atan2(goal[1] - self.pos[1], goal[0] - self.pos[0]), seq)
+        target_yaw = yaw if yaw is not None else (self.yaw_lock if self.yaw_lock is not None else self.yaw)
+        vz = self.climb if goal[2] < self.pos[2] else self.descent
+        traj = point_to_point(self.pos, goal, max_speed_m_s=vz if vertical else self.speed,
+                              max_vertical_speed_m_s=vz, max_acc_m_s2=self.prm.acc_hor_m_s2,
+                              yaw_start_rad=self.yaw, yaw_goal_rad=target_yaw,
+                              max_yaw_rate_rad_s=self.prm.yaw_rate_rad_s)
+        self.add_traj(traj, seq, what)
+
+    def turn_to(self, yaw: float, seq: int | None) -> None:
+        if abs(wrap_pi(yaw - self.yaw)) > math.radians(self.prm.turn_in_place_deg):
+            self.add_traj(point_to_point(self.pos, self.pos, yaw_start_rad=self.yaw, yaw_goal_rad=yaw,
+                                         max_yaw_rate_rad_s=self.prm.yaw_rate_rad_s), seq, "turn")
+
+    def hold(self, seconds: float) -> None:
+        if seconds > 0.0:
+            self.pieces.append(_Piece(self.traj_ctrl, Hold(pos_ned_m=self.pos, yaw_rad=self.yaw, duration_s=seconds), seconds))
+            self.t += seconds
+
+    def reach(self, seq: int) -> None:
+        self.reached.append((seq, self.t))
+
+
+def _traj_length(traj, n: int = 400) -> float:
+    d, prev = 0.0, traj.sample(0.0).pos_ned_m
+    for k in range(1, n + 1):
+        p = traj.sample(traj.duration_s * k / n).pos_ned_m
+        d += math.dist(p, prev)
+        prev = p
+    return d
+
+
+def item_ned(item: MissionItem, home: GeoPoint, current: Vec3) -> Vec3:
+    """NED position of a positional item; global (0, 0) means "here"; no altitude keeps z."""
+    if item.frame == Frame.LOCAL_NED:
+        n, e, d = item.local_ned_m
+        return (n, e, d if item.z is not None else current[2])
+    if item.z is None:
+        down = current[2]
+    elif item.frame in RELATIVE_ALT_FRAMES:
+        down = -item.z
+    else:
+        down = -(item.z - home.alt_amsl_m)
+    if not item.has_position:
+        return (current[0], current[1], down)
+    n, e, _ = ned_from_geodetic(item.lat_deg, item.lon_deg, home.alt_amsl_m, home)
+    return (n, e, down)
+
+
+def _hold_of(item: MissionItem) -> float:
+    return item.param1 or 0.0
+
+
+def _starts_path(item: MissionItem, w: _Walk) -> bool:
+    """Flown by TFL as a path: circles, spline waypoints (unless pid/gpi were chosen), and
+    waypoints when the controller is tfl."""
+    if item.command == Cmd.USER_1_PATH_CIRCLE:
+        if w.controller in ("pid", "gpi"):
+            raise PlanError(item.seq, f"a path circle is flown by tfl, but USER_4 chose {w.controller}")
+        return True
+    if item.command == Cmd.NAV_SPLINE_WAYPOINT:
+        return w.controller not in ("pid", "gpi") and w.prm.controller != "pid"
+    return item.command == Cmd.NAV_WAYPOINT and w.ctrl == "tfl"
+
+
+def _in_leg(item: MissionItem, w: _Walk) -> bool:
+    return item.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_SPLINE_WAYPOINT) and not _starts_path(item, w)
+
+
+def plan_mission(
+    items: Sequence[MissionItem],
+    *,
+    home: GeoPoint,
+    limits: Limits,
+    params: MissionParams = MissionParams(),
+    start_pos_ned_m: Vec3 = (0.0, 0.0, 0.0),
+    start_yaw_rad: float = 0.0,
+) -> MissionPlan:
+    """Plan ``items`` from the vehicle's current position and heading (see module docstring)."""
+    w = _Walk(home=home, lim=limits, prm=params, pos=tuple(start_pos_ned_m), yaw=start_yaw_rad,
+              speed=params.cruise_speed_m_s, climb=params.climb_speed_m_s, descent=params.descent_speed_m_s)
+    i = 0
+    while i < len(items):
+        item = items[i]
+        if item.seq != i:
+            raise PlanError(item.seq, f"out of sequence (expected {i})")
+        if w.lands:
+            raise PlanError(item.seq, "follows a landing (LAND/RTL end the mission)")
+        if _starts_path(item, w):
+            i = _path(w, items, i)
+            continue
+        if item.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_SPLINE_WAYPOINT):
+            i = _leg(w, items, i)
+            continue
+        _single(w, item)
+        i += 1
+    verdicts = w.verdicts
+    report = Report(
+        length_m=w.length_m, duration_s=w.t,
+        peak_speed_m_s=max([v.peaks.speed_m_s for v in verdicts] + [w.path_peak_speed]),
+        peak_thrust_n=max([v.peaks.thrust_max_n for v in verdicts] + [limits.hover_thrust_n]),
+        peak_tilt_rad=max([v.peaks.tilt_rad for v in verdicts] + [0.0]),
+        peak_rate_rad_s=max([v.peaks.rate_rad_s for v in verdicts] + [0.0]),
+        controllers=tuple(dict.fromkeys(p.controller for p in w.pieces)),
+        notes=tuple(w.notes),
+    )
+    return MissionPlan(w.pieces, w.reached, report, w.pos, w.yaw, w.lands)
+
+
+def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
+    """A run of fly-through waypoints ending at a hold, a non-waypoint item or the end."""
+    pts: list[Vec3] = [w.pos]
+    yaws: list[float | None] = [None]
+    marks: list[tuple[int, int]] = []  # (seq, knot index) — duplicates share a knot
+    j = i
+    while j < len(items) and _in_leg(items[j], w):
+        it = items[j]
+        p = item_ned(it, w.home, pts[-1])
+        if math.dist(p, pts[-1]) >= 1e-3:
+            pts.append(p)
+            given = math.radians(it.param4) if it.command == Cmd.NAV_WAYPOINT and it.param4 is not None else None
+            yaws.append(given if given is not None else w.yaw_lock)
+        marks.append((it.seq, len(pts) - 1))
+        j += 1
+        if _hold_of(it) > 0:
+            break
+    t_knots: tuple[float, ...] = (0.0,)
+    scale = 1.0
+    t0 = w.t
+    if len(pts) >= 2:
+        if yaws[1] is None and w.yaw_lock is None:  # face the first chord before leaving the stop
+            chord = (pts[1][0] - pts[0][0], pts[1][1] - pts[0][1])
+            if math.hypot(*chord) > 0.5:
+                w.turn_to(math.atan2(chord[1], chord[0]), marks[0][0])
+        yaws[0] = w.yaw
+        t0 = w.t
+        traj = through_waypoints(pts, cruise_speed_m_s=w.speed, max_acc_m_s2=w.prm.acc_hor_m_s2, yaws_rad=yaws)
+        t_knots = traj.knots_s
+        scale = w.add_traj(traj, marks[0][0], f"leg to item {marks[-1][0]}")
+    for seq, k in marks:
+        w.reached.append((seq, t0 + t_knots[k] * scale))
+    w.hold(_hold_of(items[j - 1]))
+    return j
+
+
+def _single(w: _Walk, item: MissionItem) -> None:
+    cmd, seq = item.command, item.seq
+    if cmd == Cmd.NAV_TAKEOFF:
+        alt_pos = item_ned(item, w.home, w.pos)
+        goal = (w.pos[0], w.pos[1], min(alt_pos[2], -0.5))
+        yaw = math.radians(item.param4) if item.param4 is not None else None
+        w.move_to(goal, seq, yaw=yaw, vertical=True, what="take-off")
+    elif cmd == Cmd.NAV_LOITER_TIME:
+        w.move_to(item_ned(item, w.home, w.pos), seq, what="move to loiter")
+        w.reach(seq)
+        w.hold(item.param1 or 0.0)
+        return
+    elif cmd == Cmd.NAV_LAND:
+        if item.has_position:
+            p = item_ned(item, w.home, w.pos)
+            w.move_to((p[0], p[1], w.pos[2]), seq, what="move to land")
+        yaw = math.radians(item.param4) if item.param4 is not None else None
+        w.move_to((w.pos[0], w.pos[1], 0.0), seq, yaw=yaw, vertical=True, what="landing")
+        w.lands = True
+    elif cmd == Cmd.NAV_RETURN_TO_LAUNCH:
+        alt = max(-w.pos[2], w.prm.rtl_alt_m if math.hypot(w.pos[0], w.pos[1]) > 1.0 else 0.0)
+        w.move_to((w.pos[0], w.pos[1], -alt), seq, vertical=True, what="RTL climb")
+        w.move_to((0.0, 0.0, w.pos[2]), seq, what="return")
+        w.move_to((0.0, 0.0, 0.0), seq, vertical=True, what="RTL landing")
+        w.lands = True
+    elif cmd == Cmd.NAV_DELAY:
+        w.hold(item.param1 or 0.0)
+    elif cmd == Cmd.CONDITION_YAW:
+        target = math.radians(item.param1 or 0.0)
+        if item.param4 == 1.0:
+            direction = item.param3 if item.param3 else 1.0
+            target = w.yaw + direction * target
+        rate = math.radians(item.param2) if item.param2 else w.prm.yaw_rate_rad_s
+        goal = target if item.param4 == 1.0 else w.yaw + wrap_pi(target - w.yaw)
+        if abs(goal - w.yaw) > 1e-6:
+            w.add_traj(_yaw_turn(w.pos, w.yaw, goal, rate), seq, "yaw turn")
+        w.yaw_lock = wrap_pi(w.yaw)
+    elif cmd == Cmd.DO_CHANGE_SPEED:
+        v = item.param2
+        kind = int(item.param1 or 1.0)
+        if v is not None and v == -2.0:
+            w.speed, w.climb, w.descent = w.prm.cruise_speed_m_s, w.prm.climb_speed_m_s, w.prm.descent_speed_m_s
+        elif v is not None and v > 0.0:
+            if kind in (0, 1):
+                w.speed = v
+            elif kind == 2:
+                w.climb = v
+            else:
+                w.descent = v
+    elif cmd == Cmd.USER_2_SPEED_PROFILE:
+        w.speed_profile.append((item.param1 or 0.0, item.param2))
+    elif cmd == Cmd.USER_3_YAW_PROFILE:
+        w.yaw_profile = (int(item.param1 or 0), item.param2 or 0.0, item.param3 or 0.0, item.param4 or 0.0)
+    elif cmd == Cmd.USER_4_CONTROLLER:
+        w.controller = CONTROLLERS[int(item.param1 or 0)]
+    else:  # pragma: no cover - mavlink_items refuses everything else
+        raise PlanError(seq, f"command {cmd} not supported")
+    w.reach(seq)
+
+
+def _yaw_turn(pos: Vec3, yaw0: float, yaw1: float, rate: float):
+    from mission.trajectory import PolyChannel, S9_PEAK_RATE, SplineTrajectory
+
+    duration = max(abs(yaw1 - yaw0) * S9_PEAK_RATE / rate, 1e-3)
+    return SplineTrajectory(
+        x=PolyChannel.smoothstep(0.0, duration, pos[0], pos[0]),
+        y=PolyChannel.smoothstep(0.0, duration, pos[1], pos[1]),
+        z=PolyChannel.smoothstep(0.0, duration, pos[2], pos[2]),
+        yaw=PolyChannel.smoothstep(0.0, duration, yaw0, yaw1),
+    )
+
+
+def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
+    """A path piece (spline run or circle) flown by TFL, reached by a trajectory to its start."""
+    item = items[i]
+    if item.command == Cmd.USER_1_PATH_CIRCLE:
+        centre = item_ned(item, w.home, w.pos)
+        run = PathRun(kind="circle", points=(centre,), seqs=(item.seq,), hold_s=0.0,
+                      radius_m=item.param1 or 1.0, clockwise=(item.param2 or 1.0) > 0,
+                      turns=item.param3 or 1.0, start_bearing_rad=math.radians(item.param4 or 0.0))
+        j = i + 1
+    else:
+        pts, seqs, j = [], [], i
+        while j < len(items) and items[j].command != Cmd.USER_1_PATH_CIRCLE and _starts_path(items[j], w):
+            pts.append(item_ned(items[j], w.home, pts[-1] if pts else w.pos))
+            seqs.append(items[j].seq)
+            j += 1
+            if _hold_of(items[j - 1]) > 0:
+                break
+        run = PathRun(kind="spline", points=tuple(pts), seqs=tuple(seqs), hold_s=_hold_of(items[j - 1]))
+    try:
+        piece = build_path_piece(run, speed_m_s=w.speed, profile=tuple(w.speed_profile), yaw_profile=w.yaw_profile,
+                                 lim=w.lim, acc_m_s2=min(w.prm.acc_hor_m_s2, 1.5))
+    except ValueError as exc:
+        raise PlanError(run.seqs[0], str(exc)) from None
+    w.speed_profile.clear()
+    # reach the start of the path, at rest, with the heading the path's yaw command wants there
+    w.move_to(piece.start_pos_ned_m, run.seqs[0], yaw=piece.start_yaw_rad, what="move to the path start")
+    t0 = w.t
+    w.pieces.append(_Piece("tfl", piece, piece.duration_s))
+    w.notes.extend(f"item {run.seqs[0]}: {n}" for n in piece.notes)
+    w.length_m += piece.length_flown_m
+    w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)
+    for seq, t in piece.reached:
+        w.reached.append((seq, t0 + t))
+    w.t += piece.duration_s
+    w.pos, w.yaw = piece.end_pos_ned_m, piece.end_yaw_rad
+    return j

@@ -1,0 +1,464 @@
+"""The state estimator: Mahony attitude + a per-axis position/velocity Kalman filter.
+
+Frames and units: NED world, FRD body, SI units, integer µs timestamps.
+
+- Attitude (``attitude.MahonyFilter``): gyro integration, accelerometer tilt correction,
+  magnetometer heading correction, gyro-bias estimate.
+- Position/velocity (``position_kf.PositionKf``): three [p, v, b] filters propagated with the
+  accelerometer rotated to NED plus gravity; corrected by position fixes (GPS with velocity,
+  motion capture position only; with the 1-σ each sample claims) and barometric altitude.
+
+Time: every step's ``dt`` comes from the samples' own ``t_us`` (clamped; duplicates and
+out-of-order samples are skipped, never integrated backwards). The filter lives at the time of
+the newest IMU sample. Delayed measurements (position fix, baro, mag: their ``t_us`` is the
+time of *measurement*, delivered after the sensor latency) are compared with the state the
+filter had at that time — a short history of the propagated state, plus the corrections
+applied since — and the resulting correction is carried forward to the present through the
+transition matrix. This is exact for the linear position model, up to using the current
+covariance for the gain.
+
+Non-finite samples are refused and counted; dropouts only make the estimate coast (and
+``position_valid``/``attitude_valid`` turn false after their timeouts); nothing turns NaN.
+Hot path (``on_imu``, ``estimate``) in plain floats.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+
+from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
+from firmware_sim.rotations import Vec3
+from quadsitl.estimation.attitude import MahonyFilter
+from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.estimation.position_kf import PositionKf
+
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EstimatorConfig:
+    gravity_m_s2: float = 9.81
+    # --- attitude (Mahony): gains in rad/s per unit error; tilt settles in ~1/att_kp s
+    att_kp: float = 0.5
+    att_ki: float = 0.05  # gyro bias from the accelerometer (roll/pitch axes)
+    mag_kp: float = 0.4
+    mag_ki: float = 0.05  # gyro bias from the heading (yaw axis)
+    align_s: float = 1.5  # after the first IMU sample the gains are boosted, to align fast
+    align_gain: float = 10.0
+    acc_gate_m_s2: float = 2.0  # accel correction fades to 0 as ||f| − g| reaches this
+    gyro_bias_max_rad_s: float = 0.2
+    acc_kin_tau_s: float = 0.1  # low-pass on the kinematic acceleration used as reference
+    # --- position/velocity KF
+    accel_noise_m_s2: float = 0.1  # σ_a, m/s²/√Hz: accelerometer noise + attitude error × g
+    accel_bias_noise: float = 0.02  # σ_b, m/s³/√Hz: how fast the NED accel bias may move
+    accel_bias_max_m_s2: float = 1.5
+    init_pos_std_m: float = 0.1
+    init_vel_std_m_s: float = 0.1
+    init_bias_std_m_s2: float = 0.3
+    use_baro: bool = True
+    baro_std_m: float = 0.5
+    innovation_gate_sigma: float = 5.0  # fixes beyond this many σ are rejected ...
+    max_rejected_fixes: int = 5  # ... until this many in a row: then the filter resets to them
+    # --- timing
+    imu_dt_max_s: float = 0.02  # a longer IMU gap is integrated as this long
+    imu_timeout_s: float = 0.1
+    position_timeout_s: float = 1.0
+    history_s: float = 0.5  # latencies up to this are compensated; older samples are dropped
+    max_extrapolation_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("gravity_m_s2", "accel_noise_m_s2", "accel_bias_noise", "init_pos_std_m",
+                     "init_vel_std_m_s", "init_bias_std_m_s2", "baro_std_m", "imu_dt_max_s",
+                     "imu_timeout_s", "position_timeout_s", "history_s", "innovation_gate_sigma",
+                     "acc_gate_m_s2", "align_gain", "acc_kin_tau_s"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name}: must be > 0")
+        for name in ("att_kp", "att_ki", "mag_kp", "mag_ki", "align_s", "max_extrapolation_s",
+                     "gyro_bias_max_rad_s", "accel_bias_max_m_s2"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name}: must be >= 0")
+        if self.max_rejected_fixes < 1:
+            raise ValueError("max_rejected_fixes: must be >= 1")
+
+
+class Estimator:
+    """See the module docstring. One instance per vehicle; samples in, ``estimate`` out."""
+
+    def __init__(
+        self,
+        cfg: EstimatorConfig = EstimatorConfig(),
+        initial_pos_ned_m: Vec3 = (0.0, 0.0, 0.0),
+        initial_yaw_rad: float = 0.0,
+    ) -> None:
+        self.cfg = cfg
+        self._g = cfg.gravity_m_s2
+        self.att = MahonyFilter(gravity_m_s2=cfg.gravity_m_s2, acc_gate_m_s2=cfg.acc_gate_m_s2,
+                                bias_max_rad_s=cfg.gyro_bias_max_rad_s)
+        self.att.align((0.0, 0.0, -cfg.gravity_m_s2), initial_yaw_rad)
+        self.kf = PositionKf(initial_pos_ned_m, pos_std_m=cfg.init_pos_std_m,
+                             vel_std_m_s=cfg.init_vel_std_m_s, bias_std_m_s2=cfg.init_bias_std_m_s2,
+                             accel_noise=cfg.accel_noise_m_s2, bias_noise=cfg.accel_bias_noise,
+                             bias_max_m_s2=cfg.accel_bias_max_m_s2)
+        self._initial_pos = tuple(float(v) for v in initial_pos_ned_m)
+        self._yaw0 = float(initial_yaw_rad)
+        self._dt_max = cfg.imu_dt_max_s
+        self._dt_max_us = int(cfg.imu_dt_max_s * 1e6)
+        self._hist_us = int(cfg.history_s * 1e6)
+        self._align_us = int(cfg.align_s * 1e6)
+        self._pos_timeout_us = int(cfg.position_timeout_s * 1e6)
+        self._hcap = max(64, int(4 * cfg.history_s * 1000))  # trim when 4× the window at 1 kHz
+        self._acc_lpf_per_s = 1.0 / cfg.acc_kin_tau_s
+        # IMU bookkeeping
+        self._t_imu: int | None = None
+        self._t_first_imu = 0
+        self._n_imu = 0
+        self._rate: Vec3 = (0.0, 0.0, 0.0)
+        self._acc_ned: Vec3 = (0.0, 0.0, 0.0)  # last R f + g (bias not removed)
+        self._acc_kin: Vec3 = (0.0, 0.0, 0.0)  # low-passed d/dt of the filter velocity
+        self._v_last: Vec3 = (0.0, 0.0, 0.0)
+        self._t_cov: int | None = None  # time the covariances were last propagated to
+        # History of the propagated state (p, v, yaw) at IMU times, and corrections since.
+        self._ht: list[int] = []
+        self._hs: list[tuple[float, ...]] = []
+        self._log: list[tuple[int, int, int, float, float, float]] = []
+        # Position fix bookkeeping
+        self._t_fix: int | None = None
+        self._fix_pos: Vec3 = self._initial_pos  # type: ignore[assignment]
+        self._fix_t_us = 0
+        self._rejects = 0
+        self._max_delay_us = 0  # the largest sensor latency seen (bounds the correction log)
+        self._heading: float | None = None
+        self._t_mag: int | None = None
+        # Diagnostics
+        self.n_refused = 0  # non-finite or malformed samples
+        self.n_stale = 0  # samples older than the history
+        self.n_gated = 0  # innovations beyond the gate
+        self.n_resets = 0
+
+    # ================================================================= IMU (hot path)
+    def on_imu(self, s: ImuSample) -> None:
+        t = s.t_us
+        gx, gy, gz = s.gyro_frd_rad_s
+        ax, ay, az = s.accel_frd_m_s2
+        chk = gx + gy + gz + ax + ay + az
+        if chk - chk != 0.0:  # NaN or ±inf somewhere
+            self.n_refused += 1
+            return
+        t_prev = self._t_imu
+        if t_prev is None:
+            self._first_imu(t, gx, gy, gz, ax, ay, az)
+            return
+        if t <= t_prev:
+            return  # duplicate or out of order: never integrate backwards
+        dt = (t - t_prev) * 1e-6
+        if dt > self._dt_max:
+            dt = self._dt_max
+        cfg = self.cfg
+        att = self.att
+        # Expected specific force in NED: a_kin − g, with a_kin from the position filter while
+        # it is anchored by fixes (else 0: plain gravity reference).
+        if self._t_fix is not None and t - self._t_fix <= self._pos_timeout_us:
+            kn, ke, kd = self._acc_kin
+            kd -= self._g
+        else:
+            kn, ke, kd = 0.0, 0.0, -self._g
+        if t - self._t_first_imu < self._align_us:
+            # Aligning: fast proportional correction, no bias integration (a large initial
+            # error would wind the bias up).
+            rate = att.update(gx, gy, gz, ax, ay, az, kn, ke, kd, dt, cfg.att_kp * cfg.align_gain, 0.0)
+        else:
+            rate = att.update(gx, gy, gz, ax, ay, az, kn, ke, kd, dt, cfg.att_kp, cfg.att_ki)
+        # Specific force to NED (q ⊗ f ⊗ q*), plus gravity: the kinematic acceleration.
+        w, x, y, z = att.w, att.x, att.y, att.z
+        tx = 2.0 * (y * az - z * ay)
+        ty = 2.0 * (z * ax - x * az)
+        tz = 2.0 * (x * ay - y * ax)
+        an = ax + w * tx + (y * tz - z * ty)
+        ae = ay + w * ty + (z * tx - x * tz)
+        ad = az + w * tz + (x * ty - y * tx) + self._g
+        kf = self.kf
+        kf.predict(an, ae, ad, dt)
+        # Kinematic acceleration: low-passed derivative of the filter's velocity, corrections
+        # included (that is what anchors it to the fixes rather than to the attitude).
+        vx, vy, vz = kf.vx, kf.vy, kf.vz
+        lvx, lvy, lvz = self._v_last
+        c = self._acc_lpf_per_s
+        kn, ke, kd = self._acc_kin
+        self._acc_kin = (
+            kn + c * ((vx - lvx) - kn * dt),
+            ke + c * ((vy - lvy) - ke * dt),
+            kd + c * ((vz - lvz) - kd * dt),
+        )
+        self._v_last = (vx, vy, vz)
+        self._t_imu = t
+        self._n_imu += 1
+        self._rate = rate
+        self._acc_ned = (an, ae, ad)
+        self._ht.append(t)
+        self._hs.append((kf.px, kf.py, kf.pz, vx, vy, vz,
+                         math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))))
+        if len(self._ht) > self._hcap:
+            self._trim()
+
+    def _first_imu(self, t: int, gx: float, gy: float, gz: float,
+                   ax: float, ay: float, az: float) -> None:
+        yaw = self._heading if self._heading is not None else self._yaw0
+        self.att.align((ax, ay, az), yaw)
+        self._t_imu = self._t_first_imu = t
+        self._t_cov = t
+        self._n_imu = 1
+        self._rate = (gx, gy, gz)
+        kf = self.kf
+        self._ht.append(t)
+        self._hs.append((kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw()))
+
+    def _trim(self) -> None:
+        t_keep = self._t_imu - self._hist_us  # type: ignore[operator]
+        i = bisect_right(self._ht, t_keep) - 1
+        if i > 0:
+            del self._ht[:i]
+            del self._hs[:i]
+        self._log = [c for c in self._log if c[1] >= t_keep]
+
+    # ================================================================= delayed corrections
+    def _state_at(self, t_m: int) -> tuple[float, ...]:
+        """(p, v, yaw) the filter would have had at ``t_m`` given every correction so far."""
+        ht = self._ht
+        i = bisect_right(ht, t_m) - 1
+        if i < 0:
+            i = 0
+        te = ht[i]
+        px, py, pz, vx, vy, vz, yaw = self._hs[i]
+        d = (t_m - te) * 1e-6
+        if d > 0.0:
+            px += vx * d
+            py += vy * d
+            pz += vz * d
+        p = [px, py, pz]
+        v = [vx, vy, vz]
+        for tm, ta, axis, dp, dv, db in self._log:
+            # entries are recorded before any correction applied at the same filter time
+            if ta >= te and tm <= t_m:
+                if axis == 3:
+                    yaw += dp
+                    continue
+                dd = (t_m - tm) * 1e-6
+                p[axis] += dp + dv * dd - 0.5 * db * dd * dd
+                v[axis] += dv - db * dd
+        return p[0], p[1], p[2], v[0], v[1], v[2], yaw
+
+    def _propagate_cov(self) -> None:
+        t = self._t_imu
+        if self._t_cov is None or t is None or t <= self._t_cov:
+            return
+        T = (t - self._t_cov) * 1e-6
+        for ax in self.kf.axes:
+            ax.propagate(T)
+        self._t_cov = t
+
+    def _correct(self, axis: int, kind: int, innov: float, r: float, t_m: int, gate: bool) -> bool:
+        """Scalar update of one axis (kind 0: position, 1: velocity) from a delayed sample."""
+        ak = self.kf.axes[axis]
+        k0, k1, k2, s = ak.gain_pos(r) if kind == 0 else ak.gain_vel(r)
+        if gate:
+            g = self.cfg.innovation_gate_sigma
+            if innov * innov > g * g * s:
+                self.n_gated += 1
+                return False
+        dp, dv, db = k0 * innov, k1 * innov, k2 * innov
+        delay = (self._t_imu - t_m) * 1e-6  # type: ignore[operator]
+        # Carry the correction from t_m to now through Φ(delay).
+        self.kf.apply(axis, dp + dv * delay - 0.5 * db * delay * delay, dv - db * delay, db)
+        if kind == 0:
+            ak.update_pos(s)
+        else:
+            ak.update_vel(s)
+        self._log.append((t_m, self._t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
+        return True
+
+    def _measurement_time(self, t_us: int) -> int | None:
+        """Clamp a sample's measurement time to the filter's; None if older than the history."""
+        t_imu = self._t_imu
+        if t_imu is None:
+            return None
+        if t_us > t_imu:
+            return t_imu
+        delay = t_imu - t_us
+        if delay > self._hist_us:
+            self.n_stale += 1
+            return None
+        if delay > self._max_delay_us:
+            self._max_delay_us = delay
+        if len(self._log) > 12:
+            # Corrections applied before the oldest time any sensor still reports are in the
+            # history already: drop them (keeps the look-up short).
+            keep = t_imu - self._max_delay_us - self._dt_max_us
+            self._log = [c for c in self._log if c[1] >= keep]
+        t0 = self._ht[0]
+        return t0 if t_us < t0 else t_us  # older than the history (just after a reset)
+
+    # ================================================================= position fixes
+    def on_position(self, s: PositionFixSample) -> None:
+        px, py, pz = s.pos_ned_m
+        vel = s.vel_ned_m_s
+        chk = px + py + pz + s.pos_std_m
+        if vel is not None:
+            chk += vel[0] + vel[1] + vel[2] + s.vel_std_m_s
+        if chk - chk != 0.0 or not s.pos_std_m > 0.0 or (vel is not None and not s.vel_std_m_s > 0.0):
+            self.n_refused += 1
+            return
+        self._fix_pos = (px, py, pz)
+        self._fix_t_us = s.t_us
+        if self._t_imu is None:
+            self._reset_to_fix(s, 0.0)
+            self._t_fix = s.t_us
+            return
+        t_m = self._measurement_time(s.t_us)
+        if t_m is None:
+            return
+        self._propagate_cov()
+        fresh = self._t_fix is not None and self._t_imu - self._t_fix <= self._pos_timeout_us
+        if not fresh or self._rejects >= self.cfg.max_rejected_fixes:
+            # First fix, back from a dropout, or persistent disagreement: take the fix as truth.
+            self._reset_to_fix(s, (self._t_imu - t_m) * 1e-6)
+            self._t_fix = self._t_imu
+            self._rejects = 0
+            return
+        hist = self._state_at(t_m)
+        r = s.pos_std_m * s.pos_std_m
+        ok = True
+        for axis, z in enumerate((px, py, pz)):
+            ok &= self._correct(axis, 0, z - hist[axis], r, t_m, True)
+        if vel is not None:
+            hist = self._state_at(t_m)
+            rv = s.vel_std_m_s * s.vel_std_m_s
+            for axis, z in enumerate(vel):
+                ok &= self._correct(axis, 1, z - hist[3 + axis], rv, t_m, True)
+        if ok:
+            self._rejects = 0
+            self._t_fix = self._t_imu
+        else:
+            self._rejects += 1
+
+    def _reset_to_fix(self, s: PositionFixSample, delay_s: float) -> None:
+        kf = self.kf
+        vel = s.vel_ned_m_s
+        if vel is not None:
+            kf.vx, kf.vy, kf.vz = vel
+        kf.px = s.pos_ned_m[0] + kf.vx * delay_s
+        kf.py = s.pos_ned_m[1] + kf.vy * delay_s
+        kf.pz = s.pos_ned_m[2] + kf.vz * delay_s
+        pos_var = s.pos_std_m * s.pos_std_m
+        vel_var = s.vel_std_m_s * s.vel_std_m_s if vel is not None else None
+        for ax in kf.axes:
+            ax.reset(pos_var=pos_var, vel_var=vel_var)
+        self._v_last = (kf.vx, kf.vy, kf.vz)  # a reset is not an acceleration
+        # The history no longer describes this trajectory: restart it at the reset.
+        self._log.clear()
+        if self._t_imu is not None:
+            self._ht[:] = [self._t_imu]
+            self._hs[:] = [(kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw())]
+        self.n_resets += 1
+
+    # ================================================================= barometer
+    def on_baro(self, s: BaroSample) -> None:
+        if not self.cfg.use_baro:
+            return
+        alt = s.alt_m
+        if alt - alt != 0.0:
+            self.n_refused += 1
+            return
+        t_m = self._measurement_time(s.t_us)
+        if t_m is None:
+            return
+        self._propagate_cov()
+        hist = self._state_at(t_m)
+        r = self.cfg.baro_std_m * self.cfg.baro_std_m
+        self._correct(2, 0, -alt - hist[2], r, t_m, True)
+
+    # ================================================================= magnetometer
+    def on_mag(self, s: MagSample) -> None:
+        h = s.heading_rad
+        if h - h != 0.0:
+            self.n_refused += 1
+            return
+        self._heading = h
+        t_m = self._measurement_time(s.t_us)
+        if t_m is None:
+            return
+        cfg = self.cfg
+        t_prev = self._t_mag
+        self._t_mag = t_m
+        if t_prev is None or t_m <= t_prev:
+            dt = 0.02
+        else:
+            dt = min((t_m - t_prev) * 1e-6, 0.5)
+        kp, ki = cfg.mag_kp, cfg.mag_ki
+        if t_m - self._t_first_imu < self._align_us:
+            kp *= cfg.align_gain
+            ki = 0.0
+        yaw_then = self._state_at(t_m)[6]
+        err = (h - yaw_then + math.pi) % _TWO_PI - math.pi
+        applied = self.att.correct_heading(err, 1.0 - math.exp(-kp * dt), ki * dt)
+        self._log.append((t_m, self._t_imu, 3, applied, 0.0, 0.0))  # type: ignore[arg-type]
+
+    # ================================================================= output
+    def estimate(self, t_us: int) -> StateEstimate:
+        cfg = self.cfg
+        att = self.att
+        kf = self.kf
+        w, x, y, z = att.w, att.x, att.y, att.z
+        px, py, pz, vx, vy, vz = kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz
+        rx, ry, rz = self._rate
+        t_imu = self._t_imu
+        if t_imu is not None and t_us > t_imu:
+            # Extrapolate from the newest IMU sample to the requested time (bounded).
+            d = (t_us - t_imu) * 1e-6
+            if d > cfg.max_extrapolation_s:
+                d = cfg.max_extrapolation_s
+            an = self._acc_ned[0] - kf.bx
+            ae = self._acc_ned[1] - kf.by
+            ad = self._acc_ned[2] - kf.bz
+            h = 0.5 * d * d
+            px += vx * d + an * h
+            py += vy * d + ae * h
+            pz += vz * d + ad * h
+            vx += an * d
+            vy += ae * d
+            vz += ad * d
+            hd = 0.5 * d
+            nw = w + hd * (-x * rx - y * ry - z * rz)
+            nx = x + hd * (w * rx + y * rz - z * ry)
+            ny = y + hd * (w * ry - x * rz + z * rx)
+            nz = z + hd * (w * rz + x * ry - y * rx)
+            inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+            w, x, y, z = nw * inv, nx * inv, ny * inv, nz * inv
+        att_ok = t_imu is not None and self._n_imu >= 10 and t_us - t_imu <= cfg.imu_timeout_s * 1e6
+        t_fix = self._t_fix
+        pos_ok = t_fix is not None and t_us - t_fix <= cfg.position_timeout_s * 1e6
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        heading = self._heading
+        return StateEstimate(
+            t_us=t_us,
+            pos_ned_m=(px, py, pz),
+            vel_ned_m_s=(vx, vy, vz),
+            q_ned_frd=(w, x, y, z),
+            rate_frd_rad_s=(rx, ry, rz),
+            yaw_rad=yaw,
+            pos_meas_ned_m=self._fix_pos,
+            pos_meas_t_us=self._fix_t_us,
+            heading_meas_rad=yaw if heading is None else heading,
+            attitude_valid=att_ok,
+            position_valid=pos_ok,
+        )
+
+    # ================================================================= diagnostics
+    @property
+    def gyro_bias_frd_rad_s(self) -> Vec3:
+        return (self.att.bx, self.att.by, self.att.bz)
+
+    @property
+    def accel_bias_ned_m_s2(self) -> Vec3:
+        return (self.kf.bx, self.kf.by, self.kf.bz)

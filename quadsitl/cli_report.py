@@ -21,8 +21,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("file", help="recording: .npz, .rrd, .tlog or .json")
     p.add_argument("--out", default="report", help="output directory (default: ./report)")
     p.add_argument(
-        "--after", type=float, default=0.0, metavar="S",
-        help="leave samples before S seconds out of the metrics (take-off transient)",
+        "--after", type=float, default=None, metavar="S",
+        help="leave samples before S seconds out of the metrics (take-off transient); "
+        "default: the scenario's metrics_after_s when the recording knows it, else 0",
     )
     p.set_defaults(func=run)
 
@@ -39,6 +40,10 @@ def run(args: argparse.Namespace) -> int:
     if len(series) == 0:
         print(f"quadsitl report: {args.file}: no samples", file=sys.stderr)
         return 2
-    for path in write_report(series, args.out, after_s=args.after):
+    after_s = args.after
+    if after_s is None:
+        known = series.meta.get("metrics_after_s")
+        after_s = float(known) if isinstance(known, (int, float)) else 0.0
+    for path in write_report(series, args.out, after_s=after_s):
         print(path)
     return 0

@@ -69,7 +69,11 @@ def fig_path3d(s: FlightSeries, path: Path) -> Path | None:
     ref = s.reference_path_ned_m if _has(s.reference_path_ned_m) else s.ref_pos_ned_m
     if _has(ref):
         ok = np.isfinite(ref).all(axis=1)
-        ax.plot(*_enu(ref[ok]), "--", color="tab:red", lw=1.2, label="reference")
+        if np.ptp(ref[ok], axis=0).max() < 1e-6:  # a set point: a line of one point is invisible
+            e, n, u = _enu(ref[ok][:1])
+            ax.scatter(e, n, u, marker="x", color="tab:red", s=60, label="reference (set point)", depthshade=False)
+        else:
+            ax.plot(*_enu(ref[ok]), "--", color="tab:red", lw=1.2, label="reference")
     ax.plot(*_enu(s.pos_ned_m), "-", color="tab:blue", lw=2.0, label="flown")
     e, n, u = _enu(s.pos_ned_m[:1])
     ax.scatter(e, n, u, color="k", s=30, label="start", depthshade=False)
@@ -138,7 +142,16 @@ def fig3_data(s: FlightSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     speed = np.einsum("ij,ij->i", s.vel_ned_m_s, np.nan_to_num(t_hat))
     speed[~(ref_speed > 1e-3)] = np.linalg.norm(s.vel_ned_m_s[~(ref_speed > 1e-3)], axis=1)
     yaw_ref = s.ref_yaw_rad if s.ref_yaw_rad is not None else np.full(len(s), np.nan)
-    return speed, ref_speed, s.euler_rad[:, 2], yaw_ref, False
+    # unwrapped, so a vehicle turning past ±180° draws a curve, not a saw; the reference is
+    # shifted by whole turns to start on the same branch
+    yaw = np.unwrap(s.euler_rad[:, 2])
+    finite = np.isfinite(yaw_ref)
+    if finite.any():
+        yaw_ref = yaw_ref.copy()
+        yaw_ref[finite] = np.unwrap(yaw_ref[finite])
+        k = np.flatnonzero(finite)[0]
+        yaw_ref += 2 * np.pi * np.round((yaw[k] - yaw_ref[k]) / (2 * np.pi))
+    return speed, ref_speed, yaw, yaw_ref, False
 
 
 def fig_tfl_fig3(s: FlightSeries, path: Path) -> Path | None:
@@ -232,8 +245,11 @@ def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
         rows += [
             ("position error RMS / max / final", f"{_rms(norm):.3f} / {_max(norm):.3f} / {norm[-1]:.3f} m"),
             ("transverse error RMS / max", f"{_rms(transverse):.3f} / {_max(transverse):.3f} m"),
-            ("along-track error RMS / max", f"{_rms(along):.3f} / {_max(along):.3f} m"),
         ]
+        if _reference_moves(s):
+            rows.append(("along-track error RMS / max", f"{_rms(along):.3f} / {_max(along):.3f} m"))
+        else:
+            rows.append(("along-track error", "— (the reference stands still)"))
     f3 = fig3_data(s)
     if f3 is not None:
         eta12, eta12_ref, eta21, eta21_ref, from_tfl = f3
@@ -254,15 +270,38 @@ def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
     ctrl = _controllers(s)
     if ctrl:
         rows.append(("controller", ctrl))
-    fly = s.meta.get("fly_json") or {}
-    extra = fly.get("metrics") if isinstance(fly, dict) else None
-    for source in (s.meta.get("metrics"), extra):
-        if isinstance(source, dict):
-            for k, v in source.items():
-                rows.append((f"fly: {k}", f"{v:.4g}" if isinstance(v, float) else str(v)))
+    for k, v in _fly_metrics(s).items():
+        rows.append((f"fly: {k}", f"{v:.4g}" if isinstance(v, float) else str(v)))
     warn = [e for e in s.events if e[1] in ("WARN", "ERROR", "CRITICAL")]
     rows.append(("events (warnings)", f"{len(s.events)} ({len(warn)})"))
     return rows
+
+
+def _reference_moves(s: FlightSeries) -> bool:
+    v = s.ref_vel_ned_m_s
+    if v is None and _has(s.ref_pos_ned_m):
+        return bool(np.nanmax(np.ptp(s.ref_pos_ned_m, axis=0)) > 1e-6)
+    return v is not None and bool((np.linalg.norm(v, axis=1) > 1e-3).any())
+
+
+_NOT_METRICS = {"scenario", "controller", "seed", "fly_json", "metrics", "weight_n"}
+
+
+def _fly_metrics(s: FlightSeries) -> dict[str, Any]:
+    """The runtime's own scores: ``meta["metrics"]``, a fly JSON's, or the scalar meta items
+    (``quadsitl fly`` passes its metrics dict as the series' meta)."""
+    out: dict[str, Any] = {}
+    fly = s.meta.get("fly_json")
+    for source in (
+        s.meta.get("metrics"),
+        fly.get("metrics") if isinstance(fly, dict) and isinstance(fly.get("metrics"), dict) else fly,
+        {k: v for k, v in s.meta.items() if k not in _NOT_METRICS},
+    ):
+        if isinstance(source, dict):
+            for k, v in source.items():
+                if k not in _NOT_METRICS and isinstance(v, (int, float, str, bool)) and k not in out:
+                    out[k] = v
+    return out
 
 
 def write_summary(s: FlightSeries, out_dir: Path, *, after_s: float = 0.0) -> list[Path]:
@@ -279,14 +318,22 @@ def write_summary(s: FlightSeries, out_dir: Path, *, after_s: float = 0.0) -> li
     md_path.write_text("\n".join(md) + "\n")
     fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait: one page
     fig.text(0.06, 0.96, title, fontsize=13, weight="bold", va="top")
-    ax = fig.add_axes((0.06, 0.45, 0.88, 0.48))
+    height = min(0.022 * (len(rows) + 1), 0.62)
+    ax = fig.add_axes((0.06, 0.93 - height, 0.88, height))
     ax.axis("off")
-    table = ax.table(cellText=[list(r) for r in rows], colLabels=["metric", "value"], loc="upper left", cellLoc="left", colWidths=[0.5, 0.5])
+    table = ax.table(
+        cellText=[list(r) for r in rows],
+        colLabels=["metric", "value"],
+        bbox=(0.0, 0.0, 1.0, 1.0),
+        cellLoc="left",
+        colWidths=[0.5, 0.5],
+    )
     table.auto_set_font_size(False)
     table.set_fontsize(9)
-    table.scale(1.0, 1.4)
-    lines = [f"{t:8.3f} s  {lvl:<5} {text}" for t, lvl, text in s.events[:30]]
-    fig.text(0.06, 0.42, "events\n" + ("\n".join(lines) if lines else "(none)"), family="monospace", fontsize=7.5, va="top")
+    lines = [f"{t:8.3f} s  {lvl:<5} {text[:110]}" for t, lvl, text in s.events[:40]]
+    if len(s.events) > 40:
+        lines.append(f"… {len(s.events) - 40} more in summary.md")
+    fig.text(0.06, 0.90 - height, "events\n" + ("\n".join(lines) if lines else "(none)"), family="monospace", fontsize=7.5, va="top")
     png_path = out_dir / "summary.png"
     fig.savefig(png_path, dpi=100)
     plt.close(fig)

@@ -174,6 +174,13 @@ def read_rrd(path: str | Path) -> FlightSeries:
         levels = levels.flatten().to_pylist() if levels is not None else ["INFO"] * len(texts)
         s.events.extend(zip((t * 1e-9).tolist(), levels, texts, strict=True))
     s.events.sort(key=lambda e: e[0])
+    for comps in static.get("/meta", []):
+        doc = comps.get("TextDocument:text")
+        if doc is not None:
+            try:
+                s.meta = json.loads(doc.flatten().to_pylist()[0] if hasattr(doc, "flatten") else doc.to_pylist()[0])
+            except (ValueError, IndexError, TypeError):
+                pass  # a hand-made recording with other text at /meta: no meta, still a report
     for comps in static.get("/world/reference/path", []):
         strips = comps.get("LineStrips3D:strips")
         if strips is not None:

@@ -33,6 +33,7 @@ Timelines: ``sim_time`` (duration since boot) and ``wall_time`` (timestamp).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -53,6 +54,7 @@ from quadsitl.log.sample import (
     to_batch,
     tracking_errors,
 )
+from quadsitl.log.series import finite_json
 
 APPLICATION_ID = "quadsitl"
 AXES = ("north", "east", "down")
@@ -257,6 +259,15 @@ class RerunLogger:
             static=True,
         )
 
+    def set_meta(self, meta: dict[str, Any]) -> None:
+        """Run facts (scenario, controller, metrics) as a static JSON document at ``/meta``,
+        which ``quadsitl report`` shows in its titles and summary."""
+        doc = json.dumps(finite_json(meta), sort_keys=True, default=_jsonable)
+        self.rec.log("/meta", rr.TextDocument(doc, media_type=rr.MediaType.TEXT), static=True)
+        name = meta.get("scenario")
+        if isinstance(name, str) and name:
+            self.rec.send_recording_name(name)
+
     def flush(self) -> None:
         records, self._records = self._records, []
         self._last_flush_wall = time.monotonic()
@@ -265,10 +276,13 @@ class RerunLogger:
         if self._texts:
             self._send_texts()
 
-    def close(self) -> None:
+    def close(self, meta: dict[str, Any] | None = None) -> None:
+        """Send what is buffered (and ``meta``, see :meth:`set_meta`), then finalise the sinks."""
         if self._closed:
             return
         self.flush()
+        if meta is not None:
+            self.set_meta(meta)
         self._closed = True
         self.rec.flush()
         self.rec.disconnect()  # finalises an .rrd (writes its footer)
@@ -449,6 +463,10 @@ class RerunLogger:
     @property
     def signal_names(self) -> tuple[str, ...]:
         return tuple(sorted(self._signal_names))
+
+
+def _jsonable(o: Any) -> Any:
+    return getattr(o, "value", str(o))
 
 
 def rerun_observer(

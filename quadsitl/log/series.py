@@ -166,10 +166,21 @@ def save_series(s: FlightSeries, path: str | Path) -> None:
     arrays["events_t_s"] = np.asarray([e[0] for e in s.events], dtype=np.float64)
     arrays["events_level"] = np.asarray([e[1] for e in s.events], dtype=str)
     arrays["events_text"] = np.asarray([e[2] for e in s.events], dtype=str)
-    arrays["meta_json"] = np.asarray(json.dumps(s.meta, default=_jsonable))
+    arrays["meta_json"] = np.asarray(json.dumps(finite_json(s.meta), default=_jsonable))
     path = Path(path)
     with path.open("wb") as fh:  # np.savez would append ".npz" to other suffixes
         np.savez_compressed(fh, **arrays)
+
+
+def finite_json(o: Any) -> Any:
+    """NaN/inf → None (JSON has no NaN), through dicts and lists."""
+    if isinstance(o, float) and not np.isfinite(o):
+        return None
+    if isinstance(o, dict):
+        return {k: finite_json(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [finite_json(v) for v in o]
+    return o
 
 
 def _jsonable(o: Any) -> Any:

@@ -106,3 +106,16 @@ def test_unreadable_or_unknown_recording_is_a_clear_error(tmp_path):
     with pytest.raises(RecordingError, match="unknown recording type"):
         (tmp_path / "nope.txt").write_text("x")
         load_any(tmp_path / "nope.txt")
+
+
+def test_meta_and_reference_path_round_trip(tmp_path, fake_es, fake_model):
+    rec = open_recording(rrd_path=tmp_path / "m.rrd")
+    logger = RerunLogger(rec, airframe=airframe_from(fake_model))
+    path = [reference(0.1 * k).pos_ned_m for k in range(130)]
+    logger.set_reference_path(path)
+    fake_es.add_observer(PERIOD_US, logger)
+    fake_es.run_until(200_000)
+    logger.close(meta={"scenario": "circle", "rms_pos_err_m": 0.11, "max_pos_err_m": float("nan")})
+    s = read_rrd(tmp_path / "m.rrd")
+    assert s.meta == {"scenario": "circle", "rms_pos_err_m": 0.11, "max_pos_err_m": None}
+    np.testing.assert_allclose(s.reference_path_ned_m, np.asarray(path), atol=1e-6)  # float32 on the wire

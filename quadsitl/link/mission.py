@@ -71,7 +71,7 @@ class MissionServer:
 
     # ---------------------------------------------------------------- helpers
     def _ack(self, peer: tuple[int, int], result: int, mission_type: int = 0) -> M.MAVLink_message:
-        return M.MAVLink_mission_ack_message(peer[0], peer[1], int(result), mission_type, 0)
+        return M.MAVLink_mission_ack_message(peer[0], peer[1], int(result), mission_type)
 
     def _request(self, t_us: int) -> M.MAVLink_message:
         up = self.upload
@@ -160,7 +160,7 @@ class MissionServer:
 
     def _on_request_list(self, msg, peer, t_us) -> list:
         n = len(self.items) if msg.mission_type == 0 else 0
-        return [M.MAVLink_mission_count_message(peer[0], peer[1], n, msg.mission_type, 0)]
+        return [M.MAVLink_mission_count_message(peer[0], peer[1], n, msg.mission_type)]
 
     def _on_request(self, msg, peer, t_us) -> list:
         if msg.mission_type != 0 or not 0 <= msg.seq < len(self.items):

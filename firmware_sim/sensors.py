@@ -65,8 +65,11 @@ class _Channel:
                  physics_period_us: int, drop_p: float, rng: np.random.Generator | None) -> None:
         self.sid = sid
         self.enabled = enabled
-        # a multiple of the physics period, so every measurement falls on a physics tick
-        self.period_us = max(1, round(1e6 / rate_hz / physics_period_us)) * physics_period_us
+        # every measurement must fall on a physics tick: refuse rates that would not
+        self.period_us = round(1e6 / rate_hz)
+        if self.period_us % physics_period_us or abs(self.period_us - 1e6 / rate_hz) > 1e-6:
+            raise ValueError(f"sensors.{sid.value}: rate {rate_hz:g} Hz is not a whole number of "
+                             f"physics periods ({physics_period_us} µs)")
         self.latency_us = round(latency_s * 1e6)
         self.next_us = 0
         self.queue: deque[tuple[int, SensorSample]] = deque()

@@ -9,8 +9,8 @@ sensor on its own schedule, all in integer-µs simulated time::
         ...
         sim.step_physics(t, ActuatorCommand(...))      # truth t → t + period
 
-Poll a tick's sensors *before* stepping it (then ``sample.t_us`` equals the state's time).
-Samples are stamped with the time of the state they measured (``sim.t_us``).
+A sample carries the ``t_us`` it was polled (measured) at and measures the current state, so
+poll a tick's sensors *before* stepping that tick: then ``sample.t_us == sim.t_us``.
 
 Ground contact (flat ground at NED z = 0, the home altitude): the vehicle starts resting on
 it when ``initial_pos_ned_m[2] == 0``. While resting it is held (velocity and rates zero,

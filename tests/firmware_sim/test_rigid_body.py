@@ -1,0 +1,159 @@
+"""Rigid body: the fast float kernel against a readable numpy reference, and analytic oracles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from firmware_sim.bus import ActuatorCommand
+from firmware_sim.profile import load_vehicle_profile
+from firmware_sim.rigid_body import make_rk4, make_state
+from firmware_sim.simulator import Simulator
+
+# --------------------------------------------------------------------------- reference
+
+
+def skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def dcm(q):
+    """R_ned_frd = I + 2 w [v]× + 2 [v]×² (Rodrigues form of a unit quaternion)."""
+    w, v = q[0], q[1:]
+    return np.eye(3) + 2.0 * w * skew(v) + 2.0 * skew(v) @ skew(v)
+
+
+def ref_deriv(x, thrust, torque, wind, m, J, g, cl, cq, ca):
+    """Newton–Euler in vector form (the readable twin of rigid_body's kernel)."""
+    v, q, w = x[3:6], x[6:10], x[10:13]
+    R = dcm(q)
+    u_b = R.T @ (v - wind)  # air-relative velocity, body
+    f_b = -(cl + cq * np.abs(u_b)) * u_b + np.array([0.0, 0.0, -thrust])
+    a = R @ f_b / m + np.array([0.0, 0.0, g])
+    qw, qv = q[0], q[1:]
+    qdot = 0.5 * np.concatenate(([-qv @ w], qw * w + np.cross(qv, w)))  # ½ q ⊗ (0, ω)
+    wdot = np.linalg.solve(J, torque - np.cross(w, J @ w) - ca * w)
+    return np.concatenate((v, a, qdot, wdot))
+
+
+def test_dcm_convention_matches_scipy() -> None:
+    q = np.array([0.8, 0.1, -0.3, 0.5])
+    q /= np.linalg.norm(q)
+    R = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()
+    np.testing.assert_allclose(dcm(q), R, atol=1e-14)
+
+
+def ref_rk4(x, dt, *args):
+    k1 = ref_deriv(x, *args)
+    k2 = ref_deriv(x + 0.5 * dt * k1, *args)
+    k3 = ref_deriv(x + 0.5 * dt * k2, *args)
+    k4 = ref_deriv(x + dt * k3, *args)
+    y = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    y[6:10] /= np.linalg.norm(y[6:10])
+    return y
+
+
+J_FULL = np.array([[0.03, -0.002, 0.001], [-0.002, 0.035, 0.0015], [0.001, 0.0015, 0.06]])
+CL, CQ, CA = np.array([0.5, 0.6, 0.1]), np.array([0.03, 0.04, 0.13]), np.array([0.001, 0.002, 0.003])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_fast_kernel_matches_numpy_reference(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    m, g, dt = 1.7, 9.81, 0.01
+    step, _ = make_rk4(m, J_FULL.tolist(), g, CL, CQ, CA)
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    x = np.concatenate((rng.normal(size=3), 3 * rng.normal(size=3), q, 2 * rng.normal(size=3)))
+    thrust, torque, wind = 20 * rng.random(), 0.2 * rng.normal(size=3), 2 * rng.normal(size=3)
+    y_fast = np.array(step(tuple(x), thrust, *torque, *wind, dt))
+    y_ref = ref_rk4(x.copy(), dt, thrust, torque, wind, m, J_FULL, g, CL, CQ, CA)
+    np.testing.assert_allclose(y_fast, y_ref, rtol=0, atol=1e-12)
+
+
+def test_quaternion_stays_unit_over_a_long_tumble() -> None:
+    step, _ = make_rk4(1.0, J_FULL.tolist(), 9.8)
+    s = make_state((0, 0, -10), (0, 0, 0), (1, 0, 0, 0), (3.0, -2.0, 5.0))
+    for _ in range(5000):
+        s = step(s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
+    assert abs(math.sqrt(sum(c * c for c in s[6:10])) - 1.0) < 1e-14
+    # torque-free: angular momentum in the world frame is conserved
+    R = Rotation.from_quat([s[7], s[8], s[9], s[6]]).as_matrix()
+    L0 = J_FULL @ np.array([3.0, -2.0, 5.0])
+    np.testing.assert_allclose(R @ (J_FULL @ np.array(s[10:13])), L0, atol=1e-9)
+
+
+def test_free_fall_follows_half_g_t_squared() -> None:
+    p = load_vehicle_profile("tfl-paper")  # no drag
+    sim = Simulator(p, initial_pos_ned_m=(0.0, 0.0, -100.0))
+    cmd = ActuatorCommand(t_us=0, rotor_thrust_n=(0.0,) * 4)
+    for k in range(2000):
+        sim.step_physics(k * 1000, cmd)
+    t = 2.0
+    tr = sim.truth
+    assert tr.pos_ned_m[2] == pytest.approx(-100.0 + 0.5 * p.gravity_m_s2 * t * t, abs=1e-9)
+    assert tr.vel_ned_m_s[2] == pytest.approx(p.gravity_m_s2 * t, abs=1e-9)
+    # an ideal accelerometer reads zero in free fall
+    assert max(abs(c) for c in tr.specific_force_frd_m_s2) < 1e-12
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_angular_acceleration_is_inverse_inertia_times_torque(axis: int) -> None:
+    step, _ = make_rk4(1.0, J_FULL.tolist(), 9.8)
+    tau = np.zeros(3)
+    tau[axis] = 0.05
+    dt = 1e-4
+    s = step(make_state((0, 0, -1)), 9.8, *tau, 0.0, 0.0, 0.0, dt)
+    alpha = np.array(s[10:13]) / dt
+    np.testing.assert_allclose(alpha, np.linalg.solve(J_FULL, tau), rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize(("axis", "delta"), [(0, 0.4), (1, 0.4), (2, 0.2)])
+def test_rotor_differential_gives_paper_angular_acceleration(axis: int, delta: float) -> None:
+    # Given the TFL vehicle hovering with motors settled at a thrust differential,
+    # the body accelerates about one axis at τ / I (Ix = Iy = Iz = 1, L = 0.3, yaw coeff 1).
+    p = load_vehicle_profile("tfl-paper")
+    h = p.hover_thrust_per_rotor_n
+    T = {0: (h, h - delta, h, h + delta),          # roll: L (T4 − T2)
+         1: (h + delta, h, h - delta, h),          # pitch: L (T1 − T3)
+         2: (h + delta, h - delta, h + delta, h - delta)}[axis]  # yaw: T1 − T2 + T3 − T4
+    expected = {0: 0.3 * 2 * delta, 1: 0.3 * 2 * delta, 2: 4 * delta}[axis]
+    sim = Simulator(p, initial_pos_ned_m=(0, 0, -5), initial_rotor_thrust_n=T)
+    n = 100
+    for k in range(n):
+        sim.step_physics(k * 1000, ActuatorCommand(t_us=k * 1000, rotor_thrust_n=T))
+    rate = sim.truth.rate_frd_rad_s
+    assert rate[axis] == pytest.approx(expected * n * 1e-3, rel=1e-3)
+    assert max(abs(r) for i, r in enumerate(rate) if i != axis) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["tfl-paper", "iris"])
+def test_hover_equilibrium_drifts_less_than_a_millimetre_in_ten_seconds(name: str) -> None:
+    p = load_vehicle_profile(name)
+    h = p.mass_kg * p.gravity_m_s2 / 4.0
+    T = (h,) * 4
+    sim = Simulator(p, initial_pos_ned_m=(1.0, 2.0, -3.0), initial_yaw_rad=0.7,
+                    initial_rotor_thrust_n=T)
+    for k in range(10_000):
+        sim.step_physics(k * 1000, ActuatorCommand(t_us=k * 1000, rotor_thrust_n=T))
+    tr = sim.truth
+    drift = math.dist(tr.pos_ned_m, (1.0, 2.0, -3.0))
+    assert drift < 1e-3
+    assert tr.rotor_thrust_n == pytest.approx(T, abs=1e-12)
+    assert not tr.on_ground and sim.drain_events() == []
+
+
+def test_wind_acts_through_drag_and_the_vehicle_drifts_to_wind_speed() -> None:
+    from firmware_sim.environment import WindConfig
+
+    p = load_vehicle_profile("iris")
+    h = p.hover_thrust_per_rotor_n
+    sim = Simulator(p, wind=WindConfig(steady_ned_m_s=(2.0, -1.0, 0.0)),
+                    initial_pos_ned_m=(0, 0, -10), initial_rotor_thrust_n=(h,) * 4)
+    for k in range(30_000):  # 30 s ≫ m / c_lin ≈ 2.7 s
+        sim.step_physics(k * 1000, ActuatorCommand(t_us=k * 1000, rotor_thrust_n=(h,) * 4))
+    v = sim.truth.vel_ned_m_s
+    assert v[0] == pytest.approx(2.0, abs=1e-3) and v[1] == pytest.approx(-1.0, abs=1e-3)

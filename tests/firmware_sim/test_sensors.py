@@ -1,0 +1,192 @@
+"""Sensor bus: noise statistics against the configured densities, rates, latency, dropouts, faults."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from firmware_sim.bus import (
+    ActuatorCommand,
+    FixKind,
+    SensorBiasStep,
+    SensorDropout,
+    SensorId,
+    SensorStuck,
+)
+from firmware_sim.profile import load_vehicle_profile
+from firmware_sim.simulator import Simulator
+
+
+def with_sensors(profile, **changes):
+    """A copy of ``profile`` with ``sensors.<name>`` fields replaced: imu={...}, gps={...}."""
+    s = profile.sensors
+    new = {k: dataclasses.replace(getattr(s, k), **v) for k, v in changes.items()}
+    return dataclasses.replace(profile, sensors=dataclasses.replace(s, **new))
+
+
+def poll_many(sim: Simulator, sid: SensorId, n: int, t0_us: int = 0) -> list:
+    """Poll ``n`` scheduled instants while the vehicle rests (state constant)."""
+    period = sim.sensor_period_us(sid)
+    out = []
+    for k in range(n):
+        s = sim.poll(sid, t0_us + k * period)
+        if s is not None:
+            out.append(s)
+    return out
+
+
+def test_imu_white_noise_matches_noise_density() -> None:
+    p = with_sensors(load_vehicle_profile("iris"),
+                     imu={"gyro_bias_random_walk_rad_s2_rthz": 0.0, "accel_bias_random_walk_m_s3_rthz": 0.0,
+                          "gyro_noise_density_rad_s_rthz": 0.004, "accel_noise_density_m_s2_rthz": 0.03,
+                          "rate_hz": 250.0})
+    sim = Simulator(p, seed=11)
+    samples = poll_many(sim, SensorId.IMU, 20_000)
+    gyro = np.array([s.gyro_frd_rad_s for s in samples])
+    accel = np.array([s.accel_frd_m_s2 for s in samples])
+    assert sim.sensor_period_us(SensorId.IMU) == 4000
+    np.testing.assert_allclose(gyro.std(axis=0), 0.004 * math.sqrt(250.0), rtol=0.1)
+    np.testing.assert_allclose(accel.std(axis=0), 0.03 * math.sqrt(250.0), rtol=0.1)
+    np.testing.assert_allclose(gyro.mean(axis=0), 0.0, atol=3 * 0.08 / math.sqrt(20_000))
+    np.testing.assert_allclose(accel.mean(axis=0), (0.0, 0.0, -p.gravity_m_s2), atol=0.02)
+
+
+def test_imu_bias_random_walk_matches_its_density() -> None:
+    p = with_sensors(load_vehicle_profile("iris"),
+                     imu={"gyro_noise_density_rad_s_rthz": 0.0, "accel_noise_density_m_s2_rthz": 0.0,
+                          "gyro_bias_random_walk_rad_s2_rthz": 0.001, "accel_bias_random_walk_m_s3_rthz": 0.02})
+    sim = Simulator(p, seed=5)
+    samples = poll_many(sim, SensorId.IMU, 20_000)
+    dg = np.diff(np.array([s.gyro_frd_rad_s for s in samples]), axis=0)
+    da = np.diff(np.array([s.accel_frd_m_s2 for s in samples]), axis=0)
+    dt = 1e-3
+    np.testing.assert_allclose(dg.std(axis=0), 0.001 * math.sqrt(dt), rtol=0.1)
+    np.testing.assert_allclose(da.std(axis=0), 0.02 * math.sqrt(dt), rtol=0.1)
+
+
+@pytest.mark.parametrize("source", [FixKind.GPS, FixKind.MOCAP])
+def test_position_fix_noise_rate_and_latency(source: FixKind) -> None:
+    p = load_vehicle_profile("iris")
+    cfg = p.sensors.position(source)
+    sim = Simulator(p, seed=3, position_source=source)
+    period = sim.sensor_period_us(SensorId.POSITION)
+    assert period == round(1e6 / cfg.rate_hz)
+    latency_us = round(cfg.latency_s * 1e6)
+    samples = []
+    for k in range(4000):
+        t = k * period
+        s = sim.poll(SensorId.POSITION, t)
+        if s is not None:
+            assert s.t_us == t - latency_us  # delivered exactly one latency after measuring
+            assert s.kind is source
+            samples.append(s)
+    assert len(samples) == 4000 - latency_us // period
+    pos = np.array([s.pos_ned_m for s in samples])
+    np.testing.assert_allclose(pos.std(axis=0), (cfg.pos_noise_std_m, cfg.pos_noise_std_m, cfg.vertical_std_m),
+                               rtol=0.1)
+    if cfg.has_velocity:
+        vel = np.array([s.vel_ned_m_s for s in samples])
+        np.testing.assert_allclose(vel.std(axis=0), cfg.vel_noise_std_m_s, rtol=0.1)
+    else:
+        assert all(s.vel_ned_m_s is None for s in samples)
+
+
+def test_random_dropouts_happen_at_the_configured_rate() -> None:
+    p = with_sensors(load_vehicle_profile("iris"), gps={"dropout_probability": 0.2, "latency_s": 0.0})
+    sim = Simulator(p, seed=9)
+    got = poll_many(sim, SensorId.POSITION, 10_000)
+    assert len(got) / 10_000 == pytest.approx(0.8, abs=0.02)
+
+
+def test_baro_and_mag_noise() -> None:
+    p = load_vehicle_profile("iris")
+    sim = Simulator(p, seed=4, initial_yaw_rad=0.5)
+    baro = poll_many(sim, SensorId.BARO, 5000)
+    alt = np.array([b.alt_m for b in baro])
+    assert alt.std() == pytest.approx(p.sensors.baro.alt_noise_std_m, rel=0.1)
+    assert abs(alt.mean()) < 0.01
+    # pressure follows the ISA altitude the sensor reports
+    b = baro[0]
+    assert b.pressure_pa == pytest.approx(101325.0 * (1 - 2.25577e-5 * b.alt_m) ** 5.25588)
+    mag = poll_many(sim, SensorId.MAG, 5000)
+    hd = np.array([m.heading_rad for m in mag])
+    assert hd.mean() == pytest.approx(0.5, abs=1e-3)
+    assert hd.std() == pytest.approx(p.sensors.mag.heading_noise_std_rad, rel=0.1)
+    field = np.array([m.field_frd_gauss for m in mag])
+    bn, be, bd = p.sensors.mag.earth_field_ned_gauss
+    c, s = math.cos(0.5), math.sin(0.5)
+    np.testing.assert_allclose(field.mean(axis=0), (c * bn + s * be, -s * bn + c * be, bd), atol=3e-4)
+    assert field.std(axis=0) == pytest.approx([p.sensors.mag.field_noise_std_gauss] * 3, rel=0.1)
+
+
+def test_sensors_follow_a_moving_vehicle() -> None:
+    # climbing: the baro altitude rises with −z and the GPS follows the position
+    p = with_sensors(load_vehicle_profile("iris"), gps={"latency_s": 0.0})
+    sim = Simulator(p, seed=1)
+    T = (1.3 * p.hover_thrust_per_rotor_n,) * 4
+    last = {}
+    for k in range(2000):
+        t = sim.t_us
+        for sid in (SensorId.BARO, SensorId.POSITION):
+            if t % sim.sensor_period_us(sid) == 0:
+                s = sim.poll(sid, t)
+                if s is not None:
+                    last[sid] = (s, sim.truth)
+        sim.step_physics(t, ActuatorCommand(t_us=t, rotor_thrust_n=T))
+    baro, truth = last[SensorId.BARO]
+    assert baro.alt_m == pytest.approx(-truth.pos_ned_m[2], abs=0.5)
+    fix, truth = last[SensorId.POSITION]
+    assert fix.pos_ned_m[2] == pytest.approx(truth.pos_ned_m[2], abs=4 * 0.8)
+    assert truth.pos_ned_m[2] < -1.0
+
+
+def test_dropout_fault_silences_the_sensor_and_marks_it_unhealthy() -> None:
+    p = load_vehicle_profile("iris")
+    sim = Simulator(p, faults=(SensorDropout(sensor=SensorId.MAG, start_us=100_000, end_us=200_000),))
+    period = sim.sensor_period_us(SensorId.MAG)
+    got = [sim.poll(SensorId.MAG, k * period) for k in range(30)]
+    assert all(g is None for g in got[10:20]) and all(g is not None for g in got[:10] + got[20:])
+    assert SensorId.MAG in sim.sensor_status.healthy  # sim.t_us = 0: before the window
+    for k in range(150):
+        sim.step_physics(k * 1000, ActuatorCommand(t_us=k * 1000, rotor_thrust_n=(0.0,) * 4))
+    st = sim.sensor_status
+    assert SensorId.MAG in st.present and SensorId.MAG not in st.healthy
+    assert SensorId.IMU in st.healthy
+
+
+def test_stuck_fault_repeats_the_last_good_values() -> None:
+    p = load_vehicle_profile("iris")
+    sim = Simulator(p, faults=(SensorStuck(sensor=SensorId.IMU, start_us=5000),))
+    got = poll_many(sim, SensorId.IMU, 20)
+    assert len({g.gyro_frd_rad_s for g in got[:5]}) == 5  # noisy while healthy
+    assert all(g.gyro_frd_rad_s == got[4].gyro_frd_rad_s for g in got[5:])
+    assert [g.t_us for g in got] == [k * 1000 for k in range(20)]
+
+
+def test_bias_step_shifts_the_output_by_the_bias() -> None:
+    p = load_vehicle_profile("iris")
+    bias = (0.0, 0.0, 3.0)
+    faulty = Simulator(p, seed=2, faults=(SensorBiasStep(sensor=SensorId.POSITION, start_us=500_000, bias=bias),))
+    clean = Simulator(p, seed=2)
+    a = poll_many(faulty, SensorId.POSITION, 20)
+    b = poll_many(clean, SensorId.POSITION, 20)
+    for sa, sb in zip(a, b):
+        shift = 3.0 if sa.t_us >= 500_000 else 0.0
+        assert sa.pos_ned_m[2] - sb.pos_ned_m[2] == pytest.approx(shift, abs=1e-12)
+    assert SensorId.POSITION in faulty.sensor_status.healthy  # a bias is not self-detected
+
+
+def test_disabled_sensor_is_absent() -> None:
+    p = with_sensors(load_vehicle_profile("iris"), mag={"enabled": False})
+    sim = Simulator(p)
+    assert sim.poll(SensorId.MAG, 0) is None
+    assert SensorId.MAG not in sim.sensor_status.present
+
+
+def test_rate_that_misses_the_physics_grid_is_refused() -> None:
+    p = with_sensors(load_vehicle_profile("iris"), imu={"rate_hz": 400.0})
+    with pytest.raises(ValueError, match="imu: rate 400 Hz"):
+        Simulator(p)

@@ -10,7 +10,7 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    - attitude (``est.q_ned_frd`` → φ, θ, ψ) and body rates (``est.rate_frd_rad_s`` → φ̇, θ̇, ψ̇ by
      the Euler-rate kinematics) → N and B of eq. 34 (``flatness.py``), and the rate loop;
    - u, u̇ are the controller's own states (the second-order dynamic extension, eq. 15/16).
-2. Compensators (eq. 51, Tustin, ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ.
+2. Compensators (eq. 51, discretised pole-matched in δ form, ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ.
    The feed-forward y*⁽⁴⁾, ψ̈* is the reference at the control instant.
 3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
 4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
@@ -56,7 +56,7 @@ class GpiController:
         self.comps: tuple[DiscreteCompensator, ...] = (
             design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
             design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
-            design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z"),
+            design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
             design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw"),
         )
         self.mass = model.mass_kg
@@ -209,13 +209,13 @@ class GpiController:
                 continue
             c, x = comps[i], self.xc[i]
             ei = e[i]
-            a = c.a
-            self.xc[i] = [
-                a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2] + c.b[0] * ei,
-                a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2] + c.b[1] * ei,
-                a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2] + c.b[2] * ei,
+            a, b = c.a, c.b
+            self.xc[i] = [  # δ form: x⁺ = x + T (A x + B e)
+                x[0] + dt * (a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2] + b[0] * ei),
+                x[1] + dt * (a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2] + b[1] * ei),
+                x[2] + dt * (a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2] + b[2] * ei),
             ]
-        xy[0] = cy.a[0][0] * xy[0] + cy.b[0] * e_psi
+        xy[0] += dt * (cy.a[0][0] * xy[0] + cy.b[0] * e_psi)
 
         # --- rotational realisation (FRD) -----------------------------------------
         wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, tau_ph, -tau_th, -tau_psi)

@@ -15,13 +15,18 @@ coefficients of the desired characteristic polynomial, which the profile gives p
 
 Loading refuses a polynomial that is not Hurwitz (SchemaError naming the axis and the root).
 
-Discretisation: each C(s) is realised in state space (controllable canonical form) and
-discretised by the bilinear (Tustin) transform at the controller period,
-x⁺ = A_d x + B_d e, v = C_d x + D_d e. Tustin maps the stable s-half-plane into the unit disc
-for any period, where a ZOH equivalent of a compensator with this much high-frequency gain
-does not. Loading also checks that the discrete closed loop with the sampled plant (a chain
-of integrators held over the period) is stable, so a bandwidth too high for the rate is
-refused at load time rather than found in flight.
+Discretisation (``discretisation:``, default ``pole_matched``): a compensator of the same
+structure and order as eq. 51 (3rd/3rd; yaw 1st/1st) is designed directly for the sampled
+plant — the chain of integrators x⁽⁴⁾ = Υ with Υ held over the controller period (the z axis:
+its thrust-mean variant) — by solving the Diophantine equation of ``pole_matched``, so that
+the sampled closed loop has exactly the poles z = e^{pT} of the continuous design. It is
+realised in δ-operator form (δ = (z − 1)/T), x⁺ = x + T(A x + B e), v = C x + D e, because at
+500 Hz all z-poles lie within 1 % of 1 and z-domain coefficients lose all precision.
+As T → 0 it tends to eq. 51. Why not Tustin: the 7th-order loop is a near-cancellation of
+large terms (k₃ ≈ 10³ at ω = 3 rad/s), so the half-period lag of the held input moves the
+poles by 10–20 % even at 500 Hz (test_design shows it); ``tustin`` and ``zoh`` (equivalents
+of C(s)) remain selectable for comparison. Loading checks that the sampled closed loop is
+stable, so a bandwidth too high for the rate is refused at load time.
 """
 
 from __future__ import annotations
@@ -52,8 +57,9 @@ class AxisPoles:
 
 
 class Discretisation(enum.Enum):
-    TUSTIN = "tustin"
-    ZOH = "zoh"  # for comparison only: see the module docstring
+    POLE_MATCHED = "pole_matched"  # default: sampled closed loop has exactly e^{p T}
+    TUSTIN = "tustin"  # bilinear transform of C(s): for comparison (see the module docstring)
+    ZOH = "zoh"  # ZOH equivalent of C(s): for comparison only
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -64,7 +70,7 @@ class GpiConfig:
     y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=3.0))
     z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=3.0))
     yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
-    discretisation: Discretisation = Discretisation.TUSTIN
+    discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
     # Euler accelerations straight through the inverse inertia (the paper's plain form).
     rate_loop_rad_s: float = 40.0
@@ -98,12 +104,16 @@ class GpiConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DiscreteCompensator:
-    """x⁺ = A x + B e, v = C x + D e (n = 3 for x, y, z; 1 for ψ), plain floats."""
+    """δ-operator form, x⁺ = x + T (A x + B e), v = C x + D e (n = 3 for x, y, z; 1 for ψ).
+
+    The δ form (δ = (z − 1)/T) keeps the coefficients well conditioned at 500 Hz, where every
+    z-domain pole sits within 1 % of z = 1. Plain floats."""
 
     a: tuple[tuple[float, ...], ...]
     b: tuple[float, ...]
     c: tuple[float, ...]
     d: float
+    dt_s: float
     k: tuple[float, ...]  # the paper's gains, k_{n-1} … k_0 (= characteristic coefficients)
     poles: tuple[complex, ...]  # designed continuous closed-loop poles
 
@@ -141,44 +151,103 @@ def characteristic(axis: AxisPoles, order: int, path: str) -> tuple[np.ndarray, 
     return poly, roots
 
 
-def design_axis(axis: AxisPoles, order: int, dt_s: float, method: Discretisation, path: str) -> DiscreteCompensator:
-    """Gains of eq. 51 (order 7) or of the yaw block (order 3), discretised."""
+def design_axis(axis: AxisPoles, order: int, dt_s: float, method: Discretisation, path: str,
+                thrust_mean: bool = False) -> DiscreteCompensator:
+    """Gains of eq. 51 (order 7) or of the yaw block (order 3), discretised.
+
+    ``thrust_mean``: the axis is driven through the thrust's dynamic extension, whose sampled
+    form differs from a plain ZOH chain (see ``_zoh_chain_delta``)."""
     poly, roots = characteristic(axis, order, path)
     k = poly[1:]  # k_{order-1} … k_0
     m = (order - 1) // 2  # compensator order: 3 (translation) or 1 (yaw)
     den = np.concatenate(([1.0], k[:m]))  # s^m + k6 s² + k5 s + k4  (yaw: s + k2)
     num = k[m:]  # k3 s³ + … + k0                                     (yaw: k1 s + k0)
-    a, b, c, d = signal.tf2ss(num, den)
-    ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt_s, method="bilinear" if method is Discretisation.TUSTIN else "zoh")
+    if method is Discretisation.POLE_MATCHED:
+        wnum, wden = pole_matched(roots, (order + 1) // 2, m, dt_s, thrust_mean)
+        aw, bw, cw, dw = signal.tf2ss(wnum, wden)
+    else:
+        a, b, c, d = signal.tf2ss(num, den)
+        ad, bd, cw, dw, _ = signal.cont2discrete((a, b, c, d), dt_s, method="bilinear" if method is Discretisation.TUSTIN else "zoh")
+        aw, bw = (ad - np.eye(m)) / dt_s, bd / dt_s
     comp = DiscreteCompensator(
-        a=tuple(tuple(float(v) for v in row) for row in ad),
-        b=tuple(float(v) for v in bd[:, 0]),
-        c=tuple(float(v) for v in cd[0]),
-        d=float(dd[0, 0]),
+        a=tuple(tuple(float(v) for v in row) for row in aw),
+        b=tuple(float(v) for v in bw[:, 0]),
+        c=tuple(float(v) for v in cw[0]),
+        d=float(dw[0, 0]),
+        dt_s=dt_s,
         k=tuple(float(v) for v in k),
         poles=tuple(complex(r) for r in roots),
     )
-    rho = max(abs(np.linalg.eigvals(sampled_closed_loop(comp, (order + 1) // 2, dt_s))))
+    rho = max(abs(1.0 + dt_s * np.linalg.eigvals(sampled_closed_loop(comp, (order + 1) // 2, thrust_mean))))
     if not rho < 1.0:
         raise SchemaError(path, f"poles too fast for the controller period {dt_s * 1e3:.3g} ms: the sampled closed loop is unstable (spectral radius {rho:.4f})")
     return comp
 
 
-def sampled_closed_loop(comp: DiscreteCompensator, plant_order: int, dt_s: float) -> np.ndarray:
-    """State matrix of the discrete loop: chain of ``plant_order`` integrators with its input
-    held over the period (ZOH), fed by v = y*⁽ⁿ⁾ − (C x + D e), e = y (reference zero)."""
-    n = plant_order
+def _zoh_chain_delta(n: int, dt_s: float, thrust_mean: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """δ-form of the chain of n integrators sampled with a ZOH: ((e^{AT} − I)/T, ∫e^{As}ds B/T, C),
+    exact from the finite series (A is nilpotent).
+
+    ``thrust_mean`` (n = 4, the z axis): the controller integrates u, u̇ exactly with ü held
+    and sends the *mean* of u over the period, held — so z̈ is piecewise constant at
+    ā = a + T j/2 + T² s/6 and only the position row differs from the plain chain:
+    z⁺ = z + T ż + T²/2 a + T³/4 j + T⁴/12 s (plain chain: T³/6, T⁴/24)."""
     ac = np.diag(np.ones(n - 1), 1)  # states (y, ẏ, …)
     bc = np.zeros((n, 1))
     bc[-1, 0] = 1.0
     cc = np.zeros((1, n))
     cc[0, 0] = 1.0
-    ap, bp, _, _, _ = signal.cont2discrete((ac, bc, cc, np.zeros((1, 1))), dt_s, method="zoh")
+    a_d = np.zeros((n, n))
+    b_d = np.zeros((n, 1))
+    power = np.eye(n)
+    for k in range(n):
+        b_d += power @ bc * dt_s**k / math.factorial(k + 1)
+        power = power @ ac
+        a_d += power * dt_s**k / math.factorial(k + 1)
+    if thrust_mean:
+        a_d[0, 3] = dt_s**2 / 4.0
+        b_d[0, 0] = dt_s**3 / 12.0
+    return a_d, b_d, cc
+
+
+def pole_matched(roots: np.ndarray, plant_order: int, comp_order: int, dt_s: float,
+                 thrust_mean: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Compensator N_c(δ)/D_c(δ) (orders m/m, D_c monic, δ = (z − 1)/T) for the sampled chain of
+    integrators G(δ) = B_p(δ)/δⁿ, from the Diophantine equation
+    δⁿ D_c(δ) + B_p(δ) N_c(δ) = Π (δ − (e^{p_i T} − 1)/T) — n + m = 2m + 1 unknowns and equations.
+    The sampled closed loop then has exactly the poles z_i = e^{p_i T}."""
+    ap, bp, cc = _zoh_chain_delta(plant_order, dt_s, thrust_mean)
+    num_p, _ = signal.ss2tf(ap, bp, cc, np.zeros((1, 1)))
+    num_p = np.real(num_p[0])
+    den_p = np.concatenate(([1.0], np.zeros(plant_order)))  # δⁿ
+    target = np.real(np.poly((np.exp(np.asarray(roots) * dt_s) - 1.0) / dt_s))
+    n, m = plant_order, comp_order
+    size = n + m + 1
+    cols = []
+    for i in range(m):  # D_c coefficient of δ^i (i < m; δ^m has 1)
+        basis = np.zeros(m + 1)
+        basis[m - i] = 1.0
+        cols.append(np.polymul(den_p, basis))
+    for i in range(m + 1):  # N_c coefficient of δ^i
+        basis = np.zeros(m + 1)
+        basis[m - i] = 1.0
+        cols.append(np.polymul(num_p, basis))
+    mat = np.zeros((size, 2 * m + 1))
+    for j, col in enumerate(cols):
+        mat[size - len(col):, j] = col
+    rhs = target - np.polymul(den_p, np.concatenate(([1.0], np.zeros(m))))  # move δⁿ δᵐ over
+    sol = np.linalg.solve(mat[1:], rhs[1:])  # the leading (monic) row holds by construction
+    return sol[m:][::-1], np.concatenate(([1.0], sol[:m][::-1]))
+
+
+def sampled_closed_loop(comp: DiscreteCompensator, plant_order: int, thrust_mean: bool = False) -> np.ndarray:
+    """δ-form state matrix of the discrete loop: chain of ``plant_order`` integrators with its
+    input held over the period (ZOH), fed by v = −(C x + D e), e = y (reference zero).
+    Its eigenvalues w give the z-plane poles z = 1 + T w."""
+    ap, bp, cc = _zoh_chain_delta(plant_order, comp.dt_s, thrust_mean)
     a = np.array(comp.a)
     b = np.array(comp.b).reshape(-1, 1)
     c = np.array(comp.c).reshape(1, -1)
-    d = comp.d
-    # plant input v = −(C x + D y)
-    top = np.hstack((ap - bp @ (d * cc), -bp @ c))
+    top = np.hstack((ap - bp @ (comp.d * cc), -bp @ c))
     bottom = np.hstack((b @ cc, a))
     return np.vstack((top, bottom))

@@ -1,0 +1,137 @@
+"""Pole placement, Hurwitz check and the discrete closed loop of the GPI controller."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from firmware_sim.rotations import quat_from_rotvec, quat_mul
+from firmware_sim.schema import SchemaError
+from mission.reference import FlatReference
+from quadsitl.control.gpi import make
+
+sys.path.insert(0, str(Path(__file__).parent))
+from plant import Plant, iris_model  # noqa: E402
+
+DT = 0.002
+
+
+@pytest.mark.parametrize(
+    ("profile", "key", "words"),
+    [
+        ({"x": {"poles": [[-1, 0], [-2, 0], [-3, 0], [0.5, 0], [-1, 1], [-1, -1], [-2, 0]]}}, "controller_profile.x", "not Hurwitz"),
+        ({"z": {"coefficients": [1, 1, 1, 1, 1, 1, 1]}}, "controller_profile.z", "not Hurwitz"),
+        ({"yaw": {"poles": [[-1, 0], [0.0, 2.0], [0.0, -2.0]]}}, "controller_profile.yaw", "not Hurwitz"),
+        ({"y": {"poles": [[-1, 1], [-2, 0], [-3, 0], [-4, 0], [-5, 0], [-6, 0], [-7, 0]]}}, "controller_profile.y.poles", "conjugate"),
+        ({"x": {"poles": [[-1, 0]]}}, "controller_profile.x.poles", "needs 7"),
+        ({"x": {"omega_rad_s": -2.0}}, "controller_profile.x", "> 0"),
+        ({"discretisation": "zoh", "x": {"omega_rad_s": 10.0}}, "controller_profile.x", "too fast"),
+        ({"x": {"omega_rad_s": 2.0, "poles": [[-1, 0]] * 7}}, "controller_profile.x", "exactly one"),
+        ({"gain": 3}, "controller_profile.gain", "unknown key"),
+    ],
+)
+def test_bad_pole_choices_are_refused_with_the_key(profile, key, words):
+    with pytest.raises(SchemaError) as exc:
+        make(iris_model(), profile, DT)
+    assert exc.value.key_path == key
+    assert words in exc.value.reason
+
+
+def test_gains_are_the_characteristic_coefficients():
+    ctrl = make(iris_model(), {"x": {"omega_rad_s": 2.0, "zeta": 0.7}, "yaw": {"omega_rad_s": 3.0, "zeta": 1.0}}, DT)
+    want = np.polymul(np.polymul(np.polymul([1, 2.8, 4], [1, 2.8, 4]), [1, 2.8, 4]), [1, 2])
+    np.testing.assert_allclose(ctrl.comps[0].k, want[1:])
+    np.testing.assert_allclose(ctrl.comps[3].k, np.polymul([1, 6, 9], [1, 3])[1:])
+
+
+# ---------------------------------------------------------------- linearised closed loop
+
+POLES_XY = [[-2.0, 0.0], [-2.6, 0.0], [-3.3, 0.0], [-1.6, 1.1], [-1.6, -1.1], [-2.4, 2.0], [-2.4, -2.0]]
+POLES_Z = [[-3.0, 0.0], [-3.8, 0.0], [-4.6, 0.0], [-2.2, 1.5], [-2.2, -1.5], [-3.2, 2.6], [-3.2, -2.6]]
+POLES_YAW = [[-3.0, 0.0], [-2.2, 1.8], [-2.2, -1.8]]
+PROFILE = {"x": {"poles": POLES_XY}, "y": {"poles": POLES_XY}, "z": {"poles": POLES_Z},
+           "yaw": {"poles": POLES_YAW}, "rate_loop_rad_s": 40.0}
+
+
+def _pack(plant, ctrl, q0):
+    s = plant.s
+    dq = quat_mul((q0[0], -q0[1], -q0[2], -q0[3]), s.q)
+    rv = [2.0 * math.copysign(1.0, dq[0]) * c for c in dq[1:]]
+    return np.array([*s.pos, *s.vel, *rv, *s.w, ctrl.u, ctrl.du, *sum(ctrl.xc, []), *ctrl.w_ref])
+
+
+def _unpack(x, plant, ctrl, q0):
+    plant.s.pos, plant.s.vel = tuple(x[0:3]), tuple(x[3:6])
+    plant.s.q = quat_mul(q0, quat_from_rotvec(tuple(x[6:9])))
+    plant.s.w = tuple(x[9:12])
+    ctrl.u, ctrl.du = float(x[12]), float(x[13])
+    xs = [float(v) for v in x[14:24]]
+    ctrl.xc = [xs[0:3], xs[3:6], xs[6:9], xs[9:10]]
+    ctrl.w_ref = [float(v) for v in x[24:27]]
+
+
+def _period_map(x, plant, ctrl, q0, ref):
+    _unpack(x, plant, ctrl, q0)
+    est = plant.estimate(0)
+    out = ctrl.step(0, est, ref)
+    cmd = plant.alloc.allocate(out.wrench)
+    plant.step(cmd)
+    plant.step(cmd)
+    return _pack(plant, ctrl, q0)
+
+
+def test_linearised_discrete_closed_loop_has_the_designed_poles():
+    # Given the controller's own model as the plant (no lag), hovering at ψ = 0.4 rad
+    model = iris_model()
+    ctrl = make(model, PROFILE, DT)
+    plant = Plant(model, dt_s=DT / 2, pos_ned_m=(0.0, 0.0, -2.0))
+    q0 = quat_from_rotvec((0.0, 0.0, 0.4))
+    ref = FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=0.4)
+    plant.s.q = q0
+    ctrl.engage(0, plant.estimate(0), model.weight_n)
+    ctrl.step(0, plant.estimate(0), ref)  # the bumpless initialisation at the fixed point
+    x0 = np.zeros(27)
+    x0[2], x0[12] = -2.0, model.weight_n
+    x0[14:24] = 0.0
+    # When the one-period map is linearised about the hover
+    f0 = _period_map(x0, plant, ctrl, q0, ref)
+    np.testing.assert_allclose(f0, x0, atol=1e-9)  # it is a fixed point
+    jac = np.zeros((27, 27))
+    for i in range(27):
+        h = 1e-6 * max(1.0, abs(x0[i]))
+        xp, xm = x0.copy(), x0.copy()
+        xp[i] += h
+        xm[i] -= h
+        jac[:, i] = (_period_map(xp, plant, ctrl, q0, ref) - _period_map(xm, plant, ctrl, q0, ref)) / (2 * h)
+    s_poles = np.log(np.linalg.eigvals(jac).astype(complex)) / DT
+    # Then every designed pole (x, y, z: eq. 53; ψ: Fig. 2) is there within 1 %
+    designed = [complex(*p) for p in POLES_XY * 2 + POLES_Z + POLES_YAW]
+    remaining = list(s_poles)
+    for p in designed:
+        k = int(np.argmin([abs(r - p) for r in remaining]))
+        assert abs(remaining[k] - p) <= 0.01 * abs(p), (p, remaining[k])
+        remaining.pop(k)
+    # and the rest are the inner rate loop's, at its bandwidth, stable
+    assert len(remaining) == 3
+    for r in remaining:
+        assert r.real < 0 and abs(r + 40.0) < 0.1 * 40.0, r
+
+
+def test_tustin_moves_the_poles_and_pole_matching_does_not():
+    """Why the default is pole-matched: the 7th-order loop is too sensitive for Tustin."""
+    from quadsitl.control.gpi.design import AxisPoles, Discretisation, design_axis, sampled_closed_loop
+
+    axis = AxisPoles(poles=tuple(tuple(p) for p in POLES_XY))
+    want = np.sort_complex(np.array([complex(*p) for p in POLES_XY]))
+    errs = {}
+    for method in (Discretisation.POLE_MATCHED, Discretisation.TUSTIN):
+        comp = design_axis(axis, 7, DT, method, "x")
+        w = np.linalg.eigvals(sampled_closed_loop(comp, 4))
+        got = np.sort_complex(np.log(1.0 + DT * w.astype(complex)) / DT)
+        errs[method] = max(abs(g - p) / abs(p) for g, p in zip(got, want))
+    assert errs[Discretisation.POLE_MATCHED] < 1e-6
+    assert errs[Discretisation.TUSTIN] > 0.05

@@ -80,7 +80,7 @@ def build_flight(
         wind=scenario.wind,
         faults=scenario.faults,
         seed=seed,
-        physics_hz=scenario.rates.physics_hz,
+        physics_hz=round(scenario.rates.physics_hz),
         initial_pos_ned_m=scenario.start_pos_ned_m,
         initial_yaw_rad=scenario.start_yaw_rad,
     )
@@ -171,7 +171,14 @@ def fly(
             final_pos_err_m=s.final_pos_err_m,
         )
     if path_acc is not None:
-        metrics.update(path_acc.summary())
+        pm = path_acc.summary()
+        metrics.update(pm)
+        # A path has no clock: the position error is the distance to the path.
+        metrics.update(
+            rms_pos_err_m=pm["rms_transverse_err_m"],
+            max_pos_err_m=pm["max_transverse_err_m"],
+            final_pos_err_m=pm["final_transverse_err_m"],
+        )
     truth = es.truth
     metrics["final_pos_ned_m"] = list(truth.pos_ned_m)
     metrics["status"] = es.last_output.status.value

@@ -1,0 +1,80 @@
+"""Real-time factor of the whole `quadsitl fly` loop, and what one simulated second costs.
+
+    python bench/bench_fly.py [SCENARIO ...] [--seconds S] [--controller NAME]
+
+For each scenario (default: mission/examples/hover.yaml) it flies S simulated seconds in
+lockstep (physics 1 kHz, IMU 1 kHz, controller 500 Hz, estimator 250 Hz, the profile's
+position/baro/mag rates) and prints the real-time factor; then it flies again with a timer
+around each stage and prints the wall time per simulated second spent in each (the timers
+add a little overhead of their own, shown as "other").
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _timed(fn, acc: dict, key: str):
+    perf = time.perf_counter
+
+    def wrapper(*args):
+        t0 = perf()
+        out = fn(*args)
+        acc[key] = acc.get(key, 0.0) + perf() - t0
+        return out
+
+    return wrapper
+
+
+def breakdown(path: Path, seconds: float, controller: str | None) -> None:
+    sc = dataclasses.replace(load_scenario(path), duration_s=seconds)
+    flight = build_flight(sc, controller=controller)
+    es = flight.es
+    acc: dict[str, float] = {}
+    sim, stack = es.sim, es.stack
+    sim.step_physics = _timed(sim.step_physics, acc, "physics (RK4 + rotors + ground + wind)")
+    sim.poll = _timed(sim.poll, acc, "sensor sampling")
+    stack.estimator.on_imu = _timed(stack.estimator.on_imu, acc, "estimator: IMU propagation")
+    stack.estimator.on_position = _timed(stack.estimator.on_position, acc, "estimator: position fix")
+    stack.estimator.estimate = _timed(stack.estimator.estimate, acc, "estimator: publish")
+    ctrl = stack.controllers[flight.controller]
+    ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})")
+    stack.allocator.allocate = _timed(stack.allocator.allocate, acc, "allocation")
+    t0 = time.perf_counter()
+    m = fly(flight)
+    wall = time.perf_counter() - t0
+    print(f"  breakdown (ms of wall time per simulated second, timers on: {m['real_time_factor']:.0f}×)")
+    for key, v in sorted(acc.items(), key=lambda kv: -kv[1]):
+        print(f"    {key:42s} {1e3 * v / m['sim_s']:7.2f}")
+    print(f"    {'other (scheduler, observers, timers)':42s} {1e3 * (wall - sum(acc.values())) / m['sim_s']:7.2f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenarios", nargs="*", default=[str(ROOT / "mission/examples/hover.yaml")])
+    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--controller")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    for s in args.scenarios:
+        path = Path(s)
+        sc = dataclasses.replace(load_scenario(path), duration_s=args.seconds)
+        rtfs = []
+        for _ in range(args.repeat):
+            rtfs.append(fly(build_flight(sc, controller=args.controller))["real_time_factor"])
+        ctrl = args.controller or sc.controller
+        print(f"{path.name} [{ctrl}]: fly loop real-time factor best {max(rtfs):.1f}×, "
+              f"median {sorted(rtfs)[len(rtfs) // 2]:.1f}× over {args.repeat} runs of {args.seconds:.0f} s")
+        breakdown(path, args.seconds, args.controller)
+
+
+if __name__ == "__main__":
+    main()

@@ -21,6 +21,7 @@ heartbeats come at wall-clock rates. A 10 s ``COM_DL_LOSS_T`` at ``--speed 10`` 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -48,6 +49,7 @@ from quadsitl.commander.state import (
     check_transition,
 )
 from quadsitl.control.base import Setpoint
+from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 
@@ -85,7 +87,12 @@ class MissionDone:
     pass
 
 
-Step = Goto | Wait | Land | Reached | MissionDone
+@dataclass(frozen=True, slots=True)
+class StartPlan:
+    """Fly the mission from ``mission_seq`` with ``quadsitl.guidance.mission.plan_mission``."""
+
+
+Step = Goto | Wait | Land | Reached | MissionDone | StartPlan
 
 
 class Commander:
@@ -96,7 +103,15 @@ class Commander:
         *,
         controllers: Sequence[str] = CONTROLLERS,
         time_scale: float = 1.0,
+        model: VehicleModel | None = None,
     ) -> None:
+        # With a vehicle model, missions are planned by guidance.plan_mission (splines, TFL
+        # paths, feasibility); without one, item by item with the commander's own moves.
+        self.model = model
+        self._mplan = None  # guidance.mission.MissionPlan being flown
+        self._mplan_t0_us = 0
+        self._mplan_off = 0
+        self._mplan_last_s = -1.0
         self.params = params
         self.home = home
         self.controllers = tuple(controllers)
@@ -135,11 +150,17 @@ class Commander:
     # ================================================================ runtime side
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
         """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
+        if self._mplan is not None:
+            ctrl, ref = self._mplan.setpoint((t_us - self._mplan_t0_us) * 1e-6, mission_start_s=self._mplan_t0_us * 1e-6)
+            return Setpoint(controller=self._loaded(ctrl), ref=ref, armed=self.armed and self.flying)
         if self.mode is Mode.OFFBOARD and self._offboard is not None:
             ref = self._offboard.step(t_us)
         else:
             ref = self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
         return Setpoint(controller=self.controller_name(), ref=ref, armed=self.armed and self.flying)
+
+    def _loaded(self, name: str) -> str:
+        return name if name in self.controllers else self.controller_name()
 
     def controller_name(self) -> str:
         name = self.controller_override or self.params.controller_name()
@@ -150,6 +171,13 @@ class Commander:
         return name
 
     def reference(self, t_us: int) -> FlatReference:
+        if self._mplan is not None:
+            _, ref = self._mplan.setpoint((t_us - self._mplan_t0_us) * 1e-6, mission_start_s=self._mplan_t0_us * 1e-6)
+            if isinstance(ref, FlatReference):
+                return ref
+            est = self.est
+            pos = est.pos_ned_m if est is not None else (0.0, 0.0, 0.0)
+            return FlatReference(pos_ned_m=pos, yaw_rad=est.yaw_rad if est is not None else 0.0)
         if self.mode is Mode.OFFBOARD and self._offboard is not None:
             return self._offboard.step(t_us)
         return self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
@@ -259,6 +287,7 @@ class Commander:
             return self._deny("Disarming denied: not landed")
         self.armed = False
         self.flying = False
+        self._mplan = None
         self._steps.clear()
         self._step = None
         self._hold_here(t_us)
@@ -404,6 +433,11 @@ class Commander:
 
     def _enter(self, mode: Mode, t_us: int) -> None:
         previous = self.mode
+        if self._mplan is not None:
+            # leave the planned mission where its reference is now; new moves start there
+            pos, yaw = self._ref_end()
+            self._mplan = None
+            self._set_traj(Hold(pos, yaw), t_us)
         self.mode = mode
         if previous is Mode.MISSION and mode is not Mode.MISSION and self.mission_state is MissionState.ACTIVE:
             self.mission_state = MissionState.PAUSED
@@ -439,6 +473,8 @@ class Commander:
                 if first is None or first.command != Cmd.NAV_TAKEOFF:
                     (x, y, _), _ = self._ref_end()
                     steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.3, takeoff=True))
+            if self.model is not None:
+                steps.append(StartPlan())
             self._plan(t_us, steps)
         elif mode is Mode.OFFBOARD:
             pos, yaw = self._ref_end() if self.flying else (self.est.pos_ned_m if self.est else (0.0, 0.0, 0.0), self.est.yaw_rad if self.est else 0.0)
@@ -515,6 +551,10 @@ class Commander:
                 if step.seq + 1 < len(self.mission):
                     self.mission_seq = step.seq + 1
                 continue
+            if isinstance(step, StartPlan):
+                self._step = None
+                self._start_plan(t_us)
+                return
             if isinstance(step, MissionDone):
                 self.mission_state = MissionState.COMPLETE
                 self.say(Severity.INFO, "Mission finished")
@@ -522,7 +562,52 @@ class Commander:
                 self._step = None
                 return
 
+    def _start_plan(self, t_us: int) -> None:
+        from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
+
+        off = self.mission_seq
+        items = [dataclasses.replace(it, seq=it.seq - off) for it in self.mission[off:]]
+        pos, yaw = self._ref_end()
+        try:
+            plan = plan_mission(
+                items, home=self.home, limits=limits_from_model(self.model),
+                params=MissionParams.from_params(self.params.get), start_pos_ned_m=pos, start_yaw_rad=yaw,
+            )
+        except (PlanError, ValueError) as exc:
+            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
+            self._enter(Mode.HOLD, t_us)
+            return
+        for line in plan.statustexts:
+            self.say(Severity.NOTICE, line)
+        self._mplan = plan
+        self._mplan_t0_us = t_us
+        self._mplan_off = off
+        self._mplan_last_s = -1.0
+
+    def _sequence_plan(self, t_us: int, est: StateEstimate) -> None:
+        plan = self._mplan
+        t_s = (t_us - self._mplan_t0_us) * 1e-6
+        off = self._mplan_off
+        for seq in plan.reached_between(self._mplan_last_s, t_s):
+            self._events.append(ItemReached(seq + off))
+        self._mplan_last_s = t_s
+        if self.mission:
+            self.mission_seq = min(off + plan.current_seq(t_s), len(self.mission) - 1)
+        if t_s >= plan.duration_s and self.mission_state is MissionState.ACTIVE and not plan.lands:
+            self.mission_state = MissionState.COMPLETE
+            self.say(Severity.INFO, "Mission finished")
+        if plan.lands and self.flying and t_s >= plan.duration_s - 1.0:
+            v = est.vel_ned_m_s
+            if self.on_ground and abs(v[2]) < 0.5 and math.hypot(v[0], v[1]) < 0.5:
+                self.flying = False
+                self._landed_t_us = t_us
+                self.mission_state = MissionState.COMPLETE
+                self.say(Severity.INFO, "Landing detected: mission finished")
+
     def _sequence(self, t_us: int, est: StateEstimate) -> None:
+        if self._mplan is not None:
+            self._sequence_plan(t_us, est)
+            return
         step = self._step
         if step is None:
             if self._steps or (self.mode is Mode.MISSION and self.mission_state is MissionState.ACTIVE and self.armed):

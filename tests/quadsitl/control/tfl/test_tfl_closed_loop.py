@@ -1,0 +1,145 @@
+"""TFL closed loop on an exact plant: in (ξ, η) coordinates it is linear with the designed poles.
+
+Given the controller's model equal to the plant (no rotor lag, no limits), the controller
+stepped at 1 kHz and the rigid body integrated with RK4, the transverse errors ξⱼ, the
+along-path error and the yaw error must follow the linear chains the feedback (17) and the
+auxiliary laws (18–20) design — the solution e^{At} x₀ of the companion system whose
+characteristic polynomial has the profile's poles — up to the O(dt) of sampling.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from firmware_sim.rotations import quat_from_euler, quat_mul, quat_normalize, quat_to_dcm
+from mission.path import (Circle, Line, MotionCommand, MotionMode, PathReference, YawCommand, YawMode,
+                          project)
+from quadsitl.control.model import RotorModel, VehicleModel
+from quadsitl.control.tfl import make
+from quadsitl.control.tfl.config import chain_gains
+from quadsitl.control.tfl.outputs import evaluate
+from quadsitl.estimation.estimate import StateEstimate
+
+M, G = 1.2, 9.81
+J = np.array([[0.02, 0.0005, 0.0], [0.0005, 0.025, 0.0], [0.0, 0.0, 0.04]])
+JINV = np.linalg.inv(J)
+DT = 1e-3
+
+
+def _model() -> VehicleModel:
+    rotors = tuple(
+        RotorModel(pos_frd_m=(0.2 * math.cos(a), 0.2 * math.sin(a), 0.0), yaw_torque_sign=s,
+                   torque_per_thrust_m=0.05, min_thrust_n=-1e3, max_thrust_n=1e3, time_constant_s=0.0)
+        for a, s in ((0.0, 1), (0.5 * math.pi, -1), (math.pi, 1), (1.5 * math.pi, -1)))
+    return VehicleModel(mass_kg=M, inertia_kg_m2=tuple(map(tuple, J)), gravity_m_s2=G, rotors=rotors,
+                        max_tilt_rad=1.0)
+
+
+def _deriv(x: np.ndarray, T: float, tau: np.ndarray) -> np.ndarray:
+    v, q, w = x[3:6], x[6:10], x[10:13]
+    R = np.array(quat_to_dcm(tuple(q)))
+    dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2]
+    dq = 0.5 * np.array(quat_mul(tuple(q), (0.0, *w)))
+    dw = JINV @ (tau - np.cross(w, J @ w))
+    return np.concatenate([v, dv, dq, dw])
+
+
+def _rk4(x, T, tau):
+    k1 = _deriv(x, T, tau)
+    k2 = _deriv(x + 0.5 * DT * k1, T, tau)
+    k3 = _deriv(x + 0.5 * DT * k2, T, tau)
+    k4 = _deriv(x + DT * k3, T, tau)
+    x = x + DT / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    x[6:10] = quat_normalize(tuple(x[6:10]))
+    return x
+
+
+def _est(t_us: int, x: np.ndarray) -> StateEstimate:
+    q = tuple(float(c) for c in x[6:10])
+    yaw = math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+    p = tuple(float(c) for c in x[0:3])
+    return StateEstimate(t_us=t_us, pos_ned_m=p, vel_ned_m_s=tuple(float(c) for c in x[3:6]), q_ned_frd=q,
+                         rate_frd_rad_s=tuple(float(c) for c in x[10:13]), yaw_rad=yaw, pos_meas_ned_m=p,
+                         pos_meas_t_us=t_us, heading_meas_rad=yaw, attitude_valid=True, position_valid=True)
+
+
+def _linear(poles, chain: list[float], n_steps: int) -> np.ndarray:
+    """The chain's error e(t) from the companion system z⁽ⁿ⁾ = −Σ kᵢ z⁽ⁱ⁾ with the poles.
+
+    ``chain`` = (e, ė, …) at t = 0; with one pole more than its length the system has an
+    integral state ∫e, starting at 0.
+    """
+    integral = len(poles) == len(chain) + 1
+    k = np.array(chain_gains(tuple(poles), len(chain)).k)
+    n = len(k)
+    A = np.zeros((n, n))
+    A[:-1, 1:] = np.eye(n - 1)
+    A[-1, :] = -k
+    assert np.allclose(np.sort(np.linalg.eigvals(A).real), np.sort(poles))
+    z = np.array(([0.0] if integral else []) + list(chain))
+    step = expm(A * DT)
+    out = []
+    for _ in range(n_steps):
+        out.append(z[1 if integral else 0])
+        z = step @ z
+    return np.array(out)
+
+
+CASES = {
+    "line-point-sine": (Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.5, -0.1)),
+                        MotionCommand(mode=MotionMode.POINT, target_s_m=1.5),
+                        YawCommand(mode=YawMode.SINE, amplitude_rad=0.5, wavenumber_rad_m=0.8)),
+    "circle-speed-tangent": (Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0),
+                             MotionCommand(mode=MotionMode.SPEED),  # v_ref = 0 (default profile)
+                             YawCommand(mode=YawMode.TANGENT)),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
+    path, motion, yaw = CASES[case]
+    ref = PathReference(path=path, motion=motion, yaw=yaw)
+    cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False}
+    ctrl = make(_model(), cfg, DT)
+    poles = ctrl.cfg
+    # Given: hovering 0.3 m right of and 0.2 m below the start of the path, nose 0.3 rad off
+    lam0 = 0.5
+    d = path.derivs(lam0, 1)
+    t_hat = np.array(d[1]) / np.linalg.norm(d[1])
+    n1 = np.array([-t_hat[1], t_hat[0], 0.0]) / math.hypot(t_hat[0], t_hat[1])
+    p0 = np.array(d[0]) + 0.3 * n1 + np.array([0.0, 0.0, 0.2])
+    x = np.concatenate([p0, [0.0, 0.0, 0.0], quat_from_euler(0.0, 0.0, 0.3), [0.0, 0.0, 0.0]])
+    pr = project(path, tuple(p0))
+    xi1, xi2, eta1, eta2, *_ = evaluate(path, pr.lam, pr.g_lam, path.arc_length(pr.lam), tuple(p0), (0, 0, 0),
+                                        quat_to_dcm(tuple(x[6:10])), (0, 0, 0), M * G, 0.0, M, G,
+                                        tuple(map(tuple, J)), tuple(map(tuple, JINV)), yaw)
+    ctrl.engage(0, _est(0, x), M * G)
+    n = 4000
+    log = []
+    for i in range(n):
+        out = ctrl.step(i * 1000, _est(i * 1000, x), ref)
+        assert out.status.value == "ok", out.reason
+        sig = dict(out.signals)
+        log.append((sig["xi_transverse_1_m"], sig["xi_transverse_2_m"], sig["eta11_lambda_m"],
+                    sig["eta12_speed_m_s"], math.remainder(sig["eta21_yaw_rad"] - sig["eta21_ref_rad"], 2 * math.pi)))
+        x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m))
+    log = np.array(log)
+    # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles
+    for j, xi in enumerate((xi1, xi2)):
+        pred = _linear(poles.transverse_poles, list(xi), n)
+        assert np.max(np.abs(log[:, j] - pred)) < 5e-4
+    # the along-path error its chain, the yaw error its chain
+    if motion.mode is MotionMode.POINT:
+        pred = _linear(poles.point_poles, [eta1[0] - motion.target_s_m, *eta1[1:]], n)
+        assert np.max(np.abs(log[:, 2] - motion.target_s_m - pred)) < 3e-3
+    else:
+        pred = _linear(poles.speed_poles, list(eta1[1:]), n)
+        assert np.max(np.abs(log[:, 3] - pred)) < 3e-3
+    pred = _linear(poles.yaw_poles, list(eta2), n)
+    assert np.max(np.abs(log[:, 4] - pred)) < 3e-3
+    # and the motion is a real one (the test would pass trivially if nothing moved)
+    assert np.ptp(log[:, 0]) > 0.2 and np.ptp(log[:, 4]) > 0.1

@@ -34,6 +34,12 @@ def _timed(fn, acc: dict, key: str):
     return wrapper
 
 
+class _TimedAllocator:
+    # Allocator is slotted, so its method cannot be wrapped in place.
+    def __init__(self, inner, acc: dict) -> None:
+        self.allocate = _timed(inner.allocate, acc, "allocation")
+
+
 def breakdown(path: Path, seconds: float, controller: str | None) -> None:
     sc = dataclasses.replace(load_scenario(path), duration_s=seconds)
     flight = build_flight(sc, controller=controller)
@@ -41,13 +47,13 @@ def breakdown(path: Path, seconds: float, controller: str | None) -> None:
     acc: dict[str, float] = {}
     sim, stack = es.sim, es.stack
     sim.step_physics = _timed(sim.step_physics, acc, "physics (RK4 + rotors + ground + wind)")
-    sim.poll = _timed(sim.poll, acc, "sensor sampling")
+    sim.sensors.poll = _timed(sim.sensors.poll, acc, "sensor sampling (all sensors)")
     stack.estimator.on_imu = _timed(stack.estimator.on_imu, acc, "estimator: IMU propagation")
     stack.estimator.on_position = _timed(stack.estimator.on_position, acc, "estimator: position fix")
     stack.estimator.estimate = _timed(stack.estimator.estimate, acc, "estimator: publish")
     ctrl = stack.controllers[flight.controller]
     ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})")
-    stack.allocator.allocate = _timed(stack.allocator.allocate, acc, "allocation")
+    stack.allocator = _TimedAllocator(stack.allocator, acc)
     t0 = time.perf_counter()
     m = fly(flight)
     wall = time.perf_counter() - t0

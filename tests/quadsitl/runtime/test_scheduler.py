@@ -41,3 +41,20 @@ def test_rates_must_be_positive_whole_microsecond_periods(hz: float) -> None:
 def test_bad_offset_refused() -> None:
     with pytest.raises(ValueError, match="offset"):
         Scheduler().add("x", 1000, lambda t: None, offset_us=1000)
+
+
+def test_table_and_modulo_paths_agree(monkeypatch) -> None:
+    import quadsitl.runtime.scheduler as mod
+
+    def trace(max_ticks: int) -> list[tuple[str, int]]:
+        monkeypatch.setattr(mod, "MAX_TABLE_TICKS", max_ticks)
+        sched = Scheduler()
+        calls: list[tuple[str, int]] = []
+        for name, period, offset in (("a", 1000, 0), ("b", 3000, 1000), ("c", 7000, 0), ("d", 20000, 5000)):
+            sched.add(name, period, lambda t, n=name: calls.append((n, t)), offset_us=offset)
+        for t in range(0, 300_000, 1000):
+            sched.run(t)
+        return calls
+
+    fast, slow = trace(100_000), trace(1)
+    assert fast == slow and len(fast) > 300

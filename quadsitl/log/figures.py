@@ -67,6 +67,8 @@ def fig_path3d(s: FlightSeries, path: Path) -> Path | None:
     fig = plt.figure(figsize=(7.5, 6.0))
     ax = fig.add_subplot(projection="3d")
     ref = s.reference_path_ned_m if _has(s.reference_path_ned_m) else s.ref_pos_ned_m
+    if _has(ref) and ref is s.reference_path_ned_m:
+        ref = _clip_to(ref, s.pos_ned_m)
     if _has(ref):
         ok = np.isfinite(ref).all(axis=1)
         if np.ptp(ref[ok], axis=0).max() < 1e-6:  # a set point: a line of one point is invisible
@@ -86,14 +88,30 @@ def fig_path3d(s: FlightSeries, path: Path) -> Path | None:
     return _save(fig, path)
 
 
+def _clip_to(ref: np.ndarray, flown: np.ndarray) -> np.ndarray:
+    """The part of a long reference near the flight (its box grown by a third, ≥ 2 m)."""
+    f = flown[np.isfinite(flown).all(axis=1)]
+    if not len(f):
+        return ref
+    lo, hi = f.min(axis=0), f.max(axis=0)
+    grow = np.maximum((hi - lo) / 3.0, 2.0)
+    inside = ((ref >= lo - grow) & (ref <= hi + grow)).all(axis=1)
+    return ref[inside] if inside.sum() > 1 else ref
+
+
 def _equal_3d(ax: Any, *arrays: np.ndarray | None) -> None:
+    """Equal scale east/north (a path's shape stays true); altitude on its own scale, as in
+    the papers' figures, so a flight a few metres up keeps its vertical detail."""
     pts = np.concatenate([a[np.isfinite(a).all(axis=1)] for a in arrays if _has(a)])
+    if not len(pts):
+        return
     e, n, u = _enu(pts)
-    centre = np.array([e.mean(), n.mean(), u.mean()]) if len(pts) else np.zeros(3)
-    half = max(np.ptp(e), np.ptp(n), np.ptp(u), 0.5) / 2.0 * 1.05
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(max(centre[2] - half, min(u.min(), 0.0) if len(u) else 0.0), centre[2] + half)
+    half = max(np.ptp(e), np.ptp(n), 1.0) / 2.0 * 1.08
+    ce, cn = (e.max() + e.min()) / 2.0, (n.max() + n.min()) / 2.0
+    ax.set_xlim(ce - half, ce + half)
+    ax.set_ylim(cn - half, cn + half)
+    pad = max(np.ptp(u) * 0.1, 0.5)
+    ax.set_zlim(min(u.min() - pad, 0.0), u.max() + pad)
 
 
 def errors(s: FlightSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:

@@ -54,6 +54,7 @@ from quadsitl.log.sample import (
     to_batch,
     tracking_errors,
 )
+from quadsitl.log.reference import reference_polyline
 from quadsitl.log.series import finite_json
 
 APPLICATION_ID = "quadsitl"
@@ -206,8 +207,12 @@ class RerunLogger:
         max_latency_s: float | None = None,
         trail_points: int = 4000,
         blueprint: rrb.Blueprint | None = None,
+        reference_horizon_s: float | None = 120.0,
     ) -> None:
         self.rec = rec
+        # draw the whole reference from what the first observer call sees (None: don't)
+        self.reference_horizon_s = reference_horizon_s
+        self._reference_drawn = reference_horizon_s is None
         self.airframe = airframe
         self.max_rows = max_rows
         self.max_latency_s = max_latency_s
@@ -229,6 +234,11 @@ class RerunLogger:
     # ------------------------------------------------------------------ runtime hooks
 
     def __call__(self, es: Any) -> None:
+        if not self._reference_drawn:
+            self._reference_drawn = True
+            pts = reference_polyline(es, horizon_s=self.reference_horizon_s or 120.0)
+            if pts is not None and len(pts) > 1:
+                self.set_reference_path(pts)
         self._records.append(capture(es))
         if len(self._records) >= self.max_rows or (
             self.max_latency_s is not None
@@ -252,6 +262,7 @@ class RerunLogger:
 
     def set_reference_path(self, points_ned_m: Sequence[Sequence[float]]) -> None:
         """The whole reference (trajectory or path sampled densely), drawn static."""
+        self._reference_drawn = True
         pts = np.asarray(points_ned_m, dtype=np.float64).reshape(-1, 3)
         self.rec.log(
             "/world/reference/path",
@@ -477,6 +488,7 @@ def rerun_observer(
     vehicle: Any = None,
     live_latency_s: float = 0.2,
     max_rows: int = 250,
+    reference_horizon_s: float | None = 120.0,
 ) -> RerunLogger:
     """The logger ``quadsitl fly --rrd`` / ``quadsitl up --rerun`` attach with ``es.add_observer``."""
     rec = open_recording(rrd_path=rrd_path, live=live, url=url)
@@ -485,4 +497,5 @@ def rerun_observer(
         airframe=airframe_from(vehicle) if vehicle is not None else None,
         max_rows=max_rows,
         max_latency_s=live_latency_s if live else None,
+        reference_horizon_s=reference_horizon_s,
     )

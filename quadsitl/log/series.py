@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from quadsitl.log.reference import reference_polyline
 from quadsitl.log.sample import Batch, EventDetector, Record, capture, to_batch
 
 ARRAY_FIELDS = (
@@ -108,8 +109,10 @@ def series_from_batches(batches: list[Batch]) -> FlightSeries:
 class SeriesRecorder:
     """Observer recording the flight as arrays; ``save(path)`` writes the ``.npz``."""
 
-    def __init__(self, *, chunk_rows: int = 1000) -> None:
+    def __init__(self, *, chunk_rows: int = 1000, reference_horizon_s: float | None = 120.0) -> None:
         self.chunk_rows = chunk_rows
+        # sample the whole reference at the first call (None: don't; see log.reference)
+        self.reference_horizon_s = reference_horizon_s
         self._records: list[Record] = []
         self._batches: list[Batch] = []
         self._events: list[tuple[float, str, str]] = []
@@ -117,6 +120,9 @@ class SeriesRecorder:
         self._detector = EventDetector()
 
     def __call__(self, es: Any) -> None:
+        if self.reference_path_ned_m is None and self.reference_horizon_s is not None:
+            self.reference_path_ned_m = reference_polyline(es, horizon_s=self.reference_horizon_s)
+            self.reference_horizon_s = None  # once
         self._records.append(capture(es))
         if len(self._records) >= self.chunk_rows:
             self._convert()

@@ -1,0 +1,325 @@
+"""The SITL daemon: the embedded simulator flown by the commander, served over MAVLink/UDP.
+
+``async with Daemon(config) as d: await d.run()`` — an asyncio TaskGroup runs the simulation
+loop (paced by ``runtime.clock.Pacer``) and a housekeeping loop (peer expiry, real-time
+factor, state saving). The simulation runs in chunks of simulated time; between chunks it
+awaits, so the sockets are served, and it processes at most a bounded number of queued
+datagrams per chunk, so a flood of traffic cannot stall the control loop either. At
+``--speed max`` each chunk is followed by a zero-length sleep.
+
+Per chunk: drain datagrams → ``LinkCore.receive``; step the simulator (the commander is the
+runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz observer);
+``LinkCore.tick`` → send to every peer.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import math
+import signal
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from firmware_sim.bus import GroundEventKind
+from mission.geo import GeoPoint
+from mission.reference import FlatReference
+from quadsitl.commander.commander import Commander
+from quadsitl.commander.state import Severity
+from quadsitl.link.core import LinkCore
+from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
+from quadsitl.link.store import StateStore
+from quadsitl.params import ParamTable
+from quadsitl.runtime.clock import Pacer, Stopwatch
+
+log = logging.getLogger("quadsitl.daemon")
+
+OBSERVER_PERIOD_US = 20_000  # commander update + telemetry view, 50 Hz of simulated time
+DATAGRAMS_PER_CHUNK = 256
+
+
+@dataclass
+class DaemonConfig:
+    profile: str = "iris"
+    speed: float | None = 1.0  # None: as fast as possible
+    instance: int = 0
+    home: GeoPoint = field(default_factory=lambda: GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0))
+    bind: str = "127.0.0.1"
+    state_dir: Path | None = None
+    system_id: int | None = None  # default 1 + instance
+    boot_targets: tuple[tuple[Addr, ...], tuple[Addr, ...]] | None = None  # None: PX4 defaults
+    seed: int = 1
+    rrd: Path | None = None
+    tlog: Path | None = None
+    duration_s: float | None = None  # stop after this much simulated time (benchmarks)
+    peer_timeout_s: float = 10.0
+
+
+class VehicleState:
+    """The VehicleView telemetry reads, refreshed by the 50 Hz observer."""
+
+    def __init__(self, commander: Commander, home: GeoPoint) -> None:
+        self.commander = commander
+        self.home = home
+        self.t_us = 0
+        self.estimate = None
+        self.target: FlatReference | None = None
+        self.sensor_status = None
+        self.on_ground = True
+        self.tracking_error_m = 0.0
+
+
+def build_vehicle(cfg: DaemonConfig, params: ParamTable):
+    """Simulator, flight stack with every controller that builds, commander, EmbeddedSim."""
+    from firmware_sim.profile import load_vehicle_profile
+    from firmware_sim.simulator import Simulator
+    from quadsitl.control.registry import CONTROLLER_MODULES, make_controller
+    from quadsitl.estimation.estimator import Estimator, EstimatorConfig
+    from quadsitl.runtime.embedded import EmbeddedSim, Rates
+    from quadsitl.runtime.stack import FlightStack
+    from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+    profile = load_vehicle_profile(cfg.profile)
+    model = vehicle_model_from_profile(profile)
+    sim = Simulator(profile, seed=cfg.seed)
+    rates = Rates()
+    controllers = {}
+    for name in CONTROLLER_MODULES:
+        try:
+            controllers[name] = make_controller(name, model, {}, 1.0 / rates.controller_hz)
+        except Exception as exc:  # noqa: BLE001 - a missing/broken controller must not stop the vehicle
+            log.warning("controller %s not available: %s", name, exc)
+    if not controllers:
+        raise RuntimeError("no controller could be built")
+    estimator = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
+    stack = FlightStack(model, estimator, controllers)
+    commander = Commander(params, cfg.home, controllers=tuple(controllers), model=model)
+    es = EmbeddedSim(sim, stack, commander, rates)
+    return es, commander, model
+
+
+class Daemon:
+    def __init__(self, cfg: DaemonConfig) -> None:
+        self.cfg = cfg
+        self.system_id = cfg.system_id or (1 + cfg.instance)
+        self.params = ParamTable()
+        self.store = StateStore(cfg.state_dir) if cfg.state_dir else None
+        self.warnings: list[str] = []
+        stored_mission = ()
+        if self.store:
+            self.warnings += self.store.load_params(self.params)
+            stored_mission, w = self.store.load_mission()
+            self.warnings += w
+        self.es, self.commander, self.model = build_vehicle(cfg, self.params)
+        if stored_mission:
+            self.commander.set_mission(stored_mission, 0)
+        self.view = VehicleState(self.commander, cfg.home)
+        self.link = LinkCore(self.view, self.params, system_id=self.system_id,
+                             on_mission=self._mission_stored, on_param=self._param_changed)
+        self.link.time_scale = cfg.speed or 1.0
+        gcs_port, api_port = px4_ports(cfg.instance)
+        gcs_t, api_t = cfg.boot_targets if cfg.boot_targets is not None else px4_boot_targets(cfg.instance)
+        self.endpoint = UdpEndpoint(cfg.bind, [("gcs", gcs_port, gcs_t), ("api", api_port, api_t)],
+                                    peer_timeout_s=cfg.peer_timeout_s)
+        self.pacer = Pacer(cfg.speed)
+        self._stop = asyncio.Event()
+        self._dirty_params = False
+        self._rtf = cfg.speed or 1.0
+        self.chunks = 0
+        self.wall = Stopwatch()
+        self.tlog = None
+        self.rerun = None
+        self._last_thrust_n = 0.0
+        self.es.add_observer(OBSERVER_PERIOD_US, self._observe)
+        for w in self.warnings:
+            log.warning("%s", w)
+            self.commander.say(Severity.WARNING, w[-120:])
+
+    # ---------------------------------------------------------------- callbacks
+    def _mission_stored(self, items) -> None:
+        if self.store:
+            try:
+                self.store.save_mission(items)
+            except OSError as exc:
+                log.error("could not save the mission: %s", exc)
+
+    def _param_changed(self, name: str, value: float) -> None:
+        self._dirty_params = True
+
+    def _observe(self, es) -> None:
+        est = es.estimate
+        truth = es.truth
+        out = es.last_output
+        thrust = out.wrench.thrust_n if self.commander.flying else 0.0
+        on_ground = truth.on_ground
+        self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
+        v = self.view
+        v.t_us = es.t_us
+        v.estimate = est
+        v.sensor_status = es.sensor_status
+        v.on_ground = on_ground
+        target = out.target
+        if target is None and self.commander.flying:
+            target = self.commander.reference(es.t_us)
+        v.target = target
+        if target is not None and est is not None:
+            v.tracking_error_m = math.dist(target.pos_ned_m, est.pos_ned_m)
+        for ev in es.drain_events():
+            if ev.kind is GroundEventKind.HARD_IMPACT:
+                self.commander.say(Severity.CRITICAL, f"Hard impact at {ev.impact_speed_m_s:.1f} m/s")
+
+    # ---------------------------------------------------------------- lifecycle
+    async def __aenter__(self) -> Daemon:
+        await self.endpoint.start()
+        if self.cfg.tlog:
+            from quadsitl.log.tlog import TlogWriter
+
+            self.tlog = TlogWriter(self.cfg.tlog)
+        if self.cfg.rrd:
+            self._start_rerun()
+        return self
+
+    async def __aexit__(self, *exc) -> None:
+        self.endpoint.close()
+        self.save_state()
+        if self.tlog is not None:
+            self.tlog.close()
+        if self.rerun is not None:
+            try:
+                self.rerun.close()
+            except Exception as exc:  # noqa: BLE001
+                log.warning("rerun close failed: %s", exc)
+
+    def _start_rerun(self) -> None:
+        try:
+            from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
+        except ImportError as exc:
+            log.warning("rerun logging unavailable: %s", exc)
+            return
+        try:
+            rec = open_recording(rrd_path=self.cfg.rrd)
+            try:
+                af = airframe_from(self.model)
+            except Exception:  # noqa: BLE001
+                af = None
+            self.rerun = RerunLogger(rec, airframe=af, max_latency_s=1.0)
+            self.rerun.attach(self.es, 20_000)
+        except Exception as exc:  # noqa: BLE001 - logging must never stop the vehicle
+            log.warning("rerun logging disabled: %s", exc)
+            self.rerun = None
+
+    def save_state(self) -> None:
+        if self.store and self._dirty_params:
+            try:
+                self.store.save_params(self.params)
+                self._dirty_params = False
+            except OSError as exc:
+                log.error("could not save parameters: %s", exc)
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def describe(self) -> list[str]:
+        lines = []
+        for link in self.endpoint.links:
+            sends = ", ".join(f"{h}:{p}" for h, p in link.boot_targets) or "nobody until a peer talks"
+            lines.append(f"{link.name} link: listening on udp {self.cfg.bind}:{link.port}, sending to {sends} and every peer")
+        speed = "max" if self.cfg.speed is None else f"{self.cfg.speed:g}x"
+        lines.append(f"system id {self.system_id}, profile {self.cfg.profile}, speed {speed}, "
+                     f"controllers {', '.join(self.commander.controllers)}, home {self.cfg.home.lat_deg:.6f},{self.cfg.home.lon_deg:.6f},{self.cfg.home.alt_amsl_m:.1f}")
+        return lines
+
+    async def run(self) -> None:
+        async with asyncio.TaskGroup() as tg:
+            sim = tg.create_task(self._sim_loop())
+            house = tg.create_task(self._housekeeping())
+            await self._stop.wait()
+            sim.cancel()
+            house.cancel()
+
+    # ---------------------------------------------------------------- loops
+    def _chunk_us(self) -> int:
+        speed = self.cfg.speed
+        if speed is None:
+            return 20_000
+        return int(min(50_000, max(10_000, 10_000 * speed)) // 1000 * 1000)
+
+    def _serve_network(self, t_us: int) -> None:
+        link = self.link
+        out: list[bytes] = []
+        for data, _addr, _name in self.endpoint.drain(DATAGRAMS_PER_CHUNK):
+            if self.tlog is not None:
+                self.tlog.write_datagram(data)
+            try:
+                out += link.receive(data, t_us)
+            except Exception as exc:  # noqa: BLE001 - nothing from the network may stop the vehicle
+                log.exception("error handling a datagram: %s", exc)
+        self._send(out)
+
+    def _send(self, out: list[bytes]) -> None:
+        if not out:
+            return
+        if self.tlog is not None:
+            for d in out:
+                self.tlog.write(d)
+        self.endpoint.send(out)
+
+    async def _sim_loop(self) -> None:
+        es = self.es
+        chunk = self._chunk_us()
+        end_us = None if self.cfg.duration_s is None else int(self.cfg.duration_s * 1e6)
+        self.pacer.reanchor(es.t_us)
+        while not self._stop.is_set():
+            t0 = es.t_us
+            self._serve_network(t0)
+            es.run_until(t0 + chunk)
+            self._send(self.link.tick(es.t_us))
+            self.chunks += 1
+            if end_us is not None and es.t_us >= end_us:
+                self._stop.set()
+                return
+            await asyncio.sleep(self.pacer.delay_s(es.t_us))
+
+    async def _housekeeping(self) -> None:
+        last_sim, last_wall = self.es.t_us, self.wall.elapsed_s()
+        while True:
+            await asyncio.sleep(1.0)
+            for name, addr in self.endpoint.new_peers:
+                log.info("%s link: new peer %s:%d", name, *addr)
+            self.endpoint.new_peers.clear()
+            for name, addr in self.endpoint.expire_peers():
+                log.info("%s link: peer %s:%d silent, dropped", name, *addr)
+            now_sim, now_wall = self.es.t_us, self.wall.elapsed_s()
+            if now_wall > last_wall:
+                rtf = (now_sim - last_sim) * 1e-6 / (now_wall - last_wall)
+                self._rtf = 0.7 * self._rtf + 0.3 * rtf if self.chunks > 1 else rtf
+            last_sim, last_wall = now_sim, now_wall
+            if self.cfg.speed is None:
+                self.link.time_scale = max(self._rtf, 0.1)
+            self.save_state()
+
+    @property
+    def real_time_factor(self) -> float:
+        return self._rtf
+
+
+def install_signal_handlers(daemon: Daemon) -> None:
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            loop.add_signal_handler(sig, daemon.stop)
+        except (NotImplementedError, RuntimeError):  # pragma: no cover - non-POSIX
+            signal.signal(sig, lambda *_: daemon.stop())
+
+
+async def serve(cfg: DaemonConfig, *, out=sys.stdout) -> Daemon:
+    async with Daemon(cfg) as daemon:
+        install_signal_handlers(daemon)
+        for line in daemon.describe():
+            print(line, file=out, flush=True)
+        print("ready", file=out, flush=True)
+        await daemon.run()
+    print(f"stopped at t={daemon.es.t_us * 1e-6:.1f} s simulated, "
+          f"dropped datagram contents: {daemon.link.stats.as_dict()}", file=out, flush=True)
+    return daemon

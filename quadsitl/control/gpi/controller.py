@@ -28,7 +28,9 @@ Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in
 u̇ = 0, ω_ref = ω, and each compensator state is the smallest one whose output makes
 (ü, τθ, τφ) = 0 at that instant. Engaged below half the weight (on the ground, rotors idle),
 the controller first spools the thrust up to m·g along a smoothstep (rates damped, no
-position feedback) and then engages the GPI from m·g — N is singular at u = 0.
+position feedback) and then engages the GPI from m·g — N is singular at u = 0. Engaged at
+low thrust but more than ``ground_clearance_m`` above home (a scenario that starts in the
+air, where no thrust was commanded yet), it starts from u = m·g directly.
 """
 
 from __future__ import annotations
@@ -85,10 +87,16 @@ class GpiController:
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
         self.w_ref = list(est.rate_frd_rad_s)
-        if thrust_n < 0.5 * self.weight:
+        if thrust_n >= 0.5 * self.weight:
+            self.u = min(max(thrust_n, self.u_min), self.u_max)
+            self._pending_bumpless = True
+        elif est.pos_ned_m[2] > -self.cfg.ground_clearance_m:
+            # on (or at) the ground with idle rotors: spool up first (N is singular at u = 0)
             self.spool = (max(thrust_n, 0.0), self.cfg.spool_up_s, t_us)
         else:
-            self.u = min(max(thrust_n, self.u_min), self.u_max)
+            # airborne with no thrust history (a scenario starting in the air): there is no
+            # command to be bumpless with, so start from the hover thrust
+            self.u = self.weight
             self._pending_bumpless = True
 
     # ------------------------------------------------------------------ step

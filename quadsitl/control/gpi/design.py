@@ -81,7 +81,8 @@ class GpiConfig:
     thrust_min_frac_weight: float = 0.1  # lower thrust limit and N's u-guard, × weight
     thrust_max_frac: float = 0.9  # upper thrust limit, × the rotors' total (torque headroom)
     singular_guard_rad: float = 1.3  # |φ|, |θ| beyond this: floors in N⁻¹ and W⁻¹
-    spool_up_s: float = 1.0  # engaged below half the weight: ramp thrust to m·g first
+    spool_up_s: float = 1.0  # engaged below half the weight on the ground: ramp to m·g first
+    ground_clearance_m: float = 0.3  # above this height (−z from home) "on the ground" is false
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
 

@@ -372,7 +372,7 @@ def item_from_wire(
     xi, yi = _coords(spec, frame, x, y, int_encoded, seq)
     zf = _altitude(spec, frame, z, seq)
     return MissionItem(
-        seq=seq, frame=frame, command=command, current=1 if current else 0,
+        seq=int(seq), frame=int(frame), command=int(command), current=1 if current else 0,
         autocontinue=1 if autocontinue else 0,
         param1=params[0], param2=params[1], param3=params[2], param4=params[3],
         x=xi, y=yi, z=zf, mission_type=mission_type,

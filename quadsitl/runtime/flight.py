@@ -75,6 +75,11 @@ def build_flight(
     name = controller or scenario.controller
     seed = scenario.seed if seed is None else seed
     model = vehicle_model_from_profile(scenario.vehicle, scenario.model_error)
+    # A flight that starts in the air starts in hover: rotors spun up to carry the weight,
+    # and the stack's last command equal to that, so the first engagement is bumpless.
+    airborne = scenario.start_pos_ned_m[2] < 0.0
+    n_rotors = len(scenario.vehicle.rotors)
+    hover = (scenario.vehicle.hover_thrust_per_rotor_n,) * n_rotors if airborne else None
     sim = Simulator(
         scenario.vehicle,
         wind=scenario.wind,
@@ -83,6 +88,7 @@ def build_flight(
         physics_hz=round(scenario.rates.physics_hz),
         initial_pos_ned_m=scenario.start_pos_ned_m,
         initial_yaw_rad=scenario.start_yaw_rad,
+        initial_rotor_thrust_n=hover,
     )
     # A scenario's controller_profile belongs to the scenario's controller; an override
     # flies the other controller with that one's defaults.
@@ -91,7 +97,7 @@ def build_flight(
     estimator = Estimator(
         EstimatorConfig(), scenario.start_pos_ned_m, scenario.start_yaw_rad
     )
-    stack = FlightStack(model, estimator, {name: ctrl})
+    stack = FlightStack(model, estimator, {name: ctrl}, initial_rotor_thrust_n=hover)
     trajectory = path_ref = None
     if scenario.is_path:
         from mission.path import path_reference_from_spec

@@ -37,6 +37,8 @@ class FlightStack:
         model: VehicleModel,
         estimator: Estimator,
         controllers: Mapping[str, Controller],
+        *,
+        initial_rotor_thrust_n: tuple[float, ...] | None = None,
     ) -> None:
         self.model = model
         self.estimator = estimator
@@ -46,7 +48,9 @@ class FlightStack:
         self.active: str | None = None
         self.estimate: StateEstimate | None = None
         self.output: ControlOutput = _IDLE_OUTPUT
-        self.command = ActuatorCommand(t_us=0, rotor_thrust_n=(0.0,) * self._n_rotors)
+        self.command = ActuatorCommand(
+            t_us=0, rotor_thrust_n=initial_rotor_thrust_n or (0.0,) * self._n_rotors
+        )
 
     # ---------------------------------------------------------------- estimation
     def on_sample(self, sample: SensorSample) -> None:

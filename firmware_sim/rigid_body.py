@@ -12,16 +12,16 @@ Equations (Newton–Euler, body forces held constant over a step):
 - ``q̇ = ½ q ⊗ (0, ω)``
 - ``J ω̇ = τ − ω × J ω − c_ang ∘ ω`` with the full inertia tensor ``J``.
 
-RK4 at a fixed step; the quaternion is renormalised after each step. The kernel works on
-scalars bound in a closure: one RK4 step is four derivative evaluations of ~120 flops, which
-in plain floats costs a few µs (numpy on 3-vectors costs 10–20× more, see STYLE.md). The
-readable numpy form lives in ``tests/firmware_sim/test_rigid_body.py`` as the reference the
-kernel is checked against.
+RK4 at a fixed step; the quaternion is renormalised after each step. The kernel is plain
+Python floats: one RK4 step is four derivative evaluations of ~120 flops, generated once per
+airframe as straight-line code (see ``make_rk4``), ≈ 6 µs on this machine; numpy on 3-vectors
+costs 10–20× more (STYLE.md). The readable numpy form lives in
+``tests/firmware_sim/test_rigid_body.py`` as the reference the kernel is checked against,
+for every branch of the generator.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -40,111 +40,152 @@ def make_state(pos_ned_m: Vec3 = (0.0, 0.0, 0.0), vel_ned_m_s: Vec3 = (0.0, 0.0,
     return tuple(float(x) for x in (*pos_ned_m, *vel_ned_m_s, *q_ned_frd, *rate_frd_rad_s))
 
 
+def _lin(terms: list[tuple[float, str]]) -> str:
+    """``c1*x1 + c2*x2 ...`` as source, dropping zero coefficients (exact: they add 0.0)."""
+    parts = []
+    for c, x in terms:
+        if c == 0.0:
+            continue
+        parts.append(x if c == 1.0 else f"{c!r} * {x}")
+    return " + ".join(parts) if parts else "0.0"
+
+
+def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
+    """Source lines of one derivative evaluation; inputs are the names ``v`` of
+    (vn, ve, vd, qw, qx, qy, qz, wx, wy, wz); outputs ``a{k}n a{k}e a{k}d`` (accel NED),
+    ``d{k}w..d{k}z`` (q̇), ``e{k}x..e{k}z`` (ω̇)."""
+    vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = v
+    L = [
+        f"xx = {qx} * {qx}; yy = {qy} * {qy}; zz = {qz} * {qz}",
+        f"xy = {qx} * {qy}; xz = {qx} * {qz}; yz = {qy} * {qz}",
+        f"wxq = {qw} * {qx}; wyq = {qw} * {qy}; wzq = {qw} * {qz}",
+        "r02 = 2.0 * (xz + wyq); r12 = 2.0 * (yz - wxq); r22 = 1.0 - 2.0 * (xx + yy)",
+    ]
+    if c["drag"]:
+        L += [
+            "r00 = 1.0 - 2.0 * (yy + zz); r01 = 2.0 * (xy - wzq)",
+            "r10 = 2.0 * (xy + wzq); r11 = 1.0 - 2.0 * (xx + zz)",
+            "r20 = 2.0 * (xz - wyq); r21 = 2.0 * (yz + wxq)",
+            f"ux = {vn} - wn; uy = {ve} - we; uz = {vd} - wd",
+            "bx = r00 * ux + r10 * uy + r20 * uz",
+            "by = r01 * ux + r11 * uy + r21 * uz",
+            "bz = r02 * ux + r12 * uy + r22 * uz",
+        ]
+        for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
+            cl, cq = c["cl"][i], c["cq"][i]
+            damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
+            L.append(f"f{ax} = -{damp} * {bv}" if (cl or cq) else f"f{ax} = 0.0")
+        L += [
+            "fz -= thrust",
+            f"a{k}n = (r00 * fx + r01 * fy + r02 * fz) * {c['inv_m']!r}",
+            f"a{k}e = (r10 * fx + r11 * fy + r12 * fz) * {c['inv_m']!r}",
+            f"a{k}d = (r20 * fx + r21 * fy + r22 * fz) * {c['inv_m']!r} + {c['g']!r}",
+        ]
+    else:  # no drag: only the thrust, along body z
+        L += [
+            f"ft = -thrust * {c['inv_m']!r}",
+            f"a{k}n = r02 * ft; a{k}e = r12 * ft; a{k}d = r22 * ft + {c['g']!r}",
+        ]
+    J, Ji, ca = c["J"], c["Ji"], c["ca"]
+    w = (wx, wy, wz)
+    for i, hv in enumerate(("hx", "hy", "hz")):
+        L.append(f"{hv} = " + _lin([(J[i][j], w[j]) for j in range(3)]))
+    L += [
+        f"mx = tx - ({wy} * hz - {wz} * hy)" + (f" - {ca[0]!r} * {wx}" if ca[0] else ""),
+        f"my = ty - ({wz} * hx - {wx} * hz)" + (f" - {ca[1]!r} * {wy}" if ca[1] else ""),
+        f"mz = tz - ({wx} * hy - {wy} * hx)" + (f" - {ca[2]!r} * {wz}" if ca[2] else ""),
+    ]
+    for i, ax in enumerate("xyz"):
+        L.append(f"e{k}{ax} = " + _lin([(Ji[i][j], m) for j, m in enumerate(("mx", "my", "mz"))]))
+    L += [
+        f"d{k}w = 0.5 * (-{qx} * {wx} - {qy} * {wy} - {qz} * {wz})",
+        f"d{k}x = 0.5 * ({qw} * {wx} + {qy} * {wz} - {qz} * {wy})",
+        f"d{k}y = 0.5 * ({qw} * {wy} - {qx} * {wz} + {qz} * {wx})",
+        f"d{k}z = 0.5 * ({qw} * {wz} + {qx} * {wy} - {qy} * {wx})",
+    ]
+    return L
+
+
+def _rk4_source(c: dict) -> str:
+    state = ("vn", "ve", "vd", "qw", "qx", "qy", "qz", "wx", "wy", "wz")
+    L = ["def rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt):",
+         "    pn, pe, pd, vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = s",
+         "    h = 0.5 * dt"]
+    body: list[str] = []
+    inputs = state
+    for k, step in ((1, "h"), (2, "h"), (3, "dt"), (4, None)):
+        body += _stage_source(k, inputs, c)
+        if step is None:
+            break
+        nxt = tuple(f"{n}_{k + 1}" for n in state)
+        outs = (f"a{k}n", f"a{k}e", f"a{k}d", f"d{k}w", f"d{k}x", f"d{k}y", f"d{k}z",
+                f"e{k}x", f"e{k}y", f"e{k}z")
+        body += [f"{n} = {x} + {step} * {o}" for n, x, o in zip(nxt, state, outs)]
+        inputs = nxt
+    L += ["    " + line for line in body]
+    L.append("    s6 = dt / 6.0")
+    L += [f"    q{a}_ = q{a} + s6 * (d1{a} + 2.0 * (d2{a} + d3{a}) + d4{a})" for a in "wxyz"]
+    L += ["    inv = 1.0 / (qw_ * qw_ + qx_ * qx_ + qy_ * qy_ + qz_ * qz_) ** 0.5",
+          "    return (",
+          "        pn + s6 * (vn + 2.0 * (vn_2 + vn_3) + vn_4),",
+          "        pe + s6 * (ve + 2.0 * (ve_2 + ve_3) + ve_4),",
+          "        pd + s6 * (vd + 2.0 * (vd_2 + vd_3) + vd_4),",
+          "        vn + s6 * (a1n + 2.0 * (a2n + a3n) + a4n),",
+          "        ve + s6 * (a1e + 2.0 * (a2e + a3e) + a4e),",
+          "        vd + s6 * (a1d + 2.0 * (a2d + a3d) + a4d),",
+          "        qw_ * inv, qx_ * inv, qy_ * inv, qz_ * inv,",
+          "        wx + s6 * (e1x + 2.0 * (e2x + e3x) + e4x),",
+          "        wy + s6 * (e1y + 2.0 * (e2y + e3y) + e4y),",
+          "        wz + s6 * (e1z + 2.0 * (e2z + e3z) + e4z),",
+          "    )"]
+    return "\n".join(L) + "\n"
+
+
 def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
              drag_linear_frd: Vec3 = (0.0, 0.0, 0.0), drag_quadratic_frd: Vec3 = (0.0, 0.0, 0.0),
              drag_angular_frd: Vec3 = (0.0, 0.0, 0.0)) -> tuple[StepFn, Callable]:
     """Build the RK4 step and the body specific-force function for one airframe.
 
+    The step is generated as straight-line source with the airframe's constants as literals
+    and its zero terms left out (a diagonal inertia skips the products of inertia, a
+    drag-free body skips the air-velocity rotation): no inner calls, no tuples between
+    stages: about 25 % cheaper than the same arithmetic as a derivative function called four
+    times (7.8 → 6.0 µs per step measured here). ``rk4_source`` on the returned function holds the generated text.
+
     Returns ``(rk4_step, specific_force)``; ``specific_force(state, thrust_n, wind_ned)`` is
     what an ideal accelerometer reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD.
     """
-    inv_m = 1.0 / mass_kg
-    g = float(gravity_m_s2)
-    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = (tuple(map(float, r)) for r in inertia_kg_m2)
-    ji = np.linalg.inv(np.array(inertia_kg_m2, dtype=float))
-    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = (tuple(float(x) for x in r) for r in ji)
-    cl0, cl1, cl2 = (float(c) for c in drag_linear_frd)
-    cq0, cq1, cq2 = (float(c) for c in drag_quadratic_frd)
-    ca0, ca1, ca2 = (float(c) for c in drag_angular_frd)
-
-    def deriv(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, wn, we, wd):
-        # rotation matrix R_ned_frd from q (entries named rRC)
-        xx, yy, zz = qx * qx, qy * qy, qz * qz
-        xy, xz, yz = qx * qy, qx * qz, qy * qz
-        wxq, wyq, wzq = qw * qx, qw * qy, qw * qz
-        r00 = 1.0 - 2.0 * (yy + zz)
-        r01 = 2.0 * (xy - wzq)
-        r02 = 2.0 * (xz + wyq)
-        r10 = 2.0 * (xy + wzq)
-        r11 = 1.0 - 2.0 * (xx + zz)
-        r12 = 2.0 * (yz - wxq)
-        r20 = 2.0 * (xz - wyq)
-        r21 = 2.0 * (yz + wxq)
-        r22 = 1.0 - 2.0 * (xx + yy)
-        # air-relative velocity in FRD, then drag and thrust in FRD
-        ux, uy, uz = vx - wn, vy - we, vz - wd
-        bx = r00 * ux + r10 * uy + r20 * uz
-        by = r01 * ux + r11 * uy + r21 * uz
-        bz = r02 * ux + r12 * uy + r22 * uz
-        fx = -(cl0 + cq0 * abs(bx)) * bx
-        fy = -(cl1 + cq1 * abs(by)) * by
-        fz = -(cl2 + cq2 * abs(bz)) * bz - thrust
-        ax = (r00 * fx + r01 * fy + r02 * fz) * inv_m
-        ay = (r10 * fx + r11 * fy + r12 * fz) * inv_m
-        az = (r20 * fx + r21 * fy + r22 * fz) * inv_m + g
-        # Euler's equation with the full tensor
-        hx = j00 * wx + j01 * wy + j02 * wz
-        hy = j10 * wx + j11 * wy + j12 * wz
-        hz = j20 * wx + j21 * wy + j22 * wz
-        mx = tx - (wy * hz - wz * hy) - ca0 * wx
-        my = ty - (wz * hx - wx * hz) - ca1 * wy
-        mz = tz - (wx * hy - wy * hx) - ca2 * wz
-        return (
-            ax, ay, az,
-            0.5 * (-qx * wx - qy * wy - qz * wz),
-            0.5 * (qw * wx + qy * wz - qz * wy),
-            0.5 * (qw * wy - qx * wz + qz * wx),
-            0.5 * (qw * wz + qx * wy - qy * wx),
-            i00 * mx + i01 * my + i02 * mz,
-            i10 * mx + i11 * my + i12 * mz,
-            i20 * mx + i21 * my + i22 * mz,
-        )
-
-    def rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt):
-        pn, pe, pd, vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = s
-        h = 0.5 * dt
-        a1 = deriv(vn, ve, vd, qw, qx, qy, qz, wx, wy, wz, thrust, tx, ty, tz, wn, we, wd)
-        vn2, ve2, vd2 = vn + h * a1[0], ve + h * a1[1], vd + h * a1[2]
-        a2 = deriv(vn2, ve2, vd2, qw + h * a1[3], qx + h * a1[4], qy + h * a1[5],
-                   qz + h * a1[6], wx + h * a1[7], wy + h * a1[8], wz + h * a1[9],
-                   thrust, tx, ty, tz, wn, we, wd)
-        vn3, ve3, vd3 = vn + h * a2[0], ve + h * a2[1], vd + h * a2[2]
-        a3 = deriv(vn3, ve3, vd3, qw + h * a2[3], qx + h * a2[4], qy + h * a2[5],
-                   qz + h * a2[6], wx + h * a2[7], wy + h * a2[8], wz + h * a2[9],
-                   thrust, tx, ty, tz, wn, we, wd)
-        vn4, ve4, vd4 = vn + dt * a3[0], ve + dt * a3[1], vd + dt * a3[2]
-        a4 = deriv(vn4, ve4, vd4, qw + dt * a3[3], qx + dt * a3[4], qy + dt * a3[5],
-                   qz + dt * a3[6], wx + dt * a3[7], wy + dt * a3[8], wz + dt * a3[9],
-                   thrust, tx, ty, tz, wn, we, wd)
-        s6 = dt / 6.0
-        qw_ = qw + s6 * (a1[3] + 2.0 * (a2[3] + a3[3]) + a4[3])
-        qx_ = qx + s6 * (a1[4] + 2.0 * (a2[4] + a3[4]) + a4[4])
-        qy_ = qy + s6 * (a1[5] + 2.0 * (a2[5] + a3[5]) + a4[5])
-        qz_ = qz + s6 * (a1[6] + 2.0 * (a2[6] + a3[6]) + a4[6])
-        inv = 1.0 / math.sqrt(qw_ * qw_ + qx_ * qx_ + qy_ * qy_ + qz_ * qz_)
-        return (
-            pn + s6 * (vn + 2.0 * (vn2 + vn3) + vn4),
-            pe + s6 * (ve + 2.0 * (ve2 + ve3) + ve4),
-            pd + s6 * (vd + 2.0 * (vd2 + vd3) + vd4),
-            vn + s6 * (a1[0] + 2.0 * (a2[0] + a3[0]) + a4[0]),
-            ve + s6 * (a1[1] + 2.0 * (a2[1] + a3[1]) + a4[1]),
-            vd + s6 * (a1[2] + 2.0 * (a2[2] + a3[2]) + a4[2]),
-            qw_ * inv, qx_ * inv, qy_ * inv, qz_ * inv,
-            wx + s6 * (a1[7] + 2.0 * (a2[7] + a3[7]) + a4[7]),
-            wy + s6 * (a1[8] + 2.0 * (a2[8] + a3[8]) + a4[8]),
-            wz + s6 * (a1[9] + 2.0 * (a2[9] + a3[9]) + a4[9]),
-        )
+    c = {
+        "inv_m": 1.0 / float(mass_kg),
+        "g": float(gravity_m_s2),
+        "J": [[float(x) for x in row] for row in inertia_kg_m2],
+        "Ji": np.linalg.inv(np.array(inertia_kg_m2, dtype=float)).tolist(),
+        "cl": [float(x) for x in drag_linear_frd],
+        "cq": [float(x) for x in drag_quadratic_frd],
+        "ca": [float(x) for x in drag_angular_frd],
+    }
+    c["drag"] = any(c["cl"]) or any(c["cq"])
+    src = _rk4_source(c)
+    ns: dict = {}
+    exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
+    rk4_step = ns["rk4_step"]
+    rk4_step.rk4_source = src
+    inv_m = c["inv_m"]
+    cl0, cl1, cl2 = c["cl"]
+    cq0, cq1, cq2 = c["cq"]
 
     def specific_force(s, thrust, wind_ned):
         _, _, _, vn, ve, vd, qw, qx, qy, qz, _, _, _ = s
-        a = deriv(vn, ve, vd, qw, qx, qy, qz, 0.0, 0.0, 0.0, thrust, 0.0, 0.0, 0.0, *wind_ned)
-        # a = R f / m + g ẑ  →  f/m = Rᵀ (a − g ẑ)
+        ux, uy, uz = vn - wind_ned[0], ve - wind_ned[1], vd - wind_ned[2]
         xx, yy, zz = qx * qx, qy * qy, qz * qz
-        ax, ay, az = a[0], a[1], a[2] - g
+        # u in FRD: Rᵀ u
+        bx = (1.0 - 2.0 * (yy + zz)) * ux + 2.0 * (qx * qy + qw * qz) * uy + 2.0 * (qx * qz - qw * qy) * uz
+        by = 2.0 * (qx * qy - qw * qz) * ux + (1.0 - 2.0 * (xx + zz)) * uy + 2.0 * (qy * qz + qw * qx) * uz
+        bz = 2.0 * (qx * qz + qw * qy) * ux + 2.0 * (qy * qz - qw * qx) * uy + (1.0 - 2.0 * (xx + yy)) * uz
         return (
-            (1.0 - 2.0 * (yy + zz)) * ax + 2.0 * (qx * qy + qw * qz) * ay + 2.0 * (qx * qz - qw * qy) * az,
-            2.0 * (qx * qy - qw * qz) * ax + (1.0 - 2.0 * (xx + zz)) * ay + 2.0 * (qy * qz + qw * qx) * az,
-            2.0 * (qx * qz + qw * qy) * ax + 2.0 * (qy * qz - qw * qx) * ay + (1.0 - 2.0 * (xx + yy)) * az,
+            -(cl0 + cq0 * abs(bx)) * bx * inv_m,
+            -(cl1 + cq1 * abs(by)) * by * inv_m,
+            (-(cl2 + cq2 * abs(bz)) * bz - thrust) * inv_m,
         )
 
     return rk4_step, specific_force

@@ -106,3 +106,22 @@ def test_takeoff_land_cycle_reports_each_transition_once() -> None:
 def test_start_below_ground_is_refused() -> None:
     with pytest.raises(ValueError, match="below the ground"):
         Simulator(load_vehicle_profile("iris"), initial_pos_ned_m=(0.0, 0.0, 0.1))
+
+
+@pytest.mark.parametrize("name", ["tfl-paper", "iris"])
+def test_vertical_pd_takes_off_and_settles_at_m_g_over_four(name: str) -> None:
+    # Given the vehicle on the ground and a test-local altitude PD on the true state,
+    # it lifts off, climbs to 2 m and settles with every rotor at m g / 4.
+    p = load_vehicle_profile(name)
+    sim = Simulator(p)
+    m, g = p.mass_kg, p.gravity_m_s2
+    for _ in range(15_000):
+        t = sim.t_us
+        tr = sim.truth
+        e = -2.0 - tr.pos_ned_m[2]  # NED: up is −z
+        u = m * (g - 4.0 * e + 4.0 * tr.vel_ned_m_s[2])  # total thrust, N (double pole at −2)
+        sim.step_physics(t, ActuatorCommand(t_us=t, rotor_thrust_n=(u / 4.0,) * 4))
+    tr = sim.truth
+    assert [e.kind for e in sim.drain_events()] == [GroundEventKind.LIFTOFF]
+    assert tr.pos_ned_m[2] == pytest.approx(-2.0, abs=1e-3)
+    assert tr.rotor_thrust_n == pytest.approx((m * g / 4.0,) * 4, rel=1e-3)

@@ -60,18 +60,33 @@ J_FULL = np.array([[0.03, -0.002, 0.001], [-0.002, 0.035, 0.0015], [0.001, 0.001
 CL, CQ, CA = np.array([0.5, 0.6, 0.1]), np.array([0.03, 0.04, 0.13]), np.array([0.001, 0.002, 0.003])
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_fast_kernel_matches_numpy_reference(seed: int) -> None:
+AIRFRAMES = {
+    "full tensor, all drag": (J_FULL, CL, CQ, CA),
+    "diagonal, no drag": (np.diag([1.0, 1.0, 1.0]), np.zeros(3), np.zeros(3), np.zeros(3)),
+    "diagonal, linear drag only": (np.diag([0.029, 0.029, 0.055]), CL, np.zeros(3), np.zeros(3)),
+    "diagonal, quadratic drag only": (np.diag([0.02, 0.03, 0.05]), np.zeros(3), CQ, np.zeros(3)),
+}
+
+
+@pytest.mark.parametrize("airframe", AIRFRAMES)
+@pytest.mark.parametrize("seed", range(4))
+def test_fast_kernel_matches_numpy_reference(seed: int, airframe: str) -> None:
+    # The generated kernel drops zero terms per airframe: check every branch.
+    J, cl, cq, ca = AIRFRAMES[airframe]
     rng = np.random.default_rng(seed)
     m, g, dt = 1.7, 9.81, 0.01
-    step, _ = make_rk4(m, J_FULL.tolist(), g, CL, CQ, CA)
+    step, sf = make_rk4(m, J.tolist(), g, cl, cq, ca)
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
     x = np.concatenate((rng.normal(size=3), 3 * rng.normal(size=3), q, 2 * rng.normal(size=3)))
     thrust, torque, wind = 20 * rng.random(), 0.2 * rng.normal(size=3), 2 * rng.normal(size=3)
     y_fast = np.array(step(tuple(x), thrust, *torque, *wind, dt))
-    y_ref = ref_rk4(x.copy(), dt, thrust, torque, wind, m, J_FULL, g, CL, CQ, CA)
+    y_ref = ref_rk4(x.copy(), dt, thrust, torque, wind, m, J, g, cl, cq, ca)
     np.testing.assert_allclose(y_fast, y_ref, rtol=0, atol=1e-12)
+    # specific force = what the accelerometer feels: R^T (a − g ẑ)
+    a = ref_deriv(x, thrust, torque, wind, m, J, g, cl, cq, ca)[3:6]
+    f_ref = dcm(x[6:10]).T @ (a - np.array([0.0, 0.0, g]))
+    np.testing.assert_allclose(sf(tuple(x), thrust, tuple(wind)), f_ref, rtol=0, atol=1e-12)
 
 
 def test_quaternion_stays_unit_over_a_long_tumble() -> None:

@@ -38,6 +38,10 @@ class MahonyFilter:
     def align(self, accel_frd_m_s2: tuple[float, float, float], yaw_rad: float) -> None:
         """Level from one accelerometer reading (roll, pitch), heading from ``yaw_rad``."""
         ax, ay, az = accel_frd_m_s2
+        fn = math.sqrt(ax * ax + ay * ay + az * az)
+        if abs(fn - self.g) > 0.3 * self.g:
+            # Not at rest (free fall, a jolt): the reading says nothing about tilt; start level.
+            ax, ay, az = 0.0, 0.0, -self.g
         # At rest f = R^T (0, 0, −g): roll = atan2(−f_y, −f_z), pitch = atan2(f_x, √(f_y²+f_z²)).
         roll = math.atan2(-ay, -az) if (ay != 0.0 or az != 0.0) else 0.0
         pitch = math.atan2(ax, math.sqrt(ay * ay + az * az))

@@ -1,0 +1,429 @@
+"""The baseline: a cascaded PID position controller in PX4's style.
+
+Frames and units: NED world, FRD body, SI units. Gains are in accelerations, so one set of
+defaults suits vehicles of different size: the velocity loop outputs m/s², the rate loop
+rad/s², and the wrench is ``torque = I α + ω × I ω`` with the model's inertia tensor.
+
+Cascade (as PX4's ``mc_pos_control`` + ``mc_att_control`` + ``mc_rate_control``):
+
+1. Position P: ``v_sp = K_p (p_ref − p) + v_ref`` (feed-forward), limited horizontally and
+   up/down separately.
+2. Velocity PID: ``a_sp = K_p e_v + ∫K_i e_v − K_d v̇ + a_ref``, derivative on the
+   (low-passed) measured acceleration, never on the error (no kick on setpoint jumps).
+3. Thrust vector ``F = m (a_sp − g)``: vertical priority — the vertical component is clamped
+   to the thrust range first, then the horizontal one to the tilt limit and to what the
+   remaining thrust allows. Anti-windup: vertical integration stops when the thrust limit
+   is active in the direction of the error; horizontally PX4's tracking anti-reset-windup
+   (the integrator is fed the error minus 2/K_p times the unachieved acceleration).
+4. Attitude P on the quaternion error, PX4's reduced attitude first: the desired body z is
+   reached by the shortest rotation, and yaw is blended in with weight
+   ``K_yaw / K_roll-pitch``, so a yaw error never costs tilt (Brescianini, Hehn & D'Andrea,
+   "Nonlinear quadrocopter attitude control", ETH 2013, as implemented in PX4's
+   ``AttitudeControl``). Yaw-rate feed-forward from the reference.
+5. Body-rate PID: ``α = K_p e_ω + ∫K_i e_ω − K_d ω̇`` (derivative on measurement, low-passed;
+   integrators clamped), plus the yaw-acceleration feed-forward.
+
+``engage`` is bumpless: the vertical velocity integrator is set so the first step commands
+the collective thrust the vehicle already has (within the integrator limit).
+
+All of ``step`` is plain float arithmetic (see STYLE.md, hot loop).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from firmware_sim.schema import from_mapping
+from mission.reference import FlatReference
+from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
+from quadsitl.control.model import VehicleModel
+from quadsitl.estimation.estimate import StateEstimate
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PidConfig:
+    """Gains and limits; defaults tuned on the Iris profile (see the tests and the report)."""
+
+    # 1. position P [1/s]
+    pos_p_xy: float = 1.0
+    pos_p_z: float = 1.2
+    vel_max_xy_m_s: float = 5.0
+    vel_max_up_m_s: float = 3.0
+    vel_max_down_m_s: float = 1.5
+    # 2. velocity PID: P [1/s], I [1/s²], D [-] (on the measured acceleration)
+    vel_p_xy: float = 2.4
+    vel_i_xy: float = 0.8
+    vel_d_xy: float = 0.15
+    vel_p_z: float = 5.0
+    vel_i_z: float = 2.5
+    vel_d_z: float = 0.0
+    vel_i_max_xy_m_s2: float = 2.0  # integrator limits, as acceleration
+    vel_i_max_z_m_s2: float = 3.0
+    # The integrators see the velocity error clamped to this: a transient (a step, a gust)
+    # charges them slowly, a steady disturbance is still integrated out fully.
+    vel_i_err_max_m_s: float = 0.5
+    acc_d_cutoff_hz: float = 10.0  # low-pass on the measured acceleration for the D term
+    # 3. thrust vector
+    tilt_max_deg: float | None = None  # None: the model's max_tilt_rad
+    thrust_min_frac: float = 0.08  # of the model's maximum total thrust
+    thrust_max_frac: float = 0.9  # leaves room for attitude torque at full collective
+    # 4. attitude P [1/s]
+    att_p_roll: float = 7.0
+    att_p_pitch: float = 7.0
+    att_p_yaw: float = 3.0
+    rate_max_rp_rad_s: float = 3.8  # 220 °/s as PX4
+    rate_max_yaw_rad_s: float = 2.0
+    # 5. rate PID: P [1/s], I [1/s²], D [-] (on the measured angular acceleration)
+    rate_p_rp: float = 18.0
+    rate_i_rp: float = 15.0
+    rate_d_rp: float = 0.25
+    rate_p_yaw: float = 8.0
+    rate_i_yaw: float = 4.0
+    rate_d_yaw: float = 0.0
+    rate_i_max_rp_rad_s2: float = 10.0
+    rate_i_max_yaw_rad_s2: float = 5.0
+    rate_d_cutoff_hz: float = 40.0
+
+    def __post_init__(self) -> None:
+        positive = ("pos_p_xy", "pos_p_z", "vel_max_xy_m_s", "vel_max_up_m_s", "vel_max_down_m_s",
+                    "vel_p_xy", "vel_p_z", "acc_d_cutoff_hz", "att_p_roll", "att_p_pitch",
+                    "att_p_yaw", "rate_max_rp_rad_s", "rate_max_yaw_rad_s", "rate_p_rp",
+                    "rate_p_yaw", "rate_d_cutoff_hz", "thrust_max_frac")
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name}: must be > 0")
+        nonneg = ("vel_i_xy", "vel_d_xy", "vel_i_z", "vel_d_z", "vel_i_max_xy_m_s2",
+                  "vel_i_max_z_m_s2", "vel_i_err_max_m_s", "thrust_min_frac", "rate_i_rp", "rate_d_rp", "rate_i_yaw",
+                  "rate_d_yaw", "rate_i_max_rp_rad_s2", "rate_i_max_yaw_rad_s2")
+        for name in nonneg:
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name}: must be >= 0")
+        if not self.thrust_min_frac < self.thrust_max_frac <= 1.0:
+            raise ValueError("thrust_max_frac: must be in (thrust_min_frac, 1]")
+        if self.tilt_max_deg is not None and not 0.0 < self.tilt_max_deg < 90.0:
+            raise ValueError("tilt_max_deg: must be in (0, 90)")
+
+
+def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> "PidController":
+    """Build the baseline from the scenario's ``controller_profile:`` mapping (may be empty)."""
+    return PidController(model, from_mapping(PidConfig, cfg, "controller_profile"), dt_s)
+
+
+def _lpf_alpha(cutoff_hz: float, dt_s: float) -> float:
+    return 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt_s)
+
+
+class PidController:
+    name = "pid"
+
+    def __init__(self, model: VehicleModel, cfg: PidConfig, dt_s: float) -> None:
+        if not dt_s > 0.0:
+            raise ValueError("dt_s: must be > 0")
+        self.model = model
+        self.cfg = cfg
+        self.dt_s = dt_s
+        self._m = model.mass_kg
+        self._g = model.gravity_m_s2
+        (self._i00, self._i01, self._i02), (self._i10, self._i11, self._i12), (
+            self._i20, self._i21, self._i22) = model.inertia_kg_m2
+        tilt = model.max_tilt_rad if cfg.tilt_max_deg is None else math.radians(cfg.tilt_max_deg)
+        self.tilt_max_rad = tilt
+        self._tan_tilt = math.tan(tilt)
+        self.thrust_min_n = cfg.thrust_min_frac * model.max_total_thrust_n
+        self.thrust_max_n = cfg.thrust_max_frac * model.max_total_thrust_n
+        kp_rp = 0.5 * (cfg.att_p_roll + cfg.att_p_pitch)
+        self._att_p = (cfg.att_p_roll, cfg.att_p_pitch, kp_rp)
+        self._yaw_w = min(1.0, max(0.0, cfg.att_p_yaw / kp_rp))
+        self._arw_xy = 2.0 / cfg.vel_p_xy
+        self._engaged = False
+        self._engage_pending = False
+        self._engage_thrust = 0.0
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self._ivx = self._ivy = self._ivz = 0.0  # velocity integrators [m/s²]
+        self._irx = self._iry = self._irz = 0.0  # rate integrators [rad/s²]
+        self._t_prev: int | None = None
+        self._v_prev = (0.0, 0.0, 0.0)
+        self._acc_f = (0.0, 0.0, 0.0)  # low-passed measured acceleration
+        self._w_prev = (0.0, 0.0, 0.0)
+        self._wdot_f = (0.0, 0.0, 0.0)  # low-passed measured angular acceleration
+
+    # ------------------------------------------------------------------ engage
+    def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
+        """Bumpless start: the first step reproduces ``thrust_n`` (within the integrator limit)."""
+        self._reset_state()
+        self._t_prev = None
+        self._v_prev = est.vel_ned_m_s
+        self._w_prev = est.rate_frd_rad_s
+        self._engaged = True
+        self._engage_thrust = max(0.0, min(float(thrust_n), self.thrust_max_n)) if math.isfinite(thrust_n) else 0.0
+        self._engage_pending = True
+
+    # ------------------------------------------------------------------ step
+    def step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
+        cfg = self.cfg
+        if not self._engaged:
+            self.engage(t_us, est, self._m * self._g)
+        # dt from the timestamps, clamped to a sane range around the nominal period
+        tp = self._t_prev
+        dt = self.dt_s if tp is None else (t_us - tp) * 1e-6
+        if dt < 0.25 * self.dt_s:
+            dt = 0.25 * self.dt_s
+        elif dt > 10.0 * self.dt_s:
+            dt = 10.0 * self.dt_s
+        self._t_prev = t_us
+
+        px, py, pz = est.pos_ned_m
+        vx, vy, vz = est.vel_ned_m_s
+        rpx, rpy, rpz = ref.pos_ned_m
+        rvx, rvy, rvz = ref.vel_ned_m_s
+        rax, ray, raz = ref.acc_ned_m_s2
+
+        # ---- 1. position P → velocity setpoint (with feed-forward), limited
+        kp, kpz = cfg.pos_p_xy, cfg.pos_p_z
+        vsx = kp * (rpx - px) + rvx
+        vsy = kp * (rpy - py) + rvy
+        vsz = kpz * (rpz - pz) + rvz
+        vmax = cfg.vel_max_xy_m_s
+        n2 = vsx * vsx + vsy * vsy
+        if n2 > vmax * vmax:
+            s = vmax / math.sqrt(n2)
+            vsx *= s
+            vsy *= s
+        if vsz < -cfg.vel_max_up_m_s:
+            vsz = -cfg.vel_max_up_m_s
+        elif vsz > cfg.vel_max_down_m_s:
+            vsz = cfg.vel_max_down_m_s
+
+        # ---- 2. velocity PID → acceleration setpoint
+        lvx, lvy, lvz = self._v_prev
+        self._v_prev = (vx, vy, vz)
+        a = _lpf_alpha(cfg.acc_d_cutoff_hz, dt)
+        fax, fay, faz = self._acc_f
+        inv_dt = 1.0 / dt
+        fax += a * ((vx - lvx) * inv_dt - fax)
+        fay += a * ((vy - lvy) * inv_dt - fay)
+        faz += a * ((vz - lvz) * inv_dt - faz)
+        self._acc_f = (fax, fay, faz)
+        evx, evy, evz = vsx - vx, vsy - vy, vsz - vz
+        kvp, kvpz = cfg.vel_p_xy, cfg.vel_p_z
+        asx = kvp * evx + self._ivx - cfg.vel_d_xy * fax + rax
+        asy = kvp * evy + self._ivy - cfg.vel_d_xy * fay + ray
+        asz = kvpz * evz - cfg.vel_d_z * faz + raz
+        m, g = self._m, self._g
+        if self._engage_pending:
+            # Choose the vertical integrator so the first thrust equals the current one:
+            # vertical force −T cos(tilt) = m (a_z − g).
+            self._engage_pending = False
+            w, x, y, z = est.q_ned_frd
+            c22 = 1.0 - 2.0 * (x * x + y * y)
+            target = g - self._engage_thrust * max(c22, 0.1) / m
+            lim = cfg.vel_i_max_z_m_s2
+            iz = target - asz
+            self._ivz = lim if iz > lim else -lim if iz < -lim else iz
+        asz += self._ivz
+
+        # ---- 3. thrust vector with vertical priority, tilt and thrust limits
+        fz = m * (asz - g)  # NED: negative is up
+        tmax, tmin = self.thrust_max_n, self.thrust_min_n
+        sat_z = 0
+        if fz < -tmax:
+            fz, sat_z = -tmax, -1  # wants more upward thrust than available
+        elif fz > -tmin:
+            fz, sat_z = -tmin, 1
+        fx, fy = m * asx, m * asy
+        fxy2 = fx * fx + fy * fy
+        lim_xy = -fz * self._tan_tilt
+        rem2 = tmax * tmax - fz * fz
+        if rem2 < lim_xy * lim_xy:
+            lim_xy = math.sqrt(rem2) if rem2 > 0.0 else 0.0
+        sat_xy = fxy2 > lim_xy * lim_xy
+        if sat_xy:
+            s = lim_xy / math.sqrt(fxy2)
+            fx *= s
+            fy *= s
+        # anti-windup: horizontal tracking ARW, vertical conditional integration
+        if sat_xy:
+            ex_aw = evx - self._arw_xy * (asx - fx / m)
+            ey_aw = evy - self._arw_xy * (asy - fy / m)
+        else:
+            ex_aw, ey_aw = evx, evy
+        emax = cfg.vel_i_err_max_m_s
+        ex_aw = emax if ex_aw > emax else -emax if ex_aw < -emax else ex_aw
+        ey_aw = emax if ey_aw > emax else -emax if ey_aw < -emax else ey_aw
+        # Integrate only what pushes toward the position reference: while braking into a
+        # setpoint the velocity error opposes the position error and is a transient, not a
+        # disturbance (a steady disturbance gives both the same sign).
+        if ex_aw * (rpx - px) < 0.0:
+            ex_aw = 0.0
+        if ey_aw * (rpy - py) < 0.0:
+            ey_aw = 0.0
+        ki, lim = cfg.vel_i_xy * dt, cfg.vel_i_max_xy_m_s2
+        ivx = self._ivx + ki * ex_aw
+        ivy = self._ivy + ki * ey_aw
+        self._ivx = lim if ivx > lim else -lim if ivx < -lim else ivx
+        self._ivy = lim if ivy > lim else -lim if ivy < -lim else ivy
+        if not ((sat_z < 0 and evz < 0.0) or (sat_z > 0 and evz > 0.0)):
+            lim = cfg.vel_i_max_z_m_s2
+            ez_i = emax if evz > emax else -emax if evz < -emax else evz
+            if ez_i * (rpz - pz) < 0.0:
+                ez_i = 0.0
+            ivz = self._ivz + cfg.vel_i_z * dt * ez_i
+            self._ivz = lim if ivz > lim else -lim if ivz < -lim else ivz
+        thrust = math.sqrt(fx * fx + fy * fy + fz * fz)
+        inv = 1.0 / thrust
+        bzx, bzy, bzz = -fx * inv, -fy * inv, -fz * inv  # desired body z (down) in NED
+
+        # ---- 4. attitude: desired attitude from body z and yaw, PX4 reduced-attitude P
+        yaw_sp = ref.yaw_rad
+        qd = _bodyz_yaw_to_quat(bzx, bzy, bzz, yaw_sp)
+        w, x, y, z = est.q_ned_frd
+        # current body z in NED (third column of R)
+        ezx = 2.0 * (x * z + w * y)
+        ezy = 2.0 * (y * z - w * x)
+        ezz = 1.0 - 2.0 * (x * x + y * y)
+        # shortest rotation taking e_z to e_z,d (world frame)
+        dot = ezx * bzx + ezy * bzy + ezz * bzz
+        cx = ezy * bzz - ezz * bzy
+        cy = ezz * bzx - ezx * bzz
+        cz = ezx * bzy - ezy * bzx
+        if dot > -0.999:
+            rw = 1.0 + dot
+            n = 1.0 / math.sqrt(rw * rw + cx * cx + cy * cy + cz * cz)
+            rw, rx_, ry_, rz_ = rw * n, cx * n, cy * n, cz * n
+            # reduced setpoint: q_red = q_rot ⊗ q
+            qrw = rw * w - rx_ * x - ry_ * y - rz_ * z
+            qrx = rw * x + rx_ * w + ry_ * z - rz_ * y
+            qry = rw * y - rx_ * z + ry_ * w + rz_ * x
+            qrz = rw * z + rx_ * y - ry_ * x + rz_ * w
+            # q_mix = q_red⁻¹ ⊗ q_d : a rotation about body z
+            dw, dx, dy, dz = qd
+            mw = qrw * dw + qrx * dx + qry * dy + qrz * dz
+            mz = qrw * dz - qrz * dw - qrx * dy + qry * dx
+            if mw < 0.0:
+                mw, mz = -mw, -mz
+            mw = 1.0 if mw > 1.0 else mw
+            mz = 1.0 if mz > 1.0 else -1.0 if mz < -1.0 else mz
+            yw = self._yaw_w
+            c = math.cos(yw * math.acos(mw))
+            s = math.sin(yw * math.asin(mz))
+            # q_d ← q_red ⊗ (c, 0, 0, s)
+            dw = qrw * c - qrz * s
+            dx = qrx * c + qry * s
+            dy = qry * c - qrx * s
+            dz = qrz * c + qrw * s
+        else:
+            dw, dx, dy, dz = qd  # ~180° away: PX4 falls back to the full attitude
+        # attitude error in body: q_e = q⁻¹ ⊗ q_d, e = 2 sign(w) vec
+        ew = w * dw + x * dx + y * dy + z * dz
+        ex = w * dx - x * dw - y * dz + z * dy
+        ey = w * dy + x * dz - y * dw - z * dx
+        ez = w * dz - x * dy + y * dx - z * dw
+        k2 = 2.0 if ew >= 0.0 else -2.0
+        pr, pp, pyw = self._att_p
+        wsx = pr * k2 * ex
+        wsy = pp * k2 * ey
+        wsz = pyw * k2 * ez
+        # yaw-rate feed-forward: world z rate seen in the body (third row of R)
+        yr = ref.yaw_rate_rad_s
+        if yr != 0.0:
+            wsx += 2.0 * (x * z - w * y) * yr
+            wsy += 2.0 * (y * z + w * x) * yr
+            wsz += (1.0 - 2.0 * (x * x + y * y)) * yr
+        rmax, ymax = cfg.rate_max_rp_rad_s, cfg.rate_max_yaw_rad_s
+        wsx = rmax if wsx > rmax else -rmax if wsx < -rmax else wsx
+        wsy = rmax if wsy > rmax else -rmax if wsy < -rmax else wsy
+        wsz = ymax if wsz > ymax else -ymax if wsz < -ymax else wsz
+
+        # ---- 5. rate PID → angular acceleration → torque
+        ox, oy, oz = est.rate_frd_rad_s
+        lwx, lwy, lwz = self._w_prev
+        self._w_prev = (ox, oy, oz)
+        a = _lpf_alpha(cfg.rate_d_cutoff_hz, dt)
+        dwx, dwy, dwz = self._wdot_f
+        dwx += a * ((ox - lwx) * inv_dt - dwx)
+        dwy += a * ((oy - lwy) * inv_dt - dwy)
+        dwz += a * ((oz - lwz) * inv_dt - dwz)
+        self._wdot_f = (dwx, dwy, dwz)
+        erx, ery, erz = wsx - ox, wsy - oy, wsz - oz
+        krp, kry = cfg.rate_p_rp, cfg.rate_p_yaw
+        alx = krp * erx + self._irx - cfg.rate_d_rp * dwx
+        aly = krp * ery + self._iry - cfg.rate_d_rp * dwy
+        alz = kry * erz + self._irz - cfg.rate_d_yaw * dwz + ref.yaw_acc_rad_s2
+        lim = cfg.rate_i_max_rp_rad_s2
+        k = cfg.rate_i_rp * dt
+        irx = self._irx + k * erx
+        iry = self._iry + k * ery
+        self._irx = lim if irx > lim else -lim if irx < -lim else irx
+        self._iry = lim if iry > lim else -lim if iry < -lim else iry
+        lim = cfg.rate_i_max_yaw_rad_s2
+        irz = self._irz + cfg.rate_i_yaw * dt * erz
+        self._irz = lim if irz > lim else -lim if irz < -lim else irz
+        # τ = I α + ω × I ω
+        i00, i01, i02 = self._i00, self._i01, self._i02
+        i10, i11, i12 = self._i10, self._i11, self._i12
+        i20, i21, i22 = self._i20, self._i21, self._i22
+        hx = i00 * ox + i01 * oy + i02 * oz
+        hy = i10 * ox + i11 * oy + i12 * oz
+        hz = i20 * ox + i21 * oy + i22 * oz
+        tqx = i00 * alx + i01 * aly + i02 * alz + (oy * hz - oz * hy)
+        tqy = i10 * alx + i11 * aly + i12 * alz + (oz * hx - ox * hz)
+        tqz = i20 * alx + i21 * aly + i22 * alz + (ox * hy - oy * hx)
+
+        wrench = WrenchCommand(thrust_n=thrust, torque_frd_n_m=(tqx, tqy, tqz))
+        if sat_z or sat_xy:
+            reason = "thrust limit" if sat_z else "tilt/thrust limit on horizontal acceleration"
+            return ControlOutput(wrench=wrench, status=ControlStatus.SATURATED, reason=reason,
+                                 target=ref, signals=(("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy),
+                                                      ("vel_sp_d_m_s", vsz), ("thrust_n", thrust)))
+        return ControlOutput(wrench=wrench, target=ref,
+                             signals=(("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy),
+                                      ("vel_sp_d_m_s", vsz), ("thrust_n", thrust)))
+
+    # ------------------------------------------------------------------ introspection
+    @property
+    def velocity_integrator_m_s2(self) -> tuple[float, float, float]:
+        return (self._ivx, self._ivy, self._ivz)
+
+    @property
+    def rate_integrator_rad_s2(self) -> tuple[float, float, float]:
+        return (self._irx, self._iry, self._irz)
+
+
+def _bodyz_yaw_to_quat(bzx: float, bzy: float, bzz: float, yaw: float) -> tuple[float, float, float, float]:
+    """Attitude whose body z is ``bz`` (unit, NED) and whose heading is ``yaw`` (PX4 bodyzToAttitude)."""
+    # body y lies in the plane orthogonal to bz, closest to the yaw direction's y axis
+    ycx, ycy = -math.sin(yaw), math.cos(yaw)
+    # body x = y_C × body_z
+    bxx = ycy * bzz
+    bxy = -ycx * bzz
+    bxz = ycx * bzy - ycy * bzx
+    if bzz < 0.0:  # upside down: keep the heading meaningful
+        bxx, bxy, bxz = -bxx, -bxy, -bxz
+    n2 = bxx * bxx + bxy * bxy + bxz * bxz
+    if n2 < 1e-12:  # body z horizontal: any x orthogonal to it
+        bxx, bxy, bxz = 0.0, 0.0, 1.0
+    else:
+        n = 1.0 / math.sqrt(n2)
+        bxx, bxy, bxz = bxx * n, bxy * n, bxz * n
+    # body y = body z × body x
+    byx = bzy * bxz - bzz * bxy
+    byy = bzz * bxx - bzx * bxz
+    byz = bzx * bxy - bzy * bxx
+    # R columns (bx, by, bz) → quaternion (Shepperd)
+    r00, r11, r22 = bxx, byy, bzz
+    tr = r00 + r11 + r22
+    if tr > 0.0:
+        s = 0.5 / math.sqrt(tr + 1.0)
+        return (0.25 / s, (byz - bzy) * s, (bzx - bxz) * s, (bxy - byx) * s)
+    if r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        return ((byz - bzy) / s, 0.25 * s, (byx + bxy) / s, (bzx + bxz) / s)
+    if r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        return ((bzx - bxz) / s, (byx + bxy) / s, 0.25 * s, (bzy + byz) / s)
+    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+    return ((bxy - byx) / s, (bzx + bxz) / s, (bzy + byz) / s, 0.25 * s)

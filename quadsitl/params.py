@@ -58,7 +58,8 @@ def _p(name: str, t: ParamType, default: float, lo: float, hi: float, unit: str,
 
 PARAMS: tuple[ParamSpec, ...] = (
     # --- controller choice and limits
-    _p("QS_CTRL", _I, 1, 0, 2, "", "Controller: 0=pid (baseline), 1=gpi, 2=tfl (paths; gpi elsewhere)"),
+    _p("QS_CTRL", _I, 0, 0, 2, "", "Controller: 0=pid (baseline), 1=gpi, 2=tfl (paths; gpi elsewhere)"),
+    _p("QS_CTRL_GND", _I, 0, 0, 2, "", "Controller for take-off and landing near the ground (0=pid 1=gpi 2=tfl→gpi)"),
     _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
     _p("MPC_XY_CRUISE", _F, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in Mission/RTL/goto"),
     _p("MPC_ACC_HOR", _F, 3.0, 0.5, 15.0, "m/s^2", "Horizontal acceleration limit of auto moves"),

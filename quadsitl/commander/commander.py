@@ -164,6 +164,10 @@ class Commander:
 
     def controller_name(self) -> str:
         name = self.controller_override or self.params.controller_name()
+        step = self._step
+        if (isinstance(step, Goto) and step.takeoff) or isinstance(step, Land):
+            # ground contact phases: the controller chosen for them (QS_CTRL_GND)
+            name = CONTROLLERS[self.params.get_int("QS_CTRL_GND")]
         if name == "tfl":
             name = "gpi"  # TFL flies paths; the commander's own moves are flat references
         if name not in self.controllers:

@@ -1,0 +1,67 @@
+"""Start ``quadsitl up`` as a subprocess for peer tests, and stop it (bounded waits)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+GCS_BASE, API_BASE = 18570, 14580
+
+
+class DaemonProcess:
+    def __init__(self, instance: int, speed: str = "5", *, state_dir: Path | None = None, extra: list[str] | None = None,
+                 boot_targets: bool = False) -> None:
+        self.instance = instance
+        self.gcs_port = GCS_BASE + instance
+        self.api_port = API_BASE + instance
+        self.sysid = 1 + instance
+        cmd = [sys.executable, "-m", "quadsitl.cli", "up", "--instance", str(instance), "--speed", speed,
+               "--log-level", "WARNING"]
+        if not boot_targets:
+            cmd.append("--no-boot-targets")
+        if state_dir is not None:
+            cmd += ["--state-dir", str(state_dir)]
+        cmd += extra or []
+        self.cmd = cmd
+        self.proc: subprocess.Popen | None = None
+        self.output: list[str] = []
+
+    def start(self, timeout_s: float = 30.0) -> DaemonProcess:
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+        deadline = time.monotonic() + timeout_s
+        assert self.proc.stdout is not None
+        while time.monotonic() < deadline:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            self.output.append(line)
+            if line.strip() == "ready":
+                return self
+        self.stop()
+        raise RuntimeError("daemon did not start:\n" + "".join(self.output))
+
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        p = self.proc
+        if p is None:
+            return None
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+            try:
+                p.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=5)
+        if p.stdout:
+            self.output += p.stdout.readlines()
+        return p.returncode
+
+    def __enter__(self) -> DaemonProcess:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

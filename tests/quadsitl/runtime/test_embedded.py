@@ -1,0 +1,120 @@
+"""The embedded runtime: what runs in a tick, in which order, and bumpless engagement."""
+
+from __future__ import annotations
+
+import pytest
+
+from firmware_sim.bus import SensorId
+from firmware_sim.profile import load_vehicle_profile
+from firmware_sim.simulator import Simulator
+from mission.reference import FlatReference
+from quadsitl.control.base import ControlOutput, Setpoint, WrenchCommand
+from quadsitl.estimation.estimator import Estimator, EstimatorConfig
+from quadsitl.runtime.embedded import EmbeddedSim, Rates
+from quadsitl.runtime.stack import FlightStack, UnknownControllerError
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+
+class ConstantThrust:
+    """A test controller: commands a fixed collective thrust and records its calls."""
+
+    name = "const"
+
+    def __init__(self, thrust_n: float) -> None:
+        self.thrust_n = thrust_n
+        self.engaged: list[tuple[int, float]] = []
+        self.steps: list[int] = []
+
+    def engage(self, t_us, est, thrust_n) -> None:
+        self.engaged.append((t_us, thrust_n))
+
+    def step(self, t_us, est, ref) -> ControlOutput:
+        self.steps.append(t_us)
+        return ControlOutput(wrench=WrenchCommand(thrust_n=self.thrust_n, torque_frd_n_m=(0.0, 0.0, 0.0)))
+
+
+class Source:
+    def __init__(self) -> None:
+        self.controller = "const"
+        self.armed = True
+
+    def setpoint(self, t_us, est) -> Setpoint:
+        return Setpoint(controller=self.controller, ref=FlatReference(pos_ned_m=(0.0, 0.0, -1.0)),
+                        armed=self.armed)
+
+
+def _build(thrust_n: float, **ctrls):
+    profile = load_vehicle_profile("iris")
+    model = vehicle_model_from_profile(profile)
+    ctrl = ConstantThrust(thrust_n)
+    stack = FlightStack(model, Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0), {"const": ctrl, **ctrls})
+    src = Source()
+    es = EmbeddedSim(Simulator(profile, seed=1), stack, src, Rates())
+    return es, ctrl, src, profile
+
+
+def test_rates_of_controller_and_sensors_over_one_second() -> None:
+    es, ctrl, _, _ = _build(0.0)
+    samples: list[str] = []
+    real = es.stack.estimator
+
+    class Counting:  # stands in for the estimator, counting what reaches it
+        def __getattr__(self, name):
+            attr = getattr(real, name)
+            if name.startswith("on_"):
+                return lambda s: (samples.append(type(s).__name__), attr(s))
+            return attr
+
+    es.stack.estimator = Counting()
+    es.run_until(1_000_000)
+    assert len(ctrl.steps) == 500 and ctrl.steps[:3] == [0, 2000, 4000]
+    imu_period = es.sim.sensor_period_us(SensorId.IMU)
+    assert samples.count("ImuSample") == pytest.approx(1_000_000 // imu_period, abs=1)
+    assert es.t_us == 1_000_000
+
+
+def test_a_command_acts_from_the_tick_it_was_computed() -> None:
+    # Given thrust well above the weight, the vehicle must leave the ground in the first
+    # physics steps (lag permitting), not one controller period late.
+    es, ctrl, _, profile = _build(2.0 * 1.5 * 9.80665)
+    es.run_until(200_000)
+    assert es.truth.pos_ned_m[2] < -0.01
+
+
+def test_engage_once_and_again_after_rearm() -> None:
+    es, ctrl, src, _ = _build(10.0)
+    es.run_until(10_000)
+    assert len(ctrl.engaged) == 1 and ctrl.engaged[0] == (0, 0.0)
+    src.armed = False
+    es.run_until(20_000)
+    assert es.stack.command.rotor_thrust_n == (0.0, 0.0, 0.0, 0.0)
+    src.armed = True
+    es.run_until(30_000)
+    assert len(ctrl.engaged) == 2
+
+
+def test_switching_controllers_engages_the_new_one_with_the_current_thrust() -> None:
+    other = ConstantThrust(12.0)
+    es, ctrl, src, _ = _build(10.0, other=other)
+    es.run_until(100_000)
+    src.controller = "other"
+    es.run_until(110_000)
+    assert len(other.engaged) == 1
+    assert other.engaged[0][1] == pytest.approx(10.0, rel=1e-6)  # what was commanded last
+
+
+def test_unknown_controller_is_a_clear_error() -> None:
+    es, _, src, _ = _build(10.0)
+    src.controller = "nope"
+    with pytest.raises(UnknownControllerError, match="nope"):
+        es.run_until(10_000)
+
+
+def test_observer_period_must_be_a_multiple_of_the_physics_step() -> None:
+    es, _, _, _ = _build(0.0)
+    with pytest.raises(ValueError):
+        es.add_observer(1500, lambda e: None)
+    seen: list[int] = []
+    es.add_observer(20_000, lambda e: seen.append(e.t_us))
+    es.run_until(100_000)
+    assert seen == [0, 20_000, 40_000, 60_000, 80_000]

@@ -22,7 +22,7 @@ class TflConfig:
     # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default)
     transverse_poles: tuple[float, ...] = (-1.2, -1.6, -2.0, -2.4, -0.8)
     point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
-    speed_poles: tuple[float, ...] = (-1.0, -1.3, -1.6)  # ṡ → v_ref (3 or 4)
+    speed_poles: tuple[float, ...] = (-1.0, -1.3, -1.6, -0.5)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
     accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
     yaw_poles: tuple[float, ...] = (-2.0, -2.5)  # π₂ → 0 (2 or 3)
     # Gentle entry: the transverse position error fed to (18) is clipped to this, so a

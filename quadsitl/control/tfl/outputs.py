@@ -45,8 +45,14 @@ _INV_FACT = (1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0)
 
 
 def _mul(a, b, n=5):
-    """Truncated product of two jets (coefficient lists) to ``n`` coefficients."""
-    return [sum(a[i] * b[k - i] for i in range(k + 1)) for k in range(n)]
+    """Truncated product of two jets (coefficient lists) to ``n`` coefficients (4 or 5)."""
+    a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
+    b0, b1, b2, b3 = b[0], b[1], b[2], b[3]
+    out = [a0 * b0, a0 * b1 + a1 * b0, a0 * b2 + a1 * b1 + a2 * b0,
+           a0 * b3 + a1 * b2 + a2 * b1 + a3 * b0]
+    if n == 5:
+        out.append(a0 * b[4] + a1 * b3 + a2 * b2 + a3 * b1 + a[4] * b0)
+    return out
 
 
 def _rsqrt(a, n=5):

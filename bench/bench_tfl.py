@@ -1,0 +1,97 @@
+"""µs per TFL controller step (projection + jets + D + solve + guards), plain Python floats.
+
+Run: /work/venv/bin/python bench/bench_tfl.py [N]
+Flies nothing: steps the controller on a fixed set of states near each path (the paper's
+quartic, a circle, a closed waypoint spline) and prints the mean and best-of-5 cost, plus
+the cost of the pieces (projection, evaluate) to show where the time goes.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from firmware_sim.rotations import quat_from_euler, quat_to_dcm
+from mission.path import (Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile, PolyGraph,
+                          WaypointSpline, YawCommand, YawMode, project)
+from quadsitl.control.model import RotorModel, VehicleModel
+from quadsitl.control.tfl import make
+from quadsitl.control.tfl.outputs import evaluate
+from quadsitl.estimation.estimate import StateEstimate
+
+
+def _model() -> VehicleModel:
+    rotors = tuple(RotorModel(pos_frd_m=(0.3 * math.cos(a), 0.3 * math.sin(a), 0.0), yaw_torque_sign=s,
+                              torque_per_thrust_m=1.0, min_thrust_n=-100.0, max_thrust_n=100.0,
+                              time_constant_s=0.02)
+                   for a, s in ((0.0, 1), (0.5 * math.pi, -1), (math.pi, 1), (1.5 * math.pi, -1)))
+    return VehicleModel(mass_kg=1.0, inertia_kg_m2=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)), gravity_m_s2=9.8,
+                        rotors=rotors, max_tilt_rad=0.6)
+
+
+def _estimates(path, n: int) -> list[StateEstimate]:
+    out = []
+    for i in range(n):
+        lam = 0.3 + 2.0 * i / n
+        p0 = path.derivs(lam, 0)[0]
+        p = (p0[0] + 0.01, p0[1] - 0.02, p0[2] + 0.01)
+        q = quat_from_euler(0.02, -0.03, 0.1)
+        out.append(StateEstimate(t_us=i * 2000, pos_ned_m=p, vel_ned_m_s=(1.0, 0.1, 0.0), q_ned_frd=q,
+                                 rate_frd_rad_s=(0.01, -0.02, 0.03), yaw_rad=0.1, pos_meas_ned_m=p,
+                                 pos_meas_t_us=i * 2000, heading_meas_rad=0.1, attitude_valid=True,
+                                 position_valid=True))
+    return out
+
+
+def _time(fn, n: int) -> float:
+    best = math.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best * 1e6
+
+
+def main() -> None:
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
+    paths = {
+        "paper quartic": (PolyGraph(coeffs=(0.0, -0.6, 0.11, -0.006, 1e-4), z_m=-3.0, x_range_m=(-20, 50)),
+                          YawCommand(mode=YawMode.SINE)),
+        "circle": (Circle(center_ned_m=(0, 0, -2), radius_m=5.0), YawCommand(mode=YawMode.TANGENT)),
+        "closed spline": (WaypointSpline(waypoints_ned_m=((0, 0, -2), (10, 0, -2), (12, 8, -4), (2, 10, -3)),
+                                         closed=True), YawCommand(mode=YawMode.TANGENT)),
+    }
+    print(f"TFL controller step, µs (best of 5 runs of {n} steps)")
+    for name, (path, yaw) in paths.items():
+        ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.SPEED,
+                                                            speed=PiecewiseProfile(values=(1.0,))), yaw=yaw)
+        ests = _estimates(path, n)
+        ctrl = make(_model(), {}, 0.002)
+        ctrl.engage(0, ests[0], 9.8)
+
+        def run_step():
+            for e in ests:
+                ctrl.step(e.t_us, e, ref)
+
+        def run_proj():
+            lam = None
+            for e in ests:
+                lam = project(path, e.pos_ned_m, lam).lam
+
+        pr = project(path, ests[0].pos_ned_m)
+        R = quat_to_dcm(ests[0].q_ned_frd)
+        s0 = path.arc_length(pr.lam)
+        J = ((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0))
+
+        def run_eval():
+            for _ in range(n):
+                evaluate(path, pr.lam, pr.g_lam, s0, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R, (0.01, -0.02, 0.03),
+                         9.8, 0.0, 1.0, 9.8, J, J, yaw)
+
+        print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
+              f"   outputs+D {_time(run_eval, n):6.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,293 @@
+"""pymavlink (mavutil) as a plain client of ``quadsitl up`` over loopback UDP.
+
+Instances 10..13 (ports 18580.., 14590..), no boot-time send targets, ``--speed 5``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import select
+import socket
+import threading
+import time
+
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+from .daemon_proc import DaemonProcess  # noqa: E402
+
+pytestmark = pytest.mark.peer
+ML = mavutil.mavlink
+SPEED = 5.0
+HOME = (47.397742, 8.545594, 488.0)
+
+
+@pytest.fixture(scope="module")
+def daemon():
+    d = DaemonProcess(10, str(SPEED)).start()
+    yield d
+    assert d.stop() == 0, "".join(d.output)
+
+
+def connect(port: int, sysid_expected: int | None = None, timeout_s: float = 10.0):
+    m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190,
+                                   dialect="common")
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if hb is not None and hb.get_srcComponent() == 1:
+            if sysid_expected is not None:
+                assert hb.get_srcSystem() == sysid_expected
+            m.target_system, m.target_component = hb.get_srcSystem(), 1
+            return m
+    raise AssertionError("no heartbeat from the vehicle")
+
+
+def wait(m, kind, timeout_s=5.0, cond=lambda msg: True):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        msg = m.recv_match(type=kind, blocking=True, timeout=0.2)
+        if msg is not None and cond(msg):
+            return msg
+    return None
+
+
+def test_heartbeat_rate_in_simulated_time(daemon):
+    m = connect(daemon.gcs_port, daemon.sysid)
+    hb, t_first, t_last = 0, None, None
+    deadline = time.monotonic() + 20.0 / SPEED * 1.5
+    while time.monotonic() < deadline:
+        msg = m.recv_match(type=["HEARTBEAT", "ATTITUDE"], blocking=True, timeout=0.5)
+        if msg is None:
+            continue
+        if msg.get_type() == "ATTITUDE":
+            if t_first is None:
+                t_first = msg.time_boot_ms
+            t_last = msg.time_boot_ms
+            if t_last - t_first >= 20_000:
+                break
+        elif t_first is not None:
+            hb += 1
+            assert (msg.type, msg.autopilot) == (ML.MAV_TYPE_QUADROTOR, ML.MAV_AUTOPILOT_PX4)
+            assert msg.base_mode & ML.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    sim_s = (t_last - t_first) / 1000.0
+    assert sim_s >= 19.0
+    assert abs(hb / sim_s - 1.0) < 0.15, (hb, sim_s)
+
+
+def test_autopilot_version_on_request(daemon):
+    m = connect(daemon.gcs_port)
+    m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_REQUEST_MESSAGE, 0, ML.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+    ack = wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_REQUEST_MESSAGE)
+    assert ack is not None and ack.result == ML.MAV_RESULT_ACCEPTED
+    av = wait(m, "AUTOPILOT_VERSION")
+    assert av is not None
+    for bit in (ML.MAV_PROTOCOL_CAPABILITY_MISSION_INT, ML.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
+                ML.MAV_PROTOCOL_CAPABILITY_MAVLINK2, ML.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE):
+        assert av.capabilities & bit
+
+
+def test_unknown_command_is_unsupported(daemon):
+    m = connect(daemon.gcs_port)
+    m.mav.command_long_send(m.target_system, 1, 31999, 0, *([math.nan] * 7))
+    ack = wait(m, "COMMAND_ACK", cond=lambda a: a.command == 31999)
+    assert ack is not None and ack.result == ML.MAV_RESULT_UNSUPPORTED
+    assert (ack.target_system, ack.target_component) == (255, 190)
+
+
+def test_complete_parameter_list(daemon):
+    m = connect(daemon.gcs_port)
+    m.mav.param_request_list_send(m.target_system, 1)
+    got: dict[int, str] = {}
+    count = None
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and (count is None or len(got) < count):
+        p = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5)
+        if p is None:
+            continue
+        count = p.param_count
+        got[p.param_index] = p.param_id
+    assert count is not None and sorted(got) == list(range(count))
+    assert {"MIS_TAKEOFF_ALT", "MPC_XY_CRUISE", "RTL_RETURN_ALT", "QS_CTRL"} <= set(got.values())
+
+
+# --------------------------------------------------------------------------- missions
+def waypoints(n: int, alt: float = 10.0, spacing_m: float = 5.0):
+    lat0, lon0, _ = HOME
+    out = []
+    for i in range(n):
+        lat = lat0 + (spacing_m * (i + 1)) / 111_111.0
+        lon = lon0 + (spacing_m * (i % 2)) / (111_111.0 * math.cos(math.radians(lat0)))
+        out.append(dict(seq=i, frame=ML.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=ML.MAV_CMD_NAV_WAYPOINT,
+                        current=1 if i == 0 else 0, autocontinue=1, param1=0.0, param2=1.0, param3=0.0,
+                        param4=math.nan, x=int(lat * 1e7), y=int(lon * 1e7), z=alt + i, mission_type=0))
+    return out
+
+
+def upload(m, items, timeout_s: float = 60.0):
+    """A client upload loop: COUNT (resent while nothing is requested), items on request."""
+    m.mav.mission_count_send(m.target_system, 1, len(items), 0)
+    requested = False
+    last_count = time.monotonic()
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        msg = m.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.3)
+        if msg is None:
+            if not requested and time.monotonic() - last_count > 1.0:
+                m.mav.mission_count_send(m.target_system, 1, len(items), 0)
+                last_count = time.monotonic()
+            continue
+        if msg.target_system != 255:
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type
+        requested = True
+        m.mav.mission_item_int_send(m.target_system, 1, **{k: v for k, v in items[msg.seq].items()})
+    return None
+
+
+def download(m, timeout_s: float = 30.0):
+    m.mav.mission_request_list_send(m.target_system, 1, 0)
+    cnt = wait(m, "MISSION_COUNT", timeout_s=5.0, cond=lambda c: c.target_system == 255)
+    assert cnt is not None
+    got = {}
+    deadline = time.monotonic() + timeout_s
+    while len(got) < cnt.count and time.monotonic() < deadline:
+        missing = [s for s in range(cnt.count) if s not in got][:5]
+        for s in missing:
+            m.mav.mission_request_int_send(m.target_system, 1, s, 0)
+        t_end = time.monotonic() + 0.5
+        while time.monotonic() < t_end:
+            it = m.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=0.1)
+            if it is not None and it.target_system == 255:
+                got[it.seq] = it
+    m.mav.mission_ack_send(m.target_system, 1, 0, 0)
+    return [got[i] for i in range(cnt.count)]
+
+
+def same(items, back) -> bool:
+    for a, b in zip(items, back, strict=True):
+        for k, v in a.items():
+            w = getattr(b, k)
+            if isinstance(v, float) and math.isnan(v):
+                if not math.isnan(w):
+                    return False
+            elif (abs(v - w) > 1e-4) if isinstance(v, float) else v != w:
+                return False
+    return True
+
+
+class LossyRelay:
+    """UDP relay dropping a fraction of the datagrams in each direction (seeded)."""
+
+    def __init__(self, target_port: int, drop: float, seed: int = 7) -> None:
+        self.client_side = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.client_side.bind(("127.0.0.1", 0))
+        self.port = self.client_side.getsockname()[1]
+        self.vehicle_side = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.vehicle_side.bind(("127.0.0.1", 0))
+        self.target = ("127.0.0.1", target_port)
+        self.drop = drop
+        self.rng = random.Random(seed)
+        self.client_addr = None
+        self.dropped = self.passed = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        socks = [self.client_side, self.vehicle_side]
+        while not self._stop.is_set():
+            ready, _, _ = select.select(socks, [], [], 0.1)
+            for s in ready:
+                data, addr = s.recvfrom(65536)
+                if self.rng.random() < self.drop:
+                    self.dropped += 1
+                    continue
+                self.passed += 1
+                if s is self.client_side:
+                    self.client_addr = addr
+                    self.vehicle_side.sendto(data, self.target)
+                elif self.client_addr is not None:
+                    self.client_side.sendto(data, self.client_addr)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self.client_side.close()
+        self.vehicle_side.close()
+
+
+def test_mission_upload_through_20_percent_loss_and_round_trip(daemon):
+    relay = LossyRelay(daemon.gcs_port, drop=0.2)
+    try:
+        m = connect(relay.port)
+        items = waypoints(12)
+        assert upload(m, items) == ML.MAV_MISSION_ACCEPTED
+        assert relay.dropped > 0
+    finally:
+        relay.close()
+    direct = connect(daemon.gcs_port)
+    assert same(items, download(direct))
+
+
+def test_invalid_items_get_precise_errors_and_old_mission_is_kept(daemon):
+    m = connect(daemon.gcs_port)
+    good = waypoints(3)
+    assert upload(m, good) == ML.MAV_MISSION_ACCEPTED
+    bad_cmd = waypoints(3)
+    bad_cmd[1]["command"] = 31999
+    assert upload(m, bad_cmd) == ML.MAV_MISSION_UNSUPPORTED
+    bad_alt = waypoints(3)
+    bad_alt[2]["z"] = math.nan
+    assert upload(m, bad_alt) == ML.MAV_MISSION_INVALID_PARAM7
+    bad_lat = waypoints(3)
+    bad_lat[0]["x"] = 950_000_000
+    assert upload(m, bad_lat) == ML.MAV_MISSION_INVALID_PARAM5_X
+    assert same(good, download(m))
+
+
+def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
+    m = connect(daemon.gcs_port)
+    first = wait(m, "ATTITUDE")
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rng = random.Random(3)
+    t0 = time.monotonic()
+    for i in range(3000):
+        n = rng.randrange(1, 300)
+        data = bytes(rng.randrange(256) for _ in range(n))
+        if i % 3 == 0:
+            data = b"\xfd" + data  # looks like a MAVLink 2 frame start
+        s.sendto(data, ("127.0.0.1", daemon.gcs_port))
+    s.close()
+    burst_s = time.monotonic() - t0
+    m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    hb = wait(m, "HEARTBEAT", timeout_s=5.0)
+    assert hb is not None
+    time.sleep(1.0)
+    m.mav.param_request_read_send(m.target_system, 1, b"MIS_TAKEOFF_ALT", -1)
+    p = wait(m, "PARAM_VALUE", timeout_s=5.0, cond=lambda v: v.param_id == "MIS_TAKEOFF_ALT")
+    assert p is not None
+    last = wait(m, "ATTITUDE")
+    wall = time.monotonic() - t0
+    sim = (last.time_boot_ms - first.time_boot_ms) / 1000.0
+    # simulated time kept advancing at (roughly) the set speed through the burst
+    assert sim > 0.5 * SPEED * (wall - burst_s), (sim, wall, burst_s)
+
+
+def test_two_instances_side_by_side():
+    with DaemonProcess(12, str(SPEED)) as a, DaemonProcess(13, str(SPEED)) as b:
+        ma = connect(a.gcs_port, 13)
+        mb = connect(b.api_port, 14)
+        ma.mav.param_set_send(13, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
+        pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
+        assert pa is not None and pa.param_value == pytest.approx(3.0)
+        mb.mav.param_request_read_send(14, 1, b"MPC_XY_CRUISE", -1)
+        pb = wait(mb, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
+        assert pb is not None and pb.param_value == pytest.approx(5.0)
+        assert pb.get_srcSystem() == 14

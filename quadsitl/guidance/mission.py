@@ -198,6 +198,7 @@ class _Walk:
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
     path_peak_speed: float = 0.0
+    path_peak_lateral_m_s2: float = 0.0  # v²κ
     length_m: float = 0.0
     lands: bool = False
 
@@ -285,14 +286,14 @@ def _hold_of(item: MissionItem) -> float:
 
 
 def _starts_path(item: MissionItem, w: _Walk) -> bool:
-    """Flown by TFL as a path: circles, spline waypoints (unless pid/gpi were chosen), and
+    """Flown by TFL as a path: circles, spline waypoints (unless USER_4 chose pid or gpi), and
     waypoints when the controller is tfl."""
     if item.command == Cmd.USER_1_PATH_CIRCLE:
         if w.controller in ("pid", "gpi"):
             raise PlanError(item.seq, f"a path circle is flown by tfl, but USER_4 chose {w.controller}")
         return True
-    if item.command == Cmd.NAV_SPLINE_WAYPOINT:
-        return w.controller not in ("pid", "gpi") and w.prm.controller != "pid"
+    if item.command == Cmd.NAV_SPLINE_WAYPOINT:  # a path unless USER_4 chose a trajectory controller
+        return w.controller not in ("pid", "gpi")
     return item.command == Cmd.NAV_WAYPOINT and w.ctrl == "tfl"
 
 
@@ -328,11 +329,12 @@ def plan_mission(
         _single(w, item)
         i += 1
     verdicts = w.verdicts
+    g, lat = limits.gravity_m_s2, w.path_peak_lateral_m_s2  # a path's turn: thrust m·√(g² + (v²κ)²)
     report = Report(
         length_m=w.length_m, duration_s=w.t,
         peak_speed_m_s=max([v.peaks.speed_m_s for v in verdicts] + [w.path_peak_speed]),
-        peak_thrust_n=max([v.peaks.thrust_max_n for v in verdicts] + [limits.hover_thrust_n]),
-        peak_tilt_rad=max([v.peaks.tilt_rad for v in verdicts] + [0.0]),
+        peak_thrust_n=max([v.peaks.thrust_max_n for v in verdicts] + [limits.mass_kg * math.hypot(g, lat)]),
+        peak_tilt_rad=max([v.peaks.tilt_rad for v in verdicts] + [math.atan2(lat, g)]),
         peak_rate_rad_s=max([v.peaks.rate_rad_s for v in verdicts] + [0.0]),
         controllers=tuple(dict.fromkeys(p.controller for p in w.pieces)),
         notes=tuple(w.notes),
@@ -479,6 +481,7 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     w.notes.extend(f"item {run.seqs[0]}: {n}" for n in piece.notes)
     w.length_m += piece.length_flown_m
     w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)
+    w.path_peak_lateral_m_s2 = max(w.path_peak_lateral_m_s2, piece.peak_speed_m_s**2 * piece.curvature_max_per_m)
     for seq, t in piece.reached:
         w.reached.append((seq, t0 + t))
     w.t += piece.duration_s

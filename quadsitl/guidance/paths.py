@@ -60,7 +60,7 @@ class PathPiece:
 
     def __init__(self, *, curve, length_m: float, speed: PiecewiseProfile, t_motion_s: float, s_end_m: float,
                  hold_s: float, yaw: YawCommand, reached: tuple[tuple[int, float], ...], notes: tuple[str, ...],
-                 length_flown_m: float, peak_speed_m_s: float) -> None:
+                 length_flown_m: float, peak_speed_m_s: float, curvature_max_per_m: float = 0.0) -> None:
         self.curve = curve
         self.length_m = length_m
         self.speed = speed
@@ -72,6 +72,7 @@ class PathPiece:
         self.notes = notes
         self.length_flown_m = length_flown_m
         self.peak_speed_m_s = peak_speed_m_s
+        self.curvature_max_per_m = curvature_max_per_m
         self.start_pos_ned_m = curve.derivs(curve.param_at_arc(0.0), 0)[0]
         self.end_pos_ned_m = curve.derivs(curve.param_at_arc(s_end_m), 0)[0]
         self.start_yaw_rad = yaw_at(curve, yaw, 0.0)
@@ -210,7 +211,8 @@ def build_path_piece(run: PathRun, *, speed_m_s: float, profile: tuple[tuple[flo
     flown = _distance(segs, t_end)
     return PathPiece(curve=curve, length_m=length, speed=speed, t_motion_s=t_end, s_end_m=s_end, hold_s=run.hold_s,
                      yaw=yaw_command(yaw_profile), reached=tuple(sorted(reached, key=lambda r: r[1])),
-                     notes=tuple(notes), length_flown_m=flown, peak_speed_m_s=v_peak)
+                     notes=tuple(notes), length_flown_m=flown, peak_speed_m_s=v_peak,
+                     curvature_max_per_m=kappa)
 
 
 def _distance(segs: list[tuple[float, float | None]], t_end: float) -> float:

@@ -1,0 +1,226 @@
+"""``quadsitl mission upload|download|clear|start|validate|convert``: mission files and vehicles.
+
+Files are told apart by extension (``.yaml`` ours, ``.plan`` QGroundControl, ``.waypoints`` /
+``.txt`` QGC WPL 110). The vehicle is reached over UDP at ``--to HOST:PORT`` (default the local
+daemon's API link, 127.0.0.1:14580; instance i is 14580+i). ``validate`` needs no vehicle: it
+plans the mission (``quadsitl.guidance.mission.plan_mission``) for a vehicle profile and prints
+the feasibility report. Exit status 0 on success, 1 when the vehicle or file refused, 2 on
+usage errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+DEFAULT_TO = "127.0.0.1:14580"
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # the daemon's default home
+
+
+def _addr(text: str) -> tuple[str, int]:
+    text = text.removeprefix("udp://").removeprefix("udpout://").removeprefix("udp:")
+    host, _, port = text.rpartition(":")
+    try:
+        return (host or "127.0.0.1", int(port))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}") from None
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    try:
+        lat, lon, alt = (float(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--home must be LAT,LON,ALT, got {text!r}") from None
+    return lat, lon, alt
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("mission", help="upload, download, validate and convert missions",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="mission_command", required=True, metavar="ACTION")
+
+    def vehicle_args(q: argparse.ArgumentParser) -> None:
+        q.add_argument("--to", type=_addr, default=_addr(DEFAULT_TO), metavar="HOST:PORT",
+                       help=f"vehicle address (default {DEFAULT_TO}, the daemon's API link)")
+        q.add_argument("--timeout", type=float, default=20.0, help="seconds before giving up (default 20)")
+
+    q = sub.add_parser("upload", help="upload a mission file to the vehicle")
+    q.add_argument("file")
+    vehicle_args(q)
+    q = sub.add_parser("download", help="download the vehicle's mission into a file")
+    q.add_argument("file")
+    vehicle_args(q)
+    q = sub.add_parser("clear", help="clear the vehicle's mission")
+    vehicle_args(q)
+    q = sub.add_parser("start", help="arm (unless --no-arm) and start the uploaded mission")
+    q.add_argument("--no-arm", action="store_true", help="do not send the arm command first")
+    vehicle_args(q)
+    q = sub.add_parser("validate", help="plan a mission file and print its feasibility report")
+    q.add_argument("file")
+    q.add_argument("--profile", default="iris", help="vehicle profile: builtin name or YAML (default iris)")
+    q.add_argument("--cruise", type=float, default=None, metavar="M_S", help="cruise speed (default MPC_XY_CRUISE)")
+    q.add_argument("--controller", choices=("pid", "gpi", "tfl"), default=None, help="default controller (QS_CTRL)")
+    q.add_argument("--home", type=_home, default=None, metavar="LAT,LON,ALT", help="home (default: the file's, else the daemon's)")
+    q = sub.add_parser("convert", help="convert between mission file formats")
+    q.add_argument("input")
+    q.add_argument("output")
+    q.add_argument("--home", type=_home, default=None, metavar="LAT,LON,ALT",
+                   help="home written to the output (default: the input's)")
+    p.set_defaults(func=run)
+
+
+def _say(text: str) -> None:
+    print(text, flush=True)
+
+
+def _progress(verb: str):
+    def show(done: int, total: int) -> None:
+        if total:
+            sys.stdout.write(f"\r{verb} {done}/{total} items")
+            sys.stdout.flush()
+            if done == total:
+                sys.stdout.write("\n")
+
+    return show
+
+
+def run(args: argparse.Namespace) -> int:
+    from mission.formats import MissionFormatError
+
+    try:
+        return _ACTIONS[args.mission_command](args)
+    except MissionFormatError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _upload(args) -> int:
+    import asyncio
+
+    from mission.client import ClientError, upload
+    from mission.formats import load_mission
+
+    m = load_mission(args.file)
+    for note in m.notes:
+        _say(f"note: {note}")
+    host, port = args.to
+    _say(f"uploading {len(m.items)} items from {args.file} to udp {host}:{port}")
+    try:
+        asyncio.run(upload(host, port, m.items, timeout_s=args.timeout, progress=_progress("sent")))
+    except ClientError as exc:
+        print(f"\nupload failed: {exc}", file=sys.stderr)
+        return 1
+    _say(f"uploaded {len(m.items)} items: accepted")
+    return 0
+
+
+def _download(args) -> int:
+    import asyncio
+
+    from mission.client import ClientError, download
+    from mission.formats import MissionFile, save_mission
+    from mission.geo import GeoPoint
+
+    host, port = args.to
+    try:
+        items = asyncio.run(download(host, port, timeout_s=args.timeout, progress=_progress("received")))
+    except ClientError as exc:
+        print(f"download failed: {exc}", file=sys.stderr)
+        return 1
+    save_mission(args.file, MissionFile(items=items, home=GeoPoint(lat_deg=DEFAULT_HOME[0], lon_deg=DEFAULT_HOME[1],
+                                                                  alt_amsl_m=DEFAULT_HOME[2]) if args.file.endswith(".plan") else None))
+    _say(f"downloaded {len(items)} items into {args.file}")
+    return 0
+
+
+def _clear(args) -> int:
+    import asyncio
+
+    from mission.client import ClientError, clear
+
+    try:
+        asyncio.run(clear(*args.to, timeout_s=args.timeout))
+    except ClientError as exc:
+        print(f"clear failed: {exc}", file=sys.stderr)
+        return 1
+    _say("mission cleared")
+    return 0
+
+
+def _start(args) -> int:
+    import asyncio
+    import math
+
+    from pymavlink.dialects.v20 import common as mav
+
+    from mission.client import ClientError, command
+
+    host, port = args.to
+    try:
+        if not args.no_arm:
+            asyncio.run(command(host, port, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0, math.nan), timeout_s=args.timeout))
+            _say("armed")
+        asyncio.run(command(host, port, mav.MAV_CMD_MISSION_START, (0.0, math.nan), timeout_s=args.timeout))
+    except ClientError as exc:
+        print(f"start failed: {exc}", file=sys.stderr)
+        return 1
+    _say("mission started")
+    return 0
+
+
+def _validate(args) -> int:
+    from firmware_sim.profile import load_vehicle_profile
+    from firmware_sim.schema import SchemaError
+    from mission.formats import load_mission
+    from mission.geo import GeoPoint
+    from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
+    from quadsitl.params import ParamTable
+    from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+    m = load_mission(args.file)
+    try:
+        model = vehicle_model_from_profile(load_vehicle_profile(args.profile))
+    except SchemaError as exc:
+        print(f"error: vehicle profile: {exc}", file=sys.stderr)
+        return 2
+    home = GeoPoint(**dict(zip(("lat_deg", "lon_deg", "alt_amsl_m"), args.home))) if args.home else (m.home or GeoPoint(
+        lat_deg=DEFAULT_HOME[0], lon_deg=DEFAULT_HOME[1], alt_amsl_m=DEFAULT_HOME[2]))
+    override = {}
+    if args.cruise is not None:
+        override["cruise_speed_m_s"] = args.cruise
+    if args.controller is not None:
+        override["controller"] = args.controller
+    params = MissionParams.from_params(ParamTable().get, **override)
+    for note in m.notes:
+        _say(f"note: {note}")
+    try:
+        plan = plan_mission(m.items, home=home, limits=limits_from_model(model), params=params)
+    except PlanError as exc:
+        _say(f"{args.file}: {len(m.items)} items: NOT FLYABLE: {exc}")
+        return 1
+    _say(f"{args.file}: {len(m.items)} items, vehicle {args.profile} ({model.mass_kg:g} kg, "
+         f"{model.max_total_thrust_n:.1f} N max thrust, tilt ≤ {model.max_tilt_rad * 57.29578:.0f}°)")
+    for line in plan.report.lines():
+        _say(f"  {line}")
+    _say("  flyable" + (" after the slow-downs above" if plan.report.notes else ""))
+    return 0
+
+
+def _convert(args) -> int:
+    import dataclasses
+
+    from mission.formats import load_mission, save_mission
+    from mission.geo import GeoPoint
+
+    m = load_mission(args.input)
+    if args.home:
+        m = dataclasses.replace(m, home=GeoPoint(lat_deg=args.home[0], lon_deg=args.home[1], alt_amsl_m=args.home[2]))
+    for note in m.notes:
+        _say(f"note: {note}")
+    save_mission(args.output, m)
+    _say(f"converted {len(m.items)} items: {args.input} → {args.output}")
+    return 0
+
+
+_ACTIONS = {"upload": _upload, "download": _download, "clear": _clear, "start": _start,
+            "validate": _validate, "convert": _convert}

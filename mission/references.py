@@ -15,6 +15,10 @@ Kinds (``trajectory_from_spec``, the scenario's ``reference:`` mapping):
 ``waypoints`` rest-to-rest degree-9 polynomial segments through waypoints: every
               derivative up to the 4th is zero at each waypoint, so the pieces join C⁴
               (C⁹ in fact). Pass-through minimum-snap is MISSION's ``mission.trajectory``.
+``sequence``  ``segments: [spec, …]`` played one after the other (each but the last needs a
+              finite duration); the joins are checked: position, its derivatives to snap and
+              yaw must agree, so a sequence is as smooth as its pieces (e.g. a waypoint climb
+              from the ground into a ramped helix: a take-off into the helix).
 
 Yaw (``yaw:``) is a number in radians (fixed) or ``heading``: ψ = atan2(v_E, v_N) with ψ̇ and
 ψ̈ from the velocity, acceleration and jerk, exactly:
@@ -295,6 +299,65 @@ class Delayed:
         return self.inner.sample(t_s - self.delay_s)
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Sequence:
+    """Trajectories one after another; ``starts_s[k]`` is when piece k begins."""
+
+    pieces: tuple[Trajectory, ...]
+    starts_s: tuple[float, ...]
+
+    @property
+    def duration_s(self) -> float:
+        return self.starts_s[-1] + self.pieces[-1].duration_s
+
+    def sample(self, t_s: float) -> FlatReference:
+        k = len(self.starts_s) - 1
+        while k > 0 and t_s < self.starts_s[k]:
+            k -= 1
+        return self.pieces[k].sample(t_s - self.starts_s[k])
+
+
+def _join_mismatch(a: FlatReference, b: FlatReference) -> str | None:
+    pairs = (("position", a.pos_ned_m, b.pos_ned_m), ("velocity", a.vel_ned_m_s, b.vel_ned_m_s),
+             ("acceleration", a.acc_ned_m_s2, b.acc_ned_m_s2), ("jerk", a.jerk_ned_m_s3, b.jerk_ned_m_s3),
+             ("snap", a.snap_ned_m_s4, b.snap_ned_m_s4))
+    for name, u, v in pairs:
+        if max(abs(x - y) for x, y in zip(u, v)) > 1e-6:
+            return f"{name} jumps from {tuple(round(x, 6) for x in u)} to {tuple(round(x, 6) for x in v)}"
+    dyaw = (a.yaw_rad - b.yaw_rad + math.pi) % (2 * math.pi) - math.pi
+    if abs(dyaw) > 1e-6 or abs(a.yaw_rate_rad_s - b.yaw_rate_rad_s) > 1e-6 or abs(a.yaw_acc_rad_s2 - b.yaw_acc_rad_s2) > 1e-6:
+        return f"yaw jumps from ({a.yaw_rad:.6g}, {a.yaw_rate_rad_s:.6g}) to ({b.yaw_rad:.6g}, {b.yaw_rate_rad_s:.6g})"
+    return None
+
+
+def _sequence(spec: Mapping[str, object], path: str) -> Sequence:
+    unknown = sorted(set(spec) - {"kind", "segments"})
+    if unknown:
+        raise SchemaError(f"{path}.{unknown[0]}", "unknown key (allowed: kind, segments)")
+    segs = spec.get("segments")
+    if not isinstance(segs, (list, tuple)) or len(segs) == 0:
+        raise SchemaError(f"{path}.segments", "must be a non-empty list of reference specs")
+    pieces: list[Trajectory] = []
+    starts: list[float] = []
+    t = 0.0
+    for i, seg in enumerate(segs):
+        sub = f"{path}.segments[{i}]"
+        if isinstance(seg, Mapping) and seg.get("kind") == "sequence":
+            raise SchemaError(f"{sub}.kind", "a sequence cannot nest another sequence")
+        piece = trajectory_from_spec(seg, sub)  # type: ignore[arg-type]
+        if pieces:
+            prev = pieces[-1]
+            if not math.isfinite(prev.duration_s):
+                raise SchemaError(f"{path}.segments[{i - 1}]", "never ends (give it a duration_s) but is not the last segment")
+            why = _join_mismatch(prev.sample(prev.duration_s), piece.sample(0.0))
+            if why is not None:
+                raise SchemaError(sub, f"does not join the previous segment smoothly: {why}")
+        pieces.append(piece)
+        starts.append(t)
+        t += piece.duration_s
+    return Sequence(pieces=tuple(pieces), starts_s=tuple(starts))
+
+
 # ---------------------------------------------------------------------------------------
 # scenario specs → trajectories
 
@@ -306,6 +369,7 @@ class Kind(enum.Enum):
     HELIX = "helix"
     FIGURE8 = "figure8"
     WAYPOINTS = "waypoints"
+    SEQUENCE = "sequence"
 
 
 def _positive(name: str, v: float) -> None:
@@ -416,6 +480,8 @@ def trajectory_from_spec(spec: Mapping[str, object], path: str = "reference") ->
         allowed = ", ".join(repr(k.value) for k in Kind)
         raise SchemaError(f"{path}.kind", f"must be one of {allowed}, got {spec['kind']!r}") from None
     traj: Trajectory
+    if kind is Kind.SEQUENCE:
+        return _sequence(spec, path)
     if kind is Kind.HOVER:
         h = from_mapping(_HoverSpec, spec, path)
         traj, delay = Hover(pos_ned_m=h.pos_ned_m, yaw_rad=h.yaw_rad), h.delay_s

@@ -27,8 +27,9 @@ Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in
 (status DEGRADED, reason says which). Engagement is bumpless: u = the thrust being commanded,
 u̇ = 0, ω_ref = ω, and each compensator state is the smallest one whose output makes
 (ü, τθ, τφ) = 0 at that instant. Engaged below half the weight (on the ground, rotors idle),
-the controller first spools the thrust up to m·g along a smoothstep (rates damped, no
-position feedback) and then engages the GPI from m·g — N is singular at u = 0. Engaged at
+the controller first spools the thrust up to 0.95·m·g along a smoothstep (rates damped, no
+position feedback), waits there while the reference rests on the ground, and engages the
+GPI from that thrust when the reference starts to move — N is singular at u = 0. Engaged at
 low thrust but more than ``ground_clearance_m`` above home (a scenario that starts in the
 air, where no thrust was commanded yet), it starts from u = m·g directly.
 """
@@ -107,15 +108,27 @@ class GpiController:
         return self._gpi_step(t_us, est, ref)
 
     def _spool_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
+        """On the ground: thrust up to ``spool_frac_weight``·m·g along a smoothstep, then wait
+        there (the ground carries the rest) until the reference leaves its resting point;
+        the GPI engages bumplessly at that instant. Engaging while the ground still holds
+        the vehicle would let the compensators integrate against a constraint they do not
+        know about (a saturation), and kick at lift-off."""
         u0, dur, t0 = self.spool  # type: ignore[misc]
         tau = (t_us - t0) * 1e-6 / dur
+        target = self.cfg.spool_frac_weight * self.weight
         if tau >= 1.0:
-            self.spool = None
-            self.u, self.du = self.weight, 0.0
-            self._pending_bumpless = True
-            return self._gpi_step(t_us, est, ref)
+            resting = (
+                ref.pos_ned_m[2] > -self.cfg.ground_clearance_m
+                and max(map(abs, ref.vel_ned_m_s + ref.acc_ned_m_s2 + ref.jerk_ned_m_s3 + ref.snap_ned_m_s4)) < 1e-9
+            )
+            if not resting:
+                self.spool = None
+                self.u, self.du = target, 0.0
+                self._pending_bumpless = True
+                return self._gpi_step(t_us, est, ref)
+            tau = 1.0
         s = tau * tau * (3.0 - 2.0 * tau)
-        thrust = u0 + (self.weight - u0) * s
+        thrust = u0 + (target - u0) * s
         p, q, r = est.rate_frd_rad_s
         k = self.k_rate if self.k_rate > 0.0 else 20.0
         tq = self._torque((-k * p, -k * q, -k * r), (p, q, r))
@@ -123,7 +136,7 @@ class GpiController:
         return ControlOutput(
             wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tq),
             status=ControlStatus.DEGRADED,
-            reason="gpi: spooling thrust up to m·g before engaging (N is singular at u = 0)",
+            reason="gpi: on the ground, thrust spooled towards m·g, waiting for the reference to move (N is singular at u = 0)",
             target=ref,
             signals=(("u_thrust_n", thrust), ("u_dot", 0.0), ("spool", tau)),
         )

@@ -66,9 +66,9 @@ class Discretisation(enum.Enum):
 class GpiConfig:
     """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
 
-    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=3.0))
-    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=3.0))
-    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=3.0))
+    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0))
+    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0))
+    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0))
     yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
     discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
@@ -81,7 +81,9 @@ class GpiConfig:
     thrust_min_frac_weight: float = 0.1  # lower thrust limit and N's u-guard, × weight
     thrust_max_frac: float = 0.9  # upper thrust limit, × the rotors' total (torque headroom)
     singular_guard_rad: float = 1.3  # |φ|, |θ| beyond this: floors in N⁻¹ and W⁻¹
-    spool_up_s: float = 1.0  # engaged below half the weight on the ground: ramp to m·g first
+    spool_up_s: float = 1.0  # engaged below half the weight on the ground: ramp up first
+    spool_frac_weight: float = 0.95  # … to this × m·g (below 1: a model heavier than the
+    #                                    vehicle must not lift it off before the GPI engages)
     ground_clearance_m: float = 0.3  # above this height (−z from home) "on the ground" is false
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
@@ -99,6 +101,8 @@ class GpiConfig:
             raise ValueError("thrust_max_frac must be in (0, 1]")
         if not 0.5 < self.singular_guard_rad < math.pi / 2:
             raise ValueError("singular_guard_rad must be in (0.5, π/2)")
+        if not 0.5 <= self.spool_frac_weight <= 1.0:
+            raise ValueError("spool_frac_weight must be in [0.5, 1]")
         if not self.spool_up_s > 0.0:
             raise ValueError("spool_up_s must be > 0")
 

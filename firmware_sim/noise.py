@@ -31,6 +31,15 @@ class NormalStream:
         self._i = i + 1
         return self._buf[i]
 
+    def take(self, n: int) -> tuple[list[float], int]:
+        """Reserve ``n`` values: returns the buffer and the index of the first (n ≤ block)."""
+        i = self._i
+        if i + n > self._n:
+            self._buf = self._rng.standard_normal(self._n).tolist()
+            i = 0
+        self._i = i + n
+        return self._buf, i
+
     def next3(self) -> tuple[float, float, float]:
         i = self._i
         if i + 3 > self._n:

@@ -53,7 +53,9 @@ def _lin(terms: list[tuple[float, str]]) -> str:
 def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
     """Source lines of one derivative evaluation; inputs are the names ``v`` of
     (vn, ve, vd, qw, qx, qy, qz, wx, wy, wz); outputs ``a{k}n a{k}e a{k}d`` (accel NED),
-    ``d{k}w..d{k}z`` (q̇), ``e{k}x..e{k}z`` (ω̇)."""
+    ``d{k}w..d{k}z`` (2 q̇ = q ⊗ (0, ω): the ½ is folded into the step sizes),
+    ``e{k}x..e{k}z`` (ω̇). Per-step constants come from the preamble of ``_rk4_source``:
+    ``ft = −T/m``, ``tix..tiz = J⁻¹ τ``."""
     vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = v
     L = [
         f"xx = {qx} * {qx}; yy = {qy} * {qy}; zz = {qz} * {qz}",
@@ -61,6 +63,7 @@ def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
         f"wxq = {qw} * {qx}; wyq = {qw} * {qy}; wzq = {qw} * {qz}",
         "r02 = 2.0 * (xz + wyq); r12 = 2.0 * (yz - wxq); r22 = 1.0 - 2.0 * (xx + yy)",
     ]
+    g = repr(c["g"])
     if c["drag"]:
         L += [
             "r00 = 1.0 - 2.0 * (yy + zz); r01 = 2.0 * (xy - wzq)",
@@ -71,60 +74,77 @@ def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
             "by = r01 * ux + r11 * uy + r21 * uz",
             "bz = r02 * ux + r12 * uy + r22 * uz",
         ]
+        # drag per unit mass, body axes
         for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
-            cl, cq = c["cl"][i], c["cq"][i]
+            cl, cq = c["cl"][i] * c["inv_m"], c["cq"][i] * c["inv_m"]
             damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
             L.append(f"f{ax} = -{damp} * {bv}" if (cl or cq) else f"f{ax} = 0.0")
         L += [
-            "fz -= thrust",
-            f"a{k}n = (r00 * fx + r01 * fy + r02 * fz) * {c['inv_m']!r}",
-            f"a{k}e = (r10 * fx + r11 * fy + r12 * fz) * {c['inv_m']!r}",
-            f"a{k}d = (r20 * fx + r21 * fy + r22 * fz) * {c['inv_m']!r} + {c['g']!r}",
+            "fz += ft",
+            f"a{k}n = r00 * fx + r01 * fy + r02 * fz",
+            f"a{k}e = r10 * fx + r11 * fy + r12 * fz",
+            f"a{k}d = r20 * fx + r21 * fy + r22 * fz + {g}",
         ]
     else:  # no drag: only the thrust, along body z
-        L += [
-            f"ft = -thrust * {c['inv_m']!r}",
-            f"a{k}n = r02 * ft; a{k}e = r12 * ft; a{k}d = r22 * ft + {c['g']!r}",
-        ]
+        L.append(f"a{k}n = r02 * ft; a{k}e = r12 * ft; a{k}d = r22 * ft + {g}")
     J, Ji, ca = c["J"], c["Ji"], c["ca"]
     w = (wx, wy, wz)
-    for i, hv in enumerate(("hx", "hy", "hz")):
-        L.append(f"{hv} = " + _lin([(J[i][j], w[j]) for j in range(3)]))
+    if c["diagonal"]:
+        # J ω̇ = τ − ω × J ω − c_a ω with J diagonal: ω̇x = τx/Jx + (Jy − Jz)/Jx ωy ωz − c_ax/Jx ωx …
+        for i, (ax, (a, b)) in enumerate(zip("xyz", ((1, 2), (2, 0), (0, 1)))):
+            kgyr = (J[a][a] - J[b][b]) / J[i][i]
+            terms = [f"ti{ax}"]
+            if kgyr:
+                terms.append(f"{kgyr!r} * {w[a]} * {w[b]}")
+            if ca[i]:
+                terms.append(f"{-ca[i] / J[i][i]!r} * {w[i]}")
+            L.append(f"e{k}{ax} = " + " + ".join(terms))
+    else:
+        for i, hv in enumerate(("hx", "hy", "hz")):
+            L.append(f"{hv} = " + _lin([(J[i][j], w[j]) for j in range(3)]))
+        L += [
+            f"mx = ({wz} * hy - {wy} * hz)" + (f" - {ca[0]!r} * {wx}" if ca[0] else ""),
+            f"my = ({wx} * hz - {wz} * hx)" + (f" - {ca[1]!r} * {wy}" if ca[1] else ""),
+            f"mz = ({wy} * hx - {wx} * hy)" + (f" - {ca[2]!r} * {wz}" if ca[2] else ""),
+        ]
+        for i, ax in enumerate("xyz"):
+            L.append(f"e{k}{ax} = ti{ax} + "
+                     + _lin([(Ji[i][j], m) for j, m in enumerate(("mx", "my", "mz"))]))
     L += [
-        f"mx = tx - ({wy} * hz - {wz} * hy)" + (f" - {ca[0]!r} * {wx}" if ca[0] else ""),
-        f"my = ty - ({wz} * hx - {wx} * hz)" + (f" - {ca[1]!r} * {wy}" if ca[1] else ""),
-        f"mz = tz - ({wx} * hy - {wy} * hx)" + (f" - {ca[2]!r} * {wz}" if ca[2] else ""),
-    ]
-    for i, ax in enumerate("xyz"):
-        L.append(f"e{k}{ax} = " + _lin([(Ji[i][j], m) for j, m in enumerate(("mx", "my", "mz"))]))
-    L += [
-        f"d{k}w = 0.5 * (-{qx} * {wx} - {qy} * {wy} - {qz} * {wz})",
-        f"d{k}x = 0.5 * ({qw} * {wx} + {qy} * {wz} - {qz} * {wy})",
-        f"d{k}y = 0.5 * ({qw} * {wy} - {qx} * {wz} + {qz} * {wx})",
-        f"d{k}z = 0.5 * ({qw} * {wz} + {qx} * {wy} - {qy} * {wx})",
+        f"d{k}w = -{qx} * {wx} - {qy} * {wy} - {qz} * {wz}",
+        f"d{k}x = {qw} * {wx} + {qy} * {wz} - {qz} * {wy}",
+        f"d{k}y = {qw} * {wy} - {qx} * {wz} + {qz} * {wx}",
+        f"d{k}z = {qw} * {wz} + {qx} * {wy} - {qy} * {wx}",
     ]
     return L
 
 
 def _rk4_source(c: dict) -> str:
     state = ("vn", "ve", "vd", "qw", "qx", "qy", "qz", "wx", "wy", "wz")
+    Ji = c["Ji"]
     L = ["def rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt):",
          "    pn, pe, pd, vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = s",
-         "    h = 0.5 * dt"]
+         # constant over the step: thrust per unit mass, J⁻¹ τ, and the step sizes
+         # (quaternion rates are carried doubled, hence the quarter steps)
+         f"    ft = -thrust * {c['inv_m']!r}",
+         *(f"    ti{ax} = " + _lin([(Ji[i][j], t) for j, t in enumerate(("tx", "ty", "tz"))])
+           for i, ax in enumerate("xyz")),
+         "    h = 0.5 * dt; hq = 0.25 * dt; dq = 0.5 * dt"]
     body: list[str] = []
     inputs = state
-    for k, step in ((1, "h"), (2, "h"), (3, "dt"), (4, None)):
+    for k, step, qstep in ((1, "h", "hq"), (2, "h", "hq"), (3, "dt", "dq"), (4, None, None)):
         body += _stage_source(k, inputs, c)
         if step is None:
             break
         nxt = tuple(f"{n}_{k + 1}" for n in state)
         outs = (f"a{k}n", f"a{k}e", f"a{k}d", f"d{k}w", f"d{k}x", f"d{k}y", f"d{k}z",
                 f"e{k}x", f"e{k}y", f"e{k}z")
-        body += [f"{n} = {x} + {step} * {o}" for n, x, o in zip(nxt, state, outs)]
+        body += [f"{n} = {x} + {qstep if n.startswith('q') else step} * {o}"
+                 for n, x, o in zip(nxt, state, outs)]
         inputs = nxt
     L += ["    " + line for line in body]
-    L.append("    s6 = dt / 6.0")
-    L += [f"    q{a}_ = q{a} + s6 * (d1{a} + 2.0 * (d2{a} + d3{a}) + d4{a})" for a in "wxyz"]
+    L.append("    s6 = dt / 6.0; s12 = dt / 12.0")
+    L += [f"    q{a}_ = q{a} + s12 * (d1{a} + 2.0 * (d2{a} + d3{a}) + d4{a})" for a in "wxyz"]
     L += ["    inv = 1.0 / (qw_ * qw_ + qx_ * qx_ + qy_ * qy_ + qz_ * qz_) ** 0.5",
           "    return (",
           "        pn + s6 * (vn + 2.0 * (vn_2 + vn_3) + vn_4),",
@@ -165,6 +185,7 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
         "ca": [float(x) for x in drag_angular_frd],
     }
     c["drag"] = any(c["cl"]) or any(c["cq"])
+    c["diagonal"] = all(c["J"][i][j] == 0.0 for i in range(3) for j in range(3) if i != j)
     src = _rk4_source(c)
     ns: dict = {}
     exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
@@ -174,7 +195,13 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     cl0, cl1, cl2 = c["cl"]
     cq0, cq1, cq2 = c["cq"]
 
-    def specific_force(s, thrust, wind_ned):
+    if not c["drag"]:
+        def specific_force(s, thrust, wind_ned):
+            return (0.0, 0.0, -thrust * inv_m)
+
+        return rk4_step, specific_force
+
+    def specific_force(s, thrust, wind_ned):  # noqa: F811 - the drag-carrying variant
         _, _, _, vn, ve, vd, qw, qx, qy, qz, _, _, _ = s
         ux, uy, uz = vn - wind_ned[0], ve - wind_ned[1], vd - wind_ned[2]
         xx, yy, zz = qx * qx, qy * qy, qz * qz

@@ -53,6 +53,7 @@ from firmware_sim.profile import BaroConfig, ImuConfig, MagConfig, PositionFixCo
 SEED_SLOTS = ("imu", "gps", "mocap", "baro", "mag", "wind", "spare1", "spare2")
 
 _END = 1 << 62
+_IMU, _POSITION, _BARO, _MAG = SensorId.IMU, SensorId.POSITION, SensorId.BARO, SensorId.MAG
 
 
 class _Channel:
@@ -122,6 +123,8 @@ class SensorBus:
             SensorId.MAG: _Channel(SensorId.MAG, self.mag_cfg.enabled, self.mag_cfg.rate_hz,
                                    self.mag_cfg.latency_s, pp, 0.0, None),
         }
+        self._ch_imu, self._ch_fix, self._ch_baro, self._ch_mag = (
+            self.channels[s] for s in (_IMU, _POSITION, _BARO, _MAG))
         self._n_imu = NormalStream(gens["imu"][0])
         self._n_fix = NormalStream(gens[fix_slot][0])
         self._n_baro = NormalStream(gens["baro"][0])
@@ -163,7 +166,9 @@ class SensorBus:
         return st
 
     def period_us(self, sid: SensorId) -> int:
-        return self.channels[sid].period_us
+        """Measurement period; 0 for a sensor the profile disables (nothing to schedule)."""
+        ch = self.channels[sid]
+        return ch.period_us if ch.enabled else 0
 
     # ------------------------------------------------------------------ polling
 
@@ -173,7 +178,9 @@ class SensorBus:
         ``state`` is the 13-float rigid-body state measured; ``sim`` gives the specific force
         (``sim.specific_force_frd()``), only asked for when the IMU measures.
         """
-        ch = self.channels[sid]
+        # identity tests, not a dict lookup: hashing an Enum member runs Python code
+        ch = (self._ch_imu if sid is _IMU else self._ch_fix if sid is _POSITION
+              else self._ch_baro if sid is _BARO else self._ch_mag)
         if not ch.enabled:
             return None
         if t_us >= ch.next_us:
@@ -189,11 +196,11 @@ class SensorBus:
         return None
 
     def _measure(self, sid, ch: _Channel, t_us: int, state, sim) -> SensorSample | None:
-        if sid is SensorId.IMU:
+        if sid is _IMU:
             sample = self._imu(t_us, state, sim.specific_force_frd())
-        elif sid is SensorId.POSITION:
+        elif sid is _POSITION:
             sample = self._fix(t_us, state)
-        elif sid is SensorId.BARO:
+        elif sid is _BARO:
             sample = self._baro(t_us, state)
         else:
             sample = self._mag(t_us, state)
@@ -211,24 +218,20 @@ class SensorBus:
         return sample
 
     def _imu(self, t_us: int, s, sf) -> ImuSample:
-        n = self._n_imu.next3
+        # 12 normals a sample, always: white noise (gyro, accel) then bias steps (gyro, accel)
+        b, i = self._n_imu.take(12)
         bg, ba = self.gyro_bias, self.accel_bias
-        g1, g2, g3 = n()
-        a1, a2, a3 = n()
-        sg, sa = self._sg, self._sa
-        gyro = (s[10] + bg[0] + sg * g1, s[11] + bg[1] + sg * g2, s[12] + bg[2] + sg * g3)
-        accel = (sf[0] + ba[0] + sa * a1, sf[1] + ba[1] + sa * a2, sf[2] + ba[2] + sa * a3)
-        kg, ka = self._kg, self._ka
-        if kg > 0.0:
-            r1, r2, r3 = n()
-            bg[0] += kg * r1
-            bg[1] += kg * r2
-            bg[2] += kg * r3
-        if ka > 0.0:
-            r1, r2, r3 = n()
-            ba[0] += ka * r1
-            ba[1] += ka * r2
-            ba[2] += ka * r3
+        sg, sa, kg, ka = self._sg, self._sa, self._kg, self._ka
+        gyro = (s[10] + bg[0] + sg * b[i], s[11] + bg[1] + sg * b[i + 1],
+                s[12] + bg[2] + sg * b[i + 2])
+        accel = (sf[0] + ba[0] + sa * b[i + 3], sf[1] + ba[1] + sa * b[i + 4],
+                 sf[2] + ba[2] + sa * b[i + 5])
+        bg[0] += kg * b[i + 6]
+        bg[1] += kg * b[i + 7]
+        bg[2] += kg * b[i + 8]
+        ba[0] += ka * b[i + 9]
+        ba[1] += ka * b[i + 10]
+        ba[2] += ka * b[i + 11]
         return ImuSample(t_us=t_us, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro)
 
     def _fix(self, t_us: int, s) -> PositionFixSample:

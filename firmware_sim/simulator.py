@@ -122,6 +122,8 @@ class Simulator:
         return self._state
 
     def sensor_period_us(self, sensor: SensorId) -> int:
+        """The sensor's measurement period in µs (a multiple of the physics period); 0 if the
+        profile disables it."""
         return self.sensors.period_us(sensor)
 
     @property

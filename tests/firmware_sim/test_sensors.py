@@ -183,6 +183,7 @@ def test_disabled_sensor_is_absent() -> None:
     p = with_sensors(load_vehicle_profile("iris"), mag={"enabled": False})
     sim = Simulator(p)
     assert sim.poll(SensorId.MAG, 0) is None
+    assert sim.sensor_period_us(SensorId.MAG) == 0  # nothing to schedule
     assert SensorId.MAG not in sim.sensor_status.present
 
 

@@ -108,3 +108,41 @@ def test_bad_specs_name_the_key(spec, key):
     with pytest.raises(SchemaError) as exc:
         trajectory_from_spec(spec)
     assert exc.value.key_path == key
+
+
+TAKEOFF = {"kind": "sequence", "segments": [
+    {"kind": "waypoints", "points_ned_m": [[2, 0, 0], [2, 0, -2]], "segment_s": [4.0],
+     "yaw_rad": math.pi / 2, "delay_s": 2.0},
+    {"kind": "helix", "center_ned_m": [0, 0, -2], "radius_m": 2, "climb_m_s": 0.3,
+     "omega_rad_s": 0.5, "ramp_s": 3.0, "yaw": "heading"},
+]}
+
+
+def test_sequence_plays_pieces_in_turn_and_is_smooth_at_the_join():
+    traj = trajectory_from_spec(TAKEOFF)
+    assert traj.sample(1.0).pos_ned_m == (2, 0, 0)
+    assert traj.sample(6.0).pos_ned_m == pytest.approx((2.0, 0.0, -2.0))
+    assert traj.sample(20.0).vel_ned_m_s[2] == pytest.approx(-0.3)
+    h = 1e-5
+    for t in (6.0 - 1e-3, 6.0 + 1e-3):  # derivatives stay exact across the join
+        r = traj.sample(t)
+        fd = (traj.sample(t + h).jerk_ned_m_s3[2] - traj.sample(t - h).jerk_ned_m_s3[2]) / (2 * h)
+        assert fd == pytest.approx(r.snap_ned_m_s4[2], abs=1e-5)
+
+
+def test_sequence_refuses_a_jump_at_a_join():
+    bad = {"kind": "sequence", "segments": [
+        {"kind": "waypoints", "points_ned_m": [[2, 0, 0], [2, 0, -2]], "segment_s": [4.0], "yaw_rad": 0.0},
+        {"kind": "helix", "center_ned_m": [0, 0, -2], "radius_m": 2, "omega_rad_s": 0.5, "yaw": "heading"},
+    ]}
+    with pytest.raises(SchemaError) as exc:
+        trajectory_from_spec(bad)
+    assert exc.value.key_path == "reference.segments[1]"
+    assert "velocity jumps" in exc.value.reason
+
+
+def test_sequence_needs_finite_pieces_before_the_last():
+    bad = {"kind": "sequence", "segments": [{"kind": "hover", "pos_ned_m": [0, 0, -1]}, {"kind": "hover", "pos_ned_m": [0, 0, -1]}]}
+    with pytest.raises(SchemaError) as exc:
+        trajectory_from_spec(bad)
+    assert exc.value.key_path == "reference.segments[0]"

@@ -1,0 +1,121 @@
+"""GPI vs the baseline cascaded PID on the disturbed helix, and the cost of one GPI step.
+
+    /work/venv/bin/python bench/bench_gpi.py            # full: PID tuning grid, ~2 min on 2 cores
+    /work/venv/bin/python bench/bench_gpi.py --quick    # PID defaults only
+
+Prints a table: RMS position error (true state, from 5 s into the helix) for GPI and for the
+PID on the same scenario file and seed (`mission/examples/gpi-helix-disturbed.yaml`), their
+ratio, and µs per controller step (GPI and PID, plain Python on this machine: noisy, shared
+cores). The PID is flown with its defaults and over a small grid of stiffer position /
+velocity gains (never softer than the defaults); the best PID is what the ratio uses —
+the baseline is never detuned to make the GPI look better.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DISTURBED = ROOT / "mission" / "examples" / "gpi-helix-disturbed.yaml"
+CLEAN = ROOT / "mission" / "examples" / "gpi-helix.yaml"
+
+
+def fly_one(args: tuple[str, str, dict, int]) -> dict:
+    from quadsitl.runtime.flight import build_flight, fly
+    from quadsitl.scenario import load_scenario
+
+    path, controller, profile, seed = args
+    sc = load_scenario(path)
+    sc = dataclasses.replace(sc, controller=controller, controller_profile=profile)
+    m = fly(build_flight(sc, seed=seed))
+    return {"controller": controller, "profile": profile, "rms": m["rms_pos_err_m"],
+            "max": m["max_pos_err_m"], "crashed": m["crashed"]}
+
+
+def step_cost_us(name: str, n: int = 20000) -> float:
+    """Mean wall time of ``step`` on a helix reference with a live-looking estimate."""
+    from firmware_sim.rotations import quat_from_euler
+    from firmware_sim.profile import load_vehicle_profile
+    from mission.references import trajectory_from_spec
+    from quadsitl.control.registry import make_controller
+    from quadsitl.estimation.estimate import StateEstimate
+    from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+    model = vehicle_model_from_profile(load_vehicle_profile("iris"))
+    ctrl = make_controller(name, model, {}, 0.002)
+    traj = trajectory_from_spec({"kind": "helix", "center_ned_m": [0, 0, -2], "radius_m": 2.0,
+                                 "climb_m_s": 0.3, "omega_rad_s": 0.5, "yaw": "heading"})
+    ests, refs = [], []
+    for k in range(200):
+        t = 5.0 + 0.002 * k
+        r = traj.sample(t)
+        p = (r.pos_ned_m[0] + 0.003 * math.sin(7 * t), r.pos_ned_m[1], r.pos_ned_m[2])
+        q = quat_from_euler(0.02 * math.sin(3 * t), -0.03, r.yaw_rad)
+        ests.append(StateEstimate(
+            t_us=round(t * 1e6), pos_ned_m=p, vel_ned_m_s=r.vel_ned_m_s, q_ned_frd=q,
+            rate_frd_rad_s=(0.01, -0.02, 0.5), yaw_rad=r.yaw_rad, pos_meas_ned_m=p,
+            pos_meas_t_us=round(t * 1e6) - 10_000, heading_meas_rad=r.yaw_rad,
+            attitude_valid=True, position_valid=True,
+        ))
+        refs.append(r)
+    ctrl.engage(ests[0].t_us, ests[0], model.weight_n)
+    for e, r in zip(ests, refs):
+        ctrl.step(e.t_us, e, r)
+    t0 = time.perf_counter()
+    for i in range(n):
+        e = ests[i % 200]
+        ctrl.step(e.t_us, e, refs[i % 200])
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def pid_grid(quick: bool) -> list[dict]:
+    if quick:
+        return [{}]
+    grid = []
+    for pos_p, vel_p, vel_i in itertools.product((1.0, 2.0, 3.0), (2.4, 4.0, 6.0), (0.8, 2.0)):
+        prof = {"pos_p_xy": pos_p, "pos_p_z": max(1.2, pos_p), "vel_p_xy": vel_p, "vel_i_xy": vel_i}
+        grid.append(prof)
+    return grid
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="PID defaults only (no tuning grid)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args(argv)
+
+    jobs = [(str(DISTURBED), "gpi", {}, args.seed), (str(CLEAN), "gpi", {}, args.seed)]
+    jobs += [(str(DISTURBED), "pid", prof, args.seed) for prof in pid_grid(args.quick)]
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        results = list(pool.map(fly_one, jobs))
+    gpi, gpi_clean, pids = results[0], results[1], results[2:]
+    flown = [p for p in pids if not p["crashed"] and p["rms"] is not None and math.isfinite(p["rms"])]
+    best = min(flown, key=lambda p: p["rms"]) if flown else pids[0]
+    default = pids[0]
+
+    print(f"scenario: {DISTURBED.relative_to(ROOT)}  seed {args.seed}  (RMS from 5 s into the helix, true state)")
+    print(f"{'controller':<34} {'RMS [m]':>10} {'max [m]':>10}  crashed")
+    rows = [("GPI (defaults)", gpi), ("PID (defaults)", default)]
+    if not args.quick:
+        rows.append((f"PID (best of {len(pids)}-point grid)", best))
+    for label, r in rows:
+        print(f"{label:<34} {r['rms']:>10.4f} {r['max']:>10.4f}  {r['crashed']}")
+    if not args.quick:
+        print(f"  best PID profile: {best['profile']}")
+    ratio = gpi["rms"] / best["rms"]
+    print(f"ratio GPI / {'best ' if not args.quick else ''}PID RMS: {ratio:.3f}  (< 1: GPI better)")
+    print(f"clean helix ({CLEAN.relative_to(ROOT)}), GPI RMS: {gpi_clean['rms']:.4f} m")
+    print(f"µs per controller step (plain Python, this machine): GPI {step_cost_us('gpi'):.1f}  PID {step_cost_us('pid'):.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -42,9 +42,9 @@ class EstimatorConfig:
     gravity_m_s2: float = 9.81
     # --- attitude (Mahony): gains in rad/s per unit error; tilt settles in ~1/att_kp s
     att_kp: float = 0.5
-    att_ki: float = 0.05  # gyro bias from the accelerometer (roll/pitch axes)
+    att_ki: float = 0.01  # gyro bias from the accelerometer (roll/pitch axes); small: its noise costs more than the Iris gyro bias
     mag_kp: float = 0.4
-    mag_ki: float = 0.05  # gyro bias from the heading (yaw axis)
+    mag_ki: float = 0.01  # gyro bias from the heading (yaw axis)
     align_s: float = 1.5  # after the first IMU sample the gains are boosted, to align fast
     align_gain: float = 10.0
     acc_gate_m_s2: float = 2.0  # accel correction fades to 0 as ||f| − g| reaches this

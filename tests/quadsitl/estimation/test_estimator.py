@@ -106,7 +106,8 @@ def test_constant_acceleration_is_tracked_without_tilting_the_estimate() -> None
 def test_gyro_bias_is_estimated() -> None:
     bias = (0.02, -0.015, 0.01)
     q = quat_from_euler(0.1, 0.05, -1.0)
-    est = Estimator(CFG, (0.0, 0.0, 0.0), -1.0)
+    # (faster bias gains than the defaults, which are tuned for the Iris's tiny gyro bias)
+    est = Estimator(EstimatorConfig(gravity_m_s2=syn.G, att_ki=0.05, mag_ki=0.05), (0.0, 0.0, 0.0), -1.0)
     syn.run(est, syn.constant_attitude(q), 60.0, syn.Streams(gyro_bias=bias, gyro_noise=0.002))
     assert est.gyro_bias_frd_rad_s == pytest.approx(bias, abs=0.002)
     e = est.estimate(60_000_000)

@@ -110,7 +110,6 @@ async def _fly(port: int) -> dict:
 def test_mavsdk_mission_flight(tmp_path):
     with DaemonProcess(14, "5", state_dir=tmp_path) as d:
         r = asyncio.run(asyncio.wait_for(_fly(d.api_port), 150.0))
-    print(r)
     assert r["health_all_ok"] is True
     h = r["health"]
     assert h.is_global_position_ok and h.is_local_position_ok and h.is_home_position_ok

@@ -36,8 +36,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import queue
+import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -196,11 +198,18 @@ class RerunLogger:
 
     Call it with the ``EmbeddedSim`` (``logger(es)``) at the logging rate; call :meth:`text` /
     :meth:`mode` for STATUSTEXT and mode changes, :meth:`close` at the end.
+
+    ``threaded=True`` (what live viewing uses) moves every rerun call — opening the sinks
+    (a gRPC connection waits up to 5 s for a viewer that is not there), array conversion,
+    sends, closing — to a worker thread fed through a bounded queue: the caller only appends
+    and enqueues, and if the worker falls behind whole batches are dropped (counted in
+    ``dropped_rows``) rather than the control loop waiting. ``rec`` may then be a
+    zero-argument factory, called on the worker.
     """
 
     def __init__(
         self,
-        rec: rr.RecordingStream,
+        rec: rr.RecordingStream | Callable[[], rr.RecordingStream],
         *,
         airframe: Airframe | None = None,
         max_rows: int = 250,
@@ -208,8 +217,9 @@ class RerunLogger:
         trail_points: int = 4000,
         blueprint: rrb.Blueprint | None = None,
         reference_horizon_s: float | None = 120.0,
+        threaded: bool = False,
+        max_queue: int = 64,
     ) -> None:
-        self.rec = rec
         # draw the whole reference from what the first observer call sees (None: don't)
         self.reference_horizon_s = reference_horizon_s
         self._reference_drawn = reference_horizon_s is None
@@ -226,10 +236,22 @@ class RerunLogger:
         self._detector = EventDetector()
         self._mode = ""
         self._tangent: np.ndarray | None = None
-        self._blueprint_given = blueprint is not None
         self.rows_sent = 0
+        self.dropped_rows = 0
         self._closed = False
-        self._static_setup(blueprint or default_blueprint())
+        self._queue: queue.Queue | None = None
+        self._worker: threading.Thread | None = None
+        self.rec: rr.RecordingStream | None = None
+        bp = blueprint or default_blueprint()
+        if threaded:
+            self._queue = queue.Queue(maxsize=max_queue)
+            self._worker = threading.Thread(
+                target=self._work, args=(rec, bp), name="rerun-logger", daemon=True
+            )
+            self._worker.start()
+        else:
+            self.rec = rec if isinstance(rec, rr.RecordingStream) else rec()
+            self._static_setup(bp)
 
     # ------------------------------------------------------------------ runtime hooks
 
@@ -264,39 +286,76 @@ class RerunLogger:
         """The whole reference (trajectory or path sampled densely), drawn static."""
         self._reference_drawn = True
         pts = np.asarray(points_ned_m, dtype=np.float64).reshape(-1, 3)
-        self.rec.log(
-            "/world/reference/path",
-            rr.LineStrips3D([pts], colors=[(200, 200, 200)], radii=[0.01]),
-            static=True,
-        )
+        self._submit(lambda: self._log_reference(pts))
 
     def set_meta(self, meta: dict[str, Any]) -> None:
         """Run facts (scenario, controller, metrics) as a static JSON document at ``/meta``,
         which ``quadsitl report`` shows in its titles and summary."""
         doc = json.dumps(finite_json(meta), sort_keys=True, default=_jsonable)
-        self.rec.log("/meta", rr.TextDocument(doc, media_type=rr.MediaType.TEXT), static=True)
         name = meta.get("scenario")
-        if isinstance(name, str) and name:
-            self.rec.send_recording_name(name)
+        self._submit(lambda: self._log_meta(doc, name if isinstance(name, str) else ""))
 
     def flush(self) -> None:
+        """Hand what is buffered to rerun (on the worker when threaded)."""
         records, self._records = self._records, []
+        texts, self._texts = self._texts, []
         self._last_flush_wall = time.monotonic()
         if records:
-            self._send(to_batch(records))
-        if self._texts:
-            self._send_texts()
+            if not self._submit(lambda: self._send(to_batch(records))):
+                self.dropped_rows += len(records)
+        if texts:
+            self._submit(lambda: self._send_texts(texts))
 
-    def close(self, meta: dict[str, Any] | None = None) -> None:
-        """Send what is buffered (and ``meta``, see :meth:`set_meta`), then finalise the sinks."""
+    def close(self, meta: dict[str, Any] | None = None, *, timeout_s: float = 15.0) -> None:
+        """Send what is buffered (and ``meta``, see :meth:`set_meta`), then finalise the sinks
+        (an ``.rrd`` gets its footer). Bounded: a viewer that never answers costs ``timeout_s``."""
         if self._closed:
             return
         self.flush()
         if meta is not None:
             self.set_meta(meta)
         self._closed = True
-        self.rec.flush()
-        self.rec.disconnect()  # finalises an .rrd (writes its footer)
+        if self._worker is not None:
+            self._queue.put(None)  # blocking put: the stop marker must not be dropped
+            self._worker.join(timeout=timeout_s)
+        else:
+            self._finish()
+
+    def _submit(self, job: Callable[[], None]) -> bool:
+        if self._queue is None:
+            job()
+            return True
+        try:
+            self._queue.put_nowait(job)
+        except queue.Full:
+            return False
+        return True
+
+    def _work(self, rec: Any, blueprint: rrb.Blueprint) -> None:
+        self.rec = rec if isinstance(rec, rr.RecordingStream) else rec()
+        self._static_setup(blueprint)
+        while (job := self._queue.get()) is not None:
+            job()
+        self._finish()
+
+    def _finish(self) -> None:
+        try:
+            self.rec.flush(timeout_sec=5.0)
+        except RuntimeError:
+            pass  # a live viewer that went away: what it missed is lost, the .rrd is not
+        self.rec.disconnect()
+
+    def _log_reference(self, pts: np.ndarray) -> None:
+        self.rec.log(
+            "/world/reference/path",
+            rr.LineStrips3D([pts], colors=[(200, 200, 200)], radii=[0.01]),
+            static=True,
+        )
+
+    def _log_meta(self, doc: str, name: str) -> None:
+        self.rec.log("/meta", rr.TextDocument(doc, media_type=rr.MediaType.TEXT), static=True)
+        if name:
+            self.rec.send_recording_name(name)
 
     def __enter__(self) -> RerunLogger:
         return self
@@ -409,7 +468,11 @@ class RerunLogger:
                     self._indexes(b.t_us[ok], b.wall_s[ok]),
                     values[ok],
                 )
-        self._detect_events(b)
+        # changes seen in the data go out with the batch (on the same thread as the batch)
+        detected = self._detector.events(b)
+        if detected:
+            wall = float(b.wall_s[-1])
+            self._send_texts([(t, wall, text, level) for t, level, text in detected])
         self.rows_sent += n
 
     def _send_scene(self, b: Batch, idx: list[rr.TimeColumn]) -> None:
@@ -457,12 +520,8 @@ class RerunLogger:
                 columns=rr.LineStrips3D.columns(strips=[pts], colors=[color]),
             )
 
-    def _detect_events(self, b: Batch) -> None:
-        for t_us, level, text in self._detector.events(b):
-            self.text(t_us, text, level)
-
-    def _send_texts(self) -> None:
-        texts, self._texts = sorted(self._texts, key=lambda e: e[0]), []
+    def _send_texts(self, texts: list[tuple[int, float, str, str]]) -> None:
+        texts = sorted(texts, key=lambda e: e[0])
         t_us = np.asarray([t[0] for t in texts], dtype=np.int64)
         wall = np.asarray([t[1] for t in texts])
         self.rec.send_columns(
@@ -491,9 +550,12 @@ def rerun_observer(
     reference_horizon_s: float | None = 120.0,
 ) -> RerunLogger:
     """The logger ``quadsitl fly --rrd`` / ``quadsitl up --rerun`` attach with ``es.add_observer``."""
-    rec = open_recording(rrd_path=rrd_path, live=live, url=url)
+    def rec() -> rr.RecordingStream:
+        return open_recording(rrd_path=rrd_path, live=live, url=url)
+
     return RerunLogger(
         rec,
+        threaded=live,
         airframe=airframe_from(vehicle) if vehicle is not None else None,
         max_rows=max_rows,
         max_latency_s=live_latency_s if live else None,

@@ -119,3 +119,46 @@ def test_meta_and_reference_path_round_trip(tmp_path, fake_es, fake_model):
     s = read_rrd(tmp_path / "m.rrd")
     assert s.meta == {"scenario": "circle", "rms_pos_err_m": 0.11, "max_pos_err_m": None}
     np.testing.assert_allclose(s.reference_path_ned_m, np.asarray(path), atol=1e-6)  # float32 on the wire
+
+
+def test_threaded_logger_never_blocks_the_caller_and_counts_what_it_drops(tmp_path, fake_es):
+    # Given a sink that takes "forever" to open (a live viewer that is not there) and a
+    # two-batch queue
+    import threading
+    import time
+
+    opened = threading.Event()
+
+    def slow_recording():
+        opened.wait(timeout=10.0)
+        return open_recording(rrd_path=tmp_path / "t.rrd")
+
+    logger = RerunLogger(slow_recording, threaded=True, max_rows=10, max_queue=2)
+    fake_es.add_observer(PERIOD_US, logger)
+    # When the flight logs 100 rows (10 batches) while the sink is still opening
+    t0 = time.perf_counter()
+    fake_es.run_until(100 * PERIOD_US)
+    elapsed = time.perf_counter() - t0
+    # Then the caller was not held up, and the batches that did not fit were dropped, counted
+    assert elapsed < 2.0
+    assert logger.dropped_rows >= 70  # at most the queue's 2 batches (+1 being taken) kept
+    opened.set()
+    logger.close()
+    ents = rrd_entities(tmp_path / "t.rrd")
+    assert ents["/plots/position/north"]["rows"] == logger.rows_sent == 100 - logger.dropped_rows
+
+
+def test_threaded_logger_records_the_same_rows_as_the_synchronous_one(tmp_path, fake_es, fake_model):
+    logger = RerunLogger(
+        lambda: open_recording(rrd_path=tmp_path / "w.rrd"), airframe=airframe_from(fake_model),
+        threaded=True, max_rows=32,
+    )
+    fake_es.add_observer(PERIOD_US, logger)
+    fake_es.run_until(DURATION_US)
+    logger.text(fake_es.t_us, "bye")
+    logger.close(meta={"scenario": "threaded"})
+    assert logger.dropped_rows == 0
+    s = read_rrd(tmp_path / "w.rrd")
+    assert len(s) == DURATION_US // PERIOD_US and s.meta["scenario"] == "threaded"
+    assert any(text == "bye" for _, _, text in s.events)
+    assert any(text == "liftoff" for _, _, text in s.events)

@@ -181,9 +181,14 @@ class GroundConfig:
 
     enabled: bool = True
     hard_impact_speed_m_s: float = 2.0  # touchdown faster than this → HARD_IMPACT
+    tip_over_tilt_deg: float = 60.0  # touchdown tilted beyond this → HARD_IMPACT (tips over)
+    tip_over_tilt_rad: float = field(init=False)
 
     def __post_init__(self) -> None:
         _positive("hard_impact_speed_m_s", self.hard_impact_speed_m_s)
+        if not 0.0 < self.tip_over_tilt_deg <= 180.0:
+            raise ValueError("tip_over_tilt_deg: must be in (0, 180]")
+        object.__setattr__(self, "tip_over_tilt_rad", math.radians(self.tip_over_tilt_deg))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

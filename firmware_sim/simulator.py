@@ -18,7 +18,8 @@ attitude level at its yaw) until the net vertical force points up — thrust exc
 then it lifts off (``LIFTOFF``). A step that ends below the ground ends in contact: position
 clamped to the surface, velocity and rates set to zero, attitude levelled — a perfectly
 inelastic contact, so it never adds energy — and a ``TOUCHDOWN`` event with the impact speed,
-followed by ``HARD_IMPACT`` if that speed exceeds ``ground.hard_impact_speed_m_s``.
+followed by ``HARD_IMPACT`` if that speed exceeds ``ground.hard_impact_speed_m_s`` or the
+vehicle arrives tilted beyond ``ground.tip_over_tilt_deg`` (it would tip over).
 
 Randomness: ``SeedSequence(seed).spawn`` gives one generator per source (``sensors.SEED_SLOTS``).
 """
@@ -44,7 +45,7 @@ from firmware_sim.bus import (
 from firmware_sim.environment import WindConfig, WindModel
 from firmware_sim.profile import VehicleProfile
 from firmware_sim.rigid_body import make_rk4, make_state
-from firmware_sim.rotations import Vec3, quat_from_euler
+from firmware_sim.rotations import Quat, Vec3, quat_from_euler, quat_normalize
 from firmware_sim.rotors import RotorBank
 from firmware_sim.sensors import SEED_SLOTS, SensorBus
 
@@ -65,7 +66,11 @@ class Simulator:
         position_source: FixKind | None = None,
         initial_vel_ned_m_s: Vec3 = (0.0, 0.0, 0.0),
         initial_rotor_thrust_n: Sequence[float] | None = None,
+        initial_q_ned_frd: Quat | None = None,
+        initial_rate_frd_rad_s: Vec3 = (0.0, 0.0, 0.0),
     ) -> None:
+        """``initial_q_ned_frd`` (if given) replaces ``initial_yaw_rad``; a start on the ground
+        is levelled at its yaw whatever attitude is given."""
         if physics_hz <= 0 or 1_000_000 % physics_hz:
             raise ValueError(f"physics_hz must divide 1e6 exactly, got {physics_hz}")
         if initial_pos_ned_m[2] > 0.0 and profile.ground.enabled:
@@ -86,8 +91,10 @@ class Simulator:
         self._inv_m = 1.0 / profile.mass_kg
         self._ground = profile.ground.enabled
         self._hard_speed = profile.ground.hard_impact_speed_m_s
-        self._state = make_state(initial_pos_ned_m, initial_vel_ned_m_s,
-                                 quat_from_euler(0.0, 0.0, initial_yaw_rad))
+        self._tip_cos = math.cos(profile.ground.tip_over_tilt_rad)
+        q0 = (quat_from_euler(0.0, 0.0, initial_yaw_rad) if initial_q_ned_frd is None
+              else quat_normalize(initial_q_ned_frd))
+        self._state = make_state(initial_pos_ned_m, initial_vel_ned_m_s, q0, initial_rate_frd_rad_s)
         self._on_ground = self._ground and initial_pos_ned_m[2] == 0.0
         if self._on_ground:
             self._state = self._rest(self._state)
@@ -217,7 +224,9 @@ class Simulator:
         self._on_ground = True
         self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.TOUCHDOWN,
                                         impact_speed_m_s=speed))
-        if speed > self._hard_speed:
+        qx, qy = s[7], s[8]
+        tilted = 1.0 - 2.0 * (qx * qx + qy * qy) < self._tip_cos  # cos(tilt) = R₂₂
+        if speed > self._hard_speed or tilted:
             self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.HARD_IMPACT,
                                             impact_speed_m_s=speed))
         return self._rest(s)

@@ -125,3 +125,16 @@ def test_vertical_pd_takes_off_and_settles_at_m_g_over_four(name: str) -> None:
     assert [e.kind for e in sim.drain_events()] == [GroundEventKind.LIFTOFF]
     assert tr.pos_ned_m[2] == pytest.approx(-2.0, abs=1e-3)
     assert tr.rotor_thrust_n == pytest.approx((m * g / 4.0,) * 4, rel=1e-3)
+
+
+def test_touching_down_on_its_side_is_a_hard_impact_even_when_slow() -> None:
+    # Given a vehicle dropped from 5 cm rolled 80°, the slow contact still tips it over.
+    from firmware_sim.rotations import quat_from_euler
+
+    p = load_vehicle_profile("tfl-paper")
+    sim = Simulator(p, initial_pos_ned_m=(0.0, 0.0, -0.05),
+                    initial_q_ned_frd=quat_from_euler(1.4, 0.0, 0.0))
+    run(sim, (0.0,) * 4, 0.3)
+    ev = sim.drain_events()
+    assert [e.kind for e in ev] == [GroundEventKind.TOUCHDOWN, GroundEventKind.HARD_IMPACT]
+    assert ev[0].impact_speed_m_s < p.ground.hard_impact_speed_m_s

@@ -1,8 +1,8 @@
 # A helix for GPI: fly-through waypoints every 45° on 2 turns (radius 5 m, 3 m → 7 m),
 # interpolated by the C⁸ degree-9 spline (no stops), facing the direction of travel.
 items:
-  - controller: {name: gpi}
   - takeoff: {alt_m: 3}
+  - controller: {name: gpi}
   - speed: {kind: ground, m_s: 2}
   - waypoint: {ned_m: [0.000, 0.000], alt_m: 3.000}
   - waypoint: {ned_m: [1.464, -3.536], alt_m: 3.250}
@@ -21,4 +21,5 @@ items:
   - waypoint: {ned_m: [5.000, 5.000], alt_m: 6.500}
   - waypoint: {ned_m: [1.464, 3.536], alt_m: 6.750}
   - waypoint: {ned_m: [0.000, 0.000], alt_m: 7.000}
+  - controller: {name: pid}
   - rtl: {}

@@ -61,6 +61,26 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("QS_CTRL", _I, 0, 0, 2, "", "Controller: 0=pid (baseline), 1=gpi, 2=tfl (paths; gpi elsewhere)"),
     _p("QS_CTRL_GND", _I, 0, 0, 2, "", "Controller for take-off and landing near the ground (0=pid 1=gpi 2=tfl→gpi)"),
     _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
+    # --- controller gains and limits (passed to the controllers' config, see CONTROLLER_GAINS)
+    _p("QS_PID_POS_P_XY", _F, 1.0, 0.1, 10.0, "1/s", "pid: horizontal position gain"),
+    _p("QS_PID_POS_P_Z", _F, 1.2, 0.1, 10.0, "1/s", "pid: vertical position gain"),
+    _p("QS_PID_VEL_P_XY", _F, 2.4, 0.1, 20.0, "1/s", "pid: horizontal velocity P gain"),
+    _p("QS_PID_VEL_I_XY", _F, 0.8, 0.0, 10.0, "1/s^2", "pid: horizontal velocity I gain"),
+    _p("QS_PID_VEL_P_Z", _F, 5.0, 0.1, 30.0, "1/s", "pid: vertical velocity P gain"),
+    _p("QS_PID_VEL_I_Z", _F, 2.5, 0.0, 20.0, "1/s^2", "pid: vertical velocity I gain"),
+    _p("QS_PID_ATT_P", _F, 7.0, 0.5, 30.0, "1/s", "pid: roll/pitch attitude gain"),
+    _p("QS_PID_RATE_P", _F, 18.0, 1.0, 100.0, "1/s", "pid: roll/pitch rate P gain"),
+    _p("QS_PID_THR_MAX", _F, 0.9, 0.3, 1.0, "", "pid: collective thrust limit, fraction of maximum"),
+    _p("QS_GPI_W_XY", _F, 6.0, 0.5, 30.0, "rad/s", "gpi: closed-loop natural frequency, x and y"),
+    _p("QS_GPI_W_Z", _F, 6.0, 0.5, 30.0, "rad/s", "gpi: closed-loop natural frequency, z"),
+    _p("QS_GPI_W_YAW", _F, 4.0, 0.5, 30.0, "rad/s", "gpi: closed-loop natural frequency, yaw"),
+    _p("QS_GPI_RATE_W", _F, 40.0, 0.0, 200.0, "rad/s", "gpi: inner body-rate loop bandwidth (0 off)"),
+    _p("QS_GPI_THR_MAX", _F, 0.9, 0.3, 1.0, "", "gpi: collective thrust limit, fraction of maximum"),
+    _p("QS_TFL_MOT_W", _F, 1.2, 0.1, 20.0, "rad/s", "tfl: motion command filter bandwidth"),
+    _p("QS_TFL_TRN_CLIP", _F, 1.0, 0.1, 20.0, "m", "tfl: transverse error clip"),
+    _p("QS_TFL_TUBE_R", _F, 10.0, 1.0, 100.0, "m", "tfl: projection trusted within this distance"),
+    _p("QS_TFL_ENG_DIST", _F, 5.0, 0.5, 100.0, "m", "tfl: refuse to engage farther from the path"),
+    _p("QS_TFL_THR_MAX", _F, 0.95, 0.3, 1.0, "", "tfl: collective thrust limit, fraction of maximum"),
     _p("MPC_XY_CRUISE", _F, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in Mission/RTL/goto"),
     _p("MPC_ACC_HOR", _F, 3.0, 0.5, 15.0, "m/s^2", "Horizontal acceleration limit of auto moves"),
     _p("MPC_Z_VEL_MAX_UP", _F, 3.0, 0.5, 8.0, "m/s", "Climb speed limit of auto moves"),
@@ -91,6 +111,51 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("QS_HOVER_POWER", _F, 15.0, 1.0, 10000.0, "W/kg", "Electrical power per kg of thrust/g"),
     _p("BAT_LOW_THR", _F, 0.15, 0.0, 0.5, "", "Battery fraction that raises a warning"),
 )
+
+
+# parameter → (controller, key paths in that controller's config mapping)
+CONTROLLER_GAINS: dict[str, tuple[str, tuple[tuple[str, ...], ...]]] = {
+    "QS_PID_POS_P_XY": ("pid", (("pos_p_xy",),)),
+    "QS_PID_POS_P_Z": ("pid", (("pos_p_z",),)),
+    "QS_PID_VEL_P_XY": ("pid", (("vel_p_xy",),)),
+    "QS_PID_VEL_I_XY": ("pid", (("vel_i_xy",),)),
+    "QS_PID_VEL_P_Z": ("pid", (("vel_p_z",),)),
+    "QS_PID_VEL_I_Z": ("pid", (("vel_i_z",),)),
+    "QS_PID_ATT_P": ("pid", (("att_p_roll",), ("att_p_pitch",))),
+    "QS_PID_RATE_P": ("pid", (("rate_p_rp",),)),
+    "QS_PID_THR_MAX": ("pid", (("thrust_max_frac",),)),
+    "QS_GPI_W_XY": ("gpi", (("x", "omega_rad_s"), ("y", "omega_rad_s"))),
+    "QS_GPI_W_Z": ("gpi", (("z", "omega_rad_s"),)),
+    "QS_GPI_W_YAW": ("gpi", (("yaw", "omega_rad_s"),)),
+    "QS_GPI_RATE_W": ("gpi", (("rate_loop_rad_s",),)),
+    "QS_GPI_THR_MAX": ("gpi", (("thrust_max_frac",),)),
+    "QS_TFL_MOT_W": ("tfl", (("motion_filter_rad_s",),)),
+    "QS_TFL_TRN_CLIP": ("tfl", (("transverse_clip_m",),)),
+    "QS_TFL_TUBE_R": ("tfl", (("tube_radius_m",),)),
+    "QS_TFL_ENG_DIST": ("tfl", (("engage_max_dist_m",),)),
+    "QS_TFL_THR_MAX": ("tfl", (("max_thrust_frac",),)),
+}
+
+
+def controller_profile(table: "ParamTable", controller: str) -> dict[str, object]:
+    """The ``controller_profile`` mapping for ``controller`` from the gain parameters.
+
+    Only parameters that differ from their default are passed, so the controllers' own
+    defaults stay in charge of everything nobody tuned.
+    """
+    cfg: dict[str, object] = {}
+    for name, (ctrl, paths) in CONTROLLER_GAINS.items():
+        if ctrl != controller:
+            continue
+        value = table.get(name)
+        if value == table.spec(name).default:
+            continue
+        for path in paths:
+            node = cfg
+            for key in path[:-1]:
+                node = node.setdefault(key, {})  # type: ignore[assignment]
+            node[path[-1]] = value
+    return cfg
 
 
 class ParamError(ValueError):

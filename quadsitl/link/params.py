@@ -72,7 +72,11 @@ class ParamService:
                 before = self.table.get(name)
                 stored = self.table.set(name, value)
                 if stored != before and self.on_change:
-                    self.on_change(name, stored)
+                    try:
+                        self.on_change(name, stored)  # may veto (e.g. a gain a controller refuses)
+                    except ParamError:
+                        self.table.set(name, before)
+                        raise
             except ParamError as exc:
                 if self.say:
                     self.say(Severity.WARNING, f"Param refused: {exc}")

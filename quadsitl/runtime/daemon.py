@@ -30,7 +30,7 @@ from quadsitl.commander.state import Severity
 from quadsitl.link.core import LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.store import StateStore
-from quadsitl.params import ParamTable
+from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable, controller_profile
 from quadsitl.runtime.clock import Pacer, Stopwatch
 
 log = logging.getLogger("quadsitl.daemon")
@@ -87,7 +87,7 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     controllers = {}
     for name in CONTROLLER_MODULES:
         try:
-            controllers[name] = make_controller(name, model, {}, 1.0 / rates.controller_hz)
+            controllers[name] = make_controller(name, model, controller_profile(params, name), 1.0 / rates.controller_hz)
         except Exception as exc:  # noqa: BLE001 - a missing/broken controller must not stop the vehicle
             log.warning("controller %s not available: %s", name, exc)
     if not controllers:
@@ -125,6 +125,7 @@ class Daemon:
         self.pacer = Pacer(cfg.speed)
         self._stop = asyncio.Event()
         self._dirty_params = False
+        self._pending_rebuild: set[str] = set()
         self._rtf = cfg.speed or 1.0
         self.chunks = 0
         self.wall = Stopwatch()
@@ -145,9 +146,39 @@ class Daemon:
                 log.error("could not save the mission: %s", exc)
 
     def _param_changed(self, name: str, value: float) -> None:
+        gain = CONTROLLER_GAINS.get(name)
+        if gain is not None:
+            ctrl = gain[0]
+            if self.commander.armed:
+                self._pending_rebuild.add(ctrl)
+                self.commander.say(Severity.NOTICE, f"{name}: applies to {ctrl} after disarming")
+            else:
+                self._rebuild(ctrl)  # raises ParamError (the value is refused) if it does not build
         self._dirty_params = True
 
+    def _rebuild(self, ctrl: str) -> None:
+        from quadsitl.control.registry import make_controller
+
+        stack = self.es.stack
+        if ctrl not in stack.controllers:
+            return
+        try:
+            stack.controllers[ctrl] = make_controller(
+                ctrl, self.model, controller_profile(self.params, ctrl), 1.0 / self.es.rates.controller_hz
+            )
+        except ValueError as exc:  # SchemaError is a ValueError
+            raise ParamError(ctrl, f"controller refuses the gains: {exc}") from None
+        if stack.active == ctrl:
+            stack.active = None  # engage the new instance bumplessly on its next step
+
     def _observe(self, es) -> None:
+        if self._pending_rebuild and not self.commander.armed:
+            for ctrl in sorted(self._pending_rebuild):
+                try:
+                    self._rebuild(ctrl)
+                except ParamError as exc:
+                    self.commander.say(Severity.WARNING, str(exc))
+            self._pending_rebuild.clear()
         est = es.estimate
         truth = es.truth
         out = es.last_output

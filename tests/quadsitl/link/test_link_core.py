@@ -141,7 +141,7 @@ def test_param_read_by_name_and_index_and_bytewise_ints():
     out = w.send(M.MAVLink_param_request_read_message(1, 1, b"QS_CTRL", -1))
     v = of_type(out, "PARAM_VALUE")[0]
     assert v.param_type == M.MAV_PARAM_TYPE_INT32
-    assert struct.unpack("<i", struct.pack("<f", v.param_value))[0] == 1
+    assert struct.unpack("<i", struct.pack("<f", v.param_value))[0] == w.params.get_int("QS_CTRL")
     out = w.send(M.MAVLink_param_request_read_message(1, 1, b"", v.param_index))
     assert _param_name(of_type(out, "PARAM_VALUE")[0]) == "QS_CTRL"
 

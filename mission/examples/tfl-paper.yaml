@@ -18,7 +18,7 @@ vehicle_overrides:
     baro: {alt_noise_std_m: 1.0e-6}
     mag: {heading_noise_std_rad: 1.0e-6, field_noise_std_gauss: 0.0}
 controller: tfl
-controller_profile: {}
+controller_profile: {motion_filter_rad_s: 2.0}
 model_error: {mass_scale: 1.01, inertia_scale: 1.1, arm_scale: 1.1}
 start: {pos_ned_m: [0.0, 1.0, -2.0], yaw_deg: 0.0}
 reference:

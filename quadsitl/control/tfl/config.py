@@ -22,9 +22,13 @@ class TflConfig:
     # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default)
     transverse_poles: tuple[float, ...] = (-1.2, -1.6, -2.0, -2.4, -0.8)
     point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
-    speed_poles: tuple[float, ...] = (-1.0, -1.3, -1.6, -0.5)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
+    speed_poles: tuple[float, ...] = (-1.5, -2.0, -2.5, -1.0)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
     accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
     yaw_poles: tuple[float, ...] = (-2.0, -2.5)  # π₂ → 0 (2 or 3)
+    # Along-path reference prefilter (s + w)ⁿ, n the chain length: steps in the commanded
+    # point / speed / acceleration become smooth references with fed-forward derivatives
+    # (a raw step would ask for a torque step, and negative rotor thrusts). 0: none (paper).
+    motion_filter_rad_s: float = 1.2
     # Gentle entry: the transverse position error fed to (18) is clipped to this, so a
     # vehicle off the path approaches at a bounded rate instead of with the full linear gain.
     transverse_clip_m: float = 1.0
@@ -35,7 +39,12 @@ class TflConfig:
     min_thrust_frac: float = 0.15  # ζ₁ ≥ this × weight (D ∝ ζ₁², singular at zero thrust)
     max_thrust_frac: float = 0.95  # ζ₁ ≤ this × the sum of rotor maxima
     rotor_lag_compensation: bool = True  # command ζ₁ + τ_rotor ζ₂ so lagged rotors deliver ζ₁
-    integral_limit: float = 2.0  # |∫ξ| clamp, m·s
+    # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
+    # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
+    # acceleration error of that chain), a yaw angular acceleration error of
+    # ``integral_yaw_acc_limit_rad_s2`` needs ∫π₂ = α/k₀.
+    integral_accel_limit_m_s2: float = 3.0
+    integral_yaw_acc_limit_rad_s2: float = 2.0
 
     def __post_init__(self) -> None:
         chains = {"transverse_poles": (4, 5), "point_poles": (4, 5), "speed_poles": (3, 4),
@@ -46,11 +55,14 @@ class TflConfig:
                 raise ValueError(f"{name}: needs {lengths[0]} poles (or {lengths[1]} with integral action)")
             if any(not p < 0.0 for p in poles):
                 raise ValueError(f"{name}: poles must be negative real numbers")
-        for name in ("transverse_clip_m", "tube_radius_m", "engage_max_dist_m", "integral_limit"):
+        for name in ("transverse_clip_m", "tube_radius_m", "engage_max_dist_m", "integral_accel_limit_m_s2",
+                     "integral_yaw_acc_limit_rad_s2"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0")
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
+        if not self.motion_filter_rad_s >= 0.0:
+            raise ValueError("motion_filter_rad_s: must be ≥ 0")
         if not 0.0 < self.min_thrust_frac < 1.0:
             raise ValueError("min_thrust_frac must be in (0, 1)")
         if not 0.0 < self.max_thrust_frac <= 1.0:
@@ -63,9 +75,19 @@ class ChainGains:
 
     k: tuple[float, ...]
     integral: bool
+    integral_limit: float = 0.0  # |∫e| clamp (0 without integral action)
 
 
-def chain_gains(poles: tuple[float, ...], chain_len: int) -> ChainGains:
+def chain_gains(poles: tuple[float, ...], chain_len: int, acc_index: int | None = None,
+                disturbance: float = 0.0) -> ChainGains:
+    """Gains for a chain of ``chain_len`` integrators; ``acc_index``: which error of the chain
+    (0 = lowest) is the acceleration, where a constant disturbance of size ``disturbance``
+    acts (None: it acts on the chain's input) — sets the integrator clamp."""
     coeffs = np.real(np.poly(np.asarray(poles, dtype=float)))  # [1, a_{n-1}, ..., a_0]
     k = tuple(float(a) for a in coeffs[1:][::-1])  # a_0 .. a_{n-1}
-    return ChainGains(k=k, integral=len(poles) == chain_len + 1)
+    integral = len(poles) == chain_len + 1
+    limit = 0.0
+    if integral:
+        k_acc = 1.0 if acc_index is None else k[acc_index + 1]
+        limit = disturbance * k_acc / k[0]
+    return ChainGains(k=k, integral=integral, integral_limit=limit)

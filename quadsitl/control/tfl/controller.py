@@ -30,6 +30,7 @@ from quadsitl.control.tfl.config import TflConfig, chain_gains
 from quadsitl.control.tfl.outputs import evaluate
 from quadsitl.estimation.estimate import StateEstimate
 
+_FIRST = {MotionMode.POINT: 0, MotionMode.SPEED: 1, MotionMode.ACCEL: 2}
 _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
 
 
@@ -80,11 +81,14 @@ class TflController:
                       [r.yaw_torque_sign * r.torque_per_thrust_m for r in model.rotors]])
         self._mix = tuple(tuple(float(v) for v in row) for row in np.linalg.pinv(W))
         self._rotor_lim = tuple((r.min_thrust_n, r.max_thrust_n) for r in model.rotors)
-        self._gx = chain_gains(cfg.transverse_poles, 4)
-        self._gmode = {MotionMode.POINT: chain_gains(cfg.point_poles, 4),
-                       MotionMode.SPEED: chain_gains(cfg.speed_poles, 3),
-                       MotionMode.ACCEL: chain_gains(cfg.accel_poles, 2)}
-        self._gyaw = chain_gains(cfg.yaw_poles, 2)
+        a_max = cfg.integral_accel_limit_m_s2
+        self._gx = chain_gains(cfg.transverse_poles, 4, 2, a_max)
+        self._gmode = {MotionMode.POINT: chain_gains(cfg.point_poles, 4, 2, a_max),
+                       MotionMode.SPEED: chain_gains(cfg.speed_poles, 3, 1, a_max),
+                       MotionMode.ACCEL: chain_gains(cfg.accel_poles, 2, 0, a_max)}
+        self._gyaw = chain_gains(cfg.yaw_poles, 2, None, cfg.integral_yaw_acc_limit_rad_s2)
+        self._fcoef = {n: tuple(math.comb(n, i) * cfg.motion_filter_rad_s ** (n - i) for i in range(n))
+                       for n in (2, 3, 4)}
         self._hold_kp, self._hold_kd = _HOLD_WN ** 2, 2.0 * _HOLD_ZETA * _HOLD_WN
         self._reset(model.weight_n)
 
@@ -95,6 +99,7 @@ class TflController:
         self._lam: float | None = None
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
         self._mode: MotionMode | None = None
+        self._filt: list[float] = []
         self._engaged = False
         self._last_t_us: int | None = None
 
@@ -163,8 +168,10 @@ class TflController:
             path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
             self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw)
         mode, value = ref.motion_at(t_us * 1e-6)
-        if mode is not self._mode:
+        first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
+        if mode is not self._mode:  # (re)start the prefilter where the vehicle is: bumpless
             self._mode, self._ieta = mode, 0.0
+            self._filt = list(eta1[first:])
         if mode is MotionMode.SPEED and not path.closed:  # stop past the ends of an open path
             lo, hi = path.param_range
             if (proj.lam >= hi and value > 0.0) or (proj.lam <= lo and value < 0.0):
@@ -180,18 +187,24 @@ class TflController:
             if off:
                 acc += kx[0] * integ
             v[j] = -acc
+        # Along the path (eq. 19) behind a reference prefilter (s + w)ⁿ: a step in s_ref, v_ref
+        # or a_ref becomes a smooth reference with derivatives, fed forward; w = 0 is the
+        # paper's law on the raw reference.
         ge = self._gmode[mode]
-        if mode is MotionMode.POINT:
-            err = (eta1[0] - value, eta1[1], eta1[2], eta1[3])
-        elif mode is MotionMode.SPEED:
-            err = (eta1[1] - value, eta1[2], eta1[3])
+        filt = self._filt
+        n = len(filt)
+        wf = cfg.motion_filter_rad_s
+        if wf > 0.0:
+            top = wf ** n * value - sum(c * x for c, x in zip(self._fcoef[n], filt))
+            refs = filt
         else:
-            err = (eta1[2] - value, eta1[3])
+            top, refs = 0.0, [value] + [0.0] * (n - 1)
+        err = [eta1[first + i] - refs[i] for i in range(n)]
         offe = 1 if ge.integral else 0
         acc = sum(ge.k[offe + i] * e for i, e in enumerate(err))
         if offe:
             acc += ge.k[0] * self._ieta
-        v[2] = -acc
+        v[2] = top - acc
         gy = self._gyaw
         offy = 1 if gy.integral else 0
         acc = gy.k[offy] * eta2[0] + gy.k[offy + 1] * eta2[1]
@@ -215,13 +228,19 @@ class TflController:
             status, reason = ControlStatus.DEGRADED, proj.reason
         # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
         if status is ControlStatus.OK:
-            lim = cfg.integral_limit
+            lim = self._gx.integral_limit
             if abs(xi1[0]) < clip:
                 self._ix1 = min(max(self._ix1 + xi1[0] * dt, -lim), lim)
             if abs(xi2[0]) < clip:
                 self._ix2 = min(max(self._ix2 + xi2[0] * dt, -lim), lim)
+            lim = ge.integral_limit
             self._ieta = min(max(self._ieta + err[0] * dt, -lim), lim)
+            lim = gy.integral_limit
             self._iyaw = min(max(self._iyaw + eta2[0] * dt, -lim), lim)
+        if wf > 0.0:
+            for i in range(n - 1):
+                filt[i] += filt[i + 1] * dt
+            filt[n - 1] += top * dt
         z1 = self._z1 + self._z2 * dt + 0.5 * u[0] * dt * dt
         z2 = self._z2 + u[0] * dt
         if z1 < self._tmin or z1 > self._tmax:
@@ -233,13 +252,14 @@ class TflController:
         sig = path.derivs(proj.lam, 0)[0]
         psi, f = extra[0], extra[1]
         ref_speed = value if mode is MotionMode.SPEED else 0.0
+        shaped = refs[1 - first] if first <= 1 else eta1[1]  # the prefiltered speed reference
         signals = (
             ("eta11_lambda_m", eta1[0]), ("eta11_ref_m", value if mode is MotionMode.POINT else eta1[0]),
             ("eta12_speed_m_s", eta1[1]), ("eta12_ref_m_s", ref_speed if mode is MotionMode.SPEED else eta1[1]),
             ("eta21_yaw_rad", psi), ("eta21_ref_rad", f),
             ("xi_transverse_1_m", xi1[0]), ("xi_transverse_2_m", xi2[0]),
             ("zeta1_thrust_n", self._z1), ("zeta2_thrust_rate_n_s", self._z2),
-            ("path_param", proj.lam), ("path_dist_m", proj.dist_m),
+            ("path_param", proj.lam), ("path_dist_m", proj.dist_m), ("eta12_ref_shaped_m_s", shaped),
         )
         target = FlatReference(pos_ned_m=sig, yaw_rad=f)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau), status=status,

@@ -87,6 +87,9 @@ class Simulator:
             profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
             d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad)
         self._rotors = RotorBank(profile.rotors, self._dt_s, initial_rotor_thrust_n)
+        self._rotor_step = self._rotors.step_fast
+        self._n_rotors = self._rotors.n
+        self._wind_at = self._wind.wind_ned
         self._g = profile.gravity_m_s2
         self._inv_m = 1.0 / profile.mass_kg
         self._ground = profile.ground.enabled
@@ -182,29 +185,32 @@ class Simulator:
         if t_us != self._t_us:
             raise ValueError(f"step_physics(t_us={t_us}) but the simulator is at {self._t_us}")
         thrusts = cmd.rotor_thrust_n
-        if len(thrusts) != self._rotors.n:
-            raise ValueError(f"ActuatorCommand has {len(thrusts)} rotors, vehicle has {self._rotors.n}")
-        while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
-            f = self._rotor_faults.pop(0)
-            self._rotors.set_thrust_loss(f.rotor_index, f.fraction)
-        thrust, tx, ty, tz = self._rotors.step(thrusts)
-        wn, we, wd = self._wind_now = self._wind.wind_ned(t_us)
+        if len(thrusts) != self._n_rotors:
+            raise ValueError(f"ActuatorCommand has {len(thrusts)} rotors, vehicle has {self._n_rotors}")
+        if self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
+            self._apply_rotor_faults(t_us)
+        thrust, tx, ty, tz = self._rotor_step(thrusts)
+        wn, we, wd = self._wind_now = self._wind_at(t_us)
         self._thrust = thrust
-        s = self._state
-        if self._on_ground and not self._lifts_off(s, thrust):
-            pass  # held by the ground
-        else:
-            if self._on_ground:
+        t_next = t_us + self.physics_period_us
+        if self._on_ground:
+            if self._lifts_off(self._state, thrust):
                 self._on_ground = False
                 self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.LIFTOFF,
                                                 impact_speed_m_s=0.0))
-            s = self._rk4(s, thrust, tx, ty, tz, wn, we, wd, self._dt_s)
-            if self._ground and s[2] > 0.0:
-                s = self._touchdown(s, t_us + self.physics_period_us)
-        self._state = s
-        self._t_us = t_us + self.physics_period_us
+        if not self._on_ground:  # (else: held by the ground, the state does not change)
+            s = self._rk4(self._state, thrust, tx, ty, tz, wn, we, wd, self._dt_s)
+            if s[2] > 0.0 and self._ground:
+                s = self._touchdown(s, t_next)
+            self._state = s
+        self._t_us = t_next
         self._truth = None
         self._sf = None
+
+    def _apply_rotor_faults(self, t_us: int) -> None:
+        while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
+            f = self._rotor_faults.pop(0)
+            self._rotors.set_thrust_loss(f.rotor_index, f.fraction)
 
     # ------------------------------------------------------------------ ground
 

@@ -114,3 +114,17 @@ def test_rotor_spec_validation() -> None:
         RotorSpec(pos_frd_m=(0, 0, 0), spin=Spin.CW, max_thrust_n=1.0, min_thrust_n=2.0)
     with pytest.raises(ValueError, match="time_constant_s"):
         RotorSpec(pos_frd_m=(0, 0, 0), spin=Spin.CW, max_thrust_n=1.0, time_constant_s=0.0)
+
+
+@pytest.mark.parametrize("name", ["tfl-paper", "iris"])
+def test_compiled_rotor_step_matches_the_loop(name: str) -> None:
+    p = load_vehicle_profile(name)
+    a = RotorBank(p.rotors, dt_s=0.001)
+    b = RotorBank(p.rotors, dt_s=0.001)
+    a.set_thrust_loss(2, 0.3)
+    b.set_thrust_loss(2, 0.3)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        cmd = tuple(rng.uniform(-1.0, 12.0, 4))
+        assert a.step(cmd) == pytest.approx(b.step_fast(cmd), abs=1e-13)
+        assert a.thrust_n == b.thrust_n

@@ -38,10 +38,10 @@ from __future__ import annotations
 
 import math
 
-from firmware_sim.rotations import quat_to_euler, wrap_pi
+from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
-from quadsitl.control.gpi.design import DiscreteCompensator, GpiConfig, design_axis
+from quadsitl.control.gpi.design import DiscreteCompensator, GpiConfig, design_axis, governor_transition
 from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
@@ -73,6 +73,11 @@ class GpiController:
         wb = cfg.tilt_barrier_rad_s
         self.kb1, self.kb2 = wb * wb, 2.0 * wb
         self.k_rate = cfg.rate_loop_rad_s
+        self.reanchor = cfg.reanchor_error_m
+        self.gov_phi = governor_transition(cfg.governor_rad_s, dt_s)
+        wg = cfg.governor_rad_s
+        self.gov_a = (wg**4, 4.0 * wg**3, 6.0 * wg**2, 4.0 * wg)  # (s + ω)⁴ = s⁴ + a₃s³ + … + a₀
+        self.n_anchors = 0
         self._reset(0.0)
 
     # ------------------------------------------------------------------ state
@@ -83,6 +88,7 @@ class GpiController:
         self.w_ref = [0.0, 0.0, 0.0]
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
+        self.gov: list[list[float]] | None = None  # per NED axis (δ, δ̇, δ̈, δ⃛), None: inactive
         self.last_signals: tuple[tuple[str, float], ...] = ()
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
@@ -168,8 +174,30 @@ class GpiController:
         lag = (t_us - est.pos_meas_t_us) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
         lag = min(max(lag, 0.0), _MAX_FIX_AGE_S)
         pr, vr, ar, jr, sr = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
-        l1, l2, l3, l4 = -lag, lag * lag / 2.0, -(lag**3) / 6.0, lag**4 / 24.0
         pm = est.pos_meas_ned_m
+        if self._pending_bumpless:
+            self._anchor(est, ref, lag)
+        elif self.reanchor is not None:
+            g = self.gov
+            slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
+            if g is None:
+                far = max(abs(pm[0] - pr[0]), abs(pm[1] - pr[1]), abs(pm[2] - pr[2])) > slack
+            else:  # measured against the governed reference
+                far = max(abs(pm[0] - pr[0] - g[0][0]), abs(pm[1] - pr[1] - g[1][0]), abs(pm[2] - pr[2] - g[2][0])) > slack
+            if far:
+                self._anchor(est, ref, lag)
+                self._pending_bumpless = True
+        gov = self.gov
+        if gov is not None:
+            a0, a1, a2, a3 = self.gov_a
+            d4 = [-(a0 * g[0] + a1 * g[1] + a2 * g[2] + a3 * g[3]) for g in gov]
+            pr = (pr[0] + gov[0][0], pr[1] + gov[1][0], pr[2] + gov[2][0])
+            vr = (vr[0] + gov[0][1], vr[1] + gov[1][1], vr[2] + gov[2][1])
+            ar = (ar[0] + gov[0][2], ar[1] + gov[1][2], ar[2] + gov[2][2])
+            jr = (jr[0] + gov[0][3], jr[1] + gov[1][3], jr[2] + gov[2][3])
+            sr = (sr[0] + d4[0], sr[1] + d4[1], sr[2] + d4[2])
+            self._advance_governor()
+        l1, l2, l3, l4 = -lag, lag * lag / 2.0, -(lag**3) / 6.0, lag**4 / 24.0
         # errors e = y − y* in P (y and z flip)
         e = (
             pm[0] - (pr[0] + l1 * vr[0] + l2 * ar[0] + l3 * jr[0] + l4 * sr[0]),
@@ -266,6 +294,42 @@ class GpiController:
             wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=torque),
             status=status, reason=reason, target=ref, signals=signals,
         )
+
+    def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float) -> None:
+        """Start the reference governor: δ = (vehicle − reference) in position, velocity,
+        acceleration and jerk, so the governed reference y* + δ starts where the vehicle is.
+
+        Position is the fix brought forward by the estimator's velocity over its age;
+        acceleration and jerk come from the model and the controller's own states
+        (p̈ = g e₃ − (u/m) R e₃, p⃛ = R (−(u/m) q, (u/m) p, −u̇/m)), no differentiation.
+        Only this start uses the estimator's velocity; the GPI feedback never does."""
+        q = est.q_ned_frd
+        p, qr, _ = est.rate_frd_rad_s
+        um = self.u / self.mass
+        f = quat_rotate(q, (0.0, 0.0, -um))
+        jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
+        pm, v = est.pos_meas_ned_m, est.vel_ned_m_s
+        acc = (f[0], f[1], f[2] + self.g)
+        self.gov = [
+            [pm[i] + v[i] * lag - ref.pos_ned_m[i], v[i] - ref.vel_ned_m_s[i],
+             acc[i] - ref.acc_ned_m_s2[i], jk[i] - ref.jerk_ned_m_s3[i]]
+            for i in range(3)
+        ]
+        self.n_anchors += 1
+
+    def _advance_governor(self) -> None:
+        """δ⁺ = Φ δ (exact discretisation of δ⁽⁴⁾ = −(a₃δ⃛ + a₂δ̈ + a₁δ̇ + a₀δ)); off once spent."""
+        phi = self.gov_phi
+        gov = self.gov
+        assert gov is not None
+        big = 0.0
+        for i in range(3):
+            g = gov[i]
+            n = [phi[r][0] * g[0] + phi[r][1] * g[1] + phi[r][2] * g[2] + phi[r][3] * g[3] for r in range(4)]
+            gov[i] = n
+            big = max(big, abs(n[0]), abs(n[1]), abs(n[2]), abs(n[3]))
+        if big < 1e-9:
+            self.gov = None
 
     def _bumpless(
         self, e: tuple[float, float, float], e_psi: float, snap_p: tuple[float, float, float],

@@ -85,10 +85,23 @@ class GpiConfig:
     spool_frac_weight: float = 0.95  # … to this × m·g (below 1: a model heavier than the
     #                                    vehicle must not lift it off before the GPI engages)
     ground_clearance_m: float = 0.3  # above this height (−z from home) "on the ground" is false
+    # Reference governor. A 7th-order loop tuned for tracking commands snap ∝ k₃·e (k₃ ≈ 10⁵
+    # at 6 rad/s): a metre of error asks for far more than the thrust and tilt limits give,
+    # and the saturated loop diverges. So at engagement, and whenever the position error
+    # exceeds ``reanchor_error_m``, the controller tracks y* + δ instead, with δ starting at
+    # the vehicle's offset (position, velocity, acceleration, jerk) and decaying as
+    # δ⁽⁴⁾ = −(4ωδ⃛ + 6ω²δ̈ + 4ω³δ̇ + ω⁴δ), ω = ``governor_rad_s``: a C⁴ way back that the
+    # limits can follow. None: never re-anchor (engagement still anchors).
+    reanchor_error_m: float | None = 0.5
+    governor_rad_s: float = 1.2
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
 
     def __post_init__(self) -> None:
+        if self.reanchor_error_m is not None and not self.reanchor_error_m > 0.0:
+            raise ValueError("reanchor_error_m must be > 0 (or null)")
+        if not self.governor_rad_s > 0.0:
+            raise ValueError("governor_rad_s must be > 0")
         if self.rate_loop_rad_s < 0.0:
             raise ValueError("rate_loop_rad_s must be ≥ 0")
         if self.max_tilt_rad is not None and not 0.0 < self.max_tilt_rad < 1.4:
@@ -121,6 +134,17 @@ class DiscreteCompensator:
     dt_s: float
     k: tuple[float, ...]  # the paper's gains, k_{n-1} … k_0 (= characteristic coefficients)
     poles: tuple[complex, ...]  # designed continuous closed-loop poles
+
+
+def governor_transition(omega_rad_s: float, dt_s: float) -> tuple[tuple[float, ...], ...]:
+    """Φ = exp(A T) of the governor's δ⁽⁴⁾ = −(s + ω)⁴-companion dynamics, states (δ, δ̇, δ̈, δ⃛)."""
+    from scipy.linalg import expm
+
+    w = omega_rad_s
+    a = np.zeros((4, 4))
+    a[0, 1] = a[1, 2] = a[2, 3] = 1.0
+    a[3] = (-(w**4), -4.0 * w**3, -6.0 * w**2, -4.0 * w)
+    return tuple(tuple(float(v) for v in row) for row in expm(a * dt_s))
 
 
 def characteristic(axis: AxisPoles, order: int, path: str) -> tuple[np.ndarray, np.ndarray]:

@@ -44,39 +44,58 @@ from quadsitl.estimation.estimate import StateEstimate
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PidConfig:
-    """Gains and limits; defaults tuned on the Iris profile (see the tests and the report)."""
+    """Gains and limits; defaults tuned on the Iris profile.
+
+    Tuning (closed loop on the Iris profile, GPS and mocap, and on a test plant with the
+    inertia 0.7–1.5× the model's, motor lag 12.5–40 ms and 2 ms extra delay): the rate loop
+    as fast as the motor lag allows with damping (P 25/s, D 0.25); attitude about 1/3 of it
+    (8/s); velocity 6/s and position 2.5/s, the highest pair that stays free of limit cycles
+    at 1.5× inertia — tracking error on a helix is mostly the unmodelled rotor drag, which
+    falls as 1/(K_v K_p). Large steps are shaped by the square-root braking curve instead of
+    a lower gain. z: thrust acts without the attitude lag, so 8/s and 2/s.
+    """
 
     # 1. position P [1/s]
-    pos_p_xy: float = 1.0
-    pos_p_z: float = 1.2
+    pos_p_xy: float = 2.5
+    pos_p_z: float = 2.0
     vel_max_xy_m_s: float = 5.0
     vel_max_up_m_s: float = 3.0
     vel_max_down_m_s: float = 1.5
+    # Far from the reference the position P becomes ArduPilot's square-root controller, so
+    # the velocity it asks for can still be braked to rest at this deceleration (a linear P
+    # with a high gain overshoots a large step once tilt saturates).
+    brake_acc_xy_m_s2: float = 3.0
+    brake_acc_z_m_s2: float = 2.5
     # 2. velocity PID: P [1/s], I [1/s²], D [-] (on the measured acceleration)
-    vel_p_xy: float = 2.4
-    vel_i_xy: float = 0.8
-    vel_d_xy: float = 0.15
-    vel_p_z: float = 5.0
-    vel_i_z: float = 2.5
+    vel_p_xy: float = 6.0
+    vel_i_xy: float = 3.0
+    vel_d_xy: float = 0.1
+    vel_p_z: float = 8.0
+    vel_i_z: float = 4.0
     vel_d_z: float = 0.0
     vel_i_max_xy_m_s2: float = 2.0  # integrator limits, as acceleration
     vel_i_max_z_m_s2: float = 3.0
     # The integrators see the velocity error clamped to this: a transient (a step, a gust)
     # charges them slowly, a steady disturbance is still integrated out fully.
     vel_i_err_max_m_s: float = 0.5
+    # ... and integrate only within this distance of the reference (conditional integration:
+    # a steady disturbance leaves a small position error, a large move is a transient).
+    vel_i_band_m: float = 0.5
     acc_d_cutoff_hz: float = 10.0  # low-pass on the measured acceleration for the D term
     # 3. thrust vector
     tilt_max_deg: float | None = None  # None: the model's max_tilt_rad
     thrust_min_frac: float = 0.08  # of the model's maximum total thrust
     thrust_max_frac: float = 0.9  # leaves room for attitude torque at full collective
+    # engage(): the thrust difference the integrator does not hold fades out over this time
+    engage_blend_s: float = 0.3
     # 4. attitude P [1/s]
-    att_p_roll: float = 7.0
-    att_p_pitch: float = 7.0
+    att_p_roll: float = 8.0
+    att_p_pitch: float = 8.0
     att_p_yaw: float = 3.0
     rate_max_rp_rad_s: float = 3.8  # 220 °/s as PX4
     rate_max_yaw_rad_s: float = 2.0
     # 5. rate PID: P [1/s], I [1/s²], D [-] (on the measured angular acceleration)
-    rate_p_rp: float = 18.0
+    rate_p_rp: float = 25.0
     rate_i_rp: float = 15.0
     rate_d_rp: float = 0.25
     rate_p_yaw: float = 8.0
@@ -90,12 +109,13 @@ class PidConfig:
         positive = ("pos_p_xy", "pos_p_z", "vel_max_xy_m_s", "vel_max_up_m_s", "vel_max_down_m_s",
                     "vel_p_xy", "vel_p_z", "acc_d_cutoff_hz", "att_p_roll", "att_p_pitch",
                     "att_p_yaw", "rate_max_rp_rad_s", "rate_max_yaw_rad_s", "rate_p_rp",
-                    "rate_p_yaw", "rate_d_cutoff_hz", "thrust_max_frac")
+                    "rate_p_yaw", "rate_d_cutoff_hz", "thrust_max_frac", "brake_acc_xy_m_s2",
+                    "brake_acc_z_m_s2", "engage_blend_s")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0")
         nonneg = ("vel_i_xy", "vel_d_xy", "vel_i_z", "vel_d_z", "vel_i_max_xy_m_s2",
-                  "vel_i_max_z_m_s2", "vel_i_err_max_m_s", "thrust_min_frac", "rate_i_rp", "rate_d_rp", "rate_i_yaw",
+                  "vel_i_max_z_m_s2", "vel_i_err_max_m_s", "vel_i_band_m", "thrust_min_frac", "rate_i_rp", "rate_d_rp", "rate_i_yaw",
                   "rate_d_yaw", "rate_i_max_rp_rad_s2", "rate_i_max_yaw_rad_s2")
         for name in nonneg:
             if not getattr(self, name) >= 0.0:
@@ -137,6 +157,11 @@ class PidController:
         self._att_p = (cfg.att_p_roll, cfg.att_p_pitch, kp_rp)
         self._yaw_w = min(1.0, max(0.0, cfg.att_p_yaw / kp_rp))
         self._arw_xy = 2.0 / cfg.vel_p_xy
+        # square-root controller: linear below e_lin = a / k², where both branches meet in
+        # value and slope
+        self._sqrt_lin_xy = cfg.brake_acc_xy_m_s2 / (cfg.pos_p_xy * cfg.pos_p_xy)
+        self._sqrt_lin_xy2 = self._sqrt_lin_xy * self._sqrt_lin_xy
+        self._sqrt_lin_z = cfg.brake_acc_z_m_s2 / (cfg.pos_p_z * cfg.pos_p_z)
         self._engaged = False
         self._engage_pending = False
         self._engage_thrust = 0.0
@@ -144,6 +169,7 @@ class PidController:
 
     def _reset_state(self) -> None:
         self._ivx = self._ivy = self._ivz = 0.0  # velocity integrators [m/s²]
+        self._bump_z = 0.0  # engage transfer term [m/s²], fades out
         self._irx = self._iry = self._irz = 0.0  # rate integrators [rad/s²]
         self._t_prev: int | None = None
         self._v_prev = (0.0, 0.0, 0.0)
@@ -184,9 +210,21 @@ class PidController:
 
         # ---- 1. position P → velocity setpoint (with feed-forward), limited
         kp, kpz = cfg.pos_p_xy, cfg.pos_p_z
-        vsx = kp * (rpx - px) + rvx
-        vsy = kp * (rpy - py) + rvy
-        vsz = kpz * (rpz - pz) + rvz
+        epx, epy, epz = rpx - px, rpy - py, rpz - pz
+        en2 = epx * epx + epy * epy
+        if en2 > self._sqrt_lin_xy2:
+            en = math.sqrt(en2)
+            s = math.sqrt(2.0 * cfg.brake_acc_xy_m_s2 * (en - 0.5 * self._sqrt_lin_xy)) / en
+        else:
+            s = kp
+        vsx = s * epx + rvx
+        vsy = s * epy + rvy
+        if epz > self._sqrt_lin_z or epz < -self._sqrt_lin_z:
+            ez_abs = abs(epz)
+            s = math.sqrt(2.0 * cfg.brake_acc_z_m_s2 * (ez_abs - 0.5 * self._sqrt_lin_z)) / ez_abs
+        else:
+            s = kpz
+        vsz = s * epz + rvz
         vmax = cfg.vel_max_xy_m_s
         n2 = vsx * vsx + vsy * vsy
         if n2 > vmax * vmax:
@@ -215,16 +253,21 @@ class PidController:
         asz = kvpz * evz - cfg.vel_d_z * faz + raz
         m, g = self._m, self._g
         if self._engage_pending:
-            # Choose the vertical integrator so the first thrust equals the current one:
-            # vertical force −T cos(tilt) = m (a_z − g).
+            # Bumpless: the first vertical force −T cos(tilt) = m (a_z − g) must be the
+            # current one. The integrator takes the steady part (current thrust vs. weight,
+            # as a thrust-model error would); the rest — what cancels the P term of a large
+            # error at engage — goes into a term that fades out over engage_blend_s.
             self._engage_pending = False
             w, x, y, z = est.q_ned_frd
             c22 = 1.0 - 2.0 * (x * x + y * y)
             target = g - self._engage_thrust * max(c22, 0.1) / m
             lim = cfg.vel_i_max_z_m_s2
-            iz = target - asz
+            iz = target - raz
             self._ivz = lim if iz > lim else -lim if iz < -lim else iz
-        asz += self._ivz
+            self._bump_z = target - asz - self._ivz
+        else:
+            self._bump_z *= math.exp(-dt / cfg.engage_blend_s)
+        asz += self._ivz + self._bump_z
 
         # ---- 3. thrust vector with vertical priority, tilt and thrust limits
         fz = m * (asz - g)  # NED: negative is up
@@ -257,10 +300,13 @@ class PidController:
         # Integrate only what pushes toward the position reference: while braking into a
         # setpoint the velocity error opposes the position error and is a transient, not a
         # disturbance (a steady disturbance gives both the same sign).
-        if ex_aw * (rpx - px) < 0.0:
+        if ex_aw * epx < 0.0:
             ex_aw = 0.0
-        if ey_aw * (rpy - py) < 0.0:
+        if ey_aw * epy < 0.0:
             ey_aw = 0.0
+        band2 = cfg.vel_i_band_m * cfg.vel_i_band_m
+        if en2 > band2:
+            ex_aw = ey_aw = 0.0
         ki, lim = cfg.vel_i_xy * dt, cfg.vel_i_max_xy_m_s2
         ivx = self._ivx + ki * ex_aw
         ivy = self._ivy + ki * ey_aw
@@ -269,7 +315,7 @@ class PidController:
         if not ((sat_z < 0 and evz < 0.0) or (sat_z > 0 and evz > 0.0)):
             lim = cfg.vel_i_max_z_m_s2
             ez_i = emax if evz > emax else -emax if evz < -emax else evz
-            if ez_i * (rpz - pz) < 0.0:
+            if ez_i * epz < 0.0 or epz * epz > band2:
                 ez_i = 0.0
             ivz = self._ivz + cfg.vel_i_z * dt * ez_i
             self._ivz = lim if ivz > lim else -lim if ivz < -lim else ivz

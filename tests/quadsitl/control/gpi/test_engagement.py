@@ -1,0 +1,91 @@
+"""Engagement, limits and the governor of the GPI controller, on the small test plant."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+from firmware_sim.rotations import quat_from_euler
+from mission.references import trajectory_from_spec
+from quadsitl.control.base import ControlStatus
+from quadsitl.control.gpi import make
+
+sys.path.insert(0, str(Path(__file__).parent))
+from plant import Plant, iris_model  # noqa: E402
+
+DT = 0.002
+
+
+def _fly(ctrl, plant, traj, t_end_s, thrust0_n, watch=None):
+    cmd = [thrust0_n / len(plant.m.rotors)] * len(plant.m.rotors)
+    plant.thrusts = list(cmd)
+    out = None
+    for k in range(round(t_end_s * 1000)):
+        t_us = k * 1000
+        if k % 2 == 0:
+            est = plant.estimate(t_us)
+            ref = traj.sample(t_us * 1e-6)
+            if out is None:
+                ctrl.engage(t_us, est, sum(cmd))
+            out = ctrl.step(t_us, est, ref)
+            if watch is not None:
+                watch(t_us, out)
+            cmd = plant.alloc.allocate(out.wrench)
+        plant.step(cmd)
+    return out
+
+
+def test_engagement_in_flight_is_bumpless():
+    # Given a vehicle cruising and tilted under another controller, at 1.03 × its weight
+    model = iris_model()
+    ctrl = make(model, {}, DT)
+    plant = Plant(model, pos_ned_m=(0.0, 0.0, -3.0), q=quat_from_euler(0.05, -0.08, 0.7))
+    plant.s.vel = (1.0, -0.5, 0.2)
+    traj = trajectory_from_spec({"kind": "hover", "pos_ned_m": [0.4, 0.2, -3.1], "yaw_rad": 0.7})
+    thrusts = []
+    _fly(ctrl, plant, traj, 0.02, 1.03 * model.weight_n, lambda t, o: thrusts.append(o.wrench.thrust_n))
+    # Then the first command is the thrust it had, and it moves on smoothly
+    assert thrusts[0] == pytest.approx(1.03 * model.weight_n, rel=1e-6)
+    assert max(abs(b - a) for a, b in zip(thrusts, thrusts[1:])) < 0.005 * model.weight_n
+
+
+@pytest.mark.parametrize("offset", [(1.5, 0.0, 0.0), (1.0, -1.0, 1.0), (0.0, 0.0, -1.5)])
+def test_large_initial_offset_is_flown_back_without_divergence(offset):
+    model = iris_model()
+    ctrl = make(model, {}, DT)
+    target = (0.0, 0.0, -3.0)
+    start = tuple(a + b for a, b in zip(target, offset))
+    plant = Plant(model, pos_ned_m=start)
+    tilts = []
+    out = _fly(ctrl, plant, trajectory_from_spec({"kind": "hover", "pos_ned_m": list(target)}), 14.0,
+               model.weight_n, lambda t, o: tilts.append(abs(plant.s.q[1]) + abs(plant.s.q[2])))
+    err = math.dist(plant.s.pos, target)
+    assert err < 0.01
+    assert out.status is ControlStatus.OK
+    assert max(tilts) < math.sin(model.max_tilt_rad / 2) * 1.5  # stayed within (about) the tilt limit
+
+
+def test_thrust_limit_is_held_and_reported():
+    # A reference climbing at 3 g asks for more than the rotors give: thrust stays at its
+    # limit, the status says so, and nothing becomes non-finite.
+    model = iris_model()
+    ctrl = make(model, {"reanchor_error_m": None}, DT)
+    plant = Plant(model, pos_ned_m=(0.0, 0.0, -3.0))
+    traj = trajectory_from_spec({"kind": "waypoints", "points_ned_m": [[0, 0, -3], [0, 0, -13]], "segment_s": [2.0]})
+    seen = []
+    _fly(ctrl, plant, traj, 1.0, model.weight_n, lambda t, o: seen.append(o))
+    assert max(o.wrench.thrust_n for o in seen) <= 0.9 * model.max_total_thrust_n + 1e-9
+    assert any(o.status is ControlStatus.SATURATED for o in seen)
+    assert all(math.isfinite(v) for o in seen for _, v in o.signals)
+
+
+def test_signals_are_exposed():
+    model = iris_model()
+    ctrl = make(model, {}, DT)
+    plant = Plant(model, pos_ned_m=(0.0, 0.0, -2.0))
+    out = _fly(ctrl, plant, trajectory_from_spec({"kind": "hover", "pos_ned_m": [0, 0, -2]}), 0.01, model.weight_n)
+    names = {n for n, _ in out.signals}
+    assert {"v_x", "v_y", "v_z", "v_psi", "u_thrust_n", "u_dot"} <= names

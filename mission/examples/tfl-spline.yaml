@@ -15,6 +15,7 @@ controller: tfl
 controller_profile:
   transverse_poles: [-2.0, -2.5, -3.0, -3.5, -1.5]
   speed_poles: [-1.5, -2.0, -2.5, -1.0]
+  transverse_clip_m: 1.0
 model_error: {mass_scale: 1.02, inertia_scale: 1.05, arm_scale: 1.0}
 start: {pos_ned_m: [-1.0, 0.0, 0.0], yaw_deg: 0.0}
 reference:

@@ -57,6 +57,18 @@ def wait(m, kind, timeout_s=5.0, cond=lambda msg: True):
     return None
 
 
+def latest(m, kind, cond=lambda msg: True):
+    """The newest message of ``kind`` (drains what queued up while the test was not reading)."""
+    last = None
+    while True:
+        msg = m.recv_match(blocking=False)
+        if msg is None:
+            break
+        if msg.get_type() == kind and cond(msg):
+            last = msg
+    return last or wait(m, kind, cond=cond)
+
+
 def test_heartbeat_rate_in_simulated_time(daemon):
     m = connect(daemon.gcs_port, daemon.sysid)
     hb, t_first, t_last = 0, None, None
@@ -254,7 +266,7 @@ def test_invalid_items_get_precise_errors_and_old_mission_is_kept(daemon):
 
 def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
     m = connect(daemon.gcs_port)
-    first = wait(m, "ATTITUDE")
+    first = latest(m, "ATTITUDE")
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rng = random.Random(3)
     t0 = time.monotonic()
@@ -273,7 +285,7 @@ def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
     m.mav.param_request_read_send(m.target_system, 1, b"MIS_TAKEOFF_ALT", -1)
     p = wait(m, "PARAM_VALUE", timeout_s=5.0, cond=lambda v: v.param_id == "MIS_TAKEOFF_ALT")
     assert p is not None
-    last = wait(m, "ATTITUDE")
+    last = latest(m, "ATTITUDE")
     wall = time.monotonic() - t0
     sim = (last.time_boot_ms - first.time_boot_ms) / 1000.0
     # simulated time kept advancing at (roughly) the set speed through the burst
@@ -291,3 +303,52 @@ def test_two_instances_side_by_side():
         pb = wait(mb, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
         assert pb is not None and pb.param_value == pytest.approx(5.0)
         assert pb.get_srcSystem() == 14
+
+
+def test_params_and_mission_survive_a_restart(tmp_path):
+    items = waypoints(4)
+    with DaemonProcess(16, str(SPEED), state_dir=tmp_path) as d:
+        m = connect(d.gcs_port, d.sysid)
+        m.mav.param_set_send(d.sysid, 1, b"RTL_RETURN_ALT", 42.0, ML.MAV_PARAM_TYPE_REAL32)
+        assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "RTL_RETURN_ALT" and v.param_value == 42.0)
+        assert upload(m, items) == ML.MAV_MISSION_ACCEPTED
+    assert d.proc.returncode == 0  # SIGTERM: clean stop, state flushed
+    with DaemonProcess(16, str(SPEED), state_dir=tmp_path) as d:
+        m = connect(d.gcs_port, d.sysid)
+        m.mav.param_request_read_send(d.sysid, 1, b"RTL_RETURN_ALT", -1)
+        p = wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "RTL_RETURN_ALT")
+        assert p is not None and p.param_value == pytest.approx(42.0)
+        assert same(items, download(m))
+
+
+def test_offboard_position_stream_then_hold_when_it_stops():
+    with DaemonProcess(17, str(SPEED)) as d:
+        m = connect(d.gcs_port, d.sysid)
+        assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
+        mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
+        target = (4.0, -3.0, -5.0)
+
+        def stream(n: int) -> None:
+            for _ in range(n):
+                m.mav.set_position_target_local_ned_send(0, d.sysid, 1, ML.MAV_FRAME_LOCAL_NED, mask, *target,
+                                                         0, 0, 0, 0, 0, 0, 0.5, 0)
+                m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                time.sleep(0.05)
+
+        stream(5)
+        m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_COMPONENT_ARM_DISARM).result == ML.MAV_RESULT_ACCEPTED
+        m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
+        assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_DO_SET_MODE).result == ML.MAV_RESULT_ACCEPTED
+        stream(int(25 / SPEED / 0.05))  # ~25 s simulated of 20 Hz setpoints
+        lp = latest(m, "LOCAL_POSITION_NED")
+        assert math.dist((lp.x, lp.y, lp.z), target) < 0.5
+        hb = latest(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
+        assert hb.custom_mode == 6 << 16  # OFFBOARD
+        # stop streaming: after COM_OF_LOSS_T the vehicle holds (PX4's proof-of-life rule)
+        t0 = time.monotonic()
+        hold = None
+        while time.monotonic() - t0 < 5.0 and hold is None:
+            m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            hold = wait(m, "HEARTBEAT", timeout_s=0.5, cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 0x03040000)
+        assert hold is not None

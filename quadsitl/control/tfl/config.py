@@ -31,7 +31,7 @@ class TflConfig:
     motion_filter_rad_s: float = 1.2
     # Gentle entry: the transverse position error fed to (18) is clipped to this, so a
     # vehicle off the path approaches at a bounded rate instead of with the full linear gain.
-    transverse_clip_m: float = 1.0
+    transverse_clip_m: float = 0.3
     tube_radius_m: float = 10.0  # projection is trusted within this distance of the path
     engage_max_dist_m: float = 5.0  # CANNOT_ENGAGE farther than this from the path
     engage_max_tilt_rad: float = 0.6

@@ -1,0 +1,125 @@
+"""TFL engagement, guards at the singular set, rotor feasibility, config errors; path metrics."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from firmware_sim.rotations import quat_from_euler
+from firmware_sim.schema import SchemaError
+from mission.path import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile, YawCommand, YawMode
+from mission.reference import FlatReference
+from quadsitl.control.base import ControlStatus
+from quadsitl.control.model import RotorModel, VehicleModel
+from quadsitl.control.tfl import make
+from quadsitl.control.tfl.metrics import PathMetrics
+from quadsitl.estimation.estimate import StateEstimate
+
+
+def _model(max_thrust: float = 10.0) -> VehicleModel:
+    rotors = tuple(RotorModel(pos_frd_m=(0.3 * math.cos(a), 0.3 * math.sin(a), 0.0), yaw_torque_sign=s,
+                              torque_per_thrust_m=1.0, min_thrust_n=0.0, max_thrust_n=max_thrust, time_constant_s=0.02)
+                   for a, s in ((0.0, 1), (0.5 * math.pi, -1), (math.pi, 1), (1.5 * math.pi, -1)))
+    return VehicleModel(mass_kg=1.0, inertia_kg_m2=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)), gravity_m_s2=9.8,
+                        rotors=rotors, max_tilt_rad=0.6)
+
+
+def _est(p, roll=0.0, pitch=0.0, yaw=0.0, v=(0.0, 0.0, 0.0), t_us=0) -> StateEstimate:
+    return StateEstimate(t_us=t_us, pos_ned_m=p, vel_ned_m_s=v, q_ned_frd=quat_from_euler(roll, pitch, yaw),
+                         rate_frd_rad_s=(0.0, 0.0, 0.0), yaw_rad=yaw, pos_meas_ned_m=p, pos_meas_t_us=t_us,
+                         heading_meas_rad=yaw, attitude_valid=True, position_valid=True)
+
+
+LINE = PathReference(path=Line(origin_ned_m=(0.0, 0.0, -3.0), direction_ned=(1.0, 0.0, 0.0)),
+                     motion=MotionCommand(mode=MotionMode.SPEED, speed=PiecewiseProfile(values=(1.0,))))
+CIRCLE = PathReference(path=Circle(center_ned_m=(0.0, 0.0, -3.0), radius_m=4.0), yaw=YawCommand(mode=YawMode.TANGENT))
+
+
+def test_engages_bumplessly_at_the_thrust_handed_over() -> None:
+    ctrl = make(_model(), {}, 0.002)
+    ctrl.engage(0, _est((0.0, 0.1, -3.0)), 9.3)
+    out = ctrl.step(0, _est((0.0, 0.1, -3.0)), LINE)
+    assert out.status is ControlStatus.OK
+    assert out.wrench.thrust_n == pytest.approx(9.3)  # ζ₁ = handed thrust, ζ₂ = 0
+    assert dict(out.signals)["xi_transverse_1_m"] == pytest.approx(0.1)
+    assert isinstance(out.target, FlatReference) and out.target.pos_ned_m == pytest.approx((0.0, 0.0, -3.0))
+
+
+def test_engaging_from_zero_thrust_starts_at_hover_thrust() -> None:
+    ctrl = make(_model(), {}, 0.002)
+    ctrl.engage(0, _est((0.0, 0.0, -3.0)), 0.0)  # ζ₁ = 0 would make D singular at once
+    out = ctrl.step(0, _est((0.0, 0.0, -3.0)), LINE)
+    assert out.wrench.thrust_n == pytest.approx(9.8)
+
+
+@pytest.mark.parametrize("est, ref, words", [
+    (_est((0.0, 8.0, -3.0)), LINE, "from the path"),
+    (_est((0.2, 0.1, -3.0)), CIRCLE, "centre of curvature"),
+    (_est((0.0, 0.0, -3.0), roll=0.8), LINE, "tilt"),
+    (_est((0.0, 0.0, -3.0)), FlatReference(pos_ned_m=(0.0, 0.0, -3.0)), "PathReference"),
+])
+def test_cannot_engage_says_why_and_holds_level(est, ref, words: str) -> None:
+    ctrl = make(_model(), {}, 0.002)
+    ctrl.engage(0, est, 9.8)
+    out = ctrl.step(0, est, ref)
+    assert out.status is ControlStatus.CANNOT_ENGAGE and words in out.reason
+    assert out.wrench.thrust_n > 0.5 * 9.8
+    if est.q_ned_frd[1] != 0.0:  # tilted: the hold torque rolls it back toward level
+        assert out.wrench.torque_frd_n_m[0] < 0.0
+
+
+def test_retries_engagement_once_the_vehicle_is_near_the_path() -> None:
+    ctrl = make(_model(), {}, 0.002)
+    ctrl.engage(0, _est((0.0, 8.0, -3.0)), 9.8)
+    assert ctrl.step(0, _est((0.0, 8.0, -3.0)), LINE).status is ControlStatus.CANNOT_ENGAGE
+    assert ctrl.step(2000, _est((0.0, 1.0, -3.0), t_us=2000), LINE).status is ControlStatus.OK
+
+
+def test_tilt_near_the_singular_attitude_degrades_to_attitude_hold() -> None:
+    ctrl = make(_model(), {}, 0.002)
+    ctrl.engage(0, _est((0.0, 0.0, -3.0)), 9.8)
+    assert ctrl.step(0, _est((0.0, 0.0, -3.0)), LINE).status is ControlStatus.OK
+    out = ctrl.step(2000, _est((0.0, 0.0, -3.0), pitch=1.3, t_us=2000), LINE)
+    assert out.status is ControlStatus.DEGRADED and "singular" in out.reason
+
+
+def test_infeasible_rotor_thrusts_are_reported_every_step() -> None:
+    ctrl = make(_model(max_thrust=2.6), {}, 0.002)  # 4 × 2.6 N barely lifts 9.8 N: no margin
+    ctrl.engage(0, _est((0.0, 2.0, -3.0)), 9.8)
+    out = ctrl.step(0, _est((0.0, 2.0, -3.0)), LINE)
+    assert out.status is ControlStatus.SATURATED and "rotor thrust" in out.reason
+
+
+@pytest.mark.parametrize("cfg, key", [
+    ({"transverse_poles": [-1.0, -2.0]}, "controller_profile"),
+    ({"yaw_poles": [-1.0, 2.0]}, "controller_profile"),
+    ({"tube_radius": 3.0}, "controller_profile.tube_radius"),
+    ({"motion_filter_rad_s": "fast"}, "controller_profile.motion_filter_rad_s"),
+])
+def test_bad_controller_profiles_name_the_key(cfg: dict, key: str) -> None:
+    with pytest.raises(SchemaError) as exc:
+        make(_model(), cfg, 0.002)
+    assert exc.value.key_path == key
+
+
+def test_path_metrics_on_a_known_flight() -> None:
+    # Given a vehicle 0.1 m outside a circle of radius 4, flying at 2.2 m/s along it (the arc
+    # speed at radius 4 is 2.2·4/4.1), nose 0.05 rad off the tangent, and v_ref = 2 m/s
+    ref = PathReference(path=Circle(center_ned_m=(0.0, 0.0, -3.0), radius_m=4.0),
+                        motion=MotionCommand(mode=MotionMode.SPEED, speed=PiecewiseProfile(values=(2.0,))),
+                        yaw=YawCommand(mode=YawMode.TANGENT))
+    m = PathMetrics(after_s=1.0)
+    for k in range(300):
+        t = 0.01 * k
+        th = 2.2 * t / 4.1
+        pos = (4.1 * math.cos(th), 4.1 * math.sin(th), -3.0)
+        vel = (-2.2 * math.sin(th), 2.2 * math.cos(th), 0.0)
+        truth = SimpleNamespace(pos_ned_m=pos, vel_ned_m_s=vel, q_ned_frd=quat_from_euler(0.0, 0.0, th + math.pi / 2 + 0.05))
+        m.add(t, truth, ref)
+    s = m.summary()
+    assert s["rms_transverse_err_m"] == pytest.approx(0.1, abs=1e-9)
+    assert s["max_transverse_err_m"] == pytest.approx(0.1, abs=1e-9)
+    assert s["rms_speed_err_m_s"] == pytest.approx(2.2 * 4.0 / 4.1 - 2.0, abs=1e-9)
+    assert s["rms_yaw_err_rad"] == pytest.approx(0.05, abs=1e-9)

@@ -65,7 +65,9 @@ def add_parser(subparsers) -> None:
     q.add_argument("input")
     q.add_argument("output")
     q.add_argument("--home", type=_home, default=None, metavar="LAT,LON,ALT",
-                   help="home written to the output (default: the input's)")
+                   help="home written to the output (default: the input's, else the daemon's for --global)")
+    q.add_argument("--global", dest="to_global", action="store_true",
+                   help="write metres-from-home items as latitude/longitude (for QGC and MAVSDK .plan import)")
     p.set_defaults(func=run)
 
 
@@ -74,12 +76,18 @@ def _say(text: str) -> None:
 
 
 def _progress(verb: str):
+    tty = sys.stdout.isatty()
+    shown = [-1]
+
     def show(done: int, total: int) -> None:
-        if total:
-            sys.stdout.write(f"\r{verb} {done}/{total} items")
+        if not total:
+            return
+        if tty:
+            sys.stdout.write(f"\r{verb} {done}/{total} items" + ("\n" if done == total else ""))
             sys.stdout.flush()
-            if done == total:
-                sys.stdout.write("\n")
+        elif done == total or done * 4 // total > shown[0]:  # a line per quarter when piped
+            shown[0] = done * 4 // total
+            print(f"{verb} {done}/{total} items", flush=True)
 
     return show
 
@@ -212,11 +220,20 @@ def _convert(args) -> int:
     from mission.formats import load_mission, save_mission
     from mission.geo import GeoPoint
 
+    from mission.formats.common import local_items, to_global
+
     m = load_mission(args.input)
     if args.home:
         m = dataclasses.replace(m, home=GeoPoint(lat_deg=args.home[0], lon_deg=args.home[1], alt_amsl_m=args.home[2]))
     for note in m.notes:
         _say(f"note: {note}")
+    if args.to_global:
+        home = m.home or GeoPoint(lat_deg=DEFAULT_HOME[0], lon_deg=DEFAULT_HOME[1], alt_amsl_m=DEFAULT_HOME[2])
+        m = to_global(m, home)
+        _say(f"positions converted to latitude/longitude about home {home.lat_deg:.7f}, {home.lon_deg:.7f}")
+    elif args.output.endswith(".plan") and local_items(m):
+        _say(f"note: items {', '.join(map(str, local_items(m)))} are in metres from home (LOCAL_NED); QGroundControl "
+             "and MAVSDK read .plan positions as degrees: use --global for them")
     save_mission(args.output, m)
     _say(f"converted {len(m.items)} items: {args.input} → {args.output}")
     return 0

@@ -56,3 +56,32 @@ def renumber(items: list[MissionItem]) -> tuple[MissionItem, ...]:
         fields.update(seq=i, current=1 if i == 0 else 0)
         out.append(MissionItem(**fields))
     return tuple(out)
+
+
+def to_global(mission: MissionFile, home: GeoPoint) -> MissionFile:
+    """LOCAL_NED items (metres from home) as GLOBAL_RELATIVE_ALT_INT lat/lon about ``home``.
+
+    For ground stations that read every non-MISSION frame as degrees (QGroundControl, and
+    MAVSDK's ``.plan`` import, which multiplies params 5/6 by 1e7 whatever the frame).
+    """
+    from mission.geo import geodetic_from_ned
+    from mission.mavlink_items import Frame
+
+    out = []
+    for it in mission.items:
+        if it.frame != Frame.LOCAL_NED:
+            out.append(it)
+            continue
+        n, e, d = it.local_ned_m
+        lat, lon, _ = geodetic_from_ned((n, e, 0.0), home)
+        fields = {f: getattr(it, f) for f in MissionItem.__slots__}
+        fields.update(frame=int(Frame.GLOBAL_RELATIVE_ALT_INT), x=round(lat * 1e7), y=round(lon * 1e7),
+                      z=None if it.z is None else -d)
+        out.append(MissionItem(**fields))
+    return MissionFile(items=tuple(out), home=home, notes=mission.notes)
+
+
+def local_items(mission: MissionFile) -> list[int]:
+    from mission.mavlink_items import Frame
+
+    return [it.seq for it in mission.items if it.frame == Frame.LOCAL_NED]

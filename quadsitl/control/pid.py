@@ -420,14 +420,14 @@ class PidController:
         tqz = i20 * alx + i21 * aly + i22 * alz + (ox * hy - oy * hx)
 
         wrench = WrenchCommand(thrust_n=thrust, torque_frd_n_m=(tqx, tqy, tqz))
+        signals = (("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy), ("vel_sp_d_m_s", vsz),
+                   ("acc_sp_n_m_s2", fx / m), ("acc_sp_e_m_s2", fy / m),
+                   ("tilt_sp_rad", math.acos(bzz if bzz < 1.0 else 1.0)))
         if sat_z or sat_xy:
             reason = "thrust limit" if sat_z else "tilt/thrust limit on horizontal acceleration"
             return ControlOutput(wrench=wrench, status=ControlStatus.SATURATED, reason=reason,
-                                 target=ref, signals=(("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy),
-                                                      ("vel_sp_d_m_s", vsz), ("thrust_n", thrust)))
-        return ControlOutput(wrench=wrench, target=ref,
-                             signals=(("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy),
-                                      ("vel_sp_d_m_s", vsz), ("thrust_n", thrust)))
+                                 target=ref, signals=signals)
+        return ControlOutput(wrench=wrench, target=ref, signals=signals)
 
     # ------------------------------------------------------------------ introspection
     @property

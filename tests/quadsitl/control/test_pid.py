@@ -1,0 +1,228 @@
+"""Baseline cascaded PID: closed loop on a small rigid-body plant (tests/…/plant.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+from firmware_sim.rotations import quat_from_euler, quat_to_euler, tilt_rad
+from firmware_sim.schema import SchemaError
+from mission.reference import FlatReference
+from quadsitl.control import pid
+from quadsitl.control.allocation import Allocator
+from quadsitl.control.base import ControlStatus
+
+
+def _load_plant():
+    name = "quadsitl_tests_control_plant"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name("plant.py"))
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+plant = _load_plant()
+MODEL = plant.iris_like()
+
+
+class Loop:
+    """Plant at 1 kHz, controller at 500 Hz on the true state (a perfect estimator)."""
+
+    def __init__(self, model=MODEL, cfg=None, *, plant_model=None, engage_thrust=None, **plant_kw):
+        self.model = model
+        self.plant = plant.Plant(plant_model or model, **plant_kw)
+        self.alloc = Allocator(model)
+        self.ctrl = pid.make(model, cfg or {}, 0.002)
+        self.t_us = 0
+        thrust = model.weight_n if engage_thrust is None else engage_thrust
+        self.ctrl.engage(0, self.plant.estimate(0), thrust)
+        self.cmd = (0.0,) * len(model.rotors)
+        self.out = None
+        self.log: list[tuple] = []
+
+    def run(self, seconds: float, ref, every=None) -> None:
+        end = self.t_us + int(seconds * 1e6)
+        while self.t_us < end:
+            t = self.t_us
+            if t % 2000 == 0:
+                r = ref(t * 1e-6) if callable(ref) else ref
+                self.out = self.ctrl.step(t, self.plant.estimate(t), r)
+                self.cmd = self.alloc.allocate(self.out.wrench)
+                self.log.append((t * 1e-6, tuple(self.plant.pos), tuple(self.plant.vel),
+                                 self.plant.q, self.out, r))
+            self.plant.step(self.cmd, 0.001)
+            self.t_us = t + 1000
+
+
+HOVER = FlatReference(pos_ned_m=(0.0, 0.0, -2.0))
+
+
+def test_exact_hover_is_an_equilibrium() -> None:
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.run(10.0, HOVER)
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 1e-3
+    assert loop.log[-1][4].wrench.thrust_n == pytest.approx(MODEL.weight_n, rel=1e-6)
+
+
+def test_recovers_hover_from_a_perturbed_start() -> None:
+    # Given 17° roll, −11° pitch, 0.5 rad yaw error and 0.3 m off
+    loop = Loop(pos=(0.3, -0.2, -1.8), q=quat_from_euler(0.3, -0.2, 0.5))
+    loop.run(5.0, HOVER)
+    # Then position and heading converge
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.01
+    assert abs(quat_to_euler(loop.plant.q)[2]) < 0.01
+    assert tilt_rad(loop.plant.q) < math.radians(0.5)
+
+
+def test_five_metre_step_settles_without_overshoot_within_limits() -> None:
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.run(8.0, FlatReference(pos_ned_m=(5.0, 0.0, -2.0)))
+    xs = [e[1][0] for e in loop.log]
+    # overshoot under 5 cm (1 %), within 5 cm from 2.5 s on, altitude held within 10 cm
+    assert max(xs) - 5.0 < 0.05
+    assert all(abs(e[1][0] - 5.0) < 0.05 for e in loop.log if e[0] >= 2.5)
+    assert max(abs(e[1][2] + 2.0) for e in loop.log) < 0.10
+    # tilt: the setpoint never exceeds the limit; the attitude overshoots it by < 3°
+    lim = MODEL.max_tilt_rad
+    assert max(dict(e[4].signals)["tilt_sp_rad"] for e in loop.log) <= lim + 1e-9
+    assert max(tilt_rad(e[3]) for e in loop.log) < lim + math.radians(3.0)
+    assert any(e[4].status is ControlStatus.SATURATED for e in loop.log)
+
+
+@pytest.mark.parametrize("dz", [-10.0, 10.0])
+def test_vertical_steps_respect_thrust_and_speed_limits(dz: float) -> None:
+    loop = Loop(pos=(0.0, 0.0, -12.0))
+    loop.run(1.0, FlatReference(pos_ned_m=(0.0, 0.0, -12.0)))
+    loop.log.clear()
+    target = -12.0 + dz
+    loop.run(9.0, FlatReference(pos_ned_m=(0.0, 0.0, target)))
+    c = loop.ctrl
+    thrusts = [e[4].wrench.thrust_n for e in loop.log]
+    assert max(thrusts) <= c.thrust_max_n + 1e-9 and min(thrusts) >= c.thrust_min_n - 1e-9
+    # the limit was reached, not just respected
+    if dz < 0:
+        assert max(thrusts) == pytest.approx(c.thrust_max_n)
+    else:
+        assert min(thrusts) == pytest.approx(c.thrust_min_n)
+    cfg = c.cfg
+    vz = [e[2][2] for e in loop.log]
+    assert min(vz) > -cfg.vel_max_up_m_s - 0.2 and max(vz) < cfg.vel_max_down_m_s + 0.2
+    assert abs(loop.plant.pos[2] - target) < 0.02
+    assert max(abs(z - target) for z in (e[1][2] for e in loop.log)) <= abs(dz) + 1e-6  # no undershoot past the start
+    assert (min if dz < 0 else max)(e[1][2] for e in loop.log) == pytest.approx(target, abs=0.05)  # overshoot < 5 cm
+
+
+def test_integrators_remove_a_model_error() -> None:
+    # The vehicle is 15 % heavier than the controller believes and pushed by a 1 N side force
+    loop = Loop(pos=(0.0, 0.0, -2.0), mass_scale=1.15)
+    loop.plant.disturbance_force_ned = (0.0, 1.0, 0.0)
+    loop.run(12.0, HOVER)
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.005
+    ivx, ivy, ivz = loop.ctrl.velocity_integrator_m_s2
+    # the integrators hold exactly the missing accelerations (in the model's mass)
+    assert ivz == pytest.approx(-0.15 * MODEL.gravity_m_s2 / 1.15 * 1.15, rel=0.05)
+    assert ivy == pytest.approx(-1.0 / (1.15 * MODEL.mass_kg) * 1.15, rel=0.05)
+
+
+def test_vertical_anti_windup_while_thrust_saturates() -> None:
+    # Given a vehicle held down (a tether pulling with 0.75× its weight) for 4 s, asked to climb
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.plant.disturbance_force_ned = (0.0, 0.0, 0.75 * MODEL.weight_n)  # needs 25.7 N > 25.4
+    loop.run(4.0, FlatReference(pos_ned_m=(0.0, 0.0, -3.0)))
+    c = loop.ctrl
+    assert all(e[4].status is ControlStatus.SATURATED for e in loop.log[-100:])
+    # Then the vertical integrator did not wind up while the thrust was at its limit
+    assert abs(c.velocity_integrator_m_s2[2]) < 0.05
+    # When released, the climb to 3 m does not overshoot by more than 10 cm
+    loop.plant.disturbance_force_ned = (0.0, 0.0, 0.0)
+    loop.log.clear()
+    loop.run(6.0, FlatReference(pos_ned_m=(0.0, 0.0, -3.0)))
+    assert min(e[1][2] for e in loop.log) > -3.10
+    assert abs(loop.plant.pos[2] + 3.0) < 0.02
+
+
+def test_horizontal_anti_windup_against_an_overpowering_push() -> None:
+    # A side force the tilt limit cannot fully counter for 4 s, then gone
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.plant.disturbance_force_ned = (0.0, 15.0, 0.0)  # needs ~45° against 35° allowed
+    loop.run(3.0, HOVER)
+    c = loop.ctrl
+    assert all(abs(v) <= c.cfg.vel_i_max_xy_m_s2 + 1e-12 for v in c.velocity_integrator_m_s2[:2])
+    loop.plant.disturbance_force_ned = (0.0, 0.0, 0.0)
+    loop.log.clear()
+    loop.run(8.0, HOVER)
+    # it returns without a large overshoot to the other side
+    assert min(e[1][1] for e in loop.log) > -0.3
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.02
+
+
+def test_engage_reproduces_the_current_thrust() -> None:
+    for thrust, ref in ((0.9 * MODEL.weight_n, HOVER), (MODEL.weight_n, FlatReference(pos_ned_m=(0.0, 0.0, -7.0)))):
+        loop = Loop(pos=(0.0, 0.0, -2.0), engage_thrust=thrust)
+        out = loop.ctrl.step(0, loop.plant.estimate(0), ref)
+        assert out.wrench.thrust_n == pytest.approx(thrust, rel=1e-9)
+    # and the 5 m climb asked at engage still happens: the transfer term fades out
+    loop.run(4.0, ref)
+    assert abs(loop.plant.pos[2] + 7.0) < 0.1
+
+
+def test_engage_from_idle_rotors_clamps_to_the_thrust_range() -> None:
+    loop = Loop(pos=(0.0, 0.0, -2.0), engage_thrust=0.0)
+    out = loop.ctrl.step(0, loop.plant.estimate(0), HOVER)
+    assert out.wrench.thrust_n == pytest.approx(loop.ctrl.thrust_min_n)
+    loop.run(6.0, HOVER)
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.02
+
+
+def test_circle_with_feed_forward_is_tracked_closely() -> None:
+    r, w = 2.0, 1.0  # 2 m/s, 2 m/s² centripetal
+
+    def circle(t: float) -> FlatReference:
+        c, s = math.cos(w * t), math.sin(w * t)
+        return FlatReference(pos_ned_m=(r * c, r * s, -2.0), vel_ned_m_s=(-r * w * s, r * w * c, 0.0),
+                             acc_ned_m_s2=(-r * w * w * c, -r * w * w * s, 0.0),
+                             jerk_ned_m_s3=(r * w**3 * s, -r * w**3 * c, 0.0),
+                             yaw_rad=w * t, yaw_rate_rad_s=w)
+
+    loop = Loop(pos=(r, 0.0, -2.0))
+    loop.plant.vel = [0.0, r * w, 0.0]
+    loop.run(10.0, circle)
+    late = [e for e in loop.log if e[0] > 4.0]
+    err = max(math.dist(e[1], e[5].pos_ned_m) for e in late)
+    assert err < 0.03
+    assert all(e[4].target is e[5] for e in late)  # target = the reference it steers to
+
+
+def test_yaw_step_keeps_position() -> None:
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.run(4.0, FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=2.5))
+    assert quat_to_euler(loop.plant.q)[2] == pytest.approx(2.5, abs=0.01)
+    assert max(math.dist(e[1], (0.0, 0.0, -2.0)) for e in loop.log) < 0.02
+
+
+def test_rate_loop_is_robust_to_inertia_error() -> None:
+    # The plant's inertia 1.5× what the controller believes, slower motors: no limit cycle
+    heavy = dataclasses.replace(plant.iris_like(0.03), inertia_kg_m2=tuple(
+        tuple(1.5 * v for v in row) for row in MODEL.inertia_kg_m2))
+    loop = Loop(plant_model=heavy, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.3, -0.2, 0.5))
+    loop.run(6.0, FlatReference(pos_ned_m=(1.0, 0.0, -2.0)))
+    assert max(abs(v) for v in loop.plant.w) < 0.05
+    assert math.dist(loop.plant.pos, (1.0, 0.0, -2.0)) < 0.02
+
+
+def test_profile_is_validated_with_key_paths() -> None:
+    c = pid.make(MODEL, {"vel_p_xy": 3.0, "tilt_max_deg": 20.0}, 0.002)
+    assert c.cfg.vel_p_xy == 3.0 and c.tilt_max_rad == pytest.approx(math.radians(20.0))
+    with pytest.raises(SchemaError, match=r"controller_profile\.vel_pxy"):
+        pid.make(MODEL, {"vel_pxy": 3.0}, 0.002)
+    with pytest.raises(SchemaError, match="controller_profile: thrust_max_frac"):
+        pid.make(MODEL, {"thrust_max_frac": 1.5}, 0.002)
+    with pytest.raises(SchemaError, match=r"controller_profile\.rate_p_rp"):
+        pid.make(MODEL, {"rate_p_rp": "fast"}, 0.002)

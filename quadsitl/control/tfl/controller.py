@@ -260,6 +260,7 @@ class TflController:
             ("xi_transverse_1_m", xi1[0]), ("xi_transverse_2_m", xi2[0]),
             ("zeta1_thrust_n", self._z1), ("zeta2_thrust_rate_n_s", self._z2),
             ("path_param", proj.lam), ("path_dist_m", proj.dist_m), ("eta12_ref_shaped_m_s", shaped),
+            ("eta13_accel_m_s2", eta1[2]),
         )
         target = FlatReference(pos_ned_m=sig, yaw_rad=f)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau), status=status,

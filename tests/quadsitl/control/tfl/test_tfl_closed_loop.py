@@ -16,8 +16,8 @@ import pytest
 from scipy.linalg import expm
 
 from firmware_sim.rotations import quat_from_euler, quat_mul, quat_normalize, quat_to_dcm
-from mission.path import (Circle, Line, MotionCommand, MotionMode, PathReference, YawCommand, YawMode,
-                          project)
+from mission.path import (Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile, YawCommand,
+                          YawMode, project)
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
 from quadsitl.control.tfl.config import chain_gains
@@ -93,6 +93,9 @@ CASES = {
     "line-point-sine": (Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.5, -0.1)),
                         MotionCommand(mode=MotionMode.POINT, target_s_m=1.5),
                         YawCommand(mode=YawMode.SINE, amplitude_rad=0.5, wavenumber_rad_m=0.8)),
+    "line-accel-fixed": (Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(0.3, 1.0, 0.0)),
+                         MotionCommand(mode=MotionMode.ACCEL, accel=PiecewiseProfile(values=(0.3,))),
+                         YawCommand(mode=YawMode.FIXED, yaw_rad=-0.4)),
     "circle-speed-tangent": (Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0),
                              MotionCommand(mode=MotionMode.SPEED),  # v_ref = 0 (default profile)
                              YawCommand(mode=YawMode.TANGENT)),
@@ -125,7 +128,8 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
         assert out.status.value == "ok", out.reason
         sig = dict(out.signals)
         log.append((sig["xi_transverse_1_m"], sig["xi_transverse_2_m"], sig["eta11_lambda_m"],
-                    sig["eta12_speed_m_s"], math.remainder(sig["eta21_yaw_rad"] - sig["eta21_ref_rad"], 2 * math.pi)))
+                    sig["eta12_speed_m_s"], math.remainder(sig["eta21_yaw_rad"] - sig["eta21_ref_rad"], 2 * math.pi),
+                    sig["eta13_accel_m_s2"]))
         x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m))
     log = np.array(log)
     # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles
@@ -136,9 +140,15 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
     if motion.mode is MotionMode.POINT:
         pred = _linear(poles.point_poles, [eta1[0] - motion.target_s_m, *eta1[1:]], n)
         assert np.max(np.abs(log[:, 2] - motion.target_s_m - pred)) < 3e-3
-    else:
+    elif motion.mode is MotionMode.SPEED:
         pred = _linear(poles.speed_poles, list(eta1[1:]), n)
         assert np.max(np.abs(log[:, 3] - pred)) < 3e-3
+    else:
+        a_ref = motion.accel.at(0.0)
+        pred = _linear(poles.accel_poles, [eta1[2] - a_ref, eta1[3]], n)
+        assert np.max(np.abs(log[:, 5] - a_ref - pred)) < 3e-3
+        speed_pred = eta1[1] + np.concatenate([[0.0], np.cumsum(a_ref + pred)[:-1]]) * DT
+        assert np.max(np.abs(log[:, 3] - speed_pred)) < 5e-3 and log[-1, 3] > 0.8  # ṡ ramps at a_ref
     pred = _linear(poles.yaw_poles, list(eta2), n)
     assert np.max(np.abs(log[:, 4] - pred)) < 3e-3
     # and the motion is a real one (the test would pass trivially if nothing moved)

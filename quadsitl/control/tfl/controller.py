@@ -37,10 +37,18 @@ _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
 def solve4(A, b):
     """Solve the 4×4 system A x = b (partial pivoting); None if (numerically) singular."""
     M = [list(A[i]) + [b[i]] for i in range(4)]
-    scale = max(abs(v) for row in A for v in row) or 1.0
+    scale = 0.0
+    for row in A:
+        for v in row:
+            if abs(v) > scale:
+                scale = abs(v)
+    tol = 1e-9 * (scale or 1.0)
     for col in range(4):
-        piv = max(range(col, 4), key=lambda r: abs(M[r][col]))
-        if abs(M[piv][col]) < 1e-9 * scale:
+        piv, best = col, abs(M[col][col])
+        for r in range(col + 1, 4):
+            if abs(M[r][col]) > best:
+                piv, best = r, abs(M[r][col])
+        if best < tol:
             return None
         M[col], M[piv] = M[piv], M[col]
         pr = M[col]

@@ -41,9 +41,6 @@ import math
 
 from mission.paths.reference import YawMode
 
-_INV_FACT = (1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0)
-
-
 def _mul(a, b, n=5):
     """Truncated product of two jets (coefficient lists) to ``n`` coefficients (4 or 5)."""
     a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
@@ -113,36 +110,37 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
 
     # ---- projection jet λ(t): solve Φ(t) = (σ(λ(t)) − p(t))·σ′(λ(t)) = 0 order by order
     d = path.derivs(lam0, 5)
-    dk = [[d[k][i] * _INV_FACT[k] for i in range(3)] for k in range(6)]  # σ⁽ᵏ⁾/k!
-    sig = [[d[0][i], 0.0, 0.0, 0.0, 0.0] for i in range(3)]  # σ(λ(t)) jet
-    sgp = [[d[1][i], 0.0, 0.0, 0.0, 0.0] for i in range(3)]  # σ′(λ(t)) jet
+    d0, d1, d2, d3, d4, d5 = d
+    # e = p − σ(λ(t)) and g = σ′(λ(t)) jets; σ(λ₀ + δ) = Σ σ⁽ᵏ⁾ δᵏ/k!, with the coefficients of
+    # δᵏ (k ≥ 2) at order n needing only λ₁ … λ_{n−1}
+    e = [[c[i][0] - d0[i], c[i][1], c[i][2], c[i][3], c[i][4]] for i in range(3)]
+    g = [[d1[i], 0.0, 0.0, 0.0, 0.0] for i in range(3)]
     lam = [lam0, 0.0, 0.0, 0.0, 0.0]
-    pw = [None, lam, [0.0] * 5, [0.0] * 5, [0.0] * 5]  # powers of δ = λ − λ₀
+    inv_g = 1.0 / g_lam
     for n in range(1, 5):
-        for k in range(2, n + 1):
-            prev = pw[k - 1]
-            pw[k][n] = sum(lam[i] * prev[n - i] for i in range(1, n - k + 2))
-        for i in range(3):
-            sn = spn = 0.0
-            for k in range(2, n + 1):
-                sn += dk[k][i] * pw[k][n]
-                spn += (k + 1) * dk[k + 1][i] * pw[k][n]  # σ⁽ᵏ⁺¹⁾/k! = (k+1)·dk[k+1]
-            sig[i][n] = sn
-            sgp[i][n] = spn
+        l1, l2, l3 = lam[1], lam[2], lam[3]
+        if n == 2:
+            p2, p3, p4 = l1 * l1, 0.0, 0.0
+        elif n == 3:
+            p2, p3, p4 = 2.0 * l1 * l2, l1 * l1 * l1, 0.0
+        elif n == 4:
+            p2, p3, p4 = l2 * l2 + 2.0 * l1 * l3, 3.0 * l1 * l1 * l2, l1 * l1 * l1 * l1
+        else:
+            p2 = p3 = p4 = 0.0
         phi = 0.0
         for i in range(3):
-            si, gi, ci = sig[i], sgp[i], c[i]
+            ei, gi = e[i], g[i]
+            ei[n] -= 0.5 * d2[i] * p2 + d3[i] * p3 / 6.0 + d4[i] * p4 / 24.0
+            gi[n] = 0.5 * d3[i] * p2 + d4[i] * p3 / 6.0 + d5[i] * p4 / 24.0
             for j in range(n + 1):
-                phi += (si[j] - ci[j]) * gi[n - j]
-        ln = -phi / g_lam
+                phi -= ei[j] * gi[n - j]
+        ln = -phi * inv_g  # Φₙ is linear in λₙ with slope G_λ
         lam[n] = ln
         for i in range(3):
-            sig[i][n] += d[1][i] * ln
-            sgp[i][n] += d[2][i] * ln
-    ex = [c[0][k] - sig[0][k] for k in range(5)]  # e = p − σ
-    ey = [c[1][k] - sig[1][k] for k in range(5)]
-    ez = [c[2][k] - sig[2][k] for k in range(5)]
-    gx, gy, gz = sgp
+            e[i][n] -= d1[i] * ln
+            g[i][n] += d2[i] * ln
+    ex, ey, ez = e
+    gx, gy, gz = g
 
     # ---- transverse outputs s₁, s₂ and arc length S
     h2 = [a + b for a, b in zip(_mul(gx, gx), _mul(gy, gy))]
@@ -161,7 +159,6 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
     s2 = _mul(ez, _mul(speed, inv_h))
 
     # ---- gradients ∇F(p) (λ held by the projection: ∇λ = σ′/G_λ)
-    d0, d1, d2 = d[0], d[1], d[2]
     rho = speed[0]
     h0 = math.sqrt(h2[0])
     hp = (d1[0] * d2[0] + d1[1] * d2[1]) / h0

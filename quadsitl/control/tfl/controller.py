@@ -32,6 +32,7 @@ from quadsitl.estimation.estimate import StateEstimate
 
 _FIRST = {MotionMode.POINT: 0, MotionMode.SPEED: 1, MotionMode.ACCEL: 2}
 _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
+_GROUND_Z_M = 0.15
 
 
 def solve4(A, b):
@@ -121,7 +122,16 @@ class TflController:
 
     # ------------------------------------------------------------------ fallbacks
     def _hold(self, est: StateEstimate, status: ControlStatus, reason: str) -> ControlOutput:
-        """Level attitude at the current heading, hover thrust: what we do when TFL cannot act."""
+        """Level attitude at the current heading, hover thrust: what we do when TFL cannot act.
+
+        At home altitude (z within 15 cm of the ground, not climbing) and not engaged, it idles
+        instead: hover thrust on the ground only makes the vehicle hop and skid.
+        """
+        if (status is ControlStatus.CANNOT_ENGAGE and est.pos_ned_m[2] > -_GROUND_Z_M
+                and est.vel_ned_m_s[2] > -0.1):
+            self._z1, self._z2 = self._tmin, 0.0
+            return ControlOutput(wrench=WrenchCommand(thrust_n=0.0, torque_frd_n_m=(0.0, 0.0, 0.0)),
+                                 status=status, reason=reason + " (on the ground: idle)")
         q = est.q_ned_frd
         qd = quat_from_euler(0.0, 0.0, est.yaw_rad)
         qe = quat_mul((qd[0], -qd[1], -qd[2], -qd[3]), q)

@@ -123,3 +123,13 @@ def test_path_metrics_on_a_known_flight() -> None:
     assert s["max_transverse_err_m"] == pytest.approx(0.1, abs=1e-9)
     assert s["rms_speed_err_m_s"] == pytest.approx(2.2 * 4.0 / 4.1 - 2.0, abs=1e-9)
     assert s["rms_yaw_err_rad"] == pytest.approx(0.05, abs=1e-9)
+
+
+def test_cannot_engage_on_the_ground_idles_instead_of_hopping() -> None:
+    ctrl = make(_model(), {}, 0.002)
+    est = _est((0.0, 0.0, 0.0))  # on the ground at home, the path 3 m up and 8 m away
+    far = PathReference(path=Line(origin_ned_m=(0.0, 8.0, -3.0), direction_ned=(1.0, 0.0, 0.0)))
+    ctrl.engage(0, est, 0.0)
+    out = ctrl.step(0, est, far)
+    assert out.status is ControlStatus.CANNOT_ENGAGE and "idle" in out.reason
+    assert out.wrench.thrust_n == 0.0

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import collections
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 Addr = tuple[str, int]
@@ -73,6 +74,7 @@ class UdpEndpoint:
         self.datagrams_in = 0
         self.datagrams_out = 0
         self.new_peers: list[tuple[str, Addr]] = []
+        self.on_datagram: Callable[[], None] | None = None  # wakes the daemon's loop
         self._loop: asyncio.AbstractEventLoop | None = None
 
     async def start(self) -> None:
@@ -100,6 +102,8 @@ class UdpEndpoint:
             self.overflow += 1
             return
         self.queue.append((data, addr, link.name))
+        if self.on_datagram is not None:
+            self.on_datagram()
 
     def drain(self, limit: int) -> list[tuple[bytes, Addr, str]]:
         out = []

@@ -37,6 +37,7 @@ log = logging.getLogger("quadsitl.daemon")
 
 OBSERVER_PERIOD_US = 20_000  # commander update + telemetry view, 50 Hz of simulated time
 DATAGRAMS_PER_CHUNK = 256
+MAX_CATCH_UP_S = 0.5
 
 
 @dataclass
@@ -123,6 +124,8 @@ class Daemon:
         self.endpoint = UdpEndpoint(cfg.bind, [("gcs", gcs_port, gcs_t), ("api", api_port, api_t)],
                                     peer_timeout_s=cfg.peer_timeout_s)
         self.pacer = Pacer(cfg.speed)
+        self._wake = asyncio.Event()
+        self.endpoint.on_datagram = self._wake.set
         self._stop = asyncio.Event()
         self._dirty_params = False
         self._pending_rebuild: set[str] = set()
@@ -310,7 +313,25 @@ class Daemon:
             if end_us is not None and es.t_us >= end_us:
                 self._stop.set()
                 return
-            await asyncio.sleep(self.pacer.delay_s(es.t_us))
+            delay = self.pacer.delay_s(es.t_us)
+            if delay <= 0.0:
+                if self.pacer.wall_s() - self.pacer.deadline_s(es.t_us) > MAX_CATCH_UP_S:
+                    # far behind (the machine was busy): resume from now instead of racing
+                    # to catch up, which would starve the sockets for as long again
+                    self.pacer.reanchor(es.t_us)
+                await asyncio.sleep(0)  # let the loop read the sockets between chunks
+                continue
+            # Ahead of the wall clock: wait, but wake for incoming datagrams so a peer's
+            # request is answered within a fraction of a millisecond, not a chunk later.
+            while delay > 0.0 and not self._stop.is_set():
+                self._wake.clear()
+                if not self.endpoint.queue:
+                    try:
+                        await asyncio.wait_for(self._wake.wait(), delay)
+                    except TimeoutError:
+                        pass
+                self._serve_network(es.t_us)
+                delay = self.pacer.deadline_s(es.t_us) - self.pacer.wall_s()
 
     async def _housekeeping(self) -> None:
         last_sim, last_wall = self.es.t_us, self.wall.elapsed_s()
@@ -351,6 +372,9 @@ async def serve(cfg: DaemonConfig, *, out=sys.stdout) -> Daemon:
             print(line, file=out, flush=True)
         print("ready", file=out, flush=True)
         await daemon.run()
-    print(f"stopped at t={daemon.es.t_us * 1e-6:.1f} s simulated, "
-          f"dropped datagram contents: {daemon.link.stats.as_dict()}", file=out, flush=True)
+    wall = daemon.wall.elapsed_s()
+    print(f"stopped at t={daemon.es.t_us * 1e-6:.1f} s simulated after {wall:.1f} s wall "
+          f"(real-time factor {daemon.es.t_us * 1e-6 / max(wall, 1e-9):.2f}), "
+          f"deadline misses {daemon.pacer.missed_deadlines} (max lateness {daemon.pacer.max_lateness_s * 1e3:.1f} ms), "
+          f"link {daemon.link.stats.as_dict()}, queue overflow {daemon.endpoint.overflow}", file=out, flush=True)
     return daemon

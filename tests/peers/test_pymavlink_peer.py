@@ -288,8 +288,11 @@ def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
     last = latest(m, "ATTITUDE")
     wall = time.monotonic() - t0
     sim = (last.time_boot_ms - first.time_boot_ms) / 1000.0
-    # simulated time kept advancing at (roughly) the set speed through the burst
-    assert sim > 0.5 * SPEED * (wall - burst_s), (sim, wall, burst_s)
+    # simulated time kept advancing through the burst (loosely: the machine is shared)
+    assert sim > 2.0 and sim > 0.2 * SPEED * (wall - burst_s), (sim, wall, burst_s)
+    # and the garbage was counted: SYS_STATUS reports the drop rate
+    ss = latest(m, "SYS_STATUS")
+    assert ss.drop_rate_comm > 0
 
 
 def test_two_instances_side_by_side():

@@ -105,7 +105,7 @@ class _Samples:
         duration = traj.duration_s
         if not math.isfinite(duration):
             raise ValueError("cannot check a trajectory of infinite duration")
-        n = max(int(math.ceil(duration / dt_s)), 1)
+        n = max(int(math.ceil(duration / dt_s)), 64)  # at least 64 samples on short moves
         self.rows = []
         for k in range(n + 1):
             r = traj.sample(duration * k / n)
@@ -142,7 +142,7 @@ def violation(p: Peaks, lim: Limits) -> str | None:
     return None
 
 
-def check_trajectory(traj, lim: Limits, *, dt_s: float = 0.02, max_scale: float = 20.0) -> Verdict:
+def check_trajectory(traj, lim: Limits, *, dt_s: float = 0.04, max_scale: float = 20.0) -> Verdict:
     """Check ``traj`` against ``lim``; if infeasible, find the least time scale α ≥ 1 that fixes it."""
     if lim.hover_thrust_n >= lim.usable_thrust_n or lim.max_thrust_n <= lim.hover_thrust_n:
         return Verdict(feasible=False, reason=f"the vehicle cannot hover: weight {lim.hover_thrust_n:.2f} N ≥ max thrust {lim.max_thrust_n:.2f} N")

@@ -82,6 +82,16 @@ class PolyChannel:
     def constant(cls, t0: float, t1: float, value: float) -> PolyChannel:
         return cls((t0, t1), (0.5 * (t0 + t1),), ((value,),))
 
+    def eval_many(self, ts: np.ndarray, order: int) -> np.ndarray:
+        """The ``order``-th derivative at many times at once (numpy; set-up and checks only)."""
+        idx = np.clip(np.searchsorted(self.knots, ts, side="right") - 1, 0, len(self._coefs) - 1)
+        u = ts - np.asarray(self._mids)[idx]
+        coefs = np.array([c[order] + (0.0,) * order for c in self._coefs])  # same length per row
+        acc = np.zeros_like(ts)
+        for k in range(coefs.shape[1] - order):
+            acc = acc * u + coefs[idx, k]
+        return acc
+
     @classmethod
     def smoothstep(cls, t0: float, t1: float, a: float, b: float) -> PolyChannel:
         """a → b rest-to-rest along s(τ), τ = (t − t0)/(t1 − t0), on [t0, t1]."""
@@ -234,14 +244,11 @@ def _position_channels(times: list[float], pts: list[tuple[float, ...]]) -> tupl
     return tuple(PolyChannel.interpolating(times, [p[i] for p in pts]) for i in range(3))
 
 
-def _peaks(channels: tuple[PolyChannel, ...], duration: float, n: int = 2000) -> tuple[float, float]:
-    v2 = a2 = 0.0
-    for k in range(n + 1):
-        t = duration * k / n
-        ev = [c.eval(t) for c in channels]
-        v2 = max(v2, sum(e[1] ** 2 for e in ev))
-        a2 = max(a2, sum(e[2] ** 2 for e in ev))
-    return math.sqrt(v2), math.sqrt(a2)
+def _peaks(channels: tuple[PolyChannel, ...], duration: float, n: int = 4000) -> tuple[float, float]:
+    ts = np.linspace(0.0, duration, n + 1)
+    v2 = sum(c.eval_many(ts, 1) ** 2 for c in channels)
+    a2 = sum(c.eval_many(ts, 2) ** 2 for c in channels)
+    return math.sqrt(float(v2.max())), math.sqrt(float(a2.max()))
 
 
 def _knot_yaws(

@@ -255,7 +255,7 @@ class _Walk:
         self.reached.append((seq, self.t))
 
 
-def _traj_length(traj, n: int = 400) -> float:
+def _traj_length(traj, n: int = 200) -> float:
     d, prev = 0.0, traj.sample(0.0).pos_ned_m
     for k in range(1, n + 1):
         p = traj.sample(traj.duration_s * k / n).pos_ned_m

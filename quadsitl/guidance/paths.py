@@ -227,9 +227,13 @@ def _distance(segs: list[tuple[float, float | None]], t_end: float) -> float:
 
 
 def _max_curvature(curve, length: float, n: int = 1500) -> float:
+    """κ = |σ′ × σ″| / |σ′|³ sampled in the native parameter (κ does not depend on it)."""
+    lo, hi = curve.param_range
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        lo, hi = curve.param_at_arc(0.0), curve.param_at_arc(length)
     kmax = 0.0
     for k in range(n + 1):
-        lam = curve.param_at_arc(length * k / n)
+        lam = lo + (hi - lo) * k / n
         _, d1, d2 = curve.derivs(lam, 2)
         cx = d1[1] * d2[2] - d1[2] * d2[1]
         cy = d1[2] * d2[0] - d1[0] * d2[2]

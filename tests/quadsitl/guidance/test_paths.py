@@ -89,3 +89,17 @@ def test_circle_curvature_slows_the_speed_to_the_tilt_limit():
     assert piece.peak_speed_m_s == pytest.approx(v_allow)
     assert piece.s_end_m == pytest.approx(2 * 2 * math.pi * 2.0)
     assert piece.notes and "curvature" in piece.notes[0]
+
+
+def test_max_curvature_agrees_with_menger_curvature_of_dense_samples():
+    from quadsitl.guidance.paths import _max_curvature
+    from mission.path import WaypointSpline
+
+    curve = WaypointSpline(waypoints_ned_m=PTS)
+    lams = np.linspace(*curve.param_range, 20001)
+    p = np.array([curve.derivs(l, 0)[0] for l in lams])
+    a, b, c = p[:-2], p[1:-1], p[2:]
+    ab, bc, ca = (np.linalg.norm(x, axis=1) for x in (b - a, c - b, a - c))
+    area2 = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    menger = 2.0 * area2 / (ab * bc * ca)  # 4·area/(abc), area2 = 2·area
+    assert _max_curvature(curve, curve.length_m) == pytest.approx(float(menger.max()), rel=2e-3)

@@ -263,6 +263,10 @@ class PidController:
             target = g - self._engage_thrust * max(c22, 0.1) / m
             lim = cfg.vel_i_max_z_m_s2
             iz = target - raz
+            if abs(iz) > 0.3 * g:
+                # Idle rotors on the ground (or a spool-up): the current thrust says nothing
+                # about the model's error; leave the integrator empty.
+                iz = 0.0
             self._ivz = lim if iz > lim else -lim if iz < -lim else iz
             self._bump_z = target - asz - self._ivz
         else:

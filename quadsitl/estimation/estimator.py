@@ -164,9 +164,10 @@ class Estimator:
             kd -= self._g
         else:
             kn, ke, kd = 0.0, 0.0, -self._g
-        if t - self._t_first_imu < self._align_us:
-            # Aligning: fast proportional correction, no bias integration (a large initial
-            # error would wind the bias up).
+        if t - self._t_first_imu < self._align_us and self._at_rest(gx, gy, gz, ax, ay, az):
+            # Aligning at rest: fast proportional correction, no bias integration (a large
+            # initial error would wind the bias up). Once moving (a take-off inside the
+            # alignment window), the boosted gain would lock onto a wrong reference.
             rate = att.update(gx, gy, gz, ax, ay, az, kn, ke, kd, dt, cfg.att_kp * cfg.align_gain, 0.0)
         else:
             rate = att.update(gx, gy, gz, ax, ay, az, kn, ke, kd, dt, cfg.att_kp, cfg.att_ki)
@@ -201,6 +202,11 @@ class Estimator:
                          math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))))
         if len(self._ht) > self._hcap:
             self._trim()
+
+    def _at_rest(self, gx: float, gy: float, gz: float, ax: float, ay: float, az: float) -> bool:
+        fn2 = ax * ax + ay * ay + az * az
+        g = self._g
+        return (0.95 * g) ** 2 < fn2 < (1.05 * g) ** 2 and gx * gx + gy * gy + gz * gz < 0.01
 
     def _first_imu(self, t: int, gx: float, gy: float, gz: float,
                    ax: float, ay: float, az: float) -> None:
@@ -319,9 +325,14 @@ class Estimator:
         if t_m is None:
             return
         self._propagate_cov()
-        fresh = self._t_fix is not None and self._t_imu - self._t_fix <= self._pos_timeout_us
+        if self._t_fix is None:
+            # First fix: the filter starts from the known initial position (the vehicle at
+            # home), so fuse it like any other unless it disagrees beyond the gate.
+            fresh = True
+        else:
+            fresh = self._t_imu - self._t_fix <= self._pos_timeout_us
         if not fresh or self._rejects >= self.cfg.max_rejected_fixes:
-            # First fix, back from a dropout, or persistent disagreement: take the fix as truth.
+            # Back from a dropout, or persistent disagreement: take the fix as truth.
             self._reset_to_fix(s, (self._t_imu - t_m) * 1e-6)
             self._t_fix = self._t_imu
             self._rejects = 0

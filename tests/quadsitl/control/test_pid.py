@@ -226,3 +226,66 @@ def test_profile_is_validated_with_key_paths() -> None:
         pid.make(MODEL, {"thrust_max_frac": 1.5}, 0.002)
     with pytest.raises(SchemaError, match=r"controller_profile\.rate_p_rp"):
         pid.make(MODEL, {"rate_p_rp": "fast"}, 0.002)
+
+
+# --------------------------------------------------------------------------- on the real plant
+
+
+def _fly_iris(source, seconds: float, ref: FlatReference, seed: int = 3):
+    """Simulator (Iris profile, its sensor noise) → Estimator → PID → allocation, in lockstep."""
+    from firmware_sim.bus import ActuatorCommand, SensorId
+    from firmware_sim.profile import load_vehicle_profile
+    from firmware_sim.simulator import Simulator
+    from quadsitl.control.model import RotorModel, VehicleModel
+    from quadsitl.estimation.estimator import Estimator, EstimatorConfig
+
+    prof = load_vehicle_profile("iris")
+    model = VehicleModel(
+        mass_kg=prof.mass_kg, inertia_kg_m2=prof.inertia_kg_m2, gravity_m_s2=prof.gravity_m_s2,
+        rotors=tuple(RotorModel(pos_frd_m=r.pos_frd_m, yaw_torque_sign=r.yaw_torque_sign,
+                                torque_per_thrust_m=r.torque_per_thrust_m, min_thrust_n=r.min_thrust_n,
+                                max_thrust_n=r.max_thrust_n, time_constant_s=r.time_constant_s)
+                     for r in prof.rotors),
+        max_tilt_rad=prof.max_tilt_rad)
+    sim = Simulator(prof, seed=seed, position_source=source)
+    est = Estimator(EstimatorConfig(gravity_m_s2=prof.gravity_m_s2))
+    ctrl = pid.make(model, {}, 0.002)
+    alloc = Allocator(model)
+    periods = [(sid, sim.sensor_period_us(sid)) for sid in SensorId if sim.sensor_period_us(sid)]
+    feed = {SensorId.IMU: est.on_imu, SensorId.POSITION: est.on_position,
+            SensorId.BARO: est.on_baro, SensorId.MAG: est.on_mag}
+    cmd = ActuatorCommand(t_us=0, rotor_thrust_n=(0.0,) * 4)
+    e = est.estimate(0)
+    ctrl.engage(0, e, 0.0)
+    log = []
+    for t in range(0, int(seconds * 1e6), sim.physics_period_us):
+        for sid, p in periods:
+            if t % p == 0:
+                s = sim.poll(sid, t)
+                if s is not None:
+                    feed[sid](s)
+        if t % 4000 == 0:
+            e = est.estimate(t)
+        if t % 2000 == 0:
+            out = ctrl.step(t, e, ref)
+            cmd = ActuatorCommand(t_us=t, rotor_thrust_n=alloc.allocate(out.wrench))
+            tr = sim.truth
+            log.append((t * 1e-6, tr, e))
+        sim.step_physics(t, cmd)
+    return log
+
+
+# GPS: 0.5 m noise at 10 Hz, 100 ms late; the high gains that track the mocap helix to 2 cm
+# answer its estimate error with some tilt (up to ~13° during the climb)
+@pytest.mark.parametrize("source, pos_tol, est_tol, tilt_deg", [("mocap", 0.005, 0.002, 3.0),
+                                                                 ("gps", 0.3, 0.2, 20.0)])
+def test_takes_off_and_holds_hover_on_the_iris_simulator(source, pos_tol, est_tol, tilt_deg) -> None:
+    from firmware_sim.bus import FixKind
+
+    log = _fly_iris(FixKind(source), 12.0, HOVER)
+    late = [(tr, e) for t, tr, e in log if t >= 6.0]
+    rms = math.sqrt(sum(math.dist(tr.pos_ned_m, HOVER.pos_ned_m) ** 2 for tr, _ in late) / len(late))
+    est_rms = math.sqrt(sum(math.dist(tr.pos_ned_m, e.pos_ned_m) ** 2 for tr, e in late) / len(late))
+    assert rms < pos_tol and est_rms < est_tol
+    assert all(e.attitude_valid and e.position_valid for _, e in late)
+    assert max(tilt_rad(tr.q_ned_frd) for _, tr, _ in log) < math.radians(tilt_deg)

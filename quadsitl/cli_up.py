@@ -28,11 +28,21 @@ def _speed(text: str):
 
 
 def _addr(text: str) -> tuple[str, int]:
+    """HOST:PORT, the host resolved once here (a datagram send must never wait on DNS)."""
+    import socket
+
     host, _, port = text.rpartition(":")
     try:
-        return (host or "127.0.0.1", int(port))
+        port_n = int(port)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}") from None
+    if not 0 < port_n < 65536:
+        raise argparse.ArgumentTypeError(f"port out of range in {text!r}")
+    try:
+        ip = socket.gethostbyname(host or "127.0.0.1")
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"cannot resolve {host!r}: {exc}") from None
+    return (ip, port_n)
 
 
 def add_parser(subparsers) -> None:

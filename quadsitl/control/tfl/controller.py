@@ -129,7 +129,7 @@ class TflController:
         """
         if (status is ControlStatus.CANNOT_ENGAGE and est.pos_ned_m[2] > -_GROUND_Z_M
                 and est.vel_ned_m_s[2] > -0.1):
-            self._z1, self._z2 = self._tmin, 0.0
+            self._z1, self._z2 = min(max(self._weight, self._tmin), self._tmax), 0.0  # start at hover on engaging
             return ControlOutput(wrench=WrenchCommand(thrust_n=0.0, torque_frd_n_m=(0.0, 0.0, 0.0)),
                                  status=status, reason=reason + " (on the ground: idle)")
         q = est.q_ned_frd

@@ -188,21 +188,21 @@ def point_to_point(
     )
 
 
-def allocate_times(points: Seq[Vec3], cruise_speed_m_s: float) -> list[float]:
-    """Knot times proportional to chord length, before the speed rescaling."""
+def allocate_times(points: Seq[Vec3], speeds_m_s: Seq[float]) -> list[float]:
+    """Knot times: chord / speed per segment, before the common rescaling."""
     times = [0.0]
-    for a, b in zip(points[:-1], points[1:]):
+    for a, b, v in zip(points[:-1], points[1:], speeds_m_s):
         chord = math.dist(a, b)
         if chord < 1e-6:
             raise TrajectoryError(f"two consecutive waypoints coincide at {tuple(round(c, 3) for c in a)}")
-        times.append(times[-1] + chord / cruise_speed_m_s)
+        times.append(times[-1] + chord / v)
     return times
 
 
 def through_waypoints(
     points_ned: Seq[Vec3],
     *,
-    cruise_speed_m_s: float = 2.0,
+    cruise_speed_m_s: float | Seq[float] = 2.0,
     times_s: Seq[float] | None = None,
     max_acc_m_s2: float | None = None,
     yaws_rad: Seq[float | None] | None = None,
@@ -211,8 +211,9 @@ def through_waypoints(
     """Rest-to-rest C⁸ trajectory through ``points_ned`` (≥ 2 points).
 
     With ``times_s`` the waypoints are passed exactly at those times. Otherwise times are
-    chord-proportional and then scaled so the peak speed equals ``cruise_speed_m_s`` (and the
-    peak acceleration stays ≤ ``max_acc_m_s2``). ``yaws_rad[i]`` is the yaw at point i, None
+    chord-proportional (chord / speed of that segment; ``cruise_speed_m_s`` may give one speed
+    per segment) and then scaled together so that no segment's peak speed exceeds its speed
+    (the tightest one meets it), and the peak acceleration stays ≤ ``max_acc_m_s2``. ``yaws_rad[i]`` is the yaw at point i, None
     meaning "face the direction of travel" there; ``yaw_start_rad`` (if given) overrides the
     first yaw so a leg can start at the heading the vehicle has.
     """
@@ -220,12 +221,16 @@ def through_waypoints(
     if len(pts) < 2:
         raise TrajectoryError("need at least two waypoints")
     if times_s is None:
-        if not cruise_speed_m_s > 0.0:
-            raise TrajectoryError(f"cruise speed must be > 0, got {cruise_speed_m_s}")
-        times = allocate_times(pts, cruise_speed_m_s)
+        speeds = ([float(cruise_speed_m_s)] * (len(pts) - 1) if isinstance(cruise_speed_m_s, (int, float))
+                  else [float(v) for v in cruise_speed_m_s])
+        if len(speeds) != len(pts) - 1:
+            raise TrajectoryError(f"{len(speeds)} speeds for {len(pts) - 1} segments")
+        if not all(v > 0.0 for v in speeds):
+            raise TrajectoryError(f"cruise speeds must be > 0, got {speeds}")
+        times = allocate_times(pts, speeds)
         channels = _position_channels(times, pts)
-        v_peak, a_peak = _peaks(channels, times[-1])
-        scale = max(v_peak / cruise_speed_m_s, math.sqrt(a_peak / max_acc_m_s2) if max_acc_m_s2 else 0.0)
+        v_ratio, a_peak = _peaks(channels, times, speeds)
+        scale = max(v_ratio, math.sqrt(a_peak / max_acc_m_s2) if max_acc_m_s2 else 0.0)
         times = [t * scale for t in times]
     else:
         times = [float(t) for t in times_s]
@@ -244,11 +249,14 @@ def _position_channels(times: list[float], pts: list[tuple[float, ...]]) -> tupl
     return tuple(PolyChannel.interpolating(times, [p[i] for p in pts]) for i in range(3))
 
 
-def _peaks(channels: tuple[PolyChannel, ...], duration: float, n: int = 4000) -> tuple[float, float]:
-    ts = np.linspace(0.0, duration, n + 1)
-    v2 = sum(c.eval_many(ts, 1) ** 2 for c in channels)
+def _peaks(channels: tuple[PolyChannel, ...], times: list[float], speeds: list[float],
+           n: int = 4000) -> tuple[float, float]:
+    """(max over segments of peak speed / segment speed, peak acceleration)."""
+    ts = np.linspace(0.0, times[-1], n + 1)
+    seg = np.clip(np.searchsorted(times, ts, side="right") - 1, 0, len(speeds) - 1)
+    v = np.sqrt(sum(c.eval_many(ts, 1) ** 2 for c in channels))
     a2 = sum(c.eval_many(ts, 2) ** 2 for c in channels)
-    return math.sqrt(float(v2.max())), math.sqrt(float(a2.max()))
+    return float(np.max(v / np.asarray(speeds)[seg])), math.sqrt(float(a2.max()))
 
 
 def _knot_yaws(

@@ -347,12 +347,22 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     pts: list[Vec3] = [w.pos]
     yaws: list[float | None] = [None]
     marks: list[tuple[int, int]] = []  # (seq, knot index) — duplicates share a knot
+    speeds: list[float] = []  # per segment: a DO_CHANGE_SPEED between waypoints does not stop
     j = i
-    while j < len(items) and _in_leg(items[j], w):
+    while j < len(items):
         it = items[j]
+        if (it.command == Cmd.DO_CHANGE_SPEED and len(pts) > 1 and j + 1 < len(items)
+                and _in_leg(items[j + 1], w)):
+            _change_speed(w, it)
+            marks.append((it.seq, len(pts) - 1))
+            j += 1
+            continue
+        if not _in_leg(it, w):
+            break
         p = item_ned(it, w.home, pts[-1])
         if math.dist(p, pts[-1]) >= 1e-3:
             pts.append(p)
+            speeds.append(w.speed)
             given = math.radians(it.param4) if it.command == Cmd.NAV_WAYPOINT and it.param4 is not None else None
             yaws.append(given if given is not None else w.yaw_lock)
         marks.append((it.seq, len(pts) - 1))
@@ -369,7 +379,7 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
                 w.turn_to(math.atan2(chord[1], chord[0]), marks[0][0])
         yaws[0] = w.yaw
         t0 = w.t
-        traj = through_waypoints(pts, cruise_speed_m_s=w.speed, max_acc_m_s2=w.prm.acc_hor_m_s2, yaws_rad=yaws)
+        traj = through_waypoints(pts, cruise_speed_m_s=speeds, max_acc_m_s2=w.prm.acc_hor_m_s2, yaws_rad=yaws)
         t_knots = traj.knots_s
         scale = w.add_traj(traj, marks[0][0], f"leg to item {marks[-1][0]}")
     for seq, k in marks:
@@ -416,17 +426,7 @@ def _single(w: _Walk, item: MissionItem) -> None:
             w.add_traj(_yaw_turn(w.pos, w.yaw, goal, rate), seq, "yaw turn")
         w.yaw_lock = wrap_pi(w.yaw)
     elif cmd == Cmd.DO_CHANGE_SPEED:
-        v = item.param2
-        kind = int(item.param1 or 1.0)
-        if v is not None and v == -2.0:
-            w.speed, w.climb, w.descent = w.prm.cruise_speed_m_s, w.prm.climb_speed_m_s, w.prm.descent_speed_m_s
-        elif v is not None and v > 0.0:
-            if kind in (0, 1):
-                w.speed = v
-            elif kind == 2:
-                w.climb = v
-            else:
-                w.descent = v
+        _change_speed(w, item)
     elif cmd == Cmd.USER_2_SPEED_PROFILE:
         w.speed_profile.append((item.param1 or 0.0, item.param2))
     elif cmd == Cmd.USER_3_YAW_PROFILE:
@@ -436,6 +436,21 @@ def _single(w: _Walk, item: MissionItem) -> None:
     else:  # pragma: no cover - mavlink_items refuses everything else
         raise PlanError(seq, f"command {cmd} not supported")
     w.reach(seq)
+
+
+def _change_speed(w: _Walk, item: MissionItem) -> None:
+    """DO_CHANGE_SPEED: p1 0/1 horizontal, 2 climb, 3 descent; p2 m/s, −1 no change, −2 defaults."""
+    v = item.param2
+    kind = int(item.param1 or 1.0)
+    if v is not None and v == -2.0:
+        w.speed, w.climb, w.descent = w.prm.cruise_speed_m_s, w.prm.climb_speed_m_s, w.prm.descent_speed_m_s
+    elif v is not None and v > 0.0:
+        if kind in (0, 1):
+            w.speed = v
+        elif kind == 2:
+            w.climb = v
+        else:
+            w.descent = v
 
 
 def _yaw_turn(pos: Vec3, yaw0: float, yaw1: float, rate: float):

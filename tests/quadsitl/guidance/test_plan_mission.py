@@ -158,3 +158,20 @@ def test_condition_yaw_turns_in_place_and_locks_the_heading():
     t_wp = dict(plan.reached)[2]
     for t in (t_turn + 1.0, 0.5 * (t_turn + t_wp), t_wp):
         assert plan.setpoint(t)[1].yaw_rad == pytest.approx(math.pi / 2, abs=1e-6)
+
+
+def test_change_speed_between_fly_through_waypoints_changes_speed_without_stopping():
+    items = [MissionItem(seq=0, frame=6, command=Cmd.NAV_TAKEOFF, z=5.0),
+             local(1, Cmd.NAV_WAYPOINT, 20.0, 0.0, 5.0),
+             do(2, Cmd.DO_CHANGE_SPEED, 1.0, 1.0),
+             local(3, Cmd.NAV_WAYPOINT, 40.0, 0.0, 5.0)]
+    plan = plan_mission(items, home=HOME, limits=LIM, params=MissionParams(cruise_speed_m_s=4.0))
+    reached = dict(plan.reached)
+    assert reached[2] == reached[1]  # the speed change happens at the waypoint before it
+    t1, t3 = reached[1], reached[3]
+    at_wp = plan.setpoint(t1)[1]
+    assert math.hypot(*at_wp.vel_ned_m_s) > 0.5  # flown through, not stopped
+    first = max(math.hypot(*plan.setpoint(t1 * k / 200)[1].vel_ned_m_s) for k in range(200))
+    second = max(math.hypot(*plan.setpoint(t1 + (t3 - t1) * k / 200)[1].vel_ned_m_s) for k in range(1, 200))
+    assert first <= 4.0 + 1e-3 and second <= 1.0 + 2e-2  # each segment within its own speed
+    assert second == pytest.approx(1.0, rel=0.05) or first == pytest.approx(4.0, rel=0.01)

@@ -59,6 +59,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1+instance)")
     p.add_argument("--seed", type=int, default=1, help="simulator noise seed")
+    p.add_argument("--position-source", choices=["gps", "mocap"], default=None,
+                   help="position fixes from GPS or motion capture (default: the profile's); GPI "
+                        "feeds back raw position measurements and wants mocap-grade fixes")
     p.add_argument("--gcs-target", type=_addr, action="append", default=None, metavar="HOST:PORT",
                    help="boot-time send target of the GCS link (repeatable; default 127.0.0.1:14550)")
     p.add_argument("--api-target", type=_addr, action="append", default=None, metavar="HOST:PORT",
@@ -95,6 +98,7 @@ def run(args) -> int:
         state_dir=Path(args.state_dir) if args.state_dir else None, system_id=args.sysid,
         boot_targets=targets, seed=args.seed, rrd=Path(args.rrd) if args.rrd else None,
         tlog=Path(args.tlog) if args.tlog else None, duration_s=args.duration,
+        position_source=args.position_source,
     )
     if args.home is not None:
         cfg.home = args.home

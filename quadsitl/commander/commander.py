@@ -21,16 +21,17 @@ heartbeats come at wall-clock rates. A 10 s ``COM_DL_LOSS_T`` at ``--speed 10`` 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 from firmware_sim.bus import SensorId, SensorStatus
-from mission.geo import GeoPoint, ned_from_geodetic
-from mission.mavlink_items import Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES, CONTROLLERS
+from mission.geo import GeoPoint
+from mission.mavlink_items import CONTROLLERS, Cmd, MissionItem
 from mission.reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.battery import Battery
+from quadsitl.commander.failsafe import FailsafeMixin
+from quadsitl.commander.items import _ACCEPT_TIMEOUT_S, ItemsMixin
+from quadsitl.commander.steps import Goto, Land, MissionDone, Reached, StartPlan, Step, Wait
 from quadsitl.commander.motion import Descend, Hold, Limits, Move
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.state import (
@@ -53,49 +54,12 @@ from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 
-_ACCEPT_TIMEOUT_S = 10.0  # a go-to that never gets within its radius moves on after this
 _LAND_FINAL_ALT_M = 2.0  # fast descent down to here, then MPC_LAND_SPEED
 
 
-# --------------------------------------------------------------------------- steps
-@dataclass(frozen=True, slots=True)
-class Goto:
-    pos_ned_m: Vec3
-    yaw_rad: float | None = None  # None: keep the heading
-    speed_m_s: float | None = None  # None: cruise speed (or the climb speed for take-off)
-    accept_m: float = 1.0
-    takeoff: bool = False
 
 
-@dataclass(frozen=True, slots=True)
-class Wait:
-    seconds: float
-
-
-@dataclass(frozen=True, slots=True)
-class Land:
-    pass
-
-
-@dataclass(frozen=True, slots=True)
-class Reached:
-    seq: int
-
-
-@dataclass(frozen=True, slots=True)
-class MissionDone:
-    pass
-
-
-@dataclass(frozen=True, slots=True)
-class StartPlan:
-    """Fly the mission from ``mission_seq`` with ``quadsitl.guidance.mission.plan_mission``."""
-
-
-Step = Goto | Wait | Land | Reached | MissionDone | StartPlan
-
-
-class Commander:
+class Commander(ItemsMixin, FailsafeMixin):
     def __init__(
         self,
         params: ParamTable,
@@ -112,6 +76,7 @@ class Commander:
         self._mplan_t0_us = 0
         self._mplan_off = 0
         self._mplan_last_s = -1.0
+        self._final_pending = False
         self.params = params
         self.home = home
         self.controllers = tuple(controllers)
@@ -566,48 +531,6 @@ class Commander:
                 self._step = None
                 return
 
-    def _start_plan(self, t_us: int) -> None:
-        from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
-
-        off = self.mission_seq
-        items = [dataclasses.replace(it, seq=it.seq - off) for it in self.mission[off:]]
-        pos, yaw = self._ref_end()
-        try:
-            plan = plan_mission(
-                items, home=self.home, limits=limits_from_model(self.model),
-                params=MissionParams.from_params(self.params.get), start_pos_ned_m=pos, start_yaw_rad=yaw,
-            )
-        except (PlanError, ValueError) as exc:
-            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
-            self._enter(Mode.HOLD, t_us)
-            return
-        for line in plan.statustexts:
-            self.say(Severity.NOTICE, line)
-        self._mplan = plan
-        self._mplan_t0_us = t_us
-        self._mplan_off = off
-        self._mplan_last_s = -1.0
-
-    def _sequence_plan(self, t_us: int, est: StateEstimate) -> None:
-        plan = self._mplan
-        t_s = (t_us - self._mplan_t0_us) * 1e-6
-        off = self._mplan_off
-        for seq in plan.reached_between(self._mplan_last_s, t_s):
-            self._events.append(ItemReached(seq + off))
-        self._mplan_last_s = t_s
-        if self.mission:
-            self.mission_seq = min(off + plan.current_seq(t_s), len(self.mission) - 1)
-        if t_s >= plan.duration_s and self.mission_state is MissionState.ACTIVE and not plan.lands:
-            self.mission_state = MissionState.COMPLETE
-            self.say(Severity.INFO, "Mission finished")
-        if plan.lands and self.flying and t_s >= plan.duration_s - 1.0:
-            v = est.vel_ned_m_s
-            if self.on_ground and abs(v[2]) < 0.5 and math.hypot(v[0], v[1]) < 0.5:
-                self.flying = False
-                self._landed_t_us = t_us
-                self.mission_state = MissionState.COMPLETE
-                self.say(Severity.INFO, "Landing detected: mission finished")
-
     def _sequence(self, t_us: int, est: StateEstimate) -> None:
         if self._mplan is not None:
             self._sequence_plan(t_us, est)
@@ -631,133 +554,4 @@ class Commander:
         if done:
             self._start_next(t_us)
 
-    def _expand_item(self, t_us: int) -> list[Step] | None:
-        """Steps for mission item ``mission_seq``; None when the mission is over."""
-        if self.mission_seq >= len(self.mission) or self.mission_state is not MissionState.ACTIVE:
-            return None
-        seq = self.mission_seq
-        item = self.mission[seq]
-        steps: list[Step] = []
-        cmd = item.command
-        acc = item.param2 if cmd == Cmd.NAV_WAYPOINT and item.param2 else self.params.get("NAV_ACC_RAD")
-        yaw = None if item.param4 is None or cmd not in (Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF) else math.radians(item.param4)
-        if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_SPLINE_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.USER_1_PATH_CIRCLE):
-            steps.append(Goto(self._item_ned(item), yaw, None, acc))
-            hold = item.param1 or 0.0
-            if hold > 0:
-                steps.append(Wait(hold))
-            if cmd == Cmd.USER_1_PATH_CIRCLE:
-                self.say(Severity.WARNING, f"item {seq}: path circle flown as its centre (no path guidance)")
-        elif cmd == Cmd.NAV_TAKEOFF:
-            (x, y, _), _ = self._ref_end()
-            target = self._item_ned(item)
-            steps.append(Goto((x, y, target[2]), yaw, None, 0.5, takeoff=True))
-        elif cmd == Cmd.NAV_LAND:
-            if item.has_position:
-                (_, _, z), _ = self._ref_end()
-                t = self._item_ned(item)
-                steps.append(Goto((t[0], t[1], z), None, None, acc))
-            steps.append(Reached(seq))
-            steps.append(Land())
-            self.mission_seq = seq
-            return steps
-        elif cmd == Cmd.NAV_RETURN_TO_LAUNCH:
-            steps += self._rtl_steps()
-            steps.insert(0, Reached(seq))
-            return steps
-        elif cmd == Cmd.NAV_DELAY:
-            steps.append(Wait(item.param1 or 0.0))
-        elif cmd == Cmd.CONDITION_YAW:
-            pos, yaw0 = self._ref_end()
-            target = math.radians(item.param1 or 0.0) + (yaw0 if item.param4 == 1.0 else 0.0)
-            steps.append(Goto(pos, target, None, 10.0))
-        elif cmd == Cmd.DO_CHANGE_SPEED:
-            if item.param2 is not None and item.param2 > 0 and item.param1 in (None, 0.0, 1.0):
-                self.speed_override_m_s = item.param2
-        elif cmd == Cmd.USER_4_CONTROLLER:
-            self.controller_override = CONTROLLERS[int(item.param1 or 0)]
-        steps.append(Reached(seq))
-        if seq == len(self.mission) - 1:
-            steps.append(MissionDone())
-        return steps
-
-    def _item_ned(self, item: MissionItem) -> Vec3:
-        if item.frame == Frame.LOCAL_NED:
-            return item.local_ned_m
-        cur, _ = self._ref_end()
-        z = item.z if item.z is not None else -cur[2]
-        alt_amsl = z + self.home.alt_amsl_m if item.frame in RELATIVE_ALT_FRAMES else z
-        if not item.has_position:
-            return (cur[0], cur[1], -(alt_amsl - self.home.alt_amsl_m))
-        n, e, d = ned_from_geodetic(item.lat_deg, item.lon_deg, alt_amsl, self.home)
-        return (n, e, d)
-
     # ---------------------------------------------------------------- monitors
-    def _check_landing(self, t_us: int, est: StateEstimate, on_ground: bool) -> None:
-        if not self.armed:
-            return
-        v = est.vel_ned_m_s
-        slow = abs(v[2]) < 0.5 and math.hypot(v[0], v[1]) < 0.5
-        if self.flying and isinstance(self._step, Land) and on_ground and slow:
-            self.flying = False
-            self._landed_t_us = t_us
-            self.say(Severity.INFO, "Landing detected")
-            self._step = None
-            self._steps.clear()
-            self._hold_here(t_us)
-            if self.mode is Mode.MISSION:
-                self.mission_state = MissionState.COMPLETE
-        if not self.flying and self._landed_t_us is not None:
-            delay = self.params.get("COM_DISARM_LAND")
-            if delay >= 0 and (t_us - self._landed_t_us) * 1e-6 >= delay:
-                self.disarm(t_us, reason="landed")
-                self._landed_t_us = None
-                if self.mode is not Mode.MISSION:
-                    self.mode = Mode.HOLD
-
-    def _wall_timeout_us(self, seconds: float) -> float:
-        return seconds * 1e6 * max(self.time_scale, 1e-3)
-
-    def _check_link_loss(self, t_us: int) -> None:
-        if self._gcs_t_us is None or self._gcs_lost or not self.flying:
-            return
-        if t_us - self._gcs_t_us > self._wall_timeout_us(self.params.get("COM_DL_LOSS_T")):
-            self._gcs_lost = True
-            act = self.params.get_int("NAV_DLL_ACT")
-            self.say(Severity.CRITICAL, "Data link lost" + ("" if act else " (no action: NAV_DLL_ACT 0)"))
-            self._failsafe(act, t_us, "data link lost")
-
-    def _offboard_fresh(self, t_us: int) -> bool:
-        return self._offboard_t_us is not None and t_us - self._offboard_t_us <= self._wall_timeout_us(self.params.get("COM_OF_LOSS_T"))
-
-    def _check_offboard_loss(self, t_us: int) -> None:
-        if self.mode is Mode.OFFBOARD and not self._offboard_fresh(t_us):
-            self.say(Severity.CRITICAL, "Offboard setpoints lost: holding")
-            self._enter(Mode.HOLD, t_us)
-
-    def _check_geofence(self, t_us: int, est: StateEstimate) -> None:
-        p = self.params
-        x, y, z = est.pos_ned_m
-        r_max, h_max = p.get("GF_MAX_HOR_DIST"), p.get("GF_MAX_VER_DIST")
-        out = (r_max > 0 and math.hypot(x, y) > r_max) or (h_max > 0 and -z > h_max)
-        if out and not self._fence_breached:
-            self._fence_breached = True
-            act = p.get_int("GF_ACTION")
-            self.say(Severity.CRITICAL, "Geofence breached")
-            if act >= 2:
-                self._failsafe({2: 1, 3: 2}[act], t_us, "geofence")
-        elif not out:
-            self._fence_breached = False
-
-    def _check_battery(self) -> None:
-        if not self._battery_warned and self.battery.soc <= self.params.get("BAT_LOW_THR"):
-            self._battery_warned = True
-            self.say(Severity.WARNING, f"Battery low: {self.battery.soc * 100:.0f} %")
-
-    def _failsafe(self, action: int, t_us: int, why: str) -> None:
-        """action: 0 none, 1 hold, 2 return, 3 land."""
-        if action == 0 or not self.flying:
-            return
-        target = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}[action]
-        self.say(Severity.WARNING, f"Failsafe ({why}): {target.value}")
-        self._enter(target, t_us)

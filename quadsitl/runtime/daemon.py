@@ -22,7 +22,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from firmware_sim.bus import GroundEventKind
+from firmware_sim.bus import FixKind, GroundEventKind
 from mission.geo import GeoPoint
 from mission.reference import FlatReference
 from quadsitl.commander.commander import Commander
@@ -55,6 +55,7 @@ class DaemonConfig:
     tlog: Path | None = None
     duration_s: float | None = None  # stop after this much simulated time (benchmarks)
     peer_timeout_s: float = 10.0
+    position_source: str | None = None  # "gps" | "mocap"; None: the profile's
 
 
 class VehicleState:
@@ -83,7 +84,8 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
 
     profile = load_vehicle_profile(cfg.profile)
     model = vehicle_model_from_profile(profile)
-    sim = Simulator(profile, seed=cfg.seed)
+    source = None if cfg.position_source is None else FixKind(cfg.position_source)
+    sim = Simulator(profile, seed=cfg.seed, position_source=source)
     rates = Rates()
     controllers = {}
     for name in CONTROLLER_MODULES:
@@ -222,8 +224,8 @@ class Daemon:
         if self.rerun is not None:
             try:
                 self.rerun.close()
-            except Exception as exc:  # noqa: BLE001
-                log.warning("rerun close failed: %s", exc)
+            except Exception as err:  # noqa: BLE001
+                log.warning("rerun close failed: %s", err)
 
     def _start_rerun(self) -> None:
         try:

@@ -24,7 +24,7 @@ class TflConfig:
     point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
     speed_poles: tuple[float, ...] = (-1.5, -2.0, -2.5, -1.0)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
     accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
-    yaw_poles: tuple[float, ...] = (-2.0, -2.5)  # π₂ → 0 (2 or 3)
+    yaw_poles: tuple[float, ...] = (-2.0, -2.5, -1.0)  # π₂ → 0 (2, or 3 with ∫π₂)
     # Along-path reference prefilter (s + w)ⁿ, n the chain length: steps in the commanded
     # point / speed / acceleration become smooth references with fed-forward derivatives
     # (a raw step would ask for a torque step, and negative rotor thrusts). 0: none (paper).

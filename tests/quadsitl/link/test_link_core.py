@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import common as M
 from quadsitl.commander.state import Mode
 from quadsitl.link import convert
 
-from .harness import Wire, of_type
+from .harness import HOME, Wire, of_type, rest_estimate
 
 
 def test_heartbeat_is_px4_quadrotor_at_1hz_with_hold_custom_mode():
@@ -183,3 +183,58 @@ def test_garbage_bad_crc_truncated_unknown_foreign_counted_and_dropped():
     out = w.send_raw(b"junk\x00\x01" + bytes(good))
     assert of_type(out, "PARAM_VALUE")
     assert of_type(w.advance(1.0), "HEARTBEAT")
+
+
+# --------------------------------------------------------------------------- commands in flight
+def _fly_up(w: Wire) -> None:
+    assert of_type(w.send(_cmd(1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)), "COMMAND_ACK")[0].result == M.MAV_RESULT_ACCEPTED
+
+
+def _track(w: Wire, seconds: float) -> list:
+    """Step with a perfectly tracking vehicle: the estimate is the commander's reference."""
+    out = []
+    for _ in range(int(seconds / 0.02)):
+        p = w.commander.reference(w.t_us).pos_ned_m
+        w.vehicle.on_ground = p[2] >= 0.0
+        w.vehicle.estimate = rest_estimate(w.t_us, (p[0], p[1], min(p[2], 0.0)))
+        w.t_us += 20_000
+        w.vehicle.t_us = w.t_us
+        w.commander.update(w.t_us, w.vehicle.estimate, w.vehicle.on_ground, w.vehicle.sensor_status, 15.0)
+        out += w._take(w.link.tick(w.t_us))
+    return out
+
+
+def test_nav_takeoff_p7_is_amsl_and_command_int_reposition():
+    w = Wire()
+    _fly_up(w)
+    out = w.send(_cmd(1, M.MAV_CMD_NAV_TAKEOFF, math.nan, 0, 0, math.nan, math.nan, math.nan, HOME.alt_amsl_m + 6.0))
+    assert of_type(out, "COMMAND_ACK")[0].result == M.MAV_RESULT_ACCEPTED
+    _track(w, 10.0)
+    assert w.commander.reference(w.t_us).pos_ned_m[2] == pytest.approx(-6.0, abs=1e-6)
+    hb = of_type(_track(w, 1.0), "HEARTBEAT")[-1]
+    assert hb.custom_mode == convert.px4_custom_mode(Mode.HOLD)
+    es = of_type(_track(w, 1.0), "EXTENDED_SYS_STATE")[-1]
+    assert es.landed_state == M.MAV_LANDED_STATE_IN_AIR
+    # DO_REPOSITION as COMMAND_INT: 10 m north of home, 8 m above home
+    lat = HOME.lat_deg + 10.0 / 111_132.0
+    msg = M.MAVLink_command_int_message(1, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_CMD_DO_REPOSITION, 0, 0,
+                                        -1.0, 1.0, 0.0, math.nan, int(lat * 1e7), int(HOME.lon_deg * 1e7), 8.0)
+    assert of_type(w.send(msg), "COMMAND_ACK")[0].result == M.MAV_RESULT_ACCEPTED
+    _track(w, 15.0)
+    n, e, d = w.commander.reference(w.t_us).pos_ned_m
+    assert (n, e, d) == pytest.approx((10.0, 0.0, -8.0), abs=0.05)
+    # position target telemetry follows the reference (NED, LOCAL_NED frame)
+    w.vehicle.target = w.commander.reference(w.t_us)
+    pt = of_type(_track(w, 0.5), "POSITION_TARGET_LOCAL_NED")[-1]
+    assert (pt.x, pt.y, pt.z) == pytest.approx((10.0, 0.0, -8.0), abs=0.05)
+
+
+def test_global_position_int_round_trips_through_geodesy():
+    from mission.geo import ned_from_geodetic
+
+    w = Wire()
+    w.vehicle.estimate = rest_estimate(0, (123.4, -56.7, -30.0))
+    gp = of_type(w.advance(0.5), "GLOBAL_POSITION_INT")[-1]
+    n, e, d = ned_from_geodetic(gp.lat * 1e-7, gp.lon * 1e-7, gp.alt * 1e-3, HOME)
+    assert (n, e, d) == pytest.approx((123.4, -56.7, -30.0), abs=0.02)
+    assert gp.relative_alt == 30000

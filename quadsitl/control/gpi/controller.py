@@ -32,6 +32,14 @@ position feedback), waits there while the reference rests on the ground, and eng
 GPI from that thrust when the reference starts to move — N is singular at u = 0. Engaged at
 low thrust but more than ``ground_clearance_m`` above home (a scenario that starts in the
 air, where no thrust was commanded yet), it starts from u = m·g directly.
+
+Reference governor (not in the paper): at engagement, and whenever the position error
+exceeds ``reanchor_error_m``, the GPI tracks y* + δ, where δ starts at the vehicle's offset
+from the reference (position from the fix, velocity from the estimator, acceleration and
+jerk from the model with u, u̇, attitude and rates) and decays along a C⁴ fourth-order
+response. Without it a metre of error saturates the 7th-order loop, which then diverges;
+with it the compensators only ever see small errors. Near the reference δ is zero and the
+controller is exactly the paper's.
 """
 
 from __future__ import annotations
@@ -42,7 +50,8 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.design import DiscreteCompensator, GpiConfig, design_axis, governor_transition
-from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
+from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
+from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -88,8 +97,8 @@ class GpiController:
         self.w_ref = [0.0, 0.0, 0.0]
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
+        self._from_ground = False
         self.gov: list[list[float]] | None = None  # per NED axis (δ, δ̇, δ̈, δ⃛), None: inactive
-        self.last_signals: tuple[tuple[str, float], ...] = ()
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
@@ -131,6 +140,7 @@ class GpiController:
                 self.spool = None
                 self.u, self.du = target, 0.0
                 self._pending_bumpless = True
+                self._from_ground = True
                 return self._gpi_step(t_us, est, ref)
             tau = 1.0
         s = tau * tau * (3.0 - 2.0 * tau)
@@ -168,15 +178,16 @@ class GpiController:
         roll, pitch_n, yaw_n = quat_to_euler(est.q_ned_frd)
         p_r, q_r, r_r = est.rate_frd_rad_s
         droll, dpitch_n, dyaw_n, g_pitch = euler_rates(roll, pitch_n, p_r, q_r, r_r, self.cguard)
-        th, ph, psi = -pitch_n, roll, -yaw_n
-        dth, dph, dpsi = -dpitch_n, droll, -dyaw_n
+        ph, th, psi = euler_ned_to_p(roll, pitch_n, yaw_n)
+        dph, dth, dpsi = euler_ned_to_p(droll, dpitch_n, dyaw_n)
         # reference at the fix's timestamp (feedback) and at t (feed-forward)
         lag = (t_us - est.pos_meas_t_us) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
         lag = min(max(lag, 0.0), _MAX_FIX_AGE_S)
         pr, vr, ar, jr, sr = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
         pm = est.pos_meas_ned_m
         if self._pending_bumpless:
-            self._anchor(est, ref, lag)
+            self._anchor(est, ref, lag, self._from_ground)
+            self._from_ground = False
         elif self.reanchor is not None:
             g = self.gov
             slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
@@ -199,15 +210,15 @@ class GpiController:
             self._advance_governor()
         l1, l2, l3, l4 = -lag, lag * lag / 2.0, -(lag**3) / 6.0, lag**4 / 24.0
         # errors e = y − y* in P (y and z flip)
-        e = (
+        e = vec_ned_to_p((
             pm[0] - (pr[0] + l1 * vr[0] + l2 * ar[0] + l3 * jr[0] + l4 * sr[0]),
-            -(pm[1] - (pr[1] + l1 * vr[1] + l2 * ar[1] + l3 * jr[1] + l4 * sr[1])),
-            -(pm[2] - (pr[2] + l1 * vr[2] + l2 * ar[2] + l3 * jr[2] + l4 * sr[2])),
-        )
+            pm[1] - (pr[1] + l1 * vr[1] + l2 * ar[1] + l3 * jr[1] + l4 * sr[1]),
+            pm[2] - (pr[2] + l1 * vr[2] + l2 * ar[2] + l3 * jr[2] + l4 * sr[2]),
+        ))
         yaw_ref_at_fix = ref.yaw_rad - ref.yaw_rate_rad_s * lag + ref.yaw_acc_rad_s2 * lag * lag / 2.0
-        e_psi = -wrap_pi(est.heading_meas_rad - yaw_ref_at_fix)
-        snap_p = (sr[0], -sr[1], -sr[2])
-        ddpsi_ref_p = -ref.yaw_acc_rad_s2
+        e_psi = yaw_ned_to_p(wrap_pi(est.heading_meas_rad - yaw_ref_at_fix))
+        snap_p = vec_ned_to_p(sr)
+        ddpsi_ref_p = yaw_ned_to_p(ref.yaw_acc_rad_s2)
 
         if self._pending_bumpless:
             self._pending_bumpless = False
@@ -267,7 +278,7 @@ class GpiController:
         xy[0] += dt * (cy.a[0][0] * xy[0] + cy.b[0] * e_psi)
 
         # --- rotational realisation (FRD) -----------------------------------------
-        wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, tau_ph, -tau_th, -tau_psi)
+        wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, *euler_p_to_ned(tau_ph, tau_th, tau_psi))
         wr = self.w_ref
         k = self.k_rate
         if k > 0.0:
@@ -289,20 +300,23 @@ class GpiController:
             ("u_thrust_n", thrust), ("u_dot", self.du), ("u_ddot", ddu),
             ("tau_theta", tau_th), ("tau_phi", tau_ph),
             ("e_x_m", e[0]), ("e_y_m", e[1]), ("e_z_m", e[2]), ("e_psi_rad", e_psi),
+            ("governor_active", 0.0 if self.gov is None else 1.0),
         )
         return ControlOutput(
             wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=torque),
             status=status, reason=reason, target=ref, signals=signals,
         )
 
-    def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float) -> None:
+    def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False) -> None:
         """Start the reference governor: δ = (vehicle − reference) in position, velocity,
         acceleration and jerk, so the governed reference y* + δ starts where the vehicle is.
 
         Position is the fix brought forward by the estimator's velocity over its age;
         acceleration and jerk come from the model and the controller's own states
         (p̈ = g e₃ − (u/m) R e₃, p⃛ = R (−(u/m) q, (u/m) p, −u̇/m)), no differentiation.
-        Only this start uses the estimator's velocity; the GPI feedback never does."""
+        Only this start uses the estimator's velocity; the GPI feedback never does. On the
+        ground (engaging after the spool-up) the vehicle is at rest: the ground, not the model,
+        carries the difference between weight and thrust, so acceleration and jerk are 0."""
         q = est.q_ned_frd
         p, qr, _ = est.rate_frd_rad_s
         um = self.u / self.mass
@@ -310,6 +324,8 @@ class GpiController:
         jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
         pm, v = est.pos_meas_ned_m, est.vel_ned_m_s
         acc = (f[0], f[1], f[2] + self.g)
+        if on_ground:
+            acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         self.gov = [
             [pm[i] + v[i] * lag - ref.pos_ned_m[i], v[i] - ref.vel_ned_m_s[i],
              acc[i] - ref.acc_ned_m_s2[i], jk[i] - ref.jerk_ned_m_s3[i]]
@@ -336,8 +352,6 @@ class GpiController:
         ddpsi_ref_p: float, th: float, ph: float, psi: float, dth: float, dph: float, dpsi: float,
     ) -> None:
         """Compensator states whose outputs give (ü, τθ, τφ, τψ) = 0 now (min-norm solution)."""
-        from quadsitl.control.gpi.flatness import n_and_b
-
         _, b = n_and_b(self.mass, self.u, 0.0, th, ph, psi, dth, dph, dpsi, 0.0)
         for i in range(3):
             c = self.comps[i]

@@ -45,12 +45,12 @@ class DaemonProcess:
         self.stop()
         raise RuntimeError("daemon did not start:\n" + "".join(self.output))
 
-    def stop(self, timeout_s: float = 10.0) -> int | None:
+    def stop(self, timeout_s: float = 10.0, sig: int = signal.SIGTERM) -> int | None:
         p = self.proc
         if p is None:
             return None
         if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
+            p.send_signal(sig)
             try:
                 p.wait(timeout=timeout_s)
             except subprocess.TimeoutExpired:

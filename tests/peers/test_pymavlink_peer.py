@@ -355,3 +355,24 @@ def test_offboard_position_stream_then_hold_when_it_stops():
             m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             hold = wait(m, "HEARTBEAT", timeout_s=0.5, cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 0x03040000)
         assert hold is not None
+
+
+def test_tlog_records_both_directions_and_sigint_stops_cleanly(tmp_path):
+    import signal
+
+    from quadsitl.log.tlog import read_tlog
+
+    tlog = tmp_path / "flight.tlog"
+    d = DaemonProcess(18, str(SPEED), extra=["--tlog", str(tlog)]).start()
+    try:
+        m = connect(d.gcs_port, d.sysid)
+        m.mav.param_request_read_send(d.sysid, 1, b"MPC_XY_CRUISE", -1)
+        assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
+    finally:
+        rc = d.stop(sig=signal.SIGINT)
+    assert rc == 0, "".join(d.output)
+    assert any(line.startswith("stopped at") for line in d.output)
+    msgs = [m for _, m in read_tlog(tlog)]
+    kinds = {(m.get_type(), m.get_srcSystem()) for m in msgs}
+    assert ("HEARTBEAT", d.sysid) in kinds and ("PARAM_VALUE", d.sysid) in kinds
+    assert ("PARAM_REQUEST_READ", 255) in kinds and ("HEARTBEAT", 255) in kinds

@@ -145,20 +145,21 @@ def read_rrd(path: str | Path) -> FlightSeries:
     total = on_base("/plots/thrust/total")
     s = FlightSeries(
         t_s=t_ns * 1e-9,
-        pos_ned_m=np.stack([p[:, 0] for p in pos], axis=1),
+        # columns as rerun_log writes them: [estimate, reference, truth]
+        pos_ned_m=np.stack([p[:, 2] for p in pos], axis=1),
         ref_pos_ned_m=np.stack([p[:, 1] for p in pos], axis=1),
-        est_pos_ned_m=np.stack([p[:, 2] for p in pos], axis=1),
-        vel_ned_m_s=np.stack([p[:, 0] for p in vel], axis=1) if all(v is not None for v in vel) else None,
+        est_pos_ned_m=np.stack([p[:, 0] for p in pos], axis=1),
+        vel_ned_m_s=np.stack([p[:, 2] for p in vel], axis=1) if all(v is not None for v in vel) else None,
         ref_vel_ned_m_s=np.stack([p[:, 1] for p in vel], axis=1) if all(v is not None for v in vel) else None,
-        est_vel_ned_m_s=np.stack([p[:, 2] for p in vel], axis=1) if all(v is not None for v in vel) else None,
+        est_vel_ned_m_s=np.stack([p[:, 0] for p in vel], axis=1) if all(v is not None for v in vel) else None,
         rotor_thrust_n=on_base("/plots/thrust/rotors"),
         cmd_thrust_n=total[:, 1] if total is not None and total.shape[1] > 1 else None,
         wind_ned_m_s=on_base("/plots/wind"),
         source=str(path),
     )
     if all(a is not None for a in att):
-        s.euler_rad = np.radians(np.stack([att[0][:, 0], att[1][:, 0], att[2][:, 0]], axis=1))
-        s.est_euler_rad = np.radians(np.stack([att[0][:, -1], att[1][:, -1], att[2][:, 2]], axis=1))
+        s.euler_rad = np.radians(np.stack([att[0][:, -1], att[1][:, -1], att[2][:, -1]], axis=1))
+        s.est_euler_rad = np.radians(np.stack([att[0][:, 0], att[1][:, 0], att[2][:, 0]], axis=1))
         s.ref_yaw_rad = np.radians(att[2][:, 1])
     for entity in temporal:
         if entity.startswith("/plots/signals/"):

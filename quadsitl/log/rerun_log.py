@@ -14,14 +14,15 @@ the rotor positions of the vehicle model or profile.
 
 Entities (``ENTITIES`` lists them; ``quadsitl report`` reads them back):
 
-- ``/world/vehicle`` pose; ``/world/vehicle/airframe/{arms,rotors}`` static;
+- ``/world/vehicle`` pose; ``/world/vehicle/airframe/{arms,rotors,marker}`` static;
   ``/world/vehicle/thrust`` one arrow per rotor, length ∝ thrust
 - ``/world/trail`` flown path; ``/world/reference/trail`` path of the reference;
   ``/world/reference/path`` the whole reference, when the runtime gives it;
   ``/world/reference/target`` the point steered to; ``/world/wind`` wind arrow at the vehicle
 - ``/plots/position/{north,east,down}``, ``/plots/velocity/{north,east,down}``:
-  [truth, reference, estimate]; ``/plots/attitude_deg/{roll,pitch}``: [truth, estimate],
-  ``/plots/attitude_deg/yaw``: [truth, reference, estimate] (degrees: display only)
+  [estimate, reference, truth]; ``/plots/attitude_deg/{roll,pitch}``: [estimate, truth],
+  ``/plots/attitude_deg/yaw``: [estimate, reference, truth] (degrees: display only; truth
+  last so that it is drawn on top)
 - ``/plots/error``: [along-track, transverse, norm] in metres
 - ``/plots/thrust/rotors``: one series per rotor; ``/plots/thrust/total``: [actual, commanded]
 - ``/plots/signals/<name>``: the controller's ``ControlOutput.signals`` (GPI v_*, u; TFL ξ, η)
@@ -61,11 +62,12 @@ from quadsitl.log.series import finite_json
 
 APPLICATION_ID = "quadsitl"
 AXES = ("north", "east", "down")
-TRIPLE = ("truth", "reference", "estimate")
+TRIPLE = ("estimate", "reference", "truth")  # truth last: drawn on top
 ENTITIES = (
     "/world/vehicle",
     "/world/vehicle/airframe/arms",
     "/world/vehicle/airframe/rotors",
+    "/world/vehicle/airframe/marker",
     "/world/vehicle/thrust",
     "/world/trail",
     "/world/reference/trail",
@@ -80,6 +82,7 @@ ENTITIES = (
     "/plots/wind",
     "/events",
 )
+_ROTOR_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75))
 _CCW = (66, 135, 245)
 _CW = (245, 130, 48)
 
@@ -113,8 +116,18 @@ def airframe_from(vehicle: Any) -> Airframe:
     )
 
 
-def default_blueprint(signal_names: Iterable[str] = ()) -> rrb.Blueprint:
-    """The layout the viewer opens on: scene and events left, plots in tabs right."""
+def _family(signal_name: str) -> str:
+    """Plot group of a controller signal: the name up to its first underscore (``eta12``,
+    ``xi``, ``v``, ``u``)."""
+    return signal_name.split("_")[0]
+
+
+def default_blueprint(
+    signal_names: Iterable[str] = (), *, scene_tab: int = 0, plot_tab: int = 0
+) -> rrb.Blueprint:
+    """The layout the viewer opens on: the 3-D views (whole flight; the airframe up close in
+    its body frame) and the events on the left, the plots in tabs on the right. ``scene_tab`` /
+    ``plot_tab`` pick the tabs shown first."""
 
     def ts(origin: str, name: str) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(origin=origin, name=name)
@@ -129,7 +142,7 @@ def default_blueprint(signal_names: Iterable[str] = ()) -> rrb.Blueprint:
     if names:  # one plot per signal family (v_*, u_*, xi_*, eta*) reads better than one
         families: dict[str, list[str]] = {}
         for n in names:
-            families.setdefault(n.split("_")[0], []).append(n)
+            families.setdefault(_family(n), []).append(n)
         signals = [
             rrb.TimeSeriesView(
                 origin="/plots/signals",
@@ -141,7 +154,12 @@ def default_blueprint(signal_names: Iterable[str] = ()) -> rrb.Blueprint:
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin="/world", name="scene"),
+                rrb.Tabs(
+                    rrb.Spatial3DView(origin="/world", name="scene"),
+                    # the airframe in its own (FRD) frame: rotor thrust arrows up close
+                    rrb.Spatial3DView(origin="/world/vehicle", name="vehicle"),
+                    active_tab=scene_tab,
+                ),
                 rrb.TextLogView(origin="/events", name="events"),
                 row_shares=[3, 1],
             ),
@@ -157,10 +175,11 @@ def default_blueprint(signal_names: Iterable[str] = ()) -> rrb.Blueprint:
                 per_axis("attitude_deg", "attitude", ("roll", "pitch", "yaw")),
                 rrb.Vertical(*signals, name="controller"),
                 ts("/plots/wind", "wind (m/s)"),
+                active_tab=plot_tab,
             ),
             column_shares=[1, 1],
         ),
-        rrb.TimePanel(timeline="sim_time"),
+        rrb.TimePanel(timeline="sim_time", state="collapsed"),
         collapse_panels=True,
     )
 
@@ -238,10 +257,12 @@ class RerunLogger:
         self._tangent: np.ndarray | None = None
         self.rows_sent = 0
         self.dropped_rows = 0
+        self._rotor_names_sent = False
         self._closed = False
         self._queue: queue.Queue | None = None
         self._worker: threading.Thread | None = None
         self.rec: rr.RecordingStream | None = None
+        self._blueprint_given = blueprint is not None
         bp = blueprint or default_blueprint()
         if threaded:
             self._queue = queue.Queue(maxsize=max_queue)
@@ -348,7 +369,7 @@ class RerunLogger:
     def _log_reference(self, pts: np.ndarray) -> None:
         self.rec.log(
             "/world/reference/path",
-            rr.LineStrips3D([pts], colors=[(200, 200, 200)], radii=[0.01]),
+            rr.LineStrips3D([pts], colors=[(200, 200, 200)], radii=[-1.0]),  # < 0: UI points
             static=True,
         )
 
@@ -372,18 +393,21 @@ class RerunLogger:
         names = {
             **{f"/plots/position/{a}": TRIPLE for a in AXES},
             **{f"/plots/velocity/{a}": TRIPLE for a in AXES},
-            "/plots/attitude_deg/roll": ("truth", "estimate"),
-            "/plots/attitude_deg/pitch": ("truth", "estimate"),
+            "/plots/attitude_deg/roll": ("estimate", "truth"),
+            "/plots/attitude_deg/pitch": ("estimate", "truth"),
             "/plots/attitude_deg/yaw": TRIPLE,
             "/plots/error": ("along-track", "transverse", "norm"),
             "/plots/thrust/total": ("actual", "commanded"),
             "/plots/wind": AXES,
         }
-        palette = [(31, 119, 180), (214, 39, 40), (44, 160, 44)]
+        palette = {"truth": (31, 119, 180), "reference": (214, 39, 40), "estimate": (44, 160, 44)}
         for path, labels in names.items():
             rec.log(
                 path,
-                rr.SeriesLines(names=list(labels), colors=palette[: len(labels)]),
+                rr.SeriesLines(
+                    names=list(labels),
+                    colors=[palette.get(lb, _ROTOR_COLORS[i]) for i, lb in enumerate(labels)],
+                ),
                 static=True,
             )
         if self.airframe is not None:
@@ -406,11 +430,16 @@ class RerunLogger:
                 circles,
                 colors=[_CCW if c else _CW for c in af.rotor_ccw],
                 radii=[0.008],
-                labels=[f"{i + 1} {'ccw' if c else 'cw'}" for i, c in enumerate(af.rotor_ccw)],
             ),
             static=True,
         )
         rec.log("/world/vehicle", rr.TransformAxes3D(axis_length=0.5 * af.arm_m), static=True)
+        # a dot of constant screen size, so the vehicle stays visible in a 50 m scene
+        rec.log(
+            "/world/vehicle/airframe/marker",
+            rr.Points3D([[0.0, 0.0, 0.0]], radii=[-5.0], colors=[(255, 255, 255)]),
+            static=True,
+        )
 
     def _indexes(self, t_us: np.ndarray, wall_s: np.ndarray) -> list[rr.TimeColumn]:
         # integer µs, so sim_time is exact (float seconds would land a hair off the tick)
@@ -436,33 +465,46 @@ class RerunLogger:
             self._scalars(
                 f"/plots/position/{a}",
                 idx,
-                np.c_[b.pos_ned_m[:, i], b.ref_pos_ned_m[:, i], b.est_pos_ned_m[:, i]],
+                np.c_[b.est_pos_ned_m[:, i], b.ref_pos_ned_m[:, i], b.pos_ned_m[:, i]],
             )
             self._scalars(
                 f"/plots/velocity/{a}",
                 idx,
-                np.c_[b.vel_ned_m_s[:, i], b.ref_vel_ned_m_s[:, i], b.est_vel_ned_m_s[:, i]],
+                np.c_[b.est_vel_ned_m_s[:, i], b.ref_vel_ned_m_s[:, i], b.vel_ned_m_s[:, i]],
             )
         deg, est_deg = np.degrees(b.euler_rad), np.degrees(b.est_euler_rad)
-        self._scalars("/plots/attitude_deg/roll", idx, np.c_[deg[:, 0], est_deg[:, 0]])
-        self._scalars("/plots/attitude_deg/pitch", idx, np.c_[deg[:, 1], est_deg[:, 1]])
+        self._scalars("/plots/attitude_deg/roll", idx, np.c_[est_deg[:, 0], deg[:, 0]])
+        self._scalars("/plots/attitude_deg/pitch", idx, np.c_[est_deg[:, 1], deg[:, 1]])
         self._scalars(
-            "/plots/attitude_deg/yaw", idx, np.c_[deg[:, 2], np.degrees(b.ref_yaw_rad), est_deg[:, 2]]
+            "/plots/attitude_deg/yaw", idx, np.c_[est_deg[:, 2], np.degrees(b.ref_yaw_rad), deg[:, 2]]
         )
         along, transverse, norm, self._tangent = tracking_errors(
             b.pos_ned_m, b.ref_pos_ned_m, b.ref_vel_ned_m_s, prev_tangent=self._tangent
         )
         self._scalars("/plots/error", idx, np.c_[along, transverse, norm])
-        if b.rotor_thrust_n.shape[1]:
+        k = b.rotor_thrust_n.shape[1]
+        if k:
+            if not self._rotor_names_sent:
+                self._rotor_names_sent = True
+                rec.log(
+                    "/plots/thrust/rotors",
+                    rr.SeriesLines(
+                        names=[f"rotor {i + 1}" for i in range(k)],
+                        colors=[_ROTOR_COLORS[i % len(_ROTOR_COLORS)] for i in range(k)],
+                    ),
+                    static=True,
+                )
             self._scalars("/plots/thrust/rotors", idx, b.rotor_thrust_n)
         self._scalars(
             "/plots/thrust/total", idx, np.c_[np.nansum(b.rotor_thrust_n, axis=1), b.cmd_thrust_n]
         )
         self._scalars("/plots/wind", idx, b.wind_ned_m_s)
+        new = [n for n, v in b.signals.items() if n not in self._signal_names and np.isfinite(v).any()]
+        if new:
+            self._new_signals(new)
         for name, values in b.signals.items():
             ok = np.isfinite(values)
             if ok.any():
-                self._signal_names.add(name)
                 self._scalars(
                     f"/plots/signals/{rr.escape_entity_path_part(name)}",
                     self._indexes(b.t_us[ok], b.wall_s[ok]),
@@ -474,6 +516,24 @@ class RerunLogger:
             wall = float(b.wall_s[-1])
             self._send_texts([(t, wall, text, level) for t, level, text in detected])
         self.rows_sent += n
+
+    def _new_signals(self, names: list[str]) -> None:
+        """Name and colour new signal series (a reference and its signal must not share a
+        colour), and lay the controller tab out by signal family once the names are known."""
+        families_before = {_family(n) for n in self._signal_names}
+        self._signal_names.update(names)
+        for name in names:
+            family = sorted(n for n in self._signal_names if _family(n) == _family(name))
+            color = _ROTOR_COLORS[family.index(name) % len(_ROTOR_COLORS)]
+            if name.endswith("_ref") or "_ref_" in name:
+                color = _ROTOR_COLORS[3]  # references in red, as in the other plots
+            self.rec.log(
+                f"/plots/signals/{rr.escape_entity_path_part(name)}",
+                rr.SeriesLines(names=[name], colors=[color]),
+                static=True,
+            )
+        if not self._blueprint_given and {_family(n) for n in self._signal_names} != families_before:
+            self.rec.send_blueprint(default_blueprint(sorted(self._signal_names)))
 
     def _send_scene(self, b: Batch, idx: list[rr.TimeColumn]) -> None:
         rec, n = self.rec, len(b)
@@ -517,7 +577,7 @@ class RerunLogger:
             rec.send_columns(
                 path,
                 indexes=last,
-                columns=rr.LineStrips3D.columns(strips=[pts], colors=[color]),
+                columns=rr.LineStrips3D.columns(strips=[pts], colors=[color], radii=[-1.5]),
             )
 
     def _send_texts(self, texts: list[tuple[int, float, str, str]]) -> None:

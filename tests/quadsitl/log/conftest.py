@@ -25,6 +25,8 @@ OMEGA_RAD_S = 0.5
 ALT_M = 3.0
 TRANSVERSE_M = 0.10
 ALONG_M = -0.05
+EST_OFFSET_M = 0.01  # estimate − truth: north position, down velocity
+EST_ROLL_RAD = 0.02  # estimate − truth: roll
 
 
 @dataclass
@@ -112,11 +114,12 @@ class FakeEmbeddedSim:
     @property
     def estimate(self) -> StateEstimate:
         tr = self.truth
+        # off the truth by known amounts, so that a reader swapping the two is caught
         return StateEstimate(
             t_us=self.t_us,
-            pos_ned_m=tr.pos_ned_m,
-            vel_ned_m_s=tr.vel_ned_m_s,
-            q_ned_frd=tr.q_ned_frd,
+            pos_ned_m=(tr.pos_ned_m[0] + EST_OFFSET_M, tr.pos_ned_m[1], tr.pos_ned_m[2]),
+            vel_ned_m_s=(tr.vel_ned_m_s[0], tr.vel_ned_m_s[1], tr.vel_ned_m_s[2] + EST_OFFSET_M),
+            q_ned_frd=quat_from_euler(0.05 + EST_ROLL_RAD, -0.02, 0.1 * math.sin(self._t_s)),
             rate_frd_rad_s=tr.rate_frd_rad_s,
             yaw_rad=0.1 * math.sin(self._t_s),
             pos_meas_ned_m=tr.pos_ned_m,

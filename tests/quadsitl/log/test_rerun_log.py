@@ -11,7 +11,7 @@ from rerun.chunk import RrdReader
 from quadsitl.log.readers import read_rrd, rrd_entities
 from quadsitl.log.rerun_log import ENTITIES, RerunLogger, airframe_from, open_recording
 
-from .conftest import ALONG_M, TRANSVERSE_M, reference, truth_pos
+from .conftest import ALONG_M, EST_OFFSET_M, EST_ROLL_RAD, TRANSVERSE_M, reference, truth_pos
 
 PERIOD_US = 20_000  # 50 Hz logging
 DURATION_US = 3_000_000
@@ -65,6 +65,11 @@ def test_sim_time_is_exact_and_values_round_trip(tmp_path, fake_es, fake_model):
     ref = np.array([reference(t).pos_ned_m for t in t_expected])
     np.testing.assert_allclose(s.pos_ned_m, truth, atol=1e-12)
     np.testing.assert_allclose(s.ref_pos_ned_m, ref, atol=1e-12)
+    np.testing.assert_allclose(s.est_pos_ned_m - s.pos_ned_m, [[EST_OFFSET_M, 0, 0]] * len(s), atol=1e-12)
+    np.testing.assert_allclose(s.est_vel_ned_m_s - s.vel_ned_m_s, [[0, 0, EST_OFFSET_M]] * len(s), atol=1e-12)
+    np.testing.assert_allclose(s.euler_rad[:, 0], 0.05, atol=1e-12)
+    np.testing.assert_allclose(s.est_euler_rad[:, 0], 0.05 + EST_ROLL_RAD, atol=1e-12)
+    np.testing.assert_allclose(s.ref_yaw_rad, 0.1 * np.sin(t_expected), atol=1e-12)
     np.testing.assert_allclose(s.signals["eta12_speed_m_s"], 1.0 - 0.01 * t_expected, atol=1e-12)
     # The logged along-track/transverse errors are the fixture's, exactly
     (chunks,) = [list(RrdReader(path).stream().filter(content="/plots/error"))]

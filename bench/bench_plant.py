@@ -56,7 +56,7 @@ def breakdown(profile) -> list[tuple[str, float, float]]:
     rows.append(("RK4 step (4 derivative evaluations)",
                  per_call_us(lambda: rk4(s, 4 * h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001), 50_000), 1000))
     cmd_t = (h,) * nrot
-    rows.append(("rotor lag + limits + wrench", per_call_us(lambda: sim._rotors.step(cmd_t), 50_000), 1000))
+    rows.append(("rotor lag + limits + wrench", per_call_us(lambda: sim._rotors.step_fast(cmd_t), 50_000), 1000))
     rows.append(("wind, steady", per_call_us(lambda: sim._wind.wind_ned(0), 100_000), 1000))
     turb = Simulator(profile, wind=WindConfig(dryden=DrydenConfig(intensity_m_s=1.0)), seed=1)
     tt = [0]

@@ -100,6 +100,7 @@ class LayoutSpec:
     def __post_init__(self) -> None:
         if not self.arm_length_m > 0.0:
             raise ValueError("arm_length_m: must be > 0")
+        self.rotors()  # validates the rotor fields here, so errors name the layout
 
     def rotors(self) -> tuple[RotorSpec, ...]:
         L = self.arm_length_m

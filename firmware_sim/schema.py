@@ -54,6 +54,9 @@ def _convert(tp: Any, value: Any, path: str) -> Any:
             if type(None) in args:
                 return None
             raise SchemaError(path, "must not be null")
+        non_none = [a for a in args if a is not type(None)]
+        if len(non_none) == 1:  # ``X | None``: X's own error, with its full key path
+            return _convert(non_none[0], value, path)
         errors = []
         for arg in args:
             if arg is type(None):

@@ -95,6 +95,13 @@ def _mutate(path_keys, value):
                       "layout": {"kind": "plus", "arm_length_m": 0.3, "max_thrust_n": 1.0}}},
          "vehicle", "exceed the weight"),
         ({"vehicel": {}}, "vehicle", "is required"),
+        ({"vehicle": {"name": "x", "mass_kg": 1.0, "inertia_kg_m2": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                      "layout": {"kind": "x", "arm_length_m": 0.3, "max_thrust_n": 5.0,
+                                 "time_constant_s": -0.1}}},
+         "vehicle.layout", "time_constant_s: must be > 0"),
+        ({"vehicle": {"name": "x", "mass_kg": 1.0, "inertia_kg_m2": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                      "layout": {"kind": "hex", "arm_length_m": 0.3, "max_thrust_n": 5.0}}},
+         "vehicle.layout.kind", "one of"),
     ],
 )
 def test_bad_profile_names_key_path(tmp_path: Path, raw, key_path: str, fragment: str) -> None:

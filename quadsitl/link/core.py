@@ -67,6 +67,7 @@ class LinkCore:
         self._routes["HEARTBEAT"] = self._on_heartbeat
         self._routes["SET_POSITION_TARGET_LOCAL_NED"] = self._on_offboard
         self._last_mission_current: tuple[int, int] | None = None
+        self.event_hook: Callable[[object, int], None] | None = None  # logging, rerun
 
     @property
     def time_scale(self) -> float:
@@ -125,6 +126,8 @@ class LinkCore:
     def _events(self, t_us: int) -> list[M.MAVLink_message]:
         out: list[M.MAVLink_message] = []
         for ev in self.commander.drain_events():
+            if self.event_hook is not None:
+                self.event_hook(ev, t_us)
             if isinstance(ev, StatusText):
                 self._statustext_id += 1
                 out += convert.statustext(int(ev.severity), ev.text, self._statustext_id)

@@ -121,6 +121,8 @@ class Daemon:
         self.link = LinkCore(self.view, self.params, system_id=self.system_id,
                              on_mission=self._mission_stored, on_param=self._param_changed)
         self.link.time_scale = cfg.speed or 1.0
+        self.link.event_hook = self._on_event
+        self._last_mode = self.commander.mode
         gcs_port, api_port = px4_ports(cfg.instance)
         gcs_t, api_t = cfg.boot_targets if cfg.boot_targets is not None else px4_boot_targets(cfg.instance)
         self.endpoint = UdpEndpoint(cfg.bind, [("gcs", gcs_port, gcs_t), ("api", api_port, api_t)],
@@ -143,6 +145,21 @@ class Daemon:
             self.commander.say(Severity.WARNING, w[-120:])
 
     # ---------------------------------------------------------------- callbacks
+    def _on_event(self, ev, t_us: int) -> None:
+        from quadsitl.commander.state import StatusText
+
+        if isinstance(ev, StatusText):
+            level = logging.WARNING if ev.severity <= Severity.WARNING else logging.INFO
+            log.log(level, "t=%.2f s %s", t_us * 1e-6, ev.text)
+            if self.rerun is not None:
+                try:
+                    self.rerun.text(t_us, ev.text, "WARN" if ev.severity <= Severity.WARNING else "INFO")
+                    if self.commander.mode is not self._last_mode:
+                        self._last_mode = self.commander.mode
+                        self.rerun.mode(t_us, self.commander.mode.value)
+                except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+                    pass
+
     def _mission_stored(self, items) -> None:
         if self.store:
             try:

@@ -106,7 +106,8 @@ CASES = {
 def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
     path, motion, yaw = CASES[case]
     ref = PathReference(path=path, motion=motion, yaw=yaw)
-    cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False, "motion_filter_rad_s": 0.0}
+    cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False, "motion_filter_rad_s": 0.0,
+           "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3}  # linear: no clamps
     ctrl = make(_model(), cfg, DT)
     poles = ctrl.cfg
     # Given: hovering 0.3 m right of and 0.2 m below the start of the path, nose 0.3 rad off

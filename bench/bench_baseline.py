@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 import timeit
 
 from firmware_sim.bus import FixKind, ImuSample, PositionFixSample
@@ -49,11 +50,6 @@ def main() -> int:
                                           pos_ned_m=(0.0, 0.0, 0.0), vel_ned_m_s=None,
                                           pos_std_m=0.002, vel_std_m_s=0.1))
 
-    def imu10_fix() -> None:
-        for _ in range(10):
-            imu()
-        fix()
-
     for _ in range(100):
         imu()
     fix()
@@ -62,9 +58,18 @@ def main() -> int:
     t_imu = _per_call_us(imu, n)
     print(f"estimator.on_imu        {t_imu:6.2f} µs")
     print(f"estimator.estimate      {_per_call_us(lambda: est.estimate(clock[0] * 1000), n):6.2f} µs")
-    t_fix = _per_call_us(imu10_fix, 2000) - 10 * t_imu
-    print(f"estimator.on_position   {t_fix:6.2f} µs  (mocap, 20 ms latency)")
-    assert est.n_stale == 0, "bench exercised the wrong path"
+    best = math.inf
+    for _ in range(5):
+        acc = 0.0
+        for _ in range(2000):
+            for _ in range(10):
+                imu()
+            t0 = time.perf_counter()
+            fix()
+            acc += time.perf_counter() - t0
+        best = min(best, acc / 2000 * 1e6)
+    print(f"estimator.on_position   {best:6.2f} µs  (mocap, 20 ms latency, 100 Hz)")
+    assert est.n_stale == 0 and est.n_gated == 0, "bench exercised the wrong path"
 
     model = _model()
     alloc = Allocator(model)

@@ -23,6 +23,9 @@ Cascade (as PX4's ``mc_pos_control`` + ``mc_att_control`` + ``mc_rate_control``)
 5. Body-rate PID: ``α = K_p e_ω + ∫K_i e_ω − K_d ω̇`` (derivative on measurement, low-passed;
    integrators clamped), plus the yaw-acceleration feed-forward.
 
+A ``PathReference`` (TFL's reference) is flown by tracking its projection with feed-forward
+(``pid_path``), so the baseline can be compared with TFL on the same path.
+
 ``engage`` is bumpless: the vertical velocity integrator is set so the first step commands
 the collective thrust the vehicle already has (within the integrator limit).
 
@@ -31,14 +34,17 @@ All of ``step`` is plain float arithmetic (see STYLE.md, hot loop).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 from firmware_sim.schema import from_mapping
 from mission.reference import FlatReference
+from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
+from quadsitl.control.pid_path import PathTracker
 from quadsitl.estimation.estimate import StateEstimate
 
 
@@ -88,6 +94,14 @@ class PidConfig:
     thrust_max_frac: float = 0.9  # leaves room for attitude torque at full collective
     # engage(): the thrust difference the integrator does not hold fades out over this time
     engage_blend_s: float = 0.3
+    # Control authority: the gains above suit a vehicle that can reach this roll/pitch
+    # angular acceleration at hover thrust (Iris: 63 rad/s² in pitch). A weaker vehicle (the
+    # TFL paper's, 1 kg·m² and 0.3 m arms: 1.5 rad/s²) gets every loop's bandwidth scaled by
+    # k = √(α/α_ref) ≤ 1 (P × k, I × k², D unchanged) — a saturating double integrator's
+    # reachable bandwidth goes as √α. Never scaled up. Set auto_scale: false to fly the
+    # gains as written.
+    auto_scale: bool = True
+    authority_ref_rad_s2: float = 50.0
     # 4. attitude P [1/s]
     att_p_roll: float = 8.0
     att_p_pitch: float = 8.0
@@ -110,7 +124,7 @@ class PidConfig:
                     "vel_p_xy", "vel_p_z", "acc_d_cutoff_hz", "att_p_roll", "att_p_pitch",
                     "att_p_yaw", "rate_max_rp_rad_s", "rate_max_yaw_rad_s", "rate_p_rp",
                     "rate_p_yaw", "rate_d_cutoff_hz", "thrust_max_frac", "brake_acc_xy_m_s2",
-                    "brake_acc_z_m_s2", "engage_blend_s")
+                    "brake_acc_z_m_s2", "engage_blend_s", "authority_ref_rad_s2")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0")
@@ -142,6 +156,21 @@ class PidController:
         if not dt_s > 0.0:
             raise ValueError("dt_s: must be > 0")
         self.model = model
+        self.authority_rad_s2 = _roll_pitch_authority(model)
+        self.gain_scale = 1.0
+        if cfg.auto_scale and self.authority_rad_s2 < cfg.authority_ref_rad_s2:
+            k = math.sqrt(self.authority_rad_s2 / cfg.authority_ref_rad_s2)
+            self.gain_scale = k
+            cfg = dataclasses.replace(
+                cfg,
+                pos_p_xy=cfg.pos_p_xy * k, vel_p_xy=cfg.vel_p_xy * k, vel_i_xy=cfg.vel_i_xy * k * k,
+                att_p_roll=cfg.att_p_roll * k, att_p_pitch=cfg.att_p_pitch * k,
+                att_p_yaw=cfg.att_p_yaw * k, rate_p_rp=cfg.rate_p_rp * k,
+                rate_i_rp=cfg.rate_i_rp * k * k, rate_p_yaw=cfg.rate_p_yaw * k,
+                rate_i_yaw=cfg.rate_i_yaw * k * k,
+                rate_max_rp_rad_s=cfg.rate_max_rp_rad_s * k, rate_max_yaw_rad_s=cfg.rate_max_yaw_rad_s * k,
+                brake_acc_xy_m_s2=cfg.brake_acc_xy_m_s2 * k,
+            )
         self.cfg = cfg
         self.dt_s = dt_s
         self._m = model.mass_kg
@@ -162,6 +191,8 @@ class PidController:
         self._sqrt_lin_xy = cfg.brake_acc_xy_m_s2 / (cfg.pos_p_xy * cfg.pos_p_xy)
         self._sqrt_lin_xy2 = self._sqrt_lin_xy * self._sqrt_lin_xy
         self._sqrt_lin_z = cfg.brake_acc_z_m_s2 / (cfg.pos_p_z * cfg.pos_p_z)
+        self._path = PathTracker(k_point=cfg.pos_p_xy, v_max=cfg.vel_max_xy_m_s,
+                                 brake_acc_m_s2=cfg.brake_acc_xy_m_s2)
         self._engaged = False
         self._engage_pending = False
         self._engage_thrust = 0.0
@@ -181,6 +212,7 @@ class PidController:
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         """Bumpless start: the first step reproduces ``thrust_n`` (within the integrator limit)."""
         self._reset_state()
+        self._path.reset()
         self._t_prev = None
         self._v_prev = est.vel_ned_m_s
         self._w_prev = est.rate_frd_rad_s
@@ -193,6 +225,9 @@ class PidController:
         cfg = self.cfg
         if not self._engaged:
             self.engage(t_us, est, self._m * self._g)
+        if type(ref) is not FlatReference:
+            # A PathReference (what TFL flies): track its projected point (see pid_path).
+            ref = self._path.flat(t_us, est.pos_ned_m, est.vel_ned_m_s, ref)
         # dt from the timestamps, clamped to a sane range around the nominal period
         tp = self._t_prev
         dt = self.dt_s if tp is None else (t_us - tp) * 1e-6
@@ -441,6 +476,19 @@ class PidController:
     @property
     def rate_integrator_rad_s2(self) -> tuple[float, float, float]:
         return (self._irx, self._iry, self._irz)
+
+
+def _roll_pitch_authority(model: VehicleModel) -> float:
+    """The smaller of the roll and pitch angular accelerations reachable at hover thrust."""
+    alloc = Allocator(model)
+    best = math.inf
+    for axis in (0, 1):
+        big = [0.0, 0.0, 0.0]
+        big[axis] = 1e6
+        w = alloc.wrench_from_thrusts(alloc.allocate(WrenchCommand(thrust_n=model.weight_n,
+                                                                   torque_frd_n_m=tuple(big))))
+        best = min(best, abs(w.torque_frd_n_m[axis]) / model.inertia_kg_m2[axis][axis])
+    return best
 
 
 def _bodyz_yaw_to_quat(bzx: float, bzy: float, bzz: float, yaw: float) -> tuple[float, float, float, float]:

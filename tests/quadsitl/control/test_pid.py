@@ -289,3 +289,75 @@ def test_takes_off_and_holds_hover_on_the_iris_simulator(source, pos_tol, est_to
     assert rms < pos_tol and est_rms < est_tol
     assert all(e.attitude_valid and e.position_valid for _, e in late)
     assert max(tilt_rad(tr.q_ned_frd) for _, tr, _ in log) < math.radians(tilt_deg)
+
+
+# --------------------------------------------------------------------------- paths, authority
+
+
+def _path_ref(path, **motion):
+    from mission.path import MotionCommand, PathReference, PiecewiseProfile, YawCommand, YawMode
+
+    mode = motion.pop("mode")
+    if mode == "speed":
+        mc = MotionCommand(speed=PiecewiseProfile(values=(motion["speed"],)))
+    else:
+        from mission.path import MotionMode
+
+        mc = MotionCommand(mode=MotionMode.POINT, target_s_m=motion["target_s"])
+    return PathReference(path=path, motion=mc, yaw=YawCommand(mode=YawMode.TANGENT))
+
+
+def test_flies_a_path_reference_by_tracking_its_projection() -> None:
+    from mission.path import Circle
+
+    circle = Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0)
+    ref = _path_ref(circle, mode="speed", speed=2.0)
+    # starts 1 m outside the circle and below it: approach first, then fly along
+    loop = Loop(pos=(4.0, 0.0, -1.5))
+    loop.run(14.0, ref)
+    late = [e for e in loop.log if e[0] > 6.0]
+    dist = [abs(math.hypot(e[1][0], e[1][1]) - 3.0) + abs(e[1][2] + 2.0) for e in late]
+    speed = [math.hypot(e[2][0], e[2][1]) for e in late]
+    assert max(dist) < 0.03
+    assert sum(speed) / len(speed) == pytest.approx(2.0, abs=0.02)
+    # the target is a point of the path, the heading its tangent
+    for e in late[::50]:
+        tgt = e[4].target
+        assert math.hypot(tgt.pos_ned_m[0], tgt.pos_ned_m[1]) == pytest.approx(3.0, abs=1e-6)
+        assert abs(math.remainder(quat_to_euler(e[3])[2] - tgt.yaw_rad, 2 * math.pi)) < 0.05
+
+
+def test_point_mode_stops_at_the_arc_length_target() -> None:
+    from mission.path import Line
+
+    line = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 1.0, 0.0))
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.run(10.0, _path_ref(line, mode="point", target_s=6.0))
+    p = loop.plant.pos
+    assert math.dist(p, (6.0 / math.sqrt(2.0), 6.0 / math.sqrt(2.0), -2.0)) < 0.02
+    s = [(e[1][0] + e[1][1]) / math.sqrt(2.0) for e in loop.log]
+    assert max(s) < 6.1  # no overshoot past the target
+
+
+def test_gains_scale_down_with_control_authority() -> None:
+    # The TFL paper's vehicle: 1 kg, I = 1 kg m², + layout with 0.3 m arms, 4 × 10 N
+    from quadsitl.control.model import RotorModel, VehicleModel
+
+    rotors = tuple(RotorModel(pos_frd_m=(x, y, 0.0), yaw_torque_sign=s, torque_per_thrust_m=1.0,
+                              min_thrust_n=0.0, max_thrust_n=10.0, time_constant_s=0.02)
+                   for x, y, s in ((0.3, 0, 1), (0, 0.3, -1), (-0.3, 0, 1), (0, -0.3, -1)))
+    tfl = VehicleModel(mass_kg=1.0, inertia_kg_m2=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)), gravity_m_s2=9.8,
+                       rotors=rotors, max_tilt_rad=math.radians(35.0))
+    c = pid.make(tfl, {}, 0.002)
+    # roll authority at hover: rotors 2 and 4 (y = ±L) share the roll torque; without airmode
+    # rotor 2 reaches 0 N from its hover 2.45 N first: τ = 2 L T_h = 1.47 N m, α = τ / I_x
+    assert c.authority_rad_s2 == pytest.approx(2 * 0.3 * (9.8 / 4) / 1.0, rel=1e-9)
+    assert c.gain_scale == pytest.approx(math.sqrt(c.authority_rad_s2 / 50.0))
+    assert c.cfg.rate_p_rp == pytest.approx(25.0 * c.gain_scale)
+    assert pid.make(MODEL, {}, 0.002).gain_scale == 1.0
+    assert pid.make(tfl, {"auto_scale": False}, 0.002).cfg.rate_p_rp == 25.0
+    # and it flies: a 2 m step from a perturbed start, no oscillation at the end
+    loop = Loop(tfl, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.1, 0.0, 0.0))
+    loop.run(15.0, FlatReference(pos_ned_m=(2.0, 0.0, -2.0)))
+    assert math.dist(loop.plant.pos, (2.0, 0.0, -2.0)) < 0.05
+    assert max(abs(v) for v in loop.plant.w) < 0.02

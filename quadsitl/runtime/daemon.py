@@ -134,6 +134,7 @@ class Daemon:
         self._dirty_params = False
         self._pending_rebuild: set[str] = set()
         self._rtf = cfg.speed or 1.0
+        self._rtf_measured = False
         self.chunks = 0
         self.wall = Stopwatch()
         self.tlog = None
@@ -364,7 +365,8 @@ class Daemon:
             now_sim, now_wall = self.es.t_us, self.wall.elapsed_s()
             if now_wall > last_wall:
                 rtf = (now_sim - last_sim) * 1e-6 / (now_wall - last_wall)
-                self._rtf = 0.7 * self._rtf + 0.3 * rtf if self.chunks > 1 else rtf
+                self._rtf = 0.7 * self._rtf + 0.3 * rtf if self._rtf_measured else rtf
+                self._rtf_measured = True
             last_sim, last_wall = now_sim, now_wall
             if self.cfg.speed is None:
                 self.link.time_scale = max(self._rtf, 0.1)

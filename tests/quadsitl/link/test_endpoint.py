@@ -1,0 +1,61 @@
+"""The UDP endpoint over loopback: boot targets, peers added on first datagram, expiry, queue bound."""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+
+from quadsitl.link.endpoint import UdpEndpoint, px4_boot_targets, px4_ports
+
+
+def test_px4_port_layout():
+    assert px4_ports(3) == (18573, 14583)
+    assert px4_boot_targets(3) == ((("127.0.0.1", 14550),), (("127.0.0.1", 14543),))
+
+
+def _sock() -> socket.socket:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    s.setblocking(False)
+    return s
+
+
+async def _recv(s: socket.socket, timeout_s: float = 1.0) -> bytes | None:
+    loop = asyncio.get_running_loop()
+    try:
+        return await asyncio.wait_for(loop.sock_recv(s, 2048), timeout_s)
+    except TimeoutError:
+        return None
+
+
+def test_boot_target_peers_and_expiry():
+    async def main():
+        listener, peer = _sock(), _sock()
+        gcs_port, api_port = px4_ports(25)
+        ep = UdpEndpoint("127.0.0.1", [("gcs", gcs_port, (listener.getsockname(),)), ("api", api_port, ())],
+                         peer_timeout_s=0.3, queue_limit=5)
+        await ep.start()
+        try:
+            ep.send([b"boot"])
+            assert await _recv(listener) == b"boot"  # sent from boot, before anyone talked
+            assert await _recv(peer, 0.2) is None
+            peer.sendto(b"hello", ("127.0.0.1", api_port))
+            await asyncio.sleep(0.05)
+            assert ep.drain(10) == [(b"hello", peer.getsockname(), "api")]
+            ep.send([b"reply"])
+            assert await _recv(peer) == b"reply" and await _recv(listener) == b"reply"
+            for i in range(10):  # the queue is bounded: the excess is counted, not kept
+                peer.sendto(b"x%d" % i, ("127.0.0.1", api_port))
+            await asyncio.sleep(0.1)
+            assert len(ep.drain(100)) == 5 and ep.overflow == 5
+            await asyncio.sleep(0.4)
+            assert ep.expire_peers() == [("api", peer.getsockname())]
+            ep.send([b"after"])
+            assert await _recv(listener) == b"after"
+            assert await _recv(peer, 0.2) is None  # a silent peer is no longer sent to
+        finally:
+            ep.close()
+            listener.close()
+            peer.close()
+
+    asyncio.run(main())

@@ -67,7 +67,9 @@ def test_report_writes_every_figure_from_a_series(tmp_path, fake_es, capsys):
         assert str(out / name) in printed
         img = mpimg.imread(out / name)
         # a real picture: more than a blank canvas (several distinct colours drawn)
-        assert img.shape[0] > 300 and len(np.unique(img.reshape(-1, img.shape[-1]), axis=0)) > 20
+        sample = (img[::4, ::4, :3] * 255).astype(np.uint32)
+        colours = np.unique(sample[..., 0] << 16 | sample[..., 1] << 8 | sample[..., 2])
+        assert img.shape[0] > 300 and len(colours) > 20
     md = (out / "summary.md").read_text()
     assert "transverse error RMS / max | 0.100 / 0.100 m" in md
     assert "fly: rms_pos_err_m | 0.112" in md

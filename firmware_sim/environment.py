@@ -73,7 +73,7 @@ class WindConfig:
 class _Shaper:
     """One turbulence axis: discrete state space x⁺ = A x + B n, y = C x + D n (plain floats)."""
 
-    __slots__ = ("a", "b", "c", "d", "x")
+    __slots__ = ("order", "a00", "a01", "a10", "a11", "b0", "b1", "c0", "c1", "d", "x0", "x1")
 
     def __init__(self, num: list[float], den: list[float], dt_s: float, sigma: float,
                  rng: np.random.Generator) -> None:
@@ -85,18 +85,28 @@ class _Shaper:
         p = solve_discrete_lyapunov(ad, bd @ bd.T)
         var = float((cd @ p @ cd.T)[0, 0] + dd[0, 0] ** 2)
         k = sigma / math.sqrt(var) if var > 0.0 and sigma > 0.0 else 0.0
-        self.a = ad.tolist()
-        self.b = bd[:, 0].tolist()
-        self.c = (cd[0] * k).tolist()
-        self.d = float(dd[0, 0]) * k
+        self.order = len(ad)
+        if self.order not in (1, 2):
+            raise ValueError("turbulence shaping filters are first or second order")
         # start from the stationary distribution, so statistics hold from t = 0
-        chol = np.linalg.cholesky(p + 1e-15 * np.eye(len(p)))
-        self.x = (chol @ rng.standard_normal(len(p))).tolist()
+        chol = np.linalg.cholesky(p + 1e-15 * np.eye(self.order))
+        x = (chol @ rng.standard_normal(self.order)).tolist() + [0.0]
+        A = np.zeros((2, 2))
+        A[: self.order, : self.order] = ad
+        B, C = np.zeros(2), np.zeros(2)
+        B[: self.order], C[: self.order] = bd[:, 0], cd[0] * k
+        (self.a00, self.a01), (self.a10, self.a11) = A.tolist()
+        self.b0, self.b1 = B.tolist()
+        self.c0, self.c1 = C.tolist()
+        self.d = float(dd[0, 0]) * k
+        self.x0, self.x1 = x[0], x[1]
 
     def step(self, n: float) -> float:
-        x, a, b = self.x, self.a, self.b
-        y = sum(ci * xi for ci, xi in zip(self.c, x)) + self.d * n
-        self.x = [sum(aij * xj for aij, xj in zip(row, x)) + bi * n for row, bi in zip(a, b)]
+        x0, x1 = self.x0, self.x1
+        y = self.c0 * x0 + self.c1 * x1 + self.d * n
+        self.x0 = self.a00 * x0 + self.a01 * x1 + self.b0 * n
+        if self.order == 2:
+            self.x1 = self.a10 * x0 + self.a11 * x1 + self.b1 * n
         return y
 
 
@@ -131,8 +141,9 @@ class WindModel:
         wn, we, wd = self._steady
         if self._shapers:
             while t_us >= self._next_turb_us:
-                nx = self._noise.next
-                self._turb = tuple(s.step(nx()) for s in self._shapers)
+                n1, n2, n3 = self._noise.next3()
+                su, sv, sw = self._shapers
+                self._turb = (su.step(n1), sv.step(n2), sw.step(n3))
                 self._next_turb_us += self._turb_period_us
             tn, te, td = self._turb
             wn, we, wd = wn + tn, we + te, wd + td

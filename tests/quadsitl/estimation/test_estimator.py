@@ -236,3 +236,15 @@ def test_mag_heading_corrects_yaw() -> None:
     syn.run(est, syn.constant_attitude(q), 5.0, syn.Streams(mag_latency_us=10_000))
     assert quat_to_euler(est.estimate(5_000_000).q_ned_frd)[2] == pytest.approx(2.5, abs=0.01)
     assert est.estimate(5_000_000).heading_meas_rad == pytest.approx(2.5, abs=1e-9)
+
+
+def test_first_fix_is_fused_not_jumped_to() -> None:
+    # The vehicle starts where it was told (home); a first GPS fix 0.6 m off (noise) moves the
+    # estimate by the Kalman share, not all the way.
+    est = Estimator(CFG)
+    syn.run(est, syn.constant_attitude((1.0, 0.0, 0.0, 0.0)), 0.5, syn.Streams(fix_period_us=None))
+    est.on_position(PositionFixSample(t_us=500_000, kind=FixKind.GPS, pos_ned_m=(0.6, 0.0, 0.0),
+                                      vel_ned_m_s=(0.0, 0.0, 0.0), pos_std_m=0.5, vel_std_m_s=0.1))
+    x = est.estimate(500_000).pos_ned_m[0]
+    assert 0.0 < x < 0.1 and est.n_resets == 0
+

@@ -264,10 +264,14 @@ def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
             ("position error RMS / max / final", f"{_rms(norm):.3f} / {_max(norm):.3f} / {norm[-1]:.3f} m"),
             ("transverse error RMS / max", f"{_rms(transverse):.3f} / {_max(transverse):.3f} m"),
         ]
-        if _reference_moves(s):
+        lam, lam_ref = s.signal("eta11_lambda_m"), s.signal("eta11_ref_m")
+        if _has(lam) and _has(lam_ref):  # TFL: arc length against its along-path reference
+            d = (lam - lam_ref)[keep]
+            rows.append(("along-path error η₁₁ − η₁₁ref RMS / max", f"{_rms(d):.3f} / {_max(d):.3f} m"))
+        elif _reference_moves(s):
             rows.append(("along-track error RMS / max", f"{_rms(along):.3f} / {_max(along):.3f} m"))
         else:
-            rows.append(("along-track error", "— (the reference stands still)"))
+            rows.append(("along-track error", "— (the reference point does not move)"))
     f3 = fig3_data(s)
     if f3 is not None:
         eta12, eta12_ref, eta21, eta21_ref, from_tfl = f3
@@ -348,14 +352,50 @@ def write_summary(s: FlightSeries, out_dir: Path, *, after_s: float = 0.0) -> li
     )
     table.auto_set_font_size(False)
     table.set_fontsize(9)
-    lines = [f"{t:8.3f} s  {lvl:<5} {text[:110]}" for t, lvl, text in s.events[:40]]
-    if len(s.events) > 40:
-        lines.append(f"… {len(s.events) - 40} more in summary.md")
-    fig.text(0.06, 0.90 - height, "events\n" + ("\n".join(lines) if lines else "(none)"), family="monospace", fontsize=7.5, va="top")
+    n_ev = 14
+    lines = [f"{t:8.3f} s  {lvl:<5} {text[:110]}" for t, lvl, text in s.events[:n_ev]]
+    if len(s.events) > n_ev:
+        lines.append(f"… {len(s.events) - n_ev} more in summary.md")
+    top = 0.91 - height
+    fig.text(0.06, top, "events\n" + ("\n".join(lines) if lines else "(none)"), family="monospace", fontsize=7.5, va="top")
+    _summary_plots(fig, s, top - 0.012 * (len(lines) + 2) - 0.03, after_s)
     png_path = out_dir / "summary.png"
     fig.savefig(png_path, dpi=100)
     plt.close(fig)
     return [md_path, png_path]
+
+
+def _summary_plots(fig: Any, s: FlightSeries, top: float, after_s: float) -> None:
+    """The flight at a glance under the table: top view of the path, error against time."""
+    h = top - 0.06
+    if h < 0.12 or not _has(s.pos_ned_m):
+        return
+    ax1 = fig.add_axes((0.08, 0.05, 0.38, h))
+    ref = s.reference_path_ned_m if _has(s.reference_path_ned_m) else s.ref_pos_ned_m
+    if _has(ref):
+        ref = _clip_to(ref, s.pos_ned_m) if ref is s.reference_path_ned_m else ref
+        ax1.plot(ref[:, 1], ref[:, 0], "--", color="tab:red", lw=1.0, label="reference")
+    ax1.plot(s.pos_ned_m[:, 1], s.pos_ned_m[:, 0], color="tab:blue", lw=1.5, label="flown")
+    ax1.plot(s.pos_ned_m[0, 1], s.pos_ned_m[0, 0], "ko", ms=4)
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax1.set_xlabel("east (m)")
+    ax1.set_ylabel("north (m)")
+    ax1.set_title("top view", fontsize=9)
+    ax1.legend(fontsize=7)
+    ax1.grid(alpha=0.3)
+    got = errors(s)
+    if got is None:
+        return
+    ax2 = fig.add_axes((0.58, 0.05, 0.36, h))
+    ax2.semilogy(s.t_s, np.maximum(got[3], 1e-6), color="k", lw=1.0, label="|e|")
+    ax2.semilogy(s.t_s, np.maximum(got[2], 1e-6), color="tab:red", lw=0.8, label="transverse")
+    if after_s:
+        ax2.axvline(after_s, color="0.5", lw=0.8, ls=":", label="metrics from")
+    ax2.set_xlabel("t (s)")
+    ax2.set_ylabel("position error (m)")
+    ax2.set_title("error (log scale)", fontsize=9)
+    ax2.legend(fontsize=7)
+    ax2.grid(alpha=0.3, which="both")
 
 
 def write_report(s: FlightSeries, out_dir: str | Path, *, after_s: float = 0.0) -> list[Path]:

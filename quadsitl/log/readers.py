@@ -175,6 +175,7 @@ def read_rrd(path: str | Path) -> FlightSeries:
         levels = levels.flatten().to_pylist() if levels is not None else ["INFO"] * len(texts)
         s.events.extend(zip((t * 1e-9).tolist(), levels, texts, strict=True))
     s.events.sort(key=lambda e: e[0])
+    s.controller = _controller_from_events(s.t_s, s.events)
     for comps in static.get("/meta", []):
         doc = comps.get("TextDocument:text")
         if doc is not None:
@@ -188,6 +189,17 @@ def read_rrd(path: str | Path) -> FlightSeries:
             pts = strips.flatten().flatten().to_pylist()
             s.reference_path_ned_m = np.asarray(pts, dtype=np.float64).reshape(-1, 3)
     return s
+
+
+def _controller_from_events(t_s: np.ndarray, events: list[tuple[float, str, str]]) -> np.ndarray | None:
+    """Which controller flew each sample, from the logger's "controller: NAME" entries."""
+    switches = [(t, text.split(":", 1)[1].strip()) for t, _, text in events if text.startswith("controller: ")]
+    if not switches:
+        return None
+    out = np.full(len(t_s), "", dtype=object)
+    for t, name in switches:
+        out[t_s >= t - 1e-9] = name
+    return out.astype(str)
 
 
 # ----------------------------------------------------------------------------------- tlog

@@ -439,8 +439,13 @@ class Commander(ItemsMixin, FailsafeMixin):
             if not self.flying:
                 self._start_flying(t_us)
                 first = self.mission[self.mission_seq] if self.mission else None
-                if first is None or first.command != Cmd.NAV_TAKEOFF:
-                    (x, y, _), _ = self._ref_end()
+                (x, y, _), _ = self._ref_end()
+                if first is not None and first.command == Cmd.NAV_TAKEOFF and self.model is not None:
+                    # the ground phase is flown by QS_CTRL_GND; the plan starts in the air
+                    z = self._item_ned(first)[2]
+                    steps.append(Goto((x, y, min(z, -0.5)), None, None, 0.3, takeoff=True))
+                elif first is None or first.command != Cmd.NAV_TAKEOFF:
+                    # PX4: a mission started on the ground climbs to MIS_TAKEOFF_ALT first
                     steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.3, takeoff=True))
             if self.model is not None:
                 steps.append(StartPlan())

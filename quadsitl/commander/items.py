@@ -56,7 +56,7 @@ class ItemsMixin:
                 self._final_pending = True  # announced when the vehicle is really there
                 continue
             self._events.append(ItemReached(seq + off))
-        self._mplan_last_s = t_s
+        self._mplan_last_s = max(self._mplan_last_s, t_s)
         if self.mission:
             self.mission_seq = min(off + plan.current_seq(t_s), last_seq)
         if t_s >= plan.duration_s and self.mission_state is MissionState.ACTIVE and not plan.lands:
@@ -70,9 +70,15 @@ class ItemsMixin:
                 self.mission_state = MissionState.COMPLETE
                 self.say(Severity.INFO, "Mission finished" if err <= self.params.get("NAV_ACC_RAD")
                          else f"Mission finished {err:.1f} m from its end")
-        if plan.lands and self.flying and t_s >= plan.duration_s - 1.0:
+        if plan.lands and self.flying and self.reference(t_us).pos_ned_m[2] > -0.5:
+            # the plan's reference is at the ground: touchdown ends the mission
             v = est.vel_ned_m_s
             if self.on_ground and abs(v[2]) < 0.5 and math.hypot(v[0], v[1]) < 0.5:
+                for seq, t_reach in plan.reached:  # what the early touchdown skipped
+                    if t_reach > t_s:
+                        self._events.append(ItemReached(seq + off))
+                self.mission_seq = last_seq
+                self._mplan_last_s = math.inf  # everything is announced
                 self.flying = False
                 self._landed_t_us = t_us
                 self.mission_state = MissionState.COMPLETE

@@ -210,3 +210,41 @@ def test_offboard_filter_is_critically_damped_second_order():
         t += 1000
         r = f.step(t)
     assert r.vel_ned_m_s[1] == pytest.approx(2.0, abs=1e-3)
+
+
+def test_planned_mission_takeoff_waypoints_rtl_reports_every_item_and_disarms():
+    from firmware_sim.profile import load_vehicle_profile
+    from mission.geo import geodetic_from_ned
+    from mission.mavlink_items import item_from_wire
+    from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+    model = vehicle_model_from_profile(load_vehicle_profile("iris"))
+    params = ParamTable()
+    params.set("RTL_RETURN_ALT", 8.0)
+    v = Perfect(Commander(params, HOME, model=model))
+    c = v.c
+
+    def wp(seq, n, e):
+        lat, lon, _ = geodetic_from_ned((n, e, 0.0), HOME)
+        return item_from_wire(seq=seq, frame=6, command=16, param1=1.0, param2=1.0, param3=0.0, param4=math.nan,
+                              x=round(lat * 1e7), y=round(lon * 1e7), z=6.0, int_encoded=True)
+
+    takeoff = item_from_wire(seq=0, frame=6, command=22, param1=0.0, param2=0.0, param3=0.0, param4=math.nan,
+                             x=0, y=0, z=6.0, int_encoded=True)
+    rtl = item_from_wire(seq=3, frame=2, command=20, param1=0.0, param2=0.0, param3=0.0, param4=0.0,
+                         x=0, y=0, z=0.0, int_encoded=True)
+    c.set_mission([takeoff, wp(1, 10.0, 0.0), wp(2, 10.0, 10.0), rtl], v.t)
+    assert c.arm(v.t).ok and c.start_mission(v.t).ok
+    best = [math.inf, math.inf]
+    reached = []
+    for _ in range(600):
+        v.run(0.5)
+        best[0] = min(best[0], math.dist(v.pos, (10.0, 0.0, -6.0)))
+        best[1] = min(best[1], math.dist(v.pos, (10.0, 10.0, -6.0)))
+        reached += [e.seq for e in c.drain_events() if hasattr(e, "seq")]
+        if not c.armed:
+            break
+    assert reached == [0, 1, 2, 3]
+    assert max(best) < 0.05  # waypoints with a hold are passed through exactly
+    assert c.mission_state is MissionState.COMPLETE and not c.armed
+    assert math.hypot(v.pos[0], v.pos[1]) < 0.5 and v.pos[2] == 0.0  # landed at home

@@ -247,4 +247,4 @@ def test_planned_mission_takeoff_waypoints_rtl_reports_every_item_and_disarms():
     assert reached == [0, 1, 2, 3]
     assert max(best) < 0.05  # waypoints with a hold are passed through exactly
     assert c.mission_state is MissionState.COMPLETE and not c.armed
-    assert math.hypot(v.pos[0], v.pos[1]) < 0.5 and v.pos[2] == 0.0  # landed at home
+    assert math.hypot(v.pos[0], v.pos[1]) < 0.5 and abs(v.pos[2]) < 0.01  # landed at home

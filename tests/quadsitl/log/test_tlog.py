@@ -90,3 +90,27 @@ def test_truncated_file_is_a_clear_error(tmp_path):
     path.write_bytes(struct.pack(">Q", 1) + frame + struct.pack(">Q", 2) + frame[:4])
     with pytest.raises(TlogError, match="truncated"):
         list(iter_records(path))
+
+
+def test_mavlogdump_reads_every_message(tmp_path):
+    # The command-line tool people use on tlogs (pymavlink's mavlogdump.py)
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    tool = Path(sys.executable).parent / "mavlogdump.py"
+    if not tool.is_file():
+        pytest.skip("mavlogdump.py is not installed beside this interpreter")
+    path = tmp_path / "d.tlog"
+    frames = _pack(_messages()) * 3
+    with TlogWriter(path, thread=False) as w:
+        for f in frames:
+            w.write(f)
+    out = subprocess.run(
+        [sys.executable, str(tool), str(path)],
+        capture_output=True, text=True, timeout=60, check=True,
+    ).stdout.splitlines()
+    import re
+
+    kinds = [m.group(1) for line in out if (m := re.search(r": ([A-Z_0-9]+) \{", line))]
+    assert kinds == ["HEARTBEAT", "STATUSTEXT", "LOCAL_POSITION_NED", "ATTITUDE", "COMMAND_LONG"] * 3

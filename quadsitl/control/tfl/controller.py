@@ -9,7 +9,9 @@ wrench is thrust ζ₁ (plus a rotor-lag lead τ_r ζ₂) and torques (u₂, u�
 Guards: ζ₁ is kept in [min_thrust_frac·W, max_thrust_frac·ΣT_max] (D ∝ ζ₁²); beyond
 ``singular_tilt_rad`` (D → singular at ±90°), near a centre of curvature (G_λ → 0) or with a
 singular D the controller holds a level attitude at hover thrust and reports DEGRADED; rotor
-feasibility is checked every step (SATURATED, integrators frozen). It engages (ζ₁ = the
+feasibility is checked every step: when the rotor thrusts u implies leave their limits, the
+auxiliary inputs are scaled down (v → αv, the largest feasible α; SATURATED, integrators
+frozen). It engages (ζ₁ = the
 thrust it is handed, or hover thrust; ζ₂ = 0; integrators 0) only near the path and near
 level, else CANNOT_ENGAGE with the reason.
 """
@@ -119,6 +121,24 @@ class TflController:
             thrust_n = self._weight / max(r22, 0.5)
         self._reset(thrust_n)
         self._last_t_us = t_us
+
+    # ------------------------------------------------------------------ rotor feasibility
+    def _rotor_thrusts(self, thrust: float, u) -> list[float]:
+        return [row[0] * thrust + row[1] * u[1] + row[2] * u[2] + row[3] * u[3] for row in self._mix]
+
+    def _feasible(self, f) -> bool:
+        return all(lo - 1e-9 <= x <= hi + 1e-9 for x, (lo, hi) in zip(f, self._rotor_lim))
+
+    def _max_alpha(self, f0, f1) -> float:
+        """Largest α ∈ [0, 1] with f0 + α(f1 − f0) inside every rotor's limits (0 if none)."""
+        alpha = 1.0
+        for a, b, (lo, hi) in zip(f0, f1, self._rotor_lim):
+            d = b - a
+            if d > 0.0 and b > hi:
+                alpha = min(alpha, max(0.0, (hi - a) / d))
+            elif d < 0.0 and b < lo:
+                alpha = min(alpha, max(0.0, (lo - a) / d))
+        return alpha
 
     # ------------------------------------------------------------------ fallbacks
     def _hold(self, est: StateEstimate, status: ControlStatus, reason: str) -> ControlOutput:
@@ -234,14 +254,19 @@ class TflController:
         if u is None:
             return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")
         thrust = self._z1 + (self._tau_r * self._z2 if cfg.rotor_lag_compensation else 0.0)
-        tau = (u[1], u[2], u[3])
         status, reason = ControlStatus.OK, ""
-        wrench = (thrust, tau[0], tau[1], tau[2])
-        for (lo_n, hi_n), row in zip(self._rotor_lim, self._mix):
-            f = row[0] * wrench[0] + row[1] * wrench[1] + row[2] * wrench[2] + row[3] * wrench[3]
-            if f < lo_n - 1e-9 or f > hi_n + 1e-9:
-                status, reason = ControlStatus.SATURATED, f"rotor thrust {f:.2f} N outside [{lo_n:.2f}, {hi_n:.2f}]"
-                break
+        f_full = self._rotor_thrusts(thrust, u)
+        if not self._feasible(f_full):
+            # Rotor feasibility, every step: u is affine in v, so scale the auxiliary inputs
+            # v → αv (α ∈ [0, 1], the largest that keeps every rotor in its limits) instead
+            # of letting the allocation clip whatever it gets.
+            u0 = solve4(D, [-lf4[i] for i in range(4)])
+            f0 = self._rotor_thrusts(thrust, u0)
+            alpha = self._max_alpha(f0, f_full)
+            u = [a + alpha * (b - a) for a, b in zip(u0, u)]
+            status = ControlStatus.SATURATED
+            reason = f"rotor limits: auxiliary inputs scaled by {alpha:.2f}"
+        tau = (u[1], u[2], u[3])
         if not proj.in_tube and status is ControlStatus.OK:
             status, reason = ControlStatus.DEGRADED, proj.reason
         # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)

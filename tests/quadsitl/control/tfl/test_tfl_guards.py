@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_euler
@@ -85,11 +86,22 @@ def test_tilt_near_the_singular_attitude_degrades_to_attitude_hold() -> None:
     assert out.status is ControlStatus.DEGRADED and "singular" in out.reason
 
 
-def test_infeasible_rotor_thrusts_are_reported_every_step() -> None:
-    ctrl = make(_model(max_thrust=2.6), {}, 0.002)  # 4 × 2.6 N barely lifts 9.8 N: no margin
-    ctrl.engage(0, _est((0.0, 2.0, -3.0)), 9.8)
-    out = ctrl.step(0, _est((0.0, 2.0, -3.0)), LINE)
-    assert out.status is ControlStatus.SATURATED and "rotor thrust" in out.reason
+def test_infeasible_rotor_thrusts_scale_the_auxiliary_inputs_into_the_limits() -> None:
+    # Given a 2 m offset and no entry clip, the linear design asks for a roll torque that
+    # needs a negative rotor thrust on the paper's vehicle (0 ≤ T ≤ 10 N per rotor)
+    model = _model()
+    ctrl = make(model, {"transverse_clip_m": 5.0}, 0.002)
+    est = _est((0.0, 2.0, -3.0))
+    ctrl.engage(0, est, 9.8)
+    out = ctrl.step(0, est, LINE)
+    assert out.status is ControlStatus.SATURATED and "scaled by" in out.reason
+    alpha = float(out.reason.rsplit(" ", 1)[1])
+    assert 0.0 < alpha < 1.0
+    # then the wrench it sends is one the rotors can produce (the limit is met exactly)
+    W = np.array([[1.0] * 4, [-r.pos_frd_m[1] for r in model.rotors], [r.pos_frd_m[0] for r in model.rotors],
+                  [r.yaw_torque_sign * r.torque_per_thrust_m for r in model.rotors]])
+    f = np.linalg.solve(W, [out.wrench.thrust_n, *out.wrench.torque_frd_n_m])
+    assert np.all(f >= -1e-9) and np.all(f <= 10.0 + 1e-9) and np.min(f) == pytest.approx(0.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("cfg, key", [

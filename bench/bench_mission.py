@@ -1,6 +1,7 @@
 """Fly the example missions in-process, in lockstep, and print tracking figures.
 
     /work/venv/bin/python bench/bench_mission.py [square|helix|tfl-paper|spline-loop|circle ...]
+        [--no-wind] [--seed N] [--vehicle-from mission/examples/gpi-takeoff-helix.yaml]
 
 Sim + estimator + controllers {pid, gpi, tfl} of the iris profile (its default sensor noise),
 steady wind 2 m/s from the north-east unless --no-wind; setpoints from
@@ -45,8 +46,13 @@ class PlanSource:
         return Setpoint(controller=ctrl, ref=ref)
 
 
-def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris") -> dict:
-    vp = load_vehicle_profile(profile)
+def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris", vehicle_from: str | None = None) -> dict:
+    if vehicle_from:  # the vehicle of a scenario file, with its overrides (e.g. mocap fixes)
+        from quadsitl.scenario import load_scenario
+
+        vp = load_scenario(vehicle_from).vehicle
+    else:
+        vp = load_vehicle_profile(profile)
     model = vehicle_model_from_profile(vp)
     mission = load_mission(EXAMPLES / f"{name}.yaml")
     plan = plan_mission(mission.items, home=HOME, limits=limits_from_model(model),
@@ -87,9 +93,12 @@ def main() -> None:
     ap.add_argument("missions", nargs="*", default=["square", "spline-loop", "tfl-paper"])
     ap.add_argument("--no-wind", action="store_true")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--vehicle-from", default=None, metavar="SCENARIO.yaml",
+                    help="take the vehicle (and its sensor overrides) from a scenario file, e.g. "
+                         "mission/examples/gpi-takeoff-helix.yaml for motion-capture position fixes")
     a = ap.parse_args()
     for m in a.missions:
-        print(fly(m, wind=not a.no_wind, seed=a.seed), flush=True)
+        print(fly(m, wind=not a.no_wind, seed=a.seed, vehicle_from=a.vehicle_from), flush=True)
 
 
 if __name__ == "__main__":

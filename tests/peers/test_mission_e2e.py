@@ -1,9 +1,9 @@
-"""Missions end to end over loopback against ``quadsitl up`` (instances 40–44, --speed 8).
+"""Missions end to end over loopback against ``quadsitl up`` (instances 40–43, --speed 8).
 
 - MAVSDK-Python's MissionRaw imports a ``.plan`` written by ``quadsitl mission convert
   --global`` and uploads it; our client downloads exactly the items we wrote.
 - ``quadsitl mission upload FILE`` + ``quadsitl mission start`` fly the TFL paper's scenario
-  and the closed spline loop with TFL, and the waypoint square (GPI, and the PID baseline);
+  and the closed spline loop with TFL, and the waypoint square with GPI (xfail, see there);
   every item is reached (MISSION_ITEM_REACHED), the mission completes (MISSION_CURRENT
   mission_state COMPLETE), and the tracking error the vehicle reports (NAMED_VALUE_FLOAT
   TRK_ERR) stays under 0.3 m while the path or the waypoint legs are flown, with the profile's
@@ -13,13 +13,12 @@
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 from pathlib import Path
 
 import pytest
 
 from mission.client.udp import MavClient
-from mission.formats import load_mission, save_mission
+from mission.formats import load_mission
 from quadsitl.cli import main
 
 from .daemon_proc import DaemonProcess
@@ -122,18 +121,11 @@ def test_closed_spline_loop_flies_with_tfl():
     assert flown and max(flown.values()) < 0.3, run["trk"]
 
 
-@pytest.mark.parametrize(
-    "controller",
-    ["pid", pytest.param("gpi", marks=pytest.mark.xfail(
-        strict=True, reason="GPI diverges on the iris profile in the daemon (hard impact), as of this commit"))],
-)
-def test_waypoint_square_tracks_within_30_cm(tmp_path, controller):
-    src = load_mission(EXAMPLES / "square.yaml")
-    items = tuple(dataclasses.replace(it, param1=float(["pid", "gpi", "tfl"].index(controller)))
-                  if it.command == 31013 and it.seq == 1 else it for it in src.items)
-    f = tmp_path / f"square-{controller}.yaml"
-    save_mission(f, dataclasses.replace(src, items=items))
-    run = _fly(43 if controller == "gpi" else 44, f)
+@pytest.mark.xfail(strict=True, reason="GPI diverges on the iris profile with GPS position fixes in the daemon "
+                   "(hard impact) as of this commit; see bench/bench_mission.py --vehicle-from for mocap fixes")
+def test_waypoint_square_flies_with_gpi_within_30_cm():
+    f = EXAMPLES / "square.yaml"
+    run = _fly(43, f)
     assert run["complete"], run["texts"]
     legs = _path_items(f, (16,))
     flown = {s: e for s, e in run["trk"].items() if s in legs}

@@ -108,6 +108,7 @@ class TflController:
         self._z1 = min(max(thrust_n, self._tmin), self._tmax)
         self._z2 = 0.0
         self._lam: float | None = None
+        self._path: object | None = None
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
         self._mode: MotionMode | None = None
         self._filt: list[float] = []
@@ -180,6 +181,8 @@ class TflController:
             dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)
         self._last_t_us = t_us
         cfg, path = self.cfg, ref.path
+        if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
+            self._path, self._lam, self._mode = path, None, None  # one means nothing here
         p = est.pos_ned_m
         R = quat_to_dcm(est.q_ned_frd)
         tilt = math.acos(max(-1.0, min(1.0, R[2][2])))

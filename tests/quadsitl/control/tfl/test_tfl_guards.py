@@ -145,3 +145,19 @@ def test_cannot_engage_on_the_ground_idles_instead_of_hopping() -> None:
     out = ctrl.step(0, est, far)
     assert out.status is ControlStatus.CANNOT_ENGAGE and "idle" in out.reason
     assert out.wrench.thrust_n == 0.0
+
+
+def test_a_new_curve_restarts_the_projection_from_a_global_search() -> None:
+    # Given the controller tracking a circle for a while (λ unwrapped past one lap),
+    ctrl = make(_model(), {}, 0.002)
+    circ = CIRCLE.path
+    p = circ.derivs(0.2 * circ.length_m, 0)[0]
+    ctrl.engage(0, _est(p), 9.8)
+    ctrl.step(0, _est(p), CIRCLE)
+    ctrl._lam += 3 * circ.period  # as after three laps
+    # when the next piece is another circle through the same point, its λ comes from a fresh
+    # search on it (within its first lap), not from the old circle's unwrapped λ
+    other = PathReference(path=Circle(center_ned_m=(p[0] - 3.0, p[1], -3.0), radius_m=3.0))
+    out = ctrl.step(2000, _est(p, t_us=2000), other)
+    lam = dict(out.signals)["path_param"]
+    assert -1e-9 <= lam < other.path.period and abs(dict(out.signals)["path_dist_m"]) < 1e-9

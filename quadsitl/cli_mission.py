@@ -127,7 +127,6 @@ def _download(args) -> int:
 
     from mission.client import ClientError, download
     from mission.formats import MissionFile, save_mission
-    from mission.geo import GeoPoint
 
     host, port = args.to
     try:
@@ -135,8 +134,7 @@ def _download(args) -> int:
     except ClientError as exc:
         print(f"download failed: {exc}", file=sys.stderr)
         return 1
-    save_mission(args.file, MissionFile(items=items, home=GeoPoint(lat_deg=DEFAULT_HOME[0], lon_deg=DEFAULT_HOME[1],
-                                                                  alt_amsl_m=DEFAULT_HOME[2]) if args.file.endswith(".plan") else None))
+    save_mission(args.file, MissionFile(items=items))  # the mission protocol carries no home
     _say(f"downloaded {len(items)} items into {args.file}")
     return 0
 

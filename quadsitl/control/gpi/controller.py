@@ -25,8 +25,8 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
 
 Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹
 (status DEGRADED, reason says which). Engagement is bumpless: u = the thrust being commanded,
-u̇ = 0, ω_ref = ω, and each compensator state is the smallest one whose output makes
-(ü, τθ, τφ) = 0 at that instant. Engaged below half the weight (on the ground, rotors idle),
+u̇ = 0, ω_ref = ω, the reference governor (below) anchored on the vehicle so the error is
+zero, and the compensator states zero (their steady state for zero error). Engaged below half the weight (on the ground, rotors idle),
 the controller first spools the thrust up to 0.95·m·g along a smoothstep (rates damped, no
 position feedback), waits there while the reference rests on the ground, and engages the
 GPI from that thrust when the reference starts to move — N is singular at u = 0. Engaged at
@@ -50,12 +50,24 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.design import DiscreteCompensator, GpiConfig, design_axis, governor_transition
-from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
+from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 
 _MAX_FIX_AGE_S = 0.2
+
+
+def _dot(a: tuple[float, ...], x: list[float]) -> float:
+    acc = 0.0
+    for ai, xi in zip(a, x):
+        acc += ai * xi
+    return acc
+
+
+def _advance(c: DiscreteCompensator, x: list[float], e: float, dt: float) -> list[float]:
+    """δ form: x⁺ = x + T (A x + B e)."""
+    return [xi + dt * (_dot(row, x) + bi * e) for xi, row, bi in zip(x, c.a, c.b)]
 
 
 class GpiController:
@@ -222,15 +234,15 @@ class GpiController:
 
         if self._pending_bumpless:
             self._pending_bumpless = False
-            self._bumpless(e, e_psi, snap_p, ddpsi_ref_p, th, ph, psi, dth, dph, dpsi)
+            self._bumpless()
 
         # --- compensators (eq. 51 / Fig. 2), v = ff − (C x + D e) ------------------
         v = [0.0, 0.0, 0.0]
         for i in range(3):
             c, x = comps[i], self.xc[i]
-            v[i] = snap_p[i] - (c.c[0] * x[0] + c.c[1] * x[1] + c.c[2] * x[2] + c.d * e[i])
+            v[i] = snap_p[i] - (_dot(c.c, x) + c.d * e[i])
         cy, xy = comps[3], self.xc[3]
-        tau_psi = ddpsi_ref_p - (cy.c[0] * xy[0] + cy.d * e_psi)
+        tau_psi = ddpsi_ref_p - (_dot(cy.c, xy) + cy.d * e_psi)
 
         # --- input transformation (eq. 35) ---------------------------------------
         ddu, tau_th, tau_ph, g_n = invert(
@@ -267,15 +279,8 @@ class GpiController:
         for i in range(3):
             if sat_u or (sat_xy and i < 2):
                 continue
-            c, x = comps[i], self.xc[i]
-            ei = e[i]
-            a, b = c.a, c.b
-            self.xc[i] = [  # δ form: x⁺ = x + T (A x + B e)
-                x[0] + dt * (a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2] + b[0] * ei),
-                x[1] + dt * (a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2] + b[1] * ei),
-                x[2] + dt * (a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2] + b[2] * ei),
-            ]
-        xy[0] += dt * (cy.a[0][0] * xy[0] + cy.b[0] * e_psi)
+            self.xc[i] = _advance(comps[i], self.xc[i], e[i], dt)
+        self.xc[3] = _advance(cy, xy, e_psi, dt)
 
         # --- rotational realisation (FRD) -----------------------------------------
         wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, *euler_p_to_ned(tau_ph, tau_th, tau_psi))
@@ -347,17 +352,10 @@ class GpiController:
         if big < 1e-9:
             self.gov = None
 
-    def _bumpless(
-        self, e: tuple[float, float, float], e_psi: float, snap_p: tuple[float, float, float],
-        ddpsi_ref_p: float, th: float, ph: float, psi: float, dth: float, dph: float, dpsi: float,
-    ) -> None:
-        """Compensator states whose outputs give (ü, τθ, τφ, τψ) = 0 now (min-norm solution)."""
-        _, b = n_and_b(self.mass, self.u, 0.0, th, ph, psi, dth, dph, dpsi, 0.0)
-        for i in range(3):
-            c = self.comps[i]
-            target = snap_p[i] - b[i] - c.d * e[i]  # want C x = ff − B − D e
-            nn = sum(ci * ci for ci in c.c)
-            self.xc[i] = [ci * target / nn for ci in c.c]
-        cy = self.comps[3]
-        target = ddpsi_ref_p - cy.d * e_psi
-        self.xc[3] = [target / cy.c[0]] if cy.c[0] != 0.0 else [0.0]
+    def _bumpless(self) -> None:
+        """Compensator states at engagement: zero. The governor has just anchored the
+        reference on the vehicle, so the error is zero, and a compensator that has always
+        seen zero error is in its steady state: the consistent initial condition. (A state
+        chosen to cancel B instead excites the compensator's own modes: a transient that,
+        at 8 rad/s, the limits cannot follow.)"""
+        self.xc = [[0.0] * len(c.b) for c in self.comps]

@@ -47,8 +47,18 @@ class AxisPoles:
     zeta: float = 0.9
     poles: tuple[tuple[float, float], ...] | None = None
     coefficients: tuple[float, ...] | None = None
+    # High-frequency roll-off (pole_matched only): the compensator gets ``rolloff`` extra
+    # poles and a numerator still of the paper's order, so it falls off as 1/s^rolloff
+    # beyond ``rolloff_rad_s``; the closed loop keeps the designed poles exactly and gains
+    # ``rolloff`` more at −rolloff_rad_s. 0 is the paper's eq. 51 (bi-proper, C(∞) = k₃).
+    rolloff: int = 0
+    rolloff_rad_s: float = 60.0
 
     def __post_init__(self) -> None:
+        if not 0 <= self.rolloff <= 3:
+            raise ValueError(f"rolloff must be 0 … 3, got {self.rolloff}")
+        if not self.rolloff_rad_s > 0.0:
+            raise ValueError("rolloff_rad_s must be > 0")
         given = sum(x is not None for x in (self.omega_rad_s, self.poles, self.coefficients))
         if given != 1:
             raise ValueError("give exactly one of omega_rad_s, poles, coefficients")
@@ -66,9 +76,9 @@ class Discretisation(enum.Enum):
 class GpiConfig:
     """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
 
-    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0))
-    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0))
-    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0))
+    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
+    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
+    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
     yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
     discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
@@ -191,9 +201,13 @@ def design_axis(axis: AxisPoles, order: int, dt_s: float, method: Discretisation
     m = (order - 1) // 2  # compensator order: 3 (translation) or 1 (yaw)
     den = np.concatenate(([1.0], k[:m]))  # s^m + k6 s² + k5 s + k4  (yaw: s + k2)
     num = k[m:]  # k3 s³ + … + k0                                     (yaw: k1 s + k0)
+    if axis.rolloff and method is not Discretisation.POLE_MATCHED:
+        raise SchemaError(f"{path}.rolloff", "needs discretisation: pole_matched")
     if method is Discretisation.POLE_MATCHED:
-        wnum, wden = pole_matched(roots, (order + 1) // 2, m, dt_s, thrust_mean)
+        extra = np.full(axis.rolloff, -axis.rolloff_rad_s)
+        wnum, wden = pole_matched(np.concatenate((roots, extra)), (order + 1) // 2, m, dt_s, thrust_mean, axis.rolloff)
         aw, bw, cw, dw = signal.tf2ss(wnum, wden)
+        m += axis.rolloff
     else:
         a, b, c, d = signal.tf2ss(num, den)
         ad, bd, cw, dw, _ = signal.cont2discrete((a, b, c, d), dt_s, method="bilinear" if method is Discretisation.TUSTIN else "zoh")
@@ -205,7 +219,7 @@ def design_axis(axis: AxisPoles, order: int, dt_s: float, method: Discretisation
         d=float(dw[0, 0]),
         dt_s=dt_s,
         k=tuple(float(v) for v in k),
-        poles=tuple(complex(r) for r in roots),
+        poles=tuple(complex(r) for r in roots) + tuple(complex(-axis.rolloff_rad_s) for _ in range(axis.rolloff if method is Discretisation.POLE_MATCHED else 0)),
     )
     rho = max(abs(1.0 + dt_s * np.linalg.eigvals(sampled_closed_loop(comp, (order + 1) // 2, thrust_mean))))
     if not rho < 1.0:
@@ -240,33 +254,37 @@ def _zoh_chain_delta(n: int, dt_s: float, thrust_mean: bool = False) -> tuple[np
 
 
 def pole_matched(roots: np.ndarray, plant_order: int, comp_order: int, dt_s: float,
-                 thrust_mean: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                 thrust_mean: bool = False, rolloff: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Compensator N_c(δ)/D_c(δ) (orders m/m, D_c monic, δ = (z − 1)/T) for the sampled chain of
     integrators G(δ) = B_p(δ)/δⁿ, from the Diophantine equation
     δⁿ D_c(δ) + B_p(δ) N_c(δ) = Π (δ − (e^{p_i T} − 1)/T) — n + m = 2m + 1 unknowns and equations.
-    The sampled closed loop then has exactly the poles z_i = e^{p_i T}."""
+    The sampled closed loop then has exactly the poles z_i = e^{p_i T}. With ``rolloff`` = r
+    the denominator has order m + r and the numerator stays of order m (strictly proper for
+    r > 0): still n + m + r unknowns for n + m + r equations, with r more roots given."""
     ap, bp, cc = _zoh_chain_delta(plant_order, dt_s, thrust_mean)
     num_p, _ = signal.ss2tf(ap, bp, cc, np.zeros((1, 1)))
     num_p = np.real(num_p[0])
     den_p = np.concatenate(([1.0], np.zeros(plant_order)))  # δⁿ
     target = np.real(np.poly((np.exp(np.asarray(roots) * dt_s) - 1.0) / dt_s))
-    n, m = plant_order, comp_order
-    size = n + m + 1
+    n, m, r = plant_order, comp_order, rolloff
+    big = m + r  # order of D_c
+    size = n + big + 1
     cols = []
-    for i in range(m):  # D_c coefficient of δ^i (i < m; δ^m has 1)
-        basis = np.zeros(m + 1)
-        basis[m - i] = 1.0
+    for i in range(big):  # D_c coefficient of δ^i (i < big; δ^big has 1)
+        basis = np.zeros(big + 1)
+        basis[big - i] = 1.0
         cols.append(np.polymul(den_p, basis))
-    for i in range(m + 1):  # N_c coefficient of δ^i
+    for i in range(m + 1):  # N_c coefficient of δ^i (i ≤ m)
         basis = np.zeros(m + 1)
         basis[m - i] = 1.0
         cols.append(np.polymul(num_p, basis))
-    mat = np.zeros((size, 2 * m + 1))
+    mat = np.zeros((size, big + m + 1))
     for j, col in enumerate(cols):
+        col = np.trim_zeros(col, "f") if len(col) > size else col
         mat[size - len(col):, j] = col
-    rhs = target - np.polymul(den_p, np.concatenate(([1.0], np.zeros(m))))  # move δⁿ δᵐ over
+    rhs = target - np.polymul(den_p, np.concatenate(([1.0], np.zeros(big))))  # move δⁿ δ^(m+r) over
     sol = np.linalg.solve(mat[1:], rhs[1:])  # the leading (monic) row holds by construction
-    return sol[m:][::-1], np.concatenate(([1.0], sol[:m][::-1]))
+    return sol[big:][::-1], np.concatenate(([1.0], sol[:big][::-1]))
 
 
 def sampled_closed_loop(comp: DiscreteCompensator, plant_order: int, thrust_mean: bool = False) -> np.ndarray:

@@ -32,6 +32,8 @@ DT = 0.002
         ({"discretisation": "zoh", "x": {"omega_rad_s": 10.0}}, "controller_profile.x", "too fast"),
         ({"x": {"omega_rad_s": 2.0, "poles": [[-1, 0]] * 7}}, "controller_profile.x", "exactly one"),
         ({"gain": 3}, "controller_profile.gain", "unknown key"),
+        ({"discretisation": "tustin", "x": {"omega_rad_s": 3.0, "rolloff": 1}}, "controller_profile.x.rolloff", "pole_matched"),
+        ({"x": {"omega_rad_s": 3.0, "rolloff": 5}}, "controller_profile.x", "rolloff"),
     ],
 )
 def test_bad_pole_choices_are_refused_with_the_key(profile, key, words):
@@ -69,9 +71,11 @@ def _unpack(x, plant, ctrl, q0):
     plant.s.q = quat_mul(q0, quat_from_rotvec(tuple(x[6:9])))
     plant.s.w = tuple(x[9:12])
     ctrl.u, ctrl.du = float(x[12]), float(x[13])
-    xs = [float(v) for v in x[14:24]]
-    ctrl.xc = [xs[0:3], xs[3:6], xs[6:9], xs[9:10]]
-    ctrl.w_ref = [float(v) for v in x[24:27]]
+    k = 14
+    for i, xc in enumerate(ctrl.xc):
+        ctrl.xc[i] = [float(v) for v in x[k:k + len(xc)]]
+        k += len(xc)
+    ctrl.w_ref = [float(v) for v in x[k:k + 3]]
 
 
 def _period_map(x, plant, ctrl, q0, ref):
@@ -84,24 +88,26 @@ def _period_map(x, plant, ctrl, q0, ref):
     return _pack(plant, ctrl, q0)
 
 
-def test_linearised_discrete_closed_loop_has_the_designed_poles():
+@pytest.mark.parametrize("rolloff", [0, 1])
+def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff):
     # Given the controller's own model as the plant (no lag), hovering at ψ = 0.4 rad
     model = iris_model()
-    ctrl = make(model, PROFILE, DT)
+    profile = {k: (dict(v, rolloff=rolloff, rolloff_rad_s=30.0) if k in "xyz" else v) for k, v in PROFILE.items()}
+    ctrl = make(model, profile, DT)
     plant = Plant(model, dt_s=DT / 2, pos_ned_m=(0.0, 0.0, -2.0))
     q0 = quat_from_rotvec((0.0, 0.0, 0.4))
     ref = FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=0.4)
     plant.s.q = q0
     ctrl.engage(0, plant.estimate(0), model.weight_n)
     ctrl.step(0, plant.estimate(0), ref)  # the bumpless initialisation at the fixed point
-    x0 = np.zeros(27)
+    n = 12 + 2 + sum(len(xc) for xc in ctrl.xc) + 3
+    x0 = np.zeros(n)
     x0[2], x0[12] = -2.0, model.weight_n
-    x0[14:24] = 0.0
     # When the one-period map is linearised about the hover
     f0 = _period_map(x0, plant, ctrl, q0, ref)
     np.testing.assert_allclose(f0, x0, atol=1e-9)  # it is a fixed point
-    jac = np.zeros((27, 27))
-    for i in range(27):
+    jac = np.zeros((n, n))
+    for i in range(n):
         h = 1e-6 * max(1.0, abs(x0[i]))
         xp, xm = x0.copy(), x0.copy()
         xp[i] += h
@@ -109,7 +115,7 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles():
         jac[:, i] = (_period_map(xp, plant, ctrl, q0, ref) - _period_map(xm, plant, ctrl, q0, ref)) / (2 * h)
     s_poles = np.log(np.linalg.eigvals(jac).astype(complex)) / DT
     # Then every designed pole (x, y, z: eq. 53; ψ: Fig. 2) is there within 1 %
-    designed = [complex(*p) for p in POLES_XY * 2 + POLES_Z + POLES_YAW]
+    designed = [complex(*p) for p in POLES_XY * 2 + POLES_Z + POLES_YAW] + [complex(-30.0)] * (3 * rolloff)
     remaining = list(s_poles)
     for p in designed:
         k = int(np.argmin([abs(r - p) for r in remaining]))
@@ -135,3 +141,21 @@ def test_tustin_moves_the_poles_and_pole_matching_does_not():
         errs[method] = max(abs(g - p) / abs(p) for g, p in zip(got, want))
     assert errs[Discretisation.POLE_MATCHED] < 1e-6
     assert errs[Discretisation.TUSTIN] > 0.05
+
+
+def test_rolloff_makes_the_compensator_strictly_proper_with_falling_gain():
+    from quadsitl.control.gpi.design import AxisPoles, Discretisation, design_axis
+
+    plain = design_axis(AxisPoles(omega_rad_s=8.0), 7, DT, Discretisation.POLE_MATCHED, "x")
+    rolled = design_axis(AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0), 7, DT, Discretisation.POLE_MATCHED, "x")
+    assert plain.d > 1e4 and rolled.d == 0.0
+    assert len(rolled.b) == len(plain.b) + 1
+
+    def gain(comp, w):
+        a = np.array(comp.a)
+        b = np.array(comp.b).reshape(-1, 1)
+        c = np.array(comp.c).reshape(1, -1)
+        delta = (np.exp(1j * w * DT) - 1.0) / DT
+        return abs((c @ np.linalg.solve(delta * np.eye(len(a)) - a, b))[0, 0] + comp.d)
+
+    assert gain(rolled, 500.0) < 0.2 * gain(plain, 500.0)

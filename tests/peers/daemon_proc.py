@@ -4,12 +4,26 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 GCS_BASE, API_BASE = 18570, 14580
+LINK_INSTANCES = range(10, 30)  # LINK's share of the port space (TEAM.md)
+
+
+def _ports_free(instance: int) -> bool:
+    for port in (GCS_BASE + instance, API_BASE + instance):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+        finally:
+            s.close()
+    return True
 
 
 class DaemonProcess:
@@ -30,7 +44,30 @@ class DaemonProcess:
         self.proc: subprocess.Popen | None = None
         self.output: list[str] = []
 
-    def start(self, timeout_s: float = 30.0) -> DaemonProcess:
+    def start(self, timeout_s: float = 30.0, attempts: int = 3) -> DaemonProcess:
+        """Start and wait for "ready"; if the ports are taken (the same test run twice at
+        once), move to a free instance of the same range and try again."""
+        for attempt in range(attempts):
+            try:
+                return self._start(timeout_s)
+            except RuntimeError as exc:
+                if "Address already in use" not in str(exc) or attempt == attempts - 1:
+                    raise
+                free = [i for i in LINK_INSTANCES if i != self.instance and _ports_free(i)]
+                if not free:
+                    raise
+                self._set_instance(free[(self.instance + attempt) % len(free)])
+                self.output.clear()
+        raise AssertionError("unreachable")
+
+    def _set_instance(self, instance: int) -> None:
+        self.instance = instance
+        self.gcs_port = GCS_BASE + instance
+        self.api_port = API_BASE + instance
+        self.sysid = 1 + instance
+        self.cmd[self.cmd.index("--instance") + 1] = str(instance)
+
+    def _start(self, timeout_s: float) -> DaemonProcess:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
         deadline = time.monotonic() + timeout_s

@@ -297,15 +297,16 @@ def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
 
 def test_two_instances_side_by_side():
     with DaemonProcess(12, str(SPEED)) as a, DaemonProcess(13, str(SPEED)) as b:
-        ma = connect(a.gcs_port, 13)
-        mb = connect(b.api_port, 14)
-        ma.mav.param_set_send(13, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
+        assert a.sysid != b.sysid
+        ma = connect(a.gcs_port, a.sysid)
+        mb = connect(b.api_port, b.sysid)
+        ma.mav.param_set_send(a.sysid, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
         pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
         assert pa is not None and pa.param_value == pytest.approx(3.0)
-        mb.mav.param_request_read_send(14, 1, b"MPC_XY_CRUISE", -1)
+        mb.mav.param_request_read_send(b.sysid, 1, b"MPC_XY_CRUISE", -1)
         pb = wait(mb, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
-        assert pb is not None and pb.param_value == pytest.approx(5.0)
-        assert pb.get_srcSystem() == 14
+        assert pb is not None and pb.param_value == pytest.approx(5.0)  # its own table
+        assert pb.get_srcSystem() == b.sysid
 
 
 def test_params_and_mission_survive_a_restart(tmp_path):

@@ -121,3 +121,57 @@ def test_mavsdk_mission_flight(tmp_path):
     assert max(r["best"]) < 1.0, r["best"]
     assert r["landed"]
     assert r["armed_after"] is False
+
+
+async def _actions(port: int) -> dict:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.offboard import OffboardAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from mavsdk.plugins.offboard import PositionNedYaw
+
+    r: dict = {}
+    drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    await drone.add_any_connection(f"udpout://127.0.0.1:{port}")
+    system = await drone.first_autopilot(15.0)
+    tel, action, offboard = TelemetryAsync(system), ActionAsync(system), OffboardAsync(system)
+
+    async def first(gen, pred, timeout_s):
+        async def inner():
+            async for v in gen:
+                if pred(v):
+                    return v
+        return await asyncio.wait_for(inner(), timeout_s)
+
+    await first(tel.subscribe_health_all_ok(), bool, 20.0)
+    await asyncio.wait_for(action.set_takeoff_altitude(3.0), 10.0)
+    await asyncio.wait_for(action.set_return_to_launch_altitude(6.0), 10.0)
+    await asyncio.wait_for(action.arm(), 10.0)
+    await asyncio.wait_for(action.takeoff(), 10.0)
+    pv = await first(tel.subscribe_position_velocity_ned(), lambda p: p.position.down_m < -2.9, 30.0)
+    r["takeoff_down_m"] = pv.position.down_m
+    await asyncio.sleep(1.0)
+    await asyncio.wait_for(offboard.set_position_ned(PositionNedYaw(5.0, -4.0, -4.0, 90.0)), 5.0)
+    await asyncio.wait_for(offboard.start(), 10.0)
+    pv = await first(tel.subscribe_position_velocity_ned(),
+                     lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m), (5.0, -4.0, -4.0)) < 0.3, 40.0)
+    r["offboard_reached"] = True
+    from mavsdk.plugins.telemetry import FlightMode
+
+    r["flight_mode_offboard"] = int(await asyncio.wait_for(tel.flight_mode(), 5.0)) == int(FlightMode.OFFBOARD)
+    await asyncio.wait_for(offboard.stop(), 10.0)
+    await asyncio.wait_for(action.return_to_launch(), 10.0)
+    r["landed"] = await first(tel.subscribe_in_air(), lambda v: not v, 90.0) is False
+    r["disarmed"] = await first(tel.subscribe_armed(), lambda v: not v, 30.0) is False
+    pv = await asyncio.wait_for(tel.position_velocity_ned(), 5.0)
+    r["home_dist_m"] = math.hypot(pv.position.north_m, pv.position.east_m)
+    return r
+
+
+def test_mavsdk_takeoff_offboard_return_to_launch():
+    with DaemonProcess(19, "5") as d:
+        r = asyncio.run(asyncio.wait_for(_actions(d.api_port), 150.0))
+    assert r["takeoff_down_m"] < -2.9
+    assert r["offboard_reached"] and r["flight_mode_offboard"]
+    assert r["landed"] and r["disarmed"]
+    assert r["home_dist_m"] < 1.0

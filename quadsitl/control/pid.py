@@ -23,6 +23,9 @@ Cascade (as PX4's ``mc_pos_control`` + ``mc_att_control`` + ``mc_rate_control``)
 5. Body-rate PID: ``α = K_p e_ω + ∫K_i e_ω − K_d ω̇`` (derivative on measurement, low-passed;
    integrators clamped), plus the yaw-acceleration feed-forward.
 
+Without a position fix (``est.position_valid`` false) the horizontal loops hold the vehicle
+level (status DEGRADED) and only the vertical loop flies, on the barometric altitude.
+
 A ``PathReference`` (TFL's reference) is flown by tracking its projection with feed-forward
 (``pid_path``), so the baseline can be compared with TFL on the same path.
 
@@ -197,6 +200,11 @@ class PidController:
         asx = kvp * evx + self._ivx - cfg.vel_d_xy * fax + rax
         asy = kvp * evy + self._ivy - cfg.vel_d_xy * fay + ray
         asz = kvpz * evz - cfg.vel_d_z * faz + raz
+        no_fix = not est.position_valid
+        if no_fix:
+            # No position fix for the estimator's timeout: the dead-reckoned horizontal state
+            # drifts, so hold level (PX4's fallback to altitude mode); z stays on the baro.
+            asx = asy = 0.0
         m, g = self._m, self._g
         if self._engage_pending:
             # Bumpless: the first vertical force −T cos(tilt) = m (a_z − g) must be the
@@ -255,7 +263,7 @@ class PidController:
         if ey_aw * epy < 0.0:
             ey_aw = 0.0
         band2 = cfg.vel_i_band_m * cfg.vel_i_band_m
-        if en2 > band2:
+        if en2 > band2 or no_fix:
             ex_aw = ey_aw = 0.0
         ki, lim = cfg.vel_i_xy * dt, cfg.vel_i_max_xy_m_s2
         ivx = self._ivx + ki * ex_aw
@@ -373,6 +381,10 @@ class PidController:
         signals = (("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy), ("vel_sp_d_m_s", vsz),
                    ("acc_sp_n_m_s2", fx / m), ("acc_sp_e_m_s2", fy / m),
                    ("tilt_sp_rad", math.acos(bzz if bzz < 1.0 else 1.0)))
+        if no_fix:
+            return ControlOutput(wrench=wrench, status=ControlStatus.DEGRADED,
+                                 reason="no position fix: holding level, altitude on the baro",
+                                 target=ref, signals=signals)
         if sat_z or sat_xy:
             reason = "thrust limit" if sat_z else "tilt/thrust limit on horizontal acceleration"
             return ControlOutput(wrench=wrench, status=ControlStatus.SATURATED, reason=reason,

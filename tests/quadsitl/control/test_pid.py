@@ -361,3 +361,16 @@ def test_gains_scale_down_with_control_authority() -> None:
     loop.run(15.0, FlatReference(pos_ned_m=(2.0, 0.0, -2.0)))
     assert math.dist(loop.plant.pos, (2.0, 0.0, -2.0)) < 0.05
     assert max(abs(v) for v in loop.plant.w) < 0.02
+
+
+def test_without_a_position_fix_it_holds_level_and_altitude() -> None:
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    lost = dataclasses.replace(loop.plant.estimate(0), position_valid=False)
+    # Given a far horizontal reference but no valid position: no tilt is commanded
+    est = dataclasses.replace(lost, pos_ned_m=(0.0, 0.0, -2.5))
+    for k in range(250):  # 0.5 s: the engage transfer term has faded
+        out = loop.ctrl.step(2000 * k, est, FlatReference(pos_ned_m=(10.0, 5.0, -2.0)))
+    assert out.status is ControlStatus.DEGRADED and "position" in out.reason
+    assert dict(out.signals)["tilt_sp_rad"] == 0.0
+    assert out.wrench.thrust_n < MODEL.weight_n  # still correcting altitude (0.5 m too high)
+    assert loop.ctrl.velocity_integrator_m_s2[:2] == (0.0, 0.0)

@@ -68,7 +68,10 @@ def add_parser(subparsers) -> None:
                    help="boot-time send target of the API link (repeatable; default 127.0.0.1:14540+i)")
     p.add_argument("--no-boot-targets", action="store_true",
                    help="send only to peers that talk first (parallel tests)")
-    p.add_argument("--rrd", "--rerun", dest="rrd", default=None, metavar="FILE.rrd", help="record the flight to rerun")
+    p.add_argument("--rrd", default=None, metavar="FILE.rrd", help="record the flight to a rerun file")
+    p.add_argument("--rerun", nargs="?", const="", default=None, metavar="URL",
+                   help="stream the flight live to a rerun viewer (spawned if a display exists, "
+                        "or the viewer at URL)")
     p.add_argument("--tlog", default=None, metavar="FILE.tlog", help="telemetry log of all MAVLink traffic")
     p.add_argument("--duration", type=float, default=None, help="stop after this many simulated seconds")
     p.set_defaults(func=run)
@@ -99,6 +102,7 @@ def run(args) -> int:
         boot_targets=targets, seed=args.seed, rrd=Path(args.rrd) if args.rrd else None,
         tlog=Path(args.tlog) if args.tlog else None, duration_s=args.duration,
         position_source=args.position_source,
+        rerun_live=args.rerun is not None, rerun_url=args.rerun or None,
     )
     if args.home is not None:
         cfg.home = args.home

@@ -19,6 +19,7 @@ from quadsitl.commander.state import ItemReached, Severity, StatusText
 from quadsitl.link import convert
 from quadsitl.link.codec import Codec, M
 from quadsitl.link.commands import CommandService
+from quadsitl.link.heartbeat import HeartbeatService
 from quadsitl.link.mission import MissionServer
 from quadsitl.link.params import ParamService
 from quadsitl.link.streams import Streams
@@ -64,7 +65,8 @@ class LinkCore:
                      "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
                      "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT"):
             self._routes[kind] = self.mission.on_message
-        self._routes["HEARTBEAT"] = self._on_heartbeat
+        self.heartbeat = HeartbeatService(self.commander)
+        self._routes["HEARTBEAT"] = self.heartbeat.on_message
         self._routes["SET_POSITION_TARGET_LOCAL_NED"] = self._on_offboard
         self._last_mission_current: tuple[int, int] | None = None
         self.event_hook: Callable[[object, int], None] | None = None  # logging, rerun
@@ -96,11 +98,6 @@ class LinkCore:
         """Route one decoded message (for tests and embedding)."""
         route = self._routes.get(msg.get_type())
         return route(msg, t_us) if route is not None else []
-
-    def _on_heartbeat(self, msg, t_us: int) -> list:
-        if msg.type == M.MAV_TYPE_GCS:
-            self.commander.on_gcs_heartbeat(t_us)
-        return []
 
     def _on_offboard(self, msg, t_us: int) -> list:
         if msg.target_component not in (0, self.component_id):

@@ -52,6 +52,8 @@ class DaemonConfig:
     boot_targets: tuple[tuple[Addr, ...], tuple[Addr, ...]] | None = None  # None: PX4 defaults
     seed: int = 1
     rrd: Path | None = None
+    rerun_live: bool = False  # stream to a rerun viewer
+    rerun_url: str | None = None
     tlog: Path | None = None
     duration_s: float | None = None  # stop after this much simulated time (benchmarks)
     peer_timeout_s: float = 10.0
@@ -230,7 +232,7 @@ class Daemon:
             from quadsitl.log.tlog import TlogWriter
 
             self.tlog = TlogWriter(self.cfg.tlog)
-        if self.cfg.rrd:
+        if self.cfg.rrd or self.cfg.rerun_live:
             self._start_rerun()
         return self
 
@@ -252,7 +254,7 @@ class Daemon:
             log.warning("rerun logging unavailable: %s", exc)
             return
         try:
-            rec = open_recording(rrd_path=self.cfg.rrd)
+            rec = open_recording(rrd_path=self.cfg.rrd, live=self.cfg.rerun_live, url=self.cfg.rerun_url)
             try:
                 af = airframe_from(self.model)
             except Exception:  # noqa: BLE001

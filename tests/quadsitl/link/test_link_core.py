@@ -238,3 +238,13 @@ def test_global_position_int_round_trips_through_geodesy():
     n, e, d = ned_from_geodetic(gp.lat * 1e-7, gp.lon * 1e-7, gp.alt * 1e-3, HOME)
     assert (n, e, d) == pytest.approx((123.4, -56.7, -30.0), abs=0.02)
     assert gp.relative_alt == 30000
+
+
+def test_gcs_heartbeats_are_tracked_per_peer():
+    w = Wire()
+    w.send(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+    w.advance(0.5)
+    w.send(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+    peer = w.link.heartbeat.peers[(255, 190)]
+    assert peer.count == 2 and peer.type == M.MAV_TYPE_GCS and peer.last_t_us == w.t_us
+    assert w.commander._gcs_t_us == w.t_us

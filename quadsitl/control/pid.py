@@ -121,6 +121,7 @@ class PidController:
         self._acc_f = (0.0, 0.0, 0.0)  # low-passed measured acceleration
         self._w_prev = (0.0, 0.0, 0.0)
         self._wdot_f = (0.0, 0.0, 0.0)  # low-passed measured angular acceleration
+        self._te_prev: int | None = None  # t_us of the last estimate differentiated
 
     # ------------------------------------------------------------------ engage
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
@@ -130,6 +131,7 @@ class PidController:
         self._t_prev = None
         self._v_prev = est.vel_ned_m_s
         self._w_prev = est.rate_frd_rad_s
+        self._te_prev = est.t_us
         self._engaged = True
         self._engage_thrust = max(0.0, min(float(thrust_n), self.thrust_max_n)) if math.isfinite(thrust_n) else 0.0
         self._engage_pending = True
@@ -186,15 +188,23 @@ class PidController:
             vsz = cfg.vel_max_down_m_s
 
         # ---- 2. velocity PID → acceleration setpoint
-        lvx, lvy, lvz = self._v_prev
-        self._v_prev = (vx, vy, vz)
-        a = _lpf_alpha(cfg.acc_d_cutoff_hz, dt)
+        # Derivatives on measurement, over the estimate's own time step: the estimator may run
+        # slower than the controller, and a repeated estimate is no new information.
+        te_prev = self._te_prev
+        te = est.t_us
         fax, fay, faz = self._acc_f
-        inv_dt = 1.0 / dt
-        fax += a * ((vx - lvx) * inv_dt - fax)
-        fay += a * ((vy - lvy) * inv_dt - fay)
-        faz += a * ((vz - lvz) * inv_dt - faz)
-        self._acc_f = (fax, fay, faz)
+        fresh = te_prev is None or te > te_prev
+        if fresh:
+            dte = dt if te_prev is None else (te - te_prev) * 1e-6
+            self._te_prev = te
+            lvx, lvy, lvz = self._v_prev
+            self._v_prev = (vx, vy, vz)
+            a = _lpf_alpha(cfg.acc_d_cutoff_hz, dte)
+            inv_dte = 1.0 / dte
+            fax += a * ((vx - lvx) * inv_dte - fax)
+            fay += a * ((vy - lvy) * inv_dte - fay)
+            faz += a * ((vz - lvz) * inv_dte - faz)
+            self._acc_f = (fax, fay, faz)
         evx, evy, evz = vsx - vx, vsy - vy, vsz - vz
         kvp, kvpz = cfg.vel_p_xy, cfg.vel_p_z
         asx = kvp * evx + self._ivx - cfg.vel_d_xy * fax + rax
@@ -344,14 +354,15 @@ class PidController:
 
         # ---- 5. rate PID → angular acceleration → torque
         ox, oy, oz = est.rate_frd_rad_s
-        lwx, lwy, lwz = self._w_prev
-        self._w_prev = (ox, oy, oz)
-        a = _lpf_alpha(cfg.rate_d_cutoff_hz, dt)
         dwx, dwy, dwz = self._wdot_f
-        dwx += a * ((ox - lwx) * inv_dt - dwx)
-        dwy += a * ((oy - lwy) * inv_dt - dwy)
-        dwz += a * ((oz - lwz) * inv_dt - dwz)
-        self._wdot_f = (dwx, dwy, dwz)
+        if fresh:
+            lwx, lwy, lwz = self._w_prev
+            self._w_prev = (ox, oy, oz)
+            a = _lpf_alpha(cfg.rate_d_cutoff_hz, dte)
+            dwx += a * ((ox - lwx) * inv_dte - dwx)
+            dwy += a * ((oy - lwy) * inv_dte - dwy)
+            dwz += a * ((oz - lwz) * inv_dte - dwz)
+            self._wdot_f = (dwx, dwy, dwz)
         erx, ery, erz = wsx - ox, wsy - oy, wsz - oz
         krp, kry = cfg.rate_p_rp, cfg.rate_p_yaw
         alx = krp * erx + self._irx - cfg.rate_d_rp * dwx

@@ -135,6 +135,8 @@ class Daemon:
         self._stop = asyncio.Event()
         self._dirty_params = False
         self._pending_rebuild: set[str] = set()
+        self._trk_since_us: int | None = None
+        self._trk_warned = False
         self._rtf = cfg.speed or 1.0
         self._rtf_measured = False
         self.chunks = 0
@@ -181,6 +183,21 @@ class Daemon:
                 self._rebuild(ctrl)  # raises ParamError (the value is refused) if it does not build
         self._dirty_params = True
 
+    def _check_tracking(self, t_us: int, err_m: float) -> None:
+        """STATUSTEXT when the tracking error stays above QS_TRACK_WARN for a second."""
+        limit = self.params.get("QS_TRACK_WARN")
+        if not self.commander.flying or err_m <= limit:
+            self._trk_since_us = None
+            if err_m <= 0.5 * limit:
+                self._trk_warned = False
+            return
+        if self._trk_since_us is None:
+            self._trk_since_us = t_us
+        elif not self._trk_warned and t_us - self._trk_since_us >= 1_000_000:
+            self._trk_warned = True
+            ctrl = self.es.stack.active or "?"
+            self.commander.say(Severity.WARNING, f"Tracking error {err_m:.1f} m > {limit:g} m ({ctrl})")
+
     def _rebuild(self, ctrl: str) -> None:
         from quadsitl.control.registry import make_controller
 
@@ -221,6 +238,7 @@ class Daemon:
         v.target = target
         if target is not None and est is not None:
             v.tracking_error_m = math.dist(target.pos_ned_m, est.pos_ned_m)
+        self._check_tracking(es.t_us, v.tracking_error_m)
         for ev in es.drain_events():
             if ev.kind is GroundEventKind.HARD_IMPACT:
                 self.commander.say(Severity.CRITICAL, f"Hard impact at {ev.impact_speed_m_s:.1f} m/s")

@@ -67,10 +67,15 @@ def param_to_wire(value: float, ptype: ParamType) -> float:
     return float(value)
 
 
+_INT_WIRE_TYPES = frozenset({M.MAV_PARAM_TYPE_INT32, M.MAV_PARAM_TYPE_UINT32, M.MAV_PARAM_TYPE_INT16,
+                             M.MAV_PARAM_TYPE_UINT16, M.MAV_PARAM_TYPE_INT8, M.MAV_PARAM_TYPE_UINT8})
+
+
 def param_from_wire(value: float, wire_type: int, ptype: ParamType) -> float:
-    if ptype is ParamType.INT32 and wire_type in (M.MAV_PARAM_TYPE_INT32, M.MAV_PARAM_TYPE_UINT32,
-                                                 M.MAV_PARAM_TYPE_INT16, M.MAV_PARAM_TYPE_UINT16,
-                                                 M.MAV_PARAM_TYPE_INT8, M.MAV_PARAM_TYPE_UINT8):
+    """The value a PARAM_SET means: integer wire types are bytewise (whatever our type is,
+    so an integer written to a REAL32 parameter arrives as that integer); REAL32 as is (an
+    INT32 parameter then takes it if it is integral — ParamTable checks)."""
+    if wire_type in _INT_WIRE_TYPES:
         return float(struct.unpack("<i", struct.pack("<f", value))[0])
     return float(value)
 

@@ -248,3 +248,14 @@ def test_gcs_heartbeats_are_tracked_per_peer():
     peer = w.link.heartbeat.peers[(255, 190)]
     assert peer.count == 2 and peer.type == M.MAV_TYPE_GCS and peer.last_t_us == w.t_us
     assert w.commander._gcs_t_us == w.t_us
+
+
+def test_param_set_int_wire_type_on_a_real32_parameter_means_the_integer():
+    w = Wire()
+    seven = struct.unpack("<f", struct.pack("<i", 7))[0]
+    out = w.send(M.MAVLink_param_set_message(1, 1, b"MIS_TAKEOFF_ALT", seven, M.MAV_PARAM_TYPE_INT32))
+    assert w.params.get("MIS_TAKEOFF_ALT") == 7.0
+    assert of_type(out, "PARAM_VALUE")[0].param_value == pytest.approx(7.0)
+    out = w.send(M.MAVLink_param_set_message(1, 1, b"QS_CTRL", 1.5, M.MAV_PARAM_TYPE_REAL32))
+    assert w.params.get_int("QS_CTRL") == 0  # not an integer: refused, value kept
+    assert any("integer" in t.text for t in of_type(out, "STATUSTEXT"))

@@ -76,7 +76,8 @@ def fig_path3d(s: FlightSeries, path: Path) -> Path | None:
             ax.scatter(e, n, u, marker="x", color="tab:red", s=60, label="reference (set point)", depthshade=False)
         else:
             ax.plot(*_enu(ref[ok]), "--", color="tab:red", lw=1.2, label="reference")
-    ax.plot(*_enu(s.pos_ned_m), "-", color="tab:blue", lw=2.0, label="flown")
+    flown = "flown (estimate)" if s.position_is_estimate else "flown"
+    ax.plot(*_enu(s.pos_ned_m), "-", color="tab:blue", lw=2.0, label=flown)
     e, n, u = _enu(s.pos_ned_m[:1])
     ax.scatter(e, n, u, color="k", s=30, label="start", depthshade=False)
     ax.set_xlabel("east (m)")
@@ -142,7 +143,8 @@ def fig_position_errors(s: FlightSeries, path: Path) -> Path | None:
     axes[3].set_xlabel("t (s)")
     axes[3].legend(loc="upper right")
     axes[3].grid(alpha=0.3)
-    axes[0].set_title(_title(s, "position error (truth − reference)"))
+    what = "estimate − reference, from telemetry" if s.position_is_estimate else "truth − reference"
+    axes[0].set_title(_title(s, f"position error ({what})"))
     return _save(fig, path)
 
 
@@ -248,6 +250,11 @@ def _max(a: np.ndarray) -> float:
     return float(np.max(np.abs(a))) if len(a) else math.nan
 
 
+def _last(a: np.ndarray) -> float:
+    a = a[np.isfinite(a)]
+    return float(a[-1]) if len(a) else math.nan
+
+
 def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
     """(name, formatted value) rows computed from the series, samples before ``after_s`` left out."""
     rows: list[tuple[str, str]] = []
@@ -255,13 +262,15 @@ def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
         return [("samples", "0")]
     keep = s.t_s >= after_s
     rows.append(("duration", f"{s.t_s[-1] - s.t_s[0]:.2f} s ({len(s)} samples)"))
+    if s.position_is_estimate:
+        rows.append(("position source", "the vehicle's estimate (telemetry), not the truth"))
     if after_s:
         rows.append(("metrics from", f"t ≥ {after_s:g} s"))
     got = errors(s)
     if got is not None:
         _, along, transverse, norm = (g[keep] for g in got)
         rows += [
-            ("position error RMS / max / final", f"{_rms(norm):.3f} / {_max(norm):.3f} / {norm[-1]:.3f} m"),
+            ("position error RMS / max / final", f"{_rms(norm):.3f} / {_max(norm):.3f} / {_last(norm):.3f} m"),
             ("transverse error RMS / max", f"{_rms(transverse):.3f} / {_max(transverse):.3f} m"),
         ]
         lam, lam_ref = s.signal("eta11_lambda_m"), s.signal("eta11_ref_m")

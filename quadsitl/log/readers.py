@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+import math
 from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
@@ -205,15 +206,38 @@ def _controller_from_events(t_s: np.ndarray, events: list[tuple[float, str, str]
 # ----------------------------------------------------------------------------------- tlog
 
 
-def _hold(t_src: np.ndarray, v_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
-    """Zero-order hold of samples (t_src, v_src) onto t_dst; NaN before the first sample."""
+def _hold(
+    t_src: np.ndarray, v_src: np.ndarray, t_dst: np.ndarray, max_age_s: float = math.inf
+) -> np.ndarray:
+    """Zero-order hold of samples (t_src, v_src) onto t_dst; NaN before the first sample and
+    where the latest sample is older than ``max_age_s`` (a stream that stopped)."""
     out = np.full((len(t_dst),) + v_src.shape[1:], np.nan)
     if len(t_src) == 0:
         return out
     i = np.searchsorted(t_src, t_dst, side="right") - 1
     ok = i >= 0
+    ok[ok] &= (t_dst[ok] - t_src[i[ok]]) <= max_age_s
     out[ok] = v_src[i[ok]]
     return out
+
+
+# PX4's custom_mode: main mode in bits 16-23, sub mode (of AUTO) in bits 24-31
+PX4_MAIN_MODES = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 5: "ACRO", 6: "OFFBOARD",
+                  7: "STABILIZED", 8: "RATTITUDE"}
+PX4_AUTO_MODES = {1: "READY", 2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND",
+                  8: "FOLLOW_TARGET", 9: "PRECLAND"}
+
+
+def px4_mode_name(custom_mode: int) -> str:
+    main = (custom_mode >> 16) & 0xFF
+    sub = (custom_mode >> 24) & 0xFF
+    name = PX4_MAIN_MODES.get(main, f"{custom_mode:#x}")
+    if main == 4 and sub in PX4_AUTO_MODES:
+        name += "." + PX4_AUTO_MODES[sub]
+    return name
+
+
+TARGET_MAX_AGE_S = 1.0
 
 
 def read_tlog_series(path: str | Path) -> FlightSeries:
@@ -251,19 +275,25 @@ def read_tlog_series(path: str | Path) -> FlightSeries:
             mode = (m.base_mode & 0x80, m.custom_mode)
             if mode != last_mode:
                 armed = "armed" if m.base_mode & 0x80 else "disarmed"
-                events.append((last_t, "INFO", f"mode {m.custom_mode:#x}, {armed}"))
+                name = px4_mode_name(m.custom_mode) if m.autopilot == 12 else f"{m.custom_mode:#x}"
+                events.append((last_t, "INFO", f"mode {name}, {armed}"))
                 last_mode = mode
     lp = np.asarray(sorted(rows["LOCAL_POSITION_NED"]), dtype=np.float64)
     t = lp[:, 0]
-    s = FlightSeries(t_s=t, pos_ned_m=lp[:, 1:4], vel_ned_m_s=lp[:, 4:7], events=sorted(events, key=lambda e: e[0]), source=str(path))
+    # telemetry carries the vehicle's estimate, not the truth
+    s = FlightSeries(
+        t_s=t, pos_ned_m=lp[:, 1:4], vel_ned_m_s=lp[:, 4:7], events=sorted(events, key=lambda e: e[0]),
+        source=str(path), position_is_estimate=True,
+    )
     if rows["ATTITUDE"]:
         att = np.asarray(sorted(rows["ATTITUDE"]), dtype=np.float64)
         s.euler_rad = _hold(att[:, 0], att[:, 1:4], t)
     if rows["POSITION_TARGET_LOCAL_NED"]:
         tg = np.asarray(sorted(rows["POSITION_TARGET_LOCAL_NED"]), dtype=np.float64)
-        s.ref_pos_ned_m = _hold(tg[:, 0], tg[:, 1:4], t)
-        s.ref_vel_ned_m_s = _hold(tg[:, 0], tg[:, 4:7], t)
-        s.ref_yaw_rad = _hold(tg[:, 0], tg[:, 7], t)
+        # a target stream that stopped (landed, disarmed) is no reference any more
+        s.ref_pos_ned_m = _hold(tg[:, 0], tg[:, 1:4], t, TARGET_MAX_AGE_S)
+        s.ref_vel_ned_m_s = _hold(tg[:, 0], tg[:, 4:7], t, TARGET_MAX_AGE_S)
+        s.ref_yaw_rad = _hold(tg[:, 0], tg[:, 7], t, TARGET_MAX_AGE_S)
     for name, vals in named.items():
         a = np.asarray(sorted(vals), dtype=np.float64)
         s.signals[name] = _hold(a[:, 0], a[:, 1], t)

@@ -71,6 +71,7 @@ class FlightSeries:
     events: list[tuple[float, str, str]] = field(default_factory=list)  # (t_s, level, text)
     meta: dict[str, Any] = field(default_factory=dict)
     source: str = ""  # the file it was read from, for titles
+    position_is_estimate: bool = False  # True from telemetry: pos_ned_m is what the vehicle believed
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])

@@ -96,21 +96,25 @@ def test_report_from_a_tlog(tmp_path, capsys):
     mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
     path = tmp_path / "flight.tlog"
     with TlogWriter(path, thread=False) as w:
-        w.write(mavlink2.MAVLink_heartbeat_message(2, 12, 129, 6, 4, 3).pack(mav))
+        auto_mission = (4 << 16) | (4 << 24)  # PX4 custom_mode: AUTO.MISSION
+        w.write(mavlink2.MAVLink_heartbeat_message(2, 12, 129, auto_mission, 4, 3).pack(mav))
         w.write(mavlink2.MAVLink_statustext_message(6, b"Mission started", 0, 0).pack(mav))
         for k in range(251):
             ms, x = 20 * k, 0.02 * k
             w.write(mavlink2.MAVLink_local_position_ned_message(ms, x, 0.2, -2.0, 1.0, 0.0, 0.0).pack(mav))
             w.write(mavlink2.MAVLink_attitude_message(ms, 0.0, -0.05, 0.0, 0.0, 0.0, 0.0).pack(mav))
-            w.write(
-                mavlink2.MAVLink_position_target_local_ned_message(
-                    ms, 1, 0, x, 0.0, -2.0, 1.0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
-                ).pack(mav)
-            )
+            if k <= 200:  # the target stream stops at 4 s (landed): no reference after 5 s
+                w.write(
+                    mavlink2.MAVLink_position_target_local_ned_message(
+                        ms, 1, 0, x, 0.0, -2.0, 1.0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
+                    ).pack(mav)
+                )
     s = load_any(path)
-    assert len(s) == 251 and s.events[0][2] == "mode 0x6, armed" and s.events[1][2] == "Mission started"
+    assert len(s) == 251 and s.position_is_estimate
+    assert s.events[0][2] == "mode AUTO.MISSION, armed" and s.events[1][2] == "Mission started"
     _, transverse, _, _ = tracking_errors(s.pos_ned_m, s.ref_pos_ned_m, s.ref_vel_ned_m_s)
-    np.testing.assert_allclose(transverse, 0.2, atol=1e-6)
+    np.testing.assert_allclose(transverse[:251 - 1 - 49], 0.2, atol=1e-6)  # held ≤ 1 s after 4 s
+    assert np.isnan(s.ref_pos_ned_m[s.t_s > 5.0 + 1e-9]).all()
     assert main(["report", str(path), "--out", str(tmp_path / "r")]) == 0
     assert (tmp_path / "r" / "path3d.png").is_file() and (tmp_path / "r" / "position_errors.png").is_file()
 

@@ -94,6 +94,18 @@ def main() -> int:
         ctrl.step(t[0], e0, ref)
 
     print(f"pid.step                {_per_call_us(step, n):6.2f} µs")
+
+    from mission.path import Circle, MotionCommand, PathReference, PiecewiseProfile
+
+    pref = PathReference(path=Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0),
+                         motion=MotionCommand(speed=PiecewiseProfile(values=(2.0,))))
+    e1 = est.estimate(clock[0] * 1000)
+
+    def step_path() -> None:
+        t[0] += 2000
+        ctrl.step(t[0], e1, pref)
+
+    print(f"pid.step (path ref)     {_per_call_us(step_path, n // 4):6.2f} µs  (projection onto a circle)")
     return 0
 
 

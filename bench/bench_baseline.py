@@ -5,6 +5,7 @@ Run: /work/venv/bin/python bench/bench_baseline.py   (machine shared: take the m
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -99,7 +100,7 @@ def main() -> int:
 
     pref = PathReference(path=Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0),
                          motion=MotionCommand(speed=PiecewiseProfile(values=(2.0,))))
-    e1 = est.estimate(clock[0] * 1000)
+    e1 = dataclasses.replace(est.estimate(clock[0] * 1000), pos_ned_m=(3.05, 0.1, -2.0))  # near the path
 
     def step_path() -> None:
         t[0] += 2000

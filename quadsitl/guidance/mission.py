@@ -164,6 +164,22 @@ class MissionPlan:
             return p.controller, p.body.ref(t_s - self.starts_s[i], mission_start_s + self.starts_s[i])
         return p.controller, p.body.sample(t_s - self.starts_s[i])
 
+    def gate(self, t_s: float) -> tuple[Vec3, float] | None:
+        """(point, seconds left) while a path piece is settling at its end point, else None.
+
+        TFL tracks the speed along the path, so a vehicle that started late stays behind the
+        nominal arc length until the end's point stabilisation catches up. A commander may
+        stop mission time here (shift its start) until the vehicle is within its acceptance
+        radius of ``point``, so the next piece starts from where the vehicle really is.
+        """
+        if not self.pieces or t_s >= self.duration_s:
+            return None
+        i = max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
+        body = self.pieces[i].body
+        if isinstance(body, PathPiece) and t_s - self.starts_s[i] >= body.t_motion_s:
+            return body.end_pos_ned_m, self.starts_s[i] + body.duration_s - t_s
+        return None
+
     def current_seq(self, t_s: float) -> int:
         """The item being flown at ``t_s`` (MISSION_CURRENT): one past the last reached."""
         last = -1

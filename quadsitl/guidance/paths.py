@@ -9,7 +9,7 @@ A ``PathRun`` (a run of spline waypoints, or a USER_1 circle) becomes a ``PathPi
   so the nominal s(t) = ∫v dt ends exactly at the path's end;
 - when the nominal motion reaches an end of an open path (or the profile runs out, or the laps
   of a closed one are done), a POINT command stabilising s_end (TFL eq. 19, point
-  stabilisation), held for the run's hold time plus a short settle;
+  stabilisation), held for the run's hold time plus a 3 s settle (``MissionPlan.gate`` lets a commander wait for the vehicle there);
 - the yaw command (USER_3 → TFL's TANGENT / FIXED / SINE in s).
 
 Feasibility on a path is v²κ against the tilt limit (``mission.feasibility.max_path_speed``):
@@ -39,7 +39,7 @@ from mission.path import (
 from mission.reference import Vec3
 
 _STEPS = 5  # staircase steps of a speed ramp
-_SETTLE_S = 1.5  # POINT hold after the motion before the next piece starts
+_SETTLE_S = 3.0  # POINT hold after the motion before the next piece starts (TFL lags the nominal s)
 _MIN_SPEED_M_S = 0.1
 
 

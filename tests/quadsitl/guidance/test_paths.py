@@ -58,7 +58,7 @@ def test_speed_plan_of_an_open_path_ends_with_point_stabilisation_at_the_end():
     assert s_at(piece, piece.t_motion_s) == pytest.approx(piece.length_m, abs=1e-6)
     ref = piece.ref(piece.t_motion_s + 0.1, 50.0)
     assert ref.motion.mode is MotionMode.POINT and ref.motion.target_s_m == pytest.approx(piece.length_m)
-    assert piece.duration_s == pytest.approx(piece.t_motion_s + 2.0 + 1.5)
+    assert piece.duration_s == pytest.approx(piece.t_motion_s + 2.0 + 3.0)  # hold + settle
     assert math.dist(piece.end_pos_ned_m, PTS[-1]) < 1e-6
 
 

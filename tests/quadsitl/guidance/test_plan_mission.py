@@ -175,3 +175,13 @@ def test_change_speed_between_fly_through_waypoints_changes_speed_without_stoppi
     second = max(math.hypot(*plan.setpoint(t1 + (t3 - t1) * k / 200)[1].vel_ned_m_s) for k in range(1, 200))
     assert first <= 4.0 + 1e-3 and second <= 1.0 + 2e-2  # each segment within its own speed
     assert second == pytest.approx(1.0, rel=0.05) or first == pytest.approx(4.0, rel=0.01)
+
+
+def test_gate_names_the_end_point_while_a_path_settles():
+    plan = plan_mission(paper_items(), home=HOME, limits=LIM)
+    i = next(k for k, p in enumerate(plan.pieces) if p.controller == "tfl")
+    body, start = plan.pieces[i].body, plan.starts_s[i]
+    assert plan.gate(start + 1.0) is None  # moving along the path
+    point, left = plan.gate(start + body.t_motion_s + 0.5)
+    assert math.dist(point, body.end_pos_ned_m) == 0.0 and left == pytest.approx(body.duration_s - body.t_motion_s - 0.5)
+    assert plan.gate(start + body.duration_s + 0.1) is None

@@ -12,7 +12,6 @@ written (MAVProxy would fly it). NaN params are written as ``nan``; ``current`` 
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from mission.formats.common import MissionFile, MissionFormatError, checked_item, renumber

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from mission.feasibility import Limits, Verdict, check_trajectory
 from mission.geo import GeoPoint, ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
-from mission.reference import FlatReference, Vec3
+from mission.reference import Vec3
 from mission.trajectory import Hold, TimeScaled, point_to_point, through_waypoints, wrap_pi
 from quadsitl.control.model import VehicleModel
 from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece

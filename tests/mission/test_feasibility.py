@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 from mission.feasibility import Limits, check_trajectory, flat_quantities, max_path_speed, violation
-from mission.reference import FlatReference
 from mission.trajectory import TimeScaled, point_to_point, through_waypoints
 
 G = 9.81

@@ -75,7 +75,7 @@ def _path_items(mission_file: Path, commands: tuple[int, ...]) -> list[int]:
 
 
 def test_mavsdk_missionraw_imports_our_plan_and_uploads_it(tmp_path):
-    mavsdk = pytest.importorskip("mavsdk.asyncio")
+    pytest.importorskip("mavsdk.asyncio")
     plan = tmp_path / "square.plan"
     assert main(["mission", "convert", str(EXAMPLES / "square.yaml"), str(plan), "--global"]) == 0
     ours = load_mission(plan).items

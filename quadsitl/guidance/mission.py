@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from mission.feasibility import Limits, Verdict, check_trajectory
@@ -34,8 +34,10 @@ from mission.geo import GeoPoint, ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
 from mission.reference import Vec3
 from mission.trajectory import Hold, TimeScaled, point_to_point, through_waypoints, wrap_pi
-from quadsitl.control.model import VehicleModel
 from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
+from quadsitl.guidance.settings import MissionParams, Report, limits_from_model
+
+__all__ = ["MissionParams", "MissionPlan", "PlanError", "Report", "item_ned", "limits_from_model", "plan_mission"]
 
 
 class PlanError(ValueError):
@@ -45,66 +47,6 @@ class PlanError(ValueError):
         self.seq = seq
         self.reason = reason
         super().__init__(f"item {seq}: {reason}" if seq is not None else reason)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class MissionParams:
-    """The planner's tunables; ``from_params`` reads the PX4-named parameters."""
-
-    cruise_speed_m_s: float = 5.0  # MPC_XY_CRUISE
-    acc_hor_m_s2: float = 3.0  # MPC_ACC_HOR
-    climb_speed_m_s: float = 1.5  # MPC_TKO_SPEED
-    descent_speed_m_s: float = 1.0  # MPC_Z_VEL_MAX_DN (clamped by MPC_LAND_SPEED near ground)
-    yaw_rate_rad_s: float = math.radians(45.0)  # MPC_YAWRAUTO_MAX
-    takeoff_alt_m: float = 2.5  # MIS_TAKEOFF_ALT
-    rtl_alt_m: float = 30.0  # RTL_RETURN_ALT
-    controller: str = "gpi"  # QS_CTRL
-    trajectory_controller: str = "gpi"  # flies the non-path pieces when the controller is tfl
-    turn_in_place_deg: float = 10.0  # heading change at a stop above which the vehicle turns first
-
-    @classmethod
-    def from_params(cls, get: Callable[[str], float], **override) -> MissionParams:
-        ctrl = CONTROLLERS[int(get("QS_CTRL"))] if 0 <= int(get("QS_CTRL")) < len(CONTROLLERS) else "gpi"
-        values = dict(
-            cruise_speed_m_s=get("MPC_XY_CRUISE"), acc_hor_m_s2=get("MPC_ACC_HOR"),
-            climb_speed_m_s=get("MPC_TKO_SPEED"), descent_speed_m_s=get("MPC_Z_VEL_MAX_DN"),
-            yaw_rate_rad_s=math.radians(get("MPC_YAWRAUTO_MAX")), takeoff_alt_m=get("MIS_TAKEOFF_ALT"),
-            rtl_alt_m=get("RTL_RETURN_ALT"), controller=ctrl,
-            trajectory_controller="pid" if ctrl == "pid" else "gpi",
-        )
-        values.update(override)
-        return cls(**values)
-
-
-def limits_from_model(model: VehicleModel, **override) -> Limits:
-    """Feasibility limits (plain numbers) from the controller's vehicle model."""
-    return Limits(mass_kg=model.mass_kg, gravity_m_s2=model.gravity_m_s2,
-                  max_thrust_n=model.max_total_thrust_n,
-                  min_thrust_n=sum(r.min_thrust_n for r in model.rotors),
-                  max_tilt_rad=model.max_tilt_rad, **override)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Report:
-    """What ``quadsitl mission validate`` prints and what the vehicle says before flying."""
-
-    length_m: float
-    duration_s: float
-    peak_speed_m_s: float
-    peak_thrust_n: float
-    peak_tilt_rad: float
-    peak_rate_rad_s: float
-    controllers: tuple[str, ...]
-    notes: tuple[str, ...]  # slow-downs and approximations, one STATUSTEXT each
-
-    def lines(self) -> list[str]:
-        out = [
-            f"length {self.length_m:.1f} m, duration {self.duration_s:.1f} s, peak speed {self.peak_speed_m_s:.2f} m/s",
-            f"peak thrust {self.peak_thrust_n:.2f} N, tilt {math.degrees(self.peak_tilt_rad):.1f}°, "
-            f"roll/pitch rate {math.degrees(self.peak_rate_rad_s):.0f}°/s",
-            f"controllers: {', '.join(self.controllers)}",
-        ]
-        return out + list(self.notes)
 
 
 @dataclass(frozen=True, slots=True)

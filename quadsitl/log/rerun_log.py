@@ -210,9 +210,12 @@ class RerunLogger:
         texts, self._texts = self._texts, []
         self._last_flush_wall = time.monotonic()
         if records:
-            if not self._submit(lambda: self._send(to_batch(records))):
+            # the texts go in the same chunk as the events the batch detects: the viewer's
+            # text view mixes up rows of equal time that come from different chunks
+            if not self._submit(lambda: self._send(to_batch(records), texts)):
                 self.dropped_rows += len(records)
-        if texts:
+                self._submit(lambda: self._send_texts(texts))
+        elif texts:
             self._submit(lambda: self._send_texts(texts))
 
     def close(self, meta: dict[str, Any] | None = None, *, timeout_s: float = 15.0) -> None:
@@ -278,6 +281,18 @@ class RerunLogger:
         rec = self.rec
         rec.send_blueprint(blueprint)
         rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+        # home: north and east, 1 m each, so the scene has a scale and a heading
+        rec.log(
+            "/world/home",
+            rr.Arrows3D(
+                origins=[[0.0, 0.0, 0.0]] * 2,
+                vectors=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                colors=[(214, 39, 40), (44, 160, 44)],
+                labels=["N", "E"],
+                radii=[-1.5],
+            ),
+            static=True,
+        )
         names = {
             **{f"/plots/position/{a}": TRIPLE for a in AXES},
             **{f"/plots/velocity/{a}": TRIPLE for a in AXES},
@@ -306,7 +321,7 @@ class RerunLogger:
         hubs = [np.asarray(p) for p in af.rotor_pos_frd_m]
         rec.log(
             "/world/vehicle/airframe/arms",
-            rr.LineStrips3D([[np.zeros(3), h] for h in hubs], colors=[(60, 60, 60)], radii=[0.01]),
+            rr.LineStrips3D([[np.zeros(3), h] for h in hubs], colors=[(120, 120, 120)], radii=[-2.5]),
             static=True,
         )
         r = 0.35 * af.arm_m
@@ -317,7 +332,7 @@ class RerunLogger:
             rr.LineStrips3D(
                 circles,
                 colors=[_CCW if c else _CW for c in af.rotor_ccw],
-                radii=[0.008],
+                radii=[-2.0],  # UI points: readable at any zoom
             ),
             static=True,
         )
@@ -339,7 +354,7 @@ class RerunLogger:
     def _scalars(self, path: str, idx: list[rr.TimeColumn], values: np.ndarray) -> None:
         self.rec.send_columns(path, indexes=idx, columns=rr.Scalars.columns(scalars=values))
 
-    def _send(self, b: Batch) -> None:
+    def _send(self, b: Batch, texts: list[tuple[int, float, str, str]] = ()) -> None:
         rec, n = self.rec, len(b)
         idx = self._indexes(b.t_us, b.wall_s)
         quat_xyzw = b.q_ned_frd[:, [1, 2, 3, 0]]
@@ -399,10 +414,11 @@ class RerunLogger:
                     values[ok],
                 )
         # changes seen in the data go out with the batch (on the same thread as the batch)
-        detected = self._detector.events(b)
-        if detected:
-            wall = float(b.wall_s[-1])
-            self._send_texts([(t, wall, text, level) for t, level, text in detected])
+        wall = float(b.wall_s[-1]) if n else time.time()
+        entries = [(t, wall, text, level) for t, level, text in self._detector.events(b)]
+        entries += texts
+        if entries:
+            self._send_texts(entries)
         self.rows_sent += n
 
     def _new_signals(self, names: list[str]) -> None:

@@ -6,9 +6,10 @@
 Prints a table: RMS position error (true state, from 5 s into the helix) for GPI and for the
 PID on the same scenario file and seed (`mission/examples/gpi-helix-disturbed.yaml`), their
 ratio, and µs per controller step (GPI and PID, plain Python on this machine: noisy, shared
-cores). The PID is flown with its defaults and over a small grid of stiffer position /
-velocity gains (never softer than the defaults); the best PID is what the ratio uses —
-the baseline is never detuned to make the GPI look better.
+cores). The PID is flown with its defaults, over a grid of stiffer position / velocity
+gains, stiffer attitude / rate gains around the best of those, and two passes of a
+coordinate search (each gain × 1.5 and × 0.67); the best PID is what the ratio uses — the
+baseline is never detuned to make the GPI look better.
 """
 
 from __future__ import annotations
@@ -76,13 +77,44 @@ def step_cost_us(name: str, n: int = 20000) -> float:
 
 
 def pid_grid(quick: bool) -> list[dict]:
+    """Stage 1: position P × velocity P × velocity I, all at or above the defaults."""
     if quick:
         return [{}]
-    grid = []
-    for pos_p, vel_p, vel_i in itertools.product((1.0, 2.0, 3.0), (2.4, 4.0, 6.0), (0.8, 2.0)):
-        prof = {"pos_p_xy": pos_p, "pos_p_z": max(1.2, pos_p), "vel_p_xy": vel_p, "vel_i_xy": vel_i}
-        grid.append(prof)
+    grid: list[dict] = [{}]
+    for pos_p, vel_p, vel_i in itertools.product((2.0, 3.0, 4.0, 5.0), (4.0, 6.0, 8.0, 10.0), (2.0, 4.0)):
+        grid.append({"pos_p_xy": pos_p, "pos_p_z": pos_p, "vel_p_xy": vel_p, "vel_i_xy": vel_i})
     return grid
+
+
+def pid_refine(best: dict) -> list[dict]:
+    """Stage 2: the stage-1 best with stiffer attitude and rate loops."""
+    out = []
+    for att_p, rate_p in itertools.product((7.0, 10.0, 14.0), (18.0, 25.0)):
+        if (att_p, rate_p) != (7.0, 18.0):
+            out.append(dict(best, att_p_roll=att_p, att_p_pitch=att_p, rate_p_rp=rate_p))
+    return out
+
+
+_SEARCH_KEYS = ("pos_p_xy", "vel_p_xy", "vel_i_xy", "vel_d_xy", "att_p_roll", "rate_p_rp", "rate_d_rp")
+_PID_DEFAULTS = {"pos_p_xy": 1.0, "vel_p_xy": 2.4, "vel_i_xy": 0.8, "vel_d_xy": 0.15,
+                 "att_p_roll": 7.0, "rate_p_rp": 18.0, "rate_d_rp": 0.25}
+
+
+def _coordinate_candidates(best: dict) -> list[dict]:
+    """Stage 3: each gain of the best so far × 1.5 and × 0.67 (roll and pitch kept equal,
+    z position gain following the horizontal one)."""
+    out = []
+    for key in _SEARCH_KEYS:
+        base = best.get(key, _PID_DEFAULTS[key])
+        for f in (1.5, 0.67):
+            cand = dict(best)
+            cand[key] = round(base * f, 4)
+            if key == "pos_p_xy":
+                cand["pos_p_z"] = cand[key]
+            if key == "att_p_roll":
+                cand["att_p_pitch"] = cand[key]
+            out.append(cand)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,16 +128,25 @@ def main(argv: list[str] | None = None) -> int:
     jobs += [(str(DISTURBED), "pid", prof, args.seed) for prof in pid_grid(args.quick)]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(fly_one, jobs))
-    gpi, gpi_clean, pids = results[0], results[1], results[2:]
-    flown = [p for p in pids if not p["crashed"] and p["rms"] is not None and math.isfinite(p["rms"])]
-    best = min(flown, key=lambda p: p["rms"]) if flown else pids[0]
+        gpi, gpi_clean, pids = results[0], results[1], results[2:]
+
+        def best_of(rs: list[dict]) -> dict:
+            ok = [p for p in rs if not p["crashed"] and p["rms"] is not None and math.isfinite(p["rms"])]
+            return min(ok, key=lambda p: p["rms"]) if ok else rs[0]
+
+        if not args.quick:
+            pids += list(pool.map(fly_one, [(str(DISTURBED), "pid", prof, args.seed) for prof in pid_refine(best_of(pids)["profile"])]))
+            for _ in range(2):  # coordinate search from the best so far
+                cands = _coordinate_candidates(best_of(pids)["profile"])
+                pids += list(pool.map(fly_one, [(str(DISTURBED), "pid", prof, args.seed) for prof in cands]))
+    best = best_of(pids)
     default = pids[0]
 
     print(f"scenario: {DISTURBED.relative_to(ROOT)}  seed {args.seed}  (RMS from 5 s into the helix, true state)")
     print(f"{'controller':<34} {'RMS [m]':>10} {'max [m]':>10}  crashed")
     rows = [("GPI (defaults)", gpi), ("PID (defaults)", default)]
     if not args.quick:
-        rows.append((f"PID (best of {len(pids)}-point grid)", best))
+        rows.append((f"PID (best of {len(pids)} tunings)", best))
     for label, r in rows:
         print(f"{label:<34} {r['rms']:>10.4f} {r['max']:>10.4f}  {r['crashed']}")
     if not args.quick:

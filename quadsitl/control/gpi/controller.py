@@ -10,8 +10,9 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    - attitude (``est.q_ned_frd`` → φ, θ, ψ) and body rates (``est.rate_frd_rad_s`` → φ̇, θ̇, ψ̇ by
      the Euler-rate kinematics) → N and B of eq. 34 (``flatness.py``), and the rate loop;
    - u, u̇ are the controller's own states (the second-order dynamic extension, eq. 15/16).
-2. Compensators (eq. 51, discretised pole-matched in δ form, ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ.
-   The feed-forward y*⁽⁴⁾, ψ̈* is the reference at the control instant.
+2. Compensators (eq. 51, discretised pole-matched in δ form, optionally with roll-off poles,
+   ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ. The feed-forward
+   y*⁽⁴⁾, ψ̈* is the reference at the control instant.
 3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
 4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
    in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts on an axis its compensator

@@ -15,6 +15,18 @@ coefficients of the desired characteristic polynomial, which the profile gives p
 
 Loading refuses a polynomial that is not Hurwitz (SchemaError naming the axis and the root).
 
+High-frequency roll-off (``rolloff: r``, not in the paper): eq. 51 is bi-proper, C(∞) = k₃,
+so position-fix noise reaches the commanded snap with gain k₃ (≈ 1.2·10⁵ s⁻⁴ at 8 rad/s:
+1 mm of motion-capture noise → 120 m/s⁴). With r > 0 the discrete compensator gets r more
+poles but keeps a numerator of the paper's order, so it is strictly proper and falls off as
+1/s^r above ``rolloff_rad_s``; the closed loop keeps the 7 designed poles exactly and has r
+more at −rolloff_rad_s. r = 0 is eq. 51 itself.
+
+Defaults (x, y, z: ω = 8 rad/s, ζ = 0.9, one roll-off pole at 40 rad/s; ψ: ω = 4 rad/s) come
+from the disturbed helix on the Iris profile: the error there is set by the wind and falls
+with ω (6 → 8 rad/s: 1.1 → 0.6 cm), while the 1 mm fix noise is what makes the plain eq. 51
+diverge above ≈ 7 rad/s; with the roll-off pole 8 rad/s is stable, 10 rad/s is not.
+
 Discretisation (``discretisation:``, default ``pole_matched``): a compensator of the same
 structure and order as eq. 51 (3rd/3rd; yaw 1st/1st) is designed directly for the sampled
 plant — the chain of integrators x⁽⁴⁾ = Υ with Υ held over the controller period (the z axis:

@@ -136,7 +136,7 @@ class CommandService:
         return self.streams.set_interval(int(c.p[0]), c.p[1], t_us)
 
     def _get_interval(self, c: "_Cmd", t_us: int) -> Result:
-        if _nan(c.p[0]):
+        if _nan(c.p[0]) or not 0 <= c.p[0] <= 0xFFFF:
             return Result.DENIED
         self._extra.append(self.streams.message_interval(int(c.p[0])))
         return Result.ACCEPTED

@@ -12,6 +12,7 @@ wall clock: mission re-requests, GCS/offboard link-loss timeouts.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Callable
 
 from mission.mavlink_items import MissionItem
@@ -70,6 +71,7 @@ class LinkCore:
         self._routes["SET_POSITION_TARGET_LOCAL_NED"] = self._on_offboard
         self._last_mission_current: tuple[int, int] | None = None
         self.event_hook: Callable[[object, int], None] | None = None  # logging, rerun
+        self.unencodable = 0
 
     @property
     def time_scale(self) -> float:
@@ -139,7 +141,16 @@ class LinkCore:
 
     def encode(self, msgs: list[M.MAVLink_message]) -> list[bytes]:
         enc = self.codec.encode
-        return [enc(m) for m in msgs]
+        out = []
+        for m in msgs:
+            try:
+                out.append(enc(m))
+            except (struct.error, OverflowError, ValueError, TypeError) as exc:
+                self.last_unencodable = f"{m.get_type()}: {exc}"
+                # a reply built from a hostile request's values that the wire cannot carry:
+                # counted and dropped, never allowed to stop the link
+                self.unencodable += 1
+        return out
 
     def say(self, severity: Severity, text: str) -> None:
         self.commander.say(severity, text)

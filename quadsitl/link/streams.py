@@ -1,7 +1,8 @@
 """Telemetry streams: which messages go out unasked, how often, and single requests.
 
 Intervals are in simulated time (like ``time_boot_ms``). SET_MESSAGE_INTERVAL semantics:
-``interval_us = 0`` restores the default, ``−1`` turns the stream off, ``> 0`` sets it.
+``interval_us = 0`` restores the default, ``−1`` turns the stream off, ``> 0`` sets it;
+HEARTBEAT stays at 1 Hz (clients' connection timeouts depend on it).
 REQUEST_MESSAGE (and the legacy capability/home requests) queue one message for the next
 tick. Event messages (STATUSTEXT, MISSION_ITEM_REACHED) are produced by the link core.
 """
@@ -80,6 +81,10 @@ class Streams:
     def set_interval(self, msg_id: int, interval_us: float, t_us: int) -> Result:
         if msg_id not in self.builders:
             return Result.UNSUPPORTED
+        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
+            return Result.DENIED  # the proof of life clients time out on stays at 1 Hz
+        if interval_us > 2**31 - 1:
+            return Result.DENIED  # longer than MESSAGE_INTERVAL can report (35 minutes)
         if interval_us == 0:
             self.interval_us[msg_id] = self.default_us[msg_id]
         elif interval_us < 0:

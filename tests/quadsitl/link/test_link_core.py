@@ -118,6 +118,10 @@ def test_set_message_interval_default_off_and_request_message():
         assert caps & bit
     out = w.send(_cmd(1, M.MAV_CMD_REQUEST_MESSAGE, 9999))
     assert of_type(out, "COMMAND_ACK")[0].result == M.MAV_RESULT_UNSUPPORTED
+    out = w.send(_cmd(1, M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_HEARTBEAT, -1.0))
+    assert of_type(out, "COMMAND_ACK")[0].result == M.MAV_RESULT_DENIED  # proof of life stays
+    out = w.send(_cmd(1, M.MAV_CMD_SET_MESSAGE_INTERVAL, att, 1e12))
+    assert of_type(out, "COMMAND_ACK")[0].result == M.MAV_RESULT_DENIED  # beyond MESSAGE_INTERVAL
 
 
 # --------------------------------------------------------------------------- params

@@ -312,7 +312,7 @@ class Estimator:
         chk = px + py + pz + s.pos_std_m
         if vel is not None:
             chk += vel[0] + vel[1] + vel[2] + s.vel_std_m_s
-        if chk - chk != 0.0 or not s.pos_std_m > 0.0 or (vel is not None and not s.vel_std_m_s > 0.0):
+        if chk - chk != 0.0 or not s.pos_std_m >= 0.0 or (vel is not None and not s.vel_std_m_s >= 0.0):
             self.n_refused += 1
             return
         self._fix_pos = (px, py, pz)
@@ -338,13 +338,13 @@ class Estimator:
             self._rejects = 0
             return
         hist = self._state_at(t_m)
-        r = s.pos_std_m * s.pos_std_m
+        r = _pos_var(s)
         ok = True
         for axis, z in enumerate((px, py, pz)):
             ok &= self._correct(axis, 0, z - hist[axis], r, t_m, True)
         if vel is not None:
             hist = self._state_at(t_m)
-            rv = s.vel_std_m_s * s.vel_std_m_s
+            rv = _vel_var(s)
             for axis, z in enumerate(vel):
                 ok &= self._correct(axis, 1, z - hist[3 + axis], rv, t_m, True)
         if ok:
@@ -361,8 +361,8 @@ class Estimator:
         kf.px = s.pos_ned_m[0] + kf.vx * delay_s
         kf.py = s.pos_ned_m[1] + kf.vy * delay_s
         kf.pz = s.pos_ned_m[2] + kf.vz * delay_s
-        pos_var = s.pos_std_m * s.pos_std_m
-        vel_var = s.vel_std_m_s * s.vel_std_m_s if vel is not None else None
+        pos_var = _pos_var(s)
+        vel_var = _vel_var(s) if vel is not None else None
         for ax in kf.axes:
             ax.reset(pos_var=pos_var, vel_var=vel_var)
         self._v_last = (kf.vx, kf.vy, kf.vz)  # a reset is not an acceleration
@@ -473,3 +473,19 @@ class Estimator:
     @property
     def accel_bias_ned_m_s2(self) -> Vec3:
         return (self.kf.bx, self.kf.by, self.kf.bz)
+
+
+# A source may claim to be exact (a noise-free simulated sensor claims σ = 0); the filter
+# still needs a non-zero measurement variance, so claims are floored.
+POS_STD_FLOOR_M = 1e-4
+VEL_STD_FLOOR_M_S = 1e-3
+
+
+def _pos_var(s: PositionFixSample) -> float:
+    std = s.pos_std_m if s.pos_std_m > POS_STD_FLOOR_M else POS_STD_FLOOR_M
+    return std * std
+
+
+def _vel_var(s: PositionFixSample) -> float:
+    std = s.vel_std_m_s if s.vel_std_m_s > VEL_STD_FLOOR_M_S else VEL_STD_FLOOR_M_S
+    return std * std

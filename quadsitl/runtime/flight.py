@@ -95,7 +95,9 @@ def build_flight(
     cfg = dict(scenario.controller_profile) if name == scenario.controller else {}
     ctrl = build_controller(name, model, cfg, scenario.rates.controller_hz)
     estimator = Estimator(
-        EstimatorConfig(), scenario.start_pos_ned_m, scenario.start_yaw_rad
+        EstimatorConfig(gravity_m_s2=scenario.vehicle.gravity_m_s2),
+        scenario.start_pos_ned_m,
+        scenario.start_yaw_rad,
     )
     stack = FlightStack(model, estimator, {name: ctrl}, initial_rotor_thrust_n=hover)
     trajectory = path_ref = None

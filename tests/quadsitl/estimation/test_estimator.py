@@ -201,10 +201,22 @@ def test_non_finite_samples_are_refused() -> None:
     est.on_position(PositionFixSample(t_us=2000, kind=FixKind.MOCAP, pos_ned_m=(math.nan, 0.0, 0.0),
                                       vel_ned_m_s=None, pos_std_m=0.01, vel_std_m_s=0.1))
     est.on_position(PositionFixSample(t_us=2000, kind=FixKind.MOCAP, pos_ned_m=(0.0, 0.0, 0.0),
-                                      vel_ned_m_s=None, pos_std_m=0.0, vel_std_m_s=0.1))
+                                      vel_ned_m_s=None, pos_std_m=-1.0, vel_std_m_s=0.1))
     est.on_mag(MagSample(t_us=2000, heading_rad=math.nan, field_frd_gauss=(0.0, 0.0, 0.0)))
     assert est.n_refused == 5
     assert _finite(est.estimate(3000))
+
+
+def test_a_source_claiming_to_be_exact_is_fused_not_refused() -> None:
+    # A noise-free simulated fix claims sigma = 0; the filter floors the claim and follows it.
+    est = Estimator(CFG)
+    syn.run(est, syn.constant_attitude((1.0, 0.0, 0.0, 0.0)), 1.0, syn.Streams())
+    for k in range(50):
+        est.on_position(PositionFixSample(t_us=1_000_000 + 10_000 * k, kind=FixKind.MOCAP,
+                                          pos_ned_m=(0.0, 0.0, 0.0), vel_ned_m_s=None,
+                                          pos_std_m=0.0, vel_std_m_s=0.0))
+    assert est.n_refused == 0
+    assert _finite(est.estimate(1_500_000))
 
 
 def test_position_fix_far_off_is_gated_then_accepted_if_it_persists() -> None:

@@ -26,14 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="MAVLink SITL quadrotor flight stack (GPI, TFL and cascaded-PID control).",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name, module_name in COMMANDS.items():
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:  # TEMPORARY while commands land; removed at integration
-            if exc.name == module_name:
-                continue
-            raise
-        module.add_parser(sub)
+    for module_name in COMMANDS.values():
+        importlib.import_module(module_name).add_parser(sub)
     return parser
 
 

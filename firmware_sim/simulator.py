@@ -34,6 +34,9 @@ import numpy as np
 from firmware_sim.bus import (
     ActuatorCommand,
     FixKind,
+    SensorBiasStep,
+    SensorDropout,
+    SensorStuck,
     GroundEvent,
     GroundEventKind,
     RotorThrustLoss,
@@ -105,9 +108,7 @@ class Simulator:
         self._thrust = sum(self._rotors.thrust_n)
         self._wind_now = self._wind.wind_ned(0)
         self._events: list[GroundEvent] = []
-        for f in faults:
-            if isinstance(f, RotorThrustLoss) and not 0 <= f.rotor_index < len(profile.rotors):
-                raise ValueError(f"RotorThrustLoss.rotor_index {f.rotor_index} out of range")
+        _check_faults(faults, len(profile.rotors))
         self._rotor_faults = sorted((f for f in faults if isinstance(f, RotorThrustLoss)),
                                     key=lambda f: f.start_us)
         self.sensors = SensorBus(profile.sensors, position_source=position_source,
@@ -236,3 +237,20 @@ class Simulator:
             self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.HARD_IMPACT,
                                             impact_speed_m_s=speed))
         return self._rest(s)
+
+
+def _check_faults(faults: Sequence[object], n_rotors: int) -> None:
+    """Refuse faults that could only fail later, mid-run (wrong type, index, fraction, window)."""
+    for i, f in enumerate(faults):
+        where = f"faults[{i}]"
+        if isinstance(f, RotorThrustLoss):
+            if not 0 <= f.rotor_index < n_rotors:
+                raise ValueError(f"{where}: RotorThrustLoss.rotor_index {f.rotor_index} out of range "
+                                 f"0..{n_rotors - 1}")
+            if not 0.0 <= f.fraction <= 1.0:
+                raise ValueError(f"{where}: RotorThrustLoss.fraction must be in [0, 1]")
+        elif isinstance(f, (SensorDropout, SensorStuck)):
+            if f.end_us is not None and f.end_us <= f.start_us:
+                raise ValueError(f"{where}: end_us must be after start_us")
+        elif not isinstance(f, SensorBiasStep):
+            raise ValueError(f"{where}: not a fault: {f!r}")

@@ -80,7 +80,12 @@ def test_default_seed_comes_from_the_profile() -> None:
     assert a.poll(SensorId.IMU, 0) == b.poll(SensorId.IMU, 0)
 
 
-def test_rotor_fault_index_is_validated() -> None:
-    with pytest.raises(ValueError, match="rotor_index"):
-        Simulator(load_vehicle_profile("iris"),
-                  faults=(RotorThrustLoss(rotor_index=4, fraction=0.5, start_us=0),))
+@pytest.mark.parametrize(("fault", "fragment"), [
+    (RotorThrustLoss(rotor_index=4, fraction=0.5, start_us=0), "rotor_index"),
+    (RotorThrustLoss(rotor_index=0, fraction=1.5, start_us=0), "fraction"),
+    (SensorDropout(sensor=SensorId.IMU, start_us=10, end_us=5), "end_us"),
+    ("rotor 2 dies", "not a fault"),
+])
+def test_bad_faults_are_refused_up_front(fault, fragment: str) -> None:
+    with pytest.raises(ValueError, match=fragment):
+        Simulator(load_vehicle_profile("iris"), faults=(fault,))

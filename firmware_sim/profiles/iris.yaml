@@ -13,7 +13,8 @@
 # Derived / estimated here (not in the SDF):
 #   linear drag, horizontal: rotor drag 4 x 0.000175 x omega_hover (793 rad/s) = 0.555 N s/m;
 #   quadratic drag 0.5 rho Cd A with Cd = 1: side area 0.47 x 0.11 m -> 0.032, top 0.47 x 0.47 m
-#   -> 0.135 N s^2/m^2; GPS noise and latency typical of a u-blox M8 class receiver.
+#   -> 0.135 N s^2/m^2; GPS noise and latency typical of a u-blox M8 class receiver;
+#   max tilt 35 deg, a conservative choice (PX4's MPC_TILTMAX_AIR default is 45 deg).
 vehicle:
   name: iris
   source: "PX4/PX4-SITL_gazebo-classic models/iris/iris.sdf.jinja (mass, inertia, rotor positions, motor constants, IMU/mag/baro rates and noise)"

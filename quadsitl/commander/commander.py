@@ -174,6 +174,21 @@ class Commander(ItemsMixin, FailsafeMixin):
             self._check_battery()
         self._sequence(t_us, est)
 
+    def fault(self, t_us: int, reason: str) -> None:
+        """An internal error in guidance: drop every plan and hold where the vehicle is."""
+        self._mplan = None
+        self._offboard = None
+        self._steps.clear()
+        self._step = None
+        est = self.est
+        if est is not None:
+            z = min(est.pos_ned_m[2], 0.0)
+            self._set_traj(Hold((est.pos_ned_m[0], est.pos_ned_m[1], z), est.yaw_rad), t_us)
+        self.mode = Mode.HOLD
+        if self.mission_state is MissionState.ACTIVE:
+            self.mission_state = MissionState.PAUSED
+        self.say(Severity.CRITICAL, f"Guidance fault, holding: {reason}"[:200])
+
     def drain_events(self) -> list[Event]:
         ev, self._events = self._events, []
         return ev

@@ -38,6 +38,10 @@ class ItemsMixin:
             self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
             self._enter(Mode.HOLD, t_us)
             return
+        except Exception as exc:  # noqa: BLE001 - a planner bug must not take the vehicle down
+            self.say(Severity.CRITICAL, f"Mission planner failed ({type(exc).__name__}: {exc}); holding")
+            self._enter(Mode.HOLD, t_us)
+            return
         for line in plan.statustexts:
             self.say(Severity.NOTICE, line)
         self._mplan = plan

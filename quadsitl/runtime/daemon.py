@@ -60,6 +60,24 @@ class DaemonConfig:
     position_source: str | None = None  # "gps" | "mocap"; None: the profile's
 
 
+class GuardedSource:
+    """The commander as the runtime's SetpointSource, with a guard: an exception in guidance
+    (a planner bug met by some mission) becomes a Hold, not a dead daemon."""
+
+    def __init__(self, commander: Commander) -> None:
+        self.commander = commander
+        self.faults = 0
+
+    def setpoint(self, t_us: int, est):
+        try:
+            return self.commander.setpoint(t_us, est)
+        except Exception as exc:  # noqa: BLE001
+            self.faults += 1
+            log.exception("setpoint failed")
+            self.commander.fault(t_us, f"{type(exc).__name__}: {exc}")
+            return self.commander.setpoint(t_us, est)
+
+
 class VehicleState:
     """The VehicleView telemetry reads, refreshed by the 50 Hz observer."""
 
@@ -100,7 +118,7 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     estimator = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
     stack = FlightStack(model, estimator, controllers)
     commander = Commander(params, cfg.home, controllers=tuple(controllers), model=model)
-    es = EmbeddedSim(sim, stack, commander, rates)
+    es = EmbeddedSim(sim, stack, GuardedSource(commander), rates)
     return es, commander, model
 
 
@@ -226,7 +244,11 @@ class Daemon:
         out = es.last_output
         thrust = out.wrench.thrust_n if self.commander.flying else 0.0
         on_ground = truth.on_ground
-        self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
+        try:
+            self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
+        except Exception as exc:  # noqa: BLE001 - see GuardedSource
+            log.exception("commander update failed")
+            self.commander.fault(es.t_us, f"{type(exc).__name__}: {exc}")
         v = self.view
         v.t_us = es.t_us
         v.estimate = est

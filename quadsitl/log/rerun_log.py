@@ -5,7 +5,9 @@ The logger is an observer the runtime calls at a decimated rate
 objects (see ``quadsitl.log.sample``); every ``max_rows`` calls (or every ``max_latency_s`` of
 wall time when a viewer watches live) the block is turned into arrays and sent column-wise
 with ``RecordingStream.send_columns``, so rerun costs the control loop a few list appends per
-logged sample and one batched send per block.
+logged sample and one batched send per block. With ``threaded=True`` (live viewing: opening
+a gRPC sink waits up to 5 s for a viewer) the conversion and sends run on a worker thread
+behind a bounded queue, and batches are dropped, counted, rather than the loop waiting.
 
 Scene: the world is NED, shown as it is (``ViewCoordinates.RIGHT_HAND_Z_DOWN``, so up is up);
 the vehicle entity carries the pose (translation ``pos_ned_m``, rotation ``q_ned_frd``, which
@@ -14,10 +16,12 @@ the rotor positions of the vehicle model or profile.
 
 Entities (``ENTITIES`` lists them; ``quadsitl report`` reads them back):
 
-- ``/world/vehicle`` pose; ``/world/vehicle/airframe/{arms,rotors,marker}`` static;
-  ``/world/vehicle/thrust`` one arrow per rotor, length ∝ thrust
+- ``/world/home`` N and E arrows, 1 m; ``/world/vehicle`` pose;
+  ``/world/vehicle/airframe/{arms,rotors,marker}`` static (rotors ccw blue, cw orange);
+  ``/world/vehicle/thrust`` one arrow per rotor, one arm long at the rotor's max thrust
 - ``/world/trail`` flown path; ``/world/reference/trail`` path of the reference;
-  ``/world/reference/path`` the whole reference, when the runtime gives it;
+  ``/world/reference/path`` the whole reference (``quadsitl.log.reference``, sampled from
+  what the first observer call sees, or given with :meth:`RerunLogger.set_reference_path`);
   ``/world/reference/target`` the point steered to; ``/world/wind`` wind arrow at the vehicle
 - ``/plots/position/{north,east,down}``, ``/plots/velocity/{north,east,down}``:
   [estimate, reference, truth]; ``/plots/attitude_deg/{roll,pitch}``: [estimate, truth],
@@ -28,6 +32,7 @@ Entities (``ENTITIES`` lists them; ``quadsitl report`` reads them back):
 - ``/plots/signals/<name>``: the controller's ``ControlOutput.signals`` (GPI v_*, u; TFL ξ, η)
 - ``/plots/wind``: [north, east, down] m/s
 - ``/events``: mode changes, STATUSTEXT, controller/status changes, liftoff/touchdown
+- ``/meta``: a JSON document of run facts (scenario, metrics) given to ``close(meta=...)``
 
 Timelines: ``sim_time`` (duration since boot) and ``wall_time`` (timestamp).
 """
@@ -337,6 +342,11 @@ class RerunLogger:
             static=True,
         )
         rec.log("/world/vehicle", rr.TransformAxes3D(axis_length=0.5 * af.arm_m), static=True)
+        rec.log(
+            "/world/vehicle/thrust",
+            rr.Arrows3D.from_fields(origins=hubs, colors=[(44, 200, 120)] * len(hubs)),
+            static=True,
+        )
         # a dot of constant screen size, so the vehicle stays visible in a 50 m scene
         rec.log(
             "/world/vehicle/airframe/marker",
@@ -444,14 +454,14 @@ class RerunLogger:
         af = self.airframe
         if af is not None and b.rotor_thrust_n.shape[1] == len(af.rotor_pos_frd_m):
             k = len(af.rotor_pos_frd_m)
-            origins = np.tile(np.asarray(af.rotor_pos_frd_m), (n, 1))
-            # FRD −z is up: an arrow one arm long at max thrust
+            # FRD −z is up: an arrow one arm long at max thrust; the origins (the hubs) are
+            # static, logged once in _log_airframe, so each row carries only the vectors
             up = -np.nan_to_num(b.rotor_thrust_n.reshape(-1)) / af.max_thrust_n * af.arm_m
             vectors = np.c_[np.zeros(n * k), np.zeros(n * k), up]
             rec.send_columns(
                 "/world/vehicle/thrust",
                 indexes=idx,
-                columns=rr.Arrows3D.columns(origins=origins, vectors=vectors).partition([k] * n),
+                columns=rr.Arrows3D.columns(vectors=vectors).partition([k] * n),
             )
         rec.send_columns(
             "/world/wind",

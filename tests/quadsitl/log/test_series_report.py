@@ -152,3 +152,11 @@ def test_progress_bar_draws_on_a_terminal_and_stays_silent_when_piped(fake_es):
     bar.close(10.0)
     out = tty.getvalue()
     assert " 50.0%" in out and "100.0%" in out and out.endswith("\n")
+
+
+def test_fly_json_with_its_series_beside_it_is_reported(tmp_path, fake_es):
+    src = _series_file(tmp_path, fake_es)  # run.npz
+    (tmp_path / "run.json").write_text('{"scenario": "synthetic-circle", "rms_speed_err_m_s": 0.25}')
+    s = load_any(tmp_path / "run.json")
+    assert len(s) == len(load_series(src))
+    assert dict(metrics(s))["fly: rms_speed_err_m_s"] == "0.25"

@@ -92,6 +92,7 @@ class VehicleView(Protocol):
     home: GeoPoint
     on_ground: bool
     tracking_error_m: float
+    load: float  # fraction of wall time the simulation loop is busy (SYS_STATUS.load)
 
 
 def _ms(t_us: int) -> int:
@@ -149,7 +150,7 @@ def sys_status(v: VehicleView, drop_rate: float) -> M.MAVLink_message:
         health |= M.MAV_SYS_STATUS_PREARM_CHECK
     bat = cmdr.battery
     return M.MAVLink_sys_status_message(
-        present, present, health, 200,
+        present, present, health, max(0, min(1000, int(v.load * 1000))),
         int(bat.voltage_v * 1000), int(bat.current_a * 100), round(bat.soc * 100),
         min(10000, int(drop_rate * 10000)), 0, 0, 0, 0, 0,
     )

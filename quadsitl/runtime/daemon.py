@@ -90,6 +90,7 @@ class VehicleState:
         self.sensor_status = None
         self.on_ground = True
         self.tracking_error_m = 0.0
+        self.load = 0.0
 
 
 def build_vehicle(cfg: DaemonConfig, params: ParamTable):
@@ -157,6 +158,7 @@ class Daemon:
         self._trk_warned = False
         self._rtf = cfg.speed or 1.0
         self._rtf_measured = False
+        self._busy_s = 0.0
         self.chunks = 0
         self.wall = Stopwatch()
         self.tlog = None
@@ -369,7 +371,9 @@ class Daemon:
         while not self._stop.is_set():
             t0 = es.t_us
             self._serve_network(t0)
+            w0 = self.pacer.wall_s()
             es.run_until(t0 + chunk)
+            self._busy_s += self.pacer.wall_s() - w0
             self._send(self.link.tick(es.t_us))
             self.chunks += 1
             if end_us is not None and es.t_us >= end_us:
@@ -409,6 +413,8 @@ class Daemon:
                 rtf = (now_sim - last_sim) * 1e-6 / (now_wall - last_wall)
                 self._rtf = 0.7 * self._rtf + 0.3 * rtf if self._rtf_measured else rtf
                 self._rtf_measured = True
+                self.view.load = min(1.0, self._busy_s / (now_wall - last_wall))
+            self._busy_s = 0.0
             last_sim, last_wall = now_sim, now_wall
             if self.cfg.speed is None:
                 self.link.time_scale = max(self._rtf, 0.1)

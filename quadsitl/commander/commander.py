@@ -110,6 +110,7 @@ class Commander(ItemsMixin, FailsafeMixin):
         self._fence_breached = False
         self._landed_t_us: int | None = None
         self._battery_warned = False
+        self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
         self._t_us = 0
 
     # ================================================================ runtime side
@@ -297,10 +298,8 @@ class Commander(ItemsMixin, FailsafeMixin):
                 return self._deny(f"Takeoff denied: altitude {alt_above_home_m:.1f} m above home out of range")
             self._takeoff_alt_m = alt_above_home_m
         else:
-            self._takeoff_alt_m = self.params.get("MIS_TAKEOFF_ALT")
-        if self.flying and not self.on_ground:
-            # in the air: climb/descend to the altitude, as PX4's Takeoff mode does
-            pass
+            self._takeoff_alt_m = None  # MIS_TAKEOFF_ALT when the climb starts
+        # in the air, Takeoff climbs (or descends) to the altitude, as PX4's Takeoff mode does
         reason = check_transition(Mode.TAKEOFF, self._satisfied())
         if reason:
             return self._deny(f"Takeoff denied: {reason}")
@@ -311,6 +310,8 @@ class Commander(ItemsMixin, FailsafeMixin):
         if not self.armed:
             return self._deny("Land denied: disarmed", Result.TEMPORARILY_REJECTED)
         self._enter(Mode.LAND, t_us)
+        if not self.flying:
+            self._landed_t_us = t_us  # already on the ground: disarm after COM_DISARM_LAND
         return OK
 
     def start_mission(self, t_us: int, first: int | None = None) -> Reply:
@@ -437,7 +438,7 @@ class Commander(ItemsMixin, FailsafeMixin):
         if mode in (Mode.HOLD, Mode.POSITION):
             self._hold_here(t_us)
         elif mode is Mode.TAKEOFF:
-            alt = getattr(self, "_takeoff_alt_m", None) or self.params.get("MIS_TAKEOFF_ALT")
+            alt = self._takeoff_alt_m or self.params.get("MIS_TAKEOFF_ALT")
             self._start_flying(t_us)
             (x, y, _), _yaw = self._ref_end()
             self._plan(t_us, [Goto((x, y, -alt), None, None, 0.3, takeoff=True)])

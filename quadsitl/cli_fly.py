@@ -56,30 +56,31 @@ def run(args: argparse.Namespace) -> int:
         print(f"quadsitl fly: {exc}", file=sys.stderr)
         return 2
 
-    observers: list[Any] = []
     rerun_logger = series = None
     if args.rrd:
         from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
 
         rec = open_recording(rrd_path=args.rrd)
-        rerun_logger = RerunLogger(rec, airframe=airframe_from(scenario.vehicle))
+        rerun_logger = RerunLogger(
+            rec, airframe=airframe_from(scenario.vehicle), reference_horizon_s=scenario.duration_s
+        )
         rerun_logger.attach(flight.es, log_period_us)
-        observers.append(rerun_logger)
     if args.series or args.plot:
         from quadsitl.log.series import SeriesRecorder
 
-        series = SeriesRecorder().attach(flight.es, log_period_us)
+        series = SeriesRecorder(reference_horizon_s=scenario.duration_s)
+        series.attach(flight.es, log_period_us)
     from quadsitl.log.progress import ProgressBar
 
     bar = ProgressBar(scenario.duration_s)
     metrics = fly(flight, progress=lambda frac: bar.update(frac * scenario.duration_s))
     bar.close()
 
+    clean = {k: _finite_or_none(v) for k, v in metrics.items()}
     if rerun_logger is not None:
-        rerun_logger.close()
+        rerun_logger.close(meta=clean)  # the scenario and its metrics travel with the recording
     if series is not None:
-        meta = {k: v for k, v in metrics.items() if not isinstance(v, float) or math.isfinite(v)}
-        s = series.to_series(meta)
+        s = series.to_series(clean)
         if args.series:
             from quadsitl.log.series import save_series
 
@@ -90,7 +91,6 @@ def run(args: argparse.Namespace) -> int:
             if plot_fig3(s, args.plot) is None:
                 print("quadsitl fly: --plot needs a path-following (TFL) flight", file=sys.stderr)
 
-    clean = {k: _finite_or_none(v) for k, v in metrics.items()}
     if args.json:
         print(json.dumps(clean, sort_keys=True))
     else:

@@ -88,7 +88,10 @@ def fly_and_measure(speed: str, seconds: float, instance: int, n_items: int) -> 
         assert command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == ML.MAV_RESULT_ACCEPTED
         assert command(m, ML.MAV_CMD_NAV_TAKEOFF) == ML.MAV_RESULT_ACCEPTED
         time.sleep(1.0)
+        while m.recv_match(blocking=False) is not None:
+            pass  # start the window on fresh messages
         first = last = None
+        alt = math.nan
         received = 0
         t0 = time.perf_counter()
         t_end = time.monotonic() + seconds
@@ -96,6 +99,8 @@ def fly_and_measure(speed: str, seconds: float, instance: int, n_items: int) -> 
             m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             while (msg := m.recv_match(blocking=False)) is not None:
                 received += 1
+                if msg.get_type() == "LOCAL_POSITION_NED":
+                    alt = -msg.z
                 if msg.get_type() == "ATTITUDE":
                     if first is None:
                         first = (msg.time_boot_ms, time.perf_counter())
@@ -111,6 +116,7 @@ def fly_and_measure(speed: str, seconds: float, instance: int, n_items: int) -> 
         "rtf": (last[0] - first[0]) * 1e-3 / (last[1] - first[1]),
         "msgs_per_wall_s": received / wall,
         "upload_s": up_s,
+        "alt_m": alt,
         "summary": summary[-1] if summary else out[-500:],
     }
 
@@ -124,7 +130,7 @@ def main() -> None:
     a = ap.parse_args()
     for speed in ("max", f"{a.speed_paced:g}", "1"):
         r = fly_and_measure(speed, a.seconds, a.instance, a.items)
-        print(f"--speed {speed}, hovering, telemetry on: real-time factor {r['rtf']:.2f} "
+        print(f"--speed {speed}, hovering at {r['alt_m']:.1f} m, telemetry on: real-time factor {r['rtf']:.2f} "
               f"(from time_boot_ms), {r['msgs_per_wall_s']:.0f} messages/s to the client, "
               f"{a.items}-item mission upload {r['upload_s']:.2f} s")
         print(f"  daemon: {r['summary']}")

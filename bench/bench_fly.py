@@ -1,12 +1,16 @@
 """Real-time factor of the whole `quadsitl fly` loop, and what one simulated second costs.
 
-    python bench/bench_fly.py [SCENARIO ...] [--seconds S] [--controller NAME]
+    python bench/bench_fly.py [SCENARIO ...] [--seconds S] [--controller NAME] [--cpu]
 
 For each scenario (default: mission/examples/hover.yaml) it flies S simulated seconds in
 lockstep (physics 1 kHz, IMU 1 kHz, controller 500 Hz, estimator 250 Hz, the profile's
 position/baro/mag rates) and prints the real-time factor; then it flies again with a timer
 around each stage and prints the wall time per simulated second spent in each (the timers
 add a little overhead of their own, shown as "other").
+
+With ``--cpu`` every figure is on process CPU time (``time.process_time``) instead of wall
+time: on a shared machine, other processes' load then does not count against the loop (the
+per-stage timers cost a little more, a system call each).
 """
 
 from __future__ import annotations
@@ -22,8 +26,11 @@ from quadsitl.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 
+_CLOCK = time.perf_counter  # time.process_time with --cpu
+
+
 def _timed(fn, acc: dict, key: str):
-    perf = time.perf_counter
+    perf = _CLOCK
 
     def wrapper(*args):
         t0 = perf()
@@ -54,10 +61,11 @@ def breakdown(path: Path, seconds: float, controller: str | None) -> None:
     ctrl = stack.controllers[flight.controller]
     ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})")
     stack.allocator = _TimedAllocator(stack.allocator, acc)
-    t0 = time.perf_counter()
+    t0 = _CLOCK()
     m = fly(flight)
-    wall = time.perf_counter() - t0
-    print(f"  breakdown (ms of wall time per simulated second, timers on: {m['real_time_factor']:.0f}×)")
+    wall = _CLOCK() - t0
+    kind = "CPU" if _CLOCK is time.process_time else "wall"
+    print(f"  breakdown (ms of {kind} time per simulated second, timers on: {m['sim_s'] / wall:.0f}×)")
     for key, v in sorted(acc.items(), key=lambda kv: -kv[1]):
         print(f"    {key:42s} {1e3 * v / m['sim_s']:7.2f}")
     print(f"    {'other (scheduler, observers, timers)':42s} {1e3 * (wall - sum(acc.values())) / m['sim_s']:7.2f}")
@@ -69,16 +77,26 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--controller")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cpu", action="store_true", help="measure process CPU time, not wall time")
     args = ap.parse_args()
+    global _CLOCK
+    if args.cpu:
+        _CLOCK = time.process_time
     for s in args.scenarios:
         path = Path(s)
         sc = dataclasses.replace(load_scenario(path), duration_s=args.seconds)
-        rtfs = []
+        rtfs, cpu_rtfs = [], []
         for _ in range(args.repeat):
-            rtfs.append(fly(build_flight(sc, controller=args.controller))["real_time_factor"])
+            flight = build_flight(sc, controller=args.controller)
+            c0 = time.process_time()
+            m = fly(flight)
+            cpu = time.process_time() - c0
+            rtfs.append(m["real_time_factor"])
+            cpu_rtfs.append(m["sim_s"] / cpu if cpu > 0 else float("inf"))
         ctrl = args.controller or sc.controller
-        print(f"{path.name} [{ctrl}]: fly loop real-time factor best {max(rtfs):.1f}×, "
-              f"median {sorted(rtfs)[len(rtfs) // 2]:.1f}× over {args.repeat} runs of {args.seconds:.0f} s")
+        for label, xs in (("wall", rtfs), ("CPU", cpu_rtfs)):
+            print(f"{path.name} [{ctrl}]: fly loop real-time factor ({label}) best {max(xs):.1f}×, "
+                  f"median {sorted(xs)[len(xs) // 2]:.1f}× over {args.repeat} runs of {args.seconds:.0f} s")
         breakdown(path, args.seconds, args.controller)
 
 

@@ -107,6 +107,15 @@ class PidController:
         self._sqrt_lin_z = cfg.brake_acc_z_m_s2 / (cfg.pos_p_z * cfg.pos_p_z)
         self._path = PathTracker(k_point=cfg.pos_p_xy, v_max=cfg.vel_max_xy_m_s,
                                  brake_acc_m_s2=cfg.brake_acc_xy_m_s2)
+        self._dt_lo, self._dt_hi = 0.25 * dt_s, 10.0 * dt_s
+        # Per-step factors that depend only on a time step, recomputed when it changes (the
+        # steps are nearly always nominal): derivative low-pass alphas, the engage fade.
+        self._alpha_dte = -1.0
+        self._alpha_acc = self._alpha_rate = 0.0
+        self._fade_dt = -1.0
+        self._fade_k = 1.0
+        self._yaw_sp = math.nan  # yaw of the cached (−sin, cos) pair
+        self._yaw_c = (0.0, 1.0)
         self._engaged = False
         self._engage_pending = False
         self._engage_thrust = 0.0
@@ -147,10 +156,10 @@ class PidController:
         # dt from the timestamps, clamped to a sane range around the nominal period
         tp = self._t_prev
         dt = self.dt_s if tp is None else (t_us - tp) * 1e-6
-        if dt < 0.25 * self.dt_s:
-            dt = 0.25 * self.dt_s
-        elif dt > 10.0 * self.dt_s:
-            dt = 10.0 * self.dt_s
+        if dt < self._dt_lo:
+            dt = self._dt_lo
+        elif dt > self._dt_hi:
+            dt = self._dt_hi
         self._t_prev = t_us
 
         px, py, pz = est.pos_ned_m
@@ -199,7 +208,11 @@ class PidController:
             self._te_prev = te
             lvx, lvy, lvz = self._v_prev
             self._v_prev = (vx, vy, vz)
-            a = _lpf_alpha(cfg.acc_d_cutoff_hz, dte)
+            if dte != self._alpha_dte:
+                self._alpha_dte = dte
+                self._alpha_acc = _lpf_alpha(cfg.acc_d_cutoff_hz, dte)
+                self._alpha_rate = _lpf_alpha(cfg.rate_d_cutoff_hz, dte)
+            a = self._alpha_acc
             inv_dte = 1.0 / dte
             fax += a * ((vx - lvx) * inv_dte - fax)
             fay += a * ((vy - lvy) * inv_dte - fay)
@@ -234,7 +247,10 @@ class PidController:
             self._ivz = lim if iz > lim else -lim if iz < -lim else iz
             self._bump_z = target - asz - self._ivz
         else:
-            self._bump_z *= math.exp(-dt / cfg.engage_blend_s)
+            if dt != self._fade_dt:
+                self._fade_dt = dt
+                self._fade_k = math.exp(-dt / cfg.engage_blend_s)
+            self._bump_z *= self._fade_k
         asz += self._ivz + self._bump_z
 
         # ---- 3. thrust vector with vertical priority, tilt and thrust limits
@@ -293,7 +309,10 @@ class PidController:
 
         # ---- 4. attitude: desired attitude from body z and yaw, PX4 reduced-attitude P
         yaw_sp = ref.yaw_rad
-        qd = _bodyz_yaw_to_quat(bzx, bzy, bzz, yaw_sp)
+        if yaw_sp != self._yaw_sp:
+            self._yaw_sp = yaw_sp
+            self._yaw_c = (-math.sin(yaw_sp), math.cos(yaw_sp))
+        qd = _bodyz_yaw_to_quat(bzx, bzy, bzz, self._yaw_c)
         w, x, y, z = est.q_ned_frd
         # current body z in NED (third column of R)
         ezx = 2.0 * (x * z + w * y)
@@ -358,7 +377,7 @@ class PidController:
         if fresh:
             lwx, lwy, lwz = self._w_prev
             self._w_prev = (ox, oy, oz)
-            a = _lpf_alpha(cfg.rate_d_cutoff_hz, dte)
+            a = self._alpha_rate
             dwx += a * ((ox - lwx) * inv_dte - dwx)
             dwy += a * ((oy - lwy) * inv_dte - dwy)
             dwz += a * ((oz - lwz) * inv_dte - dwz)
@@ -425,10 +444,14 @@ def _roll_pitch_authority(model: VehicleModel) -> float:
     return best
 
 
-def _bodyz_yaw_to_quat(bzx: float, bzy: float, bzz: float, yaw: float) -> tuple[float, float, float, float]:
-    """Attitude whose body z is ``bz`` (unit, NED) and whose heading is ``yaw`` (PX4 bodyzToAttitude)."""
-    # body y lies in the plane orthogonal to bz, closest to the yaw direction's y axis
-    ycx, ycy = -math.sin(yaw), math.cos(yaw)
+def _bodyz_yaw_to_quat(bzx: float, bzy: float, bzz: float,
+                       yaw_y: tuple[float, float]) -> tuple[float, float, float, float]:
+    """Attitude whose body z is ``bz`` (unit, NED) and whose heading is ``yaw`` (PX4 bodyzToAttitude).
+
+    ``yaw_y`` is ``(−sin yaw, cos yaw)``: the yaw direction's y axis, which the body y is
+    kept closest to (in the plane orthogonal to bz).
+    """
+    ycx, ycy = yaw_y
     # body x = y_C × body_z
     bxx = ycy * bzz
     bxy = -ycx * bzz

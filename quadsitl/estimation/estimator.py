@@ -63,6 +63,10 @@ class EstimatorConfig:
     max_rejected_fixes: int = 5  # ... until this many in a row: then the filter resets to them
     # --- timing
     imu_dt_max_s: float = 0.02  # a longer IMU gap is integrated as this long
+    # IMU samples are summed (delta angle, delta velocity) and the filter propagated over
+    # their interval at least this often, and before every fusion or published estimate
+    # (EKF2 downsamples its IMU likewise). 0: propagate on every sample.
+    imu_batch_s: float = 0.004
     imu_timeout_s: float = 0.1
     position_timeout_s: float = 1.0
     history_s: float = 0.5  # latencies up to this are compensated; older samples are dropped
@@ -76,7 +80,7 @@ class EstimatorConfig:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0")
         for name in ("att_kp", "att_ki", "mag_kp", "mag_ki", "align_s", "max_extrapolation_s",
-                     "gyro_bias_max_rad_s", "accel_bias_max_m_s2"):
+                     "gyro_bias_max_rad_s", "accel_bias_max_m_s2", "imu_batch_s"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name}: must be >= 0")
         if self.max_rejected_fixes < 1:
@@ -111,7 +115,14 @@ class Estimator:
         self._hcap = max(64, int(4 * cfg.history_s * 1000))  # trim when 4× the window at 1 kHz
         self._acc_lpf_per_s = 1.0 / cfg.acc_kin_tau_s
         # IMU bookkeeping
-        self._t_imu: int | None = None
+        self._t_imu: int | None = None  # the filter's time: the newest sample propagated
+        self._t_in: int | None = None  # the newest sample accepted (maybe not yet propagated)
+        self._batch_s = cfg.imu_batch_s
+        self._gyro_last: Vec3 = (0.0, 0.0, 0.0)
+        # Accumulated since the last propagation: sample count, Σdt, Σ gyro·dt, Σ accel·dt.
+        self._pn = 0
+        self._pdt = 0.0
+        self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._t_first_imu = 0
         self._n_imu = 0
         self._rate: Vec3 = (0.0, 0.0, 0.0)
@@ -139,14 +150,22 @@ class Estimator:
 
     # ================================================================= IMU (hot path)
     def on_imu(self, s: ImuSample) -> None:
+        """Check and accumulate one IMU sample (delta angle, delta velocity, as EKF2 does).
+
+        The filter itself is propagated over the accumulated interval by :meth:`_propagate`:
+        when ``imu_batch_s`` has accumulated, and before anything reads or corrects the state
+        (a fix, baro, mag, an estimate), so the state seen from outside is always at the
+        newest sample, and every sample's dt still comes from its own timestamp (clamped).
+        """
         t = s.t_us
-        gx, gy, gz = s.gyro_frd_rad_s
+        g = s.gyro_frd_rad_s
+        gx, gy, gz = g
         ax, ay, az = s.accel_frd_m_s2
         chk = gx + gy + gz + ax + ay + az
         if chk - chk != 0.0:  # NaN or ±inf somewhere
             self.n_refused += 1
             return
-        t_prev = self._t_imu
+        t_prev = self._t_in
         if t_prev is None:
             self._first_imu(t, gx, gy, gz, ax, ay, az)
             return
@@ -155,30 +174,78 @@ class Estimator:
         dt = (t - t_prev) * 1e-6
         if dt > self._dt_max:
             dt = self._dt_max
+        self._t_in = t
+        self._gyro_last = g
+        self._pn += 1
+        self._sgx += gx * dt
+        self._sgy += gy * dt
+        self._sgz += gz * dt
+        self._sax += ax * dt
+        self._say += ay * dt
+        self._saz += az * dt
+        pdt = self._pdt + dt
+        self._pdt = pdt
+        if pdt >= self._batch_s:
+            self._propagate()
+
+    def _propagate(self) -> None:
+        """Propagate attitude and position over the accumulated IMU interval (if any)."""
+        dt = self._pdt
+        if dt <= 0.0:
+            return
+        inv = 1.0 / dt
+        # Mean rate and specific force over the interval (the delta angle / velocity over dt).
+        gx, gy, gz = self._sgx * inv, self._sgy * inv, self._sgz * inv
+        ax, ay, az = self._sax * inv, self._say * inv, self._saz * inv
+        self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
+        self._pdt = 0.0
+        n = self._pn
+        self._n_imu += n
+        self._pn = 0
+        # The mean specific force belongs to the body frame at the interval's centroid, c
+        # before its end (c = (T − h)/2, h the sample spacing; 0 for a single sample). A
+        # world-fixed vector seen from the body turns as −ω × f: carry the mean to the frame
+        # each consumer pairs it with — the attitude one sample after the interval's start
+        # for the Mahony correction (as per-sample propagation pairs them), the end attitude
+        # for the rotation to NED.
+        c = 0.5 * (dt - dt / n)
+        wfx = c * (gy * az - gz * ay)
+        wfy = c * (gz * ax - gx * az)
+        wfz = c * (gx * ay - gy * ax)
+        t = self._t_in
         cfg = self.cfg
         att = self.att
+        g0 = self._g
         # Expected specific force in NED: a_kin − g, with a_kin from the position filter while
         # it is anchored by fixes (else 0: plain gravity reference).
         if self._t_fix is not None and t - self._t_fix <= self._pos_timeout_us:
             kn, ke, kd = self._acc_kin
-            kd -= self._g
+            kd -= g0
         else:
-            kn, ke, kd = 0.0, 0.0, -self._g
+            kn, ke, kd = 0.0, 0.0, -g0
         if t - self._t_first_imu < self._align_us and self._at_rest(gx, gy, gz, ax, ay, az):
             # Aligning at rest: fast proportional correction, no bias integration (a large
             # initial error would wind the bias up). Once moving (a take-off inside the
             # alignment window), the boosted gain would lock onto a wrong reference.
-            rate = att.update(gx, gy, gz, ax, ay, az, kn, ke, kd, dt, cfg.att_kp * cfg.align_gain, 0.0)
+            att.update(gx, gy, gz, ax + wfx, ay + wfy, az + wfz, kn, ke, kd, dt,
+                       cfg.att_kp * cfg.align_gain, 0.0)
         else:
-            rate = att.update(gx, gy, gz, ax, ay, az, kn, ke, kd, dt, cfg.att_kp, cfg.att_ki)
+            att.update(gx, gy, gz, ax + wfx, ay + wfy, az + wfz, kn, ke, kd, dt,
+                       cfg.att_kp, cfg.att_ki)
+        # Published rate: the newest gyro sample minus the bias (no averaging delay).
+        lx, ly, lz = self._gyro_last
+        self._rate = (lx - att.bx, ly - att.by, lz - att.bz)
         # Specific force to NED (q ⊗ f ⊗ q*), plus gravity: the kinematic acceleration.
+        ax -= wfx
+        ay -= wfy
+        az -= wfz
         w, x, y, z = att.w, att.x, att.y, att.z
         tx = 2.0 * (y * az - z * ay)
         ty = 2.0 * (z * ax - x * az)
         tz = 2.0 * (x * ay - y * ax)
         an = ax + w * tx + (y * tz - z * ty)
         ae = ay + w * ty + (z * tx - x * tz)
-        ad = az + w * tz + (x * ty - y * tx) + self._g
+        ad = az + w * tz + (x * ty - y * tx) + g0
         kf = self.kf
         kf.predict(an, ae, ad, dt)
         # Kinematic acceleration: low-passed derivative of the filter's velocity, corrections
@@ -194,12 +261,18 @@ class Estimator:
         )
         self._v_last = (vx, vy, vz)
         self._t_imu = t
-        self._n_imu += 1
-        self._rate = rate
         self._acc_ned = (an, ae, ad)
         self._ht.append(t)
+        # With the state, its rates (bias-free NED acceleration, Euler yaw rate
+        # ψ̇ = (R₃₂ q + R₃₃ r) / (1 − R₃₁²)): delayed samples fall between propagations, up
+        # to one batch after an entry.
+        r31 = 2.0 * (x * z - w * y)
+        cos2 = 1.0 - r31 * r31
+        yaw_rate = 0.0 if cos2 < 1e-6 else (
+            2.0 * (y * z + w * x) * (gy - att.by) + (1.0 - 2.0 * (x * x + y * y)) * (gz - att.bz)) / cos2
         self._hs.append((kf.px, kf.py, kf.pz, vx, vy, vz,
-                         math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))))
+                         math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+                         an - kf.bx, ae - kf.by, ad - kf.bz, yaw_rate))
         if len(self._ht) > self._hcap:
             self._trim()
 
@@ -212,13 +285,14 @@ class Estimator:
                    ax: float, ay: float, az: float) -> None:
         yaw = self._heading if self._heading is not None else self._yaw0
         self.att.align((ax, ay, az), yaw)
-        self._t_imu = self._t_first_imu = t
+        self._t_imu = self._t_in = self._t_first_imu = t
         self._t_cov = t
+        self._gyro_last = (gx, gy, gz)
         self._n_imu = 1
         self._rate = (gx, gy, gz)
         kf = self.kf
         self._ht.append(t)
-        self._hs.append((kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw()))
+        self._hs.append((kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0))
 
     def _trim(self) -> None:
         t_keep = self._t_imu - self._hist_us  # type: ignore[operator]
@@ -236,12 +310,17 @@ class Estimator:
         if i < 0:
             i = 0
         te = ht[i]
-        px, py, pz, vx, vy, vz, yaw = self._hs[i]
+        px, py, pz, vx, vy, vz, yaw, an, ae, ad, yaw_rate = self._hs[i]
         d = (t_m - te) * 1e-6
         if d > 0.0:
-            px += vx * d
-            py += vy * d
-            pz += vz * d
+            h = 0.5 * d * d
+            px += vx * d + an * h
+            py += vy * d + ae * h
+            pz += vz * d + ad * h
+            vx += an * d
+            vy += ae * d
+            vz += ad * d
+            yaw += yaw_rate * d
         p = [px, py, pz]
         v = [vx, vy, vz]
         for tm, ta, axis, dp, dv, db in self._log:
@@ -317,6 +396,8 @@ class Estimator:
             return
         self._fix_pos = (px, py, pz)
         self._fix_t_us = s.t_us
+        if self._pn:
+            self._propagate()
         if self._t_imu is None:
             self._reset_to_fix(s, 0.0)
             self._t_fix = s.t_us
@@ -370,7 +451,7 @@ class Estimator:
         self._log.clear()
         if self._t_imu is not None:
             self._ht[:] = [self._t_imu]
-            self._hs[:] = [(kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw())]
+            self._hs[:] = [(kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0)]
         self.n_resets += 1
 
     # ================================================================= barometer
@@ -381,6 +462,8 @@ class Estimator:
         if alt - alt != 0.0:
             self.n_refused += 1
             return
+        if self._pn:
+            self._propagate()
         t_m = self._measurement_time(s.t_us)
         if t_m is None:
             return
@@ -396,6 +479,8 @@ class Estimator:
             self.n_refused += 1
             return
         self._heading = h
+        if self._pn:
+            self._propagate()
         t_m = self._measurement_time(s.t_us)
         if t_m is None:
             return
@@ -417,6 +502,8 @@ class Estimator:
 
     # ================================================================= output
     def estimate(self, t_us: int) -> StateEstimate:
+        if self._pn:
+            self._propagate()
         cfg = self.cfg
         att = self.att
         kf = self.kf
@@ -468,10 +555,14 @@ class Estimator:
     # ================================================================= diagnostics
     @property
     def gyro_bias_frd_rad_s(self) -> Vec3:
+        if self._pn:
+            self._propagate()
         return (self.att.bx, self.att.by, self.att.bz)
 
     @property
     def accel_bias_ned_m_s2(self) -> Vec3:
+        if self._pn:
+            self._propagate()
         return (self.kf.bx, self.kf.by, self.kf.bz)
 
 

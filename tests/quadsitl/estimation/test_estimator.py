@@ -260,3 +260,28 @@ def test_first_fix_is_fused_not_jumped_to() -> None:
     x = est.estimate(500_000).pos_ned_m[0]
     assert 0.0 < x < 0.1 and est.n_resets == 0
 
+
+
+def test_batched_imu_propagation_matches_per_sample_propagation() -> None:
+    # Given a tumbling vehicle (0.8 rad/s about a skew axis) with late GPS, late mag and baro:
+    # the filter propagated over 4 ms of accumulated IMU samples (the default) and the same
+    # filter propagated on every sample (imu_batch_s = 0) must publish the same estimate.
+    truth = syn.constant_rate(quat_from_euler(0.1, -0.05, 0.3), (0.4, -0.3, 0.6))
+    st = syn.Streams(fix_period_us=100_000, fix_latency_us=150_000, fix_kind=FixKind.GPS,
+                     fix_std=0.02, vel_std=0.05, accel_noise=0.03, gyro_noise=0.003,
+                     mag_latency_us=10_000, baro_period_us=20_000, baro_std=0.3)
+
+    def fly(batch_s: float) -> list:
+        est = Estimator(EstimatorConfig(gravity_m_s2=syn.G, imu_batch_s=batch_s))
+        out = []
+        syn.run(est, truth, 6.0, st,
+                on_step=lambda t: out.append(est.estimate(t)) if t % 4000 == 0 else None)
+        return out
+
+    per_sample, batched = fly(0.0), fly(0.004)
+    assert len(per_sample) == len(batched) == 1501
+    for a, b in zip(per_sample, batched):
+        assert math.dist(a.pos_ned_m, b.pos_ned_m) < 2e-4
+        assert math.dist(a.vel_ned_m_s, b.vel_ned_m_s) < 1e-3
+        assert syn.att_error_rad(a.q_ned_frd, b.q_ned_frd) < math.radians(0.01)
+        assert math.dist(a.rate_frd_rad_s, b.rate_frd_rad_s) < 1e-4

@@ -124,11 +124,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)
 
-    jobs = [(str(DISTURBED), "gpi", {}, args.seed), (str(CLEAN), "gpi", {}, args.seed)]
+    jobs = [(str(DISTURBED), "gpi", {}, args.seed), (str(CLEAN), "gpi", {}, args.seed),
+            (str(DISTURBED), "gpi", {"position_feedback": "filtered"}, args.seed),
+            (str(DISTURBED), "gpi", {"rate_loop_rad_s": 0.0}, args.seed)]
     jobs += [(str(DISTURBED), "pid", prof, args.seed) for prof in pid_grid(args.quick)]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(fly_one, jobs))
-        gpi, gpi_clean, pids = results[0], results[1], results[2:]
+        gpi, gpi_clean, gpi_filt, gpi_plain = results[:4]
+        pids = results[4:]
 
         def best_of(rs: list[dict]) -> dict:
             ok = [p for p in rs if not p["crashed"] and p["rms"] is not None and math.isfinite(p["rms"])]
@@ -144,7 +147,10 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"scenario: {DISTURBED.relative_to(ROOT)}  seed {args.seed}  (RMS from 5 s into the helix, true state)")
     print(f"{'controller':<34} {'RMS [m]':>10} {'max [m]':>10}  crashed")
-    rows = [("GPI (defaults)", gpi), ("PID (defaults)", default)]
+    rows = [("GPI (defaults)", gpi),
+            ("GPI, no inner rate loop (ablation)", gpi_plain),
+            ("GPI, filtered position (ablation)", gpi_filt),
+            ("PID (defaults)", default)]
     if not args.quick:
         rows.append((f"PID (best of {len(pids)} tunings)", best))
     for label, r in rows:

@@ -2,7 +2,8 @@
 
 - ``frames.py``      NED/FRD ↔ the paper's z-up frame (the only sign flips)
 - ``flatness.py``    N and B of eq. 34 with the thrust's dynamic extension, extended to ψ ≠ 0
-- ``design.py``      controller profile, pole placement (eq. 53), Hurwitz check, pole-matched δ-form discretisation
+- ``design.py``      profile, pole placement (eq. 53), Hurwitz check, pole-matched δ-form
+                     discretisation, roll-off
 - ``controller.py``  the per-tick step: compensators (eq. 51), eq. 35, limits, rate loop
 
 ``make(model, cfg, dt_s)`` builds it from a scenario's ``controller_profile:`` mapping.

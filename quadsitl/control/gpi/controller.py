@@ -27,8 +27,8 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
 Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹
 (status DEGRADED, reason says which). Engagement is bumpless: u = the thrust being commanded,
 u̇ = 0, ω_ref = ω, the reference governor (below) anchored on the vehicle so the error is
-zero, and the compensator states zero (their steady state for zero error). Engaged below half the weight (on the ground, rotors idle),
-the controller first spools the thrust up to 0.95·m·g along a smoothstep (rates damped, no
+zero, and the compensator states zero (their steady state for zero error). Engaged below
+half the weight (on the ground, rotors idle), the controller first spools the thrust up to 0.95·m·g along a smoothstep (rates damped, no
 position feedback), waits there while the reference rests on the ground, and engages the
 GPI from that thrust when the reference starts to move — N is singular at u = 0. Engaged at
 low thrust but more than ``ground_clearance_m`` above home (a scenario that starts in the
@@ -50,7 +50,13 @@ import math
 from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
-from quadsitl.control.gpi.design import DiscreteCompensator, GpiConfig, design_axis, governor_transition
+from quadsitl.control.gpi.design import (
+    DiscreteCompensator,
+    GpiConfig,
+    PositionFeedback,
+    design_axis,
+    governor_transition,
+)
 from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.model import VehicleModel
@@ -96,6 +102,7 @@ class GpiController:
         self.kb1, self.kb2 = wb * wb, 2.0 * wb
         self.k_rate = cfg.rate_loop_rad_s
         self.reanchor = cfg.reanchor_error_m
+        self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
         self.gov_phi = governor_transition(cfg.governor_rad_s, dt_s)
         wg = cfg.governor_rad_s
         self.gov_a = (wg**4, 4.0 * wg**3, 6.0 * wg**2, 4.0 * wg)  # (s + ω)⁴ = s⁴ + a₃s³ + … + a₀
@@ -194,10 +201,13 @@ class GpiController:
         ph, th, psi = euler_ned_to_p(roll, pitch_n, yaw_n)
         dph, dth, dpsi = euler_ned_to_p(droll, dpitch_n, dyaw_n)
         # reference at the fix's timestamp (feedback) and at t (feed-forward)
-        lag = (t_us - est.pos_meas_t_us) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
+        if self.filtered:  # ablation: the estimator's filtered position, valid at its t_us
+            pm, t_meas = est.pos_ned_m, est.t_us
+        else:  # the paper's way: the latest raw fix, as the sensor delivered it
+            pm, t_meas = est.pos_meas_ned_m, est.pos_meas_t_us
+        lag = (t_us - t_meas) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
         lag = min(max(lag, 0.0), _MAX_FIX_AGE_S)
         pr, vr, ar, jr, sr = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
-        pm = est.pos_meas_ned_m
         if self._pending_bumpless:
             self._anchor(est, ref, lag, self._from_ground)
             self._from_ground = False
@@ -328,7 +338,8 @@ class GpiController:
         um = self.u / self.mass
         f = quat_rotate(q, (0.0, 0.0, -um))
         jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
-        pm, v = est.pos_meas_ned_m, est.vel_ned_m_s
+        pm = est.pos_ned_m if self.filtered else est.pos_meas_ned_m
+        v = est.vel_ned_m_s
         acc = (f[0], f[1], f[2] + self.g)
         if on_ground:
             acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)

@@ -84,6 +84,11 @@ class Discretisation(enum.Enum):
     ZOH = "zoh"  # ZOH equivalent of C(s): for comparison only
 
 
+class PositionFeedback(enum.Enum):
+    RAW = "raw"  # the paper's: the latest position fix as the sensor delivered it
+    FILTERED = "filtered"  # ablation only: the estimator's fused position (not the paper's GPI)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class GpiConfig:
     """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
@@ -116,6 +121,7 @@ class GpiConfig:
     # limits can follow. None: never re-anchor (engagement still anchors).
     reanchor_error_m: float | None = 0.5
     governor_rad_s: float = 1.2
+    position_feedback: PositionFeedback = PositionFeedback.RAW
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
 

@@ -154,7 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.quick:
         rows.append((f"PID (best of {len(pids)} tunings)", best))
     for label, r in rows:
-        print(f"{label:<34} {r['rms']:>10.4f} {r['max']:>10.4f}  {r['crashed']}")
+        rms = float("nan") if r["rms"] is None else r["rms"]
+        mx = float("nan") if r["max"] is None else r["max"]
+        print(f"{label:<34} {rms:>10.4f} {mx:>10.4f}  {r['crashed']}")
     if not args.quick:
         print(f"  best PID profile: {best['profile']}")
     ratio = gpi["rms"] / best["rms"]

@@ -441,7 +441,7 @@ class Commander(ItemsMixin, FailsafeMixin):
             alt = self._takeoff_alt_m or self.params.get("MIS_TAKEOFF_ALT")
             self._start_flying(t_us)
             (x, y, _), _yaw = self._ref_end()
-            self._plan(t_us, [Goto((x, y, -alt), None, None, 0.3, takeoff=True)])
+            self._plan(t_us, [Goto((x, y, -alt), None, None, 0.5, takeoff=True)])
         elif mode is Mode.LAND:
             if not self.flying:
                 self._hold_here(t_us)
@@ -459,10 +459,10 @@ class Commander(ItemsMixin, FailsafeMixin):
                 if first is not None and first.command == Cmd.NAV_TAKEOFF and self.model is not None:
                     # the ground phase is flown by QS_CTRL_GND; the plan starts in the air
                     z = self._item_ned(first)[2]
-                    steps.append(Goto((x, y, min(z, -0.5)), None, None, 0.3, takeoff=True))
+                    steps.append(Goto((x, y, min(z, -0.5)), None, None, 0.5, takeoff=True))
                 elif first is None or first.command != Cmd.NAV_TAKEOFF:
                     # PX4: a mission started on the ground climbs to MIS_TAKEOFF_ALT first
-                    steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.3, takeoff=True))
+                    steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.5, takeoff=True))
             if self.model is not None:
                 steps.append(StartPlan())
             self._plan(t_us, steps)
@@ -567,7 +567,10 @@ class Commander(ItemsMixin, FailsafeMixin):
             dur = self._traj.duration_s
             if elapsed >= dur:
                 p, q = est.pos_ned_m, step.pos_ned_m
-                err = math.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2)
+                if step.takeoff:  # a climb is judged on altitude (GPS drifts sideways)
+                    err = abs(p[2] - q[2])
+                else:
+                    err = math.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2)
                 done = err <= step.accept_m or elapsed >= dur + _ACCEPT_TIMEOUT_S
         elif isinstance(step, Wait):
             done = elapsed >= step.seconds

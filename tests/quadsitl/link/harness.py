@@ -34,7 +34,7 @@ ALL = frozenset(SensorId)
 
 
 @dataclass
-class FakeVehicle:
+class HandVehicle:
     """The VehicleView the daemon provides, filled by hand."""
 
     commander: Commander
@@ -54,7 +54,7 @@ class Wire:
     def __init__(self, *, system_id: int = 1) -> None:
         self.params = ParamTable()
         self.commander = Commander(self.params, HOME)
-        self.vehicle = FakeVehicle(self.commander, estimate=rest_estimate())
+        self.vehicle = HandVehicle(self.commander, estimate=rest_estimate())
         self.stored: list[tuple] = []
         self.link = LinkCore(self.vehicle, self.params, system_id=system_id,
                              on_mission=lambda items: self.stored.append(items))

@@ -166,7 +166,10 @@ class Commander(ItemsMixin, FailsafeMixin):
         self.est = est
         self.sensors = sensors
         self.on_ground = on_ground
-        self.battery.step(dt, thrust_n, self.armed)
+        bat, p = self.battery, self.params
+        bat.capacity_mah, bat.n_cells = p.get("BAT1_CAPACITY"), p.get_int("BAT1_N_CELLS")
+        bat.r_ohm, bat.w_per_kg = p.get("BAT1_R_INTERNAL"), p.get("QS_HOVER_POWER")
+        bat.step(dt, thrust_n, self.armed)
         self._check_landing(t_us, est, on_ground)
         if self.armed:
             self._check_link_loss(t_us)

@@ -248,3 +248,18 @@ def test_planned_mission_takeoff_waypoints_rtl_reports_every_item_and_disarms():
     assert max(best) < 0.05  # waypoints with a hold are passed through exactly
     assert c.mission_state is MissionState.COMPLETE and not c.armed
     assert math.hypot(v.pos[0], v.pos[1]) < 0.5 and abs(v.pos[2]) < 0.01  # landed at home
+
+
+def test_battery_drains_with_thrust_and_warns_below_threshold():
+    v = Perfect()
+    v.params.set("BAT1_CAPACITY", 100.0)  # a tiny pack, applied while running
+    c = v.c
+    assert c.arm(v.t).ok and c.takeoff(v.t).ok
+    soc0 = c.battery.soc
+    v.run(60.0)
+    # 15 N of thrust ≈ 1.53 kg·g → 15 W/kg·1.53 + 2 W ≈ 25 W; at ≈16 V ≈ 1.5 A → 25 mAh/min
+    used = c.battery.consumed_mah
+    assert 15.0 < used < 40.0, used
+    assert c.battery.soc < soc0
+    v.run(240.0)  # down to ≈ 0 % : the warning at BAT_LOW_THR (15 %) has been given
+    assert any("Battery low" in t for t in v.texts())

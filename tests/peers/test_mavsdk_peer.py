@@ -61,6 +61,8 @@ async def _fly(port: int) -> dict:
     result["qs_ctrl"] = await asyncio.wait_for(param.get_param_int("QS_CTRL"), 10.0)
     await asyncio.wait_for(action.set_takeoff_altitude(4.0), 10.0)
     result["takeoff_alt"] = await asyncio.wait_for(action.get_takeoff_altitude(), 10.0)
+    allp = await asyncio.wait_for(param.get_all_params(), 20.0)
+    result["all_params"] = {p.name for p in allp.int_params} | {p.name for p in allp.float_params}
 
     items = []
     for ned in WAYPOINTS_NED:
@@ -116,6 +118,9 @@ def test_mavsdk_mission_flight(tmp_path):
     assert r["cruise"] == pytest.approx(4.0)
     assert r["qs_ctrl"] in (0, 1, 2)
     assert r["takeoff_alt"] == pytest.approx(4.0)
+    from quadsitl.params import PARAMS
+
+    assert r["all_params"] == {p.name for p in PARAMS}
     assert r["downloaded"] == 4
     assert r["finished"], r
     assert max(r["best"]) < 1.0, r["best"]

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from quadsitl.params import PARAMS
+
 from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
@@ -45,7 +47,7 @@ def test_mavproxy_wp_load_list_param_arm_mission(tmp_path):
         )
         try:
             child.expect(r"Received (\d+) parameters", timeout=40)
-            assert int(child.match.group(1)) >= 20
+            assert int(child.match.group(1)) == len(PARAMS)
             child.sendline(f"wp load {wpl}")
             child.expect(r"Got MISSION_ACK: TYPE_MISSION: (\w+)", timeout=20)
             assert child.match.group(1) == "ACCEPTED"

@@ -77,6 +77,8 @@ class Commander(ItemsMixin, FailsafeMixin):
         self._mplan_off = 0
         self._mplan_last_s = -1.0
         self._final_pending = False
+        self._mplan_prev_us: int | None = None
+        self._gate_held_s = 0.0
         self.params = params
         self.home = home
         self.controllers = tuple(controllers)

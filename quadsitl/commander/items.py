@@ -20,6 +20,7 @@ from quadsitl.commander.steps import Goto, Land, MissionDone, Reached, Step, Wai
 from quadsitl.estimation.estimate import StateEstimate
 
 _ACCEPT_TIMEOUT_S = 10.0  # a go-to that never gets within its radius moves on after this
+_GATE_MAX_S = 20.0  # longest wait at a path's end for a lagging vehicle
 
 
 class ItemsMixin:
@@ -49,10 +50,25 @@ class ItemsMixin:
         self._mplan_t0_us = t_us
         self._mplan_off = off
         self._mplan_last_s = -1.0
+        self._mplan_prev_us = None
+        self._gate_held_s = 0.0
 
     def _sequence_plan(self, t_us: int, est: StateEstimate) -> None:
         plan = self._mplan
         t_s = (t_us - self._mplan_t0_us) * 1e-6
+        gate = plan.gate(t_s)
+        if gate is not None and self._mplan_prev_us is not None:
+            # A path piece settling at its end: stop mission time until the vehicle is there
+            # (TFL may lag the nominal arc length), for at most _GATE_MAX_S per gate.
+            point, _left = gate
+            if math.dist(est.pos_ned_m, point) > self.params.get("NAV_ACC_RAD") and self._gate_held_s < _GATE_MAX_S:
+                dt_us = t_us - self._mplan_prev_us
+                self._mplan_t0_us += dt_us
+                self._gate_held_s += dt_us * 1e-6
+                t_s = (t_us - self._mplan_t0_us) * 1e-6
+        elif gate is None:
+            self._gate_held_s = 0.0
+        self._mplan_prev_us = t_us
         off = self._mplan_off
         last_seq = len(self.mission) - 1
         for seq in plan.reached_between(self._mplan_last_s, t_s):

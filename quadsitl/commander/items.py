@@ -4,7 +4,9 @@ without a vehicle model, item by item with the commander's own moves.
 A mixin of ``Commander``. Item semantics follow ``mission.mavlink_items`` (PX4: seq 0 is
 flown). The planned mission reports an item as reached at its planned time, except the last
 one, which is reached (and the mission finished) only when the vehicle is within
-NAV_ACC_RAD of the end, or after a timeout.
+NAV_ACC_RAD of the end, or after a timeout. While a path piece settles at its end point
+(``MissionPlan.gate``), mission time stops until the vehicle is there (at most 20 s), so
+the next piece starts from where the vehicle really is.
 """
 
 from __future__ import annotations

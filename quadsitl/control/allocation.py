@@ -69,6 +69,8 @@ class Allocator:
         "_t_min",
         "_t_max",
         "_pairs",
+        "_rows",
+        "_yaw_rows",
         "last_saturated",
     )
 
@@ -99,6 +101,11 @@ class Allocator:
         if self._t_min > self._t_max:
             raise AllocationError("rotor limits admit no torque-free thrust")
         self._pairs = tuple((i, j) for i in range(self.n) for j in range(self.n) if i != j)
+        # Per-rotor rows for the hot path: (a, B⁺ roll, B⁺ pitch, lo − tol, hi + tol) for the
+        # feasibility pass, (B⁺ yaw, lo, hi) for the yaw pass.
+        self._rows = tuple(zip(self._a, self._rx, self._ry,
+                               (lo - 1e-9 for lo in self._lo), (hi + 1e-9 for hi in self._hi)))
+        self._yaw_rows = tuple(zip(self._rz, self._lo, self._hi))
         self.last_saturated = False
 
     # ------------------------------------------------------------------ forward
@@ -116,54 +123,57 @@ class Allocator:
     # ------------------------------------------------------------------ inverse
     def allocate(self, wrench: WrenchCommand) -> tuple[float, ...]:
         """Rotor thrusts for ``wrench``; exact when feasible, else desaturated by priority."""
-        n = self.n
-        a, lo, hi = self._a, self._lo, self._hi
         thrust = wrench.thrust_n
         tx, ty, tz = wrench.torque_frd_n_m
-        if not (math.isfinite(thrust) and math.isfinite(tx) and math.isfinite(ty) and math.isfinite(tz)):
+        chk = thrust + tx + ty + tz
+        if chk - chk != 0.0:  # NaN or ±inf somewhere
             # Never forward a NaN to the motors: hold the torque-free hover share of nothing.
             self.last_saturated = True
-            return tuple(max(lo[i], min(hi[i], 0.0)) for i in range(n))
+            lo, hi = self._lo, self._hi
+            return tuple(max(lo[i], min(hi[i], 0.0)) for i in range(self.n))
         saturated = False
         if thrust < self._t_min:
             thrust, saturated = self._t_min, True
         elif thrust > self._t_max:
             thrust, saturated = self._t_max, True
-        rx, ry = self._rx, self._ry
-        r = [tx * rx[i] + ty * ry[i] for i in range(n)]  # roll/pitch part, per rotor
-        # Feasible with full roll/pitch at the requested thrust?
+        # Feasible with full roll/pitch at the requested thrust? (the common case: one pass)
+        base = []
         ok = True
-        for i in range(n):
-            v = thrust * a[i] + r[i]
-            if v < lo[i] - 1e-9 or v > hi[i] + 1e-9:
+        for a_i, rx_i, ry_i, lo_tol, hi_tol in self._rows:
+            v = thrust * a_i + (tx * rx_i + ty * ry_i)
+            if v < lo_tol or v > hi_tol:
                 ok = False
                 break
+            base.append(v)
         if not ok:
             saturated = True
+            a, rx, ry = self._a, self._rx, self._ry
+            r = [tx * rx[i] + ty * ry[i] for i in range(self.n)]  # roll/pitch part, per rotor
             thrust, scale = self._fit_roll_pitch(thrust, r)
             if scale < 1.0:
                 r = [scale * v for v in r]
-        base = [thrust * a[i] + r[i] for i in range(n)]
+            base = [thrust * a[i] + r[i] for i in range(self.n)]
         # Yaw last: the largest share of the requested yaw torque that still fits.
-        rz = self._rz
         k = 1.0
-        for i in range(n):
-            d = tz * rz[i]
-            if d > _EPS:
-                room = hi[i] - base[i]
-                if d * k > room:
-                    k = room / d if room > 0.0 else 0.0
-            elif d < -_EPS:
-                room = lo[i] - base[i]  # ≤ 0
-                if d * k < room:
-                    k = room / d if room < 0.0 else 0.0
-        if k < 1.0:
-            saturated = True
+        if tz != 0.0:
+            for b, (rz_i, lo_i, hi_i) in zip(base, self._yaw_rows):
+                d = tz * rz_i
+                if d > _EPS:
+                    room = hi_i - b
+                    if d * k > room:
+                        k = room / d if room > 0.0 else 0.0
+                elif d < -_EPS:
+                    room = lo_i - b  # ≤ 0
+                    if d * k < room:
+                        k = room / d if room < 0.0 else 0.0
+            if k < 1.0:
+                saturated = True
         self.last_saturated = saturated
+        ktz = k * tz
         out = []
-        for i in range(n):
-            v = base[i] + k * tz * rz[i]
-            out.append(lo[i] if v < lo[i] else hi[i] if v > hi[i] else v)
+        for b, (rz_i, lo_i, hi_i) in zip(base, self._yaw_rows):
+            v = b + ktz * rz_i
+            out.append(lo_i if v < lo_i else hi_i if v > hi_i else v)
         return tuple(out)
 
     def _fit_roll_pitch(self, thrust: float, r: list[float]) -> tuple[float, float]:

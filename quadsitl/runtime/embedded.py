@@ -52,6 +52,8 @@ class EmbeddedSim:
         self._events: list[GroundEvent] = []
         self._cmd = stack.command
         self._sched = Scheduler()
+        self._table: tuple[tuple[Callable[[int], None], ...], ...] = ()
+        self._table_version = -1
         self._sched.add("physics", self.dt_us, self._noop)  # the base tick; physics runs last
         for sensor in SensorId:
             period = sim.sensor_period_us(sensor)
@@ -106,14 +108,50 @@ class EmbeddedSim:
         self.t_us = t + self.dt_us
 
     def run_until(self, t_end_us: int, stop: Callable[[], bool] | None = None) -> None:
-        """Step until ``t_us >= t_end_us`` (or ``stop()`` turns true, checked every tick)."""
-        step = self.step
-        if stop is None:
-            while self.t_us < t_end_us:
+        """Step until ``t_us >= t_end_us`` (or ``stop()`` turns true, checked every tick).
+
+        The same ticks as repeated :meth:`step`, in a tighter loop: the scheduler's
+        hyperperiod table is walked directly (re-read if a task adds a task), and the
+        simulator's ``step_physics`` is looked up once per call.
+        """
+        sched = self._sched
+        table = self._tick_table()
+        if not table:
+            step = self.step
+            while self.t_us < t_end_us and (stop is None or not stop()):
                 step()
-        else:
-            while self.t_us < t_end_us and not stop():
-                step()
+            return
+        version = sched.version
+        tick = sched.tick_us
+        n = len(table)
+        adv = self.dt_us // tick
+        dt = self.dt_us
+        step_physics = self.sim.step_physics
+        t = self.t_us
+        k = (t // tick) % n
+        while t < t_end_us:
+            if stop is not None and stop():
+                break
+            for fn in table[k]:
+                fn(t)
+            step_physics(t, self._cmd)
+            t += dt
+            self.t_us = t
+            k += adv
+            if k >= n:
+                k %= n
+            if sched.version != version:  # a task added a task: continue on the new table
+                self.run_until(t_end_us, stop)
+                return
+
+    def _tick_table(self) -> tuple[tuple[Callable[[int], None], ...], ...]:
+        """The scheduler's table without the physics placeholder (physics runs last, apart)."""
+        sched = self._sched
+        if self._table_version != sched.version:
+            noop = self._noop
+            self._table = tuple(tuple(fn for fn in due if fn is not noop) for due in sched.table())
+            self._table_version = sched.version
+        return self._table
 
     @property
     def truth(self) -> TrueState:

@@ -8,7 +8,9 @@ The base tick is the greatest common divisor of all periods and offsets.
 Fast path: the schedule repeats every hyperperiod (the least common multiple of the
 periods), so when that is at most ``MAX_TABLE_TICKS`` base ticks the scheduler precomputes,
 for each tick of the hyperperiod, the tuple of tasks due — one index and a loop over only
-the due tasks per tick, instead of a modulo test per task.
+the due tasks per tick, instead of a modulo test per task. A runner with its own tick loop
+(``EmbeddedSim.run_until``) iterates that table directly (:meth:`Scheduler.table`), and
+re-reads it when :attr:`Scheduler.version` says a task was added.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ class Scheduler:
         self._due: list[tuple[int, int, Callable[[int], None]]] = []
         self._table: tuple[tuple[Callable[[int], None], ...], ...] | None = None
         self.tick_us = 0
+        self.version = 0  # bumped by every add: a cached table is stale
 
     @property
     def tasks(self) -> tuple[Task, ...]:
@@ -59,6 +62,17 @@ class Scheduler:
         self._due.append((period_us, offset_us, fn))
         self.tick_us = math.gcd(self.tick_us, period_us, offset_us)
         self._table = None  # rebuilt lazily
+        self.version += 1
+
+    def table(self) -> tuple[tuple[Callable[[int], None], ...], ...]:
+        """The tasks due at each base tick of the hyperperiod, in order added.
+
+        Entry ``k`` is what :meth:`run` runs at ``t_us`` with ``(t_us // tick_us) % len == k``.
+        Empty when the hyperperiod is longer than ``MAX_TABLE_TICKS`` (then only :meth:`run`).
+        """
+        if self._table is None:
+            self._build_table()
+        return self._table  # type: ignore[return-value]
 
     def _build_table(self) -> None:
         hyper = math.lcm(*(p for p, _, _ in self._due))

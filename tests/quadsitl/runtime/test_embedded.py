@@ -118,3 +118,34 @@ def test_observer_period_must_be_a_multiple_of_the_physics_step() -> None:
     es.add_observer(20_000, lambda e: seen.append(e.t_us))
     es.run_until(100_000)
     assert seen == [0, 20_000, 40_000, 60_000, 80_000]
+
+
+def test_run_until_ticks_exactly_as_repeated_step() -> None:
+    # run_until walks the scheduler's table in its own loop; it must be the same as step(),
+    # also when a task adds a task mid-run (the table changes under the loop).
+    def trace(use_run_until: bool):
+        es, ctrl, _, _ = _build(2.0 * 1.5 * 9.80665)
+        seen: list[tuple[str, int]] = []
+
+        def late(e) -> None:
+            seen.append(("late", e.t_us))
+
+        def first(e) -> None:
+            seen.append(("first", e.t_us))
+            if e.t_us == 30_000:
+                e.add_observer(7_000, late)
+
+        es.add_observer(10_000, first)
+        if use_run_until:
+            es.run_until(50_000)
+            es.run_until(123_000, stop=lambda: es.t_us >= 101_000)
+        else:
+            while es.t_us < 101_000:
+                es.step()
+        return seen, ctrl.steps, es.t_us, es.truth
+
+    assert trace(True) == trace(False)
+    seen, steps, t_us, _ = trace(True)
+    assert t_us == 101_000 and len(steps) == 51
+    assert [t for n, t in seen if n == "late"] == [35_000, 42_000, 49_000, 56_000, 63_000, 70_000,
+                                                   77_000, 84_000, 91_000, 98_000]

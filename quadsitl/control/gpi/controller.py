@@ -18,10 +18,12 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts on an axis its compensator
    state is frozen (conditional integration: the anti-windup) and the status says SATURATED.
 5. Dynamic extension: u, u̇ integrated exactly over the period (ü held); the thrust sent is
-   the mean of u over the coming period.
+   the mean of u over the coming period, led by the model's rotor time constant τ_m:
+   u + τ_m u̇ inverts a first-order motor lag exactly, with u̇ a state (no differentiation).
 6. Rotational realisation, body FRD: ω̇* = W(φ, θ) η̈* + Ẇ η̇ (η̈* = commanded Euler accelerations),
    then an inner body-rate loop following ω_ref = ∫ω̇*: τ = J (ω̇* + k_ω (ω_ref − ω)) + ω × Jω.
    With k_ω = 0 this is the paper's plain "torques are angular accelerations" through J.
+   The torque is led the same way by the difference of successive torque commands.
 7. WrenchCommand(thrust, torque) → the shared allocation (``quadsitl.control.allocation``).
 
 Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹
@@ -102,6 +104,9 @@ class GpiController:
         self.kb1, self.kb2 = wb * wb, 2.0 * wb
         self.k_rate = cfg.rate_loop_rad_s
         self.reanchor = cfg.reanchor_error_m
+        self.tau_motor = (
+            sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
+        )
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
         self.gov_phi = governor_transition(cfg.governor_rad_s, dt_s)
         wg = cfg.governor_rad_s
@@ -118,6 +123,7 @@ class GpiController:
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
         self._from_ground = False
+        self._last_torque: tuple[float, float, float] | None = None
         self.gov: list[list[float]] | None = None  # per NED axis (δ, δ̇, δ̈, δ⃛), None: inactive
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
@@ -279,6 +285,8 @@ class GpiController:
         u1 = u0 + dt * du0 + 0.5 * dt * dt * ddu
         du1 = du0 + dt * ddu
         thrust = u0 + 0.5 * dt * du0 + dt * dt * ddu / 6.0  # mean of u over the period
+        # motor lag: a first-order rotor τ is inverted exactly with u̇ (a state, no derivative)
+        thrust += self.tau_motor * (du0 + 0.5 * dt * ddu)
         sat_u = False
         if u1 > self.u_max or thrust > self.u_max:
             u1, du1, thrust, sat_u = self.u_max, min(du1, 0.0), min(thrust, self.u_max), True
@@ -303,6 +311,12 @@ class GpiController:
         else:
             cmd = wd
         torque = self._torque(cmd, (p_r, q_r, r_r))
+        if self.tau_motor > 0.0 and self.cfg.torque_lag_lead:
+            prev = self._last_torque
+            self._last_torque = torque
+            if prev is not None:
+                k = self.tau_motor / dt
+                torque = tuple(t + k * (t - tp) for t, tp in zip(torque, prev))  # type: ignore[assignment]
 
         status, reason = ControlStatus.OK, ""
         if g_n or g_pitch:

@@ -22,10 +22,12 @@ poles but keeps a numerator of the paper's order, so it is strictly proper and f
 1/s^r above ``rolloff_rad_s``; the closed loop keeps the 7 designed poles exactly and has r
 more at −rolloff_rad_s. r = 0 is eq. 51 itself.
 
-Defaults (x, y, z: ω = 8 rad/s, ζ = 0.9, one roll-off pole at 40 rad/s; ψ: ω = 4 rad/s) come
-from the disturbed helix on the Iris profile: the error there is set by the wind and falls
-with ω (6 → 8 rad/s: 1.1 → 0.6 cm), while the 1 mm fix noise is what makes the plain eq. 51
-diverge above ≈ 7 rad/s; with the roll-off pole 8 rad/s is stable, 10 rad/s is not.
+Defaults (x, y: ω = 9 rad/s; z: 8 rad/s; ζ = 0.9 and one roll-off pole at 40 rad/s for all
+three; ψ: ω = 4 rad/s; motor-lag lead on) come from the disturbed helix on the Iris profile
+(bench/bench_gpi.py): the error there falls with ω (6 → 8 → 9 rad/s: 1.1 → 0.67 → 0.38 cm
+with the leads), while the 1 mm fix noise makes the plain eq. 51 diverge above ≈ 7 rad/s;
+with the roll-off pole and the leads 9 rad/s flies (seeds 1–4), 10 rad/s does not. That
+margin is specific to this sensor set: slower or noisier position fixes need lower ω.
 
 Discretisation (``discretisation:``, default ``pole_matched``): a compensator of the same
 structure and order as eq. 51 (3rd/3rd; yaw 1st/1st) is designed directly for the sampled
@@ -93,8 +95,8 @@ class PositionFeedback(enum.Enum):
 class GpiConfig:
     """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
 
-    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
-    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
+    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=9.0, rolloff=1, rolloff_rad_s=40.0))
+    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=9.0, rolloff=1, rolloff_rad_s=40.0))
     z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
     yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
     discretisation: Discretisation = Discretisation.POLE_MATCHED
@@ -122,6 +124,12 @@ class GpiConfig:
     reanchor_error_m: float | None = 0.5
     governor_rad_s: float = 1.2
     position_feedback: PositionFeedback = PositionFeedback.RAW
+    # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
+    # of a first-order lag, with u̇ from the dynamic extension).
+    motor_lag_lead: bool = True
+    # The same for the torques, by the difference of the torque command (our own output, not
+    # a measurement); it is what lets x, y run at 9 rad/s.
+    torque_lag_lead: bool = True
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
 

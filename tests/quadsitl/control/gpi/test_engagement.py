@@ -48,7 +48,7 @@ def test_engagement_in_flight_is_bumpless():
     thrusts = []
     _fly(ctrl, plant, traj, 0.02, 1.03 * model.weight_n, lambda t, o: thrusts.append(o.wrench.thrust_n))
     # Then the first command is the thrust it had, and it moves on smoothly
-    assert thrusts[0] == pytest.approx(1.03 * model.weight_n, rel=1e-6)
+    assert thrusts[0] == pytest.approx(1.03 * model.weight_n, rel=1e-4)
     assert max(abs(b - a) for a, b in zip(thrusts, thrusts[1:])) < 0.005 * model.weight_n
 
 
@@ -89,3 +89,23 @@ def test_signals_are_exposed():
     out = _fly(ctrl, plant, trajectory_from_spec({"kind": "hover", "pos_ned_m": [0, 0, -2]}), 0.01, model.weight_n)
     names = {n for n, _ in out.signals}
     assert {"v_x", "v_y", "v_z", "v_psi", "u_thrust_n", "u_dot"} <= names
+
+
+def test_thrust_lead_undoes_the_rotor_lag():
+    # Given rotors with the model's 12.5 ms lag, climbing: the thrust the rotors deliver
+    # follows the dynamic extension's u much more closely with the lead u + τ u̇ than without.
+    model = iris_model()
+    traj = trajectory_from_spec({"kind": "waypoints", "points_ned_m": [[0, 0, -2], [0, 0, -4]], "segment_s": [2.0]})
+    gaps = {}
+    for lead in (False, True):
+        ctrl = make(model, {"motor_lag_lead": lead, "torque_lag_lead": False}, DT)
+        plant = Plant(model, pos_ned_m=(0.0, 0.0, -2.0), motor_tau_s=0.0125)
+        worst = [0.0]
+
+        def watch(t_us, out, ctrl=ctrl, plant=plant, worst=worst):
+            if 0.3e6 < t_us < 1.7e6:
+                worst[0] = max(worst[0], abs(sum(plant.thrusts) - ctrl.u))
+
+        _fly(ctrl, plant, traj, 1.8, model.weight_n, watch)
+        gaps[lead] = worst[0]
+    assert gaps[True] < 0.2 * gaps[False], gaps

@@ -57,7 +57,10 @@ def breakdown(path: Path, seconds: float, controller: str | None) -> None:
     sim.sensors.poll = _timed(sim.sensors.poll, acc, "sensor sampling (all sensors)")
     stack.estimator.on_imu = _timed(stack.estimator.on_imu, acc, "estimator: IMU propagation")
     stack.estimator.on_position = _timed(stack.estimator.on_position, acc, "estimator: position fix")
+    stack.estimator.on_baro = _timed(stack.estimator.on_baro, acc, "estimator: baro")
+    stack.estimator.on_mag = _timed(stack.estimator.on_mag, acc, "estimator: mag")
     stack.estimator.estimate = _timed(stack.estimator.estimate, acc, "estimator: publish")
+    es.source.setpoint = _timed(es.source.setpoint, acc, "setpoint source (reference sample)")
     ctrl = stack.controllers[flight.controller]
     ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})")
     stack.allocator = _TimedAllocator(stack.allocator, acc)
@@ -68,7 +71,7 @@ def breakdown(path: Path, seconds: float, controller: str | None) -> None:
     print(f"  breakdown (ms of {kind} time per simulated second, timers on: {m['sim_s'] / wall:.0f}×)")
     for key, v in sorted(acc.items(), key=lambda kv: -kv[1]):
         print(f"    {key:42s} {1e3 * v / m['sim_s']:7.2f}")
-    print(f"    {'other (scheduler, observers, timers)':42s} {1e3 * (wall - sum(acc.values())) / m['sim_s']:7.2f}")
+    print(f"    {'other (tick loop, stack, observers, timers)':42s} {1e3 * (wall - sum(acc.values())) / m['sim_s']:7.2f}")
 
 
 def main() -> None:

@@ -17,6 +17,15 @@ applied since — and the resulting correction is carried forward to the present
 transition matrix. This is exact for the linear position model, up to using the current
 covariance for the gain.
 
+IMU downsampling (as PX4's EKF2): ``on_imu`` only checks a sample and adds its delta angle
+and delta velocity to running sums; attitude and position are propagated over the summed
+interval (mean rate and specific force, the latter carried to the body frame each step pairs
+it with) once ``imu_batch_s`` has accumulated, and on demand before any fusion or published
+estimate — so whatever reads or corrects the filter sees it at the newest sample. The
+history used for latency compensation then holds one entry per propagation, with the
+acceleration and yaw rate to extrapolate between entries. ``imu_batch_s = 0`` propagates on
+every sample (the reference the tests compare the batched filter with).
+
 Non-finite samples are refused and counted; dropouts only make the estimate coast (and
 ``position_valid``/``attitude_valid`` turn false after their timeouts); nothing turns NaN.
 Hot path (``on_imu``, ``estimate``) in plain floats.
@@ -26,65 +35,17 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from dataclasses import dataclass
 
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import Vec3
 from quadsitl.estimation.attitude import MahonyFilter
+from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.position_kf import PositionKf
 
+__all__ = ["Estimator", "EstimatorConfig"]
+
 _TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class EstimatorConfig:
-    gravity_m_s2: float = 9.81
-    # --- attitude (Mahony): gains in rad/s per unit error; tilt settles in ~1/att_kp s
-    att_kp: float = 0.5
-    att_ki: float = 0.01  # gyro bias from the accelerometer (roll/pitch axes); small: its noise costs more than the Iris gyro bias
-    mag_kp: float = 0.4
-    mag_ki: float = 0.01  # gyro bias from the heading (yaw axis)
-    align_s: float = 1.5  # after the first IMU sample the gains are boosted, to align fast
-    align_gain: float = 10.0
-    acc_gate_m_s2: float = 2.0  # accel correction fades to 0 as ||f| − g| reaches this
-    gyro_bias_max_rad_s: float = 0.2
-    acc_kin_tau_s: float = 0.1  # low-pass on the kinematic acceleration used as reference
-    # --- position/velocity KF
-    accel_noise_m_s2: float = 0.1  # σ_a, m/s²/√Hz: accelerometer noise + attitude error × g
-    accel_bias_noise: float = 0.02  # σ_b, m/s³/√Hz: how fast the NED accel bias may move
-    accel_bias_max_m_s2: float = 1.5
-    init_pos_std_m: float = 0.1
-    init_vel_std_m_s: float = 0.1
-    init_bias_std_m_s2: float = 0.3
-    use_baro: bool = True
-    baro_std_m: float = 0.5
-    innovation_gate_sigma: float = 5.0  # fixes beyond this many σ are rejected ...
-    max_rejected_fixes: int = 5  # ... until this many in a row: then the filter resets to them
-    # --- timing
-    imu_dt_max_s: float = 0.02  # a longer IMU gap is integrated as this long
-    # IMU samples are summed (delta angle, delta velocity) and the filter propagated over
-    # their interval at least this often, and before every fusion or published estimate
-    # (EKF2 downsamples its IMU likewise). 0: propagate on every sample.
-    imu_batch_s: float = 0.004
-    imu_timeout_s: float = 0.1
-    position_timeout_s: float = 1.0
-    history_s: float = 0.5  # latencies up to this are compensated; older samples are dropped
-    max_extrapolation_s: float = 0.05
-
-    def __post_init__(self) -> None:
-        for name in ("gravity_m_s2", "accel_noise_m_s2", "accel_bias_noise", "init_pos_std_m",
-                     "init_vel_std_m_s", "init_bias_std_m_s2", "baro_std_m", "imu_dt_max_s",
-                     "imu_timeout_s", "position_timeout_s", "history_s", "innovation_gate_sigma",
-                     "acc_gate_m_s2", "align_gain", "acc_kin_tau_s"):
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"{name}: must be > 0")
-        for name in ("att_kp", "att_ki", "mag_kp", "mag_ki", "align_s", "max_extrapolation_s",
-                     "gyro_bias_max_rad_s", "accel_bias_max_m_s2", "imu_batch_s"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"{name}: must be >= 0")
-        if self.max_rejected_fixes < 1:
-            raise ValueError("max_rejected_fixes: must be >= 1")
 
 
 class Estimator:
@@ -130,7 +91,8 @@ class Estimator:
         self._acc_kin: Vec3 = (0.0, 0.0, 0.0)  # low-passed d/dt of the filter velocity
         self._v_last: Vec3 = (0.0, 0.0, 0.0)
         self._t_cov: int | None = None  # time the covariances were last propagated to
-        # History of the propagated state (p, v, yaw) at IMU times, and corrections since.
+        # History of the propagated state (p, v, yaw, a, yaw rate) at propagation times, and
+        # corrections since.
         self._ht: list[int] = []
         self._hs: list[tuple[float, ...]] = []
         self._log: list[tuple[int, int, int, float, float, float]] = []
@@ -235,10 +197,14 @@ class Estimator:
         # Published rate: the newest gyro sample minus the bias (no averaging delay).
         lx, ly, lz = self._gyro_last
         self._rate = (lx - att.bx, ly - att.by, lz - att.bz)
+        self._propagate_position(t, dt, ax - wfx, ay - wfy, az - wfz, gy, gz)
+
+    def _propagate_position(self, t: int, dt: float, ax: float, ay: float, az: float,
+                            gy: float, gz: float) -> None:
+        """Position KF mean over ``dt`` under the specific force ``a`` (body, at the new attitude)."""
+        att = self.att
         # Specific force to NED (q ⊗ f ⊗ q*), plus gravity: the kinematic acceleration.
-        ax -= wfx
-        ay -= wfy
-        az -= wfz
+        g0 = self._g
         w, x, y, z = att.w, att.x, att.y, att.z
         tx = 2.0 * (y * az - z * ay)
         ty = 2.0 * (z * ax - x * az)

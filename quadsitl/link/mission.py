@@ -1,7 +1,8 @@
 """The mission server (MAVLink mission protocol, vehicle side) as a sans-I/O state machine.
 
 Upload: MISSION_COUNT → MISSION_REQUEST_INT for each seq in turn, *targeted at the uploader*
-→ MISSION_ITEM_INT or MISSION_ITEM (float) → final MISSION_ACK. A request is repeated every
+→ MISSION_ITEM_INT or MISSION_ITEM (float) → final MISSION_ACK (repeated if the uploader,
+not having received it, sends the last item again). A request is repeated every
 250 ms of the peer's time (scaled to simulated time by ``time_scale``) for up to 40 tries, so
 a link losing a fifth of its datagrams still completes; then the transfer is cancelled.
 Every item goes through ``mission.mavlink_items.item_from_wire``; the first bad one ends the
@@ -66,6 +67,7 @@ class MissionServer:
         self.say = say
         self.component_id = component_id
         self.upload: _Upload | None = None
+        self._completed: tuple[tuple[int, int], int] | None = None  # (uploader, count) of the last upload
         self.transfers_ok = 0
         self.transfers_failed = 0
 
@@ -107,6 +109,7 @@ class MissionServer:
             self.upload = None
             self.say(Severity.WARNING, f"Mission upload refused: {msg.count} items > {MAX_ITEMS}")
             return [self._ack(peer, MissionResult.NO_SPACE)]
+        self._completed = None
         if msg.count == 0:
             self.upload = None
             self._store((), t_us)
@@ -119,6 +122,9 @@ class MissionServer:
 
     def _on_item(self, msg, peer, t_us) -> list:
         up = self.upload
+        if up is None and self._completed == (peer, msg.seq + 1) and msg.mission_type == 0:
+            # the last item again: our final ACK was lost, say it again (mission protocol)
+            return [self._ack(peer, MissionResult.ACCEPTED)]
         if up is None or up.peer != peer or msg.mission_type != 0:
             return []
         expected = len(up.items)
@@ -144,6 +150,7 @@ class MissionServer:
             return self._fail(exc.result, str(exc))
         self.upload = None
         self.transfers_ok += 1
+        self._completed = (peer, up.count)
         self._store(items, t_us)
         return [self._ack(peer, MissionResult.ACCEPTED)]
 

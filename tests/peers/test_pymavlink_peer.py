@@ -144,22 +144,28 @@ def waypoints(n: int, alt: float = 10.0, spacing_m: float = 5.0):
 def upload(m, items, timeout_s: float = 60.0):
     """A client upload loop: COUNT (resent while nothing is requested), items on request."""
     m.mav.mission_count_send(m.target_system, 1, len(items), 0)
-    requested = False
-    last_count = time.monotonic()
+    last_sent = None  # seq of the last item sent
+    last_io = time.monotonic()
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         msg = m.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.3)
         if msg is None:
-            if not requested and time.monotonic() - last_count > 1.0:
-                m.mav.mission_count_send(m.target_system, 1, len(items), 0)
-                last_count = time.monotonic()
+            if time.monotonic() - last_io > 1.0:
+                # silence: COUNT again if nothing was requested yet, else the last item again
+                # (after the last one, that is how a lost final ACK is recovered)
+                if last_sent is None:
+                    m.mav.mission_count_send(m.target_system, 1, len(items), 0)
+                else:
+                    m.mav.mission_item_int_send(m.target_system, 1, **items[last_sent])
+                last_io = time.monotonic()
             continue
         if msg.target_system != 255:
             continue
         if msg.get_type() == "MISSION_ACK":
             return msg.type
-        requested = True
-        m.mav.mission_item_int_send(m.target_system, 1, **{k: v for k, v in items[msg.seq].items()})
+        last_sent = msg.seq
+        last_io = time.monotonic()
+        m.mav.mission_item_int_send(m.target_system, 1, **items[msg.seq])
     return None
 
 

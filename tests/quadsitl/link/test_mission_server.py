@@ -142,3 +142,13 @@ def test_count_zero_clear_and_set_current():
     assert w.commander.mission == ()
     cur = of_type(w.advance(0.6), "MISSION_CURRENT")[-1]
     assert cur.total == 0 and cur.mission_state == 1  # NO_MISSION
+
+
+def test_last_item_again_repeats_a_lost_final_ack():
+    w = Wire()
+    items = [_wp(i, 3.0 * i, 0.0) for i in range(3)]
+    assert [a.type for a in upload(w, items)] == [M.MAV_MISSION_ACCEPTED]
+    again = of_type(w.send(items[-1]), "MISSION_ACK")
+    assert [a.type for a in again] == [M.MAV_MISSION_ACCEPTED] and again[0].target_system == 255
+    assert of_type(w.send(items[0]), "MISSION_ACK") == []  # not the last item: ignored
+    assert len(w.stored) == 1  # and nothing was stored twice

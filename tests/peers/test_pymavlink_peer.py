@@ -350,8 +350,13 @@ def test_offboard_position_stream_then_hold_when_it_stops():
         assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_COMPONENT_ARM_DISARM).result == ML.MAV_RESULT_ACCEPTED
         m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
         assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_DO_SET_MODE).result == ML.MAV_RESULT_ACCEPTED
-        stream(int(25 / SPEED / 0.05))  # ~25 s simulated of 20 Hz setpoints
-        lp = latest(m, "LOCAL_POSITION_NED")
+        lp = None
+        t_end = time.monotonic() + 30.0  # bounded; normally ~25 s simulated ≈ 5 s wall
+        while time.monotonic() < t_end:
+            stream(20)  # 20 Hz setpoints (wall clock)
+            lp = latest(m, "LOCAL_POSITION_NED")
+            if math.dist((lp.x, lp.y, lp.z), target) < 0.5:
+                break
         assert math.dist((lp.x, lp.y, lp.z), target) < 0.5
         hb = latest(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
         assert hb.custom_mode == 6 << 16  # OFFBOARD

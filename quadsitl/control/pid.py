@@ -207,7 +207,7 @@ class PidController:
             dte = dt if te_prev is None else (te - te_prev) * 1e-6
             self._te_prev = te
             lvx, lvy, lvz = self._v_prev
-            self._v_prev = (vx, vy, vz)
+            self._v_prev = est.vel_ned_m_s
             if dte != self._alpha_dte:
                 self._alpha_dte = dte
                 self._alpha_acc = _lpf_alpha(cfg.acc_d_cutoff_hz, dte)
@@ -376,7 +376,7 @@ class PidController:
         dwx, dwy, dwz = self._wdot_f
         if fresh:
             lwx, lwy, lwz = self._w_prev
-            self._w_prev = (ox, oy, oz)
+            self._w_prev = est.rate_frd_rad_s
             a = self._alpha_rate
             dwx += a * ((ox - lwx) * inv_dte - dwx)
             dwy += a * ((oy - lwy) * inv_dte - dwy)

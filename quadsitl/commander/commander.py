@@ -423,10 +423,12 @@ class Commander(ItemsMixin, FailsafeMixin):
 
     def _enter(self, mode: Mode, t_us: int) -> None:
         previous = self.mode
-        if self._mplan is not None:
-            # leave the planned mission where its reference is now; new moves start there
+        if self._mplan is not None or (self.mode is Mode.OFFBOARD and self._offboard is not None):
+            # leave the planned mission / the offboard reference where it is now: every new
+            # move starts there (no jump back to an older reference)
             pos, yaw = self._ref_end()
             self._mplan = None
+            self._offboard = None
             self._set_traj(Hold(pos, yaw), t_us)
         self.mode = mode
         if previous is Mode.MISSION and mode is not Mode.MISSION and self.mission_state is MissionState.ACTIVE:

@@ -131,6 +131,7 @@ def test_offboard_needs_stream_and_falls_back_to_hold_when_it_stops():
     assert c.mode is Mode.OFFBOARD
     v.run(1.5)  # COM_OF_LOSS_T = 1 s
     assert c.mode is Mode.HOLD
+    assert math.dist(c.reference(v.t).pos_ned_m, (3.0, 0.0, -2.5)) < 0.05  # holds where it was
     assert any("Offboard" in t for t in v.texts())
 
 

@@ -30,15 +30,14 @@ from mission.mavlink_items import CONTROLLERS, Cmd, MissionItem
 from mission.reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMixin
-from quadsitl.commander.items import _ACCEPT_TIMEOUT_S, ItemsMixin
-from quadsitl.commander.steps import Goto, Land, MissionDone, Reached, StartPlan, Step, Wait
-from quadsitl.commander.motion import Descend, Hold, Limits, Move
+from quadsitl.commander.items import ItemsMixin
+from quadsitl.commander.steps import Goto, Land, SequencerMixin, StartPlan, Step
+from quadsitl.commander.motion import Hold, Limits
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.state import (
     ARMABLE_MODES,
     OK,
     Event,
-    ItemReached,
     LandedState,
     MissionState,
     Mode,
@@ -54,12 +53,11 @@ from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 
-_LAND_FINAL_ALT_M = 2.0  # fast descent down to here, then MPC_LAND_SPEED
 
 
 
 
-class Commander(ItemsMixin, FailsafeMixin):
+class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
     def __init__(
         self,
         params: ParamTable,
@@ -492,97 +490,5 @@ class Commander(ItemsMixin, FailsafeMixin):
             yaw = est.yaw_rad if est is not None else 0.0
             # start from the ground under the vehicle: the reference must not pull it down
             self._set_traj(Hold((pos[0], pos[1], min(pos[2], 0.0)), yaw), t_us)
-
-    def _land_steps(self) -> list[Step]:
-        (x, y, z), _ = self._ref_end()
-        steps: list[Step] = []
-        if -z > _LAND_FINAL_ALT_M + 1.0:
-            steps.append(Goto((x, y, -_LAND_FINAL_ALT_M), None, None, 0.5))
-        steps.append(Land())
-        return steps
-
-    def _rtl_steps(self) -> list[Step]:
-        (x, y, z), _ = self._ref_end()
-        p = self.params
-        alt = max(-z, p.get("RTL_RETURN_ALT"))
-        acc = p.get("NAV_ACC_RAD")
-        steps: list[Step] = []
-        if math.hypot(x, y) > 2.0:
-            steps += [Goto((x, y, -alt), None, None, acc), Goto((0.0, 0.0, -alt), None, None, acc)]
-        steps += [Goto((0.0, 0.0, -min(alt, p.get("RTL_DESCEND_ALT"))), None, None, acc)]
-        steps += [Goto((0.0, 0.0, -_LAND_FINAL_ALT_M), None, None, 0.5), Land()]
-        return steps
-
-    # ---------------------------------------------------------------- step sequencing
-    def _start_next(self, t_us: int) -> None:
-        while True:
-            if not self._steps:
-                if self.mode is Mode.MISSION and self.mission_state is MissionState.ACTIVE:
-                    more = self._expand_item(t_us)
-                    if more is None:
-                        return
-                    self._steps = more
-                    continue
-                self._step = None
-                if self.mode is Mode.TAKEOFF:
-                    self.mode = Mode.HOLD  # PX4: Takeoff ends in Hold
-                    self.say(Severity.INFO, "Takeoff complete: holding")
-                return
-            step = self._steps.pop(0)
-            self._step = step
-            self._step_t0_us = t_us
-            pos, yaw = self._ref_end()
-            if isinstance(step, Goto):
-                lim = self._limits(step.speed_m_s, self.params.get("MPC_TKO_SPEED") if step.takeoff else None)
-                yaw1 = yaw if step.yaw_rad is None else step.yaw_rad
-                self._set_traj(Move(pos, step.pos_ned_m, yaw, yaw1, lim), t_us)
-                return
-            if isinstance(step, Wait):
-                self._set_traj(Hold(pos, yaw), t_us)
-                return
-            if isinstance(step, Land):
-                self._set_traj(Descend(pos, yaw, self.params.get("MPC_LAND_SPEED"), self.params.get("MPC_ACC_VERT")), t_us)
-                return
-            if isinstance(step, Reached):
-                self._events.append(ItemReached(step.seq))
-                if step.seq + 1 < len(self.mission):
-                    self.mission_seq = step.seq + 1
-                continue
-            if isinstance(step, StartPlan):
-                self._step = None
-                self._start_plan(t_us)
-                return
-            if isinstance(step, MissionDone):
-                self.mission_state = MissionState.COMPLETE
-                self.say(Severity.INFO, "Mission finished")
-                self._set_traj(Hold(pos, yaw), t_us)
-                self._step = None
-                return
-
-    def _sequence(self, t_us: int, est: StateEstimate) -> None:
-        if self._mplan is not None:
-            self._sequence_plan(t_us, est)
-            return
-        step = self._step
-        if step is None:
-            if self._steps or (self.mode is Mode.MISSION and self.mission_state is MissionState.ACTIVE and self.armed):
-                self._start_next(t_us)
-            return
-        elapsed = (t_us - self._step_t0_us) * 1e-6
-        done = False
-        if isinstance(step, Goto):
-            dur = self._traj.duration_s
-            if elapsed >= dur:
-                p, q = est.pos_ned_m, step.pos_ned_m
-                if step.takeoff:  # a climb is judged on altitude (GPS drifts sideways)
-                    err = abs(p[2] - q[2])
-                else:
-                    err = math.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2)
-                done = err <= step.accept_m or elapsed >= dur + _ACCEPT_TIMEOUT_S
-        elif isinstance(step, Wait):
-            done = elapsed >= step.seconds
-        # Land completes in _check_landing
-        if done:
-            self._start_next(t_us)
 
     # ---------------------------------------------------------------- monitors

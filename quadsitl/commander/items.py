@@ -18,10 +18,9 @@ from mission.geo import ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
 from mission.reference import Vec3
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
-from quadsitl.commander.steps import Goto, Land, MissionDone, Reached, Step, Wait
+from quadsitl.commander.steps import _ACCEPT_TIMEOUT_S, Goto, Land, MissionDone, Reached, Step, Wait
 from quadsitl.estimation.estimate import StateEstimate
 
-_ACCEPT_TIMEOUT_S = 10.0  # a go-to that never gets within its radius moves on after this
 _GATE_MAX_S = 20.0  # longest wait at a path's end for a lagging vehicle
 
 

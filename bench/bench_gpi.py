@@ -122,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="PID defaults only (no tuning grid)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seeds", default="", help="also fly GPI and the best PID on these seeds (e.g. 2,3,4)")
     args = ap.parse_args(argv)
 
     jobs = [(str(DISTURBED), "gpi", {}, args.seed), (str(CLEAN), "gpi", {}, args.seed),
@@ -142,7 +143,10 @@ def main(argv: list[str] | None = None) -> int:
             for _ in range(2):  # coordinate search from the best so far
                 cands = _coordinate_candidates(best_of(pids)["profile"])
                 pids += list(pool.map(fly_one, [(str(DISTURBED), "pid", prof, args.seed) for prof in cands]))
-    best = best_of(pids)
+        best = best_of(pids)
+        seeds = [int(x) for x in args.seeds.split(",") if x.strip()]
+        per_seed = list(pool.map(fly_one, [(str(DISTURBED), c, p, sd) for sd in seeds
+                                           for c, p in (("gpi", {}), ("pid", best["profile"]))]))
     default = pids[0]
 
     print(f"scenario: {DISTURBED.relative_to(ROOT)}  seed {args.seed}  (RMS from 5 s into the helix, true state)")
@@ -161,6 +165,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  best PID profile: {best['profile']}")
     ratio = gpi["rms"] / best["rms"]
     print(f"ratio GPI / {'best ' if not args.quick else ''}PID RMS: {ratio:.3f}  (< 1: GPI better)")
+    if seeds:
+        print("other seeds (same scenario; PID: the best profile above):  seed  GPI RMS  PID RMS  ratio")
+        for sd, g, p in zip(seeds, per_seed[0::2], per_seed[1::2]):
+            print(f"{'':58}{sd:>4} {g['rms']:>8.4f} {p['rms']:>8.4f} {g['rms'] / p['rms']:>6.3f}")
     print(f"clean helix ({CLEAN.relative_to(ROOT)}), GPI RMS: {gpi_clean['rms']:.4f} m")
     print(f"µs per controller step (plain Python, this machine): GPI {step_cost_us('gpi'):.1f}  PID {step_cost_us('pid'):.1f}")
     return 0

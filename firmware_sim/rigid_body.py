@@ -14,10 +14,12 @@ Equations (Newton–Euler, body forces held constant over a step):
 
 RK4 at a fixed step; the quaternion is renormalised after each step. The kernel is plain
 Python floats: one RK4 step is four derivative evaluations of ~120 flops, generated once per
-airframe as straight-line code (see ``make_rk4``), ≈ 6 µs on this machine; numpy on 3-vectors
-costs 10–20× more (STYLE.md). The readable numpy form lives in
-``tests/firmware_sim/test_rigid_body.py`` as the reference the kernel is checked against,
-for every branch of the generator.
+airframe as straight-line code (see ``make_rk4``), ≈ 5.5 µs on this machine; numpy on
+3-vectors costs 10–20× more (STYLE.md). The same generated function is then compiled with
+numba where it is installed (≈ 0.65 µs per step, bit-identical here, ≈ 1 s to compile once
+per airframe and process); ``jit=False`` or an absent numba keeps the Python kernel. The
+readable numpy form lives in ``tests/firmware_sim/test_rigid_body.py`` as the reference both
+kernels are checked against, for every branch of the generator.
 """
 
 from __future__ import annotations
@@ -27,6 +29,14 @@ from collections.abc import Callable
 import numpy as np
 
 from firmware_sim.rotations import Mat3, Vec3
+
+try:  # a compiled kernel where numba is available; the Python kernel otherwise
+    import numba
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    numba = None
+
+# Compiled kernels by generated source: one compilation per airframe and process.
+_JIT_KERNELS: dict[str, Callable] = {}
 
 State = tuple[float, ...]  # 13 floats, order as in the module docstring
 
@@ -163,7 +173,8 @@ def _rk4_source(c: dict) -> str:
 
 def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
              drag_linear_frd: Vec3 = (0.0, 0.0, 0.0), drag_quadratic_frd: Vec3 = (0.0, 0.0, 0.0),
-             drag_angular_frd: Vec3 = (0.0, 0.0, 0.0)) -> tuple[StepFn, Callable]:
+             drag_angular_frd: Vec3 = (0.0, 0.0, 0.0), *,
+             jit: bool = True) -> tuple[StepFn, Callable]:
     """Build the RK4 step and the body specific-force function for one airframe.
 
     The step is generated as straight-line source with the airframe's constants as literals
@@ -172,7 +183,7 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     stages: about 25 % cheaper than the same arithmetic as a derivative function called four
     times (7.8 → 6.0 µs per step measured here). ``rk4_source`` on the returned function holds the generated text.
 
-    Returns ``(rk4_step, specific_force)``; ``specific_force(state, thrust_n, wind_ned)`` is
+    Returns ``(rk4_step, specific_force)``; ``specific_force(state, thrust_n, wn, we, wd)`` is
     what an ideal accelerometer reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD.
     """
     c = {
@@ -191,19 +202,31 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
     rk4_step = ns["rk4_step"]
     rk4_step.rk4_source = src
-    inv_m = c["inv_m"]
-    cl0, cl1, cl2 = c["cl"]
-    cq0, cq1, cq2 = c["cq"]
+    if jit and numba is not None:
+        rk4_step = _compiled(src, rk4_step)
+    specific_force = _specific_force_fn(c["inv_m"], c["cl"], c["cq"], c["drag"])
+    if jit and numba is not None:
+        specific_force = _compiled(f"specific_force {c['inv_m']!r} {c['cl']!r} {c['cq']!r}",
+                                   specific_force)
+    return rk4_step, specific_force
 
-    if not c["drag"]:
-        def specific_force(s, thrust, wind_ned):
+
+def _specific_force_fn(inv_m: float, cl: list[float], cq: list[float], drag: bool) -> Callable:
+    """``specific_force(state, thrust_n, wind_n, wind_e, wind_d)``: what an ideal accelerometer
+    reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD."""
+    cl0, cl1, cl2 = cl
+    cq0, cq1, cq2 = cq
+
+    if not drag:
+        def specific_force(s, thrust, wn, we, wd):
             return (0.0, 0.0, -thrust * inv_m)
 
-        return rk4_step, specific_force
+        return specific_force
 
-    def specific_force(s, thrust, wind_ned):  # noqa: F811 - the drag-carrying variant
-        _, _, _, vn, ve, vd, qw, qx, qy, qz, _, _, _ = s
-        ux, uy, uz = vn - wind_ned[0], ve - wind_ned[1], vd - wind_ned[2]
+    def specific_force(s, thrust, wn, we, wd):  # noqa: F811 - the drag-carrying variant
+        vn, ve, vd = s[3], s[4], s[5]
+        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+        ux, uy, uz = vn - wn, ve - we, vd - wd
         xx, yy, zz = qx * qx, qy * qy, qz * qz
         # u in FRD: Rᵀ u
         bx = (1.0 - 2.0 * (yy + zz)) * ux + 2.0 * (qx * qy + qw * qz) * uy + 2.0 * (qx * qz - qw * qy) * uz
@@ -215,4 +238,12 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
             (-(cl2 + cq2 * abs(bz)) * bz - thrust) * inv_m,
         )
 
-    return rk4_step, specific_force
+    return specific_force
+
+
+def _compiled(src: str, fn: Callable) -> Callable:
+    kernel = _JIT_KERNELS.get(src)
+    if kernel is None:
+        kernel = numba.njit(fn)
+        _JIT_KERNELS[src] = kernel
+    return kernel

@@ -153,7 +153,7 @@ class Simulator:
                 sf = (2.0 * (qx * qz - qw * qy) * g, 2.0 * (qy * qz + qw * qx) * g,
                       (1.0 - 2.0 * (qx * qx + qy * qy)) * g)
             else:
-                sf = self._specific_force(s, self._thrust, self._wind_now)
+                sf = self._specific_force(s, self._thrust, *self._wind_now)
             self._sf = sf
         return sf
 

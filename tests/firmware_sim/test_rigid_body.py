@@ -68,25 +68,30 @@ AIRFRAMES = {
 }
 
 
+@pytest.mark.parametrize("jit", [False, True], ids=["python", "compiled"])
 @pytest.mark.parametrize("airframe", AIRFRAMES)
 @pytest.mark.parametrize("seed", range(4))
-def test_fast_kernel_matches_numpy_reference(seed: int, airframe: str) -> None:
-    # The generated kernel drops zero terms per airframe: check every branch.
+def test_fast_kernel_matches_numpy_reference(seed: int, airframe: str, jit: bool) -> None:
+    # The generated kernel drops zero terms per airframe: check every branch, both as
+    # Python and as the numba-compiled kernel the simulator uses.
     J, cl, cq, ca = AIRFRAMES[airframe]
     rng = np.random.default_rng(seed)
     m, g, dt = 1.7, 9.81, 0.01
-    step, sf = make_rk4(m, J.tolist(), g, cl, cq, ca)
+    step, sf = make_rk4(m, J.tolist(), g, [float(c) for c in cl], [float(c) for c in cq],
+                        [float(c) for c in ca], jit=jit)
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
     x = np.concatenate((rng.normal(size=3), 3 * rng.normal(size=3), q, 2 * rng.normal(size=3)))
     thrust, torque, wind = 20 * rng.random(), 0.2 * rng.normal(size=3), 2 * rng.normal(size=3)
-    y_fast = np.array(step(tuple(x), thrust, *torque, *wind, dt))
+    y_fast = np.array(step(tuple(float(c) for c in x), float(thrust), *map(float, torque),
+                           *map(float, wind), dt))
     y_ref = ref_rk4(x.copy(), dt, thrust, torque, wind, m, J, g, cl, cq, ca)
     np.testing.assert_allclose(y_fast, y_ref, rtol=0, atol=1e-12)
     # specific force = what the accelerometer feels: R^T (a − g ẑ)
     a = ref_deriv(x, thrust, torque, wind, m, J, g, cl, cq, ca)[3:6]
     f_ref = dcm(x[6:10]).T @ (a - np.array([0.0, 0.0, g]))
-    np.testing.assert_allclose(sf(tuple(x), thrust, tuple(wind)), f_ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sf(tuple(float(c) for c in x), float(thrust), *map(float, wind)),
+                               f_ref, rtol=0, atol=1e-12)
 
 
 def test_quaternion_stays_unit_over_a_long_tumble() -> None:

@@ -104,6 +104,8 @@ class GpiController:
         self.kb1, self.kb2 = wb * wb, 2.0 * wb
         self.k_rate = cfg.rate_loop_rad_s
         self.reanchor = cfg.reanchor_error_m
+        self.holdoff_us = round(cfg.reanchor_holdoff_s * 1e6)
+        self._t_anchor_us = -(10**15)
         self.tau_motor = (
             sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
         )
@@ -217,7 +219,7 @@ class GpiController:
         if self._pending_bumpless:
             self._anchor(est, ref, lag, self._from_ground)
             self._from_ground = False
-        elif self.reanchor is not None:
+        elif self.reanchor is not None and t_us - self._t_anchor_us >= self.holdoff_us:
             g = self.gov
             slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
             if g is None:
@@ -227,6 +229,8 @@ class GpiController:
             if far:
                 self._anchor(est, ref, lag)
                 self._pending_bumpless = True
+        if self._pending_bumpless:
+            self._t_anchor_us = t_us
         gov = self.gov
         if gov is not None:
             a0, a1, a2, a3 = self.gov_a

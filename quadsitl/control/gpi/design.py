@@ -122,6 +122,10 @@ class GpiConfig:
     # δ⁽⁴⁾ = −(4ωδ⃛ + 6ω²δ̈ + 4ω³δ̇ + ω⁴δ), ω = ``governor_rad_s``: a C⁴ way back that the
     # limits can follow. None: never re-anchor (engagement still anchors).
     reanchor_error_m: float | None = 0.5
+    # No re-anchoring sooner than this after the last anchor: with noisy fixes an error above
+    # the threshold may be noise, and re-anchoring on every sample would make the governed
+    # reference follow the noise instead of the mission.
+    reanchor_holdoff_s: float = 2.0
     governor_rad_s: float = 1.2
     position_feedback: PositionFeedback = PositionFeedback.RAW
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
@@ -136,6 +140,8 @@ class GpiConfig:
     def __post_init__(self) -> None:
         if self.reanchor_error_m is not None and not self.reanchor_error_m > 0.0:
             raise ValueError("reanchor_error_m must be > 0 (or null)")
+        if self.reanchor_holdoff_s < 0.0:
+            raise ValueError("reanchor_holdoff_s must be ≥ 0")
         if not self.governor_rad_s > 0.0:
             raise ValueError("governor_rad_s must be > 0")
         if self.rate_loop_rad_s < 0.0:

@@ -35,7 +35,7 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from firmware_sim.schema import SchemaError, from_mapping
 from mission.reference import FlatReference, Trajectory, Vec3
@@ -122,13 +122,19 @@ class Hover:
 
     pos_ned_m: Vec3
     yaw_rad: float = 0.0
+    # The reference never changes: built once, handed out at every sample (the setpoint
+    # source asks 600 times a simulated second).
+    _ref: FlatReference = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_ref", FlatReference(pos_ned_m=self.pos_ned_m, yaw_rad=self.yaw_rad))
 
     @property
     def duration_s(self) -> float:
         return math.inf
 
     def sample(self, t_s: float) -> FlatReference:
-        return FlatReference(pos_ned_m=self.pos_ned_m, yaw_rad=self.yaw_rad)
+        return self._ref
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

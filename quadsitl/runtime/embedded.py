@@ -49,6 +49,7 @@ class EmbeddedSim:
         self.t_us = 0
         self.dt_us = sim.physics_period_us
         self.last_setpoint: Setpoint | None = None
+        self.stop_requested = False
         self._events: list[GroundEvent] = []
         self._cmd = stack.command
         self._sched = Scheduler()
@@ -107,8 +108,12 @@ class EmbeddedSim:
         self.sim.step_physics(t, self._cmd)
         self.t_us = t + self.dt_us
 
-    def run_until(self, t_end_us: int, stop: Callable[[], bool] | None = None) -> None:
-        """Step until ``t_us >= t_end_us`` (or ``stop()`` turns true, checked every tick).
+    def request_stop(self) -> None:
+        """Make ``run_until`` return after the current tick (an observer saw a crash, say)."""
+        self.stop_requested = True
+
+    def run_until(self, t_end_us: int) -> None:
+        """Step until ``t_us >= t_end_us``, or until ``request_stop()`` was called.
 
         The same ticks as repeated :meth:`step`, in a tighter loop: the scheduler's
         hyperperiod table is walked directly (re-read if a task adds a task), and the
@@ -118,7 +123,7 @@ class EmbeddedSim:
         table = self._tick_table()
         if not table:
             step = self.step
-            while self.t_us < t_end_us and (stop is None or not stop()):
+            while self.t_us < t_end_us and not self.stop_requested:
                 step()
             return
         version = sched.version
@@ -130,7 +135,7 @@ class EmbeddedSim:
         t = self.t_us
         k = (t // tick) % n
         while t < t_end_us:
-            if stop is not None and stop():
+            if self.stop_requested:
                 break
             for fn in table[k]:
                 fn(t)
@@ -141,7 +146,7 @@ class EmbeddedSim:
             if k >= n:
                 k %= n
             if sched.version != version:  # a task added a task: continue on the new table
-                self.run_until(t_end_us, stop)
+                self.run_until(t_end_us)
                 return
 
     def _tick_table(self) -> tuple[tuple[Callable[[int], None], ...], ...]:

@@ -35,9 +35,15 @@ class TrajectorySource:
     def __init__(self, controller: str, trajectory: Trajectory) -> None:
         self.controller = controller
         self.trajectory = trajectory
+        self._last: Setpoint | None = None
 
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
-        return Setpoint(controller=self.controller, ref=self.trajectory.sample(t_us * 1e-6))
+        ref = self.trajectory.sample(t_us * 1e-6)
+        last = self._last
+        if last is not None and last.ref is ref:  # a constant reference: reuse the setpoint
+            return last
+        self._last = last = Setpoint(controller=self.controller, ref=ref)
+        return last
 
 
 class PathSource:
@@ -149,13 +155,14 @@ def fly(
         if reason is not None:
             flight.crashed = True
             flight.crash_reason = reason
+            e.request_stop()
 
     es.add_observer(METRICS_PERIOD_US, observe)
     end_us = round(sc.duration_s * 1e6)
     chunk_us = 1_000_000
     watch = Stopwatch()
     while es.t_us < end_us and not flight.crashed:
-        es.run_until(min(end_us, es.t_us + chunk_us), stop=lambda: flight.crashed)
+        es.run_until(min(end_us, es.t_us + chunk_us))
         if progress is not None:
             progress(es.t_us / end_us)
     wall_s = watch.elapsed_s()

@@ -138,7 +138,9 @@ def test_run_until_ticks_exactly_as_repeated_step() -> None:
         es.add_observer(10_000, first)
         if use_run_until:
             es.run_until(50_000)
-            es.run_until(123_000, stop=lambda: es.t_us >= 101_000)
+            # an observer asks to stop at 100 ms: that tick completes, then the run returns
+            es.add_observer(1_000, lambda e: e.request_stop() if e.t_us >= 100_000 else None)
+            es.run_until(123_000)
         else:
             while es.t_us < 101_000:
                 es.step()

@@ -292,10 +292,14 @@ class GpiController:
         # motor lag: a first-order rotor τ is inverted exactly with u̇ (a state, no derivative)
         thrust += self.tau_motor * (du0 + 0.5 * dt * ddu)
         sat_u = False
-        if u1 > self.u_max or thrust > self.u_max:
-            u1, du1, thrust, sat_u = self.u_max, min(du1, 0.0), min(thrust, self.u_max), True
-        elif u1 < self.u_min or thrust < self.u_min:
-            u1, du1, thrust, sat_u = self.u_min, max(du1, 0.0), max(thrust, self.u_min), True
+        if u1 > self.u_max:  # the state stops at the limit, moving only back inside
+            u1, du1, sat_u = self.u_max, min(du1, 0.0), True
+        elif u1 < self.u_min:
+            u1, du1, sat_u = self.u_min, max(du1, 0.0), True
+        if thrust > self.u_max:  # the command (with its lead) is clipped on its own
+            thrust, sat_u = self.u_max, True
+        elif thrust < self.u_min:
+            thrust, sat_u = self.u_min, True
         self.u, self.du = u1, du1
 
         # --- compensator state update (frozen where a limit acts) -----------------

@@ -31,7 +31,7 @@ from mission.reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMixin
 from quadsitl.commander.items import ItemsMixin
-from quadsitl.commander.steps import Goto, Land, SequencerMixin, StartPlan, Step
+from quadsitl.commander.steps import Goto, Land, SequencerMixin, StartPlan, Step, Stop, Then
 from quadsitl.commander.motion import Hold, Limits
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.state import (
@@ -55,6 +55,18 @@ from quadsitl.params import ParamTable
 
 
 
+
+
+class _Frozen:
+    """The reference at one instant, kept while the next move is planned (Stop brakes from it)."""
+
+    duration_s = 0.0
+
+    def __init__(self, ref: FlatReference) -> None:
+        self._ref = ref
+
+    def sample(self, t_s: float) -> FlatReference:
+        return self._ref
 
 
 class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
@@ -283,7 +295,7 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         return OK
 
     def set_mode(self, mode: Mode, t_us: int) -> Reply:
-        if mode is self.mode and mode not in (Mode.TAKEOFF, Mode.LAND, Mode.RTL):
+        if mode is self.mode and mode not in (Mode.TAKEOFF, Mode.LAND, Mode.RTL, Mode.HOLD):
             return OK
         reason = check_transition(mode, self._satisfied())
         if reason:
@@ -421,13 +433,14 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
 
     def _enter(self, mode: Mode, t_us: int) -> None:
         previous = self.mode
+        ref = self.reference(self._t_us)
+        moving = self.flying and math.hypot(*ref.vel_ned_m_s) > 0.3
         if self._mplan is not None or (self.mode is Mode.OFFBOARD and self._offboard is not None):
             # leave the planned mission / the offboard reference where it is now: every new
-            # move starts there (no jump back to an older reference)
-            pos, yaw = self._ref_end()
+            # move starts there (no jump back to an older reference), braking if it moves
             self._mplan = None
             self._offboard = None
-            self._set_traj(Hold(pos, yaw), t_us)
+            self._set_traj(_Frozen(ref), t_us)
         self.mode = mode
         if previous is Mode.MISSION and mode is not Mode.MISSION and self.mission_state is MissionState.ACTIVE:
             self.mission_state = MissionState.PAUSED
@@ -440,23 +453,32 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         if not self.armed:
             self._hold_here(t_us)
             return
+        # a moving reference first brakes to rest; what follows is planned from there
+        brake: list[Step] = [Stop()] if moving else []
         if mode in (Mode.HOLD, Mode.POSITION):
-            self._hold_here(t_us)
+            if moving:
+                self._plan(t_us, brake)
+            else:
+                self._hold_here(t_us)
         elif mode is Mode.TAKEOFF:
             alt = self._takeoff_alt_m or self.params.get("MIS_TAKEOFF_ALT")
             self._start_flying(t_us)
-            (x, y, _), _yaw = self._ref_end()
-            self._plan(t_us, [Goto((x, y, -alt), None, None, 0.5, takeoff=True)])
+
+            def climb() -> list[Step]:
+                (x, y, _), _yaw = self._ref_end()
+                return [Goto((x, y, -alt), None, None, 0.5, takeoff=True)]
+
+            self._plan(t_us, brake + [Then(climb)])
         elif mode is Mode.LAND:
             if not self.flying:
                 self._hold_here(t_us)
                 return
-            self._plan(t_us, self._land_steps())
+            self._plan(t_us, brake + [Then(self._land_steps)])
         elif mode is Mode.RTL:
-            self._plan(t_us, self._rtl_steps())
+            self._plan(t_us, brake + [Then(self._rtl_steps)])
         elif mode is Mode.MISSION:
             self.mission_state = MissionState.ACTIVE
-            steps: list[Step] = []
+            steps: list[Step] = list(brake)
             if not self.flying:
                 self._start_flying(t_us)
                 first = self.mission[self.mission_seq] if self.mission else None

@@ -154,3 +154,35 @@ class Descend:
             snap_ned_m_s4=(0.0, 0.0, sz),
             yaw_rad=self.end_yaw_rad,
         )
+
+
+class Brake:
+    """From ``p0`` moving at ``v0``, slow smoothly to rest: ``v(t) = v0·(1 − s(t/T))``.
+
+    Acceleration starts and ends at zero; the peak deceleration is ``|v0|·max s′/T``, so
+    ``T = S_VEL_PEAK·|v0|/a_max``; the vehicle comes to rest ``v0·T/2`` further on.
+    """
+
+    def __init__(self, p0: Vec3, v0: Vec3, yaw_rad: float, acc_m_s2: float) -> None:
+        self.p0, self.v0 = p0, v0
+        speed = math.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2)
+        self.duration_s = max(0.2, S_VEL_PEAK * speed / acc_m_s2)
+        T = self.duration_s
+        self.end_pos_ned_m = (p0[0] + v0[0] * T / 2, p0[1] + v0[1] * T / 2, p0[2] + v0[2] * T / 2)
+        self.end_yaw_rad = yaw_rad
+
+    def sample(self, t_s: float) -> FlatReference:
+        T = self.duration_s
+        tau = min(max(t_s / T, 0.0), 1.0)
+        # position p0 + v0·T·(τ − ∫s), velocity v0·(1 − s), and −v0·s⁽ᵏ⁾/T^k above
+        g = (T * (tau - _poly(_S_INT, tau)), 1.0 - _poly(_SD[0], tau), -_poly(_SD[1], tau) / T,
+             -_poly(_SD[2], tau) / T**2, -_poly(_SD[3], tau) / T**3)
+        if tau >= 1.0:
+            g = (T * 0.5, 0.0, 0.0, 0.0, 0.0)
+        p0, v0 = self.p0, self.v0
+        d = [(v0[0] * k, v0[1] * k, v0[2] * k) for k in g]
+        return FlatReference(
+            pos_ned_m=(p0[0] + d[0][0], p0[1] + d[0][1], p0[2] + d[0][2]),
+            vel_ned_m_s=d[1], acc_ned_m_s2=d[2], jerk_ned_m_s3=d[3], snap_ned_m_s4=d[4],
+            yaw_rad=self.end_yaw_rad,
+        )

@@ -8,10 +8,11 @@ descend (done at touchdown, see failsafe.py), item reached, mission done, start 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from mission.reference import Vec3
-from quadsitl.commander.motion import Descend, Hold, Move
+from quadsitl.commander.motion import Brake, Descend, Hold, Move
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -52,7 +53,19 @@ class StartPlan:
     """Fly the mission from ``mission_seq`` with ``quadsitl.guidance.mission.plan_mission``."""
 
 
-Step = Goto | Wait | Land | Reached | MissionDone | StartPlan
+@dataclass(frozen=True, slots=True)
+class Stop:
+    """Brake smoothly to rest from the current reference velocity."""
+
+
+@dataclass(frozen=True, slots=True)
+class Then:
+    """Steps built when this one starts (from where the vehicle is by then)."""
+
+    build: Callable[[], list]
+
+
+Step = Goto | Wait | Land | Reached | MissionDone | StartPlan | Stop | Then
 
 
 class SequencerMixin:
@@ -102,6 +115,13 @@ class SequencerMixin:
             if isinstance(step, Wait):
                 self._set_traj(Hold(pos, yaw), t_us)
                 return
+            if isinstance(step, Stop):
+                ref = self.reference(self._t_us)
+                self._set_traj(Brake(ref.pos_ned_m, ref.vel_ned_m_s, ref.yaw_rad, 2.0 * self.params.get("MPC_ACC_HOR")), t_us)
+                return
+            if isinstance(step, Then):
+                self._steps = list(step.build()) + self._steps
+                continue
             if isinstance(step, Land):
                 self._set_traj(Descend(pos, yaw, self.params.get("MPC_LAND_SPEED"), self.params.get("MPC_ACC_VERT")), t_us)
                 return
@@ -143,6 +163,8 @@ class SequencerMixin:
                 done = err <= step.accept_m or elapsed >= dur + _ACCEPT_TIMEOUT_S
         elif isinstance(step, Wait):
             done = elapsed >= step.seconds
+        elif isinstance(step, Stop):
+            done = elapsed >= self._traj.duration_s
         # Land completes in _check_landing
         if done:
             self._start_next(t_us)

@@ -6,9 +6,9 @@ the API link, where QGroundControl and ``udpin`` clients listen), and it adds ev
 sends a datagram to a bound port; a peer silent for ``peer_timeout_s`` (wall clock) is
 dropped. Everything the vehicle says goes to every target of every link.
 
-Received datagrams are queued (bounded: a flood is counted and dropped, never allowed to
-grow memory or starve the control loop); the daemon drains the queue between simulation
-chunks with ``drain``.
+Received datagrams are queued per peer (bounded: a flood is counted and dropped, never
+allowed to grow memory or starve the control loop) and drained round-robin across peers
+between simulation chunks (``drain``), so one peer flooding the port delays nobody else.
 """
 
 from __future__ import annotations
@@ -62,12 +62,12 @@ class UdpEndpoint:
         links: list[tuple[str, int, tuple[Addr, ...]]],
         *,
         peer_timeout_s: float = 10.0,
-        queue_limit: int = 4096,
+        queue_limit: int = 1024,  # per peer
     ) -> None:
         self.bind_host = bind_host
         self.links = [_Link(name, port, tuple(targets)) for name, port, targets in links]
         self.peer_timeout_s = peer_timeout_s
-        self.queue: collections.deque[tuple[bytes, Addr, str]] = collections.deque()
+        self.queues: dict[tuple[str, Addr], collections.deque[bytes]] = {}
         self.queue_limit = queue_limit
         self.overflow = 0
         self.send_errors = 0
@@ -98,18 +98,31 @@ class UdpEndpoint:
         if addr not in link.peers:
             self.new_peers.append((link.name, addr))
         link.peers[addr] = now
-        if len(self.queue) >= self.queue_limit:
+        q = self.queues.get((link.name, addr))
+        if q is None:
+            q = self.queues[(link.name, addr)] = collections.deque()
+        if len(q) >= self.queue_limit:
             self.overflow += 1
             return
-        self.queue.append((data, addr, link.name))
+        q.append(data)
         if self.on_datagram is not None:
             self.on_datagram()
 
+    def pending(self) -> bool:
+        return bool(self.queues)
+
     def drain(self, limit: int) -> list[tuple[bytes, Addr, str]]:
-        out = []
-        q = self.queue
-        while q and len(out) < limit:
-            out.append(q.popleft())
+        """Up to ``limit`` datagrams, one per peer in turn."""
+        out: list[tuple[bytes, Addr, str]] = []
+        queues = self.queues
+        while queues and len(out) < limit:
+            for key in list(queues):
+                q = queues[key]
+                out.append((q.popleft(), key[1], key[0]))
+                if not q:
+                    del queues[key]
+                if len(out) >= limit:
+                    break
         return out
 
     # ---------------------------------------------------------------- send

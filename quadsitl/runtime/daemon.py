@@ -391,7 +391,7 @@ class Daemon:
             # request is answered within a fraction of a millisecond, not a chunk later.
             while delay > 0.0 and not self._stop.is_set():
                 self._wake.clear()
-                if not self.endpoint.queue:
+                if not self.endpoint.pending():
                     try:
                         await asyncio.wait_for(self._wake.wait(), delay)
                     except TimeoutError:

@@ -57,6 +57,13 @@ def wait(m, kind, timeout_s=5.0, cond=lambda msg: True):
     return None
 
 
+def drain(m) -> None:
+    """Read what queued up while the test was busy elsewhere: a client socket holds only a
+    few hundred datagrams, and a reply arriving at a full buffer is lost (by the kernel)."""
+    while m.recv_match(blocking=False) is not None:
+        pass
+
+
 def latest(m, kind, cond=lambda msg: True):
     """The newest message of ``kind`` (drains what queued up while the test was not reading)."""
     last = None
@@ -288,6 +295,7 @@ def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
     hb = wait(m, "HEARTBEAT", timeout_s=5.0)
     assert hb is not None
     time.sleep(1.0)
+    drain(m)
     m.mav.param_request_read_send(m.target_system, 1, b"MIS_TAKEOFF_ALT", -1)
     p = wait(m, "PARAM_VALUE", timeout_s=5.0, cond=lambda v: v.param_id == "MIS_TAKEOFF_ALT")
     assert p is not None
@@ -306,9 +314,11 @@ def test_two_instances_side_by_side():
         assert a.sysid != b.sysid
         ma = connect(a.gcs_port, a.sysid)
         mb = connect(b.api_port, b.sysid)
+        drain(ma)
         ma.mav.param_set_send(a.sysid, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
         pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
         assert pa is not None and pa.param_value == pytest.approx(3.0)
+        drain(mb)
         mb.mav.param_request_read_send(b.sysid, 1, b"MPC_XY_CRUISE", -1)
         pb = wait(mb, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
         assert pb is not None and pb.param_value == pytest.approx(5.0)  # its own table

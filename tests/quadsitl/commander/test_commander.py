@@ -264,3 +264,30 @@ def test_battery_drains_with_thrust_and_warns_below_threshold():
     assert c.battery.soc < soc0
     v.run(240.0)  # down to ≈ 0 % : the warning at BAT_LOW_THR (15 %) has been given
     assert any("Battery low" in t for t in v.texts())
+
+
+def test_hold_while_moving_brakes_smoothly_to_rest():
+    v = Perfect()
+    c = v.c
+    assert c.arm(v.t).ok and c.takeoff(v.t).ok
+    v.run(6.0)
+    assert c.reposition(v.t, (60.0, 0.0, -2.5), None, None).ok
+    v.run(14.0)  # mid-move (the 60 m move takes ≈ 30 s), near cruise speed
+    before = c.reference(v.t)
+    assert before.vel_ned_m_s[0] > 3.0
+    assert c.set_mode(Mode.HOLD, v.t).ok
+    after = c.reference(v.t)
+    assert after.vel_ned_m_s == pytest.approx(before.vel_ned_m_s, abs=1e-6)  # no velocity step
+    assert after.pos_ned_m == pytest.approx(before.pos_ned_m, abs=1e-6)
+    peak_dec = 0.0
+    prev = after.vel_ned_m_s[0]
+    for _ in range(300):
+        v.run(0.02)
+        vel = c.reference(v.t).vel_ned_m_s[0]
+        peak_dec = max(peak_dec, (prev - vel) / 0.02)
+        prev = vel
+    assert prev == pytest.approx(0.0, abs=1e-9)
+    assert peak_dec <= 2.0 * v.params.get("MPC_ACC_HOR") * 1.05
+    x_stop = c.reference(v.t).pos_ned_m[0]
+    v.run(5.0)
+    assert c.reference(v.t).pos_ned_m[0] == pytest.approx(x_stop)  # and holds there

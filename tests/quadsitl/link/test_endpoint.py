@@ -48,8 +48,18 @@ def test_boot_target_peers_and_expiry():
                 peer.sendto(b"x%d" % i, ("127.0.0.1", api_port))
             await asyncio.sleep(0.1)
             assert len(ep.drain(100)) == 5 and ep.overflow == 5
+            # a flooding peer does not delay another one: draining takes one per peer in turn
+            flood = _sock()
+            for i in range(5):
+                flood.sendto(b"junk", ("127.0.0.1", gcs_port))
+            peer.sendto(b"legit", ("127.0.0.1", api_port))
+            await asyncio.sleep(0.1)
+            first_two = [d for d, _a, _l in ep.drain(2)]
+            assert sorted(first_two) == [b"junk", b"legit"]
+            assert len(ep.drain(100)) == 4 and not ep.pending()
+            flood.close()
             await asyncio.sleep(0.4)
-            assert ep.expire_peers() == [("api", peer.getsockname())]
+            assert ("api", peer.getsockname()) in ep.expire_peers()
             ep.send([b"after"])
             assert await _recv(listener) == b"after"
             assert await _recv(peer, 0.2) is None  # a silent peer is no longer sent to

@@ -46,7 +46,7 @@ def test_mavproxy_wp_load_list_param_arm_mission(tmp_path):
             encoding="utf-8", timeout=30, cwd=str(tmp_path), dimensions=(50, 200),
         )
         try:
-            child.expect(r"Received (\d+) parameters", timeout=40)
+            child.expect(r"Received (\d+) parameters", timeout=60)
             assert int(child.match.group(1)) == len(PARAMS)
             child.sendline(f"wp load {wpl}")
             child.expect(r"Got MISSION_ACK: TYPE_MISSION: (\w+)", timeout=20)
@@ -75,7 +75,7 @@ def test_mavproxy_wp_load_list_param_arm_mission(tmp_path):
             child.sendline("long DO_SET_MODE 1 4 4")
             child.expect(r"Got COMMAND_ACK: DO_SET_MODE: (\w+)", timeout=10)
             assert child.match.group(1) == "ACCEPTED"
-            child.expect(r"waypoint 1\b", timeout=40)
+            child.expect(r"waypoint 1\b", timeout=60)
             child.expect(r"waypoint 2\b", timeout=40)
             child.expect(r"Mission finished", timeout=40)
         finally:

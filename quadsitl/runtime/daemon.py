@@ -93,6 +93,23 @@ class VehicleState:
         self.load = 0.0
 
 
+def _warm_up(profile, source) -> None:
+    """Fly a throwaway simulator for one step in the air, before "ready": the simulator
+    compiles its flight kernels on first use (about a second), which must not happen as a
+    stall of the paced loop at the first take-off."""
+    from firmware_sim.bus import ActuatorCommand, SensorId
+    from firmware_sim.simulator import Simulator
+
+    warm = Simulator(profile, seed=0, position_source=source, initial_pos_ned_m=(0.0, 0.0, -10.0))
+    dt = warm.physics_period_us
+    n = len(profile.rotors)
+    for k in range(3):
+        warm.step_physics(k * dt, ActuatorCommand(t_us=k * dt, rotor_thrust_n=(1.0,) * n))
+        for sensor in SensorId:
+            warm.poll(sensor, (k + 1) * dt)
+    _ = warm.truth
+
+
 def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     """Simulator, flight stack with every controller that builds, commander, EmbeddedSim."""
     from firmware_sim.profile import load_vehicle_profile
@@ -107,6 +124,7 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     model = vehicle_model_from_profile(profile)
     source = None if cfg.position_source is None else FixKind(cfg.position_source)
     sim = Simulator(profile, seed=cfg.seed, position_source=source)
+    _warm_up(profile, source)
     rates = Rates()
     controllers = {}
     for name in CONTROLLER_MODULES:
@@ -141,7 +159,9 @@ class Daemon:
         self.view = VehicleState(self.commander, cfg.home)
         self.link = LinkCore(self.view, self.params, system_id=self.system_id,
                              on_mission=self._mission_stored, on_param=self._param_changed)
-        self.link.time_scale = cfg.speed or 1.0
+        # --speed max: until the real-time factor is measured, assume a fast one (a link-loss
+        # timer that is too long is harmless, one that is too short lands the vehicle)
+        self.link.time_scale = cfg.speed or 100.0
         self.link.event_hook = self._on_event
         self._last_mode = self.commander.mode
         gcs_port, api_port = px4_ports(cfg.instance)
@@ -402,7 +422,7 @@ class Daemon:
     async def _housekeeping(self) -> None:
         last_sim, last_wall = self.es.t_us, self.wall.elapsed_s()
         while True:
-            await asyncio.sleep(1.0)
+            await asyncio.sleep(0.25 if not self._rtf_measured else 1.0)
             for name, addr in self.endpoint.new_peers:
                 log.info("%s link: new peer %s:%d", name, *addr)
             self.endpoint.new_peers.clear()

@@ -110,6 +110,18 @@ def _warm_up(profile, source) -> None:
     _ = warm.truth
 
 
+def vehicle_controller_profile(params: ParamTable, controller: str, fix: FixKind) -> dict:
+    """A controller's profile on this vehicle: the gain parameters over a base for its sensors.
+
+    GPI's defaults are the paper's structure tuned for motion-capture fixes; on GPS-grade
+    fixes the daemon starts from GPI's ``gps`` preset instead (it diverges otherwise).
+    """
+    cfg = controller_profile(params, controller)
+    if controller == "gpi" and fix is FixKind.GPS:
+        cfg = {"preset": "gps", **cfg}
+    return cfg
+
+
 def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     """Simulator, flight stack with every controller that builds, commander, EmbeddedSim."""
     from firmware_sim.profile import load_vehicle_profile
@@ -124,12 +136,15 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     model = vehicle_model_from_profile(profile)
     source = None if cfg.position_source is None else FixKind(cfg.position_source)
     sim = Simulator(profile, seed=cfg.seed, position_source=source)
+    fix = source if source is not None else profile.sensors.position_source
     _warm_up(profile, source)
     rates = Rates()
     controllers = {}
     for name in CONTROLLER_MODULES:
         try:
-            controllers[name] = make_controller(name, model, controller_profile(params, name), 1.0 / rates.controller_hz)
+            controllers[name] = make_controller(
+                name, model, vehicle_controller_profile(params, name, fix), 1.0 / rates.controller_hz
+            )
         except Exception as exc:  # noqa: BLE001 - a missing/broken controller must not stop the vehicle
             log.warning("controller %s not available: %s", name, exc)
     if not controllers:
@@ -154,6 +169,7 @@ class Daemon:
             stored_mission, w = self.store.load_mission()
             self.warnings += w
         self.es, self.commander, self.model = build_vehicle(cfg, self.params)
+        self.fix_kind = self.es.sim.sensors.fix_cfg.kind
         if stored_mission:
             self.commander.set_mission(stored_mission, 0)
         self.view = VehicleState(self.commander, cfg.home)
@@ -246,7 +262,8 @@ class Daemon:
             return
         try:
             stack.controllers[ctrl] = make_controller(
-                ctrl, self.model, controller_profile(self.params, ctrl), 1.0 / self.es.rates.controller_hz
+                ctrl, self.model, vehicle_controller_profile(self.params, ctrl, self.fix_kind),
+                1.0 / self.es.rates.controller_hz,
             )
         except ValueError as exc:  # SchemaError is a ValueError
             raise ParamError(ctrl, f"controller refuses the gains: {exc}") from None

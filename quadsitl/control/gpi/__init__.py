@@ -13,15 +13,48 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from firmware_sim.schema import from_mapping
+from firmware_sim.schema import SchemaError, from_mapping
 from quadsitl.control.gpi.controller import GpiController
 from quadsitl.control.gpi.design import AxisPoles, GpiConfig
 from quadsitl.control.model import VehicleModel
 
-__all__ = ["AxisPoles", "GpiConfig", "GpiController", "make"]
+__all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "make"]
+
+# Named starting points for a profile (``preset: gps`` in ``controller_profile``; the other
+# keys of the profile override the preset's). The defaults of GpiConfig are the paper's GPI
+# tuned for motion-capture fixes.
+PRESETS: dict[str, dict[str, object]] = {
+    # GPS-grade position (Iris `gps`: 10 Hz, 0.5 m / 0.8 m noise, 100 ms latency). Fed the raw
+    # fix, the paper's 7th-order loop cannot be both stable and useful with fixes this noisy
+    # and late, so this feeds back the estimator's fused position (not the paper's
+    # structure) at 3 rad/s, re-anchoring the governor only beyond 2 m.
+    "gps": {
+        "position_feedback": "filtered",
+        "x": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
+        "y": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
+        "z": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
+        "reanchor_error_m": 2.0,
+    },
+}
+
+
+def _with_preset(cfg: Mapping[str, object]) -> Mapping[str, object]:
+    if "preset" not in cfg:
+        return cfg
+    name = cfg["preset"]
+    if name not in PRESETS:
+        raise SchemaError("controller_profile.preset",
+                          f"must be one of {', '.join(map(repr, PRESETS))}, got {name!r}")
+    out: dict[str, object] = {k: (dict(v) if isinstance(v, dict) else v) for k, v in PRESETS[name].items()}
+    for key, value in cfg.items():
+        if key == "preset":
+            continue
+        base = out.get(key)
+        out[key] = {**base, **value} if isinstance(base, dict) and isinstance(value, Mapping) else value
+    return out
 
 
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> GpiController:
     """The controller for ``model`` at period ``dt_s``; profile errors are SchemaError."""
-    config = from_mapping(GpiConfig, cfg, "controller_profile")
+    config = from_mapping(GpiConfig, _with_preset(cfg), "controller_profile")
     return GpiController(model, config, dt_s)

@@ -332,13 +332,20 @@ class Daemon:
         except ImportError as exc:
             log.warning("rerun logging unavailable: %s", exc)
             return
+        cfg = self.cfg
         try:
-            rec = open_recording(rrd_path=self.cfg.rrd, live=self.cfg.rerun_live, url=self.cfg.rerun_url)
             try:
                 af = airframe_from(self.model)
             except Exception:  # noqa: BLE001
                 af = None
-            self.rerun = RerunLogger(rec, airframe=af, max_latency_s=1.0)
+            # The recording is opened by the logger: on its worker thread when live, since
+            # connecting to an absent viewer blocks for seconds and must not stall the loop.
+            self.rerun = RerunLogger(
+                lambda: open_recording(rrd_path=cfg.rrd, live=cfg.rerun_live, url=cfg.rerun_url),
+                airframe=af,
+                threaded=cfg.rerun_live,
+                max_latency_s=0.2 if cfg.rerun_live else 1.0,
+            )
             self.rerun.attach(self.es, 20_000)
         except Exception as exc:  # noqa: BLE001 - logging must never stop the vehicle
             log.warning("rerun logging disabled: %s", exc)

@@ -20,7 +20,13 @@ def _module(path: str | Path):
 
 
 def load_mission(path: str | Path) -> MissionFile:
-    return _module(path).load(path)
+    mod = _module(path)
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise MissionFormatError(f"cannot read file: {exc.strerror}", source=str(p)) from None
+    return mod.loads(text, str(p))
 
 
 def save_mission(path: str | Path, mission: MissionFile) -> None:

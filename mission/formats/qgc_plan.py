@@ -84,15 +84,6 @@ def _item(raw: Any, i: int, source: str | None) -> MissionItem:
     return checked_item(fields, int_encoded=False, source=source, line=None, key_path=where)
 
 
-def load(path: str | Path) -> MissionFile:
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise MissionFormatError(f"cannot read file: {exc.strerror}", source=str(p)) from None
-    return loads(text, str(p))
-
-
 def _nan_to_null(v: float | None) -> float | None:
     return None if v is None or math.isnan(v) else v
 

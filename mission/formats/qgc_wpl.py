@@ -58,15 +58,6 @@ def loads(text: str, source: str | None = None) -> MissionFile:
     return MissionFile(items=renumber(items), notes=tuple(notes))
 
 
-def load(path: str | Path) -> MissionFile:
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise MissionFormatError(f"cannot read file: {exc.strerror}", source=str(p)) from None
-    return loads(text, str(p))
-
-
 def _f(v: float | None) -> str:
     return "nan" if v is None else repr(float(v))
 

@@ -237,15 +237,6 @@ def loads(text: str, source: str | None = None) -> MissionFile:
     return _Reader(text, source).mission()
 
 
-def load(path: str | Path) -> MissionFile:
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise MissionFormatError(f"cannot read file: {exc.strerror}", source=str(p)) from None
-    return loads(text, str(p))
-
-
 # ------------------------------------------------------------------ writing
 def _num(v: float) -> float | int:
     return int(v) if float(v).is_integer() and abs(v) < 1e15 else v

@@ -26,6 +26,7 @@ from mission.geo import GeoPoint
 from mission.path import PathReference, project
 from quadsitl.control.base import Setpoint
 from quadsitl.control.registry import make_controller
+from quadsitl.runtime.daemon import vehicle_controller_profile
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.guidance.mission import MissionParams, limits_from_model, plan_mission
 from quadsitl.params import ParamTable
@@ -60,7 +61,10 @@ def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris", v
     w = WindConfig(steady_ned_m_s=(-1.41, -1.41, 0.0)) if wind else WindConfig()
     sim = Simulator(vp, wind=w, seed=seed, physics_hz=1000)
     est = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
-    ctrls = {c: make_controller(c, model, {}, 1.0 / 500.0) for c in ("pid", "gpi", "tfl")}
+    # the daemon's profiles for this vehicle's position sensor (GPI's gps preset on GPS)
+    fix = vp.sensors.position_source
+    ctrls = {c: make_controller(c, model, vehicle_controller_profile(ParamTable(), c, fix), 1.0 / 500.0)
+             for c in ("pid", "gpi", "tfl")}
     es = EmbeddedSim(sim, FlightStack(model, est, ctrls), PlanSource(plan), Rates())
     stats: dict[str, list[float]] = {}
     lam: dict[int, float] = {}

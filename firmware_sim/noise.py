@@ -12,13 +12,13 @@ import numpy as np
 BLOCK = 1024
 
 
-class NormalStream:
-    """Standard normal floats from ``rng``, drawn in blocks."""
+class _BlockStream:
+    """Floats from ``draw(n)`` (a Generator method), drawn ``block`` at a time."""
 
-    __slots__ = ("_rng", "_buf", "_i", "_n")
+    __slots__ = ("_draw", "_buf", "_i", "_n")
 
-    def __init__(self, rng: np.random.Generator, block: int = BLOCK) -> None:
-        self._rng = rng
+    def __init__(self, draw, block: int = BLOCK) -> None:
+        self._draw = draw
         self._n = block
         self._buf: list[float] = []
         self._i = block
@@ -26,7 +26,7 @@ class NormalStream:
     def next(self) -> float:
         i = self._i
         if i >= self._n:
-            self._buf = self._rng.standard_normal(self._n).tolist()
+            self._buf = self._draw(self._n).tolist()
             i = 0
         self._i = i + 1
         return self._buf[i]
@@ -35,7 +35,7 @@ class NormalStream:
         """Reserve ``n`` values: returns the buffer and the index of the first (n ≤ block)."""
         i = self._i
         if i + n > self._n:
-            self._buf = self._rng.standard_normal(self._n).tolist()
+            self._buf = self._draw(self._n).tolist()
             i = 0
         self._i = i + n
         return self._buf, i
@@ -43,28 +43,26 @@ class NormalStream:
     def next3(self) -> tuple[float, float, float]:
         i = self._i
         if i + 3 > self._n:
-            self._buf = self._rng.standard_normal(self._n).tolist()
+            self._buf = self._draw(self._n).tolist()
             i = 0
         self._i = i + 3
         b = self._buf
         return b[i], b[i + 1], b[i + 2]
 
 
-class UniformStream:
-    """Uniform [0, 1) floats from ``rng``, drawn in blocks."""
+class NormalStream(_BlockStream):
+    """Standard normal floats from ``rng``, drawn in blocks."""
 
-    __slots__ = ("_rng", "_buf", "_i", "_n")
+    __slots__ = ()
 
     def __init__(self, rng: np.random.Generator, block: int = BLOCK) -> None:
-        self._rng = rng
-        self._n = block
-        self._buf: list[float] = []
-        self._i = block
+        super().__init__(rng.standard_normal, block)
 
-    def next(self) -> float:
-        i = self._i
-        if i >= self._n:
-            self._buf = self._rng.random(self._n).tolist()
-            i = 0
-        self._i = i + 1
-        return self._buf[i]
+
+class UniformStream(_BlockStream):
+    """Uniform [0, 1) floats from ``rng``, drawn in blocks."""
+
+    __slots__ = ()
+
+    def __init__(self, rng: np.random.Generator, block: int = BLOCK) -> None:
+        super().__init__(rng.random, block)

@@ -16,8 +16,8 @@ RK4 at a fixed step; the quaternion is renormalised after each step. The kernel 
 Python floats: one RK4 step is four derivative evaluations of ~120 flops, generated once per
 airframe as straight-line code (see ``make_rk4``), ≈ 5.5 µs on this machine; numpy on
 3-vectors costs 10–20× more (STYLE.md). The same generated function is then compiled with
-numba where it is installed (≈ 0.65 µs per step, bit-identical here, ≈ 1 s to compile once
-per airframe and process); ``jit=False`` or an absent numba keeps the Python kernel. The
+numba where it is installed (≈ 0.65 µs per step, equal to the Python kernel to the last
+bit or two; ≈ 1 s to compile, once per airframe, cached on disk across processes); ``jit=False`` or an absent numba keeps the Python kernel. The
 readable numpy form lives in ``tests/firmware_sim/test_rigid_body.py`` as the reference both
 kernels are checked against, for every branch of the generator.
 """
@@ -205,9 +205,6 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     if jit and numba is not None:
         rk4_step = _compiled(src, rk4_step)
     specific_force = _specific_force_fn(c["inv_m"], c["cl"], c["cq"], c["drag"])
-    if jit and numba is not None:
-        specific_force = _compiled(f"specific_force {c['inv_m']!r} {c['cl']!r} {c['cq']!r}",
-                                   specific_force)
     return rk4_step, specific_force
 
 
@@ -242,8 +239,54 @@ def _specific_force_fn(inv_m: float, cl: list[float], cq: list[float], drag: boo
 
 
 def _compiled(src: str, fn: Callable) -> Callable:
+    """The numba-compiled ``rk4_step`` of ``src``, compiled once per process and cached on disk.
+
+    The generated source is written to a module in the kernel cache directory
+    (``$QUADSITL_KERNEL_CACHE``, else ``~/.cache/quadsitl/kernels``) so that numba's own
+    on-disk cache applies: the first process compiles (≈ 1 s), later ones load. It is
+    compiled here, at set-up, so no flight pays for it. Any failure to use the cache falls
+    back to compiling in memory.
+    """
     kernel = _JIT_KERNELS.get(src)
     if kernel is None:
-        kernel = numba.njit(fn)
+        kernel = _cached_kernel(src)
+        if kernel is None:
+            kernel = numba.njit(fn)
+            _warm(kernel)
         _JIT_KERNELS[src] = kernel
     return kernel
+
+
+def _warm(kernel: Callable) -> None:
+    """Compile (or load) the kernel's one signature now: 13 floats, then 8 floats."""
+    kernel((0.0,) * 6 + (1.0, 0.0, 0.0, 0.0) + (0.0,) * 3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
+
+
+def _cached_kernel(src: str) -> Callable | None:
+    import hashlib
+    import importlib.util
+    import os
+    import sys
+    from pathlib import Path
+
+    root = os.environ.get("QUADSITL_KERNEL_CACHE") or Path.home() / ".cache" / "quadsitl" / "kernels"
+    name = "rk4_" + hashlib.sha256(src.encode()).hexdigest()[:20]
+    path = Path(root) / f"{name}.py"
+    try:
+        if not path.exists() or path.read_text() != src:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(src)
+            os.replace(tmp, path)  # atomic: concurrent processes never see half a file
+        mod_name = f"quadsitl_kernel_{name}"
+        module = sys.modules.get(mod_name)
+        if module is None:
+            spec = importlib.util.spec_from_file_location(mod_name, path)
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+            sys.modules[mod_name] = module  # numba's cache re-imports the module by name
+        kernel = numba.njit(cache=True)(module.rk4_step)
+        _warm(kernel)
+        return kernel
+    except Exception:  # noqa: BLE001 - an unwritable home or a numba cache error: compile in memory
+        return None

@@ -177,3 +177,20 @@ def test_wind_acts_through_drag_and_the_vehicle_drifts_to_wind_speed() -> None:
         sim.step_physics(k * 1000, ActuatorCommand(t_us=k * 1000, rotor_thrust_n=(h,) * 4))
     v = sim.truth.vel_ned_m_s
     assert v[0] == pytest.approx(2.0, abs=1e-3) and v[1] == pytest.approx(-1.0, abs=1e-3)
+
+
+def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monkeypatch) -> None:
+    from firmware_sim import rigid_body
+
+    monkeypatch.setenv("QUADSITL_KERNEL_CACHE", str(tmp_path))
+    py_step, _ = make_rk4(1.3, J_FULL.tolist(), 9.8, (0.5, 0.6, 0.1), (0.03, 0.04, 0.13), jit=False)
+    kernel = rigid_body._cached_kernel(py_step.rk4_source)
+    assert kernel is not None
+    written = list(tmp_path.glob("rk4_*.py"))
+    assert len(written) == 1 and written[0].read_text() == py_step.rk4_source
+    assert list((tmp_path / "__pycache__").glob("*.nbi")), "numba wrote no cache index"
+    s = make_state((1.0, 2.0, -3.0), (0.5, -0.2, 0.1), (0.9, 0.1, -0.2, 0.3), (0.4, -0.5, 0.6))
+    s = s[:6] + tuple(c / math.sqrt(sum(q * q for q in s[6:10])) for c in s[6:10]) + s[10:]
+    args = (12.0, 0.01, -0.02, 0.005, 1.0, -0.5, 0.2, 0.001)
+    # the same operations; LLVM may round the last bit differently (e.g. ** 0.5 vs sqrt)
+    np.testing.assert_allclose(kernel(s, *args), py_step(s, *args), rtol=1e-14, atol=1e-15)

@@ -334,6 +334,15 @@ class TimeScaled:
         )
 
 
+def start_times(durations_s) -> tuple[tuple[float, ...], float]:
+    """Start time of each of consecutive pieces, and their total duration."""
+    starts, t = [], 0.0
+    for d in durations_s:
+        starts.append(t)
+        t += d
+    return tuple(starts), t
+
+
 class Sequence:
     """Finite trajectories one after another; after the last, its final sample is held."""
 
@@ -343,12 +352,7 @@ class Sequence:
         if not pieces:
             raise TrajectoryError("empty sequence")
         self.pieces = tuple(pieces)
-        starts, t = [], 0.0
-        for p in self.pieces:
-            starts.append(t)
-            t += p.duration_s
-        self.starts_s = tuple(starts)
-        self._duration = t
+        self.starts_s, self._duration = start_times(p.duration_s for p in self.pieces)
 
     @property
     def duration_s(self) -> float:

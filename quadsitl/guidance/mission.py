@@ -33,7 +33,14 @@ from mission.feasibility import Limits, Verdict, check_trajectory
 from mission.geo import GeoPoint, ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
 from mission.reference import Vec3
-from mission.trajectory import Hold, TimeScaled, point_to_point, through_waypoints, wrap_pi
+from mission.trajectory import (
+    Hold,
+    TimeScaled,
+    point_to_point,
+    start_times,
+    through_waypoints,
+    wrap_pi,
+)
 from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
 from quadsitl.guidance.settings import MissionParams, Report, limits_from_model
 
@@ -62,12 +69,7 @@ class MissionPlan:
     def __init__(self, pieces: Sequence[_Piece], reached: Sequence[tuple[int, float]], report: Report,
                  end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool) -> None:
         self.pieces = tuple(pieces)
-        starts, t = [], 0.0
-        for p in self.pieces:
-            starts.append(t)
-            t += p.duration_s
-        self.starts_s = tuple(starts)
-        self.duration_s = t
+        self.starts_s, self.duration_s = start_times(p.duration_s for p in self.pieces)
         self.reached = tuple(reached)  # (seq, t_s), in time order
         self.report = report
         self.end_pos_ned_m = end_pos_ned_m

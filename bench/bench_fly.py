@@ -3,9 +3,9 @@
     python bench/bench_fly.py [SCENARIO ...] [--seconds S] [--controller NAME] [--cpu]
 
 For each scenario (default: mission/examples/hover.yaml) it flies S simulated seconds in
-lockstep (physics 1 kHz, IMU 1 kHz, controller 500 Hz, estimator 250 Hz, the profile's
-position/baro/mag rates) and prints the real-time factor; then it flies again with a timer
-around each stage and prints the wall time per simulated second spent in each (the timers
+lockstep (physics 1 kHz, IMU sampled at 1 kHz and delivered at 250 Hz, controller 500 Hz,
+estimator 250 Hz, the profile's position/baro/mag rates) and prints the real-time factor;
+then it flies again with a timer around each stage and prints the wall time per simulated second spent in each (the timers
 add a little overhead of their own, shown as "other").
 
 With ``--cpu`` every figure is on process CPU time (``time.process_time``) instead of wall

@@ -55,6 +55,10 @@ class ImuSample:
     t_us: int  # time of measurement (already includes the sensor's latency on delivery)
     accel_frd_m_s2: Vec3  # specific force, body FRD
     gyro_frd_rad_s: Vec3
+    # How many raw samples (at the IMU's sampling rate, the newest at ``t_us``) this one is
+    # the mean of: an integrating IMU delivers delta angle and delta velocity over its output
+    # period divided by that period (as PX4's sensor pipeline does), 1 for a raw sample.
+    samples_averaged: int = 1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

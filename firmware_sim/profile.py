@@ -52,10 +52,17 @@ def _positive(name: str, value: float) -> None:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ImuConfig:
-    """Gyro + accelerometer. Densities are continuous-time; σ per sample = density·√rate."""
+    """Gyro + accelerometer. Densities are continuous-time; σ per sample = density·√rate.
+
+    ``rate_hz`` is the sampling rate; ``output_rate_hz`` (None: the same) the rate samples are
+    delivered at, each the mean of the raw samples since the previous one — the delta angle
+    and delta velocity over the output period, as PX4 integrates its IMU (IMU_INTEG_RATE).
+    The noise of a delivered sample is that of the mean: σ = density·√output_rate.
+    """
 
     enabled: bool = True
     rate_hz: float = 1000.0
+    output_rate_hz: float | None = None
     latency_s: float = 0.0
     gyro_noise_density_rad_s_rthz: float = 0.00018665
     gyro_bias_random_walk_rad_s2_rthz: float = 3.8785e-05
@@ -66,6 +73,12 @@ class ImuConfig:
 
     def __post_init__(self) -> None:
         _positive("rate_hz", self.rate_hz)
+        if self.output_rate_hz is not None:
+            _positive("output_rate_hz", self.output_rate_hz)
+            ratio = self.rate_hz / self.output_rate_hz
+            if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+                raise ValueError(f"output_rate_hz ({self.output_rate_hz:g}) must divide rate_hz "
+                                 f"({self.rate_hz:g}) a whole number of times")
         _nonneg("latency_s", self.latency_s)
         _nonneg("noise densities and random walks", self.gyro_noise_density_rad_s_rthz,
                 self.gyro_bias_random_walk_rad_s2_rthz, self.accel_noise_density_m_s2_rthz,

@@ -6,9 +6,12 @@ measurement. Frames and units as in ``firmware_sim.bus`` (NED, FRD, SI).
 
 Noise models (discrete, per sample at rate ``f``):
 
-- IMU: ``gyro = ω + b_g + σ_g n`` with ``σ_g = N_g √f`` (noise density ``N_g`` in
+- IMU: ``gyro = ω̄ + b_g + σ_g n`` with ``σ_g = N_g √f`` (noise density ``N_g`` in
   rad/s/√Hz) and a random-walk bias ``b_g ← b_g + K_g √(1/f) n`` (``K_g`` in rad/s²/√Hz);
-  the accelerometer likewise, on the specific force in FRD.
+  the accelerometer likewise, on the specific force in FRD. The IMU samples the truth at
+  ``rate_hz`` and delivers at ``output_rate_hz`` = f the mean ω̄ of the raw samples since its
+  last delivery (PX4's integrated IMU); white noise averaged over a period has exactly the
+  σ above, so it is drawn once per delivery.
 - Position fix: white noise of the configured 1-σ per axis (horizontal, vertical), velocity
   noise where the source gives velocity (GPS), independent per-sample dropouts.
 - Barometer: altitude above home with white noise and a random-walk drift, pressure from the
@@ -112,9 +115,12 @@ class SensorBus:
         gens = {k: [np.random.default_rng(c) for c in seeds[k].spawn(2)]
                 for k in ("imu", fix_slot, "baro", "mag")}
         pp = physics_period_us
+        ic = self.imu_cfg
+        # The IMU channel schedules deliveries (output rate); raw sampling has its own grid.
+        self.imu_raw_period_us = _Channel(_IMU, ic.enabled, ic.rate_hz, 0.0, pp, 0.0, None).period_us
         self.channels = {
-            SensorId.IMU: _Channel(SensorId.IMU, self.imu_cfg.enabled, self.imu_cfg.rate_hz,
-                                   self.imu_cfg.latency_s, pp, 0.0, None),
+            SensorId.IMU: _Channel(SensorId.IMU, ic.enabled, ic.output_rate_hz or ic.rate_hz,
+                                   ic.latency_s, pp, 0.0, None),
             SensorId.POSITION: _Channel(SensorId.POSITION, self.fix_cfg.enabled, self.fix_cfg.rate_hz,
                                         self.fix_cfg.latency_s, pp, self.fix_cfg.dropout_probability,
                                         gens[fix_slot][1]),
@@ -129,8 +135,11 @@ class SensorBus:
         self._n_fix = NormalStream(gens[fix_slot][0])
         self._n_baro = NormalStream(gens["baro"][0])
         self._n_mag = NormalStream(gens["mag"][0])
-        ic = self.imu_cfg
-        dt = self.channels[SensorId.IMU].period_us * 1e-6
+        # Raw IMU samples since the last delivery: count, newest instant, Σ rate, Σ specific force
+        self._raw_n = 0
+        self._raw_t_us = -1
+        self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
+        dt = self.channels[SensorId.IMU].period_us * 1e-6  # noise of the delivered mean
         self._sg = ic.gyro_noise_density_rad_s_rthz / math.sqrt(dt)
         self._sa = ic.accel_noise_density_m_s2_rthz / math.sqrt(dt)
         self._kg = ic.gyro_bias_random_walk_rad_s2_rthz * math.sqrt(dt)
@@ -195,9 +204,27 @@ class SensorBus:
             return q.popleft()[1]
         return None
 
+    def imu_raw(self, t_us: int, s: Sequence[float], sf: Sequence[float]) -> None:
+        """Take the raw IMU sample at ``t_us`` (a multiple of ``imu_raw_period_us``) of state
+        ``s`` and specific force ``sf``, true values only: the noise is drawn per delivered
+        sample. The simulator calls this after each physics step that ends on the raw grid;
+        a delivery takes its own instant's sample if that has not been taken."""
+        if t_us == self._raw_t_us:
+            return
+        self._raw_t_us = t_us
+        self._raw_n += 1
+        self._raw_gx += s[10]
+        self._raw_gy += s[11]
+        self._raw_gz += s[12]
+        self._raw_ax += sf[0]
+        self._raw_ay += sf[1]
+        self._raw_az += sf[2]
+
     def _measure(self, sid, ch: _Channel, t_us: int, state, sim) -> SensorSample | None:
         if sid is _IMU:
-            sample = self._imu(t_us, state, sim.specific_force_frd())
+            if self._raw_t_us != t_us:
+                self.imu_raw(t_us, state, sim.specific_force_frd())
+            sample = self._imu(t_us)
         elif sid is _POSITION:
             sample = self._fix(t_us, state)
         elif sid is _BARO:
@@ -217,22 +244,28 @@ class SensorBus:
         ch.last_good = sample
         return sample
 
-    def _imu(self, t_us: int, s, sf) -> ImuSample:
+    def _imu(self, t_us: int) -> ImuSample:
+        """Deliver the mean of the raw samples taken since the last delivery, plus noise."""
+        n = self._raw_n
+        inv = 1.0 / n
+        mgx, mgy, mgz = self._raw_gx * inv, self._raw_gy * inv, self._raw_gz * inv
+        max_, may, maz = self._raw_ax * inv, self._raw_ay * inv, self._raw_az * inv
+        self._raw_n = 0
+        self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
         # 12 normals a sample, always: white noise (gyro, accel) then bias steps (gyro, accel)
         b, i = self._n_imu.take(12)
         bg, ba = self.gyro_bias, self.accel_bias
         sg, sa, kg, ka = self._sg, self._sa, self._kg, self._ka
-        gyro = (s[10] + bg[0] + sg * b[i], s[11] + bg[1] + sg * b[i + 1],
-                s[12] + bg[2] + sg * b[i + 2])
-        accel = (sf[0] + ba[0] + sa * b[i + 3], sf[1] + ba[1] + sa * b[i + 4],
-                 sf[2] + ba[2] + sa * b[i + 5])
+        gyro = (mgx + bg[0] + sg * b[i], mgy + bg[1] + sg * b[i + 1], mgz + bg[2] + sg * b[i + 2])
+        accel = (max_ + ba[0] + sa * b[i + 3], may + ba[1] + sa * b[i + 4],
+                 maz + ba[2] + sa * b[i + 5])
         bg[0] += kg * b[i + 6]
         bg[1] += kg * b[i + 7]
         bg[2] += kg * b[i + 8]
         ba[0] += ka * b[i + 9]
         ba[1] += ka * b[i + 10]
         ba[2] += ka * b[i + 11]
-        return ImuSample(t_us=t_us, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro)
+        return ImuSample(t_us=t_us, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro, samples_averaged=n)
 
     def _fix(self, t_us: int, s) -> PositionFixSample:
         c = self.fix_cfg
@@ -282,7 +315,7 @@ def _baro_sample(t_us: int, alt_m: float, c: BaroConfig) -> BaroSample:
 def _restamp(sample: SensorSample, t_us: int) -> SensorSample:
     if isinstance(sample, ImuSample):
         return ImuSample(t_us=t_us, accel_frd_m_s2=sample.accel_frd_m_s2,
-                         gyro_frd_rad_s=sample.gyro_frd_rad_s)
+                         gyro_frd_rad_s=sample.gyro_frd_rad_s, samples_averaged=sample.samples_averaged)
     if isinstance(sample, PositionFixSample):
         return PositionFixSample(t_us=t_us, kind=sample.kind, pos_ned_m=sample.pos_ned_m,
                                  vel_ned_m_s=sample.vel_ned_m_s, pos_std_m=sample.pos_std_m,
@@ -301,7 +334,8 @@ def _add3(v, b):
 def _with_bias(sample: SensorSample, b: tuple[float, float, float], baro: BaroConfig) -> SensorSample:
     if isinstance(sample, ImuSample):
         return ImuSample(t_us=sample.t_us, accel_frd_m_s2=sample.accel_frd_m_s2,
-                         gyro_frd_rad_s=_add3(sample.gyro_frd_rad_s, b))
+                         gyro_frd_rad_s=_add3(sample.gyro_frd_rad_s, b),
+                         samples_averaged=sample.samples_averaged)
     if isinstance(sample, PositionFixSample):
         return PositionFixSample(t_us=sample.t_us, kind=sample.kind,
                                  pos_ned_m=_add3(sample.pos_ned_m, b),

@@ -116,6 +116,9 @@ class Simulator:
                                  faults=faults)
         self._truth: TrueState | None = None
         self._sf: Vec3 | None = None
+        # The IMU samples the truth each step that ends on its raw grid (0: IMU disabled)
+        self._imu_raw_us = self.sensors.imu_raw_period_us if profile.sensors.imu.enabled else 0
+        self._imu_raw = self.sensors.imu_raw
 
     # ------------------------------------------------------------------ queries
 
@@ -207,6 +210,8 @@ class Simulator:
         self._t_us = t_next
         self._truth = None
         self._sf = None
+        if self._imu_raw_us and not t_next % self._imu_raw_us:
+            self._imu_raw(t_next, self._state, self.specific_force_frd())
 
     def _apply_rotor_faults(self, t_us: int) -> None:
         while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:

@@ -48,6 +48,7 @@ vehicle:
     position_source: gps
     imu:
       rate_hz: 1000.0
+      output_rate_hz: 250.0  # delta angle / velocity over 4 ms, as PX4's IMU_INTEG_RATE
       latency_s: 0.0
       gyro_noise_density_rad_s_rthz: 0.00018665
       gyro_bias_random_walk_rad_s2_rthz: 3.8785e-05

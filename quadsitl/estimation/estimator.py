@@ -138,7 +138,7 @@ class Estimator:
             dt = self._dt_max
         self._t_in = t
         self._gyro_last = g
-        self._pn += 1
+        self._pn += s.samples_averaged  # raw samples: an integrating IMU's one is a mean
         self._sgx += gx * dt
         self._sgy += gy * dt
         self._sgz += gz * dt
@@ -165,9 +165,9 @@ class Estimator:
         self._n_imu += n
         self._pn = 0
         # The mean specific force belongs to the body frame at the interval's centroid, c
-        # before its end (c = (T − h)/2, h the sample spacing; 0 for a single sample). A
-        # world-fixed vector seen from the body turns as −ω × f: carry the mean to the frame
-        # each consumer pairs it with — the attitude one sample after the interval's start
+        # before its end (c = (T − h)/2, h the raw sample spacing: n counts an integrating
+        # IMU's raw samples; 0 for a single one). A world-fixed vector seen from the body
+        # turns as −ω × f: carry the mean to the frame each consumer pairs it with — the attitude one sample after the interval's start
         # for the Mahony correction (as per-sample propagation pairs them), the end attitude
         # for the rotation to NED.
         c = 0.5 * (dt - dt / n)

@@ -62,9 +62,80 @@ def test_imu_bias_random_walk_matches_its_density() -> None:
     samples = poll_many(sim, SensorId.IMU, 20_000)
     dg = np.diff(np.array([s.gyro_frd_rad_s for s in samples]), axis=0)
     da = np.diff(np.array([s.accel_frd_m_s2 for s in samples]), axis=0)
-    dt = 1e-3
+    dt = 1.0 / p.sensors.imu.output_rate_hz  # the walk steps once per delivered sample
+    assert sim.sensor_period_us(SensorId.IMU) == round(dt * 1e6)
     np.testing.assert_allclose(dg.std(axis=0), 0.001 * math.sqrt(dt), rtol=0.1)
     np.testing.assert_allclose(da.std(axis=0), 0.02 * math.sqrt(dt), rtol=0.1)
+
+
+def test_integrating_imu_delivers_the_mean_of_its_raw_samples_with_the_noise_of_that_mean() -> None:
+    # Raw 1 kHz, delivered at 250 Hz; the simulator hands each physics step's end state to
+    # the IMU. Resting on the ground the truth is constant, so the spread is the noise alone.
+    p = with_sensors(load_vehicle_profile("iris"),
+                     imu={"gyro_bias_random_walk_rad_s2_rthz": 0.0, "accel_bias_random_walk_m_s3_rthz": 0.0,
+                          "gyro_noise_density_rad_s_rthz": 0.004, "accel_noise_density_m_s2_rthz": 0.03,
+                          "rate_hz": 1000.0, "output_rate_hz": 250.0})
+    sim = Simulator(p, seed=12)
+    idle = ActuatorCommand(t_us=0, rotor_thrust_n=(0.0,) * 4)
+    period = sim.sensor_period_us(SensorId.IMU)
+    assert period == 4000
+    samples = []
+    for k in range(20_000 * 4):
+        t = k * 1000
+        if t % period == 0:
+            samples.append(sim.poll(SensorId.IMU, t))
+        sim.step_physics(t, idle)
+    assert samples[0].samples_averaged == 1  # nothing before t = 0
+    assert {s.samples_averaged for s in samples[1:]} == {4}
+    gyro = np.array([s.gyro_frd_rad_s for s in samples])
+    accel = np.array([s.accel_frd_m_s2 for s in samples])
+    np.testing.assert_allclose(gyro.std(axis=0), 0.004 * math.sqrt(250.0), rtol=0.1)
+    np.testing.assert_allclose(accel.std(axis=0), 0.03 * math.sqrt(250.0), rtol=0.1)
+    np.testing.assert_allclose(accel.mean(axis=0), (0.0, 0.0, -p.gravity_m_s2), atol=0.02)
+
+
+def test_integrating_imu_sample_is_the_mean_of_the_truth_at_its_raw_instants() -> None:
+    # Noise off, a tumbling vehicle in the air: each delivered sample must be the mean of the
+    # true rate and specific force at the four raw instants t − 3 ms … t.
+    p = with_sensors(load_vehicle_profile("iris"),
+                     imu={"gyro_bias_random_walk_rad_s2_rthz": 0.0, "accel_bias_random_walk_m_s3_rthz": 0.0,
+                          "gyro_noise_density_rad_s_rthz": 0.0, "accel_noise_density_m_s2_rthz": 0.0,
+                          "rate_hz": 1000.0, "output_rate_hz": 250.0})
+    sim = Simulator(p, seed=1, initial_pos_ned_m=(0.0, 0.0, -50.0), initial_rate_frd_rad_s=(1.0, -2.0, 0.5))
+    cmd = ActuatorCommand(t_us=0, rotor_thrust_n=(9.0, 2.0, 5.0, 3.0))
+    truth = []
+    checked = 0
+    for k in range(400):
+        t = k * 1000
+        truth.append(sim.truth)
+        if t % 4000 == 0:
+            s = sim.poll(SensorId.IMU, t)
+            raw = truth[-4:] if k else truth[-1:]
+            assert s.samples_averaged == len(raw)
+            np.testing.assert_allclose(s.gyro_frd_rad_s, np.mean([r.rate_frd_rad_s for r in raw], axis=0),
+                                       rtol=0, atol=1e-12)
+            np.testing.assert_allclose(s.accel_frd_m_s2,
+                                       np.mean([r.specific_force_frd_m_s2 for r in raw], axis=0),
+                                       rtol=0, atol=1e-12)
+            checked += 1
+        sim.step_physics(t, cmd)
+    assert checked == 100
+    # and the mean differs from the instantaneous value here (the check is not vacuous)
+    assert abs(s.gyro_frd_rad_s[2] - truth[-1].rate_frd_rad_s[2]) > 1e-4
+
+
+def test_imu_output_rate_must_divide_its_sampling_rate() -> None:
+    import yaml
+
+    from firmware_sim.profile import builtin_profile_path, vehicle_profile_from_mapping
+    from firmware_sim.schema import SchemaError
+
+    raw = yaml.safe_load(builtin_profile_path("iris").read_text())
+    raw["vehicle"]["sensors"]["imu"]["output_rate_hz"] = 300.0
+    with pytest.raises(SchemaError) as info:
+        vehicle_profile_from_mapping(raw["vehicle"])
+    assert info.value.key_path == "vehicle.sensors.imu"
+    assert "output_rate_hz (300) must divide rate_hz (1000)" in info.value.reason
 
 
 @pytest.mark.parametrize("source", [FixKind.GPS, FixKind.MOCAP])
@@ -159,11 +230,12 @@ def test_dropout_fault_silences_the_sensor_and_marks_it_unhealthy() -> None:
 
 def test_stuck_fault_repeats_the_last_good_values() -> None:
     p = load_vehicle_profile("iris")
-    sim = Simulator(p, faults=(SensorStuck(sensor=SensorId.IMU, start_us=5000),))
+    period = round(1e6 / p.sensors.imu.output_rate_hz)
+    sim = Simulator(p, faults=(SensorStuck(sensor=SensorId.IMU, start_us=5 * period - 1),))
     got = poll_many(sim, SensorId.IMU, 20)
     assert len({g.gyro_frd_rad_s for g in got[:5]}) == 5  # noisy while healthy
     assert all(g.gyro_frd_rad_s == got[4].gyro_frd_rad_s for g in got[5:])
-    assert [g.t_us for g in got] == [k * 1000 for k in range(20)]
+    assert [g.t_us for g in got] == [k * period for k in range(20)]
 
 
 def test_bias_step_shifts_the_output_by_the_bias() -> None:
@@ -188,6 +260,6 @@ def test_disabled_sensor_is_absent() -> None:
 
 
 def test_rate_that_misses_the_physics_grid_is_refused() -> None:
-    p = with_sensors(load_vehicle_profile("iris"), imu={"rate_hz": 400.0})
+    p = with_sensors(load_vehicle_profile("iris"), imu={"rate_hz": 400.0, "output_rate_hz": None})
     with pytest.raises(ValueError, match="imu: rate 400 Hz"):
         Simulator(p)

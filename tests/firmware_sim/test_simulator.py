@@ -56,7 +56,7 @@ def test_api_periods_and_time_contract() -> None:
     p = load_vehicle_profile("iris")
     sim = Simulator(p, physics_hz=1000)
     assert sim.physics_period_us == 1000
-    assert sim.sensor_period_us(SensorId.IMU) == 1000
+    assert sim.sensor_period_us(SensorId.IMU) == 4000  # delivered at 250 Hz, sampled at 1 kHz
     assert sim.sensor_period_us(SensorId.POSITION) == 100_000
     assert sim.sensor_period_us(SensorId.BARO) == 20_000
     assert sim.sensor_period_us(SensorId.MAG) == 10_000

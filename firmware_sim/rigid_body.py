@@ -197,49 +197,46 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     }
     c["drag"] = any(c["cl"]) or any(c["cq"])
     c["diagonal"] = all(c["J"][i][j] == 0.0 for i in range(3) for j in range(3) if i != j)
-    src = _rk4_source(c)
+    src = _rk4_source(c) + "\n\n" + _specific_force_source(c)
     ns: dict = {}
     exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
-    rk4_step = ns["rk4_step"]
+    rk4_step, specific_force = ns["rk4_step"], ns["specific_force"]
     rk4_step.rk4_source = src
     if jit and numba is not None:
-        rk4_step = _compiled(src, rk4_step)
-    specific_force = _specific_force_fn(c["inv_m"], c["cl"], c["cq"], c["drag"])
+        rk4_step, specific_force = _compiled(src, rk4_step, specific_force)
     return rk4_step, specific_force
 
 
-def _specific_force_fn(inv_m: float, cl: list[float], cq: list[float], drag: bool) -> Callable:
+def _specific_force_source(c: dict) -> str:
     """``specific_force(state, thrust_n, wind_n, wind_e, wind_d)``: what an ideal accelerometer
-    reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD."""
-    cl0, cl1, cl2 = cl
-    cq0, cq1, cq2 = cq
-
-    if not drag:
-        def specific_force(s, thrust, wn, we, wd):
-            return (0.0, 0.0, -thrust * inv_m)
-
-        return specific_force
-
-    def specific_force(s, thrust, wn, we, wd):  # noqa: F811 - the drag-carrying variant
-        vn, ve, vd = s[3], s[4], s[5]
-        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
-        ux, uy, uz = vn - wn, ve - we, vd - wd
-        xx, yy, zz = qx * qx, qy * qy, qz * qz
-        # u in FRD: Rᵀ u
-        bx = (1.0 - 2.0 * (yy + zz)) * ux + 2.0 * (qx * qy + qw * qz) * uy + 2.0 * (qx * qz - qw * qy) * uz
-        by = 2.0 * (qx * qy - qw * qz) * ux + (1.0 - 2.0 * (xx + zz)) * uy + 2.0 * (qy * qz + qw * qx) * uz
-        bz = 2.0 * (qx * qz + qw * qy) * ux + 2.0 * (qy * qz - qw * qx) * uy + (1.0 - 2.0 * (xx + yy)) * uz
-        return (
-            -(cl0 + cq0 * abs(bx)) * bx * inv_m,
-            -(cl1 + cq1 * abs(by)) * by * inv_m,
-            (-(cl2 + cq2 * abs(bz)) * bz - thrust) * inv_m,
-        )
-
-    return specific_force
+    reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD, the drag on the air-relative
+    velocity in FRD exactly as the derivative of ``_stage_source`` computes it. Generated
+    beside the step and compiled with it: the IMU asks for it on every raw sample."""
+    ft = f"-thrust * {c['inv_m']!r}"
+    if not c["drag"]:
+        return "\n".join(["def specific_force(s, thrust, wn, we, wd):",
+                          f"    return (0.0, 0.0, {ft})", ""])
+    L = ["def specific_force(s, thrust, wn, we, wd):",
+         "    qw = s[6]; qx = s[7]; qy = s[8]; qz = s[9]",
+         "    xx = qx * qx; yy = qy * qy; zz = qz * qz",
+         "    xy = qx * qy; xz = qx * qz; yz = qy * qz",
+         "    wxq = qw * qx; wyq = qw * qy; wzq = qw * qz",
+         "    ux = s[3] - wn; uy = s[4] - we; uz = s[5] - wd",
+         # u in FRD: Rᵀ u
+         "    bx = (1.0 - 2.0 * (yy + zz)) * ux + 2.0 * (xy + wzq) * uy + 2.0 * (xz - wyq) * uz",
+         "    by = 2.0 * (xy - wzq) * ux + (1.0 - 2.0 * (xx + zz)) * uy + 2.0 * (yz + wxq) * uz",
+         "    bz = 2.0 * (xz + wyq) * ux + 2.0 * (yz - wxq) * uy + (1.0 - 2.0 * (xx + yy)) * uz"]
+    for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
+        cl, cq = c["cl"][i] * c["inv_m"], c["cq"][i] * c["inv_m"]
+        damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
+        L.append(f"    f{ax} = -{damp} * {bv}" if (cl or cq) else f"    f{ax} = 0.0")
+    L += [f"    return (fx, fy, fz + {ft})", ""]
+    return "\n".join(L)
 
 
-def _compiled(src: str, fn: Callable) -> Callable:
-    """The numba-compiled ``rk4_step`` of ``src``, compiled once per process and cached on disk.
+def _compiled(src: str, step: Callable, specific_force: Callable) -> tuple[Callable, Callable]:
+    """The numba-compiled ``rk4_step`` and ``specific_force`` of ``src``, compiled once per
+    process and cached on disk.
 
     The generated source is written to a module in the kernel cache directory
     (``$QUADSITL_KERNEL_CACHE``, else ``~/.cache/quadsitl/kernels``) so that numba's own
@@ -247,22 +244,25 @@ def _compiled(src: str, fn: Callable) -> Callable:
     compiled here, at set-up, so no flight pays for it. Any failure to use the cache falls
     back to compiling in memory.
     """
-    kernel = _JIT_KERNELS.get(src)
-    if kernel is None:
-        kernel = _cached_kernel(src)
-        if kernel is None:
-            kernel = numba.njit(fn)
-            _warm(kernel)
-        _JIT_KERNELS[src] = kernel
-    return kernel
+    kernels = _JIT_KERNELS.get(src)
+    if kernels is None:
+        kernels = _cached_kernel(src)
+        if kernels is None:
+            kernels = (numba.njit(step), numba.njit(specific_force))
+            _warm(kernels)
+        _JIT_KERNELS[src] = kernels
+    return kernels
 
 
-def _warm(kernel: Callable) -> None:
-    """Compile (or load) the kernel's one signature now: 13 floats, then 8 floats."""
-    kernel((0.0,) * 6 + (1.0, 0.0, 0.0, 0.0) + (0.0,) * 3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
+def _warm(kernels: tuple[Callable, Callable]) -> None:
+    """Compile (or load) each kernel's one signature now: 13 floats, then floats."""
+    s = (0.0,) * 6 + (1.0, 0.0, 0.0, 0.0) + (0.0,) * 3
+    step, specific_force = kernels
+    step(s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
+    specific_force(s, 0.0, 0.0, 0.0, 0.0)
 
 
-def _cached_kernel(src: str) -> Callable | None:
+def _cached_kernel(src: str) -> tuple[Callable, Callable] | None:
     import hashlib
     import importlib.util
     import os
@@ -285,8 +285,9 @@ def _cached_kernel(src: str) -> Callable | None:
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
             sys.modules[mod_name] = module  # numba's cache re-imports the module by name
-        kernel = numba.njit(cache=True)(module.rk4_step)
-        _warm(kernel)
-        return kernel
+        kernels = (numba.njit(cache=True)(module.rk4_step),
+                   numba.njit(cache=True)(module.specific_force))
+        _warm(kernels)
+        return kernels
     except Exception:  # noqa: BLE001 - an unwritable home or a numba cache error: compile in memory
         return None

@@ -183,9 +183,10 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
     from firmware_sim import rigid_body
 
     monkeypatch.setenv("QUADSITL_KERNEL_CACHE", str(tmp_path))
-    py_step, _ = make_rk4(1.3, J_FULL.tolist(), 9.8, (0.5, 0.6, 0.1), (0.03, 0.04, 0.13), jit=False)
-    kernel = rigid_body._cached_kernel(py_step.rk4_source)
-    assert kernel is not None
+    py_step, py_sf = make_rk4(1.3, J_FULL.tolist(), 9.8, (0.5, 0.6, 0.1), (0.03, 0.04, 0.13), jit=False)
+    kernels = rigid_body._cached_kernel(py_step.rk4_source)
+    assert kernels is not None
+    kernel, sf = kernels
     written = list(tmp_path.glob("rk4_*.py"))
     assert len(written) == 1 and written[0].read_text() == py_step.rk4_source
     assert list((tmp_path / "__pycache__").glob("*.nbi")), "numba wrote no cache index"
@@ -194,3 +195,5 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
     args = (12.0, 0.01, -0.02, 0.005, 1.0, -0.5, 0.2, 0.001)
     # the same operations; LLVM may round the last bit differently (e.g. ** 0.5 vs sqrt)
     np.testing.assert_allclose(kernel(s, *args), py_step(s, *args), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(sf(s, 12.0, 1.0, -0.5, 0.2), py_sf(s, 12.0, 1.0, -0.5, 0.2),
+                               rtol=1e-14, atol=1e-15)

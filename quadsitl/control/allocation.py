@@ -21,7 +21,8 @@ PX4's airmode-less sequential desaturation, solved exactly rather than iterative
    fits. Every condition is linear in the scale, so the bound is a min over rotor pairs.
 3. Yaw torque is added last and scaled down to what still fits: it is sacrificed first.
 
-Everything per call is plain float arithmetic on precomputed rows (see STYLE.md, hot loop).
+Everything per call is plain float arithmetic on precomputed rows (see STYLE.md, hot loop);
+the common case runs as straight-line code generated per rotor table.
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ class Allocator:
         "_pairs",
         "_rows",
         "_yaw_rows",
+        "_fast",
         "last_saturated",
     )
 
@@ -107,6 +109,7 @@ class Allocator:
                                (lo - 1e-9 for lo in self._lo), (hi + 1e-9 for hi in self._hi)))
         self._yaw_rows = tuple(zip(self._rz, self._lo, self._hi))
         self.last_saturated = False
+        self._fast = self._fast_source_fn()
 
     # ------------------------------------------------------------------ forward
     def wrench_from_thrusts(self, thrusts: tuple[float, ...]) -> WrenchCommand:
@@ -123,8 +126,13 @@ class Allocator:
     # ------------------------------------------------------------------ inverse
     def allocate(self, wrench: WrenchCommand) -> tuple[float, ...]:
         """Rotor thrusts for ``wrench``; exact when feasible, else desaturated by priority."""
-        thrust = wrench.thrust_n
         tx, ty, tz = wrench.torque_frd_n_m
+        return self._fast(wrench.thrust_n, tx, ty, tz)
+
+    def allocate_general(self, thrust: float, tx: float, ty: float, tz: float) -> tuple[float, ...]:
+        """``allocate`` for any rotor count, in loops over the rotor rows: the reference the
+        generated ``_fast`` is tested against, and where it hands over when roll and pitch
+        do not fit whole."""
         chk = thrust + tx + ty + tz
         if chk - chk != 0.0:  # NaN or ±inf somewhere
             # Never forward a NaN to the motors: hold the torque-free hover share of nothing.
@@ -175,6 +183,45 @@ class Allocator:
             v = b + ktz * rz_i
             out.append(lo_i if v < lo_i else hi_i if v > hi_i else v)
         return tuple(out)
+
+    def _fast_source_fn(self):
+        """``allocate_general`` unrolled for this rotor table with its constants as literals,
+        for the common case (roll and pitch fit whole; ≈ 3× cheaper); it hands anything else
+        to ``allocate_general``."""
+        n = self.n
+        L = ["def fast(thrust, tx, ty, tz):",
+             "    chk = thrust + tx + ty + tz",
+             "    if chk - chk != 0.0:",  # NaN or ±inf somewhere
+             "        return general(thrust, tx, ty, tz)",
+             "    sat = False",
+             f"    if thrust < {self._t_min!r}:",
+             f"        thrust = {self._t_min!r}; sat = True",
+             f"    elif thrust > {self._t_max!r}:",
+             f"        thrust = {self._t_max!r}; sat = True"]
+        for i, (a_i, rx_i, ry_i, lo_tol, hi_tol) in enumerate(self._rows):
+            L += [f"    b{i} = thrust * {a_i!r} + (tx * {rx_i!r} + ty * {ry_i!r})",
+                  f"    if b{i} < {lo_tol!r} or b{i} > {hi_tol!r}:",
+                  "        return general(thrust, tx, ty, tz)"]
+        L += ["    k = 1.0", "    if tz != 0.0:"]
+        for i, (rz_i, lo_i, hi_i) in enumerate(self._yaw_rows):
+            L += [f"        d = tz * {rz_i!r}",
+                  f"        if d > {_EPS!r}:",
+                  f"            room = {hi_i!r} - b{i}",
+                  "            if d * k > room:",
+                  "                k = room / d if room > 0.0 else 0.0",
+                  f"        elif d < {-_EPS!r}:",
+                  f"            room = {lo_i!r} - b{i}",
+                  "            if d * k < room:",
+                  "                k = room / d if room < 0.0 else 0.0"]
+        L += ["        if k < 1.0:", "            sat = True",
+              "    alloc.last_saturated = sat", "    ktz = k * tz"]
+        for i, (rz_i, lo_i, hi_i) in enumerate(self._yaw_rows):
+            L += [f"    v{i} = b{i} + ktz * {rz_i!r}",
+                  f"    v{i} = {lo_i!r} if v{i} < {lo_i!r} else {hi_i!r} if v{i} > {hi_i!r} else v{i}"]
+        L.append("    return (" + ", ".join(f"v{i}" for i in range(n)) + ",)")
+        ns: dict = {"alloc": self, "general": self.allocate_general}
+        exec(compile("\n".join(L) + "\n", "<quadsitl.control.allocation fast>", "exec"), ns)  # noqa: S102
+        return ns["fast"]
 
     def _fit_roll_pitch(self, thrust: float, r: list[float]) -> tuple[float, float]:
         """Largest roll/pitch scale s ≤ 1 and a thrust T' ≤ ``thrust`` that fit the rotor limits.

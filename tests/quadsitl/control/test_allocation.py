@@ -249,3 +249,26 @@ def test_simulator_wrench_from_allocated_thrusts_equals_the_request(kind, arm, k
         thrust, torque = rotors_mod.wrench_from_thrusts(specs, alloc.allocate(w))
         assert thrust == pytest.approx(w.thrust_n, abs=1e-9)
         assert torque == pytest.approx(w.torque_frd_n_m, abs=1e-9)
+
+
+@pytest.mark.parametrize("layout", sorted(LAYOUTS))
+def test_generated_fast_path_equals_the_general_allocation(layout: str) -> None:
+    # The unrolled per-vehicle code must give the loops' answer bit for bit, saturation flag
+    # included, from well inside the envelope to far outside it (yaw, roll/pitch, thrust).
+    model = LAYOUTS[layout]()
+    alloc = Allocator(model)
+    rng = np.random.default_rng(7)
+    hover = model.weight_n
+    kinds = {"feasible": 0, "saturated": 0}
+    for k in range(3000):
+        scale = (0.05, 0.5, 5.0)[k % 3]
+        args = (float(hover * rng.uniform(-0.2, 2.5)), *(float(v) for v in scale * rng.normal(size=3)))
+        fast = alloc.allocate(_wrench(*args))
+        fast_sat = alloc.last_saturated
+        general = alloc.allocate_general(*args)
+        assert fast == general, args
+        assert fast_sat == alloc.last_saturated, args
+        kinds["saturated" if fast_sat else "feasible"] += 1
+    assert min(kinds.values()) > 300, kinds  # both branches exercised
+    nan = alloc.allocate(_wrench(math.nan, 0.0, 0.0, 0.0))
+    assert nan == alloc.allocate_general(math.nan, 0.0, 0.0, 0.0) and alloc.last_saturated

@@ -211,7 +211,12 @@ class Simulator:
         self._truth = None
         self._sf = None
         if self._imu_raw_us and not t_next % self._imu_raw_us:
-            self._imu_raw(t_next, self._state, self.specific_force_frd())
+            state = self._state
+            if self._on_ground:
+                sf = self.specific_force_frd()
+            else:  # specific_force_frd() inlined: this runs on every physics step
+                sf = self._sf = self._specific_force(state, thrust, wn, we, wd)
+            self._imu_raw(t_next, state, sf)
 
     def _apply_rotor_faults(self, t_us: int) -> None:
         while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:

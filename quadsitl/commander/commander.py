@@ -124,6 +124,7 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self._battery_warned = False
         self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
         self._t_us = 0
+        self._last_setpoint: Setpoint | None = None
 
     # ================================================================ runtime side
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
@@ -135,7 +136,12 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             ref = self._offboard.step(t_us)
         else:
             ref = self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
-        return Setpoint(controller=self.controller_name(), ref=ref, armed=self.armed and self.flying)
+        ctrl, armed = self.controller_name(), self.armed and self.flying
+        last = self._last_setpoint
+        if last is not None and last.ref is ref and last.controller == ctrl and last.armed == armed:
+            return last  # a hold or a finished move: the same reference object every tick
+        self._last_setpoint = last = Setpoint(controller=ctrl, ref=ref, armed=armed)
+        return last
 
     def _loaded(self, name: str) -> str:
         return name if name in self.controllers else self.controller_name()

@@ -97,16 +97,25 @@ class Move:
             math.sqrt(S_ACC_PEAK * abs(v) / lim.acc_v_m_s2),
             S_VEL_PEAK * abs(self.dyaw) / lim.yaw_rate_rad_s,
         )
+        T = self.duration_s
+        self._k = (1.0, 1.0 / T, 1.0 / (T * T), 1.0 / T**3, 1.0 / T**4)  # d^i/dt^i = k_i d^i/dτ^i
+        # At rest before and after the move: one reference each, built once (the commander
+        # samples a finished move at the control rate for as long as it hovers there).
+        self._start = FlatReference(pos_ned_m=p0, yaw_rad=wrap_pi(yaw0))
+        self._end = FlatReference(pos_ned_m=(p0[0] + self.d[0], p0[1] + self.d[1], p0[2] + self.d[2]),
+                                  yaw_rad=wrap_pi(self.end_yaw_rad))
 
     def sample(self, t_s: float) -> FlatReference:
         T = self.duration_s
-        tau = min(max(t_s / T, 0.0), 1.0)
+        if t_s >= T:
+            return self._end
+        if t_s <= 0.0:
+            return self._start
+        tau = t_s / T
         s = [_poly(c, tau) for c in _SD]
-        if tau >= 1.0 or tau <= 0.0:
-            s[1:] = [0.0, 0.0, 0.0, 0.0]
         d = self.d
         p0 = self.p0
-        k = (1.0, 1.0 / T, 1.0 / (T * T), 1.0 / T**3, 1.0 / T**4)
+        k = self._k
         der = [(d[0] * s[i] * k[i], d[1] * s[i] * k[i], d[2] * s[i] * k[i]) for i in range(5)]
         return FlatReference(
             pos_ned_m=(p0[0] + der[0][0], p0[1] + der[0][1], p0[2] + der[0][2]),

@@ -185,6 +185,12 @@ def test_move_respects_limits_and_is_c4_at_the_ends():
     h = 1e-4
     a, b = m.sample(T / 3), m.sample(T / 3 + h)
     assert (b.pos_ned_m[0] - a.pos_ned_m[0]) / h == pytest.approx(a.vel_ned_m_s[0], rel=1e-3)
+    # at rest outside [0, T]: the end points, and continuous with the inside
+    assert m.sample(T + 7.0) is m.sample(T) and m.sample(-1.0) is m.sample(0.0)
+    assert m.sample(-1.0).pos_ned_m == (0.0, 0.0, 0.0) and m.sample(T + 7.0).yaw_rad == pytest.approx(1.0)
+    near = m.sample(T * (1 - 1e-9))
+    assert near.pos_ned_m == pytest.approx(m.sample(T).pos_ned_m, abs=1e-9)
+    assert near.yaw_rad == pytest.approx(m.sample(T).yaw_rad, abs=1e-9)
 
 
 def test_descend_reaches_steady_sink_rate_continuously():

@@ -14,6 +14,7 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ. The feed-forward
    y*⁽⁴⁾, ψ̈* is the reference at the control instant.
 3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
+   With ``drag_ned_n_s_m`` the feed-forward also carries the linear drag: y*⁽⁴⁾ + (D/m) y*⃛.
 4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
    in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts on an axis its compensator
    state is frozen (conditional integration: the anti-windup) and the status says SATURATED.
@@ -39,8 +40,10 @@ air, where no thrust was commanded yet), it starts from u = m·g directly.
 Reference governor (not in the paper): at engagement, and whenever the position error
 exceeds ``reanchor_error_m``, the GPI tracks y* + δ, where δ starts at the vehicle's offset
 from the reference (position from the fix, velocity from the estimator, acceleration and
-jerk from the model with u, u̇, attitude and rates) and decays along a C⁴ fourth-order
-response. Without it a metre of error saturates the 7th-order loop, which then diverges;
+jerk from the model with u, u̇, attitude and rates) and decays along two C⁴ fourth-order
+responses: position and velocity at ``governor_rad_s``, acceleration and jerk at the faster
+``governor_fast_rad_s`` (they are the previous controller's momentary attitude motion).
+Without it a metre of error saturates the 7th-order loop, which then diverges;
 with it the compensators only ever see small errors. Near the reference δ is zero and the
 controller is exactly the paper's.
 """
@@ -110,9 +113,13 @@ class GpiController:
             sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
         )
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
-        self.gov_phi = governor_transition(cfg.governor_rad_s, dt_s)
-        wg = cfg.governor_rad_s
-        self.gov_a = (wg**4, 4.0 * wg**3, 6.0 * wg**2, 4.0 * wg)  # (s + ω)⁴ = s⁴ + a₃s³ + … + a₀
+        self.drag_per_kg = tuple(d / model.mass_kg for d in cfg.drag_ned_n_s_m)
+        # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
+        ws = cfg.governor_rad_s
+        wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws
+        self.gov_phi = (governor_transition(ws, dt_s), governor_transition(wf, dt_s))
+        # (s + ω)⁴ = s⁴ + a₃s³ + … + a₀, as (a₀, a₁, a₂, a₃), slow chain then fast chain
+        self.gov_a = tuple((w**4, 4.0 * w**3, 6.0 * w**2, 4.0 * w) for w in (ws, wf))
         self.n_anchors = 0
         self._reset(0.0)
 
@@ -126,7 +133,8 @@ class GpiController:
         self._pending_bumpless = False
         self._from_ground = False
         self._last_torque: tuple[float, float, float] | None = None
-        self.gov: list[list[float]] | None = None  # per NED axis (δ, δ̇, δ̈, δ⃛), None: inactive
+        # per NED axis (δ, δ̇, δ̈, δ⃛) of the slow chain, then of the fast one; None: inactive
+        self.gov: list[list[float]] | None = None
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
@@ -225,7 +233,7 @@ class GpiController:
             if g is None:
                 far = max(abs(pm[0] - pr[0]), abs(pm[1] - pr[1]), abs(pm[2] - pr[2])) > slack
             else:  # measured against the governed reference
-                far = max(abs(pm[0] - pr[0] - g[0][0]), abs(pm[1] - pr[1] - g[1][0]), abs(pm[2] - pr[2] - g[2][0])) > slack
+                far = max(abs(pm[i] - pr[i] - g[i][0] - g[i][4]) for i in range(3)) > slack
             if far:
                 self._anchor(est, ref, lag)
                 self._pending_bumpless = True
@@ -233,13 +241,15 @@ class GpiController:
             self._t_anchor_us = t_us
         gov = self.gov
         if gov is not None:
-            a0, a1, a2, a3 = self.gov_a
-            d4 = [-(a0 * g[0] + a1 * g[1] + a2 * g[2] + a3 * g[3]) for g in gov]
-            pr = (pr[0] + gov[0][0], pr[1] + gov[1][0], pr[2] + gov[2][0])
-            vr = (vr[0] + gov[0][1], vr[1] + gov[1][1], vr[2] + gov[2][1])
-            ar = (ar[0] + gov[0][2], ar[1] + gov[1][2], ar[2] + gov[2][2])
-            jr = (jr[0] + gov[0][3], jr[1] + gov[1][3], jr[2] + gov[2][3])
-            sr = (sr[0] + d4[0], sr[1] + d4[1], sr[2] + d4[2])
+            (a0, a1, a2, a3), (b0, b1, b2, b3) = self.gov_a
+            d = [(g[0] + g[4], g[1] + g[5], g[2] + g[6], g[3] + g[7],
+                  -(a0 * g[0] + a1 * g[1] + a2 * g[2] + a3 * g[3] + b0 * g[4] + b1 * g[5] + b2 * g[6] + b3 * g[7]))
+                 for g in gov]
+            pr = (pr[0] + d[0][0], pr[1] + d[1][0], pr[2] + d[2][0])
+            vr = (vr[0] + d[0][1], vr[1] + d[1][1], vr[2] + d[2][1])
+            ar = (ar[0] + d[0][2], ar[1] + d[1][2], ar[2] + d[2][2])
+            jr = (jr[0] + d[0][3], jr[1] + d[1][3], jr[2] + d[2][3])
+            sr = (sr[0] + d[0][4], sr[1] + d[1][4], sr[2] + d[2][4])
             self._advance_governor()
         l1, l2, l3, l4 = -lag, lag * lag / 2.0, -(lag**3) / 6.0, lag**4 / 24.0
         # errors e = y − y* in P (y and z flip)
@@ -250,7 +260,8 @@ class GpiController:
         ))
         yaw_ref_at_fix = ref.yaw_rad - ref.yaw_rate_rad_s * lag + ref.yaw_acc_rad_s2 * lag * lag / 2.0
         e_psi = yaw_ned_to_p(wrap_pi(est.heading_meas_rad - yaw_ref_at_fix))
-        snap_p = vec_ned_to_p(sr)
+        kd = self.drag_per_kg
+        snap_p = vec_ned_to_p((sr[0] + kd[0] * jr[0], sr[1] + kd[1] * jr[1], sr[2] + kd[2] * jr[2]))
         ddpsi_ref_p = yaw_ned_to_p(ref.yaw_acc_rad_s2)
 
         if self._pending_bumpless:
@@ -348,6 +359,8 @@ class GpiController:
     def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False) -> None:
         """Start the reference governor: δ = (vehicle − reference) in position, velocity,
         acceleration and jerk, so the governed reference y* + δ starts where the vehicle is.
+        Position and velocity go into the slow chain, acceleration and jerk into the fast one
+        (``governor_fast_rad_s``): their sum starts at the vehicle's offset in all four.
 
         Position is the fix brought forward by the estimator's velocity over its age;
         acceleration and jerk come from the model and the controller's own states
@@ -366,23 +379,25 @@ class GpiController:
         if on_ground:
             acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         self.gov = [
-            [pm[i] + v[i] * lag - ref.pos_ned_m[i], v[i] - ref.vel_ned_m_s[i],
-             acc[i] - ref.acc_ned_m_s2[i], jk[i] - ref.jerk_ned_m_s3[i]]
+            [pm[i] + v[i] * lag - ref.pos_ned_m[i], v[i] - ref.vel_ned_m_s[i], 0.0, 0.0,
+             0.0, 0.0, acc[i] - ref.acc_ned_m_s2[i], jk[i] - ref.jerk_ned_m_s3[i]]
             for i in range(3)
         ]
         self.n_anchors += 1
 
     def _advance_governor(self) -> None:
-        """δ⁺ = Φ δ (exact discretisation of δ⁽⁴⁾ = −(a₃δ⃛ + a₂δ̈ + a₁δ̇ + a₀δ)); off once spent."""
-        phi = self.gov_phi
+        """δ⁺ = Φ δ per chain (exact discretisation of δ⁽⁴⁾ = −(a₃δ⃛ + a₂δ̈ + a₁δ̇ + a₀δ));
+        off once spent."""
+        ps, pf = self.gov_phi
         gov = self.gov
         assert gov is not None
         big = 0.0
         for i in range(3):
             g = gov[i]
-            n = [phi[r][0] * g[0] + phi[r][1] * g[1] + phi[r][2] * g[2] + phi[r][3] * g[3] for r in range(4)]
+            n = [ps[r][0] * g[0] + ps[r][1] * g[1] + ps[r][2] * g[2] + ps[r][3] * g[3] for r in range(4)]
+            n += [pf[r][0] * g[4] + pf[r][1] * g[5] + pf[r][2] * g[6] + pf[r][3] * g[7] for r in range(4)]
             gov[i] = n
-            big = max(big, abs(n[0]), abs(n[1]), abs(n[2]), abs(n[3]))
+            big = max(big, max(map(abs, n)))
         if big < 1e-9:
             self.gov = None
 

@@ -127,6 +127,13 @@ class GpiConfig:
     # reference follow the noise instead of the mission.
     reanchor_holdoff_s: float = 2.0
     governor_rad_s: float = 1.2
+    # The offset is two C⁴ parts: (position, velocity, 0, 0) returning at ``governor_rad_s``
+    # and (0, 0, acceleration, jerk) dying out at this faster rate. The anchored acceleration
+    # and jerk are the previous controller's momentary attitude motion (a hover wobble of a
+    # few degrees at ~1 Hz is 1 m/s² and 7 m/s³) and, for the acceleration, a model that
+    # knows no drag; carried along the slow (s + 1.2)⁴, 1 m/s³ of jerk becomes 0.13 m of
+    # reference excursion and 1 m/s² becomes 0.63 m. None: one rate for all four.
+    governor_fast_rad_s: float | None = 6.0
     position_feedback: PositionFeedback = PositionFeedback.RAW
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
     # of a first-order lag, with u̇ from the dynamic extension).
@@ -136,6 +143,11 @@ class GpiConfig:
     torque_lag_lead: bool = True
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
+    # Linear drag the feed-forward knows, N·s/m per NED axis (not in the paper, whose model
+    # has none). With m p̈ = F − m g e₃ − D (ṗ − w) and a steady wind w, F̈/m = p⁽⁴⁾ + (D/m) p⃛:
+    # the snap fed forward gets (D/m) y*⃛, independent of the wind. Without it the drag is a
+    # disturbance the compensators reject only after an error builds (e ≈ (k₄/k₀) d̈).
+    drag_ned_n_s_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if self.reanchor_error_m is not None and not self.reanchor_error_m > 0.0:
@@ -144,6 +156,8 @@ class GpiConfig:
             raise ValueError("reanchor_holdoff_s must be ≥ 0")
         if not self.governor_rad_s > 0.0:
             raise ValueError("governor_rad_s must be > 0")
+        if self.governor_fast_rad_s is not None and not self.governor_fast_rad_s > 0.0:
+            raise ValueError("governor_fast_rad_s must be > 0 (or null)")
         if self.rate_loop_rad_s < 0.0:
             raise ValueError("rate_loop_rad_s must be ≥ 0")
         if self.max_tilt_rad is not None and not 0.0 < self.max_tilt_rad < 1.4:
@@ -160,6 +174,8 @@ class GpiConfig:
             raise ValueError("spool_frac_weight must be in [0.5, 1]")
         if not self.spool_up_s > 0.0:
             raise ValueError("spool_up_s must be > 0")
+        if min(self.drag_ned_n_s_m) < 0.0:
+            raise ValueError("drag_ned_n_s_m must be ≥ 0")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

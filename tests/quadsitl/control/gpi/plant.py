@@ -50,12 +50,14 @@ class Plant:
         self.s = PlantState(pos=tuple(pos_ned_m), vel=(0.0, 0.0, 0.0), q=q, w=(0.0, 0.0, 0.0))
         self.thrusts = [0.0] * len(model.rotors)
         self.force_ned = (0.0, 0.0, 0.0)
+        self.drag_ned_n_s_m = (0.0, 0.0, 0.0)  # linear drag on the velocity, per NED axis
         self.ground = ground
 
     def _deriv(self, s: PlantState, thrust: float, tq):
         m, g, j = self.m.mass_kg, self.m.gravity_m_s2, self.m.inertia_kg_m2
         f = quat_rotate(s.q, (0.0, 0.0, -thrust))
-        acc = ((f[0] + self.force_ned[0]) / m, (f[1] + self.force_ned[1]) / m, g + (f[2] + self.force_ned[2]) / m)
+        f = tuple(fi + ei - di * vi for fi, ei, di, vi in zip(f, self.force_ned, self.drag_ned_n_s_m, s.vel))
+        acc = (f[0] / m, f[1] / m, g + f[2] / m)
         p, q, r = s.w
         h = [sum(j[i][k] * s.w[k] for k in range(3)) for i in range(3)]
         rhs = (tq[0] - (q * h[2] - r * h[1]), tq[1] - (r * h[0] - p * h[2]), tq[2] - (p * h[1] - q * h[0]))

@@ -52,6 +52,29 @@ def test_engagement_in_flight_is_bumpless():
     assert max(abs(b - a) for a, b in zip(thrusts, thrusts[1:])) < 0.005 * model.weight_n
 
 
+def test_engagement_during_an_attitude_wobble_stays_near_the_reference():
+    # Given a vehicle handed over mid-wobble (another controller's hover: tilted 3°, rolling
+    # at 0.7 rad/s, i.e. 7 m/s³ of jerk), on the gps preset
+    model = iris_model()
+    target = (0.0, 0.0, -5.0)
+    worst = {}
+    for fast_rad_s in (None, 6.0):
+        ctrl = make(model, {"preset": "gps", "governor_fast_rad_s": fast_rad_s}, DT)
+        plant = Plant(model, pos_ned_m=target, q=quat_from_euler(0.04, 0.05, 0.0), motor_tau_s=0.0125)
+        plant.s.w = (-0.7, 0.4, 0.0)
+        err = [0.0]
+
+        def watch(t_us, out, plant=plant, err=err):
+            err[0] = max(err[0], math.dist(plant.s.pos, target))
+
+        hover = trajectory_from_spec({"kind": "hover", "pos_ned_m": list(target)})
+        _fly(ctrl, plant, hover, 6.0, model.weight_n, watch)
+        worst[fast_rad_s] = err[0]
+    # Then the anchored acceleration and jerk die out fast instead of being carried along
+    # the slow position return (one rate for all four: a quarter of a metre away)
+    assert worst[6.0] < 0.1 and worst[6.0] < 0.3 * worst[None], worst
+
+
 @pytest.mark.parametrize("offset", [(1.5, 0.0, 0.0), (1.0, -1.0, 1.0), (0.0, 0.0, -1.5)])
 def test_large_initial_offset_is_flown_back_without_divergence(offset):
     model = iris_model()
@@ -109,3 +132,25 @@ def test_thrust_lead_undoes_the_rotor_lag():
         _fly(ctrl, plant, traj, 1.8, model.weight_n, watch)
         gaps[lead] = worst[0]
     assert gaps[True] < 0.2 * gaps[False], gaps
+
+
+@pytest.mark.parametrize("profile", [{"preset": "gps"}, {}])
+def test_drag_feed_forward_removes_the_drag_lag_on_a_leg(profile):
+    # Given the Iris's linear drag (0.555 N·s/m horizontally) and a 10 m leg in 6 s
+    model = iris_model()
+    drag = (0.555, 0.555, 0.1)
+    traj = trajectory_from_spec({"kind": "waypoints", "points_ned_m": [[0, 0, -5], [10, 0, -5]], "segment_s": [6.0]})
+    worst = {}
+    for ff in (False, True):
+        ctrl = make(model, {**profile, "drag_ned_n_s_m": list(drag) if ff else [0.0, 0.0, 0.0]}, DT)
+        plant = Plant(model, pos_ned_m=(0.0, 0.0, -5.0), motor_tau_s=0.0125)
+        plant.drag_ned_n_s_m = drag
+        err = [0.0]
+
+        def watch(t_us, out, plant=plant, err=err):
+            err[0] = max(err[0], math.dist(plant.s.pos, traj.sample(t_us * 1e-6).pos_ned_m))
+
+        _fly(ctrl, plant, traj, 8.0, model.weight_n, watch)
+        worst[ff] = err[0]
+    # Then the error the compensators leave to the drag (e ≈ (k4/k0) d'') is gone
+    assert worst[True] < 0.1 * worst[False], worst

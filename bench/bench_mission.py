@@ -7,7 +7,9 @@ Sim + estimator + controllers {pid, gpi, tfl} of the iris profile (its default s
 steady wind 2 m/s from the north-east unless --no-wind; setpoints from
 ``quadsitl.guidance.mission.plan_mission`` (take-off from the ground, as ``mission start``
 does). Prints, per piece controller: the RMS/max position error against the trajectory
-(GPI/PID) or the distance to the path (TFL), and the wall-clock time. Parameters are the
+(GPI/PID) or the distance to the path (TFL), and the wall-clock time; and per mission item
+(trajectory pieces) the largest distance from the reference to the *estimated* position,
+which is what the daemon reports as NAMED_VALUE_FLOAT TRK_ERR. Parameters are the
 daemon's defaults (QS_CTRL, MPC_XY_CRUISE, ...), as ``quadsitl mission validate`` uses.
 """
 
@@ -63,10 +65,11 @@ def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris", v
     est = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
     # the daemon's profiles for this vehicle's position sensor (GPI's gps preset on GPS)
     fix = vp.sensors.position_source
-    ctrls = {c: make_controller(c, model, vehicle_controller_profile(ParamTable(), c, fix), 1.0 / 500.0)
+    ctrls = {c: make_controller(c, model, vehicle_controller_profile(ParamTable(), c, fix, vp.drag), 1.0 / 500.0)
              for c in ("pid", "gpi", "tfl")}
     es = EmbeddedSim(sim, FlightStack(model, est, ctrls), PlanSource(plan), Rates())
     stats: dict[str, list[float]] = {}
+    trk: dict[int, float] = {}  # per mission item: max |ref − estimate| (the daemon's TRK_ERR)
     lam: dict[int, float] = {}
 
     def observe(e) -> None:
@@ -79,6 +82,8 @@ def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris", v
             err = pr.dist_m
         else:
             err = math.dist(p, ref.pos_ned_m)
+            seq = plan.current_seq(t)
+            trk[seq] = max(trk.get(seq, 0.0), math.dist(e.estimate.pos_ned_m, ref.pos_ned_m))
         stats.setdefault(ctrl, []).append(err)
 
     es.add_observer(10_000, observe)
@@ -88,6 +93,7 @@ def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris", v
     out = {"mission": name, "sim_s": round(plan.duration_s + 3.0, 1), "wall_s": round(wall, 1)}
     for c, errs in stats.items():
         out[c] = {"rms_m": round(math.sqrt(sum(x * x for x in errs) / len(errs)), 3), "max_m": round(max(errs), 3)}
+    out["trk_err_max_m"] = {seq: round(v, 3) for seq, v in sorted(trk.items())}
     out["final_pos_ned_m"] = [round(v, 2) for v in es.truth.pos_ned_m]
     return out
 

@@ -3,7 +3,8 @@
 - MAVSDK-Python's MissionRaw imports a ``.plan`` written by ``quadsitl mission convert
   --global`` and uploads it; our client downloads exactly the items we wrote.
 - ``quadsitl mission upload FILE`` + ``quadsitl mission start`` fly the TFL paper's scenario
-  and the closed spline loop with TFL, and the waypoint square with GPI (xfail: see there);
+  and the closed spline loop with TFL, and the waypoint square with GPI (gps preset, with
+  the airframe's drag fed forward);
   every item is reached (MISSION_ITEM_REACHED), the mission completes (MISSION_CURRENT
   mission_state COMPLETE), and the tracking error the vehicle reports (NAMED_VALUE_FLOAT
   TRK_ERR) stays under 0.3 m while the path or the waypoint legs are flown, with the profile's
@@ -121,8 +122,6 @@ def test_closed_spline_loop_flies_with_tfl():
     assert flown and max(flown.values()) < 0.3, run["trk"]
 
 
-@pytest.mark.xfail(strict=False, reason="GPI (gps preset) now completes the square on GPS fixes, legs "
-                   "0.25-0.28 m, but the first leg after the take-off hand-over peaks near 0.8 m")
 def test_waypoint_square_flies_with_gpi_within_30_cm():
     f = EXAMPLES / "square.yaml"
     run = _fly(43, f)

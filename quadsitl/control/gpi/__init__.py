@@ -27,13 +27,17 @@ PRESETS: dict[str, dict[str, object]] = {
     # GPS-grade position (Iris `gps`: 10 Hz, 0.5 m / 0.8 m noise, 100 ms latency). Fed the raw
     # fix, the paper's 7th-order loop cannot be both stable and useful with fixes this noisy
     # and late, so this feeds back the estimator's fused position (not the paper's
-    # structure) at 3 rad/s, re-anchoring the governor only beyond 2 m.
+    # structure) at 3 rad/s, re-anchoring the governor only beyond 2 m. 4 rad/s diverges on
+    # the Iris square (the estimator's 10 Hz correction steps drive it into the tilt limit).
+    # The governor brings the offset back at 2 rad/s: at 1.2 rad/s a hand-over at 0.2 m/s
+    # (another controller's hover) becomes a 0.25 m excursion of the governed reference.
     "gps": {
         "position_feedback": "filtered",
         "x": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
         "y": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
         "z": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
         "reanchor_error_m": 2.0,
+        "governor_rad_s": 2.0,
     },
 }
 

@@ -29,8 +29,11 @@ PRESETS: dict[str, dict[str, object]] = {
     # and late, so this feeds back the estimator's fused position (not the paper's
     # structure) at 3 rad/s, re-anchoring the governor only beyond 2 m. 4 rad/s diverges on
     # the Iris square (the estimator's 10 Hz correction steps drive it into the tilt limit).
-    # The governor brings the offset back at 2 rad/s: at 1.2 rad/s a hand-over at 0.2 m/s
-    # (another controller's hover) becomes a 0.25 m excursion of the governed reference.
+    # The governor brings the offset back at 2 rad/s (at 1.2 rad/s a hand-over at 0.2 m/s,
+    # another controller's hover, becomes a 0.25 m excursion of the governed reference), and
+    # lets the anchored acceleration and jerk die out at the loop's 3 rad/s: on the square
+    # (seeds 1-3, with and without wind) the first leg peaks at 0.13-0.22 m of TRK_ERR with
+    # 3 rad/s, 0.15-0.32 m with 6 (the governor's own snap, ∝ ω², then shakes the loop).
     "gps": {
         "position_feedback": "filtered",
         "x": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
@@ -38,6 +41,7 @@ PRESETS: dict[str, dict[str, object]] = {
         "z": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
         "reanchor_error_m": 2.0,
         "governor_rad_s": 2.0,
+        "governor_fast_rad_s": 3.0,
     },
 }
 

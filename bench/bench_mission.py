@@ -65,7 +65,7 @@ def fly(name: str, *, wind: bool = True, seed: int = 1, profile: str = "iris", v
     est = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
     # the daemon's profiles for this vehicle's position sensor (GPI's gps preset on GPS)
     fix = vp.sensors.position_source
-    ctrls = {c: make_controller(c, model, vehicle_controller_profile(ParamTable(), c, fix, vp.drag), 1.0 / 500.0)
+    ctrls = {c: make_controller(c, model, vehicle_controller_profile(ParamTable(), c, fix, model), 1.0 / 500.0)
              for c in ("pid", "gpi", "tfl")}
     es = EmbeddedSim(sim, FlightStack(model, est, ctrls), PlanSource(plan), Rates())
     stats: dict[str, list[float]] = {}

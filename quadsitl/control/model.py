@@ -34,6 +34,9 @@ class VehicleModel:
     gravity_m_s2: float
     rotors: tuple[RotorModel, ...]
     max_tilt_rad: float
+    # Linear body drag F = −c ∘ u on the air-relative velocity u (FRD), for feed-forward;
+    # zero where the stack is not told (a controller then rejects drag as a disturbance).
+    linear_drag_frd_n_s_m: Vec3 = (0.0, 0.0, 0.0)
 
     @property
     def weight_n(self) -> float:

@@ -21,21 +21,19 @@ import signal
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from firmware_sim.bus import FixKind, GroundEventKind
 from mission.geo import GeoPoint
 from mission.reference import FlatReference
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
+from quadsitl.control.gpi import drag_ned_feedforward
+from quadsitl.control.model import VehicleModel
 from quadsitl.link.core import LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.store import StateStore
 from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable, controller_profile
 from quadsitl.runtime.clock import Pacer, Stopwatch
-
-if TYPE_CHECKING:
-    from firmware_sim.profile import DragConfig
 
 log = logging.getLogger("quadsitl.daemon")
 
@@ -115,28 +113,21 @@ def _warm_up(profile, source) -> None:
 
 
 def vehicle_controller_profile(params: ParamTable, controller: str, fix: FixKind,
-                               drag: DragConfig | None = None) -> dict:
+                               model: VehicleModel | None = None) -> dict:
     """A controller's profile on this vehicle: the gain parameters over a base for its sensors.
 
     GPI's defaults are the paper's structure tuned for motion-capture fixes; on GPS-grade
     fixes the daemon starts from GPI's ``gps`` preset instead (it diverges otherwise), and
-    feeds forward the airframe's linear ``drag`` (at 3 m/s on the Iris it is 1.7 N, which
-    the 3 rad/s loop otherwise rejects only after ≈ 0.2 m of error).
+    feeds forward the ``model``'s linear drag (at 3 m/s on the Iris it is 1.7 N, which the
+    3 rad/s loop otherwise rejects only after ≈ 0.2 m of error).
     """
     cfg = controller_profile(params, controller)
     if controller == "gpi" and fix is FixKind.GPS:
         base: dict[str, object] = {"preset": "gps"}
-        if drag is not None:
-            base["drag_ned_n_s_m"] = gpi_drag_ned_n_s_m(drag)
+        if model is not None and any(model.linear_drag_frd_n_s_m):
+            base["drag_ned_n_s_m"] = drag_ned_feedforward(model)
         cfg = {**base, **cfg}
     return cfg
-
-
-def gpi_drag_ned_n_s_m(drag: DragConfig) -> tuple[float, float, float]:
-    """The body FRD linear drag as GPI's per-NED-axis feed-forward: level flight (small tilt),
-    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
-    fx, fy, fz = drag.linear_frd_n_s_m
-    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)
 
 
 def build_vehicle(cfg: DaemonConfig, params: ParamTable):
@@ -160,7 +151,7 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     for name in CONTROLLER_MODULES:
         try:
             controllers[name] = make_controller(
-                name, model, vehicle_controller_profile(params, name, fix, profile.drag), 1.0 / rates.controller_hz
+                name, model, vehicle_controller_profile(params, name, fix, model), 1.0 / rates.controller_hz
             )
         except Exception as exc:  # noqa: BLE001 - a missing/broken controller must not stop the vehicle
             log.warning("controller %s not available: %s", name, exc)
@@ -280,7 +271,7 @@ class Daemon:
         try:
             stack.controllers[ctrl] = make_controller(
                 ctrl, self.model,
-                vehicle_controller_profile(self.params, ctrl, self.fix_kind, self.es.sim.profile.drag),
+                vehicle_controller_profile(self.params, ctrl, self.fix_kind, self.model),
                 1.0 / self.es.rates.controller_hz,
             )
         except ValueError as exc:  # SchemaError is a ValueError

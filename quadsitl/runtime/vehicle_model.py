@@ -38,4 +38,5 @@ def vehicle_model_from_profile(
         gravity_m_s2=profile.gravity_m_s2,
         rotors=rotors,
         max_tilt_rad=profile.max_tilt_rad,
+        linear_drag_frd_n_s_m=profile.drag.linear_frd_n_s_m,
     )

@@ -18,7 +18,7 @@ from quadsitl.control.gpi.controller import GpiController
 from quadsitl.control.gpi.design import AxisPoles, GpiConfig
 from quadsitl.control.model import VehicleModel
 
-__all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "make"]
+__all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedforward", "make"]
 
 # Named starting points for a profile (``preset: gps`` in ``controller_profile``; the other
 # keys of the profile override the preset's). The defaults of GpiConfig are the paper's GPI
@@ -60,6 +60,13 @@ def _with_preset(cfg: Mapping[str, object]) -> Mapping[str, object]:
         base = out.get(key)
         out[key] = {**base, **value} if isinstance(base, dict) and isinstance(value, Mapping) else value
     return out
+
+
+def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
+    """The model's body linear drag as ``drag_ned_n_s_m`` (per NED axis): near level flight,
+    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
+    fx, fy, fz = model.linear_drag_frd_n_s_m
+    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)
 
 
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> GpiController:

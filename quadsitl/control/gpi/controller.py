@@ -51,6 +51,7 @@ controller is exactly the paper's.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
@@ -70,16 +71,25 @@ from quadsitl.estimation.estimate import StateEstimate
 _MAX_FIX_AGE_S = 0.2
 
 
-def _dot(a: tuple[float, ...], x: list[float]) -> float:
-    acc = 0.0
-    for ai, xi in zip(a, x):
-        acc += ai * xi
-    return acc
+def compensator_kernels(c: DiscreteCompensator) -> tuple[Callable, Callable]:
+    """``(output(x, e), advance(x, e, dt))`` of ``c``: v = C x + D e and the δ-form update
+    x⁺ = x + T (A x + B e), as straight-line code with the coefficients as literals.
 
+    As loops over their rows the four compensators cost ≈ 2.6 µs more per step (20.5 →
+    17.9 µs, bench/bench_gpi.py's step cost); each sum here runs left to right from 0.0, as
+    such a loop would, so the results are the same bits (a test compares them).
+    """
+    n = len(c.b)
 
-def _advance(c: DiscreteCompensator, x: list[float], e: float, dt: float) -> list[float]:
-    """δ form: x⁺ = x + T (A x + B e)."""
-    return [xi + dt * (_dot(row, x) + bi * e) for xi, row, bi in zip(x, c.a, c.b)]
+    def dot(row: tuple[float, ...]) -> str:
+        return "0.0" + "".join(f" + {a!r} * x[{j}]" for j, a in enumerate(row))
+
+    out = f"def output(x, e):\n    return {dot(c.c)} + {c.d!r} * e\n"
+    rows = ", ".join(f"x[{i}] + dt * ({dot(c.a[i])} + {c.b[i]!r} * e)" for i in range(n))
+    adv = f"def advance(x, e, dt):\n    return [{rows}]\n"
+    ns: dict = {}
+    exec(compile(out + adv, "<quadsitl.control.gpi compensator>", "exec"), ns)  # noqa: S102 - our own text
+    return ns["output"], ns["advance"]
 
 
 class GpiController:
@@ -95,6 +105,9 @@ class GpiController:
             design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
             design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw"),
         )
+        kernels = [compensator_kernels(c) for c in self.comps]
+        self._out = tuple(k[0] for k in kernels)
+        self._adv = tuple(k[1] for k in kernels)
         self.mass = model.mass_kg
         self.g = model.gravity_m_s2
         self.weight = model.weight_n
@@ -209,7 +222,6 @@ class GpiController:
 
     def _gpi_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
         dt = self.dt
-        comps = self.comps
         # --- feedback (NED/FRD → P) ------------------------------------------------
         roll, pitch_n, yaw_n = quat_to_euler(est.q_ned_frd)
         p_r, q_r, r_r = est.rate_frd_rad_s
@@ -269,12 +281,9 @@ class GpiController:
             self._bumpless()
 
         # --- compensators (eq. 51 / Fig. 2), v = ff − (C x + D e) ------------------
-        v = [0.0, 0.0, 0.0]
-        for i in range(3):
-            c, x = comps[i], self.xc[i]
-            v[i] = snap_p[i] - (_dot(c.c, x) + c.d * e[i])
-        cy, xy = comps[3], self.xc[3]
-        tau_psi = ddpsi_ref_p - (_dot(cy.c, xy) + cy.d * e_psi)
+        out, xc = self._out, self.xc
+        v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
+        tau_psi = ddpsi_ref_p - out[3](xc[3], e_psi)
 
         # --- input transformation (eq. 35) ---------------------------------------
         ddu, tau_th, tau_ph, g_n = invert(
@@ -314,11 +323,12 @@ class GpiController:
         self.u, self.du = u1, du1
 
         # --- compensator state update (frozen where a limit acts) -----------------
+        adv = self._adv
         for i in range(3):
             if sat_u or (sat_xy and i < 2):
                 continue
-            self.xc[i] = _advance(comps[i], self.xc[i], e[i], dt)
-        self.xc[3] = _advance(cy, xy, e_psi, dt)
+            xc[i] = adv[i](xc[i], e[i], dt)
+        xc[3] = adv[3](xc[3], e_psi, dt)
 
         # --- rotational realisation (FRD) -----------------------------------------
         wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, *euler_p_to_ned(tau_ph, tau_th, tau_psi))

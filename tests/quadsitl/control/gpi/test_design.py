@@ -162,3 +162,29 @@ def test_rolloff_makes_the_compensator_strictly_proper_with_falling_gain():
         return abs((c @ np.linalg.solve(delta * np.eye(len(a)) - a, b))[0, 0] + comp.d)
 
     assert gain(rolled, 500.0) < 0.2 * gain(plain, 500.0)
+
+
+@pytest.mark.parametrize("profile", [{}, {"preset": "gps"}, {"x": {"omega_rad_s": 4.0, "rolloff": 2}}])
+def test_generated_compensator_kernels_equal_the_row_loops_bit_for_bit(profile):
+    # The per-step compensators run as generated straight-line code; the δ form written as
+    # loops over the matrix rows (each sum from 0.0, left to right) must give the same bits.
+    from quadsitl.control.gpi.controller import compensator_kernels
+
+    ctrl = make(iris_model(), profile, DT)
+    rng = np.random.default_rng(4)
+    for c in ctrl.comps:
+        output, advance = compensator_kernels(c)
+        for _ in range(50):
+            x = [float(v) for v in rng.normal(size=len(c.b))]
+            e = float(rng.normal())
+            acc = 0.0
+            for cj, xj in zip(c.c, x):
+                acc += cj * xj
+            assert output(x, e) == acc + c.d * e
+            nxt = []
+            for xi, row, bi in zip(x, c.a, c.b):
+                acc = 0.0
+                for aj, xj in zip(row, x):
+                    acc += aj * xj
+                nxt.append(xi + DT * (acc + bi * e))
+            assert advance(x, e, DT) == nxt

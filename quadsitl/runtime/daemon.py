@@ -15,6 +15,7 @@ runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz o
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 import math
 import signal
@@ -382,12 +383,21 @@ class Daemon:
         return lines
 
     async def run(self) -> None:
-        async with asyncio.TaskGroup() as tg:
-            sim = tg.create_task(self._sim_loop())
-            house = tg.create_task(self._housekeeping())
-            await self._stop.wait()
-            sim.cancel()
-            house.cancel()
+        # What exists now (modules, codec tables, the vehicle) lives as long as the daemon:
+        # freeze it out of the collector's sight, so a full collection only scans what the
+        # flight allocated since. Full passes over the start-up heap stalled the paced loop
+        # for 40-75 ms, each a burst of missed deadlines (bench/bench_daemon.py at --speed 1).
+        gc.collect()
+        gc.freeze()
+        try:
+            async with asyncio.TaskGroup() as tg:
+                sim = tg.create_task(self._sim_loop())
+                house = tg.create_task(self._housekeeping())
+                await self._stop.wait()
+                sim.cancel()
+                house.cancel()
+        finally:
+            gc.unfreeze()  # an in-process caller (a test) gets its collector back as it was
 
     # ---------------------------------------------------------------- loops
     def _chunk_us(self) -> int:

@@ -249,7 +249,7 @@ class SensorBus:
         n = self._raw_n
         inv = 1.0 / n
         mgx, mgy, mgz = self._raw_gx * inv, self._raw_gy * inv, self._raw_gz * inv
-        max_, may, maz = self._raw_ax * inv, self._raw_ay * inv, self._raw_az * inv
+        mfx, mfy, mfz = self._raw_ax * inv, self._raw_ay * inv, self._raw_az * inv
         self._raw_n = 0
         self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
         # 12 normals a sample, always: white noise (gyro, accel) then bias steps (gyro, accel)
@@ -257,8 +257,8 @@ class SensorBus:
         bg, ba = self.gyro_bias, self.accel_bias
         sg, sa, kg, ka = self._sg, self._sa, self._kg, self._ka
         gyro = (mgx + bg[0] + sg * b[i], mgy + bg[1] + sg * b[i + 1], mgz + bg[2] + sg * b[i + 2])
-        accel = (max_ + ba[0] + sa * b[i + 3], may + ba[1] + sa * b[i + 4],
-                 maz + ba[2] + sa * b[i + 5])
+        accel = (mfx + ba[0] + sa * b[i + 3], mfy + ba[1] + sa * b[i + 4],
+                 mfz + ba[2] + sa * b[i + 5])
         bg[0] += kg * b[i + 6]
         bg[1] += kg * b[i + 7]
         bg[2] += kg * b[i + 8]

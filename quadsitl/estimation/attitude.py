@@ -95,7 +95,8 @@ class MahonyFilter:
         oy = ry + kp * ey
         oz = rz + kp * ez
         h = 0.5 * dt_s
-        # q ⊗ (0, ω) · dt/2, first order, then renormalise (error ~θ³/12 per step at 1 kHz)
+        # q ⊗ (0, ω) · dt/2, first order, then renormalise (error ~θ³/12 per step, θ = |ω| dt:
+        # 5e-9 rad at 1 rad/s over the 4 ms the estimator propagates)
         nw = w + h * (-x * ox - y * oy - z * oz)
         nx = x + h * (w * ox + y * oz - z * oy)
         ny = y + h * (w * oy - x * oz + z * ox)

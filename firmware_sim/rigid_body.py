@@ -67,28 +67,10 @@ def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
     ``e{k}x..e{k}z`` (ω̇). Per-step constants come from the preamble of ``_rk4_source``:
     ``ft = −T/m``, ``tix..tiz = J⁻¹ τ``."""
     vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = v
-    L = [
-        f"xx = {qx} * {qx}; yy = {qy} * {qy}; zz = {qz} * {qz}",
-        f"xy = {qx} * {qy}; xz = {qx} * {qz}; yz = {qy} * {qz}",
-        f"wxq = {qw} * {qx}; wyq = {qw} * {qy}; wzq = {qw} * {qz}",
-        "r02 = 2.0 * (xz + wyq); r12 = 2.0 * (yz - wxq); r22 = 1.0 - 2.0 * (xx + yy)",
-    ]
+    L = _attitude_lines(qw, qx, qy, qz)
     g = repr(c["g"])
     if c["drag"]:
-        L += [
-            "r00 = 1.0 - 2.0 * (yy + zz); r01 = 2.0 * (xy - wzq)",
-            "r10 = 2.0 * (xy + wzq); r11 = 1.0 - 2.0 * (xx + zz)",
-            "r20 = 2.0 * (xz - wyq); r21 = 2.0 * (yz + wxq)",
-            f"ux = {vn} - wn; uy = {ve} - we; uz = {vd} - wd",
-            "bx = r00 * ux + r10 * uy + r20 * uz",
-            "by = r01 * ux + r11 * uy + r21 * uz",
-            "bz = r02 * ux + r12 * uy + r22 * uz",
-        ]
-        # drag per unit mass, body axes
-        for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
-            cl, cq = c["cl"][i] * c["inv_m"], c["cq"][i] * c["inv_m"]
-            damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
-            L.append(f"f{ax} = -{damp} * {bv}" if (cl or cq) else f"f{ax} = 0.0")
+        L += _drag_lines(vn, ve, vd, c)
         L += [
             "fz += ft",
             f"a{k}n = r00 * fx + r01 * fy + r02 * fz",
@@ -126,6 +108,35 @@ def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
         f"d{k}y = {qw} * {wy} - {qx} * {wz} + {qz} * {wx}",
         f"d{k}z = {qw} * {wz} + {qx} * {wy} - {qy} * {wx}",
     ]
+    return L
+
+
+def _attitude_lines(qw: str, qx: str, qy: str, qz: str) -> list[str]:
+    """Quaternion products and the third column (r02, r12, r22) of R(q), from names."""
+    return [
+        f"xx = {qx} * {qx}; yy = {qy} * {qy}; zz = {qz} * {qz}",
+        f"xy = {qx} * {qy}; xz = {qx} * {qz}; yz = {qy} * {qz}",
+        f"wxq = {qw} * {qx}; wyq = {qw} * {qy}; wzq = {qw} * {qz}",
+        "r02 = 2.0 * (xz + wyq); r12 = 2.0 * (yz - wxq); r22 = 1.0 - 2.0 * (xx + yy)",
+    ]
+
+
+def _drag_lines(vn: str, ve: str, vd: str, c: dict) -> list[str]:
+    """After ``_attitude_lines``: the rest of R, the air-relative velocity in FRD
+    ``b = Rᵀ (v − wind)`` and the drag per unit mass ``fx, fy, fz`` along the body axes."""
+    L = [
+        "r00 = 1.0 - 2.0 * (yy + zz); r01 = 2.0 * (xy - wzq)",
+        "r10 = 2.0 * (xy + wzq); r11 = 1.0 - 2.0 * (xx + zz)",
+        "r20 = 2.0 * (xz - wyq); r21 = 2.0 * (yz + wxq)",
+        f"ux = {vn} - wn; uy = {ve} - we; uz = {vd} - wd",
+        "bx = r00 * ux + r10 * uy + r20 * uz",
+        "by = r01 * ux + r11 * uy + r21 * uz",
+        "bz = r02 * ux + r12 * uy + r22 * uz",
+    ]
+    for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
+        cl, cq = c["cl"][i] * c["inv_m"], c["cq"][i] * c["inv_m"]
+        damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
+        L.append(f"f{ax} = -{damp} * {bv}" if (cl or cq) else f"f{ax} = 0.0")
     return L
 
 
@@ -216,22 +227,11 @@ def _specific_force_source(c: dict) -> str:
     if not c["drag"]:
         return "\n".join(["def specific_force(s, thrust, wn, we, wd):",
                           f"    return (0.0, 0.0, {ft})", ""])
-    L = ["def specific_force(s, thrust, wn, we, wd):",
-         "    qw = s[6]; qx = s[7]; qy = s[8]; qz = s[9]",
-         "    xx = qx * qx; yy = qy * qy; zz = qz * qz",
-         "    xy = qx * qy; xz = qx * qz; yz = qy * qz",
-         "    wxq = qw * qx; wyq = qw * qy; wzq = qw * qz",
-         "    ux = s[3] - wn; uy = s[4] - we; uz = s[5] - wd",
-         # u in FRD: Rᵀ u
-         "    bx = (1.0 - 2.0 * (yy + zz)) * ux + 2.0 * (xy + wzq) * uy + 2.0 * (xz - wyq) * uz",
-         "    by = 2.0 * (xy - wzq) * ux + (1.0 - 2.0 * (xx + zz)) * uy + 2.0 * (yz + wxq) * uz",
-         "    bz = 2.0 * (xz + wyq) * ux + 2.0 * (yz - wxq) * uy + (1.0 - 2.0 * (xx + yy)) * uz"]
-    for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
-        cl, cq = c["cl"][i] * c["inv_m"], c["cq"][i] * c["inv_m"]
-        damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
-        L.append(f"    f{ax} = -{damp} * {bv}" if (cl or cq) else f"    f{ax} = 0.0")
-    L += [f"    return (fx, fy, fz + {ft})", ""]
-    return "\n".join(L)
+    body = ["qw = s[6]; qx = s[7]; qy = s[8]; qz = s[9]",
+            *_attitude_lines("qw", "qx", "qy", "qz"),
+            *_drag_lines("s[3]", "s[4]", "s[5]", c),
+            f"return (fx, fy, fz + {ft})"]
+    return "\n".join(["def specific_force(s, thrust, wn, we, wd):", *("    " + x for x in body), ""])
 
 
 def _compiled(src: str, step: Callable, specific_force: Callable) -> tuple[Callable, Callable]:

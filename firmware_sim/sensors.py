@@ -59,6 +59,16 @@ _END = 1 << 62
 _IMU, _POSITION, _BARO, _MAG = SensorId.IMU, SensorId.POSITION, SensorId.BARO, SensorId.MAG
 
 
+def _grid_period_us(sid: SensorId, rate_hz: float, physics_period_us: int) -> int:
+    """The period of ``rate_hz`` in µs; every measurement must fall on a physics tick, so a
+    rate that would not is refused."""
+    period_us = round(1e6 / rate_hz)
+    if period_us % physics_period_us or abs(period_us - 1e6 / rate_hz) > 1e-6:
+        raise ValueError(f"sensors.{sid.value}: rate {rate_hz:g} Hz is not a whole number of "
+                         f"physics periods ({physics_period_us} µs)")
+    return period_us
+
+
 class _Channel:
     """Scheduling, latency queue and faults shared by every sensor."""
 
@@ -69,11 +79,7 @@ class _Channel:
                  physics_period_us: int, drop_p: float, rng: np.random.Generator | None) -> None:
         self.sid = sid
         self.enabled = enabled
-        # every measurement must fall on a physics tick: refuse rates that would not
-        self.period_us = round(1e6 / rate_hz)
-        if self.period_us % physics_period_us or abs(self.period_us - 1e6 / rate_hz) > 1e-6:
-            raise ValueError(f"sensors.{sid.value}: rate {rate_hz:g} Hz is not a whole number of "
-                             f"physics periods ({physics_period_us} µs)")
+        self.period_us = _grid_period_us(sid, rate_hz, physics_period_us)
         self.latency_us = round(latency_s * 1e6)
         self.next_us = 0
         self.queue: deque[tuple[int, SensorSample]] = deque()
@@ -117,7 +123,7 @@ class SensorBus:
         pp = physics_period_us
         ic = self.imu_cfg
         # The IMU channel schedules deliveries (output rate); raw sampling has its own grid.
-        self.imu_raw_period_us = _Channel(_IMU, ic.enabled, ic.rate_hz, 0.0, pp, 0.0, None).period_us
+        self.imu_raw_period_us = _grid_period_us(_IMU, ic.rate_hz, pp)
         self.channels = {
             SensorId.IMU: _Channel(SensorId.IMU, ic.enabled, ic.output_rate_hz or ic.rate_hz,
                                    ic.latency_s, pp, 0.0, None),

@@ -16,6 +16,7 @@ import timeit
 from firmware_sim.bus import ActuatorCommand, SensorId
 from firmware_sim.environment import DrydenConfig, WindConfig
 from firmware_sim.profile import load_vehicle_profile
+from firmware_sim.rigid_body import make_rk4
 from firmware_sim.simulator import Simulator
 
 
@@ -55,6 +56,23 @@ def breakdown(profile) -> list[tuple[str, float, float]]:
     rows = []
     rows.append(("RK4 step (4 derivative evaluations)",
                  per_call_us(lambda: rk4(s, 4 * h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001), 50_000), 1000))
+    sf = sim._specific_force
+    rows.append(("specific force (the IMU's raw truth, compiled)",
+                 per_call_us(lambda: sf(s, 4 * h, 0.0, 0.0, 0.0), 100_000), 1000))
+    d = profile.drag
+    _, sf_py = make_rk4(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
+                        d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, jit=False)
+    rows.append(("specific force, the same in Python (jit=False; not run)",
+                 per_call_us(lambda: sf_py(s, 4 * h, 0.0, 0.0, 0.0), 100_000), 0))
+    imu_raw, f0 = sim.sensors.imu_raw, (0.0, 0.0, -9.8)
+    ti = [0]
+
+    def raw_sample():
+        ti[0] += 1000
+        imu_raw(ti[0], s, f0)
+
+    rows.append(("IMU raw sample (sums for the 250 Hz mean)", per_call_us(raw_sample, 100_000),
+                 1e6 / sim.sensors.imu_raw_period_us))
     cmd_t = (h,) * nrot
     rows.append(("rotor lag + limits + wrench", per_call_us(lambda: sim._rotors.step_fast(cmd_t), 50_000), 1000))
     rows.append(("wind, steady", per_call_us(lambda: sim._wind.wind_ned(0), 100_000), 1000))
@@ -74,7 +92,7 @@ def breakdown(profile) -> list[tuple[str, float, float]]:
         sim2.step_physics(tp[0], cmd)
         tp[0] += 1000
 
-    rows.append(("step_physics total (the three above + ground + bookkeeping)", per_call_us(step, 20_000), 1000))
+    rows.append(("step_physics total (the pieces above + ground + bookkeeping)", per_call_us(step, 20_000), 1000))
     for sid in SensorId:
         period = sim.sensor_period_us(sid)
         k = [0]

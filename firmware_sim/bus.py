@@ -153,6 +153,45 @@ class SensorBiasStep:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class SensorGarbage:
+    """The sensor delivers values unrelated to the truth (seeded, uniform over its range)."""
+
+    sensor: SensorId
+    start_us: int
+    end_us: int | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorIntermittent:
+    """Each sample is lost with ``drop_probability`` (seeded) in [start_us, end_us)."""
+
+    sensor: SensorId
+    start_us: int
+    end_us: int | None = None
+    drop_probability: float = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorSlow:
+    """Only every ``rate_divisor``-th sample is delivered in [start_us, end_us)."""
+
+    sensor: SensorId
+    start_us: int
+    end_us: int | None = None
+    rate_divisor: int = 10
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorDelayed:
+    """Samples measured in [start_us, end_us) arrive ``extra_latency_us`` later than usual."""
+
+    sensor: SensorId
+    start_us: int
+    end_us: int | None = None
+    extra_latency_us: int = 500_000
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class RotorThrustLoss:
     """Rotor ``rotor_index`` delivers only (1 − fraction) of its thrust from start_us on."""
 
@@ -161,4 +200,5 @@ class RotorThrustLoss:
     start_us: int
 
 
-Fault = SensorDropout | SensorStuck | SensorBiasStep | RotorThrustLoss
+SensorWindowFault = SensorDropout | SensorStuck | SensorGarbage | SensorIntermittent | SensorSlow | SensorDelayed
+Fault = SensorWindowFault | SensorBiasStep | RotorThrustLoss

@@ -113,14 +113,15 @@ class _Shaper:
 class WindModel:
     """``wind_ned(t_us)`` for one run; turbulence advances monotonically in time."""
 
-    def __init__(self, cfg: WindConfig, rng: np.random.Generator) -> None:
+    def __init__(self, cfg: WindConfig, rng: np.random.Generator, start_us: int = 0) -> None:
+        """``start_us``: the first instant asked for (a model built mid-run starts there)."""
         self.cfg = cfg
         self._steady = tuple(float(v) for v in cfg.steady_ned_m_s)
         self._gusts = [(g.start_s, g.duration_s, g.peak_ned_m_s) for g in cfg.gusts]
         self._constant = not self._gusts and cfg.dryden is None
         self._turb = ZERO3
         self._shapers: list[_Shaper] = []
-        self._next_turb_us = 0
+        self._next_turb_us = start_us
         if cfg.dryden is not None:
             dr = cfg.dryden
             self._turb_period_us = max(1, round(1e6 / dr.update_hz))

@@ -23,8 +23,18 @@ Faults (``firmware_sim.bus``), applied after the noise is drawn so a fault never
 random sequence of later samples: ``SensorDropout`` (nothing delivered in the window),
 ``SensorStuck`` (the last good sample's values repeat, with fresh timestamps),
 ``SensorBiasStep`` (added to the sensor's main vector: gyro for the IMU, position for the fix;
-first component to baro altitude and to mag heading). Dropout and stuck windows mark the
-sensor unhealthy in ``SensorStatus``; a bias step does not (a real sensor cannot tell).
+first component to baro altitude and to mag heading), ``SensorGarbage`` (values uniform over
+the sensor's range, unrelated to the truth), ``SensorIntermittent`` (each sample lost with a
+probability), ``SensorSlow`` (only every n-th sample delivered), ``SensorDelayed`` (extra
+latency). Dropout, stuck, garbage and intermittent windows mark the sensor unhealthy in
+``SensorStatus`` (what a driver's timeout and plausibility checks see); a bias step, a slow or
+a delayed sensor does not (its data look plausible). Faults may be added and cleared while
+running (``add_fault``, ``clear_faults``): the daemon's failure injection does that. The
+garbage values and intermittent losses draw from their own generators (seed slot ``faults``),
+so a fault never shifts the noise of any sensor.
+
+``set_noise_scale(k)`` multiplies every white-noise σ, bias random walk and drift of the
+profile by ``k`` from the next sample on (the σ a fix claims scales with it).
 """
 
 from __future__ import annotations
@@ -42,9 +52,13 @@ from firmware_sim.bus import (
     MagSample,
     PositionFixSample,
     SensorBiasStep,
+    SensorDelayed,
     SensorDropout,
+    SensorGarbage,
     SensorId,
+    SensorIntermittent,
     SensorSample,
+    SensorSlow,
     SensorStatus,
     SensorStuck,
 )
@@ -53,7 +67,7 @@ from firmware_sim.profile import BaroConfig, ImuConfig, MagConfig, PositionFixCo
 
 # Order of the per-source generators spawned from the run's seed; fixed, so adding a sensor
 # or a gust never changes the noise another source sees.
-SEED_SLOTS = ("imu", "gps", "mocap", "baro", "mag", "wind", "spare1", "spare2")
+SEED_SLOTS = ("imu", "gps", "mocap", "baro", "mag", "wind", "faults", "spare2")
 
 _END = 1 << 62
 _IMU, _POSITION, _BARO, _MAG = SensorId.IMU, SensorId.POSITION, SensorId.BARO, SensorId.MAG
@@ -73,7 +87,8 @@ class _Channel:
     """Scheduling, latency queue and faults shared by every sensor."""
 
     __slots__ = ("sid", "enabled", "period_us", "latency_us", "next_us", "queue", "dropouts",
-                 "stucks", "biases", "last_good", "drop_p", "uniform")
+                 "stucks", "biases", "last_good", "drop_p", "uniform", "garbage", "intermittent",
+                 "slow", "delayed", "runtime", "slow_count")
 
     def __init__(self, sid: SensorId, enabled: bool, rate_hz: float, latency_s: float,
                  physics_period_us: int, drop_p: float, rng: np.random.Generator | None) -> None:
@@ -89,6 +104,33 @@ class _Channel:
         self.last_good: SensorSample | None = None
         self.drop_p = drop_p
         self.uniform = UniformStream(rng) if rng is not None and drop_p > 0.0 else None
+        # the rarer faults: windows (start, end) with an argument; ``runtime`` is True while
+        # any is set, so a healthy sensor pays one test per sample for all of them
+        self.garbage: list[tuple[int, int]] = []
+        self.intermittent: list[tuple[int, int, float]] = []
+        self.slow: list[tuple[int, int, int]] = []
+        self.delayed: list[tuple[int, int, int]] = []
+        self.runtime = False
+        self.slow_count = 0
+
+    def refresh(self) -> None:
+        self.runtime = bool(self.garbage or self.intermittent or self.slow or self.delayed)
+
+    def clear(self, t_us: int) -> None:
+        """End every fault of this sensor at ``t_us`` (samples measured from then are healthy)."""
+        self.dropouts = [(a, min(b, t_us)) for a, b in self.dropouts if a < t_us]
+        self.stucks = [(a, min(b, t_us)) for a, b in self.stucks if a < t_us]
+        self.garbage = [(a, min(b, t_us)) for a, b in self.garbage if a < t_us]
+        self.biases = []
+        self.intermittent, self.slow, self.delayed = [], [], []
+        self.refresh()
+
+    def unhealthy(self, t_us: int) -> bool:
+        if self.in_window(self.dropouts, t_us) or self.in_window(self.stucks, t_us):
+            return True
+        if self.in_window(self.garbage, t_us):
+            return True
+        return any(a <= t_us < b for a, b, _ in self.intermittent)
 
     def in_window(self, windows: list[tuple[int, int]], t_us: int) -> bool:
         for a, b in windows:
@@ -145,35 +187,64 @@ class SensorBus:
         self._raw_n = 0
         self._raw_t_us = -1
         self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
-        dt = self.channels[SensorId.IMU].period_us * 1e-6  # noise of the delivered mean
-        self._sg = ic.gyro_noise_density_rad_s_rthz / math.sqrt(dt)
-        self._sa = ic.accel_noise_density_m_s2_rthz / math.sqrt(dt)
-        self._kg = ic.gyro_bias_random_walk_rad_s2_rthz * math.sqrt(dt)
-        self._ka = ic.accel_bias_random_walk_m_s3_rthz * math.sqrt(dt)
         self.gyro_bias = list(ic.gyro_initial_bias_rad_s)
         self.accel_bias = list(ic.accel_initial_bias_m_s2)
-        self._kb = self.baro_cfg.drift_random_walk_m_rts * math.sqrt(
-            self.channels[SensorId.BARO].period_us * 1e-6)
         self.baro_drift_m = 0.0
+        self.set_noise_scale(1.0)
+        fgen = [np.random.default_rng(c) for c in seeds["faults"].spawn(len(SensorId))]
+        self._fault_u = {sid: UniformStream(g) for sid, g in zip(SensorId, fgen)}
         for f in faults:
-            self._add_fault(f)
+            self.add_fault(f)
         self._present = frozenset(s for s, ch in self.channels.items() if ch.enabled)
         self._status_cache: dict[frozenset[SensorId], SensorStatus] = {}
 
-    def _add_fault(self, f: object) -> None:
-        if isinstance(f, (SensorDropout, SensorStuck, SensorBiasStep)):
-            ch = self.channels[f.sensor]
-            if isinstance(f, SensorBiasStep):
-                ch.biases.append((f.start_us, tuple(float(b) for b in f.bias)))
-            else:
-                window = (f.start_us, _END if f.end_us is None else f.end_us)
-                (ch.dropouts if isinstance(f, SensorDropout) else ch.stucks).append(window)
+    def add_fault(self, f: object) -> None:
+        """Add a sensor fault (a ``firmware_sim.bus`` fault naming a sensor); others are ignored."""
+        sensor = getattr(f, "sensor", None)
+        if sensor is None:
+            return
+        ch = self.channels[sensor]
+        if isinstance(f, SensorBiasStep):
+            ch.biases.append((f.start_us, tuple(float(b) for b in f.bias)))
+            return
+        end = getattr(f, "end_us", None)
+        window = (f.start_us, _END if end is None else end)
+        if isinstance(f, SensorDropout):
+            ch.dropouts.append(window)
+        elif isinstance(f, SensorStuck):
+            ch.stucks.append(window)
+        elif isinstance(f, SensorGarbage):
+            ch.garbage.append(window)
+        elif isinstance(f, SensorIntermittent):
+            ch.intermittent.append((*window, float(f.drop_probability)))
+        elif isinstance(f, SensorSlow):
+            ch.slow.append((*window, max(1, int(f.rate_divisor))))
+        elif isinstance(f, SensorDelayed):
+            ch.delayed.append((*window, max(0, int(f.extra_latency_us))))
+        ch.refresh()
+
+    def clear_faults(self, sensor: SensorId, t_us: int) -> None:
+        """End every fault of ``sensor`` at ``t_us`` (failure injection's ``ok``)."""
+        self.channels[sensor].clear(t_us)
+
+    def set_noise_scale(self, k: float) -> None:
+        """Scale every noise σ, bias random walk and drift of the profile by ``k`` ≥ 0."""
+        if not (k >= 0.0 and math.isfinite(k)):
+            raise ValueError("noise scale must be finite and >= 0")
+        ic = self.imu_cfg
+        dt = self.channels[SensorId.IMU].period_us * 1e-6  # noise of the delivered mean
+        self._sg = k * ic.gyro_noise_density_rad_s_rthz / math.sqrt(dt)
+        self._sa = k * ic.accel_noise_density_m_s2_rthz / math.sqrt(dt)
+        self._kg = k * ic.gyro_bias_random_walk_rad_s2_rthz * math.sqrt(dt)
+        self._ka = k * ic.accel_bias_random_walk_m_s3_rthz * math.sqrt(dt)
+        self._kb = k * self.baro_cfg.drift_random_walk_m_rts * math.sqrt(
+            self.channels[SensorId.BARO].period_us * 1e-6)
+        self.noise_scale = self._nk = float(k)
 
     # ------------------------------------------------------------------ status
 
     def status(self, t_us: int) -> SensorStatus:
-        bad = frozenset(s for s, ch in self.channels.items()
-                        if ch.in_window(ch.dropouts, t_us) or ch.in_window(ch.stucks, t_us))
+        bad = frozenset(s for s, ch in self.channels.items() if ch.unhealthy(t_us))
         st = self._status_cache.get(bad)
         if st is None:
             st = SensorStatus(present=self._present, healthy=self._present - bad)
@@ -202,9 +273,15 @@ class SensorBus:
             ch.next_us = (t_us // ch.period_us + 1) * ch.period_us
             sample = self._measure(sid, ch, t_us, state, sim)
             if sample is not None:
-                if ch.latency_us == 0 and not ch.queue:
+                latency = ch.latency_us
+                if ch.runtime:
+                    sample, latency = self._runtime_faults(sid, ch, t_us, sample, latency)
+                if sample is None:
+                    pass
+                elif latency == 0 and not ch.queue:
                     return sample
-                ch.queue.append((t_us + ch.latency_us, sample))
+                else:
+                    ch.queue.append((t_us + latency, sample))
         q = ch.queue
         if q and q[0][0] <= t_us:
             return q.popleft()[1]
@@ -250,6 +327,28 @@ class SensorBus:
         ch.last_good = sample
         return sample
 
+    def _runtime_faults(self, sid: SensorId, ch: _Channel, t_us: int, sample: SensorSample,
+                        latency: int) -> tuple[SensorSample | None, int]:
+        """Garbage, intermittent, slow and delayed windows, on a sample already measured."""
+        for a, b in ch.garbage:
+            if a <= t_us < b:
+                sample = _garbage(sample, self._fault_u[sid], self.baro_cfg)
+                break
+        for a, b, p in ch.intermittent:
+            if a <= t_us < b and self._fault_u[sid].next() < p:
+                return None, latency
+        for a, b, n in ch.slow:
+            if a <= t_us < b:
+                ch.slow_count += 1
+                if ch.slow_count % n:
+                    return None, latency
+                break
+        for a, b, extra in ch.delayed:
+            if a <= t_us < b:
+                latency += extra
+                break
+        return sample, latency
+
     def _imu(self, t_us: int) -> ImuSample:
         """Deliver the mean of the raw samples taken since the last delivery, plus noise."""
         n = self._raw_n
@@ -275,22 +374,23 @@ class SensorBus:
 
     def _fix(self, t_us: int, s) -> PositionFixSample:
         c = self.fix_cfg
-        sh, sv = c.pos_noise_std_m, c.vertical_std_m
+        k = self._nk
+        sh, sv = k * c.pos_noise_std_m, k * c.vertical_std_m
         n1, n2, n3 = self._n_fix.next3()
         pos = (s[0] + sh * n1, s[1] + sh * n2, s[2] + sv * n3)
         vel = None
         if c.has_velocity:
             m1, m2, m3 = self._n_fix.next3()
-            sw = c.vel_noise_std_m_s
+            sw = k * c.vel_noise_std_m_s
             vel = (s[3] + sw * m1, s[4] + sw * m2, s[5] + sw * m3)
         return PositionFixSample(t_us=t_us, kind=c.kind, pos_ned_m=pos, vel_ned_m_s=vel,
-                                 pos_std_m=sh, vel_std_m_s=c.vel_noise_std_m_s)
+                                 pos_std_m=sh, vel_std_m_s=k * c.vel_noise_std_m_s)
 
     def _baro(self, t_us: int, s) -> BaroSample:
         c = self.baro_cfg
         if self._kb > 0.0:
             self.baro_drift_m += self._kb * self._n_baro.next()
-        alt = -s[2] + self.baro_drift_m + c.alt_noise_std_m * self._n_baro.next()
+        alt = -s[2] + self.baro_drift_m + self._nk * c.alt_noise_std_m * self._n_baro.next()
         return _baro_sample(t_us, alt, c)
 
     def _mag(self, t_us: int, s) -> MagSample:
@@ -303,9 +403,9 @@ class SensorBus:
         fy = 2.0 * (qx * qy - qw * qz) * bn + (1.0 - 2.0 * (xx + zz)) * be + 2.0 * (qy * qz + qw * qx) * bd
         fz = 2.0 * (qx * qz + qw * qy) * bn + 2.0 * (qy * qz - qw * qx) * be + (1.0 - 2.0 * (xx + yy)) * bd
         n1, n2, n3 = self._n_mag.next3()
-        sf = c.field_noise_std_gauss
+        sf = self._nk * c.field_noise_std_gauss
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (yy + zz))
-        heading = yaw + c.heading_noise_std_rad * self._n_mag.next()
+        heading = yaw + self._nk * c.heading_noise_std_rad * self._n_mag.next()
         heading = (heading + math.pi) % (2.0 * math.pi) - math.pi
         return MagSample(t_us=t_us, heading_rad=heading,
                          field_frd_gauss=(fx + sf * n1, fy + sf * n2, fz + sf * n3))
@@ -352,3 +452,33 @@ def _with_bias(sample: SensorSample, b: tuple[float, float, float], baro: BaroCo
         return _baro_sample(sample.t_us, sample.alt_m + b[0], baro)
     h = (sample.heading_rad + b[0] + math.pi) % (2.0 * math.pi) - math.pi
     return MagSample(t_us=sample.t_us, heading_rad=h, field_frd_gauss=sample.field_frd_gauss)
+
+
+# Ranges of garbage values: a 16 g / 2000 °/s IMU, a fix anywhere within 1 km of home, a baro
+# altitude anywhere within 1 km, any heading.
+_GARBAGE_ACCEL_M_S2 = 16.0 * 9.80665
+_GARBAGE_GYRO_RAD_S = math.radians(2000.0)
+_GARBAGE_POS_M = 1000.0
+_GARBAGE_VEL_M_S = 50.0
+_GARBAGE_ALT_M = 1000.0
+
+
+def _garbage(sample: SensorSample, u: UniformStream, baro: BaroConfig) -> SensorSample:
+    def sym(half: float) -> float:
+        return (2.0 * u.next() - 1.0) * half
+
+    def vec(half: float) -> tuple[float, float, float]:
+        return (sym(half), sym(half), sym(half))
+
+    if isinstance(sample, ImuSample):
+        return ImuSample(t_us=sample.t_us, accel_frd_m_s2=vec(_GARBAGE_ACCEL_M_S2),
+                         gyro_frd_rad_s=vec(_GARBAGE_GYRO_RAD_S),
+                         samples_averaged=sample.samples_averaged)
+    if isinstance(sample, PositionFixSample):
+        vel = None if sample.vel_ned_m_s is None else vec(_GARBAGE_VEL_M_S)
+        return PositionFixSample(t_us=sample.t_us, kind=sample.kind, pos_ned_m=vec(_GARBAGE_POS_M),
+                                 vel_ned_m_s=vel, pos_std_m=sample.pos_std_m,
+                                 vel_std_m_s=sample.vel_std_m_s)
+    if isinstance(sample, BaroSample):
+        return _baro_sample(sample.t_us, sym(_GARBAGE_ALT_M), baro)
+    return MagSample(t_us=sample.t_us, heading_rad=sym(math.pi), field_frd_gauss=vec(1.0))

@@ -22,6 +22,11 @@ followed by ``HARD_IMPACT`` if that speed exceeds ``ground.hard_impact_speed_m_s
 vehicle arrives tilted beyond ``ground.tip_over_tilt_deg`` (it would tip over).
 
 Randomness: ``SeedSequence(seed).spawn`` gives one generator per source (``sensors.SEED_SLOTS``).
+
+The world may change while running (the daemon's ``SIM_*`` parameters and failure injection):
+``set_wind`` replaces the wind from the current instant, ``add_fault`` / ``clear_sensor_faults``
+/ ``set_rotor_loss`` change faults, ``set_noise_scale`` the sensors' noise — each acts from
+the simulator's current ``t_us`` on, between two physics steps.
 """
 
 from __future__ import annotations
@@ -35,7 +40,11 @@ from firmware_sim.bus import (
     ActuatorCommand,
     FixKind,
     SensorBiasStep,
+    SensorDelayed,
     SensorDropout,
+    SensorGarbage,
+    SensorIntermittent,
+    SensorSlow,
     SensorStuck,
     GroundEvent,
     GroundEventKind,
@@ -84,7 +93,8 @@ class Simulator:
         self._dt_s = self.physics_period_us * 1e-6
         seeds = dict(zip(SEED_SLOTS, np.random.SeedSequence(self.seed).spawn(len(SEED_SLOTS))))
         self.wind_config = WindConfig() if wind is None else wind
-        self._wind = WindModel(self.wind_config, np.random.default_rng(seeds["wind"]))
+        self._wind_rng = np.random.default_rng(seeds["wind"])
+        self._wind = WindModel(self.wind_config, self._wind_rng)
         d = profile.drag
         self._rk4, self._specific_force = make_rk4(
             profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
@@ -218,6 +228,41 @@ class Simulator:
                 sf = self._sf = self._specific_force(state, thrust, wn, we, wd)
             self._imu_raw(t_next, state, sf)
 
+    # ------------------------------------------------------------------ the world, live
+
+    def set_wind(self, cfg: WindConfig) -> None:
+        """Fly in ``cfg`` from now on; its gusts' ``start_s`` are absolute simulated times, and
+        its turbulence starts anew from its stationary distribution (same generator, so a run
+        with the same changes at the same instants repeats)."""
+        self.wind_config = cfg
+        self._wind = WindModel(cfg, self._wind_rng, start_us=self._t_us)
+        self._wind_at = self._wind.wind_ned
+        self._wind_now = self._wind_at(self._t_us)
+        self._truth = None
+        self._sf = None
+
+    def add_fault(self, fault: object) -> None:
+        """Add a fault (checked as the constructor checks them); it acts from its ``start_us``."""
+        _check_faults((fault,), self._n_rotors)
+        if isinstance(fault, RotorThrustLoss):
+            self._rotor_faults = sorted([*self._rotor_faults, fault], key=lambda f: f.start_us)
+        else:
+            self.sensors.add_fault(fault)
+
+    def clear_sensor_faults(self, sensor: SensorId) -> None:
+        self.sensors.clear_faults(sensor, self._t_us)
+
+    def set_rotor_loss(self, rotor_index: int, fraction: float) -> None:
+        """Rotor ``rotor_index`` delivers (1 − fraction) of its thrust from now on; pending
+        thrust-loss faults of that rotor are dropped."""
+        if not 0 <= rotor_index < self._n_rotors:
+            raise ValueError(f"rotor_index {rotor_index} out of range 0..{self._n_rotors - 1}")
+        self._rotor_faults = [f for f in self._rotor_faults if f.rotor_index != rotor_index]
+        self._rotors.set_thrust_loss(rotor_index, fraction)
+
+    def set_noise_scale(self, k: float) -> None:
+        self.sensors.set_noise_scale(k)
+
     def _apply_rotor_faults(self, t_us: int) -> None:
         while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
             f = self._rotor_faults.pop(0)
@@ -259,8 +304,15 @@ def _check_faults(faults: Sequence[object], n_rotors: int) -> None:
                                  f"0..{n_rotors - 1}")
             if not 0.0 <= f.fraction <= 1.0:
                 raise ValueError(f"{where}: RotorThrustLoss.fraction must be in [0, 1]")
-        elif isinstance(f, (SensorDropout, SensorStuck)):
+        elif isinstance(f, (SensorDropout, SensorStuck, SensorGarbage, SensorIntermittent,
+                            SensorSlow, SensorDelayed)):
             if f.end_us is not None and f.end_us <= f.start_us:
                 raise ValueError(f"{where}: end_us must be after start_us")
+            if isinstance(f, SensorIntermittent) and not 0.0 <= f.drop_probability <= 1.0:
+                raise ValueError(f"{where}: drop_probability must be in [0, 1]")
+            if isinstance(f, SensorSlow) and f.rate_divisor < 1:
+                raise ValueError(f"{where}: rate_divisor must be >= 1")
+            if isinstance(f, SensorDelayed) and f.extra_latency_us < 0:
+                raise ValueError(f"{where}: extra_latency_us must be >= 0")
         elif not isinstance(f, SensorBiasStep):
             raise ValueError(f"{where}: not a fault: {f!r}")

@@ -74,6 +74,8 @@ def add_parser(subparsers) -> None:
                         "or the viewer at URL)")
     p.add_argument("--tlog", default=None, metavar="FILE.tlog", help="telemetry log of all MAVLink traffic")
     p.add_argument("--duration", type=float, default=None, help="stop after this many simulated seconds")
+    p.add_argument("--world", default=None, metavar="FILE.yaml",
+                   help="world file: wind, faults and sensor-noise scale (scenario format's sections)")
     p.set_defaults(func=run)
 
 
@@ -101,7 +103,7 @@ def run(args) -> int:
         state_dir=Path(args.state_dir) if args.state_dir else None, system_id=args.sysid,
         boot_targets=targets, seed=args.seed, rrd=Path(args.rrd) if args.rrd else None,
         tlog=Path(args.tlog) if args.tlog else None, duration_s=args.duration,
-        position_source=args.position_source,
+        position_source=args.position_source, world=Path(args.world) if args.world else None,
         rerun_live=args.rerun is not None, rerun_url=args.rerun or None,
     )
     if args.home is not None:

@@ -113,6 +113,22 @@ PARAMS: tuple[ParamSpec, ...] = (
 )
 
 
+# --- the simulated world and failure injection. ArduPilot's SITL names where they exist, PX4's
+# SYS_FAILURE_EN. Read only by the runtime's simulator wiring (``runtime/sim_params.py``,
+# ``runtime/failure_injection.py``): the flight stack never reads them (tests/test_layers.py).
+SIM_PARAMS: tuple[ParamSpec, ...] = (
+    _p("SIM_WIND_SPD", _F, 0.0, 0.0, 50.0, "m/s", "Simulated steady wind speed (added to the world file's)"),
+    _p("SIM_WIND_DIR", _F, 0.0, 0.0, 360.0, "deg", "Direction the simulated wind blows from (0 = from north)"),
+    _p("SIM_WIND_DIR_Z", _F, 0.0, -90.0, 90.0, "deg", "Simulated wind's angle above horizontal (positive: air rising)"),
+    _p("SIM_WIND_TURB", _F, 0.0, 0.0, 20.0, "m/s", "Simulated Dryden turbulence intensity, 1-sigma (0: the world file's)"),
+    _p("SIM_GUST_SPD", _F, 3.0, 0.0, 50.0, "m/s", "Peak of a triggered 1-cos gust, along SIM_WIND_DIR/SIM_WIND_DIR_Z"),
+    _p("SIM_GUST_DUR", _F, 2.0, 0.1, 60.0, "s", "Duration of a triggered gust"),
+    _p("SIM_GUST_TRIG", _I, 0, 0, 1, "", "Write 1: a gust starts now; reads 0 again when it is over"),
+    _p("SIM_NOISE_SCL", _F, 1.0, 0.0, 10.0, "", "Scale of every simulated sensor noise, bias walk and drift"),
+    _p("SYS_FAILURE_EN", _I, 0, 0, 1, "", "Enable MAV_CMD_INJECT_FAILURE (PX4): 0 refuse, 1 accept"),
+)
+PARAMS = PARAMS + SIM_PARAMS  # one table on the wire; SIM_PARAMS kept apart for its readers
+
 # parameter → (controller, key paths in that controller's config mapping)
 CONTROLLER_GAINS: dict[str, tuple[str, tuple[tuple[str, ...], ...]]] = {
     "QS_PID_POS_P_XY": ("pid", (("pos_p_xy",),)),

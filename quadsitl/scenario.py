@@ -28,7 +28,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,8 +37,12 @@ from firmware_sim.bus import (
     Fault,
     RotorThrustLoss,
     SensorBiasStep,
+    SensorDelayed,
     SensorDropout,
+    SensorGarbage,
     SensorId,
+    SensorIntermittent,
+    SensorSlow,
     SensorStuck,
 )
 from firmware_sim.environment import WindConfig
@@ -202,6 +206,13 @@ class _FaultSpec:
     bias: Vec3 = (0.0, 0.0, 0.0)
     rotor_index: int = 0
     fraction: float = 0.0
+    drop_probability: float = 0.5  # sensor_intermittent
+    rate_divisor: int = 10  # sensor_slow
+    extra_latency_s: float = 0.5  # sensor_delayed
+
+
+FAULT_KINDS = ("sensor_dropout", "sensor_stuck", "sensor_bias_step", "sensor_garbage",
+               "sensor_intermittent", "sensor_slow", "sensor_delayed", "rotor_thrust_loss")
 
 
 def _fault(data: Any, path: str, n_rotors: int) -> Fault:
@@ -224,10 +235,31 @@ def _fault(data: Any, path: str, n_rotors: int) -> Fault:
         return SensorStuck(sensor=spec.sensor, start_us=start, end_us=end)
     if spec.kind == "sensor_bias_step":
         return SensorBiasStep(sensor=spec.sensor, start_us=start, bias=spec.bias)
-    raise SchemaError(
-        f"{path}.kind",
-        "must be one of 'sensor_dropout', 'sensor_stuck', 'sensor_bias_step', 'rotor_thrust_loss'",
-    )
+    if spec.kind == "sensor_garbage":
+        return SensorGarbage(sensor=spec.sensor, start_us=start, end_us=end)
+    if spec.kind == "sensor_intermittent":
+        if not 0.0 <= spec.drop_probability <= 1.0:
+            raise SchemaError(f"{path}.drop_probability", "must be in [0, 1]")
+        return SensorIntermittent(sensor=spec.sensor, start_us=start, end_us=end,
+                                  drop_probability=spec.drop_probability)
+    if spec.kind == "sensor_slow":
+        if spec.rate_divisor < 1:
+            raise SchemaError(f"{path}.rate_divisor", "must be >= 1")
+        return SensorSlow(sensor=spec.sensor, start_us=start, end_us=end, rate_divisor=spec.rate_divisor)
+    if spec.kind == "sensor_delayed":
+        extra = _seconds_to_us(spec.extra_latency_s, f"{path}.extra_latency_s")
+        return SensorDelayed(sensor=spec.sensor, start_us=start, end_us=end, extra_latency_us=extra)
+    raise SchemaError(f"{path}.kind", "must be one of " + ", ".join(f"'{k}'" for k in FAULT_KINDS))
+
+
+def wind_from_mapping(data: Any, path: str = "wind") -> WindConfig:
+    """A scenario's (or world file's) ``wind`` section."""
+    return from_mapping(WindConfig, data, path)
+
+
+def faults_from_list(data: Any, n_rotors: int, path: str = "faults") -> tuple[Fault, ...]:
+    """A scenario's (or world file's) ``faults`` section, for a vehicle of ``n_rotors``."""
+    return tuple(_fault(d, f"{path}[{i}]", n_rotors) for i, d in enumerate(data))
 
 
 # --------------------------------------------------------------------------- loading
@@ -236,9 +268,13 @@ def _fault(data: Any, path: str, n_rotors: int) -> Fault:
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file; every error is a SchemaError naming file and key."""
     p = Path(path)
-    data = load_yaml(p)
+    return with_source(p, lambda: _resolve(from_mapping(ScenarioFile, load_yaml(p), ""), p))
+
+
+def with_source(p: Path, build: Callable[[], Any]) -> Any:
+    """``build()``, with the file named in any SchemaError that does not name one yet."""
     try:
-        return _resolve(from_mapping(ScenarioFile, data, ""), p)
+        return build()
     except SchemaError as exc:
         if exc.source:
             raise
@@ -263,10 +299,8 @@ def _resolve(f: ScenarioFile, p: Path) -> Scenario:
         ctrl_profile = f.controller_profile
     if "kind" not in f.reference:
         raise SchemaError("reference.kind", "is required")
-    wind = from_mapping(WindConfig, f.wind, "wind")
-    faults = tuple(
-        _fault(d, f"faults[{i}]", len(vehicle.rotors)) for i, d in enumerate(f.faults)
-    )
+    wind = wind_from_mapping(f.wind)
+    faults = faults_from_list(f.faults, len(vehicle.rotors))
     return Scenario(
         name=f.name or p.stem,
         source=str(p),

@@ -122,6 +122,7 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self._fence_breached = False
         self._landed_t_us: int | None = None
         self._battery_warned = False
+        self.position_lost = False  # in flight without a valid position estimate (failsafe.py)
         self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
         self._t_us = 0
         self._last_setpoint: Setpoint | None = None
@@ -154,6 +155,8 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             name = CONTROLLERS[self.params.get_int("QS_CTRL_GND")]
         if name == "tfl":
             name = "gpi"  # TFL flies paths; the commander's own moves are flat references
+        if self.position_lost and "pid" in self.controllers:
+            name = "pid"  # the descent without a fix: PID holds level on the baro (failsafe.py)
         if name not in self.controllers:
             name = self.controllers[0]
         return name
@@ -194,6 +197,7 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             self._check_offboard_loss(t_us)
             self._check_geofence(t_us, est)
             self._check_battery()
+        self._check_position_loss(t_us, est)
         self._sequence(t_us, est)
 
     def fault(self, t_us: int, reason: str) -> None:

@@ -1,5 +1,13 @@
 """Commander monitors: landing detection and auto-disarm, GCS and offboard link loss, geofence,
-battery — all on simulated time; link timers scaled by ``time_scale`` (see commander.py).
+battery, position loss — all on simulated time; link timers scaled by ``time_scale`` (see
+commander.py).
+
+Position loss (the estimate's ``position_valid`` false: no fix for the estimator's timeout, no
+other source), as PX4's failsafe without RC: every mode but Land needs a position, so the
+vehicle leaves it for a descent straight down at ``MPC_LAND_SPEED`` (PX4's Descend, which a
+ground station sees as AUTO.LAND), with a CRITICAL STATUSTEXT. That descent is flown by the
+baseline PID, whose horizontal loops hold the vehicle level without a fix (GPI and TFL need
+position feedback); modes that need a position are refused until it is back.
 
 A mixin of ``Commander`` (kept apart so each file stays readable).
 """
@@ -18,7 +26,8 @@ class FailsafeMixin:
         if not self.armed:
             return
         v = est.vel_ned_m_s
-        slow = abs(v[2]) < 0.5 and math.hypot(v[0], v[1]) < 0.5
+        # without a fix the horizontal velocity is dead-reckoned: only the vertical one counts
+        slow = abs(v[2]) < 0.5 and (not est.position_valid or math.hypot(v[0], v[1]) < 0.5)
         if self.flying and isinstance(self._step, Land) and on_ground and slow:
             self.flying = False
             self._landed_t_us = t_us
@@ -74,6 +83,19 @@ class FailsafeMixin:
         if not self._battery_warned and self.battery.soc <= self.params.get("BAT_LOW_THR"):
             self._battery_warned = True
             self.say(Severity.WARNING, f"Battery low: {self.battery.soc * 100:.0f} %")
+
+    def _check_position_loss(self, t_us: int, est: StateEstimate) -> None:
+        if est.position_valid:
+            if self.position_lost:
+                self.position_lost = False
+                self.say(Severity.INFO, "Position estimate regained")
+            return
+        if self.position_lost or not self.flying:
+            return
+        self.position_lost = True
+        self.say(Severity.CRITICAL, "Position estimate lost (no fix): descending")
+        if not (self.mode is Mode.LAND and isinstance(self._step, Land)):
+            self._failsafe(3, t_us, "position lost")
 
     def _failsafe(self, action: int, t_us: int, why: str) -> None:
         """action: 0 none, 1 hold, 2 return, 3 land."""

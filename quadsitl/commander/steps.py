@@ -72,7 +72,7 @@ class SequencerMixin:
     def _land_steps(self) -> list[Step]:
         (x, y, z), _ = self._ref_end()
         steps: list[Step] = []
-        if -z > _LAND_FINAL_ALT_M + 1.0:
+        if -z > _LAND_FINAL_ALT_M + 1.0 and not self.position_lost:
             steps.append(Goto((x, y, -_LAND_FINAL_ALT_M), None, None, 0.5))
         steps.append(Land())
         return steps

@@ -30,11 +30,13 @@ from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.gpi import drag_ned_feedforward
 from quadsitl.control.model import VehicleModel
+from quadsitl.link.codec import M
 from quadsitl.link.core import LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.store import StateStore
 from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable, controller_profile
 from quadsitl.runtime.clock import Pacer, Stopwatch
+from quadsitl.runtime.failure_injection import FailureInjector
 
 log = logging.getLogger("quadsitl.daemon")
 
@@ -61,6 +63,7 @@ class DaemonConfig:
     duration_s: float | None = None  # stop after this much simulated time (benchmarks)
     peer_timeout_s: float = 10.0
     position_source: str | None = None  # "gps" | "mocap"; None: the profile's
+    world: Path | None = None  # world file (quadsitl.world): wind, faults, noise scale
 
 
 class GuardedSource:
@@ -141,10 +144,15 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     from quadsitl.runtime.stack import FlightStack
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 
+    from quadsitl.runtime.sim_params import SimWorld
+    from quadsitl.world import World, load_world
+
     profile = load_vehicle_profile(cfg.profile)
     model = vehicle_model_from_profile(profile)
     source = None if cfg.position_source is None else FixKind(cfg.position_source)
-    sim = Simulator(profile, seed=cfg.seed, position_source=source)
+    world = load_world(cfg.world, len(profile.rotors)) if cfg.world is not None else World()
+    sim = Simulator(profile, wind=world.wind, faults=world.faults, seed=cfg.seed, position_source=source)
+    sim_world = SimWorld(sim, params, world)
     fix = source if source is not None else profile.sensors.position_source
     _warm_up(profile, source)
     rates = Rates()
@@ -162,7 +170,7 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     stack = FlightStack(model, estimator, controllers)
     commander = Commander(params, cfg.home, controllers=tuple(controllers), model=model)
     es = EmbeddedSim(sim, stack, GuardedSource(commander), rates)
-    return es, commander, model
+    return es, commander, model, sim_world
 
 
 class Daemon:
@@ -177,7 +185,7 @@ class Daemon:
             self.warnings += self.store.load_params(self.params)
             stored_mission, w = self.store.load_mission()
             self.warnings += w
-        self.es, self.commander, self.model = build_vehicle(cfg, self.params)
+        self.es, self.commander, self.model, self.sim_world = build_vehicle(cfg, self.params)
         self.fix_kind = self.es.sim.sensors.fix_cfg.kind
         if stored_mission:
             self.commander.set_mission(stored_mission, 0)
@@ -188,6 +196,10 @@ class Daemon:
         # timer that is too long is harmless, one that is too short lands the vehicle)
         self.link.time_scale = cfg.speed or 100.0
         self.link.event_hook = self._on_event
+        # MAV_CMD_INJECT_FAILURE acts on the simulated hardware (runtime/failure_injection.py)
+        self.failures = FailureInjector(self.es.sim, self.params, say=self.commander.say)
+        self.link.commands.handlers[M.MAV_CMD_INJECT_FAILURE] = self.failures.on_command
+        self._announce: list[str] = []  # parameters the vehicle changed itself (PARAM_VALUE)
         self._last_mode = self.commander.mode
         gcs_port, api_port = px4_ports(cfg.instance)
         gcs_t, api_t = cfg.boot_targets if cfg.boot_targets is not None else px4_boot_targets(cfg.instance)
@@ -238,6 +250,13 @@ class Daemon:
                 log.error("could not save the mission: %s", exc)
 
     def _param_changed(self, name: str, value: float) -> None:
+        if self.rerun is not None:
+            try:
+                self.rerun.text(self.es.t_us, f"param {name} = {value:g}", "INFO")
+            except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+                pass
+        if self.sim_world.handles(name):
+            self.sim_world.on_param(name, value)  # the simulated world, from this instant
         gain = CONTROLLER_GAINS.get(name)
         if gain is not None:
             ctrl = gain[0]
@@ -247,6 +266,13 @@ class Daemon:
             else:
                 self._rebuild(ctrl)  # raises ParamError (the value is refused) if it does not build
         self._dirty_params = True
+
+    def _announce_params(self) -> None:
+        """PARAM_VALUE for each parameter the vehicle changed itself (as PX4 broadcasts)."""
+        names, self._announce = self._announce, []
+        msgs = [self.link.params.value_msg(self.params.index_of(n)) for n in names]
+        self._dirty_params = True
+        self._send(self.link.encode(msgs))
 
     def _check_tracking(self, t_us: int, err_m: float) -> None:
         """STATUSTEXT when the tracking error stays above QS_TRACK_WARN for a second."""
@@ -288,6 +314,7 @@ class Daemon:
                 except ParamError as exc:
                     self.commander.say(Severity.WARNING, str(exc))
             self._pending_rebuild.clear()
+        self._announce += self.sim_world.tick(es.t_us)
         est = es.estimate
         truth = es.truth
         out = es.last_output
@@ -438,6 +465,8 @@ class Daemon:
             es.run_until(t0 + chunk)
             self._busy_s += self.pacer.wall_s() - w0
             self._send(self.link.tick(es.t_us))
+            if self._announce:
+                self._announce_params()
             self.chunks += 1
             if end_us is not None and es.t_us >= end_us:
                 self._stop.set()

@@ -310,6 +310,9 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         reason = check_transition(mode, self._satisfied())
         if reason:
             return self._deny(f"Mode change denied: {reason}")
+        if self.position_lost and self.flying and mode is not Mode.LAND:
+            # holding needs a position too: the position-loss descent goes on (failsafe.py)
+            return self._deny(f"Mode change denied: {mode.value}: needs {Need.POSITION.value}")
         if mode is Mode.RTL and not self.flying:
             return self._deny("RTL denied: not flying", Result.TEMPORARILY_REJECTED)
         if mode is Mode.LAND and not self.flying and not self.armed:

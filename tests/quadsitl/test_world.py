@@ -70,3 +70,27 @@ def test_world_file_errors_of_its_own(tmp_path) -> None:
         load_world(_write(tmp_path, "w.yaml", "wind: [\n"), n_rotors=4)
     with pytest.raises(SchemaError, match="cannot read"):
         load_world(tmp_path / "absent.yaml", n_rotors=4)
+
+
+def test_quadsitl_up_world_flag(tmp_path) -> None:
+    """``quadsitl up --world``: a broken file is a clear error and exit 2; a good one runs."""
+    import subprocess
+    import sys
+
+    bad = _write(tmp_path, "bad.yaml", "faults: [{kind: rotor_thrust_loss, rotor_index: 9}]\n")
+    cmd = [sys.executable, "-m", "quadsitl.cli", "up", "--instance", "62", "--no-boot-targets",
+           "--speed", "max", "--duration", "0.5", "--log-level", "ERROR"]
+    r = subprocess.run(cmd + ["--world", str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert f"{bad}: faults[0].rotor_index: must be in [0, 3]" in r.stderr
+    good = _write(tmp_path, "good.yaml", WORLD)
+    r = subprocess.run(cmd + ["--world", str(good)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "stopped at t=0.5 s" in r.stdout
+
+
+def test_the_shipped_example_loads() -> None:
+    example = Path(__file__).resolve().parents[2] / "mission" / "examples" / "worlds" / "windy.yaml"
+    w = load_world(example, n_rotors=4)
+    assert w.wind.steady_ned_m_s == (0.0, 2.0, 0.0)
+    assert w.faults[0] == RotorThrustLoss(rotor_index=0, fraction=0.2, start_us=0)

@@ -379,6 +379,8 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
     def reposition(self, t_us: int, pos_ned_m: Vec3 | None, yaw_rad: float | None, speed_m_s: float | None) -> Reply:
         if not self.flying:
             return self._deny("Reposition denied: not flying", Result.TEMPORARILY_REJECTED)
+        if self.position_lost:
+            return self._deny(f"Reposition denied: needs {Need.POSITION.value}")
         self._enter(Mode.HOLD, t_us)
         if pos_ned_m is not None or yaw_rad is not None:
             end = self._ref_end()

@@ -102,5 +102,9 @@ class FailsafeMixin:
         if action == 0 or not self.flying:
             return
         target = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}[action]
+        if self.position_lost and target is not Mode.LAND:
+            # hold and return need a position: the position-loss descent goes on
+            self.say(Severity.WARNING, f"Failsafe ({why}): {target.value} needs a position, descending")
+            return
         self.say(Severity.WARNING, f"Failsafe ({why}): {target.value}")
         self._enter(target, t_us)

@@ -208,6 +208,8 @@ def test_gps_off_in_flight_descends_lands_and_ok_restores() -> None:
     assert any("Position estimate lost" in t for t in g.texts)
     for mode in (Mode.HOLD, Mode.POSITION, Mode.RTL, Mode.MISSION):  # all need a position
         assert not g.d.commander.set_mode(mode, g.es.t_us).ok
+    assert not g.d.commander.reposition(g.es.t_us, (5.0, 0.0, -8.0), None, None).ok
+    g.d.commander._failsafe(2, g.es.t_us, "test: a return")  # e.g. link loss: no position to return with
     assert g.d.commander.mode is Mode.LAND
     g.run(20.0)
     assert g.es.truth.on_ground and not g.d.commander.armed

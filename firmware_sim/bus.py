@@ -126,8 +126,8 @@ class GroundEvent:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SensorDropout:
-    """The sensor delivers nothing in [start_us, end_us)."""
+class SensorWindow:
+    """A fault of ``sensor`` over [start_us, end_us); the subclasses say what it does."""
 
     sensor: SensorId
     start_us: int
@@ -135,12 +135,39 @@ class SensorDropout:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SensorStuck:
-    """The sensor repeats its last good sample from start_us on."""
+class SensorDropout(SensorWindow):
+    """The sensor delivers nothing."""
 
-    sensor: SensorId
-    start_us: int
-    end_us: int | None = None
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorStuck(SensorWindow):
+    """The sensor repeats its last good sample."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorGarbage(SensorWindow):
+    """The sensor delivers values unrelated to the truth (seeded, uniform over its range)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorIntermittent(SensorWindow):
+    """Each sample is lost with ``drop_probability`` (seeded)."""
+
+    drop_probability: float = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorSlow(SensorWindow):
+    """Only every ``rate_divisor``-th sample is delivered."""
+
+    rate_divisor: int = 10
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorDelayed(SensorWindow):
+    """Samples arrive ``extra_latency_us`` later than usual."""
+
+    extra_latency_us: int = 500_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -153,45 +180,6 @@ class SensorBiasStep:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SensorGarbage:
-    """The sensor delivers values unrelated to the truth (seeded, uniform over its range)."""
-
-    sensor: SensorId
-    start_us: int
-    end_us: int | None = None
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class SensorIntermittent:
-    """Each sample is lost with ``drop_probability`` (seeded) in [start_us, end_us)."""
-
-    sensor: SensorId
-    start_us: int
-    end_us: int | None = None
-    drop_probability: float = 0.5
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class SensorSlow:
-    """Only every ``rate_divisor``-th sample is delivered in [start_us, end_us)."""
-
-    sensor: SensorId
-    start_us: int
-    end_us: int | None = None
-    rate_divisor: int = 10
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class SensorDelayed:
-    """Samples measured in [start_us, end_us) arrive ``extra_latency_us`` later than usual."""
-
-    sensor: SensorId
-    start_us: int
-    end_us: int | None = None
-    extra_latency_us: int = 500_000
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class RotorThrustLoss:
     """Rotor ``rotor_index`` delivers only (1 − fraction) of its thrust from start_us on."""
 
@@ -200,5 +188,4 @@ class RotorThrustLoss:
     start_us: int
 
 
-SensorWindowFault = SensorDropout | SensorStuck | SensorGarbage | SensorIntermittent | SensorSlow | SensorDelayed
-Fault = SensorWindowFault | SensorBiasStep | RotorThrustLoss
+Fault = SensorWindow | SensorBiasStep | RotorThrustLoss

@@ -41,11 +41,9 @@ from firmware_sim.bus import (
     FixKind,
     SensorBiasStep,
     SensorDelayed,
-    SensorDropout,
-    SensorGarbage,
     SensorIntermittent,
     SensorSlow,
-    SensorStuck,
+    SensorWindow,
     GroundEvent,
     GroundEventKind,
     RotorThrustLoss,
@@ -304,8 +302,7 @@ def _check_faults(faults: Sequence[object], n_rotors: int) -> None:
                                  f"0..{n_rotors - 1}")
             if not 0.0 <= f.fraction <= 1.0:
                 raise ValueError(f"{where}: RotorThrustLoss.fraction must be in [0, 1]")
-        elif isinstance(f, (SensorDropout, SensorStuck, SensorGarbage, SensorIntermittent,
-                            SensorSlow, SensorDelayed)):
+        elif isinstance(f, SensorWindow):
             if f.end_us is not None and f.end_us <= f.start_us:
                 raise ValueError(f"{where}: end_us must be after start_us")
             if isinstance(f, SensorIntermittent) and not 0.0 <= f.drop_probability <= 1.0:

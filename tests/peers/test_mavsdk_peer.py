@@ -15,6 +15,7 @@ import pytest
 from mission.geo import GeoPoint, ned_from_geodetic
 
 from .daemon_proc import DaemonProcess
+from .mavsdk_util import first
 
 pytestmark = pytest.mark.peer
 mavsdk = pytest.importorskip("mavsdk.asyncio")
@@ -44,13 +45,6 @@ async def _fly(port: int) -> dict:
     system = await drone.first_autopilot(15.0)
     assert system is not None, "no autopilot discovered"
     tel, action, mission, param = TelemetryAsync(system), ActionAsync(system), MissionAsync(system), ParamAsync(system)
-
-    async def first(gen, pred, timeout_s):
-        async def inner():
-            async for v in gen:
-                if pred(v):
-                    return v
-        return await asyncio.wait_for(inner(), timeout_s)
 
     result["health_all_ok"] = await first(tel.subscribe_health_all_ok(), bool, 20.0)
     h = await asyncio.wait_for(tel.health(), 5.0)
@@ -140,13 +134,6 @@ async def _actions(port: int) -> dict:
     await drone.add_any_connection(f"udpout://127.0.0.1:{port}")
     system = await drone.first_autopilot(15.0)
     tel, action, offboard = TelemetryAsync(system), ActionAsync(system), OffboardAsync(system)
-
-    async def first(gen, pred, timeout_s):
-        async def inner():
-            async for v in gen:
-                if pred(v):
-                    return v
-        return await asyncio.wait_for(inner(), timeout_s)
 
     await first(tel.subscribe_health_all_ok(), bool, 20.0)
     await asyncio.wait_for(action.set_takeoff_altitude(3.0), 10.0)

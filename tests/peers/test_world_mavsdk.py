@@ -13,13 +13,13 @@ import asyncio
 import pytest
 
 from .daemon_proc import DaemonProcess
+from .mavsdk_util import connect, first
 
 pytestmark = pytest.mark.peer
 pytest.importorskip("mavsdk.asyncio")
 
 
 async def _scenario(port: int) -> dict:
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.failure import FailureAsync
     from mavsdk.asyncio.plugins.param import ParamAsync
@@ -28,19 +28,9 @@ async def _scenario(port: int) -> dict:
     from mavsdk.plugins.telemetry import FixType, FlightMode
 
     r: dict = {}
-    drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-    await drone.add_any_connection(f"udpout://127.0.0.1:{port}")
-    system = await drone.first_autopilot(15.0)
-    assert system is not None, "no autopilot discovered"
+    drone, system = await connect(port)
     tel, action, param, failure = TelemetryAsync(system), ActionAsync(system), ParamAsync(system), FailureAsync(system)
     texts: list[str] = []
-
-    async def first(gen, pred, timeout_s):
-        async def inner():
-            async for v in gen:
-                if pred(v):
-                    return v
-        return await asyncio.wait_for(inner(), timeout_s)
 
     async def collect_texts():
         async for st in tel.subscribe_status_text():

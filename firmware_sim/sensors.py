@@ -88,7 +88,7 @@ class _Channel:
 
     __slots__ = ("sid", "enabled", "period_us", "latency_us", "next_us", "queue", "dropouts",
                  "stucks", "biases", "last_good", "drop_p", "uniform", "garbage", "intermittent",
-                 "slow", "delayed", "runtime", "slow_count")
+                 "slow", "delayed", "runtime", "slow_count", "flagged")
 
     def __init__(self, sid: SensorId, enabled: bool, rate_hz: float, latency_s: float,
                  physics_period_us: int, drop_p: float, rng: np.random.Generator | None) -> None:
@@ -112,6 +112,7 @@ class _Channel:
         self.delayed: list[tuple[int, int, int]] = []
         self.runtime = False
         self.slow_count = 0
+        self.flagged = False  # ever given a fault that can mark it unhealthy (cheap test first)
 
     def refresh(self) -> None:
         self.runtime = bool(self.garbage or self.intermittent or self.slow or self.delayed)
@@ -209,6 +210,7 @@ class SensorBus:
             return
         end = getattr(f, "end_us", None)
         window = (f.start_us, _END if end is None else end)
+        ch.flagged = ch.flagged or isinstance(f, (SensorDropout, SensorStuck, SensorGarbage, SensorIntermittent))
         if isinstance(f, SensorDropout):
             ch.dropouts.append(window)
         elif isinstance(f, SensorStuck):
@@ -222,6 +224,11 @@ class SensorBus:
         elif isinstance(f, SensorDelayed):
             ch.delayed.append((*window, max(0, int(f.extra_latency_us))))
         ch.refresh()
+
+    def unhealthy(self, sid: SensorId, t_us: int) -> bool:
+        """Whether ``sid`` is unhealthy at ``t_us`` (as ``status`` says; cheap when it never was)."""
+        ch = self.channels[sid]
+        return ch.flagged and ch.unhealthy(t_us)
 
     def clear_faults(self, sensor: SensorId, t_us: int) -> None:
         """End every fault of ``sensor`` at ``t_us`` (failure injection's ``ok``)."""

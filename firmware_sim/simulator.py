@@ -261,6 +261,10 @@ class Simulator:
     def set_noise_scale(self, k: float) -> None:
         self.sensors.set_noise_scale(k)
 
+    def sensor_unhealthy(self, sensor: SensorId) -> bool:
+        """Whether ``sensor`` is unhealthy now (``sensor_status``, without building it)."""
+        return self.sensors.unhealthy(sensor, self._t_us)
+
     def _apply_rotor_faults(self, t_us: int) -> None:
         while self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
             f = self._rotor_faults.pop(0)

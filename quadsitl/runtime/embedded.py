@@ -7,6 +7,11 @@ logging, metrics, at their own decimated rates), and finally the physics from ``
 ``t + dt`` under the actuator command just computed — so a command computed at ``t`` acts
 from ``t`` on, as a zero-order hold, and nothing reads the future.
 
+Samples of a sensor the bus reports unhealthy (``SensorStatus``: dropped out, stuck, garbage,
+intermittent) are not handed to the estimator — the sensor driver's health check rejects them,
+as PX4's sensor checks take a failed sensor out of the estimator's inputs. A stuck or garbage
+GPS thus becomes a position loss (and its failsafe), not a fix flown after.
+
 Used by ``quadsitl fly`` (lockstep, in a plain loop) and by the daemon (paced, in chunks
 between network awaits).
 """
@@ -78,10 +83,11 @@ class EmbeddedSim:
     def _make_poll(self, sensor: SensorId) -> Callable[[int], None]:
         poll = self.sim.poll
         on_sample = self.stack.on_sample
+        unhealthy = self.sim.sensor_unhealthy
 
         def task(t_us: int) -> None:
             sample = poll(sensor, t_us)
-            if sample is not None:
+            if sample is not None and not unhealthy(sensor):
                 on_sample(sample)
 
         return task

@@ -193,13 +193,15 @@ def test_motor_off_and_ok_on_the_rotors() -> None:
     assert g.es.truth.rotor_thrust_n[2] > 1.0
 
 
-def test_gps_off_in_flight_descends_lands_and_ok_restores() -> None:
+@pytest.mark.parametrize("ftype", [M.FAILURE_TYPE_OFF, M.FAILURE_TYPE_STUCK, M.FAILURE_TYPE_GARBAGE])
+def test_gps_failure_in_flight_descends_lands_and_ok_restores(ftype) -> None:
     """PX4's position-loss failsafe: a descent the GCS sees as Land, then no arming until the
-    fix is back."""
+    fix is back. A stuck or garbage GPS is unhealthy, so its fixes never reach the estimator:
+    the same position loss as a GPS that is off."""
     g = Gcs()
     g.param_set("SYS_FAILURE_EN", 1)
     g.take_off(8.0)
-    assert g.inject(M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF) == M.MAV_RESULT_ACCEPTED
+    assert g.inject(M.FAILURE_UNIT_SENSOR_GPS, ftype) == M.MAV_RESULT_ACCEPTED
     g.run(1.0)
     assert g.latest("GPS_RAW_INT").fix_type == M.GPS_FIX_TYPE_NO_FIX
     g.run(1.0)

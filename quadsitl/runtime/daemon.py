@@ -250,11 +250,6 @@ class Daemon:
                 log.error("could not save the mission: %s", exc)
 
     def _param_changed(self, name: str, value: float) -> None:
-        if self.rerun is not None:
-            try:
-                self.rerun.text(self.es.t_us, f"param {name} = {value:g}", "INFO")
-            except Exception:  # noqa: BLE001 - logging must never stop the vehicle
-                pass
         if self.sim_world.handles(name):
             self.sim_world.on_param(name, value)  # the simulated world, from this instant
         gain = CONTROLLER_GAINS.get(name)
@@ -266,6 +261,11 @@ class Daemon:
             else:
                 self._rebuild(ctrl)  # raises ParamError (the value is refused) if it does not build
         self._dirty_params = True
+        if self.rerun is not None:  # the tlog has the PARAM_SET itself
+            try:
+                self.rerun.text(self.es.t_us, f"param {name} = {value:g}", "INFO")
+            except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+                pass
 
     def _announce_params(self) -> None:
         """PARAM_VALUE for each parameter the vehicle changed itself (as PX4 broadcasts)."""

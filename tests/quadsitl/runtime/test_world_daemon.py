@@ -253,3 +253,21 @@ def test_an_injection_is_said_on_statustext() -> None:
     g.inject(M.FAILURE_UNIT_SENSOR_BARO, M.FAILURE_TYPE_OFF)
     g.run(0.1)
     assert "Failure injected: baro off" in g.texts
+
+
+def test_a_parameter_change_is_a_rerun_text_entry() -> None:
+    """The daemon's recording hook (the tlog holds the PARAM_SET itself)."""
+
+    class Texts:  # the one RerunLogger method the hook calls
+        def __init__(self) -> None:
+            self.lines: list[str] = []
+
+        def text(self, t_us: int, text: str, level: str = "INFO") -> None:
+            self.lines.append(text)
+
+    g = Gcs()
+    g.d.rerun = Texts()
+    g.param_set("SIM_WIND_SPD", 2.5)
+    g.param_set("SIM_WIND_SPD", 99.0)  # refused: recorded as the refusal, not as a change
+    assert [t for t in g.d.rerun.lines if t.startswith("param ")] == ["param SIM_WIND_SPD = 2.5"]
+    assert any(t.startswith("Param refused: SIM_WIND_SPD") for t in g.d.rerun.lines)

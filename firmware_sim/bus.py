@@ -126,8 +126,8 @@ class GroundEvent:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SensorDropout:
-    """The sensor delivers nothing in [start_us, end_us)."""
+class SensorWindow:
+    """A fault of ``sensor`` over [start_us, end_us); the subclasses say what it does."""
 
     sensor: SensorId
     start_us: int
@@ -135,12 +135,39 @@ class SensorDropout:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SensorStuck:
-    """The sensor repeats its last good sample from start_us on."""
+class SensorDropout(SensorWindow):
+    """The sensor delivers nothing."""
 
-    sensor: SensorId
-    start_us: int
-    end_us: int | None = None
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorStuck(SensorWindow):
+    """The sensor repeats its last good sample."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorGarbage(SensorWindow):
+    """The sensor delivers values unrelated to the truth (seeded, uniform over its range)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorIntermittent(SensorWindow):
+    """Each sample is lost with ``drop_probability`` (seeded)."""
+
+    drop_probability: float = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorSlow(SensorWindow):
+    """Only every ``rate_divisor``-th sample is delivered."""
+
+    rate_divisor: int = 10
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorDelayed(SensorWindow):
+    """Samples arrive ``extra_latency_us`` later than usual."""
+
+    extra_latency_us: int = 500_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -161,4 +188,4 @@ class RotorThrustLoss:
     start_us: int
 
 
-Fault = SensorDropout | SensorStuck | SensorBiasStep | RotorThrustLoss
+Fault = SensorWindow | SensorBiasStep | RotorThrustLoss

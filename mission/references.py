@@ -25,7 +25,7 @@ Yaw (``yaw:``) is a number in radians (fixed) or ``heading``: ψ = atan2(v_E, v_
 ψ̇ = (v_N a_E − v_E a_N)/h², ψ̈ = ((v_N j_E − v_E j_N) h² − (v_N a_E − v_E a_N)·2(v_N a_N + v_E a_E))/h⁴
 with h² = v_N² + v_E². Below a small horizontal speed the heading is held (rate zero).
 
-``circle`` and ``helix`` take ``ramp_s``: the phase rate and the climb rate rise from zero
+``circle``, ``helix`` and ``figure8`` take ``ramp_s``: the phase rate and the climb rate rise from zero
 to their nominal values along a C⁴ (degree-9) smoothstep, so the reference starts at rest
 (take-off into a helix). Every kind takes ``delay_s``: hold the starting sample that long.
 """
@@ -211,13 +211,16 @@ def Circle(**kw: object) -> Helix:  # noqa: N802 — a named constructor reads a
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FigureEight:
-    """Lissajous figure eight: p = c + (a sin ωt, (b/2) sin 2ωt, 0) — north extent ±a,
-    east extent ±b/2; the horizontal speed never vanishes, so ``yaw: heading`` is smooth."""
+    """Lissajous figure eight: p = c + (a sin φ, (b/2) sin 2φ, 0) with φ = ∫ω — north extent
+    ±a, east extent ±b/2; at full rate the horizontal speed never vanishes, so ``yaw:
+    heading`` is smooth. ``ramp_s`` ramps φ̇ in from rest as for the helix (a take-off into
+    the figure eight); without it the reference starts at full speed."""
 
     center_ned_m: Vec3
     half_length_m: float  # a
     width_m: float  # b
     omega_rad_s: float
+    ramp_s: float = 0.0
     yaw_rad: float | None = None
     duration: float = math.inf
 
@@ -226,20 +229,37 @@ class FigureEight:
         return self.duration
 
     def sample(self, t_s: float) -> FlatReference:
-        w, a, b = self.omega_rad_s, self.half_length_m, 0.5 * self.width_m
-        s1, c1 = math.sin(w * t_s), math.cos(w * t_s)
-        s2, c2 = math.sin(2 * w * t_s), math.cos(2 * w * t_s)
-        w2 = 2.0 * w
+        a, b = self.half_length_m, 0.5 * self.width_m
+        if self.ramp_s > 0.0:
+            w = _ramp_phase(t_s, self.omega_rad_s, self.ramp_s)
+        else:  # the closed form at constant rate (bit-for-bit what it was before ramps)
+            w = (self.omega_rad_s * t_s, self.omega_rad_s, 0.0, 0.0, 0.0)
+        n = _sin_chain(a, 1.0, w)
+        e = _sin_chain(b, 2.0, w)
         cx, cy, cz = self.center_ned_m
+        z = (0.0, 0.0, 0.0, 0.0)
         return _with_yaw(
-            (cx + a * s1, cy + b * s2, cz),
-            (a * w * c1, b * w2 * c2, 0.0),
-            (-a * w**2 * s1, -b * w2**2 * s2, 0.0),
-            (-a * w**3 * c1, -b * w2**3 * c2, 0.0),
-            (a * w**4 * s1, b * w2**4 * s2, 0.0),
+            (cx + n[0], cy + e[0], cz),
+            (n[1], e[1], z[0]), (n[2], e[2], z[1]), (n[3], e[3], z[2]), (n[4], e[4], z[3]),
             self.yaw_rad,
-            0.0,
+            math.atan2(self.width_m, self.half_length_m),  # the tangent where it starts, at rest
         )
+
+
+def _sin_chain(amp: float, k: float, w: tuple[float, float, float, float, float]) -> tuple[float, ...]:
+    """amp·sin(kφ(t)) and its four time derivatives (Faà di Bruno), from φ and φ̇ … φ⁗."""
+    ph, w1, w2, w3, w4 = w
+    s, c = math.sin(k * ph), math.cos(k * ph)
+    f1, f2, f3, f4 = amp * k * c, -amp * k * k * s, -amp * k**3 * c, amp * k**4 * s
+    if w2 == 0.0 and w3 == 0.0 and w4 == 0.0:  # constant rate: the plain powers
+        return (amp * s, f1 * w1, f2 * w1 * w1, f3 * w1**3, f4 * w1**4)
+    return (
+        amp * s,
+        f1 * w1,
+        f2 * w1 * w1 + f1 * w2,
+        f3 * w1**3 + 3.0 * f2 * w1 * w2 + f1 * w3,
+        f4 * w1**4 + 6.0 * f3 * w1 * w1 * w2 + 3.0 * f2 * w2 * w2 + 4.0 * f2 * w1 * w3 + f1 * w4,
+    )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -429,11 +449,14 @@ class _Figure8Spec:
     half_length_m: float
     width_m: float
     omega_rad_s: float
+    ramp_s: float = 0.0
     yaw: float | str = "heading"
     duration_s: float | None = None
     delay_s: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.ramp_s < 0.0:
+            raise ValueError("ramp_s must be ≥ 0")
         _positive("half_length_m", self.half_length_m)
         _positive("width_m", self.width_m)
         _positive("omega_rad_s", self.omega_rad_s)
@@ -509,7 +532,7 @@ def trajectory_from_spec(spec: Mapping[str, object], path: str = "reference") ->
         f8 = from_mapping(_Figure8Spec, spec, path)
         traj = FigureEight(
             center_ned_m=f8.center_ned_m, half_length_m=f8.half_length_m, width_m=f8.width_m,
-            omega_rad_s=f8.omega_rad_s, yaw_rad=_yaw_option(f8.yaw, path),
+            omega_rad_s=f8.omega_rad_s, ramp_s=f8.ramp_s, yaw_rad=_yaw_option(f8.yaw, path),
             duration=math.inf if f8.duration_s is None else f8.duration_s,
         )
         delay = f8.delay_s

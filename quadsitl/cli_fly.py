@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable
 from typing import Any
 
 
@@ -56,20 +57,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"quadsitl fly: {exc}", file=sys.stderr)
         return 2
 
-    rerun_logger = series = None
-    if args.rrd:
-        from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
-
-        rec = open_recording(rrd_path=args.rrd)
-        rerun_logger = RerunLogger(
-            rec, airframe=airframe_from(scenario.vehicle), reference_horizon_s=scenario.duration_s
-        )
-        rerun_logger.attach(flight.es, log_period_us)
-    if args.series or args.plot:
-        from quadsitl.log.series import SeriesRecorder
-
-        series = SeriesRecorder(reference_horizon_s=scenario.duration_s)
-        series.attach(flight.es, log_period_us)
+    finish = attach_recorders(scenario, flight, rrd=args.rrd, series_path=args.series,
+                              plot=args.plot, log_period_us=log_period_us)
     from quadsitl.log.progress import ProgressBar
 
     bar = ProgressBar(scenario.duration_s)
@@ -77,25 +66,50 @@ def run(args: argparse.Namespace) -> int:
     bar.close()
 
     clean = {k: _finite_or_none(v) for k, v in metrics.items()}
-    if rerun_logger is not None:
-        rerun_logger.close(meta=clean)  # the scenario and its metrics travel with the recording
-    if series is not None:
-        s = series.to_series(clean)
-        if args.series:
-            from quadsitl.log.series import save_series
-
-            save_series(s, args.series)
-        if args.plot:
-            from quadsitl.log.figures import plot_fig3
-
-            if plot_fig3(s, args.plot) is None:
-                print("quadsitl fly: --plot needs a path-following (TFL) flight", file=sys.stderr)
+    finish(clean)
 
     if args.json:
         print(json.dumps(clean, sort_keys=True))
     else:
         _print_summary(clean)
     return 1 if metrics["crashed"] else 0
+
+
+def attach_recorders(scenario: Any, flight: Any, *, rrd: str | None, series_path: str | None,
+                     plot: str | None, log_period_us: int) -> Callable[[dict[str, Any]], None]:
+    """Attach the ``--rrd`` / ``--series`` / ``--plot`` recorders to a built flight; the
+    returned function writes them once the flight is over (given its metrics)."""
+    rerun_logger = series = None
+    if rrd:
+        from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
+
+        rec = open_recording(rrd_path=rrd)
+        rerun_logger = RerunLogger(
+            rec, airframe=airframe_from(scenario.vehicle), reference_horizon_s=scenario.duration_s
+        )
+        rerun_logger.attach(flight.es, log_period_us)
+    if series_path or plot:
+        from quadsitl.log.series import SeriesRecorder
+
+        series = SeriesRecorder(reference_horizon_s=scenario.duration_s)
+        series.attach(flight.es, log_period_us)
+
+    def finish(clean: dict[str, Any]) -> None:
+        if rerun_logger is not None:
+            rerun_logger.close(meta=clean)  # the scenario and its metrics travel with the recording
+        if series is not None:
+            s = series.to_series(clean)
+            if series_path:
+                from quadsitl.log.series import save_series
+
+                save_series(s, series_path)
+            if plot:
+                from quadsitl.log.figures import plot_fig3
+
+                if plot_fig3(s, plot) is None:
+                    print("quadsitl: --plot needs a path-following (TFL) flight", file=sys.stderr)
+
+    return finish
 
 
 def _print_summary(m: dict[str, Any]) -> None:

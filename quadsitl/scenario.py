@@ -236,7 +236,13 @@ def _fault(data: Any, path: str, n_rotors: int) -> Fault:
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file; every error is a SchemaError naming file and key."""
     p = Path(path)
-    data = load_yaml(p)
+    return scenario_from_mapping(load_yaml(p), p)
+
+
+def scenario_from_mapping(data: Any, source: str | Path) -> Scenario:
+    """Validate a scenario given as a mapping (what a file holds); relative profile paths
+    resolve against ``source``'s directory, as for a file at ``source``."""
+    p = Path(source)
     try:
         return _resolve(from_mapping(ScenarioFile, data, ""), p)
     except SchemaError as exc:

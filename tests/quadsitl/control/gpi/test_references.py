@@ -18,6 +18,8 @@ SPECS = {
                      "omega_rad_s": 1.0, "yaw": 0.3},
     "figure8": {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m": 3.0,
                 "width_m": 2.0, "omega_rad_s": 0.6, "yaw": "heading"},
+    "figure8-ramped": {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m": 3.0,
+                       "width_m": 2.0, "omega_rad_s": 0.6, "ramp_s": 4.0, "yaw": "heading"},
     "waypoints": {"kind": "waypoints", "points_ned_m": [[0, 0, -1], [3, 1, -2], [3, 4, -2]],
                   "speed_m_s": 1.0, "yaws_rad": [0.0, 3.0, -3.0]},
 }

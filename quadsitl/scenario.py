@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -176,12 +177,22 @@ def _without_noise(obj: Any) -> Any:
     return dataclasses.replace(obj, **changes)
 
 
+@functools.lru_cache(maxsize=16)
+def _profile_yaml(path: str, mtime_ns: int) -> Any:
+    return load_yaml(path)
+
+
 def _load_profile_mapping(name_or_path: str, base_dir: Path) -> tuple[Any, str]:
     if name_or_path in BUILTIN_PROFILES:
         p = builtin_profile_path(name_or_path)
     else:
         p = (base_dir / name_or_path).resolve()
-    data = load_yaml(p)
+    # parsed once per file version: a campaign resolves thousands of scenarios on one profile
+    try:
+        mtime_ns = p.stat().st_mtime_ns
+    except OSError:
+        mtime_ns = -1  # load_yaml reports the missing file
+    data = copy.deepcopy(_profile_yaml(str(p), mtime_ns))
     if not isinstance(data, Mapping) or "vehicle" not in data:
         raise SchemaError("vehicle", "profile file has no top-level 'vehicle' key", source=str(p))
     return data["vehicle"], str(p)

@@ -356,10 +356,13 @@ def _path_curve(p: PathParams, family: str, rng: np.random.Generator, v_max: flo
     # the curve's tightest radius: scale the points about their centroid until it is r_min
     curve = path_from_spec(spec)
     radius = _min_radius_m(curve)
-    if radius < r_min:
+    for _ in range(4):  # too tight somewhere: spread the points out horizontally, then look again
+        if radius >= r_min:
+            break
         pts = np.asarray(spec["waypoints_ned_m"])
         c = pts.mean(axis=0)
-        spec["waypoints_ned_m"] = ((pts - c) * (r_min / radius) * 1.02 + c).tolist()
+        pts[:, :2] = (pts[:, :2] - c[:2]) * (r_min / radius) * 1.05 + c[:2]
+        spec["waypoints_ned_m"] = pts.tolist()
         curve = path_from_spec(spec)
         radius = _min_radius_m(curve)
     rec.setdefault("size_m", float(np.max(np.linalg.norm(np.asarray(spec["waypoints_ned_m"])[:, :2], axis=1))))

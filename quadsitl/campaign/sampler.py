@@ -72,12 +72,12 @@ def _profile_base(base: Mapping[str, Any], source: Path) -> dict:
 
 def _apply(dim: Dimension, scenario: dict, values: dict, value_of: Any, rng: Any,
            profile: Mapping | None) -> None:
-    where = f"dimensions.{dim.key}"
+    where = dim.where
     if dim.mode == "generate":
         from quadsitl.campaign.generators import generate
 
         g = generate(dim.generator, dim.params or {}, rng, where)
-        set_path(scenario, dim.path, _plain(g.value), dim.key)
+        set_path(scenario, dim.path, _plain(g.value), where)
         for k, v in g.extra.items():
             scenario[k] = _plain(v)
         for k, v in g.recorded.items():
@@ -98,7 +98,7 @@ def _apply(dim: Dimension, scenario: dict, values: dict, value_of: Any, rng: Any
                 raise CampaignError(where, "times needs a value in the base scenario (or the vehicle profile) to scale")
             value = float(base_value) * float(value)
     value = _plain(value)
-    set_path(scenario, dim.path, value, dim.key)
+    set_path(scenario, dim.path, value, where)
     values[dim.key] = _column_value(value)
 
 
@@ -149,36 +149,48 @@ def _scenario_for(part: Part, scenario: Mapping[str, Any], controller: str) -> d
 
 def flights(campaign: Campaign, *, validate: bool = True) -> list[FlightTask]:
     """Every flight of the campaign, in row order; validated unless ``validate`` is False."""
+    try:
+        return _flights(campaign, validate)
+    except CampaignError as exc:
+        if exc.source is not None:
+            raise
+        raise CampaignError(exc.key, exc.reason, source=str(campaign.source)) from None
+
+
+def _flights(campaign: Campaign, validate: bool) -> list[FlightTask]:
     tasks: list[FlightTask] = []
     src = str(campaign.source)
     for part in campaign.parts:
         if validate:
             _check_dimensions(campaign, part)
         for sample, values, scenario in sample_part(campaign, part):
+            if validate:  # the controllers' own part was checked on the base
+                _check_scenario(_scenario_for(part, scenario, part.controllers[0]), src,
+                                f"{part.name} sample {sample}")
             for ctrl in part.controllers:
                 sc = _scenario_for(part, scenario, ctrl)
-                if validate:
-                    _check_scenario(sc, src, f"{part.name} sample {sample} ({ctrl})")
                 tasks.append(FlightTask(row=len(tasks), part=part.name, sample=sample, controller=ctrl,
                                         seed=int(sc["seed"]), values=values, scenario=sc, source=src))
     return tasks
 
 
 def _check_dimensions(campaign: Campaign, part: Part) -> None:
-    """Each dimension alone on the base, so that an error names the dimension's key."""
+    """The base with every controller, then each dimension alone on the base, so that an
+    error names the dimension's key."""
     src = str(campaign.source)
-    _check_scenario(_scenario_for(part, part.base, part.controllers[0]), src, "base", key="base")
+    for ctrl in part.controllers:
+        _check_scenario(_scenario_for(part, part.base, ctrl), src, "base", key="base", controller=True)
     profile = _profile_base(part.base, campaign.source)
     for dim in part.dimensions:
         sc = copy.deepcopy(dict(part.base))
         rng = dim.stream(campaign.sampler_seed, part.index, 0)
         _apply(dim, sc, {}, dim.grid[0] if dim.grid else None, rng, profile)
-        for ctrl in part.controllers:
-            _check_scenario(_scenario_for(part, sc, ctrl), src, "", key=f"dimensions.{dim.key}", dim=dim)
+        _check_scenario(_scenario_for(part, sc, part.controllers[0]), src, "", key=dim.where,
+                        dim=dim, controller=dim.path[0] in ("vehicle", "vehicle_overrides", "model_error", "rates"))
 
 
 def _check_scenario(sc: Mapping[str, Any], source: str, what: str, *, key: str = "",
-                    dim: Dimension | None = None) -> None:
+                    dim: Dimension | None = None, controller: bool = False) -> None:
     from quadsitl.control.registry import UnknownControllerName
     from quadsitl.runtime.flight import build_controller
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
@@ -194,7 +206,7 @@ def _check_scenario(sc: Mapping[str, Any], source: str, what: str, *, key: str =
             from mission.references import trajectory_from_spec
 
             trajectory_from_spec(scenario.reference_spec)
-        if dim is not None or key == "base":  # controller profiles: once per dimension
+        if controller:
             model = vehicle_model_from_profile(scenario.vehicle, scenario.model_error)
             build_controller(scenario.controller, model, dict(scenario.controller_profile),
                              scenario.rates.controller_hz)

@@ -88,6 +88,7 @@ class CampaignError(ValueError):
     def __init__(self, key: str, reason: str, source: str | None = None) -> None:
         self.key = key
         self.reason = reason
+        self.source = source
         where = f"{source}: " if source else ""
         super().__init__(f"{where}{key}: {reason}")
 
@@ -135,22 +136,21 @@ def get_path(tree: Any, path: KeyPath) -> Any:
     return node
 
 
-def set_path(tree: dict, path: KeyPath, value: Any, key: str) -> None:
+def set_path(tree: dict, path: KeyPath, value: Any, where: str) -> None:
     """Set ``value`` at ``path`` in ``tree`` (in place), creating mappings on the way."""
     node: Any = tree
     for i, part in enumerate(path):
         last = i == len(path) - 1
         if isinstance(part, int):
             if not isinstance(node, list) or part >= len(node):
-                raise CampaignError(f"dimensions.{key}",
-                                    f"index [{part}] is not in the base scenario (give the list there)")
+                raise CampaignError(where, f"index [{part}] is not in the base scenario (give the list there)")
             if last:
                 node[part] = value
             else:
                 node = node[part]
             continue
         if not isinstance(node, dict):
-            raise CampaignError(f"dimensions.{key}", f"{part!r} is under a value that is not a mapping")
+            raise CampaignError(where, f"{part!r} is under a value that is not a mapping")
         if last:
             node[part] = value
         else:
@@ -246,6 +246,7 @@ class Dimension:
     key: str
     path: KeyPath
     mode: str  # draw | times | grid | generate
+    where: str = ""  # its campaign key, for errors: dimensions.KEY or parts[i].dimensions.KEY
     draw: Draw | None = None
     grid: tuple = ()
     generator: str = ""
@@ -380,7 +381,7 @@ def _part(index: int, where: str, top: Mapping, ps: Mapping, base_dir: Path,
     keys = [d.key for d in dims]
     dup = sorted({k for k in keys if keys.count(k) > 1})
     if dup:
-        raise CampaignError(f"dimensions.{dup[0]}", "is varied twice (top level and part)")
+        raise CampaignError(f"{where}.dimensions.{dup[0]}", "is varied twice (top level and part)")
     name = ps.get("name") or (f"part{index}" if top.get("parts") else "all")
     return Part(index=index, name=str(name), base=base, controllers=tuple(ctrls),
                 controller_profiles=profiles, n_samples=n, dimensions=tuple(dims))
@@ -449,17 +450,18 @@ def _dimension(key: str, spec: Any, where: str) -> Dimension:
 
         params = {k: v for k, v in spec.items() if k != "generate"}
         check_generator(spec["generate"], params, where)
-        return Dimension(key=key, path=path, mode="generate", generator=spec["generate"], params=params)
+        return Dimension(key=key, path=path, mode="generate", where=where, generator=spec["generate"],
+                         params=params)
     if isinstance(spec, Mapping) and "grid" in spec:
         grid = spec["grid"]
         if set(spec) != {"grid"} or not isinstance(grid, list) or not grid:
             raise CampaignError(where, "a grid is {grid: [value, ...]} with at least one value")
-        return Dimension(key=key, path=path, mode="grid", grid=tuple(grid))
+        return Dimension(key=key, path=path, mode="grid", where=where, grid=tuple(grid))
     if isinstance(spec, Mapping) and "times" in spec:
         if set(spec) != {"times"}:
             raise CampaignError(where, "{times: DIST} takes no other key")
         draw = parse_draw(spec["times"], f"{where}.times")
         if not draw.numeric and not (draw.kind in ("choice", "value") and all(_is_number(x) for x in draw.args)):
             raise CampaignError(f"{where}.times", "must draw numbers")
-        return Dimension(key=key, path=path, mode="times", draw=draw)
-    return Dimension(key=key, path=path, mode="draw", draw=parse_draw(spec, where))
+        return Dimension(key=key, path=path, mode="times", where=where, draw=draw)
+    return Dimension(key=key, path=path, mode="draw", where=where, draw=parse_draw(spec, where))

@@ -120,14 +120,15 @@ def _campaign(a: argparse.Namespace) -> int:
         writer = ResultsWriter(out, columns_for(value_cols), meta, resume=a.resume)
     except ResultsError as exc:
         return _err(exc)
-    workers = a.workers or default_workers()
-    if a.ray is not None:
-        backend = Backend("ray", workers=workers, address=None if a.ray == "local" else a.ray)
+    if a.ray is not None and a.ray != "local":  # a cluster: all its CPUs unless told
+        backend = Backend("ray", workers=a.workers, address=a.ray)
     else:
-        backend = Backend("serial" if workers == 1 else "pool", workers=workers)
+        workers = a.workers or default_workers()
+        kind = "ray" if a.ray else ("serial" if workers == 1 else "pool")
+        backend = Backend(kind, workers=workers)
     todo = len(tasks) - len(writer.done)
     print(f"campaign {camp.name}: {len(tasks)} flights ({todo} to fly) on {backend.kind}"
-          f"{'' if backend.kind == 'serial' else f' ×{workers}'} → {out}", file=sys.stderr)
+          f"{'' if backend.kind == 'serial' else f' ×{backend.workers or 'all'}'} → {out}", file=sys.stderr)
     try:
         report = run_flights(tasks, writer, backend, progress=a.progress)
     finally:

@@ -87,7 +87,7 @@ def task_payload(t: FlightTask) -> dict:
 @dataclass(frozen=True, slots=True)
 class Backend:
     kind: str  # serial | pool | ray
-    workers: int = 1
+    workers: int | None = 1  # ray: None takes every CPU of the cluster
     address: str | None = None  # ray: None starts a local Ray
 
 
@@ -132,6 +132,8 @@ def pool_rows(tasks: Sequence[dict], backend: Backend) -> Iterator[dict]:
 
 
 def ray_rows(tasks: Sequence[dict], backend: Backend, *, fn: Callable[[dict], dict] = fly_task) -> Iterator[dict]:
+    """Flights as Ray tasks, at most ``backend.workers`` at a time (``None``: as many as the
+    cluster has CPUs), each result taken as it finishes."""
     import ray
 
     started = False
@@ -141,11 +143,14 @@ def ray_rows(tasks: Sequence[dict], backend: Backend, *, fn: Callable[[dict], di
         else:
             ray.init(address=backend.address, log_to_driver=False)
         started = True
+    window = backend.workers or max(int(ray.cluster_resources().get("CPU", 1)), 1)
     remote = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(fn)
+    queue = list(reversed(tasks))
     pending: list = []
     try:
-        pending = [remote.remote(t) for t in tasks]
-        while pending:
+        while queue or pending:
+            while queue and len(pending) < window:
+                pending.append(remote.remote(queue.pop()))
             done, pending = ray.wait(pending, num_returns=1, timeout=1.0)
             for ref in done:
                 yield ray.get(ref)

@@ -127,8 +127,8 @@ def _campaign(a: argparse.Namespace) -> int:
         kind = "ray" if a.ray else ("serial" if workers == 1 else "pool")
         backend = Backend(kind, workers=workers)
     todo = len(tasks) - len(writer.done)
-    print(f"campaign {camp.name}: {len(tasks)} flights ({todo} to fly) on {backend.kind}"
-          f"{'' if backend.kind == 'serial' else f' ×{backend.workers or 'all'}'} → {out}", file=sys.stderr)
+    where = backend.kind if backend.kind == "serial" else f"{backend.kind} ×{backend.workers or 'all CPUs'}"
+    print(f"campaign {camp.name}: {len(tasks)} flights ({todo} to fly) on {where} → {out}", file=sys.stderr)
     try:
         report = run_flights(tasks, writer, backend, progress=a.progress)
     finally:

@@ -347,26 +347,30 @@ def _path_curve(p: PathParams, family: str, rng: np.random.Generator, v_max: flo
                 a * math.cos(t) * math.sin(th) + b * math.sin(t) * math.cos(th), -alt]
                for t in np.linspace(0.0, 2.0 * math.pi, 16, endpoint=False)]
         spec = {"kind": "spline", "closed": True, "waypoints_ned_m": pts}
-        rec["size_m"] = a
-    else:
+        curve = path_from_spec(spec)
+        rec.update(size_m=a, min_radius_m=_min_radius_m(curve))
+        return spec, curve
+    for _ in range(50):  # random points until the spline through them is not too tight
         n = int(rng.integers(p.n_points[0], p.n_points[1], endpoint=True))
-        spec = {"kind": "spline", "closed": family == "spline_closed",
-                "waypoints_ned_m": _star_points(rng, n, half, alt)}
-        rec["n_points"] = n
-    # the curve's tightest radius: scale the points about their centroid until it is r_min
-    curve = path_from_spec(spec)
-    radius = _min_radius_m(curve)
-    for _ in range(4):  # too tight somewhere: spread the points out horizontally, then look again
+        pts = np.asarray(_star_points(rng, n, half, alt))
+        spec = {"kind": "spline", "closed": family == "spline_closed", "waypoints_ned_m": pts.tolist()}
+        try:  # a loop in the spline can turn its tangent vertical: draw again
+            curve = path_from_spec(spec)
+            radius = _min_radius_m(curve)
+            if r_min / 2.5 <= radius < r_min:  # a little too tight: spread the points out
+                c = pts.mean(axis=0)
+                pts[:, :2] = (pts[:, :2] - c[:2]) * (r_min / radius) * 1.05 + c[:2]
+                spec["waypoints_ned_m"] = pts.tolist()
+                curve = path_from_spec(spec)
+                radius = _min_radius_m(curve)
+        except SchemaError:
+            continue
         if radius >= r_min:
             break
-        pts = np.asarray(spec["waypoints_ned_m"])
-        c = pts.mean(axis=0)
-        pts[:, :2] = (pts[:, :2] - c[:2]) * (r_min / radius) * 1.05 + c[:2]
-        spec["waypoints_ned_m"] = pts.tolist()
-        curve = path_from_spec(spec)
-        radius = _min_radius_m(curve)
-    rec.setdefault("size_m", float(np.max(np.linalg.norm(np.asarray(spec["waypoints_ned_m"])[:, :2], axis=1))))
-    rec["min_radius_m"] = radius
+    else:
+        raise ValueError(f"no spline through random points with a curvature radius ≥ {r_min} m in 50 draws")
+    rec.update(n_points=n, min_radius_m=radius,
+               size_m=float(np.max(np.linalg.norm(pts[:, :2] - pts[:, :2].mean(axis=0), axis=1))))
     return spec, curve
 
 

@@ -1,4 +1,4 @@
-# A small campaign for the README: finishes in well under a minute on 2 cores.
+# A small campaign for the README: 24 flights of 15 s, under a minute on 2 idle cores.
 # GPI against the PID on 6 random trajectories, TFL against the PID on 6 random paths, each
 # sample flown by both controllers with the same seed (the same noise, wind and gusts), in a
 # random steady wind of up to 3 m/s, with the model up to 3 % off in mass and motor lag
@@ -32,6 +32,5 @@ parts:
         speed_poles: [-1.5, -2.0, -2.5, -1.0]
         transverse_clip_m: 1.0
     dimensions:
-      duration_s: 20.0
-      reference: {generate: path, speed_m_s: [0.3, 1.5], duration_s: 20.0}
+      reference: {generate: path, speed_m_s: [0.3, 1.5], duration_s: 15.0}
 map: [wind.steady_ned_m_s.horizontal_m_s, reference.speed_m_s]

@@ -126,8 +126,8 @@ def _map(by_ctrl: Mapping[str, Mapping[int, Mapping]], axes: tuple[str, str], pa
                             c=[e for _, e in flew], norm=norm, cmap="viridis", s=18)
         if bad:
             ax.scatter([_number(r[xk]) for r in bad], [_number(r[yk]) for r in bad], marker="x", c="red",
-                       s=30, label="crash / error")
-            ax.legend(loc="upper right", fontsize=8)
+                       s=40, zorder=3, label="crash / error")
+            ax.legend(loc="best", fontsize=8, framealpha=0.5)
         ax.set_title(c)
         ax.set_xlabel(xk)
         ax.grid(True, alpha=0.3)

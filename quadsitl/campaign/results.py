@@ -10,7 +10,6 @@ campaign file's hash and the columns; a resume with another file is refused.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os
@@ -186,11 +185,3 @@ def same_metrics(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[str]:
             bad.append(c)
     return bad
 
-
-def rows_to_csv_text(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(columns)
-    for r in rows:
-        w.writerow([_csv_cell(r.get(c)) for c in columns])
-    return buf.getvalue()

@@ -67,11 +67,7 @@ def _cdf(by_ctrl: Mapping[str, Mapping[int, Mapping]], part: str, out_dir: Path)
     ax.set_title(f"{part}: error CDF per controller")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    path = out_dir / f"cdf_{part}.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir / f"cdf_{part}.png")
 
 
 def _paired(by_ctrl: Mapping[str, Mapping[int, Mapping]], controllers: Sequence[str], part: str,
@@ -99,11 +95,7 @@ def _paired(by_ctrl: Mapping[str, Mapping[int, Mapping]], controllers: Sequence[
     ax.set_ylabel("other RMS error (m); crashed at the top")
     ax.set_title(f"{part}: paired, same sample and noise")
     ax.legend()
-    path = out_dir / f"paired_{part}.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir / f"paired_{part}.png")
 
 
 def _map(by_ctrl: Mapping[str, Mapping[int, Mapping]], axes: tuple[str, str], part: str,
@@ -135,7 +127,10 @@ def _map(by_ctrl: Mapping[str, Mapping[int, Mapping]], axes: tuple[str, str], pa
     if sc is not None:
         fig.colorbar(sc, ax=axs[0].tolist(), label="RMS position error (m)")
     fig.suptitle(f"{part}: error and crashes over {xk} × {yk}")
-    path = out_dir / f"map_{part}.png"
+    return _save(fig, out_dir / f"map_{part}.png")
+
+
+def _save(fig: Any, path: Path) -> Path:
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path

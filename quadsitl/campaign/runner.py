@@ -48,16 +48,15 @@ def fly_scenario(scenario: dict, source: str, *, attach: Callable[[Any], None] |
     from quadsitl.runtime.flight import build_flight, fly
     from quadsitl.scenario import scenario_from_mapping
 
-    scenario = copy.deepcopy(scenario)
-    sc = scenario_from_mapping(scenario, source)
-    flight = build_flight(sc)
-    if attach is not None:
-        attach(flight)
+    flight = None
     try:
+        flight = build_flight(scenario_from_mapping(copy.deepcopy(scenario), source))
+        if attach is not None:
+            attach(flight)
         m = dict(fly(flight))
     except Exception as exc:  # noqa: BLE001 - a failing controller is a result, not a crash of ours
         return {"status": "error", "crash_reason": f"{type(exc).__name__}: {exc}", "crashed": False,
-                "sim_s": flight.es.t_us * 1e-6}
+                "sim_s": flight.es.t_us * 1e-6 if flight is not None else 0.0}
     m["stack_status"] = m.pop("status", None)
     m["status"] = "crashed" if m["crashed"] else "ok"
     known = set(METRIC_COLUMNS)

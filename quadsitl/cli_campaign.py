@@ -93,7 +93,7 @@ def _err(msg: Any) -> int:
 def _campaign(a: argparse.Namespace) -> int:
     import shutil
 
-    from quadsitl.campaign.results import ResultsError, ResultsWriter, columns_for
+    from quadsitl.campaign.results import ResultsError, ResultsWriter, check_unlocked, columns_for
     from quadsitl.campaign.runner import Backend, default_workers, run_flights
     from quadsitl.campaign.sampler import flights
     from quadsitl.campaign.spec import CampaignError, load_campaign
@@ -114,9 +114,10 @@ def _campaign(a: argparse.Namespace) -> int:
     meta = {"campaign": str(camp.source), "campaign_sha256": camp.text_sha256, "sampler_seed": camp.sampler_seed,
             "n_rows": len(tasks), "parts": {p.name: list(p.controllers) for p in camp.parts},
             "map": list(a.map or camp.map_axes or []) or None}
-    if a.overwrite and out.exists():
-        shutil.rmtree(out)
     try:
+        if a.overwrite and out.exists():
+            check_unlocked(out)
+            shutil.rmtree(out)
         writer = ResultsWriter(out, columns_for(value_cols), meta, resume=a.resume)
     except ResultsError as exc:
         return _err(exc)

@@ -1,5 +1,6 @@
 """Campaign results on disk: one row per flight, written as the flights finish.
 
+``OUT/lock`` holds the pid of the campaign writing there (a second one is refused).
 ``OUT/rows.jsonl`` is the journal (one JSON object a line, appended and flushed per row, exact
 floats), from which ``--resume`` continues; ``OUT/rows.csv`` is appended with it, and
 ``OUT/rows.parquet`` rewritten (atomically) every few seconds and at the end, so an
@@ -56,6 +57,7 @@ class ResultsWriter:
         self.columns = list(columns)
         self.rows: list[dict] = []
         out_dir.mkdir(parents=True, exist_ok=True)
+        self._lock = take_lock(out_dir)
         self.journal_path = out_dir / "rows.jsonl"
         self.csv_path = out_dir / "rows.csv"
         self.parquet_path = out_dir / "rows.parquet"
@@ -100,6 +102,31 @@ class ResultsWriter:
         self.checkpoint()
         self._journal.close()
         self._csv_file.close()
+        self._lock.unlink(missing_ok=True)
+
+
+def check_unlocked(out_dir: Path) -> None:
+    """Refuse a results directory that a live campaign process is writing."""
+    lock = out_dir / "lock"
+    try:
+        pid = int(lock.read_text().strip() or 0)
+    except (OSError, ValueError):
+        return
+    if pid and pid != os.getpid():
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return  # a campaign that died: its lock is stale
+        except PermissionError:
+            pass
+        raise ResultsError(f"{out_dir}: another campaign (pid {pid}) is writing these results")
+
+
+def take_lock(out_dir: Path) -> Path:
+    check_unlocked(out_dir)
+    lock = out_dir / "lock"
+    _atomic_write(lock, str(os.getpid()))
+    return lock
 
 
 def _atomic_write(path: Path, text: str) -> None:

@@ -139,3 +139,15 @@ def test_an_interrupted_campaign_resumes_without_repeating_or_losing_a_row(tiny_
     # the campaign file changed: its results are not continued
     tiny_campaign.write_text(tiny_campaign.read_text().replace("sampler_seed: 3", "sampler_seed: 9"))
     assert main(["campaign", str(tiny_campaign), "--out", str(out), "--resume", "--no-plots"]) == 2
+
+
+def test_a_second_campaign_on_the_same_results_is_refused(tiny_campaign: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "lock").write_text(str(os.getppid()))  # a live process holds it
+    for extra in ([], ["--resume"], ["--overwrite"]):
+        assert main(["campaign", str(tiny_campaign), "--out", str(out), "--no-plots", *extra]) == 2
+    (out / "lock").write_text("999999999")  # a dead one: stale, taken over
+    assert main(["campaign", str(tiny_campaign), "--out", str(out), "--no-plots", "--workers", "1",
+                 "--n-samples", "1"]) == 0
+    assert not (out / "lock").exists()

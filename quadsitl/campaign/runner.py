@@ -19,6 +19,7 @@ import copy
 import json
 import math
 import os
+import shutil
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -193,8 +194,10 @@ def run_flights(tasks: Sequence[FlightTask], writer: Any, backend: Backend, *,
     todo = [task_payload(t) for t in tasks if t.row not in done]
     crashed = sum(1 for r in writer.rows if r.get("status") == "crashed")
     enabled = sys.stderr.isatty() if progress is None else progress
+    # a pseudo-terminal may report a 0 × 0 screen, on which tqdm draws nothing
+    size = shutil.get_terminal_size()
     bar = tqdm(total=len(tasks), initial=len(done), unit="flight", file=sys.stderr, disable=not enabled,
-               dynamic_ncols=True, smoothing=0.1)
+               ncols=size.columns or 100, nrows=size.lines or 24, smoothing=0.1)
     bar.set_postfix(crashed=crashed)
     watch = Stopwatch()
     last_checkpoint = 0.0

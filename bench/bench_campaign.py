@@ -9,13 +9,16 @@ of every flight, summed, over the wall time from the first submission to the las
 pool start-up included; Ray's own start-up is timed apart) and the scaling efficiency
 (throughput on N workers over N times that on one). It also checks that every backend gave
 the same rows. On a machine shared with other work the efficiency reads low: the load
-average is printed first.
+average is printed first, and for the serial and pool rows the simulated seconds per CPU
+second (this process and its workers), which the load does not change: equal figures mean
+the pool adds no work of its own, so its efficiency on idle cores is the parallel share.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -26,6 +29,12 @@ from quadsitl.campaign.sampler import flights
 from quadsitl.campaign.spec import load_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its reaped children (the pool's workers)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def run(tasks: list, backend: Backend) -> tuple[float, float, list[dict]]:
@@ -54,11 +63,16 @@ def main() -> None:
 
     def row(name: str, backend: Backend) -> None:
         nonlocal reference
+        cpu0 = _cpu_s()
         sim_s, wall_s, rows = run(tasks, backend)
+        cpu_s = _cpu_s() - cpu0
         results[name] = (sim_s, wall_s)
         same = "" if reference is None else ("  rows identical" if rows == reference else "  ROWS DIFFER")
         reference = reference or rows
-        print(f"  {name:14s} {sim_s:8.1f} vehicle-s in {wall_s:6.1f} s wall: {sim_s / wall_s:7.1f} vehicle-s/s{same}")
+        # Ray's workers are not our children: their CPU time is not visible here
+        cpu = "" if backend.kind == "ray" else f", {sim_s / cpu_s:5.1f} vehicle-s per CPU-s"
+        print(f"  {name:14s} {sim_s:8.1f} vehicle-s in {wall_s:6.1f} s wall: "
+              f"{sim_s / wall_s:7.1f} vehicle-s/s{cpu}{same}")
 
     row("serial ×1", Backend("serial"))
     row(f"pool ×{n}", Backend("pool", workers=n))

@@ -151,3 +151,28 @@ def test_a_second_campaign_on_the_same_results_is_refused(tiny_campaign: Path, t
     assert main(["campaign", str(tiny_campaign), "--out", str(out), "--no-plots", "--workers", "1",
                  "--n-samples", "1"]) == 0
     assert not (out / "lock").exists()
+
+
+@pytest.mark.parametrize("backend", [["--workers", "2"], ["--ray"]], ids=["pool", "ray"])
+def test_ctrl_c_stops_a_pool_or_ray_campaign_keeping_its_rows(tmp_path: Path, backend: list[str]) -> None:
+    from .conftest import TINY
+
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text(TINY.replace("n_samples: 2", "n_samples: 12"))  # 26 short flights
+    out = tmp_path / "out"
+    # its own process group, signalled as a whole: what Ctrl-C on a terminal does
+    proc = subprocess.Popen([sys.executable, "-m", "quadsitl.cli", "campaign", str(campaign), "--out", str(out),
+                             "--no-plots", *backend], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    journal = out / "rows.jsonl"
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.exists() and journal.read_text().count("\n") >= 2:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    kept = read_journal(journal)
+    assert 2 <= len(kept) < 26 and len({r["row"] for r in kept}) == len(kept)
+    assert f"interrupted: {len(kept)}/26 rows kept" in err

@@ -107,21 +107,30 @@ def test_replay_notices_a_row_that_does_not_match(tiny_campaign: Path, tmp_path:
     assert main(["campaign", "replay", str(out), "0"]) == 1
 
 
-def test_an_interrupted_campaign_resumes_without_repeating_or_losing_a_row(tiny_campaign: Path,
-                                                                          tmp_path: Path) -> None:
-    out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "quadsitl.cli", "campaign", str(tiny_campaign), "--out", str(out),
-           "--workers", "1", "--no-plots"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _interrupt_after_two_rows(campaign: Path, out: Path, backend: list[str]) -> str:
+    """Start `quadsitl campaign` in its own process group and Ctrl-C the group (as a terminal
+    does) once two rows are on disk; it must stop with exit 130. Returns its stderr."""
+    proc = subprocess.Popen([sys.executable, "-m", "quadsitl.cli", "campaign", str(campaign), "--out", str(out),
+                             "--no-plots", *backend], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
     journal = out / "rows.jsonl"
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 180
     while time.monotonic() < deadline and proc.poll() is None:
         if journal.exists() and journal.read_text().count("\n") >= 2:
             break
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)  # Ctrl-C
-    _, err = proc.communicate(timeout=60)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
+    return err
+
+
+def test_an_interrupted_campaign_resumes_without_repeating_or_losing_a_row(tiny_campaign: Path,
+                                                                          tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    journal = out / "rows.jsonl"
+    err = _interrupt_after_two_rows(tiny_campaign, out, ["--workers", "1"])
+    assert "interrupted" in err
     kept = read_journal(journal)
     assert 2 <= len(kept) < 6
     # a kill in the middle of a write leaves half a line: it is dropped, not misread
@@ -160,19 +169,8 @@ def test_ctrl_c_stops_a_pool_or_ray_campaign_keeping_its_rows(tmp_path: Path, ba
     campaign = tmp_path / "c.yaml"
     campaign.write_text(TINY.replace("n_samples: 2", "n_samples: 12"))  # 26 short flights
     out = tmp_path / "out"
-    # its own process group, signalled as a whole: what Ctrl-C on a terminal does
-    proc = subprocess.Popen([sys.executable, "-m", "quadsitl.cli", "campaign", str(campaign), "--out", str(out),
-                             "--no-plots", *backend], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
     journal = out / "rows.jsonl"
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline and proc.poll() is None:
-        if journal.exists() and journal.read_text().count("\n") >= 2:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    err = _interrupt_after_two_rows(campaign, out, backend)
     kept = read_journal(journal)
     assert 2 <= len(kept) < 26 and len({r["row"] for r in kept}) == len(kept)
     assert f"interrupted: {len(kept)}/26 rows kept" in err

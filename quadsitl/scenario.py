@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -180,12 +181,22 @@ def _without_noise(obj: Any) -> Any:
     return dataclasses.replace(obj, **changes)
 
 
+@functools.lru_cache(maxsize=16)
+def _profile_yaml(path: str, mtime_ns: int) -> Any:
+    return load_yaml(path)
+
+
 def _load_profile_mapping(name_or_path: str, base_dir: Path) -> tuple[Any, str]:
     if name_or_path in BUILTIN_PROFILES:
         p = builtin_profile_path(name_or_path)
     else:
         p = (base_dir / name_or_path).resolve()
-    data = load_yaml(p)
+    # parsed once per file version: a campaign resolves thousands of scenarios on one profile
+    try:
+        mtime_ns = p.stat().st_mtime_ns
+    except OSError:
+        mtime_ns = -1  # load_yaml reports the missing file
+    data = copy.deepcopy(_profile_yaml(str(p), mtime_ns))
     if not isinstance(data, Mapping) or "vehicle" not in data:
         raise SchemaError("vehicle", "profile file has no top-level 'vehicle' key", source=str(p))
     return data["vehicle"], str(p)
@@ -268,7 +279,14 @@ def faults_from_list(data: Any, n_rotors: int, path: str = "faults") -> tuple[Fa
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file; every error is a SchemaError naming file and key."""
     p = Path(path)
-    return with_source(p, lambda: _resolve(from_mapping(ScenarioFile, load_yaml(p), ""), p))
+    return scenario_from_mapping(load_yaml(p), p)
+
+
+def scenario_from_mapping(data: Any, source: str | Path) -> Scenario:
+    """Validate a scenario given as a mapping (what a file holds); relative profile paths
+    resolve against ``source``'s directory, as for a file at ``source``."""
+    p = Path(source)
+    return with_source(p, lambda: _resolve(from_mapping(ScenarioFile, data, ""), p))
 
 
 def with_source(p: Path, build: Callable[[], Any]) -> Any:

@@ -62,14 +62,24 @@ class PositionErrorAccumulator:
 class CrashLimits:
     max_impact_speed_m_s: float = 3.0  # ground impact faster than this is a crash
     max_tilt_rad: float = math.pi / 2  # tilt beyond this is a crash (inverted)
+    # leaving the cube of this side centred on the NED origin is a crash (a fly-away);
+    # the envelope's references stay within 20 m of it
+    box_side_m: float = 100.0
 
 
 def crash_reason(
-    limits: CrashLimits, q_ned_frd: tuple[float, float, float, float], impact_speed_m_s: float
+    limits: CrashLimits,
+    q_ned_frd: tuple[float, float, float, float],
+    impact_speed_m_s: float,
+    pos_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> str | None:
     """Why this state counts as a crash, or None."""
     if impact_speed_m_s > limits.max_impact_speed_m_s:
         return f"ground impact at {impact_speed_m_s:.2f} m/s"
+    half_m = 0.5 * limits.box_side_m
+    if abs(pos_ned_m[0]) > half_m or abs(pos_ned_m[1]) > half_m or abs(pos_ned_m[2]) > half_m:
+        x, y, z = pos_ned_m
+        return f"left the {limits.box_side_m:.0f} m box at NED ({x:.1f}, {y:.1f}, {z:.1f}) m"
     tilt = tilt_rad(q_ned_frd)
     if tilt > limits.max_tilt_rad:
         return f"tilt {math.degrees(tilt):.0f}° beyond {math.degrees(limits.max_tilt_rad):.0f}°"

@@ -18,7 +18,7 @@ duration_s: 20
 seed: 1
 metrics_after_s: 5
 rates: {physics_hz: 1000, controller_hz: 500, estimator_hz: 250}
-crash: {max_impact_speed_m_s: 3.0, max_tilt_deg: 90}
+crash: {max_impact_speed_m_s: 3.0, max_tilt_deg: 90, box_side_m: 100}
 ```
 Angles in files are degrees (``_deg``); they become radians here, once.
 """
@@ -93,6 +93,7 @@ class RatesSpec:
 class CrashSpec:
     max_impact_speed_m_s: float = 3.0
     max_tilt_deg: float = 90.0
+    box_side_m: float = 100.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -338,5 +339,6 @@ def _resolve(f: ScenarioFile, p: Path) -> Scenario:
         crash=CrashLimits(
             max_impact_speed_m_s=f.crash.max_impact_speed_m_s,
             max_tilt_rad=math.radians(f.crash.max_tilt_deg),
+            box_side_m=f.crash.box_side_m,
         ),
     )

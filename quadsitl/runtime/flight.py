@@ -151,7 +151,7 @@ def fly(
             pos_acc.add(t_s, truth.pos_ned_m, ref.pos_ned_m)
         if path_acc is not None:
             path_acc.add(t_s, truth, flight.path_ref)
-        reason = crash_reason(sc.crash, truth.q_ned_frd, state["impact"])
+        reason = crash_reason(sc.crash, truth.q_ned_frd, state["impact"], truth.pos_ned_m)
         if reason is not None:
             flight.crashed = True
             flight.crash_reason = reason

@@ -17,6 +17,7 @@ COMMANDS: dict[str, str] = {
     "fly": "quadsitl.cli_fly",
     "mission": "quadsitl.cli_mission",
     "report": "quadsitl.cli_report",
+    "key": "quadsitl.cli_key",
 }
 
 

@@ -45,6 +45,16 @@ def _addr(text: str) -> tuple[str, int]:
     return (ip, port_n)
 
 
+def _loopback(host: str) -> bool:
+    import ipaddress
+    import socket
+
+    try:
+        return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+    except (OSError, ValueError):
+        return False
+
+
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("up", help="start the SITL daemon (MAVLink 2 over UDP)",
                               description=__doc__)
@@ -74,6 +84,16 @@ def add_parser(subparsers) -> None:
                         "or the viewer at URL)")
     p.add_argument("--tlog", default=None, metavar="FILE.tlog", help="telemetry log of all MAVLink traffic")
     p.add_argument("--duration", type=float, default=None, help="stop after this many simulated seconds")
+    p.add_argument("--signing-key", default=None, metavar="FILE",
+                   help="MAVLink 2 signing key (64 hex characters; make one with 'quadsitl key new FILE'): "
+                        "commands, mission and parameter writes, offboard setpoints run only when signed "
+                        "with it, and the vehicle signs what it sends")
+    p.add_argument("--signing-required", choices=["changes", "all"], default="changes",
+                   help="with a key: what must be signed (default changes: reading telemetry, parameters "
+                        "and the mission stays open; all: every message)")
+    p.add_argument("--insecure-no-signing", action="store_true",
+                   help="allow binding a non-loopback address without --signing-key (anyone who can "
+                        "reach the port can then fly the vehicle)")
     p.set_defaults(func=run)
 
 
@@ -85,11 +105,16 @@ def run(args) -> int:
 
     from firmware_sim.schema import SchemaError
     from quadsitl.link.endpoint import px4_boot_targets
+    from quadsitl.link.signing import SigningKeyError
     from quadsitl.runtime.daemon import DaemonConfig, serve
 
     logging.basicConfig(level=getattr(logging, args.log_level), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     if not 0 <= args.instance <= 999:
         print("error: --instance must be in 0..999", file=sys.stderr)
+        return 2
+    if args.signing_key is None and not args.insecure_no_signing and not _loopback(args.bind):
+        print(f"error: --bind {args.bind} reaches beyond this machine: give --signing-key FILE "
+              "(quadsitl key new FILE) or, knowingly, --insecure-no-signing", file=sys.stderr)
         return 2
     gcs_default, api_default = px4_boot_targets(args.instance)
     if args.no_boot_targets:
@@ -103,11 +128,16 @@ def run(args) -> int:
         tlog=Path(args.tlog) if args.tlog else None, duration_s=args.duration,
         position_source=args.position_source,
         rerun_live=args.rerun is not None, rerun_url=args.rerun or None,
+        signing_key=Path(args.signing_key) if args.signing_key else None,
+        signing_required=args.signing_required,
     )
     if args.home is not None:
         cfg.home = args.home
     try:
         asyncio.run(serve(cfg))
+    except SigningKeyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     except SchemaError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

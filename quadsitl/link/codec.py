@@ -11,6 +11,13 @@ message for this vehicle is counted and dropped:
 - ``unknown``   a well-formed frame of a message id the dialect does not know
 - ``foreign``   a message targeted at another system (target_system ≠ ours and ≠ 0)
 - ``echo``      our own messages coming back (a peer forwarding everything)
+- ``bad_signature`` / ``replayed``  with a signing key: a signed frame whose signature does not
+  match, or whose timestamp is replayed or stale (``quadsitl.link.signing``)
+
+Every message handed on carries ``msg._verdict`` (a ``signing.Verdict``: GOOD only when signed
+with our key). ``last_valid`` / ``last_signed`` tell what the last datagram held: frames that
+passed their CRC check (what admits a peer at all), and frames signed with our key.
+With a key, everything sent is signed (pymavlink's signing, our timestamps).
 """
 
 from __future__ import annotations
@@ -18,6 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 from pymavlink.dialects.v20 import common as mavlink
+
+from quadsitl.link.signing import Verdict, Verifier
 
 # The dialect module: constants (mavlink.MAV_CMD_...) and message classes for the other link
 # modules, so that the choice of dialect is made in exactly one place.
@@ -34,10 +43,14 @@ class LinkStats:
     unknown: int = 0
     foreign: int = 0
     echo: int = 0
+    bad_signature: int = 0
+    replayed: int = 0
+    unsigned_dropped: int = 0  # a change (or, with --signing-required all, anything) not signed
     sent: int = 0
 
     def dropped(self) -> int:
-        return self.garbage + self.bad_crc + self.truncated + self.unknown + self.foreign + self.echo
+        return (self.garbage + self.bad_crc + self.truncated + self.unknown + self.foreign + self.echo
+                + self.bad_signature + self.replayed + self.unsigned_dropped)
 
     def as_dict(self) -> dict[str, int]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -55,12 +68,27 @@ def _classify(reason: str) -> str:
 class Codec:
     """Encoder and decoder for one vehicle identity (system id, component id)."""
 
-    def __init__(self, system_id: int, component_id: int = 1) -> None:
+    def __init__(self, system_id: int, component_id: int = 1, verifier: Verifier | None = None) -> None:
         self.system_id = system_id
         self.component_id = component_id
+        # decoding never checks signatures itself (``verifier`` does); encoding signs with the key
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.mav.robust_parsing = True
+        self.tx = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+        self.verifier = verifier
+        self.set_key(verifier.key if verifier else None)
         self.stats = LinkStats()
+        self.last_valid = 0
+        self.last_signed = 0
+
+    def set_key(self, key: bytes | None) -> None:
+        sig = self.tx.signing
+        sig.secret_key = key
+        sig.sign_outgoing = key is not None
+        if self.verifier is not None:
+            sig.link_id = self.verifier.link_id
+            if key is not None:
+                self.verifier.key = key
 
     # ---------------------------------------------------------------- decode
     def _reset_parser(self) -> None:
@@ -74,6 +102,7 @@ class Codec:
         """All good messages for us in one datagram; everything else counted in ``stats``."""
         stats = self.stats
         stats.datagrams += 1
+        self.last_valid = self.last_signed = 0
         self._reset_parser()
         try:
             msgs = self.mav.parse_buffer(data) or []
@@ -85,6 +114,8 @@ class Codec:
             stats.truncated += 1  # the datagram ended inside a frame
         self._reset_parser()
         out = []
+        valid = signed = 0
+        verifier = self.verifier
         for m in msgs:
             if isinstance(m, mavlink.MAVLink_bad_data):
                 kind = _classify(str(getattr(m, "reason", "")))
@@ -96,17 +127,32 @@ class Codec:
             if m.get_srcSystem() == self.system_id and m.get_srcComponent() == self.component_id:
                 stats.echo += 1
                 continue
+            valid += 1
             target = getattr(m, "target_system", 0)
             if target not in (0, self.system_id):
                 stats.foreign += 1
                 continue
+            verdict = Verdict.UNSIGNED
+            if verifier is not None:
+                verdict = verifier.check(m._msgbuf, m.get_srcSystem(), m.get_srcComponent())
+                if verdict is Verdict.BAD_SIGNATURE:
+                    stats.bad_signature += 1
+                    continue
+                if verdict is not Verdict.UNSIGNED and verdict is not Verdict.GOOD:
+                    stats.replayed += 1
+                    continue
+                signed += verdict is Verdict.GOOD
+            m._verdict = verdict
             stats.messages += 1
             out.append(m)
+        self.last_valid, self.last_signed = valid, signed
         return out
 
     # ---------------------------------------------------------------- encode
     def encode(self, msg: mavlink.MAVLink_message) -> bytes:
-        mav = self.mav
+        mav = self.tx
+        if mav.signing.sign_outgoing:
+            mav.signing.timestamp = self.verifier.next_timestamp()
         buf = msg.pack(mav)
         mav.seq = (mav.seq + 1) % 256
         self.stats.sent += 1

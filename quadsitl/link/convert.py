@@ -248,6 +248,18 @@ def autopilot_version(system_id: int) -> M.MAVLink_message:
     )
 
 
+STATUSTEXT_MAX = 200  # characters of one event's text (4 STATUSTEXT chunks)
+
+
+def printable(raw: str | bytes, limit: int) -> str:
+    """Untrusted text made safe for a log, a STATUSTEXT or a recording: printable ASCII only
+    (anything else, escape sequences included, shown as ``\\xNN``), at most ``limit`` characters."""
+    if isinstance(raw, str):
+        raw = raw.encode("utf-8", "replace")
+    out = "".join(chr(b) if 32 <= b < 127 else f"\\x{b:02x}" for b in raw[:limit])
+    return out if len(out) <= limit else out[: limit - 3] + "..."
+
+
 def statustext(severity: int, text: str, chunk_id: int) -> list[M.MAVLink_message]:
     """STATUSTEXT, split in 50-byte chunks (id/chunk_seq) when longer."""
     data = text.encode("utf-8", "replace")

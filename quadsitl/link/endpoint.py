@@ -2,13 +2,26 @@
 
 Instance *i* binds ``18570+i`` (GCS link) and ``14580+i`` (API link). From boot it sends to
 the boot targets (by default 127.0.0.1:14550 on the GCS link and 127.0.0.1:``14540+i`` on
-the API link, where QGroundControl and ``udpin`` clients listen), and it adds every peer that
-sends a datagram to a bound port; a peer silent for ``peer_timeout_s`` (wall clock) is
-dropped. Everything the vehicle says goes to every target of every link.
+the API link, where QGroundControl and ``udpin`` clients listen). Everything the vehicle says
+goes to every boot target and every admitted peer of every link.
 
-Received datagrams are queued per peer (bounded: a flood is counted and dropped, never
-allowed to grow memory or starve the control loop) and drained round-robin across peers
-between simulation chunks (``drain``), so one peer flooding the port delays nobody else.
+Peers, and why nobody can use the vehicle as an amplifier (a spoofed source address makes the
+"peer" a third party):
+
+- A datagram larger than ``max_datagram`` (a few MAVLink frames) is dropped before decoding.
+- A source becomes a peer only when the daemon, having decoded its datagram, reports a frame
+  with a valid CRC (``heard``); anything else leaves no state and gets nothing back.
+- A peer is *pending* until it sends a HEARTBEAT (or a frame signed with the vehicle's key):
+  it is sent only what its own datagrams paid for — each valid datagram earns its size in
+  bytes of credit (capped at ``credit_cap``) and each datagram sent spends it — so no datagram
+  brings back more than its own size before its source is admitted.
+- The peer table holds at most ``max_peers`` per link; a new peer evicts the one heard least
+  recently. A peer silent for ``peer_timeout_s`` (wall clock) is dropped.
+
+Received datagrams are queued per source (bounded per source and in total: a flood is counted
+and dropped, never allowed to grow memory or starve the control loop) and drained round-robin
+across sources between simulation chunks (``drain``), so one source flooding the port delays
+nobody else.
 """
 
 from __future__ import annotations
@@ -24,6 +37,7 @@ GCS_PORT_BASE = 18570
 API_PORT_BASE = 14580
 QGC_PORT = 14550
 API_TARGET_BASE = 14540
+MAX_DATAGRAM = 1024  # bytes: 3 of the largest MAVLink 2 frames (280 bytes, signed)
 
 
 def px4_ports(instance: int) -> tuple[int, int]:
@@ -34,13 +48,20 @@ def px4_boot_targets(instance: int, host: str = "127.0.0.1") -> tuple[tuple[Addr
     return ((host, QGC_PORT),), ((host, API_TARGET_BASE + instance),)
 
 
+@dataclass(slots=True)
+class Peer:
+    last_heard: float  # loop time
+    admitted: bool = False
+    credit: int = 0  # bytes it may still be sent while pending
+
+
 @dataclass
 class _Link:
     name: str
     port: int
     boot_targets: tuple[Addr, ...]
     transport: asyncio.DatagramTransport | None = None
-    peers: dict[Addr, float] = field(default_factory=dict)  # address → last heard (loop time)
+    peers: dict[Addr, Peer] = field(default_factory=dict)  # least recently heard first
 
 
 class _Protocol(asyncio.DatagramProtocol):
@@ -62,13 +83,26 @@ class UdpEndpoint:
         links: list[tuple[str, int, tuple[Addr, ...]]],
         *,
         peer_timeout_s: float = 10.0,
-        queue_limit: int = 1024,  # per peer
+        queue_limit: int = 1024,  # per source
+        total_queue_limit: int = 4096,
+        max_peers: int = 32,  # per link
+        max_datagram: int = MAX_DATAGRAM,
+        credit_cap: int = 1024,
     ) -> None:
         self.bind_host = bind_host
         self.links = [_Link(name, port, tuple(targets)) for name, port, targets in links]
+        self._by_name = {link.name: link for link in self.links}
         self.peer_timeout_s = peer_timeout_s
         self.queues: dict[tuple[str, Addr], collections.deque[bytes]] = {}
         self.queue_limit = queue_limit
+        self.total_queue_limit = total_queue_limit
+        self.queued = 0
+        self.max_peers = max_peers
+        self.max_datagram = max_datagram
+        self.credit_cap = credit_cap
+        self.oversized = 0
+        self.withheld = 0  # datagrams not sent to a pending peer (no credit left)
+        self.evicted = 0
         self.overflow = 0
         self.send_errors = 0
         self.datagrams_in = 0
@@ -94,19 +128,40 @@ class UdpEndpoint:
     # ---------------------------------------------------------------- receive
     def _received(self, link: _Link, data: bytes, addr: Addr) -> None:
         self.datagrams_in += 1
-        now = self._loop.time() if self._loop else 0.0
-        if addr not in link.peers:
-            self.new_peers.append((link.name, addr))
-        link.peers[addr] = now
-        q = self.queues.get((link.name, addr))
+        if len(data) > self.max_datagram:
+            self.oversized += 1
+            return
+        key = (link.name, addr)
+        q = self.queues.get(key)
         if q is None:
-            q = self.queues[(link.name, addr)] = collections.deque()
-        if len(q) >= self.queue_limit:
+            q = self.queues[key] = collections.deque()
+        if len(q) >= self.queue_limit or self.queued >= self.total_queue_limit:
             self.overflow += 1
+            if not q:
+                del self.queues[key]
             return
         q.append(data)
+        self.queued += 1
         if self.on_datagram is not None:
             self.on_datagram()
+
+    def heard(self, link_name: str, addr: Addr, size: int, admit: bool) -> None:
+        """The daemon decoded a datagram of ``size`` bytes from ``addr`` holding a frame with a
+        valid CRC (``admit``: a HEARTBEAT or a frame signed with our key)."""
+        link = self._by_name[link_name]
+        now = self._loop.time() if self._loop else 0.0
+        peer = link.peers.pop(addr, None)  # re-inserted last: the dict stays in order of hearing
+        if peer is None:
+            if len(link.peers) >= self.max_peers:
+                del link.peers[next(iter(link.peers))]
+                self.evicted += 1
+            peer = Peer(now)
+            self.new_peers.append((link.name, addr))
+        link.peers[addr] = peer
+        peer.last_heard = now
+        peer.admitted = peer.admitted or admit
+        if not peer.admitted:
+            peer.credit = min(peer.credit + size, self.credit_cap)
 
     def pending(self) -> bool:
         return bool(self.queues)
@@ -119,6 +174,7 @@ class UdpEndpoint:
             for key in list(queues):
                 q = queues[key]
                 out.append((q.popleft(), key[1], key[0]))
+                self.queued -= 1
                 if not q:
                     del queues[key]
                 if len(out) >= limit:
@@ -130,16 +186,18 @@ class UdpEndpoint:
         now = self._loop.time() if self._loop else 0.0
         gone = []
         for link in self.links:
-            for addr, seen in list(link.peers.items()):
-                if now - seen > self.peer_timeout_s:
+            for addr, peer in list(link.peers.items()):
+                if now - peer.last_heard > self.peer_timeout_s:
                     del link.peers[addr]
                     gone.append((link.name, addr))
         return gone
 
     def targets(self, link: _Link) -> list[Addr]:
+        """Who gets everything on ``link``: the boot targets and the admitted peers."""
         seen = dict.fromkeys(link.boot_targets)
-        for addr in link.peers:
-            seen.setdefault(addr)
+        for addr, peer in link.peers.items():
+            if peer.admitted:
+                seen.setdefault(addr)
         return list(seen)
 
     def send(self, datagrams: list[bytes]) -> None:
@@ -149,10 +207,24 @@ class UdpEndpoint:
             tr = link.transport
             if tr is None:
                 continue
-            for addr in self.targets(link):
+            full = self.targets(link)
+            for addr in full:
                 for d in datagrams:
                     try:
                         tr.sendto(d, addr)
                     except OSError:
                         self.send_errors += 1
                 self.datagrams_out += len(datagrams)
+            for addr, peer in link.peers.items():
+                if peer.admitted or addr in link.boot_targets:
+                    continue
+                for d in datagrams:
+                    if len(d) > peer.credit:
+                        self.withheld += 1
+                        continue
+                    peer.credit -= len(d)
+                    try:
+                        tr.sendto(d, addr)
+                    except OSError:
+                        self.send_errors += 1
+                    self.datagrams_out += 1

@@ -3,8 +3,16 @@
 Upload: MISSION_COUNT → MISSION_REQUEST_INT for each seq in turn, *targeted at the uploader*
 → MISSION_ITEM_INT or MISSION_ITEM (float) → final MISSION_ACK (repeated if the uploader,
 not having received it, sends the last item again). A request is repeated every
-250 ms of the peer's time (scaled to simulated time by ``time_scale``) for up to 40 tries, so
-a link losing a fifth of its datagrams still completes; then the transfer is cancelled.
+250 ms of the peer's time (scaled to simulated time by ``time_scale``), PX4's retry period,
+and the transfer is cancelled after 5 s without progress (PX4's mission protocol timeout: 20
+tries), so a link losing 30 % of its datagrams each way still completes (a try fails with
+p = 0.51; 20 in a row with p ≈ 1e-6).
+
+A transfer in progress belongs to its uploader (system, component): another peer's
+MISSION_COUNT meanwhile gets MAV_MISSION_DENIED and a STATUSTEXT saying whose upload it is and
+for how long at most — only for as long as that upload makes progress, never beyond its
+timeout. Only an item the transfer needs (progress) restarts the timeout; repeated COUNTs
+and duplicates do not.
 Every item goes through ``mission.mavlink_items.item_from_wire``; the first bad one ends the
 transfer with its precise MISSION_ACK result and the stored mission is left as it was. The
 new mission replaces the old one only when complete (``on_accept``).
@@ -36,7 +44,7 @@ from quadsitl.link.codec import M
 
 MAX_ITEMS = 2000
 RETRY_S = 0.25
-MAX_RETRIES = 40
+MAX_RETRIES = 20
 
 _ITEM_FIELDS = ("seq", "frame", "command", "current", "autocontinue", "param1", "param2",
                 "param3", "param4", "x", "y", "z", "mission_type")
@@ -103,7 +111,12 @@ class MissionServer:
     def _on_count(self, msg, peer, t_us) -> list:
         if msg.mission_type != 0:
             return [self._ack(peer, MissionResult.UNSUPPORTED, msg.mission_type)]
-        if self.upload is not None and self.upload.peer != peer:
+        up = self.upload
+        if up is not None and up.peer != peer:
+            left_s = (MAX_RETRIES - up.retries + 1) * RETRY_S
+            self.say(Severity.WARNING, f"Mission upload refused: upload from {up.peer[0]}/{up.peer[1]} in "
+                                       f"progress (item {len(up.items)}/{up.count}); free within {left_s:.2g} s "
+                                       "without progress")
             return [self._ack(peer, MissionResult.DENIED)]
         if msg.count > MAX_ITEMS:
             self.upload = None

@@ -91,6 +91,7 @@ class ParamService:
 
 
 def _name(raw: str | bytes) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", "replace")
-    return raw.split("\x00", 1)[0]
+    """A peer's param_id (16 bytes, NUL-padded) as text safe to show: never its raw bytes."""
+    if isinstance(raw, str):
+        raw = raw.encode("latin-1", "replace")
+    return convert.printable(raw.split(b"\x00", 1)[0], 16 * 4)

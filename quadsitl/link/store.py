@@ -1,9 +1,15 @@
-"""What survives a restart: parameters and the stored mission, as JSON files in --state-dir.
+"""What survives a restart: parameters, the stored mission and the signing timestamps, as
+JSON files in --state-dir.
 
 Writes are atomic (temporary file in the same directory, fsync, rename, fsync of the
 directory), so a crash leaves either the old file or the new one. A file that cannot be read
 or validated gives a warning naming the file and what is wrong, and the defaults are used:
 a corrupt state file never stops the daemon.
+
+``DurableWriter`` does the writing on a worker thread, never on the event loop: the loop
+submits a snapshot with a version; the newest snapshot per file wins (a flood of changes is
+coalesced into at most one write per ``min_interval_s`` per file); ``completed()`` hands back
+which version of which file is on disk, so what acknowledges it can be sent then, not before.
 """
 
 from __future__ import annotations
@@ -12,6 +18,9 @@ import json
 import math
 import os
 import tempfile
+import threading
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from mission.mavlink_items import MissionItem, MissionItemError, item_from_wire, item_to_wire, validate_items
@@ -19,6 +28,7 @@ from quadsitl.params import ParamTable
 
 PARAMS_FILE = "params.json"
 MISSION_FILE = "mission.json"
+SIGNING_FILE = "signing.json"
 _FORMAT = 1
 
 
@@ -75,8 +85,9 @@ class StateStore:
             return [f"{path}: 'params' must be a mapping; using defaults"]
         return [f"{path}: {w}" for w in table.load_mapping(values)]
 
-    def save_params(self, table: ParamTable) -> None:
-        atomic_write_json(self.dir / PARAMS_FILE, {"format": _FORMAT, "params": table.to_mapping()})
+    def save_params(self, values: ParamTable | dict[str, float]) -> None:
+        mapping = values.to_mapping() if isinstance(values, ParamTable) else values
+        atomic_write_json(self.dir / PARAMS_FILE, {"format": _FORMAT, "params": mapping})
 
     # ---------------------------------------------------------------- mission
     def load_mission(self) -> tuple[tuple[MissionItem, ...], list[str]]:
@@ -104,3 +115,88 @@ class StateStore:
             return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
 
         atomic_write_json(self.dir / MISSION_FILE, {"format": _FORMAT, "items": [clean(item_to_wire(it)) for it in items]})
+
+    # ---------------------------------------------------------------- signing
+    def load_signing(self) -> tuple[object | None, list[str]]:
+        """The signing state last saved (``signing.Verifier.to_mapping``), or None."""
+        data, warning = _read(self.dir / SIGNING_FILE)
+        return (None if data is None else data.get("signing")), [warning] if warning else []
+
+    def save_signing(self, mapping: dict) -> None:
+        atomic_write_json(self.dir / SIGNING_FILE, {"format": _FORMAT, "signing": mapping})
+
+
+class DurableWriter:
+    """Atomic writes on a worker thread, coalesced per file, completions reported by version."""
+
+    def __init__(self, min_interval_s: float = 0.25, on_done: Callable[[], None] | None = None) -> None:
+        self.min_interval_s = min_interval_s
+        self.on_done = on_done  # called on the worker thread (use a thread-safe wake-up)
+        self._pending: dict[str, tuple[int, Callable[[], None]]] = {}
+        self._done: list[tuple[str, int, str | None]] = []
+        self._last_write: dict[str, float] = {}
+        self._cv = threading.Condition()
+        self._closing = False
+        self.writes = 0
+        self.submitted = 0
+        self._thread = threading.Thread(target=self._run, name="quadsitl-store", daemon=True)
+        self._thread.start()
+
+    def submit(self, name: str, version: int, write: Callable[[], None]) -> None:
+        """Write ``version`` of ``name`` with ``write()`` (it must capture an immutable snapshot)."""
+        with self._cv:
+            self.submitted += 1
+            self._pending[name] = (version, write)
+            self._cv.notify()
+
+    def completed(self) -> list[tuple[str, int, str | None]]:
+        """(name, version, error or None) of every write finished since the last call."""
+        with self._cv:
+            done, self._done = self._done, []
+        return done
+
+    def busy(self) -> bool:
+        with self._cv:
+            return bool(self._pending)
+
+    def _next(self) -> tuple[str, int, Callable[[], None]] | None:
+        """With the lock held: a due write, else None after waiting for one."""
+        now = time.monotonic()
+        wait = None
+        for name, (version, write) in self._pending.items():
+            due = self._last_write.get(name, -1e9) + self.min_interval_s
+            if due <= now or self._closing:
+                del self._pending[name]
+                return name, version, write
+            wait = due - now if wait is None else min(wait, due - now)
+        if not self._closing:
+            self._cv.wait(wait)
+        return None
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                if self._closing and not self._pending:
+                    return
+                job = self._next()
+            if job is None:
+                continue
+            name, version, write = job
+            error = None
+            try:
+                write()
+            except Exception as exc:  # noqa: BLE001 - reported, never allowed to kill the writer
+                error = f"{type(exc).__name__}: {exc}"
+            with self._cv:
+                self._last_write[name] = time.monotonic()
+                self.writes += 1
+                self._done.append((name, version, error))
+            if self.on_done is not None:
+                self.on_done()
+
+    def close(self, timeout_s: float = 10.0) -> None:
+        """Write what is pending (without waiting out the interval), then stop."""
+        with self._cv:
+            self._closing = True
+            self._cv.notify()
+        self._thread.join(timeout_s)

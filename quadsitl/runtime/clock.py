@@ -13,6 +13,11 @@ import time
 from collections.abc import Callable
 
 
+def unix_time_s() -> float:
+    """Calendar time (MAVLink signing timestamps count from 2015-01-01 UTC)."""
+    return time.time()
+
+
 def parse_speed(text: str) -> float | None:
     """``"max"`` → None (lockstep); ``"1"``, ``"2.5"`` → a positive speed factor."""
     if text.strip().lower() == "max":

@@ -7,9 +7,14 @@ awaits, so the sockets are served, and it processes at most a bounded number of 
 datagrams per chunk, so a flood of traffic cannot stall the control loop either. At
 ``--speed max`` each chunk is followed by a zero-length sleep.
 
-Per chunk: drain datagrams → ``LinkCore.receive``; step the simulator (the commander is the
+Per chunk: drain datagrams → ``LinkCore.receive`` (and tell the endpoint what each datagram
+proved about its source: peer admission); step the simulator (the commander is the
 runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz observer);
 ``LinkCore.tick`` → send to every peer.
+
+State (parameters, mission, signing timestamps) is written by a ``store.DurableWriter`` on its
+own thread; the link core holds each acknowledgement until the write it reports is done
+(``LinkCore.durable``), picked up at the next chunk or on the writer's wake-up.
 """
 
 from __future__ import annotations
@@ -30,11 +35,12 @@ from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.gpi import drag_ned_feedforward
 from quadsitl.control.model import VehicleModel
-from quadsitl.link.core import LinkCore
+from quadsitl.link.core import Admission, LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
-from quadsitl.link.store import StateStore
+from quadsitl.link.signing import Verifier, load_key, write_key
+from quadsitl.link.store import DurableWriter, StateStore
 from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable, controller_profile
-from quadsitl.runtime.clock import Pacer, Stopwatch
+from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 
 log = logging.getLogger("quadsitl.daemon")
 
@@ -61,6 +67,8 @@ class DaemonConfig:
     duration_s: float | None = None  # stop after this much simulated time (benchmarks)
     peer_timeout_s: float = 10.0
     position_source: str | None = None  # "gps" | "mocap"; None: the profile's
+    signing_key: Path | None = None  # MAVLink 2 signing key file (64 hex characters)
+    signing_required: str = "changes"  # "changes" | "all": what must be signed, with a key
 
 
 class GuardedSource:
@@ -182,8 +190,14 @@ class Daemon:
         if stored_mission:
             self.commander.set_mission(stored_mission, 0)
         self.view = VehicleState(self.commander, cfg.home)
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self.writer = DurableWriter(on_done=self._writer_done) if self.store else None
+        self.verifier = self._load_signing()
         self.link = LinkCore(self.view, self.params, system_id=self.system_id,
-                             on_mission=self._mission_stored, on_param=self._param_changed)
+                             on_param=self._param_changed, verifier=self.verifier,
+                             signing_required=cfg.signing_required,
+                             persist=self._persist if self.writer else None,
+                             on_signing_key=self._signing_key_changed)
         # --speed max: until the real-time factor is measured, assume a fast one (a link-loss
         # timer that is too long is harmless, one that is too short lands the vehicle)
         self.link.time_scale = cfg.speed or 100.0
@@ -197,7 +211,6 @@ class Daemon:
         self._wake = asyncio.Event()
         self.endpoint.on_datagram = self._wake.set
         self._stop = asyncio.Event()
-        self._dirty_params = False
         self._pending_rebuild: set[str] = set()
         self._trk_since_us: int | None = None
         self._trk_warned = False
@@ -230,12 +243,62 @@ class Daemon:
                 except Exception:  # noqa: BLE001 - logging must never stop the vehicle
                     pass
 
-    def _mission_stored(self, items) -> None:
+    # ---------------------------------------------------------------- durable state
+    def _load_signing(self) -> Verifier | None:
+        if self.cfg.signing_key is None:
+            return None
+        key = load_key(self.cfg.signing_key)  # SigningKeyError: a clear message for the CLI
+        streams, floor = {}, 0
         if self.store:
-            try:
-                self.store.save_mission(items)
-            except OSError as exc:
-                log.error("could not save the mission: %s", exc)
+            data, w = self.store.load_signing()
+            self.warnings += w
+            if data is not None:
+                try:
+                    streams, floor = Verifier.from_mapping(data)
+                except ValueError as exc:
+                    self.warnings.append(f"{self.store.dir}: signing state unusable ({exc}); "
+                                         "only frames newer than now are accepted")
+        return Verifier(key, unix_time_s, streams=streams, floor=floor)
+
+    def _writer_done(self) -> None:  # on the writer's thread
+        loop = self._loop
+        if loop is not None and not loop.is_closed():
+            loop.call_soon_threadsafe(self._wake.set)
+
+    def _persist(self, kind: str, version: int) -> None:
+        """Hand a snapshot of ``kind`` to the writer (a copy taken now, written on its thread)."""
+        store = self.store
+        if kind == "params":
+            values = self.params.to_mapping()
+            self.writer.submit(kind, version, lambda: store.save_params(values))
+        elif kind == "mission":
+            items = self.link.mission.items  # the tuple just accepted (immutable)
+            self.writer.submit(kind, version, lambda: store.save_mission(items))
+
+    def _persist_signing(self, force: bool = False) -> None:
+        v = self.verifier
+        if v is None or self.writer is None or not (v.changed or force):
+            return
+        v.changed = v.new_stream = False
+        snapshot, store = v.to_mapping(), self.store
+        self.writer.submit("signing", 0, lambda: store.save_signing(snapshot))
+
+    def _signing_key_changed(self, key: bytes) -> None:
+        path = self.cfg.signing_key
+        if self.writer is not None and path is not None:
+            self.writer.submit("key", 0, lambda: write_key(path, key, exclusive=False))
+
+    def _collect_durable(self, t_us: int) -> list[bytes]:
+        if self.writer is None:
+            return []
+        out: list[bytes] = []
+        for kind, version, error in self.writer.completed():
+            if error is not None:
+                log.error("could not save %s: %s", kind, error)
+                self.commander.say(Severity.CRITICAL, f"Could not save {kind}: {error}")
+            if kind in self.link.versions:
+                out += self.link.durable(kind, version, error is None, t_us)
+        return out
 
     def _param_changed(self, name: str, value: float) -> None:
         gain = CONTROLLER_GAINS.get(name)
@@ -246,7 +309,6 @@ class Daemon:
                 self.commander.say(Severity.NOTICE, f"{name}: applies to {ctrl} after disarming")
             else:
                 self._rebuild(ctrl)  # raises ParamError (the value is refused) if it does not build
-        self._dirty_params = True
 
     def _check_tracking(self, t_us: int, err_m: float) -> None:
         """STATUSTEXT when the tracking error stays above QS_TRACK_WARN for a second."""
@@ -316,6 +378,7 @@ class Daemon:
 
     # ---------------------------------------------------------------- lifecycle
     async def __aenter__(self) -> Daemon:
+        self._loop = asyncio.get_running_loop()
         await self.endpoint.start()
         if self.cfg.tlog:
             from quadsitl.log.tlog import TlogWriter
@@ -362,12 +425,10 @@ class Daemon:
             self.rerun = None
 
     def save_state(self) -> None:
-        if self.store and self._dirty_params:
-            try:
-                self.store.save_params(self.params)
-                self._dirty_params = False
-            except OSError as exc:
-                log.error("could not save parameters: %s", exc)
+        """At exit: what is pending written (the writer does not wait out its interval)."""
+        if self.writer is not None:
+            self._persist_signing(force=True)
+            self.writer.close()
 
     def stop(self) -> None:
         self._stop.set()
@@ -408,14 +469,22 @@ class Daemon:
 
     def _serve_network(self, t_us: int) -> None:
         link = self.link
-        out: list[bytes] = []
-        for data, _addr, _name in self.endpoint.drain(DATAGRAMS_PER_CHUNK):
+        endpoint = self.endpoint
+        out: list[bytes] = self._collect_durable(t_us)
+        for data, addr, name in endpoint.drain(DATAGRAMS_PER_CHUNK):
             if self.tlog is not None:
                 self.tlog.write_datagram(data)
             try:
-                out += link.receive(data, t_us)
+                replies = link.receive(data, t_us, (name, addr))
             except Exception as exc:  # noqa: BLE001 - nothing from the network may stop the vehicle
                 log.exception("error handling a datagram: %s", exc)
+                continue
+            if link.last_admission is not Admission.NONE:
+                # admitted before its replies go out: a HEARTBEAT's source hears the answer
+                endpoint.heard(name, addr, len(data), link.last_admission is Admission.ADMIT)
+            out += replies
+        if self.verifier is not None and self.verifier.new_stream:
+            self._persist_signing()  # a new stream is saved at once; the rest once a second
         self._send(out)
 
     def _send(self, out: list[bytes]) -> None:
@@ -481,7 +550,7 @@ class Daemon:
             last_sim, last_wall = now_sim, now_wall
             if self.cfg.speed is None:
                 self.link.time_scale = max(self._rtf, 0.1)
-            self.save_state()
+            self._persist_signing()
 
     @property
     def real_time_factor(self) -> float:

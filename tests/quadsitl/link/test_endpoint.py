@@ -1,4 +1,4 @@
-"""The UDP endpoint over loopback: boot targets, peers added on first datagram, expiry, queue bound."""
+"""The UDP endpoint over loopback: boot targets, peer admission and credit, expiry, bounds."""
 
 from __future__ import annotations
 
@@ -42,6 +42,10 @@ def test_boot_target_peers_and_expiry():
             peer.sendto(b"hello", ("127.0.0.1", api_port))
             await asyncio.sleep(0.05)
             assert ep.drain(10) == [(b"hello", peer.getsockname(), "api")]
+            ep.send([b"not yet"])
+            assert await _recv(peer, 0.2) is None  # a datagram alone makes no peer
+            assert await _recv(listener) == b"not yet"
+            ep.heard("api", peer.getsockname(), 5, admit=True)
             ep.send([b"reply"])
             assert await _recv(peer) == b"reply" and await _recv(listener) == b"reply"
             for i in range(10):  # the queue is bounded: the excess is counted, not kept
@@ -58,6 +62,7 @@ def test_boot_target_peers_and_expiry():
             assert sorted(first_two) == [b"junk", b"legit"]
             assert len(ep.drain(100)) == 4 and not ep.pending()
             flood.close()
+            ep.heard("api", peer.getsockname(), 5, admit=True)
             await asyncio.sleep(0.4)
             assert ("api", peer.getsockname()) in ep.expire_peers()
             ep.send([b"after"])
@@ -67,5 +72,34 @@ def test_boot_target_peers_and_expiry():
             ep.close()
             listener.close()
             peer.close()
+
+    asyncio.run(main())
+
+
+def test_pending_peer_gets_no_more_than_it_sent_and_table_is_bounded():
+    async def main():
+        gcs_port, api_port = px4_ports(26)
+        ep = UdpEndpoint("127.0.0.1", [("gcs", gcs_port, ()), ("api", api_port, ())], max_peers=3, max_datagram=64)
+        await ep.start()
+        socks = [_sock() for _ in range(5)]
+        try:
+            a = socks[0]
+            ep.heard("gcs", a.getsockname(), 10, admit=False)  # a valid 10-byte frame, no HEARTBEAT
+            ep.send([b"x" * 6, b"y" * 6, b"z" * 3])
+            got = [await _recv(a, 0.2) for _ in range(3)]
+            assert got == [b"x" * 6, b"z" * 3, None]  # 9 of its 10 bytes of credit; y did not fit
+            assert ep.withheld == 1
+            a.sendto(b"q" * 65, ("127.0.0.1", gcs_port))  # oversized: dropped before anything else
+            await asyncio.sleep(0.05)
+            assert ep.oversized == 1 and not ep.pending()
+            for s in socks[1:]:
+                ep.heard("gcs", s.getsockname(), 10, admit=True)
+            peers = ep.links[0].peers
+            assert len(peers) == 3 and a.getsockname() not in peers and ep.evicted == 2
+            assert list(peers) == [s.getsockname() for s in socks[2:]]  # the oldest went first
+        finally:
+            ep.close()
+            for s in socks:
+                s.close()
 
     asyncio.run(main())

@@ -51,13 +51,13 @@ class HandVehicle:
 class Wire:
     """A LinkCore and a client (sysid 255, compid 190) exchanging bytes in memory."""
 
-    def __init__(self, *, system_id: int = 1) -> None:
+    def __init__(self, *, system_id: int = 1, **link_options) -> None:
         self.params = ParamTable()
         self.commander = Commander(self.params, HOME)
         self.vehicle = HandVehicle(self.commander, estimate=rest_estimate())
         self.stored: list[tuple] = []
         self.link = LinkCore(self.vehicle, self.params, system_id=system_id,
-                             on_mission=lambda items: self.stored.append(items))
+                             on_mission=lambda items: self.stored.append(items), **link_options)
         self.client = M.MAVLink(None, srcSystem=255, srcComponent=190)
         self.client.robust_parsing = True
         self.t_us = 0
@@ -77,13 +77,15 @@ class Wire:
         self.inbox += out
         return out
 
-    def send(self, msg) -> list:
-        data = msg.pack(self.client)
-        self.client.seq = (self.client.seq + 1) % 256
-        return self._take(self.link.receive(bytes(data), self.t_us))
+    def send(self, msg, *, client=None, source=None) -> list:
+        """``msg`` packed by ``client`` (default the Wire's own), from address ``source``."""
+        client = client or self.client
+        data = msg.pack(client)
+        client.seq = (client.seq + 1) % 256
+        return self._take(self.link.receive(bytes(data), self.t_us, source))
 
-    def send_raw(self, data: bytes) -> list:
-        return self._take(self.link.receive(data, self.t_us))
+    def send_raw(self, data: bytes, source=None) -> list:
+        return self._take(self.link.receive(data, self.t_us, source))
 
     def advance(self, dt_s: float, step_s: float = 0.01) -> list:
         out = []

@@ -42,7 +42,10 @@ def add_parser(subparsers) -> None:
     def vehicle_args(q: argparse.ArgumentParser) -> None:
         q.add_argument("--to", type=_addr, default=_addr(DEFAULT_TO), metavar="HOST:PORT",
                        help=f"vehicle address (default {DEFAULT_TO}, the daemon's API link)")
-        q.add_argument("--timeout", type=float, default=20.0, help="seconds before giving up (default 20)")
+        q.add_argument("--timeout", type=float, default=20.0,
+                       help="seconds without progress before giving up (default 20)")
+        q.add_argument("--signing-key", default=None, metavar="FILE",
+                       help="sign with this MAVLink 2 key file (the daemon's --signing-key)")
 
     q = sub.add_parser("upload", help="upload a mission file to the vehicle")
     q.add_argument("file")
@@ -94,7 +97,13 @@ def _progress(verb: str):
 
 def run(args: argparse.Namespace) -> int:
     from mission.formats import MissionFormatError
+    from quadsitl.link.signing import SigningKeyError, load_key
 
+    try:
+        args.key = load_key(args.signing_key) if getattr(args, "signing_key", None) else None
+    except SigningKeyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     try:
         return _ACTIONS[args.mission_command](args)
     except MissionFormatError as exc:
@@ -114,7 +123,8 @@ def _upload(args) -> int:
     host, port = args.to
     _say(f"uploading {len(m.items)} items from {args.file} to udp {host}:{port}")
     try:
-        asyncio.run(upload(host, port, m.items, timeout_s=args.timeout, progress=_progress("sent")))
+        asyncio.run(upload(host, port, m.items, timeout_s=args.timeout, progress=_progress("sent"),
+                           signing_key=args.key))
     except ClientError as exc:
         print(f"\nupload failed: {exc}", file=sys.stderr)
         return 1
@@ -130,7 +140,8 @@ def _download(args) -> int:
 
     host, port = args.to
     try:
-        items = asyncio.run(download(host, port, timeout_s=args.timeout, progress=_progress("received")))
+        items = asyncio.run(download(host, port, timeout_s=args.timeout, progress=_progress("received"),
+                                     signing_key=args.key))
     except ClientError as exc:
         print(f"download failed: {exc}", file=sys.stderr)
         return 1
@@ -145,7 +156,7 @@ def _clear(args) -> int:
     from mission.client import ClientError, clear
 
     try:
-        asyncio.run(clear(*args.to, timeout_s=args.timeout))
+        asyncio.run(clear(*args.to, timeout_s=args.timeout, signing_key=args.key))
     except ClientError as exc:
         print(f"clear failed: {exc}", file=sys.stderr)
         return 1
@@ -164,9 +175,11 @@ def _start(args) -> int:
     host, port = args.to
     try:
         if not args.no_arm:
-            asyncio.run(command(host, port, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0, math.nan), timeout_s=args.timeout))
+            asyncio.run(command(host, port, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0, math.nan), timeout_s=args.timeout,
+                                signing_key=args.key))
             _say("armed")
-        asyncio.run(command(host, port, mav.MAV_CMD_MISSION_START, (0.0, math.nan), timeout_s=args.timeout))
+        asyncio.run(command(host, port, mav.MAV_CMD_MISSION_START, (0.0, math.nan), timeout_s=args.timeout,
+                            signing_key=args.key))
     except ClientError as exc:
         print(f"start failed: {exc}", file=sys.stderr)
         return 1

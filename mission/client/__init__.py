@@ -17,8 +17,8 @@ Progress = Callable[[int, int], None] | None
 
 
 async def _run(host: str, port: int, make: Callable[[tuple[int, int]], Transfer], timeout_s: float,
-               progress: Progress) -> Transfer:
-    async with MavClient(host, port) as client:
+               progress: Progress, signing_key: bytes | None = None) -> Transfer:
+    async with MavClient(host, port, signing_key=signing_key) as client:
         target = await client.wait_vehicle(min(timeout_s, 5.0))
         transfer = await client.run(make(target), timeout_s, progress)
         if not transfer.ok:
@@ -27,21 +27,24 @@ async def _run(host: str, port: int, make: Callable[[tuple[int, int]], Transfer]
 
 
 async def upload(host: str, port: int, items: tuple[MissionItem, ...], *, timeout_s: float = 20.0,
-                 progress: Progress = None) -> None:
-    await _run(host, port, lambda t: Upload(target=t, items=tuple(items)), timeout_s, progress)
+                 progress: Progress = None, signing_key: bytes | None = None) -> None:
+    await _run(host, port, lambda t: Upload(target=t, items=tuple(items)), timeout_s, progress, signing_key)
 
 
-async def download(host: str, port: int, *, timeout_s: float = 20.0, progress: Progress = None) -> tuple[MissionItem, ...]:
-    tr = await _run(host, port, lambda t: Download(target=t), timeout_s, progress)
+async def download(host: str, port: int, *, timeout_s: float = 20.0, progress: Progress = None,
+                   signing_key: bytes | None = None) -> tuple[MissionItem, ...]:
+    tr = await _run(host, port, lambda t: Download(target=t), timeout_s, progress, signing_key)
     return tuple(tr.items)
 
 
-async def clear(host: str, port: int, *, timeout_s: float = 10.0) -> None:
-    await _run(host, port, lambda t: Clear(target=t), timeout_s, None)
+async def clear(host: str, port: int, *, timeout_s: float = 10.0, signing_key: bytes | None = None) -> None:
+    await _run(host, port, lambda t: Clear(target=t), timeout_s, None, signing_key)
 
 
-async def command(host: str, port: int, cmd: int, params: tuple[float, ...] = (), *, timeout_s: float = 10.0) -> None:
-    await _run(host, port, lambda t: Command(target=t, command=cmd, params=tuple(params)), timeout_s, None)
+async def command(host: str, port: int, cmd: int, params: tuple[float, ...] = (), *, timeout_s: float = 10.0,
+                  signing_key: bytes | None = None) -> None:
+    await _run(host, port, lambda t: Command(target=t, command=cmd, params=tuple(params)), timeout_s, None,
+               signing_key)
 
 
 __all__ = ["ClientError", "MavClient", "clear", "command", "download", "upload"]

@@ -11,7 +11,12 @@ clock) and returns the messages to send; ``done`` / ``ok`` / ``error`` say how i
 - clear: MISSION_CLEAR_ALL → MISSION_ACK;
 - command: COMMAND_LONG → COMMAND_ACK (arming, mission start).
 
-Silence longer than ``retry_s`` repeats the last request, ``max_retries`` times, then fails.
+Retries follow the protocol (PX4's timings): a request without its answer for ``retry_s``
+(250 ms) is sent again, up to ``max_retries`` (20: 5 s without progress) times, then the
+transfer fails. The timer restarts only on the transfer's own messages — an answer from the
+vehicle, addressed to us, that moves it on — never on telemetry or on traffic for another
+ground station (the vehicle's replies reach every peer). An upload also repeats the last
+item it sent, so a lost final MISSION_ACK is asked for again (the vehicle repeats it).
 STATUSTEXTs from the vehicle during a transfer are kept, so a refusal can say why.
 """
 
@@ -31,8 +36,9 @@ _ITEM_FIELDS = ("seq", "frame", "command", "current", "autocontinue", "param1", 
 @dataclass
 class Transfer:
     target: tuple[int, int]  # vehicle (sysid, compid)
-    retry_s: float = 0.5
-    max_retries: int = 10
+    retry_s: float = 0.25
+    max_retries: int = 20
+    source: tuple[int, int] = (254, 190)  # our own (sysid, compid): what the vehicle replies to
     done: bool = False
     ok: bool = False
     error: str | None = None
@@ -52,14 +58,19 @@ class Transfer:
     def _from_vehicle(self, msg) -> bool:
         return msg.get_srcSystem() == self.target[0] and msg.get_srcComponent() == self.target[1]
 
+    def _for_us(self, msg) -> bool:
+        ts, tc = getattr(msg, "target_system", 0), getattr(msg, "target_component", 0)
+        return ts in (0, self.source[0]) and tc in (0, self.source[1])
+
     def on_message(self, msg, t: float) -> list:
         if self.done or not self._from_vehicle(msg):
             return []
         if msg.get_type() == "STATUSTEXT":
             self.statustexts.append(msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace"))
             return []
-        self._last_t = t
-        return self.handle(msg, t)
+        if not self._for_us(msg):
+            return []  # another ground station's transfer
+        return self.handle(msg, t)  # what moves the transfer on restarts the timer (``_send``)
 
     def on_tick(self, t: float) -> list:
         if self.done or t - self._last_t < self.retry_s:
@@ -118,9 +129,9 @@ class Upload(Transfer):
             self._requested = max(self._requested, msg.seq)
             self._sent_items.add(msg.seq)
             wire = item_to_wire(self.items[msg.seq])
-            # the vehicle re-requests what it does not get: no retry of items from our side
-            self._last_sent = []
-            return [mav.MAVLink_mission_item_int_message(*self.target, **wire)]
+            # sent again if nothing follows: the vehicle re-requests a lost item, and a
+            # repeated last item asks for a lost final ACK
+            return self._send([mav.MAVLink_mission_item_int_message(*self.target, **wire)], t)
         if kind == "MISSION_ACK" and msg.mission_type == 0:
             if msg.type == MissionResult.ACCEPTED:
                 if len(self._sent_items) < len(self.items):

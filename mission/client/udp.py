@@ -1,9 +1,11 @@
 """The ground-side MAVLink client over UDP (asyncio datagrams; pymavlink's codec, not mavutil).
 
 ``MavClient`` sends from an ephemeral port to the vehicle's address (PX4's API link is
-127.0.0.1:14580+i; the vehicle adds every peer that talks to it), heartbeats as a GCS once a
-second, finds the vehicle by its first HEARTBEAT from component 1, and runs ``protocol``
-transfers with bounded waits. Malformed datagrams are ignored.
+127.0.0.1:14580+i; the vehicle admits a peer once it has sent a HEARTBEAT), heartbeats as a GCS
+once a second, finds the vehicle by its first HEARTBEAT from component 1, and runs ``protocol``
+transfers, giving up after ``timeout_s`` without progress. Malformed datagrams are ignored.
+With ``signing_key`` (32 bytes) everything it sends is MAVLink 2 signed and only frames signed
+with the key are read (pymavlink's signing).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from mission.client.protocol import Transfer
 
 GCS_SYSID = 254
 GCS_COMPID = mav.MAV_COMP_ID_MISSIONPLANNER  # 190
+SIGNING_EPOCH_UNIX_S = 1_420_070_400  # MAVLink signing timestamps: 10 µs units since 2015-01-01
 
 
 class ClientError(RuntimeError):
@@ -35,10 +38,20 @@ class _Proto(asyncio.DatagramProtocol):
 
 
 class MavClient:
-    def __init__(self, host: str, port: int, *, sysid: int = GCS_SYSID, compid: int = GCS_COMPID) -> None:
+    def __init__(self, host: str, port: int, *, sysid: int = GCS_SYSID, compid: int = GCS_COMPID,
+                 signing_key: bytes | None = None) -> None:
         self.addr = (host, port)
+        self.source = (sysid, compid)
         self.mav = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
+        if signing_key is not None:
+            import time
+
+            sig = self.mav.signing
+            sig.secret_key = bytes(signing_key)
+            sig.sign_outgoing = True
+            sig.link_id = 0
+            sig.timestamp = max(0, int((time.time() - SIGNING_EPOCH_UNIX_S) * 100_000))
         self.transport: asyncio.DatagramTransport | None = None
         self.target: tuple[int, int] | None = None
         self.socket_errors = 0
@@ -107,19 +120,22 @@ class MavClient:
         deadline = loop.time() + timeout_s
         while not self._inbox.empty():  # stale traffic from before the transfer
             self._inbox.get_nowait()
+        transfer.source = self.source
         self.send(transfer.start(loop.time()))
         last = None
         while not transfer.done:
             now = loop.time()
             if now > deadline:
-                raise ClientError(f"timed out after {timeout_s:g} s ({transfer.describe()})")
+                raise ClientError(f"no progress for {timeout_s:g} s ({transfer.describe()})")
             try:
                 msg = await asyncio.wait_for(self._inbox.get(), min(0.05, max(deadline - now, 0.001)))
                 self.send(transfer.on_message(msg, loop.time()))
             except asyncio.TimeoutError:
                 pass
             self.send(transfer.on_tick(loop.time()))
-            if on_progress is not None and transfer.progress != last:
+            if transfer.progress != last:
                 last = transfer.progress
-                on_progress(*last)
+                deadline = loop.time() + timeout_s  # the bound is on silence, not on size
+                if on_progress is not None:
+                    on_progress(*last)
         return transfer

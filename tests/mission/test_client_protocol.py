@@ -103,3 +103,44 @@ def test_silent_vehicle_fails_after_bounded_retries():
 
     up = Deaf().run(Upload(target=TARGET, items=SQUARE, retry_s=0.5, max_retries=4), max_s=10.0)
     assert up.done and not up.ok and "no answer" in up.error
+
+
+class Chatty(Pair):
+    """The vehicle also streams telemetry and answers another ground station, as a real one does
+    (its replies reach every peer): none of it may restart the client's retry timer."""
+
+    def __init__(self, loss: float, seed: int) -> None:
+        super().__init__(loss=loss, seed=seed)
+        self.server.on_tick = self._chatter(self.server.on_tick)
+
+    @staticmethod
+    def _chatter(tick):
+        def on_tick(t_us):
+            return [*tick(t_us), mav.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3),
+                    mav.MAVLink_mission_request_int_message(250, 190, 0, 0),
+                    mav.MAVLink_mission_count_message(250, 190, 7, 0)]
+        return on_tick
+
+
+def _hundred():
+    return renumber([MissionItem(seq=0, frame=Frame.GLOBAL_RELATIVE_ALT_INT, command=Cmd.NAV_WAYPOINT, param1=0.5,
+                                 x=473977418 + 50 * i, y=85455939 + 30 * (i % 7), z=5.0 + i % 3) for i in range(100)])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_hundred_items_both_ways_at_30_percent_loss_among_telemetry(seed):
+    items = _hundred()
+    pair = Chatty(loss=0.3, seed=seed)
+    up = pair.run(Upload(target=TARGET, items=items), max_s=300.0)
+    assert up.ok, up.error
+    assert pair.server.items == items
+    down = pair.run(Download(target=TARGET), max_s=300.0)
+    assert down.ok, down.error
+    assert tuple(down.items) == items
+
+
+def test_telemetry_does_not_keep_a_dead_transfer_alive():
+    pair = Chatty(loss=0.0, seed=0)
+    pair.server.on_message = lambda m, t: []  # the vehicle answers nothing of the transfer
+    down = pair.run(Download(target=TARGET), max_s=60.0)
+    assert down.done and not down.ok and "retries" in down.error

@@ -18,9 +18,9 @@ Security is decided here, before a message reaches its service:
   ``signing_required="all"`` every unsigned message is. Without a key SETUP_SIGNING is refused:
   only a link that is already signed may change its key.
 - **Admission**: after each ``receive``, ``last_admission`` says what the datagram proved
-  about its source — ``NONE`` (no frame with a valid CRC: no reply, no state), ``FRAME``, or
-  ``ADMIT`` (an accepted HEARTBEAT or a frame signed with our key); the endpoint bounds what a
-  source that is not admitted gets back.
+  about its source — ``NONE`` (no frame with a valid CRC: no reply, no state), ``FRAME``,
+  ``ADMIT`` (an accepted HEARTBEAT) or ``SIGNED`` (a frame signed with our key); the endpoint
+  bounds what a source that is not admitted gets back, and evicts signed peers last.
 - **The controlling peer**: the (source, system, component) that last had a vehicle-changing
   command accepted (arming is one). Only its GCS heartbeats feed the data-link-loss timer (any
   GCS before anyone commanded); with a key, any GCS heartbeat signed with it does.
@@ -63,9 +63,10 @@ MAX_HELD = 4096  # replies waiting for a durable write (beyond: the oldest are d
 
 
 class Admission(enum.IntEnum):
-    NONE = 0
-    FRAME = 1
-    ADMIT = 2
+    NONE = 0  # no frame with a valid CRC
+    FRAME = 1  # a valid frame, nothing that admits
+    ADMIT = 2  # an accepted HEARTBEAT
+    SIGNED = 3  # a frame signed with our key
 
 
 def changes_vehicle(msg) -> bool:
@@ -158,17 +159,17 @@ class LinkCore:
         """Replies to one datagram from ``source`` (the peer's address, or None)."""
         out: list[M.MAVLink_message] = []
         self._source = source
-        admitted = False
+        level = Admission.NONE
         for msg in self.codec.decode(data):
             if not self._allowed(msg):
                 self.codec.stats.unsigned_dropped += 1
                 continue
-            admitted = admitted or msg._verdict is Verdict.GOOD or msg.get_type() == "HEARTBEAT"
+            if msg._verdict is Verdict.GOOD:
+                level = Admission.SIGNED
+            elif msg.get_type() == "HEARTBEAT":
+                level = max(level, Admission.ADMIT)
             out += self._route(msg, t_us)
-        if admitted:
-            self.last_admission = Admission.ADMIT
-        else:
-            self.last_admission = Admission.FRAME if self.codec.last_valid else Admission.NONE
+        self.last_admission = max(level, Admission.FRAME if self.codec.last_valid else Admission.NONE)
         out += self._events(t_us)
         return self.encode(out)
 

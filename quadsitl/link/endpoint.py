@@ -16,7 +16,9 @@ Peers, and why nobody can use the vehicle as an amplifier (a spoofed source addr
   bytes of credit (capped at ``credit_cap``) and each datagram sent spends it — so no datagram
   brings back more than its own size before its source is admitted.
 - The peer table holds at most ``max_peers`` per link; a new peer evicts the one heard least
-  recently. A peer silent for ``peer_timeout_s`` (wall clock) is dropped.
+  recently among the pending ones, else among the admitted, and a peer that signed with the
+  vehicle's key only when every peer did (a flood of new sources cannot push a signed ground
+  station out). A peer silent for ``peer_timeout_s`` (wall clock) is dropped.
 
 Received datagrams are queued per source (bounded per source and in total: a flood is counted
 and dropped, never allowed to grow memory or starve the control loop) and drained round-robin
@@ -52,6 +54,7 @@ def px4_boot_targets(instance: int, host: str = "127.0.0.1") -> tuple[tuple[Addr
 class Peer:
     last_heard: float  # loop time
     admitted: bool = False
+    trusted: bool = False  # it sent a frame signed with the vehicle's key
     credit: int = 0  # bytes it may still be sent while pending
 
 
@@ -145,21 +148,24 @@ class UdpEndpoint:
         if self.on_datagram is not None:
             self.on_datagram()
 
-    def heard(self, link_name: str, addr: Addr, size: int, admit: bool) -> None:
+    def heard(self, link_name: str, addr: Addr, size: int, admit: bool, trusted: bool = False) -> None:
         """The daemon decoded a datagram of ``size`` bytes from ``addr`` holding a frame with a
-        valid CRC (``admit``: a HEARTBEAT or a frame signed with our key)."""
+        valid CRC (``admit``: a HEARTBEAT or a signed frame; ``trusted``: signed with our key)."""
         link = self._by_name[link_name]
         now = self._loop.time() if self._loop else 0.0
         peer = link.peers.pop(addr, None)  # re-inserted last: the dict stays in order of hearing
         if peer is None:
             if len(link.peers) >= self.max_peers:
-                del link.peers[next(iter(link.peers))]
+                # least recently heard first (dict order), pending before admitted before trusted
+                victim = min(link.peers, key=lambda a: (link.peers[a].trusted, link.peers[a].admitted))
+                del link.peers[victim]
                 self.evicted += 1
             peer = Peer(now)
             self.new_peers.append((link.name, addr))
         link.peers[addr] = peer
         peer.last_heard = now
-        peer.admitted = peer.admitted or admit
+        peer.admitted = peer.admitted or admit or trusted
+        peer.trusted = peer.trusted or trusted
         if not peer.admitted:
             peer.credit = min(peer.credit + size, self.credit_cap)
 

@@ -46,6 +46,7 @@ log = logging.getLogger("quadsitl.daemon")
 
 OBSERVER_PERIOD_US = 20_000  # commander update + telemetry view, 50 Hz of simulated time
 DATAGRAMS_PER_CHUNK = 256
+NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
 
 
@@ -467,22 +468,32 @@ class Daemon:
             return 20_000
         return int(min(50_000, max(10_000, 10_000 * speed)) // 1000 * 1000)
 
-    def _serve_network(self, t_us: int) -> None:
+    def _serve_network(self, t_us: int, budget_s: float = NETWORK_BUDGET_S) -> None:
+        """Queued datagrams, for at most ``budget_s`` of wall time (a flood waits in the bounded
+        queues, it does not make the next chunk late)."""
         link = self.link
         endpoint = self.endpoint
         out: list[bytes] = self._collect_durable(t_us)
-        for data, addr, name in endpoint.drain(DATAGRAMS_PER_CHUNK):
-            if self.tlog is not None:
-                self.tlog.write_datagram(data)
-            try:
-                replies = link.receive(data, t_us, (name, addr))
-            except Exception as exc:  # noqa: BLE001 - nothing from the network may stop the vehicle
-                log.exception("error handling a datagram: %s", exc)
-                continue
-            if link.last_admission is not Admission.NONE:
-                # admitted before its replies go out: a HEARTBEAT's source hears the answer
-                endpoint.heard(name, addr, len(data), link.last_admission is Admission.ADMIT)
-            out += replies
+        stop_s = self.pacer.wall_s() + budget_s
+        served = 0
+        while served < DATAGRAMS_PER_CHUNK and self.pacer.wall_s() < stop_s:
+            batch = endpoint.drain(8)
+            if not batch:
+                break
+            served += len(batch)
+            for data, addr, name in batch:
+                if self.tlog is not None:
+                    self.tlog.write_datagram(data)
+                try:
+                    replies = link.receive(data, t_us, (name, addr))
+                except Exception as exc:  # noqa: BLE001 - nothing from the network may stop the vehicle
+                    log.exception("error handling a datagram: %s", exc)
+                    continue
+                if link.last_admission is not Admission.NONE:
+                    # admitted before its replies go out: a HEARTBEAT's source hears the answer
+                    level = link.last_admission
+                    endpoint.heard(name, addr, len(data), level >= Admission.ADMIT, level is Admission.SIGNED)
+                out += replies
         if self.verifier is not None and self.verifier.new_stream:
             self._persist_signing()  # a new stream is saved at once; the rest once a second
         self._send(out)
@@ -528,7 +539,7 @@ class Daemon:
                         await asyncio.wait_for(self._wake.wait(), delay)
                     except TimeoutError:
                         pass
-                self._serve_network(es.t_us)
+                self._serve_network(es.t_us, max(NETWORK_BUDGET_S, delay - 0.001))
                 delay = self.pacer.deadline_s(es.t_us) - self.pacer.wall_s()
 
     async def _housekeeping(self) -> None:

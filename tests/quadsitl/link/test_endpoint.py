@@ -97,6 +97,12 @@ def test_pending_peer_gets_no_more_than_it_sent_and_table_is_bounded():
             peers = ep.links[0].peers
             assert len(peers) == 3 and a.getsockname() not in peers and ep.evicted == 2
             assert list(peers) == [s.getsockname() for s in socks[2:]]  # the oldest went first
+            # a signed ground station stays however many new sources come and go
+            ep.heard("gcs", socks[2].getsockname(), 10, admit=True, trusted=True)
+            ep.heard("gcs", socks[3].getsockname(), 10, admit=False)
+            for port in range(5):
+                ep.heard("gcs", ("127.0.0.1", 1000 + port), 10, admit=True)
+            assert socks[2].getsockname() in peers and ep.links[0].peers[socks[2].getsockname()].trusted
         finally:
             ep.close()
             for s in socks:

@@ -174,7 +174,7 @@ def test_admission_levels():
     assert w.link.last_admission is Admission.ADMIT
     s = signed_wire()
     s.send(M.MAVLink_param_request_list_message(1, 1))
-    assert s.link.last_admission is Admission.ADMIT  # signed with our key
+    assert s.link.last_admission is Admission.SIGNED  # signed with our key
 
 
 # ------------------------------------------------------------------ the controlling peer

@@ -15,4 +15,6 @@ VOLUME ["/state"]
 # instance 0: GCS link 18570, API link 14580 (instance i adds i to both)
 EXPOSE 18570/udp 14580/udp
 ENTRYPOINT ["quadsitl"]
-CMD ["up", "--bind", "0.0.0.0", "--state-dir", "/state"]
+# 0.0.0.0 reaches beyond the container: commands must be signed. Create the key once with
+#   docker run --rm -v quadsitl-state:/state quadsitl key new /state/signing.key
+CMD ["up", "--bind", "0.0.0.0", "--state-dir", "/state", "--signing-key", "/state/signing.key"]

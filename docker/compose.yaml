@@ -12,6 +12,9 @@ services:
       - up
       - --bind=0.0.0.0
       - --state-dir=/state
+      # commands must be signed; create the key first:
+      #   docker compose -f docker/compose.yaml run --rm quadsitl key new /state/signing.key
+      - --signing-key=/state/signing.key
       - --speed=1
       - --gcs-target=host.docker.internal:14550
       - --api-target=host.docker.internal:14540

@@ -251,11 +251,16 @@ def autopilot_version(system_id: int) -> M.MAVLink_message:
 STATUSTEXT_MAX = 200  # characters of one event's text (4 STATUSTEXT chunks)
 
 
+_ASCII = str.maketrans({"°": " deg", "²": "^2", "κ": "k", "→": "->", "≤": "<=", "≥": ">=", "×": "x",
+                        "−": "-", "—": "-", "µ": "u", "±": "+/-", "≈": "~"})  # the vehicle's own texts
+
+
 def printable(raw: str | bytes, limit: int) -> str:
-    """Untrusted text made safe for a log, a STATUSTEXT or a recording: printable ASCII only
-    (anything else, escape sequences included, shown as ``\\xNN``), at most ``limit`` characters."""
+    """Text made safe for a log, a STATUSTEXT or a recording: printable ASCII only (the few
+    symbols the vehicle's own messages use spelled out, anything else, escape sequences
+    included, shown as ``\\xNN``), at most ``limit`` characters."""
     if isinstance(raw, str):
-        raw = raw.encode("utf-8", "replace")
+        raw = raw.translate(_ASCII).encode("utf-8", "replace")
     out = "".join(chr(b) if 32 <= b < 127 else f"\\x{b:02x}" for b in raw[:limit])
     return out if len(out) <= limit else out[: limit - 3] + "..."
 

@@ -27,7 +27,8 @@ Security is decided here, before a message reaches its service:
 - **Durable before acknowledged**: with ``persist`` (the daemon's state store), a reply to a
   message that changed the parameters or the mission is held until ``durable(kind, version)``
   says that version is on disk; if the write failed, a mission ACK says ERROR and a parameter
-  echo is not sent (the ground station retries).
+  echo is not sent (the ground station retries). Consecutive identical answers waiting for
+  the same file are merged into one (a flood of clears gets about one ACK per write).
 """
 
 from __future__ import annotations
@@ -105,6 +106,7 @@ class LinkCore:
         self._durable_versions = dict(self.versions)
         self._held: list[tuple[str, int, list]] = []
         self.held_dropped = 0
+        self.held_merged = 0
         self.last_admission = Admission.NONE
         self.controller: tuple | None = None  # (source, system, component) in control
         self._source: Hashable = None
@@ -234,7 +236,14 @@ class LinkCore:
         self._bump("params")
 
     def _hold(self, kind: str, version: int, replies: list) -> None:
-        self._held.append((kind, version, replies))
+        held = self._held
+        if held and held[-1][0] == kind and held[-1][2] == replies:
+            # the same answer as the one already waiting (a flood of one request, or a retry),
+            # with no other change of this state between them: what it says is true once the
+            # earlier change is on disk, so one answer goes then (not one per request)
+            self.held_merged += 1
+            return
+        held.append((kind, version, replies))
         if len(self._held) > MAX_HELD:
             del self._held[0]
             self.held_dropped += 1

@@ -588,5 +588,9 @@ async def serve(cfg: DaemonConfig, *, out=sys.stdout) -> Daemon:
     print(f"stopped at t={daemon.es.t_us * 1e-6:.1f} s simulated after {wall:.1f} s wall "
           f"(real-time factor {daemon.es.t_us * 1e-6 / max(wall, 1e-9):.2f}), "
           f"deadline misses {daemon.pacer.missed_deadlines} (max lateness {daemon.pacer.max_lateness_s * 1e3:.1f} ms), "
-          f"link {daemon.link.stats.as_dict()}, queue overflow {daemon.endpoint.overflow}", file=out, flush=True)
+          f"link {daemon.link.stats.as_dict()}, queue overflow {daemon.endpoint.overflow}, "
+          f"peers evicted {daemon.endpoint.evicted}, oversized {daemon.endpoint.oversized}, "
+          f"withheld from pending peers {daemon.endpoint.withheld}"
+          + (f", state writes {daemon.writer.writes} for {daemon.writer.submitted} changes" if daemon.writer else ""),
+          file=out, flush=True)
     return daemon

@@ -17,6 +17,7 @@ import asyncio
 from pathlib import Path
 
 import pytest
+from pymavlink.dialects.v20 import common as mav
 
 from mission.client.udp import MavClient
 from mission.formats import load_mission
@@ -33,15 +34,23 @@ async def _watch(port: int, wall_s: float) -> dict:
     """Follow a flight: items reached, max TRK_ERR per current item, completion, STATUSTEXTs."""
     out = {"reached": set(), "trk": {}, "complete": False, "texts": []}
     async with MavClient("127.0.0.1", port) as c:
-        await c.wait_vehicle(10.0)
+        target = await c.wait_vehicle(10.0)
         loop = asyncio.get_running_loop()
-        end, cur = loop.time() + wall_s, 0
+        end, cur, in_control = loop.time() + wall_s, 0, False
         while loop.time() < end:
             try:
                 m = await asyncio.wait_for(c._inbox.get(), 0.5)
             except asyncio.TimeoutError:
                 continue
             kind = m.get_type()
+            if kind == "HEARTBEAT" and m.base_mode & 128 and not in_control:
+                # `quadsitl mission start` armed it and left: this ground station takes control
+                # (the data-link-loss timer listens to the one that last commanded), with a
+                # command that changes nothing (DO_CHANGE_SPEED, speed -1)
+                c.send([mav.MAVLink_command_long_message(*target, mav.MAV_CMD_DO_CHANGE_SPEED, 0,
+                                                         1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0)])
+            elif kind == "COMMAND_ACK" and m.command == mav.MAV_CMD_DO_CHANGE_SPEED:
+                in_control = m.result == mav.MAV_RESULT_ACCEPTED
             if kind == "MISSION_ITEM_REACHED":
                 out["reached"].add(m.seq)
             elif kind == "MISSION_CURRENT":

@@ -275,11 +275,14 @@ def test_acknowledgements_wait_for_the_durable_write():
     assert [round(m.param_value, 3) for m in of_type(out, "PARAM_VALUE")] == [8.0]
     assert of_type(w.send(ps), "PARAM_VALUE") == [] and submitted[-1] == ("params", 3)
     clear = M.MAVLink_mission_clear_all_message(1, 1, 0)
-    for _ in range(3):
+    merged = w.link.held_merged
+    for _ in range(3):  # a flood of one request: one answer, once the first change is on disk
         assert not of_type(w.send(clear), "MISSION_ACK")
-    out = w._take(w.link.durable("mission", 2, True, w.t_us))  # versions 1 and 2 written
-    assert [m.type for m in of_type(out, "MISSION_ACK")] == [M.MAV_MISSION_ACCEPTED] * 2
-    out = w._take(w.link.durable("mission", 3, False, w.t_us))
+    out = w._take(w.link.durable("mission", 1, True, w.t_us))
+    assert [m.type for m in of_type(out, "MISSION_ACK")] == [M.MAV_MISSION_ACCEPTED]
+    assert w.link.held_merged == merged + 2 and not w._take(w.link.durable("mission", 3, True, w.t_us))
+    assert not of_type(w.send(clear), "MISSION_ACK")
+    out = w._take(w.link.durable("mission", 4, False, w.t_us))
     assert [m.type for m in of_type(out, "MISSION_ACK")] == [M.MAV_MISSION_ERROR]
 
 
@@ -291,6 +294,12 @@ def test_param_id_bytes_are_sanitised_before_any_text():
     texts = [t.text for t in of_type(out, "STATUSTEXT")]
     assert texts[0].startswith("PARAM_SET: unknown parameter \\x1b[2J\\x07X")
     assert all(32 <= ord(ch) < 127 for t in texts for ch in t)
+
+
+def test_the_vehicles_own_symbols_are_spelled_out():
+    from quadsitl.link.convert import printable
+
+    assert printable("roll rate 390°/s, v²κ ≤ 2", 80) == "roll rate 390 deg/s, v^2k <= 2"
 
 
 @pytest.mark.parametrize("raw", ["caf\u00e9 \u2192", "\x00\x1b" * 300])

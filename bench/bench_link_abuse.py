@@ -20,7 +20,6 @@ import argparse
 import os
 import re
 import signal
-import socket
 import sys
 import tempfile
 import time
@@ -30,7 +29,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.peers.daemon_proc import DaemonProcess  # noqa: E402
+from tests.peers.daemon_proc import DaemonProcess, bytes_back  # noqa: E402
 
 ML = mavutil.mavlink
 
@@ -48,22 +47,6 @@ def hello(m) -> None:
             m.target_system = hb.get_srcSystem()
             return
     raise RuntimeError("no vehicle")
-
-
-def bytes_back(port: int, datagrams: list[bytes], listen_s: float = 2.0) -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    s.settimeout(0.05)
-    for d in datagrams:
-        s.sendto(d, ("127.0.0.1", port))
-    got, end = 0, time.monotonic() + listen_s
-    while time.monotonic() < end:
-        try:
-            got += len(s.recv(65536))
-        except TimeoutError:
-            pass
-    s.close()
-    return got
 
 
 def amplification(d) -> None:

@@ -192,7 +192,10 @@ class DurableWriter:
                 self.writes += 1
                 self._done.append((name, version, error))
             if self.on_done is not None:
-                self.on_done()
+                try:
+                    self.on_done()
+                except RuntimeError:
+                    pass  # the loop it wakes has closed (shutting down): nothing left to wake
 
     def close(self, timeout_s: float = 10.0) -> None:
         """Write what is pending (without waiting out the interval), then stop."""

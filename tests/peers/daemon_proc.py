@@ -102,3 +102,23 @@ class DaemonProcess:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def bytes_back(port: int, datagrams: list[bytes], listen_s: float = 1.5) -> int:
+    """Bytes that come back to a fresh source address for ``datagrams`` within ``listen_s``
+    (what a spoofed source would reflect onto its victim)."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    s.settimeout(0.05)
+    try:
+        for d in datagrams:
+            s.sendto(d, ("127.0.0.1", port))
+        got, end = 0, time.monotonic() + listen_s
+        while time.monotonic() < end:
+            try:
+                got += len(s.recv(65536))
+            except TimeoutError:
+                pass
+        return got
+    finally:
+        s.close()

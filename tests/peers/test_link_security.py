@@ -21,7 +21,8 @@ from pymavlink import mavutil  # noqa: E402
 from mission.mavlink_items import Cmd, Frame, MissionItem  # noqa: E402
 from quadsitl.link.signing import load_key, new_key_file, write_key  # noqa: E402
 
-from .daemon_proc import DaemonProcess  # noqa: E402
+from .daemon_proc import DaemonProcess, bytes_back  # noqa: E402
+from .test_pymavlink_peer import wait as _wait  # noqa: E402
 
 pytestmark = pytest.mark.peer
 ML = mavutil.mavlink
@@ -46,15 +47,6 @@ def _hello(m, timeout_s: float = 10.0):
     raise AssertionError("no heartbeat from the vehicle")
 
 
-def _wait(m, kind: str, timeout_s: float, cond=lambda msg: True):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        msg = m.recv_match(type=kind, blocking=True, timeout=0.1)
-        if msg is not None and cond(msg):
-            return msg
-    return None
-
-
 def _arm_frame(m, p1: float = 1.0) -> bytes:
     msg = m.mav.command_long_encode(m.target_system, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, p1, *([math.nan] * 6))
     return bytes(msg.pack(m.mav))
@@ -64,24 +56,6 @@ def _armed(m) -> bool:
     hb = _wait(m, "HEARTBEAT", 3.0, lambda h: h.get_srcComponent() == 1)
     assert hb is not None
     return bool(hb.base_mode & ML.MAV_MODE_FLAG_SAFETY_ARMED)
-
-
-def _raw(port: int, data: bytes, listen_s: float = 1.5) -> int:
-    """Bytes that come back to a fresh source address for ``data``, within ``listen_s``."""
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    s.settimeout(0.1)
-    try:
-        s.sendto(data, ("127.0.0.1", port))
-        got, end = 0, time.monotonic() + listen_s
-        while time.monotonic() < end:
-            try:
-                got += len(s.recv(65536))
-            except TimeoutError:
-                pass
-        return got
-    finally:
-        s.close()
 
 
 def _replay(port: int, frame: bytes) -> None:
@@ -125,6 +99,15 @@ def test_pymavlink_signing_unsigned_refused_signed_accepted_replay_and_restart(t
         m2.write(_arm_frame(m2))
         ack = _wait(m2, "COMMAND_ACK", 3.0)
         assert ack is not None and ack.result == ML.MAV_RESULT_ACCEPTED
+        m2.write(_arm_frame(m2, 0.0))
+        # the project's mission client: signed, it uploads; unsigned, its upload is dropped
+        from mission.client import ClientError, download, upload
+
+        asyncio.run(upload("127.0.0.1", d.api_port, ITEMS[:4], timeout_s=10.0, signing_key=key))
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0, signing_key=key)) == ITEMS[:4]
+        with pytest.raises(ClientError, match="no answer"):
+            asyncio.run(upload("127.0.0.1", d.api_port, ITEMS[:2], timeout_s=10.0))
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ITEMS[:4]  # reading is open
     finally:
         d.stop()
     assert "Traceback" not in "".join(d.output)
@@ -162,14 +145,14 @@ def test_mavproxy_signing_key_passphrase(tmp_path):
 # ------------------------------------------------------------------ no reflection, no amplification
 def test_unadmitted_sources_get_back_no_more_than_they_sent():
     with DaemonProcess(22, "5") as d:
-        assert _raw(d.gcs_port, b"\x00") == 0
+        assert bytes_back(d.gcs_port, [b"\x00"]) == 0
         probe = _conn(d.gcs_port)
         req = bytes(probe.mav.param_request_list_encode(d.sysid, 1).pack(probe.mav))
-        back = _raw(d.gcs_port, req, 2.0)
+        back = bytes_back(d.gcs_port, [req], 2.0)
         assert back <= len(req), (back, len(req))
-        assert _raw(d.gcs_port, b"\xfd" + bytes(64_999)) == 0  # oversized: dropped undecoded
+        assert bytes_back(d.gcs_port, [b"\xfd" + bytes(64_999)]) == 0  # oversized: dropped undecoded
         hb = bytes(probe.mav.heartbeat_encode(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(probe.mav))
-        assert _raw(d.gcs_port, hb, 1.5) > 1000  # admitted by its HEARTBEAT: telemetry flows
+        assert bytes_back(d.gcs_port, [hb], 1.5) > 1000  # admitted by its HEARTBEAT: telemetry flows
 
 
 # ------------------------------------------------------------------ durable before acknowledged

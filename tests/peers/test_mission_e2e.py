@@ -30,7 +30,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missi
 SPEED = "8"
 
 
-async def _watch(port: int, wall_s: float) -> dict:
+async def _watch(port: int, wall_s: float, started: asyncio.Event) -> dict:
     """Follow a flight: items reached, max TRK_ERR per current item, completion, STATUSTEXTs."""
     out = {"reached": set(), "trk": {}, "complete": False, "texts": []}
     async with MavClient("127.0.0.1", port) as c:
@@ -43,10 +43,10 @@ async def _watch(port: int, wall_s: float) -> dict:
             except asyncio.TimeoutError:
                 continue
             kind = m.get_type()
-            if kind == "HEARTBEAT" and m.base_mode & 128 and not in_control:
-                # `quadsitl mission start` armed it and left: this ground station takes control
-                # (the data-link-loss timer listens to the one that last commanded), with a
-                # command that changes nothing (DO_CHANGE_SPEED, speed -1)
+            if kind == "HEARTBEAT" and started.is_set() and not in_control:
+                # `quadsitl mission start` armed it, started the mission and left: this ground
+                # station takes control (the data-link-loss timer listens to the one that last
+                # commanded) with a command that changes nothing (DO_CHANGE_SPEED, speed -1)
                 c.send([mav.MAVLink_command_long_message(*target, mav.MAV_CMD_DO_CHANGE_SPEED, 0,
                                                          1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0)])
             elif kind == "COMMAND_ACK" and m.command == mav.MAV_CMD_DO_CHANGE_SPEED:
@@ -71,10 +71,12 @@ def _fly(instance: int, mission_file: Path, wall_s: float = 60.0) -> dict:
         assert main(["mission", "upload", str(mission_file), "--to", to]) == 0
 
         async def run() -> dict:
-            watch = asyncio.create_task(_watch(d.gcs_port, wall_s))
+            started = asyncio.Event()
+            watch = asyncio.create_task(_watch(d.gcs_port, wall_s, started))
             await asyncio.sleep(1.0)
             rc = await asyncio.to_thread(main, ["mission", "start", "--to", to])
             assert rc == 0
+            started.set()
             return await watch
 
         return asyncio.run(run())

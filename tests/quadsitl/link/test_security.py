@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import common as M
 
 from quadsitl.link import signing
 from quadsitl.link.core import Admission
-from quadsitl.link.signing import Verdict, Verifier
+from quadsitl.link.signing import Verifier
 
 from .harness import Wire, of_type
 

@@ -53,3 +53,38 @@ def test_bad_values_are_skipped_one_by_one(tmp_path):
     assert len(w) == 3
     assert t.get("RTL_RETURN_ALT") == 42.0
     assert t.get("MIS_TAKEOFF_ALT") == ParamTable().get("MIS_TAKEOFF_ALT")
+
+
+def test_durable_writer_coalesces_and_reports_versions(tmp_path):
+    import threading
+
+    from quadsitl.link.store import DurableWriter, StateStore
+
+    store = StateStore(tmp_path)
+    woken = threading.Event()
+    w = DurableWriter(min_interval_s=0.2, on_done=woken.set)
+    try:
+        for v in range(1, 51):  # a flood of changes: the newest snapshot wins
+            values = {"MPC_XY_CRUISE": float(v)}
+            w.submit("params", v, lambda values=values: store.save_params(values))
+        assert woken.wait(5.0)
+        done = []
+        for _ in range(50):
+            done += w.completed()
+            if done and done[-1][1] == 50:
+                break
+            woken.clear()
+            woken.wait(1.0)
+        assert done[-1] == ("params", 50, None) and len(done) <= 3 and w.writes == len(done)
+        import json
+
+        assert json.loads((tmp_path / "params.json").read_text())["params"] == {"MPC_XY_CRUISE": 50.0}
+
+        def fail():
+            raise OSError("disk full")
+
+        w.submit("mission", 1, fail)
+        w.close()
+        assert ("mission", 1, "OSError: disk full") in w.completed()  # reported, the writer survived
+    finally:
+        w.close()

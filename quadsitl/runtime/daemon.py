@@ -186,6 +186,7 @@ class Daemon:
             self.warnings += self.store.load_params(self.params)
             stored_mission, w = self.store.load_mission()
             self.warnings += w
+        self.verifier = self._load_signing()  # a bad key stops here, before anything is built
         self.es, self.commander, self.model = build_vehicle(cfg, self.params)
         self.fix_kind = self.es.sim.sensors.fix_cfg.kind
         if stored_mission:
@@ -193,7 +194,6 @@ class Daemon:
         self.view = VehicleState(self.commander, cfg.home)
         self._loop: asyncio.AbstractEventLoop | None = None
         self.writer = DurableWriter(on_done=self._writer_done) if self.store else None
-        self.verifier = self._load_signing()
         self.link = LinkCore(self.view, self.params, system_id=self.system_id,
                              on_param=self._param_changed, verifier=self.verifier,
                              signing_required=cfg.signing_required,

@@ -36,3 +36,38 @@ def test_unknown_profile_is_a_clear_error(capsys):
 
     assert main(["up", "--profile", "no-such-profile", "--instance", "27", "--no-boot-targets", "--duration", "0.1"]) == 2
     assert "no-such-profile" in capsys.readouterr().err
+
+
+def test_key_new_is_0600_never_overwrites_and_passphrase_matches_mavproxy(tmp_path, capsys):
+    import hashlib
+
+    from quadsitl.cli import main
+    from quadsitl.link.signing import load_key
+
+    key = tmp_path / "k.hex"
+    assert main(["key", "new", str(key)]) == 0
+    assert key.stat().st_mode & 0o777 == 0o600 and len(load_key(key)) == 32
+    before = key.read_text()
+    assert main(["key", "new", str(key)]) == 1 and key.read_text() == before
+    assert "not overwriting" in capsys.readouterr().err
+    phrase = tmp_path / "p.hex"
+    assert main(["key", "new", str(phrase), "--passphrase", "horse"]) == 0
+    assert load_key(phrase) == hashlib.sha256(b"horse").digest()  # MAVProxy's 'signing key horse'
+
+
+@pytest.mark.parametrize("content, why", [("zz\n", "64 hex"), ("00" * 32, "all-zero"), (None, "does not exist")])
+def test_bad_signing_key_is_a_clear_error(tmp_path, capsys, content, why):
+    from quadsitl.cli import main
+
+    key = tmp_path / "k.hex"
+    if content is not None:
+        key.write_text(content)
+    assert main(["up", "--signing-key", str(key), "--instance", "27", "--no-boot-targets", "--duration", "0.1"]) == 2
+    assert why in capsys.readouterr().err
+
+
+def test_binding_beyond_loopback_needs_a_key(capsys):
+    from quadsitl.cli import main
+
+    assert main(["up", "--bind", "0.0.0.0", "--instance", "27", "--no-boot-targets", "--duration", "0.1"]) == 2
+    assert "--signing-key" in capsys.readouterr().err

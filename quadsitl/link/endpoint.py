@@ -161,9 +161,10 @@ class UdpEndpoint:
                 del link.peers[victim]
                 self.evicted += 1
             peer = Peer(now)
-            self.new_peers.append((link.name, addr))
         link.peers[addr] = peer
         peer.last_heard = now
+        if (admit or trusted) and not peer.admitted and len(self.new_peers) < 64:
+            self.new_peers.append((link.name, addr))  # logged: admitted ones only, bounded
         peer.admitted = peer.admitted or admit or trusted
         peer.trusted = peer.trusted or trusted
         if not peer.admitted:
@@ -189,13 +190,16 @@ class UdpEndpoint:
 
     # ---------------------------------------------------------------- send
     def expire_peers(self) -> list[tuple[str, Addr]]:
+        """Drop silent peers; the admitted ones among them (pending ones go unremarked: a
+        spoofed flood must not become a flood of log lines)."""
         now = self._loop.time() if self._loop else 0.0
         gone = []
         for link in self.links:
             for addr, peer in list(link.peers.items()):
                 if now - peer.last_heard > self.peer_timeout_s:
                     del link.peers[addr]
-                    gone.append((link.name, addr))
+                    if peer.admitted:
+                        gone.append((link.name, addr))
         return gone
 
     def targets(self, link: _Link) -> list[Addr]:

@@ -211,7 +211,7 @@ class LinkCore:
     def _on_setup_signing(self, msg, t_us: int) -> list:
         if msg.target_component not in (0, self.component_id):
             return []
-        if self.verifier is None or msg._verdict is not Verdict.GOOD:
+        if self.verifier is None or getattr(msg, "_verdict", None) is not Verdict.GOOD:
             return []  # only a link already signed with our key may set a new one
         key = bytes(msg.secret_key)
         if not any(key):

@@ -193,11 +193,12 @@ class Daemon:
             self.commander.set_mission(stored_mission, 0)
         self.view = VehicleState(self.commander, cfg.home)
         self._loop: asyncio.AbstractEventLoop | None = None
-        self.writer = DurableWriter(on_done=self._writer_done) if self.store else None
+        # the writer keeps the state directory and, with a key, the key file a SETUP_SIGNING renews
+        self.writer = DurableWriter(on_done=self._writer_done) if self.store or self.verifier else None
         self.link = LinkCore(self.view, self.params, system_id=self.system_id,
                              on_param=self._param_changed, verifier=self.verifier,
                              signing_required=cfg.signing_required,
-                             persist=self._persist if self.writer else None,
+                             persist=self._persist if self.store else None,
                              on_signing_key=self._signing_key_changed)
         # --speed max: until the real-time factor is measured, assume a fast one (a link-loss
         # timer that is too long is harmless, one that is too short lands the vehicle)
@@ -278,7 +279,7 @@ class Daemon:
 
     def _persist_signing(self, force: bool = False) -> None:
         v = self.verifier
-        if v is None or self.writer is None or not (v.changed or force):
+        if v is None or self.store is None or not (v.changed or force):
             return
         v.changed = v.new_stream = False
         snapshot, store = v.to_mapping(), self.store
@@ -286,7 +287,7 @@ class Daemon:
 
     def _signing_key_changed(self, key: bytes) -> None:
         path = self.cfg.signing_key
-        if self.writer is not None and path is not None:
+        if path is not None:
             self.writer.submit("key", 0, lambda: write_key(path, key, exclusive=False))
 
     def _collect_durable(self, t_us: int) -> list[bytes]:

@@ -138,6 +138,12 @@ def test_mavproxy_signing_key_passphrase(tmp_path):
             child.sendline("arm throttle")
             child.expect(r"Got COMMAND_ACK: COMPONENT_ARM_DISARM: (\w+)", timeout=10)
             assert child.match.group(1) == "ACCEPTED"
+            child.sendline("signing setup staple-second")  # SETUP_SIGNING on the signed link: a new key
+            time.sleep(1.5)
+            child.sendline("disarm")
+            child.expect(r"Got COMMAND_ACK: COMPONENT_ARM_DISARM: (\w+)", timeout=10)
+            assert child.match.group(1) == "ACCEPTED"  # both sides now sign with the new key
+            assert load_key(key_file) == hashlib.sha256(b"staple-second").digest()  # and it was kept
         finally:
             child.terminate(force=True)
 

@@ -13,7 +13,7 @@ from quadsitl.cli import COMMANDS, build_parser
 def test_every_command_is_registered() -> None:
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
-    assert set(sub.choices) == set(COMMANDS) == {"up", "fly", "mission", "report"}
+    assert set(sub.choices) == set(COMMANDS) == {"up", "fly", "mission", "report", "key"}
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))

@@ -18,6 +18,7 @@ COMMANDS: dict[str, str] = {
     "mission": "quadsitl.cli_mission",
     "report": "quadsitl.cli_report",
     "campaign": "quadsitl.cli_campaign",
+    "key": "quadsitl.cli_key",
 }
 
 

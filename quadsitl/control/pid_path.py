@@ -50,11 +50,12 @@ class PathTracker:
         curve = ref.path
         pr = project(curve, pos_ned_m, self._lam)
         lam = pr.lam
+        # An open curve ends at its parameter range; a closed one has no ends: λ stays
+        # unwrapped (lap after lap), so the closing point is crossed like any other.
+        closed = curve.closed
         lo, hi = curve.param_range
-        if lam < lo:
-            lam = lo
-        elif lam > hi:
-            lam = hi
+        if not closed:
+            lam = lo if lam < lo else hi if lam > hi else lam
         self._lam = lam
         p, d1, d2 = curve.derivs(lam, 2)
         sp = math.sqrt(d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2])
@@ -92,7 +93,7 @@ class PathTracker:
             f = 0.0 if f < 0.0 else f
             v *= f
             acc_along *= f
-        if (lam <= lo and v < 0.0) or (lam >= hi and v > 0.0):
+        if not closed and ((lam <= lo and v < 0.0) or (lam >= hi and v > 0.0)):
             v = acc_along = 0.0  # at the end of an open curve
         v2 = v * v
 

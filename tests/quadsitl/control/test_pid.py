@@ -374,3 +374,28 @@ def test_without_a_position_fix_it_holds_level_and_altitude() -> None:
     assert dict(out.signals)["tilt_sp_rad"] == 0.0
     assert out.wrench.thrust_n < MODEL.weight_n  # still correcting altitude (0.5 m too high)
     assert loop.ctrl.velocity_integrator_m_s2[:2] == (0.0, 0.0)
+
+
+def test_closed_spline_is_flown_through_its_closing_point_without_stopping() -> None:
+    # Given a closed spline ellipse (8 m × 4 m semi-axes), started on it at its first point
+    from mission.path import WaypointSpline, project
+
+    pts = tuple((8.0 * math.cos(a), 4.0 * math.sin(a), -2.0)
+                for a in (2.0 * math.pi * k / 8 for k in range(8)))
+    ellipse = WaypointSpline(waypoints_ned_m=pts + (pts[0],), closed=True)
+    lap_m = ellipse.length_m
+    loop = Loop(pos=pts[0])
+    # When the baseline flies it at 2 m/s for 1.4 laps
+    loop.run(1.4 * lap_m / 2.0, _path_ref(ellipse, mode="speed", speed=2.0))
+    # Then it crosses the closing point at speed (it used to stop there for ≈ 12 s: the
+    # projection was clamped to one lap's parameter range, and the end of an open curve
+    # stopped the along-path speed) and ends beyond it, as far along as it should be
+    lam, s = None, []
+    for e in loop.log[::10]:
+        lam = project(ellipse, e[1], lam).lam
+        s.append((e[0], ellipse.arc_length(lam)))
+    t_close = next(t for t, sm in s if sm >= lap_m)
+    assert t_close < lap_m / 2.0 + 2.0
+    near = [math.hypot(e[2][0], e[2][1]) for e in loop.log if abs(e[0] - t_close) < 1.0]
+    assert min(near) > 1.8
+    assert s[-1][1] == pytest.approx(1.4 * lap_m, abs=1.0)

@@ -97,7 +97,10 @@ class YawProfileKind(enum.IntEnum):
     SINE = 2  # ψ = p2 + p3·sin(p4·λ)      (p3 in deg, p4 in rad/m)
 
 
-CONTROLLERS = ("pid", "gpi", "tfl")  # USER_4_CONTROLLER param1 indexes this
+# The controller choices, by number: USER_4_CONTROLLER param1, and the vehicle's QS_CTRL and
+# QS_CTRL_GND. "paper" is the paper controllers: GPI flies trajectories, TFL paths
+# (quadsitl.control.registry.controller_for says which controller each choice flies with).
+CONTROLLERS = ("pid", "gpi", "tfl", "paper")
 
 
 class MissionItemError(ValueError):
@@ -298,7 +301,7 @@ COMMANDS: dict[int, CommandSpec] = {
     Cmd.USER_4_CONTROLLER: CommandSpec(
         "USER_4_CONTROLLER", ANY_FRAME, False, False,
         (_one_of(*(float(i) for i in range(len(CONTROLLERS))), required=True), _unused, _unused, _unused),
-        ("controller 0 pid, 1 gpi, 2 tfl", "", "", ""),
+        ("controller 0 pid, 1 gpi, 2 tfl, 3 paper (gpi trajectories, tfl paths)", "", "", ""),
     ),
 }
 

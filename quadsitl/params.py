@@ -7,10 +7,15 @@ table on the wire (PARAM_VALUE, PARAM_SET with bytewise-encoded integers, PX4 co
 Names the real clients touch keep their PX4 names (MIS_TAKEOFF_ALT, MPC_XY_CRUISE,
 RTL_RETURN_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, GF_*); quadsitl's own are prefixed ``QS_``.
 
-``QS_CTRL`` selects the controller that flies Mission mode and every other flight mode:
-0 = baseline cascaded PID (``pid``), 1 = GPI (``gpi``), 2 = transverse feedback
-linearisation (``tfl``). TFL flies paths only, so outside Mission mode (take-off, hold, land,
-return, offboard) a TFL vehicle flies its flat reference with GPI.
+``QS_CTRL`` chooses the controllers that fly (numbers as USER_4_CONTROLLER's param1; what each
+choice flies is tabled in ``quadsitl.control.registry``): 0 = the cascaded PID baseline for
+everything (paths by tracking their projection), 1 = GPI for everything (spline runs become
+trajectory knots, circles are refused), 2 = TFL (waypoint runs become paths too; trajectories
+with GPI), 3 = the paper controllers (default): GPI for trajectories — waypoints, take-off,
+landing, RTL, offboard, the commander's own moves — and TFL for paths (spline runs, circles).
+``QS_CTRL_GND`` chooses the trajectory controller of the take-off and landing phases the
+same way (default 3: GPI). The controller flying now is reported on the wire, see
+``quadsitl.link.streams`` (NAMED_VALUE_INT ``CTRL``) and a STATUSTEXT at every change.
 
 Units: SI (metres, seconds, m/s) unless the unit column says otherwise.
 """
@@ -21,6 +26,8 @@ import enum
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+
+from mission.mavlink_items import CONTROLLERS
 
 
 class ParamType(enum.IntEnum):
@@ -47,7 +54,7 @@ class ParamSpec:
             raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
 
 
-CONTROLLER_NAMES: tuple[str, ...] = ("pid", "gpi", "tfl")  # index = QS_CTRL value
+CONTROLLER_NAMES: tuple[str, ...] = CONTROLLERS  # index = QS_CTRL / QS_CTRL_GND value
 
 _I, _F = ParamType.INT32, ParamType.REAL32
 
@@ -58,8 +65,8 @@ def _p(name: str, t: ParamType, default: float, lo: float, hi: float, unit: str,
 
 PARAMS: tuple[ParamSpec, ...] = (
     # --- controller choice and limits
-    _p("QS_CTRL", _I, 0, 0, 2, "", "Controller: 0=pid (baseline), 1=gpi, 2=tfl (paths; gpi elsewhere)"),
-    _p("QS_CTRL_GND", _I, 0, 0, 2, "", "Controller for take-off and landing near the ground (0=pid 1=gpi 2=tfl→gpi)"),
+    _p("QS_CTRL", _I, 3, 0, 3, "", "Controllers: 0=pid, 1=gpi, 2=tfl (+waypoint paths), 3=paper (gpi trajectories, tfl paths)"),
+    _p("QS_CTRL_GND", _I, 3, 0, 3, "", "Take-off/landing controller: 0=pid, 1..3=gpi"),
     _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
     # --- controller gains and limits (passed to the controllers' config, see CONTROLLER_GAINS)
     _p("QS_PID_POS_P_XY", _F, 1.0, 0.1, 10.0, "1/s", "pid: horizontal position gain"),
@@ -235,5 +242,6 @@ class ParamTable:
                 warnings.append(f"{exc}; default {self.spec(name).default:g} kept")
         return warnings
 
-    def controller_name(self) -> str:
-        return CONTROLLER_NAMES[self.get_int("QS_CTRL")]
+    def controller_choice(self, name: str = "QS_CTRL") -> str:
+        """The controller choice of ``QS_CTRL`` (or ``QS_CTRL_GND``): pid, gpi, tfl or paper."""
+        return CONTROLLER_NAMES[self.get_int(name)]

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 from firmware_sim.bus import SensorId, SensorStatus
 from mission.geo import GeoPoint
-from mission.mavlink_items import CONTROLLERS, Cmd, MissionItem
+from mission.mavlink_items import Cmd, MissionItem
 from mission.reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMixin
@@ -50,11 +50,9 @@ from quadsitl.commander.state import (
 )
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
+from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
-
-
-
 
 
 class _Frozen:
@@ -75,7 +73,6 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         params: ParamTable,
         home: GeoPoint,
         *,
-        controllers: Sequence[str] = CONTROLLERS,
         time_scale: float = 1.0,
         model: VehicleModel | None = None,
     ) -> None:
@@ -91,7 +88,6 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self._gate_held_s = 0.0
         self.params = params
         self.home = home
-        self.controllers = tuple(controllers)
         self.time_scale = time_scale
         self.armed = False
         self.mode = Mode.HOLD
@@ -131,7 +127,7 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
         if self._mplan is not None:
             ctrl, ref = self._mplan.setpoint((t_us - self._mplan_t0_us) * 1e-6, mission_start_s=self._mplan_t0_us * 1e-6)
-            return Setpoint(controller=self._loaded(ctrl), ref=ref, armed=self.armed and self.flying)
+            return Setpoint(controller=ctrl, ref=ref, armed=self.armed and self.flying)
         if self.mode is Mode.OFFBOARD and self._offboard is not None:
             ref = self._offboard.step(t_us)
         else:
@@ -143,20 +139,14 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self._last_setpoint = last = Setpoint(controller=ctrl, ref=ref, armed=armed)
         return last
 
-    def _loaded(self, name: str) -> str:
-        return name if name in self.controllers else self.controller_name()
-
     def controller_name(self) -> str:
-        name = self.controller_override or self.params.controller_name()
+        """The controller of the commander's own moves (trajectories), from the choice in
+        force: a USER_4 item of an unplanned mission, else QS_CTRL; QS_CTRL_GND near the ground."""
+        choice = self.controller_override or self.params.controller_choice()
         step = self._step
         if (isinstance(step, Goto) and step.takeoff) or isinstance(step, Land):
-            # ground contact phases: the controller chosen for them (QS_CTRL_GND)
-            name = CONTROLLERS[self.params.get_int("QS_CTRL_GND")]
-        if name == "tfl":
-            name = "gpi"  # TFL flies paths; the commander's own moves are flat references
-        if name not in self.controllers:
-            name = self.controllers[0]
-        return name
+            choice = self.params.controller_choice("QS_CTRL_GND")
+        return controller_for(choice, RefKind.TRAJECTORY)
 
     def reference(self, t_us: int) -> FlatReference:
         if self._mplan is not None:

@@ -1,11 +1,28 @@
-"""The controllers the stack can fly, by name: one place to add one.
+"""The controllers the stack can fly, by name, and what each one flies: one place to add one.
 
 Each entry is a module exposing ``make(model, cfg, dt_s) -> Controller``; ``cfg`` is the
 controller profile mapping (validated by the controller's own config dataclass).
+
+Two kinds of reference exist (``control.base.Setpoint.ref``): a *trajectory* (a
+``FlatReference`` sampled from time-parameterised flat outputs) and a *path* (a
+``mission.path.PathReference``: a curve with a motion and a yaw command along it). GPI
+tracks trajectories (its paper's problem), TFL follows paths (its paper's), the PID baseline
+flies both (paths by tracking their projection, ``control.pid_path``).
+
+A controller *choice* (``mission.mavlink_items.CONTROLLERS``: the QS_CTRL / QS_CTRL_GND
+parameters, the USER_4 mission item) names which controller flies each kind:
+
+| choice | trajectories | paths |
+|---|---|---|
+| pid | pid | pid |
+| gpi | gpi | none: spline runs become trajectory knots, circles are refused |
+| tfl | gpi | tfl (and waypoint runs become paths too) |
+| paper (default) | gpi | tfl |
 """
 
 from __future__ import annotations
 
+import enum
 import importlib
 from collections.abc import Mapping
 
@@ -19,8 +36,65 @@ CONTROLLER_MODULES: dict[str, str] = {
 }
 
 
+# what the vehicle says (STATUSTEXT) when one engages
+TITLES: dict[str, str] = {
+    "pid": "cascaded PID baseline",
+    "gpi": "GPI trajectory tracking",
+    "tfl": "TFL path following",
+}
+
+
+class RefKind(enum.Enum):
+    TRAJECTORY = "trajectory"
+    PATH = "path"
+
+
+FLIES: dict[str, frozenset[RefKind]] = {
+    "pid": frozenset({RefKind.TRAJECTORY, RefKind.PATH}),
+    "gpi": frozenset({RefKind.TRAJECTORY}),
+    "tfl": frozenset({RefKind.PATH}),
+}
+
+DEFAULT_CHOICE = "paper"
+_CHOICES: dict[str, dict[RefKind, str | None]] = {
+    "pid": {RefKind.TRAJECTORY: "pid", RefKind.PATH: "pid"},
+    "gpi": {RefKind.TRAJECTORY: "gpi", RefKind.PATH: None},
+    "tfl": {RefKind.TRAJECTORY: "gpi", RefKind.PATH: "tfl"},
+    "paper": {RefKind.TRAJECTORY: "gpi", RefKind.PATH: "tfl"},
+}
+
+
 class UnknownControllerName(ValueError):
     pass
+
+
+class ReferenceMismatch(ValueError):
+    """A controller was given a kind of reference it cannot fly."""
+
+
+def controller_for(choice: str, kind: RefKind) -> str | None:
+    """The controller that flies ``kind`` under ``choice``; None when the choice has none."""
+    try:
+        return _CHOICES[choice][kind]
+    except KeyError:
+        raise UnknownControllerName(
+            f"unknown controller choice {choice!r} (known: {', '.join(_CHOICES)})"
+        ) from None
+
+
+def check_flies(name: str, kind: RefKind) -> None:
+    """Raise ``ReferenceMismatch`` (with what would fly it) unless ``name`` flies ``kind``."""
+    if name not in FLIES:
+        raise UnknownControllerName(
+            f"unknown controller {name!r} (known: {', '.join(CONTROLLER_MODULES)})"
+        )
+    if kind not in FLIES[name]:
+        able = [n for n, kinds in FLIES.items() if kind in kinds]
+        raise ReferenceMismatch(
+            f"{name} cannot fly a {kind.value} reference (it flies "
+            f"{' and '.join(k.value + 's' for k in sorted(FLIES[name], key=lambda k: k.value))}); "
+            f"a {kind.value} is flown by {' or '.join(able)}"
+        )
 
 
 def make_controller(

@@ -5,9 +5,9 @@ walks the items in order (PX4 semantics: seq 0 is flown, no home item; the missi
 from where the vehicle is) and builds a sequence of *pieces*:
 
 - trajectory pieces (``mission.trajectory``: C⁴ degree-9 splines through fly-through
-  waypoints, rest at holds and stops, yaw given or facing travel) flown by GPI or PID;
+  waypoints, rest at holds and stops, yaw given or facing travel) flown by GPI (or PID);
 - path pieces (``mission.path``: a C⁶ spline through a run of NAV_SPLINE_WAYPOINTs — or of
-  waypoints when the controller is TFL — or a USER_1 circle) flown by TFL with a speed profile
+  waypoints when the choice is tfl — or a USER_1 circle) flown by TFL (or PID) with a speed profile
   along the arc length (DO_CHANGE_SPEED, or USER_2 segments that may stop and reverse), a
   yaw command (USER_3), and a point-stabilising hold at the end. Each path is reached by a
   trajectory piece to its first point.
@@ -18,7 +18,9 @@ and both are reported as STATUSTEXT lines; what cannot be flown raises ``PlanErr
 
 ``MissionPlan.setpoint(t_s)`` returns ``(controller_name, ref)`` (a ``FlatReference`` or a
 ``mission.path.PathReference``) at ``t_s`` seconds of mission time; ``reached`` lists when
-each item is nominally reached (for MISSION_ITEM_REACHED / MISSION_CURRENT). Positions are
+each item is nominally reached (for MISSION_ITEM_REACHED / MISSION_CURRENT). Which controller
+flies each piece comes from the controller choice in force (QS_CTRL, or a USER_4 item), as
+``quadsitl.control.registry.controller_for`` tables it. Positions are
 NED metres relative to home (ground at z = 0); the item table is ``mission.mavlink_items``.
 """
 
@@ -41,6 +43,7 @@ from mission.trajectory import (
     through_waypoints,
     wrap_pi,
 )
+from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
 from quadsitl.guidance.settings import MissionParams, Report, limits_from_model
 
@@ -67,7 +70,7 @@ class MissionPlan:
     """The planned mission: setpoints in mission time, item progress, the feasibility report."""
 
     def __init__(self, pieces: Sequence[_Piece], reached: Sequence[tuple[int, float]], report: Report,
-                 end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool) -> None:
+                 end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool, hold_controller: str = "gpi") -> None:
         self.pieces = tuple(pieces)
         self.starts_s, self.duration_s = start_times(p.duration_s for p in self.pieces)
         self.reached = tuple(reached)  # (seq, t_s), in time order
@@ -75,6 +78,7 @@ class MissionPlan:
         self.end_pos_ned_m = end_pos_ned_m
         self.end_yaw_rad = end_yaw_rad
         self.lands = lands  # True when the mission ends on the ground (LAND, RTL)
+        self.hold_controller = hold_controller  # holds the end of a plan without pieces
         self._final = Hold(pos_ned_m=end_pos_ned_m, yaw_rad=end_yaw_rad)
 
     @property
@@ -83,7 +87,7 @@ class MissionPlan:
         by: dict[str, float] = {}
         for p in self.pieces:
             by[p.controller] = by.get(p.controller, 0.0) + p.duration_s
-        return max(by, key=by.get) if by else "gpi"
+        return max(by, key=by.get) if by else self.hold_controller
 
     @property
     def statustexts(self) -> tuple[str, ...]:
@@ -100,7 +104,7 @@ class MissionPlan:
             if last is not None and isinstance(last.body, PathPiece):
                 i = len(self.pieces) - 1
                 return last.controller, last.body.final_ref(mission_start_s + self.starts_s[i])
-            ctrl = last.controller if last else "gpi"
+            ctrl = last.controller if last else self.hold_controller
             return ctrl, self._final.sample(0.0)
         i = max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
         p = self.pieces[i]
@@ -164,12 +168,16 @@ class _Walk:
 
     @property
     def ctrl(self) -> str:
+        """The controller choice in force: the last USER_4 item, else QS_CTRL's."""
         return self.controller or self.prm.controller
 
     @property
     def traj_ctrl(self) -> str:
-        c = self.ctrl
-        return c if c != "tfl" else self.prm.trajectory_controller
+        return controller_for(self.ctrl, RefKind.TRAJECTORY)
+
+    @property
+    def path_ctrl(self) -> str | None:
+        return controller_for(self.ctrl, RefKind.PATH)
 
     def add_traj(self, traj, seq: int | None, what: str) -> float:
         """Append a trajectory piece after the feasibility check; returns its time scale."""
@@ -246,14 +254,15 @@ def _hold_of(item: MissionItem) -> float:
 
 
 def _starts_path(item: MissionItem, w: _Walk) -> bool:
-    """Flown by TFL as a path: circles, spline waypoints (unless USER_4 chose pid or gpi), and
-    waypoints when the controller is tfl."""
+    """Flown as a path: circles, spline waypoints (unless the choice has no path controller:
+    gpi flies them as trajectory knots), and waypoints when the choice is tfl."""
     if item.command == Cmd.USER_1_PATH_CIRCLE:
-        if w.controller in ("pid", "gpi"):
-            raise PlanError(item.seq, f"a path circle is flown by tfl, but USER_4 chose {w.controller}")
+        if w.path_ctrl is None:
+            who = "USER_4" if w.controller is not None else "QS_CTRL"
+            raise PlanError(item.seq, f"a path circle needs a path controller (tfl or pid), but {who} chose {w.ctrl}")
         return True
-    if item.command == Cmd.NAV_SPLINE_WAYPOINT:  # a path unless USER_4 chose a trajectory controller
-        return w.controller not in ("pid", "gpi")
+    if item.command == Cmd.NAV_SPLINE_WAYPOINT:
+        return w.path_ctrl is not None
     return item.command == Cmd.NAV_WAYPOINT and w.ctrl == "tfl"
 
 
@@ -299,7 +308,7 @@ def plan_mission(
         controllers=tuple(dict.fromkeys(p.controller for p in w.pieces)),
         notes=tuple(w.notes),
     )
-    return MissionPlan(w.pieces, w.reached, report, w.pos, w.yaw, w.lands)
+    return MissionPlan(w.pieces, w.reached, report, w.pos, w.yaw, w.lands, w.traj_ctrl)
 
 
 def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
@@ -426,7 +435,8 @@ def _yaw_turn(pos: Vec3, yaw0: float, yaw1: float, rate: float):
 
 
 def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
-    """A path piece (spline run or circle) flown by TFL, reached by a trajectory to its start."""
+    """A path piece (spline run or circle) flown by the path controller (TFL, or PID), reached
+    by a trajectory to its start."""
     item = items[i]
     if item.command == Cmd.USER_1_PATH_CIRCLE:
         centre = item_ned(item, w.home, w.pos)
@@ -452,7 +462,7 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     # reach the start of the path, at rest, with the heading the path's yaw command wants there
     w.move_to(piece.start_pos_ned_m, run.seqs[0], yaw=piece.start_yaw_rad, what="move to the path start")
     t0 = w.t
-    w.pieces.append(_Piece("tfl", piece, piece.duration_s))
+    w.pieces.append(_Piece(w.path_ctrl, piece, piece.duration_s))
     w.notes.extend(f"item {run.seqs[0]}: {n}" for n in piece.notes)
     w.length_m += piece.length_flown_m
     w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)

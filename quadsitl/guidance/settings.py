@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from mission.feasibility import Limits
 from mission.mavlink_items import CONTROLLERS
 from quadsitl.control.model import VehicleModel
+from quadsitl.control.registry import DEFAULT_CHOICE
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -28,19 +29,17 @@ class MissionParams:
     yaw_rate_rad_s: float = math.radians(45.0)  # MPC_YAWRAUTO_MAX
     takeoff_alt_m: float = 2.5  # MIS_TAKEOFF_ALT
     rtl_alt_m: float = 30.0  # RTL_RETURN_ALT
-    controller: str = "gpi"  # QS_CTRL
-    trajectory_controller: str = "gpi"  # flies the non-path pieces when the controller is tfl
+    controller: str = DEFAULT_CHOICE  # QS_CTRL: pid, gpi, tfl or paper (control.registry)
     turn_in_place_deg: float = 10.0  # heading change at a stop above which the vehicle turns first
 
     @classmethod
     def from_params(cls, get: Callable[[str], float], **override) -> MissionParams:
-        ctrl = CONTROLLERS[int(get("QS_CTRL"))] if 0 <= int(get("QS_CTRL")) < len(CONTROLLERS) else "gpi"
+        ctrl = CONTROLLERS[int(get("QS_CTRL"))]  # the parameter table keeps it in range
         values = dict(
             cruise_speed_m_s=get("MPC_XY_CRUISE"), acc_hor_m_s2=get("MPC_ACC_HOR"),
             climb_speed_m_s=get("MPC_TKO_SPEED"), descent_speed_m_s=get("MPC_Z_VEL_MAX_DN"),
             yaw_rate_rad_s=math.radians(get("MPC_YAWRAUTO_MAX")), takeoff_alt_m=get("MIS_TAKEOFF_ALT"),
             rtl_alt_m=get("RTL_RETURN_ALT"), controller=ctrl,
-            trajectory_controller="pid" if ctrl == "pid" else "gpi",
         )
         values.update(override)
         return cls(**values)

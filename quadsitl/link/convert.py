@@ -92,6 +92,7 @@ class VehicleView(Protocol):
     home: GeoPoint
     on_ground: bool
     tracking_error_m: float
+    controller: str | None  # the controller flying now (None: rotors idle)
     load: float  # fraction of wall time the simulation loop is busy (SYS_STATUS.load)
 
 
@@ -259,6 +260,22 @@ def statustext(severity: int, text: str, chunk_id: int) -> list[M.MAVLink_messag
 
 def named_value_float(t_us: int, name: str, value: float) -> M.MAVLink_message:
     return M.MAVLink_named_value_float_message(_ms(t_us), name.encode()[:10], value)
+
+
+def named_value_int(t_us: int, name: str, value: int) -> M.MAVLink_message:
+    return M.MAVLink_named_value_int_message(_ms(t_us), name.encode()[:10], value)
+
+
+def sim_state(pos_ned_m, vel_ned_m_s, q_ned_frd, home: GeoPoint) -> M.MAVLink_message:
+    """SIM_STATE (as ArduPilot's SITL sends it): the simulator's true pose, for test and
+    analysis peers only. Plain tuples in: the link never sees the simulator's types."""
+    lat, lon, alt = geodetic_from_ned(pos_ned_m, home)
+    roll, pitch, yaw = quat_to_euler(q_ned_frd)
+    w, x, y, z = q_ned_frd
+    return M.MAVLink_sim_state_message(
+        w, x, y, z, roll, pitch, yaw, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, lat, lon, alt, 0.0, 0.0,
+        vel_ned_m_s[0], vel_ned_m_s[1], vel_ned_m_s[2], int(round(lat * 1e7)), int(round(lon * 1e7)),
+    )
 
 
 # --------------------------------------------------------------------------- inbound

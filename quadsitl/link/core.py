@@ -23,7 +23,7 @@ from quadsitl.link.commands import CommandService
 from quadsitl.link.heartbeat import HeartbeatService
 from quadsitl.link.mission import MissionServer
 from quadsitl.link.params import ParamService
-from quadsitl.link.streams import Streams
+from quadsitl.link.streams import Streams, controller_number
 from quadsitl.params import ParamTable
 
 
@@ -70,6 +70,7 @@ class LinkCore:
         self._routes["HEARTBEAT"] = self.heartbeat.on_message
         self._routes["SET_POSITION_TARGET_LOCAL_NED"] = self._on_offboard
         self._last_mission_current: tuple[int, int] | None = None
+        self._last_controller: str | None = None
         self.event_hook: Callable[[object, int], None] | None = None  # logging, rerun
         self.unencodable = 0
 
@@ -132,6 +133,11 @@ class LinkCore:
                 out += convert.statustext(int(ev.severity), ev.text, self._statustext_id)
             elif isinstance(ev, ItemReached):
                 out.append(M.MAVLink_mission_item_reached_message(ev.seq))
+        ctrl = self.vehicle.controller
+        if ctrl != self._last_controller:
+            # which controller flies is sent when it changes, not only at the stream rate
+            self._last_controller = ctrl
+            out.append(convert.named_value_int(t_us, "CTRL", controller_number(ctrl)))
         cur = (self.commander.mission_seq, int(self.commander.mission_state))
         if cur != self._last_mission_current:
             # progress is sent when it happens, not only at the stream rate

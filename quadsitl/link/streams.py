@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from firmware_sim.bus import SensorId
+from mission.mavlink_items import CONTROLLERS
 from quadsitl.commander.state import Result
 from quadsitl.link import convert
 from quadsitl.link.codec import LinkStats, M
@@ -33,8 +34,15 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_MISSION_CURRENT: 2.0,
     M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 5.0,
     M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 2.0,
+    M.MAVLINK_MSG_ID_NAMED_VALUE_INT: 1.0,  # CTRL, the controller flying; also sent at each change
     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: 0.0,
 }
+
+
+def controller_number(name: str | None) -> int:
+    """NAMED_VALUE_INT CTRL: the flying controller as QS_CTRL numbers it (0 pid, 1 gpi,
+    2 tfl); −1 while the rotors are idle."""
+    return CONTROLLERS.index(name) if name in CONTROLLERS else -1
 
 
 def _period_us(hz: float) -> int | None:
@@ -65,8 +73,15 @@ class Streams:
             M.MAVLINK_MSG_ID_MISSION_CURRENT: lambda t: convert.mission_current(v.commander),
             M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: lambda t: v.target and convert.position_target_local_ned(t, v.target),
             M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: lambda t: convert.named_value_float(t, "TRK_ERR", v.tracking_error_m),
+            M.MAVLINK_MSG_ID_NAMED_VALUE_INT: lambda t: convert.named_value_int(t, "CTRL", controller_number(v.controller)),
             M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: lambda t: convert.autopilot_version(self.system_id),
         }
+
+    def add_stream(self, msg_id: int, builder: Builder, default_hz: float = 0.0) -> None:
+        """A stream the embedding runtime provides (e.g. the simulator's SIM_STATE)."""
+        self.builders[msg_id] = builder
+        self.default_us[msg_id] = self.interval_us[msg_id] = _period_us(default_hz)
+        self._next_us[msg_id] = 0
 
     def _drop_rate(self) -> float:
         s = self.stats

@@ -30,6 +30,8 @@ from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.gpi import drag_ned_feedforward
 from quadsitl.control.model import VehicleModel
+from quadsitl.link import convert
+from quadsitl.link.codec import M
 from quadsitl.link.core import LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.store import StateStore
@@ -93,6 +95,7 @@ class VehicleState:
         self.sensor_status = None
         self.on_ground = True
         self.tracking_error_m = 0.0
+        self.controller: str | None = None  # flying now (stack.active while armed)
         self.load = 0.0
 
 
@@ -131,11 +134,44 @@ def vehicle_controller_profile(params: ParamTable, controller: str, fix: FixKind
     return cfg
 
 
+def build_controller(params: ParamTable, name: str, model: VehicleModel, fix: FixKind, dt_s: float):
+    """Controller ``name`` from the gain parameters; ``ParamError`` when it refuses them."""
+    from quadsitl.control.registry import make_controller
+
+    try:
+        return make_controller(name, model, vehicle_controller_profile(params, name, fix, model), dt_s)
+    except (ValueError, ArithmeticError, TypeError) as exc:  # SchemaError is a ValueError
+        raise ParamError(name, f"controller refuses the gains: {exc}") from None
+
+
+def build_controllers(params: ParamTable, model: VehicleModel, fix: FixKind, dt_s: float):
+    """Every controller of the registry, and the warnings of building them.
+
+    A controller whose stored gains do not build gets its gain parameters back at their
+    defaults (a warning says which), so the vehicle never lacks a controller it may be told
+    to fly, and never flies other gains than its parameters say. The defaults must build:
+    if they do not, that is a bug, and it stops the daemon at start-up.
+    """
+    from quadsitl.control.registry import CONTROLLER_MODULES
+
+    controllers, warnings = {}, []
+    for name in CONTROLLER_MODULES:
+        try:
+            controllers[name] = build_controller(params, name, model, fix, dt_s)
+        except ParamError as exc:
+            reset = [p for p, (ctrl, _) in CONTROLLER_GAINS.items()
+                     if ctrl == name and params.get(p) != params.spec(p).default]
+            for p in reset:
+                params.set(p, params.spec(p).default)
+            warnings.append(f"{exc.reason}; {', '.join(reset) or 'no gain parameter'} reset to default")
+            controllers[name] = build_controller(params, name, model, fix, dt_s)
+    return controllers, warnings
+
+
 def build_vehicle(cfg: DaemonConfig, params: ParamTable):
-    """Simulator, flight stack with every controller that builds, commander, EmbeddedSim."""
+    """Simulator, flight stack with every controller, commander, EmbeddedSim, warnings."""
     from firmware_sim.profile import load_vehicle_profile
     from firmware_sim.simulator import Simulator
-    from quadsitl.control.registry import CONTROLLER_MODULES, make_controller
     from quadsitl.estimation.estimator import Estimator, EstimatorConfig
     from quadsitl.runtime.embedded import EmbeddedSim, Rates
     from quadsitl.runtime.stack import FlightStack
@@ -148,21 +184,12 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     fix = source if source is not None else profile.sensors.position_source
     _warm_up(profile, source)
     rates = Rates()
-    controllers = {}
-    for name in CONTROLLER_MODULES:
-        try:
-            controllers[name] = make_controller(
-                name, model, vehicle_controller_profile(params, name, fix, model), 1.0 / rates.controller_hz
-            )
-        except Exception as exc:  # noqa: BLE001 - a missing/broken controller must not stop the vehicle
-            log.warning("controller %s not available: %s", name, exc)
-    if not controllers:
-        raise RuntimeError("no controller could be built")
+    controllers, warnings = build_controllers(params, model, fix, 1.0 / rates.controller_hz)
     estimator = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
     stack = FlightStack(model, estimator, controllers)
-    commander = Commander(params, cfg.home, controllers=tuple(controllers), model=model)
+    commander = Commander(params, cfg.home, model=model)
     es = EmbeddedSim(sim, stack, GuardedSource(commander), rates)
-    return es, commander, model
+    return es, commander, model, warnings
 
 
 class Daemon:
@@ -177,7 +204,9 @@ class Daemon:
             self.warnings += self.store.load_params(self.params)
             stored_mission, w = self.store.load_mission()
             self.warnings += w
-        self.es, self.commander, self.model = build_vehicle(cfg, self.params)
+        self.es, self.commander, self.model, built = build_vehicle(cfg, self.params)
+        self.warnings += [f"Param refused at boot: {w}" for w in built]
+        self._dirty_params = bool(built)  # the reset gains are saved
         self.fix_kind = self.es.sim.sensors.fix_cfg.kind
         if stored_mission:
             self.commander.set_mission(stored_mission, 0)
@@ -188,6 +217,9 @@ class Daemon:
         # timer that is too long is harmless, one that is too short lands the vehicle)
         self.link.time_scale = cfg.speed or 100.0
         self.link.event_hook = self._on_event
+        # The simulator's truth, for test and analysis peers (off unless a peer asks for it with
+        # SET_MESSAGE_INTERVAL / REQUEST_MESSAGE): it goes out on the wire, the stack never sees it.
+        self.link.streams.add_stream(M.MAVLINK_MSG_ID_SIM_STATE, self._sim_state)
         self._last_mode = self.commander.mode
         gcs_port, api_port = px4_ports(cfg.instance)
         gcs_t, api_t = cfg.boot_targets if cfg.boot_targets is not None else px4_boot_targets(cfg.instance)
@@ -197,8 +229,8 @@ class Daemon:
         self._wake = asyncio.Event()
         self.endpoint.on_datagram = self._wake.set
         self._stop = asyncio.Event()
-        self._dirty_params = False
         self._pending_rebuild: set[str] = set()
+        self._engagements_told = 0
         self._trk_since_us: int | None = None
         self._trk_warned = False
         self._rtf = cfg.speed or 1.0
@@ -230,6 +262,10 @@ class Daemon:
                 except Exception:  # noqa: BLE001 - logging must never stop the vehicle
                     pass
 
+    def _sim_state(self, t_us: int):
+        tr = self.es.truth
+        return convert.sim_state(tr.pos_ned_m, tr.vel_ned_m_s, tr.q_ned_frd, self.cfg.home)
+
     def _mission_stored(self, items) -> None:
         if self.store:
             try:
@@ -238,14 +274,19 @@ class Daemon:
                 log.error("could not save the mission: %s", exc)
 
     def _param_changed(self, name: str, value: float) -> None:
+        """A gain is checked by building its controller now (``ParamError`` refuses the value,
+        with the controller's reason); the new instance flies at once when disarmed, after
+        disarming when armed (no gain change in flight)."""
         gain = CONTROLLER_GAINS.get(name)
         if gain is not None:
             ctrl = gain[0]
+            built = build_controller(self.params, ctrl, self.model, self.fix_kind,
+                                     1.0 / self.es.rates.controller_hz)
             if self.commander.armed:
                 self._pending_rebuild.add(ctrl)
                 self.commander.say(Severity.NOTICE, f"{name}: applies to {ctrl} after disarming")
             else:
-                self._rebuild(ctrl)  # raises ParamError (the value is refused) if it does not build
+                self._install(ctrl, built)
         self._dirty_params = True
 
     def _check_tracking(self, t_us: int, err_m: float) -> None:
@@ -263,31 +304,34 @@ class Daemon:
             ctrl = self.es.stack.active or "?"
             self.commander.say(Severity.WARNING, f"Tracking error {err_m:.1f} m > {limit:g} m ({ctrl})")
 
-    def _rebuild(self, ctrl: str) -> None:
-        from quadsitl.control.registry import make_controller
-
+    def _install(self, ctrl: str, controller) -> None:
         stack = self.es.stack
-        if ctrl not in stack.controllers:
-            return
-        try:
-            stack.controllers[ctrl] = make_controller(
-                ctrl, self.model,
-                vehicle_controller_profile(self.params, ctrl, self.fix_kind, self.model),
-                1.0 / self.es.rates.controller_hz,
-            )
-        except ValueError as exc:  # SchemaError is a ValueError
-            raise ParamError(ctrl, f"controller refuses the gains: {exc}") from None
+        stack.controllers[ctrl] = controller
         if stack.active == ctrl:
             stack.active = None  # engage the new instance bumplessly on its next step
 
+    def _report_controller(self) -> None:
+        """Whatever engages is announced (STATUSTEXT; NAMED_VALUE_INT CTRL follows the view)."""
+        from quadsitl.control.registry import TITLES
+
+        stack = self.es.stack
+        active = stack.active
+        self.view.controller = active
+        if active is not None and stack.engagements != self._engagements_told:
+            self._engagements_told = stack.engagements
+            self.commander.say(Severity.INFO, f"Controller {active}: {TITLES[active]}")
+
     def _observe(self, es) -> None:
         if self._pending_rebuild and not self.commander.armed:
+            dt_s = 1.0 / es.rates.controller_hz
             for ctrl in sorted(self._pending_rebuild):
+                # checked when set; built again from the parameters as they are now
                 try:
-                    self._rebuild(ctrl)
-                except ParamError as exc:
-                    self.commander.say(Severity.WARNING, str(exc))
+                    self._install(ctrl, build_controller(self.params, ctrl, self.model, self.fix_kind, dt_s))
+                except ParamError as exc:  # cannot happen: the same table built when it was set
+                    self.commander.say(Severity.CRITICAL, f"{exc}; {ctrl} keeps its previous gains")
             self._pending_rebuild.clear()
+        self._report_controller()
         est = es.estimate
         truth = es.truth
         out = es.last_output
@@ -379,7 +423,7 @@ class Daemon:
             lines.append(f"{link.name} link: listening on udp {self.cfg.bind}:{link.port}, sending to {sends} and every peer")
         speed = "max" if self.cfg.speed is None else f"{self.cfg.speed:g}x"
         lines.append(f"system id {self.system_id}, profile {self.cfg.profile}, speed {speed}, "
-                     f"controllers {', '.join(self.commander.controllers)}, home {self.cfg.home.lat_deg:.6f},{self.cfg.home.lon_deg:.6f},{self.cfg.home.alt_amsl_m:.1f}")
+                     f"controllers {', '.join(self.es.stack.controllers)} (QS_CTRL {self.params.controller_choice()}), home {self.cfg.home.lat_deg:.6f},{self.cfg.home.lon_deg:.6f},{self.cfg.home.alt_amsl_m:.1f}")
         return lines
 
     async def run(self) -> None:

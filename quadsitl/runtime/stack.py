@@ -45,7 +45,8 @@ class FlightStack:
         self.controllers = dict(controllers)
         self.allocator = Allocator(model)
         self._n_rotors = len(model.rotors)
-        self.active: str | None = None
+        self.active: str | None = None  # the controller flying (None: rotors idle)
+        self.engagements = 0  # counts every engagement, so an observer sees each switch
         self.estimate: StateEstimate | None = None
         self.output: ControlOutput = _IDLE_OUTPUT
         self.command = ActuatorCommand(
@@ -88,6 +89,7 @@ class FlightStack:
         if self.active != setpoint.controller:
             ctrl.engage(t_us, est, sum(self.command.rotor_thrust_n))
             self.active = setpoint.controller
+            self.engagements += 1
         self.output = ctrl.step(t_us, est, setpoint.ref)
         thrusts = self.allocator.allocate(self.output.wrench)
         self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=thrusts)

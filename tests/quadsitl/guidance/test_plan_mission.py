@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -142,10 +143,38 @@ def test_spline_path_respects_curvature_against_tilt():
     assert ctrl in ("tfl", "gpi")
 
 
-def test_circle_is_refused_when_pid_is_chosen():
-    items = [do(0, Cmd.USER_4_CONTROLLER, 0.0), local(1, Cmd.USER_1_PATH_CIRCLE, 0.0, 0.0, 3.0, param1=2.0)]
-    with pytest.raises(PlanError, match="tfl"):
+def test_circle_is_refused_when_gpi_is_chosen():
+    items = [do(0, Cmd.USER_4_CONTROLLER, 1.0), local(1, Cmd.USER_1_PATH_CIRCLE, 0.0, 0.0, 3.0, param1=2.0)]
+    with pytest.raises(PlanError, match="path controller.*USER_4 chose gpi"):
         plan_mission(items, home=HOME, limits=LIM)
+    with pytest.raises(PlanError, match="QS_CTRL chose gpi"):
+        plan_mission([dataclasses.replace(items[1], seq=0)], home=HOME, limits=LIM,
+                     params=MissionParams(controller="gpi"))
+
+
+MIXED = [MissionItem(seq=0, frame=6, command=Cmd.NAV_TAKEOFF, z=3.0),
+         local(1, Cmd.NAV_WAYPOINT, 6.0, 0.0, 3.0), local(2, Cmd.NAV_WAYPOINT, 6.0, 6.0, 3.0),
+         local(3, Cmd.NAV_SPLINE_WAYPOINT, 0.0, 6.0, 3.0), local(4, Cmd.NAV_SPLINE_WAYPOINT, -4.0, 2.0, 3.0),
+         local(5, Cmd.NAV_SPLINE_WAYPOINT, 0.0, 0.0, 3.0)]
+
+
+@pytest.mark.parametrize("choice, traj, path, paths", [
+    ("paper", "gpi", "tfl", 1),  # the default: GPI trajectories, TFL paths
+    ("pid", "pid", "pid", 1),  # the baseline flies the same pieces
+    ("gpi", "gpi", None, 0),  # spline runs become trajectory knots
+    ("tfl", "gpi", "tfl", 1),  # waypoint runs become paths too (one path with the splines)
+])
+def test_the_controller_choice_says_who_flies_trajectories_and_paths(choice, traj, path, paths):
+    from quadsitl.control.registry import RefKind, check_flies
+    from quadsitl.guidance.paths import PathPiece
+
+    plan = plan_mission(MIXED, home=HOME, limits=LIM, params=MissionParams(controller=choice))
+    path_pieces = [p.controller for p in plan.pieces if isinstance(p.body, PathPiece)]
+    assert {p.controller for p in plan.pieces if not isinstance(p.body, PathPiece)} == {traj}
+    assert path_pieces == [path] * paths
+    for k in range(int(plan.duration_s) + 3):  # every setpoint's reference fits its controller
+        ctrl, ref = plan.setpoint(float(k))
+        check_flies(ctrl, RefKind.PATH if isinstance(ref, PathReference) else RefKind.TRAJECTORY)
 
 
 def test_condition_yaw_turns_in_place_and_locks_the_heading():

@@ -45,6 +45,7 @@ class HandVehicle:
     sensor_status: SensorStatus | None = field(default_factory=lambda: SensorStatus(present=ALL, healthy=ALL))
     on_ground: bool = True
     tracking_error_m: float = 0.0
+    controller: str | None = None
     load: float = 0.25
 
 

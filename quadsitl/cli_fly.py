@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="fly a scenario file headless, in lockstep, and score it")
     p.add_argument("scenario", help="scenario YAML file (see mission/examples/)")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
-    p.add_argument("--controller", help="fly this controller instead (pid, gpi, tfl)")
+    p.add_argument("--controller", help="fly this controller instead (pid, gpi, tfl; paper: gpi for a trajectory, tfl for a path)")
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--duration", type=float, metavar="S", help="override the duration (s)")
     p.add_argument("--rrd", metavar="FILE", help="record the flight to a rerun .rrd file")

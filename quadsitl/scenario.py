@@ -7,7 +7,8 @@ vehicle: iris                      # builtin profile name, or a path relative to
 vehicle_overrides:                 # deep-merged into the profile before validation;
   rotors: {time_constant_s: 0.02}  #   a mapping given for a list applies to every element
 sensor_noise: true                 # false: every noise, bias walk and drift of the profile is 0
-controller: pid                    # pid | gpi | tfl
+controller: paper                  # pid | gpi | tfl | paper (default: gpi for a trajectory,
+                                   #   tfl for a path); gpi cannot fly a path, tfl a trajectory
 controller_profile: {}             # the controller's own config (mapping or file path)
 model_error: {mass_scale: 1.01, inertia_scale: 1.1, arm_scale: 1.0}  # what the stack believes
 start: {pos_ned_m: [0, 0, 0], yaw_deg: 0}
@@ -50,6 +51,7 @@ from firmware_sim.profile import (
 )
 from firmware_sim.rotations import Vec3
 from firmware_sim.schema import SchemaError, from_mapping, load_yaml
+from quadsitl.control.registry import RefKind, resolve_controller
 from quadsitl.metrics import CrashLimits
 
 
@@ -98,7 +100,7 @@ class ScenarioFile:
     vehicle: str = "iris"
     vehicle_overrides: dict = field(default_factory=dict)
     sensor_noise: bool = True
-    controller: str = "pid"
+    controller: str = "paper"
     controller_profile: dict | str = field(default_factory=dict)
     model_error: ModelError = field(default_factory=ModelError)
     start: StartSpec = field(default_factory=StartSpec)
@@ -123,7 +125,7 @@ class Scenario:
     name: str
     source: str  # file it came from
     vehicle: VehicleProfile
-    controller: str
+    controller: str  # the controller that flies it (pid, gpi or tfl; "paper" is resolved)
     controller_profile: Mapping[str, Any]
     model_error: ModelError
     start_pos_ned_m: Vec3
@@ -263,6 +265,11 @@ def _resolve(f: ScenarioFile, p: Path) -> Scenario:
         ctrl_profile = f.controller_profile
     if "kind" not in f.reference:
         raise SchemaError("reference.kind", "is required")
+    kind = RefKind.PATH if f.reference["kind"] == "path" else RefKind.TRAJECTORY
+    try:
+        controller = resolve_controller(f.controller, kind)
+    except ValueError as exc:  # unknown, or it cannot fly this kind of reference
+        raise SchemaError("controller", f"{exc} (reference.kind is {f.reference['kind']!r})") from None
     wind = from_mapping(WindConfig, f.wind, "wind")
     faults = tuple(
         _fault(d, f"faults[{i}]", len(vehicle.rotors)) for i, d in enumerate(f.faults)
@@ -271,7 +278,7 @@ def _resolve(f: ScenarioFile, p: Path) -> Scenario:
         name=f.name or p.stem,
         source=str(p),
         vehicle=vehicle,
-        controller=f.controller,
+        controller=controller,
         controller_profile=ctrl_profile,
         model_error=f.model_error,
         start_pos_ned_m=f.start.pos_ned_m,

@@ -48,6 +48,10 @@ class RefKind(enum.Enum):
     TRAJECTORY = "trajectory"
     PATH = "path"
 
+    @property
+    def plural(self) -> str:
+        return "trajectories" if self is RefKind.TRAJECTORY else "paths"
+
 
 FLIES: dict[str, frozenset[RefKind]] = {
     "pid": frozenset({RefKind.TRAJECTORY, RefKind.PATH}),
@@ -92,9 +96,23 @@ def check_flies(name: str, kind: RefKind) -> None:
         able = [n for n, kinds in FLIES.items() if kind in kinds]
         raise ReferenceMismatch(
             f"{name} cannot fly a {kind.value} reference (it flies "
-            f"{' and '.join(k.value + 's' for k in sorted(FLIES[name], key=lambda k: k.value))}); "
+            f"{' and '.join(k.plural for k in sorted(FLIES[name], key=lambda k: k.value))}); "
             f"a {kind.value} is flown by {' or '.join(able)}"
         )
+
+
+def resolve_controller(name: str, kind: RefKind) -> str:
+    """The controller to fly a ``kind`` reference when told ``name``: a controller's own name
+    must fly it (``ReferenceMismatch`` otherwise: TFL is never handed a trajectory, nor GPI
+    a path), and the choice ``paper`` picks the paper controller that flies it."""
+    if name in FLIES:
+        check_flies(name, kind)
+        return name
+    if name == DEFAULT_CHOICE:
+        return controller_for(name, kind)  # type: ignore[return-value]  # paper flies both
+    raise UnknownControllerName(
+        f"unknown controller {name!r} (known: {', '.join(CONTROLLER_MODULES)}, {DEFAULT_CHOICE})"
+    )
 
 
 def make_controller(

@@ -16,7 +16,7 @@ from firmware_sim.simulator import Simulator
 from mission.reference import FlatReference, Trajectory
 from quadsitl.control.base import Controller, Setpoint
 from quadsitl.control.model import VehicleModel
-from quadsitl.control.registry import make_controller
+from quadsitl.control.registry import RefKind, make_controller, resolve_controller
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.metrics import PositionErrorAccumulator, crash_reason
@@ -78,7 +78,18 @@ def build_controller(name: str, model: VehicleModel, cfg: dict, controller_hz: f
 def build_flight(
     scenario: Scenario, *, controller: str | None = None, seed: int | None = None
 ) -> Flight:
-    name = controller or scenario.controller
+    """Build the flight of ``scenario`` (``controller`` overrides the file's, ``seed`` its seed).
+
+    Raises ``ReferenceMismatch`` (a ValueError) for a controller that cannot fly the
+    scenario's reference, and the controller's ``SchemaError`` for gains it refuses.
+    """
+    kind = RefKind.PATH if scenario.is_path else RefKind.TRAJECTORY
+    name = scenario.controller
+    if controller is not None:
+        try:
+            name = resolve_controller(controller, kind)
+        except ValueError as exc:
+            raise type(exc)(f"--controller {controller}: {exc}") from None
     seed = scenario.seed if seed is None else seed
     model = vehicle_model_from_profile(scenario.vehicle, scenario.model_error)
     # A flight that starts in the air starts in hover: rotors spun up to carry the weight,

@@ -89,3 +89,45 @@ def test_deep_merge_keeps_the_base_unchanged() -> None:
     merged = deep_merge(base, {"a": {"c": {"x": 5}}})
     assert merged == {"a": {"b": 1, "c": [{"x": 5}, {"x": 5}]}}
     assert base == {"a": {"b": 1, "c": [{"x": 1}, {"x": 2}]}}
+
+
+# --------------------------------------------------------------------------- controller vs reference
+HOVER = "reference: {kind: hover, pos_ned_m: [0, 0, -1]}\n"
+CIRCLE = ("reference: {kind: path, path: {kind: circle, center_ned_m: [0, 0, -2], radius_m: 2},"
+          " motion: {mode: speed, speed_m_s: [1.0]}}\n")
+
+
+@pytest.mark.parametrize(("body", "controller"), [(HOVER, "gpi"), (CIRCLE, "tfl")])
+def test_the_paper_controllers_fly_a_scenario_that_names_none(tmp_path, body, controller) -> None:
+    assert load_scenario(_write(tmp_path, body)).controller == controller
+    assert load_scenario(_write(tmp_path, "controller: paper\n" + body)).controller == controller
+
+
+@pytest.mark.parametrize(("body", "said"), [
+    ("controller: tfl\n" + HOVER, "tfl cannot fly a trajectory reference"),
+    ("controller: gpi\n" + CIRCLE, "gpi cannot fly a path reference"),
+    ("controller: lqr\n" + HOVER, "unknown controller 'lqr'"),
+])
+def test_a_controller_that_cannot_fly_the_reference_is_refused_at_load(tmp_path, body, said) -> None:
+    with pytest.raises(SchemaError, match=said) as err:
+        load_scenario(_write(tmp_path, body))
+    assert err.value.key_path == "controller"
+
+
+@pytest.mark.parametrize(("args", "said"), [
+    (["--controller", "gpi"], "--controller gpi: gpi cannot fly a path reference"),
+    (["--controller", "nope"], "unknown controller 'nope'"),
+])
+def test_fly_refuses_a_controller_override_that_cannot_fly_it_with_exit_2(args, said, capsys) -> None:
+    from quadsitl.cli import main
+
+    assert main(["fly", str(EXAMPLES / "tfl-circle.yaml"), *args]) == 2
+    assert said in capsys.readouterr().err
+
+
+def test_fly_refuses_gains_that_do_not_build_naming_the_key(tmp_path, capsys) -> None:
+    from quadsitl.cli import main
+
+    p = _write(tmp_path, "controller: gpi\ncontroller_profile: {x: {omega_rad_s: -1}}\n" + HOVER)
+    assert main(["fly", str(p)]) == 2
+    assert "controller_profile.x: omega_rad_s must be > 0" in capsys.readouterr().err

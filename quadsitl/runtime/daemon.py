@@ -141,7 +141,7 @@ def build_controller(params: ParamTable, name: str, model: VehicleModel, fix: Fi
     try:
         return make_controller(name, model, vehicle_controller_profile(params, name, fix, model), dt_s)
     except (ValueError, ArithmeticError, TypeError) as exc:  # SchemaError is a ValueError
-        raise ParamError(name, f"controller refuses the gains: {exc}") from None
+        raise ParamError(name, f"{name} refuses the gains: {exc}") from None
 
 
 def build_controllers(params: ParamTable, model: VehicleModel, fix: FixKind, dt_s: float):
@@ -193,10 +193,10 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
 
 
 class Daemon:
-    def __init__(self, cfg: DaemonConfig) -> None:
+    def __init__(self, cfg: DaemonConfig, *, params: ParamTable | None = None) -> None:
         self.cfg = cfg
         self.system_id = cfg.system_id or (1 + cfg.instance)
-        self.params = ParamTable()
+        self.params = params if params is not None else ParamTable()
         self.store = StateStore(cfg.state_dir) if cfg.state_dir else None
         self.warnings: list[str] = []
         stored_mission = ()
@@ -280,8 +280,11 @@ class Daemon:
         gain = CONTROLLER_GAINS.get(name)
         if gain is not None:
             ctrl = gain[0]
-            built = build_controller(self.params, ctrl, self.model, self.fix_kind,
-                                     1.0 / self.es.rates.controller_hz)
+            try:
+                built = build_controller(self.params, ctrl, self.model, self.fix_kind,
+                                         1.0 / self.es.rates.controller_hz)
+            except ParamError as exc:
+                raise ParamError(name, exc.reason) from None
             if self.commander.armed:
                 self._pending_rebuild.add(ctrl)
                 self.commander.say(Severity.NOTICE, f"{name}: applies to {ctrl} after disarming")

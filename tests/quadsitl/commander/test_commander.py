@@ -297,3 +297,23 @@ def test_hold_while_moving_brakes_smoothly_to_rest():
     x_stop = c.reference(v.t).pos_ned_m[0]
     v.run(5.0)
     assert c.reference(v.t).pos_ned_m[0] == pytest.approx(x_stop)  # and holds there
+
+
+@pytest.mark.parametrize("ctrl, gnd, climb, hold", [
+    (3, 3, "gpi", "gpi"),  # the defaults: the paper controllers
+    (0, 0, "pid", "pid"),  # the baseline throughout
+    (0, 3, "gpi", "pid"),  # GPI near the ground only
+    (2, 0, "pid", "gpi"),  # tfl: the commander's own moves are trajectories, flown by GPI
+    (1, 1, "gpi", "gpi"),
+])
+def test_the_commanders_moves_fly_with_the_chosen_trajectory_controller(ctrl, gnd, climb, hold):
+    v = Perfect()
+    v.params.set("QS_CTRL", ctrl)
+    v.params.set("QS_CTRL_GND", gnd)
+    v.run(0.5)
+    assert v.c.arm(v.t).ok and v.c.takeoff(v.t, 3.0).ok
+    v.run(0.5)
+    assert v.c.setpoint(v.t, est_at(v.t, v.pos)).controller == climb
+    v.run(10.0)
+    assert v.c.mode is Mode.HOLD and v.pos[2] == pytest.approx(-3.0, abs=0.05)
+    assert v.c.setpoint(v.t, est_at(v.t, v.pos)).controller == hold

@@ -66,7 +66,7 @@ def test_random_mission_finishes_or_is_refused(seed):
     if not items:
         pytest.skip("no valid item drawn")
     params = ParamTable()
-    params.set("QS_CTRL", 0)  # pid or gpi legs only (USER_4 may switch)
+    params.set("QS_CTRL", 0)  # the baseline flies every piece (USER_4 may switch)
     v = Perfect(Commander(params, HOME, model=MODEL))
     c = v.c
     c.set_mission(items, v.t)

@@ -22,11 +22,12 @@ class FailsafeMixin:
         if self.flying and isinstance(self._step, Land) and on_ground and slow:
             self.flying = False
             self._landed_t_us = t_us
-            self.say(Severity.INFO, "Landing detected")
+            mission = self.mode is Mode.MISSION
+            self.say(Severity.INFO, "Landing detected: mission finished" if mission else "Landing detected")
             self._step = None
             self._steps.clear()
             self._hold_here(t_us)
-            if self.mode is Mode.MISSION:
+            if mission:
                 self.mission_state = MissionState.COMPLETE
         if not self.flying and self._landed_t_us is not None:
             delay = self.params.get("COM_DISARM_LAND")

@@ -18,6 +18,7 @@ from mission.geo import ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
 from mission.reference import Vec3
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
+from quadsitl.commander.motion import Hold
 from quadsitl.commander.steps import _ACCEPT_TIMEOUT_S, Goto, Land, MissionDone, Reached, Step, Wait
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -91,6 +92,13 @@ class ItemsMixin:
                 self.mission_state = MissionState.COMPLETE
                 self.say(Severity.INFO, "Mission finished" if err <= self.params.get("NAV_ACC_RAD")
                          else f"Mission finished {err:.1f} m from its end")
+        if plan.lands and t_s >= plan.duration_s and self.flying and self.mission_state is MissionState.ACTIVE:
+            # the plan ends above its landing point: land from there like every landing
+            # (Land step: QS_CTRL_GND's controller, touchdown detection, disarm)
+            self._mplan = None
+            self._set_traj(Hold(plan.end_pos_ned_m, plan.end_yaw_rad), t_us)
+            self._plan(t_us, [Land()])
+            return
         if plan.lands and self.flying and self.reference(t_us).pos_ned_m[2] > -0.5:
             # the plan's reference is at the ground: touchdown ends the mission
             v = est.vel_ned_m_s

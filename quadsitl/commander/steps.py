@@ -15,9 +15,9 @@ from mission.reference import Vec3
 from quadsitl.commander.motion import Brake, Descend, Hold, Move
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.guidance.settings import LAND_FINAL_ALT_M  # fast descent to here, then MPC_LAND_SPEED
 
 _ACCEPT_TIMEOUT_S = 10.0  # a go-to that never gets within its radius moves on after this
-_LAND_FINAL_ALT_M = 2.0  # fast descent down to here, then MPC_LAND_SPEED
 
 @dataclass(frozen=True, slots=True)
 class Goto:
@@ -72,8 +72,8 @@ class SequencerMixin:
     def _land_steps(self) -> list[Step]:
         (x, y, z), _ = self._ref_end()
         steps: list[Step] = []
-        if -z > _LAND_FINAL_ALT_M + 1.0:
-            steps.append(Goto((x, y, -_LAND_FINAL_ALT_M), None, None, 0.5))
+        if -z > LAND_FINAL_ALT_M + 1.0:
+            steps.append(Goto((x, y, -LAND_FINAL_ALT_M), None, None, 0.5))
         steps.append(Land())
         return steps
 
@@ -86,7 +86,7 @@ class SequencerMixin:
         if math.hypot(x, y) > 2.0:
             steps += [Goto((x, y, -alt), None, None, acc), Goto((0.0, 0.0, -alt), None, None, acc)]
         steps += [Goto((0.0, 0.0, -min(alt, p.get("RTL_DESCEND_ALT"))), None, None, acc)]
-        steps += [Goto((0.0, 0.0, -_LAND_FINAL_ALT_M), None, None, 0.5), Land()]
+        steps += [Goto((0.0, 0.0, -LAND_FINAL_ALT_M), None, None, 0.5), Land()]
         return steps
 
     def _start_next(self, t_us: int) -> None:

@@ -45,7 +45,7 @@ from mission.trajectory import (
 )
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
-from quadsitl.guidance.settings import MissionParams, Report, limits_from_model
+from quadsitl.guidance.settings import LAND_FINAL_ALT_M, MissionParams, Report, limits_from_model
 
 __all__ = ["MissionParams", "MissionPlan", "PlanError", "Report", "item_ned", "limits_from_model", "plan_mission"]
 
@@ -77,7 +77,7 @@ class MissionPlan:
         self.report = report
         self.end_pos_ned_m = end_pos_ned_m
         self.end_yaw_rad = end_yaw_rad
-        self.lands = lands  # True when the mission ends on the ground (LAND, RTL)
+        self.lands = lands  # True when the mission ends with a landing (LAND, RTL) from its end point
         self.hold_controller = hold_controller  # holds the end of a plan without pieces
         self._final = Hold(pos_ned_m=end_pos_ned_m, yaw_rad=end_yaw_rad)
 
@@ -374,14 +374,12 @@ def _single(w: _Walk, item: MissionItem) -> None:
             p = item_ned(item, w.home, w.pos)
             w.move_to((p[0], p[1], w.pos[2]), seq, what="move to land")
         yaw = math.radians(item.param4) if item.param4 is not None else None
-        w.move_to((w.pos[0], w.pos[1], 0.0), seq, yaw=yaw, vertical=True, what="landing")
-        w.lands = True
+        _descend_to_land(w, seq, yaw, "landing")
     elif cmd == Cmd.NAV_RETURN_TO_LAUNCH:
         alt = max(-w.pos[2], w.prm.rtl_alt_m if math.hypot(w.pos[0], w.pos[1]) > 1.0 else 0.0)
         w.move_to((w.pos[0], w.pos[1], -alt), seq, vertical=True, what="RTL climb")
         w.move_to((0.0, 0.0, w.pos[2]), seq, what="return")
-        w.move_to((0.0, 0.0, 0.0), seq, vertical=True, what="RTL landing")
-        w.lands = True
+        _descend_to_land(w, seq, None, "RTL landing")
     elif cmd == Cmd.NAV_DELAY:
         w.hold(item.param1 or 0.0)
     elif cmd == Cmd.CONDITION_YAW:
@@ -405,6 +403,15 @@ def _single(w: _Walk, item: MissionItem) -> None:
     else:  # pragma: no cover - mavlink_items refuses everything else
         raise PlanError(seq, f"command {cmd} not supported")
     w.reach(seq)
+
+
+def _descend_to_land(w: _Walk, seq: int, yaw: float | None, what: str) -> None:
+    """Descend to LAND_FINAL_ALT_M (if higher); the commander lands from there, as it lands
+    from any mode: at MPC_LAND_SPEED into the ground until touchdown is detected, flown by
+    QS_CTRL_GND's controller (a descent planned to rest at z = 0 would hover at the ground
+    on a noisy altitude instead of landing)."""
+    w.move_to((w.pos[0], w.pos[1], max(w.pos[2], -LAND_FINAL_ALT_M)), seq, yaw=yaw, vertical=True, what=what)
+    w.lands = True
 
 
 def _change_speed(w: _Walk, item: MissionItem) -> None:

@@ -18,6 +18,11 @@ from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import DEFAULT_CHOICE
 
 
+# Altitude above home from which every landing is the commander's Land step (MPC_LAND_SPEED
+# down to touchdown): the end of a planned mission's landing, and of Land and RTL.
+LAND_FINAL_ALT_M = 2.0
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MissionParams:
     """The planner's tunables; ``from_params`` reads the PX4-named parameters."""

@@ -13,6 +13,7 @@ from mission.mavlink_items import Cmd, Frame, MissionItem
 from mission.path import MotionMode, PathReference
 from mission.reference import FlatReference
 from quadsitl.guidance.mission import MissionParams, PlanError, plan_mission
+from quadsitl.guidance.settings import LAND_FINAL_ALT_M
 
 HOME = GeoPoint(lat_deg=47.3977418, lon_deg=8.5455939, alt_amsl_m=488.0)
 LIM = Limits(mass_kg=1.0, gravity_m_s2=9.81, max_thrust_n=20.0)
@@ -54,7 +55,8 @@ def test_square_reaches_each_waypoint_at_its_planned_time_and_holds_there():
             assert ctrl == "gpi" and isinstance(ref, FlatReference)
             assert ref.pos_ned_m == pytest.approx((n, e, -5.0), abs=6e-3)  # 1e-7° of latitude is 1.1 cm
             assert math.hypot(*ref.vel_ned_m_s) < 1e-6
-    assert plan.lands and plan.end_pos_ned_m[2] == pytest.approx(0.0)
+    # the plan ends above the landing point, where the commander lands (Land step, QS_CTRL_GND)
+    assert plan.lands and plan.end_pos_ned_m[2] == pytest.approx(-LAND_FINAL_ALT_M)
     assert plan.current_seq(reached[2] + 0.01) == 3
     assert plan.reached_between(reached[1] - 0.01, reached[1] + 0.01) == [1]
 

@@ -1,0 +1,179 @@
+"""The daemon's default flight, seen by pymavlink over loopback: QGroundControl missions
+(``.plan``) on GPS, flown by GPI (waypoints) and TFL (splines) without any controller item.
+
+Instances 46–47, ``--speed 8``, the iris profile's GPS with its default noise. The vehicle's
+own report of which controller flies (NAMED_VALUE_INT ``CTRL``, and a STATUSTEXT at each
+engagement) is read at each MISSION_ITEM_REACHED; the true position comes from SIM_STATE,
+which the daemon sends only when asked (SET_MESSAGE_INTERVAL): the simulator's truth on the
+wire, never read by the flight stack. Errors are measured against the true position:
+
+- waypoints (a stop at each): the truth when the item is reported reached, and after the
+  hold (the vehicle settled on it);
+- spline waypoints (a path: TFL tracks the speed along it, so it passes each point later
+  than the nominal time that reports it reached): the closest approach of the true track.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+from mission.formats import load_mission  # noqa: E402
+from mission.geo import GeoPoint, ned_from_geodetic  # noqa: E402
+from mission.mavlink_items import Cmd  # noqa: E402
+from quadsitl.cli import main  # noqa: E402
+from quadsitl.guidance.mission import item_ned  # noqa: E402
+
+from .daemon_proc import DaemonProcess  # noqa: E402
+
+pytestmark = pytest.mark.peer
+ML = mavutil.mavlink
+SPEED = "8"
+HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
+CTRL_NAMES = {-1: None, 0: "pid", 1: "gpi", 2: "tfl"}
+
+WAYPOINTS = """\
+items:
+  - takeoff: {alt_m: 5}
+  - waypoint: {ned_m: [10, 0], alt_m: 5, hold_s: 2}
+  - waypoint: {ned_m: [10, 10], alt_m: 5, hold_s: 2}
+  - waypoint: {ned_m: [0, 10], alt_m: 6, hold_s: 2}
+  - waypoint: {ned_m: [0, 0], alt_m: 5, hold_s: 2}
+  - rtl: {}
+"""
+SPLINE = """\
+items:
+  - takeoff: {alt_m: 4}
+  - speed: {kind: ground, m_s: 2}
+  - spline: {ned_m: [0, 0], alt_m: 4}
+  - spline: {ned_m: [8, -4], alt_m: 4}
+  - spline: {ned_m: [16, 0], alt_m: 5}
+  - spline: {ned_m: [12, 8], alt_m: 4}
+  - spline: {ned_m: [4, 8], alt_m: 4, hold_s: 1}
+  - land: {}
+"""
+
+
+def _connect(port: int, timeout_s: float = 15.0):
+    m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190,
+                                   dialect="common")
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if hb is not None and hb.get_srcComponent() == 1:
+            m.target_system, m.target_component = hb.get_srcSystem(), 1
+            return m
+    raise AssertionError("no heartbeat from the vehicle")
+
+
+def _command(m, cmd: int, *params: float) -> None:
+    p = list(params) + [0.0] * (7 - len(params))
+    m.mav.command_long_send(m.target_system, 1, cmd, 0, *p)
+
+
+def _truth_ned(msg) -> tuple[float, float, float]:
+    return ned_from_geodetic(msg.lat_int * 1e-7, msg.lon_int * 1e-7, msg.alt, HOME)
+
+
+def _fly(tmp_path: Path, instance: int, text: str, wall_s: float = 60.0) -> dict:
+    """Upload ``text`` as a QGC .plan, arm, start; follow the flight until the mission is done."""
+    (tmp_path / "m.yaml").write_text(text)
+    plan = tmp_path / "m.plan"
+    assert main(["mission", "convert", str(tmp_path / "m.yaml"), str(plan), "--global"]) == 0
+    items = load_mission(plan).items
+    run = {"items": items, "reached": {}, "track": [], "ctrl_seen": [], "texts": [], "complete": False}
+    with DaemonProcess(instance, speed=SPEED) as d:
+        assert main(["mission", "upload", str(plan), "--to", f"127.0.0.1:{d.api_port}"]) == 0
+        m = _connect(d.gcs_port)
+        m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                ML.MAVLINK_MSG_ID_SIM_STATE, 50_000, 0, 0, 0, 0, 0)  # 20 Hz simulated
+        time.sleep(1.0)
+        _command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+        _command(m, ML.MAV_CMD_MISSION_START, 0.0, 0.0)
+        ctrl, truth, last_hb = None, None, 0.0
+        deadline = time.monotonic() + wall_s
+        while time.monotonic() < deadline:
+            if time.monotonic() - last_hb > 0.5:
+                m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                last_hb = time.monotonic()
+            msg = m.recv_match(blocking=True, timeout=0.2)
+            if msg is None or msg.get_srcSystem() != m.target_system:
+                continue
+            kind = msg.get_type()
+            if kind == "SIM_STATE":
+                truth = _truth_ned(msg)
+                run["track"].append((truth, ctrl))
+            elif kind == "NAMED_VALUE_INT" and msg.name.rstrip("\x00") == "CTRL":
+                ctrl = CTRL_NAMES.get(msg.value, f"?{msg.value}")
+                if not run["ctrl_seen"] or run["ctrl_seen"][-1] != ctrl:
+                    run["ctrl_seen"].append(ctrl)
+            elif kind == "MISSION_ITEM_REACHED":
+                run["reached"][msg.seq] = (truth, ctrl, len(run["track"]))
+            elif kind == "STATUSTEXT":
+                run["texts"].append(msg.text)
+            elif kind == "MISSION_CURRENT" and getattr(msg, "mission_state", 0) == 5 and run["reached"]:
+                run["complete"] = True
+                break
+        m.close()
+    return run
+
+
+def _closest_m(track, point) -> float:
+    return min(math.dist(p, point) for p, _ in track)
+
+
+def test_a_qgc_waypoint_mission_on_gps_is_flown_by_gpi(tmp_path):
+    run = _fly(tmp_path, 46, WAYPOINTS)
+    items = run["items"]
+    assert run["complete"], run["texts"]
+    assert set(run["reached"]) == set(range(len(items)))
+    assert "Controller gpi: GPI trajectory tracking" in run["texts"]
+    assert not any("Controller pid" in t or "Controller tfl" in t for t in run["texts"]), run["texts"]
+    assert run["ctrl_seen"][0] in (None, "gpi") and set(run["ctrl_seen"]) <= {None, "gpi"}
+    report = []
+    for it in items:
+        if it.command != Cmd.NAV_WAYPOINT:
+            continue
+        wp = item_ned(it, HOME, (0.0, 0.0, 0.0))
+        truth, ctrl, k = run["reached"][it.seq]
+        settled = run["track"][min(k + 30, len(run["track"]) - 1)][0]  # 1.5 s later, still holding
+        report.append((it.seq, ctrl, math.dist(truth, wp), math.dist(settled, wp)))
+    print("waypoint: controller, true error when reached, after 1.5 s of hold:", report)
+    assert all(ctrl == "gpi" for _, ctrl, _, _ in report), report
+    # measured (3 runs): reached 0.11–0.29 m, settled 0.10–0.20 m (GPS fixes with the profile's noise)
+    assert max(e for _, _, e, _ in report) < 0.6, report
+    assert max(e for _, _, _, e in report) < 0.5, report
+    touchdown = run["track"][-1][0]
+    assert abs(touchdown[2]) < 0.05 and math.hypot(touchdown[0], touchdown[1]) < 0.6, touchdown
+
+
+def test_a_qgc_spline_mission_on_gps_is_flown_by_tfl(tmp_path):
+    run = _fly(tmp_path, 47, SPLINE)
+    items = run["items"]
+    assert run["complete"], run["texts"]
+    assert set(run["reached"]) == set(range(len(items)))
+    texts = run["texts"]
+    assert "Controller tfl: TFL path following" in texts and "Controller gpi: GPI trajectory tracking" in texts
+    # GPI takes off and brings it to the path, TFL flies the path, GPI lands
+    assert [c for c in run["ctrl_seen"] if c is not None] == ["gpi", "tfl", "gpi"], run["ctrl_seen"]
+    report = []
+    flown = [(p, c) for p, c in run["track"] if c == "tfl"]
+    for it in items:
+        if it.command != Cmd.NAV_SPLINE_WAYPOINT:
+            continue
+        wp = item_ned(it, HOME, (0.0, 0.0, 0.0))
+        _, ctrl, _ = run["reached"][it.seq]
+        report.append((it.seq, ctrl, _closest_m(flown, wp)))
+    print("spline waypoint: controller when reached, closest true approach:", report)
+    # the first point is where the path starts: reached as GPI hands over to TFL
+    assert report[0][1] in ("gpi", "tfl") and all(ctrl == "tfl" for _, ctrl, _ in report[1:]), report
+    # measured (3 runs): closest approach 0.05–0.31 m
+    assert max(e for _, _, e in report) < 0.6, report

@@ -29,7 +29,7 @@ def test_validate_reports_a_slow_down(tmp_path, capsys):
 
 def test_validate_refuses_an_unflyable_mission(tmp_path, capsys):
     f = tmp_path / "bad.yaml"
-    f.write_text("items:\n  - controller: {name: pid}\n  - circle: {ned_m: [0, 0], alt_m: 3, radius_m: 2}\n")
+    f.write_text("items:\n  - controller: {name: gpi}\n  - circle: {ned_m: [0, 0], alt_m: 3, radius_m: 2}\n")
     assert main(["mission", "validate", str(f)]) == 1
     assert "NOT FLYABLE" in capsys.readouterr().out
 

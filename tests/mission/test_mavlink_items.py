@@ -87,7 +87,7 @@ def test_non_int_frame_inside_item_int_is_accepted_as_mavproxy_sends_it():
         (dict(command=115, frame=2, param1=NAN), True, MissionResult.INVALID_PARAM1, "required"),
         (dict(command=31010, param1=-2.0), True, MissionResult.INVALID_PARAM1, "radius"),
         (dict(command=31012, frame=2, param1=9.0), True, MissionResult.INVALID_PARAM1, "kind"),
-        (dict(command=31013, frame=2, param1=3.0), True, MissionResult.INVALID_PARAM1, "controller"),
+        (dict(command=31013, frame=2, param1=4.0), True, MissionResult.INVALID_PARAM1, "controller"),
         (dict(command=93, frame=2, param1=5.0, param2=12.0), True, MissionResult.INVALID_PARAM2, "time-of-day"),
         (dict(mission_type=1), True, MissionResult.UNSUPPORTED, "mission_type"),
         (dict(seq=-1), True, MissionResult.INVALID_SEQUENCE, "seq"),

@@ -175,5 +175,6 @@ def test_a_qgc_spline_mission_on_gps_is_flown_by_tfl(tmp_path):
     print("spline waypoint: controller when reached, closest true approach:", report)
     # the first point is where the path starts: reached as GPI hands over to TFL
     assert report[0][1] in ("gpi", "tfl") and all(ctrl == "tfl" for _, ctrl, _ in report[1:]), report
-    # measured (3 runs): closest approach 0.05–0.31 m
-    assert max(e for _, _, e in report) < 0.6, report
+    # measured (3 runs): closest approach 0.05–0.19 m along the path, 0.29–0.31 m at its end
+    # (TFL's point stabilisation stops short of the end point; the gate passes within 1 m)
+    assert max(e for _, _, e in report[:-1]) < 0.5 and report[-1][2] < 0.9, report

@@ -1,0 +1,103 @@
+"""The daemon's default controllers on motion capture, in process and in lockstep (seeded,
+no sockets): the vehicle `quadsitl up --position-source mocap` builds, flying missions with
+no controller item. Errors are measured on the simulator's truth at each waypoint.
+
+On GPS the same flights are tested through pymavlink in ``tests/peers/test_default_controllers.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mission.formats.yaml_format import loads
+from mission.mavlink_items import Cmd
+from quadsitl.commander.state import ItemReached, MissionState
+from quadsitl.guidance.mission import item_ned
+from quadsitl.runtime.daemon import Daemon, DaemonConfig
+
+SQUARE = """\
+items:
+  - takeoff: {alt_m: 5}
+  - waypoint: {ned_m: [10, 0], alt_m: 5, hold_s: 1}
+  - waypoint: {ned_m: [10, 10], alt_m: 5, hold_s: 1}
+  - waypoint: {ned_m: [0, 10], alt_m: 6, hold_s: 1}
+  - waypoint: {ned_m: [0, 0], alt_m: 5, hold_s: 1}
+  - land: {}
+"""
+SPLINE = """\
+items:
+  - takeoff: {alt_m: 4}
+  - speed: {kind: ground, m_s: 2}
+  - spline: {ned_m: [0, 0], alt_m: 4}
+  - spline: {ned_m: [8, -4], alt_m: 4}
+  - spline: {ned_m: [16, 0], alt_m: 5}
+  - spline: {ned_m: [12, 8], alt_m: 4}
+  - spline: {ned_m: [4, 8], alt_m: 4, hold_s: 1}
+  - land: {}
+"""
+
+
+def _fly(text: str, *, cruise_m_s: float | None = None, sim_s: float = 90.0) -> dict:
+    d = Daemon(DaemonConfig(speed=None, instance=59, boot_targets=((), ()), position_source="mocap"))
+    if cruise_m_s is not None:
+        d.params.set("MPC_XY_CRUISE", cruise_m_s)
+    items = loads(text, "mission.yaml").items
+    es, c = d.es, d.commander
+    c.set_mission(items, 0)
+    es.run_until(3_000_000)
+    assert c.arm(es.t_us).ok and c.start_mission(es.t_us).ok
+    run = {"items": items, "reached": {}, "track": [], "texts": [], "max_tilt_deg": 0.0}
+    while es.t_us < sim_s * 1e6 and c.mission_state is not MissionState.COMPLETE:
+        es.run_until(es.t_us + 20_000)
+        tr = es.truth
+        run["track"].append((tr.pos_ned_m, es.stack.active))
+        for ev in c.drain_events():
+            if isinstance(ev, ItemReached):
+                run["reached"][ev.seq] = (tr.pos_ned_m, es.stack.active)
+            elif hasattr(ev, "text"):
+                run["texts"].append(ev.text)
+    run["complete"] = c.mission_state is MissionState.COMPLETE
+    return run
+
+
+def _waypoints(run: dict, command: int):
+    home = DaemonConfig().home
+    return [(it.seq, item_ned(it, home, (0.0, 0.0, 0.0))) for it in run["items"] if it.command == command]
+
+
+def test_a_waypoint_mission_on_mocap_is_flown_by_gpi_to_the_millimetre() -> None:
+    run = _fly(SQUARE, cruise_m_s=3.0)
+    assert run["complete"] and not any("impact" in t for t in run["texts"]), run["texts"]
+    errs = []
+    for seq, wp in _waypoints(run, Cmd.NAV_WAYPOINT):
+        truth, ctrl = run["reached"][seq]
+        assert ctrl == "gpi"
+        errs.append(math.dist(truth, wp))
+    # measured: 2–8 mm at each waypoint when it is reported reached
+    assert max(errs) < 0.025, errs
+    assert {c for _, c in run["track"] if c is not None} == {"gpi"}
+
+
+def test_a_spline_mission_on_mocap_is_flown_by_tfl() -> None:
+    run = _fly(SPLINE)
+    assert run["complete"] and not any("impact" in t for t in run["texts"]), run["texts"]
+    on_path = [p for p, c in run["track"] if c == "tfl"]
+    closest = [min(math.dist(p, wp) for p in on_path) for _, wp in _waypoints(run, Cmd.NAV_SPLINE_WAYPOINT)]
+    # measured: 2–10 cm at the points along the path (the closest approach of the true track,
+    # sampled at 50 Hz); 31 cm at its end, where TFL's point stabilisation stops short of the
+    # end point (the commander's gate passes within NAV_ACC_RAD, 1 m)
+    assert max(closest[:-1]) < 0.25 and closest[-1] < 0.9, closest
+    assert [c for i, (_, c) in enumerate(run["track"]) if c and (i == 0 or run["track"][i - 1][1] != c)] == ["gpi", "tfl", "gpi"]
+
+
+@pytest.mark.xfail(strict=True, reason="GPI (mocap defaults) loses control on a 10 m leg at the default "
+                   "MPC_XY_CRUISE 5 m/s: the tilt limit engages at 21°, thrust saturates and it flies off "
+                   "at 48° tilt, tens of metres from its track (for the GPI robustness work to fix)")
+def test_a_waypoint_mission_on_mocap_at_the_default_cruise_speed_does_not_crash() -> None:
+    run = _fly(SQUARE, sim_s=40.0)
+    assert not any("impact" in t or "Tracking error" in t for t in run["texts"]), run["texts"]
+    for seq, wp in _waypoints(run, Cmd.NAV_WAYPOINT):
+        if seq in run["reached"]:
+            assert math.dist(run["reached"][seq][0], wp) < 0.5

@@ -10,7 +10,7 @@ from mission.formats import load_mission
 from quadsitl.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
-NAMES = ["square.yaml", "helix.yaml", "tfl-paper.yaml", "spline-loop.yaml", "circle.yaml"]
+NAMES = ["square.yaml", "helix.yaml", "tfl-paper.yaml", "spline-loop.yaml", "circle.yaml", "waypoints.yaml", "splines.yaml"]
 
 
 @pytest.mark.parametrize("name", NAMES)

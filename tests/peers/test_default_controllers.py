@@ -1,6 +1,7 @@
 """The daemon's default flight, seen by pymavlink over loopback: QGroundControl missions
 (``.plan``) on GPS, flown by GPI (waypoints) and TFL (splines) without any controller item.
 
+``mission/examples/missions/waypoints.yaml`` and ``splines.yaml``, converted to ``.plan``.
 Instances 46–47, ``--speed 8``, the iris profile's GPS with its default noise. The vehicle's
 own report of which controller flies (NAMED_VALUE_INT ``CTRL``, and a STATUSTEXT at each
 engagement) is read at each MISSION_ITEM_REACHED; the true position comes from SIM_STATE,
@@ -32,6 +33,7 @@ from quadsitl.cli import main  # noqa: E402
 from quadsitl.guidance.mission import item_ned  # noqa: E402
 
 from .daemon_proc import DaemonProcess  # noqa: E402
+from .test_pymavlink_peer import connect  # noqa: E402
 
 pytestmark = pytest.mark.peer
 ML = mavutil.mavlink
@@ -39,39 +41,7 @@ SPEED = "8"
 HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 CTRL_NAMES = {-1: None, 0: "pid", 1: "gpi", 2: "tfl"}
 
-WAYPOINTS = """\
-items:
-  - takeoff: {alt_m: 5}
-  - waypoint: {ned_m: [10, 0], alt_m: 5, hold_s: 2}
-  - waypoint: {ned_m: [10, 10], alt_m: 5, hold_s: 2}
-  - waypoint: {ned_m: [0, 10], alt_m: 6, hold_s: 2}
-  - waypoint: {ned_m: [0, 0], alt_m: 5, hold_s: 2}
-  - rtl: {}
-"""
-SPLINE = """\
-items:
-  - takeoff: {alt_m: 4}
-  - speed: {kind: ground, m_s: 2}
-  - spline: {ned_m: [0, 0], alt_m: 4}
-  - spline: {ned_m: [8, -4], alt_m: 4}
-  - spline: {ned_m: [16, 0], alt_m: 5}
-  - spline: {ned_m: [12, 8], alt_m: 4}
-  - spline: {ned_m: [4, 8], alt_m: 4, hold_s: 1}
-  - land: {}
-"""
-
-
-def _connect(port: int, timeout_s: float = 15.0):
-    m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190,
-                                   dialect="common")
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-        if hb is not None and hb.get_srcComponent() == 1:
-            m.target_system, m.target_component = hb.get_srcSystem(), 1
-            return m
-    raise AssertionError("no heartbeat from the vehicle")
+EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
 
 
 def _command(m, cmd: int, *params: float) -> None:
@@ -83,16 +53,15 @@ def _truth_ned(msg) -> tuple[float, float, float]:
     return ned_from_geodetic(msg.lat_int * 1e-7, msg.lon_int * 1e-7, msg.alt, HOME)
 
 
-def _fly(tmp_path: Path, instance: int, text: str, wall_s: float = 60.0) -> dict:
-    """Upload ``text`` as a QGC .plan, arm, start; follow the flight until the mission is done."""
-    (tmp_path / "m.yaml").write_text(text)
+def _fly(tmp_path: Path, instance: int, example: str, wall_s: float = 60.0) -> dict:
+    """Upload ``example`` as a QGC .plan, arm, start; follow the flight until the mission is done."""
     plan = tmp_path / "m.plan"
-    assert main(["mission", "convert", str(tmp_path / "m.yaml"), str(plan), "--global"]) == 0
+    assert main(["mission", "convert", str(EXAMPLES / example), str(plan), "--global"]) == 0
     items = load_mission(plan).items
     run = {"items": items, "reached": {}, "track": [], "ctrl_seen": [], "texts": [], "complete": False}
     with DaemonProcess(instance, speed=SPEED) as d:
         assert main(["mission", "upload", str(plan), "--to", f"127.0.0.1:{d.api_port}"]) == 0
-        m = _connect(d.gcs_port)
+        m = connect(d.gcs_port, timeout_s=15.0)
         m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
                                 ML.MAVLINK_MSG_ID_SIM_STATE, 50_000, 0, 0, 0, 0, 0)  # 20 Hz simulated
         time.sleep(1.0)
@@ -131,7 +100,7 @@ def _closest_m(track, point) -> float:
 
 
 def test_a_qgc_waypoint_mission_on_gps_is_flown_by_gpi(tmp_path):
-    run = _fly(tmp_path, 46, WAYPOINTS)
+    run = _fly(tmp_path, 46, "waypoints.yaml")
     items = run["items"]
     assert run["complete"], run["texts"]
     assert set(run["reached"]) == set(range(len(items)))
@@ -148,7 +117,7 @@ def test_a_qgc_waypoint_mission_on_gps_is_flown_by_gpi(tmp_path):
         report.append((it.seq, ctrl, math.dist(truth, wp), math.dist(settled, wp)))
     print("waypoint: controller, true error when reached, after 1.5 s of hold:", report)
     assert all(ctrl == "gpi" for _, ctrl, _, _ in report), report
-    # measured (3 runs): reached 0.11–0.29 m, settled 0.10–0.20 m (GPS fixes with the profile's noise)
+    # measured (6 runs): reached 0.11–0.29 m, settled 0.10–0.20 m (GPS fixes with the profile's noise)
     assert max(e for _, _, e, _ in report) < 0.6, report
     assert max(e for _, _, _, e in report) < 0.5, report
     touchdown = run["track"][-1][0]
@@ -156,7 +125,7 @@ def test_a_qgc_waypoint_mission_on_gps_is_flown_by_gpi(tmp_path):
 
 
 def test_a_qgc_spline_mission_on_gps_is_flown_by_tfl(tmp_path):
-    run = _fly(tmp_path, 47, SPLINE)
+    run = _fly(tmp_path, 47, "splines.yaml")
     items = run["items"]
     assert run["complete"], run["texts"]
     assert set(run["reached"]) == set(range(len(items)))
@@ -175,6 +144,6 @@ def test_a_qgc_spline_mission_on_gps_is_flown_by_tfl(tmp_path):
     print("spline waypoint: controller when reached, closest true approach:", report)
     # the first point is where the path starts: reached as GPI hands over to TFL
     assert report[0][1] in ("gpi", "tfl") and all(ctrl == "tfl" for _, ctrl, _ in report[1:]), report
-    # measured (3 runs): closest approach 0.05–0.19 m along the path, 0.29–0.31 m at its end
+    # measured (6 runs): closest approach 0.03–0.26 m along the path, 0.29–0.37 m at its end
     # (TFL's point stabilisation stops short of the end point; the gate passes within 1 m)
     assert max(e for _, _, e in report[:-1]) < 0.5 and report[-1][2] < 0.9, report

@@ -8,42 +8,22 @@ On GPS the same flights are tested through pymavlink in ``tests/peers/test_defau
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
-from mission.formats.yaml_format import loads
+from mission.formats import load_mission
 from mission.mavlink_items import Cmd
 from quadsitl.commander.state import ItemReached, MissionState
 from quadsitl.guidance.mission import item_ned
 from quadsitl.runtime.daemon import Daemon, DaemonConfig
 
-SQUARE = """\
-items:
-  - takeoff: {alt_m: 5}
-  - waypoint: {ned_m: [10, 0], alt_m: 5, hold_s: 1}
-  - waypoint: {ned_m: [10, 10], alt_m: 5, hold_s: 1}
-  - waypoint: {ned_m: [0, 10], alt_m: 6, hold_s: 1}
-  - waypoint: {ned_m: [0, 0], alt_m: 5, hold_s: 1}
-  - land: {}
-"""
-SPLINE = """\
-items:
-  - takeoff: {alt_m: 4}
-  - speed: {kind: ground, m_s: 2}
-  - spline: {ned_m: [0, 0], alt_m: 4}
-  - spline: {ned_m: [8, -4], alt_m: 4}
-  - spline: {ned_m: [16, 0], alt_m: 5}
-  - spline: {ned_m: [12, 8], alt_m: 4}
-  - spline: {ned_m: [4, 8], alt_m: 4, hold_s: 1}
-  - land: {}
-"""
+EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
 
 
-def _fly(text: str, *, cruise_m_s: float | None = None, sim_s: float = 90.0) -> dict:
+def _fly(example: str, *, sim_s: float = 90.0) -> dict:
     d = Daemon(DaemonConfig(speed=None, instance=59, boot_targets=((), ()), position_source="mocap"))
-    if cruise_m_s is not None:
-        d.params.set("MPC_XY_CRUISE", cruise_m_s)
-    items = loads(text, "mission.yaml").items
+    items = load_mission(EXAMPLES / example).items
     es, c = d.es, d.commander
     c.set_mission(items, 0)
     es.run_until(3_000_000)
@@ -68,20 +48,21 @@ def _waypoints(run: dict, command: int):
 
 
 def test_a_waypoint_mission_on_mocap_is_flown_by_gpi_to_the_millimetre() -> None:
-    run = _fly(SQUARE, cruise_m_s=3.0)
+    run = _fly("square.yaml")  # at 3 m/s
     assert run["complete"] and not any("impact" in t for t in run["texts"]), run["texts"]
     errs = []
     for seq, wp in _waypoints(run, Cmd.NAV_WAYPOINT):
         truth, ctrl = run["reached"][seq]
         assert ctrl == "gpi"
         errs.append(math.dist(truth, wp))
-    # measured: 2–8 mm at each waypoint when it is reported reached
+    # measured: 2–8 mm at each waypoint when it is reported reached (print below)
+    print("true error at each waypoint (m):", errs)
     assert max(errs) < 0.025, errs
     assert {c for _, c in run["track"] if c is not None} == {"gpi"}
 
 
 def test_a_spline_mission_on_mocap_is_flown_by_tfl() -> None:
-    run = _fly(SPLINE)
+    run = _fly("splines.yaml")
     assert run["complete"] and not any("impact" in t for t in run["texts"]), run["texts"]
     on_path = [p for p, c in run["track"] if c == "tfl"]
     closest = [min(math.dist(p, wp) for p in on_path) for _, wp in _waypoints(run, Cmd.NAV_SPLINE_WAYPOINT)]
@@ -96,7 +77,7 @@ def test_a_spline_mission_on_mocap_is_flown_by_tfl() -> None:
                    "MPC_XY_CRUISE 5 m/s: the tilt limit engages at 21°, thrust saturates and it flies off "
                    "at 48° tilt, tens of metres from its track (for the GPI robustness work to fix)")
 def test_a_waypoint_mission_on_mocap_at_the_default_cruise_speed_does_not_crash() -> None:
-    run = _fly(SQUARE, sim_s=40.0)
+    run = _fly("waypoints.yaml", sim_s=40.0)  # at MPC_XY_CRUISE
     assert not any("impact" in t or "Tracking error" in t for t in run["texts"]), run["texts"]
     for seq, wp in _waypoints(run, Cmd.NAV_WAYPOINT):
         if seq in run["reached"]:

@@ -73,7 +73,7 @@ def test_a_spline_mission_on_mocap_is_flown_by_tfl() -> None:
     assert [c for i, (_, c) in enumerate(run["track"]) if c and (i == 0 or run["track"][i - 1][1] != c)] == ["gpi", "tfl", "gpi"]
 
 
-@pytest.mark.xfail(strict=True, reason="GPI (mocap defaults) loses control on a 10 m leg at the default "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="GPI (mocap defaults) loses control on a 10 m leg at the default "
                    "MPC_XY_CRUISE 5 m/s: the tilt limit engages at 21°, thrust saturates and it flies off "
                    "at 48° tilt, tens of metres from its track (for the GPI robustness work to fix)")
 def test_a_waypoint_mission_on_mocap_at_the_default_cruise_speed_does_not_crash() -> None:
@@ -82,3 +82,29 @@ def test_a_waypoint_mission_on_mocap_at_the_default_cruise_speed_does_not_crash(
     for seq, wp in _waypoints(run, Cmd.NAV_WAYPOINT):
         if seq in run["reached"]:
             assert math.dist(run["reached"][seq][0], wp) < 0.5
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="GPI (gps preset) loses control following an offboard position "
+                   "step (5 m, the OffboardFilter's reference): tilt and thrust saturate, hard impact at "
+                   "9 m/s; from the ground it never lifts off (the torque demand winds up against the ground "
+                   "contact) — for the GPI robustness work; the PID flies both")
+def test_an_offboard_position_step_is_flown_by_gpi_on_gps() -> None:
+    from quadsitl.commander.offboard import OffboardTarget
+    from quadsitl.commander.state import Mode
+
+    d = Daemon(DaemonConfig(speed=None, instance=59, boot_targets=((), ())))
+    es, c = d.es, d.commander
+    es.run_until(3_000_000)
+    assert c.arm(es.t_us).ok and c.takeoff(es.t_us, 5.0).ok
+    es.run_until(14_000_000)
+    target = OffboardTarget(pos_ned_m=(4.0, -3.0, -5.0), yaw_rad=0.0)
+
+    def stream(e) -> None:
+        c.on_offboard_target(e.t_us, target)
+        c.on_gcs_heartbeat(e.t_us)
+
+    es.add_observer(20_000, stream)
+    stream(es)
+    assert c.set_mode(Mode.OFFBOARD, es.t_us).ok
+    es.run_until(es.t_us + 10_000_000)
+    assert es.stack.active == "gpi" and math.dist(es.truth.pos_ned_m, target.pos_ned_m) < 0.5

@@ -96,3 +96,19 @@ def test_stored_gains_that_do_not_build_are_reset_at_boot_with_a_warning(tmp_pat
     assert d.params.get("QS_GPI_W_XY") == 6.0 and d.params.get("MPC_XY_CRUISE") == 4.0
     assert set(d.es.stack.controllers) == {"pid", "gpi", "tfl"}
     assert any("QS_GPI_W_XY" in t and "reset to default" in t for t in _texts(d))
+
+
+def test_sim_state_carries_the_truth_only_when_a_peer_asks_for_it() -> None:
+    from mission.geo import ned_from_geodetic
+
+    d = Daemon(CFG)
+    es = d.es
+    es.run_until(1_000_000)
+    assert not [m for m in _decode(d, d.link.tick(es.t_us)) if m.get_type() == "SIM_STATE"]
+    assert d.link.streams.set_interval(M.MAVLINK_MSG_ID_SIM_STATE, 100_000, es.t_us).name == "ACCEPTED"
+    sims = [m for m in _decode(d, d.link.tick(es.t_us)) if m.get_type() == "SIM_STATE"]
+    assert len(sims) == 1
+    s = sims[0]
+    ned = ned_from_geodetic(s.lat_int * 1e-7, s.lon_int * 1e-7, s.alt, CFG.home)
+    assert ned == pytest.approx(es.truth.pos_ned_m, abs=0.015)  # 1e-7° is 1.1 cm
+    assert (s.q1, s.q2, s.q3, s.q4) == pytest.approx(es.truth.q_ned_frd, abs=1e-6)

@@ -350,8 +350,6 @@ def test_offboard_position_stream_then_hold_when_it_stops():
         # (tests/scenarios/test_daemon_defaults.py, a strict xfail).
         m.mav.param_set_send(d.sysid, 1, b"QS_CTRL", 0.0, ML.MAV_PARAM_TYPE_REAL32)
         assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL" and v.param_value == 0.0)
-        m.mav.param_set_send(d.sysid, 1, b"QS_CTRL_GND", 0.0, ML.MAV_PARAM_TYPE_REAL32)
-        assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL_GND" and v.param_value == 0.0)
         mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
         target = (4.0, -3.0, -5.0)
 

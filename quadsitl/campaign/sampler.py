@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from firmware_sim.schema import SchemaError
+from quadsitl.control.registry import DEFAULT_CHOICE
 from quadsitl.campaign.spec import (
     _MISSING,
     Campaign,
@@ -141,7 +142,7 @@ def _scenario_for(part: Part, scenario: Mapping[str, Any], controller: str) -> d
     sc = copy.deepcopy(dict(scenario))
     if controller in part.controller_profiles:
         sc["controller_profile"] = copy.deepcopy(dict(part.controller_profiles[controller]))
-    elif controller != sc.get("controller", "pid"):
+    elif controller != sc.get("controller", DEFAULT_CHOICE):
         sc["controller_profile"] = {}
     sc["controller"] = controller
     return sc
@@ -164,7 +165,13 @@ def _flights(campaign: Campaign, validate: bool) -> list[FlightTask]:
         if validate:
             _check_dimensions(campaign, part)
         for sample, values, scenario in sample_part(campaign, part):
-            if validate:  # the controllers' own part was checked on the base
+            if validate and sample == 0:
+                # every controller on a whole sample: the kind of reference it must fly (a
+                # trajectory or a path) is known only once the reference dimension is drawn
+                for ctrl in part.controllers:
+                    _check_scenario(_scenario_for(part, scenario, ctrl), src, f"{part.name} sample 0",
+                                    key="controllers", controller=True)
+            elif validate:  # the controllers' own part was checked on the first sample
                 _check_scenario(_scenario_for(part, scenario, part.controllers[0]), src,
                                 f"{part.name} sample {sample}")
             for ctrl in part.controllers:
@@ -175,17 +182,17 @@ def _flights(campaign: Campaign, validate: bool) -> list[FlightTask]:
 
 
 def _check_dimensions(campaign: Campaign, part: Part) -> None:
-    """The base with every controller, then each dimension alone on the base, so that an
-    error names the dimension's key."""
+    """Each dimension alone on the base, so that an error names the dimension's key; flown
+    by whichever controller flies the base's reference (``paper``), as the controllers are
+    checked on the first whole sample."""
     src = str(campaign.source)
-    for ctrl in part.controllers:
-        _check_scenario(_scenario_for(part, part.base, ctrl), src, "base", key="base", controller=True)
+    _check_scenario(_scenario_for(part, part.base, DEFAULT_CHOICE), src, "base", key="base")
     profile = _profile_base(part.base, campaign.source)
     for dim in part.dimensions:
         sc = copy.deepcopy(dict(part.base))
         rng = dim.stream(campaign.sampler_seed, part.index, 0)
         _apply(dim, sc, {}, dim.grid[0] if dim.grid else None, rng, profile)
-        _check_scenario(_scenario_for(part, sc, part.controllers[0]), src, "", key=dim.where,
+        _check_scenario(_scenario_for(part, sc, DEFAULT_CHOICE), src, "", key=dim.where,
                         dim=dim, controller=dim.path[0] in ("vehicle", "vehicle_overrides", "model_error", "rates"))
 
 

@@ -5,6 +5,7 @@ never reads them. Checked twice: no module outside the runtime's simulator wirin
 from __future__ import annotations
 
 import ast
+import re
 import sys
 from pathlib import Path
 
@@ -16,11 +17,14 @@ READER_MODULES = {"quadsitl.runtime.sim_params", "quadsitl.runtime.failure_injec
 NAMES = tuple(s.name for s in SIM_PARAMS)
 
 
+# a parameter's name as a word of a string (SIM_STATE, the MAVLink message, is no parameter)
+_NAME_RE = re.compile(r"\b(" + "|".join(map(re.escape, NAMES)) + r")\b")
+
+
 def _mentions(path: Path) -> list[str]:
     tree = ast.parse(path.read_text(), filename=str(path))
     return [n.value for n in ast.walk(tree)
-            if isinstance(n, ast.Constant) and isinstance(n.value, str)
-            and (n.value.startswith("SIM_") or "SYS_FAILURE_EN" in n.value)]
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and _NAME_RE.search(n.value)]
 
 
 def test_only_the_simulator_wiring_names_sim_parameters() -> None:

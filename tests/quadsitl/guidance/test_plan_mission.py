@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -12,6 +13,7 @@ from mission.mavlink_items import Cmd, Frame, MissionItem
 from mission.path import MotionMode, PathReference
 from mission.reference import FlatReference
 from quadsitl.guidance.mission import MissionParams, PlanError, plan_mission
+from quadsitl.guidance.settings import LAND_FINAL_ALT_M
 
 HOME = GeoPoint(lat_deg=47.3977418, lon_deg=8.5455939, alt_amsl_m=488.0)
 LIM = Limits(mass_kg=1.0, gravity_m_s2=9.81, max_thrust_n=20.0)
@@ -53,7 +55,8 @@ def test_square_reaches_each_waypoint_at_its_planned_time_and_holds_there():
             assert ctrl == "gpi" and isinstance(ref, FlatReference)
             assert ref.pos_ned_m == pytest.approx((n, e, -5.0), abs=6e-3)  # 1e-7° of latitude is 1.1 cm
             assert math.hypot(*ref.vel_ned_m_s) < 1e-6
-    assert plan.lands and plan.end_pos_ned_m[2] == pytest.approx(0.0)
+    # the plan ends above the landing point, where the commander lands (Land step, QS_CTRL_GND)
+    assert plan.lands and plan.end_pos_ned_m[2] == pytest.approx(-LAND_FINAL_ALT_M)
     assert plan.current_seq(reached[2] + 0.01) == 3
     assert plan.reached_between(reached[1] - 0.01, reached[1] + 0.01) == [1]
 
@@ -142,10 +145,38 @@ def test_spline_path_respects_curvature_against_tilt():
     assert ctrl in ("tfl", "gpi")
 
 
-def test_circle_is_refused_when_pid_is_chosen():
-    items = [do(0, Cmd.USER_4_CONTROLLER, 0.0), local(1, Cmd.USER_1_PATH_CIRCLE, 0.0, 0.0, 3.0, param1=2.0)]
-    with pytest.raises(PlanError, match="tfl"):
+def test_circle_is_refused_when_gpi_is_chosen():
+    items = [do(0, Cmd.USER_4_CONTROLLER, 1.0), local(1, Cmd.USER_1_PATH_CIRCLE, 0.0, 0.0, 3.0, param1=2.0)]
+    with pytest.raises(PlanError, match="path controller.*USER_4 chose gpi"):
         plan_mission(items, home=HOME, limits=LIM)
+    with pytest.raises(PlanError, match="QS_CTRL chose gpi"):
+        plan_mission([dataclasses.replace(items[1], seq=0)], home=HOME, limits=LIM,
+                     params=MissionParams(controller="gpi"))
+
+
+MIXED = [MissionItem(seq=0, frame=6, command=Cmd.NAV_TAKEOFF, z=3.0),
+         local(1, Cmd.NAV_WAYPOINT, 6.0, 0.0, 3.0), local(2, Cmd.NAV_WAYPOINT, 6.0, 6.0, 3.0),
+         local(3, Cmd.NAV_SPLINE_WAYPOINT, 0.0, 6.0, 3.0), local(4, Cmd.NAV_SPLINE_WAYPOINT, -4.0, 2.0, 3.0),
+         local(5, Cmd.NAV_SPLINE_WAYPOINT, 0.0, 0.0, 3.0)]
+
+
+@pytest.mark.parametrize("choice, traj, path, paths", [
+    ("paper", "gpi", "tfl", 1),  # the default: GPI trajectories, TFL paths
+    ("pid", "pid", "pid", 1),  # the baseline flies the same pieces
+    ("gpi", "gpi", None, 0),  # spline runs become trajectory knots
+    ("tfl", "gpi", "tfl", 1),  # waypoint runs become paths too (one path with the splines)
+])
+def test_the_controller_choice_says_who_flies_trajectories_and_paths(choice, traj, path, paths):
+    from quadsitl.control.registry import RefKind, check_flies
+    from quadsitl.guidance.paths import PathPiece
+
+    plan = plan_mission(MIXED, home=HOME, limits=LIM, params=MissionParams(controller=choice))
+    path_pieces = [p.controller for p in plan.pieces if isinstance(p.body, PathPiece)]
+    assert {p.controller for p in plan.pieces if not isinstance(p.body, PathPiece)} == {traj}
+    assert path_pieces == [path] * paths
+    for k in range(int(plan.duration_s) + 3):  # every setpoint's reference fits its controller
+        ctrl, ref = plan.setpoint(float(k))
+        check_flies(ctrl, RefKind.PATH if isinstance(ref, PathReference) else RefKind.TRAJECTORY)
 
 
 def test_condition_yaw_turns_in_place_and_locks_the_heading():

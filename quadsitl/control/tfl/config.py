@@ -29,9 +29,15 @@ class TflConfig:
     # point / speed / acceleration become smooth references with fed-forward derivatives
     # (a raw step would ask for a torque step, and negative rotor thrusts). 0: none (paper).
     motion_filter_rad_s: float = 1.2
-    # Gentle entry: the transverse position error fed to (18) is clipped to this, so a
-    # vehicle off the path approaches at a bounded rate instead of with the full linear gain.
-    transverse_clip_m: float = 0.3
+    # Transverse entry reference (not the paper's): (18) acts on ξ − ξ*, with ξ* seeded at the
+    # vehicle on engaging and brought to 0 by (s + w)⁴ (derivatives fed forward). A vehicle
+    # up to 2 m off then approaches at the filter's pace while the error loop keeps the designed
+    # poles; w = 0: none (the paper: the full linear gain on the whole offset).
+    entry_filter_rad_s: float = 1.2
+    # The position error fed to (18) is clipped to this (a gust or a fix jump far off asks no
+    # more than the clip's worth of tilt); ∫ξ keeps integrating the clipped error, so a steady
+    # disturbance that pushed the vehicle past it is still cancelled.
+    transverse_clip_m: float = 1.0
     tube_radius_m: float = 10.0  # projection is trusted within this distance of the path
     engage_max_dist_m: float = 5.0  # CANNOT_ENGAGE farther than this from the path
     engage_max_tilt_rad: float = 0.6
@@ -39,6 +45,13 @@ class TflConfig:
     min_thrust_frac: float = 0.15  # ζ₁ ≥ this × weight (D ∝ ζ₁², singular at zero thrust)
     max_thrust_frac: float = 0.95  # ζ₁ ≤ this × the sum of rotor maxima
     rotor_lag_compensation: bool = True  # command ζ₁ + τ_rotor ζ₂ so lagged rotors deliver ζ₁
+    # Drag in the model (not the paper's, whose model has none): the vehicle model's linear body
+    # drag K = c/m enters p̈ = g e₃ − (T/m) b₃ − R K Rᵀ v, so the jets and D (``outputs``) are
+    # exact for it. Without it the drag (0.6 m/s² at 1.5 m/s on the iris) is an unmodelled
+    # acceleration whose transverse jerk 2κvȧ changes with the curvature: ∫ξ cannot follow it,
+    # 14 cm RMS on a tilted ellipse (1.8 cm with it). Ground velocity stands for the air-relative
+    # one: a steady wind then leaves a near-constant R K Rᵀ w, which ∫ξ cancels.
+    drag_model: bool = True
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
     # acceleration error of that chain), a yaw angular acceleration error of
@@ -61,8 +74,9 @@ class TflConfig:
                 raise ValueError(f"{name}: must be > 0")
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
-        if not self.motion_filter_rad_s >= 0.0:
-            raise ValueError("motion_filter_rad_s: must be ≥ 0")
+        for name in ("motion_filter_rad_s", "entry_filter_rad_s"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name}: must be ≥ 0")
         if not 0.0 < self.min_thrust_frac < 1.0:
             raise ValueError("min_thrust_frac must be in (0, 1)")
         if not 0.0 < self.max_thrust_frac <= 1.0:

@@ -85,6 +85,8 @@ class TflController:
         self._tmin = cfg.min_thrust_frac * self._weight
         self._tmax = cfg.max_thrust_frac * model.max_total_thrust_n
         self._tau_r = sum(r.time_constant_s for r in model.rotors) / len(model.rotors)
+        cd = model.linear_drag_frd_n_s_m
+        self._drag = tuple(c / self._m for c in cd) if cfg.drag_model and any(cd) else None
         # wrench (T, τx, τy, τz) = W · rotor thrusts (FRD: force −T e₃ at r gives τ = (−r_y T, r_x T, 0))
         W = np.array([[1.0] * len(model.rotors),
                       [-r.pos_frd_m[1] for r in model.rotors],
@@ -100,6 +102,7 @@ class TflController:
         self._gyaw = chain_gains(cfg.yaw_poles, 2, None, cfg.integral_yaw_acc_limit_rad_s2)
         self._fcoef = {n: tuple(math.comb(n, i) * cfg.motion_filter_rad_s ** (n - i) for i in range(n))
                        for n in (2, 3, 4)}
+        self._ecoef = tuple(math.comb(4, i) * cfg.entry_filter_rad_s ** (4 - i) for i in range(4))
         self._hold_kp, self._hold_kd = _HOLD_WN ** 2, 2.0 * _HOLD_ZETA * _HOLD_WN
         self._reset(model.weight_n)
 
@@ -110,6 +113,7 @@ class TflController:
         self._lam: float | None = None
         self._path: object | None = None
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
+        self._xref: list[list[float]] | None = None  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
         self._mode: MotionMode | None = None
         self._filt: list[float] = []
         self._engaged = False
@@ -166,6 +170,7 @@ class TflController:
         thrust = self._m * (self._g + _HOLD_KV * est.vel_ned_m_s[2]) / max(r22, 0.5)
         thrust = min(max(thrust, self._tmin), self._tmax)
         self._z1, self._z2 = min(max(thrust, self._tmin), self._tmax), 0.0
+        self._xref = None  # wherever the hold leaves it, TFL re-enters from there
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau),
                              status=status, reason=reason)
 
@@ -183,6 +188,7 @@ class TflController:
         cfg, path = self.cfg, ref.path
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
+            self._xref = None
         p = est.pos_ned_m
         R = quat_to_dcm(est.q_ned_frd)
         tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
@@ -207,7 +213,7 @@ class TflController:
         s0 = proj.lam if path.unit_speed else path.arc_length(proj.lam)
         xi1, xi2, eta1, eta2, lf4, D, extra = evaluate(
             path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw)
+            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw, self._drag)
         mode, value = ref.motion_at(t_us * 1e-6)
         first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
         if mode is not self._mode:  # (re)start the prefilter where the vehicle is: bumpless
@@ -218,16 +224,32 @@ class TflController:
             if (proj.lam >= hi and value > 0.0) or (proj.lam <= lo and value < 0.0):
                 value = 0.0
         # ---- auxiliary controllers (eqs. 18–20)
+        # Transverse (18) on the error to an entry reference ξⱼ* (``entry_filter_rad_s``):
+        # seeded at the vehicle's (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ), so the error starts at zero, and driven to
+        # the path by (s + w)⁴ with ξⱼ*⁽⁴⁾ fed forward: the error dynamics keep the designed
+        # poles, and the vehicle approaches at the filter's pace, not the loop's.
         clip = cfg.transverse_clip_m
         kx = self._gx.k
         off = 1 if self._gx.integral else 0
+        we = cfg.entry_filter_rad_s
+        xref = self._xref
+        if xref is None:
+            xref = self._xref = [list(xi1), list(xi2)] if we > 0.0 else [[0.0] * 4, [0.0] * 4]
+        ec = self._ecoef
         v = [0.0] * 4
+        xtop = [0.0, 0.0]
+        xerr = [0.0, 0.0]
         for j, (xi, integ) in enumerate(((xi1, self._ix1), (xi2, self._ix2))):
-            e0 = min(max(xi[0], -clip), clip)
-            acc = kx[off] * e0 + kx[off + 1] * xi[1] + kx[off + 2] * xi[2] + kx[off + 3] * xi[3]
+            r = xref[j]
+            if we > 0.0:
+                xtop[j] = -sum(c * x for c, x in zip(ec, r))
+            e0 = min(max(xi[0] - r[0], -clip), clip)
+            xerr[j] = e0
+            acc = (kx[off] * e0 + kx[off + 1] * (xi[1] - r[1]) + kx[off + 2] * (xi[2] - r[2])
+                   + kx[off + 3] * (xi[3] - r[3]))
             if off:
                 acc += kx[0] * integ
-            v[j] = -acc
+            v[j] = xtop[j] - acc
         # Along the path (eq. 19) behind a reference prefilter (s + w)ⁿ: a step in s_ref, v_ref
         # or a_ref becomes a smooth reference with derivatives, fed forward; w = 0 is the
         # paper's law on the raw reference.
@@ -274,11 +296,11 @@ class TflController:
             status, reason = ControlStatus.DEGRADED, proj.reason
         # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
         if status is ControlStatus.OK:
+            # ∫ξ integrates the clipped error also beyond the clip: frozen there, a disturbance
+            # that pushes the vehicle past the clip would win for good (the P term is capped)
             lim = self._gx.integral_limit
-            if abs(xi1[0]) < clip:
-                self._ix1 = min(max(self._ix1 + xi1[0] * dt, -lim), lim)
-            if abs(xi2[0]) < clip:
-                self._ix2 = min(max(self._ix2 + xi2[0] * dt, -lim), lim)
+            self._ix1 = min(max(self._ix1 + xerr[0] * dt, -lim), lim)
+            self._ix2 = min(max(self._ix2 + xerr[1] * dt, -lim), lim)
             lim = ge.integral_limit
             self._ieta = min(max(self._ieta + err[0] * dt, -lim), lim)
             lim = gy.integral_limit
@@ -287,6 +309,13 @@ class TflController:
             for i in range(n - 1):
                 filt[i] += filt[i + 1] * dt
             filt[n - 1] += top * dt
+        if we > 0.0:
+            for j in range(2):
+                r = xref[j]
+                r[0] += r[1] * dt
+                r[1] += r[2] * dt
+                r[2] += r[3] * dt
+                r[3] += xtop[j] * dt
         z1 = self._z1 + self._z2 * dt + 0.5 * u[0] * dt * dt
         z2 = self._z2 + u[0] * dt
         if z1 < self._tmin or z1 > self._tmax:

@@ -64,6 +64,53 @@ def _rsqrt(a, n=5):
     return y
 
 
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _drag_jet(c, R, w, wd, K):
+    """Add the body linear drag to the position jet ``c`` in place; return B_b (body 3×3).
+
+    f = R K Rᵀ v is the drag acceleration (p̈ gets −f); with body coordinates x_b = Rᵀx and
+    ẋ_b = Rᵀẋ − ω × x_b: ḟ = R(ω × h + K v̇_b), h = K v_b, and f̈ = R(ω × f_b1 + ω̇ × h +
+    ω × ḣ + K v̈_b). ω̇ (an input through τ) enters f̈ as R B_b ω̇ with B_b = K[v_b]× − [h]×:
+    the drift ω̇ goes into the jet, B_b into D.
+    """
+    r = ((R[0][0], R[1][0], R[2][0]), (R[0][1], R[1][1], R[2][1]), (R[0][2], R[1][2], R[2][2]))
+
+    def to_body(x):
+        return tuple(ri[0] * x[0] + ri[1] * x[1] + ri[2] * x[2] for ri in r)
+
+    def to_world(i, y):
+        return r[0][i] * y[0] + r[1][i] * y[1] + r[2][i] * y[2]
+
+    kx, ky, kz = K
+    vb = to_body((c[0][1], c[1][1], c[2][1]))
+    h = (kx * vb[0], ky * vb[1], kz * vb[2])
+    for i in range(3):
+        c[i][2] -= 0.5 * to_world(i, h)
+    ab = to_body((2.0 * c[0][2], 2.0 * c[1][2], 2.0 * c[2][2]))
+    wv = _cross(w, vb)
+    vbd = (ab[0] - wv[0], ab[1] - wv[1], ab[2] - wv[2])
+    hd = (kx * vbd[0], ky * vbd[1], kz * vbd[2])
+    wh = _cross(w, h)
+    fb1 = (wh[0] + hd[0], wh[1] + hd[1], wh[2] + hd[2])
+    for i in range(3):
+        c[i][3] -= to_world(i, fb1) / 6.0
+    jb = to_body((6.0 * c[0][3], 6.0 * c[1][3], 6.0 * c[2][3]))
+    wa, wdv, wvd = _cross(w, ab), _cross(wd, vb), _cross(w, vbd)
+    vbdd = tuple(jb[k] - wa[k] - wdv[k] - wvd[k] for k in range(3))
+    a, b, e = _cross(w, fb1), _cross(wd, h), _cross(w, hd)
+    fb2 = (a[0] + b[0] + e[0] + kx * vbdd[0], a[1] + b[1] + e[1] + ky * vbdd[1],
+           a[2] + b[2] + e[2] + kz * vbdd[2])
+    for i in range(3):
+        c[i][4] -= to_world(i, fb2) / 24.0
+    # B_b = K[v_b]× − [h]×, [x]× the cross-product matrix
+    return ((0.0, -kx * vb[2] + h[2], kx * vb[1] - h[1]),
+            (ky * vb[2] - h[2], 0.0, -ky * vb[0] + h[0]),
+            (-kz * vb[1] + h[1], kz * vb[0] - h[0], 0.0))
+
+
 def _atan2_jet2(x0, x1, x2, y0, y1, y2):
     """Heading atan2(y, x) and its 1st, 2nd time derivatives from jets (coefficients)."""
     xd, yd, xdd, ydd = x1, y1, 2.0 * x2, 2.0 * y2
@@ -74,12 +121,13 @@ def _atan2_jet2(x0, x1, x2, y0, y1, y2):
     return math.atan2(y0, x0), rate, acc
 
 
-def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_cmd):
+def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_cmd, drag=None):
     """All TFL quantities at one state (plain floats).
 
     Parameters: ``path`` a curve; ``lam0`` = ϖ(p) and ``g_lam`` its G_λ; ``s0`` = S(lam0);
     p, v NED; R = R_ned_frd rows; w body rate FRD; T, Tdot = ζ₁, ζ₂; m, grav; J, Jinv as
-    3×3 row tuples; ``yaw_cmd`` a ``mission.paths.reference.YawCommand``.
+    3×3 row tuples; ``yaw_cmd`` a ``mission.paths.reference.YawCommand``; ``drag`` None or
+    the body linear drag per kilogram K = (c_x, c_y, c_z)/m, 1/s (see the module docstring).
 
     Returns ``(xi1, xi2, eta1, eta2, lf4, D, extras)``: xi1, xi2, eta1 4-tuples
     (value, 1st, 2nd, 3rd time derivative), eta2 = (π₂, π̇₂), lf4 = (L_f⁴s₁, L_f⁴s₂, L_f⁴S,
@@ -107,6 +155,9 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
         snap = -2.0 * tdm * db3 - tm * ddb3
         ci = c[i]
         ci[0], ci[1], ci[2], ci[3], ci[4] = p[i], v[i], 0.5 * acc, jerk / 6.0, snap / 24.0
+    drag_in = None
+    if drag is not None:
+        drag_in = _drag_jet(c, R, w, (wdx, wdy, wdz), drag)
 
     # ---- projection jet λ(t): solve Φ(t) = (σ(λ(t)) − p(t))·σ′(λ(t)) = 0 order by order
     d = path.derivs(lam0, 5)
@@ -200,9 +251,14 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
         gb = gF[0] * b3[0] + gF[1] * b3[1] + gF[2] * b3[2]
         g1 = gF[0] * r1[0] + gF[1] * r1[1] + gF[2] * r1[2]
         g2 = gF[0] * r2[0] + gF[1] * r2[1] + gF[2] * r2[2]
-        rows.append((-gb / m, -tm * (Jinv[1][0] * g1 - Jinv[0][0] * g2),
-                     -tm * (Jinv[1][1] * g1 - Jinv[0][1] * g2),
-                     -tm * (Jinv[1][2] * g1 - Jinv[0][2] * g2)))
+        # ∂F⁽⁴⁾/∂ω̇ as a body row: thrust tilting (T/m)(−g₂, g₁, 0), plus drag (∇F)_bᵀ B_b
+        wr = [-tm * g2, tm * g1, 0.0]
+        if drag_in is not None:
+            for k in range(3):
+                wr[k] += g1 * drag_in[0][k] + g2 * drag_in[1][k] + gb * drag_in[2][k]
+        rows.append((-gb / m, -(wr[0] * Jinv[0][0] + wr[1] * Jinv[1][0] + wr[2] * Jinv[2][0]),
+                     -(wr[0] * Jinv[0][1] + wr[1] * Jinv[1][1] + wr[2] * Jinv[2][1]),
+                     -(wr[0] * Jinv[0][2] + wr[1] * Jinv[1][2] + wr[2] * Jinv[2][2])))
     rows.append((0.0, cyaw_y * Jinv[1][0] + cyaw_z * Jinv[2][0],
                  cyaw_y * Jinv[1][1] + cyaw_z * Jinv[2][1], cyaw_y * Jinv[1][2] + cyaw_z * Jinv[2][2]))
     xi1 = (s1[0], s1[1], 2.0 * s1[2], 6.0 * s1[3])

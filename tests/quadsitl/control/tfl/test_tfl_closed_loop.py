@@ -102,12 +102,28 @@ CASES = {
 }
 
 
+def _entry(w: float, chain: list[float], n_steps: int) -> np.ndarray:
+    """ξ*(t) of the entry reference (s + w)⁴ from (ξ, ξ̇, ξ̈, ξ⃛) at t = 0."""
+    A = np.zeros((4, 4))
+    A[:-1, 1:] = np.eye(3)
+    A[-1, :] = [-w**4, -4 * w**3, -6 * w**2, -4 * w]  # (s + w)⁴ = s⁴ + 4w s³ + 6w² s² + 4w³ s + w⁴
+    step = expm(A * DT)
+    z = np.array(chain, dtype=float)
+    out = []
+    for _ in range(n_steps):
+        out.append(z[0])
+        z = step @ z
+    return np.array(out)
+
+
+@pytest.mark.parametrize("entry", [False, True])
 @pytest.mark.parametrize("case", list(CASES))
-def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
+def test_closed_loop_is_linear_with_the_designed_poles(case: str, entry: bool) -> None:
     path, motion, yaw = CASES[case]
     ref = PathReference(path=path, motion=motion, yaw=yaw)
     cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False, "motion_filter_rad_s": 0.0,
-           "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3}  # linear: no clamps
+           "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3,  # linear: no clamps
+           "entry_filter_rad_s": 1.5 if entry else 0.0}
     ctrl = make(_model(), cfg, DT)
     poles = ctrl.cfg
     # Given: hovering 0.3 m right of and 0.2 m below the start of the path, nose 0.3 rad off
@@ -133,9 +149,13 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
                     sig["eta13_accel_m_s2"]))
         x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m))
     log = np.array(log)
-    # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles
+    # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles; with
+    # the entry reference the error to it starts (and so stays) at zero, and ξ is ξ*: (s + w)⁴
     for j, xi in enumerate((xi1, xi2)):
-        pred = _linear(poles.transverse_poles, list(xi), n)
+        if entry:
+            pred = _entry(1.5, list(xi), n)
+        else:
+            pred = _linear(poles.transverse_poles, list(xi), n)
         assert np.max(np.abs(log[:, j] - pred)) < 5e-4
     # the along-path error its chain, the yaw error its chain
     if motion.mode is MotionMode.POINT:

@@ -87,10 +87,10 @@ def test_tilt_near_the_singular_attitude_degrades_to_attitude_hold() -> None:
 
 
 def test_infeasible_rotor_thrusts_scale_the_auxiliary_inputs_into_the_limits() -> None:
-    # Given a 2 m offset and no entry clip, the linear design asks for a roll torque that
+    # Given a 2 m offset, no entry reference nor clip, the linear design asks for a roll torque that
     # needs a negative rotor thrust on the paper's vehicle (0 ≤ T ≤ 10 N per rotor)
     model = _model()
-    ctrl = make(model, {"transverse_clip_m": 5.0}, 0.002)
+    ctrl = make(model, {"transverse_clip_m": 5.0, "entry_filter_rad_s": 0.0}, 0.002)
     est = _est((0.0, 2.0, -3.0))
     ctrl.engage(0, est, 9.8)
     out = ctrl.step(0, est, LINE)

@@ -3,8 +3,9 @@ the decoupling matrix D (eq. 12) against finite differences along the input fiel
 det D against the closed form of eq. 13 for the paper's curve.
 
 The reference here is the readable numpy vector field of the dynamic extension (eq. 7) in
-NED/FRD: x = (p, v, q, ω, T, Ṫ), ṗ = v, v̇ = g e₃ − (T/m) R e₃, q̇ = ½ q ⊗ (0, ω),
-ω̇ = J⁻¹(τ − ω × Jω), Ṫ = Ṫ, T̈ = u₁.
+NED/FRD: x = (p, v, q, ω, T, Ṫ), ṗ = v, v̇ = g e₃ − (T/m) R e₃ − R K Rᵀ v, q̇ = ½ q ⊗ (0, ω),
+ω̇ = J⁻¹(τ − ω × Jω), Ṫ = Ṫ, T̈ = u₁; K the body linear drag per kilogram (0: the paper's
+model; anisotropic: the TFL's drag addition, exact including its entry into D).
 """
 
 from __future__ import annotations
@@ -31,28 +32,31 @@ PATHS = {
     "helix": Helix(center_ned_m=(0.0, 0.0, -3.0), radius_m=3.0, climb_per_turn_m=2.0, clockwise=False),
     "spline": WaypointSpline(waypoints_ned_m=((0, 0, -2), (6, 1, -2.5), (8, 7, -3), (1, 8, -2)), closed=True),
 }
+DRAGS = {"none": None, "body": (0.37, 0.42, 0.07)}  # 1/s; iris-like: 0.555/1.5 horizontal
 YAWS = {
     "sine": YawCommand(mode=YawMode.SINE, amplitude_rad=0.7, wavenumber_rad_m=0.9, phase_rad=0.3),
     "tangent": YawCommand(mode=YawMode.TANGENT, yaw_rad=0.2),
 }
 
 
-def _field(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+def _field(x: np.ndarray, u: np.ndarray, drag=None) -> np.ndarray:
     p, v, q, w, T, Td = x[0:3], x[3:6], x[6:10], x[10:13], x[13], x[14]
     R = np.array(quat_to_dcm(tuple(q)))
     dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2]
+    if drag is not None:
+        dv = dv - R @ (np.array(drag) * (R.T @ v))
     dq = 0.5 * np.array(quat_mul(tuple(q), (0.0, *w)))
     dw = JINV @ (u[1:] - np.cross(w, J @ w))
     return np.concatenate([v, dv, dq, dw, [Td, u[0]]])
 
 
-def _outputs(path, yaw, x: np.ndarray, guess: float):
+def _outputs(path, yaw, x: np.ndarray, guess: float, drag=None):
     q = quat_normalize(tuple(x[6:10]))
     p = tuple(x[0:3])
     pr = project(path, p, guess)
     s0 = path.arc_length(pr.lam)
     return evaluate(path, pr.lam, pr.g_lam, s0, p, tuple(x[3:6]), quat_to_dcm(q), tuple(x[10:13]),
-                    float(x[13]), float(x[14]), M, G, JT, JINVT, yaw), pr.lam
+                    float(x[13]), float(x[14]), M, G, JT, JINVT, yaw, drag), pr.lam
 
 
 def _chains(out):
@@ -74,18 +78,19 @@ def _random_state(path, rng) -> np.ndarray:
                            [M * G * rng.uniform(0.7, 1.3), rng.normal(scale=2.0)]])
 
 
+@pytest.mark.parametrize("drag_name", list(DRAGS))
 @pytest.mark.parametrize("yaw_name", list(YAWS))
 @pytest.mark.parametrize("path_name", list(PATHS))
-def test_lie_derivatives_match_finite_differences(path_name: str, yaw_name: str) -> None:
-    path, yaw = PATHS[path_name], YAWS[yaw_name]
-    rng = np.random.default_rng(hash((path_name, yaw_name)) % 2**32)
+def test_lie_derivatives_match_finite_differences(path_name: str, yaw_name: str, drag_name: str) -> None:
+    path, yaw, drag = PATHS[path_name], YAWS[yaw_name], DRAGS[drag_name]
+    rng = np.random.default_rng(sum(map(ord, path_name + yaw_name)))
     eps = 1e-6
     for _ in range(4):
         x = _random_state(path, rng)
-        out, lam = _outputs(path, yaw, x, None)
-        f0 = _field(x, np.zeros(4))
-        plus, _ = _outputs(path, yaw, x + eps * f0, lam)
-        minus, _ = _outputs(path, yaw, x - eps * f0, lam)
+        out, lam = _outputs(path, yaw, x, None, drag)
+        f0 = _field(x, np.zeros(4), drag)
+        plus, _ = _outputs(path, yaw, x + eps * f0, lam, drag)
+        minus, _ = _outputs(path, yaw, x - eps * f0, lam, drag)
         for (vals, lf, _), (vp, _, _), (vm, _, _) in zip(_chains(out), _chains(plus), _chains(minus)):
             if vals is out[3]:  # π₂ is wrapped to [−π, π): unwrap the difference
                 dv0 = math.remainder(vp[0] - vm[0], 2 * math.pi)
@@ -101,8 +106,8 @@ def test_lie_derivatives_match_finite_differences(path_name: str, yaw_name: str)
         for j in range(3):
             dirs[j + 1][10:13] = JINV[:, j]  # τ_j drives ω̇ = J⁻¹ τ
         for i, d in enumerate(dirs):
-            plus, _ = _outputs(path, yaw, x + eps * d, lam)
-            minus, _ = _outputs(path, yaw, x - eps * d, lam)
+            plus, _ = _outputs(path, yaw, x + eps * d, lam, drag)
+            minus, _ = _outputs(path, yaw, x - eps * d, lam, drag)
             for (vals, _, row), (vp, _, _), (vm, _, _) in zip(_chains(out), _chains(plus), _chains(minus)):
                 fd = [(vp[k] - vm[k]) / (2 * eps) for k in range(len(vals))]
                 for k in range(len(vals) - 1):

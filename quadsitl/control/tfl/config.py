@@ -19,8 +19,12 @@ import numpy as np
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TflConfig:
-    # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default)
-    transverse_poles: tuple[float, ...] = (-1.2, -1.6, -2.0, -2.4, -0.8)
+    # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default). Sized for a real airframe (the
+    # former −0.8 … −2.4 suit the paper's 1 kg m² vehicle and left 10–15 cm on clean iris
+    # paths): what the model and the observer miss moves the vehicle ∝ 1/|p|². The bound is
+    # rotor lag: the jerk gain is the poles' sum (22.5/s here); at 26/s, 58 ms rotors and GPS
+    # gave a 12 Hz roll/yaw oscillation into rotor saturation and a crash.
+    transverse_poles: tuple[float, ...] = (-4.0, -4.5, -5.0, -5.5, -2.5)
     point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
     speed_poles: tuple[float, ...] = (-1.5, -2.0, -2.5, -1.0)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
     accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
@@ -52,6 +56,16 @@ class TflConfig:
     # 14 cm RMS on a tilted ellipse (1.8 cm with it). Ground velocity stands for the air-relative
     # one: a steady wind then leaves a near-constant R K Rᵀ w, which ∫ξ cancels.
     drag_model: bool = True
+    # Disturbance observer (not the paper's): an extended-state observer on the estimated
+    # velocity, v̂̇ = a_model + d̂ + 2w(v − v̂), d̂̇ = w²(v − v̂) (both poles at −w), estimates the
+    # NED acceleration the model misses — wind drag, a weak rotor, a mass error — and the jets
+    # carry it (p̈ = a_model + d̂), so (17) cancels it in every output at once. ∫ξ and ∫η alone
+    # see it in the path frame, where a steady wind turns with the heading: on a circle or an
+    # ellipse it is a disturbance at the lap frequency they cannot follow (1.3 m/s² of head/tail
+    # wind drag swung the along-path speed 0.5–6 m/s and tipped the iris over on a 4 m ellipse
+    # in 4.6 m/s wind). 0: off (the paper).
+    disturbance_observer_rad_s: float = 5.0
+    disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
     # acceleration error of that chain), a yaw angular acceleration error of
@@ -68,13 +82,13 @@ class TflConfig:
                 raise ValueError(f"{name}: needs {lengths[0]} poles (or {lengths[1]} with integral action)")
             if any(not p < 0.0 for p in poles):
                 raise ValueError(f"{name}: poles must be negative real numbers")
-        for name in ("transverse_clip_m", "tube_radius_m", "engage_max_dist_m", "integral_accel_limit_m_s2",
+        for name in ("transverse_clip_m", "tube_radius_m", "disturbance_limit_m_s2", "engage_max_dist_m", "integral_accel_limit_m_s2",
                      "integral_yaw_acc_limit_rad_s2"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0")
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
-        for name in ("motion_filter_rad_s", "entry_filter_rad_s"):
+        for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name}: must be ≥ 0")
         if not 0.0 < self.min_thrust_frac < 1.0:

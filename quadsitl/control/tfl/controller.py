@@ -114,6 +114,8 @@ class TflController:
         self._path: object | None = None
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
         self._xref: list[list[float]] | None = None  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
+        self._vhat: list[float] | None = None  # disturbance observer: velocity, NED m/s
+        self._dhat = [0.0, 0.0, 0.0]  # and the acceleration the model misses, NED m/s²
         self._mode: MotionMode | None = None
         self._filt: list[float] = []
         self._engaged = False
@@ -126,6 +128,31 @@ class TflController:
             thrust_n = self._weight / max(r22, 0.5)
         self._reset(thrust_n)
         self._last_t_us = t_us
+
+    # ------------------------------------------------------------------ disturbance observer
+    def _observe(self, est: StateEstimate, R, dt: float) -> None:
+        """One step of the extended-state observer (``disturbance_observer_rad_s``), with the
+        thrust ζ₁ this step asked for (the rotor-lag lead makes the rotors deliver it)."""
+        wo = self.cfg.disturbance_observer_rad_s
+        v = est.vel_ned_m_s
+        if wo <= 0.0:
+            return
+        if self._vhat is None:
+            self._vhat = list(v)
+            return
+        tm = self._z1 / self._m
+        a = [-tm * R[0][2], -tm * R[1][2], self._g - tm * R[2][2]]
+        K = self._drag
+        if K is not None:  # − R K Rᵀ v
+            vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
+            for i in range(3):
+                a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
+        lim = self.cfg.disturbance_limit_m_s2
+        vh, dh = self._vhat, self._dhat
+        for i in range(3):
+            r = v[i] - vh[i]
+            vh[i] += (a[i] + dh[i] + 2.0 * wo * r) * dt
+            dh[i] = min(max(dh[i] + wo * wo * r * dt, -lim), lim)
 
     # ------------------------------------------------------------------ rotor feasibility
     def _rotor_thrusts(self, thrust: float, u) -> list[float]:
@@ -171,6 +198,7 @@ class TflController:
         thrust = min(max(thrust, self._tmin), self._tmax)
         self._z1, self._z2 = min(max(thrust, self._tmin), self._tmax), 0.0
         self._xref = None  # wherever the hold leaves it, TFL re-enters from there
+        self._vhat = None  # the hold's thrust is not ζ₁: the observer restarts (keeping d̂)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau),
                              status=status, reason=reason)
 
@@ -213,7 +241,8 @@ class TflController:
         s0 = proj.lam if path.unit_speed else path.arc_length(proj.lam)
         xi1, xi2, eta1, eta2, lf4, D, extra = evaluate(
             path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw, self._drag)
+            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw, self._drag,
+            self._dhat if cfg.disturbance_observer_rad_s > 0.0 else None)
         mode, value = ref.motion_at(t_us * 1e-6)
         first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
         if mode is not self._mode:  # (re)start the prefilter where the vehicle is: bumpless
@@ -323,6 +352,7 @@ class TflController:
             z2 = 0.0
             if status is ControlStatus.OK:
                 status, reason = ControlStatus.SATURATED, "collective thrust at its limit"
+        self._observe(est, R, dt)
         self._z1, self._z2 = z1, z2
         sig = path.derivs(proj.lam, 0)[0]
         psi, f = extra[0], extra[1]

@@ -121,13 +121,15 @@ def _atan2_jet2(x0, x1, x2, y0, y1, y2):
     return math.atan2(y0, x0), rate, acc
 
 
-def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_cmd, drag=None):
+def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_cmd, drag=None, dist=None):
     """All TFL quantities at one state (plain floats).
 
     Parameters: ``path`` a curve; ``lam0`` = ϖ(p) and ``g_lam`` its G_λ; ``s0`` = S(lam0);
     p, v NED; R = R_ned_frd rows; w body rate FRD; T, Tdot = ζ₁, ζ₂; m, grav; J, Jinv as
     3×3 row tuples; ``yaw_cmd`` a ``mission.paths.reference.YawCommand``; ``drag`` None or
-    the body linear drag per kilogram K = (c_x, c_y, c_z)/m, 1/s (see the module docstring).
+    the body linear drag per kilogram K = (c_x, c_y, c_z)/m, 1/s (see the module docstring);
+    ``dist`` None or a constant NED acceleration (m/s²) the model adds to p̈ (the estimated
+    disturbance: it shifts p̈ only, its time derivatives are taken as zero).
 
     Returns ``(xi1, xi2, eta1, eta2, lf4, D, extras)``: xi1, xi2, eta1 4-tuples
     (value, 1st, 2nd, 3rd time derivative), eta2 = (π₂, π̇₂), lf4 = (L_f⁴s₁, L_f⁴s₂, L_f⁴S,
@@ -155,6 +157,9 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
         snap = -2.0 * tdm * db3 - tm * ddb3
         ci = c[i]
         ci[0], ci[1], ci[2], ci[3], ci[4] = p[i], v[i], 0.5 * acc, jerk / 6.0, snap / 24.0
+    if dist is not None:
+        for i in range(3):
+            c[i][2] += 0.5 * dist[i]
     drag_in = None
     if drag is not None:
         drag_in = _drag_jet(c, R, w, (wdx, wdy, wdz), drag)

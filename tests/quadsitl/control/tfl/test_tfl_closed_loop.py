@@ -39,20 +39,20 @@ def _model() -> VehicleModel:
                         max_tilt_rad=1.0)
 
 
-def _deriv(x: np.ndarray, T: float, tau: np.ndarray) -> np.ndarray:
+def _deriv(x: np.ndarray, T: float, tau: np.ndarray, dist=(0.0, 0.0, 0.0)) -> np.ndarray:
     v, q, w = x[3:6], x[6:10], x[10:13]
     R = np.array(quat_to_dcm(tuple(q)))
-    dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2]
+    dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2] + np.array(dist)
     dq = 0.5 * np.array(quat_mul(tuple(q), (0.0, *w)))
     dw = JINV @ (tau - np.cross(w, J @ w))
     return np.concatenate([v, dv, dq, dw])
 
 
-def _rk4(x, T, tau):
-    k1 = _deriv(x, T, tau)
-    k2 = _deriv(x + 0.5 * DT * k1, T, tau)
-    k3 = _deriv(x + 0.5 * DT * k2, T, tau)
-    k4 = _deriv(x + DT * k3, T, tau)
+def _rk4(x, T, tau, dist=(0.0, 0.0, 0.0)):
+    k1 = _deriv(x, T, tau, dist)
+    k2 = _deriv(x + 0.5 * DT * k1, T, tau, dist)
+    k3 = _deriv(x + 0.5 * DT * k2, T, tau, dist)
+    k4 = _deriv(x + DT * k3, T, tau, dist)
     x = x + DT / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     x[6:10] = quat_normalize(tuple(x[6:10]))
     return x
@@ -123,7 +123,7 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str, entry: bool) -
     ref = PathReference(path=path, motion=motion, yaw=yaw)
     cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False, "motion_filter_rad_s": 0.0,
            "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3,  # linear: no clamps
-           "entry_filter_rad_s": 1.5 if entry else 0.0}
+           "entry_filter_rad_s": 1.5 if entry else 0.0, "disturbance_observer_rad_s": 0.0}
     ctrl = make(_model(), cfg, DT)
     poles = ctrl.cfg
     # Given: hovering 0.3 m right of and 0.2 m below the start of the path, nose 0.3 rad off
@@ -174,3 +174,31 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str, entry: bool) -
     assert np.max(np.abs(log[:, 4] - pred)) < 3e-3
     # and the motion is a real one (the test would pass trivially if nothing moved)
     assert np.ptp(log[:, 0]) > 0.2 and np.ptp(log[:, 4]) > 0.1
+
+
+@pytest.mark.parametrize("observer", [False, True])
+def test_disturbance_observer_estimates_a_steady_push_and_the_circle_is_flown_without_offset(observer: bool) -> None:
+    # Given a circle flown at 2 m/s with a steady 1.5 m/s² push from the east (as a 4 m/s wind
+    # on the iris), which the path frame sees turning at the lap frequency
+    path = Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0)
+    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.SPEED, speed=PiecewiseProfile(values=(2.0,))),
+                        yaw=YawCommand(mode=YawMode.TANGENT))
+    push = (0.0, -1.5, 0.0)
+    ctrl = make(_model(), {"rotor_lag_compensation": False,
+                           "disturbance_observer_rad_s": 5.0 if observer else 0.0}, DT)
+    p0 = np.array(path.derivs(0.0, 0)[0])
+    x = np.concatenate([p0, [0.0, 0.0, 0.0], quat_from_euler(0.0, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    ctrl.engage(0, _est(0, x), M * G)
+    err = []
+    for i in range(12000):
+        out = ctrl.step(i * 1000, _est(i * 1000, x), ref)
+        err.append(math.hypot(*(x[0:3] - np.array(path.derivs(project(path, tuple(x[0:3])).lam, 0)[0]))))
+        x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m), push)
+    late = np.array(err[8000:])  # after 8 s (about a lap)
+    if observer:
+        # Then d̂ converges to the push, and the transverse error is its discretisation residue
+        assert np.allclose(ctrl._dhat, push, atol=0.02)
+        assert late.max() < 1e-5  # measured 2.2e-6 m
+    else:
+        # without it, ∫ξ chases the turning push
+        assert late.max() > 0.1  # measured 0.25 m

@@ -8,10 +8,6 @@ vehicle_overrides:
   sensors: {position_source: mocap}
 sensor_noise: true
 controller: tfl
-controller_profile:
-  transverse_poles: [-2.0, -2.5, -3.0, -3.5, -1.5]
-  speed_poles: [-1.5, -2.0, -2.5, -1.0]
-  transverse_clip_m: 1.0
 start: {pos_ned_m: [5.5, 0.0, 0.0], yaw_deg: 90.0}
 reference:
   kind: path

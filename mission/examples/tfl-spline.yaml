@@ -3,19 +3,14 @@
 # tangent, and stops on the path at t = 30 s (the path is 46 m long). The iris airframe
 # (drag, rotor lag and limits, IMU/baro/mag noise, model 2 % off in mass, 5 % in inertia),
 # positioned by motion capture (1 mm, 100 Hz, 10 ms latency), in a 2 m/s steady north-east
-# wind with Dryden turbulence (0.5 m/s) and one 2 m/s gust. Faster poles than the defaults
-# (which suit the paper's slow 1 kg m^2 vehicle): the integrators must chase drag that
-# changes with the heading.
+# wind with Dryden turbulence (0.5 m/s) and one 2 m/s gust. The controller's defaults: the
+# drag in its model and its disturbance observer carry the wind drag that turns with the heading.
 name: tfl-spline
 vehicle: iris
 vehicle_overrides:
   sensors: {position_source: mocap}
 sensor_noise: true
 controller: tfl
-controller_profile:
-  transverse_poles: [-2.0, -2.5, -3.0, -3.5, -1.5]
-  speed_poles: [-1.5, -2.0, -2.5, -1.0]
-  transverse_clip_m: 1.0
 model_error: {mass_scale: 1.02, inertia_scale: 1.05, arm_scale: 1.0}
 start: {pos_ned_m: [-1.0, 0.0, 0.0], yaw_deg: 0.0}
 reference:

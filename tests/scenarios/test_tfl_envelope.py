@@ -1,0 +1,51 @@
+"""TFL at corners of the flight envelope (``/work/shared/ENVELOPE.md``, Paths), flown with
+the controller's defaults: scenario files in ``tfl_corners/`` written from the documented
+format, each flight asserting no crash and transverse errors within ~3x of what it flies
+(the measured figure in the comment; `quadsitl fly tests/scenarios/tfl_corners/<f> --json`).
+The GPS flight is held to the PID path follower's figure on the same flight, since there the
+error is mostly the estimate's.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.scenario import load_scenario
+
+CORNERS = Path(__file__).resolve().parent / "tfl_corners"
+
+
+def _fly(name: str, controller: str | None = None) -> dict:
+    m = fly(build_flight(load_scenario(CORNERS / name), controller=controller))
+    assert m["crashed"] is False, m["crash_reason"]
+    assert m["status"] in ("ok", "saturated"), m["status"]
+    return m
+
+
+# file: (rms bound, max bound) in metres, measured (rms, max) in the comment
+BOUNDS = {
+    "tight-spline.yaml": (0.0075, 0.018),  # 1.0 m bend at 1.5 m/s; measured 2.5 mm, 5.9 mm
+    "reversal-wind.yaml": (0.024, 0.063),  # measured 8.1 mm, 21.1 mm
+    "start-off-path.yaml": (0.010, 0.036),  # measured 3.4 mm, 12.2 mm (after the 10 s approach)
+    "rotor-loss.yaml": (0.032, 0.14),  # measured 10.7 mm, 48.6 mm
+}
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("name", list(BOUNDS))
+def test_tfl_flies_the_corner_within_its_bound(name: str) -> None:
+    m = _fly(name)
+    rms_bound, max_bound = BOUNDS[name]
+    assert m["rms_transverse_err_m"] < rms_bound
+    assert m["max_transverse_err_m"] < max_bound
+
+
+@pytest.mark.timeout(300)
+def test_tfl_climbing_path_on_gps_is_as_good_as_the_pid_path_follower() -> None:
+    tfl = _fly("climb-gps.yaml")
+    pid = _fly("climb-gps.yaml", controller="pid")
+    assert tfl["rms_transverse_err_m"] < 0.30  # measured 0.106 m (the GPS estimate's error)
+    assert tfl["rms_transverse_err_m"] < 1.2 * pid["rms_transverse_err_m"]  # PID measured 0.113 m

@@ -27,7 +27,8 @@ def _model() -> VehicleModel:
                               time_constant_s=0.02)
                    for a, s in ((0.0, 1), (0.5 * math.pi, -1), (math.pi, 1), (1.5 * math.pi, -1)))
     return VehicleModel(mass_kg=1.0, inertia_kg_m2=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)), gravity_m_s2=9.8,
-                        rotors=rotors, max_tilt_rad=0.6)
+                        rotors=rotors, max_tilt_rad=0.6,
+                        linear_drag_frd_n_s_m=(0.555, 0.555, 0.1))  # the iris's: exercises the drag model
 
 
 def _estimates(path, n: int) -> list[StateEstimate]:
@@ -87,7 +88,7 @@ def main() -> None:
         def run_eval():
             for _ in range(n):
                 evaluate(path, pr.lam, pr.g_lam, s0, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R, (0.01, -0.02, 0.03),
-                         9.8, 0.0, 1.0, 9.8, J, J, yaw)
+                         9.8, 0.0, 1.0, 9.8, J, J, yaw, (0.555, 0.555, 0.1), (0.1, -0.2, 0.05))
 
         print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
               f"   outputs+D {_time(run_eval, n):6.1f}")

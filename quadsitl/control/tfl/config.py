@@ -53,7 +53,8 @@ class TflConfig:
     # drag K = c/m enters p̈ = g e₃ − (T/m) b₃ − R K Rᵀ v, so the jets and D (``outputs``) are
     # exact for it. Without it the drag (0.6 m/s² at 1.5 m/s on the iris) is an unmodelled
     # acceleration whose transverse jerk 2κvȧ changes with the curvature: ∫ξ cannot follow it,
-    # 14 cm RMS on a tilted ellipse (1.8 cm with it). Ground velocity stands for the air-relative
+    # 14 cm RMS on a tilted ellipse (3.2 cm with it, the same poles; 2.9 cm with the simulator's
+    # drag off). Ground velocity stands for the air-relative
     # one: a steady wind then leaves a near-constant R K Rᵀ w, which ∫ξ cancels.
     drag_model: bool = True
     # Disturbance observer (not the paper's): an extended-state observer on the estimated
@@ -61,9 +62,11 @@ class TflConfig:
     # NED acceleration the model misses — wind drag, a weak rotor, a mass error — and the jets
     # carry it (p̈ = a_model + d̂), so (17) cancels it in every output at once. ∫ξ and ∫η alone
     # see it in the path frame, where a steady wind turns with the heading: on a circle or an
-    # ellipse it is a disturbance at the lap frequency they cannot follow (1.3 m/s² of head/tail
-    # wind drag swung the along-path speed 0.5–6 m/s and tipped the iris over on a 4 m ellipse
-    # in 4.6 m/s wind). 0: off (the paper).
+    # ellipse it is a disturbance at the lap frequency they cannot follow: on a 12 m ellipse in
+    # 3 m/s wind head/tail drag swung the along-path speed 0.5–4.4 m/s, transverse RMS 6.1 cm
+    # (1.1 cm with it); on a 7.7 m ellipse in 4.6 m/s wind on GPS, speed ran to 6 m/s, the
+    # centripetal demand saturated the rotors and the iris tipped over (12.6 cm, no crash,
+    # with it). 0: off (the paper).
     disturbance_observer_rad_s: float = 5.0
     disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration

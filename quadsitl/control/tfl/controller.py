@@ -6,6 +6,10 @@ their Lie derivatives and D (``outputs.evaluate``, eqs. 10–16), choose the aux
 u = D⁻¹(v − L_f⁴), and integrate the dynamic extension (eq. 7: ζ̇₁ = ζ₂, ζ̇₂ = u₁); the
 wrench is thrust ζ₁ (plus a rotor-lag lead τ_r ζ₂) and torques (u₂, u₃, u₄).
 
+Added to the paper (each switchable in ``TflConfig``, which says why): the model's linear
+drag and a disturbance observer's d̂ in the jets (``outputs.evaluate``), a transverse entry
+reference ξ* that (18) tracks, integral action on every chain.
+
 Guards: ζ₁ is kept in [min_thrust_frac·W, max_thrust_frac·ΣT_max] (D ∝ ζ₁²); beyond
 ``singular_tilt_rad`` (D → singular at ±90°), near a centre of curvature (G_λ → 0) or with a
 singular D the controller holds a level attitude at hover thrust and reports DEGRADED; rotor

@@ -34,7 +34,7 @@ class TflConfig:
     # (a raw step would ask for a torque step, and negative rotor thrusts). 0: none (paper).
     motion_filter_rad_s: float = 1.2
     # Transverse entry reference (not the paper's): (18) acts on ξ − ξ*, with ξ* seeded at the
-    # vehicle on engaging and brought to 0 by (s + w)⁴ (derivatives fed forward). A vehicle
+    # vehicle's offset on engaging and brought to 0 by (s + w)⁴ (derivatives fed forward). A vehicle
     # up to 2 m off then approaches at the filter's pace while the error loop keeps the designed
     # poles; w = 0: none (the paper: the full linear gain on the whole offset).
     entry_filter_rad_s: float = 1.2

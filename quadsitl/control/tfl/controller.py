@@ -258,16 +258,19 @@ class TflController:
                 value = 0.0
         # ---- auxiliary controllers (eqs. 18–20)
         # Transverse (18) on the error to an entry reference ξⱼ* (``entry_filter_rad_s``):
-        # seeded at the vehicle's (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ), so the error starts at zero, and driven to
-        # the path by (s + w)⁴ with ξⱼ*⁽⁴⁾ fed forward: the error dynamics keep the designed
-        # poles, and the vehicle approaches at the filter's pace, not the loop's.
+        # seeded at the vehicle's offset ξⱼ (at rest), so the offset's error starts at zero,
+        # and driven to the path by (s + w)⁴ with ξⱼ*⁽⁴⁾ fed forward: the error dynamics keep
+        # the designed poles, and the vehicle approaches at the filter's pace, not the loop's.
+        # The rates ξ̇ⱼ … are the loop's to remove: seeded too, a climb at the take-off hand-over
+        # coasted the slow reference (and the vehicle) 0.7 m above the path.
         clip = cfg.transverse_clip_m
         kx = self._gx.k
         off = 1 if self._gx.integral else 0
         we = cfg.entry_filter_rad_s
         xref = self._xref
         if xref is None:
-            xref = self._xref = [list(xi1), list(xi2)] if we > 0.0 else [[0.0] * 4, [0.0] * 4]
+            xref = self._xref = [[xi1[0] if we > 0.0 else 0.0, 0.0, 0.0, 0.0],
+                                 [xi2[0] if we > 0.0 else 0.0, 0.0, 0.0, 0.0]]
         ec = self._ecoef
         v = [0.0] * 4
         xtop = [0.0, 0.0]

@@ -150,7 +150,8 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str, entry: bool) -
         x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m))
     log = np.array(log)
     # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles; with
-    # the entry reference the error to it starts (and so stays) at zero, and ξ is ξ*: (s + w)⁴
+    # the entry reference (seeded at the offset, at rest: the vehicle hovers here) the error to
+    # it starts (and so stays) at zero, and ξ is ξ*: (s + w)⁴
     for j, xi in enumerate((xi1, xi2)):
         if entry:
             pred = _entry(1.5, list(xi), n)

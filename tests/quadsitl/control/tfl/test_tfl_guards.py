@@ -90,7 +90,8 @@ def test_infeasible_rotor_thrusts_scale_the_auxiliary_inputs_into_the_limits() -
     # Given a 2 m offset, no entry reference nor clip, the linear design asks for a roll torque that
     # needs a negative rotor thrust on the paper's vehicle (0 ≤ T ≤ 10 N per rotor)
     model = _model()
-    ctrl = make(model, {"transverse_clip_m": 5.0, "entry_filter_rad_s": 0.0}, 0.002)
+    ctrl = make(model, {"transverse_clip_m": 5.0, "entry_filter_rad_s": 0.0,
+                        "transverse_poles": [-1.2, -1.6, -2.0, -2.4, -0.8]}, 0.002)  # α well above 0
     est = _est((0.0, 2.0, -3.0))
     ctrl.engage(0, est, 9.8)
     out = ctrl.step(0, est, LINE)

@@ -30,7 +30,7 @@ BOUNDS = {
     "tight-spline.yaml": (0.0075, 0.018),  # 1.0 m bend at 1.5 m/s; measured 2.5 mm, 5.9 mm
     "reversal-wind.yaml": (0.024, 0.063),  # measured 8.1 mm, 21.1 mm
     "start-off-path.yaml": (0.010, 0.036),  # measured 3.4 mm, 12.2 mm (after the 10 s approach)
-    "rotor-loss.yaml": (0.032, 0.14),  # measured 10.2 mm, 49.0 mm
+    "rotor-loss.yaml": (0.027, 0.14),  # measured 9.0 mm, 46.7 mm
 }
 
 

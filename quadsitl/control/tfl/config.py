@@ -26,7 +26,11 @@ class TflConfig:
     # gave a 12 Hz roll/yaw oscillation into rotor saturation and a crash.
     transverse_poles: tuple[float, ...] = (-4.0, -4.5, -5.0, -5.5, -2.5)
     point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
-    speed_poles: tuple[float, ...] = (-1.5, -2.0, -2.5, -1.0)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
+    # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref)). A rotor losing 14 % thrust is a torque, i.e. a
+    # snap disturbance d on every chain: the speed error is ≈ d/a₁; with the former (−1.5 …
+    # −2.5, −1.0) (a₁ = 19) the speed ran from 1.9 to 4.5 m/s, the centripetal demand saturated
+    # the rotors and the iris tipped over; these (a₁ = 115) fly it at 2.0 cm transverse RMS.
+    speed_poles: tuple[float, ...] = (-3.0, -3.5, -4.0, -2.0)
     accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
     yaw_poles: tuple[float, ...] = (-2.0, -2.5, -1.0)  # π₂ → 0 (2, or 3 with ∫π₂)
     # Along-path reference prefilter (s + w)ⁿ, n the chain length: steps in the commanded

@@ -19,19 +19,33 @@ import numpy as np
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TflConfig:
-    # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default)
-    transverse_poles: tuple[float, ...] = (-1.2, -1.6, -2.0, -2.4, -0.8)
+    # 4 poles: eq. 18 as in the paper; 5: with ∫ξ (default). Sized for a real airframe (the
+    # former −0.8 … −2.4 suit the paper's 1 kg m² vehicle and left 10–15 cm on clean iris
+    # paths): what the model and the observer miss moves the vehicle ∝ 1/|p|². The bound is
+    # rotor lag: the jerk gain is the poles' sum (22.5/s here); at 26/s, 58 ms rotors and GPS
+    # gave a 12 Hz roll/yaw oscillation into rotor saturation and a crash.
+    transverse_poles: tuple[float, ...] = (-4.0, -4.5, -5.0, -5.5, -2.5)
     point_poles: tuple[float, ...] = (-0.8, -1.0, -1.2, -1.4)  # η₁ → s_ref (4 or 5 poles)
-    speed_poles: tuple[float, ...] = (-1.5, -2.0, -2.5, -1.0)  # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref))
+    # ṡ → v_ref (3, or 4 with ∫(ṡ − v_ref)). A rotor losing 14 % thrust is a torque, i.e. a
+    # snap disturbance d on every chain: the speed error is ≈ d/a₁; with the former (−1.5 …
+    # −2.5, −1.0) (a₁ = 19) the speed ran from 1.9 to 4.5 m/s, the centripetal demand saturated
+    # the rotors and the iris tipped over; these (a₁ = 115) fly it at 2.0 cm transverse RMS.
+    speed_poles: tuple[float, ...] = (-3.0, -3.5, -4.0, -2.0)
     accel_poles: tuple[float, ...] = (-1.5, -2.0)  # s̈ → a_ref (2 or 3)
     yaw_poles: tuple[float, ...] = (-2.0, -2.5, -1.0)  # π₂ → 0 (2, or 3 with ∫π₂)
     # Along-path reference prefilter (s + w)ⁿ, n the chain length: steps in the commanded
     # point / speed / acceleration become smooth references with fed-forward derivatives
     # (a raw step would ask for a torque step, and negative rotor thrusts). 0: none (paper).
     motion_filter_rad_s: float = 1.2
-    # Gentle entry: the transverse position error fed to (18) is clipped to this, so a
-    # vehicle off the path approaches at a bounded rate instead of with the full linear gain.
-    transverse_clip_m: float = 0.3
+    # Transverse entry reference (not the paper's): (18) acts on ξ − ξ*, with ξ* seeded at the
+    # vehicle's offset on engaging and brought to 0 by (s + w)⁴ (derivatives fed forward). A vehicle
+    # up to 2 m off then approaches at the filter's pace while the error loop keeps the designed
+    # poles; w = 0: none (the paper: the full linear gain on the whole offset).
+    entry_filter_rad_s: float = 1.2
+    # The position error fed to (18) is clipped to this (a gust or a fix jump far off asks no
+    # more than the clip's worth of tilt); ∫ξ keeps integrating the clipped error, so a steady
+    # disturbance that pushed the vehicle past it is still cancelled.
+    transverse_clip_m: float = 1.0
     tube_radius_m: float = 10.0  # projection is trusted within this distance of the path
     engage_max_dist_m: float = 5.0  # CANNOT_ENGAGE farther than this from the path
     engage_max_tilt_rad: float = 0.6
@@ -39,6 +53,26 @@ class TflConfig:
     min_thrust_frac: float = 0.15  # ζ₁ ≥ this × weight (D ∝ ζ₁², singular at zero thrust)
     max_thrust_frac: float = 0.95  # ζ₁ ≤ this × the sum of rotor maxima
     rotor_lag_compensation: bool = True  # command ζ₁ + τ_rotor ζ₂ so lagged rotors deliver ζ₁
+    # Drag in the model (not the paper's, whose model has none): the vehicle model's linear body
+    # drag K = c/m enters p̈ = g e₃ − (T/m) b₃ − R K Rᵀ v, so the jets and D (``outputs``) are
+    # exact for it. Without it the drag (0.6 m/s² at 1.5 m/s on the iris) is an unmodelled
+    # acceleration whose transverse jerk 2κvȧ changes with the curvature: ∫ξ cannot follow it,
+    # 14 cm RMS on a tilted ellipse (3.2 cm with it, the same poles; 2.9 cm with the simulator's
+    # drag off). Ground velocity stands for the air-relative
+    # one: a steady wind then leaves a near-constant R K Rᵀ w, which ∫ξ cancels.
+    drag_model: bool = True
+    # Disturbance observer (not the paper's): an extended-state observer on the estimated
+    # velocity, v̂̇ = a_model + d̂ + 2w(v − v̂), d̂̇ = w²(v − v̂) (both poles at −w), estimates the
+    # NED acceleration the model misses — wind drag, a weak rotor, a mass error — and the jets
+    # carry it (p̈ = a_model + d̂), so (17) cancels it in every output at once. ∫ξ and ∫η alone
+    # see it in the path frame, where a steady wind turns with the heading: on a circle or an
+    # ellipse it is a disturbance at the lap frequency they cannot follow: on a 12 m ellipse in
+    # 3 m/s wind head/tail drag swung the along-path speed 0.5–4.4 m/s, transverse RMS 6.1 cm
+    # (1.1 cm with it); on a 7.7 m ellipse in 4.6 m/s wind on GPS, speed ran to 6 m/s, the
+    # centripetal demand saturated the rotors and the iris tipped over (12.6 cm, no crash,
+    # with it). 0: off (the paper).
+    disturbance_observer_rad_s: float = 5.0
+    disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
     # acceleration error of that chain), a yaw angular acceleration error of
@@ -55,14 +89,15 @@ class TflConfig:
                 raise ValueError(f"{name}: needs {lengths[0]} poles (or {lengths[1]} with integral action)")
             if any(not p < 0.0 for p in poles):
                 raise ValueError(f"{name}: poles must be negative real numbers")
-        for name in ("transverse_clip_m", "tube_radius_m", "engage_max_dist_m", "integral_accel_limit_m_s2",
+        for name in ("transverse_clip_m", "tube_radius_m", "disturbance_limit_m_s2", "engage_max_dist_m", "integral_accel_limit_m_s2",
                      "integral_yaw_acc_limit_rad_s2"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0")
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
-        if not self.motion_filter_rad_s >= 0.0:
-            raise ValueError("motion_filter_rad_s: must be ≥ 0")
+        for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name}: must be ≥ 0")
         if not 0.0 < self.min_thrust_frac < 1.0:
             raise ValueError("min_thrust_frac must be in (0, 1)")
         if not 0.0 < self.max_thrust_frac <= 1.0:

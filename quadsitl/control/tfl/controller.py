@@ -6,6 +6,10 @@ their Lie derivatives and D (``outputs.evaluate``, eqs. 10–16), choose the aux
 u = D⁻¹(v − L_f⁴), and integrate the dynamic extension (eq. 7: ζ̇₁ = ζ₂, ζ̇₂ = u₁); the
 wrench is thrust ζ₁ (plus a rotor-lag lead τ_r ζ₂) and torques (u₂, u₃, u₄).
 
+Added to the paper (each switchable in ``TflConfig``, which says why): the model's linear
+drag and a disturbance observer's d̂ in the jets (``outputs.evaluate``), a transverse entry
+reference ξ* that (18) tracks, integral action on every chain.
+
 Guards: ζ₁ is kept in [min_thrust_frac·W, max_thrust_frac·ΣT_max] (D ∝ ζ₁²); beyond
 ``singular_tilt_rad`` (D → singular at ±90°), near a centre of curvature (G_λ → 0) or with a
 singular D the controller holds a level attitude at hover thrust and reports DEGRADED; rotor
@@ -85,6 +89,8 @@ class TflController:
         self._tmin = cfg.min_thrust_frac * self._weight
         self._tmax = cfg.max_thrust_frac * model.max_total_thrust_n
         self._tau_r = sum(r.time_constant_s for r in model.rotors) / len(model.rotors)
+        cd = model.linear_drag_frd_n_s_m
+        self._drag = tuple(c / self._m for c in cd) if cfg.drag_model and any(cd) else None
         # wrench (T, τx, τy, τz) = W · rotor thrusts (FRD: force −T e₃ at r gives τ = (−r_y T, r_x T, 0))
         W = np.array([[1.0] * len(model.rotors),
                       [-r.pos_frd_m[1] for r in model.rotors],
@@ -100,6 +106,7 @@ class TflController:
         self._gyaw = chain_gains(cfg.yaw_poles, 2, None, cfg.integral_yaw_acc_limit_rad_s2)
         self._fcoef = {n: tuple(math.comb(n, i) * cfg.motion_filter_rad_s ** (n - i) for i in range(n))
                        for n in (2, 3, 4)}
+        self._ecoef = tuple(math.comb(4, i) * cfg.entry_filter_rad_s ** (4 - i) for i in range(4))
         self._hold_kp, self._hold_kd = _HOLD_WN ** 2, 2.0 * _HOLD_ZETA * _HOLD_WN
         self._reset(model.weight_n)
 
@@ -110,6 +117,9 @@ class TflController:
         self._lam: float | None = None
         self._path: object | None = None
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
+        self._xref: list[list[float]] | None = None  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
+        self._vhat: list[float] | None = None  # disturbance observer: velocity, NED m/s
+        self._dhat = [0.0, 0.0, 0.0]  # and the acceleration the model misses, NED m/s²
         self._mode: MotionMode | None = None
         self._filt: list[float] = []
         self._engaged = False
@@ -122,6 +132,31 @@ class TflController:
             thrust_n = self._weight / max(r22, 0.5)
         self._reset(thrust_n)
         self._last_t_us = t_us
+
+    # ------------------------------------------------------------------ disturbance observer
+    def _observe(self, est: StateEstimate, R, dt: float) -> None:
+        """One step of the extended-state observer (``disturbance_observer_rad_s``), with the
+        thrust ζ₁ this step asked for (the rotor-lag lead makes the rotors deliver it)."""
+        wo = self.cfg.disturbance_observer_rad_s
+        v = est.vel_ned_m_s
+        if wo <= 0.0:
+            return
+        if self._vhat is None:
+            self._vhat = list(v)
+            return
+        tm = self._z1 / self._m
+        a = [-tm * R[0][2], -tm * R[1][2], self._g - tm * R[2][2]]
+        K = self._drag
+        if K is not None:  # − R K Rᵀ v
+            vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
+            for i in range(3):
+                a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
+        lim = self.cfg.disturbance_limit_m_s2
+        vh, dh = self._vhat, self._dhat
+        for i in range(3):
+            r = v[i] - vh[i]
+            vh[i] += (a[i] + dh[i] + 2.0 * wo * r) * dt
+            dh[i] = min(max(dh[i] + wo * wo * r * dt, -lim), lim)
 
     # ------------------------------------------------------------------ rotor feasibility
     def _rotor_thrusts(self, thrust: float, u) -> list[float]:
@@ -166,6 +201,8 @@ class TflController:
         thrust = self._m * (self._g + _HOLD_KV * est.vel_ned_m_s[2]) / max(r22, 0.5)
         thrust = min(max(thrust, self._tmin), self._tmax)
         self._z1, self._z2 = min(max(thrust, self._tmin), self._tmax), 0.0
+        self._xref = None  # wherever the hold leaves it, TFL re-enters from there
+        self._vhat = None  # the hold's thrust is not ζ₁: the observer restarts (keeping d̂)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau),
                              status=status, reason=reason)
 
@@ -183,6 +220,7 @@ class TflController:
         cfg, path = self.cfg, ref.path
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
+            self._xref = None
         p = est.pos_ned_m
         R = quat_to_dcm(est.q_ned_frd)
         tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
@@ -207,7 +245,8 @@ class TflController:
         s0 = proj.lam if path.unit_speed else path.arc_length(proj.lam)
         xi1, xi2, eta1, eta2, lf4, D, extra = evaluate(
             path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw)
+            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw, self._drag,
+            self._dhat if cfg.disturbance_observer_rad_s > 0.0 else None)
         mode, value = ref.motion_at(t_us * 1e-6)
         first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
         if mode is not self._mode:  # (re)start the prefilter where the vehicle is: bumpless
@@ -218,16 +257,35 @@ class TflController:
             if (proj.lam >= hi and value > 0.0) or (proj.lam <= lo and value < 0.0):
                 value = 0.0
         # ---- auxiliary controllers (eqs. 18–20)
+        # Transverse (18) on the error to an entry reference ξⱼ* (``entry_filter_rad_s``):
+        # seeded at the vehicle's offset ξⱼ (at rest), so the offset's error starts at zero,
+        # and driven to the path by (s + w)⁴ with ξⱼ*⁽⁴⁾ fed forward: the error dynamics keep
+        # the designed poles, and the vehicle approaches at the filter's pace, not the loop's.
+        # The rates ξ̇ⱼ … are the loop's to remove: seeded too, a climb at the take-off hand-over
+        # coasted the slow reference (and the vehicle) 0.7 m above the path.
         clip = cfg.transverse_clip_m
         kx = self._gx.k
         off = 1 if self._gx.integral else 0
+        we = cfg.entry_filter_rad_s
+        xref = self._xref
+        if xref is None:
+            xref = self._xref = [[xi1[0] if we > 0.0 else 0.0, 0.0, 0.0, 0.0],
+                                 [xi2[0] if we > 0.0 else 0.0, 0.0, 0.0, 0.0]]
+        ec = self._ecoef
         v = [0.0] * 4
+        xtop = [0.0, 0.0]
+        xerr = [0.0, 0.0]
         for j, (xi, integ) in enumerate(((xi1, self._ix1), (xi2, self._ix2))):
-            e0 = min(max(xi[0], -clip), clip)
-            acc = kx[off] * e0 + kx[off + 1] * xi[1] + kx[off + 2] * xi[2] + kx[off + 3] * xi[3]
+            r = xref[j]
+            if we > 0.0:
+                xtop[j] = -sum(c * x for c, x in zip(ec, r))
+            e0 = min(max(xi[0] - r[0], -clip), clip)
+            xerr[j] = e0
+            acc = (kx[off] * e0 + kx[off + 1] * (xi[1] - r[1]) + kx[off + 2] * (xi[2] - r[2])
+                   + kx[off + 3] * (xi[3] - r[3]))
             if off:
                 acc += kx[0] * integ
-            v[j] = -acc
+            v[j] = xtop[j] - acc
         # Along the path (eq. 19) behind a reference prefilter (s + w)ⁿ: a step in s_ref, v_ref
         # or a_ref becomes a smooth reference with derivatives, fed forward; w = 0 is the
         # paper's law on the raw reference.
@@ -274,11 +332,11 @@ class TflController:
             status, reason = ControlStatus.DEGRADED, proj.reason
         # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
         if status is ControlStatus.OK:
+            # ∫ξ integrates the clipped error also beyond the clip: frozen there, a disturbance
+            # that pushes the vehicle past the clip would win for good (the P term is capped)
             lim = self._gx.integral_limit
-            if abs(xi1[0]) < clip:
-                self._ix1 = min(max(self._ix1 + xi1[0] * dt, -lim), lim)
-            if abs(xi2[0]) < clip:
-                self._ix2 = min(max(self._ix2 + xi2[0] * dt, -lim), lim)
+            self._ix1 = min(max(self._ix1 + xerr[0] * dt, -lim), lim)
+            self._ix2 = min(max(self._ix2 + xerr[1] * dt, -lim), lim)
             lim = ge.integral_limit
             self._ieta = min(max(self._ieta + err[0] * dt, -lim), lim)
             lim = gy.integral_limit
@@ -287,6 +345,13 @@ class TflController:
             for i in range(n - 1):
                 filt[i] += filt[i + 1] * dt
             filt[n - 1] += top * dt
+        if we > 0.0:
+            for j in range(2):
+                r = xref[j]
+                r[0] += r[1] * dt
+                r[1] += r[2] * dt
+                r[2] += r[3] * dt
+                r[3] += xtop[j] * dt
         z1 = self._z1 + self._z2 * dt + 0.5 * u[0] * dt * dt
         z2 = self._z2 + u[0] * dt
         if z1 < self._tmin or z1 > self._tmax:
@@ -294,6 +359,7 @@ class TflController:
             z2 = 0.0
             if status is ControlStatus.OK:
                 status, reason = ControlStatus.SATURATED, "collective thrust at its limit"
+        self._observe(est, R, dt)
         self._z1, self._z2 = z1, z2
         sig = path.derivs(proj.lam, 0)[0]
         psi, f = extra[0], extra[1]

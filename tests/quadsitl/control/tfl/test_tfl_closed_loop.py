@@ -39,20 +39,20 @@ def _model() -> VehicleModel:
                         max_tilt_rad=1.0)
 
 
-def _deriv(x: np.ndarray, T: float, tau: np.ndarray) -> np.ndarray:
+def _deriv(x: np.ndarray, T: float, tau: np.ndarray, dist=(0.0, 0.0, 0.0)) -> np.ndarray:
     v, q, w = x[3:6], x[6:10], x[10:13]
     R = np.array(quat_to_dcm(tuple(q)))
-    dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2]
+    dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2] + np.array(dist)
     dq = 0.5 * np.array(quat_mul(tuple(q), (0.0, *w)))
     dw = JINV @ (tau - np.cross(w, J @ w))
     return np.concatenate([v, dv, dq, dw])
 
 
-def _rk4(x, T, tau):
-    k1 = _deriv(x, T, tau)
-    k2 = _deriv(x + 0.5 * DT * k1, T, tau)
-    k3 = _deriv(x + 0.5 * DT * k2, T, tau)
-    k4 = _deriv(x + DT * k3, T, tau)
+def _rk4(x, T, tau, dist=(0.0, 0.0, 0.0)):
+    k1 = _deriv(x, T, tau, dist)
+    k2 = _deriv(x + 0.5 * DT * k1, T, tau, dist)
+    k3 = _deriv(x + 0.5 * DT * k2, T, tau, dist)
+    k4 = _deriv(x + DT * k3, T, tau, dist)
     x = x + DT / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     x[6:10] = quat_normalize(tuple(x[6:10]))
     return x
@@ -102,12 +102,28 @@ CASES = {
 }
 
 
+def _entry(w: float, chain: list[float], n_steps: int) -> np.ndarray:
+    """ξ*(t) of the entry reference (s + w)⁴ from (ξ, ξ̇, ξ̈, ξ⃛) at t = 0."""
+    A = np.zeros((4, 4))
+    A[:-1, 1:] = np.eye(3)
+    A[-1, :] = [-w**4, -4 * w**3, -6 * w**2, -4 * w]  # (s + w)⁴ = s⁴ + 4w s³ + 6w² s² + 4w³ s + w⁴
+    step = expm(A * DT)
+    z = np.array(chain, dtype=float)
+    out = []
+    for _ in range(n_steps):
+        out.append(z[0])
+        z = step @ z
+    return np.array(out)
+
+
+@pytest.mark.parametrize("entry", [False, True])
 @pytest.mark.parametrize("case", list(CASES))
-def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
+def test_closed_loop_is_linear_with_the_designed_poles(case: str, entry: bool) -> None:
     path, motion, yaw = CASES[case]
     ref = PathReference(path=path, motion=motion, yaw=yaw)
     cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False, "motion_filter_rad_s": 0.0,
-           "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3}  # linear: no clamps
+           "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3,  # linear: no clamps
+           "entry_filter_rad_s": 1.5 if entry else 0.0, "disturbance_observer_rad_s": 0.0}
     ctrl = make(_model(), cfg, DT)
     poles = ctrl.cfg
     # Given: hovering 0.3 m right of and 0.2 m below the start of the path, nose 0.3 rad off
@@ -133,9 +149,14 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
                     sig["eta13_accel_m_s2"]))
         x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m))
     log = np.array(log)
-    # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles
+    # Then: ξ₁, ξ₂ follow the 5th-order chain (∫ξ starts at 0) with the transverse poles; with
+    # the entry reference (seeded at the offset, at rest: the vehicle hovers here) the error to
+    # it starts (and so stays) at zero, and ξ is ξ*: (s + w)⁴
     for j, xi in enumerate((xi1, xi2)):
-        pred = _linear(poles.transverse_poles, list(xi), n)
+        if entry:
+            pred = _entry(1.5, list(xi), n)
+        else:
+            pred = _linear(poles.transverse_poles, list(xi), n)
         assert np.max(np.abs(log[:, j] - pred)) < 5e-4
     # the along-path error its chain, the yaw error its chain
     if motion.mode is MotionMode.POINT:
@@ -147,10 +168,38 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str) -> None:
     else:
         a_ref = motion.accel.at(0.0)
         pred = _linear(poles.accel_poles, [eta1[2] - a_ref, eta1[3]], n)
-        assert np.max(np.abs(log[:, 5] - a_ref - pred)) < 3e-3
+        assert np.max(np.abs(log[:, 5] - a_ref - pred)) < 4e-3  # O(dt) grows with the poles: 3.3e-3
         speed_pred = eta1[1] + np.concatenate([[0.0], np.cumsum(a_ref + pred)[:-1]]) * DT
         assert np.max(np.abs(log[:, 3] - speed_pred)) < 5e-3 and log[-1, 3] > 0.8  # ṡ ramps at a_ref
     pred = _linear(poles.yaw_poles, list(eta2), n)
     assert np.max(np.abs(log[:, 4] - pred)) < 3e-3
     # and the motion is a real one (the test would pass trivially if nothing moved)
     assert np.ptp(log[:, 0]) > 0.2 and np.ptp(log[:, 4]) > 0.1
+
+
+@pytest.mark.parametrize("observer", [False, True])
+def test_disturbance_observer_estimates_a_steady_push_and_the_circle_is_flown_without_offset(observer: bool) -> None:
+    # Given a circle flown at 2 m/s with a steady 1.5 m/s² push from the east (as a 4 m/s wind
+    # on the iris), which the path frame sees turning at the lap frequency
+    path = Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0)
+    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.SPEED, speed=PiecewiseProfile(values=(2.0,))),
+                        yaw=YawCommand(mode=YawMode.TANGENT))
+    push = (0.0, -1.5, 0.0)
+    ctrl = make(_model(), {"rotor_lag_compensation": False,
+                           "disturbance_observer_rad_s": 5.0 if observer else 0.0}, DT)
+    p0 = np.array(path.derivs(0.0, 0)[0])
+    x = np.concatenate([p0, [0.0, 0.0, 0.0], quat_from_euler(0.0, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    ctrl.engage(0, _est(0, x), M * G)
+    err = []
+    for i in range(12000):
+        out = ctrl.step(i * 1000, _est(i * 1000, x), ref)
+        err.append(math.hypot(*(x[0:3] - np.array(path.derivs(project(path, tuple(x[0:3])).lam, 0)[0]))))
+        x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m), push)
+    late = np.array(err[8000:])  # after 8 s (about a lap)
+    if observer:
+        # Then d̂ converges to the push, and the transverse error is its discretisation residue
+        assert np.allclose(ctrl._dhat, push, atol=0.02)
+        assert late.max() < 1e-5  # measured 2.2e-6 m
+    else:
+        # without it, ∫ξ chases the turning push
+        assert late.max() > 0.1  # measured 0.25 m

@@ -6,8 +6,8 @@
 #   quadsitl campaign mission/examples/campaigns/envelope.yaml            # all cores
 #   quadsitl campaign mission/examples/campaigns/envelope.yaml --ray auto # a running Ray cluster
 # Not covered (the scenario format has no field for them yet): separate inertia errors per
-# axis (one inertia_scale for all three), a yaw profile of its own on circles and figure
-# eights (waypoints have one), and the 100 m box as a crash rule.
+# axis (one inertia_scale for all three) and a yaw profile of its own on circles and figure
+# eights (waypoints have one). Every controller flies its defaults, as the daemon does.
 name: envelope
 sampler_seed: 1
 n_samples: 100
@@ -68,18 +68,12 @@ parts:
       reference: *trajectory
   - name: paths-mocap
     controllers: [pid, tfl]
-    controller_profiles: &tfl
-      tfl:   # the poles of mission/examples/tfl-spline.yaml, for the Iris
-        transverse_poles: [-2.0, -2.5, -3.0, -3.5, -1.5]
-        speed_poles: [-1.5, -2.0, -2.5, -1.0]
-        transverse_clip_m: 1.0
     dimensions:
       <<: *mocap
       duration_s: 30.0
       reference: &path {generate: path, speed_m_s: [0.3, 2.0], duration_s: 30.0}
   - name: paths-gps
     controllers: [pid, tfl]
-    controller_profiles: *tfl
     dimensions:
       <<: *gps
       duration_s: 30.0

@@ -57,13 +57,15 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.design import (
+    AntiWindup,
     DiscreteCompensator,
     GpiConfig,
     PositionFeedback,
+    anti_windup_gain,
     design_axis,
     governor_transition,
 )
-from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
+from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
@@ -108,6 +110,8 @@ class GpiController:
         kernels = [compensator_kernels(c) for c in self.comps]
         self._out = tuple(k[0] for k in kernels)
         self._adv = tuple(k[1] for k in kernels)
+        self.aw = cfg.anti_windup
+        self.aw_gain = tuple(anti_windup_gain(c, cfg.anti_windup_rad_s) for c in self.comps[:3])
         self.mass = model.mass_kg
         self.g = model.gravity_m_s2
         self.weight = model.weight_n
@@ -322,12 +326,24 @@ class GpiController:
             thrust, sat_u = self.u_min, True
         self.u, self.du = u1, du1
 
-        # --- compensator state update (frozen where a limit acts) -----------------
+        # --- compensator state update (saturation-aware, see AntiWindup) ----------
         adv = self._adv
-        for i in range(3):
-            if sat_u or (sat_xy and i < 2):
-                continue
-            xc[i] = adv[i](xc[i], e[i], dt)
+        if (sat_u or sat_xy) and self.aw is AntiWindup.OBSERVER:
+            # the snap the clipped inputs really give, Υ = N (ü, τθ, τφ) + B, and from it
+            # the compensator output that corresponds: w_applied = y*⁽⁴⁾ − Υ_applied
+            ddu_app = (du1 - du0) / dt if sat_u else ddu
+            nm, bm = n_and_b(self.mass, max(u0, self.u_min), du0, th, ph, psi, dth, dph, dpsi, tau_psi)
+            for i in range(3):
+                ups = nm[i][0] * ddu_app + nm[i][1] * tau_th + nm[i][2] * tau_ph + bm[i]
+                corr = (snap_p[i] - ups) - (snap_p[i] - v[i])  # w_applied − w
+                x = adv[i](xc[i], e[i], dt)
+                lg = self.aw_gain[i]
+                xc[i] = [x[j] + dt * lg[j] * corr for j in range(len(x))]
+        else:
+            for i in range(3):
+                if self.aw is AntiWindup.FREEZE and (sat_u or (sat_xy and i < 2)):
+                    continue
+                xc[i] = adv[i](xc[i], e[i], dt)
         xc[3] = adv[3](xc[3], e_psi, dt)
 
         # --- rotational realisation (FRD) -----------------------------------------
@@ -353,7 +369,7 @@ class GpiController:
             reason = "gpi: near a singularity (u → 0 or |φ|, |θ| → π/2): guard floors active"
         elif sat_u or sat_xy:
             status = ControlStatus.SATURATED
-            reason = "gpi: " + ("thrust limit" if sat_u else "tilt limit") + " active, compensators frozen"
+            reason = "gpi: " + ("thrust limit" if sat_u else "tilt limit") + " active, " + ("compensators frozen" if self.aw is AntiWindup.FREEZE else "anti-windup tracking")
         signals = (
             ("v_x", v[0]), ("v_y", v[1]), ("v_z", v[2]), ("v_psi", tau_psi),
             ("u_thrust_n", thrust), ("u_dot", self.du), ("u_ddot", ddu),

@@ -86,6 +86,25 @@ class Discretisation(enum.Enum):
     ZOH = "zoh"  # ZOH equivalent of C(s): for comparison only
 
 
+class AntiWindup(enum.Enum):
+    """What the compensators do while a limit (tilt barrier, thrust range) clips the input.
+
+    ``observer`` (default, not in the paper): the observer form of anti-windup for a
+    polynomial controller (Åström & Wittenmark, *Computer-Controlled Systems*, §9.4): the
+    compensator state is corrected by L (w_applied − w), w = C x + D e its output, with L
+    placing the eigenvalues of A − L C at ``anti_windup_rad_s``. Unsaturated, w_applied = w
+    and the loop is exactly eq. 51 (the designed poles); saturated, the state tracks what the
+    vehicle really received, along stable fast dynamics, instead of running on an input
+    the vehicle never got. ``freeze``: the state stops while a limit acts — which also stops
+    the compensator's derivative reconstruction (the GPI has no velocity feedback, its
+    damping lives in those states): a clip of a few ms leaves a stale, undamped output.
+    ``none``: eq. 51 as is."""
+
+    OBSERVER = "observer"
+    FREEZE = "freeze"
+    NONE = "none"
+
+
 class PositionFeedback(enum.Enum):
     RAW = "raw"  # the paper's: the latest position fix as the sensor delivered it
     FILTERED = "filtered"  # ablation only: the estimator's fused position (not the paper's GPI)
@@ -135,6 +154,10 @@ class GpiConfig:
     # reference excursion and 1 m/s² becomes 0.63 m. None: one rate for all four.
     governor_fast_rad_s: float | None = 6.0
     position_feedback: PositionFeedback = PositionFeedback.RAW
+    # Saturation-aware integration of the compensators (see AntiWindup) and the rate of the
+    # observer form's saturated dynamics (rad/s, all poles of A − L C there).
+    anti_windup: AntiWindup = AntiWindup.OBSERVER
+    anti_windup_rad_s: float = 20.0
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
     # of a first-order lag, with u̇ from the dynamic extension).
     motor_lag_lead: bool = True
@@ -176,6 +199,8 @@ class GpiConfig:
             raise ValueError("spool_up_s must be > 0")
         if min(self.drag_ned_n_s_m) < 0.0:
             raise ValueError("drag_ned_n_s_m must be ≥ 0")
+        if not self.anti_windup_rad_s > 0.0:
+            raise ValueError("anti_windup_rad_s must be > 0")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -192,6 +217,24 @@ class DiscreteCompensator:
     dt_s: float
     k: tuple[float, ...]  # the paper's gains, k_{n-1} … k_0 (= characteristic coefficients)
     poles: tuple[complex, ...]  # designed continuous closed-loop poles
+
+
+def anti_windup_gain(comp: DiscreteCompensator, rate_rad_s: float) -> tuple[float, ...]:
+    """L of the observer-form anti-windup (AntiWindup.OBSERVER): eig(A − L C) of the δ-form
+    compensator at δ = (e^{−ω T} − 1)/T, all of them (Ackermann's formula on the dual pair
+    (Aᵀ, Cᵀ), which allows the repeated root)."""
+    a = np.array(comp.a)
+    c = np.array(comp.c).reshape(1, -1)
+    n = a.shape[0]
+    lam = (math.exp(-rate_rad_s * comp.dt_s) - 1.0) / comp.dt_s
+    phi = np.eye(n)
+    for _ in range(n):
+        phi = phi @ (a - lam * np.eye(n))  # (A − λ)ⁿ: the desired characteristic polynomial at A
+    obs = np.vstack([c @ np.linalg.matrix_power(a, k) for k in range(n)])
+    en = np.zeros((n, 1))
+    en[-1, 0] = 1.0
+    gain = phi @ np.linalg.solve(obs, en)
+    return tuple(float(v) for v in gain[:, 0])
 
 
 def governor_transition(omega_rad_s: float, dt_s: float) -> tuple[tuple[float, ...], ...]:

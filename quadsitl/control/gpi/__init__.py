@@ -18,7 +18,7 @@ from quadsitl.control.gpi.controller import GpiController
 from quadsitl.control.gpi.design import AxisPoles, GpiConfig
 from quadsitl.control.model import VehicleModel
 
-__all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedforward", "make"]
+__all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedforward", "gps_profile", "make"]
 
 # Named starting points for a profile (``preset: gps`` in ``controller_profile``; the other
 # keys of the profile override the preset's). The defaults of GpiConfig are the paper's GPI
@@ -72,4 +72,17 @@ def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> GpiController:
     """The controller for ``model`` at period ``dt_s``; profile errors are SchemaError."""
     config = from_mapping(GpiConfig, _with_preset(cfg), "controller_profile")
-    return GpiController(model, config, dt_s)
+    slow = None
+    if config.fix_schedule and "preset" not in cfg:
+        slow_cfg = from_mapping(GpiConfig, _with_preset(gps_profile(model)), "controller_profile (gps preset)")
+        slow = GpiController(model, slow_cfg, dt_s)
+    return GpiController(model, config, dt_s, slow_fix=slow)
+
+
+def gps_profile(model: VehicleModel) -> dict[str, object]:
+    """The profile GPI flies on GPS-grade fixes: the ``gps`` preset with the model's drag fed
+    forward (the daemon's choice on GPS, and the fix schedule's slow side)."""
+    base: dict[str, object] = {"preset": "gps", "fix_schedule": False}
+    if any(model.linear_drag_frd_n_s_m):
+        base["drag_ned_n_s_m"] = drag_ned_feedforward(model)
+    return base

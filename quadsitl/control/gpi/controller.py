@@ -97,8 +97,12 @@ def compensator_kernels(c: DiscreteCompensator) -> tuple[Callable, Callable]:
 class GpiController:
     name = "gpi"
 
-    def __init__(self, model: VehicleModel, cfg: GpiConfig, dt_s: float, path: str = "controller_profile") -> None:
+    def __init__(self, model: VehicleModel, cfg: GpiConfig, dt_s: float, path: str = "controller_profile",
+                 slow_fix: GpiController | None = None) -> None:
         self.model = model
+        # flown instead while the position fixes are slow (see _fix_scheduled_step)
+        self.slow_fix = slow_fix
+        self.fast_fix_us = round(cfg.fast_fix_interval_s * 1e6)
         self.cfg = cfg
         self.dt = dt_s
         self.comps: tuple[DiscreteCompensator, ...] = (
@@ -139,6 +143,10 @@ class GpiController:
         self.gov_a = tuple((w**4, 4.0 * w**3, 6.0 * w**2, 4.0 * w) for w in (ws, wf))
         self.n_anchors = 0
         self._reset(0.0)
+        self._fix_t_us = None
+        self._fix_gaps_us = []
+        self._on_slow = slow_fix is not None
+        self._last_thrust = 0.0
 
     # ------------------------------------------------------------------ state
     def _reset(self, thrust_n: float) -> None:
@@ -154,6 +162,15 @@ class GpiController:
         self.gov: list[list[float]] | None = None
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
+        self._fix_t_us: int | None = None
+        self._fix_gaps_us: list[int] = []
+        self._on_slow = self.slow_fix is not None  # until the fixes prove fast: the safe side
+        self._last_thrust = max(thrust_n, 0.0)
+        if self.slow_fix is not None:
+            self.slow_fix.engage(t_us, est, thrust_n)
+        self._engage_own(t_us, est, thrust_n)
+
+    def _engage_own(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
         self.w_ref = list(est.rate_frd_rad_s)
         if thrust_n >= 0.5 * self.weight:
@@ -171,6 +188,34 @@ class GpiController:
     # ------------------------------------------------------------------ step
     def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
         assert isinstance(ref, FlatReference)
+        slow = self.slow_fix
+        if slow is not None:
+            out = self._fix_scheduled_step(slow, t_us, est, ref)
+            self._last_thrust = out.wrench.thrust_n
+            return out
+        return self._own_step(t_us, est, ref)
+
+    def _fix_scheduled_step(self, slow: GpiController, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
+        """Fix scheduling (``GpiConfig.fix_schedule``): fly ``slow`` (the ``gps`` preset) until
+        the position fixes come at least every ``fast_fix_interval_s`` (the shortest of the
+        last four gaps, so a dropout does not count), then this profile; a change of side
+        engages the other one bumplessly at the thrust being commanded."""
+        t_fix = est.pos_meas_t_us
+        if t_fix != self._fix_t_us:
+            if self._fix_t_us is not None:
+                self._fix_gaps_us = (self._fix_gaps_us + [t_fix - self._fix_t_us])[-4:]
+            self._fix_t_us = t_fix
+        gaps = self._fix_gaps_us
+        want_slow = len(gaps) < 3 or min(gaps) > self.fast_fix_us
+        if want_slow != self._on_slow:
+            if want_slow:
+                slow.engage(t_us, est, self._last_thrust)
+            else:
+                self._engage_own(t_us, est, self._last_thrust)
+            self._on_slow = want_slow
+        return slow.step(t_us, est, ref) if want_slow else self._own_step(t_us, est, ref)
+
+    def _own_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
         if self.spool is not None:
             return self._spool_step(t_us, est, ref)
         return self._gpi_step(t_us, est, ref)

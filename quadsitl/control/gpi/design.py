@@ -157,6 +157,14 @@ class GpiConfig:
     # Saturation-aware integration of the compensators (see AntiWindup) and the rate of the
     # observer form's saturated dynamics (rad/s, all poles of A − L C there).
     anti_windup: AntiWindup = AntiWindup.OBSERVER
+    # Fix scheduling (not in the paper): these gains and the raw-fix feedback are for
+    # motion-capture fixes; fed GPS-grade fixes (10 Hz, 0.5 m noise) they command snap ∝
+    # k₃·noise and the vehicle falls. With ``fix_schedule`` the controller flies the ``gps``
+    # preset (filtered position, 3 rad/s, the model's drag fed forward) until the fixes come
+    # at least every ``fast_fix_interval_s``, then this profile. A profile naming a preset
+    # is flown as given (the daemon's choice on GPS).
+    fix_schedule: bool = True
+    fast_fix_interval_s: float = 0.03
     anti_windup_rad_s: float = 20.0
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
     # of a first-order lag, with u̇ from the dynamic extension).
@@ -199,6 +207,8 @@ class GpiConfig:
             raise ValueError("spool_up_s must be > 0")
         if min(self.drag_ned_n_s_m) < 0.0:
             raise ValueError("drag_ned_n_s_m must be ≥ 0")
+        if not self.fast_fix_interval_s > 0.0:
+            raise ValueError("fast_fix_interval_s must be > 0")
         if not self.anti_windup_rad_s > 0.0:
             raise ValueError("anti_windup_rad_s must be > 0")
 

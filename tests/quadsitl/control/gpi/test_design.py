@@ -56,10 +56,11 @@ POLES_XY = [[-2.0, 0.0], [-2.6, 0.0], [-3.3, 0.0], [-1.6, 1.1], [-1.6, -1.1], [-
 POLES_Z = [[-3.0, 0.0], [-3.8, 0.0], [-4.6, 0.0], [-2.2, 1.5], [-2.2, -1.5], [-3.2, 2.6], [-3.2, -2.6]]
 POLES_YAW = [[-3.0, 0.0], [-2.2, 1.8], [-2.2, -1.8]]
 # The motor-lag leads are off: the plant here has no rotor lag to invert, and the designed
-# poles are those of the loop without actuator dynamics.
+# poles are those of the loop without actuator dynamics. The one-period map has one fix
+# instant, so the fix schedule is off (it would fly the gps side until fixes prove fast).
 PROFILE = {"x": {"poles": POLES_XY}, "y": {"poles": POLES_XY}, "z": {"poles": POLES_Z},
            "yaw": {"poles": POLES_YAW}, "rate_loop_rad_s": 40.0,
-           "motor_lag_lead": False, "torque_lag_lead": False}
+           "motor_lag_lead": False, "torque_lag_lead": False, "fix_schedule": False}
 
 
 def _pack(plant, ctrl, q0):

@@ -170,6 +170,18 @@ class GpiController:
             self.slow_fix.engage(t_us, est, thrust_n)
         self._engage_own(t_us, est, thrust_n)
 
+    def _take_over(self, other: GpiController) -> None:
+        """Continue from ``other``'s thrust states, spool-up and governed reference (the same
+        y* + δ, so the hand-over moves nothing), with this profile's compensators at rest.
+        Re-anchoring instead would take the estimator's velocity at that instant, which
+        right after a start is not yet converged."""
+        self._reset(other.u)
+        self.du, self.w_ref, self.spool = other.du, list(other.w_ref), other.spool
+        self._from_ground, self._last_torque = other._from_ground, other._last_torque
+        self._pending_bumpless = other._pending_bumpless
+        self.gov = None if other.gov is None else [list(g) for g in other.gov]
+        self._t_anchor_us = other._t_anchor_us
+
     def _engage_own(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
         self.w_ref = list(est.rate_frd_rad_s)
@@ -209,9 +221,9 @@ class GpiController:
         want_slow = len(gaps) < 3 or min(gaps) > self.fast_fix_us
         if want_slow != self._on_slow:
             if want_slow:
-                slow.engage(t_us, est, self._last_thrust)
+                slow._take_over(self)
             else:
-                self._engage_own(t_us, est, self._last_thrust)
+                self._take_over(slow)
             self._on_slow = want_slow
         return slow.step(t_us, est, ref) if want_slow else self._own_step(t_us, est, ref)
 

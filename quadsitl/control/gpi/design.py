@@ -145,7 +145,7 @@ class GpiConfig:
     # the threshold may be noise, and re-anchoring on every sample would make the governed
     # reference follow the noise instead of the mission.
     reanchor_holdoff_s: float = 2.0
-    governor_rad_s: float = 1.2
+    governor_rad_s: float = 3.0
     # The offset is two C⁴ parts: (position, velocity, 0, 0) returning at ``governor_rad_s``
     # and (0, 0, acceleration, jerk) dying out at this faster rate. The anchored acceleration
     # and jerk are the previous controller's momentary attitude motion (a hover wobble of a
@@ -171,7 +171,7 @@ class GpiConfig:
     motor_lag_lead: bool = True
     # The same for the torques, by the difference of the torque command (our own output, not
     # a measurement); it is what lets x, y run at 9 rad/s.
-    torque_lag_lead: bool = True
+    torque_lag_lead: bool = False
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
     # Linear drag the feed-forward knows, N·s/m per NED axis (not in the paper, whose model

@@ -1,0 +1,98 @@
+"""GPI at the corners of the flight envelope (../shared/ENVELOPE.md), flown with its defaults.
+
+Each flight is a scenario file written here from the documented format, the way a user
+would write it; each asserts no crash and an RMS bound within ~3x of what it flies (the
+measured value is in the comment, `quadsitl fly` on the same file and seed).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.scenario import load_scenario
+
+MOCAP = {"position_source": "mocap"}
+CLEAN_MOCAP = {
+    "position_source": "mocap",
+    "imu": {"gyro_noise_density_rad_s_rthz": 0.0, "gyro_bias_random_walk_rad_s2_rthz": 0.0,
+            "accel_noise_density_m_s2_rthz": 0.0, "accel_bias_random_walk_m_s3_rthz": 0.0},
+    "mocap": {"pos_noise_std_m": 1.0e-6},
+    "baro": {"alt_noise_std_m": 1.0e-6},
+    "mag": {"heading_noise_std_rad": 1.0e-6, "field_noise_std_gauss": 1.0e-6},
+}
+FIGURE8 = {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m": 3.0, "width_m": 3.0,
+           "omega_rad_s": 0.5, "yaw": 0.0}
+# 2 m radius at 1.68 rad/s: 3.36 m/s, v²/r = 5.65 m/s² = g·tan 30°
+CIRCLE_30DEG = {"kind": "circle", "center_ned_m": [0.0, 0.0, -2.0], "radius_m": 2.0, "omega_rad_s": 1.68,
+                "ramp_s": 3.0, "yaw": 0.0}
+
+CORNERS = {
+    # lift-off from the ground into a figure eight in 6 m/s wind, a 2.5 m/s gust during the
+    # lift-off, Dryden 0.8, model +3 % mass and +12 % inertia, 30/40 ms rotors
+    "liftoff_wind6_gust": dict(
+        vehicle_overrides={"sensors": MOCAP, "rotors": {"time_constant_s": 0.03, "time_constant_down_s": 0.04}},
+        model_error={"mass_scale": 1.03, "inertia_scale": 1.12},
+        start={"pos_ned_m": [0.0, 0.0, 0.0]}, reference=FIGURE8,
+        wind={"steady_ned_m_s": [6.0, 0.0, 0.0],
+              "gusts": [{"start_s": 1.0, "duration_s": 2.0, "peak_ned_m_s": [0.0, 2.5, 0.0]}],
+              "dryden": {"intensity_m_s": 0.8, "length_scale_m": 100.0, "airspeed_m_s": 5.0}},
+        duration_s=25.0, metrics_after_s=8.0),
+    "circle_30deg_noise": dict(
+        vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": [2.0, 0.0, -2.0]},
+        reference=CIRCLE_30DEG, duration_s=20.0, metrics_after_s=6.0),
+    # a figure eight entered at full speed (2.2 m/s) from a hover: a velocity step
+    "velocity_step": dict(
+        vehicle_overrides={"sensors": CLEAN_MOCAP}, start={"pos_ned_m": [0.0, 0.0, -2.0]},
+        reference={**FIGURE8, "half_length_m": 4.0, "width_m": 2.0}, duration_s=20.0, metrics_after_s=0.0),
+    # a 5 m position step from a hover, all of it (metrics from the step on)
+    "position_step_5m": dict(
+        vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": [0.0, 0.0, -2.0]},
+        reference={"kind": "step", "start_ned_m": [0.0, 0.0, -2.0], "target_ned_m": [5.0, 0.0, -2.0], "t_step_s": 5.0},
+        duration_s=20.0, metrics_after_s=5.0),
+    # take-off from the ground into the figure eight on GPS, with the defaults (no preset)
+    "gps_takeoff": dict(
+        vehicle_overrides={"sensors": {"position_source": "gps"}},
+        start={"pos_ned_m": [0.0, 0.0, 0.0]}, reference=FIGURE8, duration_s=30.0, metrics_after_s=8.0),
+    # one rotor loses 15 % of its thrust at t = 8 s on a helix in 3 m/s wind
+    "rotor_loss_15": dict(
+        vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": [2.0, 0.0, -2.0]},
+        reference={"kind": "helix", "center_ned_m": [0.0, 0.0, -2.0], "radius_m": 2.0, "climb_m_s": 0.2,
+                   "omega_rad_s": 0.5, "ramp_s": 3.0, "yaw": "heading"},
+        wind={"steady_ned_m_s": [2.0, 2.0, 0.0]},
+        faults=[{"kind": "rotor_thrust_loss", "rotor_index": 0, "fraction": 0.15, "start_s": 8.0}],
+        duration_s=25.0, metrics_after_s=8.0),
+}
+
+# RMS (m) flown on this branch, seed 1, GPI defaults (PID defaults on the same file) → bound.
+# The position step's RMS is mostly the 5 m jump itself (PID 1.197 m). The rotor loss is a
+# known gap: GPI 0.251 m against PID 0.024 m (no integral action on the torque offset).
+BOUNDS = {
+    "liftoff_wind6_gust": 0.025,  # 0.0092 (PID 0.0426)
+    "circle_30deg_noise": 0.07,  # 0.0256 (PID 0.0415)
+    "velocity_step": 0.6,  # 0.2433, peak 1.08 m (PID 0.1187, peak 0.71 m)
+    "position_step_5m": 1.6,  # 1.2843 (PID 1.1971)
+    "gps_takeoff": 0.4,  # 0.1546 (PID 0.1305)
+    "rotor_loss_15": 0.6,  # 0.2507 (PID 0.0240)
+}
+
+
+def write_corner(name: str, directory: Path) -> Path:
+    spec = {"name": name, "vehicle": "iris", "sensor_noise": True, "controller": "gpi",
+            "controller_profile": {}, "seed": 1, **CORNERS[name]}
+    path = directory / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+@pytest.mark.timeout(180)
+@pytest.mark.parametrize("name", sorted(CORNERS))
+def test_gpi_flies_the_envelope_corner(name, tmp_path):
+    m = fly(build_flight(load_scenario(write_corner(name, tmp_path))))
+    assert not m["crashed"], m["crash_reason"]
+    assert math.isfinite(m["rms_pos_err_m"])
+    assert m["rms_pos_err_m"] <= BOUNDS[name], m["rms_pos_err_m"]

@@ -145,6 +145,8 @@ class GpiConfig:
     # the threshold may be noise, and re-anchoring on every sample would make the governed
     # reference follow the noise instead of the mission.
     reanchor_holdoff_s: float = 2.0
+    # 3 rad/s: at 1.2 a figure eight entered at 2.2 m/s from a hover peaked at 2.6 m of error
+    # (1.1 m at 3); at 6 a 5 m step drives the loop into both limits and crashes.
     governor_rad_s: float = 3.0
     # The offset is two C⁴ parts: (position, velocity, 0, 0) returning at ``governor_rad_s``
     # and (0, 0, acceleration, jerk) dying out at this faster rate. The anchored acceleration
@@ -170,7 +172,9 @@ class GpiConfig:
     # of a first-order lag, with u̇ from the dynamic extension).
     motor_lag_lead: bool = True
     # The same for the torques, by the difference of the torque command (our own output, not
-    # a measurement); it is what lets x, y run at 9 rad/s.
+    # a measurement). Off by default: its gain τ/T (15–25 at 30–50 ms rotors) turns fix noise
+    # into torque demands that saturate the allocation, which then cuts the collective thrust
+    # (a vehicle on the ground at full commanded thrust that does not lift off).
     torque_lag_lead: bool = False
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True

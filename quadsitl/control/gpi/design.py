@@ -174,7 +174,8 @@ class GpiConfig:
     # The same for the torques, by the difference of the torque command (our own output, not
     # a measurement). Off by default: its gain τ/T (15–25 at 30–50 ms rotors) turns fix noise
     # into torque demands that saturate the allocation, which then cuts the collective thrust
-    # (a vehicle on the ground at full commanded thrust that does not lift off).
+    # (a vehicle on the ground at full commanded thrust that does not lift off); with it on, a
+    # rotor losing 15 % on a helix in wind is flown at 3.9 m RMS, off at 0.25 m.
     torque_lag_lead: bool = False
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True

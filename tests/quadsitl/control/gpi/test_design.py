@@ -189,3 +189,38 @@ def test_generated_compensator_kernels_equal_the_row_loops_bit_for_bit(profile):
                     acc += aj * xj
                 nxt.append(xi + DT * (acc + bi * e))
             assert advance(x, e, DT) == nxt
+
+
+# ---------------------------------------------------------------- saturation and fix schedule
+
+
+@pytest.mark.parametrize("rate", [10.0, 20.0, 40.0])
+def test_anti_windup_gain_places_the_saturated_dynamics(rate):
+    from quadsitl.control.gpi.design import anti_windup_gain
+
+    ctrl = make(iris_model(), {"anti_windup_rad_s": rate}, DT)
+    for comp in ctrl.comps[:3]:
+        gain = np.array(anti_windup_gain(comp, rate)).reshape(-1, 1)
+        eig = np.linalg.eigvals(np.array(comp.a) - gain @ np.array(comp.c).reshape(1, -1))
+        want = (math.exp(-rate * DT) - 1.0) / DT
+        # a repeated root: numerically split by ~ε^(1/n) of its size
+        assert np.all(np.abs(eig - want) < 0.02 * abs(want)), eig
+
+
+def test_fix_schedule_flies_the_gps_side_until_the_fixes_are_fast():
+    model = iris_model()
+    ctrl = make(model, {}, DT)
+    assert ctrl.slow_fix is not None and ctrl.slow_fix.filtered
+    assert make(model, {"preset": "gps"}, DT).slow_fix is None  # a preset is flown as given
+    plant = Plant(model, dt_s=DT / 2, pos_ned_m=(0.0, 0.0, -2.0))
+    ref = FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=0.0)
+    ctrl.engage(0, plant.estimate(0), model.weight_n)
+    sides = []
+    for k in range(60):  # fixes every 10 ms (motion capture)
+        t_us = k * 2000
+        est = plant.estimate(t_us)
+        est = type(est)(**{**{f: getattr(est, f) for f in est.__slots__}, "pos_meas_t_us": (t_us // 10000) * 10000})
+        ctrl.step(t_us, est, ref)
+        sides.append(ctrl._on_slow)
+    assert sides[0] and not sides[-1]  # safe side first, the profile's own once 3 gaps ≤ 30 ms
+    assert sides.index(False) == 15  # the fourth fix (t = 30 ms) is the third gap

@@ -127,6 +127,7 @@ class GpiController:
         wb = cfg.tilt_barrier_rad_s
         self.kb1, self.kb2 = wb * wb, 2.0 * wb
         self.k_rate = cfg.rate_loop_rad_s
+        self.rate_band = cfg.rate_ref_band_rad_s
         self.reanchor = cfg.reanchor_error_m
         self.holdoff_us = round(cfg.reanchor_holdoff_s * 1e6)
         self._t_anchor_us = -(10**15)
@@ -409,7 +410,13 @@ class GpiController:
         k = self.k_rate
         if k > 0.0:
             cmd = (wd[0] + k * (wr[0] - p_r), wd[1] + k * (wr[1] - q_r), wd[2] + k * (wr[2] - r_r))
-            self.w_ref = [wr[0] + dt * wd[0], wr[1] + dt * wd[1], wr[2] + dt * wd[2]]
+            # ω_ref = ∫ω̇*, kept within ``rate_ref_band_rad_s`` of the measured rate: where the
+            # body cannot follow (held by the ground, or the allocation saturated), an
+            # unbounded ∫ω̇* winds up into torque demands that cut the collective thrust
+            band = self.rate_band
+            self.w_ref = [min(max(wr[0] + dt * wd[0], p_r - band), p_r + band),
+                          min(max(wr[1] + dt * wd[1], q_r - band), q_r + band),
+                          min(max(wr[2] + dt * wd[2], r_r - band), r_r + band)]
         else:
             cmd = wd
         torque = self._torque(cmd, (p_r, q_r, r_r))

@@ -122,6 +122,11 @@ class GpiConfig:
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
     # Euler accelerations straight through the inverse inertia (the paper's plain form).
     rate_loop_rad_s: float = 40.0
+    # The rate loop's reference ω_ref = ∫ω̇* stays within this of the measured body rate
+    # (rad/s; not in the paper): on the ground, which holds the attitude, ∫ω̇* reached
+    # 60 rad/s in 1.75 s, the torque demand 60 N·m, and the saturated allocation left half
+    # the collective thrust — a vehicle at full commanded thrust that never lifted off.
+    rate_ref_band_rad_s: float = 1.0
     # Tilt limit (rad); None: the vehicle model's max_tilt_rad.
     max_tilt_rad: float | None = None
     # Bandwidth of the tilt barrier that brakes the Euler angles before the limit (rad/s).
@@ -194,6 +199,8 @@ class GpiConfig:
             raise ValueError("governor_rad_s must be > 0")
         if self.governor_fast_rad_s is not None and not self.governor_fast_rad_s > 0.0:
             raise ValueError("governor_fast_rad_s must be > 0 (or null)")
+        if not self.rate_ref_band_rad_s > 0.0:
+            raise ValueError("rate_ref_band_rad_s must be > 0")
         if self.rate_loop_rad_s < 0.0:
             raise ValueError("rate_loop_rad_s must be ≥ 0")
         if self.max_tilt_rad is not None and not 0.0 < self.max_tilt_rad < 1.4:

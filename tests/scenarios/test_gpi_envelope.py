@@ -69,15 +69,14 @@ CORNERS = {
 }
 
 # RMS (m) flown on this branch, seed 1, GPI defaults (PID defaults on the same file) → bound.
-# The position step's RMS is mostly the 5 m jump itself (PID 1.197 m). The rotor loss is a
-# known gap: GPI 0.251 m against PID 0.024 m (no integral action on the torque offset).
+# The position step's RMS is mostly the 5 m jump itself (PID 1.197 m).
 BOUNDS = {
     "liftoff_wind6_gust": 0.025,  # 0.0092 (PID 0.0426)
     "circle_30deg_noise": 0.07,  # 0.0256 (PID 0.0415)
     "velocity_step": 0.6,  # 0.2433, peak 1.08 m (PID 0.1187, peak 0.71 m)
     "position_step_5m": 1.6,  # 1.2843 (PID 1.1971)
     "gps_takeoff": 0.4,  # 0.1546 (PID 0.1305)
-    "rotor_loss_15": 0.6,  # 0.2507 (PID 0.0240)
+    "rotor_loss_15": 0.02,  # 0.0070 (PID 0.0240)
 }
 
 

@@ -179,8 +179,9 @@ class GpiConfig:
     # The same for the torques, by the difference of the torque command (our own output, not
     # a measurement). Off by default: its gain τ/T (15–25 at 30–50 ms rotors) turns fix noise
     # into torque demands that saturate the allocation, which then cuts the collective thrust
-    # (a vehicle on the ground at full commanded thrust that does not lift off); with it on, a
-    # rotor losing 15 % on a helix in wind is flown at 3.9 m RMS, off at 0.25 m.
+    # (a vehicle on the ground at full commanded thrust that does not lift off). Envelope
+    # samples with it on: a take-off into a step never leaves the ground (4.46 m RMS; off
+    # 0.086 m), a waypoint run in 3 m/s wind crashes (off 0.076 m).
     torque_lag_lead: bool = False
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True

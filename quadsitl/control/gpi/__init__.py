@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from firmware_sim.schema import SchemaError, from_mapping
-from quadsitl.control.gpi.controller import GpiController
+from quadsitl.control.gpi.controller import GpiController, drag_ned_feedforward
 from quadsitl.control.gpi.design import AxisPoles, GpiConfig
 from quadsitl.control.model import VehicleModel
 
@@ -62,13 +62,6 @@ def _with_preset(cfg: Mapping[str, object]) -> Mapping[str, object]:
     return out
 
 
-def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
-    """The model's body linear drag as ``drag_ned_n_s_m`` (per NED axis): near level flight,
-    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
-    fx, fy, fz = model.linear_drag_frd_n_s_m
-    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)
-
-
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> GpiController:
     """The controller for ``model`` at period ``dt_s``; profile errors are SchemaError."""
     config = from_mapping(GpiConfig, _with_preset(cfg), "controller_profile")
@@ -80,9 +73,6 @@ def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> GpiCont
 
 
 def gps_profile(model: VehicleModel) -> dict[str, object]:
-    """The profile GPI flies on GPS-grade fixes: the ``gps`` preset with the model's drag fed
-    forward (the daemon's choice on GPS, and the fix schedule's slow side)."""
-    base: dict[str, object] = {"preset": "gps", "fix_schedule": False}
-    if any(model.linear_drag_frd_n_s_m):
-        base["drag_ned_n_s_m"] = drag_ned_feedforward(model)
-    return base
+    """The profile GPI flies on GPS-grade fixes: the ``gps`` preset (with, by default, the
+    model's drag fed forward: the daemon's choice on GPS), the fix schedule's slow side."""
+    return {"preset": "gps", "fix_schedule": False}

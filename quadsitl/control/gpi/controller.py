@@ -94,6 +94,13 @@ def compensator_kernels(c: DiscreteCompensator) -> tuple[Callable, Callable]:
     return ns["output"], ns["advance"]
 
 
+def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
+    """The model's body linear drag as ``drag_ned_n_s_m`` (per NED axis): near level flight,
+    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
+    fx, fy, fz = model.linear_drag_frd_n_s_m
+    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)
+
+
 class GpiController:
     name = "gpi"
 
@@ -135,7 +142,8 @@ class GpiController:
             sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
         )
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
-        self.drag_per_kg = tuple(d / model.mass_kg for d in cfg.drag_ned_n_s_m)
+        drag = cfg.drag_ned_n_s_m if cfg.drag_ned_n_s_m is not None else drag_ned_feedforward(model)
+        self.drag_per_kg = tuple(d / model.mass_kg for d in drag)
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
         ws = cfg.governor_rad_s
         wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws

@@ -22,12 +22,12 @@ poles but keeps a numerator of the paper's order, so it is strictly proper and f
 1/s^r above ``rolloff_rad_s``; the closed loop keeps the 7 designed poles exactly and has r
 more at −rolloff_rad_s. r = 0 is eq. 51 itself.
 
-Defaults (x, y: ω = 9 rad/s; z: 8 rad/s; ζ = 0.9 and one roll-off pole at 40 rad/s for all
-three; ψ: ω = 4 rad/s; motor-lag lead on) come from the disturbed helix on the Iris profile
-(bench/bench_gpi.py): the error there falls with ω (6 → 8 → 9 rad/s: 1.1 → 0.67 → 0.38 cm
-with the leads), while the 1 mm fix noise makes the plain eq. 51 diverge above ≈ 7 rad/s;
-with the roll-off pole and the leads 9 rad/s flies (seeds 1–4), 10 rad/s does not. That
-margin is specific to this sensor set: slower or noisier position fixes need lower ω.
+Defaults (x, y, z: ω = 6 rad/s, ζ = 0.9, one roll-off pole at 40 rad/s; ψ: ω = 4 rad/s;
+thrust motor-lag lead on, the model's drag fed forward) are chosen over the flight envelope,
+not one file: 9 rad/s (x, y) flies the disturbed helix best (0.38 cm) but shakes on the
+envelope's noisier fixes and slower rotors (5 mm, 46 ms: 26 cm RMS on a waypoint run in
+4 m/s wind, 2.4 cm at 6 rad/s); 6 rad/s with the drag fed forward keeps the 3.2 m/s circle
+at 2.0 cm (PID 4.1 cm). Slower or noisier position fixes need lower ω (the ``gps`` preset).
 
 Discretisation (``discretisation:``, default ``pole_matched``): a compensator of the same
 structure and order as eq. 51 (3rd/3rd; yaw 1st/1st) is designed directly for the sampled
@@ -114,9 +114,9 @@ class PositionFeedback(enum.Enum):
 class GpiConfig:
     """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
 
-    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=9.0, rolloff=1, rolloff_rad_s=40.0))
-    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=9.0, rolloff=1, rolloff_rad_s=40.0))
-    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
+    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
     yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
     discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
@@ -189,7 +189,9 @@ class GpiConfig:
     # has none). With m p̈ = F − m g e₃ − D (ṗ − w) and a steady wind w, F̈/m = p⁽⁴⁾ + (D/m) p⃛:
     # the snap fed forward gets (D/m) y*⃛, independent of the wind. Without it the drag is a
     # disturbance the compensators reject only after an error builds (e ≈ (k₄/k₀) d̈).
-    drag_ned_n_s_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # None (default): the vehicle model's linear drag (``drag_ned_feedforward``); at 3.2 m/s
+    # on the Iris it is 1.8 N, which a loop at 6 rad/s rejects only after ≈ 7 cm of error.
+    drag_ned_n_s_m: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.reanchor_error_m is not None and not self.reanchor_error_m > 0.0:
@@ -218,7 +220,7 @@ class GpiConfig:
             raise ValueError("spool_frac_weight must be in [0.5, 1]")
         if not self.spool_up_s > 0.0:
             raise ValueError("spool_up_s must be > 0")
-        if min(self.drag_ned_n_s_m) < 0.0:
+        if self.drag_ned_n_s_m is not None and min(self.drag_ned_n_s_m) < 0.0:
             raise ValueError("drag_ned_n_s_m must be ≥ 0")
         if not self.fast_fix_interval_s > 0.0:
             raise ValueError("fast_fix_interval_s must be > 0")

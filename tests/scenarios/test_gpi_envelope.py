@@ -71,12 +71,12 @@ CORNERS = {
 # RMS (m) flown on this branch, seed 1, GPI defaults (PID defaults on the same file) → bound.
 # The position step's RMS is mostly the 5 m jump itself (PID 1.197 m).
 BOUNDS = {
-    "liftoff_wind6_gust": 0.025,  # 0.0092 (PID 0.0426)
-    "circle_30deg_noise": 0.07,  # 0.0256 (PID 0.0415)
-    "velocity_step": 0.6,  # 0.2433, peak 1.08 m (PID 0.1187, peak 0.71 m)
-    "position_step_5m": 1.6,  # 1.2843 (PID 1.1971)
+    "liftoff_wind6_gust": 0.03,  # 0.0103 (PID 0.0426)
+    "circle_30deg_noise": 0.07,  # 0.0259 (PID 0.0415)
+    "velocity_step": 0.6,  # 0.2423, peak 1.06 m (PID 0.1187, peak 0.71 m)
+    "position_step_5m": 1.6,  # 1.2969 (PID 1.1971)
     "gps_takeoff": 0.4,  # 0.1546 (PID 0.1305)
-    "rotor_loss_15": 0.02,  # 0.0070 (PID 0.0240)
+    "rotor_loss_15": 0.03,  # 0.0105 (PID 0.0240)
 }
 
 

@@ -73,8 +73,8 @@ CORNERS = {
 BOUNDS = {
     "liftoff_wind6_gust": 0.03,  # 0.0103 (PID 0.0426)
     "circle_30deg_noise": 0.07,  # 0.0259 (PID 0.0415)
-    "velocity_step": 0.6,  # 0.2423, peak 1.06 m (PID 0.1187, peak 0.71 m)
-    "position_step_5m": 1.6,  # 1.2969 (PID 1.1971)
+    "velocity_step": 0.45,  # 0.1667, peak 0.87 m (PID 0.1187, peak 0.71 m)
+    "position_step_5m": 1.6,  # 1.2415 (PID 1.1971)
     "gps_takeoff": 0.4,  # 0.1546 (PID 0.1305)
     "rotor_loss_15": 0.03,  # 0.0105 (PID 0.0240)
 }

@@ -150,9 +150,10 @@ class GpiConfig:
     # the threshold may be noise, and re-anchoring on every sample would make the governed
     # reference follow the noise instead of the mission.
     reanchor_holdoff_s: float = 2.0
-    # 3 rad/s: at 1.2 a figure eight entered at 2.2 m/s from a hover peaked at 2.6 m of error
-    # (1.1 m at 3); at 6 a 5 m step drives the loop into both limits and crashes.
-    governor_rad_s: float = 3.0
+    # 5 rad/s: at 1.2 a figure eight entered at 2.2 m/s from a hover peaked at 2.6 m of error
+    # (1.1 m at 3, 0.87 m at 5); a take-off into a 4.9 m step in wind: 16 cm RMS at 3, 5 cm
+    # at 5 (PID 2.4 cm).
+    governor_rad_s: float = 5.0
     # The offset is two C⁴ parts: (position, velocity, 0, 0) returning at ``governor_rad_s``
     # and (0, 0, acceleration, jerk) dying out at this faster rate. The anchored acceleration
     # and jerk are the previous controller's momentary attitude motion (a hover wobble of a

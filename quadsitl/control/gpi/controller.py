@@ -16,15 +16,22 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
 3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
    With ``drag_ned_n_s_m`` the feed-forward also carries the linear drag: y*⁽⁴⁾ + (D/m) y*⃛.
 4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
-   in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts on an axis its compensator
-   state is frozen (conditional integration: the anti-windup) and the status says SATURATED.
+   in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts, the compensator states are
+   corrected by the input the limits let through (observer-form anti-windup, ``AntiWindup``
+   in design.py; ``freeze`` is the old conditional integration) and the status says SATURATED.
 5. Dynamic extension: u, u̇ integrated exactly over the period (ü held); the thrust sent is
    the mean of u over the coming period, led by the model's rotor time constant τ_m:
    u + τ_m u̇ inverts a first-order motor lag exactly, with u̇ a state (no differentiation).
 6. Rotational realisation, body FRD: ω̇* = W(φ, θ) η̈* + Ẇ η̇ (η̈* = commanded Euler accelerations),
    then an inner body-rate loop following ω_ref = ∫ω̇*: τ = J (ω̇* + k_ω (ω_ref − ω)) + ω × Jω.
    With k_ω = 0 this is the paper's plain "torques are angular accelerations" through J.
-   The torque is led the same way by the difference of successive torque commands.
+   ω_ref stays within ``rate_ref_band_rad_s`` of ω (no wind-up where the body cannot turn).
+   Optionally (``torque_lag_lead``, off) the torque is led by the difference of successive
+   torque commands.
+
+Fix scheduling (``fix_schedule``): with a profile that names no preset, the ``gps`` preset
+is flown until the position fixes prove motion-capture fast; hand-overs keep the governed
+reference (``_take_over``).
 7. WrenchCommand(thrust, torque) → the shared allocation (``quadsitl.control.allocation``).
 
 Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹

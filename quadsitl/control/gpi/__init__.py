@@ -36,9 +36,10 @@ PRESETS: dict[str, dict[str, object]] = {
     # 3 rad/s, 0.15-0.32 m with 6 (the governor's own snap, ∝ ω², then shakes the loop).
     "gps": {
         "position_feedback": "filtered",
-        "x": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
-        "y": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
-        "z": {"omega_rad_s": 3.0, "rolloff": 1, "rolloff_rad_s": 20.0},
+        "derivatives": "estimated",
+        "x": {"omega_rad_s": 4.0},
+        "y": {"omega_rad_s": 4.0},
+        "z": {"omega_rad_s": 4.0},
         "reanchor_error_m": 2.0,
         "governor_rad_s": 2.0,
         "governor_fast_rad_s": 3.0,

@@ -65,11 +65,13 @@ from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.design import (
     AntiWindup,
+    Derivatives,
     DiscreteCompensator,
     GpiConfig,
     PositionFeedback,
     anti_windup_gain,
     design_axis,
+    design_injected,
     governor_transition,
 )
 from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
@@ -119,17 +121,32 @@ class GpiController:
         self.fast_fix_us = round(cfg.fast_fix_interval_s * 1e6)
         self.cfg = cfg
         self.dt = dt_s
-        self.comps: tuple[DiscreteCompensator, ...] = (
-            design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
-            design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
-            design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
-            design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw"),
-        )
+        # estimated-state injection (Derivatives.ESTIMATED): x, y, z are state feedback on
+        # (∫e, e, ė, ë, e⃛) and only yaw keeps a compensator
+        self.injected = None
+        yaw = design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw")
+        if cfg.derivatives is Derivatives.ESTIMATED:
+            self.injected = (
+                design_injected(cfg.x, dt_s, f"{path}.x"),
+                design_injected(cfg.y, dt_s, f"{path}.y"),
+                design_injected(cfg.z, dt_s, f"{path}.z", thrust_mean=True),
+            )
+            self.comps: tuple[DiscreteCompensator, ...] = (yaw,)
+        else:
+            self.comps = (
+                design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
+                design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
+                design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
+                yaw,
+            )
+        # compensator states per axis x, y, z, ψ (injected: the integral of e, then ψ's)
+        self._xc_len = (1, 1, 1, len(yaw.b)) if self.injected else tuple(len(c.b) for c in self.comps)
         kernels = [compensator_kernels(c) for c in self.comps]
         self._out = tuple(k[0] for k in kernels)
         self._adv = tuple(k[1] for k in kernels)
+        self._out_psi, self._adv_psi = kernels[-1]
         self.aw = cfg.anti_windup
-        self.aw_gain = tuple(anti_windup_gain(c, cfg.anti_windup_rad_s) for c in self.comps[:3])
+        self.aw_gain = () if self.injected else tuple(anti_windup_gain(c, cfg.anti_windup_rad_s) for c in self.comps[:3])
         self.mass = model.mass_kg
         self.g = model.gravity_m_s2
         self.weight = model.weight_n
@@ -168,7 +185,7 @@ class GpiController:
     def _reset(self, thrust_n: float) -> None:
         self.u = thrust_n
         self.du = 0.0
-        self.xc: list[list[float]] = [[0.0] * len(c.b) for c in self.comps]
+        self.xc: list[list[float]] = [[0.0] * n for n in self._xc_len]
         self.w_ref = [0.0, 0.0, 0.0]
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
@@ -359,8 +376,11 @@ class GpiController:
 
         # --- compensators (eq. 51 / Fig. 2), v = ff − (C x + D e) ------------------
         out, xc = self._out, self.xc
-        v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
-        tau_psi = ddpsi_ref_p - out[3](xc[3], e_psi)
+        if self.injected is not None:
+            v = self._injected_snap(est, (pr, vr, ar, jr, sr), lag, e)
+        else:
+            v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
+        tau_psi = ddpsi_ref_p - self._out_psi(xc[3], e_psi)
 
         # --- input transformation (eq. 35) ---------------------------------------
         ddu, tau_th, tau_ph, g_n = invert(
@@ -401,7 +421,12 @@ class GpiController:
 
         # --- compensator state update (saturation-aware, see AntiWindup) ----------
         adv = self._adv
-        if (sat_u or sat_xy) and self.aw is AntiWindup.OBSERVER:
+        if self.injected is not None:
+            # the integral stops while a limit acts (the damping is in the measured states)
+            for i in range(3):
+                if not (sat_u or (sat_xy and i < 2)):
+                    xc[i] = [xc[i][0] + dt * e[i]]
+        elif (sat_u or sat_xy) and self.aw is AntiWindup.OBSERVER:
             # the snap the clipped inputs really give, Υ = N (ü, τθ, τφ) + B, and from it
             # the compensator output that corresponds: w_applied = y*⁽⁴⁾ − Υ_applied
             ddu_app = (du1 - du0) / dt if sat_u else ddu
@@ -417,7 +442,7 @@ class GpiController:
                 if self.aw is AntiWindup.FREEZE and (sat_u or (sat_xy and i < 2)):
                     continue
                 xc[i] = adv[i](xc[i], e[i], dt)
-        xc[3] = adv[3](xc[3], e_psi, dt)
+        xc[3] = self._adv_psi(xc[3], e_psi, dt)
 
         # --- rotational realisation (FRD) -----------------------------------------
         wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, *euler_p_to_ned(tau_ph, tau_th, tau_psi))
@@ -473,14 +498,9 @@ class GpiController:
         Only this start uses the estimator's velocity; the GPI feedback never does. On the
         ground (engaging after the spool-up) the vehicle is at rest: the ground, not the model,
         carries the difference between weight and thrust, so acceleration and jerk are 0."""
-        q = est.q_ned_frd
-        p, qr, _ = est.rate_frd_rad_s
-        um = self.u / self.mass
-        f = quat_rotate(q, (0.0, 0.0, -um))
-        jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
         pm = est.pos_ned_m if self.filtered else est.pos_meas_ned_m
         v = est.vel_ned_m_s
-        acc = (f[0], f[1], f[2] + self.g)
+        acc, jk = self._model_acc_jerk_ned(est)
         if on_ground:
             acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         self.gov = [
@@ -489,6 +509,45 @@ class GpiController:
             for i in range(3)
         ]
         self.n_anchors += 1
+
+    def _model_acc_jerk_ned(self, est: StateEstimate) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The vehicle's acceleration and jerk (NED) from the model with the controller's own
+        thrust states and the estimated attitude and rates, no differentiation:
+        p̈ = g e₃ − (u/m) R e₃, p⃛ = R (−(u/m) q, (u/m) p, −u̇/m); with ``derivatives:
+        estimated`` also the drag the model knows, −(D/m) ṗ (ṗ the estimator's) and −(D/m) p̈,
+        so the injected states are those of the chain the loop was designed on."""
+        q = est.q_ned_frd
+        p, qr, _ = est.rate_frd_rad_s
+        um = self.u / self.mass
+        f = quat_rotate(q, (0.0, 0.0, -um))
+        jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
+        acc = (f[0], f[1], f[2] + self.g)
+        if self.injected is not None:
+            kd, v = self.drag_per_kg, est.vel_ned_m_s
+            acc = (acc[0] - kd[0] * v[0], acc[1] - kd[1] * v[1], acc[2] - kd[2] * v[2])
+            jk = (jk[0] - kd[0] * acc[0], jk[1] - kd[1] * acc[1], jk[2] - kd[2] * acc[2])
+        return acc, jk
+
+    def _injected_snap(self, est: StateEstimate, ref: tuple, lag: float, e: tuple[float, float, float]) -> list[float]:
+        """Υ per axis (P) of ``derivatives: estimated`` (see design.Derivatives):
+        y*⁽⁴⁾ + (D/m) p̂⃛ − (k₋₁ ∫e + k₀ e + k₁ ė + k₂ ë + k₃ e⃛), e and ė from the fused
+        estimate against the (governed) reference at the estimate's instant, ë and e⃛ from
+        ``_model_acc_jerk_ned``. The drag is fed forward on the vehicle's own jerk, so the
+        chain seen by the feedback is exactly y⁽⁴⁾ = Υ − (D/m) y⃛ + (D/m) p̂⃛ = Υ."""
+        _, vr, ar, jr, sr = ref  # the governed reference at t (e is already taken at the estimate's instant)
+        vm = est.vel_ned_m_s
+        acc, jk = self._model_acc_jerk_ned(est)
+        l2 = lag * lag / 2.0
+        ev = vec_ned_to_p(tuple(vm[i] - (vr[i] - lag * ar[i] + l2 * jr[i]) for i in range(3)))
+        ea = vec_ned_to_p(tuple(acc[i] - ar[i] for i in range(3)))
+        ej = vec_ned_to_p(tuple(jk[i] - jr[i] for i in range(3)))
+        kd = self.drag_per_kg
+        ff = vec_ned_to_p(tuple(sr[i] + kd[i] * jk[i] for i in range(3)))
+        out = []
+        for i in range(3):
+            k = self.injected[i].k  # type: ignore[index]
+            out.append(ff[i] - (k[0] * self.xc[i][0] + k[1] * e[i] + k[2] * ev[i] + k[3] * ea[i] + k[4] * ej[i]))
+        return out
 
     def _advance_governor(self) -> None:
         """δ⁺ = Φ δ per chain (exact discretisation of δ⁽⁴⁾ = −(a₃δ⃛ + a₂δ̈ + a₁δ̇ + a₀δ));
@@ -512,4 +571,4 @@ class GpiController:
         seen zero error is in its steady state: the consistent initial condition. (A state
         chosen to cancel B instead excites the compensator's own modes: a transient that,
         at 8 rad/s, the limits cannot follow.)"""
-        self.xc = [[0.0] * len(c.b) for c in self.comps]
+        self.xc = [[0.0] * n for n in self._xc_len]

@@ -105,6 +105,72 @@ class AntiWindup(enum.Enum):
     NONE = "none"
 
 
+class Derivatives(enum.Enum):
+    """Where the x, y, z loops get the derivatives of the position error.
+
+    ``reconstructed`` (default, the paper's): eq. 51 acting on the position error alone; the
+    compensator rebuilds ė, ë, e⃛ from it (its integral reconstructors).
+
+    ``estimated`` (not in the paper; the ``gps`` preset's): GPI with estimated-state injection.
+    On GPS the estimator already fuses the 10 Hz fixes with the IMU into a 250 Hz position
+    *and velocity*; reconstructing ė from that position by a 7th-order loop differentiates its
+    10 Hz correction steps, so the loop had to be slowed to 3 rad/s, where it followed its own
+    estimate to 18 cm (PID, fed the same velocity: 5.6 cm). Here the lower-order terms are
+    injected: e and ė from the fused position and velocity (the KF filters the fix noise,
+    not the loop bandwidth), ë and e⃛ from the flat outputs' model with the controller's own
+    dynamic-extension states (p̈ = g e₃ − (u/m) R e₃ − (D/m) ṗ, p⃛ likewise from u̇ and the
+    body rates: no differentiation, as the governor's anchor). One integral of e is kept as
+    the GPI's disturbance reconstructor (constant wind, drag the model gets wrong, a weak
+    rotor), so each axis is Υ = y*⁽⁴⁾ − (k₃ e⃛ + k₂ ë + k₁ ė + k₀ e + k₋₁ ∫e), which on the
+    chain y⁽⁴⁾ = Υ closes s⁵ + k₃s⁴ + k₂s³ + k₁s² + k₀s + k₋₁ — the axis's 5 poles
+    (``omega_rad_s``: (s² + 2ζωs + ω²)²(s + ω)). Discretised by pole placement on the sampled
+    chain (δ form, Ackermann), so the sampled loop has exactly e^{pT}. While a limit acts the
+    integral stops (the damping lives in the measured states, so freezing loses none)."""
+
+    RECONSTRUCTED = "reconstructed"
+    ESTIMATED = "estimated"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InjectedGains:
+    """State-feedback gains of ``Derivatives.ESTIMATED`` for one axis, on (∫e, e, ė, ë, e⃛):
+    Υ = y*⁽⁴⁾ − Σ kᵢ xᵢ, the integral advanced as ∫e⁺ = ∫e + T e."""
+
+    k: tuple[float, float, float, float, float]
+    poles: tuple[complex, ...]  # designed continuous closed-loop poles
+
+
+def design_injected(axis: AxisPoles, dt_s: float, path: str, thrust_mean: bool = False) -> InjectedGains:
+    """Gains of the estimated-state-injection loop (see ``Derivatives``): Ackermann's formula
+    in δ form on the sampled chain of four integrators augmented by the integral of e, with
+    the δ-poles (e^{p T} − 1)/T of the 5 designed poles."""
+    if axis.rolloff:
+        raise SchemaError(f"{path}.rolloff", "needs derivatives: reconstructed (the injected loop has no compensator to roll off)")
+    _, roots = characteristic(axis, 5, path)
+    ap, bp, cc = _zoh_chain_delta(4, dt_s, thrust_mean)
+    a = np.zeros((5, 5))
+    a[0, 1:] = cc[0]
+    a[1:, 1:] = ap
+    b = np.zeros((5, 1))
+    b[1:, 0] = bp[:, 0]
+    lam = (np.exp(roots * dt_s) - 1.0) / dt_s
+    phi = _matrix_poly(np.real(np.poly(lam)), a)
+    ctrb = np.hstack([np.linalg.matrix_power(a, i) @ b for i in range(5)])
+    gain = np.linalg.solve(ctrb.T, np.eye(5)[:, -1]) @ phi
+    rho = max(abs(1.0 + dt_s * np.linalg.eigvals(a - b @ gain.reshape(1, -1))))
+    if not rho < 1.0:
+        raise SchemaError(path, f"poles too fast for the controller period {dt_s * 1e3:.3g} ms: the sampled closed loop is unstable (spectral radius {rho:.4f})")
+    return InjectedGains(k=tuple(float(v) for v in gain), poles=tuple(complex(r) for r in roots))  # type: ignore[arg-type]
+
+
+def _matrix_poly(coeffs: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Σ cᵢ Aⁿ⁻ⁱ (Horner), coefficients highest power first."""
+    out = np.zeros_like(a)
+    for c in coeffs:
+        out = out @ a + c * np.eye(a.shape[0])
+    return out
+
+
 class PositionFeedback(enum.Enum):
     RAW = "raw"  # the paper's: the latest position fix as the sensor delivered it
     FILTERED = "filtered"  # ablation only: the estimator's fused position (not the paper's GPI)
@@ -162,6 +228,9 @@ class GpiConfig:
     # reference excursion and 1 m/s² becomes 0.63 m. None: one rate for all four.
     governor_fast_rad_s: float | None = 6.0
     position_feedback: PositionFeedback = PositionFeedback.RAW
+    # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model
+    # (``estimated``, the gps preset's; needs ``position_feedback: filtered``), see Derivatives.
+    derivatives: Derivatives = Derivatives.RECONSTRUCTED
     # Saturation-aware integration of the compensators (see AntiWindup) and the rate of the
     # observer form's saturated dynamics (rad/s, all poles of A − L C there).
     anti_windup: AntiWindup = AntiWindup.OBSERVER
@@ -227,6 +296,8 @@ class GpiConfig:
             raise ValueError("fast_fix_interval_s must be > 0")
         if not self.anti_windup_rad_s > 0.0:
             raise ValueError("anti_windup_rad_s must be > 0")
+        if self.derivatives is Derivatives.ESTIMATED and self.position_feedback is not PositionFeedback.FILTERED:
+            raise ValueError("derivatives: estimated needs position_feedback: filtered (e and ė from the same estimate)")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

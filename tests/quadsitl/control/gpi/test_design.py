@@ -18,6 +18,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from plant import Plant, iris_model  # noqa: E402
 
 DT = 0.002
+POLES_XY_BAD_INJ = [[-1.0, 0.0]] * 7  # seven poles for the 5th-order injected loop
 
 
 @pytest.mark.parametrize(
@@ -34,6 +35,9 @@ DT = 0.002
         ({"gain": 3}, "controller_profile.gain", "unknown key"),
         ({"discretisation": "tustin", "x": {"omega_rad_s": 3.0, "rolloff": 1}}, "controller_profile.x.rolloff", "pole_matched"),
         ({"x": {"omega_rad_s": 3.0, "rolloff": 5}}, "controller_profile.x", "rolloff"),
+        ({"derivatives": "estimated", "position_feedback": "filtered", "x": {"poles": POLES_XY_BAD_INJ}}, "controller_profile.x.poles", "needs 5"),
+        ({"derivatives": "estimated", "position_feedback": "filtered", "x": {"omega_rad_s": 3.0, "rolloff": 1}}, "controller_profile.x.rolloff", "reconstructed"),
+        ({"derivatives": "estimated"}, "controller_profile", "filtered"),
     ],
 )
 def test_bad_pole_choices_are_refused_with_the_key(profile, key, words):
@@ -92,11 +96,22 @@ def _period_map(x, plant, ctrl, q0, ref):
     return _pack(plant, ctrl, q0)
 
 
-@pytest.mark.parametrize("rolloff", [0, 1])
-def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff):
+# derivatives: estimated (the gps preset's state injection): 5 poles per axis
+POLES_XY_INJ = [[-2.0, 0.0], [-1.6, 1.1], [-1.6, -1.1], [-2.4, 2.0], [-2.4, -2.0]]
+POLES_Z_INJ = [[-3.0, 0.0], [-2.2, 1.5], [-2.2, -1.5], [-3.2, 2.6], [-3.2, -2.6]]
+# The plant here has no drag: neither has the model the injected states are built with.
+PROFILE_INJ = {**PROFILE, "x": {"poles": POLES_XY_INJ}, "y": {"poles": POLES_XY_INJ}, "z": {"poles": POLES_Z_INJ},
+               "derivatives": "estimated", "position_feedback": "filtered", "drag_ned_n_s_m": [0.0, 0.0, 0.0]}
+
+
+@pytest.mark.parametrize(("rolloff", "injected"), [(0, False), (1, False), (0, True)])
+def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injected):
     # Given the controller's own model as the plant (no lag), hovering at ψ = 0.4 rad
     model = iris_model()
-    profile = {k: (dict(v, rolloff=rolloff, rolloff_rad_s=30.0) if k in "xyz" else v) for k, v in PROFILE.items()}
+    if injected:  # e, ė from the estimate, ë, e⃛ from the model, one integral per axis
+        profile = PROFILE_INJ
+    else:
+        profile = {k: (dict(v, rolloff=rolloff, rolloff_rad_s=30.0) if k in "xyz" else v) for k, v in PROFILE.items()}
     ctrl = make(model, profile, DT)
     plant = Plant(model, dt_s=DT / 2, pos_ned_m=(0.0, 0.0, -2.0))
     q0 = quat_from_rotvec((0.0, 0.0, 0.4))
@@ -119,7 +134,8 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff):
         jac[:, i] = (_period_map(xp, plant, ctrl, q0, ref) - _period_map(xm, plant, ctrl, q0, ref)) / (2 * h)
     s_poles = np.log(np.linalg.eigvals(jac).astype(complex)) / DT
     # Then every designed pole (x, y, z: eq. 53; ψ: Fig. 2) is there within 1 %
-    designed = [complex(*p) for p in POLES_XY * 2 + POLES_Z + POLES_YAW] + [complex(-30.0)] * (3 * rolloff)
+    xy, z = (POLES_XY_INJ, POLES_Z_INJ) if injected else (POLES_XY, POLES_Z)
+    designed = [complex(*p) for p in xy * 2 + z + POLES_YAW] + [complex(-30.0)] * (3 * rolloff)
     remaining = list(s_poles)
     for p in designed:
         k = int(np.argmin([abs(r - p) for r in remaining]))

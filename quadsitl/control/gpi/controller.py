@@ -191,6 +191,9 @@ class GpiController:
         self._pending_bumpless = False
         self._from_ground = False
         self._last_torque: tuple[float, float, float] | None = None
+        # derivatives: estimated, engaged from the ground: the height (NED z) to climb past
+        # before the x, y feedback acts (see GpiConfig.lift_off_m); None: not holding
+        self._ground_hold_z: float | None = None
         # per NED axis (δ, δ̇, δ̈, δ⃛) of the slow chain, then of the fast one; None: inactive
         self.gov: list[list[float]] | None = None
 
@@ -211,6 +214,7 @@ class GpiController:
         self._reset(other.u)
         self.du, self.w_ref, self.spool = other.du, list(other.w_ref), other.spool
         self._from_ground, self._last_torque = other._from_ground, other._last_torque
+        self._ground_hold_z = other._ground_hold_z if self.injected is not None else None
         self._pending_bumpless = other._pending_bumpless
         self.gov = None if other.gov is None else [list(g) for g in other.gov]
         self._t_anchor_us = other._t_anchor_us
@@ -284,6 +288,8 @@ class GpiController:
                 self.u, self.du = target, 0.0
                 self._pending_bumpless = True
                 self._from_ground = True
+                if self.injected is not None and self.cfg.lift_off_m is not None:
+                    self._ground_hold_z = est.pos_ned_m[2] - self.cfg.lift_off_m
                 return self._gpi_step(t_us, est, ref)
             tau = 1.0
         s = tau * tau * (3.0 - 2.0 * tau)
@@ -333,6 +339,11 @@ class GpiController:
         if self._pending_bumpless:
             self._anchor(est, ref, lag, self._from_ground)
             self._from_ground = False
+        elif self._ground_hold_z is not None and est.pos_ned_m[2] < self._ground_hold_z:
+            # lifted off: the x, y feedback starts here, from the vehicle's state in the air
+            self._ground_hold_z = None
+            self._anchor(est, ref, lag)
+            self._pending_bumpless = True
         elif self.reanchor is not None and t_us - self._t_anchor_us >= self.holdoff_us:
             g = self.gov
             slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
@@ -378,6 +389,8 @@ class GpiController:
         out, xc = self._out, self.xc
         if self.injected is not None:
             v = self._injected_snap(est, (pr, vr, ar, jr, sr), lag, e)
+            if self._ground_hold_z is not None:  # on the ground: x, y feed-forward only
+                v[0], v[1] = snap_p[0], snap_p[1]
         else:
             v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
         tau_psi = ddpsi_ref_p - self._out_psi(xc[3], e_psi)
@@ -423,8 +436,9 @@ class GpiController:
         adv = self._adv
         if self.injected is not None:
             # the integral stops while a limit acts (the damping is in the measured states)
+            hold = self._ground_hold_z is not None
             for i in range(3):
-                if not (sat_u or (sat_xy and i < 2)):
+                if not (sat_u or (i < 2 and (sat_xy or hold))):
                     xc[i] = [xc[i][0] + dt * e[i]]
         elif (sat_u or sat_xy) and self.aw is AntiWindup.OBSERVER:
             # the snap the clipped inputs really give, Υ = N (ü, τθ, τφ) + B, and from it

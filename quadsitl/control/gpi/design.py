@@ -231,6 +231,13 @@ class GpiConfig:
     # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model
     # (``estimated``, the gps preset's; needs ``position_feedback: filtered``), see Derivatives.
     derivatives: Derivatives = Derivatives.RECONSTRUCTED
+    # With ``derivatives: estimated`` and engaged from the ground: the x, y loops act only
+    # once the estimate has climbed this far (m), then re-anchor (not in the paper). On the
+    # ground the estimator's velocity is off by 0.1–0.25 m/s on GPS (s11_35); k₁ ė asked for
+    # 20–40 rad/s² of tilt acceleration the ground does not let happen, the torque demands
+    # saturated the allocation and the vehicle sat at full thrust for 25 s (8.9 m RMS).
+    # None: the x, y loops act from engagement.
+    lift_off_m: float | None = 0.15
     # Saturation-aware integration of the compensators (see AntiWindup) and the rate of the
     # observer form's saturated dynamics (rad/s, all poles of A − L C there).
     anti_windup: AntiWindup = AntiWindup.OBSERVER
@@ -296,6 +303,8 @@ class GpiConfig:
             raise ValueError("fast_fix_interval_s must be > 0")
         if not self.anti_windup_rad_s > 0.0:
             raise ValueError("anti_windup_rad_s must be > 0")
+        if self.lift_off_m is not None and not self.lift_off_m > 0.0:
+            raise ValueError("lift_off_m must be > 0 (or null)")
         if self.derivatives is Derivatives.ESTIMATED and self.position_feedback is not PositionFeedback.FILTERED:
             raise ValueError("derivatives: estimated needs position_feedback: filtered (e and ė from the same estimate)")
 

@@ -26,14 +26,15 @@ __all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedf
 PRESETS: dict[str, dict[str, object]] = {
     # GPS-grade position (Iris `gps`: 10 Hz, 0.5 m / 0.8 m noise, 100 ms latency). Fed the raw
     # fix, the paper's 7th-order loop cannot be both stable and useful with fixes this noisy
-    # and late, so this feeds back the estimator's fused position (not the paper's
-    # structure) at 3 rad/s, re-anchoring the governor only beyond 2 m. 4 rad/s diverges on
-    # the Iris square (the estimator's 10 Hz correction steps drive it into the tilt limit).
-    # The governor brings the offset back at 2 rad/s (at 1.2 rad/s a hand-over at 0.2 m/s,
-    # another controller's hover, becomes a 0.25 m excursion of the governed reference), and
-    # lets the anchored acceleration and jerk die out at the loop's 3 rad/s: on the square
-    # (seeds 1-3, with and without wind) the first leg peaks at 0.13-0.22 m of TRK_ERR with
-    # 3 rad/s, 0.15-0.32 m with 6 (the governor's own snap, ∝ ω², then shakes the loop).
+    # and late, so this feeds back the estimator's fused position and velocity (not the
+    # paper's structure): ``derivatives: estimated`` (design.Derivatives) — e, ė from the
+    # estimate, ë, e⃛ from the model, one integral, 5 poles at 4 rad/s. Round 1 had the
+    # compensator rebuild ė from the fused position at 3 rad/s (4 rad/s diverged: the 10 Hz
+    # correction steps, differentiated): on the 16 GPS flights of `sampler.py 40 11` it
+    # followed at 1.3–6.9× the PID's RMS; injected, see the README's GPI table for the figures.
+    # The governor re-anchors only beyond 2 m and brings the offset back at 4 rad/s
+    # (acceleration and jerk at 6): at 2 rad/s a 4.9 m take-off step on GPS was 1.46 m RMS
+    # (PID 1.27 m), at 4 rad/s 1.20 m.
     "gps": {
         "position_feedback": "filtered",
         "derivatives": "estimated",
@@ -41,8 +42,8 @@ PRESETS: dict[str, dict[str, object]] = {
         "y": {"omega_rad_s": 4.0},
         "z": {"omega_rad_s": 4.0},
         "reanchor_error_m": 2.0,
-        "governor_rad_s": 2.0,
-        "governor_fast_rad_s": 3.0,
+        "governor_rad_s": 4.0,
+        "governor_fast_rad_s": 6.0,
     },
 }
 

@@ -54,12 +54,13 @@ def test_engagement_in_flight_is_bumpless():
 
 def test_engagement_during_an_attitude_wobble_stays_near_the_reference():
     # Given a vehicle handed over mid-wobble (another controller's hover: tilted 3°, rolling
-    # at 0.7 rad/s, i.e. 7 m/s³ of jerk), on the gps preset
+    # at 0.7 rad/s, i.e. 7 m/s³ of jerk), on the gps preset with a slow (2 rad/s) position
+    # return, where carrying the acceleration and jerk along it shows most
     model = iris_model()
     target = (0.0, 0.0, -5.0)
     worst = {}
     for fast_rad_s in (None, 6.0):
-        ctrl = make(model, {"preset": "gps", "governor_fast_rad_s": fast_rad_s}, DT)
+        ctrl = make(model, {"preset": "gps", "governor_rad_s": 2.0, "governor_fast_rad_s": fast_rad_s}, DT)
         plant = Plant(model, pos_ned_m=target, q=quat_from_euler(0.04, 0.05, 0.0), motor_tau_s=0.0125)
         plant.s.w = (-0.7, 0.4, 0.0)
         err = [0.0]

@@ -2,27 +2,32 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.schema import SchemaError
 from quadsitl.control.gpi import make
-from quadsitl.control.gpi.design import PositionFeedback
+from quadsitl.control.gpi.design import Derivatives, PositionFeedback
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 
 MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))
 
 
-def test_gps_preset_feeds_back_the_filtered_position_at_low_bandwidth() -> None:
+def test_gps_preset_feeds_back_the_fused_position_and_velocity() -> None:
     ctrl = make(MODEL, {"preset": "gps"}, 0.002)
     assert ctrl.cfg.position_feedback is PositionFeedback.FILTERED
-    assert ctrl.cfg.x.omega_rad_s == 3.0 and ctrl.cfg.reanchor_error_m == 2.0
+    assert ctrl.cfg.derivatives is Derivatives.ESTIMATED and ctrl.injected is not None
+    assert ctrl.cfg.x.omega_rad_s == 4.0 and ctrl.cfg.reanchor_error_m == 2.0
+    # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)²(s + ω)
+    want = np.polymul(np.polymul([1, 7.2, 16], [1, 7.2, 16]), [1, 4])[1:][::-1]
+    np.testing.assert_allclose(ctrl.injected[0].k, want, rtol=0.02)
 
 
 def test_profile_keys_override_the_preset_key_by_key() -> None:
-    ctrl = make(MODEL, {"preset": "gps", "x": {"omega_rad_s": 2.0}}, 0.002)
-    assert ctrl.cfg.x.omega_rad_s == 2.0 and ctrl.cfg.x.rolloff_rad_s == 20.0
-    assert ctrl.cfg.y.omega_rad_s == 3.0
+    ctrl = make(MODEL, {"preset": "gps", "x": {"zeta": 0.7}}, 0.002)
+    assert ctrl.cfg.x.zeta == 0.7 and ctrl.cfg.x.omega_rad_s == 4.0
+    assert ctrl.cfg.y.zeta == 0.9
 
 
 def test_unknown_preset_is_refused_with_its_key() -> None:

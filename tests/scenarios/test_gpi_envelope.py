@@ -71,11 +71,11 @@ CORNERS = {
 # RMS (m) flown on this branch, seed 1, GPI defaults (PID defaults on the same file) → bound.
 # The position step's RMS is mostly the 5 m jump itself (PID 1.197 m).
 BOUNDS = {
-    "liftoff_wind6_gust": 0.03,  # 0.0103 (PID 0.0426)
+    "liftoff_wind6_gust": 0.03,  # 0.0102 (PID 0.0426)
     "circle_30deg_noise": 0.07,  # 0.0259 (PID 0.0415)
-    "velocity_step": 0.45,  # 0.1667, peak 0.87 m (PID 0.1187, peak 0.71 m)
+    "velocity_step": 0.45,  # 0.1577, peak 0.82 m (PID 0.1187, peak 0.71 m)
     "position_step_5m": 1.6,  # 1.2415 (PID 1.1971)
-    "gps_takeoff": 0.4,  # 0.1546 (PID 0.1305)
+    "gps_takeoff": 0.4,  # 0.1426 (PID 0.1305); 0.1546 with round 1's compensator on the fused position
     "rotor_loss_15": 0.03,  # 0.0105 (PID 0.0240)
 }
 

@@ -10,6 +10,9 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    - attitude (``est.q_ned_frd`` → φ, θ, ψ) and body rates (``est.rate_frd_rad_s`` → φ̇, θ̇, ψ̇ by
      the Euler-rate kinematics) → N and B of eq. 34 (``flatness.py``), and the rate loop;
    - u, u̇ are the controller's own states (the second-order dynamic extension, eq. 15/16).
+   With ``derivatives: estimated`` (the ``gps`` preset, not the paper's) x, y, z instead take
+   e, ė from the estimator's fused position and velocity and ë, e⃛ from the model
+   (``_injected_snap``, design.Derivatives), and from the ground start at lift-off.
 2. Compensators (eq. 51, discretised pole-matched in δ form, optionally with roll-off poles,
    ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ. The feed-forward
    y*⁽⁴⁾, ψ̈* is the reference at the control instant.

@@ -244,7 +244,7 @@ class GpiConfig:
     # Fix scheduling (not in the paper): these gains and the raw-fix feedback are for
     # motion-capture fixes; fed GPS-grade fixes (10 Hz, 0.5 m noise) they command snap ∝
     # k₃·noise and the vehicle falls. With ``fix_schedule`` the controller flies the ``gps``
-    # preset (filtered position, 3 rad/s, the model's drag fed forward) until the fixes come
+    # preset (fused position and velocity injected, 4 rad/s, drag fed forward) until the fixes come
     # at least every ``fast_fix_interval_s``, then this profile. A profile naming a preset
     # is flown as given (the daemon's choice on GPS).
     fix_schedule: bool = True

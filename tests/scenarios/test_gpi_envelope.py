@@ -58,6 +58,21 @@ CORNERS = {
     "gps_takeoff": dict(
         vehicle_overrides={"sensors": {"position_source": "gps"}},
         start={"pos_ned_m": [0.0, 0.0, 0.0]}, reference=FIGURE8, duration_s=30.0, metrics_after_s=8.0),
+    # take-off on noisy GPS (1.6 × the Iris noise) into waypoints at 1.5 m/s in 2.7 m/s wind
+    # (a sampled envelope flight, s11_35): on the ground the estimator's velocity is 0.1-0.25
+    # m/s off; without ``lift_off_m`` the GPS loop's tilt demands, held by the ground,
+    # saturated the allocation and the vehicle never left it (8.9 m RMS)
+    "gps_takeoff_noisy_waypoints": dict(
+        vehicle_overrides={"sensors": {"position_source": "gps",
+                                       "gps": {"pos_noise_std_m": 0.814, "pos_noise_std_vertical_m": 1.302, "vel_noise_std_m_s": 0.163}},
+                           "rotors": {"time_constant_s": 0.032, "time_constant_down_s": 0.024}},
+        model_error={"mass_scale": 0.98, "inertia_scale": 1.127},
+        start={"pos_ned_m": [9.451, -0.486, 0.0]},
+        reference={"kind": "waypoints", "speed_m_s": 1.516, "yaw_rad": -0.355,
+                   "points_ned_m": [[9.451, -0.486, -1.869], [8.199, 0.9, -3.799], [8.805, 7.595, -4.997],
+                                    [4.616, 7.429, -2.791], [0.923, 1.279, -2.074], [2.99, -1.569, -1.929]]},
+        wind={"steady_ned_m_s": [-2.651, -0.514, -0.269]},
+        duration_s=25.0, metrics_after_s=8.0, seed=36),
     # one rotor loses 15 % of its thrust at t = 8 s on a helix in 3 m/s wind
     "rotor_loss_15": dict(
         vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": [2.0, 0.0, -2.0]},
@@ -68,7 +83,7 @@ CORNERS = {
         duration_s=25.0, metrics_after_s=8.0),
 }
 
-# RMS (m) flown on this branch, seed 1, GPI defaults (PID defaults on the same file) → bound.
+# RMS (m) flown on this branch, seed 1 (unless the corner names one), GPI defaults (PID defaults on the same file) → bound.
 # The position step's RMS is mostly the 5 m jump itself (PID 1.197 m).
 BOUNDS = {
     "liftoff_wind6_gust": 0.03,  # 0.0102 (PID 0.0426)
@@ -76,6 +91,7 @@ BOUNDS = {
     "velocity_step": 0.45,  # 0.1577, peak 0.82 m (PID 0.1187, peak 0.71 m)
     "position_step_5m": 1.6,  # 1.2415 (PID 1.1971)
     "gps_takeoff": 0.4,  # 0.1426 (PID 0.1305); 0.1546 with round 1's compensator on the fused position
+    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1876 (PID 0.1720); 8.94 with lift_off_m: null
     "rotor_loss_15": 0.03,  # 0.0105 (PID 0.0240)
 }
 

@@ -10,21 +10,31 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    - attitude (``est.q_ned_frd`` → φ, θ, ψ) and body rates (``est.rate_frd_rad_s`` → φ̇, θ̇, ψ̇ by
      the Euler-rate kinematics) → N and B of eq. 34 (``flatness.py``), and the rate loop;
    - u, u̇ are the controller's own states (the second-order dynamic extension, eq. 15/16).
+   With ``derivatives: estimated`` (the ``gps`` preset, not the paper's) x, y, z instead take
+   e, ė from the estimator's fused position and velocity and ë, e⃛ from the model
+   (``_injected_snap``, design.Derivatives), and from the ground start at lift-off.
 2. Compensators (eq. 51, discretised pole-matched in δ form, optionally with roll-off poles,
    ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ. The feed-forward
    y*⁽⁴⁾, ψ̈* is the reference at the control instant.
 3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
    With ``drag_ned_n_s_m`` the feed-forward also carries the linear drag: y*⁽⁴⁾ + (D/m) y*⃛.
 4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
-   in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts on an axis its compensator
-   state is frozen (conditional integration: the anti-windup) and the status says SATURATED.
+   in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts, the compensator states are
+   corrected by the input the limits let through (observer-form anti-windup, ``AntiWindup``
+   in design.py; ``freeze`` is the old conditional integration) and the status says SATURATED.
 5. Dynamic extension: u, u̇ integrated exactly over the period (ü held); the thrust sent is
    the mean of u over the coming period, led by the model's rotor time constant τ_m:
    u + τ_m u̇ inverts a first-order motor lag exactly, with u̇ a state (no differentiation).
 6. Rotational realisation, body FRD: ω̇* = W(φ, θ) η̈* + Ẇ η̇ (η̈* = commanded Euler accelerations),
    then an inner body-rate loop following ω_ref = ∫ω̇*: τ = J (ω̇* + k_ω (ω_ref − ω)) + ω × Jω.
    With k_ω = 0 this is the paper's plain "torques are angular accelerations" through J.
-   The torque is led the same way by the difference of successive torque commands.
+   ω_ref stays within ``rate_ref_band_rad_s`` of ω (no wind-up where the body cannot turn).
+   Optionally (``torque_lag_lead``, off) the torque is led by the difference of successive
+   torque commands.
+
+Fix scheduling (``fix_schedule``): with a profile that names no preset, the ``gps`` preset
+is flown until the position fixes prove motion-capture fast; hand-overs keep the governed
+reference (``_take_over``).
 7. WrenchCommand(thrust, torque) → the shared allocation (``quadsitl.control.allocation``).
 
 Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹
@@ -57,13 +67,17 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.design import (
+    AntiWindup,
+    Derivatives,
     DiscreteCompensator,
     GpiConfig,
     PositionFeedback,
+    anti_windup_gain,
     design_axis,
+    design_injected,
     governor_transition,
 )
-from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert
+from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
@@ -92,22 +106,50 @@ def compensator_kernels(c: DiscreteCompensator) -> tuple[Callable, Callable]:
     return ns["output"], ns["advance"]
 
 
+def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
+    """The model's body linear drag as ``drag_ned_n_s_m`` (per NED axis): near level flight,
+    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
+    fx, fy, fz = model.linear_drag_frd_n_s_m
+    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)
+
+
 class GpiController:
     name = "gpi"
 
-    def __init__(self, model: VehicleModel, cfg: GpiConfig, dt_s: float, path: str = "controller_profile") -> None:
+    def __init__(self, model: VehicleModel, cfg: GpiConfig, dt_s: float, path: str = "controller_profile",
+                 slow_fix: GpiController | None = None) -> None:
         self.model = model
+        # flown instead while the position fixes are slow (see _fix_scheduled_step)
+        self.slow_fix = slow_fix
+        self.fast_fix_us = round(cfg.fast_fix_interval_s * 1e6)
         self.cfg = cfg
         self.dt = dt_s
-        self.comps: tuple[DiscreteCompensator, ...] = (
-            design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
-            design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
-            design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
-            design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw"),
-        )
+        # estimated-state injection (Derivatives.ESTIMATED): x, y, z are state feedback on
+        # (∫e, e, ė, ë, e⃛) and only yaw keeps a compensator
+        self.injected = None
+        yaw = design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw")
+        if cfg.derivatives is Derivatives.ESTIMATED:
+            self.injected = (
+                design_injected(cfg.x, dt_s, f"{path}.x"),
+                design_injected(cfg.y, dt_s, f"{path}.y"),
+                design_injected(cfg.z, dt_s, f"{path}.z", thrust_mean=True),
+            )
+            self.comps: tuple[DiscreteCompensator, ...] = (yaw,)
+        else:
+            self.comps = (
+                design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
+                design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
+                design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
+                yaw,
+            )
+        # compensator states per axis x, y, z, ψ (injected: the integral of e, then ψ's)
+        self._xc_len = (1, 1, 1, len(yaw.b)) if self.injected else tuple(len(c.b) for c in self.comps)
         kernels = [compensator_kernels(c) for c in self.comps]
         self._out = tuple(k[0] for k in kernels)
         self._adv = tuple(k[1] for k in kernels)
+        self._out_psi, self._adv_psi = kernels[-1]
+        self.aw = cfg.anti_windup
+        self.aw_gain = () if self.injected else tuple(anti_windup_gain(c, cfg.anti_windup_rad_s) for c in self.comps[:3])
         self.mass = model.mass_kg
         self.g = model.gravity_m_s2
         self.weight = model.weight_n
@@ -119,6 +161,7 @@ class GpiController:
         wb = cfg.tilt_barrier_rad_s
         self.kb1, self.kb2 = wb * wb, 2.0 * wb
         self.k_rate = cfg.rate_loop_rad_s
+        self.rate_band = cfg.rate_ref_band_rad_s
         self.reanchor = cfg.reanchor_error_m
         self.holdoff_us = round(cfg.reanchor_holdoff_s * 1e6)
         self._t_anchor_us = -(10**15)
@@ -126,7 +169,8 @@ class GpiController:
             sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
         )
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
-        self.drag_per_kg = tuple(d / model.mass_kg for d in cfg.drag_ned_n_s_m)
+        drag = cfg.drag_ned_n_s_m if cfg.drag_ned_n_s_m is not None else drag_ned_feedforward(model)
+        self.drag_per_kg = tuple(d / model.mass_kg for d in drag)
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
         ws = cfg.governor_rad_s
         wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws
@@ -135,21 +179,50 @@ class GpiController:
         self.gov_a = tuple((w**4, 4.0 * w**3, 6.0 * w**2, 4.0 * w) for w in (ws, wf))
         self.n_anchors = 0
         self._reset(0.0)
+        self._fix_t_us = None
+        self._fix_gaps_us = []
+        self._on_slow = slow_fix is not None
+        self._last_thrust = 0.0
 
     # ------------------------------------------------------------------ state
     def _reset(self, thrust_n: float) -> None:
         self.u = thrust_n
         self.du = 0.0
-        self.xc: list[list[float]] = [[0.0] * len(c.b) for c in self.comps]
+        self.xc: list[list[float]] = [[0.0] * n for n in self._xc_len]
         self.w_ref = [0.0, 0.0, 0.0]
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
         self._from_ground = False
         self._last_torque: tuple[float, float, float] | None = None
+        # derivatives: estimated, engaged from the ground: the height (NED z) to climb past
+        # before the x, y feedback acts (see GpiConfig.lift_off_m); None: not holding
+        self._ground_hold_z: float | None = None
         # per NED axis (δ, δ̇, δ̈, δ⃛) of the slow chain, then of the fast one; None: inactive
         self.gov: list[list[float]] | None = None
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
+        self._fix_t_us: int | None = None
+        self._fix_gaps_us: list[int] = []
+        self._on_slow = self.slow_fix is not None  # until the fixes prove fast: the safe side
+        self._last_thrust = max(thrust_n, 0.0)
+        if self.slow_fix is not None:
+            self.slow_fix.engage(t_us, est, thrust_n)
+        self._engage_own(t_us, est, thrust_n)
+
+    def _take_over(self, other: GpiController) -> None:
+        """Continue from ``other``'s thrust states, spool-up and governed reference (the same
+        y* + δ, so the hand-over moves nothing), with this profile's compensators at rest.
+        Re-anchoring instead would take the estimator's velocity at that instant, which
+        right after a start is not yet converged."""
+        self._reset(other.u)
+        self.du, self.w_ref, self.spool = other.du, list(other.w_ref), other.spool
+        self._from_ground, self._last_torque = other._from_ground, other._last_torque
+        self._ground_hold_z = other._ground_hold_z if self.injected is not None else None
+        self._pending_bumpless = other._pending_bumpless
+        self.gov = None if other.gov is None else [list(g) for g in other.gov]
+        self._t_anchor_us = other._t_anchor_us
+
+    def _engage_own(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
         self.w_ref = list(est.rate_frd_rad_s)
         if thrust_n >= 0.5 * self.weight:
@@ -167,6 +240,34 @@ class GpiController:
     # ------------------------------------------------------------------ step
     def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
         assert isinstance(ref, FlatReference)
+        slow = self.slow_fix
+        if slow is not None:
+            out = self._fix_scheduled_step(slow, t_us, est, ref)
+            self._last_thrust = out.wrench.thrust_n
+            return out
+        return self._own_step(t_us, est, ref)
+
+    def _fix_scheduled_step(self, slow: GpiController, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
+        """Fix scheduling (``GpiConfig.fix_schedule``): fly ``slow`` (the ``gps`` preset) until
+        the position fixes come at least every ``fast_fix_interval_s`` (the shortest of the
+        last four gaps, so a dropout does not count), then this profile; a change of side
+        engages the other one bumplessly at the thrust being commanded."""
+        t_fix = est.pos_meas_t_us
+        if t_fix != self._fix_t_us:
+            if self._fix_t_us is not None:
+                self._fix_gaps_us = (self._fix_gaps_us + [t_fix - self._fix_t_us])[-4:]
+            self._fix_t_us = t_fix
+        gaps = self._fix_gaps_us
+        want_slow = len(gaps) < 3 or min(gaps) > self.fast_fix_us
+        if want_slow != self._on_slow:
+            if want_slow:
+                slow._take_over(self)
+            else:
+                self._take_over(slow)
+            self._on_slow = want_slow
+        return slow.step(t_us, est, ref) if want_slow else self._own_step(t_us, est, ref)
+
+    def _own_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
         if self.spool is not None:
             return self._spool_step(t_us, est, ref)
         return self._gpi_step(t_us, est, ref)
@@ -190,6 +291,8 @@ class GpiController:
                 self.u, self.du = target, 0.0
                 self._pending_bumpless = True
                 self._from_ground = True
+                if self.injected is not None and self.cfg.lift_off_m is not None:
+                    self._ground_hold_z = est.pos_ned_m[2] - self.cfg.lift_off_m
                 return self._gpi_step(t_us, est, ref)
             tau = 1.0
         s = tau * tau * (3.0 - 2.0 * tau)
@@ -239,6 +342,11 @@ class GpiController:
         if self._pending_bumpless:
             self._anchor(est, ref, lag, self._from_ground)
             self._from_ground = False
+        elif self._ground_hold_z is not None and est.pos_ned_m[2] < self._ground_hold_z:
+            # lifted off: the x, y feedback starts here, from the vehicle's state in the air
+            self._ground_hold_z = None
+            self._anchor(est, ref, lag)
+            self._pending_bumpless = True
         elif self.reanchor is not None and t_us - self._t_anchor_us >= self.holdoff_us:
             g = self.gov
             slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
@@ -282,8 +390,13 @@ class GpiController:
 
         # --- compensators (eq. 51 / Fig. 2), v = ff − (C x + D e) ------------------
         out, xc = self._out, self.xc
-        v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
-        tau_psi = ddpsi_ref_p - out[3](xc[3], e_psi)
+        if self.injected is not None:
+            v = self._injected_snap(est, (pr, vr, ar, jr, sr), lag, e)
+            if self._ground_hold_z is not None:  # on the ground: x, y feed-forward only
+                v[0], v[1] = snap_p[0], snap_p[1]
+        else:
+            v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
+        tau_psi = ddpsi_ref_p - self._out_psi(xc[3], e_psi)
 
         # --- input transformation (eq. 35) ---------------------------------------
         ddu, tau_th, tau_ph, g_n = invert(
@@ -322,13 +435,31 @@ class GpiController:
             thrust, sat_u = self.u_min, True
         self.u, self.du = u1, du1
 
-        # --- compensator state update (frozen where a limit acts) -----------------
+        # --- compensator state update (saturation-aware, see AntiWindup) ----------
         adv = self._adv
-        for i in range(3):
-            if sat_u or (sat_xy and i < 2):
-                continue
-            xc[i] = adv[i](xc[i], e[i], dt)
-        xc[3] = adv[3](xc[3], e_psi, dt)
+        if self.injected is not None:
+            # the integral stops while a limit acts (the damping is in the measured states)
+            hold = self._ground_hold_z is not None
+            for i in range(3):
+                if not (sat_u or (i < 2 and (sat_xy or hold))):
+                    xc[i] = [xc[i][0] + dt * e[i]]
+        elif (sat_u or sat_xy) and self.aw is AntiWindup.OBSERVER:
+            # the snap the clipped inputs really give, Υ = N (ü, τθ, τφ) + B, and from it
+            # the compensator output that corresponds: w_applied = y*⁽⁴⁾ − Υ_applied
+            ddu_app = (du1 - du0) / dt if sat_u else ddu
+            nm, bm = n_and_b(self.mass, max(u0, self.u_min), du0, th, ph, psi, dth, dph, dpsi, tau_psi)
+            for i in range(3):
+                ups = nm[i][0] * ddu_app + nm[i][1] * tau_th + nm[i][2] * tau_ph + bm[i]
+                corr = (snap_p[i] - ups) - (snap_p[i] - v[i])  # w_applied − w
+                x = adv[i](xc[i], e[i], dt)
+                lg = self.aw_gain[i]
+                xc[i] = [x[j] + dt * lg[j] * corr for j in range(len(x))]
+        else:
+            for i in range(3):
+                if self.aw is AntiWindup.FREEZE and (sat_u or (sat_xy and i < 2)):
+                    continue
+                xc[i] = adv[i](xc[i], e[i], dt)
+        xc[3] = self._adv_psi(xc[3], e_psi, dt)
 
         # --- rotational realisation (FRD) -----------------------------------------
         wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, *euler_p_to_ned(tau_ph, tau_th, tau_psi))
@@ -336,7 +467,13 @@ class GpiController:
         k = self.k_rate
         if k > 0.0:
             cmd = (wd[0] + k * (wr[0] - p_r), wd[1] + k * (wr[1] - q_r), wd[2] + k * (wr[2] - r_r))
-            self.w_ref = [wr[0] + dt * wd[0], wr[1] + dt * wd[1], wr[2] + dt * wd[2]]
+            # ω_ref = ∫ω̇*, kept within ``rate_ref_band_rad_s`` of the measured rate: where the
+            # body cannot follow (held by the ground, or the allocation saturated), an
+            # unbounded ∫ω̇* winds up into torque demands that cut the collective thrust
+            band = self.rate_band
+            self.w_ref = [min(max(wr[0] + dt * wd[0], p_r - band), p_r + band),
+                          min(max(wr[1] + dt * wd[1], q_r - band), q_r + band),
+                          min(max(wr[2] + dt * wd[2], r_r - band), r_r + band)]
         else:
             cmd = wd
         torque = self._torque(cmd, (p_r, q_r, r_r))
@@ -353,7 +490,7 @@ class GpiController:
             reason = "gpi: near a singularity (u → 0 or |φ|, |θ| → π/2): guard floors active"
         elif sat_u or sat_xy:
             status = ControlStatus.SATURATED
-            reason = "gpi: " + ("thrust limit" if sat_u else "tilt limit") + " active, compensators frozen"
+            reason = "gpi: " + ("thrust limit" if sat_u else "tilt limit") + " active, " + ("compensators frozen" if self.aw is AntiWindup.FREEZE else "anti-windup tracking")
         signals = (
             ("v_x", v[0]), ("v_y", v[1]), ("v_z", v[2]), ("v_psi", tau_psi),
             ("u_thrust_n", thrust), ("u_dot", self.du), ("u_ddot", ddu),
@@ -378,14 +515,9 @@ class GpiController:
         Only this start uses the estimator's velocity; the GPI feedback never does. On the
         ground (engaging after the spool-up) the vehicle is at rest: the ground, not the model,
         carries the difference between weight and thrust, so acceleration and jerk are 0."""
-        q = est.q_ned_frd
-        p, qr, _ = est.rate_frd_rad_s
-        um = self.u / self.mass
-        f = quat_rotate(q, (0.0, 0.0, -um))
-        jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
         pm = est.pos_ned_m if self.filtered else est.pos_meas_ned_m
         v = est.vel_ned_m_s
-        acc = (f[0], f[1], f[2] + self.g)
+        acc, jk = self._model_acc_jerk_ned(est)
         if on_ground:
             acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         self.gov = [
@@ -394,6 +526,45 @@ class GpiController:
             for i in range(3)
         ]
         self.n_anchors += 1
+
+    def _model_acc_jerk_ned(self, est: StateEstimate) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The vehicle's acceleration and jerk (NED) from the model with the controller's own
+        thrust states and the estimated attitude and rates, no differentiation:
+        p̈ = g e₃ − (u/m) R e₃, p⃛ = R (−(u/m) q, (u/m) p, −u̇/m); with ``derivatives:
+        estimated`` also the drag the model knows, −(D/m) ṗ (ṗ the estimator's) and −(D/m) p̈,
+        so the injected states are those of the chain the loop was designed on."""
+        q = est.q_ned_frd
+        p, qr, _ = est.rate_frd_rad_s
+        um = self.u / self.mass
+        f = quat_rotate(q, (0.0, 0.0, -um))
+        jk = quat_rotate(q, (-um * qr, um * p, -self.du / self.mass))
+        acc = (f[0], f[1], f[2] + self.g)
+        if self.injected is not None:
+            kd, v = self.drag_per_kg, est.vel_ned_m_s
+            acc = (acc[0] - kd[0] * v[0], acc[1] - kd[1] * v[1], acc[2] - kd[2] * v[2])
+            jk = (jk[0] - kd[0] * acc[0], jk[1] - kd[1] * acc[1], jk[2] - kd[2] * acc[2])
+        return acc, jk
+
+    def _injected_snap(self, est: StateEstimate, ref: tuple, lag: float, e: tuple[float, float, float]) -> list[float]:
+        """Υ per axis (P) of ``derivatives: estimated`` (see design.Derivatives):
+        y*⁽⁴⁾ + (D/m) p̂⃛ − (k₋₁ ∫e + k₀ e + k₁ ė + k₂ ë + k₃ e⃛), e and ė from the fused
+        estimate against the (governed) reference at the estimate's instant, ë and e⃛ from
+        ``_model_acc_jerk_ned``. The drag is fed forward on the vehicle's own jerk, so the
+        chain seen by the feedback is exactly y⁽⁴⁾ = Υ − (D/m) y⃛ + (D/m) p̂⃛ = Υ."""
+        _, vr, ar, jr, sr = ref  # the governed reference at t (e is already taken at the estimate's instant)
+        vm = est.vel_ned_m_s
+        acc, jk = self._model_acc_jerk_ned(est)
+        l2 = lag * lag / 2.0
+        ev = vec_ned_to_p(tuple(vm[i] - (vr[i] - lag * ar[i] + l2 * jr[i]) for i in range(3)))
+        ea = vec_ned_to_p(tuple(acc[i] - ar[i] for i in range(3)))
+        ej = vec_ned_to_p(tuple(jk[i] - jr[i] for i in range(3)))
+        kd = self.drag_per_kg
+        ff = vec_ned_to_p(tuple(sr[i] + kd[i] * jk[i] for i in range(3)))
+        out = []
+        for i in range(3):
+            k = self.injected[i].k  # type: ignore[index]
+            out.append(ff[i] - (k[0] * self.xc[i][0] + k[1] * e[i] + k[2] * ev[i] + k[3] * ea[i] + k[4] * ej[i]))
+        return out
 
     def _advance_governor(self) -> None:
         """δ⁺ = Φ δ per chain (exact discretisation of δ⁽⁴⁾ = −(a₃δ⃛ + a₂δ̈ + a₁δ̇ + a₀δ));
@@ -417,4 +588,4 @@ class GpiController:
         seen zero error is in its steady state: the consistent initial condition. (A state
         chosen to cancel B instead excites the compensator's own modes: a transient that,
         at 8 rad/s, the limits cannot follow.)"""
-        self.xc = [[0.0] * len(c.b) for c in self.comps]
+        self.xc = [[0.0] * n for n in self._xc_len]

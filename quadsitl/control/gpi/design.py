@@ -22,12 +22,12 @@ poles but keeps a numerator of the paper's order, so it is strictly proper and f
 1/s^r above ``rolloff_rad_s``; the closed loop keeps the 7 designed poles exactly and has r
 more at −rolloff_rad_s. r = 0 is eq. 51 itself.
 
-Defaults (x, y: ω = 9 rad/s; z: 8 rad/s; ζ = 0.9 and one roll-off pole at 40 rad/s for all
-three; ψ: ω = 4 rad/s; motor-lag lead on) come from the disturbed helix on the Iris profile
-(bench/bench_gpi.py): the error there falls with ω (6 → 8 → 9 rad/s: 1.1 → 0.67 → 0.38 cm
-with the leads), while the 1 mm fix noise makes the plain eq. 51 diverge above ≈ 7 rad/s;
-with the roll-off pole and the leads 9 rad/s flies (seeds 1–4), 10 rad/s does not. That
-margin is specific to this sensor set: slower or noisier position fixes need lower ω.
+Defaults (x, y, z: ω = 6 rad/s, ζ = 0.9, one roll-off pole at 40 rad/s; ψ: ω = 4 rad/s;
+thrust motor-lag lead on, the model's drag fed forward) are chosen over the flight envelope,
+not one file: 9 rad/s (x, y) flies the disturbed helix best (0.38 cm) but shakes on the
+envelope's noisier fixes and slower rotors (5 mm, 46 ms: 26 cm RMS on a waypoint run in
+4 m/s wind, 2.4 cm at 6 rad/s); 6 rad/s with the drag fed forward keeps the 3.2 m/s circle
+at 2.0 cm (PID 4.1 cm). Slower or noisier position fixes need lower ω (the ``gps`` preset).
 
 Discretisation (``discretisation:``, default ``pole_matched``): a compensator of the same
 structure and order as eq. 51 (3rd/3rd; yaw 1st/1st) is designed directly for the sampled
@@ -86,6 +86,91 @@ class Discretisation(enum.Enum):
     ZOH = "zoh"  # ZOH equivalent of C(s): for comparison only
 
 
+class AntiWindup(enum.Enum):
+    """What the compensators do while a limit (tilt barrier, thrust range) clips the input.
+
+    ``observer`` (default, not in the paper): the observer form of anti-windup for a
+    polynomial controller (Åström & Wittenmark, *Computer-Controlled Systems*, §9.4): the
+    compensator state is corrected by L (w_applied − w), w = C x + D e its output, with L
+    placing the eigenvalues of A − L C at ``anti_windup_rad_s``. Unsaturated, w_applied = w
+    and the loop is exactly eq. 51 (the designed poles); saturated, the state tracks what the
+    vehicle really received, along stable fast dynamics, instead of running on an input
+    the vehicle never got. ``freeze``: the state stops while a limit acts — which also stops
+    the compensator's derivative reconstruction (the GPI has no velocity feedback, its
+    damping lives in those states): a clip of a few ms leaves a stale, undamped output.
+    ``none``: eq. 51 as is."""
+
+    OBSERVER = "observer"
+    FREEZE = "freeze"
+    NONE = "none"
+
+
+class Derivatives(enum.Enum):
+    """Where the x, y, z loops get the derivatives of the position error.
+
+    ``reconstructed`` (default, the paper's): eq. 51 acting on the position error alone; the
+    compensator rebuilds ė, ë, e⃛ from it (its integral reconstructors).
+
+    ``estimated`` (not in the paper; the ``gps`` preset's): GPI with estimated-state injection.
+    On GPS the estimator already fuses the 10 Hz fixes with the IMU into a 250 Hz position
+    *and velocity*; reconstructing ė from that position by a 7th-order loop differentiates its
+    10 Hz correction steps, so the loop had to be slowed to 3 rad/s, where it followed its own
+    estimate to 18 cm (PID, fed the same velocity: 5.6 cm). Here the lower-order terms are
+    injected: e and ė from the fused position and velocity (the KF filters the fix noise,
+    not the loop bandwidth), ë and e⃛ from the flat outputs' model with the controller's own
+    dynamic-extension states (p̈ = g e₃ − (u/m) R e₃ − (D/m) ṗ, p⃛ likewise from u̇ and the
+    body rates: no differentiation, as the governor's anchor). One integral of e is kept as
+    the GPI's disturbance reconstructor (constant wind, drag the model gets wrong, a weak
+    rotor), so each axis is Υ = y*⁽⁴⁾ − (k₃ e⃛ + k₂ ë + k₁ ė + k₀ e + k₋₁ ∫e), which on the
+    chain y⁽⁴⁾ = Υ closes s⁵ + k₃s⁴ + k₂s³ + k₁s² + k₀s + k₋₁ — the axis's 5 poles
+    (``omega_rad_s``: (s² + 2ζωs + ω²)²(s + ω)). Discretised by pole placement on the sampled
+    chain (δ form, Ackermann), so the sampled loop has exactly e^{pT}. While a limit acts the
+    integral stops (the damping lives in the measured states, so freezing loses none)."""
+
+    RECONSTRUCTED = "reconstructed"
+    ESTIMATED = "estimated"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InjectedGains:
+    """State-feedback gains of ``Derivatives.ESTIMATED`` for one axis, on (∫e, e, ė, ë, e⃛):
+    Υ = y*⁽⁴⁾ − Σ kᵢ xᵢ, the integral advanced as ∫e⁺ = ∫e + T e."""
+
+    k: tuple[float, float, float, float, float]
+    poles: tuple[complex, ...]  # designed continuous closed-loop poles
+
+
+def design_injected(axis: AxisPoles, dt_s: float, path: str, thrust_mean: bool = False) -> InjectedGains:
+    """Gains of the estimated-state-injection loop (see ``Derivatives``): Ackermann's formula
+    in δ form on the sampled chain of four integrators augmented by the integral of e, with
+    the δ-poles (e^{p T} − 1)/T of the 5 designed poles."""
+    if axis.rolloff:
+        raise SchemaError(f"{path}.rolloff", "needs derivatives: reconstructed (the injected loop has no compensator to roll off)")
+    _, roots = characteristic(axis, 5, path)
+    ap, bp, cc = _zoh_chain_delta(4, dt_s, thrust_mean)
+    a = np.zeros((5, 5))
+    a[0, 1:] = cc[0]
+    a[1:, 1:] = ap
+    b = np.zeros((5, 1))
+    b[1:, 0] = bp[:, 0]
+    lam = (np.exp(roots * dt_s) - 1.0) / dt_s
+    phi = _matrix_poly(np.real(np.poly(lam)), a)
+    ctrb = np.hstack([np.linalg.matrix_power(a, i) @ b for i in range(5)])
+    gain = np.linalg.solve(ctrb.T, np.eye(5)[:, -1]) @ phi
+    rho = max(abs(1.0 + dt_s * np.linalg.eigvals(a - b @ gain.reshape(1, -1))))
+    if not rho < 1.0:
+        raise SchemaError(path, f"poles too fast for the controller period {dt_s * 1e3:.3g} ms: the sampled closed loop is unstable (spectral radius {rho:.4f})")
+    return InjectedGains(k=tuple(float(v) for v in gain), poles=tuple(complex(r) for r in roots))  # type: ignore[arg-type]
+
+
+def _matrix_poly(coeffs: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Σ cᵢ Aⁿ⁻ⁱ (Horner), coefficients highest power first."""
+    out = np.zeros_like(a)
+    for c in coeffs:
+        out = out @ a + c * np.eye(a.shape[0])
+    return out
+
+
 class PositionFeedback(enum.Enum):
     RAW = "raw"  # the paper's: the latest position fix as the sensor delivered it
     FILTERED = "filtered"  # ablation only: the estimator's fused position (not the paper's GPI)
@@ -95,14 +180,19 @@ class PositionFeedback(enum.Enum):
 class GpiConfig:
     """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
 
-    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=9.0, rolloff=1, rolloff_rad_s=40.0))
-    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=9.0, rolloff=1, rolloff_rad_s=40.0))
-    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0))
+    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
     yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
     discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
     # Euler accelerations straight through the inverse inertia (the paper's plain form).
     rate_loop_rad_s: float = 40.0
+    # The rate loop's reference ω_ref = ∫ω̇* stays within this of the measured body rate
+    # (rad/s; not in the paper): on the ground, which holds the attitude, ∫ω̇* reached
+    # 60 rad/s in 1.75 s, the torque demand 60 N·m, and the saturated allocation left half
+    # the collective thrust — a vehicle at full commanded thrust that never lifted off.
+    rate_ref_band_rad_s: float = 1.0
     # Tilt limit (rad); None: the vehicle model's max_tilt_rad.
     max_tilt_rad: float | None = None
     # Bandwidth of the tilt barrier that brakes the Euler angles before the limit (rad/s).
@@ -126,7 +216,10 @@ class GpiConfig:
     # the threshold may be noise, and re-anchoring on every sample would make the governed
     # reference follow the noise instead of the mission.
     reanchor_holdoff_s: float = 2.0
-    governor_rad_s: float = 1.2
+    # 5 rad/s: at 1.2 a figure eight entered at 2.2 m/s from a hover peaked at 2.6 m of error
+    # (1.1 m at 3, 0.87 m at 5); a take-off into a 4.9 m step in wind: 16 cm RMS at 3, 5 cm
+    # at 5 (PID 2.4 cm).
+    governor_rad_s: float = 5.0
     # The offset is two C⁴ parts: (position, velocity, 0, 0) returning at ``governor_rad_s``
     # and (0, 0, acceleration, jerk) dying out at this faster rate. The anchored acceleration
     # and jerk are the previous controller's momentary attitude motion (a hover wobble of a
@@ -135,19 +228,47 @@ class GpiConfig:
     # reference excursion and 1 m/s² becomes 0.63 m. None: one rate for all four.
     governor_fast_rad_s: float | None = 6.0
     position_feedback: PositionFeedback = PositionFeedback.RAW
+    # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model
+    # (``estimated``, the gps preset's; needs ``position_feedback: filtered``), see Derivatives.
+    derivatives: Derivatives = Derivatives.RECONSTRUCTED
+    # With ``derivatives: estimated`` and engaged from the ground: the x, y loops act only
+    # once the estimate has climbed this far (m), then re-anchor (not in the paper). On the
+    # ground the estimator's velocity is off by 0.1–0.25 m/s on GPS (s11_35); k₁ ė asked for
+    # 20–40 rad/s² of tilt acceleration the ground does not let happen, the torque demands
+    # saturated the allocation and the vehicle sat at full thrust for 25 s (8.9 m RMS).
+    # None: the x, y loops act from engagement.
+    lift_off_m: float | None = 0.15
+    # Saturation-aware integration of the compensators (see AntiWindup) and the rate of the
+    # observer form's saturated dynamics (rad/s, all poles of A − L C there).
+    anti_windup: AntiWindup = AntiWindup.OBSERVER
+    # Fix scheduling (not in the paper): these gains and the raw-fix feedback are for
+    # motion-capture fixes; fed GPS-grade fixes (10 Hz, 0.5 m noise) they command snap ∝
+    # k₃·noise and the vehicle falls. With ``fix_schedule`` the controller flies the ``gps``
+    # preset (fused position and velocity injected, 4 rad/s, drag fed forward) until the fixes come
+    # at least every ``fast_fix_interval_s``, then this profile. A profile naming a preset
+    # is flown as given (the daemon's choice on GPS).
+    fix_schedule: bool = True
+    fast_fix_interval_s: float = 0.03
+    anti_windup_rad_s: float = 20.0
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
     # of a first-order lag, with u̇ from the dynamic extension).
     motor_lag_lead: bool = True
     # The same for the torques, by the difference of the torque command (our own output, not
-    # a measurement); it is what lets x, y run at 9 rad/s.
-    torque_lag_lead: bool = True
+    # a measurement). Off by default: its gain τ/T (15–25 at 30–50 ms rotors) turns fix noise
+    # into torque demands that saturate the allocation, which then cuts the collective thrust
+    # (a vehicle on the ground at full commanded thrust that does not lift off). Envelope
+    # samples with it on: a take-off into a step never leaves the ground (4.46 m RMS; off
+    # 0.086 m), a waypoint run in 3 m/s wind crashes (off 0.076 m).
+    torque_lag_lead: bool = False
     # Align the reference with the position fix: compare the fix with y* at its timestamp.
     align_reference_to_fix: bool = True
     # Linear drag the feed-forward knows, N·s/m per NED axis (not in the paper, whose model
     # has none). With m p̈ = F − m g e₃ − D (ṗ − w) and a steady wind w, F̈/m = p⁽⁴⁾ + (D/m) p⃛:
     # the snap fed forward gets (D/m) y*⃛, independent of the wind. Without it the drag is a
     # disturbance the compensators reject only after an error builds (e ≈ (k₄/k₀) d̈).
-    drag_ned_n_s_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # None (default): the vehicle model's linear drag (``drag_ned_feedforward``); at 3.2 m/s
+    # on the Iris it is 1.8 N, which a loop at 6 rad/s rejects only after ≈ 7 cm of error.
+    drag_ned_n_s_m: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.reanchor_error_m is not None and not self.reanchor_error_m > 0.0:
@@ -158,6 +279,8 @@ class GpiConfig:
             raise ValueError("governor_rad_s must be > 0")
         if self.governor_fast_rad_s is not None and not self.governor_fast_rad_s > 0.0:
             raise ValueError("governor_fast_rad_s must be > 0 (or null)")
+        if not self.rate_ref_band_rad_s > 0.0:
+            raise ValueError("rate_ref_band_rad_s must be > 0")
         if self.rate_loop_rad_s < 0.0:
             raise ValueError("rate_loop_rad_s must be ≥ 0")
         if self.max_tilt_rad is not None and not 0.0 < self.max_tilt_rad < 1.4:
@@ -174,8 +297,16 @@ class GpiConfig:
             raise ValueError("spool_frac_weight must be in [0.5, 1]")
         if not self.spool_up_s > 0.0:
             raise ValueError("spool_up_s must be > 0")
-        if min(self.drag_ned_n_s_m) < 0.0:
+        if self.drag_ned_n_s_m is not None and min(self.drag_ned_n_s_m) < 0.0:
             raise ValueError("drag_ned_n_s_m must be ≥ 0")
+        if not self.fast_fix_interval_s > 0.0:
+            raise ValueError("fast_fix_interval_s must be > 0")
+        if not self.anti_windup_rad_s > 0.0:
+            raise ValueError("anti_windup_rad_s must be > 0")
+        if self.lift_off_m is not None and not self.lift_off_m > 0.0:
+            raise ValueError("lift_off_m must be > 0 (or null)")
+        if self.derivatives is Derivatives.ESTIMATED and self.position_feedback is not PositionFeedback.FILTERED:
+            raise ValueError("derivatives: estimated needs position_feedback: filtered (e and ė from the same estimate)")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -192,6 +323,24 @@ class DiscreteCompensator:
     dt_s: float
     k: tuple[float, ...]  # the paper's gains, k_{n-1} … k_0 (= characteristic coefficients)
     poles: tuple[complex, ...]  # designed continuous closed-loop poles
+
+
+def anti_windup_gain(comp: DiscreteCompensator, rate_rad_s: float) -> tuple[float, ...]:
+    """L of the observer-form anti-windup (AntiWindup.OBSERVER): eig(A − L C) of the δ-form
+    compensator at δ = (e^{−ω T} − 1)/T, all of them (Ackermann's formula on the dual pair
+    (Aᵀ, Cᵀ), which allows the repeated root)."""
+    a = np.array(comp.a)
+    c = np.array(comp.c).reshape(1, -1)
+    n = a.shape[0]
+    lam = (math.exp(-rate_rad_s * comp.dt_s) - 1.0) / comp.dt_s
+    phi = np.eye(n)
+    for _ in range(n):
+        phi = phi @ (a - lam * np.eye(n))  # (A − λ)ⁿ: the desired characteristic polynomial at A
+    obs = np.vstack([c @ np.linalg.matrix_power(a, k) for k in range(n)])
+    en = np.zeros((n, 1))
+    en[-1, 0] = 1.0
+    gain = phi @ np.linalg.solve(obs, en)
+    return tuple(float(v) for v in gain[:, 0])
 
 
 def governor_transition(omega_rad_s: float, dt_s: float) -> tuple[tuple[float, ...], ...]:

@@ -19,7 +19,11 @@ path, extra top-level scenario keys to set with it, and the quantities to record
 ``path``        a path for TFL and the PID: ``families`` among ``spline_open spline_closed
                 circle ellipse helix``; speed profile up to ``speed_m_s`` with stops and
                 reversals (probabilities ``stop`` and ``reverse``), yaw ``tangent``, ``fixed``
-                or ``sine``, a start up to ``offset_m`` off the path; ``takeoff`` as above.
+                or ``sine``, a start up to ``offset_m`` off the path (in the air);
+                ``takeoff`` as above, but 0 by default: the envelope's paths start in the
+                air, and a path scenario has no climb of its own (in the daemon GPI takes off
+                and TFL takes over; ``fly`` has no such hand-over, so neither TFL nor the PID's
+                path follower leaves the ground for a path metres above it).
 
 Missing from the scenario format and expressed here instead: an ellipse path is a closed C⁶
 spline through 16 points of the ellipse; a velocity step is a circle or figure eight
@@ -261,7 +265,7 @@ PATH_FAMILIES = ("spline_open", "spline_closed", "circle", "ellipse", "helix")
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PathParams:
     families: tuple[str, ...] = PATH_FAMILIES
-    takeoff: float = 0.3
+    takeoff: float = 0.0  # see the module docstring: paths start in the air
     speed_m_s: tuple[float, float] = (0.3, 2.0)
     stop: float = 0.3  # probability of a stop in the speed profile
     reverse: float = 0.3  # probability of a reversal

@@ -73,21 +73,17 @@ def test_a_spline_mission_on_mocap_is_flown_by_tfl() -> None:
     assert [c for i, (_, c) in enumerate(run["track"]) if c and (i == 0 or run["track"][i - 1][1] != c)] == ["gpi", "tfl", "gpi"]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="GPI (mocap defaults) loses control on a 10 m leg at the default "
-                   "MPC_XY_CRUISE 5 m/s: the tilt limit engages at 21°, thrust saturates and it flies off "
-                   "at 48° tilt, tens of metres from its track (for the GPI robustness work to fix)")
 def test_a_waypoint_mission_on_mocap_at_the_default_cruise_speed_does_not_crash() -> None:
-    run = _fly("waypoints.yaml", sim_s=40.0)  # at MPC_XY_CRUISE
+    run = _fly("waypoints.yaml")  # at MPC_XY_CRUISE (5 m/s)
+    assert run["complete"], run["texts"]
     assert not any("impact" in t or "Tracking error" in t for t in run["texts"]), run["texts"]
-    for seq, wp in _waypoints(run, Cmd.NAV_WAYPOINT):
-        if seq in run["reached"]:
-            assert math.dist(run["reached"][seq][0], wp) < 0.5
+    wps = _waypoints(run, Cmd.NAV_WAYPOINT)
+    closest = [min(math.dist(p, wp) for p, _ in run["track"]) for _, wp in wps]
+    # the true track's closest approach to each waypoint (sampled at 50 Hz, the vehicle holds
+    # 2 s at each): measured 0.03-0.43 mm; GPI before the envelope work flew off here at 48° tilt
+    assert len(closest) == 4 and max(closest) < 0.002, closest
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="GPI (gps preset) loses control following an offboard position "
-                   "step (5 m, the OffboardFilter's reference): tilt and thrust saturate, hard impact at "
-                   "9 m/s; from the ground it never lifts off (the torque demand winds up against the ground "
-                   "contact) — for the GPI robustness work; the PID flies both")
 def test_an_offboard_position_step_is_flown_by_gpi_on_gps() -> None:
     from quadsitl.commander.offboard import OffboardTarget
     from quadsitl.commander.state import Mode
@@ -107,4 +103,6 @@ def test_an_offboard_position_step_is_flown_by_gpi_on_gps() -> None:
     stream(es)
     assert c.set_mode(Mode.OFFBOARD, es.t_us).ok
     es.run_until(es.t_us + 10_000_000)
+    # measured: 0.18 m from the target after 10 s on GPS fixes (GPI before the envelope
+    # work hit the ground at 9 m/s here)
     assert es.stack.active == "gpi" and math.dist(es.truth.pos_ned_m, target.pos_ned_m) < 0.5

@@ -33,7 +33,7 @@ from mission.geo import GeoPoint
 from mission.reference import FlatReference
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
-from quadsitl.control.gpi import drag_ned_feedforward
+from quadsitl.control.gpi import gps_profile
 from quadsitl.control.model import VehicleModel
 from quadsitl.link import convert
 from quadsitl.link.codec import M
@@ -131,17 +131,14 @@ def vehicle_controller_profile(params: ParamTable, controller: str, fix: FixKind
                                model: VehicleModel | None = None) -> dict:
     """A controller's profile on this vehicle: the gain parameters over a base for its sensors.
 
-    GPI's defaults are the paper's structure tuned for motion-capture fixes; on GPS-grade
-    fixes the daemon starts from GPI's ``gps`` preset instead (it diverges otherwise), and
-    feeds forward the ``model``'s linear drag (at 3 m/s on the Iris it is 1.7 N, which the
-    3 rad/s loop otherwise rejects only after ≈ 0.2 m of error).
+    On GPS-grade fixes GPI flies its ``gps`` profile (``control.gpi.gps_profile``: the
+    estimated-state loop on the fused estimate, the model's drag fed forward); on motion
+    capture its defaults, whose fix schedule starts on that same side until the fixes prove
+    fast.
     """
     cfg = controller_profile(params, controller)
     if controller == "gpi" and fix is FixKind.GPS:
-        base: dict[str, object] = {"preset": "gps"}
-        if model is not None and any(model.linear_drag_frd_n_s_m):
-            base["drag_ned_n_s_m"] = drag_ned_feedforward(model)
-        cfg = {**base, **cfg}
+        cfg = {**gps_profile(model), **cfg}
     return cfg
 
 

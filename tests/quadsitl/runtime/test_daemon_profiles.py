@@ -6,14 +6,17 @@ import dataclasses
 
 from firmware_sim.bus import FixKind
 from firmware_sim.profile import load_vehicle_profile
+from quadsitl.control.gpi import drag_ned_feedforward, gps_profile
+from quadsitl.control.registry import make_controller
 from quadsitl.params import ParamTable
 from quadsitl.runtime.daemon import vehicle_controller_profile
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 
 
-def test_gpi_on_gps_starts_from_the_gps_preset_and_params_still_override() -> None:
+def test_gpi_on_gps_flies_its_gps_profile_and_params_still_override() -> None:
     params = ParamTable()
-    assert vehicle_controller_profile(params, "gpi", FixKind.GPS) == {"preset": "gps"}
+    assert vehicle_controller_profile(params, "gpi", FixKind.GPS) == gps_profile(None)
+    assert gps_profile(None)["preset"] == "gps"
     assert vehicle_controller_profile(params, "gpi", FixKind.MOCAP) == {}
     params.set("QS_GPI_W_XY", 2.5)
     cfg = vehicle_controller_profile(params, "gpi", FixKind.GPS)
@@ -27,9 +30,10 @@ def test_gpi_on_gps_feeds_forward_the_airframes_linear_drag() -> None:
     model = vehicle_model_from_profile(p)  # what the stack believes: the profile's drag
     assert model.linear_drag_frd_n_s_m == (0.5, 0.6, 0.1)
     cfg = vehicle_controller_profile(ParamTable(), "gpi", FixKind.GPS, model)
-    assert cfg == {"preset": "gps", "drag_ned_n_s_m": (0.55, 0.55, 0.1)}
-    assert vehicle_controller_profile(ParamTable(), "gpi", FixKind.MOCAP, model) == {}
-    assert vehicle_controller_profile(ParamTable(), "pid", FixKind.GPS, model) == {}
-    # a model without drag adds no feed-forward
+    assert "drag_ned_n_s_m" not in cfg  # GPI's default: the model's drag, per NED axis
+    assert drag_ned_feedforward(model) == (0.55, 0.55, 0.1)
+    per_kg = make_controller("gpi", model, cfg, 0.002).drag_per_kg
+    assert per_kg == tuple(d / model.mass_kg for d in (0.55, 0.55, 0.1))
+    # a model without drag feeds none forward
     no_drag = dataclasses.replace(model, linear_drag_frd_n_s_m=(0.0, 0.0, 0.0))
-    assert vehicle_controller_profile(ParamTable(), "gpi", FixKind.GPS, no_drag) == {"preset": "gps"}
+    assert make_controller("gpi", no_drag, cfg, 0.002).drag_per_kg == (0.0, 0.0, 0.0)

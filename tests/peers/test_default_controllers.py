@@ -17,6 +17,7 @@ wire, never read by the flight stack. Errors are measured against the true posit
 from __future__ import annotations
 
 import math
+import struct
 import os
 import time
 from pathlib import Path
@@ -49,6 +50,18 @@ def _command(m, cmd: int, *params: float) -> None:
     m.mav.command_long_send(m.target_system, 1, cmd, 0, *p)
 
 
+def _choose_paper_controllers(m) -> None:
+    """QS_CTRL 3 and QS_CTRL_GND 3 (the paper controllers; the default is still the PID),
+    each confirmed by the vehicle's PARAM_VALUE echo."""
+    for name in (b"QS_CTRL", b"QS_CTRL_GND"):
+        m.mav.param_set_send(m.target_system, 1, name, 3.0, ML.MAV_PARAM_TYPE_REAL32)
+        echo = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=5.0,
+                            condition=f"PARAM_VALUE.param_id == '{name.decode()}'")
+        assert echo is not None, name
+        # an INT32 parameter travels bytewise in the float field (as PX4 sends it)
+        assert struct.unpack("<i", struct.pack("<f", echo.param_value))[0] == 3, echo.param_value
+
+
 def _truth_ned(msg) -> tuple[float, float, float]:
     return ned_from_geodetic(msg.lat_int * 1e-7, msg.lon_int * 1e-7, msg.alt, HOME)
 
@@ -64,6 +77,7 @@ def _fly(tmp_path: Path, instance: int, example: str, wall_s: float = 60.0) -> d
         m = connect(d.gcs_port, timeout_s=15.0)
         m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
                                 ML.MAVLINK_MSG_ID_SIM_STATE, 50_000, 0, 0, 0, 0, 0)  # 20 Hz simulated
+        _choose_paper_controllers(m)
         time.sleep(1.0)
         _command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
         _command(m, ML.MAV_CMD_MISSION_START, 0.0, 0.0)

@@ -39,14 +39,21 @@ def _decode(d: Daemon, datagrams: list[bytes]) -> list:
     return out
 
 
-def test_every_controller_is_built_and_the_paper_controllers_are_the_default() -> None:
+def test_every_controller_is_built_and_the_pid_is_the_default_until_the_envelope_is_flown() -> None:
     d = Daemon(CFG)
     assert set(d.es.stack.controllers) == {"pid", "gpi", "tfl"}
-    assert d.params.controller_choice() == "paper" and d.params.controller_choice("QS_CTRL_GND") == "paper"
+    assert d.params.controller_choice() == "pid" and d.params.controller_choice("QS_CTRL_GND") == "pid"
+
+
+def _paper(d: Daemon) -> Daemon:
+    """The paper controllers chosen (QS_CTRL 3, QS_CTRL_GND 3), as a user sets them."""
+    d.params.set("QS_CTRL", 3)
+    d.params.set("QS_CTRL_GND", 3)
+    return d
 
 
 def test_take_off_is_flown_and_reported_by_gpi_then_pid_when_qs_ctrl_says_so() -> None:
-    d = Daemon(CFG)
+    d = _paper(Daemon(CFG))
     es, c = d.es, d.commander
     es.run_until(3_000_000)  # estimator settled
     assert _ctrl_values(_decode(d, d.link.tick(es.t_us))) in ([], [-1])  # idle

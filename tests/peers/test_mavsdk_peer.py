@@ -110,7 +110,7 @@ def test_mavsdk_mission_flight(tmp_path):
     h = r["health"]
     assert h.is_global_position_ok and h.is_local_position_ok and h.is_home_position_ok
     assert r["cruise"] == pytest.approx(4.0)
-    assert r["qs_ctrl"] == 3  # the default: the paper controllers
+    assert r["qs_ctrl"] == 0  # the default: the PID baseline (README: "Which controller flies what")
     assert r["takeoff_alt"] == pytest.approx(4.0)
     from quadsitl.params import PARAMS
 

@@ -107,6 +107,17 @@ def test_replay_notices_a_row_that_does_not_match(tiny_campaign: Path, tmp_path:
     assert main(["campaign", "replay", str(out), "0"]) == 1
 
 
+# flights long enough (12 s simulated, about 1 s of wall time each) that the rows after the
+# first two cannot all finish before the Ctrl-C lands: 2 s flights took 0.17 s each, and a
+# campaign once finished between two polls of its journal
+SLOW = ("  duration_s: 2.0\ndimensions:", "  duration_s: 12.0\ndimensions:")
+
+
+def _slow(text: str) -> str:
+    assert SLOW[0] in text
+    return text.replace(*SLOW)
+
+
 def _interrupt_after_two_rows(campaign: Path, out: Path, backend: list[str]) -> str:
     """Start `quadsitl campaign` in its own process group and Ctrl-C the group (as a terminal
     does) once two rows are on disk; it must stop with exit 130. Returns its stderr."""
@@ -129,6 +140,7 @@ def test_an_interrupted_campaign_resumes_without_repeating_or_losing_a_row(tiny_
                                                                           tmp_path: Path) -> None:
     out = tmp_path / "out"
     journal = out / "rows.jsonl"
+    tiny_campaign.write_text(_slow(tiny_campaign.read_text()))
     err = _interrupt_after_two_rows(tiny_campaign, out, ["--workers", "1"])
     assert "interrupted" in err
     kept = read_journal(journal)
@@ -167,10 +179,10 @@ def test_ctrl_c_stops_a_pool_or_ray_campaign_keeping_its_rows(tmp_path: Path, ba
     from .conftest import TINY
 
     campaign = tmp_path / "c.yaml"
-    campaign.write_text(TINY.replace("n_samples: 2", "n_samples: 12"))  # 26 short flights
+    campaign.write_text(_slow(TINY.replace("n_samples: 2", "n_samples: 6")))  # 14 flights
     out = tmp_path / "out"
     journal = out / "rows.jsonl"
     err = _interrupt_after_two_rows(campaign, out, backend)
     kept = read_journal(journal)
-    assert 2 <= len(kept) < 26 and len({r["row"] for r in kept}) == len(kept)
-    assert f"interrupted: {len(kept)}/26 rows kept" in err
+    assert 2 <= len(kept) < 14 and len({r["row"] for r in kept}) == len(kept)
+    assert f"interrupted: {len(kept)}/14 rows kept" in err

@@ -118,12 +118,18 @@ def _slow(text: str) -> str:
     return text.replace(*SLOW)
 
 
+def _sigint_default() -> None:
+    # as a terminal's foreground job has it: a shell starts background jobs (CI scripts run
+    # under `cmd &`, nohup) with SIGINT ignored, and an ignored signal stays ignored across exec
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt_after_two_rows(campaign: Path, out: Path, backend: list[str]) -> str:
     """Start `quadsitl campaign` in its own process group and Ctrl-C the group (as a terminal
     does) once two rows are on disk; it must stop with exit 130. Returns its stderr."""
     proc = subprocess.Popen([sys.executable, "-m", "quadsitl.cli", "campaign", str(campaign), "--out", str(out),
                              "--no-plots", *backend], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_default)
     journal = out / "rows.jsonl"
     deadline = time.monotonic() + 180
     while time.monotonic() < deadline and proc.poll() is None:

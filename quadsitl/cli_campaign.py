@@ -44,6 +44,8 @@ def _run_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue the results in --out")
     p.add_argument("--overwrite", action="store_true", help="discard the results in --out")
     p.add_argument("--n-samples", type=int, metavar="N", help="override every part's n_samples")
+    p.add_argument("--part", action="append", metavar="NAME",
+                   help="fly only this part (repeatable); its samples are those of the whole campaign")
     p.add_argument("--map", nargs=2, metavar=("X", "Y"), help="columns of the crash/error map")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -67,6 +69,8 @@ def _summary_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="quadsitl campaign summary",
                                 description="Summary table and figures of campaign results.")
     p.add_argument("results", help="results directory")
+    p.add_argument("--part", action="append", metavar="NAME",
+                   help="fly only this part (repeatable); its samples are those of the whole campaign")
     p.add_argument("--map", nargs=2, metavar=("X", "Y"), help="columns of the crash/error map")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     return p
@@ -105,14 +109,14 @@ def _campaign(a: argparse.Namespace) -> int:
     if a.n_samples is not None and a.n_samples < 1:
         return _err("--n-samples must be ≥ 1")
     try:
-        camp = load_campaign(a.file, n_samples=a.n_samples)
+        camp = load_campaign(a.file, n_samples=a.n_samples, parts=a.part)
         tasks = flights(camp)
     except (CampaignError, OSError) as exc:
         return _err(exc)
     out = Path(a.out) if a.out else Path("campaigns") / camp.name
     value_cols = list(dict.fromkeys(k for t in tasks for k in t.values))
     meta = {"campaign": str(camp.source), "campaign_sha256": camp.text_sha256, "sampler_seed": camp.sampler_seed,
-            "n_rows": len(tasks), "parts": {p.name: list(p.controllers) for p in camp.parts},
+            "n_rows": len(tasks), "only_parts": a.part, "parts": {p.name: list(p.controllers) for p in camp.parts},
             "map": list(a.map or camp.map_axes or []) or None}
     try:
         if a.overwrite and out.exists():

@@ -64,8 +64,9 @@ class ResultsWriter:
         meta_path = out_dir / "campaign.json"
         if resume and meta_path.exists():
             old = json.loads(meta_path.read_text())
-            if old.get("campaign_sha256") != meta["campaign_sha256"] or old.get("n_rows") != meta["n_rows"]:
-                raise ResultsError(f"{out_dir}: these results are of another campaign file or sample count "
+            if old.get("campaign_sha256") != meta["campaign_sha256"] or old.get("n_rows") != meta["n_rows"] \
+                    or old.get("only_parts") != meta.get("only_parts"):
+                raise ResultsError(f"{out_dir}: these results are of another campaign file, sample count or --part "
                                    "(the file changed since); use a new --out or --overwrite")
             self.rows = read_journal(self.journal_path, truncate=True)
         elif not resume and self.journal_path.exists() and self.journal_path.stat().st_size > 0:

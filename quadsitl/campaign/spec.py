@@ -67,11 +67,12 @@ raised before any flight: every sample is validated as a scenario up front.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import math
 import re
 import zlib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -291,8 +292,13 @@ _TOP_KEYS = {"name", "sampler_seed", "n_samples", "controllers", "controller_pro
 _PART_KEYS = {"name", "n_samples", "controllers", "controller_profiles", "base", "dimensions"}
 
 
-def load_campaign(path: str | Path, *, n_samples: int | None = None) -> Campaign:
-    """Read and check a campaign file (shape only; ``sampler.draw_samples`` validates scenarios)."""
+def load_campaign(path: str | Path, *, n_samples: int | None = None,
+                  parts: Sequence[str] | None = None) -> Campaign:
+    """Read and check a campaign file (shape only; ``sampler.draw_samples`` validates scenarios).
+
+    ``parts`` keeps only the named parts. Each part keeps its index in the file, and the
+    sampling streams are keyed by that index, so a part's samples are the same whether it is
+    flown alone or with the others."""
     p = Path(path)
     src = str(p)
     try:
@@ -300,7 +306,14 @@ def load_campaign(path: str | Path, *, n_samples: int | None = None) -> Campaign
     except SchemaError as exc:
         raise CampaignError(exc.key_path, exc.reason, source=src) from None
     try:
-        return _campaign(data, p, n_samples)
+        camp = _campaign(data, p, n_samples)
+        if parts is not None:
+            known = [pt.name for pt in camp.parts]
+            unknown = [n for n in parts if n not in known]
+            if unknown:
+                raise CampaignError("parts", f"no part named {unknown[0]!r} (parts: {', '.join(known)})")
+            camp = dataclasses.replace(camp, parts=tuple(pt for pt in camp.parts if pt.name in parts))
+        return camp
     except CampaignError as exc:
         raise CampaignError(exc.key, exc.reason, source=src) from None
 

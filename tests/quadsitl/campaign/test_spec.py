@@ -115,6 +115,16 @@ def test_sampling_is_fixed_by_file_and_seed_alone(tmp_path: Path, tiny_campaign:
     assert flights(load_campaign(other))[0].values != one[0].values
 
 
+def test_a_part_flown_alone_keeps_its_samples(tiny_campaign: Path) -> None:
+    whole = {(t.part, t.sample, t.controller): t.scenario for t in flights(load_campaign(tiny_campaign))}
+    alone = flights(load_campaign(tiny_campaign, parts=["path"]))
+    assert {t.part for t in alone} == {"path"} and alone
+    for t in alone:
+        assert t.scenario == whole[(t.part, t.sample, t.controller)]
+    with pytest.raises(CampaignError, match="no part named 'nope'"):
+        load_campaign(tiny_campaign, parts=["nope"])
+
+
 def test_grid_dimensions_multiply_and_share_the_random_draws(tmp_path: Path) -> None:
     p = write_campaign(tmp_path, TINY.replace(
         "  model_error.mass_scale: {uniform: [0.97, 1.03]}",

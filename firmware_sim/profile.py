@@ -1,4 +1,4 @@
-"""Vehicle profiles: YAML → typed, validated, frozen dataclasses (via ``firmware_sim.schema``).
+"""Vehicle profiles: YAML → typed, validated, frozen dataclasses (via ``qsconfig``).
 
 A profile file has one top-level key, ``vehicle:``; errors name the key path below it
 (``vehicle.rotors[2].max_thrust_n: must be > 0``). Angles in files may be given in degrees
@@ -29,7 +29,7 @@ import numpy as np
 from firmware_sim.bus import FixKind
 from firmware_sim.rotations import Mat3, Vec3
 from firmware_sim.rotors import LayoutSpec, RotorSpec
-from firmware_sim.schema import SchemaError, from_mapping, load_yaml
+from qsconfig import SchemaError, from_mapping, load_yaml
 
 PROFILE_DIR = Path(__file__).resolve().parent / "profiles"
 BUILTIN_PROFILES: tuple[str, ...] = ("tfl-paper", "iris")

@@ -37,7 +37,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from firmware_sim.schema import SchemaError, from_mapping
+from qsconfig import SchemaError, from_mapping
 from mission.reference import FlatReference, Trajectory, Vec3
 
 _HEADING_MIN_SPEED_M_S = 1e-3

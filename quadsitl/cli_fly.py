@@ -39,7 +39,7 @@ def _finite_or_none(value: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from firmware_sim.schema import SchemaError
+    from qsconfig import SchemaError
     from quadsitl.control.registry import UnknownControllerName
     from quadsitl.runtime.flight import build_flight, fly
     from quadsitl.runtime.scheduler import period_us_from_hz

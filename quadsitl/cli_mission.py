@@ -189,7 +189,7 @@ def _start(args) -> int:
 
 def _validate(args) -> int:
     from firmware_sim.profile import load_vehicle_profile
-    from firmware_sim.schema import SchemaError
+    from qsconfig import SchemaError
     from mission.formats import load_mission
     from mission.geo import GeoPoint
     from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission

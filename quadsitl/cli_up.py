@@ -105,7 +105,7 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
-    from firmware_sim.schema import SchemaError
+    from qsconfig import SchemaError
     from quadsitl.link.endpoint import px4_boot_targets
     from quadsitl.link.signing import SigningKeyError
     from quadsitl.runtime.daemon import DaemonConfig, serve

@@ -55,7 +55,7 @@ from firmware_sim.profile import (
     vehicle_profile_from_mapping,
 )
 from firmware_sim.rotations import Vec3
-from firmware_sim.schema import SchemaError, from_mapping, load_yaml
+from qsconfig import SchemaError, from_mapping, load_yaml
 from quadsitl.control.registry import RefKind, resolve_controller
 from quadsitl.metrics import CrashLimits
 
@@ -185,24 +185,82 @@ def _without_noise(obj: Any) -> Any:
 
 
 @functools.lru_cache(maxsize=16)
-def _profile_yaml(path: str, mtime_ns: int) -> Any:
-    return load_yaml(path)
+def _profile_file(path: str, mtime_ns: int) -> tuple[Mapping[str, Any], VehicleProfile]:
+    """A profile file's ``vehicle`` mapping and the profile it validates to, once per file
+    version: a campaign resolves thousands of scenarios on one profile. Never mutated."""
+    data = load_yaml(path)
+    if not isinstance(data, Mapping) or "vehicle" not in data:
+        raise SchemaError("vehicle", "profile file has no top-level 'vehicle' key", source=path)
+    return data["vehicle"], vehicle_profile_from_mapping(data["vehicle"], "vehicle", source=path)
 
 
-def _load_profile_mapping(name_or_path: str, base_dir: Path) -> tuple[Any, str]:
+def _key_parts(key_path: str) -> list[str | int]:
+    """``a.b[2].c`` → ``["a", "b", 2, "c"]``."""
+    parts: list[str | int] = []
+    for word in key_path.split("."):
+        name, *indices = word.split("[")
+        if name:
+            parts.append(name)
+        parts.extend(int(i.rstrip("]")) for i in indices)
+    return parts
+
+
+def _override_key(key_path: str, reason: str, overrides: Mapping[str, Any]) -> str:
+    """Where in ``vehicle_overrides`` the value behind a merged profile's error was written.
+
+    Follows the error's key path (below ``vehicle``) through the overrides as far as they go;
+    a mapping given for a list applies to every element, so the index is not theirs. An error
+    a ``__post_init__`` raises on an object names its field first (``mass_kg: must be > 0``).
+    """
+    parts = _key_parts(key_path)[1:]
+    field_name = reason.split(":", 1)[0]
+    node: Any = overrides
+    out = "vehicle_overrides"
+    for part in parts + [field_name]:
+        if isinstance(part, int) and isinstance(node, list) and part < len(node):
+            node, out = node[part], f"{out}[{part}]"
+        elif isinstance(part, int) and isinstance(node, Mapping):
+            continue
+        elif isinstance(part, str) and isinstance(node, Mapping) and part in node:
+            node, out = node[part], f"{out}.{part}"
+        else:
+            break
+    return out
+
+
+def _profile_of(name_or_path: str, base_dir: Path) -> tuple[Path, Mapping[str, Any], VehicleProfile]:
     if name_or_path in BUILTIN_PROFILES:
         p = builtin_profile_path(name_or_path)
     else:
         p = (base_dir / name_or_path).resolve()
-    # parsed once per file version: a campaign resolves thousands of scenarios on one profile
     try:
         mtime_ns = p.stat().st_mtime_ns
     except OSError:
         mtime_ns = -1  # load_yaml reports the missing file
-    data = copy.deepcopy(_profile_yaml(str(p), mtime_ns))
-    if not isinstance(data, Mapping) or "vehicle" not in data:
-        raise SchemaError("vehicle", "profile file has no top-level 'vehicle' key", source=str(p))
-    return data["vehicle"], str(p)
+    return (p, *_profile_file(str(p), mtime_ns))
+
+
+def _load_profile_mapping(name_or_path: str, base_dir: Path) -> tuple[Any, str]:
+    """A copy of the profile's ``vehicle`` mapping, and the file it came from."""
+    p, data, _ = _profile_of(name_or_path, base_dir)
+    return copy.deepcopy(data), str(p)
+
+
+def _vehicle(name_or_path: str, overrides: Mapping[str, Any], base_dir: Path) -> VehicleProfile:
+    """The scenario's vehicle: the profile file, with the scenario's overrides merged in.
+
+    The profile is validated alone first, so an error is blamed on the file that holds the
+    value: the profile's own errors name the profile, the overrides' name the scenario
+    (``vehicle_overrides.mass_kg``).
+    """
+    p, data, profile = _profile_of(name_or_path, base_dir)
+    if not overrides:
+        return profile
+    try:
+        return vehicle_profile_from_mapping(deep_merge(data, overrides), "vehicle")
+    except SchemaError as exc:
+        key = _override_key(exc.key_path, exc.reason, overrides)
+        raise SchemaError(key, f"{exc.reason} (overriding {p})") from None
 
 
 def _seconds_to_us(t_s: float, path: str) -> int:
@@ -304,10 +362,7 @@ def with_source(p: Path, build: Callable[[], Any]) -> Any:
 
 def _resolve(f: ScenarioFile, p: Path) -> Scenario:
     base = p.resolve().parent
-    vehicle_data, vehicle_src = _load_profile_mapping(f.vehicle, base)
-    if f.vehicle_overrides:
-        vehicle_data = deep_merge(vehicle_data, f.vehicle_overrides)
-    vehicle = vehicle_profile_from_mapping(vehicle_data, "vehicle", source=vehicle_src)
+    vehicle = _vehicle(f.vehicle, f.vehicle_overrides, base)
     if not f.sensor_noise:
         vehicle = dataclasses.replace(vehicle, sensors=_without_noise(vehicle.sensors))
     ctrl_profile: Mapping[str, Any]

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from firmware_sim.bus import Fault
 from firmware_sim.environment import WindConfig
-from firmware_sim.schema import from_mapping, load_yaml
+from qsconfig import from_mapping, load_yaml
 from quadsitl.scenario import faults_from_list, wind_from_mapping, with_source
 
 MAX_NOISE_SCALE = 10.0

@@ -11,9 +11,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 STDLIB_FORBIDDEN_IN_CORE = {"asyncio", "socket", "time", "random", "pymavlink", "rerun", "logging"}
 PURE_CORE = ("estimation", "control", "guidance", "commander")
-# Leaves of firmware_sim that the other packages may import (the bus contract, the one copy of
-# the rotation helpers, the one copy of the configuration loader).
-SIM_LEAVES = ("firmware_sim.bus", "firmware_sim.rotations", "firmware_sim.schema")
+# Leaves of firmware_sim that quadsitl may import (the bus contract, the one copy of the
+# rotation helpers); mission imports nothing of firmware_sim. Every package may import the
+# configuration loader, qsconfig, which imports nothing of ours.
+SIM_LEAVES = ("firmware_sim.bus", "firmware_sim.rotations")
 
 
 def _imports(path: Path) -> set[str]:
@@ -41,12 +42,15 @@ def _violations(path: Path, root: Path = ROOT) -> list[str]:
     bad = []
     for name in _imports(path):
         top = _top(name)
-        if parts[0] == "firmware_sim":
+        if parts[0] == "qsconfig":
+            if top in {"quadsitl", "mission", "firmware_sim"}:
+                bad.append(name)
+        elif parts[0] == "firmware_sim":
             if top in {"quadsitl", "mission", "pymavlink", "rerun", "asyncio", "socket"}:
                 bad.append(name)
         elif parts[0] == "mission":
             in_client = len(parts) > 1 and parts[1] == "client"
-            if top in {"quadsitl", "rerun"} or (top == "firmware_sim" and name not in SIM_LEAVES):
+            if top in {"quadsitl", "rerun", "firmware_sim"}:
                 bad.append(name)
             elif not in_client and top in {"pymavlink", "asyncio", "socket"}:
                 # mavlink_items.py may use pymavlink's enum constants only
@@ -71,7 +75,7 @@ def _violations(path: Path, root: Path = ROOT) -> list[str]:
 
 @pytest.mark.parametrize(
     "path",
-    [p for pkg in ("firmware_sim", "mission", "quadsitl") for p in _files(pkg)],
+    [p for pkg in ("qsconfig", "firmware_sim", "mission", "quadsitl") for p in _files(pkg)],
     ids=lambda p: p.relative_to(ROOT).as_posix(),
 )
 def test_module_respects_import_layers(path: Path) -> None:
@@ -85,3 +89,11 @@ def test_layer_checker_catches_a_violation(tmp_path: Path) -> None:
     mod.parent.mkdir(parents=True)
     mod.write_text("import asyncio\nfrom firmware_sim.rigid_body import X\n")
     assert sorted(_violations(mod, root=tmp_path)) == ["asyncio", "firmware_sim.rigid_body"]
+
+
+def test_layer_checker_keeps_mission_off_the_simulator(tmp_path: Path) -> None:
+    # mission validates its own references through qsconfig; any firmware_sim import is flagged.
+    mod = tmp_path / "mission" / "bad.py"
+    mod.parent.mkdir(parents=True)
+    mod.write_text("from firmware_sim.bus import FixKind\nfrom qsconfig import from_mapping\n")
+    assert _violations(mod, root=tmp_path) == ["firmware_sim.bus"]

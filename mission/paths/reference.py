@@ -22,7 +22,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from firmware_sim.schema import SchemaError, from_mapping
+from qsconfig import SchemaError, from_mapping
 from mission.paths.curves import Circle, Helix, Line, PathError, PolyGraph, Vec3
 from mission.paths.spline import WaypointSpline
 

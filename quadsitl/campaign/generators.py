@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from firmware_sim.schema import SchemaError, from_mapping
+from qsconfig import SchemaError, from_mapping
 
 G_M_S2 = 9.80665
 # Rest-to-rest degree-9 smoothstep (mission.references.Waypoints): peak rate s'(½) = 630/256

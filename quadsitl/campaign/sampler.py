@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from quadsitl.control.registry import DEFAULT_CHOICE
 from quadsitl.campaign.spec import (
     _MISSING,

@@ -80,7 +80,7 @@ from typing import Any
 import numpy as np
 
 from firmware_sim.profile import BUILTIN_PROFILES
-from firmware_sim.schema import SchemaError, load_yaml
+from qsconfig import SchemaError, load_yaml
 
 
 class CampaignError(ValueError):

@@ -41,7 +41,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
-from firmware_sim.schema import from_mapping
+from qsconfig import from_mapping
 from mission.reference import FlatReference
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand

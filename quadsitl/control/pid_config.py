@@ -3,7 +3,7 @@
 Units: position and velocity gains in 1/s and 1/s² (accelerations per error), rate-loop gains
 in angular acceleration per rate error (1/s, 1/s²), derivative gains dimensionless; limits
 in SI units (tilt in degrees, as scenario files write it). Loaded from a scenario's
-``controller_profile:`` with ``firmware_sim.schema.from_mapping``; range errors are
+``controller_profile:`` with ``qsconfig.from_mapping``; range errors are
 ``ValueError`` reported with the key path.
 """
 

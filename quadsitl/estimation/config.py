@@ -1,7 +1,7 @@
 """Configuration of the state estimator (``estimator.Estimator``): gains, noises, timing.
 
 Units as the field names say (SI; rates in Hz, times in s). Built from a mapping with
-``firmware_sim.schema.from_mapping``; out-of-range values raise ``ValueError`` naming the field.
+``qsconfig.from_mapping``; out-of-range values raise ``ValueError`` naming the field.
 """
 
 from __future__ import annotations

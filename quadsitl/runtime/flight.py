@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from firmware_sim.bus import GroundEventKind
@@ -24,7 +25,7 @@ from quadsitl.runtime.clock import Stopwatch
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-from quadsitl.scenario import Scenario
+from quadsitl.scenario import Scenario, with_source
 
 METRICS_PERIOD_US = 10_000  # 100 Hz
 
@@ -81,8 +82,13 @@ def build_flight(
     """Build the flight of ``scenario`` (``controller`` overrides the file's, ``seed`` its seed).
 
     Raises ``ReferenceMismatch`` (a ValueError) for a controller that cannot fly the
-    scenario's reference, and the controller's ``SchemaError`` for gains it refuses.
+    scenario's reference, and a ``SchemaError`` naming the scenario's file for a reference
+    or gains it refuses.
     """
+    return with_source(Path(scenario.source), lambda: _build_flight(scenario, controller, seed))
+
+
+def _build_flight(scenario: Scenario, controller: str | None, seed: int | None) -> Flight:
     kind = RefKind.PATH if scenario.is_path else RefKind.TRAJECTORY
     name = scenario.controller
     if controller is not None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from firmware_sim.environment import DrydenConfig, GustConfig, WindConfig, WindModel
-from firmware_sim.schema import SchemaError, from_mapping
+from qsconfig import SchemaError, from_mapping
 
 
 def rng(seed: int = 0) -> np.random.Generator:

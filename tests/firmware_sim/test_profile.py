@@ -17,7 +17,7 @@ from firmware_sim.profile import (
     load_vehicle_profile,
 )
 from firmware_sim.rotors import Spin
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 
 
 def test_tfl_paper_profile_has_section_vi_numbers() -> None:

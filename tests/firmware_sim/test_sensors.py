@@ -128,7 +128,7 @@ def test_imu_output_rate_must_divide_its_sampling_rate() -> None:
     import yaml
 
     from firmware_sim.profile import builtin_profile_path, vehicle_profile_from_mapping
-    from firmware_sim.schema import SchemaError
+    from qsconfig import SchemaError
 
     raw = yaml.safe_load(builtin_profile_path("iris").read_text())
     raw["vehicle"]["sensors"]["imu"]["output_rate_hz"] = 300.0

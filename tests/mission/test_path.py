@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from mission.path import (Circle, Helix, Line, MotionMode, PiecewiseProfile, PolyGraph, WaypointSpline,
                           YawMode, frame, path_reference_from_spec, project)
 

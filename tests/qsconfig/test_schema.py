@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import pytest
 
-from firmware_sim.schema import SchemaError, from_mapping, load_file
+from qsconfig import SchemaError, from_mapping, load_file
 
 
 class Spin(enum.Enum):

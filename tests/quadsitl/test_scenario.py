@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from firmware_sim.bus import RotorThrustLoss, SensorDropout, SensorId
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 from quadsitl.scenario import ModelError, deep_merge, load_scenario
 
@@ -55,7 +55,8 @@ faults:
         ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nduraton_s: 3\n", "duraton_s"),
         ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nduration_s: -1\n", "<root>"),
         ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nmodel_error: {mass_scale: 0}\n", "model_error"),
-        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nvehicle_overrides: {mass_kg: -1}\n", "vehicle"),
+        ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nvehicle_overrides: {mass_kg: -1}\n",
+         "vehicle_overrides.mass_kg"),
         ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nfaults: [{kind: melt, sensor: imu}]\n", "faults[0].kind"),
         ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nfaults: [{kind: rotor_thrust_loss, rotor_index: 7}]\n",
          "faults[0].rotor_index"),
@@ -67,6 +68,34 @@ def test_bad_scenarios_name_the_key(tmp_path, body: str, key_path: str) -> None:
     with pytest.raises(SchemaError) as info:
         load_scenario(_write(tmp_path, body))
     assert info.value.key_path == key_path
+
+
+@pytest.mark.parametrize(("overrides", "key_path", "said"), [
+    ("{mass_kg: -1}", "vehicle_overrides.mass_kg", "must be > 0"),
+    ("{mass_kg: .nan}", "vehicle_overrides.mass_kg", "must be finite"),
+    ("{mass_kg: heavy}", "vehicle_overrides.mass_kg", "must be a number, got 'heavy'"),
+    ("{masss_kg: 2}", "vehicle_overrides.masss_kg", "unknown key"),
+    ("{rotors: {max_thrust_n: -3}}", "vehicle_overrides.rotors.max_thrust_n", "must be > 0"),
+    ("{rotors: {max_thrust_n: 2.0}}", "vehicle_overrides.rotors", "must exceed the weight"),
+    ("{sensors: {gps: {rate_hz: true}}}", "vehicle_overrides.sensors.gps.rate_hz", "must be a number"),
+])
+def test_a_bad_override_blames_the_scenario_not_the_profile(tmp_path, overrides, key_path, said) -> None:
+    # The value came from the scenario, so the scenario file and its key are named.
+    p = _write(tmp_path, f"vehicle_overrides: {overrides}\nreference: {{kind: hover, pos_ned_m: [0, 0, -1]}}\n")
+    with pytest.raises(SchemaError) as info:
+        load_scenario(p)
+    assert (info.value.source, info.value.key_path) == (str(p), key_path)
+    assert said in info.value.reason and "iris.yaml" in info.value.reason
+
+
+def test_a_bad_profile_is_blamed_on_the_profile_file(tmp_path) -> None:
+    (tmp_path / "heavy.yaml").write_text("vehicle: {name: x, mass_kg: -1, inertia_kg_m2: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n")
+    p = _write(tmp_path, "vehicle: heavy.yaml\nvehicle_overrides: {seed: 3}\n"
+                         "reference: {kind: hover, pos_ned_m: [0, 0, -1]}\n")
+    with pytest.raises(SchemaError) as info:
+        load_scenario(p)
+    assert info.value.source == str(tmp_path / "heavy.yaml") and info.value.key_path == "vehicle"
+    assert "mass_kg: must be > 0" in info.value.reason
 
 
 def test_broken_yaml_is_a_schema_error_with_a_line(tmp_path) -> None:

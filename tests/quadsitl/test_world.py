@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from firmware_sim.bus import RotorThrustLoss, SensorDropout, SensorId, SensorSlow
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from quadsitl.scenario import load_scenario
 from quadsitl.world import load_world
 

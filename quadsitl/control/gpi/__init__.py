@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from firmware_sim.schema import SchemaError, from_mapping
+from qsconfig import SchemaError, from_mapping
 from quadsitl.control.gpi.controller import GpiController, drag_ned_feedforward
 from quadsitl.control.gpi.design import AxisPoles, GpiConfig
 from quadsitl.control.model import VehicleModel

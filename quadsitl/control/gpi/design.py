@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from firmware_sim.schema import from_mapping
+from qsconfig import from_mapping
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.tfl.config import TflConfig
 from quadsitl.control.tfl.controller import TflController

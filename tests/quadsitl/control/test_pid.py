@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from firmware_sim.rotations import quat_from_euler, quat_to_euler, tilt_rad
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from mission.reference import FlatReference
 from quadsitl.control import pid
 from quadsitl.control.allocation import Allocator

@@ -11,7 +11,7 @@ import pytest
 
 from firmware_sim.bus import FixKind, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import quat_from_euler, quat_to_euler
-from firmware_sim.schema import SchemaError, from_mapping
+from qsconfig import SchemaError, from_mapping
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_rotvec, quat_mul
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from mission.reference import FlatReference
 from quadsitl.control.gpi import make
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from firmware_sim.profile import load_vehicle_profile
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from quadsitl.control.gpi import make
 from quadsitl.control.gpi.design import Derivatives, PositionFeedback
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile

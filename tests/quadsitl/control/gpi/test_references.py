@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from firmware_sim.schema import SchemaError
+from qsconfig import SchemaError
 from mission.references import trajectory_from_spec
 
 SPECS = {

@@ -1,83 +1,105 @@
-"""A small rigid-body quadrotor for closed-loop controller tests (independent of firmware_sim).
+"""The project's simulator as the plant of closed-loop controller tests.
 
-Plain-float semi-implicit Euler at 1 kHz: rotor first-order lag (exact), thrust along body −z,
-full inertia with gyroscopic term, no drag, no ground. Its truth is handed to the controller
-as a perfect estimate.
+``firmware_sim.Simulator`` on a vehicle profile (rigid body in RK4 at 1 kHz, rotor lag up and
+down, thrust limits, body drag, ground), driven through ``step``; its truth is handed to the
+controller as a perfect estimate, so these tests judge the controller alone. A steady push is
+made with the simulator's own means: wind (drag on the air-relative velocity) or rotors that
+lose part of their thrust.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Sequence
 
-import numpy as np
-
-from firmware_sim.rotations import quat_mul, quat_normalize, quat_rotate
-from quadsitl.control.model import RotorModel, VehicleModel
+from firmware_sim.bus import ActuatorCommand
+from firmware_sim.environment import WindConfig
+from firmware_sim.profile import VehicleProfile, load_vehicle_profile
+from firmware_sim.rotations import Vec3, quat_to_euler
+from firmware_sim.simulator import Simulator
+from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+IRIS = load_vehicle_profile("iris")
 
 
-def iris_like(tau_s: float = 0.0125, max_thrust_n: float = 7.0664) -> VehicleModel:
-    """m = 1.5 kg, I = diag(0.029, 0.029, 0.055), arm 0.25 m, X layout (the brief's stand-in)."""
-    d = 0.25 / math.sqrt(2.0)
-    rotors = tuple(
-        RotorModel(pos_frd_m=(x, y, 0.0), yaw_torque_sign=s, torque_per_thrust_m=0.06,
-                   min_thrust_n=0.0, max_thrust_n=max_thrust_n, time_constant_s=tau_s)
-        for x, y, s in ((d, d, 1), (-d, -d, 1), (d, -d, -1), (-d, d, -1))
-    )
-    return VehicleModel(mass_kg=1.5, inertia_kg_m2=((0.029, 0.0, 0.0), (0.0, 0.029, 0.0), (0.0, 0.0, 0.055)),
-                        gravity_m_s2=9.81, rotors=rotors, max_tilt_rad=math.radians(35.0))
+def model_of(profile: VehicleProfile) -> VehicleModel:
+    """What a controller believes: the profile, exactly."""
+    return vehicle_model_from_profile(profile)
+
+
+def scaled(profile: VehicleProfile, *, mass: float = 1.0, inertia: float = 1.0,
+           time_constant_s: float | None = None) -> VehicleProfile:
+    """``profile`` heavier, of more inertia, or with other (symmetric) rotor lags."""
+    rotors = profile.rotors
+    if time_constant_s is not None:
+        rotors = tuple(dataclasses.replace(r, time_constant_s=time_constant_s, time_constant_down_s=None)
+                       for r in rotors)
+    return dataclasses.replace(
+        profile, mass_kg=profile.mass_kg * mass, rotors=rotors, layout=None,
+        inertia_kg_m2=tuple(tuple(inertia * v for v in row) for row in profile.inertia_kg_m2))
+
+
+def drag_force_n(profile: VehicleProfile, air_speed_m_s: float, axis: int) -> float:
+    """The body drag at ``air_speed_m_s`` along one FRD axis (level flight: the NED axis)."""
+    d = profile.drag
+    return (d.linear_frd_n_s_m[axis] + d.quadratic_frd_n_s2_m2[axis] * abs(air_speed_m_s)) * air_speed_m_s
+
+
+def wind_for_force(profile: VehicleProfile, force_n: float, axis: int) -> float:
+    """The steady wind along ``axis`` whose drag pushes a level, still vehicle by ``force_n``."""
+    d = profile.drag
+    a, b = d.quadratic_frd_n_s2_m2[axis], d.linear_frd_n_s_m[axis]
+    w = (-b + math.sqrt(b * b + 4.0 * a * abs(force_n))) / (2.0 * a) if a > 0.0 else abs(force_n) / b
+    return math.copysign(w, force_n)
 
 
 class Plant:
-    def __init__(self, model: VehicleModel, *, pos=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0),
-                 mass_scale: float = 1.0, thrust_scale: float = 1.0, hover: bool = True) -> None:
-        self.model = model
-        self.m = model.mass_kg * mass_scale
-        self.g = model.gravity_m_s2
-        self.J = model.inertia_kg_m2
-        self.J_inv = [[float(v) for v in row] for row in np.linalg.inv(np.array(self.J))]
-        self.pos = list(pos)
-        self.vel = [0.0, 0.0, 0.0]
-        self.q = q
-        self.w = [0.0, 0.0, 0.0]
-        n = len(model.rotors)
-        self.thrust = [self.m * self.g / n if hover else 0.0] * n
-        self.thrust_scale = thrust_scale
-        self.disturbance_force_ned = (0.0, 0.0, 0.0)
+    def __init__(self, profile: VehicleProfile = IRIS, *, pos: Vec3 = (0.0, 0.0, -2.0),
+                 q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+                 vel: Vec3 = (0.0, 0.0, 0.0), hover: bool = True) -> None:
+        n = len(profile.rotors)
+        self.profile = profile
+        self.sim = Simulator(profile, initial_pos_ned_m=pos, initial_q_ned_frd=q, initial_vel_ned_m_s=vel,
+                             initial_rotor_thrust_n=(profile.weight_n / n,) * n if hover else None)
+        self.t_us = 0
 
-    def step(self, cmd: tuple[float, ...], dt: float) -> None:
-        rotors = self.model.rotors
-        f = tx = ty = tz = 0.0
-        for i, r in enumerate(rotors):
-            c = min(max(cmd[i], r.min_thrust_n), r.max_thrust_n)
-            self.thrust[i] += (c - self.thrust[i]) * (1.0 - math.exp(-dt / r.time_constant_s))
-            t = self.thrust[i] * self.thrust_scale
-            f += t
-            tx += -r.pos_frd_m[1] * t
-            ty += r.pos_frd_m[0] * t
-            tz += r.yaw_torque_sign * r.torque_per_thrust_m * t
-        fn = quat_rotate(self.q, (0.0, 0.0, -f))
-        d = self.disturbance_force_ned
-        acc = [(fn[i] + d[i]) / self.m for i in range(3)]
-        acc[2] += self.g
-        self.acc = acc
-        for i in range(3):
-            self.vel[i] += acc[i] * dt
-            self.pos[i] += self.vel[i] * dt
-        J, w = self.J, self.w
-        h = [sum(J[i][k] * w[k] for k in range(3)) for i in range(3)]
-        rhs = (tx - (w[1] * h[2] - w[2] * h[1]), ty - (w[2] * h[0] - w[0] * h[2]), tz - (w[0] * h[1] - w[1] * h[0]))
-        Ji = self.J_inv
-        for i in range(3):
-            w[i] += (Ji[i][0] * rhs[0] + Ji[i][1] * rhs[1] + Ji[i][2] * rhs[2]) * dt
-        half = 0.5 * dt
-        self.q = quat_normalize(quat_mul(self.q, (1.0, half * w[0], half * w[1], half * w[2])))
+    # the truth, as the old hand-made plant exposed it
+    @property
+    def pos(self) -> Vec3:
+        return self.sim.truth.pos_ned_m
+
+    @property
+    def vel(self) -> Vec3:
+        return self.sim.truth.vel_ned_m_s
+
+    @property
+    def q(self) -> tuple[float, float, float, float]:
+        return self.sim.truth.q_ned_frd
+
+    @property
+    def w(self) -> Vec3:
+        return self.sim.truth.rate_frd_rad_s
+
+    def step(self, cmd: Sequence[float]) -> None:
+        """One physics period with rotor commands ``cmd`` (N)."""
+        self.sim.step_physics(self.t_us, ActuatorCommand(t_us=self.t_us, rotor_thrust_n=tuple(cmd)))
+        self.t_us += self.sim.physics_period_us
+
+    def set_wind(self, steady_ned_m_s: Vec3) -> None:
+        self.sim.set_wind(WindConfig(steady_ned_m_s=steady_ned_m_s))
+
+    def set_thrust_loss(self, fraction: float) -> None:
+        """Every rotor delivers (1 − fraction) of its thrust from now on."""
+        for i in range(len(self.profile.rotors)):
+            self.sim.set_rotor_loss(i, fraction)
 
     def estimate(self, t_us: int) -> StateEstimate:
-        w, x, y, z = self.q
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        pos = tuple(self.pos)
-        return StateEstimate(t_us=t_us, pos_ned_m=pos, vel_ned_m_s=tuple(self.vel), q_ned_frd=self.q,
-                             rate_frd_rad_s=tuple(self.w), yaw_rad=yaw, pos_meas_ned_m=pos,
-                             pos_meas_t_us=t_us, heading_meas_rad=yaw, attitude_valid=True,
-                             position_valid=True)
+        tr = self.sim.truth
+        yaw = quat_to_euler(tr.q_ned_frd)[2]
+        return StateEstimate(t_us=t_us, pos_ned_m=tr.pos_ned_m, vel_ned_m_s=tr.vel_ned_m_s,
+                             q_ned_frd=tr.q_ned_frd, rate_frd_rad_s=tr.rate_frd_rad_s, yaw_rad=yaw,
+                             pos_meas_ned_m=tr.pos_ned_m, pos_meas_t_us=t_us, heading_meas_rad=yaw,
+                             attitude_valid=True, position_valid=True)

@@ -1,4 +1,4 @@
-"""Baseline cascaded PID: closed loop on a small rigid-body plant (tests/…/plant.py)."""
+"""Baseline cascaded PID: closed loop on the project's simulator, truth as the estimate (tests/…/plant.py)."""
 
 from __future__ import annotations
 
@@ -29,15 +29,19 @@ def _load_plant():
 
 
 plant = _load_plant()
-MODEL = plant.iris_like()
+MODEL = plant.model_of(plant.IRIS)
 
 
 class Loop:
-    """Plant at 1 kHz, controller at 500 Hz on the true state (a perfect estimator)."""
+    """Simulator at 1 kHz, controller at 500 Hz on the true state (a perfect estimator).
 
-    def __init__(self, model=MODEL, cfg=None, *, plant_model=None, engage_thrust=None, **plant_kw):
+    ``profile`` is the vehicle flown, ``model`` what the controller believes (the profile's).
+    """
+
+    def __init__(self, profile=plant.IRIS, cfg=None, *, model=None, engage_thrust=None, **plant_kw):
+        model = plant.model_of(profile) if model is None else model
         self.model = model
-        self.plant = plant.Plant(plant_model or model, **plant_kw)
+        self.plant = plant.Plant(profile, **plant_kw)
         self.alloc = Allocator(model)
         self.ctrl = pid.make(model, cfg or {}, 0.002)
         self.t_us = 0
@@ -57,7 +61,7 @@ class Loop:
                 self.cmd = self.alloc.allocate(self.out.wrench)
                 self.log.append((t * 1e-6, tuple(self.plant.pos), tuple(self.plant.vel),
                                  self.plant.q, self.out, r))
-            self.plant.step(self.cmd, 0.001)
+            self.plant.step(self.cmd)
             self.t_us = t + 1000
 
 
@@ -121,8 +125,9 @@ def test_vertical_steps_respect_thrust_and_speed_limits(dz: float) -> None:
 
 def test_integrators_remove_a_model_error() -> None:
     # The vehicle is 15 % heavier than the controller believes and pushed by a 1 N side force
-    loop = Loop(pos=(0.0, 0.0, -2.0), mass_scale=1.15)
-    loop.plant.disturbance_force_ned = (0.0, 1.0, 0.0)
+    # (a steady east wind whose drag on the still vehicle is 1 N)
+    loop = Loop(plant.scaled(plant.IRIS, mass=1.15), model=MODEL, pos=(0.0, 0.0, -2.0))
+    loop.plant.set_wind((0.0, plant.wind_for_force(plant.IRIS, 1.0, 1), 0.0))
     loop.run(12.0, HOVER)
     assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.005
     ivx, ivy, ivz = loop.ctrl.velocity_integrator_m_s2
@@ -132,16 +137,18 @@ def test_integrators_remove_a_model_error() -> None:
 
 
 def test_vertical_anti_windup_while_thrust_saturates() -> None:
-    # Given a vehicle held down (a tether pulling with 0.75× its weight) for 4 s, asked to climb
+    # Given a vehicle held down (every rotor at 49 % loss: full thrust is 98 % of the weight)
+    # for 4 s, asked to climb
     loop = Loop(pos=(0.0, 0.0, -2.0))
-    loop.plant.disturbance_force_ned = (0.0, 0.0, 0.75 * MODEL.weight_n)  # needs 25.7 N > 25.4
+    full_n = sum(r.max_thrust_n for r in MODEL.rotors)
+    loop.plant.set_thrust_loss(1.0 - 0.98 * MODEL.weight_n / full_n)
     loop.run(4.0, FlatReference(pos_ned_m=(0.0, 0.0, -3.0)))
     c = loop.ctrl
     assert all(e[4].status is ControlStatus.SATURATED for e in loop.log[-100:])
     # Then the vertical integrator did not wind up while the thrust was at its limit
     assert abs(c.velocity_integrator_m_s2[2]) < 0.05
     # When released, the climb to 3 m does not overshoot by more than 10 cm
-    loop.plant.disturbance_force_ned = (0.0, 0.0, 0.0)
+    loop.plant.set_thrust_loss(0.0)
     loop.log.clear()
     loop.run(6.0, FlatReference(pos_ned_m=(0.0, 0.0, -3.0)))
     assert min(e[1][2] for e in loop.log) > -3.10
@@ -151,11 +158,12 @@ def test_vertical_anti_windup_while_thrust_saturates() -> None:
 def test_horizontal_anti_windup_against_an_overpowering_push() -> None:
     # A side force the tilt limit cannot fully counter for 4 s, then gone
     loop = Loop(pos=(0.0, 0.0, -2.0))
-    loop.plant.disturbance_force_ned = (0.0, 15.0, 0.0)  # needs ~45° against 35° allowed
+    # 15 N of drag on the still vehicle (a 14.6 m/s wind): needs ~45° against 35° allowed
+    loop.plant.set_wind((0.0, plant.wind_for_force(plant.IRIS, 15.0, 1), 0.0))
     loop.run(3.0, HOVER)
     c = loop.ctrl
     assert all(abs(v) <= c.cfg.vel_i_max_xy_m_s2 + 1e-12 for v in c.velocity_integrator_m_s2[:2])
-    loop.plant.disturbance_force_ned = (0.0, 0.0, 0.0)
+    loop.plant.set_wind((0.0, 0.0, 0.0))
     loop.log.clear()
     loop.run(8.0, HOVER)
     # it returns without a large overshoot to the other side
@@ -191,12 +199,11 @@ def test_circle_with_feed_forward_is_tracked_closely() -> None:
                              jerk_ned_m_s3=(r * w**3 * s, -r * w**3 * c, 0.0),
                              yaw_rad=w * t, yaw_rate_rad_s=w)
 
-    loop = Loop(pos=(r, 0.0, -2.0))
-    loop.plant.vel = [0.0, r * w, 0.0]
+    loop = Loop(pos=(r, 0.0, -2.0), vel=(0.0, r * w, 0.0))
     loop.run(10.0, circle)
     late = [e for e in loop.log if e[0] > 4.0]
     err = max(math.dist(e[1], e[5].pos_ned_m) for e in late)
-    assert err < 0.03
+    assert err < 0.08  # 5.5 cm flown: the Iris's drag (1.2 N at 2 m/s) turns with the heading
     assert all(e[4].target is e[5] for e in late)  # target = the reference it steers to
 
 
@@ -209,9 +216,8 @@ def test_yaw_step_keeps_position() -> None:
 
 def test_rate_loop_is_robust_to_inertia_error() -> None:
     # The plant's inertia 1.5× what the controller believes, slower motors: no limit cycle
-    heavy = dataclasses.replace(plant.iris_like(0.03), inertia_kg_m2=tuple(
-        tuple(1.5 * v for v in row) for row in MODEL.inertia_kg_m2))
-    loop = Loop(plant_model=heavy, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.3, -0.2, 0.5))
+    heavy = plant.scaled(plant.IRIS, inertia=1.5, time_constant_s=0.03)
+    loop = Loop(heavy, model=MODEL, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.3, -0.2, 0.5))
     loop.run(6.0, FlatReference(pos_ned_m=(1.0, 0.0, -2.0)))
     assert max(abs(v) for v in loop.plant.w) < 0.05
     assert math.dist(loop.plant.pos, (1.0, 0.0, -2.0)) < 0.02
@@ -236,17 +242,10 @@ def _fly_iris(source, seconds: float, ref: FlatReference, seed: int = 3):
     from firmware_sim.bus import ActuatorCommand, SensorId
     from firmware_sim.profile import load_vehicle_profile
     from firmware_sim.simulator import Simulator
-    from quadsitl.control.model import RotorModel, VehicleModel
     from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 
     prof = load_vehicle_profile("iris")
-    model = VehicleModel(
-        mass_kg=prof.mass_kg, inertia_kg_m2=prof.inertia_kg_m2, gravity_m_s2=prof.gravity_m_s2,
-        rotors=tuple(RotorModel(pos_frd_m=r.pos_frd_m, yaw_torque_sign=r.yaw_torque_sign,
-                                torque_per_thrust_m=r.torque_per_thrust_m, min_thrust_n=r.min_thrust_n,
-                                max_thrust_n=r.max_thrust_n, time_constant_s=r.time_constant_s)
-                     for r in prof.rotors),
-        max_tilt_rad=prof.max_tilt_rad)
+    model = plant.model_of(prof)
     sim = Simulator(prof, seed=seed, position_source=source)
     est = Estimator(EstimatorConfig(gravity_m_s2=prof.gravity_m_s2))
     ctrl = pid.make(model, {}, 0.002)
@@ -319,7 +318,9 @@ def test_flies_a_path_reference_by_tracking_its_projection() -> None:
     dist = [abs(math.hypot(e[1][0], e[1][1]) - 3.0) + abs(e[1][2] + 2.0) for e in late]
     speed = [math.hypot(e[2][0], e[2][1]) for e in late]
     assert max(dist) < 0.03
-    assert sum(speed) / len(speed) == pytest.approx(2.0, abs=0.02)
+    # 1.91 m/s flown: the baseline has no drag feed-forward, and the Iris's drag turns with
+    # the path, faster than the velocity integrators follow
+    assert sum(speed) / len(speed) == pytest.approx(2.0, abs=0.12)
     # the target is a point of the path, the heading its tangent
     for e in late[::50]:
         tgt = e[4].target
@@ -341,13 +342,10 @@ def test_point_mode_stops_at_the_arc_length_target() -> None:
 
 def test_gains_scale_down_with_control_authority() -> None:
     # The TFL paper's vehicle: 1 kg, I = 1 kg m², + layout with 0.3 m arms, 4 × 10 N
-    from quadsitl.control.model import RotorModel, VehicleModel
+    from firmware_sim.profile import load_vehicle_profile
 
-    rotors = tuple(RotorModel(pos_frd_m=(x, y, 0.0), yaw_torque_sign=s, torque_per_thrust_m=1.0,
-                              min_thrust_n=0.0, max_thrust_n=10.0, time_constant_s=0.02)
-                   for x, y, s in ((0.3, 0, 1), (0, 0.3, -1), (-0.3, 0, 1), (0, -0.3, -1)))
-    tfl = VehicleModel(mass_kg=1.0, inertia_kg_m2=((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0)), gravity_m_s2=9.8,
-                       rotors=rotors, max_tilt_rad=math.radians(35.0))
+    tfl_profile = load_vehicle_profile("tfl-paper")
+    tfl = plant.model_of(tfl_profile)
     c = pid.make(tfl, {}, 0.002)
     # roll authority at hover: rotors 2 and 4 (y = ±L) share the roll torque; without airmode
     # rotor 2 reaches 0 N from its hover 2.45 N first: τ = 2 L T_h = 1.47 N m, α = τ / I_x
@@ -357,7 +355,7 @@ def test_gains_scale_down_with_control_authority() -> None:
     assert pid.make(MODEL, {}, 0.002).gain_scale == 1.0
     assert pid.make(tfl, {"auto_scale": False}, 0.002).cfg.rate_p_rp == 25.0
     # and it flies: a 2 m step from a perturbed start, no oscillation at the end
-    loop = Loop(tfl, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.1, 0.0, 0.0))
+    loop = Loop(tfl_profile, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.1, 0.0, 0.0))
     loop.run(15.0, FlatReference(pos_ned_m=(2.0, 0.0, -2.0)))
     assert math.dist(loop.plant.pos, (2.0, 0.0, -2.0)) < 0.05
     assert max(abs(v) for v in loop.plant.w) < 0.02
@@ -371,7 +369,8 @@ def test_without_a_position_fix_it_holds_level_and_altitude() -> None:
     for k in range(250):  # 0.5 s: the engage transfer term has faded
         out = loop.ctrl.step(2000 * k, est, FlatReference(pos_ned_m=(10.0, 5.0, -2.0)))
     assert out.status is ControlStatus.DEGRADED and "position" in out.reason
-    assert dict(out.signals)["tilt_sp_rad"] == 0.0
+    # level to rounding: the Iris's rotors are not symmetric, acos(1 − ε) is 1.5e-8
+    assert dict(out.signals)["tilt_sp_rad"] < 1e-7
     assert out.wrench.thrust_n < MODEL.weight_n  # still correcting altitude (0.5 m too high)
     assert loop.ctrl.velocity_integrator_m_s2[:2] == (0.0, 0.0)
 
@@ -398,4 +397,5 @@ def test_closed_spline_is_flown_through_its_closing_point_without_stopping() -> 
     assert t_close < lap_m / 2.0 + 2.0
     near = [math.hypot(e[2][0], e[2][1]) for e in loop.log if abs(e[0] - t_close) < 1.0]
     assert min(near) > 1.8
-    assert s[-1][1] == pytest.approx(1.4 * lap_m, abs=1.0)
+    # 2.0 m short flown: 4 % slower along the path in the Iris's drag (as on the circle above)
+    assert s[-1][1] == pytest.approx(1.4 * lap_m, abs=3.0)

@@ -31,15 +31,26 @@ def model_of(profile: VehicleProfile) -> VehicleModel:
 
 
 def scaled(profile: VehicleProfile, *, mass: float = 1.0, inertia: float = 1.0,
-           time_constant_s: float | None = None) -> VehicleProfile:
-    """``profile`` heavier, of more inertia, or with other (symmetric) rotor lags."""
+           time_constant_s: float | None = None, drag: str = "all") -> VehicleProfile:
+    """``profile`` heavier, of more inertia, with other (symmetric) rotor lags, or with less
+    drag (``drag``: ``all``, ``linear`` only, or ``none``)."""
     rotors = profile.rotors
     if time_constant_s is not None:
         rotors = tuple(dataclasses.replace(r, time_constant_s=time_constant_s, time_constant_down_s=None)
                        for r in rotors)
+    d = profile.drag
+    if drag != "all":
+        zero = (0.0, 0.0, 0.0)
+        d = dataclasses.replace(d, quadratic_frd_n_s2_m2=zero,
+                                linear_frd_n_s_m=d.linear_frd_n_s_m if drag == "linear" else zero,
+                                angular_frd_n_m_s_rad=d.angular_frd_n_m_s_rad if drag == "linear" else zero)
     return dataclasses.replace(
-        profile, mass_kg=profile.mass_kg * mass, rotors=rotors, layout=None,
+        profile, mass_kg=profile.mass_kg * mass, rotors=rotors, layout=None, drag=d,
         inertia_kg_m2=tuple(tuple(inertia * v for v in row) for row in profile.inertia_kg_m2))
+
+
+# Rotors without lag: exp(−dt/τ) is 0 at 1 kHz, so each rotor delivers its command at once
+NO_LAG_S = 1e-6
 
 
 def drag_force_n(profile: VehicleProfile, air_speed_m_s: float, axis: int) -> float:
@@ -59,14 +70,25 @@ def wind_for_force(profile: VehicleProfile, force_n: float, axis: int) -> float:
 class Plant:
     def __init__(self, profile: VehicleProfile = IRIS, *, pos: Vec3 = (0.0, 0.0, -2.0),
                  q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
-                 vel: Vec3 = (0.0, 0.0, 0.0), hover: bool = True) -> None:
+                 vel: Vec3 = (0.0, 0.0, 0.0), w: Vec3 = (0.0, 0.0, 0.0), hover: bool = True) -> None:
         n = len(profile.rotors)
         self.profile = profile
-        self.sim = Simulator(profile, initial_pos_ned_m=pos, initial_q_ned_frd=q, initial_vel_ned_m_s=vel,
-                             initial_rotor_thrust_n=(profile.weight_n / n,) * n if hover else None)
+        self.reset(pos, vel, q, w, (profile.weight_n / n,) * n if hover else None)
+
+    def reset(self, pos: Vec3, vel: Vec3, q: tuple[float, float, float, float], w: Vec3,
+              rotor_thrust_n: Sequence[float] | None) -> None:
+        """Start again at t = 0 in this state (rotors at ``rotor_thrust_n``; None: idle)."""
+        self.sim = Simulator(self.profile, initial_pos_ned_m=pos, initial_q_ned_frd=q,
+                             initial_vel_ned_m_s=vel, initial_rate_frd_rad_s=w,
+                             initial_rotor_thrust_n=rotor_thrust_n)
         self.t_us = 0
 
-    # the truth, as the old hand-made plant exposed it
+    def spin(self, rotor_thrust_n: Sequence[float]) -> None:
+        """Before the first step: the rotors deliver ``rotor_thrust_n`` (another controller's)."""
+        assert self.t_us == 0, "spin() sets the start, not a running flight"
+        self.reset(self.pos, self.vel, self.q, self.w, rotor_thrust_n)
+
+    # the truth
     @property
     def pos(self) -> Vec3:
         return self.sim.truth.pos_ned_m
@@ -82,6 +104,11 @@ class Plant:
     @property
     def w(self) -> Vec3:
         return self.sim.truth.rate_frd_rad_s
+
+    @property
+    def rotor_thrust_n(self) -> tuple[float, ...]:
+        """What the rotors deliver (lagged, limited)."""
+        return self.sim.truth.rotor_thrust_n
 
     def step(self, cmd: Sequence[float]) -> None:
         """One physics period with rotor commands ``cmd`` (N)."""

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
 import sys
 from pathlib import Path
@@ -18,17 +17,9 @@ from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlStatus
 
 
-def _load_plant():
-    name = "quadsitl_tests_control_plant"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name("plant.py"))
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
+sys.path.insert(0, str(Path(__file__).parent))
+import plant  # noqa: E402  (tests/quadsitl/control/plant.py: the simulator as a plant)
 
-
-plant = _load_plant()
 MODEL = plant.model_of(plant.IRIS)
 
 

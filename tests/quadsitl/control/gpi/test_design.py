@@ -12,12 +12,17 @@ import pytest
 from firmware_sim.rotations import quat_from_rotvec, quat_mul
 from qsconfig import SchemaError
 from mission.reference import FlatReference
+from quadsitl.control.allocation import Allocator
 from quadsitl.control.gpi import make
 
-sys.path.insert(0, str(Path(__file__).parent))
-from plant import Plant, iris_model  # noqa: E402
+sys.path.insert(0, str(Path(__file__).parents[1]))
+from plant import IRIS, NO_LAG_S, Plant, model_of, scaled  # noqa: E402
 
 DT = 0.002
+MODEL = model_of(IRIS)
+# The simulator flying exactly the controller's model: no rotor lag, no drag
+IDEAL = scaled(IRIS, time_constant_s=NO_LAG_S, drag="none")
+IDEAL_MODEL = model_of(IDEAL)
 POLES_XY_BAD_INJ = [[-1.0, 0.0]] * 7  # seven poles for the 5th-order injected loop
 
 
@@ -42,13 +47,13 @@ POLES_XY_BAD_INJ = [[-1.0, 0.0]] * 7  # seven poles for the 5th-order injected l
 )
 def test_bad_pole_choices_are_refused_with_the_key(profile, key, words):
     with pytest.raises(SchemaError) as exc:
-        make(iris_model(), profile, DT)
+        make(MODEL, profile, DT)
     assert exc.value.key_path == key
     assert words in exc.value.reason
 
 
 def test_gains_are_the_characteristic_coefficients():
-    ctrl = make(iris_model(), {"x": {"omega_rad_s": 2.0, "zeta": 0.7}, "yaw": {"omega_rad_s": 3.0, "zeta": 1.0}}, DT)
+    ctrl = make(MODEL, {"x": {"omega_rad_s": 2.0, "zeta": 0.7}, "yaw": {"omega_rad_s": 3.0, "zeta": 1.0}}, DT)
     want = np.polymul(np.polymul(np.polymul([1, 2.8, 4], [1, 2.8, 4]), [1, 2.8, 4]), [1, 2])
     np.testing.assert_allclose(ctrl.comps[0].k, want[1:])
     np.testing.assert_allclose(ctrl.comps[3].k, np.polymul([1, 6, 9], [1, 3])[1:])
@@ -59,7 +64,7 @@ def test_gains_are_the_characteristic_coefficients():
 POLES_XY = [[-2.0, 0.0], [-2.6, 0.0], [-3.3, 0.0], [-1.6, 1.1], [-1.6, -1.1], [-2.4, 2.0], [-2.4, -2.0]]
 POLES_Z = [[-3.0, 0.0], [-3.8, 0.0], [-4.6, 0.0], [-2.2, 1.5], [-2.2, -1.5], [-3.2, 2.6], [-3.2, -2.6]]
 POLES_YAW = [[-3.0, 0.0], [-2.2, 1.8], [-2.2, -1.8]]
-# The motor-lag leads are off: the plant here has no rotor lag to invert, and the designed
+# The motor-lag leads are off: the plant (IDEAL) has no rotor lag to invert, and the designed
 # poles are those of the loop without actuator dynamics. The one-period map has one fix
 # instant, so the fix schedule is off (it would fly the gps side until fixes prove fast).
 PROFILE = {"x": {"poles": POLES_XY}, "y": {"poles": POLES_XY}, "z": {"poles": POLES_Z},
@@ -68,16 +73,16 @@ PROFILE = {"x": {"poles": POLES_XY}, "y": {"poles": POLES_XY}, "z": {"poles": PO
 
 
 def _pack(plant, ctrl, q0):
-    s = plant.s
-    dq = quat_mul((q0[0], -q0[1], -q0[2], -q0[3]), s.q)
+    dq = quat_mul((q0[0], -q0[1], -q0[2], -q0[3]), plant.q)
     rv = [2.0 * math.copysign(1.0, dq[0]) * c for c in dq[1:]]
-    return np.array([*s.pos, *s.vel, *rv, *s.w, ctrl.u, ctrl.du, *sum(ctrl.xc, []), *ctrl.w_ref])
+    return np.array([*plant.pos, *plant.vel, *rv, *plant.w, ctrl.u, ctrl.du, *sum(ctrl.xc, []), *ctrl.w_ref])
 
 
 def _unpack(x, plant, ctrl, q0):
-    plant.s.pos, plant.s.vel = tuple(x[0:3]), tuple(x[3:6])
-    plant.s.q = quat_mul(q0, quat_from_rotvec(tuple(x[6:9])))
-    plant.s.w = tuple(x[9:12])
+    # the simulator started again in state x (its rotors have no lag: they hold no state)
+    plant.reset(tuple(float(v) for v in x[0:3]), tuple(float(v) for v in x[3:6]),
+                quat_mul(q0, quat_from_rotvec(tuple(float(v) for v in x[6:9]))),
+                tuple(float(v) for v in x[9:12]), None)
     ctrl.u, ctrl.du = float(x[12]), float(x[13])
     k = 14
     for i, xc in enumerate(ctrl.xc):
@@ -90,7 +95,7 @@ def _period_map(x, plant, ctrl, q0, ref):
     _unpack(x, plant, ctrl, q0)
     est = plant.estimate(0)
     out = ctrl.step(0, est, ref)
-    cmd = plant.alloc.allocate(out.wrench)
+    cmd = Allocator(IDEAL_MODEL).allocate(out.wrench)
     plant.step(cmd)
     plant.step(cmd)
     return _pack(plant, ctrl, q0)
@@ -99,7 +104,7 @@ def _period_map(x, plant, ctrl, q0, ref):
 # derivatives: estimated (the gps preset's state injection): 5 poles per axis
 POLES_XY_INJ = [[-2.0, 0.0], [-1.6, 1.1], [-1.6, -1.1], [-2.4, 2.0], [-2.4, -2.0]]
 POLES_Z_INJ = [[-3.0, 0.0], [-2.2, 1.5], [-2.2, -1.5], [-3.2, 2.6], [-3.2, -2.6]]
-# The plant here has no drag: neither has the model the injected states are built with.
+# The plant (IDEAL) has no drag: neither has the model the injected states are built with.
 PROFILE_INJ = {**PROFILE, "x": {"poles": POLES_XY_INJ}, "y": {"poles": POLES_XY_INJ}, "z": {"poles": POLES_Z_INJ},
                "derivatives": "estimated", "position_feedback": "filtered", "drag_ned_n_s_m": [0.0, 0.0, 0.0]}
 
@@ -107,16 +112,15 @@ PROFILE_INJ = {**PROFILE, "x": {"poles": POLES_XY_INJ}, "y": {"poles": POLES_XY_
 @pytest.mark.parametrize(("rolloff", "injected"), [(0, False), (1, False), (0, True)])
 def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injected):
     # Given the controller's own model as the plant (no lag), hovering at ψ = 0.4 rad
-    model = iris_model()
+    model = IDEAL_MODEL
     if injected:  # e, ė from the estimate, ë, e⃛ from the model, one integral per axis
         profile = PROFILE_INJ
     else:
         profile = {k: (dict(v, rolloff=rolloff, rolloff_rad_s=30.0) if k in "xyz" else v) for k, v in PROFILE.items()}
     ctrl = make(model, profile, DT)
-    plant = Plant(model, dt_s=DT / 2, pos_ned_m=(0.0, 0.0, -2.0))
     q0 = quat_from_rotvec((0.0, 0.0, 0.4))
+    plant = Plant(IDEAL, pos=(0.0, 0.0, -2.0), q=q0)
     ref = FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=0.4)
-    plant.s.q = q0
     ctrl.engage(0, plant.estimate(0), model.weight_n)
     ctrl.step(0, plant.estimate(0), ref)  # the bumpless initialisation at the fixed point
     n = 12 + 2 + sum(len(xc) for xc in ctrl.xc) + 3
@@ -187,7 +191,7 @@ def test_generated_compensator_kernels_equal_the_row_loops_bit_for_bit(profile):
     # loops over the matrix rows (each sum from 0.0, left to right) must give the same bits.
     from quadsitl.control.gpi.controller import compensator_kernels
 
-    ctrl = make(iris_model(), profile, DT)
+    ctrl = make(MODEL, profile, DT)
     rng = np.random.default_rng(4)
     for c in ctrl.comps:
         output, advance = compensator_kernels(c)
@@ -214,7 +218,7 @@ def test_generated_compensator_kernels_equal_the_row_loops_bit_for_bit(profile):
 def test_anti_windup_gain_places_the_saturated_dynamics(rate):
     from quadsitl.control.gpi.design import anti_windup_gain
 
-    ctrl = make(iris_model(), {"anti_windup_rad_s": rate}, DT)
+    ctrl = make(MODEL, {"anti_windup_rad_s": rate}, DT)
     for comp in ctrl.comps[:3]:
         gain = np.array(anti_windup_gain(comp, rate)).reshape(-1, 1)
         eig = np.linalg.eigvals(np.array(comp.a) - gain @ np.array(comp.c).reshape(1, -1))
@@ -224,11 +228,11 @@ def test_anti_windup_gain_places_the_saturated_dynamics(rate):
 
 
 def test_fix_schedule_flies_the_gps_side_until_the_fixes_are_fast():
-    model = iris_model()
+    model = MODEL
     ctrl = make(model, {}, DT)
     assert ctrl.slow_fix is not None and ctrl.slow_fix.filtered
     assert make(model, {"preset": "gps"}, DT).slow_fix is None  # a preset is flown as given
-    plant = Plant(model, dt_s=DT / 2, pos_ned_m=(0.0, 0.0, -2.0))
+    plant = Plant(IRIS, pos=(0.0, 0.0, -2.0))
     ref = FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=0.0)
     ctrl.engage(0, plant.estimate(0), model.weight_n)
     sides = []

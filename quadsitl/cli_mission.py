@@ -106,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         return _ACTIONS[args.mission_command](args)
-    except MissionFormatError as exc:
+    except MissionFormatError as exc:  # a bad file: exit 2, as every command refuses bad input
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return 2
 
 
 def _upload(args) -> int:

@@ -144,6 +144,7 @@ class Scenario:
     metrics_after_s: float
     rates: RatesSpec
     crash: CrashLimits
+    controller_profile_source: str = ""  # the file controller_profile came from; "": the scenario
 
     @property
     def is_path(self) -> bool:
@@ -360,14 +361,28 @@ def with_source(p: Path, build: Callable[[], Any]) -> Any:
         raise SchemaError(exc.key_path, exc.reason, source=str(p)) from None
 
 
+def from_controller_profile(sc: Scenario, build: Callable[[], Any]) -> Any:
+    """``build()`` (a controller from ``sc.controller_profile``); an error in a profile that
+    came from its own file names that file and the key in it."""
+    try:
+        return build()
+    except SchemaError as exc:
+        if exc.source or not sc.controller_profile_source:
+            raise
+        key = exc.key_path.removeprefix("controller_profile").lstrip(".")
+        raise SchemaError(key, exc.reason, source=sc.controller_profile_source) from None
+
+
 def _resolve(f: ScenarioFile, p: Path) -> Scenario:
     base = p.resolve().parent
     vehicle = _vehicle(f.vehicle, f.vehicle_overrides, base)
     if not f.sensor_noise:
         vehicle = dataclasses.replace(vehicle, sensors=_without_noise(vehicle.sensors))
     ctrl_profile: Mapping[str, Any]
+    ctrl_source = ""
     if isinstance(f.controller_profile, str):
-        loaded = load_yaml(base / f.controller_profile)
+        ctrl_source = str(base / f.controller_profile)
+        loaded = load_yaml(ctrl_source)
         if not isinstance(loaded, Mapping):
             raise SchemaError("controller_profile", "file must hold a mapping")
         ctrl_profile = loaded
@@ -388,6 +403,7 @@ def _resolve(f: ScenarioFile, p: Path) -> Scenario:
         vehicle=vehicle,
         controller=controller,
         controller_profile=ctrl_profile,
+        controller_profile_source=ctrl_source,
         model_error=f.model_error,
         start_pos_ned_m=f.start.pos_ned_m,
         start_yaw_rad=math.radians(f.start.yaw_deg),

@@ -25,7 +25,7 @@ from quadsitl.runtime.clock import Stopwatch
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-from quadsitl.scenario import Scenario, with_source
+from quadsitl.scenario import Scenario, from_controller_profile, with_source
 
 METRICS_PERIOD_US = 10_000  # 100 Hz
 
@@ -116,7 +116,7 @@ def _build_flight(scenario: Scenario, controller: str | None, seed: int | None) 
     # A scenario's controller_profile belongs to the scenario's controller; an override
     # flies the other controller with that one's defaults.
     cfg = dict(scenario.controller_profile) if name == scenario.controller else {}
-    ctrl = build_controller(name, model, cfg, scenario.rates.controller_hz)
+    ctrl = from_controller_profile(scenario, lambda: build_controller(name, model, cfg, scenario.rates.controller_hz))
     estimator = Estimator(
         EstimatorConfig(gravity_m_s2=scenario.vehicle.gravity_m_s2),
         scenario.start_pos_ned_m,

@@ -37,7 +37,7 @@ def test_validate_refuses_an_unflyable_mission(tmp_path, capsys):
 def test_bad_file_gives_an_error_naming_the_place(tmp_path, capsys):
     f = tmp_path / "bad.yaml"
     f.write_text("items:\n  - waypoint: {ned_m: [1, 2], alt_m: 3, hold_s: -2}\n")
-    assert main(["mission", "validate", str(f)]) == 1
+    assert main(["mission", "validate", str(f)]) == 2
     err = capsys.readouterr().err
     assert "bad.yaml:2: items[0].waypoint" in err and "hold" in err
 

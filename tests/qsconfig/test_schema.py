@@ -31,6 +31,9 @@ class Vehicle:
     mass_kg: float
     rotors: tuple[Rotor, ...]
     name: str | None = None
+    count: int = 0
+    armed: bool = False
+    extra: dict | str = "none"
 
 
 GOOD = {"mass_kg": 1, "rotors": [{"pos_frd_m": [0.3, 0, 0], "spin": "ccw"}]}
@@ -40,6 +43,8 @@ def test_builds_nested_typed_dataclasses() -> None:
     v = from_mapping(Vehicle, GOOD)
     assert v.mass_kg == 1.0 and isinstance(v.mass_kg, float)
     assert v.rotors[0].spin is Spin.CCW and v.rotors[0].max_thrust_n == 8.0
+    assert v.rotors[0].pos_frd_m == (0.3, 0.0, 0.0) and isinstance(v.rotors[0].pos_frd_m, tuple)
+    assert from_mapping(Vehicle, {**GOOD, "count": 2, "armed": True, "extra": {"a": [1]}}).extra == {"a": [1]}
 
 
 @pytest.mark.parametrize(
@@ -53,6 +58,20 @@ def test_builds_nested_typed_dataclasses() -> None:
         ({**GOOD, "rotors": [{"pos_frd_m": [0, 0, 0], "spin": "up"}]}, "rotors[0].spin", "one of"),
         ({**GOOD, "rotors": [{"pos_frd_m": [0, 0, 0], "spin": "cw", "max_thrust_n": -1}]},
          "rotors[0]", "must be > 0"),
+        # YAML scalars are not coerced into one another: no "1.5" or true for a number
+        ({**GOOD, "mass_kg": "1.5"}, "mass_kg", "must be a number, got '1.5'"),
+        ({**GOOD, "mass_kg": True}, "mass_kg", "must be a number, got True"),
+        ({**GOOD, "mass_kg": float("inf")}, "mass_kg", "must be finite"),
+        ({**GOOD, "name": 3}, "name", "must be a string, got 3"),
+        ({**GOOD, "rotors": {"pos_frd_m": [0, 0, 0]}}, "rotors", "must be a list"),
+        ({**GOOD, "rotors": [{"pos_frd_m": [0, 0, 0, 0], "spin": "cw"}]}, "rotors[0].pos_frd_m", "3 elements, got 4"),
+        ({**GOOD, "rotors": [{"pos_frd_m": [[0], 0, 0], "spin": "cw"}]}, "rotors[0].pos_frd_m[0]", "must be a number"),
+        ({**GOOD, "rotors": [{"pos_frd_m": [0, 0, 0], "spin": "cw", "mass": 1}]}, "rotors[0].mass",
+         "unknown key (allowed: pos_frd_m, spin, max_thrust_n)"),
+        ({**GOOD, "count": 1.0}, "count", "must be an integer, got 1.0"),
+        ({**GOOD, "count": True}, "count", "must be an integer, got True"),
+        ({**GOOD, "armed": 1}, "armed", "must be true or false, got 1"),
+        ({**GOOD, "extra": 5}, "extra", "must be a mapping or a string, got 5"),
     ],
 )
 def test_bad_values_name_their_key_path(data, key_path, fragment) -> None:

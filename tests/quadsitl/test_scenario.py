@@ -160,3 +160,32 @@ def test_fly_refuses_gains_that_do_not_build_naming_the_key(tmp_path, capsys) ->
     p = _write(tmp_path, "controller: gpi\ncontroller_profile: {x: {omega_rad_s: -1}}\n" + HOVER)
     assert main(["fly", str(p)]) == 2
     assert "controller_profile.x: omega_rad_s must be > 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("scenario", "profile", "file", "said"), [
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]\n", None, "s.yaml", "line 2, column 1: YAML syntax error"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, .nan]}\n", None, "s.yaml", "reference.pos_ned_m[2]: must be finite"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nduration_s: '3'\n", None, "s.yaml",
+     "duration_s: must be a number, got '3'"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nsensor_noise: 1\n", None, "s.yaml",
+     "sensor_noise: must be true or false, got 1"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nvehicle_overrides: {mass_kg: .inf}\n", None, "s.yaml",
+     "vehicle_overrides.mass_kg: must be finite"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\ncontroller: pid\ncontroller_profile: p.yaml\n",
+     "vel_p_xy: .nan\n", "p.yaml", "p.yaml: vel_p_xy: must be finite"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\ncontroller: pid\ncontroller_profile: p.yaml\n",
+     "vel_pxy: 3\n", "p.yaml", "p.yaml: vel_pxy: unknown key"),
+    ("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\ncontroller: pid\ncontroller_profile: p.yaml\n",
+     "vel_p_xy: [\n", "p.yaml", "YAML syntax error"),
+])
+def test_fly_refuses_a_bad_file_naming_the_file_and_key_with_exit_2(tmp_path, capsys, scenario, profile,
+                                                                     file, said) -> None:
+    # The file named is the one that holds the bad value: a controller profile file, not
+    # the scenario that points at it.
+    from quadsitl.cli import main
+
+    if profile is not None:
+        (tmp_path / "p.yaml").write_text(profile)
+    assert main(["fly", str(_write(tmp_path, scenario))]) == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path / file) in err and said in err and "Traceback" not in err

@@ -9,6 +9,7 @@ COPY pyproject.toml README.md ./
 COPY firmware_sim ./firmware_sim
 COPY mission ./mission
 COPY quadsitl ./quadsitl
+COPY qsconfig ./qsconfig
 RUN pip install . && useradd --create-home --uid 1000 sitl && mkdir -p /state && chown sitl /state
 USER sitl
 VOLUME ["/state"]

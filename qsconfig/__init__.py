@@ -149,7 +149,7 @@ def from_mapping(cls: type[T], data: Any, path: str = "") -> T:
     if not isinstance(data, Mapping):
         raise SchemaError(path, f"must be a mapping, got {type(data).__name__}")
     try:
-        return typing.cast(T, _validator(cls).validate_python(data))
+        return typing.cast(T, _validator(cls).validate_python(data if isinstance(data, dict) else dict(data)))
     except pydantic_core.ValidationError as exc:
         # pydantic reports every error, inner ones first; say the outermost on the first one's
         # branch (a list of the wrong length before its elements)

@@ -206,27 +206,30 @@ def _key_parts(key_path: str) -> list[str | int]:
     return parts
 
 
-def _override_key(key_path: str, reason: str, overrides: Mapping[str, Any]) -> str:
+def _override_key(key_path: str, reason: str, overrides: Mapping[str, Any]) -> tuple[str, str]:
     """Where in ``vehicle_overrides`` the value behind a merged profile's error was written.
 
     Follows the error's key path (below ``vehicle``) through the overrides as far as they go;
     a mapping given for a list applies to every element, so the index is not theirs. An error
-    a ``__post_init__`` raises on an object names its field first (``mass_kg: must be > 0``).
+    a ``__post_init__`` raises on an object names its field first (``mass_kg: must be > 0``):
+    that field joins the key path. Returns the key path and the reason.
     """
     parts = _key_parts(key_path)[1:]
     field_name = reason.split(":", 1)[0]
     node: Any = overrides
     out = "vehicle_overrides"
-    for part in parts + [field_name]:
+    for i, part in enumerate(parts + [field_name]):
         if isinstance(part, int) and isinstance(node, list) and part < len(node):
             node, out = node[part], f"{out}[{part}]"
         elif isinstance(part, int) and isinstance(node, Mapping):
             continue
         elif isinstance(part, str) and isinstance(node, Mapping) and part in node:
             node, out = node[part], f"{out}.{part}"
+            if i == len(parts):  # the field the reason names
+                return out, reason.split(":", 1)[1].strip()
         else:
             break
-    return out
+    return out, reason
 
 
 def _profile_of(name_or_path: str, base_dir: Path) -> tuple[Path, Mapping[str, Any], VehicleProfile]:
@@ -260,8 +263,8 @@ def _vehicle(name_or_path: str, overrides: Mapping[str, Any], base_dir: Path) ->
     try:
         return vehicle_profile_from_mapping(deep_merge(data, overrides), "vehicle")
     except SchemaError as exc:
-        key = _override_key(exc.key_path, exc.reason, overrides)
-        raise SchemaError(key, f"{exc.reason} (overriding {p})") from None
+        key, reason = _override_key(exc.key_path, exc.reason, overrides)
+        raise SchemaError(key, f"{reason} (overriding {p})") from None
 
 
 def _seconds_to_us(t_s: float, path: str) -> int:

@@ -67,7 +67,7 @@ def _tighten(node: Any) -> None:
         elif kind == "dataclass-args":
             node["extra_behavior"] = "forbid"
         elif kind == "union":
-            kinds = [_KINDS.get(c.get("type") if isinstance(c, dict) else None, "a value")
+            kinds = [_KINDS.get(c.get("type", ""), "a value") if isinstance(c, dict) else "a value"
                      for c in node["choices"]]
             node["custom_error_type"] = "union_type"
             node["custom_error_message"] = "must be " + " or ".join(dict.fromkeys(kinds))
@@ -79,7 +79,7 @@ def _tighten(node: Any) -> None:
 
 
 @functools.cache
-def _validator(cls: type) -> pydantic_core.SchemaValidator:
+def _validator(cls: Any) -> pydantic_core.SchemaValidator:
     schema = pydantic.TypeAdapter(cls).core_schema
     _tighten(schema)
     return pydantic_core.SchemaValidator(schema)

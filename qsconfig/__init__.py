@@ -20,7 +20,7 @@ import dataclasses
 import functools
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -79,7 +79,7 @@ def _tighten(node: Any) -> None:
 
 
 @functools.cache
-def _validator(cls: Any) -> pydantic_core.SchemaValidator:
+def _validator(cls: Hashable) -> pydantic_core.SchemaValidator:
     schema = pydantic.TypeAdapter(cls).core_schema
     _tighten(schema)
     return pydantic_core.SchemaValidator(schema)
@@ -149,7 +149,7 @@ def from_mapping(cls: type[T], data: Any, path: str = "") -> T:
     if not isinstance(data, Mapping):
         raise SchemaError(path, f"must be a mapping, got {type(data).__name__}")
     try:
-        return typing.cast(T, _validator(cls).validate_python(data if isinstance(data, dict) else dict(data)))
+        return typing.cast(T, _validator(typing.cast(Hashable, cls)).validate_python(data if isinstance(data, dict) else dict(data)))
     except pydantic_core.ValidationError as exc:
         # pydantic reports every error, inner ones first; say the outermost on the first one's
         # branch (a list of the wrong length before its elements)

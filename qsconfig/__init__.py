@@ -80,7 +80,7 @@ def _tighten(node: Any) -> None:
 
 @functools.cache
 def _validator(cls: Hashable) -> pydantic_core.SchemaValidator:
-    schema = pydantic.TypeAdapter(cls).core_schema
+    schema = pydantic.TypeAdapter(typing.cast(Any, cls)).core_schema
     _tighten(schema)
     return pydantic_core.SchemaValidator(schema)
 

@@ -186,13 +186,17 @@ def _without_noise(obj: Any) -> Any:
 
 
 @functools.lru_cache(maxsize=16)
-def _profile_file(path: str, mtime_ns: int) -> tuple[Mapping[str, Any], VehicleProfile]:
-    """A profile file's ``vehicle`` mapping and the profile it validates to, once per file
-    version: a campaign resolves thousands of scenarios on one profile. Never mutated."""
+def _profile_file(path: str, mtime_ns: int) -> tuple[Mapping[str, Any], VehicleProfile | SchemaError]:
+    """A profile file's ``vehicle`` mapping and the profile it validates to (or why it does
+    not, alone), once per file version: a campaign resolves thousands of scenarios on one
+    profile. Never mutated."""
     data = load_yaml(path)
     if not isinstance(data, Mapping) or "vehicle" not in data:
         raise SchemaError("vehicle", "profile file has no top-level 'vehicle' key", source=path)
-    return data["vehicle"], vehicle_profile_from_mapping(data["vehicle"], "vehicle", source=path)
+    try:
+        return data["vehicle"], vehicle_profile_from_mapping(data["vehicle"], "vehicle", source=path)
+    except SchemaError as exc:  # the scenario's overrides may complete it
+        return data["vehicle"], exc
 
 
 def _key_parts(key_path: str) -> list[str | int]:
@@ -232,7 +236,7 @@ def _override_key(key_path: str, reason: str, overrides: Mapping[str, Any]) -> t
     return out, reason
 
 
-def _profile_of(name_or_path: str, base_dir: Path) -> tuple[Path, Mapping[str, Any], VehicleProfile]:
+def _profile_of(name_or_path: str, base_dir: Path) -> tuple[Path, Mapping[str, Any], VehicleProfile | SchemaError]:
     if name_or_path in BUILTIN_PROFILES:
         p = builtin_profile_path(name_or_path)
     else:
@@ -253,16 +257,21 @@ def _load_profile_mapping(name_or_path: str, base_dir: Path) -> tuple[Any, str]:
 def _vehicle(name_or_path: str, overrides: Mapping[str, Any], base_dir: Path) -> VehicleProfile:
     """The scenario's vehicle: the profile file, with the scenario's overrides merged in.
 
-    The profile is validated alone first, so an error is blamed on the file that holds the
-    value: the profile's own errors name the profile, the overrides' name the scenario
-    (``vehicle_overrides.mass_kg``).
+    The profile is validated alone too, so an error is blamed on the file that holds the
+    value: an error of a profile that is wrong alone names the profile; one the overrides
+    bring into a valid profile names the scenario (``vehicle_overrides.mass_kg``). A profile
+    the overrides complete is flown.
     """
     p, data, profile = _profile_of(name_or_path, base_dir)
     if not overrides:
+        if isinstance(profile, SchemaError):
+            raise profile
         return profile
     try:
         return vehicle_profile_from_mapping(deep_merge(data, overrides), "vehicle")
     except SchemaError as exc:
+        if isinstance(profile, SchemaError):
+            raise profile from None
         key, reason = _override_key(exc.key_path, exc.reason, overrides)
         raise SchemaError(key, f"{reason} (overriding {p})") from None
 

@@ -98,6 +98,17 @@ def test_a_bad_profile_is_blamed_on_the_profile_file(tmp_path) -> None:
     assert "mass_kg: must be > 0" in info.value.reason
 
 
+def test_a_profile_the_overrides_complete_is_flown(tmp_path) -> None:
+    (tmp_path / "bare.yaml").write_text("vehicle: {name: x, inertia_kg_m2: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],"
+                                        " layout: {kind: x, arm_length_m: 0.3, max_thrust_n: 5.0}}\n")
+    p = _write(tmp_path, "vehicle: bare.yaml\nvehicle_overrides: {mass_kg: 1.2}\n"
+                         "reference: {kind: hover, pos_ned_m: [0, 0, -1]}\n")
+    assert load_scenario(p).vehicle.mass_kg == 1.2
+    with pytest.raises(SchemaError) as info:  # alone, it lacks its mass
+        load_scenario(_write(tmp_path, "vehicle: bare.yaml\nreference: {kind: hover, pos_ned_m: [0, 0, -1]}\n"))
+    assert (info.value.source, info.value.key_path) == (str(tmp_path / "bare.yaml"), "vehicle.mass_kg")
+
+
 def test_broken_yaml_is_a_schema_error_with_a_line(tmp_path) -> None:
     with pytest.raises(SchemaError) as info:
         load_scenario(_write(tmp_path, "reference: {kind: hover\n"))

@@ -173,6 +173,8 @@ def load_yaml(path: str | Path) -> Any:
         text = p.read_text()
     except OSError as exc:
         raise SchemaError("", f"cannot read file: {exc.strerror}", source=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise SchemaError("", f"not UTF-8 text (byte {exc.start})", source=str(p)) from None
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -87,3 +87,11 @@ def test_broken_yaml_reports_the_line(tmp_path) -> None:
     with pytest.raises(SchemaError) as info:
         load_file(Vehicle, f, key="vehicle")
     assert "line" in info.value.key_path and "YAML syntax" in info.value.reason
+
+
+def test_a_file_that_is_not_text_names_the_file(tmp_path) -> None:
+    f = tmp_path / "bin.yaml"
+    f.write_bytes(b"mass_kg: \xff\xfe\n")
+    with pytest.raises(SchemaError) as info:
+        load_file(Vehicle, f)
+    assert info.value.source == str(f) and "UTF-8" in info.value.reason

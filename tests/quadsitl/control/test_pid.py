@@ -62,7 +62,7 @@ HOVER = FlatReference(pos_ned_m=(0.0, 0.0, -2.0))
 def test_exact_hover_is_an_equilibrium() -> None:
     loop = Loop(pos=(0.0, 0.0, -2.0))
     loop.run(10.0, HOVER)
-    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 1e-3
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 1e-9  # flown: 4e-17
     assert loop.log[-1][4].wrench.thrust_n == pytest.approx(MODEL.weight_n, rel=1e-6)
 
 
@@ -70,24 +70,25 @@ def test_recovers_hover_from_a_perturbed_start() -> None:
     # Given 17° roll, −11° pitch, 0.5 rad yaw error and 0.3 m off
     loop = Loop(pos=(0.3, -0.2, -1.8), q=quat_from_euler(0.3, -0.2, 0.5))
     loop.run(5.0, HOVER)
-    # Then position and heading converge
+    # Then position and heading converge (flown: 3.2 mm, 1.7 mrad, 0.0013°)
     assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.01
-    assert abs(quat_to_euler(loop.plant.q)[2]) < 0.01
-    assert tilt_rad(loop.plant.q) < math.radians(0.5)
+    assert abs(quat_to_euler(loop.plant.q)[2]) < 0.005
+    assert tilt_rad(loop.plant.q) < math.radians(0.004)
 
 
 def test_five_metre_step_settles_without_overshoot_within_limits() -> None:
     loop = Loop(pos=(0.0, 0.0, -2.0))
     loop.run(8.0, FlatReference(pos_ned_m=(5.0, 0.0, -2.0)))
     xs = [e[1][0] for e in loop.log]
-    # overshoot under 5 cm (1 %), within 5 cm from 2.5 s on, altitude held within 10 cm
-    assert max(xs) - 5.0 < 0.05
-    assert all(abs(e[1][0] - 5.0) < 0.05 for e in loop.log if e[0] >= 2.5)
+    # overshoot under 1.5 mm, within 1.5 cm from 2.5 s on, altitude held within 10 cm
+    # (flown: 0.56 mm, 5.6 mm, 3.3 cm)
+    assert max(xs) - 5.0 < 0.0015
+    assert all(abs(e[1][0] - 5.0) < 0.015 for e in loop.log if e[0] >= 2.5)
     assert max(abs(e[1][2] + 2.0) for e in loop.log) < 0.10
-    # tilt: the setpoint never exceeds the limit; the attitude overshoots it by < 3°
+    # tilt: the setpoint never exceeds the limit; the attitude overshoots it by < 1.5° (0.63°)
     lim = MODEL.max_tilt_rad
     assert max(dict(e[4].signals)["tilt_sp_rad"] for e in loop.log) <= lim + 1e-9
-    assert max(tilt_rad(e[3]) for e in loop.log) < lim + math.radians(3.0)
+    assert max(tilt_rad(e[3]) for e in loop.log) < lim + math.radians(1.5)
     assert any(e[4].status is ControlStatus.SATURATED for e in loop.log)
 
 
@@ -109,9 +110,9 @@ def test_vertical_steps_respect_thrust_and_speed_limits(dz: float) -> None:
     cfg = c.cfg
     vz = [e[2][2] for e in loop.log]
     assert min(vz) > -cfg.vel_max_up_m_s - 0.2 and max(vz) < cfg.vel_max_down_m_s + 0.2
-    assert abs(loop.plant.pos[2] - target) < 0.02
+    assert abs(loop.plant.pos[2] - target) < 0.0015  # flown: 3e-8 (up), 0.46 mm (down)
     assert max(abs(z - target) for z in (e[1][2] for e in loop.log)) <= abs(dz) + 1e-6  # no undershoot past the start
-    assert (min if dz < 0 else max)(e[1][2] for e in loop.log) == pytest.approx(target, abs=0.05)  # overshoot < 5 cm
+    assert (min if dz < 0 else max)(e[1][2] for e in loop.log) == pytest.approx(target, abs=0.0015)  # overshoot
 
 
 def test_integrators_remove_a_model_error() -> None:
@@ -120,30 +121,31 @@ def test_integrators_remove_a_model_error() -> None:
     loop = Loop(plant.scaled(plant.IRIS, mass=1.15), model=MODEL, pos=(0.0, 0.0, -2.0))
     loop.plant.set_wind((0.0, plant.wind_for_force(plant.IRIS, 1.0, 1), 0.0))
     loop.run(12.0, HOVER)
-    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.005
-    ivx, ivy, ivz = loop.ctrl.velocity_integrator_m_s2
-    # the integrators hold exactly the missing accelerations (in the model's mass)
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.001  # flown: 0.34 mm
+    _, ivy, ivz = loop.ctrl.velocity_integrator_m_s2
+    # the integrators hold the missing accelerations (in the model's mass; flown: 2.4 %, 0.5 %)
     assert ivz == pytest.approx(-0.15 * MODEL.gravity_m_s2 / 1.15 * 1.15, rel=0.05)
-    assert ivy == pytest.approx(-1.0 / (1.15 * MODEL.mass_kg) * 1.15, rel=0.05)
+    assert ivy == pytest.approx(-1.0 / (1.15 * MODEL.mass_kg) * 1.15, rel=0.015)
 
 
 def test_vertical_anti_windup_while_thrust_saturates() -> None:
     # Given a vehicle held down (every rotor at 49 % loss: full thrust is 98 % of the weight)
-    # for 4 s, asked to climb
-    loop = Loop(pos=(0.0, 0.0, -2.0))
+    # for 4 s, asked to climb; high enough not to reach the ground meanwhile
+    loop = Loop(pos=(0.0, 0.0, -10.0))
     full_n = sum(r.max_thrust_n for r in MODEL.rotors)
     loop.plant.set_thrust_loss(1.0 - 0.98 * MODEL.weight_n / full_n)
-    loop.run(4.0, FlatReference(pos_ned_m=(0.0, 0.0, -3.0)))
+    loop.run(4.0, FlatReference(pos_ned_m=(0.0, 0.0, -11.0)))
+    assert loop.plant.pos[2] > -9.0  # it sank (7.5 m: it can only fall faster)
     c = loop.ctrl
     assert all(e[4].status is ControlStatus.SATURATED for e in loop.log[-100:])
     # Then the vertical integrator did not wind up while the thrust was at its limit
-    assert abs(c.velocity_integrator_m_s2[2]) < 0.05
-    # When released, the climb to 3 m does not overshoot by more than 10 cm
+    assert abs(c.velocity_integrator_m_s2[2]) < 1e-9  # flown: 0, frozen
+    # When released, the climb back to 11 m does not overshoot (flown: 0.4 mm short)
     loop.plant.set_thrust_loss(0.0)
     loop.log.clear()
-    loop.run(6.0, FlatReference(pos_ned_m=(0.0, 0.0, -3.0)))
-    assert min(e[1][2] for e in loop.log) > -3.10
-    assert abs(loop.plant.pos[2] + 3.0) < 0.02
+    loop.run(6.0, FlatReference(pos_ned_m=(0.0, 0.0, -11.0)))
+    assert min(e[1][2] for e in loop.log) > -11.0015
+    assert abs(loop.plant.pos[2] + 11.0) < 0.0015
 
 
 def test_horizontal_anti_windup_against_an_overpowering_push() -> None:
@@ -158,8 +160,8 @@ def test_horizontal_anti_windup_against_an_overpowering_push() -> None:
     loop.log.clear()
     loop.run(8.0, HOVER)
     # it returns without a large overshoot to the other side
-    assert min(e[1][1] for e in loop.log) > -0.3
-    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.02
+    assert min(e[1][1] for e in loop.log) > -0.03  # flown: 9 mm
+    assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.004  # flown: 1.3 mm
 
 
 def test_engage_reproduces_the_current_thrust() -> None:
@@ -169,7 +171,7 @@ def test_engage_reproduces_the_current_thrust() -> None:
         assert out.wrench.thrust_n == pytest.approx(thrust, rel=1e-9)
     # and the 5 m climb asked at engage still happens: the transfer term fades out
     loop.run(4.0, ref)
-    assert abs(loop.plant.pos[2] + 7.0) < 0.1
+    assert abs(loop.plant.pos[2] + 7.0) < 0.005  # flown: 1.7 mm
 
 
 def test_engage_from_idle_rotors_clamps_to_the_thrust_range() -> None:
@@ -210,8 +212,8 @@ def test_rate_loop_is_robust_to_inertia_error() -> None:
     heavy = plant.scaled(plant.IRIS, inertia=1.5, time_constant_s=0.03)
     loop = Loop(heavy, model=MODEL, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.3, -0.2, 0.5))
     loop.run(6.0, FlatReference(pos_ned_m=(1.0, 0.0, -2.0)))
-    assert max(abs(v) for v in loop.plant.w) < 0.05
-    assert math.dist(loop.plant.pos, (1.0, 0.0, -2.0)) < 0.02
+    assert max(abs(v) for v in loop.plant.w) < 0.003  # flown: 1.1 mrad/s
+    assert math.dist(loop.plant.pos, (1.0, 0.0, -2.0)) < 0.006  # flown: 2.1 mm
 
 
 def test_profile_is_validated_with_key_paths() -> None:
@@ -328,7 +330,7 @@ def test_point_mode_stops_at_the_arc_length_target() -> None:
     p = loop.plant.pos
     assert math.dist(p, (6.0 / math.sqrt(2.0), 6.0 / math.sqrt(2.0), -2.0)) < 0.02
     s = [(e[1][0] + e[1][1]) / math.sqrt(2.0) for e in loop.log]
-    assert max(s) < 6.1  # no overshoot past the target
+    assert max(s) < 6.02  # no overshoot past the target (flown: 5.99)
 
 
 def test_gains_scale_down_with_control_authority() -> None:
@@ -348,8 +350,8 @@ def test_gains_scale_down_with_control_authority() -> None:
     # and it flies: a 2 m step from a perturbed start, no oscillation at the end
     loop = Loop(tfl_profile, pos=(0.0, 0.0, -2.0), q=quat_from_euler(0.1, 0.0, 0.0))
     loop.run(15.0, FlatReference(pos_ned_m=(2.0, 0.0, -2.0)))
-    assert math.dist(loop.plant.pos, (2.0, 0.0, -2.0)) < 0.05
-    assert max(abs(v) for v in loop.plant.w) < 0.02
+    assert math.dist(loop.plant.pos, (2.0, 0.0, -2.0)) < 0.04  # flown: 1.4 cm
+    assert max(abs(v) for v in loop.plant.w) < 0.001  # flown: 0.22 mrad/s
 
 
 def test_without_a_position_fix_it_holds_level_and_altitude() -> None:

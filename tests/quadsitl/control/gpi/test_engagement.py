@@ -51,8 +51,9 @@ def test_engagement_in_flight_is_bumpless():
     thrusts = []
     _fly(ctrl, plant, traj, 0.02, 1.03 * model.weight_n, lambda t, o: thrusts.append(o.wrench.thrust_n))
     # Then the first command is the thrust it had, and it moves on smoothly
-    assert thrusts[0] == pytest.approx(1.03 * model.weight_n, rel=1e-4)
-    assert max(abs(b - a) for a, b in zip(thrusts, thrusts[1:])) < 0.005 * model.weight_n
+    # (flown: 1.6e-5 off, steps of 0.05 % of the weight)
+    assert thrusts[0] == pytest.approx(1.03 * model.weight_n, rel=5e-5)
+    assert max(abs(b - a) for a, b in zip(thrusts, thrusts[1:])) < 0.0015 * model.weight_n
 
 
 def test_engagement_during_an_attitude_wobble_stays_near_the_reference():
@@ -75,7 +76,8 @@ def test_engagement_during_an_attitude_wobble_stays_near_the_reference():
         worst[fast_rad_s] = err[0]
     # Then the anchored acceleration and jerk die out fast instead of being carried along
     # the slow position return (one rate for all four: a quarter of a metre away)
-    assert worst[6.0] < 0.1 and worst[6.0] < 0.3 * worst[None], worst
+    # (flown: 1.9 cm against 24 cm)
+    assert worst[6.0] < 0.05 and worst[6.0] < 0.2 * worst[None], worst
 
 
 @pytest.mark.parametrize("offset", [(1.5, 0.0, 0.0), (1.0, -1.0, 1.0), (0.0, 0.0, -1.5)])
@@ -89,7 +91,7 @@ def test_large_initial_offset_is_flown_back_without_divergence(offset):
     out = _fly(ctrl, plant, trajectory_from_spec({"kind": "hover", "pos_ned_m": list(target)}), 14.0,
                model.weight_n, lambda t, o: tilts.append(abs(plant.q[1]) + abs(plant.q[2])))
     err = math.dist(plant.pos, target)
-    assert err < 0.01
+    assert err < 1e-8  # flown: ≤ 8.5e-11 m
     assert out.status is ControlStatus.OK
     assert max(tilts) < math.sin(model.max_tilt_rad / 2) * 1.5  # stayed within (about) the tilt limit
 

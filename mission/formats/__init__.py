@@ -26,6 +26,8 @@ def load_mission(path: str | Path) -> MissionFile:
         text = p.read_text()
     except OSError as exc:
         raise MissionFormatError(f"cannot read file: {exc.strerror}", source=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise MissionFormatError(f"not UTF-8 text (byte {exc.start})", source=str(p)) from None
     return mod.loads(text, str(p))
 
 

@@ -42,6 +42,13 @@ def test_bad_file_gives_an_error_naming_the_place(tmp_path, capsys):
     assert "bad.yaml:2: items[0].waypoint" in err and "hold" in err
 
 
+def test_a_file_that_is_not_text_is_refused_with_exit_2(tmp_path, capsys):
+    f = tmp_path / "bin.yaml"
+    f.write_bytes(b"items: \xff\n")
+    assert main(["mission", "validate", str(f)]) == 2
+    assert "bin.yaml: not UTF-8 text" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("ext", [".plan", ".waypoints", ".txt", ".yaml"])
 def test_convert_round_trips_the_examples(tmp_path, ext):
     for name in NAMES:

@@ -28,7 +28,7 @@ from mission.geo import GeoPoint
 from mission.path import PathReference, project
 from quadsitl.control.base import Setpoint
 from quadsitl.control.registry import make_controller
-from quadsitl.runtime.daemon import vehicle_controller_profile
+from quadsitl.runtime.wiring import vehicle_controller_profile
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.guidance.mission import MissionParams, limits_from_model, plan_mission
 from quadsitl.params import ParamTable

@@ -12,6 +12,10 @@ proved about its source: peer admission); step the simulator (the commander is t
 runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz observer);
 ``LinkCore.tick`` → send to every peer.
 
+The vehicle is built in ``runtime/wiring.py`` (simulator, stack, controllers, commander); the
+50 Hz observer and the telemetry view are ``runtime/observer.py``. This module is the loop,
+the network and the durable state.
+
 State (parameters, mission, signing timestamps) is written by a ``store.DurableWriter`` on its
 own thread; the link core holds each acknowledgement until the write it reports is done
 (``LinkCore.durable``), picked up at the next chunk or on the writer's wake-up.
@@ -22,32 +26,27 @@ from __future__ import annotations
 import asyncio
 import gc
 import logging
-import math
 import signal
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from firmware_sim.bus import FixKind, GroundEventKind
 from mission.geo import GeoPoint
-from mission.reference import FlatReference
-from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
-from quadsitl.control.gpi import gps_profile
-from quadsitl.control.model import VehicleModel
 from quadsitl.link import convert
 from quadsitl.link.codec import M
 from quadsitl.link.core import Admission, LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.signing import Verifier, load_key, write_key
 from quadsitl.link.store import DurableWriter, StateStore
-from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable, controller_profile
+from quadsitl.params import ParamTable
 from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
+from quadsitl.runtime.observer import OBSERVER_PERIOD_US, Observer
+from quadsitl.runtime.wiring import build_vehicle
 
 log = logging.getLogger("quadsitl.daemon")
 
-OBSERVER_PERIOD_US = 20_000  # commander update + telemetry view, 50 Hz of simulated time
 DATAGRAMS_PER_CHUNK = 256
 NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
@@ -76,135 +75,6 @@ class DaemonConfig:
     signing_required: str = "changes"  # "changes" | "all": what must be signed, with a key
 
 
-class GuardedSource:
-    """The commander as the runtime's SetpointSource, with a guard: an exception in guidance
-    (a planner bug met by some mission) becomes a Hold, not a dead daemon."""
-
-    def __init__(self, commander: Commander) -> None:
-        self.commander = commander
-        self.faults = 0
-
-    def setpoint(self, t_us: int, est):
-        try:
-            return self.commander.setpoint(t_us, est)
-        except Exception as exc:  # noqa: BLE001
-            self.faults += 1
-            log.exception("setpoint failed")
-            self.commander.fault(t_us, f"{type(exc).__name__}: {exc}")
-            return self.commander.setpoint(t_us, est)
-
-
-class VehicleState:
-    """The VehicleView telemetry reads, refreshed by the 50 Hz observer."""
-
-    def __init__(self, commander: Commander, home: GeoPoint) -> None:
-        self.commander = commander
-        self.home = home
-        self.t_us = 0
-        self.estimate = None
-        self.target: FlatReference | None = None
-        self.sensor_status = None
-        self.on_ground = True
-        self.tracking_error_m = 0.0
-        self.controller: str | None = None  # flying now (stack.active while armed)
-        self.load = 0.0
-
-
-def _warm_up(profile, source) -> None:
-    """Fly a throwaway simulator for one step in the air, before "ready": the simulator
-    compiles its flight kernels on first use (about a second), which must not happen as a
-    stall of the paced loop at the first take-off."""
-    from firmware_sim.bus import ActuatorCommand, SensorId
-    from firmware_sim.simulator import Simulator
-
-    warm = Simulator(profile, seed=0, position_source=source, initial_pos_ned_m=(0.0, 0.0, -10.0))
-    dt = warm.physics_period_us
-    n = len(profile.rotors)
-    for k in range(3):
-        warm.step_physics(k * dt, ActuatorCommand(t_us=k * dt, rotor_thrust_n=(1.0,) * n))
-        for sensor in SensorId:
-            warm.poll(sensor, (k + 1) * dt)
-    _ = warm.truth
-
-
-def vehicle_controller_profile(params: ParamTable, controller: str, fix: FixKind,
-                               model: VehicleModel | None = None) -> dict:
-    """A controller's profile on this vehicle: the gain parameters over a base for its sensors.
-
-    On GPS-grade fixes GPI flies its ``gps`` profile (``control.gpi.gps_profile``: the
-    estimated-state loop on the fused estimate, the model's drag fed forward); on motion
-    capture its defaults, whose fix schedule starts on that same side until the fixes prove
-    fast.
-    """
-    cfg = controller_profile(params, controller)
-    if controller == "gpi" and fix is FixKind.GPS:
-        cfg = {**gps_profile(model), **cfg}
-    return cfg
-
-
-def build_controller(params: ParamTable, name: str, model: VehicleModel, fix: FixKind, dt_s: float):
-    """Controller ``name`` from the gain parameters; ``ParamError`` when it refuses them."""
-    from quadsitl.control.registry import make_controller
-
-    try:
-        return make_controller(name, model, vehicle_controller_profile(params, name, fix, model), dt_s)
-    except (ValueError, ArithmeticError, TypeError) as exc:  # SchemaError is a ValueError
-        raise ParamError(name, f"{name} refuses the gains: {exc}") from None
-
-
-def build_controllers(params: ParamTable, model: VehicleModel, fix: FixKind, dt_s: float):
-    """Every controller of the registry, and the warnings of building them.
-
-    A controller whose stored gains do not build gets its gain parameters back at their
-    defaults (a warning says which), so the vehicle never lacks a controller it may be told
-    to fly, and never flies other gains than its parameters say. The defaults must build:
-    if they do not, that is a bug, and it stops the daemon at start-up.
-    """
-    from quadsitl.control.registry import CONTROLLER_MODULES
-
-    controllers, warnings = {}, []
-    for name in CONTROLLER_MODULES:
-        try:
-            controllers[name] = build_controller(params, name, model, fix, dt_s)
-        except ParamError as exc:
-            reset = [p for p, (ctrl, _) in CONTROLLER_GAINS.items()
-                     if ctrl == name and params.get(p) != params.spec(p).default]
-            for p in reset:
-                params.set(p, params.spec(p).default)
-            warnings.append(f"{exc.reason}; {', '.join(reset) or 'no gain parameter'} reset to default")
-            controllers[name] = build_controller(params, name, model, fix, dt_s)
-    return controllers, warnings
-
-
-def build_vehicle(cfg: DaemonConfig, params: ParamTable):
-    """Simulator, flight stack with every controller, commander, EmbeddedSim, warnings."""
-    from firmware_sim.profile import load_vehicle_profile
-    from firmware_sim.simulator import Simulator
-    from quadsitl.estimation.estimator import Estimator, EstimatorConfig
-    from quadsitl.runtime.embedded import EmbeddedSim, Rates
-    from quadsitl.runtime.stack import FlightStack
-    from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-
-    from quadsitl.runtime.sim_params import SimWorld
-    from quadsitl.world import World, load_world
-
-    profile = load_vehicle_profile(cfg.profile)
-    model = vehicle_model_from_profile(profile)
-    source = None if cfg.position_source is None else FixKind(cfg.position_source)
-    world = load_world(cfg.world, len(profile.rotors)) if cfg.world is not None else World()
-    sim = Simulator(profile, wind=world.wind, faults=world.faults, seed=cfg.seed, position_source=source)
-    sim_world = SimWorld(sim, params, world)
-    fix = source if source is not None else profile.sensors.position_source
-    _warm_up(profile, source)
-    rates = Rates()
-    controllers, warnings = build_controllers(params, model, fix, 1.0 / rates.controller_hz)
-    estimator = Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0)
-    stack = FlightStack(model, estimator, controllers)
-    commander = Commander(params, cfg.home, model=model)
-    es = EmbeddedSim(sim, stack, GuardedSource(commander), rates)
-    return es, commander, model, sim_world, warnings
-
-
 class Daemon:
     def __init__(self, cfg: DaemonConfig, *, params: ParamTable | None = None) -> None:
         self.cfg = cfg
@@ -223,7 +93,9 @@ class Daemon:
         self.fix_kind = self.es.sim.sensors.fix_cfg.kind
         if stored_mission:
             self.commander.set_mission(stored_mission, 0)
-        self.view = VehicleState(self.commander, cfg.home)
+        self.observer = Observer(self.es, self.commander, self.params, self.model, self.fix_kind,
+                                 self.sim_world, cfg.home)
+        self.view = self.observer.view
         self._loop: asyncio.AbstractEventLoop | None = None
         # the writer keeps the state directory and, with a key, the key file a SETUP_SIGNING renews
         self.writer = DurableWriter(on_done=self._writer_done) if self.store or self.verifier else None
@@ -241,7 +113,6 @@ class Daemon:
         # MAV_CMD_INJECT_FAILURE acts on the simulated hardware (runtime/failure_injection.py)
         self.failures = FailureInjector(self.es.sim, self.params, say=self.commander.say)
         self.link.commands.handlers[M.MAV_CMD_INJECT_FAILURE] = self.failures.on_command
-        self._announce: list[str] = []  # parameters the vehicle changed itself (PARAM_VALUE)
         # The simulator's truth, for test and analysis peers (off unless a peer asks for it with
         # SET_MESSAGE_INTERVAL / REQUEST_MESSAGE): it goes out on the wire, the stack never sees it.
         self.link.streams.add_stream(M.MAVLINK_MSG_ID_SIM_STATE, self._sim_state)
@@ -254,10 +125,6 @@ class Daemon:
         self._wake = asyncio.Event()
         self.endpoint.on_datagram = self._wake.set
         self._stop = asyncio.Event()
-        self._pending_rebuild: set[str] = set()
-        self._engagements_told = 0
-        self._trk_since_us: int | None = None
-        self._trk_warned = False
         self._rtf = cfg.speed or 1.0
         self._rtf_measured = False
         self._busy_s = 0.0
@@ -266,7 +133,7 @@ class Daemon:
         self.tlog = None
         self.rerun = None
         self._last_thrust_n = 0.0
-        self.es.add_observer(OBSERVER_PERIOD_US, self._observe)
+        self.es.add_observer(OBSERVER_PERIOD_US, self.observer.observe)
         for w in self.warnings:
             log.warning("%s", w)
             self.commander.say(Severity.WARNING, w[-120:])
@@ -349,24 +216,7 @@ class Daemon:
         return out
 
     def _param_changed(self, name: str, value: float) -> None:
-        """A gain is checked by building its controller now (``ParamError`` refuses the value,
-        with the controller's reason); the new instance flies at once when disarmed, after
-        disarming when armed (no gain change in flight)."""
-        if self.sim_world.handles(name):
-            self.sim_world.on_param(name, value)  # the simulated world, from this instant
-        gain = CONTROLLER_GAINS.get(name)
-        if gain is not None:
-            ctrl = gain[0]
-            try:
-                built = build_controller(self.params, ctrl, self.model, self.fix_kind,
-                                         1.0 / self.es.rates.controller_hz)
-            except ParamError as exc:
-                raise ParamError(name, exc.reason) from None
-            if self.commander.armed:
-                self._pending_rebuild.add(ctrl)
-                self.commander.say(Severity.NOTICE, f"{name}: applies to {ctrl} after disarming")
-            else:
-                self._install(ctrl, built)
+        self.observer.on_param(name, value)  # ParamError refuses the value
         if self.rerun is not None:  # the tlog has the PARAM_SET itself
             try:
                 self.rerun.text(self.es.t_us, f"param {name} = {value:g}", "INFO")
@@ -375,80 +225,10 @@ class Daemon:
 
     def _announce_params(self) -> None:
         """PARAM_VALUE for each parameter the vehicle changed itself (as PX4 broadcasts)."""
-        names, self._announce = self._announce, []
+        names, self.observer.announce = self.observer.announce, []
         msgs = [self.link.params.value_msg(self.params.index_of(n)) for n in names]
         self.link.state_changed("params")  # persisted like a change from a peer
         self._send(self.link.encode(msgs))
-
-    def _check_tracking(self, t_us: int, err_m: float) -> None:
-        """STATUSTEXT when the tracking error stays above QS_TRACK_WARN for a second."""
-        limit = self.params.get("QS_TRACK_WARN")
-        if not self.commander.flying or err_m <= limit:
-            self._trk_since_us = None
-            if err_m <= 0.5 * limit:
-                self._trk_warned = False
-            return
-        if self._trk_since_us is None:
-            self._trk_since_us = t_us
-        elif not self._trk_warned and t_us - self._trk_since_us >= 1_000_000:
-            self._trk_warned = True
-            ctrl = self.es.stack.active or "?"
-            self.commander.say(Severity.WARNING, f"Tracking error {err_m:.1f} m > {limit:g} m ({ctrl})")
-
-    def _install(self, ctrl: str, controller) -> None:
-        stack = self.es.stack
-        stack.controllers[ctrl] = controller
-        if stack.active == ctrl:
-            stack.active = None  # engage the new instance bumplessly on its next step
-
-    def _report_controller(self) -> None:
-        """Whatever engages is announced (STATUSTEXT; NAMED_VALUE_INT CTRL follows the view)."""
-        from quadsitl.control.registry import TITLES
-
-        stack = self.es.stack
-        active = stack.active
-        self.view.controller = active
-        if active is not None and stack.engagements != self._engagements_told:
-            self._engagements_told = stack.engagements
-            self.commander.say(Severity.INFO, f"Controller {active}: {TITLES[active]}")
-
-    def _observe(self, es) -> None:
-        if self._pending_rebuild and not self.commander.armed:
-            dt_s = 1.0 / es.rates.controller_hz
-            for ctrl in sorted(self._pending_rebuild):
-                # checked when set; built again from the parameters as they are now
-                try:
-                    self._install(ctrl, build_controller(self.params, ctrl, self.model, self.fix_kind, dt_s))
-                except ParamError as exc:  # cannot happen: the same table built when it was set
-                    self.commander.say(Severity.CRITICAL, f"{exc}; {ctrl} keeps its previous gains")
-            self._pending_rebuild.clear()
-        self._announce += self.sim_world.tick(es.t_us)
-        self._report_controller()
-        est = es.estimate
-        truth = es.truth
-        out = es.last_output
-        thrust = out.wrench.thrust_n if self.commander.flying else 0.0
-        on_ground = truth.on_ground
-        try:
-            self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
-        except Exception as exc:  # noqa: BLE001 - see GuardedSource
-            log.exception("commander update failed")
-            self.commander.fault(es.t_us, f"{type(exc).__name__}: {exc}")
-        v = self.view
-        v.t_us = es.t_us
-        v.estimate = est
-        v.sensor_status = es.sensor_status
-        v.on_ground = on_ground
-        target = out.target
-        if target is None and self.commander.flying:
-            target = self.commander.reference(es.t_us)
-        v.target = target
-        if target is not None and est is not None:
-            v.tracking_error_m = math.dist(target.pos_ned_m, est.pos_ned_m)
-        self._check_tracking(es.t_us, v.tracking_error_m)
-        for ev in es.drain_events():
-            if ev.kind is GroundEventKind.HARD_IMPACT:
-                self.commander.say(Severity.CRITICAL, f"Hard impact at {ev.impact_speed_m_s:.1f} m/s")
 
     # ---------------------------------------------------------------- lifecycle
     async def __aenter__(self) -> Daemon:
@@ -591,7 +371,7 @@ class Daemon:
             es.run_until(t0 + chunk)
             self._busy_s += self.pacer.wall_s() - w0
             self._send(self.link.tick(es.t_us))
-            if self._announce:
+            if self.observer.announce:
                 self._announce_params()
             self.chunks += 1
             if end_us is not None and es.t_us >= end_us:

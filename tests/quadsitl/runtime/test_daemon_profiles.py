@@ -9,7 +9,7 @@ from firmware_sim.profile import load_vehicle_profile
 from quadsitl.control.gpi import drag_ned_feedforward, gps_profile
 from quadsitl.control.registry import make_controller
 from quadsitl.params import ParamTable
-from quadsitl.runtime.daemon import vehicle_controller_profile
+from quadsitl.runtime.wiring import vehicle_controller_profile
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 
 

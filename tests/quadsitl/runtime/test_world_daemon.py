@@ -63,8 +63,8 @@ class Gcs:
         while self.es.t_us < end:
             self.es.run_until(self.es.t_us + 20_000)
             self._take(self.d.link.tick(self.es.t_us))
-            if self.d._announce:
-                names, self.d._announce = self.d._announce, []
+            if self.d.observer.announce:
+                names, self.d.observer.announce = self.d.observer.announce, []
                 self._take(self.d.link.encode([self.d.link.params.value_msg(self.d.params.index_of(n)) for n in names]))
             w, x, y, z = self.es.truth.q_ned_frd
             self.max_tilt_deg = max(self.max_tilt_deg, math.degrees(math.acos(min(1.0, 1.0 - 2.0 * (x * x + y * y)))))

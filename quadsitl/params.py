@@ -2,7 +2,7 @@
 
 Pure core: no I/O here. The MAVLink parameter service (``quadsitl.link.params``) serves this
 table on the wire (PARAM_VALUE, PARAM_SET with bytewise-encoded integers, PX4 convention) and
-``quadsitl.link.store`` persists it atomically in ``--state-dir``.
+``quadsitl.runtime.persistence`` persists it atomically in ``--state-dir``.
 
 Names the real clients touch keep their PX4 names (MIS_TAKEOFF_ALT, MPC_XY_CRUISE,
 RTL_RETURN_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, GF_*); quadsitl's own are prefixed ``QS_``.

@@ -16,7 +16,7 @@ The vehicle is built in ``runtime/wiring.py`` (simulator, stack, controllers, co
 50 Hz observer and the telemetry view are ``runtime/observer.py``. This module is the loop,
 the network and the durable state.
 
-State (parameters, mission, signing timestamps) is written by a ``store.DurableWriter`` on its
+State (parameters, mission, signing timestamps) is written by a ``persistence.DurableWriter`` on its
 own thread; the link core holds each acknowledgement until the write it reports is done
 (``LinkCore.durable``), picked up at the next chunk or on the writer's wake-up.
 """
@@ -38,7 +38,7 @@ from quadsitl.link.codec import M
 from quadsitl.link.core import Admission, LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.signing import Verifier, load_key, write_key
-from quadsitl.link.store import DurableWriter, StateStore
+from quadsitl.runtime.persistence import DurableWriter, StateStore
 from quadsitl.params import ParamTable
 from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector

@@ -6,7 +6,7 @@ import json
 import math
 
 from mission.mavlink_items import item_from_wire
-from quadsitl.link.store import MISSION_FILE, PARAMS_FILE, StateStore
+from quadsitl.runtime.persistence import MISSION_FILE, PARAMS_FILE, StateStore
 from quadsitl.params import ParamTable
 
 
@@ -58,7 +58,7 @@ def test_bad_values_are_skipped_one_by_one(tmp_path):
 def test_durable_writer_coalesces_and_reports_versions(tmp_path):
     import threading
 
-    from quadsitl.link.store import DurableWriter, StateStore
+    from quadsitl.runtime.persistence import DurableWriter, StateStore
 
     store = StateStore(tmp_path)
     woken = threading.Event()

@@ -12,7 +12,7 @@ import time
 import timeit
 
 from firmware_sim.bus import FixKind, ImuSample, PositionFixSample
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import WrenchCommand
 from quadsitl.control.model import RotorModel, VehicleModel
@@ -96,7 +96,7 @@ def main() -> int:
 
     print(f"pid.step                {_per_call_us(step, n):6.2f} µs")
 
-    from mission.path import Circle, MotionCommand, PathReference, PiecewiseProfile
+    from mission.paths import Circle, MotionCommand, PathReference, PiecewiseProfile
 
     pref = PathReference(path=Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0),
                          motion=MotionCommand(speed=PiecewiseProfile(values=(2.0,))))

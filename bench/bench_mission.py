@@ -25,7 +25,7 @@ from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.simulator import Simulator
 from mission.formats import load_mission
 from mission.geo import GeoPoint
-from mission.path import PathReference, project
+from mission.paths import PathReference, project
 from quadsitl.control.base import Setpoint
 from quadsitl.control.registry import make_controller
 from quadsitl.runtime.wiring import vehicle_controller_profile

@@ -13,7 +13,7 @@ import sys
 import time
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
-from mission.path import (Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile, PolyGraph,
+from mission.paths import (Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile, PolyGraph,
                           WaypointSpline, YawCommand, YawMode, project)
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make

@@ -172,7 +172,7 @@ def max_path_speed(curvature_max_per_m: float, lim: Limits) -> float:
 
 
 def curve_curvature_max(curve, n: int = 2000) -> tuple[float, float]:
-    """(max curvature 1/m, length m) of a ``mission.path`` curve by sampling its derivatives."""
+    """(max curvature 1/m, length m) of a ``mission.paths`` curve by sampling its derivatives."""
     lo, hi = curve.param_range
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ValueError("curve has an unbounded parameter range")

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from mission.reference import FlatReference, Vec3
+from mission.flat_reference import FlatReference, Vec3
 
 DEGREE = 9
 _FACT = tuple(math.factorial(k) for k in range(DEGREE + 1))

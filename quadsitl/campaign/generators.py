@@ -3,7 +3,7 @@
 A generator turns its parameters and a ``numpy.random.Generator`` into a value for its key
 path, extra top-level scenario keys to set with it, and the quantities to record as columns
 (``<key>.<name>``). Everything it writes is an existing scenario form
-(``mission.references`` kinds, ``mission.path`` curves), so each sample stays a scenario that
+(``mission.analytic_trajectories`` kinds, ``mission.paths`` curves), so each sample stays a scenario that
 ``quadsitl fly`` flies. Frames NED, metres, seconds; degrees in files and columns only.
 
 ``vector``      ``{horizontal: [lo, hi], vertical: [lo, hi]}`` m/s: a horizontal magnitude
@@ -43,7 +43,7 @@ import numpy as np
 from firmware_sim.schema import SchemaError, from_mapping
 
 G_M_S2 = 9.80665
-# Rest-to-rest degree-9 smoothstep (mission.references.Waypoints): peak rate s'(½) = 630/256
+# Rest-to-rest degree-9 smoothstep (mission.analytic_trajectories.Waypoints): peak rate s'(½) = 630/256
 # and peak |s''| ≈ 9.372, so a segment of length L at peak speed v lasts T = 2.461 L / v and
 # asks for a peak acceleration of 9.372 L / T².
 _SMOOTHSTEP_PEAK_RATE = 630.0 / 256.0
@@ -229,7 +229,7 @@ def _waypoints(p: TrajectoryParams, rng: np.random.Generator, alt: float, v: flo
 
 
 def _trajectory(p: TrajectoryParams, rng: np.random.Generator) -> Generated:
-    from mission.references import trajectory_from_spec
+    from mission.analytic_trajectories import trajectory_from_spec
 
     family = str(p.families[int(rng.integers(len(p.families)))])
     rec: dict[str, Any] = {"family": family}
@@ -322,7 +322,7 @@ def _star_points(rng: np.random.Generator, n: int, half: float, alt: float) -> l
 
 def _path_curve(p: PathParams, family: str, rng: np.random.Generator, v_max: float,
                 rec: dict) -> tuple[dict, Any]:
-    from mission.path import path_from_spec
+    from mission.paths import path_from_spec
 
     alt = _u(rng, p.altitude_m)
     half = 0.5 * p.extent_m

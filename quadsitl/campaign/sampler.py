@@ -206,11 +206,11 @@ def _check_scenario(sc: Mapping[str, Any], source: str, what: str, *, key: str =
     try:
         scenario = scenario_from_mapping(sc, source)
         if scenario.is_path:
-            from mission.path import path_reference_from_spec
+            from mission.paths import path_reference_from_spec
 
             path_reference_from_spec(scenario.reference_spec)
         else:
-            from mission.references import trajectory_from_spec
+            from mission.analytic_trajectories import trajectory_from_spec
 
             trajectory_from_spec(scenario.reference_spec)
         if controller:

@@ -27,7 +27,7 @@ from collections.abc import Sequence
 from firmware_sim.bus import SensorId, SensorStatus
 from mission.geo import GeoPoint
 from mission.mavlink_items import Cmd, MissionItem
-from mission.reference import FlatReference, Trajectory, Vec3
+from mission.flat_reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMixin
 from quadsitl.commander.items import ItemsMixin

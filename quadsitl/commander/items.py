@@ -16,7 +16,7 @@ import math
 
 from mission.geo import ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
-from mission.reference import Vec3
+from mission.flat_reference import Vec3
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.commander.motion import Hold
 from quadsitl.commander.steps import _ACCEPT_TIMEOUT_S, Goto, Land, MissionDone, Reached, Step, Wait

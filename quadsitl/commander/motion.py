@@ -1,6 +1,6 @@
 """Smooth references for the commander's own moves: go-to, hold, descend, and chains of them.
 
-Every move is a ``mission.reference.Trajectory`` in NED metres relative to home, sampled as a
+Every move is a ``mission.flat_reference.Trajectory`` in NED metres relative to home, sampled as a
 ``FlatReference`` with derivatives to snap, so GPI and the baseline can fly it directly.
 
 A go-to is a rest-to-rest straight line with the 9th-order "smootherstep" profile
@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mission.reference import FlatReference, Vec3
+from mission.flat_reference import FlatReference, Vec3
 
 # s(τ) and its derivatives up to the 4th, as polynomial coefficients (index = power)
 _S = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)

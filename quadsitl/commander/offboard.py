@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mission.reference import FlatReference, Vec3
+from mission.flat_reference import FlatReference, Vec3
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -11,7 +11,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from mission.reference import Vec3
+from mission.flat_reference import Vec3
 from quadsitl.commander.motion import Brake, Descend, Hold, Move
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.estimation.estimate import StateEstimate

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from firmware_sim.rotations import Vec3
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.estimation.estimate import StateEstimate
 
 
@@ -58,7 +58,7 @@ class Setpoint:
     """What the flight stack is asked to fly at one control tick (from guidance/commander)."""
 
     controller: str  # "pid" | "gpi" | "tfl"
-    ref: object  # FlatReference (pid, gpi) or mission.path.PathReference (tfl)
+    ref: object  # FlatReference (pid, gpi) or mission.paths.PathReference (tfl)
     armed: bool = True  # False → rotors commanded to zero
 
 

@@ -42,7 +42,7 @@ import math
 from collections.abc import Mapping
 
 from firmware_sim.schema import from_mapping
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel

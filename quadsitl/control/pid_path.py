@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import math
 
-from mission.path import MotionMode, YawMode, project
-from mission.reference import FlatReference
+from mission.paths import MotionMode, YawMode, project
+from mission.flat_reference import FlatReference
 
 
 class PathTracker:

@@ -5,7 +5,7 @@ controller profile mapping (validated by the controller's own config dataclass).
 
 Two kinds of reference exist (``control.base.Setpoint.ref``): a *trajectory* (a
 ``FlatReference`` sampled from time-parameterised flat outputs) and a *path* (a
-``mission.path.PathReference``: a curve with a motion and a yaw command along it). GPI
+``mission.paths.PathReference``: a curve with a motion and a yaw command along it). GPI
 tracks trajectories (its paper's problem), TFL follows paths (its paper's), the PID baseline
 flies both (paths by tracking their projection, ``control.pid_path``).
 

@@ -6,7 +6,7 @@ from where the vehicle is) and builds a sequence of *pieces*:
 
 - trajectory pieces (``mission.trajectory``: C⁴ degree-9 splines through fly-through
   waypoints, rest at holds and stops, yaw given or facing travel) flown by GPI (or PID);
-- path pieces (``mission.path``: a C⁶ spline through a run of NAV_SPLINE_WAYPOINTs — or of
+- path pieces (``mission.paths``: a C⁶ spline through a run of NAV_SPLINE_WAYPOINTs — or of
   waypoints when the choice is tfl — or a USER_1 circle) flown by TFL (or PID) with a speed profile
   along the arc length (DO_CHANGE_SPEED, or USER_2 segments that may stop and reverse), a
   yaw command (USER_3), and a point-stabilising hold at the end. Each path is reached by a
@@ -17,7 +17,7 @@ fast are time-scaled, paths too fast for their curvature (v²κ against the tilt
 and both are reported as STATUSTEXT lines; what cannot be flown raises ``PlanError``.
 
 ``MissionPlan.setpoint(t_s)`` returns ``(controller_name, ref)`` (a ``FlatReference`` or a
-``mission.path.PathReference``) at ``t_s`` seconds of mission time; ``reached`` lists when
+``mission.paths.PathReference``) at ``t_s`` seconds of mission time; ``reached`` lists when
 each item is nominally reached (for MISSION_ITEM_REACHED / MISSION_CURRENT). Which controller
 flies each piece comes from the controller choice in force (QS_CTRL, or a USER_4 item), as
 ``quadsitl.control.registry.controller_for`` tables it. Positions are
@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from mission.feasibility import Limits, Verdict, check_trajectory
 from mission.geo import GeoPoint, ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
-from mission.reference import Vec3
+from mission.flat_reference import Vec3
 from mission.trajectory import (
     Hold,
     TimeScaled,

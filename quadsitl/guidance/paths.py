@@ -2,8 +2,8 @@
 
 A ``PathRun`` (a run of spline waypoints, or a USER_1 circle) becomes a ``PathPiece``:
 
-- the curve (``mission.path.WaypointSpline`` through the run, closed when its last point
-  returns to the first; or ``mission.path.Circle``), arc length s from its start;
+- the curve (``mission.paths.WaypointSpline`` through the run, closed when its last point
+  returns to the first; or ``mission.paths.Circle``), arc length s from its start;
 - a SPEED command in arc length (TFL eq. 19 with k₁ = 0): either the USER_2 segments as given
   (steps; 0 stops, negative reverses), or the cruise speed with a staircase ramp up and down
   so the nominal s(t) = ∫v dt ends exactly at the path's end;
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from mission.feasibility import Limits, max_path_speed
 from mission.mavlink_items import YawProfileKind
-from mission.path import (
+from mission.paths import (
     Circle,
     MotionCommand,
     MotionMode,
@@ -36,7 +36,7 @@ from mission.path import (
     frame,
     project,
 )
-from mission.reference import Vec3
+from mission.flat_reference import Vec3
 
 _STEPS = 5  # staircase steps of a speed ramp
 _SETTLE_S = 3.0  # POINT hold after the motion before the next piece starts (TFL lags the nominal s)

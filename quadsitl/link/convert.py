@@ -15,7 +15,7 @@ from typing import Protocol
 from firmware_sim.bus import SensorId, SensorStatus
 from firmware_sim.rotations import quat_to_euler
 from mission.geo import GeoPoint, geodetic_from_ned, ned_from_geodetic
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.offboard import OffboardTarget
 from quadsitl.commander.state import Mode, Result

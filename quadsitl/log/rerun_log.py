@@ -20,7 +20,7 @@ Entities (``ENTITIES`` lists them; ``quadsitl report`` reads them back):
   ``/world/vehicle/airframe/{arms,rotors,marker}`` static (rotors ccw blue, cw orange);
   ``/world/vehicle/thrust`` one arrow per rotor, one arm long at the rotor's max thrust
 - ``/world/trail`` flown path; ``/world/reference/trail`` path of the reference;
-  ``/world/reference/path`` the whole reference (``quadsitl.log.reference``, sampled from
+  ``/world/reference/path`` the whole reference (``quadsitl.log.reference_polyline``, sampled from
   what the first observer call sees, or given with :meth:`RerunLogger.set_reference_path`);
   ``/world/reference/target`` the point steered to; ``/world/wind`` wind arrow at the vehicle
 - ``/plots/position/{north,east,down}``, ``/plots/velocity/{north,east,down}``:
@@ -61,7 +61,7 @@ from quadsitl.log.sample import (
     to_batch,
     tracking_errors,
 )
-from quadsitl.log.reference import reference_polyline
+from quadsitl.log.reference_polyline import reference_polyline
 from quadsitl.log.rerun_layout import (  # noqa: F401 - re-exported: callers import them from here
     _CCW,
     _CW,

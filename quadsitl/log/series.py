@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from quadsitl.log.reference import reference_polyline
+from quadsitl.log.reference_polyline import reference_polyline
 from quadsitl.log.sample import Batch, EventDetector, Record, capture, to_batch
 
 ARRAY_FIELDS = (

@@ -13,7 +13,7 @@ from typing import Any
 
 from firmware_sim.bus import GroundEventKind
 from firmware_sim.simulator import Simulator
-from mission.reference import FlatReference, Trajectory
+from mission.flat_reference import FlatReference, Trajectory
 from quadsitl.control.base import Controller, Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, make_controller, resolve_controller
@@ -119,12 +119,12 @@ def build_flight(
     stack = FlightStack(model, estimator, {name: ctrl}, initial_rotor_thrust_n=hover)
     trajectory = path_ref = None
     if scenario.is_path:
-        from mission.path import path_reference_from_spec
+        from mission.paths import path_reference_from_spec
 
         path_ref = path_reference_from_spec(scenario.reference_spec)
         source: Any = PathSource(name, path_ref)
     else:
-        from mission.references import trajectory_from_spec
+        from mission.analytic_trajectories import trajectory_from_spec
 
         trajectory = trajectory_from_spec(scenario.reference_spec)
         source = TrajectorySource(name, trajectory)

@@ -22,7 +22,7 @@ import math
 
 from firmware_sim.bus import FixKind, GroundEventKind
 from mission.geo import GeoPoint
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.model import VehicleModel

@@ -64,7 +64,7 @@ import math
 from collections.abc import Callable
 
 from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.design import (
     AntiWindup,

@@ -28,8 +28,8 @@ import numpy as np
 
 from firmware_sim.rotations import quat_mul, quat_from_euler, quat_to_dcm
 from mission.paths.projection import G_MARGIN, project
-from mission.paths.reference import MotionMode, PathReference
-from mission.reference import FlatReference
+from mission.paths.path_reference import MotionMode, PathReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.tfl.config import TflConfig, chain_gains

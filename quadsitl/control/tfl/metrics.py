@@ -16,7 +16,7 @@ import math
 
 from firmware_sim.rotations import quat_to_euler, wrap_pi
 from mission.paths.projection import project
-from mission.paths.reference import MotionMode, PathReference, YawMode
+from mission.paths.path_reference import MotionMode, PathReference, YawMode
 
 
 class PathMetrics:

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 
-from mission.paths.reference import YawMode
+from mission.paths.path_reference import YawMode
 
 def _mul(a, b, n=5):
     """Truncated product of two jets (coefficient lists) to ``n`` coefficients (4 or 5)."""
@@ -126,7 +126,7 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
 
     Parameters: ``path`` a curve; ``lam0`` = ϖ(p) and ``g_lam`` its G_λ; ``s0`` = S(lam0);
     p, v NED; R = R_ned_frd rows; w body rate FRD; T, Tdot = ζ₁, ζ₂; m, grav; J, Jinv as
-    3×3 row tuples; ``yaw_cmd`` a ``mission.paths.reference.YawCommand``; ``drag`` None or
+    3×3 row tuples; ``yaw_cmd`` a ``mission.paths.path_reference.YawCommand``; ``drag`` None or
     the body linear drag per kilogram K = (c_x, c_y, c_z)/m, 1/s (see the module docstring);
     ``dist`` None or a constant NED acceleration (m/s²) the model adds to p̈ (the estimated
     disturbance: it shifts p̈ only, its time derivatives are taken as zero).

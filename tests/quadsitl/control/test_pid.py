@@ -12,7 +12,7 @@ import pytest
 
 from firmware_sim.rotations import quat_from_euler, quat_to_euler, tilt_rad
 from firmware_sim.schema import SchemaError
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control import pid
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlStatus
@@ -295,20 +295,20 @@ def test_takes_off_and_holds_hover_on_the_iris_simulator(source, pos_tol, est_to
 
 
 def _path_ref(path, **motion):
-    from mission.path import MotionCommand, PathReference, PiecewiseProfile, YawCommand, YawMode
+    from mission.paths import MotionCommand, PathReference, PiecewiseProfile, YawCommand, YawMode
 
     mode = motion.pop("mode")
     if mode == "speed":
         mc = MotionCommand(speed=PiecewiseProfile(values=(motion["speed"],)))
     else:
-        from mission.path import MotionMode
+        from mission.paths import MotionMode
 
         mc = MotionCommand(mode=MotionMode.POINT, target_s_m=motion["target_s"])
     return PathReference(path=path, motion=mc, yaw=YawCommand(mode=YawMode.TANGENT))
 
 
 def test_flies_a_path_reference_by_tracking_its_projection() -> None:
-    from mission.path import Circle
+    from mission.paths import Circle
 
     circle = Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=3.0)
     ref = _path_ref(circle, mode="speed", speed=2.0)
@@ -328,7 +328,7 @@ def test_flies_a_path_reference_by_tracking_its_projection() -> None:
 
 
 def test_point_mode_stops_at_the_arc_length_target() -> None:
-    from mission.path import Line
+    from mission.paths import Line
 
     line = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 1.0, 0.0))
     loop = Loop(pos=(0.0, 0.0, -2.0))
@@ -378,7 +378,7 @@ def test_without_a_position_fix_it_holds_level_and_altitude() -> None:
 
 def test_closed_spline_is_flown_through_its_closing_point_without_stopping() -> None:
     # Given a closed spline ellipse (8 m × 4 m semi-axes), started on it at its first point
-    from mission.path import WaypointSpline, project
+    from mission.paths import WaypointSpline, project
 
     pts = tuple((8.0 * math.cos(a), 4.0 * math.sin(a), -2.0)
                 for a in (2.0 * math.pi * k / 8 for k in range(8)))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mission.feasibility import Limits
-from mission.path import MotionMode
+from mission.paths import MotionMode
 from quadsitl.guidance.paths import PathRun, _integrate, build_path_piece, cruise_segments
 
 LIM = Limits(mass_kg=1.0, max_thrust_n=30.0)
@@ -93,7 +93,7 @@ def test_circle_curvature_slows_the_speed_to_the_tilt_limit():
 
 def test_max_curvature_agrees_with_menger_curvature_of_dense_samples():
     from quadsitl.guidance.paths import _max_curvature
-    from mission.path import WaypointSpline
+    from mission.paths import WaypointSpline
 
     curve = WaypointSpline(waypoints_ned_m=PTS)
     lams = np.linspace(*curve.param_range, 20001)

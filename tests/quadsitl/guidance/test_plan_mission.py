@@ -10,8 +10,8 @@ import pytest
 from mission.feasibility import Limits
 from mission.geo import GeoPoint, geodetic_from_ned
 from mission.mavlink_items import Cmd, Frame, MissionItem
-from mission.path import MotionMode, PathReference
-from mission.reference import FlatReference
+from mission.paths import MotionMode, PathReference
+from mission.flat_reference import FlatReference
 from quadsitl.guidance.mission import MissionParams, PlanError, plan_mission
 from quadsitl.guidance.settings import LAND_FINAL_ALT_M
 

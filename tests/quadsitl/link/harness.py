@@ -13,7 +13,7 @@ from pymavlink.dialects.v20 import common as M
 
 from firmware_sim.bus import SensorId, SensorStatus
 from mission.geo import GeoPoint
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.commander.commander import Commander
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.link.core import LinkCore

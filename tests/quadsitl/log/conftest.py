@@ -16,7 +16,7 @@ import pytest
 
 from firmware_sim.bus import TrueState
 from firmware_sim.rotations import quat_from_euler
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, Setpoint, WrenchCommand
 from quadsitl.estimation.estimate import StateEstimate
 

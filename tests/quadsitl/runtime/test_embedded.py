@@ -7,7 +7,7 @@ import pytest
 from firmware_sim.bus import SensorId
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.simulator import Simulator
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, Setpoint, WrenchCommand
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.runtime.embedded import EmbeddedSim, Rates

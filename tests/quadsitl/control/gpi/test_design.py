@@ -11,7 +11,7 @@ import pytest
 
 from firmware_sim.rotations import quat_from_rotvec, quat_mul
 from firmware_sim.schema import SchemaError
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.gpi import make
 
 sys.path.insert(0, str(Path(__file__).parent))

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_euler, quat_mul, quat_normalize, quat_to_dcm
-from mission.path import Circle, Helix, PolyGraph, WaypointSpline, YawCommand, YawMode, project
+from mission.paths import Circle, Helix, PolyGraph, WaypointSpline, YawCommand, YawMode, project
 from quadsitl.control.tfl.outputs import evaluate
 
 M, G = 1.1, 9.8

@@ -1,6 +1,6 @@
 """Analytic trajectories: closed-form flat outputs with exact derivatives.
 
-Each class implements ``mission.reference.Trajectory``. Positions are NED metres relative
+Each class implements ``mission.flat_reference.Trajectory``. Positions are NED metres relative
 to home (so an altitude of 2 m is z = −2). Every trajectory gives position with its exact
 derivatives up to snap and yaw with its first two derivatives, in closed form (no finite
 differences), because GPI feeds the snap forward (GPI paper, eq. 36–39).
@@ -38,7 +38,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from firmware_sim.schema import SchemaError, from_mapping
-from mission.reference import FlatReference, Trajectory, Vec3
+from mission.flat_reference import FlatReference, Trajectory, Vec3
 
 _HEADING_MIN_SPEED_M_S = 1e-3
 

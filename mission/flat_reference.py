@@ -4,7 +4,7 @@ A *trajectory* is time-parameterised: at each time it gives the flat outputs of 
 quadrotor — position (NED, metres, relative to home) with derivatives up to snap, and yaw
 with derivatives up to its second — which is everything GPI (and the baseline) needs.
 
-A *path* is geometric (see ``mission.path``): a regular curve with a projection, plus a
+A *path* is geometric (see ``mission.paths``): a regular curve with a projection, plus a
 motion command along it; TFL flies those.
 
 Vectors are tuples of floats (see ``firmware_sim.bus`` for why).

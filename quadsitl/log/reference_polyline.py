@@ -3,7 +3,7 @@ asked to fly, drawn once, rather than only the points it steered to sample by sa
 
 Works from what an observer sees: the runtime's setpoint source (``es.source``, with a
 ``trajectory`` for time-parameterised references) or the current setpoint's ``ref`` (a
-``mission.paths.reference.PathReference``, whose ``path`` is a curve with ``param_range``
+``mission.paths.path_reference.PathReference``, whose ``path`` is a curve with ``param_range``
 and ``derivs``). A long path is cut to the part the vehicle can reach in ``horizon_s`` at the
 largest commanded speed (the TFL paper's quartic runs 120 m off the flown stretch).
 """

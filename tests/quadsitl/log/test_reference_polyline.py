@@ -1,4 +1,4 @@
-"""The whole-reference polyline drawn in the 3-D views (quadsitl.log.reference)."""
+"""The whole-reference polyline drawn in the 3-D views (quadsitl.log.reference_polyline)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from mission.path import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile
-from quadsitl.log.reference import path_polyline, reference_polyline, trajectory_polyline
+from mission.paths import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile
+from quadsitl.log.reference_polyline import path_polyline, reference_polyline, trajectory_polyline
 
 from .conftest import RADIUS_M, reference
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from firmware_sim.schema import SchemaError
-from mission.path import (Circle, Helix, Line, MotionMode, PiecewiseProfile, PolyGraph, WaypointSpline,
+from mission.paths import (Circle, Helix, Line, MotionMode, PiecewiseProfile, PolyGraph, WaypointSpline,
                           YawMode, frame, path_reference_from_spec, project)
 
 CURVES = {
@@ -144,7 +144,7 @@ def test_frame_is_right_handed_and_defined_at_inflection_points() -> None:
 
 
 def test_vertical_paths_are_refused() -> None:
-    from mission.path import PathError
+    from mission.paths import PathError
 
     with pytest.raises(PathError, match="vertical"):
         Line(origin_ned_m=(0, 0, 0), direction_ned=(0, 0, -1))

@@ -2,7 +2,7 @@
 
 ``await upload(host, port, items)``, ``await download(host, port)``, ``await clear(host, port)``,
 ``await command(host, port, cmd, params)`` — each raises ``ClientError`` with a clear reason.
-Imported only by ``quadsitl/cli_mission.py`` (asyncio and pymavlink live here, not in ``mission``).
+Imported only by ``quadsitl/cli/mission.py`` (asyncio and pymavlink live here, not in ``mission``).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from firmware_sim.rotations import quat_from_euler, quat_to_euler
-from quadsitl import cli_report
+from quadsitl.cli import report as cli_report
 from quadsitl.log.figures import metrics, plot_fig3
 from quadsitl.log.progress import ProgressBar
 from quadsitl.log.readers import RecordingError, load_any

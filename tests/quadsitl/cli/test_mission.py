@@ -9,7 +9,7 @@ import pytest
 from mission.formats import load_mission
 from quadsitl.cli import main
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
+EXAMPLES = Path(__file__).resolve().parents[3] / "mission" / "examples" / "missions"
 NAMES = ["square.yaml", "helix.yaml", "tfl-paper.yaml", "spline-loop.yaml", "circle.yaml", "waypoints.yaml", "splines.yaml"]
 
 

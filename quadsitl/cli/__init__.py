@@ -1,6 +1,6 @@
-"""Command-line entry point: ``quadsitl <command> ...``.
+"""Command-line entry point: ``quadsitl <command> ...`` (also ``python -m quadsitl``).
 
-The composition root. Each command lives in its own module, which provides
+The composition root. Each command lives in its own module of this package, which provides
 ``add_parser(subparsers)`` and ``run(args) -> int`` and imports its heavy dependencies
 inside ``run`` so that ``quadsitl --help`` stays fast.
 """
@@ -9,16 +9,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import sys
 
 # command name → module implementing it
 COMMANDS: dict[str, str] = {
-    "up": "quadsitl.cli_up",
-    "fly": "quadsitl.cli_fly",
-    "mission": "quadsitl.cli_mission",
-    "report": "quadsitl.cli_report",
-    "campaign": "quadsitl.cli_campaign",
-    "key": "quadsitl.cli_key",
+    "up": "quadsitl.cli.up",
+    "fly": "quadsitl.cli.fly",
+    "mission": "quadsitl.cli.mission",
+    "report": "quadsitl.cli.report",
+    "campaign": "quadsitl.cli.campaign",
+    "key": "quadsitl.cli.key",
 }
 
 
@@ -37,7 +36,3 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     return int(args.func(args) or 0)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

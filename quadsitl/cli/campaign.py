@@ -203,7 +203,7 @@ def _replay(a: argparse.Namespace) -> int:
 
     from quadsitl.campaign.results import ResultsError, same_metrics
     from quadsitl.campaign.runner import fly_scenario
-    from quadsitl.cli_fly import attach_recorders
+    from quadsitl.cli.fly import attach_recorders
     from quadsitl.runtime.scheduler import period_us_from_hz
 
     try:

@@ -1,0 +1,7 @@
+"""``python -m quadsitl``: the ``quadsitl`` command."""
+
+import sys
+
+from quadsitl.cli import main
+
+sys.exit(main())

@@ -39,52 +39,13 @@ from dataclasses import dataclass, field
 
 from firmware_sim.schema import SchemaError, from_mapping
 from mission.flat_reference import FlatReference, Trajectory, Vec3
+from mission.primitives import SMOOTHSTEP9_PEAK_RATE, ramp_phase, smoothstep9
 
 _HEADING_MIN_SPEED_M_S = 1e-3
 
 
 # ---------------------------------------------------------------------------------------
 # small scalar helpers
-
-
-def _smoothstep9(tau: float) -> tuple[float, float, float, float, float]:
-    """s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹ and its four derivatives (in τ).
-
-    s(0)=0, s(1)=1, derivatives 1..4 zero at both ends: rest-to-rest, C⁴ at the joins.
-    """
-    if tau <= 0.0:
-        return (0.0, 0.0, 0.0, 0.0, 0.0)
-    if tau >= 1.0:
-        return (1.0, 0.0, 0.0, 0.0, 0.0)
-    t = tau
-    s = t**5 * (126.0 + t * (-420.0 + t * (540.0 + t * (-315.0 + 70.0 * t))))
-    d1 = t**4 * (630.0 + t * (-2520.0 + t * (3780.0 + t * (-2520.0 + 630.0 * t))))
-    d2 = t**3 * (2520.0 + t * (-12600.0 + t * (22680.0 + t * (-17640.0 + 5040.0 * t))))
-    d3 = t**2 * (7560.0 + t * (-50400.0 + t * (113400.0 + t * (-105840.0 + 35280.0 * t))))
-    d4 = t * (15120.0 + t * (-151200.0 + t * (453600.0 + t * (-529200.0 + 211680.0 * t))))
-    return (s, d1, d2, d3, d4)
-
-
-# ∫₀¹ s(τ) dτ for the smoothstep above (=1/2 by its symmetry s(τ) + s(1−τ) = 1).
-_SMOOTHSTEP9_INTEGRAL = 0.5
-# max_τ s'(τ) = s'(1/2) = 630/256
-_SMOOTHSTEP9_PEAK_RATE = 630.0 / 256.0
-
-
-def _ramp_phase(t_s: float, rate: float, ramp_s: float) -> tuple[float, float, float, float, float]:
-    """Phase φ(t) = ∫ rate·s(t/T) and its four derivatives; plain rate·t without a ramp."""
-    if ramp_s <= 0.0 or t_s >= ramp_s:
-        base = rate * (t_s - ramp_s * _SMOOTHSTEP9_INTEGRAL) if ramp_s > 0.0 else rate * t_s
-        return (base, rate, 0.0, 0.0, 0.0)
-    if t_s <= 0.0:
-        return (0.0, 0.0, 0.0, 0.0, 0.0)
-    tau = t_s / ramp_s
-    # ∫₀^τ s = polynomial of degree 10 (antiderivative of s, times T)
-    t = tau
-    integ = t**6 * (21.0 + t * (-60.0 + t * (67.5 + t * (-35.0 + 7.0 * t))))
-    s, d1, d2, d3, _ = _smoothstep9(tau)
-    inv = 1.0 / ramp_s
-    return (rate * ramp_s * integ, rate * s, rate * d1 * inv, rate * d2 * inv * inv, rate * d3 * inv**3)
 
 
 def heading_from_motion(vel: Vec3, acc: Vec3, jerk: Vec3, fallback_rad: float) -> tuple[float, float, float]:
@@ -178,8 +139,8 @@ class Helix:
         return self.duration
 
     def sample(self, t_s: float) -> FlatReference:
-        ph, w1, w2, w3, w4 = _ramp_phase(t_s, self.omega_rad_s, self.ramp_s)
-        h, h1, h2, h3, h4 = _ramp_phase(t_s, self.climb_m_s, self.ramp_s)
+        ph, w1, w2, w3, w4 = ramp_phase(t_s, self.omega_rad_s, self.ramp_s)
+        h, h1, h2, h3, h4 = ramp_phase(t_s, self.climb_m_s, self.ramp_s)
         phi = self.phase0_rad + ph
         c, s, r = math.cos(phi), math.sin(phi), self.radius_m
         # derivatives of (cos φ, sin φ) by the chain rule (Faà di Bruno up to order 4)
@@ -231,7 +192,7 @@ class FigureEight:
     def sample(self, t_s: float) -> FlatReference:
         a, b = self.half_length_m, 0.5 * self.width_m
         if self.ramp_s > 0.0:
-            w = _ramp_phase(t_s, self.omega_rad_s, self.ramp_s)
+            w = ramp_phase(t_s, self.omega_rad_s, self.ramp_s)
         else:  # the closed form at constant rate (bit-for-bit what it was before ramps)
             w = (self.omega_rad_s * t_s, self.omega_rad_s, 0.0, 0.0, 0.0)
         n = _sin_chain(a, 1.0, w)
@@ -289,7 +250,7 @@ class Waypoints:
             k += 1
         T = self.segment_s[k]
         tau = min(t / T, 1.0)
-        s, d1, d2, d3, d4 = _smoothstep9(tau)
+        s, d1, d2, d3, d4 = smoothstep9(tau)
         p0, p1 = self.points_ned_m[k], self.points_ned_m[k + 1]
         dp = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
         sc = (d1 / T, d2 / T**2, d3 / T**3, d4 / T**4)
@@ -543,7 +504,7 @@ def trajectory_from_spec(spec: Mapping[str, object], path: str = "reference") ->
         else:
             assert wp.speed_m_s is not None
             seg = tuple(
-                max(_SMOOTHSTEP9_PEAK_RATE * math.dist(a, b) / wp.speed_m_s, 1e-3)
+                max(SMOOTHSTEP9_PEAK_RATE * math.dist(a, b) / wp.speed_m_s, 1e-3)
                 for a, b in zip(wp.points_ned_m[:-1], wp.points_ned_m[1:])
             )
         traj = Waypoints(points_ned_m=wp.points_ned_m, segment_s=seg, yaw_rad=wp.yaw_rad, yaws_rad=wp.yaws_rad)

@@ -1,9 +1,8 @@
 """Smooth time-parameterised trajectories (flat outputs x, y, z, ψ in NED) for GPI and PID.
 
 - ``point_to_point``: a rest-to-rest move, position and yaw along the same degree-9
-  polynomial  s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹,  whose first four derivatives
-  vanish at both ends (C⁴ at rest), with the duration set by speed, acceleration and yaw
-  rate limits (peak ṡ = 630/256 at τ = ½).
+  smoothstep s(τ) (``mission.primitives``), whose first four derivatives vanish at both ends
+  (C⁴ at rest), with the duration set by speed, acceleration and yaw rate limits.
 - ``through_waypoints``: a clamped degree-9 interpolating spline through waypoints at given
   (or speed-allocated) times: C⁸ at the interior knots (so C⁴ and better across joins),
   first to fourth derivatives zero at both ends (rest-to-rest). It is the minimiser of
@@ -30,14 +29,13 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from mission.flat_reference import FlatReference, Vec3
+from mission.primitives import SMOOTHSTEP9, SMOOTHSTEP9_PEAK_ACC, SMOOTHSTEP9_PEAK_RATE, wrap_pi
 
 DEGREE = 9
 _FACT = tuple(math.factorial(k) for k in range(DEGREE + 1))
-_S9 = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)  # s(τ), ascending powers
-_S9_POLY = np.polynomial.Polynomial(_S9)
+_S9_POLY = np.polynomial.Polynomial(SMOOTHSTEP9)
+# s(τ) about τ = ½: the Taylor form PolyChannel keeps
 _S9_AT_HALF = tuple(float(_S9_POLY.deriv(k)(0.5)) if k else 0.5 for k in range(DEGREE + 1))
-S9_PEAK_RATE = 630.0 / 256.0  # max ds/dτ, at τ = ½
-S9_PEAK_ACC = float(max(abs(_S9_POLY.deriv(2)(np.linspace(0.0, 1.0, 20001)))))  # max |d²s/dτ²|
 
 
 class TrajectoryError(ValueError):
@@ -145,10 +143,6 @@ class SplineTrajectory:
         )
 
 
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def point_to_point(
     start_ned: Vec3,
     goal_ned: Vec3,
@@ -173,11 +167,11 @@ def point_to_point(
     dist = math.sqrt(sum(c * c for c in d))
     yaw_goal = yaw_start_rad if yaw_goal_rad is None else yaw_start_rad + wrap_pi(yaw_goal_rad - yaw_start_rad)
     dyaw = abs(yaw_goal - yaw_start_rad)
-    duration = max(min_duration_s, dist * S9_PEAK_RATE / max_speed_m_s, dyaw * S9_PEAK_RATE / max_yaw_rate_rad_s)
+    duration = max(min_duration_s, dist * SMOOTHSTEP9_PEAK_RATE / max_speed_m_s, dyaw * SMOOTHSTEP9_PEAK_RATE / max_yaw_rate_rad_s)
     if max_vertical_speed_m_s:
-        duration = max(duration, abs(d[2]) * S9_PEAK_RATE / max_vertical_speed_m_s)
+        duration = max(duration, abs(d[2]) * SMOOTHSTEP9_PEAK_RATE / max_vertical_speed_m_s)
     if max_acc_m_s2:
-        duration = max(duration, math.sqrt(dist * S9_PEAK_ACC / max_acc_m_s2))
+        duration = max(duration, math.sqrt(dist * SMOOTHSTEP9_PEAK_ACC / max_acc_m_s2))
     if duration <= 0.0:
         duration = 1e-3  # a zero move: a point, still a valid trajectory
     return SplineTrajectory(

@@ -19,35 +19,14 @@ import math
 from dataclasses import dataclass
 
 from mission.flat_reference import FlatReference, Vec3
-
-# s(τ) and its derivatives up to the 4th, as polynomial coefficients (index = power)
-_S = (0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0)
-
-
-def _deriv(c: tuple[float, ...]) -> tuple[float, ...]:
-    return tuple(i * c[i] for i in range(1, len(c)))
-
-
-_SD = [_S]
-for _ in range(4):
-    _SD.append(_deriv(_SD[-1]))
-# ∫ s dτ (for the descent ramp), zero at τ = 0
-_S_INT = (0.0,) + tuple(c / (i + 1) for i, c in enumerate(_S))
-
-
-def _poly(c: tuple[float, ...], x: float) -> float:
-    acc = 0.0
-    for coef in reversed(c):
-        acc = acc * x + coef
-    return acc
-
-
-S_VEL_PEAK = 630.0 / 256.0
-S_ACC_PEAK = max(abs(_poly(_SD[2], i / 2000.0)) for i in range(2001))
-
-
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+from mission.primitives import (
+    SMOOTHSTEP9_DERIVS as _SD,
+    SMOOTHSTEP9_INTEGRAL_POLY as _S_INT,
+    SMOOTHSTEP9_PEAK_ACC as S_ACC_PEAK,
+    SMOOTHSTEP9_PEAK_RATE as S_VEL_PEAK,
+    poly_eval as _poly,
+    wrap_pi,
+)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -35,13 +35,13 @@ from mission.feasibility import Limits, Verdict, check_trajectory
 from mission.geo import GeoPoint, ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
 from mission.flat_reference import Vec3
+from mission.primitives import wrap_pi
 from mission.trajectory import (
     Hold,
     TimeScaled,
     point_to_point,
     start_times,
     through_waypoints,
-    wrap_pi,
 )
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
@@ -430,9 +430,10 @@ def _change_speed(w: _Walk, item: MissionItem) -> None:
 
 
 def _yaw_turn(pos: Vec3, yaw0: float, yaw1: float, rate: float):
-    from mission.trajectory import PolyChannel, S9_PEAK_RATE, SplineTrajectory
+    from mission.primitives import SMOOTHSTEP9_PEAK_RATE
+    from mission.trajectory import PolyChannel, SplineTrajectory
 
-    duration = max(abs(yaw1 - yaw0) * S9_PEAK_RATE / rate, 1e-3)
+    duration = max(abs(yaw1 - yaw0) * SMOOTHSTEP9_PEAK_RATE / rate, 1e-3)
     return SplineTrajectory(
         x=PolyChannel.smoothstep(0.0, duration, pos[0], pos[0]),
         y=PolyChannel.smoothstep(0.0, duration, pos[1], pos[1]),

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from mission.primitives import SMOOTHSTEP9_PEAK_RATE
 from mission.trajectory import (
-    S9_PEAK_RATE,
     Hold,
     Sequence,
     TimeScaled,
@@ -53,7 +53,7 @@ def test_point_to_point_derivatives_are_those_of_the_polynomial():
 def test_yaw_goes_the_short_way_round():
     tr = point_to_point((0, 0, 0), (0, 0, 0), yaw_start_rad=math.radians(170), yaw_goal_rad=math.radians(-170))
     assert tr.sample(tr.duration_s).yaw_rad == pytest.approx(math.radians(190))
-    assert tr.duration_s == pytest.approx(math.radians(20) * S9_PEAK_RATE / math.radians(60))
+    assert tr.duration_s == pytest.approx(math.radians(20) * SMOOTHSTEP9_PEAK_RATE / math.radians(60))
 
 
 SQUARE = [(0.0, 0.0, -5.0), (10.0, 0.0, -5.0), (10.0, 10.0, -6.0), (0.0, 10.0, -5.0), (0.0, 0.0, -5.0)]

@@ -57,8 +57,6 @@ class ParamSpec:
             raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
 
 
-CONTROLLER_NAMES: tuple[str, ...] = CONTROLLERS  # index = QS_CTRL / QS_CTRL_GND value
-
 _I, _F = ParamType.INT32, ParamType.REAL32
 
 
@@ -263,4 +261,4 @@ class ParamTable:
 
     def controller_choice(self, name: str = "QS_CTRL") -> str:
         """The controller choice of ``QS_CTRL`` (or ``QS_CTRL_GND``): pid, gpi, tfl or paper."""
-        return CONTROLLER_NAMES[self.get_int(name)]
+        return CONTROLLERS[self.get_int(name)]  # numbered as on the wire

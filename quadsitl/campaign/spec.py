@@ -366,11 +366,11 @@ def _part(index: int, where: str, top: Mapping, ps: Mapping, base_dir: Path,
         raise CampaignError(ck, "is required: the controllers to compare, e.g. [pid, gpi]")
     if not isinstance(ctrls, list) or not ctrls:
         raise CampaignError(ck, "must be a non-empty list of controller names")
-    from quadsitl.control.registry import CONTROLLER_MODULES
+    from quadsitl.control.registry import CONTROLLER_NAMES
 
     for j, c in enumerate(ctrls):
-        if c not in CONTROLLER_MODULES:
-            raise CampaignError(f"{ck}[{j}]", f"unknown controller {c!r} (known: {', '.join(CONTROLLER_MODULES)})")
+        if c not in CONTROLLER_NAMES:
+            raise CampaignError(f"{ck}[{j}]", f"unknown controller {c!r} (known: {', '.join(CONTROLLER_NAMES)})")
     if len(set(ctrls)) != len(ctrls):
         raise CampaignError(ck, "lists a controller twice")
     n, nk = _field(top, ps, "n_samples", where)

@@ -9,8 +9,9 @@ Two kinds of reference exist (``control.base.Setpoint.ref``): a *trajectory* (a
 tracks trajectories (its paper's problem), TFL follows paths (its paper's), the PID baseline
 flies both (paths by tracking their projection, ``control.pid_path``).
 
-A controller *choice* (``mission.mavlink_items.CONTROLLERS``: the QS_CTRL / QS_CTRL_GND
-parameters, the USER_4 mission item) names which controller flies each kind:
+A controller *choice* (``mission.mavlink_items.CONTROLLERS``, numbered as on the wire: the
+QS_CTRL / QS_CTRL_GND parameters, the USER_4 mission item) names which controller flies each
+kind (a test keeps the table below and that list the same):
 
 | choice | trajectories | paths |
 |---|---|---|
@@ -25,23 +26,10 @@ from __future__ import annotations
 import enum
 import importlib
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 from quadsitl.control.base import Controller
 from quadsitl.control.model import VehicleModel
-
-CONTROLLER_MODULES: dict[str, str] = {
-    "pid": "quadsitl.control.pid",
-    "gpi": "quadsitl.control.gpi",
-    "tfl": "quadsitl.control.tfl",
-}
-
-
-# what the vehicle says (STATUSTEXT) when one engages
-TITLES: dict[str, str] = {
-    "pid": "cascaded PID baseline",
-    "gpi": "GPI trajectory tracking",
-    "tfl": "TFL path following",
-}
 
 
 class RefKind(enum.Enum):
@@ -53,12 +41,26 @@ class RefKind(enum.Enum):
         return "trajectories" if self is RefKind.TRAJECTORY else "paths"
 
 
-FLIES: dict[str, frozenset[RefKind]] = {
-    "pid": frozenset({RefKind.TRAJECTORY, RefKind.PATH}),
-    "gpi": frozenset({RefKind.TRAJECTORY}),
-    "tfl": frozenset({RefKind.PATH}),
-}
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ControllerInfo:
+    module: str  # exposes make(model, cfg, dt_s) -> Controller
+    title: str  # what the vehicle says (STATUSTEXT) when it engages
+    flies: frozenset[RefKind]
 
+
+# The controllers, by name: the one list (the daemon builds each of them).
+REGISTRY: dict[str, ControllerInfo] = {
+    "pid": ControllerInfo(module="quadsitl.control.pid", title="cascaded PID baseline",
+                          flies=frozenset({RefKind.TRAJECTORY, RefKind.PATH})),
+    "gpi": ControllerInfo(module="quadsitl.control.gpi", title="GPI trajectory tracking",
+                          flies=frozenset({RefKind.TRAJECTORY})),
+    "tfl": ControllerInfo(module="quadsitl.control.tfl", title="TFL path following",
+                          flies=frozenset({RefKind.PATH})),
+}
+CONTROLLER_NAMES: tuple[str, ...] = tuple(REGISTRY)
+
+# The controller choices (``mission.mavlink_items.CONTROLLERS``: the controllers' own names
+# and "paper"), and which controller each flies per kind of reference.
 DEFAULT_CHOICE = "paper"
 _CHOICES: dict[str, dict[RefKind, str | None]] = {
     "pid": {RefKind.TRAJECTORY: "pid", RefKind.PATH: "pid"},
@@ -88,15 +90,16 @@ def controller_for(choice: str, kind: RefKind) -> str | None:
 
 def check_flies(name: str, kind: RefKind) -> None:
     """Raise ``ReferenceMismatch`` (with what would fly it) unless ``name`` flies ``kind``."""
-    if name not in FLIES:
+    if name not in REGISTRY:
         raise UnknownControllerName(
-            f"unknown controller {name!r} (known: {', '.join(CONTROLLER_MODULES)})"
+            f"unknown controller {name!r} (known: {', '.join(REGISTRY)})"
         )
-    if kind not in FLIES[name]:
-        able = [n for n, kinds in FLIES.items() if kind in kinds]
+    flies = REGISTRY[name].flies
+    if kind not in flies:
+        able = [n for n, info in REGISTRY.items() if kind in info.flies]
         raise ReferenceMismatch(
             f"{name} cannot fly a {kind.value} reference (it flies "
-            f"{' and '.join(k.plural for k in sorted(FLIES[name], key=lambda k: k.value))}); "
+            f"{' and '.join(k.plural for k in sorted(flies, key=lambda k: k.value))}); "
             f"a {kind.value} is flown by {' or '.join(able)}"
         )
 
@@ -105,23 +108,23 @@ def resolve_controller(name: str, kind: RefKind) -> str:
     """The controller to fly a ``kind`` reference when told ``name``: a controller's own name
     must fly it (``ReferenceMismatch`` otherwise: TFL is never handed a trajectory, nor GPI
     a path), and the choice ``paper`` picks the paper controller that flies it."""
-    if name in FLIES:
+    if name in REGISTRY:
         check_flies(name, kind)
         return name
     if name == DEFAULT_CHOICE:
         return controller_for(name, kind)  # type: ignore[return-value]  # paper flies both
     raise UnknownControllerName(
-        f"unknown controller {name!r} (known: {', '.join(CONTROLLER_MODULES)}, {DEFAULT_CHOICE})"
+        f"unknown controller {name!r} (known: {', '.join(REGISTRY)}, {DEFAULT_CHOICE})"
     )
 
 
 def make_controller(
     name: str, model: VehicleModel, cfg: Mapping[str, object], dt_s: float
 ) -> Controller:
-    module_name = CONTROLLER_MODULES.get(name)
-    if module_name is None:
+    info = REGISTRY.get(name)
+    if info is None:
         raise UnknownControllerName(
-            f"unknown controller {name!r} (known: {', '.join(CONTROLLER_MODULES)})"
+            f"unknown controller {name!r} (known: {', '.join(REGISTRY)})"
         )
-    module = importlib.import_module(module_name)
+    module = importlib.import_module(info.module)
     return module.make(model, cfg, dt_s)

@@ -110,14 +110,14 @@ class Observer:
 
     def _report_controller(self) -> None:
         """Whatever engages is announced (STATUSTEXT; NAMED_VALUE_INT CTRL follows the view)."""
-        from quadsitl.control.registry import TITLES
+        from quadsitl.control.registry import REGISTRY
 
         stack = self.es.stack
         active = stack.active
         self.view.controller = active
         if active is not None and stack.engagements != self._engagements_told:
             self._engagements_told = stack.engagements
-            self.commander.say(Severity.INFO, f"Controller {active}: {TITLES[active]}")
+            self.commander.say(Severity.INFO, f"Controller {active}: {REGISTRY[active].title}")
 
     def observe(self, es) -> None:
         if self._pending_rebuild and not self.commander.armed:

@@ -91,10 +91,10 @@ def build_controllers(params: ParamTable, model: VehicleModel, fix: FixKind, dt_
     to fly, and never flies other gains than its parameters say. The defaults must build:
     if they do not, that is a bug, and it stops the daemon at start-up.
     """
-    from quadsitl.control.registry import CONTROLLER_MODULES
+    from quadsitl.control.registry import CONTROLLER_NAMES
 
     controllers, warnings = {}, []
-    for name in CONTROLLER_MODULES:
+    for name in CONTROLLER_NAMES:
         try:
             controllers[name] = build_controller(params, name, model, fix, dt_s)
         except ParamError as exc:

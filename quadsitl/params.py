@@ -66,8 +66,8 @@ def _p(name: str, t: ParamType, default: float, lo: float, hi: float, unit: str,
 
 PARAMS: tuple[ParamSpec, ...] = (
     # --- controller choice and limits
-    _p("QS_CTRL", _I, 0, 0, 3, "", "Controllers: 0=pid, 1=gpi, 2=tfl (+waypoint paths), 3=paper (gpi trajectories, tfl paths)"),
-    _p("QS_CTRL_GND", _I, 0, 0, 3, "", "Take-off/landing controller: 0=pid, 1..3=gpi"),
+    _p("QS_CTRL", _I, 0, 0, len(CONTROLLERS) - 1, "", "Controllers: 0=pid, 1=gpi, 2=tfl (+waypoint paths), 3=paper (gpi trajectories, tfl paths)"),
+    _p("QS_CTRL_GND", _I, 0, 0, len(CONTROLLERS) - 1, "", "Take-off/landing controller: 0=pid, 1..3=gpi"),
     _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
     # --- controller gains and limits (passed to the controllers' config, see CONTROLLER_GAINS)
     _p("QS_PID_POS_P_XY", _F, 1.0, 0.1, 10.0, "1/s", "pid: horizontal position gain"),

@@ -19,7 +19,7 @@ from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, make_controller, resolve_controller
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
-from quadsitl.metrics import PositionErrorAccumulator, crash_reason
+from quadsitl.metrics import PathMetrics, PositionErrorAccumulator, crash_reason
 from quadsitl.runtime.clock import Stopwatch
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
@@ -215,6 +215,4 @@ def fly(
 def _path_metrics(flight: Flight) -> Any:
     if flight.path_ref is None:
         return None
-    from quadsitl.control.tfl.metrics import PathMetrics
-
     return PathMetrics(after_s=flight.scenario.metrics_after_s)

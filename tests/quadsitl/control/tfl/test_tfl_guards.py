@@ -15,7 +15,7 @@ from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
-from quadsitl.control.tfl.metrics import PathMetrics
+from quadsitl.metrics import PathMetrics
 from quadsitl.estimation.estimate import StateEstimate
 
 

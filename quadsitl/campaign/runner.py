@@ -19,9 +19,7 @@ import copy
 import json
 import math
 import os
-import shutil
 import signal
-import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -186,18 +184,13 @@ class RunReport:
 def run_flights(tasks: Sequence[FlightTask], writer: Any, backend: Backend, *,
                 progress: bool | None = None) -> RunReport:
     """Fly the tasks not yet in ``writer`` on ``backend``; every finished row goes to it."""
-    from tqdm import tqdm
-
+    from quadsitl.log.progress import progress_bar
     from quadsitl.runtime.clock import Stopwatch
 
     done = writer.done
     todo = [task_payload(t) for t in tasks if t.row not in done]
     crashed = sum(1 for r in writer.rows if r.get("status") == "crashed")
-    enabled = sys.stderr.isatty() if progress is None else progress
-    # a pseudo-terminal may report a 0 × 0 screen, on which tqdm draws nothing
-    size = shutil.get_terminal_size()
-    bar = tqdm(total=len(tasks), initial=len(done), unit="flight", file=sys.stderr, disable=not enabled,
-               ncols=size.columns or 100, nrows=size.lines or 24, smoothing=0.1)
+    bar = progress_bar(len(tasks), unit="flight", enabled=progress, initial=len(done), smoothing=0.1)
     bar.set_postfix(crashed=crashed)
     watch = Stopwatch()
     last_checkpoint = 0.0

@@ -59,10 +59,13 @@ def run(args: argparse.Namespace) -> int:
 
     finish = attach_recorders(scenario, flight, rrd=args.rrd, series_path=args.series,
                               plot=args.plot, log_period_us=log_period_us)
-    from quadsitl.log.progress import ProgressBar
+    from quadsitl.log.progress import progress_bar
 
-    bar = ProgressBar(scenario.duration_s)
-    metrics = fly(flight, progress=lambda frac: bar.update(frac * scenario.duration_s))
+    # simulated seconds: the bar's rate is the real-time factor
+    bar = progress_bar(scenario.duration_s, unit=" sim s", desc="fly",
+                       bar_format="{desc} {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s "
+                                  "[{elapsed}<{remaining}, {rate_fmt}]")
+    metrics = fly(flight, progress=lambda frac: bar.update(frac * scenario.duration_s - bar.n))
     bar.close()
 
     clean = {k: _finite_or_none(v) for k, v in metrics.items()}

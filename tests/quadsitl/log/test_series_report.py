@@ -13,7 +13,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from firmware_sim.rotations import quat_from_euler, quat_to_euler
 from quadsitl.cli import report as cli_report
 from quadsitl.log.figures import metrics, plot_fig3
-from quadsitl.log.progress import ProgressBar
+from quadsitl.log.progress import progress_bar
 from quadsitl.log.readers import RecordingError, load_any
 from quadsitl.log.sample import euler_from_quats, tracking_errors
 from quadsitl.log.series import SeriesRecorder, load_series
@@ -139,19 +139,20 @@ class _Tty(io.StringIO):
         return True
 
 
-def test_progress_bar_draws_on_a_terminal_and_stays_silent_when_piped(fake_es):
+def test_progress_bar_draws_on_a_terminal_and_stays_silent_when_piped():
     piped = io.StringIO()
-    bar = ProgressBar(10.0, stream=piped)
-    bar.update(5.0, force=True)
-    bar.close(10.0)
+    bar = progress_bar(10.0, unit="s", stream=piped)
+    bar.update(5.0)
+    bar.close()
     assert piped.getvalue() == ""
     tty = _Tty()
-    bar = ProgressBar(10.0, stream=tty, min_interval_s=0.0)
-    fake_es.t_us = 5_000_000
-    bar(fake_es)
-    bar.close(10.0)
+    bar = progress_bar(10.0, unit="s", stream=tty, mininterval=0.0)
+    bar.update(5.0)
+    mid = tty.getvalue()
+    bar.update(5.0)
+    bar.close()
     out = tty.getvalue()
-    assert " 50.0%" in out and "100.0%" in out and out.endswith("\n")
+    assert " 50%" in mid and "100%" in out and out.endswith("\n")
 
 
 def test_fly_json_with_its_series_beside_it_is_reported(tmp_path, fake_es):

@@ -56,6 +56,33 @@ class LinkStats:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+def new_parser(system_id: int = 0, component_id: int = 0) -> mavlink.MAVLink:
+    """pymavlink's parser, robust: bad bytes come back as ``MAVLink_bad_data``, not raised."""
+    mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+    mav.robust_parsing = True
+    return mav
+
+
+def _reset_parser(mav: mavlink.MAVLink) -> None:
+    mav.buf = bytearray()
+    mav.buf_index = 0
+    mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+    mav.have_prefix_error = False
+
+
+def parse_datagram(mav: mavlink.MAVLink, data: bytes) -> tuple[list[mavlink.MAVLink_message], bool]:
+    """Every frame of one datagram through pymavlink's parser, on its own (the parser's state
+    reset before and after, so a truncated frame cannot swallow the next datagram): the
+    messages, bad data included, and whether the datagram ended inside a frame."""
+    _reset_parser(mav)
+    try:
+        msgs = mav.parse_buffer(data) or []
+        truncated = mav.buf_len() > 0
+    finally:
+        _reset_parser(mav)
+    return msgs, truncated
+
+
 def _classify(reason: str) -> str:
     r = reason.lower()
     if "crc" in r:
@@ -72,8 +99,7 @@ class Codec:
         self.system_id = system_id
         self.component_id = component_id
         # decoding never checks signatures itself (``verifier`` does); encoding signs with the key
-        self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
-        self.mav.robust_parsing = True
+        self.mav = new_parser(system_id, component_id)
         self.tx = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.verifier = verifier
         self.set_key(verifier.key if verifier else None)
@@ -91,28 +117,18 @@ class Codec:
                 self.verifier.key = key
 
     # ---------------------------------------------------------------- decode
-    def _reset_parser(self) -> None:
-        mav = self.mav
-        mav.buf = bytearray()
-        mav.buf_index = 0
-        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
-        mav.have_prefix_error = False
-
     def decode(self, data: bytes) -> list[mavlink.MAVLink_message]:
         """All good messages for us in one datagram; everything else counted in ``stats``."""
         stats = self.stats
         stats.datagrams += 1
         self.last_valid = self.last_signed = 0
-        self._reset_parser()
         try:
-            msgs = self.mav.parse_buffer(data) or []
+            msgs, truncated = parse_datagram(self.mav, data)
         except Exception:  # noqa: BLE001 - a malformed datagram must never escape the codec
             stats.garbage += 1
-            self._reset_parser()
             return []
-        if self.mav.buf_len() > 0:
+        if truncated:
             stats.truncated += 1  # the datagram ended inside a frame
-        self._reset_parser()
         out = []
         valid = signed = 0
         verifier = self.verifier

@@ -7,8 +7,10 @@ since the Unix epoch, then the raw frame (MAVLink 1 or 2, signature included) â€
 The writer is built for the daemon's event loop: :meth:`TlogWriter.write` only appends the
 stamped frame to an in-memory list under a lock (no syscall); a writer thread owned by the
 writer drains that list to the file every ``flush_interval_s`` (or :meth:`flush` does it on
-the caller's thread when ``thread=False``). :meth:`write_datagram` splits a UDP datagram that
-carries several frames into one record per frame, as MAVProxy logs per message.
+the caller's thread when ``thread=False``). :meth:`write_datagram` logs one record per frame
+of a UDP datagram that carries several, as MAVProxy logs per message: the frames are found by
+pymavlink's parser (``link.codec.parse_datagram``, the link's own), so what is logged is what
+a MAVLink peer would parse.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from quadsitl.link.codec import M, new_parser, parse_datagram
+
 _STAMP = struct.Struct(">Q")
 MAGIC_V1 = 0xFE
 MAGIC_V2 = 0xFD
@@ -31,8 +35,8 @@ class TlogError(ValueError):
 
 
 def frame_length(buf: bytes | bytearray | memoryview, start: int = 0) -> int | None:
-    """Length of the MAVLink frame starting at ``start``, or None if it is not a frame start
-    or the header is incomplete."""
+    """Length of the MAVLink frame starting at ``start`` of a record (the reader's), or None if
+    it is not a frame start or the header is incomplete."""
     if len(buf) - start < 3:
         return None
     magic = buf[start]
@@ -44,20 +48,11 @@ def frame_length(buf: bytes | bytearray | memoryview, start: int = 0) -> int | N
     return None
 
 
-def split_frames(data: bytes | bytearray | memoryview) -> list[bytes]:
-    """The complete MAVLink frames in a datagram, in order; bytes between frames are skipped."""
-    frames: list[bytes] = []
-    i, n = 0, len(data)
-    while i < n:
-        length = frame_length(data, i)
-        if length is None:
-            i += 1  # resynchronise on the next magic byte, as a parser does
-            continue
-        if i + length > n:
-            break  # truncated trailing frame: nothing complete to log
-        frames.append(bytes(data[i : i + length]))
-        i += length
-    return frames
+def split_frames(data: bytes | bytearray | memoryview, parser: Any = None) -> list[bytes]:
+    """The MAVLink frames of a datagram, in order, as pymavlink's parser finds them (bytes that
+    are no frame, frames with a bad checksum and a truncated trailing frame are left out)."""
+    msgs, _ = parse_datagram(parser if parser is not None else new_parser(), bytes(data))
+    return [bytes(m.get_msgbuf()) for m in msgs if not isinstance(m, M.MAVLink_bad_data)]
 
 
 def wall_clock_us() -> int:
@@ -87,6 +82,7 @@ class TlogWriter:
         self.bytes_written = 0
         self._thread: threading.Thread | None = None
         self.flush_interval_s = flush_interval_s
+        self._parser: Any = None  # pymavlink's, for write_datagram (made on first use)
         if thread:
             self._thread = threading.Thread(target=self._run, name=f"tlog:{self.path.name}", daemon=True)
             self._thread.start()
@@ -101,7 +97,9 @@ class TlogWriter:
 
     def write_datagram(self, data: bytes | bytearray | memoryview, *, t_us: int | None = None) -> int:
         """Log every complete frame in a datagram; returns how many were logged."""
-        frames = split_frames(data)
+        if self._parser is None:
+            self._parser = new_parser()
+        frames = split_frames(data, self._parser)
         stamp = self._clock_us() if t_us is None else t_us
         for f in frames:
             self.write(f, t_us=stamp)

@@ -74,6 +74,14 @@ def test_datagram_with_several_frames_logs_one_record_per_frame(tmp_path):
     assert decoded == ["HEARTBEAT", "HEARTBEAT", "STATUSTEXT", "LOCAL_POSITION_NED", "ATTITUDE", "COMMAND_LONG"]
 
 
+def test_a_frame_a_parser_would_refuse_is_not_logged():
+    # a corrupted payload byte: the checksum no longer matches, so no peer would parse it
+    frames = _pack(_messages())
+    bad = bytearray(frames[1])
+    bad[12] ^= 0xFF
+    assert split_frames(frames[0] + bytes(bad) + frames[2]) == [frames[0], frames[2]]
+
+
 def test_writer_stamps_with_its_clock_and_counts(tmp_path):
     ticks = iter(range(10, 1000, 10))
     path = tmp_path / "c.tlog"

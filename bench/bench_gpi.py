@@ -1,7 +1,7 @@
 """GPI vs the baseline cascaded PID on the disturbed helix, and the cost of one GPI step.
 
-    /work/venv/bin/python bench/bench_gpi.py            # full: PID tuning grid, ~2 min on 2 cores
-    /work/venv/bin/python bench/bench_gpi.py --quick    # PID defaults only
+    python bench/bench_gpi.py            # full: PID tuning grid, ~2 min on 2 cores
+    python bench/bench_gpi.py --quick    # PID defaults only
 
 Prints a table: RMS position error (true state, from 5 s into the helix) for GPI and for the
 PID on the same scenario file and seed (`mission/examples/gpi-helix-disturbed.yaml`), their

@@ -1,6 +1,6 @@
 """Fly the example missions in-process, in lockstep, and print tracking figures.
 
-    /work/venv/bin/python bench/bench_mission.py [square|helix|tfl-paper|spline-loop|circle ...]
+    python bench/bench_mission.py [square|helix|tfl-paper|spline-loop|circle ...]
         [--no-wind] [--seed N] [--vehicle-from mission/examples/gpi-takeoff-helix.yaml]
 
 Sim + estimator + controllers {pid, gpi, tfl} of the iris profile (its default sensor noise),

@@ -4,7 +4,7 @@ Runs the vehicle (physics at 1 kHz) with every sensor polled at its profile rate
 open-loop hover command, in lockstep as fast as the CPU allows; then times each piece of a
 tick on its own. Timings are wall-clock on a shared machine: rerun for stable figures.
 
-    /work/venv/bin/python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3]
+    python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3]
 """
 
 from __future__ import annotations

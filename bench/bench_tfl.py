@@ -1,6 +1,6 @@
 """µs per TFL controller step (projection + jets + D + solve + guards), plain Python floats.
 
-Run: /work/venv/bin/python bench/bench_tfl.py [N]
+Run: python bench/bench_tfl.py [N]
 Flies nothing: steps the controller on a fixed set of states near each path (the paper's
 quartic, a circle, a closed waypoint spline) and prints the mean and best-of-5 cost, plus
 the cost of the pieces (projection, evaluate) to show where the time goes.

@@ -44,7 +44,7 @@ def step_cost_us(name: str, n: int = 20000) -> float:
     """Mean wall time of ``step`` on a helix reference with a live-looking estimate."""
     from firmware_sim.rotations import quat_from_euler
     from firmware_sim.profile import load_vehicle_profile
-    from mission.analytic_trajectories import trajectory_from_spec
+    from mission.trajectory_specs import trajectory_from_spec
     from quadsitl.control.registry import make_controller
     from quadsitl.estimation.estimate import StateEstimate
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile

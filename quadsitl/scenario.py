@@ -12,7 +12,7 @@ controller: paper                  # pid | gpi | tfl | paper (default: gpi for a
 controller_profile: {}             # the controller's own config (mapping or file path)
 model_error: {mass_scale: 1.01, inertia_scale: 1.1, arm_scale: 1.0}  # what the stack believes
 start: {pos_ned_m: [0, 0, 0], yaw_deg: 0}
-reference: {kind: hover, pos_ned_m: [0, 0, -2]}   # see mission.analytic_trajectories / mission.paths
+reference: {kind: hover, pos_ned_m: [0, 0, -2]}   # see mission.trajectory_specs / mission.paths
 wind: {steady_ned_m_s: [0, 0, 0], gusts: [], dryden: null}
 faults: [{kind: rotor_thrust_loss, rotor_index: 0, fraction: 0.2, start_s: 5}]
 duration_s: 20

@@ -3,7 +3,7 @@
 A generator turns its parameters and a ``numpy.random.Generator`` into a value for its key
 path, extra top-level scenario keys to set with it, and the quantities to record as columns
 (``<key>.<name>``). Everything it writes is an existing scenario form
-(``mission.analytic_trajectories`` kinds, ``mission.paths`` curves), so each sample stays a scenario that
+(``mission.trajectory_specs`` kinds, ``mission.paths`` curves), so each sample stays a scenario that
 ``quadsitl fly`` flies. Frames NED, metres, seconds; degrees in files and columns only.
 
 ``vector``      ``{horizontal: [lo, hi], vertical: [lo, hi]}`` m/s: a horizontal magnitude
@@ -41,13 +41,12 @@ from typing import Any
 import numpy as np
 
 from firmware_sim.schema import SchemaError, from_mapping
+from mission.primitives import SMOOTHSTEP9_PEAK_ACC, SMOOTHSTEP9_PEAK_RATE
 
 G_M_S2 = 9.80665
-# Rest-to-rest degree-9 smoothstep (mission.analytic_trajectories.Waypoints): peak rate s'(½) = 630/256
-# and peak |s''| ≈ 9.372, so a segment of length L at peak speed v lasts T = 2.461 L / v and
-# asks for a peak acceleration of 9.372 L / T².
-_SMOOTHSTEP_PEAK_RATE = 630.0 / 256.0
-_SMOOTHSTEP_PEAK_ACC = 9.372
+# Rest-to-rest degree-9 smoothstep (mission.primitives, as the waypoint kind flies it): a segment of
+# length L at peak speed v lasts T = 2.461 L / v (peak rate s'(½) = 630/256) and asks for a peak
+# acceleration of 9.372 L / T².
 _TAKEOFF_HOLD_S = 2.0  # on the ground while the controller spools the rotors up
 _TAKEOFF_CLIMB_S = 4.0
 _YAW_RATE_MAX_RAD_S = math.radians(60.0)
@@ -210,16 +209,16 @@ def _waypoints(p: TrajectoryParams, rng: np.random.Generator, alt: float, v: flo
             pts.append(q)
     seg_min = min(math.dist(a, b) for a, b in zip(pts[:-1], pts[1:]))
     # the shortest segment sets the speed that keeps the acceleration (tilt) demand in bound
-    v = min(v, _SMOOTHSTEP_PEAK_RATE * math.sqrt(a_max * seg_min / _SMOOTHSTEP_PEAK_ACC))
-    seg_s = [_SMOOTHSTEP_PEAK_RATE * math.dist(a, b) / v for a, b in zip(pts[:-1], pts[1:])]
-    acc = max(_SMOOTHSTEP_PEAK_ACC * math.dist(a, b) / t**2 for a, b, t in zip(pts[:-1], pts[1:], seg_s))
+    v = min(v, SMOOTHSTEP9_PEAK_RATE * math.sqrt(a_max * seg_min / SMOOTHSTEP9_PEAK_ACC))
+    seg_s = [SMOOTHSTEP9_PEAK_RATE * math.dist(a, b) / v for a, b in zip(pts[:-1], pts[1:])]
+    acc = max(SMOOTHSTEP9_PEAK_ACC * math.dist(a, b) / t**2 for a, b, t in zip(pts[:-1], pts[1:], seg_s))
     rec.update(speed_m_s=v, tilt_deg=math.degrees(math.atan(acc / G_M_S2)), n_points=n,
                size_m=max(math.dist(pts[0], q) for q in pts))
     spec: dict[str, Any] = {"kind": "waypoints", "points_ned_m": pts, "segment_s": seg_s}
     if yaw_mode == "heading":  # its own profile: a yaw per waypoint, rate-limited
         yaws = [fixed_yaw]
         for t in seg_s:
-            step = _YAW_RATE_MAX_RAD_S * t / _SMOOTHSTEP_PEAK_RATE
+            step = _YAW_RATE_MAX_RAD_S * t / SMOOTHSTEP9_PEAK_RATE
             yaws.append(yaws[-1] + float(rng.uniform(-1.0, 1.0)) * min(step, math.pi))
         spec["yaws_rad"] = yaws
         rec["yaw"] = "profile"
@@ -229,7 +228,7 @@ def _waypoints(p: TrajectoryParams, rng: np.random.Generator, alt: float, v: flo
 
 
 def _trajectory(p: TrajectoryParams, rng: np.random.Generator) -> Generated:
-    from mission.analytic_trajectories import trajectory_from_spec
+    from mission.trajectory_specs import trajectory_from_spec
 
     family = str(p.families[int(rng.integers(len(p.families)))])
     rec: dict[str, Any] = {"family": family}

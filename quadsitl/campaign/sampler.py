@@ -210,7 +210,7 @@ def _check_scenario(sc: Mapping[str, Any], source: str, what: str, *, key: str =
 
             path_reference_from_spec(scenario.reference_spec)
         else:
-            from mission.analytic_trajectories import trajectory_from_spec
+            from mission.trajectory_specs import trajectory_from_spec
 
             trajectory_from_spec(scenario.reference_spec)
         if controller:

@@ -124,7 +124,7 @@ def build_flight(
         path_ref = path_reference_from_spec(scenario.reference_spec)
         source: Any = PathSource(name, path_ref)
     else:
-        from mission.analytic_trajectories import trajectory_from_spec
+        from mission.trajectory_specs import trajectory_from_spec
 
         trajectory = trajectory_from_spec(scenario.reference_spec)
         source = TrajectorySource(name, trajectory)

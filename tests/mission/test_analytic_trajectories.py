@@ -1,4 +1,5 @@
-"""Analytic references (mission/analytic_trajectories.py): exact derivatives against finite differences."""
+"""Analytic references (mission/analytic_trajectories.py, built by mission/trajectory_specs.py):
+exact derivatives against finite differences."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import math
 import pytest
 
 from firmware_sim.schema import SchemaError
-from mission.analytic_trajectories import trajectory_from_spec
+from mission.trajectory_specs import trajectory_from_spec
 
 SPECS = {
     "helix-heading": {"kind": "helix", "center_ned_m": [1.0, -2.0, -3.0], "radius_m": 2.0,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mission.paths import path_reference_from_spec
-from mission.analytic_trajectories import trajectory_from_spec
+from mission.trajectory_specs import trajectory_from_spec
 from quadsitl.campaign.generators import (
     G_M_S2,
     PATH_FAMILIES,

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from firmware_sim.rotations import quat_from_euler
-from mission.analytic_trajectories import trajectory_from_spec
+from mission.trajectory_specs import trajectory_from_spec
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.gpi import make
 

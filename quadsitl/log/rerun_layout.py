@@ -11,6 +11,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
@@ -135,4 +136,80 @@ def default_blueprint(
         ),
         rrb.TimePanel(timeline="sim_time", state="collapsed"),
         collapse_panels=True,
+    )
+
+
+def log_static_scene(rec: Any, blueprint: rrb.Blueprint, airframe: Airframe | None) -> None:
+    """What never changes: the layout, the world's axes and home, the series' names and
+    colours, the airframe."""
+    rec.send_blueprint(blueprint)
+    rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+    # home: north and east, 1 m each, so the scene has a scale and a heading
+    rec.log(
+        "/world/home",
+        rr.Arrows3D(
+            origins=[[0.0, 0.0, 0.0]] * 2,
+            vectors=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            colors=[(214, 39, 40), (44, 160, 44)],
+            labels=["N", "E"],
+            radii=[-1.5],
+        ),
+        static=True,
+    )
+    names = {
+        **{f"/plots/position/{a}": TRIPLE for a in AXES},
+        **{f"/plots/velocity/{a}": TRIPLE for a in AXES},
+        "/plots/attitude_deg/roll": ("estimate", "truth"),
+        "/plots/attitude_deg/pitch": ("estimate", "truth"),
+        "/plots/attitude_deg/yaw": TRIPLE,
+        "/plots/error": ("along-track", "transverse", "norm"),
+        "/plots/thrust/total": ("actual", "commanded"),
+        "/plots/wind": AXES,
+    }
+    palette = {"truth": (31, 119, 180), "reference": (214, 39, 40), "estimate": (44, 160, 44)}
+    for path, labels in names.items():
+        rec.log(
+            path,
+            rr.SeriesLines(
+                names=list(labels),
+                colors=[palette.get(lb, _ROTOR_COLORS[i]) for i, lb in enumerate(labels)],
+            ),
+            static=True,
+        )
+    if airframe is not None:
+        log_airframe(rec, airframe)
+
+
+def log_airframe(rec: Any, af: Airframe) -> None:
+    """The airframe in body FRD, static under ``/world/vehicle``: arms, rotor discs by spin,
+    thrust-arrow origins at the hubs, and a marker of constant screen size."""
+    hubs = [np.asarray(p) for p in af.rotor_pos_frd_m]
+    rec.log(
+        "/world/vehicle/airframe/arms",
+        rr.LineStrips3D([[np.zeros(3), h] for h in hubs], colors=[(120, 120, 120)], radii=[-2.5]),
+        static=True,
+    )
+    r = 0.35 * af.arm_m
+    ang = np.linspace(0.0, 2.0 * math.pi, 25)
+    circles = [np.c_[h[0] + r * np.cos(ang), h[1] + r * np.sin(ang), np.full(25, h[2])] for h in hubs]
+    rec.log(
+        "/world/vehicle/airframe/rotors",
+        rr.LineStrips3D(
+            circles,
+            colors=[_CCW if c else _CW for c in af.rotor_ccw],
+            radii=[-2.0],  # UI points: readable at any zoom
+        ),
+        static=True,
+    )
+    rec.log("/world/vehicle", rr.TransformAxes3D(axis_length=0.5 * af.arm_m), static=True)
+    rec.log(
+        "/world/vehicle/thrust",
+        rr.Arrows3D.from_fields(origins=hubs, colors=[(44, 200, 120)] * len(hubs)),
+        static=True,
+    )
+    # a dot of constant screen size, so the vehicle stays visible in a 50 m scene
+    rec.log(
+        "/world/vehicle/airframe/marker",
+        rr.Points3D([[0.0, 0.0, 0.0]], radii=[-5.0], colors=[(255, 255, 255)]),
+        static=True,
     )

@@ -14,7 +14,7 @@ the vehicle entity carries the pose (translation ``pos_ned_m``, rotation ``q_ned
 maps body FRD to NED, i.e. rerun's parent-from-child) and the airframe is drawn in FRD from
 the rotor positions of the vehicle model or profile.
 
-Entities (``ENTITIES`` lists them; ``quadsitl report`` reads them back):
+Entities (``rerun_layout.ENTITIES`` lists them; ``quadsitl report`` reads them back):
 
 - ``/world/home`` N and E arrows, 1 m; ``/world/vehicle`` pose;
   ``/world/vehicle/airframe/{arms,rotors,marker}`` static (rotors ccw blue, cw orange);
@@ -40,7 +40,6 @@ Timelines: ``sim_time`` (duration since boot) and ``wall_time`` (timestamp).
 from __future__ import annotations
 
 import json
-import math
 import os
 import queue
 import threading
@@ -62,18 +61,15 @@ from quadsitl.log.sample import (
     tracking_errors,
 )
 from quadsitl.log.reference_polyline import reference_polyline
-from quadsitl.log.rerun_layout import (  # noqa: F401 - re-exported: callers import them from here
-    _CCW,
-    _CW,
+from quadsitl.log.rerun_layout import (
     _ROTOR_COLORS,
     APPLICATION_ID,
     AXES,
-    ENTITIES,
-    TRIPLE,
     Airframe,
     _family,
     airframe_from,
     default_blueprint,
+    log_static_scene,
 )
 from quadsitl.log.series import finite_json
 
@@ -165,7 +161,7 @@ class RerunLogger:
             self._worker.start()
         else:
             self.rec = rec if isinstance(rec, rr.RecordingStream) else rec()
-            self._static_setup(bp)
+            log_static_scene(self.rec, bp, self.airframe)
 
     # ------------------------------------------------------------------ runtime hooks
 
@@ -250,7 +246,7 @@ class RerunLogger:
 
     def _work(self, rec: Any, blueprint: rrb.Blueprint) -> None:
         self.rec = rec if isinstance(rec, rr.RecordingStream) else rec()
-        self._static_setup(blueprint)
+        log_static_scene(self.rec, blueprint, self.airframe)
         while (job := self._queue.get()) is not None:
             job()
         self._finish()
@@ -281,78 +277,6 @@ class RerunLogger:
         self.close()
 
     # ------------------------------------------------------------------ internals
-
-    def _static_setup(self, blueprint: rrb.Blueprint) -> None:
-        rec = self.rec
-        rec.send_blueprint(blueprint)
-        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
-        # home: north and east, 1 m each, so the scene has a scale and a heading
-        rec.log(
-            "/world/home",
-            rr.Arrows3D(
-                origins=[[0.0, 0.0, 0.0]] * 2,
-                vectors=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-                colors=[(214, 39, 40), (44, 160, 44)],
-                labels=["N", "E"],
-                radii=[-1.5],
-            ),
-            static=True,
-        )
-        names = {
-            **{f"/plots/position/{a}": TRIPLE for a in AXES},
-            **{f"/plots/velocity/{a}": TRIPLE for a in AXES},
-            "/plots/attitude_deg/roll": ("estimate", "truth"),
-            "/plots/attitude_deg/pitch": ("estimate", "truth"),
-            "/plots/attitude_deg/yaw": TRIPLE,
-            "/plots/error": ("along-track", "transverse", "norm"),
-            "/plots/thrust/total": ("actual", "commanded"),
-            "/plots/wind": AXES,
-        }
-        palette = {"truth": (31, 119, 180), "reference": (214, 39, 40), "estimate": (44, 160, 44)}
-        for path, labels in names.items():
-            rec.log(
-                path,
-                rr.SeriesLines(
-                    names=list(labels),
-                    colors=[palette.get(lb, _ROTOR_COLORS[i]) for i, lb in enumerate(labels)],
-                ),
-                static=True,
-            )
-        if self.airframe is not None:
-            self._log_airframe(self.airframe)
-
-    def _log_airframe(self, af: Airframe) -> None:
-        rec = self.rec
-        hubs = [np.asarray(p) for p in af.rotor_pos_frd_m]
-        rec.log(
-            "/world/vehicle/airframe/arms",
-            rr.LineStrips3D([[np.zeros(3), h] for h in hubs], colors=[(120, 120, 120)], radii=[-2.5]),
-            static=True,
-        )
-        r = 0.35 * af.arm_m
-        ang = np.linspace(0.0, 2.0 * math.pi, 25)
-        circles = [np.c_[h[0] + r * np.cos(ang), h[1] + r * np.sin(ang), np.full(25, h[2])] for h in hubs]
-        rec.log(
-            "/world/vehicle/airframe/rotors",
-            rr.LineStrips3D(
-                circles,
-                colors=[_CCW if c else _CW for c in af.rotor_ccw],
-                radii=[-2.0],  # UI points: readable at any zoom
-            ),
-            static=True,
-        )
-        rec.log("/world/vehicle", rr.TransformAxes3D(axis_length=0.5 * af.arm_m), static=True)
-        rec.log(
-            "/world/vehicle/thrust",
-            rr.Arrows3D.from_fields(origins=hubs, colors=[(44, 200, 120)] * len(hubs)),
-            static=True,
-        )
-        # a dot of constant screen size, so the vehicle stays visible in a 50 m scene
-        rec.log(
-            "/world/vehicle/airframe/marker",
-            rr.Points3D([[0.0, 0.0, 0.0]], radii=[-5.0], colors=[(255, 255, 255)]),
-            static=True,
-        )
 
     def _indexes(self, t_us: np.ndarray, wall_s: np.ndarray) -> list[rr.TimeColumn]:
         # integer µs, so sim_time is exact (float seconds would land a hair off the tick)

@@ -9,7 +9,8 @@ import pytest
 from rerun.chunk import RrdReader
 
 from quadsitl.log.readers import read_rrd, rrd_entities
-from quadsitl.log.rerun_log import ENTITIES, RerunLogger, airframe_from, open_recording
+from quadsitl.log.rerun_layout import ENTITIES
+from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
 
 from .conftest import ALONG_M, EST_OFFSET_M, EST_ROLL_RAD, TRANSVERSE_M, reference, truth_pos
 

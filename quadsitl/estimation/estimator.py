@@ -13,9 +13,9 @@ out-of-order samples are skipped, never integrated backwards). The filter lives 
 the newest IMU sample. Delayed measurements (position fix, baro, mag: their ``t_us`` is the
 time of *measurement*, delivered after the sensor latency) are compared with the state the
 filter had at that time — a short history of the propagated state, plus the corrections
-applied since — and the resulting correction is carried forward to the present through the
-transition matrix. This is exact for the linear position model, up to using the current
-covariance for the gain.
+applied since (``history.StateHistory``) — and the resulting correction is carried forward to
+the present through the transition matrix. This is exact for the linear position model, up to
+using the current covariance for the gain.
 
 IMU downsampling (as PX4's EKF2): ``on_imu`` only checks a sample and adds its delta angle
 and delta velocity to running sums; attitude and position are propagated over the summed
@@ -34,13 +34,13 @@ Hot path (``on_imu``, ``estimate``) in plain floats.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import Vec3
 from quadsitl.estimation.attitude import MahonyFilter
 from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.estimation.history import StateHistory
 from quadsitl.estimation.position_kf import PositionKf
 
 __all__ = ["Estimator", "EstimatorConfig"]
@@ -70,10 +70,8 @@ class Estimator:
         self._yaw0 = float(initial_yaw_rad)
         self._dt_max = cfg.imu_dt_max_s
         self._dt_max_us = int(cfg.imu_dt_max_s * 1e6)
-        self._hist_us = int(cfg.history_s * 1e6)
         self._align_us = int(cfg.align_s * 1e6)
         self._pos_timeout_us = int(cfg.position_timeout_s * 1e6)
-        self._hcap = max(64, int(4 * cfg.history_s * 1000))  # trim when 4× the window at 1 kHz
         self._acc_lpf_per_s = 1.0 / cfg.acc_kin_tau_s
         # IMU bookkeeping
         self._t_imu: int | None = None  # the filter's time: the newest sample propagated
@@ -91,22 +89,17 @@ class Estimator:
         self._acc_kin: Vec3 = (0.0, 0.0, 0.0)  # low-passed d/dt of the filter velocity
         self._v_last: Vec3 = (0.0, 0.0, 0.0)
         self._t_cov: int | None = None  # time the covariances were last propagated to
-        # History of the propagated state (p, v, yaw, a, yaw rate) at propagation times, and
-        # corrections since.
-        self._ht: list[int] = []
-        self._hs: list[tuple[float, ...]] = []
-        self._log: list[tuple[int, int, int, float, float, float]] = []
+        # The propagated states and the corrections since: for delayed measurements
+        self.history = StateHistory(cfg.history_s, self._dt_max_us)
         # Position fix bookkeeping
         self._t_fix: int | None = None
         self._fix_pos: Vec3 = self._initial_pos  # type: ignore[assignment]
         self._fix_t_us = 0
         self._rejects = 0
-        self._max_delay_us = 0  # the largest sensor latency seen (bounds the correction log)
         self._heading: float | None = None
         self._t_mag: int | None = None
         # Diagnostics
         self.n_refused = 0  # non-finite or malformed samples
-        self.n_stale = 0  # samples older than the history
         self.n_gated = 0  # innovations beyond the gate
         self.n_resets = 0
 
@@ -228,7 +221,6 @@ class Estimator:
         self._v_last = (vx, vy, vz)
         self._t_imu = t
         self._acc_ned = (an, ae, ad)
-        self._ht.append(t)
         # With the state, its rates (bias-free NED acceleration, Euler yaw rate
         # ψ̇ = (R₃₂ q + R₃₃ r) / (1 − R₃₁²)): delayed samples fall between propagations, up
         # to one batch after an entry.
@@ -236,11 +228,9 @@ class Estimator:
         cos2 = 1.0 - r31 * r31
         yaw_rate = 0.0 if cos2 < 1e-6 else (
             2.0 * (y * z + w * x) * (gy - att.by) + (1.0 - 2.0 * (x * x + y * y)) * (gz - att.bz)) / cos2
-        self._hs.append((kf.px, kf.py, kf.pz, vx, vy, vz,
-                         math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
-                         an - kf.bx, ae - kf.by, ad - kf.bz, yaw_rate))
-        if len(self._ht) > self._hcap:
-            self._trim()
+        self.history.append(t, (kf.px, kf.py, kf.pz, vx, vy, vz,
+                                math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+                                an - kf.bx, ae - kf.by, ad - kf.bz, yaw_rate))
 
     def _at_rest(self, gx: float, gy: float, gz: float, ax: float, ay: float, az: float) -> bool:
         fn2 = ax * ax + ay * ay + az * az
@@ -257,49 +247,9 @@ class Estimator:
         self._n_imu = 1
         self._rate = (gx, gy, gz)
         kf = self.kf
-        self._ht.append(t)
-        self._hs.append((kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0))
-
-    def _trim(self) -> None:
-        t_keep = self._t_imu - self._hist_us  # type: ignore[operator]
-        i = bisect_right(self._ht, t_keep) - 1
-        if i > 0:
-            del self._ht[:i]
-            del self._hs[:i]
-        self._log = [c for c in self._log if c[1] >= t_keep]
+        self.history.append(t, (kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0))
 
     # ================================================================= delayed corrections
-    def _state_at(self, t_m: int) -> tuple[float, ...]:
-        """(p, v, yaw) the filter would have had at ``t_m`` given every correction so far."""
-        ht = self._ht
-        i = bisect_right(ht, t_m) - 1
-        if i < 0:
-            i = 0
-        te = ht[i]
-        px, py, pz, vx, vy, vz, yaw, an, ae, ad, yaw_rate = self._hs[i]
-        d = (t_m - te) * 1e-6
-        if d > 0.0:
-            h = 0.5 * d * d
-            px += vx * d + an * h
-            py += vy * d + ae * h
-            pz += vz * d + ad * h
-            vx += an * d
-            vy += ae * d
-            vz += ad * d
-            yaw += yaw_rate * d
-        p = [px, py, pz]
-        v = [vx, vy, vz]
-        for tm, ta, axis, dp, dv, db in self._log:
-            # entries are recorded before any correction applied at the same filter time
-            if ta >= te and tm <= t_m:
-                if axis == 3:
-                    yaw += dp
-                    continue
-                dd = (t_m - tm) * 1e-6
-                p[axis] += dp + dv * dd - 0.5 * db * dd * dd
-                v[axis] += dv - db * dd
-        return p[0], p[1], p[2], v[0], v[1], v[2], yaw
-
     def _propagate_cov(self) -> None:
         t = self._t_imu
         if self._t_cov is None or t is None or t <= self._t_cov:
@@ -326,29 +276,8 @@ class Estimator:
             ak.update_pos(s)
         else:
             ak.update_vel(s)
-        self._log.append((t_m, self._t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
+        self.history.record((t_m, self._t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
         return True
-
-    def _measurement_time(self, t_us: int) -> int | None:
-        """Clamp a sample's measurement time to the filter's; None if older than the history."""
-        t_imu = self._t_imu
-        if t_imu is None:
-            return None
-        if t_us > t_imu:
-            return t_imu
-        delay = t_imu - t_us
-        if delay > self._hist_us:
-            self.n_stale += 1
-            return None
-        if delay > self._max_delay_us:
-            self._max_delay_us = delay
-        if len(self._log) > 12:
-            # Corrections applied before the oldest time any sensor still reports are in the
-            # history already: drop them (keeps the look-up short).
-            keep = t_imu - self._max_delay_us - self._dt_max_us
-            self._log = [c for c in self._log if c[1] >= keep]
-        t0 = self._ht[0]
-        return t0 if t_us < t0 else t_us  # older than the history (just after a reset)
 
     # ================================================================= position fixes
     def on_position(self, s: PositionFixSample) -> None:
@@ -368,7 +297,7 @@ class Estimator:
             self._reset_to_fix(s, 0.0)
             self._t_fix = s.t_us
             return
-        t_m = self._measurement_time(s.t_us)
+        t_m = self.history.measurement_time(s.t_us, self._t_imu)
         if t_m is None:
             return
         self._propagate_cov()
@@ -384,13 +313,13 @@ class Estimator:
             self._t_fix = self._t_imu
             self._rejects = 0
             return
-        hist = self._state_at(t_m)
+        hist = self.history.state_at(t_m)
         r = _pos_var(s)
         ok = True
         for axis, z in enumerate((px, py, pz)):
             ok &= self._correct(axis, 0, z - hist[axis], r, t_m, True)
         if vel is not None:
-            hist = self._state_at(t_m)
+            hist = self.history.state_at(t_m)
             rv = _vel_var(s)
             for axis, z in enumerate(vel):
                 ok &= self._correct(axis, 1, z - hist[3 + axis], rv, t_m, True)
@@ -414,10 +343,8 @@ class Estimator:
             ax.reset(pos_var=pos_var, vel_var=vel_var)
         self._v_last = (kf.vx, kf.vy, kf.vz)  # a reset is not an acceleration
         # The history no longer describes this trajectory: restart it at the reset.
-        self._log.clear()
-        if self._t_imu is not None:
-            self._ht[:] = [self._t_imu]
-            self._hs[:] = [(kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0)]
+        self.history.restart(self._t_imu, (kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(),
+                                           0.0, 0.0, 0.0, 0.0))
         self.n_resets += 1
 
     # ================================================================= barometer
@@ -430,11 +357,11 @@ class Estimator:
             return
         if self._pn:
             self._propagate()
-        t_m = self._measurement_time(s.t_us)
+        t_m = self.history.measurement_time(s.t_us, self._t_imu)
         if t_m is None:
             return
         self._propagate_cov()
-        hist = self._state_at(t_m)
+        hist = self.history.state_at(t_m)
         r = self.cfg.baro_std_m * self.cfg.baro_std_m
         self._correct(2, 0, -alt - hist[2], r, t_m, True)
 
@@ -447,7 +374,7 @@ class Estimator:
         self._heading = h
         if self._pn:
             self._propagate()
-        t_m = self._measurement_time(s.t_us)
+        t_m = self.history.measurement_time(s.t_us, self._t_imu)
         if t_m is None:
             return
         cfg = self.cfg
@@ -461,10 +388,10 @@ class Estimator:
         if t_m - self._t_first_imu < self._align_us:
             kp *= cfg.align_gain
             ki = 0.0
-        yaw_then = self._state_at(t_m)[6]
+        yaw_then = self.history.state_at(t_m)[6]
         err = (h - yaw_then + math.pi) % _TWO_PI - math.pi
         applied = self.att.correct_heading(err, 1.0 - math.exp(-kp * dt), ki * dt)
-        self._log.append((t_m, self._t_imu, 3, applied, 0.0, 0.0))  # type: ignore[arg-type]
+        self.history.record((t_m, self._t_imu, 3, applied, 0.0, 0.0))  # type: ignore[arg-type]
 
     # ================================================================= output
     def estimate(self, t_us: int) -> StateEstimate:
@@ -519,6 +446,11 @@ class Estimator:
         )
 
     # ================================================================= diagnostics
+    @property
+    def n_stale(self) -> int:
+        """Samples older than the history, dropped."""
+        return self.history.n_stale
+
     @property
     def gyro_bias_frd_rad_s(self) -> Vec3:
         if self._pn:

@@ -22,3 +22,14 @@ def test_each_command_has_help(command: str) -> None:
                          capture_output=True, text=True, timeout=60, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("usage: quadsitl " + command)
+
+
+@pytest.mark.parametrize("module", ["quadsitl", "quadsitl.cli"])
+def test_python_dash_m_runs_the_command(module: str) -> None:
+    out = subprocess.run([sys.executable, "-m", module, "key", "--help"],
+                         capture_output=True, text=True, timeout=60, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("usage: quadsitl key")
+    bad = subprocess.run([sys.executable, "-m", module, "no-such-verb"],
+                         capture_output=True, text=True, timeout=60, check=False)
+    assert bad.returncode == 2 and "invalid choice" in bad.stderr

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 from qsconfig import SchemaError
-from quadsitl.control.registry import DEFAULT_CHOICE
 from quadsitl.campaign.spec import (
     _MISSING,
     Campaign,
@@ -29,6 +28,7 @@ from quadsitl.campaign.spec import (
     get_path,
     set_path,
 )
+from quadsitl.control.registry import DEFAULT_CHOICE
 
 SEED_MAX = 2**31 - 1
 
@@ -206,11 +206,11 @@ def _check_scenario(sc: Mapping[str, Any], source: str, what: str, *, key: str =
     try:
         scenario = scenario_from_mapping(sc, source)
         if scenario.is_path:
-            from mission.path import path_reference_from_spec
+            from mission.paths import path_reference_from_spec
 
             path_reference_from_spec(scenario.reference_spec)
         else:
-            from mission.references import trajectory_from_spec
+            from mission.trajectory_specs import trajectory_from_spec
 
             trajectory_from_spec(scenario.reference_spec)
         if controller:

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_rotvec, quat_mul
+from mission.flat_reference import FlatReference
 from qsconfig import SchemaError
-from mission.reference import FlatReference
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.gpi import make
 
@@ -153,7 +153,12 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injecte
 
 def test_tustin_moves_the_poles_and_pole_matching_does_not():
     """Why the default is pole-matched: the 7th-order loop is too sensitive for Tustin."""
-    from quadsitl.control.gpi.design import AxisPoles, Discretisation, design_axis, sampled_closed_loop
+    from quadsitl.control.gpi.design import (
+        AxisPoles,
+        Discretisation,
+        design_axis,
+        sampled_closed_loop,
+    )
 
     axis = AxisPoles(poles=tuple(tuple(p) for p in POLES_XY))
     want = np.sort_complex(np.array([complex(*p) for p in POLES_XY]))

@@ -8,9 +8,20 @@ import math
 import numpy as np
 import pytest
 
+from mission.paths import (
+    Circle,
+    Helix,
+    Line,
+    MotionMode,
+    PiecewiseProfile,
+    PolyGraph,
+    WaypointSpline,
+    YawMode,
+    frame,
+    path_reference_from_spec,
+    project,
+)
 from qsconfig import SchemaError
-from mission.path import (Circle, Helix, Line, MotionMode, PiecewiseProfile, PolyGraph, WaypointSpline,
-                          YawMode, frame, path_reference_from_spec, project)
 
 CURVES = {
     "line": Line(origin_ned_m=(1.0, 2.0, -3.0), direction_ned=(1.0, -2.0, 0.5)),
@@ -144,7 +155,7 @@ def test_frame_is_right_handed_and_defined_at_inflection_points() -> None:
 
 
 def test_vertical_paths_are_refused() -> None:
-    from mission.path import PathError
+    from mission.paths import PathError
 
     with pytest.raises(PathError, match="vertical"):
         Line(origin_ned_m=(0, 0, 0), direction_ned=(0, 0, -1))

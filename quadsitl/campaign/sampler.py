@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from qsconfig import SchemaError
+from quadsitl.control.registry import DEFAULT_CHOICE
 from quadsitl.campaign.spec import (
     _MISSING,
     Campaign,
@@ -28,7 +29,6 @@ from quadsitl.campaign.spec import (
     get_path,
     set_path,
 )
-from quadsitl.control.registry import DEFAULT_CHOICE
 
 SEED_MAX = 2**31 - 1
 

@@ -189,9 +189,9 @@ def _start(args) -> int:
 
 def _validate(args) -> int:
     from firmware_sim.profile import load_vehicle_profile
+    from qsconfig import SchemaError
     from mission.formats import load_mission
     from mission.geo import GeoPoint
-    from qsconfig import SchemaError
     from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
     from quadsitl.params import ParamTable
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
@@ -229,8 +229,9 @@ def _convert(args) -> int:
     import dataclasses
 
     from mission.formats import load_mission, save_mission
-    from mission.formats.common import local_items, to_global
     from mission.geo import GeoPoint
+
+    from mission.formats.common import local_items, to_global
 
     m = load_mission(args.input)
     if args.home:

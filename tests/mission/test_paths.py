@@ -8,19 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from mission.paths import (
-    Circle,
-    Helix,
-    Line,
-    MotionMode,
-    PiecewiseProfile,
-    PolyGraph,
-    WaypointSpline,
-    YawMode,
-    frame,
-    path_reference_from_spec,
-    project,
-)
+from mission.paths import (Circle, Helix, Line, MotionMode, PiecewiseProfile, PolyGraph, WaypointSpline,
+                          YawMode, frame, path_reference_from_spec, project)
 from qsconfig import SchemaError
 
 CURVES = {

@@ -9,23 +9,14 @@ import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_euler
+from mission.paths import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile, YawCommand, YawMode
 from mission.flat_reference import FlatReference
-from mission.paths import (
-    Circle,
-    Line,
-    MotionCommand,
-    MotionMode,
-    PathReference,
-    PiecewiseProfile,
-    YawCommand,
-    YawMode,
-)
 from qsconfig import SchemaError
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
-from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.metrics import PathMetrics
+from quadsitl.estimation.estimate import StateEstimate
 
 
 def _model(max_thrust: float = 10.0) -> VehicleModel:

@@ -7,11 +7,21 @@ current smooth reference). The MAVLink link calls the request methods (``arm``, 
 ``takeoff``, ...) which answer with a ``Reply``; what the vehicle has to say (STATUSTEXT,
 MISSION_ITEM_REACHED) is queued as events, drained by the link.
 
-Positions are NED metres relative to home (flat ground at z = 0). Every move is planned from
-the end of the current reference as a queue of steps (go-to, wait, descend, item reached),
-each turned into a smooth ``motion`` trajectory when it starts, so requests can re-plan at any
-time. Mission items (``mission.mavlink_items.MissionItem``, PX4 semantics: seq 0 is flown)
-become steps one item at a time.
+A thin composition of four parts, each a plain object owning its state:
+
+- ``modes.ModeMachine``: armed, flying, the mode; arming checks, what a mode needs, touchdown;
+- ``sequencer.Sequencer``: the commander's own moves (take-off, go-to, brake, land, RTL);
+- ``failsafe.FailsafeMonitor``: link loss, offboard loss, geofence, battery, position loss;
+- ``mission_runner.MissionRunner``: the uploaded mission and the planned mission being flown.
+
+A mode changes in one place, ``_enter``: as PX4's flight mode manager does with its flight
+tasks, the new mode's task is activated with the previous task's last setpoint (a moving
+reference first brakes from where it is, so the hand-over is bumpless), and only after
+``ModeMachine.mode_refusal`` checked the mode's needs (``state.TRANSITIONS``).
+
+Positions are NED metres relative to home (flat ground at z = 0). Mission items
+(``mission.mavlink_items.MissionItem``, PX4 semantics: seq 0 is flown) are planned by
+``guidance.mission.plan_mission`` (the one mission executor) when the mission starts.
 
 Link-loss timers run on simulated time, scaled: ``time_scale`` is simulated seconds per wall
 second (the ``--speed`` factor, or the measured one at ``--speed max``), because the peers'
@@ -24,115 +34,75 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from firmware_sim.bus import SensorId, SensorStatus
+from firmware_sim.bus import SensorStatus
 from mission.geo import GeoPoint
 from mission.mavlink_items import Cmd, MissionItem
-from mission.reference import FlatReference, Trajectory, Vec3
+from mission.reference import FlatReference, Vec3
 from quadsitl.commander.battery import Battery
-from quadsitl.commander.failsafe import FailsafeMixin
-from quadsitl.commander.items import ItemsMixin
-from quadsitl.commander.steps import Goto, Land, SequencerMixin, StartPlan, Step, Stop, Then
-from quadsitl.commander.motion import Hold, Limits
+from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
+from quadsitl.commander.mission_runner import MissionRunner, Outcome
+from quadsitl.commander.modes import ModeMachine
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.state import (
-    ARMABLE_MODES,
-    OK,
-    Event,
-    LandedState,
-    MissionState,
-    Mode,
-    Need,
-    Reply,
-    Result,
-    Severity,
-    StatusText,
-    check_transition,
-)
+from quadsitl.commander.sequencer import Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, land_steps, rtl_steps
+from quadsitl.commander.state import OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.guidance.mission import MissionParams, PlanError, item_ned, limits_from_model, plan_mission
 from quadsitl.params import ParamTable
 
 
-class _Frozen:
-    """The reference at one instant, kept while the next move is planned (Stop brakes from it)."""
-
-    duration_s = 0.0
-
-    def __init__(self, ref: FlatReference) -> None:
-        self._ref = ref
-
-    def sample(self, t_s: float) -> FlatReference:
-        return self._ref
-
-
-class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
-    def __init__(
-        self,
-        params: ParamTable,
-        home: GeoPoint,
-        *,
-        time_scale: float = 1.0,
-        model: VehicleModel | None = None,
-    ) -> None:
-        # With a vehicle model, missions are planned by guidance.plan_mission (splines, TFL
-        # paths, feasibility); without one, item by item with the commander's own moves.
-        self.model = model
-        self._mplan = None  # guidance.mission.MissionPlan being flown
-        self._mplan_t0_us = 0
-        self._mplan_off = 0
-        self._mplan_last_s = -1.0
-        self._final_pending = False
-        self._mplan_prev_us: int | None = None
-        self._gate_held_s = 0.0
+class Commander:
+    def __init__(self, params: ParamTable, home: GeoPoint, *, model: VehicleModel, time_scale: float = 1.0) -> None:
         self.params = params
         self.home = home
-        self.time_scale = time_scale
-        self.armed = False
-        self.mode = Mode.HOLD
-        self.flying = False  # rotors commanded (Setpoint.armed)
+        self.model = model  # the planner's feasibility limits
+        self._events: list[Event] = []
+        self.modes = ModeMachine(params)
+        self.moves = Sequencer(params)
+        self.failsafe = FailsafeMonitor(params, self._events, time_scale)
+        self.runner = MissionRunner(params, self._events)
         self.on_ground = True
-        self.mission: tuple[MissionItem, ...] = ()
-        self.mission_seq = 0
-        self.mission_state = MissionState.NO_MISSION
-        self.speed_override_m_s: float | None = None
-        self.controller_override: str | None = None
         self.est: StateEstimate | None = None
         self.sensors: SensorStatus | None = None
         self.battery = Battery(
             params.get("BAT1_CAPACITY"), params.get_int("BAT1_N_CELLS"),
             params.get("BAT1_R_INTERNAL"), params.get("QS_HOVER_POWER"),
         )
-        self._events: list[Event] = []
-        self._steps: list[Step] = []
-        self._step: Step | None = None
-        self._step_t0_us = 0
-        self._traj: Trajectory = Hold((0.0, 0.0, 0.0), 0.0)
-        self._traj_t0_us = 0
         self._offboard: OffboardFilter | None = None
         self._offboard_target: OffboardTarget | None = None
-        self._offboard_t_us: int | None = None
-        self._gcs_t_us: int | None = None
-        self._gcs_lost = False
-        self._fence_breached = False
-        self._landed_t_us: int | None = None
-        self._battery_warned = False
-        self.position_lost = False  # in flight without a valid position estimate (failsafe.py)
         self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
         self._t_us = 0
         self._last_setpoint: Setpoint | None = None
 
+    # ================================================================ the parts' state, read
+    armed = property(lambda self: self.modes.armed)
+    mode = property(lambda self: self.modes.mode)
+    flying = property(lambda self: self.modes.flying)
+    position_lost = property(lambda self: self.failsafe.position_lost)
+    mission = property(lambda self: self.runner.items)
+    mission_seq = property(lambda self: self.runner.seq)
+    mission_state = property(lambda self: self.runner.state)
+
+    @property
+    def time_scale(self) -> float:
+        return self.failsafe.time_scale
+
+    @time_scale.setter
+    def time_scale(self, value: float) -> None:
+        self.failsafe.time_scale = value
+
     # ================================================================ runtime side
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
         """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
-        if self._mplan is not None:
-            ctrl, ref = self._mplan.setpoint((t_us - self._mplan_t0_us) * 1e-6, mission_start_s=self._mplan_t0_us * 1e-6)
+        if self.runner.flying:
+            ctrl, ref = self.runner.setpoint(t_us)
             return Setpoint(controller=ctrl, ref=ref, armed=self.armed and self.flying)
         if self.mode is Mode.OFFBOARD and self._offboard is not None:
             ref = self._offboard.step(t_us)
         else:
-            ref = self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
+            ref = self.moves.sample(t_us)
         ctrl, armed = self.controller_name(), self.armed and self.flying
         last = self._last_setpoint
         if last is not None and last.ref is ref and last.controller == ctrl and last.armed == armed:
@@ -141,39 +111,27 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         return last
 
     def controller_name(self) -> str:
-        """The controller of the commander's own moves (trajectories), from the choice in
-        force: a USER_4 item of an unplanned mission, else QS_CTRL; QS_CTRL_GND near the ground."""
-        choice = self.controller_override or self.params.controller_choice()
-        step = self._step
-        if (isinstance(step, Goto) and step.takeoff) or isinstance(step, Land):
+        """The controller of the commander's own moves (trajectories), from QS_CTRL;
+        QS_CTRL_GND near the ground (take-off climbs and landings)."""
+        choice = self.params.controller_choice()
+        if self.moves.taking_off or self.moves.landing:
             choice = self.params.controller_choice("QS_CTRL_GND")
         if self.position_lost:
             return "pid"  # the descent without a fix: PID holds level on the baro (failsafe.py)
         return controller_for(choice, RefKind.TRAJECTORY)
 
     def reference(self, t_us: int) -> FlatReference:
-        if self._mplan is not None:
-            _, ref = self._mplan.setpoint((t_us - self._mplan_t0_us) * 1e-6, mission_start_s=self._mplan_t0_us * 1e-6)
-            if isinstance(ref, FlatReference):
-                return ref
-            est = self.est
-            pos = est.pos_ned_m if est is not None else (0.0, 0.0, 0.0)
-            return FlatReference(pos_ned_m=pos, yaw_rad=est.yaw_rad if est is not None else 0.0)
+        if self.runner.flying:
+            return self.runner.reference(t_us, self.est)
         if self.mode is Mode.OFFBOARD and self._offboard is not None:
             return self._offboard.step(t_us)
-        return self._traj.sample((t_us - self._traj_t0_us) * 1e-6)
+        return self.moves.sample(t_us)
 
-    def update(
-        self,
-        t_us: int,
-        est: StateEstimate,
-        on_ground: bool,
-        sensors: SensorStatus | None,
-        thrust_n: float,
-    ) -> None:
+    def update(self, t_us: int, est: StateEstimate, on_ground: bool, sensors: SensorStatus | None,
+               thrust_n: float) -> None:
         """Timers, failsafes, landing detection and step sequencing (a few tens of Hz)."""
         dt = max(0.0, (t_us - self._t_us) * 1e-6)
-        self._t_us = t_us
+        self._t_us = self.moves.now_us = t_us
         self.est = est
         self.sensors = sensors
         self.on_ground = on_ground
@@ -182,31 +140,33 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         bat.r_ohm, bat.w_per_kg = p.get("BAT1_R_INTERNAL"), p.get("QS_HOVER_POWER")
         bat.step(dt, thrust_n, self.armed)
         self._check_landing(t_us, est, on_ground)
+        fs = self.failsafe
         if self.armed:
-            self._check_link_loss(t_us)
-            self._check_offboard_loss(t_us)
-            self._check_geofence(t_us, est)
-            self._check_battery()
-        self._check_position_loss(t_us, est)
+            self._react(fs.link_loss(t_us, flying=self.flying), t_us)
+            if self.mode is Mode.OFFBOARD and not fs.offboard_fresh(t_us):
+                self.say(Severity.CRITICAL, "Offboard setpoints lost: holding")
+                self._enter(Mode.HOLD, t_us)
+            self._react(fs.geofence(est), t_us)
+            fs.battery(self.battery.soc)
+        self._react(fs.position(est, flying=self.flying, landing=self.mode is Mode.LAND and self.moves.landing), t_us)
         self._sequence(t_us, est)
 
     def fault(self, t_us: int, reason: str) -> None:
         """An internal error in guidance: drop every plan and hold where the vehicle is."""
-        self._mplan = None
+        self.runner.stop()
         self._offboard = None
-        self._steps.clear()
-        self._step = None
+        self.moves.clear()
         est = self.est
         if est is not None:
             z = min(est.pos_ned_m[2], 0.0)
-            self._set_traj(Hold((est.pos_ned_m[0], est.pos_ned_m[1], z), est.yaw_rad), t_us)
-        self.mode = Mode.HOLD
-        if self.mission_state is MissionState.ACTIVE:
-            self.mission_state = MissionState.PAUSED
+            self.moves.hold((est.pos_ned_m[0], est.pos_ned_m[1], z), est.yaw_rad, t_us)
+        self.modes.mode = Mode.HOLD
+        self.runner.pause()
         self.say(Severity.CRITICAL, f"Guidance fault, holding: {reason}"[:200])
 
     def drain_events(self) -> list[Event]:
-        ev, self._events = self._events, []
+        ev = list(self._events)
+        self._events.clear()  # the parts hold this list: empty it in place
         return ev
 
     def say(self, severity: Severity, text: str) -> None:
@@ -217,11 +177,11 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
     def landed_state(self) -> LandedState:
         if not self.flying and self.on_ground:
             return LandedState.ON_GROUND
-        if isinstance(self._step, Goto) and self._step.takeoff:
+        if self.moves.taking_off:
             return LandedState.TAKEOFF
-        if isinstance(self._step, Land):
+        if self.moves.landing:
             return LandedState.LANDING
-        return LandedState.ON_GROUND if self.on_ground and not self.flying else LandedState.IN_AIR
+        return LandedState.IN_AIR
 
     def _satisfied(self) -> frozenset[Need]:
         s = {Need.HOME}
@@ -231,51 +191,25 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             s.add(Need.POSITION)
         if self.flying:
             s.add(Need.AIRBORNE)
-        if self._offboard_fresh(self._t_us):
+        if self.failsafe.offboard_fresh(self._t_us):
             s.add(Need.OFFBOARD_STREAM)
         return frozenset(s)
 
     def prearm_reason(self) -> str | None:
         """None when arming is allowed, else why not (also SYS_STATUS PREARM_CHECK)."""
-        est = self.est
-        if est is None:
-            return "no state estimate yet"
-        if not est.attitude_valid:
-            return "attitude estimate not valid"
-        if not est.position_valid and not self.params.get_int("COM_ARM_WO_GPS"):
-            return "no valid position estimate"
-        st = self.sensors
-        if st is not None:
-            for sensor in (SensorId.IMU, SensorId.MAG, SensorId.BARO, SensorId.POSITION):
-                if sensor in st.present and sensor not in st.healthy:
-                    if sensor is SensorId.POSITION and self.params.get_int("COM_ARM_WO_GPS"):
-                        continue
-                    return f"{sensor.value} sensor unhealthy"
-            if SensorId.IMU not in st.present:
-                return "no IMU"
-        if self.battery.soc <= self.params.get("BAT_LOW_THR"):
-            return f"battery low ({self.battery.soc * 100:.0f} %)"
-        return None
+        return self.modes.prearm_reason(self.est, self.sensors, self.battery.soc)
 
     # ================================================================ requests (from the link)
     def arm(self, t_us: int, *, force: bool = False) -> Reply:
         if self.armed:
             return OK
         if not force:
-            if not self.on_ground:
-                return self._deny("Arming denied: not landed")
-            if self.mode not in ARMABLE_MODES:
-                return self._deny(f"Arming denied: not in {self.mode.value} mode")
-            reason = self.prearm_reason()
-            if reason:
-                return self._deny(f"Preflight Fail: {reason}", Result.DENIED)
-            if self.mode is Mode.MISSION and not self.mission:
-                return self._deny("Preflight Fail: no mission")
-        self.armed = True
-        self.flying = False
-        self._landed_t_us = None
-        self._gcs_lost = False
-        self._fence_breached = False
+            refusal = self.modes.arm_refusal(on_ground=self.on_ground, prearm=self.prearm_reason(),
+                                             has_mission=bool(self.mission))
+            if refusal:
+                return self._deny(*refusal)
+        self.modes.set_armed(True)
+        self.failsafe.on_arm()
         self.say(Severity.INFO, "Armed")
         self._enter(self.mode, t_us)  # Takeoff/Mission/Offboard start flying on arm
         return OK
@@ -285,11 +219,9 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             return OK
         if self.flying and not self.on_ground and not force:
             return self._deny("Disarming denied: not landed")
-        self.armed = False
-        self.flying = False
-        self._mplan = None
-        self._steps.clear()
-        self._step = None
+        self.modes.set_armed(False)
+        self.runner.stop()
+        self.moves.clear()
         self._hold_here(t_us)
         self.say(Severity.INFO, f"Disarmed{(' (' + reason + ')') if reason else ''}")
         return OK
@@ -297,16 +229,9 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
     def set_mode(self, mode: Mode, t_us: int) -> Reply:
         if mode is self.mode and mode not in (Mode.TAKEOFF, Mode.LAND, Mode.RTL, Mode.HOLD):
             return OK
-        reason = check_transition(mode, self._satisfied())
-        if reason:
-            return self._deny(f"Mode change denied: {reason}")
-        if self.position_lost and self.flying and mode is not Mode.LAND:
-            # holding needs a position too: the position-loss descent goes on (failsafe.py)
-            return self._deny(f"Mode change denied: {mode.value}: needs {Need.POSITION.value}")
-        if mode is Mode.RTL and not self.flying:
-            return self._deny("RTL denied: not flying", Result.TEMPORARILY_REJECTED)
-        if mode is Mode.LAND and not self.flying and not self.armed:
-            return self._deny("Land denied: landed", Result.TEMPORARILY_REJECTED)
+        refusal = self.modes.mode_refusal(mode, self._satisfied(), position_lost=self.position_lost)
+        if refusal:
+            return self._deny(*refusal)
         self._enter(mode, t_us)
         return OK
 
@@ -329,29 +254,26 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             return self._deny("Land denied: disarmed", Result.TEMPORARILY_REJECTED)
         self._enter(Mode.LAND, t_us)
         if not self.flying:
-            self._landed_t_us = t_us  # already on the ground: disarm after COM_DISARM_LAND
+            self.modes.landed_t_us = t_us  # already on the ground: disarm after COM_DISARM_LAND
         return OK
 
     def start_mission(self, t_us: int, first: int | None = None) -> Reply:
         if not self.mission:
             return self._deny("Mission start denied: no mission")
+        r = self.runner
         if first is not None and 0 <= first < len(self.mission):
-            self.mission_seq = first
-        if self.mission_state is MissionState.COMPLETE:
-            self.mission_seq = 0 if first is None else self.mission_seq
-        return self.set_mode(Mode.MISSION, t_us) if self.mode is not Mode.MISSION else self._restart_mission(t_us)
-
-    def _restart_mission(self, t_us: int) -> Reply:
-        self._enter(Mode.MISSION, t_us)
+            r.seq = first
+        if r.state is MissionState.COMPLETE:
+            r.seq = 0 if first is None else r.seq
+        if self.mode is not Mode.MISSION:
+            return self.set_mode(Mode.MISSION, t_us)
+        self._enter(Mode.MISSION, t_us)  # restart from mission_seq
         return OK
 
     def set_mission(self, items: Sequence[MissionItem], t_us: int) -> None:
         """A new mission was accepted by the mission server (the old one is replaced)."""
-        self.mission = tuple(items)
-        self.mission_seq = 0
-        self.speed_override_m_s = None
-        self.controller_override = None
-        self.mission_state = MissionState.NOT_STARTED if items else MissionState.NO_MISSION
+        self.runner.set_items(items)
+        self.moves.speed_override_m_s = None
         if self.mode is Mode.MISSION:
             self._enter(Mode.HOLD, t_us)
             self.say(Severity.WARNING, "Mission changed: holding")
@@ -359,11 +281,11 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
     def set_mission_current(self, seq: int, t_us: int) -> Reply:
         if not 0 <= seq < len(self.mission):
             return self._deny(f"Mission item {seq} does not exist ({len(self.mission)} items)")
-        self.mission_seq = seq
+        self.runner.seq = seq
         if self.mode is Mode.MISSION and self.armed:
             self._enter(Mode.MISSION, t_us)
         elif self.mission_state is MissionState.COMPLETE:
-            self.mission_state = MissionState.PAUSED
+            self.runner.state = MissionState.PAUSED
         return OK
 
     def reposition(self, t_us: int, pos_ned_m: Vec3 | None, yaw_rad: float | None, speed_m_s: float | None) -> Reply:
@@ -381,18 +303,15 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
     def change_speed(self, speed_m_s: float) -> Reply:
         if not 0.0 < speed_m_s <= 50.0:
             return self._deny(f"Speed {speed_m_s:g} m/s out of range")
-        self.speed_override_m_s = speed_m_s
+        self.moves.speed_override_m_s = speed_m_s
         return OK
 
     def on_gcs_heartbeat(self, t_us: int) -> None:
-        self._gcs_t_us = t_us
-        if self._gcs_lost:
-            self._gcs_lost = False
-            self.say(Severity.INFO, "Data link regained")
+        self.failsafe.on_gcs_heartbeat(t_us)
 
     def on_offboard_target(self, t_us: int, target: OffboardTarget) -> None:
         self._offboard_target = target
-        self._offboard_t_us = t_us
+        self.failsafe.offboard_t_us = t_us
         if self._offboard is not None:
             self._offboard.target = target
 
@@ -401,26 +320,10 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self.say(Severity.CRITICAL, text)
         return Reply(result, text)
 
-    def _limits(self, speed_h: float | None = None, climb: float | None = None) -> Limits:
-        p = self.params
-        cruise = speed_h or self.speed_override_m_s or p.get("MPC_XY_CRUISE")
-        return Limits(
-            speed_h_m_s=cruise,
-            speed_up_m_s=climb or p.get("MPC_Z_VEL_MAX_UP"),
-            speed_down_m_s=p.get("MPC_Z_VEL_MAX_DN"),
-            acc_h_m_s2=p.get("MPC_ACC_HOR"),
-            acc_v_m_s2=p.get("MPC_ACC_VERT"),
-            yaw_rate_rad_s=math.radians(p.get("MPC_YAWRAUTO_MAX")),
-        )
-
     def _ref_end(self) -> tuple[Vec3, float]:
         """Where the current reference is now (new moves start here)."""
         ref = self.reference(self._t_us)
         return ref.pos_ned_m, ref.yaw_rad
-
-    def _set_traj(self, traj: Trajectory, t_us: int) -> None:
-        self._traj = traj
-        self._traj_t0_us = t_us
 
     def _hold_here(self, t_us: int) -> None:
         if self.flying:
@@ -429,30 +332,51 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             pos, yaw = self.est.pos_ned_m, self.est.yaw_rad
         else:
             pos, yaw = (0.0, 0.0, 0.0), 0.0
-        self._set_traj(Hold(pos, yaw), t_us)
+        self.moves.hold(pos, yaw, t_us)
 
     def _plan(self, t_us: int, steps: list[Step]) -> None:
-        self._steps = list(steps)
-        self._step = None
-        self._start_next(t_us)
+        self._after_moves(self.moves.plan(t_us, steps), t_us)
 
+    def _after_moves(self, progress: Progress, t_us: int) -> None:
+        if progress is Progress.START_PLAN:
+            self._start_plan(t_us)
+        elif progress is Progress.DONE and self.mode is Mode.TAKEOFF:
+            self.modes.mode = Mode.HOLD  # PX4: Takeoff ends in Hold
+            self.say(Severity.INFO, "Takeoff complete: holding")
+
+    def _react(self, reaction: Reaction | None, t_us: int) -> None:
+        if reaction is not None:
+            self._failsafe(reaction.action, t_us, reaction.why)
+
+    def _failsafe(self, action: int, t_us: int, why: str) -> None:
+        """action: 0 none, 1 hold, 2 return, 3 land."""
+        if action == 0 or not self.flying:
+            return
+        target = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}[action]
+        if self.position_lost and target is not Mode.LAND:
+            # hold and return need a position: the position-loss descent goes on
+            self.say(Severity.WARNING, f"Failsafe ({why}): {target.value} needs a position, descending")
+            return
+        self.say(Severity.WARNING, f"Failsafe ({why}): {target.value}")
+        self._enter(target, t_us)
+
+    # ---------------------------------------------------------------- the one place a mode changes
     def _enter(self, mode: Mode, t_us: int) -> None:
         previous = self.mode
-        ref = self.reference(self._t_us)
-        moving = self.flying and math.hypot(*ref.vel_ned_m_s) > 0.3
-        if self._mplan is not None or (self.mode is Mode.OFFBOARD and self._offboard is not None):
+        handover = self.reference(self._t_us)  # the previous task's last setpoint
+        moving = self.flying and math.hypot(*handover.vel_ned_m_s) > 0.3
+        if self.runner.flying or (previous is Mode.OFFBOARD and self._offboard is not None):
             # leave the planned mission / the offboard reference where it is now: every new
             # move starts there (no jump back to an older reference), braking if it moves
-            self._mplan = None
+            self.runner.stop()
             self._offboard = None
-            self._set_traj(_Frozen(ref), t_us)
-        self.mode = mode
-        if previous is Mode.MISSION and mode is not Mode.MISSION and self.mission_state is MissionState.ACTIVE:
-            self.mission_state = MissionState.PAUSED
+            self.moves.freeze(handover, t_us)
+        self.modes.mode = mode
+        if previous is Mode.MISSION and mode is not Mode.MISSION:
+            self.runner.pause()
         if previous is not mode:
             self.say(Severity.INFO, f"Mode {mode.value}")
-        self._steps.clear()
-        self._step = None
+        self.moves.clear()
         if mode is not Mode.OFFBOARD:
             self._offboard = None
         if not self.armed:
@@ -466,40 +390,24 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             else:
                 self._hold_here(t_us)
         elif mode is Mode.TAKEOFF:
-            alt = self._takeoff_alt_m or self.params.get("MIS_TAKEOFF_ALT")
             self._start_flying(t_us)
-
-            def climb() -> list[Step]:
-                (x, y, _), _yaw = self._ref_end()
-                return [Goto((x, y, -alt), None, None, 0.5, takeoff=True)]
-
-            self._plan(t_us, brake + [Then(climb)])
+            self._plan(t_us, brake + [Then(self._takeoff_steps)])
         elif mode is Mode.LAND:
             if not self.flying:
                 self._hold_here(t_us)
                 return
-            self._plan(t_us, brake + [Then(self._land_steps)])
+            self._plan(t_us, brake + [Then(lambda: land_steps(self._ref_end()[0], self.position_lost))])
         elif mode is Mode.RTL:
-            self._plan(t_us, brake + [Then(self._rtl_steps)])
+            self._plan(t_us, brake + [Then(lambda: rtl_steps(self._ref_end()[0], self.params))])
         elif mode is Mode.MISSION:
-            self.mission_state = MissionState.ACTIVE
-            steps: list[Step] = list(brake)
-            if not self.flying:
-                self._start_flying(t_us)
-                first = self.mission[self.mission_seq] if self.mission else None
-                (x, y, _), _ = self._ref_end()
-                if first is not None and first.command == Cmd.NAV_TAKEOFF and self.model is not None:
-                    # the ground phase is flown by QS_CTRL_GND; the plan starts in the air
-                    z = self._item_ned(first)[2]
-                    steps.append(Goto((x, y, min(z, -0.5)), None, None, 0.5, takeoff=True))
-                elif first is None or first.command != Cmd.NAV_TAKEOFF:
-                    # PX4: a mission started on the ground climbs to MIS_TAKEOFF_ALT first
-                    steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.5, takeoff=True))
-            if self.model is not None:
-                steps.append(StartPlan())
-            self._plan(t_us, steps)
+            self.runner.state = MissionState.ACTIVE
+            self._plan(t_us, brake + self._mission_steps(t_us))
         elif mode is Mode.OFFBOARD:
-            pos, yaw = self._ref_end() if self.flying else (self.est.pos_ned_m if self.est else (0.0, 0.0, 0.0), self.est.yaw_rad if self.est else 0.0)
+            est = self.est
+            if self.flying:
+                pos, yaw = self._ref_end()
+            else:
+                pos, yaw = (est.pos_ned_m, est.yaw_rad) if est else ((0.0, 0.0, 0.0), 0.0)
             p = self.params
             f = OffboardFilter(pos, yaw, p.get("MPC_OFF_TAU"), max(p.get("MPC_XY_CRUISE"), 1.0) * 2.0, p.get("MPC_ACC_HOR") * 2.0)
             if self._offboard_target is not None:
@@ -508,14 +416,83 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             self._offboard = f
             self._start_flying(t_us)
 
-    def _start_flying(self, t_us: int) -> None:
+    def _takeoff_steps(self) -> list[Step]:
+        alt = self._takeoff_alt_m or self.params.get("MIS_TAKEOFF_ALT")
+        (x, y, _), _yaw = self._ref_end()
+        return [Goto((x, y, -alt), None, None, 0.5, takeoff=True)]
+
+    def _mission_steps(self, t_us: int) -> list[Step]:
+        """On the ground, the climb first (QS_CTRL_GND's); then the plan from mission_seq."""
+        steps: list[Step] = []
         if not self.flying:
-            self.flying = True
-            self._landed_t_us = None
+            self._start_flying(t_us)
+            first = self.mission[self.mission_seq] if self.mission else None
+            (x, y, _), _ = self._ref_end()
+            if first is not None and first.command == Cmd.NAV_TAKEOFF:
+                # the ground phase is flown by QS_CTRL_GND; the plan starts in the air
+                z = item_ned(first, self.home, self._ref_end()[0])[2]
+                steps.append(Goto((x, y, min(z, -0.5)), None, None, 0.5, takeoff=True))
+            else:
+                # PX4: a mission started on the ground climbs to MIS_TAKEOFF_ALT first
+                steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.5, takeoff=True))
+        return steps + [StartPlan()]
+
+    def _start_flying(self, t_us: int) -> None:
+        if self.modes.start_flying():
             est = self.est
             pos = est.pos_ned_m if est is not None else (0.0, 0.0, 0.0)
             yaw = est.yaw_rad if est is not None else 0.0
             # start from the ground under the vehicle: the reference must not pull it down
-            self._set_traj(Hold((pos[0], pos[1], min(pos[2], 0.0)), yaw), t_us)
+            self.moves.hold((pos[0], pos[1], min(pos[2], 0.0)), yaw, t_us)
 
-    # ---------------------------------------------------------------- monitors
+    def _start_plan(self, t_us: int) -> None:
+        """Plan the mission from mission_seq and from where the reference is, and fly it."""
+        off, items = self.runner.remaining()
+        pos, yaw = self._ref_end()
+        try:
+            plan = plan_mission(
+                items, home=self.home, limits=limits_from_model(self.model),
+                params=MissionParams.from_params(self.params.get), start_pos_ned_m=pos, start_yaw_rad=yaw,
+            )
+        except (PlanError, ValueError) as exc:
+            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
+            self._enter(Mode.HOLD, t_us)
+            return
+        except Exception as exc:  # noqa: BLE001 - a planner bug must not take the vehicle down
+            self.say(Severity.CRITICAL, f"Mission planner failed ({type(exc).__name__}: {exc}); holding")
+            self._enter(Mode.HOLD, t_us)
+            return
+        for line in plan.statustexts:
+            self.say(Severity.NOTICE, line)
+        self.runner.start(plan, off, t_us)
+
+    # ---------------------------------------------------------------- each update
+    def _check_landing(self, t_us: int, est: StateEstimate, on_ground: bool) -> None:
+        m = self.modes
+        if not m.armed:
+            return
+        if m.flying and self.moves.landing and m.touched_down(est, on_ground):
+            m.landed(t_us)
+            mission = self.mode is Mode.MISSION
+            self.say(Severity.INFO, "Landing detected: mission finished" if mission else "Landing detected")
+            self.moves.clear()
+            self._hold_here(t_us)
+            if mission:
+                self.runner.state = MissionState.COMPLETE
+        if m.disarm_due(t_us):
+            self.disarm(t_us, reason="landed")
+            m.landed_t_us = None
+            if self.mode is not Mode.MISSION:
+                m.mode = Mode.HOLD
+
+    def _sequence(self, t_us: int, est: StateEstimate) -> None:
+        if self.runner.flying:
+            outcome = self.runner.update(t_us, est, on_ground=self.on_ground, flying=self.flying)
+            if outcome is Outcome.LAND_NOW:
+                pos, yaw = self.runner.land_from  # the plan is dropped: hold its end, land from there
+                self.moves.hold(pos, yaw, t_us)
+                self._plan(t_us, [Land()])
+            elif outcome is Outcome.LANDED:
+                self.modes.landed(t_us)
+            return
+        self._after_moves(self.moves.update(t_us, est), t_us)

@@ -18,9 +18,12 @@ from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.state import TRANSITIONS, LandedState, MissionState, Mode, Need, Result, check_transition
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from firmware_sim.profile import load_vehicle_profile
 
 HOME = GeoPoint(lat_deg=47.0, lon_deg=8.0, alt_amsl_m=400.0)
 ALL = frozenset(SensorId)
+MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))
 DT_US = 20_000
 
 
@@ -35,7 +38,7 @@ class Perfect:
 
     def __init__(self, c: Commander | None = None) -> None:
         self.params = ParamTable() if c is None else c.params
-        self.c = c or Commander(self.params, HOME)
+        self.c = c or Commander(self.params, HOME, model=MODEL)
         self.t = 0
         self.pos = (0.0, 0.0, 0.0)
         self.c.update(0, est_at(0, self.pos), True, SensorStatus(present=ALL, healthy=ALL), 0.0)
@@ -147,7 +150,7 @@ def test_geofence_breach_holds():
     assert math.hypot(v.pos[0], v.pos[1]) < 15.0  # stopped soon after the breach
 
 
-def test_mission_without_model_flies_items_and_reports_progress():
+def test_mission_flies_items_and_reports_progress():
     from mission.mavlink_items import item_from_wire
     from mission.geo import geodetic_from_ned
 

@@ -18,7 +18,10 @@ from quadsitl.commander.commander import Commander
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.link.core import LinkCore
 from quadsitl.params import ParamTable
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from firmware_sim.profile import load_vehicle_profile
 
+MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))
 HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 
 
@@ -54,7 +57,7 @@ class Wire:
 
     def __init__(self, *, system_id: int = 1, **link_options) -> None:
         self.params = ParamTable()
-        self.commander = Commander(self.params, HOME)
+        self.commander = Commander(self.params, HOME, model=MODEL)
         self.vehicle = HandVehicle(self.commander, estimate=rest_estimate())
         self.stored: list[tuple] = []
         self.link = LinkCore(self.vehicle, self.params, system_id=system_id,

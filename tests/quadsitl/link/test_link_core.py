@@ -251,7 +251,7 @@ def test_gcs_heartbeats_are_tracked_per_peer():
     w.send(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
     peer = w.link.heartbeat.peers[(255, 190)]
     assert peer.count == 2 and peer.type == M.MAV_TYPE_GCS and peer.last_t_us == w.t_us
-    assert w.commander._gcs_t_us == w.t_us
+    assert w.commander.failsafe.gcs_t_us == w.t_us
 
 
 def test_param_set_int_wire_type_on_a_real32_parameter_means_the_integer():

@@ -100,7 +100,8 @@ PARAMS: tuple[ParamSpec, ...] = (
     _p("MPC_LAND_SPEED", _F, 0.7, 0.2, 3.0, "m/s", "Final landing descent speed"),
     _p("MPC_YAWRAUTO_MAX", _F, 45.0, 5.0, 360.0, "deg/s", "Yaw rate limit of auto moves"),
     _p("MPC_OFF_TAU", _F, 0.3, 0.05, 5.0, "s", "Offboard setpoint smoothing time constant"),
-    _p("NAV_ACC_RAD", _F, 1.0, 0.05, 50.0, "m", "Default waypoint acceptance radius"),
+    _p("NAV_ACC_RAD", _F, 10.0, 0.05, 50.0, "m", "Horizontal acceptance radius of a mission item that gives none (PX4's default)"),
+    _p("NAV_MC_ALT_RAD", _F, 0.8, 0.05, 10.0, "m", "Vertical acceptance radius of mission items (PX4's default)"),
     # --- mission, take-off, return
     _p("MIS_TAKEOFF_ALT", _F, 2.5, 0.5, 100.0, "m", "Take-off altitude above home"),
     _p("RTL_RETURN_ALT", _F, 30.0, 1.0, 500.0, "m", "Return altitude above home"),

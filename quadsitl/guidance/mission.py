@@ -17,8 +17,12 @@ fast are time-scaled, paths too fast for their curvature (v²κ against the tilt
 and both are reported as STATUSTEXT lines; what cannot be flown raises ``PlanError``.
 
 ``MissionPlan.setpoint(t_s)`` returns ``(controller_name, ref)`` (a ``FlatReference`` or a
-``mission.path.PathReference``) at ``t_s`` seconds of mission time; ``reached`` lists when
-each item is nominally reached (for MISSION_ITEM_REACHED / MISSION_CURRENT). Which controller
+``mission.path.PathReference``) at ``t_s`` seconds of mission time; ``marks`` says where and
+when (in mission time) the reference reaches each item, with the item's acceptance radius,
+so a mission runner can report progress from the vehicle's state (``reached`` is the nominal
+time of each); ``rests_s`` are the times at which the reference waits at rest (a hold, a
+path's end, the mission's end): a runner stops mission time there until the vehicle has
+arrived, so holds start on arrival. Which controller
 flies each piece comes from the controller choice in force (QS_CTRL, or a USER_4 item), as
 ``quadsitl.control.registry.controller_for`` tables it. Positions are
 NED metres relative to home (ground at z = 0); the item table is ``mission.mavlink_items``.
@@ -60,6 +64,27 @@ class PlanError(ValueError):
 
 
 @dataclass(frozen=True, slots=True)
+class Mark:
+    """Where and when (nominal mission time ``t_s``) the reference reaches item ``seq``.
+
+    ``pos_ned_m`` None: an item without a position (speed, yaw, delay...), reached when the
+    reference gets there once the items before it are reached. ``accept_m``: horizontal
+    acceptance radius (the waypoint's param 2, else NAV_ACC_RAD); ``alt_accept_m`` vertical
+    (NAV_MC_ALT_RAD), as PX4's multicopter missions. On a path piece (``piece`` its index),
+    a knot past the path's start is reached only when the vehicle's along-path position has
+    passed ``s_m`` too.
+    """
+
+    seq: int
+    t_s: float
+    pos_ned_m: Vec3 | None = None
+    accept_m: float = 10.0
+    alt_accept_m: float = 0.8
+    piece: int | None = None
+    s_m: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
 class _Piece:
     controller: str
     body: object  # a finite Trajectory or a PathPiece
@@ -69,11 +94,19 @@ class _Piece:
 class MissionPlan:
     """The planned mission: setpoints in mission time, item progress, the feasibility report."""
 
-    def __init__(self, pieces: Sequence[_Piece], reached: Sequence[tuple[int, float]], report: Report,
+    def __init__(self, pieces: Sequence[_Piece], marks: Sequence[Mark], report: Report,
                  end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool, hold_controller: str = "gpi") -> None:
         self.pieces = tuple(pieces)
         self.starts_s, self.duration_s = start_times(p.duration_s for p in self.pieces)
-        self.reached = tuple(reached)  # (seq, t_s), in time order
+        self.marks = tuple(marks)  # in time order
+        self.reached = tuple((m.seq, m.t_s) for m in self.marks)  # (seq, nominal t_s)
+        rests = [self.duration_s]
+        for p, t0 in zip(self.pieces, self.starts_s):
+            if isinstance(p.body, Hold):
+                rests.append(t0)
+            elif isinstance(p.body, PathPiece):
+                rests += [t0, t0 + p.body.t_motion_s]
+        self.rests_s = tuple(sorted(set(rests)))
         self.report = report
         self.end_pos_ned_m = end_pos_ned_m
         self.end_yaw_rad = end_yaw_rad
@@ -112,21 +145,9 @@ class MissionPlan:
             return p.controller, p.body.ref(t_s - self.starts_s[i], mission_start_s + self.starts_s[i])
         return p.controller, p.body.sample(t_s - self.starts_s[i])
 
-    def gate(self, t_s: float) -> tuple[Vec3, float] | None:
-        """(point, seconds left) while a path piece is settling at its end point, else None.
-
-        TFL tracks the speed along the path, so a vehicle that started late stays behind the
-        nominal arc length until the end's point stabilisation catches up. A commander may
-        stop mission time here (shift its start) until the vehicle is within its acceptance
-        radius of ``point``, so the next piece starts from where the vehicle really is.
-        """
-        if not self.pieces or t_s >= self.duration_s:
-            return None
-        i = max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
-        body = self.pieces[i].body
-        if isinstance(body, PathPiece) and t_s - self.starts_s[i] >= body.t_motion_s:
-            return body.end_pos_ned_m, self.starts_s[i] + body.duration_s - t_s
-        return None
+    def piece_at(self, t_s: float) -> int:
+        """Index of the piece flown at ``t_s`` (the last one after the end)."""
+        return max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
 
     def current_seq(self, t_s: float) -> int:
         """The item being flown at ``t_s`` (MISSION_CURRENT): one past the last reached."""
@@ -135,10 +156,6 @@ class MissionPlan:
             if t <= t_s:
                 last = seq
         return last + 1
-
-    def reached_between(self, t0_s: float, t1_s: float) -> list[int]:
-        """Items reached in (t0, t1] — what to announce with MISSION_ITEM_REACHED this tick."""
-        return [seq for seq, t in self.reached if t0_s < t <= t1_s]
 
 
 # ------------------------------------------------------------------------ the walk
@@ -158,7 +175,7 @@ class _Walk:
     speed_profile: list[tuple[float, float | None]] = field(default_factory=list)
     yaw_profile: tuple[int, float, float, float] | None = None
     pieces: list[_Piece] = field(default_factory=list)
-    reached: list[tuple[int, float]] = field(default_factory=list)
+    marks: list[Mark] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
     path_peak_speed: float = 0.0
@@ -219,8 +236,11 @@ class _Walk:
             self.pieces.append(_Piece(self.traj_ctrl, Hold(pos_ned_m=self.pos, yaw_rad=self.yaw, duration_s=seconds), seconds))
             self.t += seconds
 
-    def reach(self, seq: int) -> None:
-        self.reached.append((seq, self.t))
+    def reach(self, seq: int, pos: Vec3 | None = None, accept_m: float | None = None, t: float | None = None,
+              **path) -> None:
+        """Item ``seq`` is reached at ``t`` (default now), at ``pos`` (None: not a position)."""
+        self.marks.append(Mark(seq, self.t if t is None else t, pos,
+                               accept_m or self.prm.acceptance_radius_m, self.prm.alt_acceptance_m, **path))
 
 
 def _traj_length(traj, n: int = 200) -> float:
@@ -308,14 +328,14 @@ def plan_mission(
         controllers=tuple(dict.fromkeys(p.controller for p in w.pieces)),
         notes=tuple(w.notes),
     )
-    return MissionPlan(w.pieces, w.reached, report, w.pos, w.yaw, w.lands, w.traj_ctrl)
+    return MissionPlan(w.pieces, sorted(w.marks, key=lambda m: m.t_s), report, w.pos, w.yaw, w.lands, w.traj_ctrl)
 
 
 def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     """A run of fly-through waypoints ending at a hold, a non-waypoint item or the end."""
     pts: list[Vec3] = [w.pos]
     yaws: list[float | None] = [None]
-    marks: list[tuple[int, int]] = []  # (seq, knot index) — duplicates share a knot
+    marks: list[tuple[MissionItem, int]] = []  # (item, knot index) — duplicates share a knot
     speeds: list[float] = []  # per segment: a DO_CHANGE_SPEED between waypoints does not stop
     j = i
     while j < len(items):
@@ -323,7 +343,7 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
         if (it.command == Cmd.DO_CHANGE_SPEED and len(pts) > 1 and j + 1 < len(items)
                 and _in_leg(items[j + 1], w)):
             _change_speed(w, it)
-            marks.append((it.seq, len(pts) - 1))
+            marks.append((it, -1))
             j += 1
             continue
         if not _in_leg(it, w):
@@ -334,7 +354,7 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
             speeds.append(w.speed)
             given = math.radians(it.param4) if it.command == Cmd.NAV_WAYPOINT and it.param4 is not None else None
             yaws.append(given if given is not None else w.yaw_lock)
-        marks.append((it.seq, len(pts) - 1))
+        marks.append((it, len(pts) - 1))
         j += 1
         if _hold_of(it) > 0:
             break
@@ -345,14 +365,19 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
         if yaws[1] is None and w.yaw_lock is None:  # face the first chord before leaving the stop
             chord = (pts[1][0] - pts[0][0], pts[1][1] - pts[0][1])
             if math.hypot(*chord) > 0.5:
-                w.turn_to(math.atan2(chord[1], chord[0]), marks[0][0])
+                w.turn_to(math.atan2(chord[1], chord[0]), marks[0][0].seq)
         yaws[0] = w.yaw
         t0 = w.t
         traj = through_waypoints(pts, cruise_speed_m_s=speeds, max_acc_m_s2=w.prm.acc_hor_m_s2, yaws_rad=yaws)
         t_knots = traj.knots_s
-        scale = w.add_traj(traj, marks[0][0], f"leg to item {marks[-1][0]}")
-    for seq, k in marks:
-        w.reached.append((seq, t0 + t_knots[k] * scale))
+        scale = w.add_traj(traj, marks[0][0].seq, f"leg to item {marks[-1][0].seq}")
+    for n, (it, k) in enumerate(marks):
+        if k < 0:  # a speed change between waypoints: where the knot before it is
+            k = marks[n - 1][1]
+            w.reach(it.seq, t=t0 + t_knots[k] * scale)
+            continue
+        accept = it.param2 if it.command == Cmd.NAV_WAYPOINT and it.param2 and it.param2 > 0 else None
+        w.reach(it.seq, pts[k], accept, t=t0 + t_knots[k] * scale)
     w.hold(_hold_of(items[j - 1]))
     return j
 
@@ -366,7 +391,7 @@ def _single(w: _Walk, item: MissionItem) -> None:
         w.move_to(goal, seq, yaw=yaw, vertical=True, what="take-off")
     elif cmd == Cmd.NAV_LOITER_TIME:
         w.move_to(item_ned(item, w.home, w.pos), seq, what="move to loiter")
-        w.reach(seq)
+        w.reach(seq, w.pos)
         w.hold(item.param1 or 0.0)
         return
     elif cmd == Cmd.NAV_LAND:
@@ -402,7 +427,8 @@ def _single(w: _Walk, item: MissionItem) -> None:
         w.controller = CONTROLLERS[int(item.param1 or 0)]
     else:  # pragma: no cover - mavlink_items refuses everything else
         raise PlanError(seq, f"command {cmd} not supported")
-    w.reach(seq)
+    positional = cmd in (Cmd.NAV_TAKEOFF, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH)
+    w.reach(seq, w.pos if positional else None)
 
 
 def _descend_to_land(w: _Walk, seq: int, yaw: float | None, what: str) -> None:
@@ -474,8 +500,11 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     w.length_m += piece.length_flown_m
     w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)
     w.path_peak_lateral_m_s2 = max(w.path_peak_lateral_m_s2, piece.peak_speed_m_s**2 * piece.curvature_max_per_m)
-    for seq, t in piece.reached:
-        w.reached.append((seq, t0 + t))
+    index = len(w.pieces) - 1
+    knots = dict(zip(run.seqs, run.points)) if run.kind == "spline" else {}
+    for (seq, t), (_, s_m) in zip(piece.reached, piece.knots_s):
+        at = knots.get(seq, piece.end_pos_ned_m)  # a circle is reached at its end
+        w.reach(seq, at, t=t0 + t, piece=index, s_m=s_m)
     w.t += piece.duration_s
     w.pos, w.yaw = piece.end_pos_ned_m, piece.end_yaw_rad
     return j

@@ -59,7 +59,7 @@ class PathPiece:
     """One TFL piece; ``ref(t_local, start_t_s)`` gives the PathReference to fly."""
 
     def __init__(self, *, curve, length_m: float, speed: PiecewiseProfile, t_motion_s: float, s_end_m: float,
-                 hold_s: float, yaw: YawCommand, reached: tuple[tuple[int, float], ...], notes: tuple[str, ...],
+                 hold_s: float, yaw: YawCommand, reached: tuple[tuple[int, float, float], ...], notes: tuple[str, ...],
                  length_flown_m: float, peak_speed_m_s: float, curvature_max_per_m: float = 0.0) -> None:
         self.curve = curve
         self.length_m = length_m
@@ -68,7 +68,8 @@ class PathPiece:
         self.s_end_m = s_end_m
         self.duration_s = t_motion_s + hold_s + _SETTLE_S
         self.yaw = yaw
-        self.reached = reached
+        self.reached = tuple((seq, t) for seq, t, _s in reached)  # (seq, nominal time), in time order
+        self.knots_s = tuple((seq, s) for seq, _t, s in reached)  # (seq, arc length of its knot)
         self.notes = notes
         self.length_flown_m = length_flown_m
         self.peak_speed_m_s = peak_speed_m_s
@@ -202,12 +203,12 @@ def build_path_piece(run: PathRun, *, speed_m_s: float, profile: tuple[tuple[flo
         t += d
         breaks.append(t)
     speed = PiecewiseProfile(breaks_s=tuple(breaks), values=tuple(values))
-    reached = []
+    reached = []  # (seq, nominal time, arc length of the knot)
     for seq, s_mark in marks:
         tm = _first_time_at(segs, s_mark, t_end)
-        reached.append((seq, tm if tm is not None else t_end))
+        reached.append((seq, tm if tm is not None else t_end, s_mark))
     if run.kind == "circle":
-        reached.append((run.seqs[0], t_end))
+        reached.append((run.seqs[0], t_end, s_end))
     flown = _distance(segs, t_end)
     return PathPiece(curve=curve, length_m=length, speed=speed, t_motion_s=t_end, s_end_m=s_end, hold_s=run.hold_s,
                      yaw=yaw_command(yaw_profile), reached=tuple(sorted(reached, key=lambda r: r[1])),

@@ -22,6 +22,11 @@ from quadsitl.control.registry import DEFAULT_CHOICE
 # down to touchdown): the end of a planned mission's landing, and of Land and RTL.
 LAND_FINAL_ALT_M = 2.0
 
+# The reference governor of a mission (commander/mission_runner.py): mission time runs at full
+# rate while the vehicle is within GOVERNOR_ERR_M of the reference, slows linearly beyond, and
+# stops at twice that, so a lagging vehicle catches up instead of cutting corners.
+GOVERNOR_ERR_M = 1.0
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MissionParams:
@@ -36,6 +41,8 @@ class MissionParams:
     rtl_alt_m: float = 30.0  # RTL_RETURN_ALT
     controller: str = DEFAULT_CHOICE  # QS_CTRL: pid, gpi, tfl or paper (control.registry)
     turn_in_place_deg: float = 10.0  # heading change at a stop above which the vehicle turns first
+    acceptance_radius_m: float = 10.0  # NAV_ACC_RAD: horizontal, when an item gives none (PX4's default)
+    alt_acceptance_m: float = 0.8  # NAV_MC_ALT_RAD: vertical (PX4's default)
 
     @classmethod
     def from_params(cls, get: Callable[[str], float], **override) -> MissionParams:
@@ -45,6 +52,7 @@ class MissionParams:
             climb_speed_m_s=get("MPC_TKO_SPEED"), descent_speed_m_s=get("MPC_Z_VEL_MAX_DN"),
             yaw_rate_rad_s=math.radians(get("MPC_YAWRAUTO_MAX")), takeoff_alt_m=get("MIS_TAKEOFF_ALT"),
             rtl_alt_m=get("RTL_RETURN_ALT"), controller=ctrl,
+            acceptance_radius_m=get("NAV_ACC_RAD"), alt_acceptance_m=get("NAV_MC_ALT_RAD"),
         )
         values.update(override)
         return cls(**values)

@@ -58,7 +58,13 @@ def test_square_reaches_each_waypoint_at_its_planned_time_and_holds_there():
     # the plan ends above the landing point, where the commander lands (Land step, QS_CTRL_GND)
     assert plan.lands and plan.end_pos_ned_m[2] == pytest.approx(-LAND_FINAL_ALT_M)
     assert plan.current_seq(reached[2] + 0.01) == 3
-    assert plan.reached_between(reached[1] - 0.01, reached[1] + 0.01) == [1]
+    # where each is reached, with NAV_ACC_RAD's default radius; each hold is a rest (starts on arrival)
+    marks = {m.seq: m for m in plan.marks}
+    for k, (n, e) in enumerate(SQUARE):
+        m = marks[1 + k]
+        assert m.pos_ned_m == pytest.approx((n, e, -5.0), abs=6e-3) and m.accept_m == 10.0 and m.alt_accept_m == 0.8
+        assert any(abs(r - m.t_s) < 1e-9 for r in plan.rests_s)
+    assert marks[5].pos_ned_m == pytest.approx(plan.end_pos_ned_m) and plan.rests_s[-1] == plan.duration_s
 
 
 def test_setpoints_are_continuous_over_the_whole_mission():
@@ -208,11 +214,14 @@ def test_change_speed_between_fly_through_waypoints_changes_speed_without_stoppi
     assert second == pytest.approx(1.0, rel=0.05) or first == pytest.approx(4.0, rel=0.01)
 
 
-def test_gate_names_the_end_point_while_a_path_settles():
+def test_a_path_is_reached_knot_by_knot_along_its_arc_length_and_rests_at_its_ends():
     plan = plan_mission(paper_items(), home=HOME, limits=LIM)
     i = next(k for k, p in enumerate(plan.pieces) if p.controller == "tfl")
     body, start = plan.pieces[i].body, plan.starts_s[i]
-    assert plan.gate(start + 1.0) is None  # moving along the path
-    point, left = plan.gate(start + body.t_motion_s + 0.5)
-    assert math.dist(point, body.end_pos_ned_m) == 0.0 and left == pytest.approx(body.duration_s - body.t_motion_s - 0.5)
-    assert plan.gate(start + body.duration_s + 0.1) is None
+    assert start in plan.rests_s and start + body.t_motion_s in plan.rests_s  # the path waits at both ends
+    on_path = [m for m in plan.marks if m.piece == i]
+    assert len(on_path) >= 2 and on_path[0].s_m == 0.0
+    assert [m.s_m for m in on_path] == sorted(m.s_m for m in on_path)
+    for m in on_path:  # each knot's arc length is where the curve passes its waypoint
+        at = body.curve.derivs(body.curve.param_at_arc(m.s_m), 0)[0]
+        assert math.dist(at, m.pos_ned_m) < 0.02, (m.seq, at, m.pos_ned_m)

@@ -19,7 +19,9 @@ follow that, never the clock.
 **Rests** (``MissionPlan.rests_s``: a hold's start, a path's start and end, the mission's end):
 τ stops there until every item up to it is reached, so a hold or a loiter time starts on
 arrival and the next piece starts from where the vehicle is. A vehicle that does not arrive
-within ``_REST_MAX_S`` (``_END_MAX_S`` at the end) gives the items up, with a WARNING.
+within ``_REST_MAX_S`` (``_END_MAX_S`` at the end) gives the items up, with a WARNING; items
+the reference only passes through (fly-through waypoints, a path's inner knots, knots a
+speed profile never reaches) are given up at once at the next rest if not reached by then.
 
 **Governor**: on trajectory pieces τ runs at a rate r in [0, 1]: 1 while the estimate is within
 ``GOVERNOR_ERR_M`` of the reference, falling linearly to 0 at twice that; r changes no faster
@@ -233,16 +235,24 @@ class MissionRunner:
         self._path_lam = project(curve, est.pos_ned_m, guess=self._path_lam).lam
         self._path_s = curve.arc_length(self._path_lam) - curve.arc_length(self._path_lam0)
 
+    def _rest_ahead(self) -> float:
+        """The first rest at or after the next mark (inf when every mark is done)."""
+        plan = self.plan
+        if self._next >= len(plan.marks):
+            return math.inf
+        t_mark = plan.marks[self._next].t_s
+        return next((r for r in plan.rests_s if r >= t_mark - 1e-9), plan.duration_s)
+
     def _govern(self, t_us: int, tau: float, dt_s: float, est: StateEstimate) -> None:
         """The rate of mission time for the next interval, and the rest it may not pass."""
         plan = self.plan
         marks = plan.marks
-        cap = math.inf
-        if self._next < len(marks):
-            t_mark = marks[self._next].t_s
-            cap = next((r for r in plan.rests_s if r >= t_mark - 1e-9), plan.duration_s)
+        cap = self._rest_ahead()
+        while self._next < len(marks) and tau >= cap - 1e-9 and not marks[self._next].rest:
+            self._give_up(marks[self._next], est)  # passed by the reference, never to come back
+            cap = self._rest_ahead()
         rate, rate_dot = 1.0, 0.0
-        if tau >= cap - 1e-9:  # at a rest, waiting for the vehicle
+        if self._next < len(marks) and tau >= cap - 1e-9:  # at a rest, waiting for the vehicle
             tau, rate = cap, 0.0
             self._waited_s += dt_s
             if self._waited_s > (_END_MAX_S if cap >= plan.duration_s else _REST_MAX_S):

@@ -72,7 +72,10 @@ class Mark:
     acceptance radius (the waypoint's param 2, else NAV_ACC_RAD); ``alt_accept_m`` vertical
     (NAV_MC_ALT_RAD), as PX4's multicopter missions. On a path piece (``piece`` its index),
     a knot past the path's start is reached only when the vehicle's along-path position has
-    passed ``s_m`` too.
+    passed ``s_m`` too. ``rest``: the vehicle still gets there while the reference waits at the
+    next rest (a stop, a hold, a path's knots up to where its point hold ends), so a runner may
+    wait for it; a fly-through waypoint (or a knot beyond where a speed profile turns back) is
+    passed once, and one the vehicle has not reached by the next rest will not be reached.
     """
 
     seq: int
@@ -82,6 +85,7 @@ class Mark:
     alt_accept_m: float = 0.8
     piece: int | None = None
     s_m: float = 0.0
+    rest: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -377,7 +381,7 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
             w.reach(it.seq, t=t0 + t_knots[k] * scale)
             continue
         accept = it.param2 if it.command == Cmd.NAV_WAYPOINT and it.param2 and it.param2 > 0 else None
-        w.reach(it.seq, pts[k], accept, t=t0 + t_knots[k] * scale)
+        w.reach(it.seq, pts[k], accept, t=t0 + t_knots[k] * scale, rest=k == len(pts) - 1)
     w.hold(_hold_of(items[j - 1]))
     return j
 
@@ -504,7 +508,9 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     knots = dict(zip(run.seqs, run.points)) if run.kind == "spline" else {}
     for (seq, t), (_, s_m) in zip(piece.reached, piece.knots_s):
         at = knots.get(seq, piece.end_pos_ned_m)  # a circle is reached at its end
-        w.reach(seq, at, t=t0 + t, piece=index, s_m=s_m)
+        # the point hold at the end brings the vehicle past every knot short of s_end: wait for
+        # those; knots beyond it (a profile that turns back) are not passed again
+        w.reach(seq, at, t=t0 + t, piece=index, s_m=s_m, rest=s_m <= piece.s_end_m + 1e-6)
     w.t += piece.duration_s
     w.pos, w.yaw = piece.end_pos_ned_m, piece.end_yaw_rad
     return j

@@ -66,6 +66,19 @@ def _truth_ned(msg) -> tuple[float, float, float]:
     return ned_from_geodetic(msg.lat_int * 1e-7, msg.lon_int * 1e-7, msg.alt, HOME)
 
 
+def vehicle_messages(m, wall_s: float):
+    """The vehicle's messages for at most ``wall_s`` seconds, as a ground station that sends
+    a heartbeat every 0.5 s (the link-loss timer listens to it)."""
+    last_hb, deadline = 0.0, time.monotonic() + wall_s
+    while time.monotonic() < deadline:
+        if time.monotonic() - last_hb > 0.5:
+            m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            last_hb = time.monotonic()
+        msg = m.recv_match(blocking=True, timeout=0.2)
+        if msg is not None and msg.get_srcSystem() == m.target_system:
+            yield msg
+
+
 def _fly(tmp_path: Path, instance: int, example: str, wall_s: float = 60.0) -> dict:
     """Upload ``example`` as a QGC .plan, arm, start; follow the flight until the mission is done."""
     plan = tmp_path / "m.plan"
@@ -81,15 +94,8 @@ def _fly(tmp_path: Path, instance: int, example: str, wall_s: float = 60.0) -> d
         time.sleep(1.0)
         _command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
         _command(m, ML.MAV_CMD_MISSION_START, 0.0, 0.0)
-        ctrl, truth, last_hb = None, None, 0.0
-        deadline = time.monotonic() + wall_s
-        while time.monotonic() < deadline:
-            if time.monotonic() - last_hb > 0.5:
-                m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                last_hb = time.monotonic()
-            msg = m.recv_match(blocking=True, timeout=0.2)
-            if msg is None or msg.get_srcSystem() != m.target_system:
-                continue
+        ctrl, truth = None, None
+        for msg in vehicle_messages(m, wall_s):
             kind = msg.get_type()
             if kind == "SIM_STATE":
                 truth = _truth_ned(msg)

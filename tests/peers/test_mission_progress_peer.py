@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import os
-import time
 
 import pytest
 
@@ -22,7 +21,7 @@ from pymavlink import mavutil  # noqa: E402
 from mission.geo import geodetic_from_ned  # noqa: E402
 
 from .daemon_proc import DaemonProcess  # noqa: E402
-from .test_default_controllers import HOME, _truth_ned  # noqa: E402
+from .test_default_controllers import HOME, _truth_ned, vehicle_messages  # noqa: E402
 from .test_pymavlink_peer import connect, upload  # noqa: E402
 
 pytestmark = pytest.mark.peer
@@ -54,15 +53,8 @@ def test_every_item_reached_over_the_wire_is_true_at_a_speed_the_vehicle_cannot_
                                 ML.MAVLINK_MSG_ID_SIM_STATE, 20_000, 0, 0, 0, 0, 0)
         m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
         m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
-        truth, reached, texts, complete, last_hb = None, [], [], False, 0.0
-        deadline = time.monotonic() + 90.0
-        while time.monotonic() < deadline and not complete:
-            if time.monotonic() - last_hb > 0.5:
-                m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                last_hb = time.monotonic()
-            msg = m.recv_match(blocking=True, timeout=0.2)
-            if msg is None or msg.get_srcSystem() != m.target_system:
-                continue
+        truth, reached, texts, complete = None, [], [], False
+        for msg in vehicle_messages(m, 90.0):
             kind = msg.get_type()
             if kind == "SIM_STATE":
                 truth = _truth_ned(msg)
@@ -72,6 +64,7 @@ def test_every_item_reached_over_the_wire_is_true_at_a_speed_the_vehicle_cannot_
                 texts.append(msg.text)
             elif kind == "MISSION_CURRENT" and getattr(msg, "mission_state", 0) == 5 and reached:
                 complete = True
+                break
         m.close()
     assert complete, texts
     assert [s for s, _ in reached] == list(range(len(items))), (reached, texts)

@@ -70,7 +70,7 @@ def test_a_spline_mission_on_mocap_is_flown_by_tfl() -> None:
     closest = [min(math.dist(p, wp) for p in on_path) for _, wp in _waypoints(run, Cmd.NAV_SPLINE_WAYPOINT)]
     # measured: 2–10 cm at the points along the path (the closest approach of the true track,
     # sampled at 50 Hz); 31 cm at its end, where TFL's point stabilisation stops short of the
-    # end point (the commander's gate passes within NAV_ACC_RAD, 1 m)
+    # end point (the mission waits at the path's end until the vehicle has passed its last knot)
     assert max(closest[:-1]) < 0.25 and closest[-1] < 0.9, closest
     assert [c for i, (_, c) in enumerate(run["track"]) if c and (i == 0 or run["track"][i - 1][1] != c)] == ["gpi", "tfl", "gpi"]
 

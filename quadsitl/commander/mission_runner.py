@@ -224,10 +224,11 @@ class MissionRunner:
 
     def _track_path(self, tau: float, est: StateEstimate) -> None:
         """The vehicle's along-path position on the path piece flown (warm-started projection)."""
-        i = self.plan.piece_at(tau)
-        body = self.plan.pieces[i].body
+        pieces = self.plan.pieces
+        body = pieces[self.plan.piece_at(tau)].body if pieces else None
         if not isinstance(body, PathPiece):
             return
+        i = self.plan.piece_at(tau)
         curve = body.curve
         if self._path_i != i:
             self._path_i = i
@@ -258,7 +259,7 @@ class MissionRunner:
             if self._waited_s > (_END_MAX_S if cap >= plan.duration_s else _REST_MAX_S):
                 while self._next < len(marks) and marks[self._next].t_s <= cap + 1e-9:
                     self._give_up(marks[self._next], est)
-        elif not isinstance(plan.pieces[plan.piece_at(tau)].body, PathPiece):
+        elif plan.pieces and not isinstance(plan.pieces[plan.piece_at(tau)].body, PathPiece):
             _, nominal = plan.setpoint(tau)
             err = math.dist(nominal.pos_ned_m, est.pos_ned_m)
             target = min(1.0, max(0.0, 2.0 - err / GOVERNOR_ERR_M))

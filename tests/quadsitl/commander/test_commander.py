@@ -320,3 +320,36 @@ def test_the_commanders_moves_fly_with_the_chosen_trajectory_controller(ctrl, gn
     v.run(10.0)
     assert v.c.mode is Mode.HOLD and v.pos[2] == pytest.approx(-3.0, abs=0.05)
     assert v.c.setpoint(v.t, est_at(v.t, v.pos)).controller == hold
+
+
+def test_a_mission_without_a_move_finishes_where_the_vehicle_is():
+    from mission.mavlink_items import Cmd, Frame, MissionItem
+
+    v = Perfect()
+    c = v.c
+    c.set_mission([MissionItem(seq=0, frame=Frame.MISSION, command=Cmd.DO_CHANGE_SPEED, param1=1.0, param2=3.0)], v.t)
+    assert c.arm(v.t).ok and c.start_mission(v.t).ok
+    v.run(10.0)
+    events = c.drain_events()
+    assert [e.seq for e in events if hasattr(e, "seq")] == [0]
+    assert c.mission_state is MissionState.COMPLETE
+    assert not any("fault" in getattr(e, "text", "") for e in events)
+
+
+def test_a_governed_reference_is_the_chain_rule_of_the_slowed_trajectory():
+    from quadsitl.commander.mission_runner import time_scaled
+
+    lim = Limits(speed_h_m_s=4.0, speed_up_m_s=2.0, speed_down_m_s=1.0, acc_h_m_s2=3.0, acc_v_m_s2=2.0, yaw_rate_rad_s=1.0)
+    m = Move((0.0, 0.0, 0.0), (30.0, 40.0, -5.0), 0.0, 1.0, lim)
+    tau0, r0, r_dot, h = m.duration_s / 3, 0.6, -0.4, 1e-4
+
+    def pos(t):  # the trajectory flown at τ(t) = τ0 + r0 t + ½ ṙ t²
+        return m.sample(tau0 + r0 * t + 0.5 * r_dot * t * t).pos_ned_m
+
+    def vel(t):
+        return time_scaled(m.sample(tau0 + r0 * t + 0.5 * r_dot * t * t), r0 + r_dot * t, r_dot).vel_ned_m_s
+
+    ref = time_scaled(m.sample(tau0), r0, r_dot)
+    for k in range(3):
+        assert (pos(h)[k] - pos(-h)[k]) / (2 * h) == pytest.approx(ref.vel_ned_m_s[k], rel=1e-5, abs=1e-9)
+        assert (vel(h)[k] - vel(-h)[k]) / (2 * h) == pytest.approx(ref.acc_ned_m_s2[k], rel=1e-4, abs=1e-7)

@@ -44,7 +44,7 @@ from mission.path import project
 from mission.reference import FlatReference, Vec3
 from quadsitl.commander.state import Event, ItemReached, MissionState, Severity, StatusText
 from quadsitl.estimation.estimate import StateEstimate
-from quadsitl.guidance.mission import Mark, MissionPlan
+from quadsitl.guidance.plan import Mark, MissionPlan
 from quadsitl.guidance.paths import PathPiece
 from quadsitl.guidance.settings import GOVERNOR_ERR_M
 from quadsitl.params import ParamTable

@@ -32,3 +32,14 @@ class Battery:
         used_mah = self.current_a * dt_s / 3.6
         self.consumed_mah += used_mah
         self.soc = max(0.0, 1.0 - self.consumed_mah / self.capacity_mah)
+
+    @classmethod
+    def from_params(cls, params) -> Battery:
+        """A full pack as the parameters describe it."""
+        return cls(1.0, 1, 0.0, 0.0).read(params)
+
+    def read(self, params) -> Battery:
+        """Take BAT1_CAPACITY, BAT1_N_CELLS, BAT1_R_INTERNAL, QS_HOVER_POWER (live parameters)."""
+        self.capacity_mah, self.n_cells = params.get("BAT1_CAPACITY"), params.get_int("BAT1_N_CELLS")
+        self.r_ohm, self.w_per_kg = params.get("BAT1_R_INTERNAL"), params.get("QS_HOVER_POWER")
+        return self

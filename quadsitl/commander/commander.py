@@ -19,9 +19,8 @@ tasks, the new mode's task is activated with the previous task's last setpoint (
 reference first brakes from where it is, so the hand-over is bumpless), and only after
 ``ModeMachine.mode_refusal`` checked the mode's needs (``state.TRANSITIONS``).
 
-Positions are NED metres relative to home (flat ground at z = 0). Mission items
-(``mission.mavlink_items.MissionItem``, PX4 semantics: seq 0 is flown) are planned by
-``guidance.mission.plan_mission`` (the one mission executor) when the mission starts.
+Positions are NED metres relative to home (flat ground at z = 0). Mission items (PX4
+semantics: seq 0 is flown) are planned by ``guidance.mission.plan_mission`` at the start.
 
 Link-loss timers run on simulated time, scaled: ``time_scale`` is simulated seconds per wall
 second (the ``--speed`` factor, or the measured one at ``--speed max``), because the peers'
@@ -43,7 +42,9 @@ from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
 from quadsitl.commander.mission_runner import MissionRunner, Outcome
 from quadsitl.commander.modes import ModeMachine
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.sequencer import Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, land_steps, rtl_steps
+from quadsitl.commander.sequencer import (
+    Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps,
+)
 from quadsitl.commander.state import OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
@@ -66,10 +67,7 @@ class Commander:
         self.on_ground = True
         self.est: StateEstimate | None = None
         self.sensors: SensorStatus | None = None
-        self.battery = Battery(
-            params.get("BAT1_CAPACITY"), params.get_int("BAT1_N_CELLS"),
-            params.get("BAT1_R_INTERNAL"), params.get("QS_HOVER_POWER"),
-        )
+        self.battery = Battery.from_params(params)
         self._offboard: OffboardFilter | None = None
         self._offboard_target: OffboardTarget | None = None
         self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
@@ -135,10 +133,7 @@ class Commander:
         self.est = est
         self.sensors = sensors
         self.on_ground = on_ground
-        bat, p = self.battery, self.params
-        bat.capacity_mah, bat.n_cells = p.get("BAT1_CAPACITY"), p.get_int("BAT1_N_CELLS")
-        bat.r_ohm, bat.w_per_kg = p.get("BAT1_R_INTERNAL"), p.get("QS_HOVER_POWER")
-        bat.step(dt, thrust_n, self.armed)
+        self.battery.read(self.params).step(dt, thrust_n, self.armed)
         self._check_landing(t_us, est, on_ground)
         fs = self.failsafe
         if self.armed:
@@ -362,6 +357,8 @@ class Commander:
 
     # ---------------------------------------------------------------- the one place a mode changes
     def _enter(self, mode: Mode, t_us: int) -> None:
+        """Leave the previous mode's task where its setpoint is now and activate ``mode``'s
+        task from there (its needs were checked first: ``ModeMachine.mode_refusal``)."""
         previous = self.mode
         handover = self.reference(self._t_us)  # the previous task's last setpoint
         moving = self.flying and math.hypot(*handover.vel_ned_m_s) > 0.3
@@ -382,60 +379,58 @@ class Commander:
         if not self.armed:
             self._hold_here(t_us)
             return
-        # a moving reference first brakes to rest; what follows is planned from there
-        brake: list[Step] = [Stop()] if moving else []
-        if mode in (Mode.HOLD, Mode.POSITION):
-            if moving:
-                self._plan(t_us, brake)
-            else:
-                self._hold_here(t_us)
-        elif mode is Mode.TAKEOFF:
-            self._start_flying(t_us)
-            self._plan(t_us, brake + [Then(self._takeoff_steps)])
-        elif mode is Mode.LAND:
-            if not self.flying:
-                self._hold_here(t_us)
-                return
-            self._plan(t_us, brake + [Then(lambda: land_steps(self._ref_end()[0], self.position_lost))])
-        elif mode is Mode.RTL:
-            self._plan(t_us, brake + [Then(lambda: rtl_steps(self._ref_end()[0], self.params))])
-        elif mode is Mode.MISSION:
-            self.runner.state = MissionState.ACTIVE
-            self._plan(t_us, brake + self._mission_steps(t_us))
-        elif mode is Mode.OFFBOARD:
-            est = self.est
-            if self.flying:
-                pos, yaw = self._ref_end()
-            else:
-                pos, yaw = (est.pos_ned_m, est.yaw_rad) if est else ((0.0, 0.0, 0.0), 0.0)
-            p = self.params
-            f = OffboardFilter(pos, yaw, p.get("MPC_OFF_TAU"), max(p.get("MPC_XY_CRUISE"), 1.0) * 2.0, p.get("MPC_ACC_HOR") * 2.0)
-            if self._offboard_target is not None:
-                f.target = self._offboard_target
-            f.step(t_us)
-            self._offboard = f
-            self._start_flying(t_us)
+        # a moving reference first brakes to rest; what the task flies is planned from there
+        _TASKS[mode](self, t_us, [Stop()] if moving else [])
 
-    def _takeoff_steps(self) -> list[Step]:
+    # one task per mode, activated by _enter with the brake (if any) to fly first
+    def _task_hold(self, t_us: int, brake: list[Step]) -> None:
+        if brake:
+            self._plan(t_us, brake)
+        else:
+            self._hold_here(t_us)
+
+    def _task_takeoff(self, t_us: int, brake: list[Step]) -> None:
         alt = self._takeoff_alt_m or self.params.get("MIS_TAKEOFF_ALT")
-        (x, y, _), _yaw = self._ref_end()
-        return [Goto((x, y, -alt), None, None, 0.5, takeoff=True)]
+        self._start_flying(t_us)
+        self._plan(t_us, brake + [Then(lambda: climb_steps(self._ref_end()[0], alt))])
 
-    def _mission_steps(self, t_us: int) -> list[Step]:
+    def _task_land(self, t_us: int, brake: list[Step]) -> None:
+        if not self.flying:
+            self._hold_here(t_us)
+            return
+        self._plan(t_us, brake + [Then(lambda: land_steps(self._ref_end()[0], self.position_lost))])
+
+    def _task_rtl(self, t_us: int, brake: list[Step]) -> None:
+        self._plan(t_us, brake + [Then(lambda: rtl_steps(self._ref_end()[0], self.params))])
+
+    def _task_mission(self, t_us: int, brake: list[Step]) -> None:
         """On the ground, the climb first (QS_CTRL_GND's); then the plan from mission_seq."""
-        steps: list[Step] = []
+        self.runner.state = MissionState.ACTIVE
+        steps = list(brake)
         if not self.flying:
             self._start_flying(t_us)
             first = self.mission[self.mission_seq] if self.mission else None
-            (x, y, _), _ = self._ref_end()
+            end = self._ref_end()[0]
             if first is not None and first.command == Cmd.NAV_TAKEOFF:
                 # the ground phase is flown by QS_CTRL_GND; the plan starts in the air
-                z = item_ned(first, self.home, self._ref_end()[0])[2]
-                steps.append(Goto((x, y, min(z, -0.5)), None, None, 0.5, takeoff=True))
-            else:
-                # PX4: a mission started on the ground climbs to MIS_TAKEOFF_ALT first
-                steps.append(Goto((x, y, -self.params.get("MIS_TAKEOFF_ALT")), None, None, 0.5, takeoff=True))
-        return steps + [StartPlan()]
+                steps += climb_steps(end, -min(item_ned(first, self.home, end)[2], -0.5))
+            else:  # PX4: a mission started on the ground climbs to MIS_TAKEOFF_ALT first
+                steps += climb_steps(end, self.params.get("MIS_TAKEOFF_ALT"))
+        self._plan(t_us, steps + [StartPlan()])
+
+    def _task_offboard(self, t_us: int, brake: list[Step]) -> None:
+        est = self.est
+        if self.flying:
+            pos, yaw = self._ref_end()
+        else:
+            pos, yaw = (est.pos_ned_m, est.yaw_rad) if est else ((0.0, 0.0, 0.0), 0.0)
+        p = self.params
+        f = OffboardFilter(pos, yaw, p.get("MPC_OFF_TAU"), max(p.get("MPC_XY_CRUISE"), 1.0) * 2.0, p.get("MPC_ACC_HOR") * 2.0)
+        if self._offboard_target is not None:
+            f.target = self._offboard_target
+        f.step(t_us)
+        self._offboard = f
+        self._start_flying(t_us)
 
     def _start_flying(self, t_us: int) -> None:
         if self.modes.start_flying():
@@ -454,12 +449,9 @@ class Commander:
                 items, home=self.home, limits=limits_from_model(self.model),
                 params=MissionParams.from_params(self.params.get), start_pos_ned_m=pos, start_yaw_rad=yaw,
             )
-        except (PlanError, ValueError) as exc:
-            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
-            self._enter(Mode.HOLD, t_us)
-            return
-        except Exception as exc:  # noqa: BLE001 - a planner bug must not take the vehicle down
-            self.say(Severity.CRITICAL, f"Mission planner failed ({type(exc).__name__}: {exc}); holding")
+        except Exception as exc:  # noqa: BLE001 - a planner bug must not take the vehicle down either
+            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}" if isinstance(exc, (PlanError, ValueError))
+                     else f"Mission planner failed ({type(exc).__name__}: {exc}); holding")
             self._enter(Mode.HOLD, t_us)
             return
         for line in plan.statustexts:
@@ -496,3 +488,10 @@ class Commander:
                 self.modes.landed(t_us)
             return
         self._after_moves(self.moves.update(t_us, est), t_us)
+
+
+_TASKS = {
+    Mode.HOLD: Commander._task_hold, Mode.POSITION: Commander._task_hold, Mode.TAKEOFF: Commander._task_takeoff,
+    Mode.LAND: Commander._task_land, Mode.RTL: Commander._task_rtl, Mode.MISSION: Commander._task_mission,
+    Mode.OFFBOARD: Commander._task_offboard,
+}

@@ -99,6 +99,12 @@ def limits(params: ParamTable, speed_override_m_s: float | None, speed_h: float 
     )
 
 
+def climb_steps(end: Vec3, alt_m: float) -> list[Step]:
+    """A take-off climb straight up to ``alt_m`` above home (judged on altitude)."""
+    x, y, _ = end
+    return [Goto((x, y, -alt_m), None, None, 0.5, takeoff=True)]
+
+
 def land_steps(end: Vec3, position_lost: bool) -> list[Step]:
     """Down to LAND_FINAL_ALT_M fast (not without a fix), then the Land descent."""
     x, y, z = end

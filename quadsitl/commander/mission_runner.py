@@ -34,6 +34,7 @@ vehicle's own projection on the path, which cannot run away.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import enum
 import math
@@ -241,8 +242,8 @@ class MissionRunner:
         plan = self.plan
         if self._next >= len(plan.marks):
             return math.inf
-        t_mark = plan.marks[self._next].t_s
-        return next((r for r in plan.rests_s if r >= t_mark - 1e-9), plan.duration_s)
+        k = bisect.bisect_left(plan.rests_s, plan.marks[self._next].t_s - 1e-9)
+        return plan.rests_s[k] if k < len(plan.rests_s) else plan.duration_s
 
     def _govern(self, t_us: int, tau: float, dt_s: float, est: StateEstimate) -> None:
         """The rate of mission time for the next interval, and the rest it may not pass."""

@@ -36,7 +36,7 @@ from collections.abc import Sequence
 from firmware_sim.bus import SensorStatus
 from mission.geo import GeoPoint
 from mission.mavlink_items import Cmd, MissionItem
-from mission.reference import FlatReference, Vec3
+from mission.flat_reference import FlatReference, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
 from quadsitl.commander.mission_runner import MissionRunner, Outcome

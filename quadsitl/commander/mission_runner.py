@@ -41,8 +41,8 @@ import math
 from collections.abc import Sequence
 
 from mission.mavlink_items import MissionItem
-from mission.path import project
-from mission.reference import FlatReference, Vec3
+from mission.paths import project
+from mission.flat_reference import FlatReference, Vec3
 from quadsitl.commander.state import Event, ItemReached, MissionState, Severity, StatusText
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.guidance.plan import Mark, MissionPlan

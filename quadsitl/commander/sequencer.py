@@ -22,7 +22,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from mission.reference import FlatReference, Trajectory, Vec3
+from mission.flat_reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.motion import Brake, Descend, Hold, Limits, Move
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.guidance.settings import LAND_FINAL_ALT_M  # fast descent to here, then MPC_LAND_SPEED

@@ -2,7 +2,7 @@
 
 ``MissionPlan`` is what ``guidance.mission.plan_mission`` builds and a mission runner flies:
 ``setpoint(t_s)`` gives ``(controller_name, ref)`` (a ``FlatReference`` or a
-``mission.path.PathReference``) at ``t_s`` seconds of mission time; ``marks`` (``Mark``) say
+``mission.paths.PathReference``) at ``t_s`` seconds of mission time; ``marks`` (``Mark``) say
 where and when the reference reaches each item, with its acceptance radius; ``rests_s`` are
 the times at which the reference waits at rest (a hold, a path's start and end, the end).
 """
@@ -13,7 +13,7 @@ import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from mission.reference import Vec3
+from mission.flat_reference import Vec3
 from mission.trajectory import Hold, start_times
 from quadsitl.guidance.paths import PathPiece
 from quadsitl.guidance.settings import Report

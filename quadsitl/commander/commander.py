@@ -45,7 +45,9 @@ from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.sequencer import (
     Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps,
 )
-from quadsitl.commander.state import OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition
+from quadsitl.commander.state import (
+    OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition,
+)
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for
@@ -490,8 +492,6 @@ class Commander:
         self._after_moves(self.moves.update(t_us, est), t_us)
 
 
-_TASKS = {
-    Mode.HOLD: Commander._task_hold, Mode.POSITION: Commander._task_hold, Mode.TAKEOFF: Commander._task_takeoff,
-    Mode.LAND: Commander._task_land, Mode.RTL: Commander._task_rtl, Mode.MISSION: Commander._task_mission,
-    Mode.OFFBOARD: Commander._task_offboard,
-}
+_TASKS = {Mode.HOLD: Commander._task_hold, Mode.POSITION: Commander._task_hold, Mode.TAKEOFF: Commander._task_takeoff,
+          Mode.LAND: Commander._task_land, Mode.RTL: Commander._task_rtl, Mode.MISSION: Commander._task_mission,
+          Mode.OFFBOARD: Commander._task_offboard}  # one task per mode (PX4's flight tasks)

@@ -26,9 +26,9 @@ speed profile never reaches) are given up at once at the next rest if not reache
 **Governor**: on trajectory pieces τ runs at a rate r in [0, 1]: 1 while the estimate is within
 ``GOVERNOR_ERR_M`` of the reference, falling linearly to 0 at twice that; r changes no faster
 than keeps the braking it adds (ṙ·v) within twice MPC_ACC_HOR (the vehicle is behind the
-reference: a reference that brakes harder than it could is only caught up sooner). The reference is the plan's at τ with
-its derivatives scaled by the chain rule (v·r, a·r² + v·ṙ, jerk·r³, snap·r⁴), so a lagging
-vehicle is waited for instead of chased. TFL path pieces run at r = 1: their reference is the
+reference: a reference that brakes harder than it could is only caught up sooner). The
+reference is the plan's at τ with its derivatives scaled by the chain rule (v·r, a·r² + v·ṙ,
+jerk·r³, snap·r⁴), so a lagging vehicle is waited for instead of chased. TFL path pieces run at r = 1: their reference is the
 vehicle's own projection on the path, which cannot run away.
 """
 
@@ -161,7 +161,8 @@ class MissionRunner:
         if tau >= plan.duration_s and done and self.state is MissionState.ACTIVE and not plan.lands:
             err = math.dist(est.pos_ned_m, plan.end_pos_ned_m)
             self.state = MissionState.COMPLETE
-            self._say(Severity.INFO, "Mission finished" if self._reached_last else f"Mission finished {err:.1f} m from its end")
+            self._say(Severity.INFO, "Mission finished" if self._reached_last
+                      else f"Mission finished {err:.1f} m from its end")
         if plan.lands and tau >= plan.duration_s and done and flying and self.state is MissionState.ACTIVE:
             # the plan ends above its landing point: land from there like every landing
             # (Land step: QS_CTRL_GND's controller, touchdown detection, disarm)

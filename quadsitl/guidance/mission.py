@@ -16,8 +16,8 @@ Every piece is checked through flatness (``mission.feasibility``): trajectories 
 fast are time-scaled, paths too fast for their curvature (v²κ against the tilt) are slowed,
 and both are reported as STATUSTEXT lines; what cannot be flown raises ``PlanError``.
 
-The result is a ``guidance.plan.MissionPlan``: ``setpoint(t_s)`` returns ``(controller_name, ref)`` (a ``FlatReference`` or a
-``mission.paths.PathReference``) at ``t_s`` seconds of mission time; ``marks`` says where and
+The result is a ``guidance.plan.MissionPlan``: ``setpoint(t_s)`` returns
+``(controller_name, ref)`` (a ``FlatReference`` or a ``mission.paths.PathReference``) at ``t_s`` seconds of mission time; ``marks`` says where and
 when (in mission time) the reference reaches each item, with the item's acceptance radius,
 so a mission runner can report progress from the vehicle's state (``reached`` is the nominal
 time of each); ``rests_s`` are the times at which the reference waits at rest (a hold, a

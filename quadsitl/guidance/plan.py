@@ -64,7 +64,7 @@ class MissionPlan:
     """The planned mission: setpoints in mission time, item progress, the feasibility report."""
 
     def __init__(self, pieces: Sequence[Piece], marks: Sequence[Mark], report: Report,
-                 end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool, hold_controller: str = "gpi") -> None:
+                 end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool, hold_controller: str) -> None:
         self.pieces = tuple(pieces)
         self.starts_s, self.duration_s = start_times(p.duration_s for p in self.pieces)
         self.marks = tuple(marks)  # in time order

@@ -52,6 +52,7 @@ from quadsitl.params import ParamTable
 
 _REST_MAX_S = 20.0  # longest wait at a rest for a vehicle that does not arrive
 _END_MAX_S = 10.0  # ... at the mission's end
+_STOPPED_SAY_S = 5.0  # a governor stopped this long says so (the vehicle cannot close the gap)
 _PASS_TOL_M = 0.05  # a path knot is passed this close along the path (TFL's point hold converges)
 
 
@@ -113,6 +114,7 @@ class MissionRunner:
         self._cap_s = math.inf
         self._next = 0  # the first mark not yet reached (or given up)
         self._waited_s = 0.0
+        self._stopped_s, self._said_stopped = 0.0, False  # the governor's full stop, and its warning
         self._reached_last = True  # the last mark handled was reached (not given up)
         self._path_i: int | None = None  # the path piece whose along-path position is tracked
         self._path_lam = self._path_lam0 = 0.0
@@ -269,6 +271,12 @@ class MissionRunner:
             step = 2.0 * self.params.get("MPC_ACC_HOR") / max(speed, 0.5) * dt_s  # |ṙ v| ≤ 2 MPC_ACC_HOR
             rate = self.rate + min(max(target - self.rate, -step), step)
             rate_dot = (rate - self.rate) / dt_s if dt_s > 0.0 else 0.0
+            self._stopped_s = self._stopped_s + dt_s if rate < 0.05 else 0.0
+            if self._stopped_s > _STOPPED_SAY_S and not self._said_stopped:
+                self._said_stopped = True  # once per stop: the ground station sees why nothing moves
+                self._say(Severity.WARNING, f"Mission waits: vehicle {err:.1f} m from its reference")
+            elif self._stopped_s == 0.0:
+                self._said_stopped = False
         # re-anchor: τ(t_us) = tau exactly (t0 integral, unchanged while the rate is 1)
         self._t0_us = t_us - round(tau * 1e6)
         self._ta_us = t_us

@@ -353,3 +353,33 @@ def test_a_governed_reference_is_the_chain_rule_of_the_slowed_trajectory():
     for k in range(3):
         assert (pos(h)[k] - pos(-h)[k]) / (2 * h) == pytest.approx(ref.vel_ned_m_s[k], rel=1e-5, abs=1e-9)
         assert (vel(h)[k] - vel(-h)[k]) / (2 * h) == pytest.approx(ref.acc_ned_m_s2[k], rel=1e-4, abs=1e-7)
+
+
+def test_a_vehicle_that_stops_moving_stops_the_mission_and_is_told_why():
+    from mission.geo import geodetic_from_ned
+    from mission.mavlink_items import item_from_wire
+
+    v = Perfect()
+    c = v.c
+    lat, lon, _ = geodetic_from_ned((30.0, 0.0, 0.0), HOME)
+    c.set_mission([item_from_wire(seq=0, frame=6, command=16, param1=0.0, param2=1.0, param3=0.0, param4=math.nan,
+                                  x=round(lat * 1e7), y=round(lon * 1e7), z=5.0, int_encoded=True)], v.t)
+    assert c.arm(v.t).ok and c.start_mission(v.t).ok
+    while not c.runner.flying:  # the climb to MIS_TAKEOFF_ALT, then the plan
+        v.run(0.1)
+    v.run(4.0)  # under way north
+    stuck = v.pos
+    texts = []
+    for _ in range(500):  # 10 s with the vehicle held where it is (as by a wind it cannot beat)
+        v.t += DT_US
+        c.setpoint(v.t, est_at(v.t, stuck))
+        c.update(v.t, est_at(v.t, stuck), False, SensorStatus(present=ALL, healthy=ALL), 15.0)
+        texts += [getattr(e, "text", "") for e in c.drain_events()]
+    ref = c.reference(v.t)
+    # the reference waits, creeping up to twice GOVERNOR_ERR_M from the vehicle and no further
+    assert c.runner.rate < 1e-3 and 1.9 < math.dist(ref.pos_ned_m, stuck) <= 2.0 + 1e-9
+    assert math.hypot(*ref.vel_ned_m_s) < 1e-3
+    assert sum(t.startswith("Mission waits: vehicle") for t in texts) == 1, texts
+    v.pos = stuck
+    v.run(40.0)  # free again: it catches up and the mission goes on
+    assert c.mission_state is MissionState.COMPLETE and math.dist(v.pos, (30.0, 0.0, -5.0)) < 0.05

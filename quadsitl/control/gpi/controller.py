@@ -169,6 +169,12 @@ class GpiController:
             sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
         )
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
+        self.stale_us = None if cfg.stale_fix_s is None else round(cfg.stale_fix_s * 1e6)
+        self._on_fused = self.filtered
+        self._e_meas = (0.0, 0.0, 0.0)
+        self.jump_v = cfg.jump_vel_m_s if cfg.jump_anchor else None
+        self.jump_a = cfg.jump_acc_m_s2
+        self._prev_ref: tuple | None = None
         drag = cfg.drag_ned_n_s_m if cfg.drag_ned_n_s_m is not None else drag_ned_feedforward(model)
         self.drag_per_kg = tuple(d / model.mass_kg for d in drag)
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
@@ -221,6 +227,7 @@ class GpiController:
         self._pending_bumpless = other._pending_bumpless
         self.gov = None if other.gov is None else [list(g) for g in other.gov]
         self._t_anchor_us = other._t_anchor_us
+        self._prev_ref = other._prev_ref
 
     def _engage_own(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
@@ -332,19 +339,30 @@ class GpiController:
         ph, th, psi = euler_ned_to_p(roll, pitch_n, yaw_n)
         dph, dth, dpsi = euler_ned_to_p(droll, dpitch_n, dyaw_n)
         # reference at the fix's timestamp (feedback) and at t (feed-forward)
-        if self.filtered:  # ablation: the estimator's filtered position, valid at its t_us
+        fused = self.filtered or (self.stale_us is not None and t_us - est.pos_meas_t_us > self.stale_us)
+        if fused:  # the estimator's fused position, valid at its t_us
             pm, t_meas = est.pos_ned_m, est.t_us
         else:  # the paper's way: the latest raw fix, as the sensor delivered it
             pm, t_meas = est.pos_meas_ned_m, est.pos_meas_t_us
-        lag = (t_us - t_meas) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
-        lag = min(max(lag, 0.0), _MAX_FIX_AGE_S)
+        lag = self._lag(t_us, t_meas)
         pr, vr, ar, jr, sr = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
+        # the measured error against the plain reference, for a bumpless change of source
+        e_meas = (pm[0] - (pr[0] - lag * vr[0]), pm[1] - (pr[1] - lag * vr[1]), pm[2] - (pr[2] - lag * vr[2]))
+        if fused != self._on_fused:
+            self._on_fused = fused
+            if not self._pending_bumpless:
+                self._switch_source(e_meas)
+        self._e_meas = e_meas
         if self._pending_bumpless:
             self._anchor(est, ref, lag, self._from_ground)
             self._from_ground = False
         elif self._ground_hold_z is not None and est.pos_ned_m[2] < self._ground_hold_z:
             # lifted off: the x, y feedback starts here, from the vehicle's state in the air
             self._ground_hold_z = None
+            self._anchor(est, ref, lag)
+            self._pending_bumpless = True
+        elif self._reference_jumped(t_us, ref):
+            # a velocity or acceleration step in y*: y* + δ starts continuous from the vehicle
             self._anchor(est, ref, lag)
             self._pending_bumpless = True
         elif self.reanchor is not None and t_us - self._t_anchor_us >= self.holdoff_us:
@@ -502,6 +520,39 @@ class GpiController:
             wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=torque),
             status=status, reason=reason, target=ref, signals=signals,
         )
+
+    def _reference_jumped(self, t_us: int, ref: FlatReference) -> bool:
+        """Whether y*'s velocity or acceleration stepped since the last tick (``GpiConfig.
+        jump_anchor``): the change beyond what the next derivative explains exceeds
+        ``jump_vel_m_s`` or ``jump_acc_m_s2``. A smooth reference changes by O(T²) there."""
+        prev = self._prev_ref
+        self._prev_ref = (t_us, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3)
+        if prev is None or self.jump_v is None:
+            return False
+        dt = (t_us - prev[0]) * 1e-6
+        v0, a0, j0 = prev[1], prev[2], prev[3]
+        v1, a1 = ref.vel_ned_m_s, ref.acc_ned_m_s2
+        jv, ja = self.jump_v, self.jump_a
+        return any(abs(v1[i] - v0[i] - dt * 0.5 * (a0[i] + a1[i])) > jv or abs(a1[i] - a0[i] - dt * j0[i]) > ja
+                   for i in range(3))
+
+    def _lag(self, t_us: int, t_meas_us: int) -> float:
+        """Age (s) of a position measurement, the reference taken that far back (bounded)."""
+        lag = (t_us - t_meas_us) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
+        return min(max(lag, 0.0), _MAX_FIX_AGE_S)
+
+    def _switch_source(self, e_meas: tuple[float, float, float]) -> None:
+        """Stale-fix fallback (``GpiConfig.stale_fix_s``): the feedback changes between the raw
+        fix and the fused position. The two differ by the estimator's error (after a second of
+        dead-reckoning, centimetres to decimetres; the estimator snaps back within one tick of
+        the first new fix): the step between the last tick's measured error and this one's
+        goes into the governor's position offset, so the error the compensators see is
+        continuous, and the step is taken out along the governor's C⁴ response, with the
+        compensator states (the wind, a weak rotor) kept."""
+        if self.gov is None:
+            self.gov = [[0.0] * 8 for _ in range(3)]
+        for i in range(3):
+            self.gov[i][0] += e_meas[i] - self._e_meas[i]
 
     def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False) -> None:
         """Start the reference governor: δ = (vehicle − reference) in position, velocity,

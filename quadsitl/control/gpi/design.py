@@ -187,7 +187,7 @@ class GpiConfig:
     discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
     # Euler accelerations straight through the inverse inertia (the paper's plain form).
-    rate_loop_rad_s: float = 40.0
+    rate_loop_rad_s: float = 25.0
     # The rate loop's reference ω_ref = ∫ω̇* stays within this of the measured body rate
     # (rad/s; not in the paper): on the ground, which holds the attitude, ∫ω̇* reached
     # 60 rad/s in 1.75 s, the torque demand 60 N·m, and the saturated allocation left half
@@ -249,6 +249,22 @@ class GpiConfig:
     # is flown as given (the daemon's choice on GPS).
     fix_schedule: bool = True
     fast_fix_interval_s: float = 0.03
+    # Stale-fix fallback (not in the paper): while the latest raw fix is older than this (s),
+    # the feedback takes the estimator's fused position instead, which dead-reckons on the
+    # IMU through a dropout; each change of source is bumpless through the governor (see
+    # GpiController._switch_source). The raw fix alone, frozen, is compared with a reference
+    # that moves on: on the envelope's mocap samples the median max error grew from 7 cm (no
+    # dropout) to 1.7–3.7 m (0.2–1 s dropouts), with ground impacts. None: the raw fix
+    # whatever its age.
+    stale_fix_s: float | None = 0.05
+    # Reference-jump anchoring (not in the paper): a step in y*'s velocity or acceleration
+    # (a velocity-step entry, a waypoint corner) anchors the governor at once, so y* + δ is
+    # continuous from the vehicle's state and returns along the governor's C⁴ response.
+    # Without it the 7th-order loop first meets the jump as a growing error, re-anchoring
+    # only at ``reanchor_error_m``, by which time the compensators are far out.
+    jump_anchor: bool = True
+    jump_vel_m_s: float = 0.05  # velocity change per tick beyond the acceleration's (m/s)
+    jump_acc_m_s2: float = 0.5  # acceleration change per tick beyond the jerk's (m/s²)
     anti_windup_rad_s: float = 20.0
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
     # of a first-order lag, with u̇ from the dynamic extension).
@@ -299,6 +315,8 @@ class GpiConfig:
             raise ValueError("spool_up_s must be > 0")
         if self.drag_ned_n_s_m is not None and min(self.drag_ned_n_s_m) < 0.0:
             raise ValueError("drag_ned_n_s_m must be ≥ 0")
+        if self.stale_fix_s is not None and not self.stale_fix_s > 0.0:
+            raise ValueError("stale_fix_s must be > 0 (or null)")
         if not self.fast_fix_interval_s > 0.0:
             raise ValueError("fast_fix_interval_s must be > 0")
         if not self.anti_windup_rad_s > 0.0:

@@ -2,9 +2,12 @@
 
 - ``frames.py``      NED/FRD ↔ the paper's z-up frame (the only sign flips)
 - ``flatness.py``    N and B of eq. 34 with the thrust's dynamic extension, extended to ψ ≠ 0
-- ``design.py``      profile, pole placement (eq. 53), Hurwitz check, pole-matched δ-form
-                     discretisation, roll-off
-- ``controller.py``  the per-tick step: compensators (eq. 51), eq. 35, limits, rate loop
+- ``config.py``      the profile (``GpiConfig``): every field not in the paper says why
+- ``design.py``      pole placement (eq. 53), Hurwitz check, pole-matched δ-form
+                     discretisation, roll-off, the injected loop's gains
+- ``compensators.py`` the compensator bank (eq. 51, Fig. 2) and its anti-windup
+- ``governor.py``    the reference governor (y* + δ, C⁴ returns; not in the paper)
+- ``controller.py``  the per-tick step: feedback, eq. 35, limits, dynamic extension, rate loop
 
 ``make(model, cfg, dt_s)`` builds it from a scenario's ``controller_profile:`` mapping.
 """
@@ -14,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from firmware_sim.schema import SchemaError, from_mapping
-from quadsitl.control.gpi.controller import GpiController, drag_ned_feedforward
-from quadsitl.control.gpi.design import AxisPoles, GpiConfig
+from quadsitl.control.gpi.config import AxisPoles, GpiConfig, drag_ned_feedforward
+from quadsitl.control.gpi.controller import GpiController
 from quadsitl.control.model import VehicleModel
 
 __all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedforward", "gps_profile", "make"]

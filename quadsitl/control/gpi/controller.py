@@ -3,7 +3,8 @@
 Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
 
 1. Feedback, as the sensors deliver it — no derivative observer:
-   - position: ``est.pos_meas_ned_m`` (the latest raw fix) → errors e_x, e_y, e_z of eq. 51;
+   - position: ``est.pos_meas_ned_m`` (the latest raw fix) → errors e_x, e_y, e_z of eq. 51
+     (the fused ``est.pos_ned_m`` while the fix is stale, ``stale_fix_s``);
      the reference is taken at the fix's timestamp ``est.pos_meas_t_us`` (Taylor shift with
      the reference's own derivatives), so feedback and reference describe the same instant;
    - yaw: ``est.heading_meas_rad`` → e_ψ of the yaw block (Fig. 2);
@@ -14,14 +15,14 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    e, ė from the estimator's fused position and velocity and ë, e⃛ from the model
    (``_injected_snap``, design.Derivatives), and from the ground start at lift-off.
 2. Compensators (eq. 51, discretised pole-matched in δ form, optionally with roll-off poles,
-   ``design.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ. The feed-forward
+   ``design.py``; the bank and its anti-windup: ``compensators.py``): Υ = y*⁽⁴⁾ − C(s) e per axis; τψ = ψ̈* − C_ψ(s) e_ψ. The feed-forward
    y*⁽⁴⁾, ψ̈* is the reference at the control instant.
 3. Input transformation (eq. 35, yaw-aware): (ü, τθ, τφ) = N⁻¹(Υ − B).
    With ``drag_ned_n_s_m`` the feed-forward also carries the linear drag: y*⁽⁴⁾ + (D/m) y*⃛.
 4. Limits: τθ, τφ braked by a tilt barrier (the Euler angle cannot pass the tilt limit); u kept
    in [u_min, u_max] (u̇ zeroed at the stop). While a limit acts, the compensator states are
    corrected by the input the limits let through (observer-form anti-windup, ``AntiWindup``
-   in design.py; ``freeze`` is the old conditional integration) and the status says SATURATED.
+   in config.py; ``freeze`` is the old conditional integration) and the status says SATURATED.
 5. Dynamic extension: u, u̇ integrated exactly over the period (ü held); the thrust sent is
    the mean of u over the coming period, led by the model's rotor time constant τ_m:
    u + τ_m u̇ inverts a first-order motor lag exactly, with u̇ a state (no differentiation).
@@ -47,70 +48,30 @@ GPI from that thrust when the reference starts to move — N is singular at u = 
 low thrust but more than ``ground_clearance_m`` above home (a scenario that starts in the
 air, where no thrust was commanded yet), it starts from u = m·g directly.
 
-Reference governor (not in the paper): at engagement, and whenever the position error
-exceeds ``reanchor_error_m``, the GPI tracks y* + δ, where δ starts at the vehicle's offset
-from the reference (position from the fix, velocity from the estimator, acceleration and
-jerk from the model with u, u̇, attitude and rates) and decays along two C⁴ fourth-order
-responses: position and velocity at ``governor_rad_s``, acceleration and jerk at the faster
-``governor_fast_rad_s`` (they are the previous controller's momentary attitude motion).
-Without it a metre of error saturates the 7th-order loop, which then diverges;
-with it the compensators only ever see small errors. Near the reference δ is zero and the
-controller is exactly the paper's.
+Reference governor (not in the paper, ``governor.py``): the GPI tracks y* + δ, with δ
+anchored on the vehicle (position from the fix, velocity from the estimator, acceleration
+and jerk from the model with u, u̇, attitude and rates) at engagement, beyond
+``reanchor_error_m`` and at steps in y*, and decaying along C⁴ responses.
+Stale-fix fallback (``stale_fix_s``): while the raw fix is stale (a dropout) the feedback
+takes the fused position; the change of source shifts δ (``_switch_source``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
-from quadsitl.control.gpi.design import (
-    AntiWindup,
-    Derivatives,
-    DiscreteCompensator,
-    GpiConfig,
-    PositionFeedback,
-    anti_windup_gain,
-    design_axis,
-    design_injected,
-    governor_transition,
-)
+from quadsitl.control.gpi.compensators import CompensatorBank
+from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward
 from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
+from quadsitl.control.gpi.governor import ReferenceGovernor
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 
 _MAX_FIX_AGE_S = 0.2
-
-
-def compensator_kernels(c: DiscreteCompensator) -> tuple[Callable, Callable]:
-    """``(output(x, e), advance(x, e, dt))`` of ``c``: v = C x + D e and the δ-form update
-    x⁺ = x + T (A x + B e), as straight-line code with the coefficients as literals.
-
-    As loops over their rows the four compensators cost ≈ 2.6 µs more per step (20.5 →
-    17.9 µs, bench/bench_gpi.py's step cost); each sum here runs left to right from 0.0, as
-    such a loop would, so the results are the same bits (a test compares them).
-    """
-    n = len(c.b)
-
-    def dot(row: tuple[float, ...]) -> str:
-        return "0.0" + "".join(f" + {a!r} * x[{j}]" for j, a in enumerate(row))
-
-    out = f"def output(x, e):\n    return {dot(c.c)} + {c.d!r} * e\n"
-    rows = ", ".join(f"x[{i}] + dt * ({dot(c.a[i])} + {c.b[i]!r} * e)" for i in range(n))
-    adv = f"def advance(x, e, dt):\n    return [{rows}]\n"
-    ns: dict = {}
-    exec(compile(out + adv, "<quadsitl.control.gpi compensator>", "exec"), ns)  # noqa: S102 - our own text
-    return ns["output"], ns["advance"]
-
-
-def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
-    """The model's body linear drag as ``drag_ned_n_s_m`` (per NED axis): near level flight,
-    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
-    fx, fy, fz = model.linear_drag_frd_n_s_m
-    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)
 
 
 class GpiController:
@@ -124,32 +85,9 @@ class GpiController:
         self.fast_fix_us = round(cfg.fast_fix_interval_s * 1e6)
         self.cfg = cfg
         self.dt = dt_s
-        # estimated-state injection (Derivatives.ESTIMATED): x, y, z are state feedback on
-        # (∫e, e, ė, ë, e⃛) and only yaw keeps a compensator
-        self.injected = None
-        yaw = design_axis(cfg.yaw, 3, dt_s, cfg.discretisation, f"{path}.yaw")
-        if cfg.derivatives is Derivatives.ESTIMATED:
-            self.injected = (
-                design_injected(cfg.x, dt_s, f"{path}.x"),
-                design_injected(cfg.y, dt_s, f"{path}.y"),
-                design_injected(cfg.z, dt_s, f"{path}.z", thrust_mean=True),
-            )
-            self.comps: tuple[DiscreteCompensator, ...] = (yaw,)
-        else:
-            self.comps = (
-                design_axis(cfg.x, 7, dt_s, cfg.discretisation, f"{path}.x"),
-                design_axis(cfg.y, 7, dt_s, cfg.discretisation, f"{path}.y"),
-                design_axis(cfg.z, 7, dt_s, cfg.discretisation, f"{path}.z", thrust_mean=True),
-                yaw,
-            )
-        # compensator states per axis x, y, z, ψ (injected: the integral of e, then ψ's)
-        self._xc_len = (1, 1, 1, len(yaw.b)) if self.injected else tuple(len(c.b) for c in self.comps)
-        kernels = [compensator_kernels(c) for c in self.comps]
-        self._out = tuple(k[0] for k in kernels)
-        self._adv = tuple(k[1] for k in kernels)
-        self._out_psi, self._adv_psi = kernels[-1]
+        self.bank = CompensatorBank(cfg, dt_s, path)
+        self.injected = self.bank.injected
         self.aw = cfg.anti_windup
-        self.aw_gain = () if self.injected else tuple(anti_windup_gain(c, cfg.anti_windup_rad_s) for c in self.comps[:3])
         self.mass = model.mass_kg
         self.g = model.gravity_m_s2
         self.weight = model.weight_n
@@ -172,18 +110,12 @@ class GpiController:
         self.stale_us = None if cfg.stale_fix_s is None else round(cfg.stale_fix_s * 1e6)
         self._on_fused = self.filtered
         self._e_meas = (0.0, 0.0, 0.0)
-        self.jump_v = cfg.jump_vel_m_s if cfg.jump_anchor else None
-        self.jump_a = cfg.jump_acc_m_s2
-        self._prev_ref: tuple | None = None
         drag = cfg.drag_ned_n_s_m if cfg.drag_ned_n_s_m is not None else drag_ned_feedforward(model)
         self.drag_per_kg = tuple(d / model.mass_kg for d in drag)
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
         ws = cfg.governor_rad_s
         wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws
-        self.gov_phi = (governor_transition(ws, dt_s), governor_transition(wf, dt_s))
-        # (s + ω)⁴ = s⁴ + a₃s³ + … + a₀, as (a₀, a₁, a₂, a₃), slow chain then fast chain
-        self.gov_a = tuple((w**4, 4.0 * w**3, 6.0 * w**2, 4.0 * w) for w in (ws, wf))
-        self.n_anchors = 0
+        self.governor = ReferenceGovernor(ws, wf, dt_s, cfg.jump_vel_m_s if cfg.jump_anchor else None, cfg.jump_acc_m_s2)
         self._reset(0.0)
         self._fix_t_us = None
         self._fix_gaps_us = []
@@ -194,7 +126,7 @@ class GpiController:
     def _reset(self, thrust_n: float) -> None:
         self.u = thrust_n
         self.du = 0.0
-        self.xc: list[list[float]] = [[0.0] * n for n in self._xc_len]
+        self.bank.reset()
         self.w_ref = [0.0, 0.0, 0.0]
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
@@ -204,7 +136,7 @@ class GpiController:
         # before the x, y feedback acts (see GpiConfig.lift_off_m); None: not holding
         self._ground_hold_z: float | None = None
         # per NED axis (δ, δ̇, δ̈, δ⃛) of the slow chain, then of the fast one; None: inactive
-        self.gov: list[list[float]] | None = None
+        self.governor.reset()
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._fix_t_us: int | None = None
@@ -225,9 +157,8 @@ class GpiController:
         self._from_ground, self._last_torque = other._from_ground, other._last_torque
         self._ground_hold_z = other._ground_hold_z if self.injected is not None else None
         self._pending_bumpless = other._pending_bumpless
-        self.gov = None if other.gov is None else [list(g) for g in other.gov]
+        self.governor.take_over(other.governor)
         self._t_anchor_us = other._t_anchor_us
-        self._prev_ref = other._prev_ref
 
     def _engage_own(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         self._reset(max(thrust_n, 0.0))
@@ -361,34 +292,22 @@ class GpiController:
             self._ground_hold_z = None
             self._anchor(est, ref, lag)
             self._pending_bumpless = True
-        elif self._reference_jumped(t_us, ref):
+        elif self.governor.jumped(t_us, ref):
             # a velocity or acceleration step in y*: y* + δ starts continuous from the vehicle
             self._anchor(est, ref, lag)
             self._pending_bumpless = True
         elif self.reanchor is not None and t_us - self._t_anchor_us >= self.holdoff_us:
-            g = self.gov
             slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
-            if g is None:
-                far = max(abs(pm[0] - pr[0]), abs(pm[1] - pr[1]), abs(pm[2] - pr[2])) > slack
-            else:  # measured against the governed reference
-                far = max(abs(pm[i] - pr[i] - g[i][0] - g[i][4]) for i in range(3)) > slack
+            d0 = self.governor.position_offset() if self.governor.active else (0.0, 0.0, 0.0)
+            # measured against the governed reference
+            far = max(abs(pm[i] - pr[i] - d0[i]) for i in range(3)) > slack
             if far:
                 self._anchor(est, ref, lag)
                 self._pending_bumpless = True
         if self._pending_bumpless:
             self._t_anchor_us = t_us
-        gov = self.gov
-        if gov is not None:
-            (a0, a1, a2, a3), (b0, b1, b2, b3) = self.gov_a
-            d = [(g[0] + g[4], g[1] + g[5], g[2] + g[6], g[3] + g[7],
-                  -(a0 * g[0] + a1 * g[1] + a2 * g[2] + a3 * g[3] + b0 * g[4] + b1 * g[5] + b2 * g[6] + b3 * g[7]))
-                 for g in gov]
-            pr = (pr[0] + d[0][0], pr[1] + d[1][0], pr[2] + d[2][0])
-            vr = (vr[0] + d[0][1], vr[1] + d[1][1], vr[2] + d[2][1])
-            ar = (ar[0] + d[0][2], ar[1] + d[1][2], ar[2] + d[2][2])
-            jr = (jr[0] + d[0][3], jr[1] + d[1][3], jr[2] + d[2][3])
-            sr = (sr[0] + d[0][4], sr[1] + d[1][4], sr[2] + d[2][4])
-            self._advance_governor()
+        governed = self.governor.active
+        pr, vr, ar, jr, sr = self.governor.governed(pr, vr, ar, jr, sr)
         l1, l2, l3, l4 = -lag, lag * lag / 2.0, -(lag**3) / 6.0, lag**4 / 24.0
         # errors e = y − y* in P (y and z flip)
         e = vec_ned_to_p((
@@ -404,17 +323,17 @@ class GpiController:
 
         if self._pending_bumpless:
             self._pending_bumpless = False
-            self._bumpless()
+            self.bank.reset()  # the compensators' steady state for zero error (CompensatorBank.reset)
 
         # --- compensators (eq. 51 / Fig. 2), v = ff − (C x + D e) ------------------
-        out, xc = self._out, self.xc
+        bank = self.bank
         if self.injected is not None:
             v = self._injected_snap(est, (pr, vr, ar, jr, sr), lag, e)
             if self._ground_hold_z is not None:  # on the ground: x, y feed-forward only
                 v[0], v[1] = snap_p[0], snap_p[1]
         else:
-            v = [snap_p[i] - out[i](xc[i], e[i]) for i in range(3)]
-        tau_psi = ddpsi_ref_p - self._out_psi(xc[3], e_psi)
+            v = bank.snap(snap_p, e)
+        tau_psi = bank.yaw(ddpsi_ref_p, e_psi)
 
         # --- input transformation (eq. 35) ---------------------------------------
         ddu, tau_th, tau_ph, g_n = invert(
@@ -454,30 +373,13 @@ class GpiController:
         self.u, self.du = u1, du1
 
         # --- compensator state update (saturation-aware, see AntiWindup) ----------
-        adv = self._adv
-        if self.injected is not None:
-            # the integral stops while a limit acts (the damping is in the measured states)
-            hold = self._ground_hold_z is not None
-            for i in range(3):
-                if not (sat_u or (i < 2 and (sat_xy or hold))):
-                    xc[i] = [xc[i][0] + dt * e[i]]
-        elif (sat_u or sat_xy) and self.aw is AntiWindup.OBSERVER:
-            # the snap the clipped inputs really give, Υ = N (ü, τθ, τφ) + B, and from it
-            # the compensator output that corresponds: w_applied = y*⁽⁴⁾ − Υ_applied
+        def applied() -> tuple[float, float, float]:
+            # the snap the clipped inputs really give, Υ = N (ü, τθ, τφ) + B
             ddu_app = (du1 - du0) / dt if sat_u else ddu
             nm, bm = n_and_b(self.mass, max(u0, self.u_min), du0, th, ph, psi, dth, dph, dpsi, tau_psi)
-            for i in range(3):
-                ups = nm[i][0] * ddu_app + nm[i][1] * tau_th + nm[i][2] * tau_ph + bm[i]
-                corr = (snap_p[i] - ups) - (snap_p[i] - v[i])  # w_applied − w
-                x = adv[i](xc[i], e[i], dt)
-                lg = self.aw_gain[i]
-                xc[i] = [x[j] + dt * lg[j] * corr for j in range(len(x))]
-        else:
-            for i in range(3):
-                if self.aw is AntiWindup.FREEZE and (sat_u or (sat_xy and i < 2)):
-                    continue
-                xc[i] = adv[i](xc[i], e[i], dt)
-        xc[3] = self._adv_psi(xc[3], e_psi, dt)
+            return tuple(nm[i][0] * ddu_app + nm[i][1] * tau_th + nm[i][2] * tau_ph + bm[i] for i in range(3))  # type: ignore[return-value]
+
+        bank.update(e, e_psi, snap_p, v, sat_u, sat_xy, self._ground_hold_z is not None, applied)
 
         # --- rotational realisation (FRD) -----------------------------------------
         wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, *euler_p_to_ned(tau_ph, tau_th, tau_psi))
@@ -514,27 +416,12 @@ class GpiController:
             ("u_thrust_n", thrust), ("u_dot", self.du), ("u_ddot", ddu),
             ("tau_theta", tau_th), ("tau_phi", tau_ph),
             ("e_x_m", e[0]), ("e_y_m", e[1]), ("e_z_m", e[2]), ("e_psi_rad", e_psi),
-            ("governor_active", 0.0 if self.gov is None else 1.0),
+            ("governor_active", 1.0 if governed else 0.0),
         )
         return ControlOutput(
             wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=torque),
             status=status, reason=reason, target=ref, signals=signals,
         )
-
-    def _reference_jumped(self, t_us: int, ref: FlatReference) -> bool:
-        """Whether y*'s velocity or acceleration stepped since the last tick (``GpiConfig.
-        jump_anchor``): the change beyond what the next derivative explains exceeds
-        ``jump_vel_m_s`` or ``jump_acc_m_s2``. A smooth reference changes by O(T²) there."""
-        prev = self._prev_ref
-        self._prev_ref = (t_us, ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3)
-        if prev is None or self.jump_v is None:
-            return False
-        dt = (t_us - prev[0]) * 1e-6
-        v0, a0, j0 = prev[1], prev[2], prev[3]
-        v1, a1 = ref.vel_ned_m_s, ref.acc_ned_m_s2
-        jv, ja = self.jump_v, self.jump_a
-        return any(abs(v1[i] - v0[i] - dt * 0.5 * (a0[i] + a1[i])) > jv or abs(a1[i] - a0[i] - dt * j0[i]) > ja
-                   for i in range(3))
 
     def _lag(self, t_us: int, t_meas_us: int) -> float:
         """Age (s) of a position measurement, the reference taken that far back (bounded)."""
@@ -549,10 +436,7 @@ class GpiController:
         goes into the governor's position offset, so the error the compensators see is
         continuous, and the step is taken out along the governor's C⁴ response, with the
         compensator states (the wind, a weak rotor) kept."""
-        if self.gov is None:
-            self.gov = [[0.0] * 8 for _ in range(3)]
-        for i in range(3):
-            self.gov[i][0] += e_meas[i] - self._e_meas[i]
+        self.governor.shift((e_meas[0] - self._e_meas[0], e_meas[1] - self._e_meas[1], e_meas[2] - self._e_meas[2]))
 
     def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False) -> None:
         """Start the reference governor: δ = (vehicle − reference) in position, velocity,
@@ -571,12 +455,13 @@ class GpiController:
         acc, jk = self._model_acc_jerk_ned(est)
         if on_ground:
             acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-        self.gov = [
-            [pm[i] + v[i] * lag - ref.pos_ned_m[i], v[i] - ref.vel_ned_m_s[i], 0.0, 0.0,
-             0.0, 0.0, acc[i] - ref.acc_ned_m_s2[i], jk[i] - ref.jerk_ned_m_s3[i]]
-            for i in range(3)
-        ]
-        self.n_anchors += 1
+        r = ref
+        self.governor.anchor(
+            (pm[0] + v[0] * lag - r.pos_ned_m[0], pm[1] + v[1] * lag - r.pos_ned_m[1], pm[2] + v[2] * lag - r.pos_ned_m[2]),
+            (v[0] - r.vel_ned_m_s[0], v[1] - r.vel_ned_m_s[1], v[2] - r.vel_ned_m_s[2]),
+            (acc[0] - r.acc_ned_m_s2[0], acc[1] - r.acc_ned_m_s2[1], acc[2] - r.acc_ned_m_s2[2]),
+            (jk[0] - r.jerk_ned_m_s3[0], jk[1] - r.jerk_ned_m_s3[1], jk[2] - r.jerk_ned_m_s3[2]),
+        )
 
     def _model_acc_jerk_ned(self, est: StateEstimate) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """The vehicle's acceleration and jerk (NED) from the model with the controller's own
@@ -611,32 +496,4 @@ class GpiController:
         ej = vec_ned_to_p(tuple(jk[i] - jr[i] for i in range(3)))
         kd = self.drag_per_kg
         ff = vec_ned_to_p(tuple(sr[i] + kd[i] * jk[i] for i in range(3)))
-        out = []
-        for i in range(3):
-            k = self.injected[i].k  # type: ignore[index]
-            out.append(ff[i] - (k[0] * self.xc[i][0] + k[1] * e[i] + k[2] * ev[i] + k[3] * ea[i] + k[4] * ej[i]))
-        return out
-
-    def _advance_governor(self) -> None:
-        """δ⁺ = Φ δ per chain (exact discretisation of δ⁽⁴⁾ = −(a₃δ⃛ + a₂δ̈ + a₁δ̇ + a₀δ));
-        off once spent."""
-        ps, pf = self.gov_phi
-        gov = self.gov
-        assert gov is not None
-        big = 0.0
-        for i in range(3):
-            g = gov[i]
-            n = [ps[r][0] * g[0] + ps[r][1] * g[1] + ps[r][2] * g[2] + ps[r][3] * g[3] for r in range(4)]
-            n += [pf[r][0] * g[4] + pf[r][1] * g[5] + pf[r][2] * g[6] + pf[r][3] * g[7] for r in range(4)]
-            gov[i] = n
-            big = max(big, max(map(abs, n)))
-        if big < 1e-9:
-            self.gov = None
-
-    def _bumpless(self) -> None:
-        """Compensator states at engagement: zero. The governor has just anchored the
-        reference on the vehicle, so the error is zero, and a compensator that has always
-        seen zero error is in its steady state: the consistent initial condition. (A state
-        chosen to cancel B instead excites the compensator's own modes: a transient that,
-        at 8 rad/s, the limits cannot follow.)"""
-        self.xc = [[0.0] * n for n in self._xc_len]
+        return self.bank.injected_snap(ff, e, ev, ea, ej)

@@ -50,8 +50,8 @@ def test_bad_pole_choices_are_refused_with_the_key(profile, key, words):
 def test_gains_are_the_characteristic_coefficients():
     ctrl = make(iris_model(), {"x": {"omega_rad_s": 2.0, "zeta": 0.7}, "yaw": {"omega_rad_s": 3.0, "zeta": 1.0}}, DT)
     want = np.polymul(np.polymul(np.polymul([1, 2.8, 4], [1, 2.8, 4]), [1, 2.8, 4]), [1, 2])
-    np.testing.assert_allclose(ctrl.comps[0].k, want[1:])
-    np.testing.assert_allclose(ctrl.comps[3].k, np.polymul([1, 6, 9], [1, 3])[1:])
+    np.testing.assert_allclose(ctrl.bank.comps[0].k, want[1:])
+    np.testing.assert_allclose(ctrl.bank.comps[3].k, np.polymul([1, 6, 9], [1, 3])[1:])
 
 
 # ---------------------------------------------------------------- linearised closed loop
@@ -71,7 +71,7 @@ def _pack(plant, ctrl, q0):
     s = plant.s
     dq = quat_mul((q0[0], -q0[1], -q0[2], -q0[3]), s.q)
     rv = [2.0 * math.copysign(1.0, dq[0]) * c for c in dq[1:]]
-    return np.array([*s.pos, *s.vel, *rv, *s.w, ctrl.u, ctrl.du, *sum(ctrl.xc, []), *ctrl.w_ref])
+    return np.array([*s.pos, *s.vel, *rv, *s.w, ctrl.u, ctrl.du, *sum(ctrl.bank.xc, []), *ctrl.w_ref])
 
 
 def _unpack(x, plant, ctrl, q0):
@@ -80,8 +80,8 @@ def _unpack(x, plant, ctrl, q0):
     plant.s.w = tuple(x[9:12])
     ctrl.u, ctrl.du = float(x[12]), float(x[13])
     k = 14
-    for i, xc in enumerate(ctrl.xc):
-        ctrl.xc[i] = [float(v) for v in x[k:k + len(xc)]]
+    for i, xc in enumerate(ctrl.bank.xc):
+        ctrl.bank.xc[i] = [float(v) for v in x[k:k + len(xc)]]
         k += len(xc)
     ctrl.w_ref = [float(v) for v in x[k:k + 3]]
 
@@ -119,7 +119,7 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injecte
     plant.s.q = q0
     ctrl.engage(0, plant.estimate(0), model.weight_n)
     ctrl.step(0, plant.estimate(0), ref)  # the bumpless initialisation at the fixed point
-    n = 12 + 2 + sum(len(xc) for xc in ctrl.xc) + 3
+    n = 12 + 2 + sum(len(xc) for xc in ctrl.bank.xc) + 3
     x0 = np.zeros(n)
     x0[2], x0[12] = -2.0, model.weight_n
     # When the one-period map is linearised about the hover
@@ -149,7 +149,8 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injecte
 
 def test_tustin_moves_the_poles_and_pole_matching_does_not():
     """Why the default is pole-matched: the 7th-order loop is too sensitive for Tustin."""
-    from quadsitl.control.gpi.design import AxisPoles, Discretisation, design_axis, sampled_closed_loop
+    from quadsitl.control.gpi.config import AxisPoles, Discretisation
+    from quadsitl.control.gpi.design import design_axis, sampled_closed_loop
 
     axis = AxisPoles(poles=tuple(tuple(p) for p in POLES_XY))
     want = np.sort_complex(np.array([complex(*p) for p in POLES_XY]))
@@ -164,7 +165,8 @@ def test_tustin_moves_the_poles_and_pole_matching_does_not():
 
 
 def test_rolloff_makes_the_compensator_strictly_proper_with_falling_gain():
-    from quadsitl.control.gpi.design import AxisPoles, Discretisation, design_axis
+    from quadsitl.control.gpi.config import AxisPoles, Discretisation
+    from quadsitl.control.gpi.design import design_axis
 
     plain = design_axis(AxisPoles(omega_rad_s=8.0), 7, DT, Discretisation.POLE_MATCHED, "x")
     rolled = design_axis(AxisPoles(omega_rad_s=8.0, rolloff=1, rolloff_rad_s=40.0), 7, DT, Discretisation.POLE_MATCHED, "x")
@@ -185,11 +187,11 @@ def test_rolloff_makes_the_compensator_strictly_proper_with_falling_gain():
 def test_generated_compensator_kernels_equal_the_row_loops_bit_for_bit(profile):
     # The per-step compensators run as generated straight-line code; the δ form written as
     # loops over the matrix rows (each sum from 0.0, left to right) must give the same bits.
-    from quadsitl.control.gpi.controller import compensator_kernels
+    from quadsitl.control.gpi.compensators import compensator_kernels
 
     ctrl = make(iris_model(), profile, DT)
     rng = np.random.default_rng(4)
-    for c in ctrl.comps:
+    for c in ctrl.bank.comps:
         output, advance = compensator_kernels(c)
         for _ in range(50):
             x = [float(v) for v in rng.normal(size=len(c.b))]
@@ -215,7 +217,7 @@ def test_anti_windup_gain_places_the_saturated_dynamics(rate):
     from quadsitl.control.gpi.design import anti_windup_gain
 
     ctrl = make(iris_model(), {"anti_windup_rad_s": rate}, DT)
-    for comp in ctrl.comps[:3]:
+    for comp in ctrl.bank.comps[:3]:
         gain = np.array(anti_windup_gain(comp, rate)).reshape(-1, 1)
         eig = np.linalg.eigvals(np.array(comp.a) - gain @ np.array(comp.c).reshape(1, -1))
         want = (math.exp(-rate * DT) - 1.0) / DT

@@ -8,7 +8,7 @@ import pytest
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.schema import SchemaError
 from quadsitl.control.gpi import make
-from quadsitl.control.gpi.design import Derivatives, PositionFeedback
+from quadsitl.control.gpi.config import Derivatives, PositionFeedback
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 
 MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))

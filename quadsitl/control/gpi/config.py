@@ -1,0 +1,252 @@
+"""The GPI controller's profile: the ``controller_profile:`` mapping of a scenario flown with
+``controller: gpi`` (load time; the pole placement and discretisation are ``design.py``'s).
+
+Each field not in the paper says so, with why; the README's GPI table lists them.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+from quadsitl.control.model import VehicleModel
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AxisPoles:
+    omega_rad_s: float | None = None
+    zeta: float = 0.9
+    poles: tuple[tuple[float, float], ...] | None = None
+    coefficients: tuple[float, ...] | None = None
+    # High-frequency roll-off (pole_matched only): the compensator gets ``rolloff`` extra
+    # poles and a numerator still of the paper's order, so it falls off as 1/s^rolloff
+    # beyond ``rolloff_rad_s``; the closed loop keeps the designed poles exactly and gains
+    # ``rolloff`` more at −rolloff_rad_s. 0 is the paper's eq. 51 (bi-proper, C(∞) = k₃).
+    rolloff: int = 0
+    rolloff_rad_s: float = 60.0
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.rolloff <= 3:
+            raise ValueError(f"rolloff must be 0 … 3, got {self.rolloff}")
+        if not self.rolloff_rad_s > 0.0:
+            raise ValueError("rolloff_rad_s must be > 0")
+        given = sum(x is not None for x in (self.omega_rad_s, self.poles, self.coefficients))
+        if given != 1:
+            raise ValueError("give exactly one of omega_rad_s, poles, coefficients")
+        if self.omega_rad_s is not None and not self.omega_rad_s > 0.0:
+            raise ValueError(f"omega_rad_s must be > 0, got {self.omega_rad_s}")
+
+
+class Discretisation(enum.Enum):
+    POLE_MATCHED = "pole_matched"  # default: sampled closed loop has exactly e^{p T}
+    TUSTIN = "tustin"  # bilinear transform of C(s): for comparison (see the module docstring)
+    ZOH = "zoh"  # ZOH equivalent of C(s): for comparison only
+
+
+class AntiWindup(enum.Enum):
+    """What the compensators do while a limit (tilt barrier, thrust range) clips the input.
+
+    ``observer`` (default, not in the paper): the observer form of anti-windup for a
+    polynomial controller (Åström & Wittenmark, *Computer-Controlled Systems*, §9.4): the
+    compensator state is corrected by L (w_applied − w), w = C x + D e its output, with L
+    placing the eigenvalues of A − L C at ``anti_windup_rad_s``. Unsaturated, w_applied = w
+    and the loop is exactly eq. 51 (the designed poles); saturated, the state tracks what the
+    vehicle really received, along stable fast dynamics, instead of running on an input
+    the vehicle never got. ``freeze``: the state stops while a limit acts — which also stops
+    the compensator's derivative reconstruction (the GPI has no velocity feedback, its
+    damping lives in those states): a clip of a few ms leaves a stale, undamped output.
+    ``none``: eq. 51 as is."""
+
+    OBSERVER = "observer"
+    FREEZE = "freeze"
+    NONE = "none"
+
+
+class Derivatives(enum.Enum):
+    """Where the x, y, z loops get the derivatives of the position error.
+
+    ``reconstructed`` (default, the paper's): eq. 51 acting on the position error alone; the
+    compensator rebuilds ė, ë, e⃛ from it (its integral reconstructors).
+
+    ``estimated`` (not in the paper; the ``gps`` preset's): GPI with estimated-state injection.
+    On GPS the estimator already fuses the 10 Hz fixes with the IMU into a 250 Hz position
+    *and velocity*; reconstructing ė from that position by a 7th-order loop differentiates its
+    10 Hz correction steps, so the loop had to be slowed to 3 rad/s, where it followed its own
+    estimate to 18 cm (PID, fed the same velocity: 5.6 cm). Here the lower-order terms are
+    injected: e and ė from the fused position and velocity (the KF filters the fix noise,
+    not the loop bandwidth), ë and e⃛ from the flat outputs' model with the controller's own
+    dynamic-extension states (p̈ = g e₃ − (u/m) R e₃ − (D/m) ṗ, p⃛ likewise from u̇ and the
+    body rates: no differentiation, as the governor's anchor). One integral of e is kept as
+    the GPI's disturbance reconstructor (constant wind, drag the model gets wrong, a weak
+    rotor), so each axis is Υ = y*⁽⁴⁾ − (k₃ e⃛ + k₂ ë + k₁ ė + k₀ e + k₋₁ ∫e), which on the
+    chain y⁽⁴⁾ = Υ closes s⁵ + k₃s⁴ + k₂s³ + k₁s² + k₀s + k₋₁ — the axis's 5 poles
+    (``omega_rad_s``: (s² + 2ζωs + ω²)²(s + ω)). Discretised by pole placement on the sampled
+    chain (δ form, Ackermann), so the sampled loop has exactly e^{pT}. While a limit acts the
+    integral stops (the damping lives in the measured states, so freezing loses none)."""
+
+    RECONSTRUCTED = "reconstructed"
+    ESTIMATED = "estimated"
+
+
+class PositionFeedback(enum.Enum):
+    RAW = "raw"  # the paper's: the latest position fix as the sensor delivered it
+    FILTERED = "filtered"  # ablation only: the estimator's fused position (not the paper's GPI)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GpiConfig:
+    """The ``controller_profile:`` mapping of a scenario flown with ``controller: gpi``."""
+
+    x: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    y: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    z: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=6.0, rolloff=1, rolloff_rad_s=40.0))
+    yaw: AxisPoles = field(default_factory=lambda: AxisPoles(omega_rad_s=4.0))
+    discretisation: Discretisation = Discretisation.POLE_MATCHED
+    # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
+    # Euler accelerations straight through the inverse inertia (the paper's plain form).
+    rate_loop_rad_s: float = 25.0
+    # The rate loop's reference ω_ref = ∫ω̇* stays within this of the measured body rate
+    # (rad/s; not in the paper): on the ground, which holds the attitude, ∫ω̇* reached
+    # 60 rad/s in 1.75 s, the torque demand 60 N·m, and the saturated allocation left half
+    # the collective thrust — a vehicle at full commanded thrust that never lifted off.
+    rate_ref_band_rad_s: float = 1.0
+    # Tilt limit (rad); None: the vehicle model's max_tilt_rad.
+    max_tilt_rad: float | None = None
+    # Bandwidth of the tilt barrier that brakes the Euler angles before the limit (rad/s).
+    tilt_barrier_rad_s: float = 8.0
+    thrust_min_frac_weight: float = 0.1  # lower thrust limit and N's u-guard, × weight
+    thrust_max_frac: float = 0.9  # upper thrust limit, × the rotors' total (torque headroom)
+    singular_guard_rad: float = 1.3  # |φ|, |θ| beyond this: floors in N⁻¹ and W⁻¹
+    spool_up_s: float = 1.0  # engaged below half the weight on the ground: ramp up first
+    spool_frac_weight: float = 0.95  # … to this × m·g (below 1: a model heavier than the
+    #                                    vehicle must not lift it off before the GPI engages)
+    ground_clearance_m: float = 0.3  # above this height (−z from home) "on the ground" is false
+    # Reference governor. A 7th-order loop tuned for tracking commands snap ∝ k₃·e (k₃ ≈ 10⁵
+    # at 6 rad/s): a metre of error asks for far more than the thrust and tilt limits give,
+    # and the saturated loop diverges. So at engagement, and whenever the position error
+    # exceeds ``reanchor_error_m``, the controller tracks y* + δ instead, with δ starting at
+    # the vehicle's offset (position, velocity, acceleration, jerk) and decaying as
+    # δ⁽⁴⁾ = −(4ωδ⃛ + 6ω²δ̈ + 4ω³δ̇ + ω⁴δ), ω = ``governor_rad_s``: a C⁴ way back that the
+    # limits can follow. None: never re-anchor (engagement still anchors).
+    reanchor_error_m: float | None = 0.5
+    # No re-anchoring sooner than this after the last anchor: with noisy fixes an error above
+    # the threshold may be noise, and re-anchoring on every sample would make the governed
+    # reference follow the noise instead of the mission.
+    reanchor_holdoff_s: float = 2.0
+    # 5 rad/s: at 1.2 a figure eight entered at 2.2 m/s from a hover peaked at 2.6 m of error
+    # (1.1 m at 3, 0.87 m at 5); a take-off into a 4.9 m step in wind: 16 cm RMS at 3, 5 cm
+    # at 5 (PID 2.4 cm).
+    governor_rad_s: float = 5.0
+    # The offset is two C⁴ parts: (position, velocity, 0, 0) returning at ``governor_rad_s``
+    # and (0, 0, acceleration, jerk) dying out at this faster rate. The anchored acceleration
+    # and jerk are the previous controller's momentary attitude motion (a hover wobble of a
+    # few degrees at ~1 Hz is 1 m/s² and 7 m/s³) and, for the acceleration, a model that
+    # knows no drag; carried along the slow (s + 1.2)⁴, 1 m/s³ of jerk becomes 0.13 m of
+    # reference excursion and 1 m/s² becomes 0.63 m. None: one rate for all four.
+    governor_fast_rad_s: float | None = 6.0
+    position_feedback: PositionFeedback = PositionFeedback.RAW
+    # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model
+    # (``estimated``, the gps preset's; needs ``position_feedback: filtered``), see Derivatives.
+    derivatives: Derivatives = Derivatives.RECONSTRUCTED
+    # With ``derivatives: estimated`` and engaged from the ground: the x, y loops act only
+    # once the estimate has climbed this far (m), then re-anchor (not in the paper). On the
+    # ground the estimator's velocity is off by 0.1–0.25 m/s on GPS (s11_35); k₁ ė asked for
+    # 20–40 rad/s² of tilt acceleration the ground does not let happen, the torque demands
+    # saturated the allocation and the vehicle sat at full thrust for 25 s (8.9 m RMS).
+    # None: the x, y loops act from engagement.
+    lift_off_m: float | None = 0.15
+    # Saturation-aware integration of the compensators (see AntiWindup) and the rate of the
+    # observer form's saturated dynamics (rad/s, all poles of A − L C there).
+    anti_windup: AntiWindup = AntiWindup.OBSERVER
+    # Fix scheduling (not in the paper): these gains and the raw-fix feedback are for
+    # motion-capture fixes; fed GPS-grade fixes (10 Hz, 0.5 m noise) they command snap ∝
+    # k₃·noise and the vehicle falls. With ``fix_schedule`` the controller flies the ``gps``
+    # preset (fused position and velocity injected, 4 rad/s, drag fed forward) until the fixes come
+    # at least every ``fast_fix_interval_s``, then this profile. A profile naming a preset
+    # is flown as given (the daemon's choice on GPS).
+    fix_schedule: bool = True
+    fast_fix_interval_s: float = 0.03
+    # Stale-fix fallback (not in the paper): while the latest raw fix is older than this (s),
+    # the feedback takes the estimator's fused position instead, which dead-reckons on the
+    # IMU through a dropout; each change of source is bumpless through the governor (see
+    # GpiController._switch_source). The raw fix alone, frozen, is compared with a reference
+    # that moves on: on the envelope's mocap samples the median max error grew from 7 cm (no
+    # dropout) to 1.7–3.7 m (0.2–1 s dropouts), with ground impacts. None: the raw fix
+    # whatever its age.
+    stale_fix_s: float | None = 0.05
+    # Reference-jump anchoring (not in the paper): a step in y*'s velocity or acceleration
+    # (a velocity-step entry, a waypoint corner) anchors the governor at once, so y* + δ is
+    # continuous from the vehicle's state and returns along the governor's C⁴ response.
+    # Without it the 7th-order loop first meets the jump as a growing error, re-anchoring
+    # only at ``reanchor_error_m``, by which time the compensators are far out.
+    jump_anchor: bool = True
+    jump_vel_m_s: float = 0.05  # velocity change per tick beyond the acceleration's (m/s)
+    jump_acc_m_s2: float = 0.5  # acceleration change per tick beyond the jerk's (m/s²)
+    anti_windup_rad_s: float = 20.0
+    # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
+    # of a first-order lag, with u̇ from the dynamic extension).
+    motor_lag_lead: bool = True
+    # The same for the torques, by the difference of the torque command (our own output, not
+    # a measurement). Off by default: its gain τ/T (15–25 at 30–50 ms rotors) turns fix noise
+    # into torque demands that saturate the allocation, which then cuts the collective thrust
+    # (a vehicle on the ground at full commanded thrust that does not lift off). Envelope
+    # samples with it on: a take-off into a step never leaves the ground (4.46 m RMS; off
+    # 0.086 m), a waypoint run in 3 m/s wind crashes (off 0.076 m).
+    torque_lag_lead: bool = False
+    # Align the reference with the position fix: compare the fix with y* at its timestamp.
+    align_reference_to_fix: bool = True
+    # Linear drag the feed-forward knows, N·s/m per NED axis (not in the paper, whose model
+    # has none). With m p̈ = F − m g e₃ − D (ṗ − w) and a steady wind w, F̈/m = p⁽⁴⁾ + (D/m) p⃛:
+    # the snap fed forward gets (D/m) y*⃛, independent of the wind. Without it the drag is a
+    # disturbance the compensators reject only after an error builds (e ≈ (k₄/k₀) d̈).
+    # None (default): the vehicle model's linear drag (``drag_ned_feedforward``); at 3.2 m/s
+    # on the Iris it is 1.8 N, which a loop at 6 rad/s rejects only after ≈ 7 cm of error.
+    drag_ned_n_s_m: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.reanchor_error_m is not None and not self.reanchor_error_m > 0.0:
+            raise ValueError("reanchor_error_m must be > 0 (or null)")
+        if self.reanchor_holdoff_s < 0.0:
+            raise ValueError("reanchor_holdoff_s must be ≥ 0")
+        if not self.governor_rad_s > 0.0:
+            raise ValueError("governor_rad_s must be > 0")
+        if self.governor_fast_rad_s is not None and not self.governor_fast_rad_s > 0.0:
+            raise ValueError("governor_fast_rad_s must be > 0 (or null)")
+        if not self.rate_ref_band_rad_s > 0.0:
+            raise ValueError("rate_ref_band_rad_s must be > 0")
+        if self.rate_loop_rad_s < 0.0:
+            raise ValueError("rate_loop_rad_s must be ≥ 0")
+        if self.max_tilt_rad is not None and not 0.0 < self.max_tilt_rad < 1.4:
+            raise ValueError("max_tilt_rad must be in (0, 1.4)")
+        if not self.tilt_barrier_rad_s > 0.0:
+            raise ValueError("tilt_barrier_rad_s must be > 0")
+        if not 0.0 < self.thrust_min_frac_weight < 1.0:
+            raise ValueError("thrust_min_frac_weight must be in (0, 1)")
+        if not 0.0 < self.thrust_max_frac <= 1.0:
+            raise ValueError("thrust_max_frac must be in (0, 1]")
+        if not 0.5 < self.singular_guard_rad < math.pi / 2:
+            raise ValueError("singular_guard_rad must be in (0.5, π/2)")
+        if not 0.5 <= self.spool_frac_weight <= 1.0:
+            raise ValueError("spool_frac_weight must be in [0.5, 1]")
+        if not self.spool_up_s > 0.0:
+            raise ValueError("spool_up_s must be > 0")
+        if self.drag_ned_n_s_m is not None and min(self.drag_ned_n_s_m) < 0.0:
+            raise ValueError("drag_ned_n_s_m must be ≥ 0")
+        if self.stale_fix_s is not None and not self.stale_fix_s > 0.0:
+            raise ValueError("stale_fix_s must be > 0 (or null)")
+        if not self.fast_fix_interval_s > 0.0:
+            raise ValueError("fast_fix_interval_s must be > 0")
+        if not self.anti_windup_rad_s > 0.0:
+            raise ValueError("anti_windup_rad_s must be > 0")
+        if self.lift_off_m is not None and not self.lift_off_m > 0.0:
+            raise ValueError("lift_off_m must be > 0 (or null)")
+        if self.derivatives is Derivatives.ESTIMATED and self.position_feedback is not PositionFeedback.FILTERED:
+            raise ValueError("derivatives: estimated needs position_feedback: filtered (e and ė from the same estimate)")
+
+
+def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:
+    """The model's body linear drag as ``drag_ned_n_s_m`` (per NED axis): near level flight,
+    the horizontal coefficient averaged over forward and right so it does not depend on yaw."""
+    fx, fy, fz = model.linear_drag_frd_n_s_m
+    return (0.5 * (fx + fy), 0.5 * (fx + fy), fz)

@@ -30,6 +30,7 @@ FIGURE8 = {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m":
 # 2 m radius at 1.68 rad/s: 3.36 m/s, v²/r = 5.65 m/s² = g·tan 30°
 CIRCLE_30DEG = {"kind": "circle", "center_ned_m": [0.0, 0.0, -2.0], "radius_m": 2.0, "omega_rad_s": 1.68,
                 "ramp_s": 3.0, "yaw": 0.0}
+ENTRY = [5.0 * math.cos(5.22), 5.0 * math.sin(5.22), -2.0]  # on the circle below, at its phase 5.22
 
 CORNERS = {
     # lift-off from the ground into a figure eight in 6 m/s wind, a 2.5 m/s gust during the
@@ -81,24 +82,61 @@ CORNERS = {
         wind={"steady_ned_m_s": [2.0, 2.0, 0.0]},
         faults=[{"kind": "rotor_thrust_loss", "rotor_index": 0, "fraction": 0.15, "start_s": 8.0}],
         duration_s=25.0, metrics_after_s=8.0),
+    # the motion-capture fixes drop out for 0.9 s on a helix at 1.6 m/s in 3 m/s wind (the
+    # envelope's dropouts: 0-1 s). Fed the frozen fix, the max error grew to 1.5-4 m on the
+    # envelope's samples; the stale-fix fallback flies the fused position through it
+    "mocap_dropout": dict(
+        vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": [2.0, 0.0, -2.0]},
+        reference={"kind": "helix", "center_ned_m": [0.0, 0.0, -2.0], "radius_m": 2.0, "climb_m_s": 0.2,
+                   "omega_rad_s": 0.8, "ramp_s": 3.0, "yaw": "heading"},
+        wind={"steady_ned_m_s": [3.0, 0.0, 0.0]},
+        faults=[{"kind": "sensor_dropout", "sensor": "position", "start_s": 8.0, "end_s": 8.9}],
+        duration_s=15.0, metrics_after_s=6.0),
+    # a circle entered at 2.9 m/s from a hover in 5 m/s wind with a rotor 10 % weak: a
+    # velocity step the governor anchors on at once (``jump_anchor``)
+    "velocity_step_wind_rotor": dict(
+        vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": ENTRY},
+        reference={"kind": "circle", "center_ned_m": [0.0, 0.0, -2.0], "radius_m": 5.0, "omega_rad_s": 0.57,
+                   "phase0_rad": 5.22, "ramp_s": 0.0, "delay_s": 2.0, "yaw": 1.67},
+        wind={"steady_ned_m_s": [-3.5, 3.5, 0.0]},
+        faults=[{"kind": "rotor_thrust_loss", "rotor_index": 1, "fraction": 0.10, "start_s": 1.0}],
+        duration_s=12.0, metrics_after_s=0.0),
+    # a 3.5 m circle at 3.5 m/s (≈ 20-30° of tilt) on GPS (the gps preset), the heading
+    # following it, with slow rotors (47/57 ms) and +13 % inertia (a sampled envelope flight):
+    # the rate loop at 40 rad/s coned at ≈ 4 Hz, the saturated allocation cut the collective
+    # and the vehicle hit the ground (1.73 m RMS); at 25 rad/s it flies
+    "gps_circle_slow_rotors": dict(
+        vehicle_overrides={"sensors": {"position_source": "gps"},
+                           "rotors": {"time_constant_s": 0.047, "time_constant_down_s": 0.057}},
+        model_error={"inertia_scale": 1.13}, controller_profile={"preset": "gps"},
+        start={"pos_ned_m": [3.5, 0.0, -4.0]},
+        reference={"kind": "circle", "center_ned_m": [0.0, 0.0, -4.0], "radius_m": 3.5, "omega_rad_s": 1.0,
+                   "ramp_s": 1.0, "yaw": "heading"},
+        wind={"steady_ned_m_s": [-1.5, -1.8, 0.0]},
+        duration_s=15.0, metrics_after_s=2.0),
 }
 
 # RMS (m) flown on this branch, seed 1 (unless the corner names one), GPI defaults (PID defaults on the same file) → bound.
 # The position step's RMS is mostly the 5 m jump itself (PID 1.197 m).
 BOUNDS = {
     "liftoff_wind6_gust": 0.03,  # 0.0102 (PID 0.0426)
-    "circle_30deg_noise": 0.07,  # 0.0259 (PID 0.0415)
-    "velocity_step": 0.45,  # 0.1577, peak 0.82 m (PID 0.1187, peak 0.71 m)
-    "position_step_5m": 1.6,  # 1.2415 (PID 1.1971)
+    "circle_30deg_noise": 0.07,  # 0.0250 (PID 0.0415)
+    "velocity_step": 0.45,  # 0.1571, peak 0.81 m (PID 0.1187, peak 0.71 m)
+    "position_step_5m": 1.6,  # 1.2387 (PID 1.1971)
     "gps_takeoff": 0.4,  # 0.1426 (PID 0.1305); 0.1546 with round 1's compensator on the fused position
-    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1876 (PID 0.1720); 8.94 with lift_off_m: null
-    "rotor_loss_15": 0.03,  # 0.0105 (PID 0.0240)
+    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1873 (PID 0.1720); 8.94 with lift_off_m: null
+    "rotor_loss_15": 0.03,  # 0.0146 (PID 0.0240); 0.0105 with the rate loop at 40 rad/s
+    "mocap_dropout": 0.15,  # 0.0542 (PID 0.0583); 1.944 (peak 4.7 m) with stale_fix_s: null
+    "velocity_step_wind_rotor": 0.9,  # 0.3764, peak 1.28 m (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
+    "gps_circle_slow_rotors": 0.35,  # 0.1610 (PID 0.1505); 0.469 with rate_loop_rad_s: 40 (it coned)
 }
 
 
-def write_corner(name: str, directory: Path) -> Path:
+def write_corner(name: str, directory: Path, controller: str | None = None) -> Path:
     spec = {"name": name, "vehicle": "iris", "sensor_noise": True, "controller": "gpi",
             "controller_profile": {}, "seed": 1, **CORNERS[name]}
+    if controller is not None:  # the same file flown by another controller (for comparison)
+        spec["controller"], spec["controller_profile"] = controller, {}
     path = directory / f"{name}.yaml"
     path.write_text(yaml.safe_dump(spec))
     return path

@@ -8,8 +8,8 @@ engagement) is read at each MISSION_ITEM_REACHED; the true position comes from S
 which the daemon sends only when asked (SET_MESSAGE_INTERVAL): the simulator's truth on the
 wire, never read by the flight stack. Errors are measured against the true position:
 
-- waypoints (a stop at each): the truth when the item is reported reached, and after the
-  hold (the vehicle settled on it);
+- waypoints (a stop at each): the truth when the item is reported reached, after the hold
+  (the vehicle settled on it), and the closest approach of the true track flown by GPI;
 - spline waypoints (a path: TFL tracks the speed along it, so it passes each point later
   than the nominal time that reports it reached): the closest approach of the true track.
 """
@@ -129,8 +129,14 @@ def test_a_qgc_waypoint_mission_on_gps_is_flown_by_gpi(tmp_path):
         truth, ctrl, k = run["reached"][it.seq]
         settled = run["track"][min(k + 30, len(run["track"]) - 1)][0]  # 1.5 s later, still holding
         report.append((it.seq, ctrl, math.dist(truth, wp), math.dist(settled, wp)))
+    flown = [(p, c) for p, c in run["track"] if c == "gpi"]
+    closest = [(it.seq, _closest_m(flown, item_ned(it, HOME, (0.0, 0.0, 0.0))))
+               for it in items if it.command == Cmd.NAV_WAYPOINT]
     print("waypoint: controller, true error when reached, after 1.5 s of hold:", report)
+    print("waypoint: closest true approach while GPI flew:", closest)
     assert all(ctrl == "gpi" for _, ctrl, _, _ in report), report
+    # measured (2 runs, QS_CTRL 3): closest approach 0.027-0.060 m (GPS fixes, the profile's noise)
+    assert max(e for _, e in closest) < 0.18, closest
     # measured (6 runs): reached 0.11–0.29 m, settled 0.10–0.20 m (GPS fixes with the profile's noise)
     assert max(e for _, _, e, _ in report) < 0.6, report
     assert max(e for _, _, _, e in report) < 0.5, report

@@ -108,8 +108,6 @@ class GpiController:
         )
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
         self.stale_us = None if cfg.stale_fix_s is None else round(cfg.stale_fix_s * 1e6)
-        self._on_fused = self.filtered
-        self._e_meas = (0.0, 0.0, 0.0)
         drag = cfg.drag_ned_n_s_m if cfg.drag_ned_n_s_m is not None else drag_ned_feedforward(model)
         self.drag_per_kg = tuple(d / model.mass_kg for d in drag)
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
@@ -127,6 +125,8 @@ class GpiController:
         self.u = thrust_n
         self.du = 0.0
         self.bank.reset()
+        self._on_fused = self.filtered  # the feedback's source, and its last error (None: none yet)
+        self._e_meas: tuple[float, float, float] | None = None
         self.w_ref = [0.0, 0.0, 0.0]
         self.spool: tuple[float, float, int] | None = None  # (from N, duration s, start µs)
         self._pending_bumpless = False
@@ -281,8 +281,8 @@ class GpiController:
         e_meas = (pm[0] - (pr[0] - lag * vr[0]), pm[1] - (pr[1] - lag * vr[1]), pm[2] - (pr[2] - lag * vr[2]))
         if fused != self._on_fused:
             self._on_fused = fused
-            if not self._pending_bumpless:
-                self._switch_source(e_meas)
+            if not self._pending_bumpless and self._e_meas is not None:
+                self._switch_source(e_meas, self._e_meas)
         self._e_meas = e_meas
         if self._pending_bumpless:
             self._anchor(est, ref, lag, self._from_ground)
@@ -425,10 +425,9 @@ class GpiController:
 
     def _lag(self, t_us: int, t_meas_us: int) -> float:
         """Age (s) of a position measurement, the reference taken that far back (bounded)."""
-        lag = (t_us - t_meas_us) * 1e-6 if self.cfg.align_reference_to_fix else 0.0
-        return min(max(lag, 0.0), _MAX_FIX_AGE_S)
+        return min(max((t_us - t_meas_us) * 1e-6, 0.0), _MAX_FIX_AGE_S) if self.cfg.align_reference_to_fix else 0.0
 
-    def _switch_source(self, e_meas: tuple[float, float, float]) -> None:
+    def _switch_source(self, e_meas: tuple[float, float, float], last: tuple[float, float, float]) -> None:
         """Stale-fix fallback (``GpiConfig.stale_fix_s``): the feedback changes between the raw
         fix and the fused position. The two differ by the estimator's error (after a second of
         dead-reckoning, centimetres to decimetres; the estimator snaps back within one tick of
@@ -436,7 +435,7 @@ class GpiController:
         goes into the governor's position offset, so the error the compensators see is
         continuous, and the step is taken out along the governor's C⁴ response, with the
         compensator states (the wind, a weak rotor) kept."""
-        self.governor.shift((e_meas[0] - self._e_meas[0], e_meas[1] - self._e_meas[1], e_meas[2] - self._e_meas[2]))
+        self.governor.shift((e_meas[0] - last[0], e_meas[1] - last[1], e_meas[2] - last[2]))
 
     def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False) -> None:
         """Start the reference governor: δ = (vehicle − reference) in position, velocity,

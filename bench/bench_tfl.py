@@ -1,6 +1,6 @@
 """µs per TFL controller step (projection + jets + D + solve + guards), plain Python floats.
 
-Run: /work/venv/bin/python bench/bench_tfl.py [N]
+Run: python bench/bench_tfl.py [N]
 Flies nothing: steps the controller on a fixed set of states near each path (the paper's
 quartic, a circle, a closed waypoint spline) and prints the mean and best-of-5 cost, plus
 the cost of the pieces (projection, evaluate) to show where the time goes.
@@ -13,7 +13,7 @@ import sys
 import time
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
-from mission.path import (Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile, PolyGraph,
+from mission.paths import (Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile, PolyGraph,
                           WaypointSpline, YawCommand, YawMode, project)
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make

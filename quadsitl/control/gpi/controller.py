@@ -61,7 +61,7 @@ from __future__ import annotations
 import math
 
 from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.compensators import CompensatorBank
 from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mission.reference import FlatReference
+from mission.flat_reference import FlatReference
 
 Vec3 = tuple[float, float, float]
 

@@ -26,6 +26,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Limits:
@@ -99,31 +101,59 @@ def flat_quantities(acc, jerk, yaw_rate: float, mass_kg: float, g: float) -> tup
 
 
 class _Samples:
-    """Samples of a trajectory at unit time scale, re-evaluated cheaply for any α."""
+    """Samples of a trajectory at unit time scale, re-evaluated cheaply for any α.
+
+    Columns of numpy arrays (velocity, acceleration, jerk per axis; yaw rate): ``peaks`` is
+    then a few array operations per α, the same arithmetic as ``flat_quantities`` in the
+    same order, so the peaks are those of the per-sample loop (``tests/mission``).
+    """
 
     def __init__(self, traj, dt_s: float) -> None:
         duration = traj.duration_s
         if not math.isfinite(duration):
             raise ValueError("cannot check a trajectory of infinite duration")
         n = max(int(math.ceil(duration / dt_s)), 64)  # at least 64 samples on short moves
-        self.rows = []
-        for k in range(n + 1):
-            r = traj.sample(duration * k / n)
-            self.rows.append((r.vel_ned_m_s, r.acc_ned_m_s2, r.jerk_ned_m_s3, r.yaw_rate_rad_s))
+        ts = duration * np.arange(n + 1, dtype=float) / n
+        many = getattr(traj, "derivatives_many", None)
+        if many is not None:  # splines: evaluated per channel on all times at once
+            self.vel, self.acc, self.jerk, self.yaw_rate = many(ts)
+            return
+        rows = [traj.sample(float(t)) for t in ts]
+        self.vel = tuple(np.array([r.vel_ned_m_s[i] for r in rows]) for i in range(3))
+        self.acc = tuple(np.array([r.acc_ned_m_s2[i] for r in rows]) for i in range(3))
+        self.jerk = tuple(np.array([r.jerk_ned_m_s3[i] for r in rows]) for i in range(3))
+        self.yaw_rate = np.array([r.yaw_rate_rad_s for r in rows])
 
     def peaks(self, alpha: float, lim: Limits) -> Peaks:
         k1 = 1.0 / alpha
         k2, k3 = k1 * k1, k1 * k1 * k1
-        sp = ac = tmax = tilt = rate = yr = 0.0
-        tmin = math.inf
-        for v, a, j, w in self.rows:
-            aa = (a[0] * k2, a[1] * k2, a[2] * k2)
-            t, th, r, y = flat_quantities(aa, (j[0] * k3, j[1] * k3, j[2] * k3), w * k1, lim.mass_kg, lim.gravity_m_s2)
-            sp = max(sp, math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2) * k1)
-            ac = max(ac, math.sqrt(aa[0] ** 2 + aa[1] ** 2 + aa[2] ** 2))
-            tmax, tmin, tilt, rate, yr = max(tmax, t), min(tmin, t), max(tilt, th), max(rate, r), max(yr, abs(y))
-        return Peaks(speed_m_s=sp, acc_m_s2=ac, thrust_max_n=tmax, thrust_min_n=tmin, tilt_rad=tilt,
-                     rate_rad_s=rate, yaw_rate_rad_s=yr)
+        g = lim.gravity_m_s2
+        ax, ay, az = (a * k2 for a in self.acc)
+        jx, jy, jz = (j * k3 for j in self.jerk)
+        fx, fy, fz = -ax, -ay, g - az  # f/m = g e_z − a
+        n = np.sqrt(fx * fx + fy * fy + fz * fz)
+        free_fall = n < 1e-9
+        safe = np.where(free_fall, 1.0, n)
+        b3x, b3y, b3z = -fx / safe, -fy / safe, -fz / safe  # body down axis
+        cos_tilt = -b3z
+        jb = jx * b3x + jy * b3y + jz * b3z
+        wx, wy, wz = jx - jb * b3x, jy - jb * b3y, jz - jb * b3z
+        rate = np.sqrt(wx * wx + wy * wy + wz * wz) / safe
+        thrust = lim.mass_kg * n
+        yaw_body = np.abs(self.yaw_rate * k1 * cos_tilt)
+        vx, vy, vz = self.vel
+        speed = float(np.max(np.sqrt(vx**2 + vy**2 + vz**2))) * k1
+        acc = float(np.max(np.sqrt(ax**2 + ay**2 + az**2)))
+        if free_fall.any():  # flat_quantities' answer there: no thrust, upside down, any rate
+            thrust = np.where(free_fall, 0.0, thrust)
+            rate = np.where(free_fall, math.inf, rate)
+            yaw_body = np.where(free_fall, np.abs(self.yaw_rate * k1), yaw_body)
+            cos_tilt = np.where(free_fall, -1.0, cos_tilt)
+        # acos falls monotonically: the largest tilt is that of the smallest cosine
+        tilt = math.acos(max(-1.0, min(1.0, float(np.min(cos_tilt)))))
+        return Peaks(speed_m_s=speed, acc_m_s2=acc, thrust_max_n=float(np.max(thrust)),
+                     thrust_min_n=float(np.min(thrust)), tilt_rad=tilt, rate_rad_s=float(np.max(rate)),
+                     yaw_rate_rad_s=float(np.max(yaw_body)))
 
 
 def violation(p: Peaks, lim: Limits) -> str | None:

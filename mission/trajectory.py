@@ -45,9 +45,15 @@ class TrajectoryError(ValueError):
 
 
 class PolyChannel:
-    """A scalar piecewise polynomial (degree ≤ 9) on knots; value and 4 derivatives."""
+    """A scalar piecewise polynomial (degree ≤ 9) on knots; value and 4 derivatives.
 
-    __slots__ = ("knots", "_mids", "_coefs")
+    Pickled as arrays (a plan made in a worker process crosses to the daemon this way): the
+    per-segment tuples ``eval`` runs on are rebuilt from them one segment at a time, when a
+    segment is first evaluated, so unpickling a 500-segment channel is a copy of a few
+    arrays rather than tens of thousands of float objects made while the GIL is held.
+    """
+
+    __slots__ = ("knots", "_mids", "_coefs", "_rows")
 
     def __init__(self, knots: Seq[float], mids: Seq[float], taylor: Seq[Seq[float]]) -> None:
         # taylor[i][k] = f⁽ᵏ⁾(mid_i)/k!  (exact for polynomials of degree ≤ 9)
@@ -61,7 +67,27 @@ class PolyChannel:
                 d = [c[k] * _FACT[k] / _FACT[k - m] for k in range(m, DEGREE + 1)]
                 per_deriv.append(tuple(reversed(d)))
             coefs.append(tuple(per_deriv))
-        self._coefs = tuple(coefs)
+        self._coefs = coefs
+        self._rows = None
+
+    def __getstate__(self) -> tuple:
+        rows = np.array([[v for d in self._seg(i) for v in d] for i in range(len(self._coefs))], dtype=float)
+        return np.asarray(self.knots, dtype=float), np.asarray(self._mids, dtype=float), rows
+
+    def __setstate__(self, state: tuple) -> None:
+        knots, mids, rows = state
+        self.knots = tuple(knots.tolist())
+        self._mids = tuple(mids.tolist())
+        self._rows = rows
+        self._coefs = [None] * len(rows)
+
+    def _seg(self, i: int) -> tuple[tuple[float, ...], ...]:
+        c = self._coefs[i]
+        if c is None:  # unpickled: this segment's tuples from its row (10, 9, 8, 7, 6 values)
+            row = self._rows[i].tolist()
+            c = (tuple(row[0:10]), tuple(row[10:19]), tuple(row[19:27]), tuple(row[27:34]), tuple(row[34:40]))
+            self._coefs[i] = c
+        return c
 
     def segment(self, t: float) -> int:
         i = bisect.bisect_right(self.knots, t) - 1
@@ -71,7 +97,7 @@ class PolyChannel:
         i = self.segment(t)
         u = t - self._mids[i]
         out = []
-        for d in self._coefs[i]:
+        for d in self._seg(i):
             acc = 0.0
             for c in d:
                 acc = acc * u + c
@@ -83,14 +109,27 @@ class PolyChannel:
         return cls((t0, t1), (0.5 * (t0 + t1),), ((value,),))
 
     def eval_many(self, ts: np.ndarray, order: int) -> np.ndarray:
-        """The ``order``-th derivative at many times at once (numpy; set-up and checks only)."""
+        """The ``order``-th derivative at many times at once (numpy; set-up and checks only).
+
+        ``ts`` in increasing order (else one call per time): each segment's run of times is
+        evaluated by the same Horner scheme as ``eval``, so the values are ``eval``'s.
+        """
+        ts = np.asarray(ts, dtype=float)
         idx = np.clip(np.searchsorted(self.knots, ts, side="right") - 1, 0, len(self._coefs) - 1)
-        u = ts - np.asarray(self._mids)[idx]
-        coefs = np.array([c[order] + (0.0,) * order for c in self._coefs])  # same length per row
-        acc = np.zeros_like(ts)
-        for k in range(coefs.shape[1] - order):
-            acc = acc * u + coefs[idx, k]
-        return acc
+        out = np.empty_like(ts)
+        if len(ts) and np.any(np.diff(idx) < 0):
+            for k, t in enumerate(ts):
+                out[k] = self.eval(float(t))[order]
+            return out
+        cuts = np.flatnonzero(np.diff(idx)) + 1
+        for lo, hi in zip(np.concatenate(([0], cuts)), np.concatenate((cuts, [len(ts)]))):
+            i = int(idx[lo])
+            u = ts[lo:hi] - self._mids[i]
+            acc = np.zeros_like(u)
+            for c in self._seg(i)[order]:
+                acc = acc * u + c
+            out[lo:hi] = acc
+        return out
 
     @classmethod
     def smoothstep(cls, t0: float, t1: float, a: float, b: float) -> PolyChannel:
@@ -109,7 +148,10 @@ class PolyChannel:
         zero = [(k, 0.0) for k in range(1, 5)]
         spl = make_interp_spline(t, np.asarray(values, dtype=float), k=DEGREE, bc_type=(zero, zero))
         mids = 0.5 * (t[:-1] + t[1:])
-        taylor = [[float(spl(m, nu=k)) / _FACT[k] for k in range(DEGREE + 1)] for m in mids]
+        # one B-spline evaluation per derivative order over all mid-points (per point, it is
+        # the same de Boor evaluation as a scalar call)
+        derivs = [spl(mids, nu=k) for k in range(DEGREE + 1)]
+        taylor = [[float(derivs[k][i]) / _FACT[k] for k in range(DEGREE + 1)] for i in range(len(mids))]
         return cls(tuple(t), tuple(mids), taylor)
 
 
@@ -129,6 +171,15 @@ class SplineTrajectory:
     @property
     def knots_s(self) -> tuple[float, ...]:
         return self.x.knots
+
+    def derivatives_many(self, ts: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...],
+                                                        tuple[np.ndarray, ...], np.ndarray]:
+        """(velocity, acceleration, jerk) per NED axis and the yaw rate at many times (numpy;
+        checks only): the values ``sample`` gives, clamped to [0, duration] alike."""
+        t = np.minimum(np.maximum(ts, 0.0), self.x.knots[-1])
+        xyz = (self.x, self.y, self.z)
+        return (tuple(c.eval_many(t, 1) for c in xyz), tuple(c.eval_many(t, 2) for c in xyz),
+                tuple(c.eval_many(t, 3) for c in xyz), self.yaw.eval_many(t, 1))
 
     def sample(self, t_s: float) -> FlatReference:
         t = min(max(t_s, 0.0), self.x.knots[-1])

@@ -86,6 +86,9 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self._final_pending = False
         self._mplan_prev_us: int | None = None
         self._gate_held_s = 0.0
+        self._planned = None  # guidance.preplan.Planned: the stored mission planned at upload
+        self._plan_wanted = None  # a PlanRequest the daemon's worker is planning for the start
+        self.plan_off_loop = False  # the daemon plans in a worker (True) or the start plans here
         self.params = params
         self.home = home
         self.time_scale = time_scale
@@ -345,9 +348,16 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
         self._enter(Mode.MISSION, t_us)
         return OK
 
-    def set_mission(self, items: Sequence[MissionItem], t_us: int) -> None:
-        """A new mission was accepted by the mission server (the old one is replaced)."""
+    @property
+    def plan_wanted(self):
+        """The ``PlanRequest`` the mission start waits for (the daemon plans it), or None."""
+        return self._plan_wanted
+
+    def set_mission(self, items: Sequence[MissionItem], t_us: int, planned=None) -> None:
+        """A new mission was accepted by the mission server (the old one is replaced);
+        ``planned`` is its plan made at upload (``guidance.preplan.Planned``), if any."""
         self.mission = tuple(items)
+        self._planned = planned
         self.mission_seq = 0
         self.speed_override_m_s = None
         self.controller_override = None
@@ -438,6 +448,7 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
 
     def _enter(self, mode: Mode, t_us: int) -> None:
         previous = self.mode
+        self._plan_wanted = None  # a plan still being made for the start is not flown now
         ref = self.reference(self._t_us)
         moving = self.flying and math.hypot(*ref.vel_ned_m_s) > 0.3
         if self._mplan is not None or (self.mode is Mode.OFFBOARD and self._offboard is not None):

@@ -25,32 +25,100 @@ from quadsitl.estimation.estimate import StateEstimate
 _GATE_MAX_S = 20.0  # longest wait at a path's end for a lagging vehicle
 
 
+class PlanErrorText:
+    """A planner's refusal as it reads in a STATUSTEXT ("item 3: follows a landing")."""
+
+    def __init__(self, seq: int | None, reason: str | None) -> None:
+        self.seq, self.reason = seq, reason or "cannot be planned"
+
+    def __str__(self) -> str:
+        return f"item {self.seq}: {self.reason}" if self.seq is not None else self.reason
+
+
 class ItemsMixin:
+    def plan_request(self, first: int = 0, start: tuple | None = None):
+        """What ``plan_mission`` needs to plan the mission from item ``first``: the stored items,
+        home, limits, parameters, and the start (default: where a mission started now would
+        begin, see ``predicted_start``). The daemon plans it at upload, off the loop."""
+        from quadsitl.guidance.mission import MissionParams, limits_from_model
+        from quadsitl.guidance.preplan import PlanRequest
+
+        pos, yaw = start if start is not None else self.predicted_start(first)
+        items = tuple(dataclasses.replace(it, seq=it.seq - first) for it in self.mission[first:])
+        return PlanRequest(items=items, home=self.home, limits=limits_from_model(self.model),
+                           params=MissionParams.from_params(self.params.get),
+                           start_pos_ned_m=tuple(pos), start_yaw_rad=yaw, offset=first)
+
+    def predicted_start(self, first: int = 0) -> tuple[Vec3, float]:
+        """Where the plan of a mission started now from item ``first`` would begin: in the air,
+        the reference now; on the ground, above the vehicle at the take-off altitude (the
+        climb ``_enter(MISSION)`` flies before the plan)."""
+        if self.flying:
+            return self._ref_end()
+        est = self.est
+        x, y = (est.pos_ned_m[0], est.pos_ned_m[1]) if est is not None else (0.0, 0.0)
+        yaw = est.yaw_rad if est is not None else 0.0
+        item = self.mission[first] if first < len(self.mission) else None
+        if item is not None and item.command == Cmd.NAV_TAKEOFF:
+            z = min(self._item_ned(item)[2], -0.5)
+        else:
+            z = -self.params.get("MIS_TAKEOFF_ALT")
+        return (x, y, z), yaw
+
+    def offer_plan(self, planned, t_us: int) -> None:
+        """A plan made off the loop (``guidance.preplan.Planned``): kept for the mission start,
+        or flown now if the mission is waiting for it."""
+        self._planned = planned
+        want = self._plan_wanted
+        if want is not None and planned.request is want:
+            self._plan_wanted = None
+            if planned.plan is None:
+                self._plan_failed(PlanErrorText(planned.error_seq, planned.error), t_us)
+            else:
+                self._fly_plan(planned.plan, t_us)
+
     def _start_plan(self, t_us: int) -> None:
-        from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
+        from quadsitl.guidance.mission import PlanError, plan_mission
+        from quadsitl.guidance.preplan import joined
 
         off = self.mission_seq
-        items = [dataclasses.replace(it, seq=it.seq - off) for it in self.mission[off:]]
-        pos, yaw = self._ref_end()
+        req = self.plan_request(off, self._ref_end())
+        ready = self._planned
+        if ready is not None and ready.request.same_mission(req):
+            if ready.plan is None:
+                self._plan_failed(PlanErrorText(ready.error_seq, ready.error), t_us)
+                return
+            plan = joined(ready, req)  # the plan made at upload, from where the vehicle is
+            if plan is not None:
+                self._fly_plan(plan, t_us)
+                return
+        if self.plan_off_loop:
+            self._plan_wanted = req  # the daemon plans it in its worker; hold meanwhile
+            self.say(Severity.INFO, "Planning the mission")
+            return
         try:
-            plan = plan_mission(
-                items, home=self.home, limits=limits_from_model(self.model),
-                params=MissionParams.from_params(self.params.get), start_pos_ned_m=pos, start_yaw_rad=yaw,
-            )
+            plan = plan_mission(req.items, home=req.home, limits=req.limits, params=req.params,
+                                start_pos_ned_m=req.start_pos_ned_m, start_yaw_rad=req.start_yaw_rad)
         except (PlanError, ValueError) as exc:
-            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
-            self._enter(Mode.HOLD, t_us)
+            self._plan_failed(exc, t_us)
             return
         except Exception as exc:  # noqa: BLE001 - a planner bug must not take the vehicle down
             self.say(Severity.CRITICAL, f"Mission planner failed ({type(exc).__name__}: {exc}); holding")
             self._enter(Mode.HOLD, t_us)
             return
+        self._fly_plan(plan, t_us)
+
+    def _plan_failed(self, exc, t_us: int) -> None:
+        self.say(Severity.CRITICAL, f"Mission not flyable: {exc}")
+        self._enter(Mode.HOLD, t_us)
+
+    def _fly_plan(self, plan, t_us: int) -> None:
         for line in plan.statustexts:
             self.say(Severity.NOTICE, line)
         self._mplan = plan
         self._final_pending = False
         self._mplan_t0_us = t_us
-        self._mplan_off = off
+        self._mplan_off = self.mission_seq
         self._mplan_last_s = -1.0
         self._mplan_prev_us = None
         self._gate_held_s = 0.0

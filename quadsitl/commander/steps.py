@@ -142,6 +142,8 @@ class SequencerMixin:
                 return
 
     def _sequence(self, t_us: int, est: StateEstimate) -> None:
+        if self._plan_wanted is not None:
+            return  # holding where the climb ended until the worker's plan comes (offer_plan)
         if self._mplan is not None:
             self._sequence_plan(t_us, est)
             return

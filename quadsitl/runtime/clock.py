@@ -18,6 +18,11 @@ def unix_time_s() -> float:
     return time.time()
 
 
+def cpu_time_s() -> float:
+    """CPU time of this process (what planning costs, whatever else the machine runs)."""
+    return time.process_time()
+
+
 def parse_speed(text: str) -> float | None:
     """``"max"`` → None (lockstep); ``"1"``, ``"2.5"`` → a positive speed factor."""
     if text.strip().lower() == "max":

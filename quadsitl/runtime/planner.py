@@ -1,0 +1,111 @@
+"""Mission planning in a worker process, so the paced loop never waits for it.
+
+``PlannerWorker.submit(request)`` hands a ``guidance.preplan.PlanRequest`` to one worker
+process; ``poll(budget_s)`` (called by the daemon between chunks of simulated time) returns
+the ``Planned`` answer once it is complete. A process, not a thread: a thread planning in
+this interpreter would hold the GIL for up to its 5 ms switch interval at a time, which is
+the paced loop's whole lateness budget.
+
+The plan comes back as pickled pieces, in blobs of about ``BLOB_BYTES``, and ``poll``
+unpickles them a few at a time within its wall-time budget: unpickling a 1,000-piece plan in
+one call holds the GIL for a third of a second. The worker is started (and its imports
+warmed) with the daemon, so the first upload does not wait for an interpreter to start.
+``spawn``, not ``fork``: the daemon has threads (the durable writer, rerun) by the time a
+mission arrives, and forking a threaded process can copy a held lock.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+
+from quadsitl.guidance.mission import MissionPlan
+from quadsitl.guidance.preplan import PlanRequest, Planned, plan_answer
+from quadsitl.runtime.clock import cpu_time_s
+
+BLOB_BYTES = 32_768
+
+
+def _warm() -> None:
+    import quadsitl.guidance.mission  # noqa: F401 - numpy, scipy and the planner, loaded once
+
+
+def _plan(req: PlanRequest) -> tuple:
+    """In the worker: (error, error_seq, cpu_s, shell, blobs) with the pieces pickled in blobs."""
+    ans = plan_answer(req, cpu_time_s)
+    plan = ans.plan
+    if plan is None:
+        return ans.error, ans.error_seq, ans.cpu_s, None, []
+    blobs, group, size = [], [], 0
+    for piece in plan.pieces:
+        b = pickle.dumps(piece, protocol=pickle.HIGHEST_PROTOCOL)
+        group.append(b)
+        size += len(b)
+        if size >= BLOB_BYTES:
+            blobs.append(group)
+            group, size = [], 0
+    if group:
+        blobs.append(group)
+    shell = (plan.reached, plan.report, plan.end_pos_ned_m, plan.end_yaw_rad, plan.lands, plan.hold_controller)
+    return None, None, ans.cpu_s, pickle.dumps(shell, protocol=pickle.HIGHEST_PROTOCOL), blobs
+
+
+class PlannerWorker:
+    def __init__(self) -> None:
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_warm)
+        self._pool.submit(_warm)  # start the process now, not at the first upload
+        self._req: PlanRequest | None = None
+        self._future: Future | None = None
+        self._pieces: list = []
+        self._left: list = []  # pickled pieces still to unpickle
+        self._answer: tuple | None = None
+
+    @property
+    def busy(self) -> bool:
+        return self._req is not None
+
+    @property
+    def request(self) -> PlanRequest | None:
+        return self._req
+
+    def submit(self, req: PlanRequest) -> None:
+        """Plan ``req`` (an earlier request's answer, if still pending, is dropped)."""
+        if self._future is not None:
+            self._future.cancel()
+        self._req, self._future, self._pieces, self._left, self._answer = req, self._pool.submit(_plan, req), [], [], None
+
+    def poll(self, budget_s: float, wall_s: Callable[[], float]) -> Planned | None:
+        """The answer when it is complete, else None; unpickles for at most ``budget_s``."""
+        if self._req is None or self._future is None:
+            return None
+        if self._answer is None:
+            if not self._future.done():
+                return None
+            try:
+                self._answer = self._future.result()
+            except Exception as exc:  # noqa: BLE001 - a dead worker refuses the mission, it does not stop the vehicle
+                return self._finish(Planned(self._req, None, f"planner failed ({type(exc).__name__}: {exc})"))
+            self._left = [b for group in self._answer[4] for b in group]
+            self._left.reverse()
+        error, error_seq, cpu_s, shell, _ = self._answer
+        if error is not None:
+            return self._finish(Planned(self._req, None, error, error_seq, cpu_s))
+        stop = wall_s() + budget_s
+        while self._left and wall_s() < stop:
+            self._pieces.append(pickle.loads(self._left.pop()))
+        if self._left:
+            return None
+        reached, report, end_pos, end_yaw, lands, hold_ctrl = pickle.loads(shell)
+        plan = MissionPlan(self._pieces, reached, report, end_pos, end_yaw, lands, hold_ctrl)
+        return self._finish(Planned(self._req, plan, cpu_s=cpu_s))
+
+    def _finish(self, ans: Planned) -> Planned:
+        self._req = self._future = self._answer = None
+        self._pieces, self._left = [], []
+        return ans
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)

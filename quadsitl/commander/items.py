@@ -36,20 +36,22 @@ class PlanErrorText:
 
 
 class ItemsMixin:
-    def plan_request(self, first: int = 0, start: tuple | None = None):
-        """What ``plan_mission`` needs to plan the mission from item ``first``: the stored items,
-        home, limits, parameters, and the start (default: where a mission started now would
-        begin, see ``predicted_start``). The daemon plans it at upload, off the loop."""
+    def plan_request(self, first: int = 0, start: tuple | None = None, items=None):
+        """What ``plan_mission`` needs to plan the mission (``items``, default the stored one)
+        from item ``first``: the items, home, limits, parameters, and the start (default:
+        where a mission started now would begin, see ``predicted_start``). The daemon plans
+        it at upload, off the loop."""
         from quadsitl.guidance.mission import MissionParams, limits_from_model
         from quadsitl.guidance.preplan import PlanRequest
 
-        pos, yaw = start if start is not None else self.predicted_start(first)
-        items = tuple(dataclasses.replace(it, seq=it.seq - first) for it in self.mission[first:])
+        mission = self.mission if items is None else tuple(items)
+        pos, yaw = start if start is not None else self.predicted_start(mission, first)
+        items = tuple(it if first == 0 else dataclasses.replace(it, seq=it.seq - first) for it in mission[first:])
         return PlanRequest(items=items, home=self.home, limits=limits_from_model(self.model),
                            params=MissionParams.from_params(self.params.get),
                            start_pos_ned_m=tuple(pos), start_yaw_rad=yaw, offset=first)
 
-    def predicted_start(self, first: int = 0) -> tuple[Vec3, float]:
+    def predicted_start(self, mission, first: int = 0) -> tuple[Vec3, float]:
         """Where the plan of a mission started now from item ``first`` would begin: in the air,
         the reference now; on the ground, above the vehicle at the take-off altitude (the
         climb ``_enter(MISSION)`` flies before the plan)."""
@@ -58,7 +60,7 @@ class ItemsMixin:
         est = self.est
         x, y = (est.pos_ned_m[0], est.pos_ned_m[1]) if est is not None else (0.0, 0.0)
         yaw = est.yaw_rad if est is not None else 0.0
-        item = self.mission[first] if first < len(self.mission) else None
+        item = mission[first] if first < len(mission) else None
         if item is not None and item.command == Cmd.NAV_TAKEOFF:
             z = min(self._item_ned(item)[2], -0.5)
         else:

@@ -113,6 +113,7 @@ class LinkCore:
         self.system_id = system_id
         self.component_id = component_id
         self._on_mission = on_mission
+        self._planned = None  # the plan of the mission being accepted (mission_checked)
         self._statustext_id = 0
         self._time_scale = 1.0
         self.streams = Streams(vehicle, self.codec.stats, system_id)
@@ -274,8 +275,21 @@ class LinkCore:
             self.commander.on_offboard_target(t_us, target)
         return []
 
+    def mission_checked(self, items: tuple[MissionItem, ...], reason: str | None, t_us: int,
+                        planned=None) -> list[bytes]:
+        """The verdict of the mission server's ``check`` on ``items`` (None: flyable, and
+        ``planned`` is its plan): the final ACK, encoded, or held until the mission is on disk."""
+        self._planned = planned
+        replies = self.mission.checked(items, reason, t_us)
+        self._planned = None
+        if replies and reason is None and self._persist is not None \
+                and self._durable_versions["mission"] < self.versions["mission"]:
+            self._hold("mission", self.versions["mission"], replies)
+            return []
+        return self.encode(replies)
+
     def _mission_accepted(self, items: tuple[MissionItem, ...], t_us: int) -> None:
-        self.commander.set_mission(items, t_us)
+        self.commander.set_mission(items, t_us, self._planned)
         if self._on_mission is not None:
             self._on_mission(items)
         self.state_changed("mission")

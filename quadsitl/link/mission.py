@@ -75,7 +75,13 @@ class MissionServer:
         self.say = say
         self.component_id = component_id
         self.upload: _Upload | None = None
-        self._completed: tuple[tuple[int, int], int] | None = None  # (uploader, count) of the last upload
+        # (uploader, count, result) of the last upload: its final ACK again if the last item comes again
+        self._completed: tuple[tuple[int, int], int, int] | None = None
+        # Set by the daemon: ``check(items, t_us)`` starts the check that the mission can be
+        # flown (planned in a worker); ``checked`` gives its verdict, and only then is the
+        # upload acknowledged. None: accepted as soon as every item is valid.
+        self.check: Callable[[tuple[MissionItem, ...], int], None] | None = None
+        self.checking: tuple[tuple[int, int], tuple[MissionItem, ...]] | None = None
         self.transfers_ok = 0
         self.transfers_failed = 0
 
@@ -112,6 +118,10 @@ class MissionServer:
         if msg.mission_type != 0:
             return [self._ack(peer, MissionResult.UNSUPPORTED, msg.mission_type)]
         up = self.upload
+        if up is None and self.checking is not None and self.checking[0] != peer:
+            self.say(Severity.WARNING, f"Mission upload refused: the upload from {self.checking[0][0]}/"
+                                       f"{self.checking[0][1]} is being checked")
+            return [self._ack(peer, MissionResult.DENIED)]
         if up is not None and up.peer != peer:
             left_s = (MAX_RETRIES - up.retries + 1) * RETRY_S
             self.say(Severity.WARNING, f"Mission upload refused: upload from {up.peer[0]}/{up.peer[1]} in "
@@ -123,6 +133,7 @@ class MissionServer:
             self.say(Severity.WARNING, f"Mission upload refused: {msg.count} items > {MAX_ITEMS}")
             return [self._ack(peer, MissionResult.NO_SPACE)]
         self._completed = None
+        self.checking = None  # the uploader starts again: its previous upload's check is void
         if msg.count == 0:
             self.upload = None
             self._store((), t_us)
@@ -135,9 +146,11 @@ class MissionServer:
 
     def _on_item(self, msg, peer, t_us) -> list:
         up = self.upload
-        if up is None and self._completed == (peer, msg.seq + 1) and msg.mission_type == 0:
+        done = self._completed
+        if up is None and done is not None and done[:2] == (peer, msg.seq + 1) and msg.mission_type == 0:
             # the last item again: our final ACK was lost, say it again (mission protocol)
-            return [self._ack(peer, MissionResult.ACCEPTED)]
+            return [self._ack(peer, done[2])]
+        # (the last item again while the mission is being checked: the ACK comes with the verdict)
         if up is None or up.peer != peer or msg.mission_type != 0:
             return []
         expected = len(up.items)
@@ -162,10 +175,33 @@ class MissionServer:
         except MissionItemError as exc:
             return self._fail(exc.result, str(exc))
         self.upload = None
+        if self.check is not None:
+            self.checking = (peer, items)
+            self.check(items, t_us)
+            return []
+        return self._accept(peer, items, t_us)
+
+    def _accept(self, peer: tuple[int, int], items: tuple[MissionItem, ...], t_us: int) -> list:
         self.transfers_ok += 1
-        self._completed = (peer, up.count)
+        self._completed = (peer, len(items), MissionResult.ACCEPTED)
         self._store(items, t_us)
         return [self._ack(peer, MissionResult.ACCEPTED)]
+
+    def checked(self, items: tuple[MissionItem, ...], reason: str | None, t_us: int) -> list[M.MAVLink_message]:
+        """The verdict on ``items`` (None: flyable): the final ACK, and the mission stored if
+        accepted; refused, the stored mission stays as it was. A verdict on an upload that
+        was superseded meanwhile is ignored."""
+        pending = self.checking
+        if pending is None or pending[1] is not items:
+            return []
+        self.checking = None
+        peer = pending[0]
+        if reason is None:
+            return self._accept(peer, items, t_us)
+        self.transfers_failed += 1
+        self._completed = (peer, len(items), MissionResult.INVALID)
+        self.say(Severity.WARNING, f"Mission upload refused: {reason}; the previous mission is kept")
+        return [self._ack(peer, MissionResult.INVALID)]
 
     def _store(self, items: tuple[MissionItem, ...], t_us: int) -> None:
         self.items = items
@@ -196,6 +232,7 @@ class MissionServer:
         if msg.mission_type != 0:
             return [self._ack(peer, MissionResult.ACCEPTED, msg.mission_type)]
         self.upload = None
+        self.checking = None
         self._store((), t_us)
         return [self._ack(peer, MissionResult.ACCEPTED)]
 

@@ -48,6 +48,7 @@ class Pacer:
         self.tolerance_s = tolerance_s
         self.missed_deadlines = 0
         self.max_lateness_s = 0.0
+        self.window_max_lateness_s = 0.0  # since ``take_window`` last ran (live reports)
         self._speed = speed
         self._anchor_wall = now()
         self._anchor_sim_us = 0
@@ -82,7 +83,14 @@ class Pacer:
             self.missed_deadlines += 1
             if lateness > self.max_lateness_s:
                 self.max_lateness_s = lateness
+            if lateness > self.window_max_lateness_s:
+                self.window_max_lateness_s = lateness
         return max(0.0, -lateness)
+
+    def take_window(self) -> float:
+        """The largest lateness of a missed deadline since the last call (0: none missed)."""
+        w, self.window_max_lateness_s = self.window_max_lateness_s, 0.0
+        return w
 
 
 class Stopwatch:

@@ -44,6 +44,7 @@ from quadsitl.link.store import DurableWriter, StateStore
 from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable, controller_profile
 from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
+from quadsitl.runtime.planner import PlannerWorker
 
 log = logging.getLogger("quadsitl.daemon")
 
@@ -51,6 +52,8 @@ OBSERVER_PERIOD_US = 20_000  # commander update + telemetry view, 50 Hz of simul
 DATAGRAMS_PER_CHUNK = 256
 NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
+PLAN_BUDGET_S = 0.001  # wall time per chunk for taking in a worker's plan
+LATE_REPORT_S = 5.0  # a STATUSTEXT on missed deadlines at most this often (SYS_STATUS says it each second)
 
 
 @dataclass
@@ -108,6 +111,8 @@ class VehicleState:
         self.tracking_error_m = 0.0
         self.controller: str | None = None  # flying now (stack.active while armed)
         self.load = 0.0
+        self.deadline_misses = 0  # SYS_STATUS errors_count1
+        self.recent_lateness_ms = 0.0  # SYS_STATUS errors_count2
 
 
 def _warm_up(profile, source) -> None:
@@ -266,6 +271,13 @@ class Daemon:
         self.tlog = None
         self.rerun = None
         self._last_thrust_n = 0.0
+        self.planner: PlannerWorker | None = None  # started with the daemon (__aenter__)
+        self._check_req = None  # the PlanRequest of the upload being checked
+        self._check_items = None
+        self._plan_queue: list = []  # PlanRequests waiting for the worker
+        self._misses_told = 0
+        self._late_told_s = -math.inf
+        self._late_max_ms = 0.0  # largest lateness since the last STATUSTEXT about it
         self.es.add_observer(OBSERVER_PERIOD_US, self._observe)
         for w in self.warnings:
             log.warning("%s", w)
@@ -450,9 +462,68 @@ class Daemon:
             if ev.kind is GroundEventKind.HARD_IMPACT:
                 self.commander.say(Severity.CRITICAL, f"Hard impact at {ev.impact_speed_m_s:.1f} m/s")
 
+    # ---------------------------------------------------------------- planning
+    def _check_mission(self, items, t_us: int) -> None:
+        """An upload is complete: plan it in the worker from where it would start now; the
+        mission server acknowledges when the verdict comes (``_service_planner``)."""
+        req = self.commander.plan_request(items=items)
+        self._check_req, self._check_items = req, items
+        self._plan_queue.append(req)
+
+    def _planning(self) -> bool:
+        return self._check_req is not None or self.commander.plan_wanted is not None
+
+    def _service_planner(self, t_us: int) -> list[bytes]:
+        """Hand waiting requests to the worker; take in its answer within PLAN_BUDGET_S."""
+        pl = self.planner
+        if pl is None:
+            return []
+        want = self.commander.plan_wanted
+        if want is not None and want is not pl.request and want not in self._plan_queue:
+            self._plan_queue.append(want)
+        if not pl.busy and self._plan_queue:
+            req = self._plan_queue.pop(0)
+            if req is self._check_req or req is self.commander.plan_wanted:  # else superseded
+                pl.submit(req)
+        ans = pl.poll(PLAN_BUDGET_S, self.pacer.wall_s)
+        if ans is None:
+            return []
+        log.info("planned %d items in %.3f s CPU%s", len(ans.request.items), ans.cpu_s,
+                 "" if ans.plan is not None else f": {ans.error}")
+        if ans.request is self.commander.plan_wanted:
+            self.commander.offer_plan(ans, t_us)
+        if ans.request is self._check_req:
+            items, self._check_items, self._check_req = self._check_items, None, None
+            reason = None
+            if ans.plan is None:
+                reason = f"item {ans.error_seq}: {ans.error}" if ans.error_seq is not None else ans.error
+            return self.link.mission_checked(items, reason, t_us, ans if ans.plan is not None else None)
+        return []
+
+    def _report_lateness(self) -> None:
+        """Deadline misses told as they happen: SYS_STATUS each second, a STATUSTEXT at most
+        every LATE_REPORT_S."""
+        p = self.pacer
+        v = self.view
+        v.deadline_misses = p.missed_deadlines
+        v.recent_lateness_ms = p.take_window() * 1e3
+        self._late_max_ms = max(self._late_max_ms, v.recent_lateness_ms)
+        now = self.wall.elapsed_s()
+        if p.missed_deadlines > self._misses_told and now - self._late_told_s >= LATE_REPORT_S:
+            self.commander.say(Severity.WARNING, f"Loop late: {p.missed_deadlines - self._misses_told} misses, "
+                                                 f"max {self._late_max_ms:.1f} ms")
+            self._misses_told = p.missed_deadlines
+            self._late_told_s = now
+            self._late_max_ms = 0.0
+
     # ---------------------------------------------------------------- lifecycle
     async def __aenter__(self) -> Daemon:
         self._loop = asyncio.get_running_loop()
+        if self.model is not None:
+            # plans are made at upload, in a worker process; the mission start flies them
+            self.planner = PlannerWorker()
+            self.link.mission.check = self._check_mission
+            self.commander.plan_off_loop = True
         await self.endpoint.start()
         if self.cfg.tlog:
             from quadsitl.log.tlog import TlogWriter
@@ -464,6 +535,8 @@ class Daemon:
 
     async def __aexit__(self, *exc) -> None:
         self.endpoint.close()
+        if self.planner is not None:
+            self.planner.close()
         self.save_state()
         if self.tlog is not None:
             self.tlog.close()
@@ -547,6 +620,7 @@ class Daemon:
         link = self.link
         endpoint = self.endpoint
         out: list[bytes] = self._collect_durable(t_us)
+        out += self._service_planner(t_us)
         stop_s = self.pacer.wall_s() + budget_s
         served = 0
         while served < DATAGRAMS_PER_CHUNK and self.pacer.wall_s() < stop_s:
@@ -587,6 +661,10 @@ class Daemon:
         while not self._stop.is_set():
             t0 = es.t_us
             self._serve_network(t0)
+            while self.cfg.speed is None and self._planning() and not self._stop.is_set():
+                # lockstep: simulated time waits for the worker (runs repeat bit for bit)
+                await asyncio.sleep(0.002)
+                self._serve_network(t0)
             w0 = self.pacer.wall_s()
             es.run_until(t0 + chunk)
             self._busy_s += self.pacer.wall_s() - w0
@@ -632,6 +710,7 @@ class Daemon:
                 self._rtf = 0.7 * self._rtf + 0.3 * rtf if self._rtf_measured else rtf
                 self._rtf_measured = True
                 self.view.load = min(1.0, self._busy_s / (now_wall - last_wall))
+            self._report_lateness()
             self._busy_s = 0.0
             last_sim, last_wall = now_sim, now_wall
             if self.cfg.speed is None:

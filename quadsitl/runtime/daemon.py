@@ -35,6 +35,7 @@ from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.gpi import gps_profile
 from quadsitl.control.model import VehicleModel
+from quadsitl.estimation.land_detector import LandDetector, LandDetectorConfig
 from quadsitl.link import convert
 from quadsitl.link.codec import M
 from quadsitl.link.core import Admission, LinkCore
@@ -271,6 +272,7 @@ class Daemon:
         self.tlog = None
         self.rerun = None
         self._last_thrust_n = 0.0
+        self.land_detector = LandDetector(LandDetectorConfig(hover_thrust_n=self.model.mass_kg * self.model.gravity_m_s2))
         self.planner: PlannerWorker | None = None  # started with the daemon (__aenter__)
         self._check_req = None  # the PlanRequest of the upload being checked
         self._check_items = None
@@ -437,10 +439,10 @@ class Daemon:
         self._announce += self.sim_world.tick(es.t_us)
         self._report_controller()
         est = es.estimate
-        truth = es.truth
         out = es.last_output
         thrust = out.wrench.thrust_n if self.commander.flying else 0.0
-        on_ground = truth.on_ground
+        # ground contact from the estimate and the commanded thrust, never the simulator's truth
+        on_ground = self.land_detector.update(es.t_us, est, thrust, self.commander.flying)
         try:
             self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
         except Exception as exc:  # noqa: BLE001 - see GuardedSource

@@ -57,6 +57,10 @@ def add_parser(subparsers) -> None:
     vehicle_args(q)
     q = sub.add_parser("start", help="arm (unless --no-arm) and start the uploaded mission")
     q.add_argument("--no-arm", action="store_true", help="do not send the arm command first")
+    q.add_argument("--detach", action="store_true",
+                   help="leave once started (by default it stays, showing progress and keeping the link "
+                        "alive, until the mission ends or Ctrl-C; detached, nobody sends heartbeats and "
+                        "the link-loss failsafe acts after COM_DL_LOSS_T)")
     vehicle_args(q)
     q = sub.add_parser("validate", help="plan a mission file and print its feasibility report")
     q.add_argument("file")
@@ -166,25 +170,94 @@ def _clear(args) -> int:
 
 def _start(args) -> int:
     import asyncio
+
+    from mission.client import ClientError
+
+    host, port = args.to
+    try:
+        return asyncio.run(_start_and_watch(host, port, args))
+    except ClientError as exc:
+        print(f"start failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        # the vehicle flies on; with nobody sending heartbeats its link-loss failsafe
+        # (COM_DL_LOSS_T, NAV_DLL_ACT) acts after COM_DL_LOSS_T, as PX4 SITL's does
+        _say("stopped watching: the vehicle flies on (link-loss failsafe after COM_DL_LOSS_T)")
+        return 130
+
+
+async def _start_and_watch(host: str, port: int, args) -> int:
+    """Arm, start, then stay: the session's heartbeats keep the link alive while it prints
+    each item reached and, once a second, the item flown, the distance to it and the mode,
+    until the mission is complete, the vehicle disarms, or Ctrl-C (``--detach``: leave at once)."""
+    import asyncio
     import math
 
     from pymavlink.dialects.v20 import common as mav
 
-    from mission.client import ClientError, command
+    from mission.client import ClientError, MavClient
+    from mission.client.protocol import Command, Download
+    from mission.geo import GeoPoint, ned_from_geodetic
+    from mission.mavlink_items import Frame, GLOBAL_FRAMES
+    from quadsitl.link.convert import mode_from_px4
 
-    host, port = args.to
-    try:
-        if not args.no_arm:
-            asyncio.run(command(host, port, mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0, math.nan), timeout_s=args.timeout,
-                                signing_key=args.key))
-            _say("armed")
-        asyncio.run(command(host, port, mav.MAV_CMD_MISSION_START, (0.0, math.nan), timeout_s=args.timeout,
-                            signing_key=args.key))
-    except ClientError as exc:
-        print(f"start failed: {exc}", file=sys.stderr)
-        return 1
-    _say("mission started")
-    return 0
+    async with MavClient(host, port, signing_key=args.key) as c:
+        target = await c.wait_vehicle(min(args.timeout, 5.0))
+        items = (await c.run(Download(target=target), args.timeout)).items
+        steps = [] if args.no_arm else [(mav.MAV_CMD_COMPONENT_ARM_DISARM, (1.0, math.nan), "armed")]
+        for cmd, params, done in steps + [(mav.MAV_CMD_MISSION_START, (0.0, math.nan), "mission started")]:
+            tr = await c.run(Command(target=target, command=cmd, params=params), args.timeout)
+            if not tr.ok:
+                raise ClientError(tr.error or "command failed")
+            _say(done)
+        if args.detach:
+            return 0
+        home: GeoPoint | None = None
+        seq, state, mode, pos, armed_seen, last_line = 0, 0, None, None, False, -math.inf
+        loop = asyncio.get_running_loop()
+        silent_since = loop.time()
+        while True:
+            try:
+                msg = await asyncio.wait_for(c._inbox.get(), 0.5)
+            except asyncio.TimeoutError:
+                msg = None
+            now = loop.time()
+            if msg is not None and msg.get_srcSystem() == target[0]:
+                silent_since = now
+                kind = msg.get_type()
+                if kind == "MISSION_ITEM_REACHED":
+                    _say(f"item {msg.seq} reached")
+                elif kind == "MISSION_CURRENT":
+                    seq, state = msg.seq, getattr(msg, "mission_state", 0)
+                elif kind == "HOME_POSITION":
+                    home = GeoPoint(lat_deg=msg.latitude * 1e-7, lon_deg=msg.longitude * 1e-7, alt_amsl_m=msg.altitude * 1e-3)
+                elif kind == "LOCAL_POSITION_NED":
+                    pos = (msg.x, msg.y, msg.z)
+                elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                    m = mode_from_px4((msg.custom_mode >> 16) & 0xFF, (msg.custom_mode >> 24) & 0xFF)
+                    mode = m.value if m is not None else f"custom {msg.custom_mode:#x}"
+                    armed = bool(msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+                    if armed:
+                        armed_seen = True
+                    elif armed_seen:
+                        _say(f"disarmed (mode {mode}): done")
+                        return 0
+            if state == mav.MISSION_STATE_COMPLETE:
+                _say("mission complete")
+                return 0
+            if now - silent_since > args.timeout:
+                raise ClientError(f"vehicle silent for {args.timeout:g} s")
+            if now - last_line >= 1.0 and pos is not None:
+                last_line = now
+                it = items[seq] if 0 <= seq < len(items) else None
+                dist = ""
+                if it is not None and it.frame == Frame.LOCAL_NED:
+                    dist = f", {math.dist(pos, it.local_ned_m):.1f} m to it"
+                elif it is not None and it.frame in GLOBAL_FRAMES and it.has_position and home is not None:
+                    n, e, _ = ned_from_geodetic(it.lat_deg, it.lon_deg, home.alt_amsl_m, home)
+                    dist = f", {math.hypot(pos[0] - n, pos[1] - e):.1f} m to it"
+                name = it.name if it is not None else "-"
+                _say(f"item {seq}/{len(items)} {name}{dist}, mode {mode}, alt {-pos[2]:.1f} m")
 
 
 def _validate(args) -> int:

@@ -526,6 +526,12 @@ class Daemon:
             self.planner = PlannerWorker()
             self.link.mission.check = self._check_mission
             self.commander.plan_off_loop = True
+            try:
+                # "ready" means ready for a mission: a client gives the final ACK a few
+                # seconds (MAVSDK 2.5 s), and a cold worker takes longer to start than that
+                await asyncio.wait_for(asyncio.wrap_future(self.planner.warm), 120.0)
+            except Exception as exc:  # noqa: BLE001 - uploads then wait for it (or are refused)
+                log.warning("mission planner worker not ready: %s", exc)
         await self.endpoint.start()
         if self.cfg.tlog:
             from quadsitl.log.tlog import TlogWriter

@@ -56,7 +56,7 @@ class PlannerWorker:
     def __init__(self) -> None:
         self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                          initializer=_warm)
-        self._pool.submit(_warm)  # start the process now, not at the first upload
+        self.warm = self._pool.submit(_warm)  # the process starts now, not at the first upload
         self._req: PlanRequest | None = None
         self._future: Future | None = None
         self._pieces: list = []

@@ -19,7 +19,7 @@ from quadsitl.params import PARAMS
 from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
-pexpect = pytest.importorskip("pexpect")
+import pexpect  # noqa: E402 - the test extra installs it: a missing client fails
 
 WPL = [
     # seq current frame command p1 p2 p3 p4 lat lon alt autocontinue

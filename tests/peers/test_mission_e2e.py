@@ -6,14 +6,15 @@
   and the closed spline loop with TFL, and the waypoint square with GPI (gps preset, with
   the airframe's drag fed forward);
   every item is reached (MISSION_ITEM_REACHED), the mission completes (MISSION_CURRENT
-  mission_state COMPLETE), and the tracking error the vehicle reports (NAMED_VALUE_FLOAT
-  TRK_ERR) stays under 0.3 m while the path or the waypoint legs are flown, with the profile's
-  default sensor noise.
+  mission_state COMPLETE), and the TRUE position (SIM_STATE, streamed on request to test
+  peers) passes each knot or corner within a bound about 3x what is flown, with the profile's
+  default sensor noise. The vehicle's own word (TRK_ERR: reference to estimate) is not used.
 """
 
 from __future__ import annotations
 
 import asyncio
+import math
 from pathlib import Path
 
 import pytest
@@ -21,51 +22,58 @@ from pymavlink.dialects.v20 import common as mav
 
 from mission.client.udp import MavClient
 from mission.formats import load_mission
+from mission.geo import GeoPoint, ned_from_geodetic
 from quadsitl.cli import main
+from quadsitl.guidance.mission import item_ned
 
 from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
 EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
 SPEED = "8"
+# Bounds on the TRUE position's closest approach to each knot / corner, about 3x what is flown
+# (measured on this branch with the profile's default sensor noise: 0.104, 0.130, 0.071 m).
+# Before, these tests bounded the vehicle's own TRK_ERR (reference to estimate) at 0.3 m.
+TFL_PAPER_KNOT_M = 0.3
+SPLINE_LOOP_KNOT_M = 0.4
+SQUARE_CORNER_M = 0.2
 
 
 async def _watch(port: int, wall_s: float, started: asyncio.Event) -> dict:
-    """Follow a flight: items reached, max TRK_ERR per current item, completion, STATUSTEXTs."""
-    out = {"reached": set(), "trk": {}, "complete": False, "texts": []}
+    """Follow a flight: items reached, completion, STATUSTEXTs, and the TRUE track (SIM_STATE,
+    the simulator's pose the daemon streams to test peers on request), as NED about home."""
+    out = {"reached": set(), "complete": False, "texts": [], "track": [], "home": None}
     async with MavClient("127.0.0.1", port) as c:
         target = await c.wait_vehicle(10.0)
+        # the truth at 50 Hz of simulated time (intervals are simulated time)
+        c.send([mav.MAVLink_command_long_message(*target, mav.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                                 mav.MAVLINK_MSG_ID_SIM_STATE, 20_000, 0, 0, 0, 0, 0)])
         loop = asyncio.get_running_loop()
-        end, cur, in_control = loop.time() + wall_s, 0, False
+        end = loop.time() + wall_s
         while loop.time() < end:
             try:
                 m = await asyncio.wait_for(c._inbox.get(), 0.5)
             except asyncio.TimeoutError:
                 continue
             kind = m.get_type()
-            if kind == "HEARTBEAT" and started.is_set() and not in_control:
-                # `quadsitl mission start` armed it, started the mission and left: this ground
-                # station takes control (the data-link-loss timer listens to the one that last
-                # commanded) with a command that changes nothing (DO_CHANGE_SPEED, speed -1)
-                c.send([mav.MAVLink_command_long_message(*target, mav.MAV_CMD_DO_CHANGE_SPEED, 0,
-                                                         1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0)])
-            elif kind == "COMMAND_ACK" and m.command == mav.MAV_CMD_DO_CHANGE_SPEED:
-                in_control = m.result == mav.MAV_RESULT_ACCEPTED
-            if kind == "MISSION_ITEM_REACHED":
+            if kind == "HOME_POSITION" and out["home"] is None:
+                out["home"] = GeoPoint(lat_deg=m.latitude * 1e-7, lon_deg=m.longitude * 1e-7,
+                                       alt_amsl_m=m.altitude * 1e-3)
+            elif kind == "SIM_STATE" and out["home"] is not None:
+                # lat_int/lon_int: 1e-7° (about 1 cm); the float lat/lon are float32 (about 0.4 m)
+                out["track"].append(ned_from_geodetic(m.lat_int * 1e-7, m.lon_int * 1e-7, m.alt, out["home"]))
+            elif kind == "MISSION_ITEM_REACHED":
                 out["reached"].add(m.seq)
             elif kind == "MISSION_CURRENT":
-                cur = m.seq
                 if getattr(m, "mission_state", 0) == 5 and out["reached"]:
                     out["complete"] = True
                     break
-            elif kind == "NAMED_VALUE_FLOAT" and m.name.rstrip("\x00") == "TRK_ERR":
-                out["trk"][cur] = max(out["trk"].get(cur, 0.0), m.value)
             elif kind == "STATUSTEXT":
                 out["texts"].append(m.text)
     return out
 
 
-def _fly(instance: int, mission_file: Path, wall_s: float = 60.0) -> dict:
+def _fly(instance: int, mission_file: Path, wall_s: float = 90.0) -> dict:
     with DaemonProcess(instance, speed=SPEED) as d:
         to = f"127.0.0.1:{d.api_port}"
         assert main(["mission", "upload", str(mission_file), "--to", to]) == 0
@@ -74,6 +82,7 @@ def _fly(instance: int, mission_file: Path, wall_s: float = 60.0) -> dict:
             started = asyncio.Event()
             watch = asyncio.create_task(_watch(d.gcs_port, wall_s, started))
             await asyncio.sleep(1.0)
+            # `mission start` stays until the mission is complete, keeping the link alive
             rc = await asyncio.to_thread(main, ["mission", "start", "--to", to])
             assert rc == 0
             started.set()
@@ -82,12 +91,33 @@ def _fly(instance: int, mission_file: Path, wall_s: float = 60.0) -> dict:
         return asyncio.run(run())
 
 
+def _seg_dist(p, a, b) -> float:
+    """Distance from point p to the segment a-b (the true track between two samples)."""
+    ab = [y - x for x, y in zip(a, b)]
+    ap = [y - x for x, y in zip(a, p)]
+    n2 = sum(v * v for v in ab)
+    u = 0.0 if n2 == 0.0 else max(0.0, min(1.0, sum(x * y for x, y in zip(ap, ab)) / n2))
+    return math.dist(p, [x + u * v for x, v in zip(a, ab)])
+
+
+def _closest_true_approach(run: dict, mission_file: Path, commands: tuple[int, ...]) -> dict[int, float]:
+    """Per item of ``commands``: the closest the TRUE track came to the item's position."""
+    track, home = run["track"], run["home"]
+    assert home is not None and len(track) > 100, "no SIM_STATE track"
+    out, cur = {}, (0.0, 0.0, 0.0)
+    for it in load_mission(mission_file).items:
+        cur = item_ned(it, home, cur)
+        if it.command in commands:
+            out[it.seq] = min(_seg_dist(cur, a, b) for a, b in zip(track, track[1:]))
+    return out
+
+
 def _path_items(mission_file: Path, commands: tuple[int, ...]) -> list[int]:
     return [it.seq for it in load_mission(mission_file).items if it.command in commands]
 
 
 def test_mavsdk_missionraw_imports_our_plan_and_uploads_it(tmp_path):
-    pytest.importorskip("mavsdk.asyncio")
+    import mavsdk.asyncio  # noqa: F401 - the test extra installs it: a missing client fails
     plan = tmp_path / "square.plan"
     assert main(["mission", "convert", str(EXAMPLES / "square.yaml"), str(plan), "--global"]) == 0
     ours = load_mission(plan).items
@@ -119,24 +149,26 @@ def test_tfl_paper_scenario_flies_through_the_daemon():
     n = len(load_mission(f).items)
     assert run["complete"], run["texts"]
     assert run["reached"] == set(range(n))
-    path = _path_items(f, (82,))
-    flown = {s: e for s, e in run["trk"].items() if s in path}
-    assert flown and max(flown.values()) < 0.3, run["trk"]
+    near = _closest_true_approach(run, f, (82,))
+    # the profile runs 1 m/s for 20 s, stops, and reverses: the vehicle passes the knots of
+    # the first 15 m (items 6-12), stops short of item 13 (17.5 m) and never goes farther
+    # (items 14-18 are announced reached by the clock: issue 17's closed-loop progress)
+    flown = {s: e for s, e in near.items() if s <= 12}
+    assert len(flown) == 7 and max(flown.values()) < TFL_PAPER_KNOT_M, near
+    assert near[13] < 1.0 and min(near[s] for s in range(14, 19)) > 2.0, near
 
 
 def test_closed_spline_loop_flies_with_tfl():
     f = EXAMPLES / "spline-loop.yaml"
     run = _fly(42, f)
     assert run["complete"], run["texts"]
-    path = _path_items(f, (82,))
-    flown = {s: e for s, e in run["trk"].items() if s in path}
-    assert flown and max(flown.values()) < 0.3, run["trk"]
+    near = _closest_true_approach(run, f, (82,))
+    assert near and max(near.values()) < SPLINE_LOOP_KNOT_M, near
 
 
-def test_waypoint_square_flies_with_gpi_within_30_cm():
+def test_waypoint_square_flies_with_gpi_through_each_corner():
     f = EXAMPLES / "square.yaml"
     run = _fly(43, f)
     assert run["complete"], run["texts"]
-    legs = _path_items(f, (16,))
-    flown = {s: e for s, e in run["trk"].items() if s in legs}
-    assert flown and max(flown.values()) < 0.3, run["trk"]
+    near = _closest_true_approach(run, f, (16,))
+    assert len(near) == 4 and max(near.values()) < SQUARE_CORNER_M, near

@@ -18,13 +18,13 @@ from quadsitl.cli import main
 from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
-pexpect = pytest.importorskip("pexpect")
+import pexpect  # noqa: E402 - the test extra installs it: a missing client fails
 EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
 
 
-@pytest.mark.skipif(not MAVPROXY.exists(), reason="MAVProxy not installed")
 def test_mavproxy_wp_load_uploads_our_wpl_file_exactly(tmp_path):
+    assert MAVPROXY.exists(), f"MAVProxy not installed beside {sys.executable} (the test extra installs it)"
     wpl = tmp_path / "square.waypoints"
     assert main(["mission", "convert", str(EXAMPLES / "square.yaml"), str(wpl), "--global"]) == 0
     with DaemonProcess(45, speed="1") as d:

@@ -16,7 +16,7 @@ from .daemon_proc import DaemonProcess
 from .mavsdk_util import connect, first
 
 pytestmark = pytest.mark.peer
-pytest.importorskip("mavsdk.asyncio")
+import mavsdk.asyncio  # noqa: E402,F401 - the test extra installs it: a missing client fails
 
 
 async def _scenario(port: int) -> dict:

@@ -23,16 +23,16 @@ def _fly(name: str, *extra: str) -> dict:
 
 
 @pytest.mark.timeout(120)
-def test_clean_helix_tracks_within_one_centimetre():
+def test_clean_helix_tracks_within_half_a_millimetre():
     m = _fly("gpi-helix.yaml")
     assert m["controller"] == "gpi"
     assert not m["crashed"]
-    assert m["rms_pos_err_m"] <= 0.01
+    assert m["rms_pos_err_m"] <= 0.0005  # flown: 0.143 mm RMS
 
 
 @pytest.mark.timeout(120)
-def test_disturbed_helix_tracks_within_ten_centimetres():
+def test_disturbed_helix_tracks_within_three_and_a_half_centimetres():
     m = _fly("gpi-helix-disturbed.yaml")
     assert not m["crashed"]
-    assert m["rms_pos_err_m"] <= 0.10
+    assert m["rms_pos_err_m"] <= 0.035  # flown: 11.5 mm RMS
     assert m["status"] == "ok"

@@ -30,7 +30,7 @@ def test_takeoff_into_helix_without_a_thrust_jump():
     assert not m["crashed"]
     assert seen["lifted"]
     assert seen["max_jump"] <= 0.10 * weight, seen["max_jump"] / weight
-    assert m["rms_pos_err_m"] <= 0.01
+    assert m["rms_pos_err_m"] <= 0.005  # flown: 1.73 mm RMS
 
 
 @pytest.mark.timeout(120)
@@ -38,4 +38,4 @@ def test_takeoff_into_helix_on_gps_with_the_gps_profile():
     flight = build_flight(load_scenario(SCENARIO.with_name("gpi-takeoff-helix-gps.yaml")))
     m = fly(flight)
     assert not m["crashed"]
-    assert m["rms_pos_err_m"] <= 0.3
+    assert m["rms_pos_err_m"] <= 0.3  # flown: 0.147 m RMS on GPS

@@ -29,16 +29,18 @@ def test_hover_takes_off_from_the_ground_and_holds() -> None:
     # then it lifts off and holds the point (GPS noise, light wind) without crashing.
     metrics, flight = _fly("hover.yaml")
     assert metrics["crashed"] is False
-    assert metrics["rms_pos_err_m"] < 0.5
-    assert abs(metrics["final_pos_ned_m"][2] - (-2.0)) < 0.6
+    # flown: RMS 0.103 m, final height 0.033 m off (lockstep, seeded: bit for bit each run)
+    assert metrics["rms_pos_err_m"] < 0.3
+    assert abs(metrics["final_pos_ned_m"][2] - (-2.0)) < 0.1
     assert metrics["sim_s"] == pytest.approx(20.0)
 
 
 def test_step_north_settles_on_the_target() -> None:
     metrics, _ = _fly("step.yaml")
     assert metrics["crashed"] is False
-    assert metrics["final_pos_err_m"] < 0.5
-    assert abs(metrics["final_pos_ned_m"][0] - 5.0) < 0.5
+    # flown: 0.114 m from the target at the end, 0.111 m of it north
+    assert metrics["final_pos_err_m"] < 0.35
+    assert abs(metrics["final_pos_ned_m"][0] - 5.0) < 0.35
 
 
 def _truth_trace(seed: int) -> list[tuple]:

@@ -36,7 +36,8 @@ def _repeatable(rows: list[dict]) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def local_ray():
-    ray = pytest.importorskip("ray")
+    import ray  # the test extra installs it: a missing backend fails
+
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield ray
     ray.shutdown()

@@ -234,7 +234,8 @@ def _model_from_specs(specs) -> VehicleModel:
     [("x", 0.25, 0.016, "ccw"), ("plus", 0.25, 0.016, "cw"), ("plus", 0.3, 1.0, "ccw")],
 )
 def test_simulator_wrench_from_allocated_thrusts_equals_the_request(kind, arm, k, first_spin) -> None:
-    rotors_mod = pytest.importorskip("firmware_sim.rotors")
+    import firmware_sim.rotors as rotors_mod  # our own module: never skipped
+
     specs = rotors_mod.LayoutSpec(
         kind=rotors_mod.LayoutKind(kind),
         arm_length_m=arm,

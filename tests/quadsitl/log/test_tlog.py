@@ -99,8 +99,7 @@ def test_mavlogdump_reads_every_message(tmp_path):
     from pathlib import Path
 
     tool = Path(sys.executable).parent / "mavlogdump.py"
-    if not tool.is_file():
-        pytest.skip("mavlogdump.py is not installed beside this interpreter")
+    assert tool.is_file(), "mavlogdump.py (pymavlink) is not installed beside this interpreter"
     path = tmp_path / "d.tlog"
     frames = _pack(_messages()) * 3
     with TlogWriter(path, thread=False) as w:

@@ -17,6 +17,7 @@ mission arrives, and forking a threaded process can copy a held lock.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import pickle
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -29,7 +30,13 @@ BLOB_BYTES = 32_768
 
 
 def _warm() -> None:
-    import quadsitl.guidance.mission  # noqa: F401 - numpy, scipy and the planner, loaded once
+    """In the worker, once: lower its priority (on a busy machine the paced loop must win the
+    CPU, not the planner) and load numpy, scipy and the planner."""
+    try:
+        os.nice(10)
+    except OSError:  # pragma: no cover - not permitted here: plan at the same priority
+        pass
+    import quadsitl.guidance.mission  # noqa: F401
 
 
 def _plan(req: PlanRequest) -> tuple:
@@ -56,7 +63,7 @@ class PlannerWorker:
     def __init__(self) -> None:
         self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                          initializer=_warm)
-        self.warm = self._pool.submit(_warm)  # the process starts now, not at the first upload
+        self.warm = self._pool.submit(int)  # the process starts (and warms) now, not at the first upload
         self._req: PlanRequest | None = None
         self._future: Future | None = None
         self._pieces: list = []

@@ -66,3 +66,57 @@ def test_path_speed_limit_from_curvature():
     v = max_path_speed(0.5, lim)
     assert v * v * 0.5 == pytest.approx(G * math.tan(math.radians(30.0)))
     assert max_path_speed(0.0, lim) == math.inf
+
+
+def _scalar_peaks(traj, alpha: float, lim: Limits, n: int):
+    """The per-sample loop the column form replaced (what ``peaks`` must equal, bit for bit)."""
+    sp = ac = tmax = tilt = rate = yr = 0.0
+    tmin = math.inf
+    d = traj.duration_s
+    for k in range(n + 1):
+        r = traj.sample(d * k / n)
+        k1 = 1.0 / alpha
+        k2, k3 = k1 * k1, k1 * k1 * k1
+        aa = tuple(a * k2 for a in r.acc_ned_m_s2)
+        t, th, rt, y = flat_quantities(aa, tuple(j * k3 for j in r.jerk_ned_m_s3), r.yaw_rate_rad_s * k1,
+                                       lim.mass_kg, lim.gravity_m_s2)
+        sp = max(sp, math.sqrt(sum(v**2 for v in r.vel_ned_m_s)) * k1)
+        ac = max(ac, math.sqrt(aa[0] ** 2 + aa[1] ** 2 + aa[2] ** 2))
+        tmax, tmin, tilt, rate, yr = max(tmax, t), min(tmin, t), max(tilt, th), max(rate, rt), max(yr, abs(y))
+    return (sp, ac, tmax, tmin, tilt, rate, yr)
+
+
+@pytest.mark.parametrize("alpha", [1.0, 1.7, 6.0])
+def test_column_peaks_equal_the_per_sample_loop(alpha):
+    from mission.feasibility import _Samples
+
+    lim = Limits(mass_kg=1.5, max_thrust_n=30.0)
+    pts = [(0.0, 0.0, -2.0), (4.0, 1.0, -3.0), (5.0, 6.0, -2.5), (-1.0, 4.0, -4.0), (0.0, 0.0, -2.0)]
+    trajs = [through_waypoints(pts, cruise_speed_m_s=4.0, yaws_rad=[0.0, None, 1.0, None, 2.0]),
+             point_to_point((0.0, 0.0, 0.0), (3.0, -2.0, -5.0), max_speed_m_s=3.0, yaw_goal_rad=2.0)]
+    for traj in trajs:
+        s = _Samples(traj, 0.04)
+        n = len(s.yaw_rate) - 1
+        p = s.peaks(alpha, lim)
+        got = (p.speed_m_s, p.acc_m_s2, p.thrust_max_n, p.thrust_min_n, p.tilt_rad, p.rate_rad_s, p.yaw_rate_rad_s)
+        assert got == _scalar_peaks(traj, alpha, lim, n)
+        # a trajectory without the columns' fast path (sampled one time at a time) agrees too
+        slow = _Samples(TimeScaled(traj, 1.0), 0.04).peaks(alpha, lim)
+        assert slow == p
+
+
+def test_eval_many_equals_eval_and_a_pickled_channel_samples_the_same():
+    import pickle
+
+    import numpy as np
+
+    traj = through_waypoints([(0.0, 0.0, -1.0), (3.0, 2.0, -2.0), (6.0, -1.0, -1.5), (9.0, 0.0, -1.0)],
+                             cruise_speed_m_s=3.0)
+    ts = np.linspace(-0.5, traj.duration_s + 0.5, 997)
+    for order in range(5):
+        many = traj.x.eval_many(ts, order)
+        assert [float(v) for v in many] == [traj.x.eval(float(t))[order] for t in ts]
+        back = traj.x.eval_many(ts[::-1], order)  # unsorted times: one at a time, same values
+        assert [float(v) for v in back] == [traj.x.eval(float(t))[order] for t in ts[::-1]]
+    copy = pickle.loads(pickle.dumps(traj))
+    assert [copy.sample(float(t)) for t in ts] == [traj.sample(float(t)) for t in ts]

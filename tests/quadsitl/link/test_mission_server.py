@@ -152,3 +152,42 @@ def test_last_item_again_repeats_a_lost_final_ack():
     assert [a.type for a in again] == [M.MAV_MISSION_ACCEPTED] and again[0].target_system == 255
     assert of_type(w.send(items[0]), "MISSION_ACK") == []  # not the last item: ignored
     assert len(w.stored) == 1  # and nothing was stored twice
+
+
+# ------------------------------------------------------------------ checked before acknowledged
+def test_a_checked_upload_is_acknowledged_with_its_verdict_and_a_refusal_keeps_the_old_mission():
+    """With a ``check`` (the daemon plans in its worker), the final ACK waits for the verdict;
+    the last item sent again meanwhile gets nothing (the ACK comes once, with the verdict);
+    a refusal answers INVALID, says which item and why, and keeps the stored mission."""
+    w = Wire()
+    asked: list = []
+    w.link.mission.check = lambda items, t_us: asked.append(items)
+    good = [_wp(i, 3.0 * i, 0.0) for i in range(3)]
+    assert upload(w, good) == []  # complete, but not acknowledged yet
+    assert len(asked) == 1 and w.stored == []
+    assert of_type(w.send(good[-1]), "MISSION_ACK") == []  # re-sent while checking: answered later
+    acks = of_type(w._take(w.link.mission_checked(asked[0], None, w.t_us)), "MISSION_ACK")
+    assert [a.type for a in acks] == [M.MAV_MISSION_ACCEPTED] and len(w.stored) == 1
+    # an unflyable upload: refused with the planner's reason, the first mission kept
+    bad = [_wp(i, 4.0 * i, 1.0) for i in range(4)]
+    assert upload(w, bad) == []
+    acks = of_type(w._take(w.link.mission_checked(asked[1], "item 2: follows a landing", w.t_us)), "MISSION_ACK")
+    assert [a.type for a in acks] == [M.MAV_MISSION_INVALID]
+    assert len(w.stored) == 1 and len(w.link.mission.items) == 3 and len(w.commander.mission) == 3
+    texts = [m.text for m in w._take(w.link.tick(w.t_us)) if m.get_type() == "STATUSTEXT"]
+    assert any("item 2: follows a landing" in t for t in texts), texts
+    again = of_type(w.send(bad[-1]), "MISSION_ACK")  # its ACK lost: the same verdict again
+    assert [a.type for a in again] == [M.MAV_MISSION_INVALID]
+    assert len(download(w)) == 3
+
+
+def test_a_verdict_on_a_superseded_upload_is_ignored():
+    w = Wire()
+    asked: list = []
+    w.link.mission.check = lambda items, t_us: asked.append(items)
+    first = [_wp(i, 3.0 * i, 0.0) for i in range(3)]
+    second = [_wp(i, 2.0 * i, 2.0) for i in range(2)]
+    assert upload(w, first) == [] and upload(w, second) == []  # the uploader started again
+    assert w.link.mission_checked(asked[0], None, w.t_us) == []  # the first upload's verdict: void
+    acks = of_type(w._take(w.link.mission_checked(asked[1], None, w.t_us)), "MISSION_ACK")
+    assert [a.type for a in acks] == [M.MAV_MISSION_ACCEPTED] and len(w.link.mission.items) == 2

@@ -53,20 +53,12 @@ def planner_cpu(n: int, seed: int) -> None:
 
 
 def daemon_run() -> None:
-    from pymavlink.dialects.v20 import common as ML
-
     from tests.peers.daemon_proc import DaemonProcess
     from tests.peers.test_planning_off_loop import N_ITEMS, Watch, _items
-    from tests.peers.test_pymavlink_peer import connect
 
     d = DaemonProcess(28, "1").start()
     try:
-        m = connect(d.gcs_port, d.sysid)
-        w = Watch(m)
-        m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
-                                ML.MAVLINK_MSG_ID_SYS_STATUS, 500_000, 0, 0, 0, 0, 0)
-        w.watch(3.0)
-        w.reset()
+        w = Watch.settled(d)
         w.watch(15.0)
         print(f"quiet 15 s: heartbeat gap {w.max_gap_s:.2f} s, deadline misses {w.misses}, "
               f"max lateness {w.max_late_ms} ms")
@@ -74,13 +66,9 @@ def daemon_run() -> None:
         t0 = time.monotonic()
         ack = w.upload(_items(N_ITEMS))
         t_ack = time.monotonic() - t0
-        for _ in range(20):
-            if w.command(ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == ML.MAV_RESULT_ACCEPTED:
-                break
-            w.watch(0.5)
-        w.command(ML.MAV_CMD_MISSION_START, 0, 0)
+        w.arm_and_start()
         w.watch(12.0)
-        print(f"{N_ITEMS}-item upload (ACK {ack} after {t_ack:.2f} s), planning, start, 12 s of flight: "
+        print(f"{N_ITEMS}-item upload (ACK {ack} after {t_ack:.2f} s, {w.ack_wait_s:.2f} s of it after the last item), planning, start, 12 s of flight: "
               f"heartbeat gap {w.max_gap_s:.2f} s, deadline misses {w.misses}, max lateness {w.max_late_ms} ms")
     finally:
         d.stop()

@@ -46,6 +46,8 @@ class Watch:
         self.max_late_ms = 0
         self.texts: list[str] = []
         self._gcs_hb = 0.0
+        self._last_item_s = 0.0
+        self.ack_wait_s = 0.0  # from the last item to the final ACK: the vehicle's check
 
     def recv(self, kind=None, timeout_s: float = 0.3):
         m = self.m
@@ -91,11 +93,13 @@ class Watch:
             if msg is None:
                 continue
             if msg.get_type() == "MISSION_ACK":
+                self.ack_wait_s = time.monotonic() - self._last_item_s
                 return msg.type
             frame, cmd, x, y, z = items[msg.seq]
             m.mav.mission_item_int_send(m.target_system, 1, msg.seq, frame, cmd, int(msg.seq == 0), 1,
                                         0, 0, 0, float("nan"), x, y, z, 0)
             if msg.seq == len(items) - 1:
+                self._last_item_s = time.monotonic()
                 # the last item sent twice, as a client does whose ACK is late: handled once
                 m.mav.mission_item_int_send(m.target_system, 1, msg.seq, frame, cmd, 0, 1,
                                             0, 0, 0, float("nan"), x, y, z, 0)
@@ -112,6 +116,28 @@ class Watch:
                 return ack.result
         return None
 
+    @classmethod
+    def settled(cls, d: DaemonProcess) -> Watch:
+        """Connected to ``d``'s GCS link with SYS_STATUS at 2 Hz, after 3 s for the vehicle to
+        settle (its estimator converges), measuring from then on."""
+        m = connect(d.gcs_port, d.sysid)
+        w = cls(m)
+        m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                ML.MAVLINK_MSG_ID_SYS_STATUS, 500_000, 0, 0, 0, 0, 0)
+        w.watch(3.0)
+        w.reset()
+        return w
+
+    def arm_and_start(self) -> tuple[int | None, int | None]:
+        """Arm (retried while the vehicle is not ready yet), then MAV_CMD_MISSION_START."""
+        result = None
+        for _ in range(20):
+            result = self.command(ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+            if result == ML.MAV_RESULT_ACCEPTED:
+                break
+            self.watch(0.5)
+        return result, self.command(ML.MAV_CMD_MISSION_START, 0, 0)
+
     def watch(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -121,24 +147,13 @@ class Watch:
 def test_500_items_planned_off_the_loop_and_an_unflyable_upload_refused():
     d = DaemonProcess(27, "1").start()
     try:
-        m = connect(d.gcs_port, d.sysid)
-        w = Watch(m)
-        m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
-                                ML.MAVLINK_MSG_ID_SYS_STATUS, 500_000, 0, 0, 0, 0, 0)
-        w.watch(3.0)  # the vehicle settles: its estimator converges, the worker has started
-        w.reset()
+        w = Watch.settled(d)
         items = _items(N_ITEMS)
         assert w.upload(items) == ML.MAV_MISSION_ACCEPTED
-        result = None
-        for _ in range(20):
-            result = w.command(ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
-            if result == ML.MAV_RESULT_ACCEPTED:
-                break
-            w.watch(0.5)
-        assert result == ML.MAV_RESULT_ACCEPTED, w.texts
-        assert w.command(ML.MAV_CMD_MISSION_START, 0, 0) == ML.MAV_RESULT_ACCEPTED
+        armed, started = w.arm_and_start()
+        assert armed == ML.MAV_RESULT_ACCEPTED and started == ML.MAV_RESULT_ACCEPTED, w.texts
         w.watch(12.0)  # the climb, the plan's start, the first waypoints
-        assert any("Mission" in t or "Takeoff" in t for t in w.texts) or w.texts, w.texts
+        assert "Mode mission" in w.texts, w.texts
         assert not any("not flyable" in t or "planner failed" in t for t in w.texts), w.texts
         assert w.max_gap_s < 1.1, (w.max_gap_s, w.texts)
         assert w.misses == 0 and w.max_late_ms < 5, (w.misses, w.max_late_ms, w.texts)
@@ -148,7 +163,7 @@ def test_500_items_planned_off_the_loop_and_an_unflyable_upload_refused():
         assert w.upload(bad) == ML.MAV_MISSION_INVALID
         w.watch(0.5)
         assert any("item 2" in t and "landing" in t for t in w.texts), w.texts
-        m.mav.mission_request_list_send(m.target_system, 1, 0)
+        w.m.mav.mission_request_list_send(w.m.target_system, 1, 0)
         count = w.recv(("MISSION_COUNT",), 3.0)
         assert count is not None and count.count == N_ITEMS
     finally:

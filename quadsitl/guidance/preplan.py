@@ -23,8 +23,9 @@ from dataclasses import dataclass
 from mission.feasibility import Limits, check_trajectory
 from mission.geo import GeoPoint
 from mission.mavlink_items import MissionItem
-from mission.reference import Vec3
-from mission.trajectory import TimeScaled, point_to_point, wrap_pi
+from mission.flat_reference import Vec3
+from mission.primitives import wrap_pi
+from mission.trajectory import TimeScaled, point_to_point
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.guidance.mission import MissionParams, MissionPlan, PlanError, _Piece, plan_mission
 

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[3]
 # daemon's SIM_STATE stream for test peers, logging, and the scoring of `quadsitl fly`/campaigns.
 TRUTH_READERS = {
     "quadsitl/runtime/embedded.py", "quadsitl/runtime/flight.py", "quadsitl/runtime/daemon.py",
-    "quadsitl/log/sample.py", "quadsitl/log/reference.py",
+    "quadsitl/log/sample.py", "quadsitl/log/reference_polyline.py", "quadsitl/runtime/wiring.py",
 }
 TRUTH_READER_DIRS = ("quadsitl/campaign/",)
 

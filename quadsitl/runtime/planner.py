@@ -21,6 +21,7 @@ import os
 import pickle
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 from quadsitl.guidance.mission import MissionPlan
 from quadsitl.guidance.preplan import PlanRequest, Planned, plan_answer
@@ -61,14 +62,17 @@ def _plan(req: PlanRequest) -> tuple:
 
 class PlannerWorker:
     def __init__(self) -> None:
-        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_warm)
-        self.warm = self._pool.submit(int)  # the process starts (and warms) now, not at the first upload
+        self._start()
         self._req: PlanRequest | None = None
         self._future: Future | None = None
         self._pieces: list = []
         self._left: list = []  # pickled pieces still to unpickle
         self._answer: tuple | None = None
+
+    def _start(self) -> None:
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_warm)
+        self.warm = self._pool.submit(int)  # the process starts (and warms) now, not at the first upload
 
     @property
     def busy(self) -> bool:
@@ -82,7 +86,14 @@ class PlannerWorker:
         """Plan ``req`` (an earlier request's answer, if still pending, is dropped)."""
         if self._future is not None:
             self._future.cancel()
-        self._req, self._future, self._pieces, self._left, self._answer = req, self._pool.submit(_plan, req), [], [], None
+        try:
+            future = self._pool.submit(_plan, req)
+        except Exception as exc:  # noqa: BLE001 - a broken pool: this request fails, the next gets a new worker
+            future = Future()
+            future.set_exception(exc)
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._start()
+        self._req, self._future, self._pieces, self._left, self._answer = req, future, [], [], None
 
     def poll(self, budget_s: float, wall_s: Callable[[], float]) -> Planned | None:
         """The answer when it is complete, else None; unpickles for at most ``budget_s``."""
@@ -94,6 +105,9 @@ class PlannerWorker:
             try:
                 self._answer = self._future.result()
             except Exception as exc:  # noqa: BLE001 - a dead worker refuses the mission, it does not stop the vehicle
+                if isinstance(exc, BrokenProcessPool):
+                    self._pool.shutdown(wait=False, cancel_futures=True)
+                    self._start()  # the next request gets a new worker
                 return self._finish(Planned(self._req, None, f"planner failed ({type(exc).__name__}: {exc})"))
             self._left = [b for group in self._answer[4] for b in group]
             self._left.reverse()

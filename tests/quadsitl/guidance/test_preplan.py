@@ -90,3 +90,26 @@ def test_the_worker_process_plans_exactly_what_planning_here_gives():
         assert _samples(ans.plan) == _samples(here) and ans.plan.reached == here.reached
     finally:
         w.close()
+
+
+def test_a_killed_worker_refuses_that_plan_and_the_next_gets_a_new_one():
+    import os
+    import signal
+
+    w = PlannerWorker()
+    try:
+        w.warm.result(timeout=120.0)
+        (pid,) = list(w._pool._processes)
+        os.kill(pid, signal.SIGKILL)
+        answers = []
+        for req in (_req(), _req()):
+            w.submit(req)
+            ans, deadline = None, time.monotonic() + 120.0
+            while ans is None and time.monotonic() < deadline:
+                ans = w.poll(0.001, time.monotonic)
+                time.sleep(0.01)
+            answers.append(ans)
+        assert answers[0] is not None and answers[0].plan is None and "planner failed" in answers[0].error
+        assert answers[1] is not None and answers[1].plan is not None  # a new worker planned it
+    finally:
+        w.close()

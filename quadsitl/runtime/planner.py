@@ -19,6 +19,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import pickle
+import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -31,13 +32,27 @@ BLOB_BYTES = 32_768
 
 
 def _warm() -> None:
-    """In the worker, once: lower its priority (on a busy machine the paced loop must win the
-    CPU, not the planner) and load numpy, scipy and the planner."""
+    """In the worker, once: let go of the daemon's stdout and stderr (a worker outliving a
+    killed daemon would hold its output pipe open, and whoever reads it would wait forever),
+    leave when the daemon is gone, lower its priority (on a busy machine the paced loop must
+    win the CPU, not the planner) and load numpy, scipy and the planner."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(devnull, 2)
+    parent = os.getppid()
+    threading.Thread(target=_exit_with, args=(parent,), daemon=True, name="planner-parent-watch").start()
     try:
         os.nice(10)
     except OSError:  # pragma: no cover - not permitted here: plan at the same priority
         pass
     import quadsitl.guidance.mission  # noqa: F401
+
+
+def _exit_with(parent: int) -> None:
+    """End this worker when its parent (the daemon) has died, even by SIGKILL."""
+    while os.getppid() == parent:
+        threading.Event().wait(0.5)
+    os._exit(0)
 
 
 def _plan(req: PlanRequest) -> tuple:

@@ -4,6 +4,7 @@ made in the worker process and taken back in pieces, identical to planning in pl
 from __future__ import annotations
 
 import math
+import os
 import time
 
 from mission.feasibility import Limits
@@ -113,3 +114,41 @@ def test_a_killed_worker_refuses_that_plan_and_the_next_gets_a_new_one():
         assert answers[1] is not None and answers[1].plan is not None  # a new worker planned it
     finally:
         w.close()
+
+
+def test_the_worker_leaves_with_a_killed_daemon_and_holds_none_of_its_output():
+    """A daemon killed with SIGKILL: its planner worker ends too, and the daemon's stdout pipe
+    reaches EOF (a worker holding it open kept a reader waiting forever)."""
+    import signal
+    import subprocess
+    import sys
+
+    code = ("from quadsitl.runtime.planner import PlannerWorker\n"
+            "w = PlannerWorker(); w.warm.result(timeout=120)\n"
+            "print('warm', list(w._pool._processes)[0], flush=True)\n"
+            "import time; time.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("warm"), line
+        worker = int(line.split()[1])
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+        import threading
+
+        reader = threading.Thread(target=proc.stdout.read, daemon=True)  # returns at EOF
+        reader.start()
+        reader.join(timeout=15.0)
+        assert not reader.is_alive(), "the daemon's output pipe is still held open"
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
+            try:
+                os.kill(worker, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            raise AssertionError("the planner worker outlived its daemon")
+    finally:
+        if proc.poll() is None:
+            proc.kill()

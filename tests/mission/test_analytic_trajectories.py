@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from firmware_sim.schema import SchemaError
 from mission.trajectory_specs import trajectory_from_spec
+from qsconfig import SchemaError
 
 SPECS = {
     "helix-heading": {"kind": "helix", "center_ned_m": [1.0, -2.0, -3.0], "radius_m": 2.0,

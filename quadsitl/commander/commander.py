@@ -19,13 +19,8 @@ tasks, the new mode's task is activated with the previous task's last setpoint (
 reference first brakes from where it is, so the hand-over is bumpless), and only after
 ``ModeMachine.mode_refusal`` checked the mode's needs (``state.TRANSITIONS``).
 
-Positions are NED metres relative to home (flat ground at z = 0). Mission items (PX4
-semantics: seq 0 is flown) are planned by ``guidance.mission.plan_mission`` at the start.
-
-Link-loss timers run on simulated time, scaled: ``time_scale`` is simulated seconds per wall
-second (the ``--speed`` factor, or the measured one at ``--speed max``), because the peers'
-heartbeats come at wall-clock rates. A 10 s ``COM_DL_LOSS_T`` at ``--speed 10`` is thus
-100 s of simulated time, i.e. 10 s of the operator's time, as with a real vehicle.
+Positions are NED metres relative to home (flat ground at z = 0). Mission items (PX4: seq 0
+is flown) are planned by ``guidance.mission.plan_mission``, at upload or start (plan_handoff.py).
 """
 
 from __future__ import annotations
@@ -42,6 +37,7 @@ from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
 from quadsitl.commander.mission_runner import MissionRunner, Outcome
 from quadsitl.commander.modes import ModeMachine
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
+from quadsitl.commander.plan_handoff import PlanHandoff, estimated_pose, failure_text, ground_start, plan_request
 from quadsitl.commander.sequencer import (
     Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps,
 )
@@ -52,7 +48,8 @@ from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.estimation.estimate import StateEstimate
-from quadsitl.guidance.mission import MissionParams, PlanError, item_ned, limits_from_model, plan_mission
+from quadsitl.guidance.mission import item_ned
+from quadsitl.guidance.preplan import PlanRequest, Planned
 from quadsitl.params import ParamTable
 
 
@@ -66,6 +63,7 @@ class Commander:
         self.moves = Sequencer(params)
         self.failsafe = FailsafeMonitor(params, self._events, time_scale)
         self.runner = MissionRunner(params, self._events)
+        self.handoff = PlanHandoff()  # the plan made off the loop (plan_handoff.py)
         self.on_ground = True
         self.est: StateEstimate | None = None
         self.sensors: SensorStatus | None = None
@@ -153,10 +151,8 @@ class Commander:
         self.runner.stop()
         self._offboard = None
         self.moves.clear()
-        est = self.est
-        if est is not None:
-            z = min(est.pos_ned_m[2], 0.0)
-            self.moves.hold((est.pos_ned_m[0], est.pos_ned_m[1], z), est.yaw_rad, t_us)
+        if self.est is not None:
+            self._hold_under_vehicle(t_us)
         self.modes.mode = Mode.HOLD
         self.runner.pause()
         self.say(Severity.CRITICAL, f"Guidance fault, holding: {reason}"[:200])
@@ -172,13 +168,8 @@ class Commander:
     # ================================================================ derived state
     @property
     def landed_state(self) -> LandedState:
-        if not self.flying and self.on_ground:
-            return LandedState.ON_GROUND
-        if self.moves.taking_off:
-            return LandedState.TAKEOFF
-        if self.moves.landing:
-            return LandedState.LANDING
-        return LandedState.IN_AIR
+        m = self.moves
+        return self.modes.landed_state(on_ground=self.on_ground, taking_off=m.taking_off, landing=m.landing)
 
     def _satisfied(self) -> frozenset[Need]:
         s = {Need.HOME}
@@ -267,9 +258,11 @@ class Commander:
         self._enter(Mode.MISSION, t_us)  # restart from mission_seq
         return OK
 
-    def set_mission(self, items: Sequence[MissionItem], t_us: int) -> None:
-        """A new mission was accepted by the mission server (the old one is replaced)."""
+    def set_mission(self, items: Sequence[MissionItem], t_us: int, planned: Planned | None = None) -> None:
+        """A new mission was accepted by the mission server (the old one is replaced);
+        ``planned`` is its plan made at upload, if any."""
         self.runner.set_items(items)
+        self.handoff.planned = planned
         self.moves.speed_override_m_s = None
         if self.mode is Mode.MISSION:
             self._enter(Mode.HOLD, t_us)
@@ -317,18 +310,27 @@ class Commander:
         self.say(Severity.CRITICAL, text)
         return Reply(result, text)
 
+    # ---------------------------------------------------------------- planning off the loop
+    plan_wanted = property(lambda self: self.handoff.wanted)  # the request the start waits for
+
+    def plan_request(self, items: Sequence[MissionItem] | None = None) -> PlanRequest:
+        """The daemon's request to plan ``items`` (default: the stored mission) from item 0."""
+        m = self.mission if items is None else tuple(items)
+        start = self._ref_end() if self.flying else ground_start(m[0] if m else None, self.est, self.home, self.params)
+        return plan_request(m, 0, start, home=self.home, model=self.model, params=self.params)
+
+    def offer_plan(self, planned: Planned, t_us: int) -> None:
+        """A plan made off the loop: kept for the start, or flown now if the start waits for it."""
+        if self.handoff.offer(planned):
+            self._fly(planned, t_us)
+
     def _ref_end(self) -> tuple[Vec3, float]:
         """Where the current reference is now (new moves start here)."""
         ref = self.reference(self._t_us)
         return ref.pos_ned_m, ref.yaw_rad
 
     def _hold_here(self, t_us: int) -> None:
-        if self.flying:
-            pos, yaw = self._ref_end()
-        elif self.est is not None:
-            pos, yaw = self.est.pos_ned_m, self.est.yaw_rad
-        else:
-            pos, yaw = (0.0, 0.0, 0.0), 0.0
+        pos, yaw = self._ref_end() if self.flying else estimated_pose(self.est)
         self.moves.hold(pos, yaw, t_us)
 
     def _plan(self, t_us: int, steps: list[Step]) -> None:
@@ -362,6 +364,7 @@ class Commander:
         """Leave the previous mode's task where its setpoint is now and activate ``mode``'s
         task from there (its needs were checked first: ``ModeMachine.mode_refusal``)."""
         previous = self.mode
+        self.handoff.wanted = None  # a plan still being made for a start is not flown now
         handover = self.reference(self._t_us)  # the previous task's last setpoint
         moving = self.flying and math.hypot(*handover.vel_ned_m_s) > 0.3
         if self.runner.flying or (previous is Mode.OFFBOARD and self._offboard is not None):
@@ -421,13 +424,8 @@ class Commander:
         self._plan(t_us, steps + [StartPlan()])
 
     def _task_offboard(self, t_us: int, brake: list[Step]) -> None:
-        est = self.est
-        if self.flying:
-            pos, yaw = self._ref_end()
-        else:
-            pos, yaw = (est.pos_ned_m, est.yaw_rad) if est else ((0.0, 0.0, 0.0), 0.0)
-        p = self.params
-        f = OffboardFilter(pos, yaw, p.get("MPC_OFF_TAU"), max(p.get("MPC_XY_CRUISE"), 1.0) * 2.0, p.get("MPC_ACC_HOR") * 2.0)
+        pos, yaw = self._ref_end() if self.flying else estimated_pose(self.est)
+        f = OffboardFilter.from_params(pos, yaw, self.params)
         if self._offboard_target is not None:
             f.target = self._offboard_target
         f.step(t_us)
@@ -436,29 +434,31 @@ class Commander:
 
     def _start_flying(self, t_us: int) -> None:
         if self.modes.start_flying():
-            est = self.est
-            pos = est.pos_ned_m if est is not None else (0.0, 0.0, 0.0)
-            yaw = est.yaw_rad if est is not None else 0.0
-            # start from the ground under the vehicle: the reference must not pull it down
-            self.moves.hold((pos[0], pos[1], min(pos[2], 0.0)), yaw, t_us)
+            self._hold_under_vehicle(t_us)
+
+    def _hold_under_vehicle(self, t_us: int) -> None:
+        """Hold where the vehicle is, never below the ground (the reference must not pull it down)."""
+        pos, yaw = estimated_pose(self.est)
+        self.moves.hold((pos[0], pos[1], min(pos[2], 0.0)), yaw, t_us)
 
     def _start_plan(self, t_us: int) -> None:
-        """Plan the mission from mission_seq and from where the reference is, and fly it."""
+        """Fly the mission from mission_seq and from where the reference is (plan_handoff.py)."""
         off, items = self.runner.remaining()
-        pos, yaw = self._ref_end()
-        try:
-            plan = plan_mission(
-                items, home=self.home, limits=limits_from_model(self.model),
-                params=MissionParams.from_params(self.params.get), start_pos_ned_m=pos, start_yaw_rad=yaw,
-            )
-        except Exception as exc:  # noqa: BLE001 - a planner bug must not take the vehicle down either
-            self.say(Severity.CRITICAL, f"Mission not flyable: {exc}" if isinstance(exc, (PlanError, ValueError))
-                     else f"Mission planner failed ({type(exc).__name__}: {exc}); holding")
+        req = plan_request(items, off, self._ref_end(), home=self.home, model=self.model, params=self.params)
+        ans = self.handoff.answer_for(req)
+        if ans is None:  # the daemon plans it in its worker (offer_plan)
+            self.say(Severity.INFO, "Planning the mission")
+            return
+        self._fly(ans, t_us)
+
+    def _fly(self, ans: Planned, t_us: int) -> None:
+        if ans.plan is None:
+            self.say(Severity.CRITICAL, f"Mission not flyable: {failure_text(ans)}")
             self._enter(Mode.HOLD, t_us)
             return
-        for line in plan.statustexts:
+        for line in ans.plan.statustexts:
             self.say(Severity.NOTICE, line)
-        self.runner.start(plan, off, t_us)
+        self.runner.start(ans.plan, ans.request.offset, t_us)
 
     # ---------------------------------------------------------------- each update
     def _check_landing(self, t_us: int, est: StateEstimate, on_ground: bool) -> None:
@@ -480,6 +480,8 @@ class Commander:
                 m.mode = Mode.HOLD
 
     def _sequence(self, t_us: int, est: StateEstimate) -> None:
+        if self.handoff.wanted is not None:
+            return  # holding where the climb ended until the worker's plan comes (offer_plan)
         if self.runner.flying:
             outcome = self.runner.update(t_us, est, on_ground=self.on_ground, flying=self.flying)
             if outcome is Outcome.LAND_NOW:

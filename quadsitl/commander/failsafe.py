@@ -1,8 +1,10 @@
 """The failsafe monitor: GCS and offboard link loss, geofence, battery, position loss.
 
 A plain object owning its timers and latches, on simulated time; link timers are scaled by
-``time_scale`` (simulated seconds per wall second, see commander.py), because the peers'
-heartbeats come at wall-clock rates. Each check returns the ``Reaction`` it asks for (or
+``time_scale`` (simulated seconds per wall second: the ``--speed`` factor, or the measured one
+at ``--speed max``), because the peers' heartbeats come at wall-clock rates. A 10 s
+``COM_DL_LOSS_T`` at ``--speed 10`` is thus 100 s of simulated time, i.e. 10 s of the
+operator's time, as with a real vehicle. Each check returns the ``Reaction`` it asks for (or
 None) and queues its STATUSTEXT; the commander decides and changes the mode
 (``Commander._failsafe``), so a failsafe's mode change is read there.
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from firmware_sim.bus import SensorId, SensorStatus
-from quadsitl.commander.state import ARMABLE_MODES, Mode, Need, Result, check_transition
+from quadsitl.commander.state import ARMABLE_MODES, LandedState, Mode, Need, Result, check_transition
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 
@@ -60,6 +60,14 @@ class ModeMachine:
         if self.mode is Mode.MISSION and not has_mission:
             return "Preflight Fail: no mission", Result.DENIED
         return None
+
+    def landed_state(self, *, on_ground: bool, taking_off: bool, landing: bool) -> LandedState:
+        """EXTENDED_SYS_STATE's landed state (``taking_off``, ``landing``: the sequencer's move)."""
+        if not self.flying and on_ground:
+            return LandedState.ON_GROUND
+        if taking_off:
+            return LandedState.TAKEOFF
+        return LandedState.LANDING if landing else LandedState.IN_AIR
 
     def set_armed(self, armed: bool) -> None:
         self.armed = armed

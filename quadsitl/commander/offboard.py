@@ -52,6 +52,12 @@ class OffboardFilter:
         self.target = OffboardTarget(pos_ned_m=pos_ned_m, yaw_rad=yaw_rad)
         self._t_us: int | None = None
 
+    @classmethod
+    def from_params(cls, pos_ned_m: Vec3, yaw_rad: float, params) -> OffboardFilter:
+        """The filter of offboard setpoints as MPC_OFF_TAU, MPC_XY_CRUISE and MPC_ACC_HOR set it."""
+        v_max = max(params.get("MPC_XY_CRUISE"), 1.0) * 2.0
+        return cls(pos_ned_m, yaw_rad, params.get("MPC_OFF_TAU"), v_max, params.get("MPC_ACC_HOR") * 2.0)
+
     def step(self, t_us: int) -> FlatReference:
         dt = 0.0 if self._t_us is None else (t_us - self._t_us) * 1e-6
         self._t_us = t_us

@@ -5,7 +5,8 @@ Every ``OBSERVER_PERIOD_US`` of simulated time the ``EmbeddedSim`` calls ``Obser
 which
 - installs the controllers whose gains changed while armed, once disarmed (no gain change in
   flight), and ticks the simulated world's ``SIM_*`` ramps;
-- updates the commander (mode, arming, failsafes, mission) with the estimate and sensors;
+- updates the commander (mode, arming, failsafes, mission) with the estimate and sensors, and
+  ground contact from ``estimation.land_detector`` (never the simulator's truth);
 - refreshes ``VehicleState``, the ``VehicleView`` the telemetry streams sample;
 - announces (STATUSTEXT) each controller engagement, a tracking error above ``QS_TRACK_WARN``
   for a second, and hard impacts.
@@ -26,6 +27,7 @@ from mission.flat_reference import FlatReference
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.model import VehicleModel
+from quadsitl.estimation.land_detector import LandDetector, LandDetectorConfig
 from quadsitl.params import CONTROLLER_GAINS, ParamError, ParamTable
 from quadsitl.runtime.sim_params import SimWorld
 from quadsitl.runtime.wiring import build_controller
@@ -49,6 +51,8 @@ class VehicleState:
         self.tracking_error_m = 0.0
         self.controller: str | None = None  # flying now (stack.active while armed)
         self.load = 0.0
+        self.deadline_misses = 0  # SYS_STATUS errors_count1
+        self.recent_lateness_ms = 0.0  # SYS_STATUS errors_count2
 
 
 class Observer:
@@ -58,6 +62,7 @@ class Observer:
         self.commander = commander
         self.params = params
         self.model = model
+        self.land_detector = LandDetector(LandDetectorConfig(hover_thrust_n=model.mass_kg * model.gravity_m_s2))
         self.fix_kind = fix_kind
         self.sim_world = sim_world
         self.view = VehicleState(commander, home)
@@ -132,10 +137,10 @@ class Observer:
         self.announce += self.sim_world.tick(es.t_us)
         self._report_controller()
         est = es.estimate
-        truth = es.truth
         out = es.last_output
         thrust = out.wrench.thrust_n if self.commander.flying else 0.0
-        on_ground = truth.on_ground
+        # ground contact from the estimate and the commanded thrust, never the simulator's truth
+        on_ground = self.land_detector.update(es.t_us, est, thrust, self.commander.flying)
         try:
             self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
         except Exception as exc:  # noqa: BLE001 - see GuardedSource

@@ -73,6 +73,27 @@ class TflConfig:
     # with it). 0: off (the paper).
     disturbance_observer_rad_s: float = 5.0
     disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
+    # Observer seeded at the trim (not the paper's): on engaging in the air, d̂ starts at the
+    # acceleration that makes the vehicle's present thrust and attitude an equilibrium (d̂ =
+    # −a_model), not at 0. A vehicle handed over trimmed into a steady wind (tilted 15–20° at
+    # 5–6 m/s) otherwise shows (17) a phantom 3 m/s² transverse acceleration for the observer's
+    # first ~0.5 s; the snap that levels it saturated the rotors and the campaign's iris rolled
+    # over in its first 1–5 s (11 of 17 envelope crashes). False: start at d̂ = 0.
+    observer_seed_at_trim: bool = True
+    # Nested saturation of the auxiliary controllers (not the paper's; Teel's bounded
+    # cascade): (18)–(20) rewritten as v = −k_{n−1}(e_{n−1} − r_{n−1}), rᵢ = −(kᵢ₋₁/kᵢ)(eᵢ₋₁ −
+    # rᵢ₋₁), the same law with the same poles while no rᵢ is limited, with the commanded error
+    # of each derivative clipped: speed, acceleration and jerk of the transverse offset and of
+    # the along-path motion, the yaw-rate error. The linear law asks 1550 m/s⁴ of snap per metre
+    # of transverse error, the iris's rotors give ~400 (less with a weak rotor): a GPS fix
+    # jumping 1–1.5 m after a dropout, or a start 115° off the commanded yaw (18 rad/s² asked,
+    # ~7 available) left the rotor-limit scaling nothing (scale 0: no feedback, the body kept
+    # turning) and the iris rolled over. Clipped, a large error gives a bounded approach and
+    # rotation rate, and the loop stays inside the rotors' authority. 0: no clip at that level.
+    nested_speed_limit_m_s: float = 1.0
+    nested_accel_limit_m_s2: float = 3.0
+    nested_jerk_limit_m_s3: float = 10.0
+    nested_yaw_rate_limit_rad_s: float = 1.0
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
     # acceleration error of that chain), a yaw angular acceleration error of
@@ -95,7 +116,9 @@ class TflConfig:
                 raise ValueError(f"{name}: must be > 0")
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
-        for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s"):
+        for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s",
+                     "nested_speed_limit_m_s", "nested_accel_limit_m_s2", "nested_jerk_limit_m_s3",
+                     "nested_yaw_rate_limit_rad_s"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name}: must be ≥ 0")
         if not 0.0 < self.min_thrust_frac < 1.0:
@@ -106,11 +129,32 @@ class TflConfig:
 
 @dataclass(frozen=True, slots=True)
 class ChainGains:
-    """v = −Σ kᵢ eᵢ; ``integral`` says whether e₀ is the integral of the lowest error."""
+    """v = −Σ kᵢ eᵢ; ``integral`` says whether e₀ is the integral of the lowest error.
+
+    ``ratio[i]`` = kᵢ₋₁/kᵢ (i ≥ 1), the nested form's gains (``nested_feedback``)."""
 
     k: tuple[float, ...]
     integral: bool
     integral_limit: float = 0.0  # |∫e| clamp (0 without integral action)
+    ratio: tuple[float, ...] = ()
+
+
+def nested_feedback(g: ChainGains, errs, limits) -> tuple[float, bool]:
+    """v = −Σ kᵢ eᵢ in nested form, v = −k_{n−1}(e_{n−1} − r_{n−1}), rᵢ = −(kᵢ₋₁/kᵢ)(eᵢ₋₁ −
+    rᵢ₋₁) (r₀ = 0), each command rᵢ clipped to ``limits[i]`` (0: none). Unclipped it is the
+    linear law term by term (expand the nest: the coefficient of eᵢ is kᵢ). Returns (v, whether
+    a clip was active). Plain floats: it runs every tick."""
+    ratio = g.ratio
+    inner = errs[0]
+    clipped = False
+    for i in range(1, len(errs)):
+        r = -ratio[i] * inner
+        lim = limits[i]
+        if lim > 0.0 and (r > lim or r < -lim):
+            r = lim if r > 0.0 else -lim
+            clipped = True
+        inner = errs[i] - r
+    return -g.k[-1] * inner, clipped
 
 
 def chain_gains(poles: tuple[float, ...], chain_len: int, acc_index: int | None = None,
@@ -125,4 +169,5 @@ def chain_gains(poles: tuple[float, ...], chain_len: int, acc_index: int | None 
     if integral:
         k_acc = 1.0 if acc_index is None else k[acc_index + 1]
         limit = disturbance * k_acc / k[0]
-    return ChainGains(k=k, integral=integral, integral_limit=limit)
+    ratio = (0.0,) + tuple(k[i - 1] / k[i] for i in range(1, len(k)))
+    return ChainGains(k=k, integral=integral, integral_limit=limit, ratio=ratio)

@@ -32,7 +32,7 @@ from mission.paths.reference import MotionMode, PathReference
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
-from quadsitl.control.tfl.config import TflConfig, chain_gains
+from quadsitl.control.tfl.config import ChainGains, TflConfig, chain_gains, nested_feedback
 from quadsitl.control.tfl.outputs import evaluate
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -76,6 +76,13 @@ def solve4(A, b):
     return x
 
 
+def _chain_limits(g: ChainGains, first: int, by_order: dict[int, float]) -> tuple[float, ...]:
+    """``nested_feedback`` clips for a chain whose lowest error is derivative ``first`` (the
+    integral, if any, one below): the clip of each error's command by its derivative order."""
+    orders = range(first - (1 if g.integral else 0), first + len(g.k) - (1 if g.integral else 0))
+    return tuple(by_order.get(o, 0.0) for o in orders)
+
+
 class TflController:
     name = "tfl"
 
@@ -104,6 +111,11 @@ class TflController:
                        MotionMode.SPEED: chain_gains(cfg.speed_poles, 3, 1, a_max),
                        MotionMode.ACCEL: chain_gains(cfg.accel_poles, 2, 0, a_max)}
         self._gyaw = chain_gains(cfg.yaw_poles, 2, None, cfg.integral_yaw_acc_limit_rad_s2)
+        # nested-saturation clips per chain error (``nested_feedback``), by derivative order
+        lim = {1: cfg.nested_speed_limit_m_s, 2: cfg.nested_accel_limit_m_s2, 3: cfg.nested_jerk_limit_m_s3}
+        self._xlim = _chain_limits(self._gx, 0, lim)
+        self._mlim = {mode: _chain_limits(g, _FIRST[mode], lim) for mode, g in self._gmode.items()}
+        self._ylim = _chain_limits(self._gyaw, 0, {1: cfg.nested_yaw_rate_limit_rad_s})
         self._fcoef = {n: tuple(math.comb(n, i) * cfg.motion_filter_rad_s ** (n - i) for i in range(n))
                        for n in (2, 3, 4)}
         self._ecoef = tuple(math.comb(4, i) * cfg.entry_filter_rad_s ** (4 - i) for i in range(4))
@@ -120,6 +132,7 @@ class TflController:
         self._xref: list[list[float]] | None = None  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
         self._vhat: list[float] | None = None  # disturbance observer: velocity, NED m/s
         self._dhat = [0.0, 0.0, 0.0]  # and the acceleration the model misses, NED m/s²
+        self._dhat_seeded = not self.cfg.observer_seed_at_trim  # ``observer_seed_at_trim``
         self._mode: MotionMode | None = None
         self._filt: list[float] = []
         self._engaged = False
@@ -134,6 +147,26 @@ class TflController:
         self._last_t_us = t_us
 
     # ------------------------------------------------------------------ disturbance observer
+    def _model_accel(self, v, R) -> list[float]:
+        """The model's acceleration at thrust ζ₁, NED: g e₃ − (ζ₁/m) b₃ − R K Rᵀ v."""
+        tm = self._z1 / self._m
+        a = [-tm * R[0][2], -tm * R[1][2], self._g - tm * R[2][2]]
+        K = self._drag
+        if K is not None:  # − R K Rᵀ v
+            vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
+            for i in range(3):
+                a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
+        return a
+
+    def _seed_observer(self, est: StateEstimate, R) -> None:
+        """``observer_seed_at_trim``: d̂ = −a_model, once, at the first engaged step in the air
+        (on the ground the model's missing acceleration is the ground's reaction)."""
+        self._dhat_seeded = True
+        if self.cfg.disturbance_observer_rad_s <= 0.0 or est.pos_ned_m[2] > -_GROUND_Z_M:
+            return
+        lim = self.cfg.disturbance_limit_m_s2
+        self._dhat = [min(max(-a, -lim), lim) for a in self._model_accel(est.vel_ned_m_s, R)]
+
     def _observe(self, est: StateEstimate, R, dt: float) -> None:
         """One step of the extended-state observer (``disturbance_observer_rad_s``), with the
         thrust ζ₁ this step asked for (the rotor-lag lead makes the rotors deliver it)."""
@@ -144,13 +177,7 @@ class TflController:
         if self._vhat is None:
             self._vhat = list(v)
             return
-        tm = self._z1 / self._m
-        a = [-tm * R[0][2], -tm * R[1][2], self._g - tm * R[2][2]]
-        K = self._drag
-        if K is not None:  # − R K Rᵀ v
-            vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
-            for i in range(3):
-                a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
+        a = self._model_accel(v, R)
         lim = self.cfg.disturbance_limit_m_s2
         vh, dh = self._vhat, self._dhat
         for i in range(3):
@@ -177,8 +204,12 @@ class TflController:
         return alpha
 
     # ------------------------------------------------------------------ fallbacks
-    def _hold(self, est: StateEstimate, status: ControlStatus, reason: str) -> ControlOutput:
+    def _hold(self, est: StateEstimate, status: ControlStatus, reason: str,
+              keep_entry: bool = False) -> ControlOutput:
         """Level attitude at the current heading, hover thrust: what we do when TFL cannot act.
+
+        ``keep_entry``: keep the transverse entry reference ξ* for the re-entry (a hold for an
+        invalid estimate, see ``step``); otherwise TFL re-enters from wherever the hold left it.
 
         At home altitude (z within 15 cm of the ground, not climbing) and not engaged, it idles
         instead: hover thrust on the ground only makes the vehicle hop and skid.
@@ -201,7 +232,8 @@ class TflController:
         thrust = self._m * (self._g + _HOLD_KV * est.vel_ned_m_s[2]) / max(r22, 0.5)
         thrust = min(max(thrust, self._tmin), self._tmax)
         self._z1, self._z2 = min(max(thrust, self._tmin), self._tmax), 0.0
-        self._xref = None  # wherever the hold leaves it, TFL re-enters from there
+        if not keep_entry:
+            self._xref = None  # wherever the hold leaves it, TFL re-enters from there
         self._vhat = None  # the hold's thrust is not ζ₁: the observer restarts (keeping d̂)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau),
                              status=status, reason=reason)
@@ -211,8 +243,14 @@ class TflController:
         if not isinstance(ref, PathReference):
             return self._hold(est, ControlStatus.CANNOT_ENGAGE, "tfl needs a PathReference")
         if not (est.attitude_valid and est.position_valid):
+            # Kept ξ* (not the paper's: it has no estimator): a fix lost past the estimator's
+            # timeout comes back with the estimate off by the drift, 1–1.5 m on GPS for ~0.3 s.
+            # Re-seeded there, ξ* pulled the vehicle to the bad offset and held it there for
+            # seconds (1.4 m true error after a 1 s dropout); kept, the jump is an error that
+            # the nested clips turn into a bounded approach, and the estimate settles first.
             self._engaged = False
-            return self._hold(est, ControlStatus.CANNOT_ENGAGE, "no valid attitude/position estimate")
+            return self._hold(est, ControlStatus.CANNOT_ENGAGE, "no valid attitude/position estimate",
+                              keep_entry=self._xref is not None)
         dt = self.dt_s
         if self._last_t_us is not None and t_us > self._last_t_us:
             dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)
@@ -242,6 +280,8 @@ class TflController:
             self._lam = None
             return self._hold(est, ControlStatus.DEGRADED, proj.reason)
         self._lam = proj.lam
+        if not self._dhat_seeded:
+            self._seed_observer(est, R)
         s0 = proj.lam if path.unit_speed else path.arc_length(proj.lam)
         xi1, xi2, eta1, eta2, lf4, D, extra = evaluate(
             path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
@@ -264,8 +304,7 @@ class TflController:
         # The rates ξ̇ⱼ … are the loop's to remove: seeded too, a climb at the take-off hand-over
         # coasted the slow reference (and the vehicle) 0.7 m above the path.
         clip = cfg.transverse_clip_m
-        kx = self._gx.k
-        off = 1 if self._gx.integral else 0
+        gx, xlim = self._gx, self._xlim
         we = cfg.entry_filter_rad_s
         xref = self._xref
         if xref is None:
@@ -281,11 +320,9 @@ class TflController:
                 xtop[j] = -sum(c * x for c, x in zip(ec, r))
             e0 = min(max(xi[0] - r[0], -clip), clip)
             xerr[j] = e0
-            acc = (kx[off] * e0 + kx[off + 1] * (xi[1] - r[1]) + kx[off + 2] * (xi[2] - r[2])
-                   + kx[off + 3] * (xi[3] - r[3]))
-            if off:
-                acc += kx[0] * integ
-            v[j] = xtop[j] - acc
+            errs = (e0, xi[1] - r[1], xi[2] - r[2], xi[3] - r[3])
+            vj, _ = nested_feedback(gx, (integ,) + errs if gx.integral else errs, xlim)
+            v[j] = xtop[j] + vj
         # Along the path (eq. 19) behind a reference prefilter (s + w)ⁿ: a step in s_ref, v_ref
         # or a_ref becomes a smooth reference with derivatives, fed forward; w = 0 is the
         # paper's law on the raw reference.
@@ -299,17 +336,11 @@ class TflController:
         else:
             top, refs = 0.0, [value] + [0.0] * (n - 1)
         err = [eta1[first + i] - refs[i] for i in range(n)]
-        offe = 1 if ge.integral else 0
-        acc = sum(ge.k[offe + i] * e for i, e in enumerate(err))
-        if offe:
-            acc += ge.k[0] * self._ieta
-        v[2] = top - acc
+        v2, _ = nested_feedback(ge, [self._ieta] + err if ge.integral else err, self._mlim[mode])
+        v[2] = top + v2
         gy = self._gyaw
-        offy = 1 if gy.integral else 0
-        acc = gy.k[offy] * eta2[0] + gy.k[offy + 1] * eta2[1]
-        if offy:
-            acc += gy.k[0] * self._iyaw
-        v[3] = -acc
+        yerr = (eta2[0], eta2[1])
+        v[3], _ = nested_feedback(gy, (self._iyaw,) + yerr if gy.integral else yerr, self._ylim)
         # ---- feedback (17)
         u = solve4(D, [v[i] - lf4[i] for i in range(4)])
         if u is None:

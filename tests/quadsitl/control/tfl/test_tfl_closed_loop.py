@@ -20,7 +20,7 @@ from mission.path import (Circle, Line, MotionCommand, MotionMode, PathReference
                           YawMode, project)
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
-from quadsitl.control.tfl.config import chain_gains
+from quadsitl.control.tfl.config import chain_gains, nested_feedback
 from quadsitl.control.tfl.outputs import evaluate
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -89,6 +89,9 @@ def _linear(poles, chain: list[float], n_steps: int) -> np.ndarray:
     return np.array(out)
 
 
+NO_NESTED_CLIPS = {"nested_speed_limit_m_s": 0.0, "nested_accel_limit_m_s2": 0.0, "nested_jerk_limit_m_s3": 0.0,
+                   "nested_yaw_rate_limit_rad_s": 0.0}
+
 CASES = {
     "line-point-sine": (Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.5, -0.1)),
                         MotionCommand(mode=MotionMode.POINT, target_s_m=1.5),
@@ -123,7 +126,8 @@ def test_closed_loop_is_linear_with_the_designed_poles(case: str, entry: bool) -
     ref = PathReference(path=path, motion=motion, yaw=yaw)
     cfg = {"transverse_clip_m": 50.0, "rotor_lag_compensation": False, "motion_filter_rad_s": 0.0,
            "integral_accel_limit_m_s2": 1e3, "integral_yaw_acc_limit_rad_s2": 1e3,  # linear: no clamps
-           "entry_filter_rad_s": 1.5 if entry else 0.0, "disturbance_observer_rad_s": 0.0}
+           "entry_filter_rad_s": 1.5 if entry else 0.0, "disturbance_observer_rad_s": 0.0,
+           **NO_NESTED_CLIPS}
     ctrl = make(_model(), cfg, DT)
     poles = ctrl.cfg
     # Given: hovering 0.3 m right of and 0.2 m below the start of the path, nose 0.3 rad off
@@ -203,3 +207,47 @@ def test_disturbance_observer_estimates_a_steady_push_and_the_circle_is_flown_wi
     else:
         # without it, ∫ξ chases the turning push
         assert late.max() > 0.1  # measured 0.25 m
+
+
+def test_nested_form_is_the_linear_law_until_a_command_is_clipped_and_then_bounds_it() -> None:
+    g = chain_gains((-4.0, -4.5, -5.0, -5.5, -2.5), 4, 2, 3.0)
+    rng = np.random.default_rng(3)
+    # ∫ξ, ξ, ξ̇, ξ̈, ξ⃛: the speed, acceleration and jerk commands clipped (orders 1, 2, 3)
+    limits = (0.0, 0.0, 1.0, 3.0, 10.0)
+    for _ in range(50):
+        errs = tuple(float(e) for e in rng.normal(0.0, 1e-3, 5))
+        linear = -sum(k * e for k, e in zip(g.k, errs))
+        for lim in ((0.0,) * 5, limits):
+            v, clipped = nested_feedback(g, errs, lim)
+            assert v == pytest.approx(linear, rel=1e-12, abs=1e-12) and not clipped
+    # a 2 m step in the offset (a GPS fix jumping): the linear law asks 1552 m/s⁴ per metre;
+    # nested, the jerk command is clipped at 10 m/s³ and the snap asked is k₄ · 10
+    v, clipped = nested_feedback(g, (0.0, 2.0, 0.0, 0.0, 0.0), limits)
+    assert clipped and v == pytest.approx(-g.k[-1] * 10.0)
+    assert -sum(k * e for k, e in zip(g.k, (0.0, 2.0, 0.0, 0.0, 0.0))) == pytest.approx(-2.0 * 1551.875)
+
+
+@pytest.mark.parametrize("seed", [True, False])
+def test_observer_seeded_at_the_trim_hands_over_a_vehicle_trimmed_in_wind_without_a_transient(seed: bool) -> None:
+    # Given a vehicle hovering on a line, trimmed against a steady 3 m/s² push from the east
+    # (a 5–6 m/s wind on the iris): tilted into it, the thrust balancing gravity and push
+    path = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.0, 0.0))
+    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.POINT, target_s_m=0.0),
+                        yaw=YawCommand(mode=YawMode.FIXED, yaw_rad=0.0))
+    push = (0.0, -3.0, 0.0)
+    thrust = M * math.hypot(G, push[1])
+    roll = math.atan2(-push[1], G)  # b₃ = (0, −sin φ, cos φ) along (0, −3, g)/|…|
+    x = np.concatenate([[0.0, 0.0, -2.0], [0.0, 0.0, 0.0], quat_from_euler(roll, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    ctrl = make(_model(), {"rotor_lag_compensation": False, "observer_seed_at_trim": seed}, DT)
+    ctrl.engage(0, _est(0, x), thrust)
+    err = []
+    for i in range(3000):
+        out = ctrl.step(i * 1000, _est(i * 1000, x), ref)
+        err.append(np.linalg.norm(x[0:3] - np.array([x[0], 0.0, -2.0])))
+        x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m), push)
+    if seed:
+        # Then d̂ starts at the push, and the vehicle does not move off the line
+        assert max(err) < 1e-6  # measured 0.0 (the plant is the model)
+    else:
+        # without the seed, (17) first sees a 3 m/s² phantom acceleration and levels the vehicle
+        assert max(err) > 0.06  # measured 0.175 m

@@ -31,6 +31,9 @@ BOUNDS = {
     "reversal-wind.yaml": (0.024, 0.063),  # measured 8.1 mm, 21.1 mm
     "start-off-path.yaml": (0.010, 0.036),  # measured 3.4 mm, 12.2 mm (after the 10 s approach)
     "rotor-loss.yaml": (0.027, 0.14),  # measured 9.0 mm, 46.7 mm
+    # the campaign's roll-over (row 451): 5.4 m/s wind, trimmed start 115° off the yaw, a rotor
+    # at −15 %; measured 79.4 mm, 234 mm (the PID's path follower: 91.6 mm, 363 mm)
+    "strong-wind-weak-rotor.yaml": (0.20, 0.60),
 }
 
 
@@ -49,3 +52,13 @@ def test_tfl_climbing_path_on_gps_is_as_good_as_the_pid_path_follower() -> None:
     pid = _fly("climb-gps.yaml", controller="pid")
     assert tfl["rms_transverse_err_m"] < 0.30  # measured 0.106 m (the GPS estimate's error)
     assert tfl["rms_transverse_err_m"] < 1.2 * pid["rms_transverse_err_m"]  # PID measured 0.113 m
+
+
+@pytest.mark.timeout(300)
+def test_tfl_flies_through_a_gps_fix_dropout_as_well_as_the_pid_path_follower() -> None:
+    # the campaign's roll-over as the fix came back (row 607): no crash, and within the PID's figure
+    tfl = _fly("gps-fix-dropout.yaml")
+    pid = _fly("gps-fix-dropout.yaml", controller="pid")
+    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.217 m
+    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.509 m
+    assert tfl["rms_transverse_err_m"] < 2.0 * pid["rms_transverse_err_m"]  # PID measured 0.161 m

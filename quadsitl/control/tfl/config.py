@@ -42,6 +42,9 @@ class TflConfig:
     # up to 2 m off then approaches at the filter's pace while the error loop keeps the designed
     # poles; w = 0: none (the paper: the full linear gain on the whole offset).
     entry_filter_rad_s: float = 1.2
+    # Entry reference kept across a hold for a lost fix (not the paper's, which has no
+    # estimator): see ``TflController.step``. False: re-seeded at the offset on re-entry.
+    entry_kept_on_fix_loss: bool = True
     # The position error fed to (18) is clipped to this (a gust or a fix jump far off asks no
     # more than the clip's worth of tilt); ∫ξ keeps integrating the clipped error, so a steady
     # disturbance that pushed the vehicle past it is still cancelled.

@@ -250,7 +250,7 @@ class TflController:
             # the nested clips turn into a bounded approach, and the estimate settles first.
             self._engaged = False
             return self._hold(est, ControlStatus.CANNOT_ENGAGE, "no valid attitude/position estimate",
-                              keep_entry=self._xref is not None)
+                              keep_entry=self.cfg.entry_kept_on_fix_loss and self._xref is not None)
         dt = self.dt_s
         if self._last_t_us is not None and t_us > self._last_t_us:
             dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)

@@ -40,8 +40,11 @@ class TflConfig:
     # Transverse entry reference (not the paper's): (18) acts on ξ − ξ*, with ξ* seeded at the
     # vehicle's offset on engaging and brought to 0 by (s + w)⁴ (derivatives fed forward). A vehicle
     # up to 2 m off then approaches at the filter's pace while the error loop keeps the designed
-    # poles; w = 0: none (the paper: the full linear gain on the whole offset).
-    entry_filter_rad_s: float = 1.2
+    # poles; w = 0: none (the paper: the full linear gain on the whole offset). 2.5/s: a 2 m
+    # offset is 3 mm at 5 s (peak approach ≈ 1.1 m/s, 3.7 m/s²); at the former 1.2/s it was still
+    # 0.3 m there, which was most of TFL's error on the clean campaign (paths_clean: median
+    # transverse RMS 1.6 cm, the PID 1.0 cm; 0.3–0.5 mm at 2.5/s on its worst three rows).
+    entry_filter_rad_s: float = 2.5
     # Entry reference kept across a hold for a lost fix (not the paper's, which has no
     # estimator): see ``TflController.step``. False: re-seeded at the offset on re-entry.
     entry_kept_on_fix_loss: bool = True

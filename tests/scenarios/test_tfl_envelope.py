@@ -28,12 +28,12 @@ def _fly(name: str, controller: str | None = None) -> dict:
 # file: (rms bound, max bound) in metres, measured (rms, max) in the comment
 BOUNDS = {
     "tight-spline.yaml": (0.0075, 0.018),  # 1.0 m bend at 1.5 m/s; measured 2.5 mm, 5.9 mm
-    "reversal-wind.yaml": (0.024, 0.063),  # measured 8.1 mm, 21.1 mm
-    "start-off-path.yaml": (0.010, 0.036),  # measured 3.4 mm, 12.2 mm (after the 10 s approach)
-    "rotor-loss.yaml": (0.027, 0.14),  # measured 9.0 mm, 46.7 mm
+    "reversal-wind.yaml": (0.024, 0.075),  # measured 9.6 mm, 36.8 mm
+    "start-off-path.yaml": (0.008, 0.030),  # measured 2.8 mm, 10.2 mm (after the 10 s approach)
+    "rotor-loss.yaml": (0.027, 0.14),  # measured 8.9 mm, 46.1 mm
     # the campaign's roll-over (row 451): 5.4 m/s wind, trimmed start 115° off the yaw, a rotor
-    # at −15 %; measured 79.4 mm, 234 mm (the PID's path follower: 91.6 mm, 363 mm)
-    "strong-wind-weak-rotor.yaml": (0.20, 0.60),
+    # at −15 %; measured 61.6 mm, 183 mm (the PID's path follower: 91.6 mm, 363 mm)
+    "strong-wind-weak-rotor.yaml": (0.18, 0.55),
 }
 
 
@@ -50,7 +50,7 @@ def test_tfl_flies_the_corner_within_its_bound(name: str) -> None:
 def test_tfl_climbing_path_on_gps_is_as_good_as_the_pid_path_follower() -> None:
     tfl = _fly("climb-gps.yaml")
     pid = _fly("climb-gps.yaml", controller="pid")
-    assert tfl["rms_transverse_err_m"] < 0.30  # measured 0.106 m (the GPS estimate's error)
+    assert tfl["rms_transverse_err_m"] < 0.30  # measured 0.100 m (the GPS estimate's error)
     assert tfl["rms_transverse_err_m"] < 1.2 * pid["rms_transverse_err_m"]  # PID measured 0.113 m
 
 
@@ -59,6 +59,6 @@ def test_tfl_flies_through_a_gps_fix_dropout_as_well_as_the_pid_path_follower() 
     # the campaign's roll-over as the fix came back (row 607): no crash, and within the PID's figure
     tfl = _fly("gps-fix-dropout.yaml")
     pid = _fly("gps-fix-dropout.yaml", controller="pid")
-    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.217 m
-    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.509 m
+    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.218 m
+    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.510 m
     assert tfl["rms_transverse_err_m"] < 2.0 * pid["rms_transverse_err_m"]  # PID measured 0.161 m

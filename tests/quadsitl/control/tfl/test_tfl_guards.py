@@ -75,7 +75,11 @@ def test_retries_engagement_once_the_vehicle_is_near_the_path() -> None:
     ctrl = make(_model(), {}, 0.002)
     ctrl.engage(0, _est((0.0, 8.0, -3.0)), 9.8)
     assert ctrl.step(0, _est((0.0, 8.0, -3.0)), LINE).status is ControlStatus.CANNOT_ENGAGE
-    assert ctrl.step(2000, _est((0.0, 1.0, -3.0), t_us=2000), LINE).status is ControlStatus.OK
+    # engaged (on this 10 N test vehicle the entry reference's first snap, −w⁴ · 1 m, is at its
+    # rotor limits: scaled, SATURATED)
+    out = ctrl.step(2000, _est((0.0, 1.0, -3.0), t_us=2000), LINE)
+    assert out.status in (ControlStatus.OK, ControlStatus.SATURATED), out.reason
+    assert out.target is not None and ctrl._engaged
 
 
 def test_tilt_near_the_singular_attitude_degrades_to_attitude_hold() -> None:

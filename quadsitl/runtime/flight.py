@@ -13,13 +13,13 @@ from typing import Any
 
 from firmware_sim.bus import GroundEventKind
 from firmware_sim.simulator import Simulator
-from mission.reference import FlatReference, Trajectory
+from mission.flat_reference import FlatReference, Trajectory
 from quadsitl.control.base import Controller, Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, make_controller, resolve_controller
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
-from quadsitl.metrics import PositionErrorAccumulator, crash_reason
+from quadsitl.metrics import PathMetrics, PositionErrorAccumulator, crash_reason
 from quadsitl.runtime.clock import Stopwatch
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
@@ -119,12 +119,12 @@ def build_flight(
     stack = FlightStack(model, estimator, {name: ctrl}, initial_rotor_thrust_n=hover)
     trajectory = path_ref = None
     if scenario.is_path:
-        from mission.path import path_reference_from_spec
+        from mission.paths import path_reference_from_spec
 
         path_ref = path_reference_from_spec(scenario.reference_spec)
         source: Any = PathSource(name, path_ref)
     else:
-        from mission.references import trajectory_from_spec
+        from mission.trajectory_specs import trajectory_from_spec
 
         trajectory = trajectory_from_spec(scenario.reference_spec)
         source = TrajectorySource(name, trajectory)
@@ -215,6 +215,4 @@ def fly(
 def _path_metrics(flight: Flight) -> Any:
     if flight.path_ref is None:
         return None
-    from quadsitl.control.tfl.metrics import PathMetrics
-
     return PathMetrics(after_s=flight.scenario.metrics_after_s)

@@ -40,8 +40,8 @@ from typing import Any
 
 import numpy as np
 
-from firmware_sim.schema import SchemaError, from_mapping
 from mission.primitives import SMOOTHSTEP9_PEAK_ACC, SMOOTHSTEP9_PEAK_RATE
+from qsconfig import SchemaError, from_mapping
 
 G_M_S2 = 9.80665
 # Rest-to-rest degree-9 smoothstep (mission.primitives, as the waypoint kind flies it): a segment of

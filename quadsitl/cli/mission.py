@@ -106,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         return _ACTIONS[args.mission_command](args)
-    except MissionFormatError as exc:
+    except MissionFormatError as exc:  # a bad file: exit 2, as every command refuses bad input
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return 2
 
 
 def _upload(args) -> int:
@@ -189,7 +189,7 @@ def _start(args) -> int:
 
 def _validate(args) -> int:
     from firmware_sim.profile import load_vehicle_profile
-    from firmware_sim.schema import SchemaError
+    from qsconfig import SchemaError
     from mission.formats import load_mission
     from mission.geo import GeoPoint
     from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission

@@ -41,15 +41,14 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
-from firmware_sim.schema import from_mapping
 from mission.flat_reference import FlatReference
+from qsconfig import from_mapping
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.pid_config import PidConfig
 from quadsitl.control.pid_path import PathTracker
 from quadsitl.estimation.estimate import StateEstimate
-
 
 __all__ = ["PidConfig", "PidController", "make"]
 

@@ -16,9 +16,13 @@ Every piece is checked through flatness (``mission.feasibility``): trajectories 
 fast are time-scaled, paths too fast for their curvature (v²κ against the tilt) are slowed,
 and both are reported as STATUSTEXT lines; what cannot be flown raises ``PlanError``.
 
-``MissionPlan.setpoint(t_s)`` returns ``(controller_name, ref)`` (a ``FlatReference`` or a
-``mission.paths.PathReference``) at ``t_s`` seconds of mission time; ``reached`` lists when
-each item is nominally reached (for MISSION_ITEM_REACHED / MISSION_CURRENT). Which controller
+The result is a ``guidance.plan.MissionPlan``: ``setpoint(t_s)`` returns
+``(controller_name, ref)`` (a ``FlatReference`` or a ``mission.paths.PathReference``) at ``t_s`` seconds of mission time; ``marks`` says where and
+when (in mission time) the reference reaches each item, with the item's acceptance radius,
+so a mission runner can report progress from the vehicle's state (``reached`` is the nominal
+time of each); ``rests_s`` are the times at which the reference waits at rest (a hold, a
+path's end, the mission's end): a runner stops mission time there until the vehicle has
+arrived, so holds start on arrival. Which controller
 flies each piece comes from the controller choice in force (QS_CTRL, or a USER_4 item), as
 ``quadsitl.control.registry.controller_for`` tables it. Positions are
 NED metres relative to home (ground at z = 0); the item table is ``mission.mavlink_items``.
@@ -26,7 +30,6 @@ NED metres relative to home (ground at z = 0); the item table is ``mission.mavli
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -40,105 +43,14 @@ from mission.trajectory import (
     Hold,
     TimeScaled,
     point_to_point,
-    start_times,
     through_waypoints,
 )
 from quadsitl.control.registry import RefKind, controller_for
-from quadsitl.guidance.paths import PathPiece, PathRun, build_path_piece
+from quadsitl.guidance.paths import PathRun, build_path_piece
+from quadsitl.guidance.plan import Mark, MissionPlan, Piece, PlanError
 from quadsitl.guidance.settings import LAND_FINAL_ALT_M, MissionParams, Report, limits_from_model
 
-__all__ = ["MissionParams", "MissionPlan", "PlanError", "Report", "item_ned", "limits_from_model", "plan_mission"]
-
-
-class PlanError(ValueError):
-    """The mission cannot be flown; ``seq`` is the offending item (None: the whole mission)."""
-
-    def __init__(self, seq: int | None, reason: str) -> None:
-        self.seq = seq
-        self.reason = reason
-        super().__init__(f"item {seq}: {reason}" if seq is not None else reason)
-
-
-@dataclass(frozen=True, slots=True)
-class _Piece:
-    controller: str
-    body: object  # a finite Trajectory or a PathPiece
-    duration_s: float
-
-
-class MissionPlan:
-    """The planned mission: setpoints in mission time, item progress, the feasibility report."""
-
-    def __init__(self, pieces: Sequence[_Piece], reached: Sequence[tuple[int, float]], report: Report,
-                 end_pos_ned_m: Vec3, end_yaw_rad: float, lands: bool, hold_controller: str = "gpi") -> None:
-        self.pieces = tuple(pieces)
-        self.starts_s, self.duration_s = start_times(p.duration_s for p in self.pieces)
-        self.reached = tuple(reached)  # (seq, t_s), in time order
-        self.report = report
-        self.end_pos_ned_m = end_pos_ned_m
-        self.end_yaw_rad = end_yaw_rad
-        self.lands = lands  # True when the mission ends with a landing (LAND, RTL) from its end point
-        self.hold_controller = hold_controller  # holds the end of a plan without pieces
-        self._final = Hold(pos_ned_m=end_pos_ned_m, yaw_rad=end_yaw_rad)
-
-    @property
-    def controller(self) -> str:
-        """The controller that flies most of the mission (by time)."""
-        by: dict[str, float] = {}
-        for p in self.pieces:
-            by[p.controller] = by.get(p.controller, 0.0) + p.duration_s
-        return max(by, key=by.get) if by else self.hold_controller
-
-    @property
-    def statustexts(self) -> tuple[str, ...]:
-        return self.report.notes
-
-    def setpoint(self, t_s: float, *, mission_start_s: float = 0.0) -> tuple[str, object]:
-        """(controller, ref) at ``t_s`` seconds after the mission started.
-
-        ``mission_start_s`` is the start in the time base the controller sees (simulated
-        seconds since boot): a ``PathReference``'s speed profile runs from there.
-        """
-        if not self.pieces or t_s >= self.duration_s:
-            last = self.pieces[-1] if self.pieces else None
-            if last is not None and isinstance(last.body, PathPiece):
-                i = len(self.pieces) - 1
-                return last.controller, last.body.final_ref(mission_start_s + self.starts_s[i])
-            ctrl = last.controller if last else self.hold_controller
-            return ctrl, self._final.sample(0.0)
-        i = max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
-        p = self.pieces[i]
-        if isinstance(p.body, PathPiece):
-            return p.controller, p.body.ref(t_s - self.starts_s[i], mission_start_s + self.starts_s[i])
-        return p.controller, p.body.sample(t_s - self.starts_s[i])
-
-    def gate(self, t_s: float) -> tuple[Vec3, float] | None:
-        """(point, seconds left) while a path piece is settling at its end point, else None.
-
-        TFL tracks the speed along the path, so a vehicle that started late stays behind the
-        nominal arc length until the end's point stabilisation catches up. A commander may
-        stop mission time here (shift its start) until the vehicle is within its acceptance
-        radius of ``point``, so the next piece starts from where the vehicle really is.
-        """
-        if not self.pieces or t_s >= self.duration_s:
-            return None
-        i = max(bisect.bisect_right(self.starts_s, t_s) - 1, 0)
-        body = self.pieces[i].body
-        if isinstance(body, PathPiece) and t_s - self.starts_s[i] >= body.t_motion_s:
-            return body.end_pos_ned_m, self.starts_s[i] + body.duration_s - t_s
-        return None
-
-    def current_seq(self, t_s: float) -> int:
-        """The item being flown at ``t_s`` (MISSION_CURRENT): one past the last reached."""
-        last = -1
-        for seq, t in self.reached:
-            if t <= t_s:
-                last = seq
-        return last + 1
-
-    def reached_between(self, t0_s: float, t1_s: float) -> list[int]:
-        """Items reached in (t0, t1] — what to announce with MISSION_ITEM_REACHED this tick."""
-        return [seq for seq, t in self.reached if t0_s < t <= t1_s]
+__all__ = ["Mark", "MissionParams", "MissionPlan", "PlanError", "Report", "item_ned", "limits_from_model", "plan_mission"]
 
 
 # ------------------------------------------------------------------------ the walk
@@ -158,7 +70,7 @@ class _Walk:
     speed_profile: list[tuple[float, float | None]] = field(default_factory=list)
     yaw_profile: tuple[int, float, float, float] | None = None
     pieces: list[_Piece] = field(default_factory=list)
-    reached: list[tuple[int, float]] = field(default_factory=list)
+    marks: list[Mark] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
     path_peak_speed: float = 0.0
@@ -188,7 +100,7 @@ class _Walk:
             traj = TimeScaled(traj, v.time_scale)
             self.notes.append(f"item {seq}: {what} slowed {v.time_scale:.2f}x ({v.reason})")
         self.verdicts.append(v)
-        self.pieces.append(_Piece(self.traj_ctrl, traj, traj.duration_s))
+        self.pieces.append(Piece(self.traj_ctrl, traj, traj.duration_s))
         end = traj.sample(traj.duration_s)
         self.length_m += _traj_length(traj)
         self.t += traj.duration_s
@@ -216,11 +128,14 @@ class _Walk:
 
     def hold(self, seconds: float) -> None:
         if seconds > 0.0:
-            self.pieces.append(_Piece(self.traj_ctrl, Hold(pos_ned_m=self.pos, yaw_rad=self.yaw, duration_s=seconds), seconds))
+            self.pieces.append(Piece(self.traj_ctrl, Hold(pos_ned_m=self.pos, yaw_rad=self.yaw, duration_s=seconds), seconds))
             self.t += seconds
 
-    def reach(self, seq: int) -> None:
-        self.reached.append((seq, self.t))
+    def reach(self, seq: int, pos: Vec3 | None = None, accept_m: float | None = None, t: float | None = None,
+              **path) -> None:
+        """Item ``seq`` is reached at ``t`` (default now), at ``pos`` (None: not a position)."""
+        self.marks.append(Mark(seq, self.t if t is None else t, pos,
+                               accept_m or self.prm.acceptance_radius_m, self.prm.alt_acceptance_m, **path))
 
 
 def _traj_length(traj, n: int = 200) -> float:
@@ -308,14 +223,14 @@ def plan_mission(
         controllers=tuple(dict.fromkeys(p.controller for p in w.pieces)),
         notes=tuple(w.notes),
     )
-    return MissionPlan(w.pieces, w.reached, report, w.pos, w.yaw, w.lands, w.traj_ctrl)
+    return MissionPlan(w.pieces, sorted(w.marks, key=lambda m: m.t_s), report, w.pos, w.yaw, w.lands, w.traj_ctrl)
 
 
 def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     """A run of fly-through waypoints ending at a hold, a non-waypoint item or the end."""
     pts: list[Vec3] = [w.pos]
     yaws: list[float | None] = [None]
-    marks: list[tuple[int, int]] = []  # (seq, knot index) — duplicates share a knot
+    marks: list[tuple[MissionItem, int]] = []  # (item, knot index) — duplicates share a knot
     speeds: list[float] = []  # per segment: a DO_CHANGE_SPEED between waypoints does not stop
     j = i
     while j < len(items):
@@ -323,7 +238,7 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
         if (it.command == Cmd.DO_CHANGE_SPEED and len(pts) > 1 and j + 1 < len(items)
                 and _in_leg(items[j + 1], w)):
             _change_speed(w, it)
-            marks.append((it.seq, len(pts) - 1))
+            marks.append((it, -1))
             j += 1
             continue
         if not _in_leg(it, w):
@@ -334,7 +249,7 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
             speeds.append(w.speed)
             given = math.radians(it.param4) if it.command == Cmd.NAV_WAYPOINT and it.param4 is not None else None
             yaws.append(given if given is not None else w.yaw_lock)
-        marks.append((it.seq, len(pts) - 1))
+        marks.append((it, len(pts) - 1))
         j += 1
         if _hold_of(it) > 0:
             break
@@ -345,14 +260,19 @@ def _leg(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
         if yaws[1] is None and w.yaw_lock is None:  # face the first chord before leaving the stop
             chord = (pts[1][0] - pts[0][0], pts[1][1] - pts[0][1])
             if math.hypot(*chord) > 0.5:
-                w.turn_to(math.atan2(chord[1], chord[0]), marks[0][0])
+                w.turn_to(math.atan2(chord[1], chord[0]), marks[0][0].seq)
         yaws[0] = w.yaw
         t0 = w.t
         traj = through_waypoints(pts, cruise_speed_m_s=speeds, max_acc_m_s2=w.prm.acc_hor_m_s2, yaws_rad=yaws)
         t_knots = traj.knots_s
-        scale = w.add_traj(traj, marks[0][0], f"leg to item {marks[-1][0]}")
-    for seq, k in marks:
-        w.reached.append((seq, t0 + t_knots[k] * scale))
+        scale = w.add_traj(traj, marks[0][0].seq, f"leg to item {marks[-1][0].seq}")
+    for n, (it, k) in enumerate(marks):
+        if k < 0:  # a speed change between waypoints: where the knot before it is
+            k = marks[n - 1][1]
+            w.reach(it.seq, t=t0 + t_knots[k] * scale)
+            continue
+        accept = it.param2 if it.command == Cmd.NAV_WAYPOINT and it.param2 and it.param2 > 0 else None
+        w.reach(it.seq, pts[k], accept, t=t0 + t_knots[k] * scale, rest=k == len(pts) - 1)
     w.hold(_hold_of(items[j - 1]))
     return j
 
@@ -366,7 +286,7 @@ def _single(w: _Walk, item: MissionItem) -> None:
         w.move_to(goal, seq, yaw=yaw, vertical=True, what="take-off")
     elif cmd == Cmd.NAV_LOITER_TIME:
         w.move_to(item_ned(item, w.home, w.pos), seq, what="move to loiter")
-        w.reach(seq)
+        w.reach(seq, w.pos)
         w.hold(item.param1 or 0.0)
         return
     elif cmd == Cmd.NAV_LAND:
@@ -402,7 +322,8 @@ def _single(w: _Walk, item: MissionItem) -> None:
         w.controller = CONTROLLERS[int(item.param1 or 0)]
     else:  # pragma: no cover - mavlink_items refuses everything else
         raise PlanError(seq, f"command {cmd} not supported")
-    w.reach(seq)
+    positional = cmd in (Cmd.NAV_TAKEOFF, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH)
+    w.reach(seq, w.pos if positional else None)
 
 
 def _descend_to_land(w: _Walk, seq: int, yaw: float | None, what: str) -> None:
@@ -470,13 +391,18 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     # reach the start of the path, at rest, with the heading the path's yaw command wants there
     w.move_to(piece.start_pos_ned_m, run.seqs[0], yaw=piece.start_yaw_rad, what="move to the path start")
     t0 = w.t
-    w.pieces.append(_Piece(w.path_ctrl, piece, piece.duration_s))
+    w.pieces.append(Piece(w.path_ctrl, piece, piece.duration_s))
     w.notes.extend(f"item {run.seqs[0]}: {n}" for n in piece.notes)
     w.length_m += piece.length_flown_m
     w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)
     w.path_peak_lateral_m_s2 = max(w.path_peak_lateral_m_s2, piece.peak_speed_m_s**2 * piece.curvature_max_per_m)
-    for seq, t in piece.reached:
-        w.reached.append((seq, t0 + t))
+    index = len(w.pieces) - 1
+    knots = dict(zip(run.seqs, run.points)) if run.kind == "spline" else {}
+    for (seq, t), (_, s_m) in zip(piece.reached, piece.knots_s):
+        at = knots.get(seq, piece.end_pos_ned_m)  # a circle is reached at its end
+        # the point hold at the end brings the vehicle past every knot short of s_end: wait for
+        # those; knots beyond it (a profile that turns back) are not passed again
+        w.reach(seq, at, t=t0 + t, piece=index, s_m=s_m, rest=s_m <= piece.s_end_m + 1e-6)
     w.t += piece.duration_s
     w.pos, w.yaw = piece.end_pos_ned_m, piece.end_yaw_rad
     return j

@@ -37,9 +37,16 @@ def test_validate_refuses_an_unflyable_mission(tmp_path, capsys):
 def test_bad_file_gives_an_error_naming_the_place(tmp_path, capsys):
     f = tmp_path / "bad.yaml"
     f.write_text("items:\n  - waypoint: {ned_m: [1, 2], alt_m: 3, hold_s: -2}\n")
-    assert main(["mission", "validate", str(f)]) == 1
+    assert main(["mission", "validate", str(f)]) == 2
     err = capsys.readouterr().err
     assert "bad.yaml:2: items[0].waypoint" in err and "hold" in err
+
+
+def test_a_file_that_is_not_text_is_refused_with_exit_2(tmp_path, capsys):
+    f = tmp_path / "bin.yaml"
+    f.write_bytes(b"items: \xff\n")
+    assert main(["mission", "validate", str(f)]) == 2
+    assert "bin.yaml: not UTF-8 text" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("ext", [".plan", ".waypoints", ".txt", ".yaml"])

@@ -18,9 +18,12 @@ from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.state import TRANSITIONS, LandedState, MissionState, Mode, Need, Result, check_transition
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from firmware_sim.profile import load_vehicle_profile
 
 HOME = GeoPoint(lat_deg=47.0, lon_deg=8.0, alt_amsl_m=400.0)
 ALL = frozenset(SensorId)
+MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))
 DT_US = 20_000
 
 
@@ -35,7 +38,7 @@ class Perfect:
 
     def __init__(self, c: Commander | None = None) -> None:
         self.params = ParamTable() if c is None else c.params
-        self.c = c or Commander(self.params, HOME)
+        self.c = c or Commander(self.params, HOME, model=MODEL)
         self.t = 0
         self.pos = (0.0, 0.0, 0.0)
         self.c.update(0, est_at(0, self.pos), True, SensorStatus(present=ALL, healthy=ALL), 0.0)
@@ -147,7 +150,7 @@ def test_geofence_breach_holds():
     assert math.hypot(v.pos[0], v.pos[1]) < 15.0  # stopped soon after the breach
 
 
-def test_mission_without_model_flies_items_and_reports_progress():
+def test_mission_flies_items_and_reports_progress():
     from mission.mavlink_items import item_from_wire
     from mission.geo import geodetic_from_ned
 
@@ -317,3 +320,66 @@ def test_the_commanders_moves_fly_with_the_chosen_trajectory_controller(ctrl, gn
     v.run(10.0)
     assert v.c.mode is Mode.HOLD and v.pos[2] == pytest.approx(-3.0, abs=0.05)
     assert v.c.setpoint(v.t, est_at(v.t, v.pos)).controller == hold
+
+
+def test_a_mission_without_a_move_finishes_where_the_vehicle_is():
+    from mission.mavlink_items import Cmd, Frame, MissionItem
+
+    v = Perfect()
+    c = v.c
+    c.set_mission([MissionItem(seq=0, frame=Frame.MISSION, command=Cmd.DO_CHANGE_SPEED, param1=1.0, param2=3.0)], v.t)
+    assert c.arm(v.t).ok and c.start_mission(v.t).ok
+    v.run(10.0)
+    events = c.drain_events()
+    assert [e.seq for e in events if hasattr(e, "seq")] == [0]
+    assert c.mission_state is MissionState.COMPLETE
+    assert not any("fault" in getattr(e, "text", "") for e in events)
+
+
+def test_a_governed_reference_is_the_chain_rule_of_the_slowed_trajectory():
+    from quadsitl.commander.mission_runner import time_scaled
+
+    lim = Limits(speed_h_m_s=4.0, speed_up_m_s=2.0, speed_down_m_s=1.0, acc_h_m_s2=3.0, acc_v_m_s2=2.0, yaw_rate_rad_s=1.0)
+    m = Move((0.0, 0.0, 0.0), (30.0, 40.0, -5.0), 0.0, 1.0, lim)
+    tau0, r0, r_dot, h = m.duration_s / 3, 0.6, -0.4, 1e-4
+
+    def pos(t):  # the trajectory flown at τ(t) = τ0 + r0 t + ½ ṙ t²
+        return m.sample(tau0 + r0 * t + 0.5 * r_dot * t * t).pos_ned_m
+
+    def vel(t):
+        return time_scaled(m.sample(tau0 + r0 * t + 0.5 * r_dot * t * t), r0 + r_dot * t, r_dot).vel_ned_m_s
+
+    ref = time_scaled(m.sample(tau0), r0, r_dot)
+    for k in range(3):
+        assert (pos(h)[k] - pos(-h)[k]) / (2 * h) == pytest.approx(ref.vel_ned_m_s[k], rel=1e-5, abs=1e-9)
+        assert (vel(h)[k] - vel(-h)[k]) / (2 * h) == pytest.approx(ref.acc_ned_m_s2[k], rel=1e-4, abs=1e-7)
+
+
+def test_a_vehicle_that_stops_moving_stops_the_mission_and_is_told_why():
+    from mission.geo import geodetic_from_ned
+    from mission.mavlink_items import item_from_wire
+
+    v = Perfect()
+    c = v.c
+    lat, lon, _ = geodetic_from_ned((30.0, 0.0, 0.0), HOME)
+    c.set_mission([item_from_wire(seq=0, frame=6, command=16, param1=0.0, param2=1.0, param3=0.0, param4=math.nan,
+                                  x=round(lat * 1e7), y=round(lon * 1e7), z=5.0, int_encoded=True)], v.t)
+    assert c.arm(v.t).ok and c.start_mission(v.t).ok
+    while not c.runner.flying:  # the climb to MIS_TAKEOFF_ALT, then the plan
+        v.run(0.1)
+    v.run(4.0)  # under way north
+    stuck = v.pos
+    texts = []
+    for _ in range(500):  # 10 s with the vehicle held where it is (as by a wind it cannot beat)
+        v.t += DT_US
+        c.setpoint(v.t, est_at(v.t, stuck))
+        c.update(v.t, est_at(v.t, stuck), False, SensorStatus(present=ALL, healthy=ALL), 15.0)
+        texts += [getattr(e, "text", "") for e in c.drain_events()]
+    ref = c.reference(v.t)
+    # the reference waits, creeping up to twice GOVERNOR_ERR_M from the vehicle and no further
+    assert c.runner.rate < 1e-3 and 1.9 < math.dist(ref.pos_ned_m, stuck) <= 2.0 + 1e-9
+    assert math.hypot(*ref.vel_ned_m_s) < 1e-3
+    assert sum(t.startswith("Mission waits: vehicle") for t in texts) == 1, texts
+    v.pos = stuck
+    v.run(40.0)  # free again: it catches up and the mission goes on
+    assert c.mission_state is MissionState.COMPLETE and math.dist(v.pos, (30.0, 0.0, -5.0)) < 0.05

@@ -7,7 +7,7 @@
 #   quadsitl campaign mission/examples/campaigns/paths_clean.yaml --out campaigns/paths_clean
 name: paths_clean
 sampler_seed: 11
-n_samples: 50
+n_samples: 30
 base:
   vehicle: iris
   vehicle_overrides:

@@ -19,12 +19,12 @@ import math
 import os
 import tempfile
 import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 from mission.mavlink_items import MissionItem, MissionItemError, item_from_wire, item_to_wire, validate_items
 from quadsitl.params import ParamTable
+from quadsitl.runtime.clock import monotonic_s
 
 PARAMS_FILE = "params.json"
 MISSION_FILE = "mission.json"
@@ -161,7 +161,7 @@ class DurableWriter:
 
     def _next(self) -> tuple[str, int, Callable[[], None]] | None:
         """With the lock held: a due write, else None after waiting for one."""
-        now = time.monotonic()
+        now = monotonic_s()
         wait = None
         for name, (version, write) in self._pending.items():
             due = self._last_write.get(name, -1e9) + self.min_interval_s
@@ -188,7 +188,7 @@ class DurableWriter:
             except Exception as exc:  # noqa: BLE001 - reported, never allowed to kill the writer
                 error = f"{type(exc).__name__}: {exc}"
             with self._cv:
-                self._last_write[name] = time.monotonic()
+                self._last_write[name] = monotonic_s()
                 self.writes += 1
                 self._done.append((name, version, error))
             if self.on_done is not None:

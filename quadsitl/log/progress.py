@@ -8,8 +8,9 @@ the JSON on stdout stays clean. When stderr is not a terminal, every call return
 from __future__ import annotations
 
 import sys
-import time
 from typing import Any, TextIO
+
+from quadsitl.runtime.clock import monotonic_s
 
 
 class ProgressBar:
@@ -30,7 +31,7 @@ class ProgressBar:
         self.width = width
         self.min_interval_s = min_interval_s
         self.label = label
-        self._start = time.monotonic()
+        self._start = monotonic_s()
         self._last_draw = -1e9
         self._drawn = False
 
@@ -41,7 +42,7 @@ class ProgressBar:
     def update(self, t_s: float, *, force: bool = False) -> None:
         if not self.enabled:
             return
-        now = time.monotonic()
+        now = monotonic_s()
         if not force and now - self._last_draw < self.min_interval_s:
             return
         self._last_draw = now

@@ -44,7 +44,6 @@ import math
 import os
 import queue
 import threading
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -76,6 +75,7 @@ from quadsitl.log.rerun_layout import (  # noqa: F401 - re-exported: callers imp
     default_blueprint,
 )
 from quadsitl.log.series import finite_json
+from quadsitl.runtime.clock import monotonic_s, unix_time_s
 
 def open_recording(
     *,
@@ -144,7 +144,7 @@ class RerunLogger:
         self._trail: list[np.ndarray] = []
         self._ref_trail: list[np.ndarray] = []
         self._signal_names: set[str] = set()
-        self._last_flush_wall = time.monotonic()
+        self._last_flush_wall = monotonic_s()
         self._detector = EventDetector()
         self._mode = ""
         self._tangent: np.ndarray | None = None
@@ -178,7 +178,7 @@ class RerunLogger:
         self._records.append(capture(es))
         if len(self._records) >= self.max_rows or (
             self.max_latency_s is not None
-            and time.monotonic() - self._last_flush_wall >= self.max_latency_s
+            and monotonic_s() - self._last_flush_wall >= self.max_latency_s
         ):
             self.flush()
 
@@ -188,7 +188,7 @@ class RerunLogger:
 
     def text(self, t_us: int, text: str, level: str = "INFO") -> None:
         """A text entry (STATUSTEXT, operator action): ``level`` is a rerun TextLogLevel name."""
-        self._texts.append((int(t_us), time.time(), str(text), level.upper()))
+        self._texts.append((int(t_us), unix_time_s(), str(text), level.upper()))
 
     def mode(self, t_us: int, mode: str) -> None:
         """A flight-mode change (the daemon's commander) as an event; repeats are dropped."""
@@ -213,7 +213,7 @@ class RerunLogger:
         """Hand what is buffered to rerun (on the worker when threaded)."""
         records, self._records = self._records, []
         texts, self._texts = self._texts, []
-        self._last_flush_wall = time.monotonic()
+        self._last_flush_wall = monotonic_s()
         if records:
             # the texts go in the same chunk as the events the batch detects: the viewer's
             # text view mixes up rows of equal time that come from different chunks
@@ -424,7 +424,7 @@ class RerunLogger:
                     values[ok],
                 )
         # changes seen in the data go out with the batch (on the same thread as the batch)
-        wall = float(b.wall_s[-1]) if n else time.time()
+        wall = float(b.wall_s[-1]) if n else unix_time_s()
         entries = [(t, wall, text, level) for t, level, text in self._detector.events(b)]
         entries += texts
         if entries:

@@ -14,11 +14,12 @@ Arrays are offline data, so "no value" is NaN here (the core's ``None`` stays in
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
+
+from quadsitl.runtime.clock import unix_time_s
 
 NAN3 = (math.nan, math.nan, math.nan)
 
@@ -38,7 +39,7 @@ def capture(es: Any) -> Record:
     """Take one record from an ``EmbeddedSim``-like object (attributes read, nothing built)."""
     return Record(
         es.t_us,
-        time.time(),
+        unix_time_s(),
         es.truth,
         getattr(es, "estimate", None),
         getattr(es, "last_output", None),

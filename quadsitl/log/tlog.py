@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import struct
 import threading
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from quadsitl.runtime.clock import unix_time_us
 
 _STAMP = struct.Struct(">Q")
 MAGIC_V1 = 0xFE
@@ -60,10 +61,6 @@ def split_frames(data: bytes | bytearray | memoryview) -> list[bytes]:
     return frames
 
 
-def wall_clock_us() -> int:
-    return time.time_ns() // 1000
-
-
 class TlogWriter:
     """Append-only ``.tlog`` writer; ``write`` never touches the disk on the caller's thread
     when ``thread=True`` (the default)."""
@@ -74,7 +71,7 @@ class TlogWriter:
         *,
         thread: bool = True,
         flush_interval_s: float = 0.5,
-        clock_us: Callable[[], int] = wall_clock_us,
+        clock_us: Callable[[], int] = unix_time_us,
     ) -> None:
         self.path = Path(path)
         self._fh = self.path.open("wb", buffering=1 << 16)

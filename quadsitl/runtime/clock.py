@@ -1,5 +1,9 @@
 """Pacing simulated time against the wall clock — the only module that reads a real clock.
 
+Everything else that needs wall time takes it from here: the daemon's pacing and signing
+timestamps, the logging edge's calendar stamps and flush latency (``quadsitl.log``), the
+durable writer's coalescing; ``tests/test_layers.py`` keeps it so.
+
 ``Pacer(speed)`` with ``speed = 1`` runs in real time, ``N`` at N× real time and ``None``
 (``--speed max``) in lockstep, as fast as the CPU allows. Deadlines are absolute: the wall
 time at which simulated time ``t`` is due is ``anchor_wall + (t − anchor_sim) / speed``, so
@@ -16,6 +20,16 @@ from collections.abc import Callable
 def unix_time_s() -> float:
     """Calendar time (MAVLink signing timestamps count from 2015-01-01 UTC)."""
     return time.time()
+
+
+def unix_time_us() -> int:
+    """Calendar time in integer microseconds, exact (a ``.tlog`` record's timestamp)."""
+    return time.time_ns() // 1000
+
+
+def monotonic_s() -> float:
+    """Wall time that never steps back, for intervals (flush latency, write coalescing)."""
+    return time.monotonic()
 
 
 def parse_speed(text: str) -> float | None:
@@ -37,7 +51,7 @@ class Pacer:
         speed: float | None,
         *,
         tolerance_s: float = 0.005,
-        now: Callable[[], float] = time.monotonic,
+        now: Callable[[], float] = monotonic_s,
     ) -> None:
         self._now = now
         self.tolerance_s = tolerance_s

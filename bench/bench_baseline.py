@@ -1,6 +1,6 @@
 """µs per call of the baseline pieces: estimator on_imu / estimate / on_position, PID step, allocation.
 
-Run: /work/venv/bin/python bench/bench_baseline.py   (machine shared: take the minimum of repeats)
+Run: python bench/bench_baseline.py   (machine shared: take the minimum of repeats)
 """
 
 from __future__ import annotations

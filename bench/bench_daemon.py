@@ -25,7 +25,7 @@ import sys
 import time
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
 ML = mavutil.mavlink
 

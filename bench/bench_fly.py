@@ -26,11 +26,7 @@ from quadsitl.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 
-_CLOCK = time.perf_counter  # time.process_time with --cpu
-
-
-def _timed(fn, acc: dict, key: str):
-    perf = _CLOCK
+def _timed(fn, acc: dict, key: str, perf):
 
     def wrapper(*args):
         t0 = perf()
@@ -43,31 +39,32 @@ def _timed(fn, acc: dict, key: str):
 
 class _TimedAllocator:
     # Allocator is slotted, so its method cannot be wrapped in place.
-    def __init__(self, inner, acc: dict) -> None:
-        self.allocate = _timed(inner.allocate, acc, "allocation")
+    def __init__(self, inner, acc: dict, clock) -> None:
+        self.allocate = _timed(inner.allocate, acc, "allocation", clock)
 
 
-def breakdown(path: Path, seconds: float, controller: str | None) -> None:
+def breakdown(path: Path, seconds: float, controller: str | None, clock=time.perf_counter) -> None:
+    """``clock``: time.perf_counter (wall) or time.process_time (``--cpu``)."""
     sc = dataclasses.replace(load_scenario(path), duration_s=seconds)
     flight = build_flight(sc, controller=controller)
     es = flight.es
     acc: dict[str, float] = {}
     sim, stack = es.sim, es.stack
-    sim.step_physics = _timed(sim.step_physics, acc, "physics (RK4 + rotors + ground + wind)")
-    sim.sensors.poll = _timed(sim.sensors.poll, acc, "sensor sampling (all sensors)")
-    stack.estimator.on_imu = _timed(stack.estimator.on_imu, acc, "estimator: IMU propagation")
-    stack.estimator.on_position = _timed(stack.estimator.on_position, acc, "estimator: position fix")
-    stack.estimator.on_baro = _timed(stack.estimator.on_baro, acc, "estimator: baro")
-    stack.estimator.on_mag = _timed(stack.estimator.on_mag, acc, "estimator: mag")
-    stack.estimator.estimate = _timed(stack.estimator.estimate, acc, "estimator: publish")
-    es.source.setpoint = _timed(es.source.setpoint, acc, "setpoint source (reference sample)")
+    sim.step_physics = _timed(sim.step_physics, acc, "physics (RK4 + rotors + ground + wind)", clock)
+    sim.sensors.poll = _timed(sim.sensors.poll, acc, "sensor sampling (all sensors)", clock)
+    stack.estimator.on_imu = _timed(stack.estimator.on_imu, acc, "estimator: IMU propagation", clock)
+    stack.estimator.on_position = _timed(stack.estimator.on_position, acc, "estimator: position fix", clock)
+    stack.estimator.on_baro = _timed(stack.estimator.on_baro, acc, "estimator: baro", clock)
+    stack.estimator.on_mag = _timed(stack.estimator.on_mag, acc, "estimator: mag", clock)
+    stack.estimator.estimate = _timed(stack.estimator.estimate, acc, "estimator: publish", clock)
+    es.source.setpoint = _timed(es.source.setpoint, acc, "setpoint source (reference sample)", clock)
     ctrl = stack.controllers[flight.controller]
-    ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})")
-    stack.allocator = _TimedAllocator(stack.allocator, acc)
-    t0 = _CLOCK()
+    ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})", clock)
+    stack.allocator = _TimedAllocator(stack.allocator, acc, clock)
+    t0 = clock()
     m = fly(flight)
-    wall = _CLOCK() - t0
-    kind = "CPU" if _CLOCK is time.process_time else "wall"
+    wall = clock() - t0
+    kind = "CPU" if clock is time.process_time else "wall"
     print(f"  breakdown (ms of {kind} time per simulated second, timers on: {m['sim_s'] / wall:.0f}×)")
     for key, v in sorted(acc.items(), key=lambda kv: -kv[1]):
         print(f"    {key:42s} {1e3 * v / m['sim_s']:7.2f}")
@@ -82,9 +79,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cpu", action="store_true", help="measure process CPU time, not wall time")
     args = ap.parse_args()
-    global _CLOCK
-    if args.cpu:
-        _CLOCK = time.process_time
+    clock = time.process_time if args.cpu else time.perf_counter
     for s in args.scenarios:
         path = Path(s)
         sc = dataclasses.replace(load_scenario(path), duration_s=args.seconds)
@@ -100,7 +95,7 @@ def main() -> None:
         for label, xs in (("wall", rtfs), ("CPU", cpu_rtfs)):
             print(f"{path.name} [{ctrl}]: fly loop real-time factor ({label}) best {max(xs):.1f}×, "
                   f"median {sorted(xs)[len(xs) // 2]:.1f}× over {args.repeat} runs of {args.seconds:.0f} s")
-        breakdown(path, args.seconds, args.controller)
+        breakdown(path, args.seconds, args.controller, clock)
 
 
 if __name__ == "__main__":

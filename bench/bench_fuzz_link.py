@@ -34,10 +34,10 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
-from quadsitl.link.fuzz import FrameFuzzer  # noqa: E402
-from quadsitl.link.signing import load_key, new_key_file  # noqa: E402
+from quadsitl.link.fuzz import FrameFuzzer
+from quadsitl.link.signing import load_key, new_key_file
 
 ML = mavutil.mavlink
 SOURCES = 40

@@ -1,7 +1,7 @@
 """GPI vs the baseline cascaded PID on the disturbed helix, and the cost of one GPI step.
 
-    /work/venv/bin/python bench/bench_gpi.py            # full: PID tuning grid, ~2 min on 2 cores
-    /work/venv/bin/python bench/bench_gpi.py --quick    # PID defaults only
+    python bench/bench_gpi.py            # full: PID tuning grid, ~2 min on 2 cores
+    python bench/bench_gpi.py --quick    # PID defaults only
 
 Prints a table: RMS position error (true state, from 5 s into the helix) for GPI and for the
 PID on the same scenario file and seed (`mission/examples/gpi-helix-disturbed.yaml`), their
@@ -42,8 +42,8 @@ def fly_one(args: tuple[str, str, dict, int]) -> dict:
 
 def step_cost_us(name: str, n: int = 20000) -> float:
     """Mean wall time of ``step`` on a helix reference with a live-looking estimate."""
-    from firmware_sim.rotations import quat_from_euler
     from firmware_sim.profile import load_vehicle_profile
+    from firmware_sim.rotations import quat_from_euler
     from mission.references import trajectory_from_spec
     from quadsitl.control.registry import make_controller
     from quadsitl.estimation.estimate import StateEstimate

@@ -26,10 +26,10 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.peers.daemon_proc import DaemonProcess, bytes_back  # noqa: E402
+from tests.peers.daemon_proc import DaemonProcess, bytes_back
 
 ML = mavutil.mavlink
 

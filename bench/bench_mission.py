@@ -1,6 +1,6 @@
 """Fly the example missions in-process, in lockstep, and print tracking figures.
 
-    /work/venv/bin/python bench/bench_mission.py [square|helix|tfl-paper|spline-loop|circle ...]
+    python bench/bench_mission.py [square|helix|tfl-paper|spline-loop|circle ...]
         [--no-wind] [--seed N] [--vehicle-from mission/examples/gpi-takeoff-helix.yaml]
 
 Sim + estimator + controllers {pid, gpi, tfl} of the iris profile (its default sensor noise),
@@ -28,10 +28,10 @@ from mission.geo import GeoPoint
 from mission.path import PathReference, project
 from quadsitl.control.base import Setpoint
 from quadsitl.control.registry import make_controller
-from quadsitl.runtime.daemon import vehicle_controller_profile
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.guidance.mission import MissionParams, limits_from_model, plan_mission
 from quadsitl.params import ParamTable
+from quadsitl.runtime.daemon import vehicle_controller_profile
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile

@@ -4,7 +4,7 @@ Runs the vehicle (physics at 1 kHz) with every sensor polled at its profile rate
 open-loop hover command, in lockstep as fast as the CPU allows; then times each piece of a
 tick on its own. Timings are wall-clock on a shared machine: rerun for stable figures.
 
-    /work/venv/bin/python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3]
+    python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def run_plant(profile, wind: WindConfig, seconds: float, poll_truth: bool = Fals
                 poll(sid, t)
         step(t, cmd)
         if poll_truth:
-            sim.truth
+            _ = sim.truth  # the property builds the true state, as a run's observers make it
         t += 1000
     return time.perf_counter() - t0
 
@@ -97,7 +97,7 @@ def breakdown(profile) -> list[tuple[str, float, float]]:
         period = sim.sensor_period_us(sid)
         k = [0]
 
-        def poll(sid=sid, period=period):
+        def poll(sid=sid, period=period, k=k):
             k[0] += period
             sim.poll(sid, k[0])
             sim._sf = None  # force the specific-force recomputation each IMU sample, as in a run

@@ -39,7 +39,7 @@ def main() -> None:
     for p in paths:
         try:
             sc = load_scenario(p)
-        except Exception as exc:  # noqa: BLE001 - a controller profile, not a scenario
+        except Exception as exc:
             if "reference.kind" in str(exc) or "unknown key" in str(exc):
                 continue
             raise

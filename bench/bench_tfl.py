@@ -1,6 +1,6 @@
 """µs per TFL controller step (projection + jets + D + solve + guards), plain Python floats.
 
-Run: /work/venv/bin/python bench/bench_tfl.py [N]
+Run: python bench/bench_tfl.py [N]
 Flies nothing: steps the controller on a fixed set of states near each path (the paper's
 quartic, a circle, a closed waypoint spline) and prints the mean and best-of-5 cost, plus
 the cost of the pieces (projection, evaluate) to show where the time goes.
@@ -13,8 +13,18 @@ import sys
 import time
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
-from mission.path import (Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile, PolyGraph,
-                          WaypointSpline, YawCommand, YawMode, project)
+from mission.path import (
+    Circle,
+    MotionCommand,
+    MotionMode,
+    PathReference,
+    PiecewiseProfile,
+    PolyGraph,
+    WaypointSpline,
+    YawCommand,
+    YawMode,
+    project,
+)
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
 from quadsitl.control.tfl.outputs import evaluate
@@ -65,33 +75,38 @@ def main() -> None:
     }
     print(f"TFL controller step, µs (best of 5 runs of {n} steps)")
     for name, (path, yaw) in paths.items():
-        ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.SPEED,
-                                                            speed=PiecewiseProfile(values=(1.0,))), yaw=yaw)
-        ests = _estimates(path, n)
-        ctrl = make(_model(), {}, 0.002)
-        ctrl.engage(0, ests[0], 9.8)
+        _bench_path(name, path, yaw, n)
 
-        def run_step():
-            for e in ests:
-                ctrl.step(e.t_us, e, ref)
 
-        def run_proj():
-            lam = None
-            for e in ests:
-                lam = project(path, e.pos_ned_m, lam).lam
+def _bench_path(name: str, path, yaw, n: int) -> None:
+    """One path's timings: the step, the projection alone, and the outputs with D."""
+    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.SPEED,
+                                                        speed=PiecewiseProfile(values=(1.0,))), yaw=yaw)
+    ests = _estimates(path, n)
+    ctrl = make(_model(), {}, 0.002)
+    ctrl.engage(0, ests[0], 9.8)
 
-        pr = project(path, ests[0].pos_ned_m)
-        R = quat_to_dcm(ests[0].q_ned_frd)
-        s0 = path.arc_length(pr.lam)
-        J = ((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0))
+    def run_step():
+        for e in ests:
+            ctrl.step(e.t_us, e, ref)
 
-        def run_eval():
-            for _ in range(n):
-                evaluate(path, pr.lam, pr.g_lam, s0, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R, (0.01, -0.02, 0.03),
-                         9.8, 0.0, 1.0, 9.8, J, J, yaw, (0.555, 0.555, 0.1), (0.1, -0.2, 0.05))
+    def run_proj():
+        lam = None
+        for e in ests:
+            lam = project(path, e.pos_ned_m, lam).lam
 
-        print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
-              f"   outputs+D {_time(run_eval, n):6.1f}")
+    pr = project(path, ests[0].pos_ned_m)
+    R = quat_to_dcm(ests[0].q_ned_frd)
+    s0 = path.arc_length(pr.lam)
+    J = ((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0))
+
+    def run_eval():
+        for _ in range(n):
+            evaluate(path, pr.lam, pr.g_lam, s0, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R, (0.01, -0.02, 0.03),
+                     9.8, 0.0, 1.0, 9.8, J, J, yaw, (0.555, 0.555, 0.1), (0.1, -0.2, 0.05))
+
+    print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
+          f"   outputs+D {_time(run_eval, n):6.1f}")
 
 
 if __name__ == "__main__":

@@ -116,7 +116,8 @@ class WindModel:
     def __init__(self, cfg: WindConfig, rng: np.random.Generator, start_us: int = 0) -> None:
         """``start_us``: the first instant asked for (a model built mid-run starts there)."""
         self.cfg = cfg
-        self._steady = tuple(float(v) for v in cfg.steady_ned_m_s)
+        sn, se, sd = cfg.steady_ned_m_s
+        self._steady: Vec3 = (float(sn), float(se), float(sd))
         self._gusts = [(g.start_s, g.duration_s, g.peak_ned_m_s) for g in cfg.gusts]
         self._constant = not self._gusts and cfg.dryden is None
         self._turb = ZERO3

@@ -33,10 +33,10 @@ from firmware_sim.rotations import Mat3, Vec3
 try:  # a compiled kernel where numba is available; the Python kernel otherwise
     import numba
 except ImportError:  # pragma: no cover - numba is a declared dependency
-    numba = None
+    numba = None  # type: ignore[assignment]  # the module or None, tested where used
 
 # Compiled kernels by generated source: one compilation per airframe and process.
-_JIT_KERNELS: dict[str, Callable] = {}
+_JIT_KERNELS: dict[str, tuple[Callable, Callable]] = {}
 
 State = tuple[float, ...]  # 13 floats, order as in the module docstring
 
@@ -152,7 +152,7 @@ def _rk4_source(c: dict) -> str:
            for i, ax in enumerate("xyz")),
          "    h = 0.5 * dt; hq = 0.25 * dt; dq = 0.5 * dt"]
     body: list[str] = []
-    inputs = state
+    inputs: tuple[str, ...] = state
     for k, step, qstep in ((1, "h", "hq"), (2, "h", "hq"), (3, "dt", "dq"), (4, None, None)):
         body += _stage_source(k, inputs, c)
         if step is None:
@@ -282,6 +282,8 @@ def _cached_kernel(src: str) -> tuple[Callable, Callable] | None:
         module = sys.modules.get(mod_name)
         if module is None:
             spec = importlib.util.spec_from_file_location(mod_name, path)
+            if spec is None or spec.loader is None:
+                raise ImportError(f"cannot load the kernel module {path}")
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
             sys.modules[mod_name] = module  # numba's cache re-imports the module by name

@@ -124,7 +124,7 @@ def quat_from_rotvec(rv: Vec3) -> Quat:
 
 def tilt_rad(q: Quat) -> float:
     """Angle between body down (FRD z) and world down (NED z)."""
-    w, x, y, z = q
+    _, x, y, _ = q
     c = 1.0 - 2.0 * (x * x + y * y)  # R[2][2]
     return math.acos(1.0 if c > 1.0 else -1.0 if c < -1.0 else c)
 

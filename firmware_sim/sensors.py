@@ -61,6 +61,7 @@ from firmware_sim.bus import (
     SensorSlow,
     SensorStatus,
     SensorStuck,
+    SensorWindow,
 )
 from firmware_sim.noise import NormalStream, UniformStream
 from firmware_sim.profile import BaroConfig, ImuConfig, MagConfig, PositionFixConfig, SensorsConfig
@@ -206,10 +207,12 @@ class SensorBus:
             return
         ch = self.channels[sensor]
         if isinstance(f, SensorBiasStep):
-            ch.biases.append((f.start_us, tuple(float(b) for b in f.bias)))
+            bx, by, bz = f.bias
+            ch.biases.append((f.start_us, (float(bx), float(by), float(bz))))
             return
-        end = getattr(f, "end_us", None)
-        window = (f.start_us, _END if end is None else end)
+        if not isinstance(f, SensorWindow):
+            return  # no other fault names a sensor
+        window = (f.start_us, _END if f.end_us is None else f.end_us)
         ch.flagged = ch.flagged or isinstance(f, (SensorDropout, SensorStuck, SensorGarbage, SensorIntermittent))
         if isinstance(f, SensorDropout):
             ch.dropouts.append(window)
@@ -311,6 +314,7 @@ class SensorBus:
         self._raw_az += sf[2]
 
     def _measure(self, sid, ch: _Channel, t_us: int, state, sim) -> SensorSample | None:
+        sample: SensorSample
         if sid is _IMU:
             if self._raw_t_us != t_us:
                 self.imu_raw(t_us, state, sim.specific_force_frd())

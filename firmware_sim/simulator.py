@@ -39,17 +39,17 @@ import numpy as np
 from firmware_sim.bus import (
     ActuatorCommand,
     FixKind,
-    SensorBiasStep,
-    SensorDelayed,
-    SensorIntermittent,
-    SensorSlow,
-    SensorWindow,
     GroundEvent,
     GroundEventKind,
     RotorThrustLoss,
+    SensorBiasStep,
+    SensorDelayed,
     SensorId,
+    SensorIntermittent,
     SensorSample,
+    SensorSlow,
     SensorStatus,
+    SensorWindow,
     TrueState,
 )
 from firmware_sim.environment import WindConfig, WindModel

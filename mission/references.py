@@ -204,7 +204,7 @@ class Helix:
         )
 
 
-def Circle(**kw: object) -> Helix:  # noqa: N802 — a named constructor reads as a kind
+def Circle(**kw: object) -> Helix:
     """A helix that does not climb."""
     return Helix(climb_m_s=0.0, **kw)  # type: ignore[arg-type]
 
@@ -370,7 +370,7 @@ def _sequence(spec: Mapping[str, object], path: str) -> Sequence:
         sub = f"{path}.segments[{i}]"
         if isinstance(seg, Mapping) and seg.get("kind") == "sequence":
             raise SchemaError(f"{sub}.kind", "a sequence cannot nest another sequence")
-        piece = trajectory_from_spec(seg, sub)  # type: ignore[arg-type]
+        piece = trajectory_from_spec(seg, sub)
         if pieces:
             prev = pieces[-1]
             if not math.isfinite(prev.duration_s):

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from mission.reference import FlatReference, Vec3
+from mission.reference import FlatReference, Trajectory, Vec3
 
 DEGREE = 9
 _FACT = tuple(math.factorial(k) for k in range(DEGREE + 1))
@@ -188,7 +188,7 @@ def point_to_point(
     )
 
 
-def allocate_times(points: Seq[Vec3], speeds_m_s: Seq[float]) -> list[float]:
+def allocate_times(points: Seq[tuple[float, ...]], speeds_m_s: Seq[float]) -> list[float]:
     """Knot times: chord / speed per segment, before the common rescaling."""
     times = [0.0]
     for a, b, v in zip(points[:-1], points[1:], speeds_m_s):
@@ -256,7 +256,7 @@ def _peaks(channels: tuple[PolyChannel, ...], times: list[float], speeds: list[f
     seg = np.clip(np.searchsorted(times, ts, side="right") - 1, 0, len(speeds) - 1)
     v = np.sqrt(sum(c.eval_many(ts, 1) ** 2 for c in channels))
     a2 = sum(c.eval_many(ts, 2) ** 2 for c in channels)
-    return float(np.max(v / np.asarray(speeds)[seg])), math.sqrt(float(a2.max()))
+    return float(np.max(v / np.asarray(speeds)[seg])), math.sqrt(float(np.max(a2)))
 
 
 def _knot_yaws(
@@ -267,7 +267,7 @@ def _knot_yaws(
     yaw_start: float | None,
 ) -> list[float]:
     n = len(pts)
-    given = list(yaws) if yaws is not None else [None] * n
+    given: list[float | None] = list(yaws) if yaws is not None else [None] * n
     if len(given) != n:
         raise TrajectoryError(f"{len(given)} yaws for {n} waypoints")
     if yaw_start is not None:
@@ -311,7 +311,7 @@ class Hold:
 class TimeScaled:
     """``base`` slowed down by ``scale`` ≥ 1 (same geometry, every derivative scaled)."""
 
-    base: object
+    base: Trajectory
     scale: float
 
     @property
@@ -324,14 +324,18 @@ class TimeScaled:
         k2, k3, k4 = k1 * k1, k1 * k1 * k1, k1 * k1 * k1 * k1
         return FlatReference(
             pos_ned_m=r.pos_ned_m,
-            vel_ned_m_s=tuple(v * k1 for v in r.vel_ned_m_s),
-            acc_ned_m_s2=tuple(v * k2 for v in r.acc_ned_m_s2),
-            jerk_ned_m_s3=tuple(v * k3 for v in r.jerk_ned_m_s3),
-            snap_ned_m_s4=tuple(v * k4 for v in r.snap_ned_m_s4),
+            vel_ned_m_s=_scaled(r.vel_ned_m_s, k1),
+            acc_ned_m_s2=_scaled(r.acc_ned_m_s2, k2),
+            jerk_ned_m_s3=_scaled(r.jerk_ned_m_s3, k3),
+            snap_ned_m_s4=_scaled(r.snap_ned_m_s4, k4),
             yaw_rad=r.yaw_rad,
             yaw_rate_rad_s=r.yaw_rate_rad_s * k1,
             yaw_acc_rad_s2=r.yaw_acc_rad_s2 * k2,
         )
+
+
+def _scaled(v: Vec3, k: float) -> Vec3:
+    return (v[0] * k, v[1] * k, v[2] * k)
 
 
 def start_times(durations_s) -> tuple[tuple[float, ...], float]:
@@ -348,7 +352,7 @@ class Sequence:
 
     __slots__ = ("pieces", "starts_s", "_duration")
 
-    def __init__(self, pieces: Seq[object]) -> None:
+    def __init__(self, pieces: Seq[Trajectory]) -> None:
         if not pieces:
             raise TrajectoryError("empty sequence")
         self.pieces = tuple(pieces)

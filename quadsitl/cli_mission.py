@@ -229,9 +229,8 @@ def _convert(args) -> int:
     import dataclasses
 
     from mission.formats import load_mission, save_mission
-    from mission.geo import GeoPoint
-
     from mission.formats.common import local_items, to_global
+    from mission.geo import GeoPoint
 
     m = load_mission(args.input)
     if args.home:

@@ -163,7 +163,7 @@ CONTROLLER_GAINS: dict[str, tuple[str, tuple[tuple[str, ...], ...]]] = {
 }
 
 
-def controller_profile(table: "ParamTable", controller: str) -> dict[str, object]:
+def controller_profile(table: ParamTable, controller: str) -> dict[str, object]:
     """The ``controller_profile`` mapping for ``controller`` from the gain parameters.
 
     Only parameters that differ from their default are passed, so the controllers' own

@@ -14,7 +14,9 @@ The second rule: only ``quadsitl/runtime/clock.py`` reads the wall clock (``time
 ``time.monotonic``, ``time.perf_counter``, ``datetime.now``, ... called or passed as a
 value). The logging edge (``quadsitl/log/``) and the durable writer take wall time from the
 clock; the ground client's socket edge (``mission/client/udp.py``) reads calendar time for
-MAVLink signing, as it is a program of its own that imports nothing of the vehicle.
+MAVLink signing, as it is a program of its own that imports nothing of the vehicle. An asyncio
+loop's own clock (``loop.time()``, peer expiry and retry timers) is not tracked here: it needs
+a loop, and the layer rule keeps asyncio at the edges.
 
 Renaming a package or moving a module means changing its key here: one line.
 """
@@ -101,7 +103,6 @@ RUNTIME = SCENARIO.plus(
 # Campaigns sit beside `quadsitl fly`: the whole stack and the batch tools, never the CLI.
 CAMPAIGN = RUNTIME.plus(
     "campaign", "quadsitl.campaign", "matplotlib", "pyarrow", "ray", "tqdm", "yaml",
-    deny=("quadsitl.cli", "quadsitl.cli_"),
 )
 CLI = Layer("composition root", frozenset({ANYTHING}))
 

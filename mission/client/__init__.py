@@ -34,6 +34,7 @@ async def upload(host: str, port: int, items: tuple[MissionItem, ...], *, timeou
 async def download(host: str, port: int, *, timeout_s: float = 20.0, progress: Progress = None,
                    signing_key: bytes | None = None) -> tuple[MissionItem, ...]:
     tr = await _run(host, port, lambda t: Download(target=t), timeout_s, progress, signing_key)
+    assert isinstance(tr, Download)  # what make built
     return tuple(tr.items)
 
 

@@ -109,7 +109,7 @@ class MavClient:
     async def wait_vehicle(self, timeout_s: float) -> tuple[int, int]:
         try:
             await asyncio.wait_for(self._vehicle_seen.wait(), timeout_s)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             raise ClientError(f"no vehicle heartbeat from udp {self.addr[0]}:{self.addr[1]} within {timeout_s:g} s") from None
         assert self.target is not None
         return self.target
@@ -130,7 +130,7 @@ class MavClient:
             try:
                 msg = await asyncio.wait_for(self._inbox.get(), min(0.05, max(deadline - now, 0.001)))
                 self.send(transfer.on_message(msg, loop.time()))
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 pass
             self.send(transfer.on_tick(loop.time()))
             if transfer.progress != last:

@@ -20,9 +20,9 @@ from typing import Any
 
 from mission.formats.common import MissionFile, MissionFormatError, checked_item, renumber
 from mission.geo import GeoPoint
-from mission.mavlink_items import Frame, GLOBAL_FRAMES, MissionItem
+from mission.mavlink_items import GLOBAL_FRAMES, Frame, MissionItem
 
-_ALT_MODE = {Frame.GLOBAL: 2, Frame.GLOBAL_INT: 2, Frame.GLOBAL_RELATIVE_ALT: 1, Frame.GLOBAL_RELATIVE_ALT_INT: 1}
+_ALT_MODE: dict[int, int] = {Frame.GLOBAL: 2, Frame.GLOBAL_INT: 2, Frame.GLOBAL_RELATIVE_ALT: 1, Frame.GLOBAL_RELATIVE_ALT_INT: 1}
 
 
 def _num(v: Any, where: str, source: str | None, nullable: bool = True) -> float:

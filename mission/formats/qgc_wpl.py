@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from mission.formats.common import MissionFile, MissionFormatError, checked_item, renumber
-from mission.mavlink_items import Cmd, Frame, GLOBAL_FRAMES, MissionItem
+from mission.mavlink_items import GLOBAL_FRAMES, Cmd, Frame, MissionItem
 
 HEADER = "QGC WPL 110"
 

@@ -54,7 +54,7 @@ ITEM_KEYS: dict[str, tuple[int, tuple[str | None, str | None, str | None, str | 
 _KEY_OF = {cmd: key for key, (cmd, _, _) in ITEM_KEYS.items()}
 
 # parameters with symbolic values: (item key, param name) → {name: number}
-SYMBOLS: dict[tuple[str, str], dict[str, float]] = {
+SYMBOLS: dict[tuple[str, str], dict[str | bool, float]] = {
     ("speed", "kind"): {"air": 0.0, "ground": 1.0, "climb": 2.0, "descent": 3.0},
     ("yaw", "direction"): {"ccw": -1.0, "shortest": 0.0, "cw": 1.0},
     ("yaw", "relative"): {False: 0.0, True: 1.0},
@@ -164,7 +164,7 @@ class _Reader:
 
     def param(self, key: str, name: str, value: Any, parts: list[str | int]) -> float:
         table = SYMBOLS.get((key, name))
-        if table is not None and not isinstance(value, (int, float)) or isinstance(value, bool):
+        if (table is not None and not isinstance(value, (int, float))) or isinstance(value, bool):
             if table is None or value not in table:
                 choices = ", ".join(str(c).lower() for c in table) if table else "a number"
                 raise self.error(parts, f"must be one of {choices}, got {value!r}")

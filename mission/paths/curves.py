@@ -26,8 +26,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 Vec3 = tuple[float, float, float]
+
+
+class Curve(Protocol):
+    """The curve protocol above, for the type checker (every curve here has it)."""
+
+    @property
+    def closed(self) -> bool: ...
+    @property
+    def period(self) -> float | None: ...
+    @property
+    def unit_speed(self) -> bool: ...
+    @property
+    def param_range(self) -> tuple[float, float]: ...
+    @property
+    def length_m(self) -> float: ...
+    def derivs(self, lam: float, order: int = 5) -> tuple[Vec3, ...]: ...
+    def arc_length(self, lam: float) -> float: ...
+    def param_at_arc(self, s_m: float) -> float: ...
+    def seeds(self, p: Vec3) -> tuple[float, ...]: ...
 
 # 5-point Gauss–Legendre nodes/weights on [0, 1].
 _GL_X = (0.04691007703066802, 0.23076534494715845, 0.5, 0.7692346550528415, 0.9530899229693319)
@@ -67,7 +87,8 @@ class Line:
         n = _norm(self.direction_ned)
         if n < 1e-9:
             raise PathError("line: direction must be non-zero")
-        d = tuple(c / n for c in self.direction_ned)
+        dn, de, dd = self.direction_ned
+        d = (dn / n, de / n, dd / n)
         _check_tangent(d, "line")
         object.__setattr__(self, "direction_ned", d)
 
@@ -172,7 +193,7 @@ class Helix:
         return tuple(base + (k0 + k) * turn for k in (-1, 0, 1))
 
 
-def Circle(*, center_ned_m: Vec3, radius_m: float, clockwise: bool = True,  # noqa: N802
+def Circle(*, center_ned_m: Vec3, radius_m: float, clockwise: bool = True,
            start_angle_rad: float = 0.0) -> Helix:
     """Horizontal circle (a closed helix with no climb), parameterised by arc length."""
     return Helix(center_ned_m=center_ned_m, radius_m=radius_m, climb_per_turn_m=0.0,
@@ -262,7 +283,7 @@ class PolyGraph:
     period: float | None = field(default=None, init=False)
     unit_speed: bool = field(default=False, init=False)
     _dcoeffs: tuple[tuple[float, ...], ...] = field(default=(), init=False, repr=False)
-    _table: ArcTable | None = field(default=None, init=False, repr=False)
+    _table: ArcTable = field(init=False, repr=False)  # set in __post_init__
 
     def __post_init__(self) -> None:
         if not self.coeffs:

@@ -17,13 +17,14 @@ Times: profile time is ``t_s − start_t_s`` where t_s is simulated seconds sinc
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import enum
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from firmware_sim.schema import SchemaError, from_mapping
-from mission.paths.curves import Circle, Helix, Line, PathError, PolyGraph, Vec3
+from mission.paths.curves import Circle, Curve, Helix, Line, PathError, PolyGraph, Vec3
 from mission.paths.spline import WaypointSpline
 
 
@@ -90,7 +91,7 @@ class YawCommand:
 class PathReference:
     """What TFL's ``step`` receives as ``ref``: the curve, the motion along it, the yaw."""
 
-    path: object  # a curve from mission.paths.curves / spline (the curve protocol)
+    path: Curve  # a curve from mission.paths.curves / spline
     motion: MotionCommand = MotionCommand()
     yaw: YawCommand = YawCommand()
     start_t_s: float = 0.0
@@ -154,7 +155,7 @@ class MotionSpec:
     breaks_s: tuple[float, ...] = ()
 
 
-_PATHS = {
+_PATHS: dict[str, tuple[type, Callable[..., object]]] = {
     "line": (LineSpec, Line),
     "circle": (CircleSpec, Circle),
     "helix": (HelixSpec, Helix),
@@ -171,8 +172,8 @@ def path_from_spec(spec: Mapping, key_path: str = "path"):
     if kind not in _PATHS:
         raise SchemaError(f"{key_path}.kind", f"must be one of {', '.join(map(repr, _PATHS))}, got {kind!r}")
     spec_cls, build = _PATHS[kind]
-    fields = from_mapping(spec_cls, {k: v for k, v in spec.items() if k != "kind"}, key_path)
-    kwargs = {name: getattr(fields, name) for name in spec_cls.__dataclass_fields__}
+    fields: object = from_mapping(spec_cls, {k: v for k, v in spec.items() if k != "kind"}, key_path)
+    kwargs = {f.name: getattr(fields, f.name) for f in dataclasses.fields(spec_cls)}
     try:
         return build(**kwargs)
     except PathError as exc:

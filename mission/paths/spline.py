@@ -38,7 +38,7 @@ class WaypointSpline:
     _mid: tuple[float, ...] = field(default=(), init=False, repr=False)
     # _coef[seg][order][dim] = Taylor coefficients (ascending) of d^order σ_dim / dλ^order
     _coef: tuple = field(default=(), init=False, repr=False)
-    _table: ArcTable | None = field(default=None, init=False, repr=False)
+    _table: ArcTable = field(init=False, repr=False)  # set in __post_init__
     _samples: tuple[tuple[float, Vec3], ...] = field(default=(), init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -89,9 +89,9 @@ class WaypointSpline:
         for i, (a, b) in enumerate(zip(u[:-1], u[1:])):
             for j in range(_SAMPLES_PER_SEGMENT):
                 lam = float(a + (b - a) * j / _SAMPLES_PER_SEGMENT)
-                d = self.derivs(lam, 1)
-                _check_tangent(d[1], f"spline segment {i}")
-                samples.append((lam, d[0]))
+                dv = self.derivs(lam, 1)
+                _check_tangent(dv[1], f"spline segment {i}")
+                samples.append((lam, dv[0]))
         object.__setattr__(self, "_samples", tuple(samples))
         grid = []
         for a, b in zip(u[:-1], u[1:]):
@@ -130,6 +130,7 @@ class WaypointSpline:
         if not self.closed:
             return lam, 0
         p = self.period
+        assert p is not None  # a closed curve has its period
         k = math.floor(lam / p)
         return lam - k * p, k
 
@@ -154,9 +155,10 @@ class WaypointSpline:
 
     def param_at_arc(self, s_m: float) -> float:
         if self.closed:
-            L = self.length_m
+            L, p = self.length_m, self.period
+            assert p is not None  # a closed curve has its period
             k = math.floor(s_m / L)
-            return k * self.period + self._table.lam(s_m - k * L)
+            return k * p + self._table.lam(s_m - k * L)
         return self._table.lam(s_m)
 
     def seeds(self, p: Vec3) -> tuple[float, ...]:

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 from firmware_sim.schema import SchemaError
-from quadsitl.control.registry import DEFAULT_CHOICE
 from quadsitl.campaign.spec import (
     _MISSING,
     Campaign,
@@ -29,6 +28,7 @@ from quadsitl.campaign.spec import (
     get_path,
     set_path,
 )
+from quadsitl.control.registry import DEFAULT_CHOICE
 
 SEED_MAX = 2**31 - 1
 

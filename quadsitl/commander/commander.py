@@ -31,7 +31,6 @@ from mission.reference import FlatReference, Trajectory, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMixin
 from quadsitl.commander.items import ItemsMixin
-from quadsitl.commander.steps import Goto, Land, SequencerMixin, StartPlan, Step, Stop, Then
 from quadsitl.commander.motion import Hold, Limits
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.state import (
@@ -48,6 +47,7 @@ from quadsitl.commander.state import (
     StatusText,
     check_transition,
 )
+from quadsitl.commander.steps import Goto, Land, SequencerMixin, StartPlan, Step, Stop, Then
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for
@@ -149,7 +149,9 @@ class Commander(SequencerMixin, ItemsMixin, FailsafeMixin):
             choice = self.params.controller_choice("QS_CTRL_GND")
         if self.position_lost:
             return "pid"  # the descent without a fix: PID holds level on the baro (failsafe.py)
-        return controller_for(choice, RefKind.TRAJECTORY)
+        ctrl = controller_for(choice, RefKind.TRAJECTORY)
+        assert ctrl is not None  # every choice flies trajectories (control.registry)
+        return ctrl
 
     def reference(self, t_us: int) -> FlatReference:
         if self._mplan is not None:

@@ -17,11 +17,15 @@ from __future__ import annotations
 import math
 
 from quadsitl.commander.state import MissionState, Mode, Severity
-from quadsitl.commander.steps import Land
+from quadsitl.commander.steps import Land, Step
 from quadsitl.estimation.estimate import StateEstimate
 
 
 class FailsafeMixin:
+    # the Commander's attributes this mixin sets (see commander.py)
+    _landed_t_us: int | None
+    _step: Step | None
+
     def _check_landing(self, t_us: int, est: StateEstimate, on_ground: bool) -> None:
         if not self.armed:
             return

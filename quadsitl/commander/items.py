@@ -13,21 +13,36 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 from mission.geo import ned_from_geodetic
-from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
+from mission.mavlink_items import CONTROLLERS, RELATIVE_ALT_FRAMES, Cmd, Frame, MissionItem
 from mission.reference import Vec3
-from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.commander.motion import Hold
+from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.commander.steps import _ACCEPT_TIMEOUT_S, Goto, Land, MissionDone, Reached, Step, Wait
 from quadsitl.estimation.estimate import StateEstimate
+
+if TYPE_CHECKING:
+    from quadsitl.guidance.mission import MissionPlan
 
 _GATE_MAX_S = 20.0  # longest wait at a path's end for a lagging vehicle
 
 
 class ItemsMixin:
+    # the Commander's attributes this mixin sets (see commander.py)
+    _mplan: MissionPlan | None
+    _mplan_prev_us: int | None
+    _landed_t_us: int | None
+    controller_override: str | None
+
     def _start_plan(self, t_us: int) -> None:
-        from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
+        from quadsitl.guidance.mission import (
+            MissionParams,
+            PlanError,
+            limits_from_model,
+            plan_mission,
+        )
 
         off = self.mission_seq
         items = [dataclasses.replace(it, seq=it.seq - off) for it in self.mission[off:]]
@@ -57,6 +72,7 @@ class ItemsMixin:
 
     def _sequence_plan(self, t_us: int, est: StateEstimate) -> None:
         plan = self._mplan
+        assert plan is not None  # called while a plan flies
         t_s = (t_us - self._mplan_t0_us) * 1e-6
         gate = plan.gate(t_s)
         if gate is not None and self._mplan_prev_us is not None:
@@ -151,8 +167,8 @@ class ItemsMixin:
             steps.append(Wait(item.param1 or 0.0))
         elif cmd == Cmd.CONDITION_YAW:
             pos, yaw0 = self._ref_end()
-            target = math.radians(item.param1 or 0.0) + (yaw0 if item.param4 == 1.0 else 0.0)
-            steps.append(Goto(pos, target, None, 10.0))
+            target_yaw = math.radians(item.param1 or 0.0) + (yaw0 if item.param4 == 1.0 else 0.0)
+            steps.append(Goto(pos, target_yaw, None, 10.0))
         elif cmd == Cmd.DO_CHANGE_SPEED:
             if item.param2 is not None and item.param2 > 0 and item.param1 in (None, 0.0, 1.0):
                 self.speed_override_m_s = item.param2

@@ -28,7 +28,7 @@ def _deriv(c: tuple[float, ...]) -> tuple[float, ...]:
     return tuple(i * c[i] for i in range(1, len(c)))
 
 
-_SD = [_S]
+_SD: list[tuple[float, ...]] = [_S]
 for _ in range(4):
     _SD.append(_deriv(_SD[-1]))
 # ∫ s dτ (for the descent ramp), zero at τ = 0

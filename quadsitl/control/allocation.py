@@ -27,8 +27,6 @@ the common case runs as straight-line code generated per rotor table.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from quadsitl.control.base import WrenchCommand

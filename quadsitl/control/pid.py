@@ -50,11 +50,10 @@ from quadsitl.control.pid_config import PidConfig
 from quadsitl.control.pid_path import PathTracker
 from quadsitl.estimation.estimate import StateEstimate
 
-
 __all__ = ["PidConfig", "PidController", "make"]
 
 
-def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> "PidController":
+def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> PidController:
     """Build the baseline from the scenario's ``controller_profile:`` mapping (may be empty)."""
     return PidController(model, from_mapping(PidConfig, cfg, "controller_profile"), dt_s)
 
@@ -439,7 +438,7 @@ def _roll_pitch_authority(model: VehicleModel) -> float:
         big = [0.0, 0.0, 0.0]
         big[axis] = 1e6
         w = alloc.wrench_from_thrusts(alloc.allocate(WrenchCommand(thrust_n=model.weight_n,
-                                                                   torque_frd_n_m=tuple(big))))
+                                                                   torque_frd_n_m=(big[0], big[1], big[2]))))
         best = min(best, abs(w.torque_frd_n_m[axis]) / model.inertia_kg_m2[axis][axis])
     return best
 

@@ -175,6 +175,7 @@ class Estimator:
         wfy = c * (gz * ax - gx * az)
         wfz = c * (gx * ay - gy * ax)
         t = self._t_in
+        assert t is not None  # dt > 0: an IMU sample was accepted
         cfg = self.cfg
         att = self.att
         g0 = self._g

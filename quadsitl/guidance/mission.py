@@ -30,11 +30,12 @@ import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 from mission.feasibility import Limits, Verdict, check_trajectory
 from mission.geo import GeoPoint, ned_from_geodetic
-from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
-from mission.reference import Vec3
+from mission.mavlink_items import CONTROLLERS, RELATIVE_ALT_FRAMES, Cmd, Frame, MissionItem
+from mission.reference import Trajectory, Vec3
 from mission.trajectory import (
     Hold,
     TimeScaled,
@@ -62,7 +63,7 @@ class PlanError(ValueError):
 @dataclass(frozen=True, slots=True)
 class _Piece:
     controller: str
-    body: object  # a finite Trajectory or a PathPiece
+    body: Trajectory | PathPiece  # a finite Trajectory or a PathPiece
     duration_s: float
 
 
@@ -87,7 +88,7 @@ class MissionPlan:
         by: dict[str, float] = {}
         for p in self.pieces:
             by[p.controller] = by.get(p.controller, 0.0) + p.duration_s
-        return max(by, key=by.get) if by else self.hold_controller
+        return max(by, key=lambda c: by[c]) if by else self.hold_controller
 
     @property
     def statustexts(self) -> tuple[str, ...]:
@@ -173,7 +174,9 @@ class _Walk:
 
     @property
     def traj_ctrl(self) -> str:
-        return controller_for(self.ctrl, RefKind.TRAJECTORY)
+        ctrl = controller_for(self.ctrl, RefKind.TRAJECTORY)
+        assert ctrl is not None  # every choice flies trajectories (control.registry)
+        return ctrl
 
     @property
     def path_ctrl(self) -> str | None:
@@ -280,7 +283,7 @@ def plan_mission(
     start_yaw_rad: float = 0.0,
 ) -> MissionPlan:
     """Plan ``items`` from the vehicle's current position and heading (see module docstring)."""
-    w = _Walk(home=home, lim=limits, prm=params, pos=tuple(start_pos_ned_m), yaw=start_yaw_rad,
+    w = _Walk(home=home, lim=limits, prm=params, pos=cast(Vec3, tuple(start_pos_ned_m)), yaw=start_yaw_rad,
               speed=params.cruise_speed_m_s, climb=params.climb_speed_m_s, descent=params.descent_speed_m_s)
     i = 0
     while i < len(items):
@@ -385,12 +388,12 @@ def _single(w: _Walk, item: MissionItem) -> None:
     elif cmd == Cmd.CONDITION_YAW:
         target = math.radians(item.param1 or 0.0)
         if item.param4 == 1.0:
-            direction = item.param3 if item.param3 else 1.0
-            target = w.yaw + direction * target
+            sense = item.param3 if item.param3 else 1.0
+            target = w.yaw + sense * target
         rate = math.radians(item.param2) if item.param2 else w.prm.yaw_rate_rad_s
-        goal = target if item.param4 == 1.0 else w.yaw + wrap_pi(target - w.yaw)
-        if abs(goal - w.yaw) > 1e-6:
-            w.add_traj(_yaw_turn(w.pos, w.yaw, goal, rate), seq, "yaw turn")
+        goal_yaw = target if item.param4 == 1.0 else w.yaw + wrap_pi(target - w.yaw)
+        if abs(goal_yaw - w.yaw) > 1e-6:
+            w.add_traj(_yaw_turn(w.pos, w.yaw, goal_yaw, rate), seq, "yaw turn")
         w.yaw_lock = wrap_pi(w.yaw)
     elif cmd == Cmd.DO_CHANGE_SPEED:
         _change_speed(w, item)
@@ -430,7 +433,7 @@ def _change_speed(w: _Walk, item: MissionItem) -> None:
 
 
 def _yaw_turn(pos: Vec3, yaw0: float, yaw1: float, rate: float):
-    from mission.trajectory import PolyChannel, S9_PEAK_RATE, SplineTrajectory
+    from mission.trajectory import S9_PEAK_RATE, PolyChannel, SplineTrajectory
 
     duration = max(abs(yaw1 - yaw0) * S9_PEAK_RATE / rate, 1e-3)
     return SplineTrajectory(
@@ -452,7 +455,9 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
                       turns=item.param3 or 1.0, start_bearing_rad=math.radians(item.param4 or 0.0))
         j = i + 1
     else:
-        pts, seqs, j = [], [], i
+        pts: list[Vec3] = []
+        seqs: list[int] = []
+        j = i
         while j < len(items) and items[j].command != Cmd.USER_1_PATH_CIRCLE and _starts_path(items[j], w):
             pts.append(item_ned(items[j], w.home, pts[-1] if pts else w.pos))
             seqs.append(items[j].seq)
@@ -469,7 +474,9 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     # reach the start of the path, at rest, with the heading the path's yaw command wants there
     w.move_to(piece.start_pos_ned_m, run.seqs[0], yaw=piece.start_yaw_rad, what="move to the path start")
     t0 = w.t
-    w.pieces.append(_Piece(w.path_ctrl, piece, piece.duration_s))
+    path_ctrl = w.path_ctrl
+    assert path_ctrl is not None  # _starts_path made it a path
+    w.pieces.append(_Piece(path_ctrl, piece, piece.duration_s))
     w.notes.extend(f"item {run.seqs[0]}: {n}" for n in piece.notes)
     w.length_m += piece.length_flown_m
     w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)

@@ -36,6 +36,7 @@ from mission.path import (
     frame,
     project,
 )
+from mission.paths.curves import Curve
 from mission.reference import Vec3
 
 _STEPS = 5  # staircase steps of a speed ramp
@@ -138,7 +139,7 @@ def _integrate(segs: list[tuple[float, float | None]], closed: bool, length_m: f
     t = s = 0.0
     lo, hi = (-laps * length_m, laps * length_m) if closed else (0.0, length_m)
     for v, d in segs:
-        if v > 0.0 and s >= hi - 1e-9 or v < 0.0 and s <= lo + 1e-9:
+        if (v > 0.0 and s >= hi - 1e-9) or (v < 0.0 and s <= lo + 1e-9):
             return t, s  # already at the end in that direction
         if d is None:  # open-ended: until an end
             if v == 0.0:
@@ -168,6 +169,7 @@ def build_path_piece(run: PathRun, *, speed_m_s: float, profile: tuple[tuple[flo
                      yaw_profile: tuple[int, float, float, float] | None, lim: Limits, acc_m_s2: float) -> PathPiece:
     """Curve, speed plan, end hold and feasibility for one run (raises ValueError when impossible)."""
     notes: list[str] = []
+    curve: Curve
     if run.kind == "circle":
         curve = Circle(center_ned_m=run.points[0], radius_m=run.radius_m, clockwise=run.clockwise,
                        start_angle_rad=run.start_bearing_rad)
@@ -182,7 +184,7 @@ def build_path_piece(run: PathRun, *, speed_m_s: float, profile: tuple[tuple[flo
         length, laps = curve.length_m, 1.0
         kappa = _max_curvature(curve, length)
         marks = _waypoint_marks(curve, pts, run.seqs, closed, length)
-    segs: list[tuple[float, float | None]] = list(profile) if profile else cruise_segments(laps * length, speed_m_s, acc_m_s2)
+    segs: list[tuple[float, float | None]] = list(profile) if profile else list(cruise_segments(laps * length, speed_m_s, acc_m_s2))
     v_peak = max(abs(v) for v, _ in segs)
     v_allow = max_path_speed(kappa, lim)
     if v_peak > v_allow:

@@ -17,7 +17,6 @@ from mission.mavlink_items import CONTROLLERS
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import DEFAULT_CHOICE
 
-
 # Altitude above home from which every landing is the commander's Land step (MPC_LAND_SPEED
 # down to touchdown): the end of a planned mission's landing, and of Land and RTL.
 LAND_FINAL_ALT_M = 2.0
@@ -40,14 +39,14 @@ class MissionParams:
     @classmethod
     def from_params(cls, get: Callable[[str], float], **override) -> MissionParams:
         ctrl = CONTROLLERS[int(get("QS_CTRL"))]  # the parameter table keeps it in range
-        values = dict(
+        values: dict[str, object] = dict(
             cruise_speed_m_s=get("MPC_XY_CRUISE"), acc_hor_m_s2=get("MPC_ACC_HOR"),
             climb_speed_m_s=get("MPC_TKO_SPEED"), descent_speed_m_s=get("MPC_Z_VEL_MAX_DN"),
             yaw_rate_rad_s=math.radians(get("MPC_YAWRAUTO_MAX")), takeoff_alt_m=get("MIS_TAKEOFF_ALT"),
             rtl_alt_m=get("RTL_RETURN_ALT"), controller=ctrl,
         )
         values.update(override)
-        return cls(**values)
+        return cls(**values)  # type: ignore[arg-type]  # each key is a field, each value of its type
 
 
 def limits_from_model(model: VehicleModel, **override) -> Limits:

@@ -75,7 +75,7 @@ class CommandService:
         return out
 
     # ---------------------------------------------------------------- handlers
-    def _arm(self, c: "_Cmd", t_us: int) -> Reply:
+    def _arm(self, c: _Cmd, t_us: int) -> Reply:
         force = c.p[1] == _FORCE_MAGIC
         if c.p[0] == 1.0:
             return self.commander.arm(t_us, force=force)
@@ -83,7 +83,7 @@ class CommandService:
             return self.commander.disarm(t_us, force=force)
         return Reply(Result.DENIED, "param1 must be 0 or 1")
 
-    def _set_mode(self, c: "_Cmd", t_us: int) -> Reply | Result:
+    def _set_mode(self, c: _Cmd, t_us: int) -> Reply | Result:
         base = int(c.p[0]) if not _nan(c.p[0]) else 0
         if not base & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return Result.DENIED
@@ -96,15 +96,15 @@ class CommandService:
             return self.commander.start_mission(t_us) if self.commander.mission else self.commander.set_mode(mode, t_us)
         return self.commander.set_mode(mode, t_us)
 
-    def _takeoff(self, c: "_Cmd", t_us: int) -> Reply:
+    def _takeoff(self, c: _Cmd, t_us: int) -> Reply:
         alt = None if _nan(c.p[6]) else c.p[6] - self.home.alt_amsl_m  # p7 is AMSL (PX4, QGC)
         return self.commander.takeoff(t_us, alt)
 
-    def _mission_start(self, c: "_Cmd", t_us: int) -> Reply:
+    def _mission_start(self, c: _Cmd, t_us: int) -> Reply:
         first = None if _nan(c.p[0]) else int(c.p[0])
         return self.commander.start_mission(t_us, first)
 
-    def _reposition(self, c: "_Cmd", t_us: int) -> Reply:
+    def _reposition(self, c: _Cmd, t_us: int) -> Reply:
         speed = None if _nan(c.p[0]) or c.p[0] <= 0 else c.p[0]
         yaw = None if _nan(c.p[3]) else math.radians(c.p[3])
         pos = None
@@ -120,22 +120,22 @@ class CommandService:
             self.commander.change_speed(speed)
         return self.commander.reposition(t_us, pos, yaw, speed)
 
-    def _change_speed(self, c: "_Cmd", t_us: int) -> Reply | Result:
+    def _change_speed(self, c: _Cmd, t_us: int) -> Reply | Result:
         if _nan(c.p[1]) or c.p[1] < 0:
             return Result.ACCEPTED  # −1 / unset: no change
         return self.commander.change_speed(c.p[1])
 
-    def _pause_continue(self, c: "_Cmd", t_us: int) -> Reply:
+    def _pause_continue(self, c: _Cmd, t_us: int) -> Reply:
         if c.p[0] == 0.0:
             return self.commander.set_mode(convert.Mode.HOLD, t_us)
         return self.commander.start_mission(t_us)
 
-    def _set_interval(self, c: "_Cmd", t_us: int) -> Result:
+    def _set_interval(self, c: _Cmd, t_us: int) -> Result:
         if _nan(c.p[0]) or _nan(c.p[1]):
             return Result.DENIED
         return self.streams.set_interval(int(c.p[0]), c.p[1], t_us)
 
-    def _get_interval(self, c: "_Cmd", t_us: int) -> Result:
+    def _get_interval(self, c: _Cmd, t_us: int) -> Result:
         if _nan(c.p[0]) or not 0 <= c.p[0] <= 0xFFFF:
             return Result.DENIED
         self._extra.append(self.streams.message_interval(int(c.p[0])))

@@ -24,11 +24,11 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from quadsitl.log.sample import tracking_errors  # noqa: E402
-from quadsitl.log.series import FlightSeries  # noqa: E402
+from quadsitl.log.sample import tracking_errors
+from quadsitl.log.series import FlightSeries
 
 FIG3_SIGNALS = ("eta12_speed_m_s", "eta12_ref_m_s", "eta21_yaw_rad", "eta21_ref_rad")
 

@@ -310,7 +310,7 @@ def read_fly_json(path: Path) -> FlightSeries:
         raise RecordingError(f"{path}: not readable JSON ({exc})") from exc
     candidates = []
     if isinstance(doc, dict) and isinstance(doc.get("series"), str):
-        candidates.append((path.parent / doc["series"]))
+        candidates.append(path.parent / doc["series"])
     candidates.append(path.with_suffix(".npz"))
     for c in candidates:
         if c.is_file():

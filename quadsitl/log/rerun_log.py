@@ -52,14 +52,6 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from quadsitl.log.sample import (
-    Batch,
-    EventDetector,
-    Record,
-    capture,
-    to_batch,
-    tracking_errors,
-)
 from quadsitl.log.reference import reference_polyline
 from quadsitl.log.rerun_layout import (  # noqa: F401 - re-exported: callers import them from here
     _CCW,
@@ -74,8 +66,17 @@ from quadsitl.log.rerun_layout import (  # noqa: F401 - re-exported: callers imp
     airframe_from,
     default_blueprint,
 )
+from quadsitl.log.sample import (
+    Batch,
+    EventDetector,
+    Record,
+    capture,
+    to_batch,
+    tracking_errors,
+)
 from quadsitl.log.series import finite_json
 from quadsitl.runtime.clock import monotonic_s, unix_time_s
+
 
 def open_recording(
     *,

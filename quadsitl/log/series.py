@@ -102,7 +102,7 @@ def series_from_batches(batches: list[Batch]) -> FlightSeries:
     return FlightSeries(
         t_s=np.concatenate([b.t_s for b in batches]),
         **{f: cat(f) for f in ARRAY_FIELDS if f != "reference_path_ned_m"},
-        controller=np.asarray(sum((b.controller for b in batches), []), dtype=str),
+        controller=np.asarray([c for b in batches for c in b.controller], dtype=str),
         signals=signals,
     )
 

@@ -174,6 +174,6 @@ def read_tlog(path: str | Path, *, dialect: Any = None) -> Iterator[tuple[int, A
     for rec in iter_records(path):
         try:
             msg = mav.decode(bytearray(rec.frame))
-        except Exception:  # pymavlink raises bare MAVError / struct.error on bad frames
+        except Exception:  # noqa: BLE001, S112 - pymavlink raises bare MAVError / struct.error on bad frames: skipped, as documented
             continue
         yield rec.t_us, msg

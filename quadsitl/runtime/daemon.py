@@ -87,7 +87,7 @@ class GuardedSource:
     def setpoint(self, t_us: int, est):
         try:
             return self.commander.setpoint(t_us, est)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.faults += 1
             log.exception("setpoint failed")
             self.commander.fault(t_us, f"{type(exc).__name__}: {exc}")
@@ -182,10 +182,9 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     from firmware_sim.simulator import Simulator
     from quadsitl.estimation.estimator import Estimator, EstimatorConfig
     from quadsitl.runtime.embedded import EmbeddedSim, Rates
+    from quadsitl.runtime.sim_params import SimWorld
     from quadsitl.runtime.stack import FlightStack
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-
-    from quadsitl.runtime.sim_params import SimWorld
     from quadsitl.world import World, load_world
 
     profile = load_vehicle_profile(cfg.profile)
@@ -284,7 +283,7 @@ class Daemon:
                     if self.commander.mode is not self._last_mode:
                         self._last_mode = self.commander.mode
                         self.rerun.mode(t_us, self.commander.mode.value)
-                except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+                except Exception:  # noqa: BLE001, S110 - logging must never stop the vehicle
                     pass
 
     def _sim_state(self, t_us: int):
@@ -370,7 +369,7 @@ class Daemon:
         if self.rerun is not None:  # the tlog has the PARAM_SET itself
             try:
                 self.rerun.text(self.es.t_us, f"param {name} = {value:g}", "INFO")
-            except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+            except Exception:  # noqa: BLE001, S110 - logging must never stop the vehicle
                 pass
 
     def _announce_params(self) -> None:
@@ -431,7 +430,7 @@ class Daemon:
         on_ground = truth.on_ground
         try:
             self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
-        except Exception as exc:  # noqa: BLE001 - see GuardedSource
+        except Exception as exc:
             log.exception("commander update failed")
             self.commander.fault(es.t_us, f"{type(exc).__name__}: {exc}")
         v = self.view
@@ -559,7 +558,7 @@ class Daemon:
                     self.tlog.write_datagram(data)
                 try:
                     replies = link.receive(data, t_us, (name, addr))
-                except Exception as exc:  # noqa: BLE001 - nothing from the network may stop the vehicle
+                except Exception as exc:
                     log.exception("error handling a datagram: %s", exc)
                     continue
                 if link.last_admission is not Admission.NONE:

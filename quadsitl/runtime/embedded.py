@@ -102,7 +102,7 @@ class EmbeddedSim:
         self._cmd = self.stack.control(t_us, sp)
 
     # ---------------------------------------------------------------- public
-    def add_observer(self, period_us: int, fn: Callable[["EmbeddedSim"], None]) -> None:
+    def add_observer(self, period_us: int, fn: Callable[[EmbeddedSim], None]) -> None:
         """Call ``fn(self)`` every ``period_us`` of simulated time, after control, before physics."""
         if period_us <= 0 or period_us % self.dt_us:
             raise ValueError(f"observer period must be a positive multiple of {self.dt_us} µs")

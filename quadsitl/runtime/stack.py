@@ -19,7 +19,7 @@ from firmware_sim.bus import (
     SensorSample,
 )
 from quadsitl.control.allocation import Allocator
-from quadsitl.control.base import ControlOutput, Controller, Setpoint, WrenchCommand
+from quadsitl.control.base import Controller, ControlOutput, Setpoint, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.estimator import Estimator

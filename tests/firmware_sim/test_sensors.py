@@ -199,7 +199,7 @@ def test_sensors_follow_a_moving_vehicle() -> None:
     sim = Simulator(p, seed=1)
     T = (1.3 * p.hover_thrust_per_rotor_n,) * 4
     last = {}
-    for k in range(2000):
+    for _ in range(2000):
         t = sim.t_us
         for sid in (SensorId.BARO, SensorId.POSITION):
             if t % sim.sensor_period_us(sid) == 0:

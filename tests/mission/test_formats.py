@@ -7,8 +7,15 @@ from pathlib import Path
 
 import pytest
 
-from mission.formats import MissionFile, MissionFormatError, load_mission, save_mission
-from mission.formats import qgc_plan, qgc_wpl, yaml_format
+from mission.formats import (
+    MissionFile,
+    MissionFormatError,
+    load_mission,
+    qgc_plan,
+    qgc_wpl,
+    save_mission,
+    yaml_format,
+)
 from mission.formats.common import renumber
 from mission.geo import GeoPoint
 from mission.mavlink_items import Cmd, Frame, MissionItem
@@ -147,7 +154,7 @@ def test_bad_wpl_names_the_line():
 
 
 def test_unknown_extension_is_refused(tmp_path):
-    with pytest.raises(MissionFormatError, match="extension '.kml'"):
+    with pytest.raises(MissionFormatError, match=r"extension '\.kml'"):
         load_mission(tmp_path / "m.kml")
 
 

@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from mission.geo import A_M, E2, GeoPoint, ecef_from_geodetic, geodetic_from_ecef, geodetic_from_ned, ned_from_geodetic
+from mission.geo import (
+    A_M,
+    E2,
+    GeoPoint,
+    ecef_from_geodetic,
+    geodetic_from_ecef,
+    geodetic_from_ned,
+    ned_from_geodetic,
+)
 
 HOMES = [GeoPoint(lat_deg=47.3977418, lon_deg=8.5455939, alt_amsl_m=488.0),
          GeoPoint(lat_deg=-33.9, lon_deg=151.2, alt_amsl_m=10.0),
@@ -37,7 +45,7 @@ def test_north_offset_matches_the_meridian_arc():
 
 def test_east_offset_and_altitude_sign():
     home = HOMES[0]
-    n, e, d = ned_from_geodetic(home.lat_deg, home.lon_deg + 1e-5, home.alt_amsl_m + 10.0, home)
+    _, e, d = ned_from_geodetic(home.lat_deg, home.lon_deg + 1e-5, home.alt_amsl_m + 10.0, home)
     nrad = A_M / math.sqrt(1 - E2 * math.sin(math.radians(home.lat_deg)) ** 2)
     assert e == pytest.approx((nrad + home.alt_amsl_m) * math.cos(math.radians(home.lat_deg)) * math.radians(1e-5), rel=1e-5)
     assert d == pytest.approx(-10.0, abs=1e-6)

@@ -9,8 +9,19 @@ import numpy as np
 import pytest
 
 from firmware_sim.schema import SchemaError
-from mission.path import (Circle, Helix, Line, MotionMode, PiecewiseProfile, PolyGraph, WaypointSpline,
-                          YawMode, frame, path_reference_from_spec, project)
+from mission.path import (
+    Circle,
+    Helix,
+    Line,
+    MotionMode,
+    PiecewiseProfile,
+    PolyGraph,
+    WaypointSpline,
+    YawMode,
+    frame,
+    path_reference_from_spec,
+    project,
+)
 
 CURVES = {
     "line": Line(origin_ned_m=(1.0, 2.0, -3.0), direction_ned=(1.0, -2.0, 0.5)),
@@ -58,11 +69,11 @@ def test_projection_is_the_closest_point_inside_the_tube(name: str) -> None:
     for _ in range(12):
         lam = rng.uniform(lo + 0.5, hi - 0.5)
         d = c.derivs(lam, 1)
-        t, n1, n2 = frame(d[1])
+        _, n1, n2 = frame(d[1])
         p = np.array(d[0]) + rng.uniform(-0.8, 0.8) * np.array(n1) + rng.uniform(-0.8, 0.8) * np.array(n2)
         pr = project(c, tuple(p))
         assert pr.in_tube
-        blam, bdist = _brute(c, p, lo - 2.0, hi + 2.0) if not c.closed else _brute(c, p, lo, hi)
+        _, bdist = _brute(c, p, lo - 2.0, hi + 2.0) if not c.closed else _brute(c, p, lo, hi)
         assert pr.dist_m == pytest.approx(bdist, abs=1e-5)
         assert pr.dist_m <= bdist + 1e-12
         # stationarity: the offset is orthogonal to the tangent

@@ -17,24 +17,24 @@ wire, never read by the flight stack. Errors are measured against the true posit
 from __future__ import annotations
 
 import math
-import struct
 import os
+import struct
 import time
 from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
-from mission.formats import load_mission  # noqa: E402
-from mission.geo import GeoPoint, ned_from_geodetic  # noqa: E402
-from mission.mavlink_items import Cmd  # noqa: E402
-from quadsitl.cli import main  # noqa: E402
-from quadsitl.guidance.mission import item_ned  # noqa: E402
+from mission.formats import load_mission
+from mission.geo import GeoPoint, ned_from_geodetic
+from mission.mavlink_items import Cmd
+from quadsitl.cli import main
+from quadsitl.guidance.mission import item_ned
 
-from .daemon_proc import DaemonProcess  # noqa: E402
-from .test_pymavlink_peer import connect  # noqa: E402
+from .daemon_proc import DaemonProcess
+from .test_pymavlink_peer import connect
 
 pytestmark = pytest.mark.peer
 ML = mavutil.mavlink

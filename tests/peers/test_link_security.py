@@ -16,13 +16,13 @@ import time
 import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
-from mission.mavlink_items import Cmd, Frame, MissionItem  # noqa: E402
-from quadsitl.link.signing import load_key, new_key_file, write_key  # noqa: E402
+from mission.mavlink_items import Cmd, Frame, MissionItem
+from quadsitl.link.signing import load_key, new_key_file, write_key
 
-from .daemon_proc import DaemonProcess, bytes_back  # noqa: E402
-from .test_pymavlink_peer import wait as _wait  # noqa: E402
+from .daemon_proc import DaemonProcess, bytes_back
+from .test_pymavlink_peer import wait as _wait
 
 pytestmark = pytest.mark.peer
 ML = mavutil.mavlink
@@ -115,9 +115,9 @@ def test_pymavlink_signing_unsigned_refused_signed_accepted_replay_and_restart(t
 
 def test_mavproxy_signing_key_passphrase(tmp_path):
     pexpect = pytest.importorskip("pexpect")
-    from .test_mavproxy_peer import _mavproxy
-
     import hashlib
+
+    from .test_mavproxy_peer import _mavproxy
 
     key_file = tmp_path / "key.hex"
     write_key(key_file, hashlib.sha256(b"correct-horse-battery").digest(), exclusive=True)  # quadsitl key new --passphrase
@@ -182,7 +182,7 @@ def test_kill_9_right_after_each_echo_or_ack_keeps_what_was_acknowledged(tmp_pat
             _hello(m)
             value = 3.0 + round_ + 0.25
             m.mav.param_set_send(m.target_system, 1, b"MPC_XY_CRUISE", value, ML.MAV_PARAM_TYPE_REAL32)
-            echo = _wait(m, "PARAM_VALUE", 3.0, lambda p: p.param_id == "MPC_XY_CRUISE" and abs(p.param_value - value) < 1e-6)
+            echo = _wait(m, "PARAM_VALUE", 3.0, lambda p, value=value: p.param_id == "MPC_XY_CRUISE" and abs(p.param_value - value) < 1e-6)
             assert echo is not None
             d.stop(sig=signal.SIGKILL)  # at once after the echo
             d.start()

@@ -40,7 +40,7 @@ async def _watch(port: int, wall_s: float, started: asyncio.Event) -> dict:
         while loop.time() < end:
             try:
                 m = await asyncio.wait_for(c._inbox.get(), 0.5)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 continue
             kind = m.get_type()
             if kind == "HEARTBEAT" and started.is_set() and not in_control:

@@ -16,9 +16,9 @@ import time
 import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
-from .daemon_proc import DaemonProcess  # noqa: E402
+from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
 ML = mavutil.mavlink

@@ -80,11 +80,11 @@ def test_quadsitl_up_world_flag(tmp_path) -> None:
     bad = _write(tmp_path, "bad.yaml", "faults: [{kind: rotor_thrust_loss, rotor_index: 9}]\n")
     cmd = [sys.executable, "-m", "quadsitl.cli", "up", "--instance", "62", "--no-boot-targets",
            "--speed", "max", "--duration", "0.5", "--log-level", "ERROR"]
-    r = subprocess.run(cmd + ["--world", str(bad)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(cmd + ["--world", str(bad)], capture_output=True, text=True, timeout=60, check=False)
     assert r.returncode == 2
     assert f"{bad}: faults[0].rotor_index: must be in [0, 3]" in r.stderr
     good = _write(tmp_path, "good.yaml", WORLD)
-    r = subprocess.run(cmd + ["--world", str(good)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(cmd + ["--world", str(good)], capture_output=True, text=True, timeout=60, check=False)
     assert r.returncode == 0, r.stderr
     assert "stopped at t=0.5 s" in r.stdout
 

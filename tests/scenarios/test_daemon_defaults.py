@@ -10,8 +10,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import pytest
-
 from mission.formats import load_mission
 from mission.mavlink_items import Cmd
 from quadsitl.commander.state import ItemReached, MissionState

@@ -16,7 +16,7 @@ EXAMPLES = ROOT / "mission" / "examples"
 def _fly(name: str, *extra: str) -> dict:
     proc = subprocess.run(
         [sys.executable, "-m", "quadsitl.cli", "fly", str(EXAMPLES / name), "--json", *extra],
-        capture_output=True, text=True, timeout=120, cwd=ROOT,
+        capture_output=True, text=True, timeout=120, cwd=ROOT, check=False,
     )
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)

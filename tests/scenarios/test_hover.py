@@ -27,7 +27,7 @@ def _fly(name: str, **overrides) -> tuple[dict, object]:
 def test_hover_takes_off_from_the_ground_and_holds() -> None:
     # Given the vehicle resting on the ground, when the PID is asked to hover 2 m up,
     # then it lifts off and holds the point (GPS noise, light wind) without crashing.
-    metrics, flight = _fly("hover.yaml")
+    metrics, _ = _fly("hover.yaml")
     assert metrics["crashed"] is False
     assert metrics["rms_pos_err_m"] < 0.5
     assert abs(metrics["final_pos_ned_m"][2] - (-2.0)) < 0.6

@@ -37,7 +37,7 @@ def _fly(name: str):
 
 
 def test_tfl_paper_converges_to_the_path_stops_and_reverses() -> None:
-    metrics, t, lam, speed, speed_ref, yaw, yaw_ref, status = _fly("tfl-paper.yaml")
+    metrics, t, lam, speed, _, yaw, yaw_ref, status = _fly("tfl-paper.yaml")
     assert metrics["crashed"] is False
     assert metrics["max_transverse_err_m"] < 4e-4  # after convergence (metrics_after_s = 15); measured 1.3e-4 m
     assert metrics["rms_yaw_err_rad"] < 0.02  # measured 0.0063
@@ -57,7 +57,7 @@ def test_tfl_paper_converges_to_the_path_stops_and_reverses() -> None:
 
 
 def test_tfl_circle_flies_laps_at_constant_speed_facing_the_tangent() -> None:
-    metrics, t, lam, speed, *_ = _fly("tfl-circle.yaml")
+    metrics, t, lam, _, *_ = _fly("tfl-circle.yaml")
     assert metrics["crashed"] is False
     assert metrics["rms_transverse_err_m"] < 0.002  # measured 0.69 mm
     assert metrics["rms_speed_err_m_s"] < 0.006  # measured 0.0021 m/s

@@ -179,8 +179,8 @@ class GpiController:
         self.gov_a = tuple((w**4, 4.0 * w**3, 6.0 * w**2, 4.0 * w) for w in (ws, wf))
         self.n_anchors = 0
         self._reset(0.0)
-        self._fix_t_us = None
-        self._fix_gaps_us = []
+        self._fix_t_us: int | None = None
+        self._fix_gaps_us: list[int] = []
         self._on_slow = slow_fix is not None
         self._last_thrust = 0.0
 
@@ -201,8 +201,8 @@ class GpiController:
         self.gov: list[list[float]] | None = None
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
-        self._fix_t_us: int | None = None
-        self._fix_gaps_us: list[int] = []
+        self._fix_t_us = None
+        self._fix_gaps_us = []
         self._on_slow = self.slow_fix is not None  # until the fixes prove fast: the safe side
         self._last_thrust = max(thrust_n, 0.0)
         if self.slow_fix is not None:
@@ -578,7 +578,7 @@ class GpiController:
             n = [ps[r][0] * g[0] + ps[r][1] * g[1] + ps[r][2] * g[2] + ps[r][3] * g[3] for r in range(4)]
             n += [pf[r][0] * g[4] + pf[r][1] * g[5] + pf[r][2] * g[6] + pf[r][3] * g[7] for r in range(4)]
             gov[i] = n
-            big = max(big, max(map(abs, n)))
+            big = max(big, *map(abs, n))
         if big < 1e-9:
             self.gov = None
 

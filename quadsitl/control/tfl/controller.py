@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from firmware_sim.rotations import quat_mul, quat_from_euler, quat_to_dcm
+from firmware_sim.rotations import quat_from_euler, quat_mul, quat_to_dcm
 from mission.paths.projection import G_MARGIN, project
 from mission.paths.reference import MotionMode, PathReference
 from mission.reference import FlatReference
@@ -195,7 +195,9 @@ class TflController:
         w = est.rate_frd_rad_s
         a = [-(self._hold_kp * sgn * qe[i + 1] + self._hold_kd * w[i]) for i in range(3)]
         J = self._J
-        tau = tuple(J[i][0] * a[0] + J[i][1] * a[1] + J[i][2] * a[2] for i in range(3))
+        tau = (J[0][0] * a[0] + J[0][1] * a[1] + J[0][2] * a[2],
+               J[1][0] * a[0] + J[1][1] * a[1] + J[1][2] * a[2],
+               J[2][0] * a[0] + J[2][1] * a[1] + J[2][2] * a[2])
         r22 = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
         # hover thrust, with vertical-speed damping so the hold neither climbs nor sinks away
         thrust = self._m * (self._g + _HOLD_KV * est.vel_ned_m_s[2]) / max(r22, 0.5)

@@ -41,6 +41,7 @@ import math
 
 from mission.paths.reference import YawMode
 
+
 def _mul(a, b, n=5):
     """Truncated product of two jets (coefficient lists) to ``n`` coefficients (4 or 5)."""
     a0, a1, a2, a3 = a[0], a[1], a[2], a[3]

@@ -13,7 +13,13 @@ from pathlib import Path
 
 import pytest
 
-from quadsitl.campaign.results import UNREPEATABLE, ResultsWriter, columns_for, load_rows, read_journal
+from quadsitl.campaign.results import (
+    UNREPEATABLE,
+    ResultsWriter,
+    columns_for,
+    load_rows,
+    read_journal,
+)
 from quadsitl.campaign.runner import Backend, ray_rows, run_flights, task_payload
 from quadsitl.campaign.sampler import flights
 from quadsitl.campaign.spec import load_campaign
@@ -129,7 +135,7 @@ def _interrupt_after_two_rows(campaign: Path, out: Path, backend: list[str]) -> 
     does) once two rows are on disk; it must stop with exit 130. Returns its stderr."""
     proc = subprocess.Popen([sys.executable, "-m", "quadsitl.cli", "campaign", str(campaign), "--out", str(out),
                              "--no-plots", *backend], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, preexec_fn=_sigint_default)
+                            start_new_session=True, preexec_fn=_sigint_default)  # noqa: PLW1509 - only signal() runs there
     journal = out / "rows.jsonl"
     deadline = time.monotonic() + 180
     while time.monotonic() < deadline and proc.poll() is None:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from quadsitl.campaign.sampler import flights
-from quadsitl.campaign.spec import CampaignError, load_campaign, parse_key_path, parse_draw
+from quadsitl.campaign.spec import CampaignError, load_campaign, parse_draw, parse_key_path
 from quadsitl.cli import main
 
 from .conftest import TINY, write_campaign

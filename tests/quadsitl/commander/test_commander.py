@@ -15,7 +15,15 @@ from mission.geo import GeoPoint
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.motion import S_ACC_PEAK, S_VEL_PEAK, Descend, Limits, Move
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.state import TRANSITIONS, LandedState, MissionState, Mode, Need, Result, check_transition
+from quadsitl.commander.state import (
+    TRANSITIONS,
+    LandedState,
+    MissionState,
+    Mode,
+    Need,
+    Result,
+    check_transition,
+)
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 
@@ -148,8 +156,8 @@ def test_geofence_breach_holds():
 
 
 def test_mission_without_model_flies_items_and_reports_progress():
-    from mission.mavlink_items import item_from_wire
     from mission.geo import geodetic_from_ned
+    from mission.mavlink_items import item_from_wire
 
     v = Perfect()
     c = v.c

@@ -125,7 +125,7 @@ def test_integrators_remove_a_model_error() -> None:
     loop.plant.disturbance_force_ned = (0.0, 1.0, 0.0)
     loop.run(12.0, HOVER)
     assert math.dist(loop.plant.pos, (0.0, 0.0, -2.0)) < 0.005
-    ivx, ivy, ivz = loop.ctrl.velocity_integrator_m_s2
+    _, ivy, ivz = loop.ctrl.velocity_integrator_m_s2
     # the integrators hold exactly the missing accelerations (in the model's mass)
     assert ivz == pytest.approx(-0.15 * MODEL.gravity_m_s2 / 1.15 * 1.15, rel=0.05)
     assert ivy == pytest.approx(-1.0 / (1.15 * MODEL.mass_kg) * 1.15, rel=0.05)

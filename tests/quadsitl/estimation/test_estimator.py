@@ -238,7 +238,7 @@ def test_config_loads_through_the_schema_with_key_path_errors() -> None:
     assert cfg.att_kp == 0.8 and not cfg.use_baro
     with pytest.raises(SchemaError, match="estimator: baro_std_m: must be > 0"):
         from_mapping(EstimatorConfig, {"baro_std_m": -1.0}, "estimator")
-    with pytest.raises(SchemaError, match="estimator.att_kpp"):
+    with pytest.raises(SchemaError, match=r"estimator\.att_kpp"):
         from_mapping(EstimatorConfig, {"att_kpp": 1.0}, "estimator")
 
 

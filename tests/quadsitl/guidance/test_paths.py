@@ -19,7 +19,7 @@ PTS = ((0.0, 0.0, -3.0), (5.0, 2.0, -3.0), (10.0, 0.0, -3.5), (15.0, -3.0, -3.0)
 def brute_arc(curve, lam_end, n=20000):
     lam0 = curve.param_range[0]
     lams = np.linspace(lam0, lam_end, n)
-    pts = np.array([curve.derivs(l, 0)[0] for l in lams])
+    pts = np.array([curve.derivs(lam, 0)[0] for lam in lams])
     return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
 
 
@@ -29,8 +29,8 @@ def test_waypoint_marks_are_the_arc_length_to_each_waypoint():
     curve = piece.curve
     # brute force: densest sample nearest to each waypoint, arc length by polyline
     lams = np.linspace(*curve.param_range, 4001)
-    samples = np.array([curve.derivs(l, 0)[0] for l in lams])
-    for (seq, t), p in zip(piece.reached, PTS):
+    samples = np.array([curve.derivs(lam, 0)[0] for lam in lams])
+    for (_, t), p in zip(piece.reached, PTS):
         k = int(np.argmin(np.linalg.norm(samples - np.array(p), axis=1)))
         assert np.linalg.norm(samples[k] - p) < 0.02  # the spline passes through its waypoints
         s_brute = brute_arc(curve, lams[k])
@@ -92,12 +92,12 @@ def test_circle_curvature_slows_the_speed_to_the_tilt_limit():
 
 
 def test_max_curvature_agrees_with_menger_curvature_of_dense_samples():
-    from quadsitl.guidance.paths import _max_curvature
     from mission.path import WaypointSpline
+    from quadsitl.guidance.paths import _max_curvature
 
     curve = WaypointSpline(waypoints_ned_m=PTS)
     lams = np.linspace(*curve.param_range, 20001)
-    p = np.array([curve.derivs(l, 0)[0] for l in lams])
+    p = np.array([curve.derivs(lam, 0)[0] for lam in lams])
     a, b, c = p[:-2], p[1:-1], p[2:]
     ab, bc, ca = (np.linalg.norm(x, axis=1) for x in (b - a, c - b, a - c))
     area2 = np.linalg.norm(np.cross(b - a, c - a), axis=1)

@@ -141,13 +141,13 @@ def test_spline_path_respects_curvature_against_tilt():
     assert any("curvature" in n for n in plan.statustexts)
     v_allow = math.sqrt(9.81 * math.tan(LIM.usable_tilt_rad) * 2.0)
     assert plan.report.peak_speed_m_s == pytest.approx(v_allow, rel=1e-6)
-    ctrl, ref = plan.setpoint(dict(plan.reached)[0] + 8.0)
+    ctrl, _ = plan.setpoint(dict(plan.reached)[0] + 8.0)
     assert ctrl in ("tfl", "gpi")
 
 
 def test_circle_is_refused_when_gpi_is_chosen():
     items = [do(0, Cmd.USER_4_CONTROLLER, 1.0), local(1, Cmd.USER_1_PATH_CIRCLE, 0.0, 0.0, 3.0, param1=2.0)]
-    with pytest.raises(PlanError, match="path controller.*USER_4 chose gpi"):
+    with pytest.raises(PlanError, match=r"path controller.*USER_4 chose gpi"):
         plan_mission(items, home=HOME, limits=LIM)
     with pytest.raises(PlanError, match="QS_CTRL chose gpi"):
         plan_mission([dataclasses.replace(items[1], seq=0)], home=HOME, limits=LIM,

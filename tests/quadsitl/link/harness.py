@@ -58,7 +58,7 @@ class Wire:
         self.vehicle = HandVehicle(self.commander, estimate=rest_estimate())
         self.stored: list[tuple] = []
         self.link = LinkCore(self.vehicle, self.params, system_id=system_id,
-                             on_mission=lambda items: self.stored.append(items), **link_options)
+                             on_mission=self.stored.append, **link_options)
         self.client = M.MAVLink(None, srcSystem=255, srcComponent=190)
         self.client.robust_parsing = True
         self.t_us = 0

@@ -54,7 +54,7 @@ def test_boot_target_peers_and_expiry():
             assert len(ep.drain(100)) == 5 and ep.overflow == 5
             # a flooding peer does not delay another one: draining takes one per peer in turn
             flood = _sock()
-            for i in range(5):
+            for _ in range(5):
                 flood.sendto(b"junk", ("127.0.0.1", gcs_port))
             peer.sendto(b"legit", ("127.0.0.1", api_port))
             await asyncio.sleep(0.1)

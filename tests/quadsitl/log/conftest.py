@@ -9,8 +9,8 @@ signals with analytic values, so a reader can be checked against the formula.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import pytest
 

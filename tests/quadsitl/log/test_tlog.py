@@ -32,7 +32,7 @@ def test_every_message_written_is_read_back_by_pymavlink(tmp_path):
     path = tmp_path / "flight.tlog"
     sent = []
     with TlogWriter(path, flush_interval_s=0.01) as w:
-        for k in range(100):
+        for _ in range(100):
             for sysid in (1, 255):
                 for frame in _pack(_messages(), sysid):
                     w.write(frame, t_us=1_700_000_000_000_000 + 1000 * len(sent))

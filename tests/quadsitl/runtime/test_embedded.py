@@ -76,7 +76,7 @@ def test_rates_of_controller_and_sensors_over_one_second() -> None:
 def test_a_command_acts_from_the_tick_it_was_computed() -> None:
     # Given thrust well above the weight, the vehicle must leave the ground in the first
     # physics steps (lag permitting), not one controller period late.
-    es, ctrl, _, profile = _build(2.0 * 1.5 * 9.80665)
+    es, _, _, _ = _build(2.0 * 1.5 * 9.80665)
     es.run_until(200_000)
     assert es.truth.pos_ned_m[2] < -0.01
 
@@ -95,7 +95,7 @@ def test_engage_once_and_again_after_rearm() -> None:
 
 def test_switching_controllers_engages_the_new_one_with_the_current_thrust() -> None:
     other = ConstantThrust(12.0)
-    es, ctrl, src, _ = _build(10.0, other=other)
+    es, _, src, _ = _build(10.0, other=other)
     es.run_until(100_000)
     src.controller = "other"
     es.run_until(110_000)

@@ -66,7 +66,7 @@ class Gcs:
             if self.d._announce:
                 names, self.d._announce = self.d._announce, []
                 self._take(self.d.link.encode([self.d.link.params.value_msg(self.d.params.index_of(n)) for n in names]))
-            w, x, y, z = self.es.truth.q_ned_frd
+            _, x, y, _ = self.es.truth.q_ned_frd
             self.max_tilt_deg = max(self.max_tilt_deg, math.degrees(math.acos(min(1.0, 1.0 - 2.0 * (x * x + y * y)))))
             self.events += self.d.es.sim.drain_events()
 

@@ -8,7 +8,7 @@ first-order motor lag, optional external force. Numbers are the Iris profile's (
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from firmware_sim.rotations import quat_mul, quat_normalize, quat_rotate, quat_to_euler
 from quadsitl.control.allocation import Allocator

@@ -15,7 +15,7 @@ from mission.reference import FlatReference
 from quadsitl.control.gpi import make
 
 sys.path.insert(0, str(Path(__file__).parent))
-from plant import Plant, iris_model  # noqa: E402
+from plant import Plant, iris_model
 
 DT = 0.002
 POLES_XY_BAD_INJ = [[-1.0, 0.0]] * 7  # seven poles for the 5th-order injected loop
@@ -71,7 +71,7 @@ def _pack(plant, ctrl, q0):
     s = plant.s
     dq = quat_mul((q0[0], -q0[1], -q0[2], -q0[3]), s.q)
     rv = [2.0 * math.copysign(1.0, dq[0]) * c for c in dq[1:]]
-    return np.array([*s.pos, *s.vel, *rv, *s.w, ctrl.u, ctrl.du, *sum(ctrl.xc, []), *ctrl.w_ref])
+    return np.array([*s.pos, *s.vel, *rv, *s.w, ctrl.u, ctrl.du, *(v for row in ctrl.xc for v in row), *ctrl.w_ref])
 
 
 def _unpack(x, plant, ctrl, q0):
@@ -149,7 +149,12 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injecte
 
 def test_tustin_moves_the_poles_and_pole_matching_does_not():
     """Why the default is pole-matched: the 7th-order loop is too sensitive for Tustin."""
-    from quadsitl.control.gpi.design import AxisPoles, Discretisation, design_axis, sampled_closed_loop
+    from quadsitl.control.gpi.design import (
+        AxisPoles,
+        Discretisation,
+        design_axis,
+        sampled_closed_loop,
+    )
 
     axis = AxisPoles(poles=tuple(tuple(p) for p in POLES_XY))
     want = np.sort_complex(np.array([complex(*p) for p in POLES_XY]))

@@ -14,7 +14,7 @@ from quadsitl.control.base import ControlStatus
 from quadsitl.control.gpi import make
 
 sys.path.insert(0, str(Path(__file__).parent))
-from plant import Plant, iris_model  # noqa: E402
+from plant import Plant, iris_model
 
 DT = 0.002
 

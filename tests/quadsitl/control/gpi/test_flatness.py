@@ -68,7 +68,7 @@ def test_invert_is_the_inverse_of_n_and_b(s):
 
 def test_zero_yaw_reduces_to_the_unrotated_map():
     s = next(_random_states(1, seed=9))
-    n0, b0 = n_and_b(M, s["u"], s["du"], s["th"], s["ph"], 0.0, s["dth"], s["dph"], 0.0, 0.0)
+    n0, _ = n_and_b(M, s["u"], s["du"], s["th"], s["ph"], 0.0, s["dth"], s["dph"], 0.0, 0.0)
     # ψ = ψ̇ = τψ = 0: N = (1/m)[d | u d_θ | u d_φ] (the paper's eq. 32 structure)
     st, ct, sp, cp = math.sin(s["th"]), math.cos(s["th"]), math.sin(s["ph"]), math.cos(s["ph"])
     expect = np.array([[st * cp, s["u"] * ct * cp, -s["u"] * st * sp],

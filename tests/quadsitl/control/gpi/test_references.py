@@ -44,7 +44,7 @@ def test_derivatives_match_finite_differences(name):
         ]
         for f, d in chain:
             for i in range(3):
-                fd = _fd(lambda s: f(s)[i], t, h)
+                fd = _fd(lambda s, f=f, i=i: f(s)[i], t, h)
                 assert fd == pytest.approx(d[i], rel=1e-5, abs=1e-6), (name, t, i)
         yaw_fd = _fd(lambda s: math.sin(traj.sample(s).yaw_rad), t, h) / math.cos(r.yaw_rad)
         assert yaw_fd == pytest.approx(r.yaw_rate_rad_s, rel=1e-5, abs=1e-6)

@@ -10,7 +10,16 @@ import pytest
 
 from firmware_sim.rotations import quat_from_euler
 from firmware_sim.schema import SchemaError
-from mission.path import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile, YawCommand, YawMode
+from mission.path import (
+    Circle,
+    Line,
+    MotionCommand,
+    MotionMode,
+    PathReference,
+    PiecewiseProfile,
+    YawCommand,
+    YawMode,
+)
 from mission.reference import FlatReference
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.model import RotorModel, VehicleModel

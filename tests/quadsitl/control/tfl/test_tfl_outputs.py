@@ -40,7 +40,7 @@ YAWS = {
 
 
 def _field(x: np.ndarray, u: np.ndarray, drag=None) -> np.ndarray:
-    p, v, q, w, T, Td = x[0:3], x[3:6], x[6:10], x[10:13], x[13], x[14]
+    v, q, w, T, Td = x[3:6], x[6:10], x[10:13], x[13], x[14]
     R = np.array(quat_to_dcm(tuple(q)))
     dv = np.array([0.0, 0.0, G]) - (T / M) * R[:, 2]
     if drag is not None:
@@ -50,13 +50,13 @@ def _field(x: np.ndarray, u: np.ndarray, drag=None) -> np.ndarray:
     return np.concatenate([v, dv, dq, dw, [Td, u[0]]])
 
 
-def _outputs(path, yaw, x: np.ndarray, guess: float, drag=None):
+def _outputs(path, yaw, x: np.ndarray, guess: float, drag=None, inertia=(JT, JINVT)):
     q = quat_normalize(tuple(x[6:10]))
     p = tuple(x[0:3])
     pr = project(path, p, guess)
     s0 = path.arc_length(pr.lam)
     return evaluate(path, pr.lam, pr.g_lam, s0, p, tuple(x[3:6]), quat_to_dcm(q), tuple(x[10:13]),
-                    float(x[13]), float(x[14]), M, G, JT, JINVT, yaw, drag), pr.lam
+                    float(x[13]), float(x[14]), M, G, *inertia, yaw, drag), pr.lam
 
 
 def _chains(out):
@@ -123,19 +123,14 @@ def _state_on_path(path, lam: float, roll: float, pitch: float, yaw: float, T: f
 @pytest.mark.parametrize("lam", [-2.0, 0.0, 3.3, 7.5, 12.0, 25.0])
 def test_decoupling_determinant_has_the_form_of_eq13_on_the_paper_curve(lam: float) -> None:
     # Given the paper's curve, diagonal inertia, a state on the path
-    global JT, JINVT
     Jd = (1.0, 1.1, 0.9)
-    saved = JT, JINVT
-    JT = ((Jd[0], 0.0, 0.0), (0.0, Jd[1], 0.0), (0.0, 0.0, Jd[2]))
-    JINVT = ((1 / Jd[0], 0.0, 0.0), (0.0, 1 / Jd[1], 0.0), (0.0, 0.0, 1 / Jd[2]))
-    try:
-        roll, pitch, T = 0.3, -0.2, 10.5
-        x = _state_on_path(PAPER, lam, roll, pitch, 0.7, T)
-        out, _ = _outputs(PAPER, YAWS["sine"], x, None)
-        D = np.array(out[5])
-        grads = np.array(out[6][4])
-    finally:
-        JT, JINVT = saved
+    jt = ((Jd[0], 0.0, 0.0), (0.0, Jd[1], 0.0), (0.0, 0.0, Jd[2]))
+    jinvt = ((1 / Jd[0], 0.0, 0.0), (0.0, 1 / Jd[1], 0.0), (0.0, 0.0, 1 / Jd[2]))
+    roll, pitch, T = 0.3, -0.2, 10.5
+    x = _state_on_path(PAPER, lam, roll, pitch, 0.7, T)
+    out, _ = _outputs(PAPER, YAWS["sine"], x, None, inertia=(jt, jinvt))
+    D = np.array(out[5])
+    grads = np.array(out[6][4])
     # When: eq. 13 in our frames (torque inputs, so no L²): det D = −(c_φ/c_θ) T² det[∇α; ∇π₁]/(m³ IxIyIz)
     det = np.linalg.det(D)
     expected = -(math.cos(roll) / math.cos(pitch)) * T**2 * np.linalg.det(grads) / (M**3 * np.prod(Jd))

@@ -152,6 +152,7 @@ class Codec:
     def encode(self, msg: mavlink.MAVLink_message) -> bytes:
         mav = self.tx
         if mav.signing.sign_outgoing:
+            assert self.verifier is not None  # a key comes with its verifier (see set_key's callers)
             mav.signing.timestamp = self.verifier.next_timestamp()
         buf = msg.pack(mav)
         mav.seq = (mav.seq + 1) % 256

@@ -32,6 +32,7 @@ import asyncio
 import collections
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 Addr = tuple[str, int]
 
@@ -118,9 +119,9 @@ class UdpEndpoint:
         self._loop = asyncio.get_running_loop()
         for link in self.links:
             transport, _ = await self._loop.create_datagram_endpoint(
-                lambda link=link: _Protocol(self, link), local_addr=(self.bind_host, link.port)
+                partial(_Protocol, self, link), local_addr=(self.bind_host, link.port)
             )
-            link.transport = transport  # type: ignore[assignment]
+            link.transport = transport
 
     def close(self) -> None:
         for link in self.links:

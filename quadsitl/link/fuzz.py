@@ -88,7 +88,7 @@ class FrameFuzzer:
         """A message of ``cls`` (default: any of the dialect) with random field values."""
         cls = cls or self.rng.choice(self.messages)
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
-        args = []
+        args: list[object] = []
         for name, ftype in zip(cls.fieldnames, cls.fieldtypes):
             f = _FMT[ftype]
             n = lengths.get(name, 0)
@@ -142,10 +142,10 @@ class FrameFuzzer:
         if kind == "multi":
             return kind, b"".join(self.frame() for _ in range(r.randrange(2, 4)))[:1024]
         if kind == "bitflip":
-            f = bytearray(self.frame())
-            if f:
-                f[r.randrange(len(f))] ^= 1 << r.randrange(8)
-            return kind, bytes(f)
+            flipped = bytearray(self.frame())
+            if flipped:
+                flipped[r.randrange(len(flipped))] ^= 1 << r.randrange(8)
+            return kind, bytes(flipped)
         if kind == "truncated":
             f = self.frame()
             return kind, f[: r.randrange(max(len(f), 1))]

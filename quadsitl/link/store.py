@@ -21,6 +21,7 @@ import tempfile
 import threading
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from mission.mavlink_items import (
     MissionItem,
@@ -64,7 +65,7 @@ def atomic_write_json(path: Path, data: object) -> None:
         pass  # not every filesystem lets a directory be fsynced
 
 
-def _read(path: Path) -> tuple[object | None, str | None]:
+def _read(path: Path) -> tuple[dict[str, Any] | None, str | None]:
     if not path.exists():
         return None, None
     try:
@@ -109,7 +110,7 @@ class StateStore:
             for i, fields in enumerate(raw):
                 if not isinstance(fields, dict):
                     raise MissionItemError(1, f"item {i} is not a mapping")
-                f = {k: (math.nan if v is None else v) for k, v in fields.items()}
+                f: dict[str, Any] = {k: (math.nan if v is None else v) for k, v in fields.items()}
                 items.append(item_from_wire(**f, int_encoded=True))
             validate_items(items)
         except (MissionItemError, TypeError, ValueError) as exc:

@@ -8,7 +8,8 @@ against the importing module, and ``from pkg import mod`` counts as importing ``
 
 From the standard library the pure layers get ``PURE_STDLIB``: all of it except the modules
 that do I/O on the loop's behalf, run things concurrently, read a clock, draw randomness or
-configure logging (``EFFECTFUL_STDLIB``); the edges get all of it.
+configure logging (``EFFECTFUL_STDLIB``); the edges get all of it (the link all but asyncio
+and sockets, which are ``link/endpoint.py``'s).
 
 The second rule: only ``quadsitl/runtime/clock.py`` reads the wall clock (``time.time``,
 ``time.monotonic``, ``time.perf_counter``, ``datetime.now``, ... called or passed as a
@@ -83,7 +84,9 @@ MISSION = Layer(
 )
 # mavlink_items.py converts to the wire: pymavlink's enum constants only.
 MISSION_ITEMS = MISSION.plus("mission items", "pymavlink.dialects")
-MISSION_CLIENT = MISSION.plus("ground client", "mission.client", "pymavlink", "asyncio", "socket", "time")
+MISSION_CLIENT = MISSION.plus(
+    "ground client", "mission.client", "pymavlink", "asyncio", "socket", "time",
+)
 CORE = Layer(
     "pure core",
     PURE_STDLIB | {"numpy", "scipy", "mission", *SIM_LEAVES, *CORE_PACKAGES},
@@ -177,7 +180,8 @@ def imports(path: Path, root: Path = ROOT) -> set[str]:
                 source = ".".join(base + ([node.module] if node.module else []))
             else:
                 source = node.module or ""
-            subs = [f"{source}.{a.name}" for a in node.names if _is_ours(f"{source}.{a.name}", root)]
+            subs = [f"{source}.{a.name}" for a in node.names]
+            subs = [s for s in subs if _is_ours(s, root)]
             names.update(subs)
             if len(subs) < len(node.names):
                 names.add(source)
@@ -244,6 +248,15 @@ def test_only_the_clock_reads_the_wall_clock(path: Path) -> None:
     )
 
 
+def test_every_layer_key_covers_a_module() -> None:
+    # after a move, the old key must go (or follow the module): a stale one would wait
+    # silently for a new module of that name
+    names = [module_name(p) for p in _product_modules()]
+    for key in LAYERS:
+        prefix = key[:-1] if key.endswith("*") else key
+        assert any(n.startswith(prefix) for n in names), f"LAYERS key {key!r} covers no module"
+
+
 def test_wall_clock_readers_exist() -> None:
     # A stale entry would hide nothing today but invites a wrong one tomorrow.
     for name in WALL_CLOCK_READERS:
@@ -304,7 +317,8 @@ def _plant_siblings(root: Path) -> None:
     # the modules the planted imports name, so `from pkg import mod` is known as a module
     for rel in ("quadsitl/params.py", "quadsitl/link/codec.py", "quadsitl/runtime/daemon.py",
                 "quadsitl/campaign/runner.py", "quadsitl/cli_fly.py", "quadsitl/cli/fly.py",
-                "firmware_sim/rigid_body.py", "firmware_sim/simulator.py", "mission/client/upload.py"):
+                "firmware_sim/rigid_body.py", "firmware_sim/simulator.py",
+                "mission/client/upload.py"):
         if not (root / rel).exists():
             _plant(root, rel, "")
 
@@ -341,7 +355,8 @@ def test_layer_checker_resolves_relative_imports(tmp_path: Path) -> None:
     }
     assert layer_violations(path, tmp_path) == ["quadsitl.link.codec", "quadsitl.runtime.daemon"]
     # in a package's __init__, `.` is the package itself
-    init = _plant(tmp_path, "quadsitl/control/__init__.py", "from .model import M\nfrom .. import params\n")
+    init = _plant(tmp_path, "quadsitl/control/__init__.py",
+                  "from .model import M\nfrom .. import params\n")
     assert imports(init, tmp_path) == {"quadsitl.control.model", "quadsitl.params"}
     beyond = _plant(tmp_path, "mission/bad.py", "from ... import x\n")
     assert layer_violations(beyond, tmp_path) == ["..."]

@@ -99,7 +99,7 @@ LINK = CORE.plus(
 LINK_ENDPOINT = LINK.plus("link endpoint", "asyncio", "socket")
 # What turns files into a flight: the scenario and world files, built on the whole simulator.
 SCENARIO = CORE.plus("scenario", "firmware_sim", "quadsitl.scenario", "quadsitl.world")
-LOG = LINK.plus("log", *STDLIB, "rerun", "matplotlib", "pyarrow", "quadsitl.log")
+LOG = LINK.plus("log", *STDLIB, "rerun", "matplotlib", "pyarrow", "tqdm", "quadsitl.log")
 RUNTIME = SCENARIO.plus(
     "runtime", *STDLIB, "pymavlink", "rerun", "quadsitl.link", "quadsitl.log", "quadsitl.runtime",
 )

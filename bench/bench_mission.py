@@ -25,16 +25,16 @@ from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.simulator import Simulator
 from mission.formats import load_mission
 from mission.geo import GeoPoint
-from mission.path import PathReference, project
+from mission.paths import PathReference, project
 from quadsitl.control.base import Setpoint
 from quadsitl.control.registry import make_controller
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.guidance.mission import MissionParams, limits_from_model, plan_mission
 from quadsitl.params import ParamTable
-from quadsitl.runtime.daemon import vehicle_controller_profile
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.runtime.wiring import vehicle_controller_profile
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "mission" / "examples" / "missions"
 HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)

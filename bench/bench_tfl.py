@@ -13,7 +13,7 @@ import sys
 import time
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
-from mission.path import (
+from mission.paths import (
     Circle,
     MotionCommand,
     MotionMode,

@@ -2,7 +2,7 @@
 
 Pure core: no I/O here. The MAVLink parameter service (``quadsitl.link.params``) serves this
 table on the wire (PARAM_VALUE, PARAM_SET with bytewise-encoded integers, PX4 convention) and
-``quadsitl.link.store`` persists it atomically in ``--state-dir``.
+``quadsitl.runtime.persistence`` persists it atomically in ``--state-dir``.
 
 Names the real clients touch keep their PX4 names (MIS_TAKEOFF_ALT, MPC_XY_CRUISE,
 RTL_RETURN_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, GF_*); quadsitl's own are prefixed ``QS_``.
@@ -57,8 +57,6 @@ class ParamSpec:
             raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
 
 
-CONTROLLER_NAMES: tuple[str, ...] = CONTROLLERS  # index = QS_CTRL / QS_CTRL_GND value
-
 _I, _F = ParamType.INT32, ParamType.REAL32
 
 
@@ -68,8 +66,8 @@ def _p(name: str, t: ParamType, default: float, lo: float, hi: float, unit: str,
 
 PARAMS: tuple[ParamSpec, ...] = (
     # --- controller choice and limits
-    _p("QS_CTRL", _I, 0, 0, 3, "", "Controllers: 0=pid, 1=gpi, 2=tfl (+waypoint paths), 3=paper (gpi trajectories, tfl paths)"),
-    _p("QS_CTRL_GND", _I, 0, 0, 3, "", "Take-off/landing controller: 0=pid, 1..3=gpi"),
+    _p("QS_CTRL", _I, 0, 0, len(CONTROLLERS) - 1, "", "Controllers: 0=pid, 1=gpi, 2=tfl (+waypoint paths), 3=paper (gpi trajectories, tfl paths)"),
+    _p("QS_CTRL_GND", _I, 0, 0, len(CONTROLLERS) - 1, "", "Take-off/landing controller: 0=pid, 1..3=gpi"),
     _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
     # --- controller gains and limits (passed to the controllers' config, see CONTROLLER_GAINS)
     _p("QS_PID_POS_P_XY", _F, 1.0, 0.1, 10.0, "1/s", "pid: horizontal position gain"),
@@ -263,4 +261,4 @@ class ParamTable:
 
     def controller_choice(self, name: str = "QS_CTRL") -> str:
         """The controller choice of ``QS_CTRL`` (or ``QS_CTRL_GND``): pid, gpi, tfl or paper."""
-        return CONTROLLER_NAMES[self.get_int(name)]
+        return CONTROLLERS[self.get_int(name)]  # numbered as on the wire

@@ -94,12 +94,14 @@ CORE = Layer(
 )
 LINK = CORE.plus(
     "link", *(STDLIB - {"asyncio", "socket", "selectors"}), "pymavlink", "quadsitl.link",
-    "quadsitl.runtime.clock",
 )
 LINK_ENDPOINT = LINK.plus("link endpoint", "asyncio", "socket")
 # What turns files into a flight: the scenario and world files, built on the whole simulator.
 SCENARIO = CORE.plus("scenario", "firmware_sim", "quadsitl.scenario", "quadsitl.world")
-LOG = LINK.plus("log", *STDLIB, "rerun", "matplotlib", "pyarrow", "tqdm", "quadsitl.log")
+# the logging edge takes wall time from the clock, a leaf of the runtime
+LOG = LINK.plus(
+    "log", *STDLIB, "rerun", "matplotlib", "pyarrow", "tqdm", "quadsitl.log", "quadsitl.runtime.clock",
+)
 RUNTIME = SCENARIO.plus(
     "runtime", *STDLIB, "pymavlink", "rerun", "quadsitl.link", "quadsitl.log", "quadsitl.runtime",
 )
@@ -126,6 +128,7 @@ LAYERS: dict[str, Layer] = {
     "quadsitl.runtime": RUNTIME,
     "quadsitl.campaign": CAMPAIGN,
     "quadsitl.cli*": CLI,
+    "quadsitl.__main__": CLI,
 }
 
 # The modules that may read the wall clock, and why.

@@ -15,9 +15,9 @@ import dataclasses
 import math
 from typing import TYPE_CHECKING
 
+from mission.flat_reference import Vec3
 from mission.geo import ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, RELATIVE_ALT_FRAMES, Cmd, Frame, MissionItem
-from mission.reference import Vec3
 from quadsitl.commander.motion import Hold
 from quadsitl.commander.state import ItemReached, MissionState, Mode, Severity
 from quadsitl.commander.steps import _ACCEPT_TIMEOUT_S, Goto, Land, MissionDone, Reached, Step, Wait

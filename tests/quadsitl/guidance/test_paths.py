@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mission.feasibility import Limits
-from mission.path import MotionMode
+from mission.paths import MotionMode
 from quadsitl.guidance.paths import PathRun, _integrate, build_path_piece, cruise_segments
 
 LIM = Limits(mass_kg=1.0, max_thrust_n=30.0)
@@ -92,7 +92,7 @@ def test_circle_curvature_slows_the_speed_to_the_tilt_limit():
 
 
 def test_max_curvature_agrees_with_menger_curvature_of_dense_samples():
-    from mission.path import WaypointSpline
+    from mission.paths import WaypointSpline
     from quadsitl.guidance.paths import _max_curvature
 
     curve = WaypointSpline(waypoints_ned_m=PTS)

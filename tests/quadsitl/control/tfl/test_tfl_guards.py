@@ -10,7 +10,8 @@ import pytest
 
 from firmware_sim.rotations import quat_from_euler
 from firmware_sim.schema import SchemaError
-from mission.path import (
+from mission.flat_reference import FlatReference
+from mission.paths import (
     Circle,
     Line,
     MotionCommand,
@@ -20,12 +21,11 @@ from mission.path import (
     YawCommand,
     YawMode,
 )
-from mission.reference import FlatReference
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
-from quadsitl.control.tfl.metrics import PathMetrics
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.metrics import PathMetrics
 
 
 def _model(max_thrust: float = 10.0) -> VehicleModel:

@@ -28,7 +28,6 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from firmware_sim.schema import SchemaError, from_mapping
 from mission.analytic_trajectories import (
     Delayed,
     FigureEight,
@@ -40,6 +39,7 @@ from mission.analytic_trajectories import (
 )
 from mission.flat_reference import FlatReference, Trajectory, Vec3
 from mission.primitives import SMOOTHSTEP9_PEAK_RATE
+from qsconfig import SchemaError, from_mapping
 
 
 def _join_mismatch(a: FlatReference, b: FlatReference) -> str | None:

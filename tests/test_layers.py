@@ -32,7 +32,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("firmware_sim", "mission", "quadsitl")
+PACKAGES = ("qsconfig", "firmware_sim", "mission", "quadsitl")
 
 STDLIB = frozenset(sys.stdlib_module_names)
 EFFECTFUL_STDLIB = frozenset({
@@ -72,14 +72,15 @@ CORE_PACKAGES = (
     "quadsitl.params", "quadsitl.metrics",
 )
 # Leaves of firmware_sim that the stack may import: the bus contract, the one copy of the
-# rotation helpers, the one copy of the configuration loader.
-SIM_LEAVES = ("firmware_sim.bus", "firmware_sim.rotations", "firmware_sim.schema")
+# rotation helpers. mission imports nothing of firmware_sim.
+SIM_LEAVES = ("firmware_sim.bus", "firmware_sim.rotations")
 
-SIM = Layer("simulator", PURE_STDLIB | {"firmware_sim", "numpy", "scipy", "numba", "yaml"})
+# The configuration loader: a leaf every package may import; it imports nothing of ours.
+QSCONFIG = Layer("configuration loader", PURE_STDLIB | {"qsconfig", "pydantic", "pydantic_core", "yaml"})
+SIM = Layer("simulator", PURE_STDLIB | {"firmware_sim", "qsconfig", "numpy", "scipy", "numba", "yaml"})
 MISSION = Layer(
     "mission",
-    # firmware_sim.schema: until the mission files get their own validation (issue 15).
-    PURE_STDLIB | {"mission", "numpy", "scipy", "yaml", "firmware_sim.schema"},
+    PURE_STDLIB | {"mission", "qsconfig", "numpy", "scipy", "yaml"},
     deny=frozenset({"mission.client"}),
 )
 # mavlink_items.py converts to the wire: pymavlink's enum constants only.
@@ -89,7 +90,7 @@ MISSION_CLIENT = MISSION.plus(
 )
 CORE = Layer(
     "pure core",
-    PURE_STDLIB | {"numpy", "scipy", "mission", *SIM_LEAVES, *CORE_PACKAGES},
+    PURE_STDLIB | {"numpy", "scipy", "mission", "qsconfig", *SIM_LEAVES, *CORE_PACKAGES},
     deny=frozenset({"mission.client"}),
 )
 LINK = CORE.plus(
@@ -114,6 +115,7 @@ CLI = Layer("composition root", frozenset({ANYTHING}))
 # module prefix → layer; the longest matching key decides. `quadsitl.cli*` covers the
 # top-level `cli.py` and `cli_*.py` as well as a `quadsitl/cli/` package.
 LAYERS: dict[str, Layer] = {
+    "qsconfig": QSCONFIG,
     "firmware_sim": SIM,
     "mission": MISSION,
     "mission.mavlink_items": MISSION_ITEMS,
@@ -271,11 +273,16 @@ def test_wall_clock_readers_exist() -> None:
 # report exactly that import. A layer added to LAYERS without a plant fails the next test.
 
 PLANTED: list[tuple[Layer, str, str, list[str]]] = [
+    (QSCONFIG, "qsconfig/bad.py", "import pydantic\nfrom firmware_sim.bus import X\n",
+     ["firmware_sim.bus"]),
+    (QSCONFIG, "qsconfig/bad.py", "from mission.geo import GeoPoint\n", ["mission.geo"]),
     (SIM, "firmware_sim/bad.py", "import numpy\nfrom quadsitl.params import P\n",
      ["quadsitl.params"]),
     (SIM, "firmware_sim/bad.py", "import threading\n", ["threading"]),
     (MISSION, "mission/bad.py", "import yaml\nfrom firmware_sim import rigid_body\n",
      ["firmware_sim.rigid_body"]),
+    (MISSION, "mission/bad.py", "from firmware_sim.bus import FixKind\nfrom qsconfig import from_mapping\n",
+     ["firmware_sim.bus"]),
     (MISSION, "mission/bad.py", "from mission.client import upload\n", ["mission.client.upload"]),
     (MISSION, "mission/bad.py", "from pymavlink.dialects.v20 import common\n",
      ["pymavlink.dialects.v20"]),

@@ -41,8 +41,8 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
-from firmware_sim.schema import from_mapping
 from mission.flat_reference import FlatReference
+from qsconfig import from_mapping
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel

@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from firmware_sim.schema import SchemaError
 from mission.paths import (
     Circle,
     Helix,
@@ -22,6 +21,7 @@ from mission.paths import (
     path_reference_from_spec,
     project,
 )
+from qsconfig import SchemaError
 
 CURVES = {
     "line": Line(origin_ned_m=(1.0, 2.0, -3.0), direction_ned=(1.0, -2.0, 0.5)),

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_euler
-from firmware_sim.schema import SchemaError
 from mission.flat_reference import FlatReference
 from mission.paths import (
     Circle,
@@ -21,6 +20,7 @@ from mission.paths import (
     YawCommand,
     YawMode,
 )
+from qsconfig import SchemaError
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make

@@ -1,6 +1,6 @@
 """The import layers of STYLE.md §1 and DESIGN.md, and the one wall clock, enforced.
 
-An **allowlist**: every module of ``firmware_sim``, ``mission`` and ``quadsitl`` belongs to a
+An **allowlist**: every module of ``qsconfig``, ``firmware_sim``, ``mission`` and ``quadsitl`` belongs to a
 layer (``LAYERS``, keyed by module prefix, the longest key wins), and a layer names what its
 modules may import. An import outside the list fails, and so does a module no key covers,
 so a new package or top-level module gets a rule on purpose. Relative imports are resolved

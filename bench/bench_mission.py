@@ -28,13 +28,13 @@ from mission.geo import GeoPoint
 from mission.paths import PathReference, project
 from quadsitl.control.base import Setpoint
 from quadsitl.control.registry import make_controller
-from quadsitl.runtime.wiring import vehicle_controller_profile
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
 from quadsitl.guidance.mission import MissionParams, limits_from_model, plan_mission
 from quadsitl.params import ParamTable
 from quadsitl.runtime.embedded import EmbeddedSim, Rates
 from quadsitl.runtime.stack import FlightStack
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.runtime.wiring import vehicle_controller_profile
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "mission" / "examples" / "missions"
 HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)

@@ -37,7 +37,7 @@ def run_plant(profile, wind: WindConfig, seconds: float, poll_truth: bool = Fals
                 poll(sid, t)
         step(t, cmd)
         if poll_truth:
-            sim.truth
+            _ = sim.truth  # the property builds the true state, as a run's observers make it
         t += 1000
     return time.perf_counter() - t0
 
@@ -97,7 +97,7 @@ def breakdown(profile) -> list[tuple[str, float, float]]:
         period = sim.sensor_period_us(sid)
         k = [0]
 
-        def poll(sid=sid, period=period):
+        def poll(sid=sid, period=period, k=k):
             k[0] += period
             sim.poll(sid, k[0])
             sim._sf = None  # force the specific-force recomputation each IMU sample, as in a run

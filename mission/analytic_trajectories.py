@@ -151,7 +151,7 @@ class Helix:
         )
 
 
-def Circle(**kw: object) -> Helix:  # noqa: N802 — a named constructor reads as a kind
+def Circle(**kw: object) -> Helix:
     """A helix that does not climb."""
     return Helix(climb_m_s=0.0, **kw)  # type: ignore[arg-type]
 

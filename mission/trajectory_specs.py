@@ -28,7 +28,15 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from mission.analytic_trajectories import Delayed, FigureEight, Helix, Hover, Sequence, Step, Waypoints
+from mission.analytic_trajectories import (
+    Delayed,
+    FigureEight,
+    Helix,
+    Hover,
+    Sequence,
+    Step,
+    Waypoints,
+)
 from mission.flat_reference import FlatReference, Trajectory, Vec3
 from mission.primitives import SMOOTHSTEP9_PEAK_RATE
 from qsconfig import SchemaError, from_mapping
@@ -61,7 +69,7 @@ def _sequence(spec: Mapping[str, object], path: str) -> Sequence:
         sub = f"{path}.segments[{i}]"
         if isinstance(seg, Mapping) and seg.get("kind") == "sequence":
             raise SchemaError(f"{sub}.kind", "a sequence cannot nest another sequence")
-        piece = trajectory_from_spec(seg, sub)  # type: ignore[arg-type]
+        piece = trajectory_from_spec(seg, sub)
         if pieces:
             prev = pieces[-1]
             if not math.isfinite(prev.duration_s):

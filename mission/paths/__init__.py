@@ -36,7 +36,6 @@ from __future__ import annotations
 
 from mission.paths.curves import Circle, Helix, Line, PathError, PolyGraph, Vec3
 from mission.paths.frame import frame
-from mission.paths.projection import Projection, project
 from mission.paths.path_reference import (
     MotionCommand,
     MotionMode,
@@ -47,6 +46,7 @@ from mission.paths.path_reference import (
     path_from_spec,
     path_reference_from_spec,
 )
+from mission.paths.projection import Projection, project
 from mission.paths.spline import WaypointSpline
 
 __all__ = [

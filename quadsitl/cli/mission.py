@@ -262,9 +262,9 @@ async def _start_and_watch(host: str, port: int, args) -> int:
 
 def _validate(args) -> int:
     from firmware_sim.profile import load_vehicle_profile
-    from qsconfig import SchemaError
     from mission.formats import load_mission
     from mission.geo import GeoPoint
+    from qsconfig import SchemaError
     from quadsitl.guidance.mission import MissionParams, PlanError, limits_from_model, plan_mission
     from quadsitl.params import ParamTable
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
@@ -302,9 +302,8 @@ def _convert(args) -> int:
     import dataclasses
 
     from mission.formats import load_mission, save_mission
-    from mission.geo import GeoPoint
-
     from mission.formats.common import local_items, to_global
+    from mission.geo import GeoPoint
 
     m = load_mission(args.input)
     if args.home:

@@ -40,13 +40,13 @@ import enum
 import math
 from collections.abc import Sequence
 
+from mission.flat_reference import FlatReference, Vec3
 from mission.mavlink_items import MissionItem
 from mission.paths import project
-from mission.flat_reference import FlatReference, Vec3
 from quadsitl.commander.state import Event, ItemReached, MissionState, Severity, StatusText
 from quadsitl.estimation.estimate import StateEstimate
-from quadsitl.guidance.plan import Mark, MissionPlan
 from quadsitl.guidance.paths import PathPiece
+from quadsitl.guidance.plan import Mark, MissionPlan
 from quadsitl.guidance.settings import GOVERNOR_ERR_M
 from quadsitl.params import ParamTable
 
@@ -133,8 +133,14 @@ class MissionRunner:
         """Mission time at ``t_us``."""
         return min(((self._ta_us - self._t0_us) + self.rate * (t_us - self._ta_us)) * 1e-6, self._cap_s)
 
+    @property
+    def _flown(self) -> MissionPlan:
+        """The plan being flown (the methods below run only while one flies)."""
+        assert self.plan is not None
+        return self.plan
+
     def setpoint(self, t_us: int) -> tuple[str, object]:
-        ctrl, ref = self.plan.setpoint(self.tau(t_us), mission_start_s=self._t0_us * 1e-6)
+        ctrl, ref = self._flown.setpoint(self.tau(t_us), mission_start_s=self._t0_us * 1e-6)
         if isinstance(ref, FlatReference) and (self.rate != 1.0 or self._rate_dot != 0.0):
             ref = time_scaled(ref, self.rate, self._rate_dot)
         return ctrl, ref
@@ -149,7 +155,7 @@ class MissionRunner:
 
     # ---------------------------------------------------------------- each update
     def update(self, t_us: int, est: StateEstimate, *, on_ground: bool, flying: bool) -> Outcome:
-        plan = self.plan
+        plan = self._flown
         dt_s = max((t_us - self._ta_us) * 1e-6, 0.0)
         tau = self.tau(t_us)
         self._track_path(tau, est)
@@ -197,7 +203,7 @@ class MissionRunner:
         return True
 
     def _progress(self, tau: float, est: StateEstimate) -> None:
-        marks = self.plan.marks
+        marks = self._flown.marks
         while self._next < len(marks):
             m = marks[self._next]
             if self._met(m, tau, est):
@@ -228,11 +234,11 @@ class MissionRunner:
 
     def _track_path(self, tau: float, est: StateEstimate) -> None:
         """The vehicle's along-path position on the path piece flown (warm-started projection)."""
-        pieces = self.plan.pieces
-        body = pieces[self.plan.piece_at(tau)].body if pieces else None
+        pieces = self._flown.pieces
+        body = pieces[self._flown.piece_at(tau)].body if pieces else None
         if not isinstance(body, PathPiece):
             return
-        i = self.plan.piece_at(tau)
+        i = self._flown.piece_at(tau)
         curve = body.curve
         if self._path_i != i:
             self._path_i = i
@@ -242,7 +248,7 @@ class MissionRunner:
 
     def _rest_ahead(self) -> float:
         """The first rest at or after the next mark (inf when every mark is done)."""
-        plan = self.plan
+        plan = self._flown
         if self._next >= len(plan.marks):
             return math.inf
         k = bisect.bisect_left(plan.rests_s, plan.marks[self._next].t_s - 1e-9)
@@ -250,7 +256,7 @@ class MissionRunner:
 
     def _govern(self, t_us: int, tau: float, dt_s: float, est: StateEstimate) -> None:
         """The rate of mission time for the next interval, and the rest it may not pass."""
-        plan = self.plan
+        plan = self._flown
         marks = plan.marks
         cap = self._rest_ahead()
         while self._next < len(marks) and tau >= cap - 1e-9 and not marks[self._next].rest:
@@ -265,6 +271,7 @@ class MissionRunner:
                     self._give_up(marks[self._next], est)
         elif plan.pieces and not isinstance(plan.pieces[plan.piece_at(tau)].body, PathPiece):
             _, nominal = plan.setpoint(tau)
+            assert isinstance(nominal, FlatReference)  # not a path piece: a trajectory's sample
             err = math.dist(nominal.pos_ned_m, est.pos_ned_m)
             target = min(1.0, max(0.0, 2.0 - err / GOVERNOR_ERR_M))
             speed = math.sqrt(sum(v * v for v in nominal.vel_ned_m_s))

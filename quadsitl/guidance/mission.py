@@ -33,11 +33,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 from mission.feasibility import Limits, Verdict, check_trajectory
-from mission.geo import GeoPoint, ned_from_geodetic
-from mission.mavlink_items import CONTROLLERS, Cmd, Frame, MissionItem, RELATIVE_ALT_FRAMES
 from mission.flat_reference import Vec3
+from mission.geo import GeoPoint, ned_from_geodetic
+from mission.mavlink_items import CONTROLLERS, RELATIVE_ALT_FRAMES, Cmd, Frame, MissionItem
 from mission.primitives import wrap_pi
 from mission.trajectory import (
     Hold,
@@ -69,7 +70,7 @@ class _Walk:
     controller: str | None = None  # chosen by USER_4 (None: params)
     speed_profile: list[tuple[float, float | None]] = field(default_factory=list)
     yaw_profile: tuple[int, float, float, float] | None = None
-    pieces: list[_Piece] = field(default_factory=list)
+    pieces: list[Piece] = field(default_factory=list)
     marks: list[Mark] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     verdicts: list[Verdict] = field(default_factory=list)
@@ -85,7 +86,9 @@ class _Walk:
 
     @property
     def traj_ctrl(self) -> str:
-        return controller_for(self.ctrl, RefKind.TRAJECTORY)
+        ctrl = controller_for(self.ctrl, RefKind.TRAJECTORY)
+        assert ctrl is not None  # every choice flies trajectories (control.registry)
+        return ctrl
 
     @property
     def path_ctrl(self) -> str | None:
@@ -195,7 +198,7 @@ def plan_mission(
     start_yaw_rad: float = 0.0,
 ) -> MissionPlan:
     """Plan ``items`` from the vehicle's current position and heading (see module docstring)."""
-    w = _Walk(home=home, lim=limits, prm=params, pos=tuple(start_pos_ned_m), yaw=start_yaw_rad,
+    w = _Walk(home=home, lim=limits, prm=params, pos=cast(Vec3, tuple(start_pos_ned_m)), yaw=start_yaw_rad,
               speed=params.cruise_speed_m_s, climb=params.climb_speed_m_s, descent=params.descent_speed_m_s)
     i = 0
     while i < len(items):
@@ -305,12 +308,12 @@ def _single(w: _Walk, item: MissionItem) -> None:
     elif cmd == Cmd.CONDITION_YAW:
         target = math.radians(item.param1 or 0.0)
         if item.param4 == 1.0:
-            direction = item.param3 if item.param3 else 1.0
-            target = w.yaw + direction * target
+            sense = item.param3 if item.param3 else 1.0
+            target = w.yaw + sense * target
         rate = math.radians(item.param2) if item.param2 else w.prm.yaw_rate_rad_s
-        goal = target if item.param4 == 1.0 else w.yaw + wrap_pi(target - w.yaw)
-        if abs(goal - w.yaw) > 1e-6:
-            w.add_traj(_yaw_turn(w.pos, w.yaw, goal, rate), seq, "yaw turn")
+        goal_yaw = target if item.param4 == 1.0 else w.yaw + wrap_pi(target - w.yaw)
+        if abs(goal_yaw - w.yaw) > 1e-6:
+            w.add_traj(_yaw_turn(w.pos, w.yaw, goal_yaw, rate), seq, "yaw turn")
         w.yaw_lock = wrap_pi(w.yaw)
     elif cmd == Cmd.DO_CHANGE_SPEED:
         _change_speed(w, item)
@@ -374,7 +377,9 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
                       turns=item.param3 or 1.0, start_bearing_rad=math.radians(item.param4 or 0.0))
         j = i + 1
     else:
-        pts, seqs, j = [], [], i
+        pts: list[Vec3] = []
+        seqs: list[int] = []
+        j = i
         while j < len(items) and items[j].command != Cmd.USER_1_PATH_CIRCLE and _starts_path(items[j], w):
             pts.append(item_ned(items[j], w.home, pts[-1] if pts else w.pos))
             seqs.append(items[j].seq)
@@ -391,7 +396,9 @@ def _path(w: _Walk, items: Sequence[MissionItem], i: int) -> int:
     # reach the start of the path, at rest, with the heading the path's yaw command wants there
     w.move_to(piece.start_pos_ned_m, run.seqs[0], yaw=piece.start_yaw_rad, what="move to the path start")
     t0 = w.t
-    w.pieces.append(Piece(w.path_ctrl, piece, piece.duration_s))
+    path_ctrl = w.path_ctrl
+    assert path_ctrl is not None  # _starts_path made it a path
+    w.pieces.append(Piece(path_ctrl, piece, piece.duration_s))
     w.notes.extend(f"item {run.seqs[0]}: {n}" for n in piece.notes)
     w.length_m += piece.length_flown_m
     w.path_peak_speed = max(w.path_peak_speed, piece.peak_speed_m_s)

@@ -13,7 +13,7 @@ import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from mission.flat_reference import Vec3
+from mission.flat_reference import Trajectory, Vec3
 from mission.trajectory import Hold, start_times
 from quadsitl.guidance.paths import PathPiece
 from quadsitl.guidance.settings import Report
@@ -56,7 +56,7 @@ class Mark:
 @dataclass(frozen=True, slots=True)
 class Piece:
     controller: str
-    body: object  # a finite Trajectory or a PathPiece
+    body: Trajectory | PathPiece
     duration_s: float
 
 
@@ -89,7 +89,7 @@ class MissionPlan:
         by: dict[str, float] = {}
         for p in self.pieces:
             by[p.controller] = by.get(p.controller, 0.0) + p.duration_s
-        return max(by, key=by.get) if by else self.hold_controller
+        return max(by, key=lambda c: by[c]) if by else self.hold_controller
 
     @property
     def statustexts(self) -> tuple[str, ...]:

@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import struct
 import threading
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from quadsitl.link.codec import M, new_parser, parse_datagram
+from quadsitl.runtime.clock import unix_time_us
 
 _STAMP = struct.Struct(">Q")
 MAGIC_V1 = 0xFE
@@ -55,10 +55,6 @@ def split_frames(data: bytes | bytearray | memoryview, parser: Any = None) -> li
     return [bytes(m.get_msgbuf()) for m in msgs if not isinstance(m, M.MAVLink_bad_data)]
 
 
-def wall_clock_us() -> int:
-    return time.time_ns() // 1000
-
-
 class TlogWriter:
     """Append-only ``.tlog`` writer; ``write`` never touches the disk on the caller's thread
     when ``thread=True`` (the default)."""
@@ -69,7 +65,7 @@ class TlogWriter:
         *,
         thread: bool = True,
         flush_interval_s: float = 0.5,
-        clock_us: Callable[[], int] = wall_clock_us,
+        clock_us: Callable[[], int] = unix_time_us,
     ) -> None:
         self.path = Path(path)
         self._fh = self.path.open("wb", buffering=1 << 16)
@@ -175,6 +171,6 @@ def read_tlog(path: str | Path, *, dialect: Any = None) -> Iterator[tuple[int, A
     for rec in iter_records(path):
         try:
             msg = mav.decode(bytearray(rec.frame))
-        except Exception:  # pymavlink raises bare MAVError / struct.error on bad frames
+        except Exception:  # noqa: BLE001, S112 - pymavlink raises bare MAVError / struct.error on bad frames: skipped, as documented
             continue
         yield rec.t_us, msg

@@ -39,12 +39,12 @@ from quadsitl.link.codec import M
 from quadsitl.link.core import Admission, LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.signing import Verifier, load_key, write_key
-from quadsitl.runtime.persistence import DurableWriter, StateStore
 from quadsitl.params import ParamTable
 from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
 from quadsitl.runtime.planner import PlannerWorker
 from quadsitl.runtime.observer import OBSERVER_PERIOD_US, Observer
+from quadsitl.runtime.persistence import DurableWriter, StateStore
 from quadsitl.runtime.wiring import build_vehicle
 
 log = logging.getLogger("quadsitl.daemon")
@@ -162,7 +162,7 @@ class Daemon:
                     if self.commander.mode is not self._last_mode:
                         self._last_mode = self.commander.mode
                         self.rerun.mode(t_us, self.commander.mode.value)
-                except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+                except Exception:  # noqa: BLE001, S110 - logging must never stop the vehicle
                     pass
 
     def _sim_state(self, t_us: int):
@@ -231,7 +231,7 @@ class Daemon:
         if self.rerun is not None:  # the tlog has the PARAM_SET itself
             try:
                 self.rerun.text(self.es.t_us, f"param {name} = {value:g}", "INFO")
-            except Exception:  # noqa: BLE001 - logging must never stop the vehicle
+            except Exception:  # noqa: BLE001, S110 - logging must never stop the vehicle
                 pass
 
     def _announce_params(self) -> None:
@@ -418,7 +418,7 @@ class Daemon:
                     self.tlog.write_datagram(data)
                 try:
                     replies = link.receive(data, t_us, (name, addr))
-                except Exception as exc:  # noqa: BLE001 - nothing from the network may stop the vehicle
+                except Exception as exc:
                     log.exception("error handling a datagram: %s", exc)
                     continue
                 if link.last_admission is not Admission.NONE:

@@ -22,8 +22,8 @@ import logging
 import math
 
 from firmware_sim.bus import FixKind, GroundEventKind
-from mission.geo import GeoPoint
 from mission.flat_reference import FlatReference
+from mission.geo import GeoPoint
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.state import Severity
 from quadsitl.control.model import VehicleModel
@@ -143,7 +143,7 @@ class Observer:
         on_ground = self.land_detector.update(es.t_us, est, thrust, self.commander.flying)
         try:
             self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
-        except Exception as exc:  # noqa: BLE001 - see GuardedSource
+        except Exception as exc:
             log.exception("commander update failed")
             self.commander.fault(es.t_us, f"{type(exc).__name__}: {exc}")
         v = self.view

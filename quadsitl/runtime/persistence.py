@@ -19,12 +19,19 @@ import math
 import os
 import tempfile
 import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-from mission.mavlink_items import MissionItem, MissionItemError, item_from_wire, item_to_wire, validate_items
+from mission.mavlink_items import (
+    MissionItem,
+    MissionItemError,
+    item_from_wire,
+    item_to_wire,
+    validate_items,
+)
 from quadsitl.params import ParamTable
+from quadsitl.runtime.clock import monotonic_s
 
 PARAMS_FILE = "params.json"
 MISSION_FILE = "mission.json"
@@ -58,7 +65,7 @@ def atomic_write_json(path: Path, data: object) -> None:
         pass  # not every filesystem lets a directory be fsynced
 
 
-def _read(path: Path) -> tuple[object | None, str | None]:
+def _read(path: Path) -> tuple[dict[str, Any] | None, str | None]:
     if not path.exists():
         return None, None
     try:
@@ -103,7 +110,7 @@ class StateStore:
             for i, fields in enumerate(raw):
                 if not isinstance(fields, dict):
                     raise MissionItemError(1, f"item {i} is not a mapping")
-                f = {k: (math.nan if v is None else v) for k, v in fields.items()}
+                f: dict[str, Any] = {k: (math.nan if v is None else v) for k, v in fields.items()}
                 items.append(item_from_wire(**f, int_encoded=True))
             validate_items(items)
         except (MissionItemError, TypeError, ValueError) as exc:
@@ -161,7 +168,7 @@ class DurableWriter:
 
     def _next(self) -> tuple[str, int, Callable[[], None]] | None:
         """With the lock held: a due write, else None after waiting for one."""
-        now = time.monotonic()
+        now = monotonic_s()
         wait = None
         for name, (version, write) in self._pending.items():
             due = self._last_write.get(name, -1e9) + self.min_interval_s
@@ -188,7 +195,7 @@ class DurableWriter:
             except Exception as exc:  # noqa: BLE001 - reported, never allowed to kill the writer
                 error = f"{type(exc).__name__}: {exc}"
             with self._cv:
-                self._last_write[name] = time.monotonic()
+                self._last_write[name] = monotonic_s()
                 self.writes += 1
                 self._done.append((name, version, error))
             if self.on_done is not None:

@@ -34,7 +34,7 @@ class GuardedSource:
     def setpoint(self, t_us: int, est):
         try:
             return self.commander.setpoint(t_us, est)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.faults += 1
             log.exception("setpoint failed")
             self.commander.fault(t_us, f"{type(exc).__name__}: {exc}")
@@ -113,10 +113,9 @@ def build_vehicle(cfg: DaemonConfig, params: ParamTable):
     from firmware_sim.simulator import Simulator
     from quadsitl.estimation.estimator import Estimator, EstimatorConfig
     from quadsitl.runtime.embedded import EmbeddedSim, Rates
+    from quadsitl.runtime.sim_params import SimWorld
     from quadsitl.runtime.stack import FlightStack
     from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-
-    from quadsitl.runtime.sim_params import SimWorld
     from quadsitl.world import World, load_world
 
     profile = load_vehicle_profile(cfg.profile)

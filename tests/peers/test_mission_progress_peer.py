@@ -16,13 +16,13 @@ import os
 import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
+from pymavlink import mavutil
 
-from mission.geo import geodetic_from_ned  # noqa: E402
+from mission.geo import geodetic_from_ned
 
-from .daemon_proc import DaemonProcess  # noqa: E402
-from .test_default_controllers import HOME, _truth_ned, vehicle_messages  # noqa: E402
-from .test_pymavlink_peer import connect, upload  # noqa: E402
+from .daemon_proc import DaemonProcess
+from .test_default_controllers import HOME, _truth_ned, vehicle_messages
+from .test_pymavlink_peer import connect, upload
 
 pytestmark = pytest.mark.peer
 ML = mavutil.mavlink

@@ -11,15 +11,23 @@ import math
 import pytest
 
 from firmware_sim.bus import SensorId, SensorStatus
+from firmware_sim.profile import load_vehicle_profile
 from mission.geo import GeoPoint
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.motion import S_ACC_PEAK, S_VEL_PEAK, Descend, Limits, Move
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.state import TRANSITIONS, LandedState, MissionState, Mode, Need, Result, check_transition
+from quadsitl.commander.state import (
+    TRANSITIONS,
+    LandedState,
+    MissionState,
+    Mode,
+    Need,
+    Result,
+    check_transition,
+)
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-from firmware_sim.profile import load_vehicle_profile
 
 HOME = GeoPoint(lat_deg=47.0, lon_deg=8.0, alt_amsl_m=400.0)
 ALL = frozenset(SensorId)
@@ -151,8 +159,8 @@ def test_geofence_breach_holds():
 
 
 def test_mission_flies_items_and_reports_progress():
-    from mission.mavlink_items import item_from_wire
     from mission.geo import geodetic_from_ned
+    from mission.mavlink_items import item_from_wire
 
     v = Perfect()
     c = v.c

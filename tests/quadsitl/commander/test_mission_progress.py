@@ -119,7 +119,7 @@ def test_a_hold_starts_when_the_vehicle_arrives():
     d = _daemon(0)
     run = _fly(d, _square(d, 10.0, hold_s=3.0))
     assert run["complete"], run["texts"]
-    seq, _, t_us = next(r for r in run["reached"] if r[0] == 3)
+    _, _, t_us = next(r for r in run["reached"] if r[0] == 3)
     q = _corners()[3]
     during = [p for t, p in run["track"] if t_us <= t <= t_us + 3_000_000]
     far = max(math.hypot(p[0] - q[0], p[1] - q[1]) for p in during)

@@ -17,7 +17,7 @@ from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlStatus
 
 sys.path.insert(0, str(Path(__file__).parent))
-import plant  # noqa: E402  (tests/quadsitl/control/plant.py: the simulator as a plant)
+import plant
 
 MODEL = plant.model_of(plant.IRIS)
 

@@ -12,14 +12,14 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as M
 
 from firmware_sim.bus import SensorId, SensorStatus
-from mission.geo import GeoPoint
+from firmware_sim.profile import load_vehicle_profile
 from mission.flat_reference import FlatReference
+from mission.geo import GeoPoint
 from quadsitl.commander.commander import Commander
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.link.core import LinkCore
 from quadsitl.params import ParamTable
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-from firmware_sim.profile import load_vehicle_profile
 
 MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))
 HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
@@ -61,7 +61,7 @@ class Wire:
         self.vehicle = HandVehicle(self.commander, estimate=rest_estimate())
         self.stored: list[tuple] = []
         self.link = LinkCore(self.vehicle, self.params, system_id=system_id,
-                             on_mission=lambda items: self.stored.append(items), **link_options)
+                             on_mission=self.stored.append, **link_options)
         self.client = M.MAVLink(None, srcSystem=255, srcComponent=190)
         self.client.robust_parsing = True
         self.t_us = 0

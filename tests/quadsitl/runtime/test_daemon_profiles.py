@@ -9,8 +9,8 @@ from firmware_sim.profile import load_vehicle_profile
 from quadsitl.control.gpi import drag_ned_feedforward, gps_profile
 from quadsitl.control.registry import make_controller
 from quadsitl.params import ParamTable
-from quadsitl.runtime.wiring import vehicle_controller_profile
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.runtime.wiring import vehicle_controller_profile
 
 
 def test_gpi_on_gps_flies_its_gps_profile_and_params_still_override() -> None:

@@ -6,8 +6,8 @@ import json
 import math
 
 from mission.mavlink_items import item_from_wire
-from quadsitl.runtime.persistence import MISSION_FILE, PARAMS_FILE, StateStore
 from quadsitl.params import ParamTable
+from quadsitl.runtime.persistence import MISSION_FILE, PARAMS_FILE, StateStore
 
 
 def _items():

@@ -15,7 +15,7 @@ from quadsitl.control.base import ControlStatus
 from quadsitl.control.gpi import make
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
-from plant import IRIS, Plant, model_of, scaled  # noqa: E402
+from plant import IRIS, Plant, model_of, scaled
 
 DT = 0.002
 MODEL = model_of(IRIS)

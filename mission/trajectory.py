@@ -65,7 +65,7 @@ class PolyChannel:
                 d = [c[k] * _FACT[k] / _FACT[k - m] for k in range(m, DEGREE + 1)]
                 per_deriv.append(tuple(reversed(d)))
             coefs.append(tuple(per_deriv))
-        self._coefs = coefs
+        self._coefs: list[tuple[tuple[float, ...], ...] | None] = list(coefs)
         self._rows = None
 
     def __getstate__(self) -> tuple:
@@ -82,7 +82,9 @@ class PolyChannel:
     def _seg(self, i: int) -> tuple[tuple[float, ...], ...]:
         c = self._coefs[i]
         if c is None:  # unpickled: this segment's tuples from its row (10, 9, 8, 7, 6 values)
-            row = self._rows[i].tolist()
+            rows = self._rows
+            assert rows is not None  # set by __setstate__ whenever a segment is None
+            row = rows[i].tolist()
             c = (tuple(row[0:10]), tuple(row[10:19]), tuple(row[19:27]), tuple(row[27:34]), tuple(row[34:40]))
             self._coefs[i] = c
         return c

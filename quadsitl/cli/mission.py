@@ -198,7 +198,7 @@ async def _start_and_watch(host: str, port: int, args) -> int:
     from mission.client import ClientError, MavClient
     from mission.client.protocol import Command, Download
     from mission.geo import GeoPoint, ned_from_geodetic
-    from mission.mavlink_items import Frame, GLOBAL_FRAMES
+    from mission.mavlink_items import GLOBAL_FRAMES, Frame
     from quadsitl.link.convert import mode_from_px4
 
     async with MavClient(host, port, signing_key=args.key) as c:
@@ -219,7 +219,7 @@ async def _start_and_watch(host: str, port: int, args) -> int:
         while True:
             try:
                 msg = await asyncio.wait_for(c._inbox.get(), 0.5)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 msg = None
             now = loop.time()
             if msg is not None and msg.get_srcSystem() == target[0]:

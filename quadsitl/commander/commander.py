@@ -29,27 +29,53 @@ import math
 from collections.abc import Sequence
 
 from firmware_sim.bus import SensorStatus
+from mission.flat_reference import FlatReference, Vec3
 from mission.geo import GeoPoint
 from mission.mavlink_items import Cmd, MissionItem
-from mission.flat_reference import FlatReference, Vec3
 from quadsitl.commander.battery import Battery
 from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
 from quadsitl.commander.mission_runner import MissionRunner, Outcome
 from quadsitl.commander.modes import ModeMachine
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.plan_handoff import PlanHandoff, estimated_pose, failure_text, ground_start, plan_request
+from quadsitl.commander.plan_handoff import (
+    PlanHandoff,
+    estimated_pose,
+    failure_text,
+    ground_start,
+    plan_request,
+)
 from quadsitl.commander.sequencer import (
-    Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps,
+    Goto,
+    Land,
+    Progress,
+    Sequencer,
+    StartPlan,
+    Step,
+    Stop,
+    Then,
+    climb_steps,
+    land_steps,
+    rtl_steps,
 )
 from quadsitl.commander.state import (
-    OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition,
+    OK,
+    Event,
+    LandedState,
+    MissionState,
+    Mode,
+    Need,
+    Reply,
+    Result,
+    Severity,
+    StatusText,
+    check_transition,
 )
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.guidance.mission import item_ned
-from quadsitl.guidance.preplan import PlanRequest, Planned
+from quadsitl.guidance.preplan import Planned, PlanRequest
 from quadsitl.params import ParamTable
 
 
@@ -116,7 +142,9 @@ class Commander:
             choice = self.params.controller_choice("QS_CTRL_GND")
         if self.position_lost:
             return "pid"  # the descent without a fix: PID holds level on the baro (failsafe.py)
-        return controller_for(choice, RefKind.TRAJECTORY)
+        name = controller_for(choice, RefKind.TRAJECTORY)
+        assert name is not None  # every choice flies trajectories (control/registry.py)
+        return name
 
     def reference(self, t_us: int) -> FlatReference:
         if self.runner.flying:

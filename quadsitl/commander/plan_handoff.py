@@ -20,7 +20,7 @@ from mission.mavlink_items import Cmd, MissionItem
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.guidance.mission import MissionParams, item_ned, limits_from_model
-from quadsitl.guidance.preplan import PlanRequest, Planned, joined, plan_answer
+from quadsitl.guidance.preplan import Planned, PlanRequest, joined, plan_answer
 from quadsitl.params import ParamTable
 
 
@@ -73,7 +73,7 @@ def plan_request(items: Sequence[MissionItem], offset: int, start: tuple[Vec3, f
     the first) flown from ``start`` (position, yaw)."""
     pos, yaw = start
     return PlanRequest(items=tuple(items), home=home, limits=limits_from_model(model),
-                       params=MissionParams.from_params(params.get), start_pos_ned_m=tuple(pos),
+                       params=MissionParams.from_params(params.get), start_pos_ned_m=(pos[0], pos[1], pos[2]),
                        start_yaw_rad=yaw, offset=offset)
 
 

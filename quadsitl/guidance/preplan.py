@@ -22,9 +22,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from mission.feasibility import Limits, check_trajectory
+from mission.flat_reference import Vec3
 from mission.geo import GeoPoint
 from mission.mavlink_items import MissionItem
-from mission.flat_reference import Vec3
 from mission.primitives import wrap_pi
 from mission.trajectory import TimeScaled, point_to_point
 from quadsitl.control.registry import RefKind, controller_for
@@ -102,9 +102,9 @@ def joined(planned: Planned, req: PlanRequest) -> MissionPlan | None:
     verdict = check_trajectory(move, req.limits)
     if not verdict.feasible:
         return None
-    if verdict.time_scale > 1.0 + 1e-6:
-        move = TimeScaled(move, verdict.time_scale)
-    return prepend(plan, move, controller_for(prm.controller, RefKind.TRAJECTORY))
+    flown = TimeScaled(move, verdict.time_scale) if verdict.time_scale > 1.0 + 1e-6 else move
+    ctrl = controller_for(prm.controller, RefKind.TRAJECTORY)
+    return None if ctrl is None else prepend(plan, flown, ctrl)
 
 
 def prepend(plan: MissionPlan, traj, controller: str) -> MissionPlan:

@@ -42,9 +42,9 @@ from quadsitl.link.signing import Verifier, load_key, write_key
 from quadsitl.params import ParamTable
 from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
-from quadsitl.runtime.planner import PlannerWorker
 from quadsitl.runtime.observer import OBSERVER_PERIOD_US, Observer
 from quadsitl.runtime.persistence import DurableWriter, StateStore
+from quadsitl.runtime.planner import PlannerWorker
 from quadsitl.runtime.wiring import build_vehicle
 
 log = logging.getLogger("quadsitl.daemon")

@@ -25,7 +25,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from quadsitl.guidance.plan import MissionPlan
-from quadsitl.guidance.preplan import PlanRequest, Planned, plan_answer
+from quadsitl.guidance.preplan import Planned, PlanRequest, plan_answer
 from quadsitl.runtime.clock import cpu_time_s
 
 BLOB_BYTES = 32_768

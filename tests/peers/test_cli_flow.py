@@ -18,7 +18,7 @@ MISSION = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missio
 
 
 def _cli(*args: str, timeout_s: float) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "quadsitl.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "quadsitl.cli", *args], capture_output=True, text=True, check=False,
                           timeout=timeout_s)
 
 

@@ -114,8 +114,9 @@ def test_pymavlink_signing_unsigned_refused_signed_accepted_replay_and_restart(t
 
 
 def test_mavproxy_signing_key_passphrase(tmp_path):
-    import pexpect  # the test extra installs it: a missing client fails
     import hashlib
+
+    import pexpect  # the test extra installs it: a missing client fails
 
     from .test_mavproxy_peer import _mavproxy
 

@@ -18,7 +18,6 @@ from .daemon_proc import DaemonProcess
 from .mavsdk_util import first
 
 pytestmark = pytest.mark.peer
-import mavsdk.asyncio as mavsdk  # noqa: E402 - the test extra installs it: a missing client fails
 
 HOME = GeoPoint(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 WAYPOINTS_NED = [(8.0, 0.0, -6.0), (8.0, 8.0, -6.0), (0.0, 8.0, -8.0), (0.0, 0.0, -6.0)]

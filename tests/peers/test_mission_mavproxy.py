@@ -19,6 +19,7 @@ from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
 import pexpect  # noqa: E402 - the test extra installs it: a missing client fails
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 import random
 import time
 
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as ML
 
 from .daemon_proc import DaemonProcess

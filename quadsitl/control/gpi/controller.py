@@ -64,7 +64,12 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.compensators import CompensatorBank
-from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward
+from quadsitl.control.gpi.config import (
+    AntiWindup,
+    GpiConfig,
+    PositionFeedback,
+    drag_ned_feedforward,
+)
 from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.gpi.governor import ReferenceGovernor
@@ -115,8 +120,8 @@ class GpiController:
         wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws
         self.governor = ReferenceGovernor(ws, wf, dt_s, cfg.jump_vel_m_s if cfg.jump_anchor else None, cfg.jump_acc_m_s2)
         self._reset(0.0)
-        self._fix_t_us = None
-        self._fix_gaps_us = []
+        self._fix_t_us: int | None = None
+        self._fix_gaps_us: list[int] = []
         self._on_slow = slow_fix is not None
         self._last_thrust = 0.0
 
@@ -139,8 +144,8 @@ class GpiController:
         self.governor.reset()
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
-        self._fix_t_us: int | None = None
-        self._fix_gaps_us: list[int] = []
+        self._fix_t_us = None
+        self._fix_gaps_us = []
         self._on_slow = self.slow_fix is not None  # until the fixes prove fast: the safe side
         self._last_thrust = max(thrust_n, 0.0)
         if self.slow_fix is not None:

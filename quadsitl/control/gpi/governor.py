@@ -118,6 +118,6 @@ class ReferenceGovernor:
             n = [ps[r][0] * g[0] + ps[r][1] * g[1] + ps[r][2] * g[2] + ps[r][3] * g[3] for r in range(4)]
             n += [pf[r][0] * g[4] + pf[r][1] * g[5] + pf[r][2] * g[6] + pf[r][3] * g[7] for r in range(4)]
             gov[i] = n
-            big = max(big, max(map(abs, n)))
+            big = max(big, *map(abs, n))
         if big < 1e-9:
             self.state = None

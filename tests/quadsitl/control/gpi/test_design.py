@@ -16,7 +16,7 @@ from quadsitl.control.allocation import Allocator
 from quadsitl.control.gpi import make
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
-from plant import IRIS, NO_LAG_S, Plant, model_of, scaled  # noqa: E402
+from plant import IRIS, NO_LAG_S, Plant, model_of, scaled
 
 DT = 0.002
 MODEL = model_of(IRIS)
@@ -75,7 +75,7 @@ PROFILE = {"x": {"poles": POLES_XY}, "y": {"poles": POLES_XY}, "z": {"poles": PO
 def _pack(plant, ctrl, q0):
     dq = quat_mul((q0[0], -q0[1], -q0[2], -q0[3]), plant.q)
     rv = [2.0 * math.copysign(1.0, dq[0]) * c for c in dq[1:]]
-    return np.array([*plant.pos, *plant.vel, *rv, *plant.w, ctrl.u, ctrl.du, *sum(ctrl.bank.xc, []), *ctrl.w_ref])
+    return np.array([*plant.pos, *plant.vel, *rv, *plant.w, ctrl.u, ctrl.du, *(v for row in ctrl.bank.xc for v in row), *ctrl.w_ref])
 
 
 def _unpack(x, plant, ctrl, q0):

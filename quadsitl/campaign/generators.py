@@ -47,6 +47,7 @@ G_M_S2 = 9.80665
 # Rest-to-rest degree-9 smoothstep (mission.primitives, as the waypoint kind flies it): a segment of
 # length L at peak speed v lasts T = 2.461 L / v (peak rate s'(½) = 630/256) and asks for a peak
 # acceleration of 9.372 L / T².
+MIN_PATH_HEIGHT_M = 1.0  # a path's lowest point above the ground (a spline can dip below its points)
 _TAKEOFF_HOLD_S = 2.0  # on the ground while the controller spools the rotors up
 _TAKEOFF_CLIMB_S = 4.0
 _YAW_RATE_MAX_RAD_S = math.radians(60.0)
@@ -311,6 +312,13 @@ def _min_radius_m(curve: Any) -> float:
     return r
 
 
+def _lowest_height_m(curve: Any) -> float:
+    """Height above the ground (z = 0) of the curve's lowest point, sampled finely: a spline
+    through points at their altitude can swing below them between the points."""
+    lo, hi = (0.0, curve.period) if curve.closed else curve.param_range
+    return -max(curve.derivs(float(lam), 0)[0][2] for lam in np.linspace(lo, hi, 400))
+
+
 def _star_points(rng: np.random.Generator, n: int, half: float, alt: float) -> list[list[float]]:
     """n points sorted by angle about the origin (a star-shaped polygon: no self-crossing)."""
     ang = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
@@ -368,10 +376,11 @@ def _path_curve(p: PathParams, family: str, rng: np.random.Generator, v_max: flo
                 radius = _min_radius_m(curve)
         except SchemaError:
             continue
-        if radius >= r_min:
+        if radius >= r_min and _lowest_height_m(curve) >= MIN_PATH_HEIGHT_M:
             break
     else:
-        raise ValueError(f"no spline through random points with a curvature radius ≥ {r_min} m in 50 draws")
+        raise ValueError(f"no spline through random points with a curvature radius ≥ {r_min} m "
+                         f"and {MIN_PATH_HEIGHT_M} m above the ground in 50 draws")
     rec.update(n_points=n, min_radius_m=radius,
                size_m=float(np.max(np.linalg.norm(pts[:, :2] - pts[:, :2].mean(axis=0), axis=1))))
     return spec, curve

@@ -11,8 +11,10 @@ from mission.paths import path_reference_from_spec
 from mission.trajectory_specs import trajectory_from_spec
 from quadsitl.campaign.generators import (
     G_M_S2,
+    MIN_PATH_HEIGHT_M,
     PATH_FAMILIES,
     TRAJECTORY_FAMILIES,
+    _lowest_height_m,
     _min_radius_m,
     generate,
 )
@@ -78,6 +80,8 @@ def test_path_families_build_and_respect_speed_radius_and_ends(family: str) -> N
         curve = ref.path
         if family != "helix":
             assert _min_radius_m(curve) >= 1.0 * 0.99
+        if family.startswith("spline"):  # the others are flat, or climb from their altitude
+            assert _lowest_height_m(curve) >= MIN_PATH_HEIGHT_M
         start = g.extra["start"]["pos_ned_m"]
         p0 = curve.derivs(0.0, 0)[0]
         assert math.dist(start[:2], p0[:2]) <= 2.0 + 1e-9  # up to 2 m off the path

@@ -28,15 +28,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from mission.analytic_trajectories import (
-    Delayed,
-    FigureEight,
-    Helix,
-    Hover,
-    Sequence,
-    Step,
-    Waypoints,
-)
+from mission.analytic_trajectories import Delayed, FigureEight, Helix, Hover, Sequence, Step, Waypoints
 from mission.flat_reference import FlatReference, Trajectory, Vec3
 from mission.primitives import SMOOTHSTEP9_PEAK_RATE
 from qsconfig import SchemaError, from_mapping

@@ -48,12 +48,7 @@ from firmware_sim.bus import (
     SensorStuck,
 )
 from firmware_sim.environment import WindConfig
-from firmware_sim.profile import (
-    BUILTIN_PROFILES,
-    VehicleProfile,
-    builtin_profile_path,
-    vehicle_profile_from_mapping,
-)
+from firmware_sim.profile import BUILTIN_PROFILES, VehicleProfile, builtin_profile_path, vehicle_profile_from_mapping
 from firmware_sim.rotations import Vec3
 from qsconfig import SchemaError, from_mapping, load_yaml
 from quadsitl.control.registry import RefKind, resolve_controller

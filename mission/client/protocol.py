@@ -27,13 +27,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mav
 
-from mission.mavlink_items import (
-    MissionItem,
-    MissionItemError,
-    MissionResult,
-    item_from_wire,
-    item_to_wire,
-)
+from mission.mavlink_items import MissionItem, MissionItemError, MissionResult, item_from_wire, item_to_wire
 
 _ITEM_FIELDS = ("seq", "frame", "command", "current", "autocontinue", "param1", "param2", "param3", "param4",
                 "x", "y", "z", "mission_type")

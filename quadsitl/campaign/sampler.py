@@ -18,16 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from qsconfig import SchemaError
-from quadsitl.campaign.spec import (
-    _MISSING,
-    Campaign,
-    CampaignError,
-    Dimension,
-    Part,
-    _is_number,
-    get_path,
-    set_path,
-)
+from quadsitl.campaign.spec import _MISSING, Campaign, CampaignError, Dimension, Part, _is_number, get_path, set_path
 from quadsitl.control.registry import DEFAULT_CHOICE
 
 SEED_MAX = 2**31 - 1

@@ -37,39 +37,9 @@ from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
 from quadsitl.commander.mission_runner import MissionRunner, Outcome
 from quadsitl.commander.modes import ModeMachine
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.plan_handoff import (
-    PlanHandoff,
-    estimated_pose,
-    failure_text,
-    ground_start,
-    plan_request,
-)
-from quadsitl.commander.sequencer import (
-    Goto,
-    Land,
-    Progress,
-    Sequencer,
-    StartPlan,
-    Step,
-    Stop,
-    Then,
-    climb_steps,
-    land_steps,
-    rtl_steps,
-)
-from quadsitl.commander.state import (
-    OK,
-    Event,
-    LandedState,
-    MissionState,
-    Mode,
-    Need,
-    Reply,
-    Result,
-    Severity,
-    StatusText,
-    check_transition,
-)
+from quadsitl.commander.plan_handoff import PlanHandoff, estimated_pose, failure_text, ground_start, plan_request
+from quadsitl.commander.sequencer import Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps
+from quadsitl.commander.state import OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition
 from quadsitl.control.base import Setpoint
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for

@@ -14,14 +14,7 @@ from __future__ import annotations
 import math
 
 from firmware_sim.bus import SensorId, SensorStatus
-from quadsitl.commander.state import (
-    ARMABLE_MODES,
-    LandedState,
-    Mode,
-    Need,
-    Result,
-    check_transition,
-)
+from quadsitl.commander.state import ARMABLE_MODES, LandedState, Mode, Need, Result, check_transition
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 

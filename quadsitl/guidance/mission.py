@@ -40,12 +40,7 @@ from mission.flat_reference import Vec3
 from mission.geo import GeoPoint, ned_from_geodetic
 from mission.mavlink_items import CONTROLLERS, RELATIVE_ALT_FRAMES, Cmd, Frame, MissionItem
 from mission.primitives import wrap_pi
-from mission.trajectory import (
-    Hold,
-    TimeScaled,
-    point_to_point,
-    through_waypoints,
-)
+from mission.trajectory import Hold, TimeScaled, point_to_point, through_waypoints
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.guidance.paths import PathRun, build_path_piece
 from quadsitl.guidance.plan import Mark, MissionPlan, Piece, PlanError

@@ -62,14 +62,7 @@ from quadsitl.log.rerun_layout import (
     default_blueprint,
     log_static_scene,
 )
-from quadsitl.log.sample import (
-    Batch,
-    EventDetector,
-    Record,
-    capture,
-    to_batch,
-    tracking_errors,
-)
+from quadsitl.log.sample import Batch, EventDetector, Record, capture, to_batch, tracking_errors
 from quadsitl.log.series import finite_json
 from quadsitl.runtime.clock import monotonic_s, unix_time_s
 

@@ -44,7 +44,7 @@ from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
 from quadsitl.runtime.observer import OBSERVER_PERIOD_US, Observer
 from quadsitl.runtime.persistence import DurableWriter, StateStore
-from quadsitl.runtime.planner import PlannerWorker
+from quadsitl.runtime.planner import PlanningDesk
 from quadsitl.runtime.wiring import build_vehicle
 
 log = logging.getLogger("quadsitl.daemon")
@@ -52,7 +52,6 @@ log = logging.getLogger("quadsitl.daemon")
 DATAGRAMS_PER_CHUNK = 256
 NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
-PLAN_BUDGET_S = 0.001  # wall time per chunk for taking in a worker's plan
 LATE_REPORT_S = 5.0  # a STATUSTEXT on missed deadlines at most this often (SYS_STATUS says it each second)
 
 
@@ -137,10 +136,7 @@ class Daemon:
         self.tlog = None
         self.rerun = None
         self._last_thrust_n = 0.0
-        self.planner: PlannerWorker | None = None  # started with the daemon (__aenter__)
-        self._check_req = None  # the PlanRequest of the upload being checked
-        self._check_items = None
-        self._plan_queue: list = []  # PlanRequests waiting for the worker
+        self.planning: PlanningDesk | None = None  # started with the daemon (__aenter__)
         self._misses_told = 0
         self._late_told_s = -math.inf
         self._late_max_ms = 0.0  # largest lateness since the last STATUSTEXT about it
@@ -241,44 +237,7 @@ class Daemon:
         self.link.state_changed("params")  # persisted like a change from a peer
         self._send(self.link.encode(msgs))
 
-    # ---------------------------------------------------------------- planning
-    def _check_mission(self, items, t_us: int) -> None:
-        """An upload is complete: plan it in the worker from where it would start now; the
-        mission server acknowledges when the verdict comes (``_service_planner``)."""
-        req = self.commander.plan_request(items=items)
-        self._check_req, self._check_items = req, items
-        self._plan_queue.append(req)
-
-    def _planning(self) -> bool:
-        return self._check_req is not None or self.commander.plan_wanted is not None
-
-    def _service_planner(self, t_us: int) -> list[bytes]:
-        """Hand waiting requests to the worker; take in its answer within PLAN_BUDGET_S."""
-        pl = self.planner
-        if pl is None:
-            return []
-        want = self.commander.plan_wanted
-        if want is not None and want is not pl.request and want not in self._plan_queue:
-            self._plan_queue.append(want)
-        if not pl.busy and self._plan_queue:
-            req = self._plan_queue.pop(0)
-            if req is self._check_req or req is self.commander.plan_wanted:  # else superseded
-                pl.submit(req)
-        ans = pl.poll(PLAN_BUDGET_S, self.pacer.wall_s)
-        if ans is None:
-            return []
-        log.info("planned %d items in %.3f s CPU%s", len(ans.request.items), ans.cpu_s,
-                 "" if ans.plan is not None else f": {ans.error}")
-        if ans.request is self.commander.plan_wanted:
-            self.commander.offer_plan(ans, t_us)
-        if ans.request is self._check_req:
-            items, self._check_items, self._check_req = self._check_items, None, None
-            reason = None
-            if ans.plan is None:
-                reason = f"item {ans.error_seq}: {ans.error}" if ans.error_seq is not None else ans.error
-            return self.link.mission_checked(items, reason, t_us, ans if ans.plan is not None else None)
-        return []
-
+    # ---------------------------------------------------------------- deadlines
     def _report_lateness(self) -> None:
         """Deadline misses told as they happen: SYS_STATUS each second, a STATUSTEXT at most
         every LATE_REPORT_S."""
@@ -300,13 +259,13 @@ class Daemon:
         self._loop = asyncio.get_running_loop()
         if self.model is not None:
             # plans are made at upload, in a worker process; the mission start flies them
-            self.planner = PlannerWorker()
-            self.link.mission.check = self._check_mission
+            self.planning = PlanningDesk(self.commander, self.link)
+            self.link.mission.check = self.planning.check
             self.commander.handoff.off_loop = True
             try:
                 # "ready" means ready for a mission: a client gives the final ACK a few
                 # seconds (MAVSDK 2.5 s), and a cold worker takes longer to start than that
-                await asyncio.wait_for(asyncio.wrap_future(self.planner.warm), 120.0)
+                await asyncio.wait_for(asyncio.wrap_future(self.planning.worker.warm), 120.0)
             except Exception as exc:  # noqa: BLE001 - uploads then wait for it (or are refused)
                 log.warning("mission planner worker not ready: %s", exc)
         await self.endpoint.start()
@@ -320,8 +279,8 @@ class Daemon:
 
     async def __aexit__(self, *exc) -> None:
         self.endpoint.close()
-        if self.planner is not None:
-            self.planner.close()
+        if self.planning is not None:
+            self.planning.worker.close()
         self.save_state()
         if self.tlog is not None:
             self.tlog.close()
@@ -405,7 +364,8 @@ class Daemon:
         link = self.link
         endpoint = self.endpoint
         out: list[bytes] = self._collect_durable(t_us)
-        out += self._service_planner(t_us)
+        if self.planning is not None:
+            out += self.planning.service(t_us, self.pacer.wall_s)
         stop_s = self.pacer.wall_s() + budget_s
         served = 0
         while served < DATAGRAMS_PER_CHUNK and self.pacer.wall_s() < stop_s:
@@ -446,7 +406,7 @@ class Daemon:
         while not self._stop.is_set():
             t0 = es.t_us
             self._serve_network(t0)
-            while self.cfg.speed is None and self._planning() and not self._stop.is_set():
+            while self.cfg.speed is None and self.planning is not None and self.planning.pending and not self._stop.is_set():
                 # lockstep: simulated time waits for the worker (runs repeat bit for bit)
                 await asyncio.sleep(0.002)
                 self._serve_network(t0)

@@ -23,13 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from mission.mavlink_items import (
-    MissionItem,
-    MissionItemError,
-    item_from_wire,
-    item_to_wire,
-    validate_items,
-)
+from mission.mavlink_items import MissionItem, MissionItemError, item_from_wire, item_to_wire, validate_items
 from quadsitl.params import ParamTable
 from quadsitl.runtime.clock import monotonic_s
 

@@ -1,5 +1,10 @@
 """Mission planning in a worker process, so the paced loop never waits for it.
 
+``PlanningDesk`` is the daemon's side: an upload to check (the mission server's ``check``
+hook) and a mission start waiting for a plan (``Commander.plan_wanted``) are queued for the
+worker, and each answer goes back where it was asked for (``LinkCore.mission_checked``, the
+MISSION_ACK with the verdict; ``Commander.offer_plan``).
+
 ``PlannerWorker.submit(request)`` hands a ``guidance.preplan.PlanRequest`` to one worker
 process; ``poll(budget_s)`` (called by the daemon between chunks of simulated time) returns
 the ``Planned`` answer once it is complete. A process, not a thread: a thread planning in
@@ -16,6 +21,7 @@ mission arrives, and forking a threaded process can copy a held lock.
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import pickle
@@ -27,6 +33,8 @@ from concurrent.futures.process import BrokenProcessPool
 from quadsitl.guidance.plan import MissionPlan
 from quadsitl.guidance.preplan import Planned, PlanRequest, plan_answer
 from quadsitl.runtime.clock import cpu_time_s
+
+log = logging.getLogger("quadsitl.daemon")
 
 BLOB_BYTES = 32_768
 
@@ -145,3 +153,54 @@ class PlannerWorker:
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+PLAN_BUDGET_S = 0.001  # wall time per chunk for taking in a worker's plan
+
+
+class PlanningDesk:
+    """The worker's requests and answers, between the mission server and the commander."""
+
+    def __init__(self, commander, link) -> None:
+        self.worker = PlannerWorker()
+        self.commander = commander
+        self.link = link
+        self._check_req: PlanRequest | None = None  # the request of the upload being checked
+        self._check_items = None
+        self._queue: list[PlanRequest] = []  # waiting for the worker
+
+    def check(self, items, t_us: int) -> None:
+        """An upload is complete: plan it from where it would start now; the mission server
+        acknowledges when the verdict comes (``service``)."""
+        req = self.commander.plan_request(items=items)
+        self._check_req, self._check_items = req, items
+        self._queue.append(req)
+
+    @property
+    def pending(self) -> bool:
+        """An upload is being checked or a mission start waits for its plan."""
+        return self._check_req is not None or self.commander.plan_wanted is not None
+
+    def service(self, t_us: int, wall_s: Callable[[], float]) -> list[bytes]:
+        """Hand waiting requests to the worker; take in its answer within PLAN_BUDGET_S."""
+        pl, want = self.worker, self.commander.plan_wanted
+        if want is not None and want is not pl.request and want not in self._queue:
+            self._queue.append(want)
+        if not pl.busy and self._queue:
+            req = self._queue.pop(0)
+            if req is self._check_req or req is self.commander.plan_wanted:  # else superseded
+                pl.submit(req)
+        ans = pl.poll(PLAN_BUDGET_S, wall_s)
+        if ans is None:
+            return []
+        log.info("planned %d items in %.3f s CPU%s", len(ans.request.items), ans.cpu_s,
+                 "" if ans.plan is not None else f": {ans.error}")
+        if ans.request is self.commander.plan_wanted:
+            self.commander.offer_plan(ans, t_us)
+        if ans.request is not self._check_req:
+            return []
+        items, self._check_items, self._check_req = self._check_items, None, None
+        reason = None
+        if ans.plan is None:
+            reason = f"item {ans.error_seq}: {ans.error}" if ans.error_seq is not None else ans.error
+        return self.link.mission_checked(items, reason, t_us, ans if ans.plan is not None else None)

@@ -10,14 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from firmware_sim.bus import (
-    ActuatorCommand,
-    BaroSample,
-    ImuSample,
-    MagSample,
-    PositionFixSample,
-    SensorSample,
-)
+from firmware_sim.bus import ActuatorCommand, BaroSample, ImuSample, MagSample, PositionFixSample, SensorSample
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import Controller, ControlOutput, Setpoint, WrenchCommand
 from quadsitl.control.model import VehicleModel

@@ -10,12 +10,7 @@ import pytest
 import yaml
 
 from firmware_sim.bus import FixKind
-from firmware_sim.profile import (
-    BUILTIN_PROFILES,
-    VehicleProfile,
-    builtin_profile_path,
-    load_vehicle_profile,
-)
+from firmware_sim.profile import BUILTIN_PROFILES, VehicleProfile, builtin_profile_path, load_vehicle_profile
 from firmware_sim.rotors import Spin
 from qsconfig import SchemaError
 

@@ -9,16 +9,7 @@ import pytest
 
 from firmware_sim.bus import ActuatorCommand, RotorThrustLoss
 from firmware_sim.profile import load_vehicle_profile
-from firmware_sim.rotors import (
-    LayoutKind,
-    LayoutSpec,
-    RotorBank,
-    RotorSpec,
-    Spin,
-    tfl_mixer_matrix,
-    wrench_from_thrusts,
-    wrench_matrix,
-)
+from firmware_sim.rotors import LayoutKind, LayoutSpec, RotorBank, RotorSpec, Spin, tfl_mixer_matrix, wrench_from_thrusts, wrench_matrix
 from firmware_sim.simulator import Simulator
 
 

@@ -8,14 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from firmware_sim.bus import (
-    ActuatorCommand,
-    FixKind,
-    SensorBiasStep,
-    SensorDropout,
-    SensorId,
-    SensorStuck,
-)
+from firmware_sim.bus import ActuatorCommand, FixKind, SensorBiasStep, SensorDropout, SensorId, SensorStuck
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.simulator import Simulator
 

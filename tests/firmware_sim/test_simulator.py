@@ -4,14 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from firmware_sim.bus import (
-    ActuatorCommand,
-    RotorThrustLoss,
-    SensorBiasStep,
-    SensorDropout,
-    SensorId,
-    TrueState,
-)
+from firmware_sim.bus import ActuatorCommand, RotorThrustLoss, SensorBiasStep, SensorDropout, SensorId, TrueState
 from firmware_sim.environment import DrydenConfig, GustConfig, WindConfig
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.simulator import Simulator

@@ -7,15 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from mission.formats import (
-    MissionFile,
-    MissionFormatError,
-    load_mission,
-    qgc_plan,
-    qgc_wpl,
-    save_mission,
-    yaml_format,
-)
+from mission.formats import MissionFile, MissionFormatError, load_mission, qgc_plan, qgc_wpl, save_mission, yaml_format
 from mission.formats.common import renumber
 from mission.geo import GeoPoint
 from mission.mavlink_items import Cmd, Frame, MissionItem

@@ -7,15 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from mission.geo import (
-    A_M,
-    E2,
-    GeoPoint,
-    ecef_from_geodetic,
-    geodetic_from_ecef,
-    geodetic_from_ned,
-    ned_from_geodetic,
-)
+from mission.geo import A_M, E2, GeoPoint, ecef_from_geodetic, geodetic_from_ecef, geodetic_from_ned, ned_from_geodetic
 
 HOMES = [GeoPoint(lat_deg=47.3977418, lon_deg=8.5455939, alt_amsl_m=488.0),
          GeoPoint(lat_deg=-33.9, lon_deg=151.2, alt_amsl_m=10.0),

@@ -7,16 +7,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from mission.mavlink_items import (
-    COMMANDS,
-    Cmd,
-    Frame,
-    MissionItem,
-    MissionItemError,
-    MissionResult,
-    item_from_wire,
-    item_to_wire,
-)
+from mission.mavlink_items import COMMANDS, Cmd, Frame, MissionItem, MissionItemError, MissionResult, item_from_wire, item_to_wire
 
 NAN = math.nan
 

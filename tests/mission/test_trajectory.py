@@ -8,14 +8,7 @@ import numpy as np
 import pytest
 
 from mission.primitives import SMOOTHSTEP9_PEAK_RATE
-from mission.trajectory import (
-    Hold,
-    Sequence,
-    TimeScaled,
-    TrajectoryError,
-    point_to_point,
-    through_waypoints,
-)
+from mission.trajectory import Hold, Sequence, TimeScaled, TrajectoryError, point_to_point, through_waypoints
 
 
 def derivs(ref):

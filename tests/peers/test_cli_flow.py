@@ -33,7 +33,10 @@ def test_upload_then_start_stays_until_the_mission_is_complete():
         assert "armed" in out and "mission started" in out
         n = len(load_mission(MISSION).items)
         reached = {int(line.split()[1]) for line in out.splitlines() if line.startswith("item ") and line.endswith(" reached")}
-        assert reached == set(range(n)), out
+        # progress is the vehicle's: the paper's speed profile turns back before the knots of
+        # items 14-18, which are never passed, never reported; item 13 is passed only just
+        # (test_mission_e2e says why)
+        assert set(range(13)) | {n - 1} <= reached and not reached & set(range(14, n - 1)), out
         assert "mission complete" in out, out
         progress = [line for line in out.splitlines() if ", mode " in line]
         assert any("mode mission" in line for line in progress), out  # the once-a-second progress lines

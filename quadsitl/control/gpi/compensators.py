@@ -13,12 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from quadsitl.control.gpi.config import AntiWindup, Derivatives, GpiConfig
-from quadsitl.control.gpi.design import (
-    DiscreteCompensator,
-    anti_windup_gain,
-    design_axis,
-    design_injected,
-)
+from quadsitl.control.gpi.design import DiscreteCompensator, anti_windup_gain, design_axis, design_injected
 
 
 def compensator_kernels(c: DiscreteCompensator) -> tuple[Callable, Callable]:

@@ -64,12 +64,7 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.compensators import CompensatorBank
-from quadsitl.control.gpi.config import (
-    AntiWindup,
-    GpiConfig,
-    PositionFeedback,
-    drag_ned_feedforward,
-)
+from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward
 from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.gpi.governor import ReferenceGovernor

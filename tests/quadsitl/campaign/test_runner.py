@@ -13,13 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from quadsitl.campaign.results import (
-    UNREPEATABLE,
-    ResultsWriter,
-    columns_for,
-    load_rows,
-    read_journal,
-)
+from quadsitl.campaign.results import UNREPEATABLE, ResultsWriter, columns_for, load_rows, read_journal
 from quadsitl.campaign.runner import Backend, ray_rows, run_flights, task_payload
 from quadsitl.campaign.sampler import flights
 from quadsitl.campaign.spec import load_campaign

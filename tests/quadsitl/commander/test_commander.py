@@ -16,15 +16,7 @@ from mission.geo import GeoPoint
 from quadsitl.commander.commander import Commander
 from quadsitl.commander.motion import S_ACC_PEAK, S_VEL_PEAK, Descend, Limits, Move
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.state import (
-    TRANSITIONS,
-    LandedState,
-    MissionState,
-    Mode,
-    Need,
-    Result,
-    check_transition,
-)
+from quadsitl.commander.state import TRANSITIONS, LandedState, MissionState, Mode, Need, Result, check_transition
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.params import ParamTable
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile

@@ -7,13 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from quadsitl.control.allocation import (
-    AllocationError,
-    Allocator,
-    allocate,
-    mixer_matrix,
-    wrench_from_thrusts,
-)
+from quadsitl.control.allocation import AllocationError, Allocator, allocate, mixer_matrix, wrench_from_thrusts
 from quadsitl.control.base import WrenchCommand
 from quadsitl.control.model import RotorModel, VehicleModel
 

@@ -9,14 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from firmware_sim.bus import BaroSample, FixKind, ImuSample, MagSample, PositionFixSample
-from firmware_sim.rotations import (
-    Quat,
-    Vec3,
-    quat_from_rotvec,
-    quat_mul,
-    quat_rotate_inv,
-    quat_to_euler,
-)
+from firmware_sim.rotations import Quat, Vec3, quat_from_rotvec, quat_mul, quat_rotate_inv, quat_to_euler
 
 G = 9.81
 

@@ -16,17 +16,7 @@ import pytest
 from scipy.linalg import expm
 
 from firmware_sim.rotations import quat_from_euler, quat_mul, quat_normalize, quat_to_dcm
-from mission.paths import (
-    Circle,
-    Line,
-    MotionCommand,
-    MotionMode,
-    PathReference,
-    PiecewiseProfile,
-    YawCommand,
-    YawMode,
-    project,
-)
+from mission.paths import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile, YawCommand, YawMode, project
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
 from quadsitl.control.tfl.config import chain_gains, nested_feedback

@@ -10,16 +10,7 @@ import pytest
 
 from firmware_sim.rotations import quat_from_euler
 from mission.flat_reference import FlatReference
-from mission.paths import (
-    Circle,
-    Line,
-    MotionCommand,
-    MotionMode,
-    PathReference,
-    PiecewiseProfile,
-    YawCommand,
-    YawMode,
-)
+from mission.paths import Circle, Line, MotionCommand, MotionMode, PathReference, PiecewiseProfile, YawCommand, YawMode
 from qsconfig import SchemaError
 from quadsitl.control.base import ControlStatus
 from quadsitl.control.model import RotorModel, VehicleModel

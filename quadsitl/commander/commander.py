@@ -37,7 +37,7 @@ from quadsitl.commander.failsafe import FailsafeMonitor, Reaction
 from quadsitl.commander.mission_runner import MissionRunner, Outcome
 from quadsitl.commander.modes import ModeMachine
 from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
-from quadsitl.commander.plan_handoff import PlanHandoff, estimated_pose, failure_text, ground_start, plan_request
+from quadsitl.commander.plan_handoff import PlanHandoff, estimated_pose, ground_start, plan_request
 from quadsitl.commander.sequencer import Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps
 from quadsitl.commander.state import OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition
 from quadsitl.control.base import Setpoint
@@ -451,7 +451,7 @@ class Commander:
 
     def _fly(self, ans: Planned, t_us: int) -> None:
         if ans.plan is None:
-            self.say(Severity.CRITICAL, f"Mission not flyable: {failure_text(ans)}")
+            self.say(Severity.CRITICAL, f"Mission not flyable: {ans.refusal}")
             self._enter(Mode.HOLD, t_us)
             return
         for line in ans.plan.statustexts:

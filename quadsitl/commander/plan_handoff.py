@@ -93,9 +93,3 @@ def ground_start(first: MissionItem | None, est: StateEstimate | None, home: Geo
 def estimated_pose(est: StateEstimate | None) -> tuple[Vec3, float]:
     """The estimate's position and yaw (the origin, north, before the first estimate)."""
     return (est.pos_ned_m, est.yaw_rad) if est is not None else ((0.0, 0.0, 0.0), 0.0)
-
-
-def failure_text(ans: Planned) -> str:
-    """A refusal as it reads in a STATUSTEXT ("item 3: follows a landing")."""
-    reason = ans.error or "cannot be planned"
-    return f"item {ans.error_seq}: {reason}" if ans.error_seq is not None else reason

@@ -63,6 +63,15 @@ class Planned:
     error_seq: int | None = None
     cpu_s: float = 0.0
 
+    @property
+    def refusal(self) -> str | None:
+        """Why the mission cannot be flown, as a STATUSTEXT says it ("item 3: follows a
+        landing"); None when there is a plan."""
+        if self.plan is not None:
+            return None
+        reason = self.error or "cannot be planned"
+        return f"item {self.error_seq}: {reason}" if self.error_seq is not None else reason
+
 
 def plan_request(req: PlanRequest) -> MissionPlan:
     """``plan_mission`` on the request's inputs (the signature callers know)."""

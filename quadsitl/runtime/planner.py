@@ -200,7 +200,4 @@ class PlanningDesk:
         if ans.request is not self._check_req:
             return []
         items, self._check_items, self._check_req = self._check_items, None, None
-        reason = None
-        if ans.plan is None:
-            reason = f"item {ans.error_seq}: {ans.error}" if ans.error_seq is not None else ans.error
-        return self.link.mission_checked(items, reason, t_us, ans if ans.plan is not None else None)
+        return self.link.mission_checked(items, ans.refusal, t_us, ans if ans.plan is not None else None)

@@ -69,7 +69,7 @@ def _under(name: str, prefix: str) -> bool:
 # The vehicle's pure core and what it may lean on (STYLE §1's table).
 CORE_PACKAGES = (
     "quadsitl.estimation", "quadsitl.control", "quadsitl.guidance", "quadsitl.commander",
-    "quadsitl.params", "quadsitl.metrics",
+    "quadsitl.params", "quadsitl.metrics", "quadsitl.kernels",
 )
 # Leaves of firmware_sim that the stack may import: the bus contract, the one copy of the
 # rotation helpers. mission imports nothing of firmware_sim.
@@ -90,7 +90,7 @@ MISSION_CLIENT = MISSION.plus(
 )
 CORE = Layer(
     "pure core",
-    PURE_STDLIB | {"numpy", "scipy", "mission", "qsconfig", *SIM_LEAVES, *CORE_PACKAGES},
+    PURE_STDLIB | {"numpy", "scipy", "numba", "mission", "qsconfig", *SIM_LEAVES, *CORE_PACKAGES},
     deny=frozenset({"mission.client"}),
 )
 LINK = CORE.plus(

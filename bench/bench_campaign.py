@@ -2,6 +2,8 @@
 
     python bench/bench_campaign.py [CAMPAIGN] [--n-samples N] [--workers N] [--no-ray]
 
+(The test runs it on 1 sample per part of small.yaml with its flights cut to 4 s.)
+
 Flies the same campaign (default: mission/examples/campaigns/small.yaml, ``--n-samples``
 per part) on one worker in process, on a local process pool of all cores, and on a local
 Ray with one and with all cores, and prints for each the throughput (the simulated seconds
@@ -17,6 +19,7 @@ the pool adds no work of its own, so its efficiency on idle cores is the paralle
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import tempfile
@@ -67,7 +70,9 @@ def main() -> None:
         sim_s, wall_s, rows = run(tasks, backend)
         cpu_s = _cpu_s() - cpu0
         results[name] = (sim_s, wall_s)
-        same = "" if reference is None else ("  rows identical" if rows == reference else "  ROWS DIFFER")
+        # compared as JSON text: a metric with no samples in its window is NaN, and NaN != NaN
+        same = "" if reference is None else ("  rows identical" if json.dumps(rows) == json.dumps(reference)
+                                             else "  ROWS DIFFER")
         reference = reference or rows
         # Ray's workers are not our children: their CPU time is not visible here
         cpu = "" if backend.kind == "ray" else f", {sim_s / cpu_s:5.1f} vehicle-s per CPU-s"

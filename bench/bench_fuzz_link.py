@@ -16,7 +16,8 @@ the vehicle's heartbeats. Printed:
 
     python bench/bench_fuzz_link.py [--count 1000000] [--rate 5000] [--seed 1] [--no-signing]
 
-``run()`` is also what ``tests/peers/test_fuzz_daemon.py`` calls, with 10⁴ datagrams.
+``tests/peers/test_fuzz_daemon.py`` runs this command with ``--count 10000``. Exit code 1 if
+the daemon crashed.
 """
 
 from __future__ import annotations
@@ -222,16 +223,16 @@ def run(count: int, *, seed: int = 1, rate: float = 5000.0, instance: int = 29, 
     return report
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--count", type=int, default=1_000_000)
     ap.add_argument("--rate", type=float, default=5000.0, help="datagrams per second (default 5000)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--instance", type=int, default=29)
     ap.add_argument("--no-signing", action="store_true", help="run the daemon without a signing key")
-    args = ap.parse_args()
-    run(args.count, seed=args.seed, rate=args.rate, instance=args.instance, signing=not args.no_signing)
+    args = ap.parse_args(argv)
+    return run(args.count, seed=args.seed, rate=args.rate, instance=args.instance, signing=not args.no_signing)
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(1 if main()["crashes"] else 0)

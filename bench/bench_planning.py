@@ -1,6 +1,6 @@
 """Planning's cost, and what it does to the paced loop (issue 17).
 
-    python bench/bench_planning.py [--items 100 500] [--daemon] [--seed 1]
+    python bench/bench_planning.py [--items 100 500] [--daemon] [--seed 1] [--quick]
 
 1. CPU seconds of ``plan_mission`` for a take-off and N random waypoints in a 100 m square
    (altitudes 5-20 m), on the iris profile with the daemon's default parameters.
@@ -8,6 +8,9 @@
    and then over a 500-item upload, its planning and the first 12 s of the mission, the
    largest heartbeat gap and the loop's deadline misses and largest lateness as the vehicle
    reports them (SYS_STATUS errors_count1/2). The quiet window is the machine's own share.
+
+``--quick`` (what the test runs): 20 and 50 waypoints, and for ``--daemon`` a 2 s quiet
+window, a 50-item upload and 3 s of flight: the same figures on a smaller mission.
 """
 
 from __future__ import annotations
@@ -52,23 +55,23 @@ def planner_cpu(n: int, seed: int) -> None:
           f"{plan.duration_s:.0f} s of flight)")
 
 
-def daemon_run() -> None:
+def daemon_run(n_items: int, quiet_s: float, flight_s: float, instance: int) -> None:
     from tests.peers.daemon_proc import DaemonProcess
-    from tests.peers.test_planning_off_loop import N_ITEMS, Watch, _items
+    from tests.peers.test_planning_off_loop import Watch, _items
 
-    d = DaemonProcess(28, "1").start()
+    d = DaemonProcess(instance, "1").start()
     try:
         w = Watch.settled(d)
-        w.watch(15.0)
-        print(f"quiet 15 s: heartbeat gap {w.max_gap_s:.2f} s, deadline misses {w.misses}, "
+        w.watch(quiet_s)
+        print(f"quiet {quiet_s:g} s: heartbeat gap {w.max_gap_s:.2f} s, deadline misses {w.misses}, "
               f"max lateness {w.max_late_ms} ms")
         w.reset()
         t0 = time.monotonic()
-        ack = w.upload(_items(N_ITEMS))
+        ack = w.upload(_items(n_items))
         t_ack = time.monotonic() - t0
         w.arm_and_start()
-        w.watch(12.0)
-        print(f"{N_ITEMS}-item upload (ACK {ack} after {t_ack:.2f} s, {w.ack_wait_s:.2f} s of it after the last item), planning, start, 12 s of flight: "
+        w.watch(flight_s)
+        print(f"{n_items}-item upload (ACK {ack} after {t_ack:.2f} s, {w.ack_wait_s:.2f} s of it after the last item), planning, start, {flight_s:g} s of flight: "
               f"heartbeat gap {w.max_gap_s:.2f} s, deadline misses {w.misses}, max lateness {w.max_late_ms} ms")
     finally:
         d.stop()
@@ -76,14 +79,16 @@ def daemon_run() -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--items", type=int, nargs="*", default=[100, 500])
+    ap.add_argument("--items", type=int, nargs="*", default=None, help="waypoint counts to plan (default 100 500)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--daemon", action="store_true")
+    ap.add_argument("--instance", type=int, default=28, help="the daemon's instance (ports 18570+i, 14580+i)")
+    ap.add_argument("--quick", action="store_true", help="a small mission and short windows")
     a = ap.parse_args()
-    for n in a.items:
+    for n in a.items if a.items is not None else ([20, 50] if a.quick else [100, 500]):
         planner_cpu(n, a.seed)
     if a.daemon:
-        daemon_run()
+        daemon_run(*((50, 2.0, 3.0) if a.quick else (500, 15.0, 12.0)), a.instance)
 
 
 if __name__ == "__main__":

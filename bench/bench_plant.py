@@ -4,7 +4,10 @@ Runs the vehicle (physics at 1 kHz) with every sensor polled at its profile rate
 open-loop hover command, in lockstep as fast as the CPU allows; then times each piece of a
 tick on its own. Timings are wall-clock on a shared machine: rerun for stable figures.
 
-    python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3]
+    python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3] [--quick]
+
+``--quick`` (what the test runs): 0.5 s simulated once, and each piece timed over 1 % of the
+calls, best of 3: the same figures, noisier.
 """
 
 from __future__ import annotations
@@ -42,12 +45,13 @@ def run_plant(profile, wind: WindConfig, seconds: float, poll_truth: bool = Fals
     return time.perf_counter() - t0
 
 
-def per_call_us(fn, number: int) -> float:
-    return min(timeit.repeat(fn, number=number, repeat=7)) / number * 1e6
+def breakdown(profile, quick: bool = False) -> list[tuple[str, float, float]]:
+    """(piece, µs per call, calls per simulated second); ``quick``: 1 % of the calls, best of 3."""
 
+    def per_call_us(fn, number: int) -> float:
+        number, repeat = (max(1, number // 100), 3) if quick else (number, 7)
+        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
 
-def breakdown(profile) -> list[tuple[str, float, float]]:
-    """(piece, µs per call, calls per simulated second)."""
     h = profile.hover_thrust_per_rotor_n
     nrot = len(profile.rotors)
     sim = Simulator(profile, seed=1, initial_pos_ned_m=(0.0, 0.0, -2.0), initial_rotor_thrust_n=(h,) * nrot)
@@ -117,9 +121,14 @@ def breakdown(profile) -> list[tuple[str, float, float]]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--profile", default="iris")
-    ap.add_argument("--seconds", type=float, default=20.0)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--seconds", type=float, default=None, help="simulated seconds per run (default 20; --quick 0.5)")
+    ap.add_argument("--repeat", type=int, default=None, help="runs per case, best kept (default 3; --quick 1)")
+    ap.add_argument("--quick", action="store_true", help="a short run: the same figures, noisier")
     args = ap.parse_args()
+    if args.seconds is None:
+        args.seconds = 0.5 if args.quick else 20.0
+    if args.repeat is None:
+        args.repeat = 1 if args.quick else 3
     profile = load_vehicle_profile(args.profile)
     print(f"plant benchmark: profile {profile.name}, physics 1000 Hz, sensors "
           + ", ".join(f"{sid.value} {1e6 / Simulator(profile).sensor_period_us(sid):g} Hz" for sid in SensorId))
@@ -130,10 +139,10 @@ def main() -> int:
         wall = min(run_plant(profile, wind, args.seconds, truth) for _ in range(args.repeat))
         print(f"  {label:34s}: {args.seconds:g} s simulated in {wall:.3f} s wall -> "  # best of --repeat
               f"real-time factor {args.seconds / wall:6.1f}x  ({wall / args.seconds * 1e3:.1f} µs per tick)")
-    print("cost per simulated second, by piece (best of 7; pieces are timed alone, so the")
+    print(f"cost per simulated second, by piece (best of {3 if args.quick else 7}; pieces are timed alone, so the")
     print("components of step_physics need not add up exactly to its total on a busy machine):")
     total = 0.0
-    for name, us, per_s in breakdown(profile):
+    for name, us, per_s in breakdown(profile, args.quick):
         share = us * per_s
         if name.startswith(("step_physics", "poll")):
             total += share

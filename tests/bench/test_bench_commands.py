@@ -1,0 +1,120 @@
+"""The README's ``python bench/...`` commands, each run as a script from the repository root in
+its quick form (sizes and durations cut, nothing else changed): it exits 0 and every figure it
+prints parses and is sane (positive, finite, counts that add up). No timing thresholds: the
+figures themselves belong to the benches."""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+NUM = r"(-?[\d.]+|inf)"
+
+
+def run_bench(*argv: str, timeout_s: float = 240.0) -> str:
+    proc = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True, timeout=timeout_s,
+                          check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout
+
+
+def _positive(*xs: float) -> None:
+    for x in xs:
+        assert math.isfinite(x) and x > 0, xs
+
+
+def test_bench_plant_quick() -> None:
+    out = run_bench("bench/bench_plant.py", "--quick")
+    runs = re.findall(rf"^  (.+?)\s*: 0\.5 s simulated in {NUM} s wall -> real-time factor\s+{NUM}x\s+\({NUM} µs per tick\)$",
+                      out, re.M)
+    assert [r[0] for r in runs] == ["calm air", "Dryden turbulence", "calm air, truth read every tick"], out
+    for _, wall, rtf, tick in runs:
+        _positive(float(wall), float(rtf), float(tick))
+        assert float(rtf) * float(tick) == pytest.approx(1000.0, rel=0.02)  # x real time × µs per 1 ms tick
+    pieces = re.findall(rf"^  (.+?)\s+{NUM} µs x\s+{NUM}/s =\s+{NUM} ms/s$", out, re.M)
+    assert len(pieces) >= 10 and any(p[0].startswith("step_physics total") for p in pieces), out
+    for _, us, per_s, ms in pieces:
+        _positive(float(us))
+        assert float(ms) == pytest.approx(float(us) * float(per_s) / 1e3, abs=0.01)
+    assert re.search(rf"step_physics \+ sensor polls ≈ {NUM} ms per simulated second", out), out
+
+
+def test_bench_fly_short() -> None:
+    out = run_bench("bench/bench_fly.py", "--seconds", "2", "--repeat", "1")
+    rtfs = re.findall(rf"^hover\.yaml \[pid\]: fly loop real-time factor \((wall|CPU)\) best {NUM}×, median {NUM}× "
+                      r"over 1 runs of 2 s$", out, re.M)
+    assert [r[0] for r in rtfs] == ["wall", "CPU"], out
+    for _, best, median in rtfs:
+        _positive(float(best))
+        assert float(best) == float(median)  # one run: its best is its median
+    stages = dict((k.strip(), float(v)) for k, v in re.findall(rf"^    (.+?)\s+{NUM}$", out, re.M))
+    for stage in ("physics (RK4 + rotors + ground + wind)", "sensor sampling (all sensors)", "controller step (pid)",
+                  "estimator: IMU propagation", "allocation"):
+        _positive(stages[stage])
+
+
+def test_bench_campaign_on_a_short_small_campaign(tmp_path: Path) -> None:
+    # small.yaml as shipped, its 15 s flights cut to 2 s; 1 sample per part: 4 flights per backend
+    text = (ROOT / "mission/examples/campaigns/small.yaml").read_text()
+    assert text.count("duration_s: 15.0") == 2
+    short = tmp_path / "small.yaml"
+    short.write_text(text.replace("duration_s: 15.0", "duration_s: 2.0"))
+    out = run_bench("bench/bench_campaign.py", str(short), "--n-samples", "1", "--workers", "2")
+    assert re.search(r": 4 flights, 2 cores; load average [\d.]+", out), out
+    rows = re.findall(rf"^  (serial ×1|pool ×2|ray ×1|ray ×2)\s+{NUM} vehicle-s in\s+{NUM} s wall:\s+{NUM} vehicle-s/s(.*)$",
+                      out, re.M)
+    assert [r[0] for r in rows] == ["serial ×1", "pool ×2", "ray ×1", "ray ×2"], out
+    for name, sim_s, wall_s, rate, rest in rows:
+        assert float(sim_s) == pytest.approx(8.0)  # 4 flights of 2 s, on every backend
+        _positive(float(wall_s), float(rate))
+        if name != "serial ×1":
+            assert rest.endswith("rows identical"), out  # the same rows as on one worker
+    for label in ("pool ×2 vs serial ×1", "ray ×2 vs ray ×1", "ray ×2 against pool ×2"):
+        m = re.search(re.escape(label) + r":?\s+(\d+)%", out)
+        assert m and int(m.group(1)) > 0, (label, out)
+
+
+def test_bench_config_one_scenario() -> None:
+    out = run_bench("bench/bench_config.py", "--repeat", "3", "mission/examples/hover.yaml")
+    m = re.search(rf"^\| hover \| {NUM} \| {NUM} \| {NUM} \| {NUM} \|$", out, re.M)
+    assert m, out
+    _positive(*(float(v) for v in m.groups()))
+
+
+def test_bench_planning_quick_with_the_daemon() -> None:
+    out = run_bench("bench/bench_planning.py", "--quick", "--daemon", "--instance", "74")
+    plans = re.findall(rf"^plan_mission, (\d+) random waypoints: {NUM} s CPU \((\d+) pieces, (\d+) s of flight\)$", out, re.M)
+    assert [p[0] for p in plans] == ["20", "50"], out
+    for _, cpu, pieces, flight in plans:
+        assert float(cpu) >= 0 and int(pieces) >= 1 and int(flight) > 0
+    quiet = re.search(rf"^quiet 2 s: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
+    assert quiet and float(quiet.group(1)) > 0, out
+    up = re.search(rf"^50-item upload \(ACK (\d+) after {NUM} s, {NUM} s of it after the last item\), planning, start, "
+                   rf"3 s of flight: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
+    assert up, out
+    assert int(up.group(1)) == 0  # MAV_MISSION_ACCEPTED
+    assert float(up.group(2)) >= float(up.group(3)) >= 0 and float(up.group(4)) > 0
+
+
+def test_bench_logging_short() -> None:
+    out = run_bench("bench/bench_logging.py", "--duration", "1", "--repeats", "1")
+    m = re.search(rf"^scenario tfl-paper, 1 s simulated, logging at 50 Hz, best of 1 \(round-robin\); \.rrd {NUM} MB$", out, re.M)
+    assert m and float(m.group(1)) > 0, out
+    variants = re.findall(rf"^(none|rrd|series|rrd\+series)\s+RTF wall\s+{NUM}×\s+RTF cpu\s+{NUM}×\s+"
+                          rf"inside observers\+close\s+{NUM} ms \(\s*{NUM} % of wall\)$", out, re.M)
+    assert [v[0] for v in variants] == ["none", "rrd", "series", "rrd+series"], out
+    for name, wall, cpu, inside, _ in variants:
+        _positive(float(wall), float(cpu))
+        assert (float(inside) > 0) == (name != "none")  # only the recorders spend time in observers
+    ratios = re.findall(rf"^ratio RTF\((rrd|series|rrd\+series)\)/RTF\(none\): wall {NUM} .*cpu {NUM} ", out, re.M)
+    assert len(ratios) == 3, out
+    by_name = {v[0]: v for v in variants}
+    for name, wall_ratio, _ in ratios:  # the ratio printed is the one of the two figures above it
+        expect = float(by_name[name][1]) / float(by_name["none"][1])
+        assert float(wall_ratio) == pytest.approx(expect, rel=0.02, abs=0.002)

@@ -29,20 +29,28 @@ def _stats(values: Sequence[float]) -> dict[str, float | None]:
     return {**{f"p{p}": float(np.percentile(v, p)) for p in PERCENTILES}, "worst": float(v.max())}
 
 
+def _finite(x: Any) -> bool:
+    return x is not None and math.isfinite(x)
+
+
 def _paired(ref: Mapping[int, Mapping], other: Mapping[int, Mapping]) -> dict[str, Any]:
     wins, pairs, ratios = 0.0, 0, []
     for sample, a in ref.items():
         b = other.get(sample)
         if b is None:
             continue
-        pairs += 1
         fa, fb = _flew(a), _flew(b)
         if fa and fb:
             ea, eb = a["rms_pos_err_m"], b["rms_pos_err_m"]
+            if not (_finite(ea) and _finite(eb)):
+                continue  # flown, but no error to compare (a flight shorter than its metrics window)
+            pairs += 1
             wins += 1.0 if eb < ea else (0.5 if eb == ea else 0.0)
-            if ea and ea > 0 and eb is not None and math.isfinite(eb):
+            if ea > 0:
                 ratios.append(eb / ea)
-        elif fb:
+            continue
+        pairs += 1
+        if fb:
             wins += 1.0
         elif not fa:
             wins += 0.5

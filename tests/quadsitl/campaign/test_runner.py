@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -77,9 +78,20 @@ def test_a_ray_task_whose_worker_dies_is_retried(tiny_campaign: Path, tmp_path: 
     assert marker.exists() and len(rows) == 1 and rows[0]["row"] == 0
 
 
-def test_replay_reflies_a_row_bit_for_bit(tiny_campaign: Path, tmp_path: Path, capsys) -> None:
-    out = tmp_path / "out"
-    assert main(["campaign", str(tiny_campaign), "--out", str(out), "--workers", "1", "--no-plots"]) == 0
+@pytest.fixture(scope="module")
+def flown_serially(tmp_path_factory) -> Path:
+    """The tiny campaign flown once through the CLI on one worker (the replay tests read it)."""
+    from .conftest import TINY
+
+    tmp = tmp_path_factory.mktemp("flown")
+    (tmp / "tiny.yaml").write_text(TINY)
+    out = tmp / "out"
+    assert main(["campaign", str(tmp / "tiny.yaml"), "--out", str(out), "--workers", "1", "--no-plots"]) == 0
+    return out
+
+
+def test_replay_reflies_a_row_bit_for_bit(flown_serially: Path, tmp_path: Path, capsys) -> None:
+    out = flown_serially
     rows, _ = load_rows(out)
     assert len(rows) == 6
     capsys.readouterr()
@@ -97,9 +109,9 @@ def test_replay_reflies_a_row_bit_for_bit(tiny_campaign: Path, tmp_path: Path, c
     assert "| traj | gpi |" in (out / "summary.md").read_text()
 
 
-def test_replay_notices_a_row_that_does_not_match(tiny_campaign: Path, tmp_path: Path) -> None:
+def test_replay_notices_a_row_that_does_not_match(flown_serially: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    assert main(["campaign", str(tiny_campaign), "--out", str(out), "--workers", "1", "--no-plots"]) == 0
+    shutil.copytree(flown_serially, out)  # a copy: the other replay test reads the original
     lines = (out / "rows.jsonl").read_text().splitlines()
     row = json.loads(lines[0])
     row["rms_pos_err_m"] += 1e-12

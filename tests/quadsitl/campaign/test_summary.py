@@ -37,6 +37,14 @@ def test_summary_counts_crashes_percentiles_and_the_paired_comparison() -> None:
     assert "| p | gpi | 4 | 25% (1 crashed, 0 errors)" in text and "| pid | 50% | 1.25 |" in text
 
 
+def test_a_flown_pair_without_an_error_to_compare_is_not_counted() -> None:
+    # flights shorter than their metrics window fly "ok" with no error (None); the campaign
+    # once failed on them after flying every row (None < None)
+    rows = [*ROWS, _row(4, "pid", None), _row(4, "gpi", None), _row(5, "pid", 0.1), _row(5, "gpi", float("nan"))]
+    _, gpi = summarise(rows, {"p": ["pid", "gpi"]})
+    assert gpi["pairs"] == 4 and gpi["win_rate"] == pytest.approx(0.5) and gpi["median_ratio"] == pytest.approx(1.25)
+
+
 def test_figures_are_written(tmp_path: Path) -> None:
     written = plot_part(ROWS, "p", ["pid", "gpi"], tmp_path, ("wind", "tilt"))
     assert sorted(w.name for w in written) == ["cdf_p.png", "map_p.png", "paired_p.png"]

@@ -293,9 +293,9 @@ def metrics(s: FlightSeries, *, after_s: float = 0.0) -> list[tuple[str, str]]:
         tilt = np.arccos(np.clip(np.cos(r) * np.cos(p), -1.0, 1.0))
         rows.append(("max tilt", f"{math.degrees(_max(tilt)):.1f} deg"))
     if _has(s.rotor_thrust_n):
-        rows.append(
-            ("rotor thrust min / max", f"{np.nanmin(s.rotor_thrust_n[keep]):.2f} / {np.nanmax(s.rotor_thrust_n[keep]):.2f} N")
-        )
+        thrust = s.rotor_thrust_n[keep]
+        thrust = thrust[np.isfinite(thrust)]  # none when the recording ends before ``after_s``
+        rows.append(("rotor thrust min / max", f"{thrust.min():.2f} / {thrust.max():.2f} N" if thrust.size else "nan"))
     if _has(s.wind_ned_m_s):
         rows.append(("max wind speed", f"{np.nanmax(np.linalg.norm(s.wind_ned_m_s, axis=1)):.2f} m/s"))
     ctrl = _controllers(s)

@@ -10,10 +10,12 @@ from pathlib import Path
 
 import pytest
 
+from quadsitl.cli import main
 from quadsitl.runtime.flight import build_flight, fly
 from quadsitl.scenario import load_scenario
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples"
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "mission" / "examples"
 
 
 def _fly(name: str, **overrides) -> tuple[dict, object]:
@@ -27,7 +29,15 @@ def _fly(name: str, **overrides) -> tuple[dict, object]:
 def test_hover_takes_off_from_the_ground_and_holds() -> None:
     # Given the vehicle resting on the ground, when the PID is asked to hover 2 m up,
     # then it lifts off and holds the point (GPS noise, light wind) without crashing.
-    metrics, _ = _fly("hover.yaml")
+    # Flown by the README's `quadsitl fly mission/examples/hover.yaml --json`, as written.
+    out = subprocess.run([sys.executable, "-m", "quadsitl", "fly", "mission/examples/hover.yaml", "--json"],
+                         capture_output=True, text=True, timeout=120, check=False, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    metrics = json.loads(out.stdout)  # one JSON object, nothing else on stdout
+    for key in ("rms_pos_err_m", "max_pos_err_m", "final_pos_err_m", "sim_s", "wall_s",
+                "real_time_factor", "crashed", "controller", "seed"):
+        assert key in metrics
+    assert metrics["controller"] == "pid" and metrics["seed"] == 1  # the file's
     assert metrics["crashed"] is False
     # flown: RMS 0.103 m, final height 0.033 m off (lockstep, seeded: bit for bit each run)
     assert metrics["rms_pos_err_m"] < 0.3
@@ -59,19 +69,16 @@ def test_same_seed_is_bit_identical_and_another_seed_differs() -> None:
     assert a != c
 
 
-def test_fly_cli_prints_one_json_object(tmp_path) -> None:
-    sc = tmp_path / "short.yaml"
-    sc.write_text((EXAMPLES / "hover.yaml").read_text().replace("duration_s: 20.0", "duration_s: 2.0"))
-    out = subprocess.run(
-        [sys.executable, "-m", "quadsitl.cli", "fly", str(sc), "--json", "--seed", "3"],
-        capture_output=True, text=True, timeout=120, check=False,
-    )
-    assert out.returncode == 0, out.stderr
-    m = json.loads(out.stdout)
-    for key in ("rms_pos_err_m", "max_pos_err_m", "final_pos_err_m", "sim_s", "wall_s",
-                "real_time_factor", "crashed", "controller", "seed"):
-        assert key in m
-    assert m["seed"] == 3 and m["controller"] == "pid" and m["sim_s"] == pytest.approx(2.0)
+def test_fly_cli_overrides_the_controller_and_the_seed(capsys) -> None:
+    # the README's `quadsitl fly mission/examples/step.yaml --controller gpi --seed 7`, as written
+    # (through the console script's function)
+    assert main(["fly", str(EXAMPLES / "step.yaml"), "--controller", "gpi", "--seed", "7"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("step: controller gpi, seed 7, 20.0 s simulated in "), out
+    table = dict(line.split() for line in out.splitlines()[1:])
+    assert table["crashed"] == "False"
+    # flown: final 0.033 m, RMS 0.154 m (the step itself), max 0.211 m
+    assert float(table["final_pos_err_m"]) < 0.1 and float(table["rms_pos_err_m"]) < 0.45
 
 
 def test_fly_cli_refuses_a_bad_scenario_with_the_key_path(tmp_path) -> None:

@@ -2,7 +2,8 @@
 
 - MAVSDK-Python's MissionRaw imports a ``.plan`` written by ``quadsitl mission convert
   --global`` and uploads it; our client downloads exactly the items we wrote.
-- ``quadsitl mission upload FILE`` + ``quadsitl mission start`` fly the TFL paper's scenario
+- ``quadsitl mission upload FILE`` + ``quadsitl mission start`` (the README's flow; ``start``
+  stays, shows progress and keeps the link alive) fly the TFL paper's scenario
   and the closed spline loop with TFL, and the waypoint square with GPI (gps preset, with
   the airframe's drag fed forward);
   every item flown is reached (MISSION_ITEM_REACHED), the mission completes (MISSION_CURRENT
@@ -74,6 +75,8 @@ async def _watch(port: int, wall_s: float, started: asyncio.Event) -> dict:
 
 
 def _fly(instance: int, mission_file: Path, wall_s: float = 90.0) -> dict:
+    """Upload and start with the README's commands; the watch's findings, and the daemon's
+    output (``daemon_output``, complete once it has stopped)."""
     with DaemonProcess(instance, speed=SPEED) as d:
         to = f"127.0.0.1:{d.api_port}"
         assert main(["mission", "upload", str(mission_file), "--to", to]) == 0
@@ -88,7 +91,8 @@ def _fly(instance: int, mission_file: Path, wall_s: float = 90.0) -> dict:
             started.set()
             return await watch
 
-        return asyncio.run(run())
+        found = asyncio.run(run())
+    return {**found, "daemon_output": d.output}
 
 
 def _seg_dist(p, a, b) -> float:
@@ -143,10 +147,20 @@ def test_mavsdk_missionraw_imports_our_plan_and_uploads_it(tmp_path):
     assert load_mission(down).items == ours  # what MAVSDK uploaded is what we wrote
 
 
-def test_tfl_paper_scenario_flies_through_the_daemon():
+def test_tfl_paper_scenario_flies_through_the_daemon(capsys):
+    # Also the README's mission flow (it was tests/peers/test_cli_flow.py, which flew this same
+    # mission a second time): `quadsitl mission start` stays, printing each item reached and the
+    # progress, its heartbeats keeping the link alive until the mission is complete, so the
+    # vehicle never declares the data link lost (it did ~10 s after a one-shot `start` left).
     f = EXAMPLES / "tfl-paper.yaml"
     run = _fly(41, f)
+    out = capsys.readouterr().out  # what `mission upload` and `mission start` printed
     n = len(load_mission(f).items)
+    assert "armed" in out and "mission started" in out and "mission complete" in out, out
+    printed = {int(line.split()[1]) for line in out.splitlines() if line.startswith("item ") and line.endswith(" reached")}
+    assert printed == run["reached"], (printed, run["reached"])  # start prints what the vehicle reports
+    assert any(", mode mission" in line for line in out.splitlines()), out  # the once-a-second progress lines
+    assert not any("Data link lost" in line for line in run["daemon_output"]), "".join(run["daemon_output"])
     assert run["complete"], run["texts"]
     # progress is the vehicle's: the speed profile turns back at s = 20 m, before the knots of
     # items 14-18, which are never passed and never reported (a WARNING each); item 13, at

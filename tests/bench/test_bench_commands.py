@@ -65,17 +65,19 @@ def test_bench_campaign_on_a_short_small_campaign(tmp_path: Path) -> None:
     assert text.count("duration_s: 15.0") == 2
     short = tmp_path / "small.yaml"
     short.write_text(text.replace("duration_s: 15.0", "duration_s: 2.0"))
-    out = run_bench("bench/bench_campaign.py", str(short), "--n-samples", "1", "--workers", "2")
+    # --no-ray: Ray's start-up alone is 10-20 s here; the Ray backend's rows are held equal to the
+    # pool's by tests/quadsitl/campaign (a local Ray, and a `ray start` cluster)
+    out = run_bench("bench/bench_campaign.py", str(short), "--n-samples", "1", "--workers", "2", "--no-ray")
     assert re.search(r": 4 flights, 2 cores; load average [\d.]+", out), out
     rows = re.findall(rf"^  (serial ×1|pool ×2|ray ×1|ray ×2)\s+{NUM} vehicle-s in\s+{NUM} s wall:\s+{NUM} vehicle-s/s(.*)$",
                       out, re.M)
-    assert [r[0] for r in rows] == ["serial ×1", "pool ×2", "ray ×1", "ray ×2"], out
+    assert [r[0] for r in rows] == ["serial ×1", "pool ×2"], out
     for name, sim_s, wall_s, rate, rest in rows:
         assert float(sim_s) == pytest.approx(8.0)  # 4 flights of 2 s, on every backend
         _positive(float(wall_s), float(rate))
         if name != "serial ×1":
             assert rest.endswith("rows identical"), out  # the same rows as on one worker
-    for label in ("pool ×2 vs serial ×1", "ray ×2 vs ray ×1", "ray ×2 against pool ×2"):
+    for label in ("pool ×2 vs serial ×1",):
         m = re.search(re.escape(label) + r":?\s+(\d+)%", out)
         assert m and int(m.group(1)) > 0, (label, out)
 
@@ -118,3 +120,20 @@ def test_bench_logging_short() -> None:
     for name, wall_ratio, _ in ratios:  # the ratio printed is the one of the two figures above it
         expect = float(by_name[name][1]) / float(by_name["none"][1])
         assert float(wall_ratio) == pytest.approx(expect, rel=0.02, abs=0.002)
+
+
+def test_bench_gpi_quick() -> None:
+    out = run_bench("bench/bench_gpi.py", "--quick")
+    rows = dict((k.strip(), (float(rms), float(mx), crashed)) for k, rms, mx, crashed in
+                re.findall(rf"^(GPI \(defaults\)|GPI, no inner rate loop \(ablation\)|GPI, filtered position \(ablation\)|"
+                           rf"PID \(defaults\))\s+{NUM}\s+{NUM}\s+(True|False)$", out, re.M))
+    assert len(rows) == 4, out
+    for rms, mx, crashed in rows.values():
+        assert crashed == "False" and 0 < rms <= mx, out
+    ratio = re.search(rf"^ratio GPI / PID RMS: {NUM}", out, re.M)
+    assert ratio and float(ratio.group(1)) == pytest.approx(rows["GPI (defaults)"][0] / rows["PID (defaults)"][0], rel=0.01)
+    clean = re.search(rf"^clean helix \(.*\), GPI RMS: {NUM} m$", out, re.M)
+    assert clean and 0 <= float(clean.group(1)) < rows["GPI (defaults)"][0], out
+    cost = re.search(rf"^µs per controller step \(plain Python, this machine\): GPI {NUM}  PID {NUM}$", out, re.M)
+    assert cost, out
+    _positive(float(cost.group(1)), float(cost.group(2)))

@@ -9,12 +9,18 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import re
+import signal
+import socket
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 
-from quadsitl.campaign.results import load_rows
+from quadsitl.campaign.results import UNREPEATABLE, load_rows
 from quadsitl.cli import main
 from quadsitl.log.readers import rrd_entities
 
@@ -23,6 +29,11 @@ SMALL = ROOT / "mission" / "examples" / "campaigns" / "small.yaml"
 DURATION_S = 7.0
 MAP = ("wind.steady_ned_m_s.horizontal_m_s", "reference.speed_m_s")
 PARTS = {"trajectories": ("pid", "gpi"), "paths": ("pid", "tfl")}
+RAY_PORT = 26379  # outside Ray's default worker-port range (10002-19999)
+
+
+def _repeatable(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in UNREPEATABLE} for r in rows]
 
 
 @pytest.fixture(scope="module")
@@ -102,3 +113,51 @@ def test_summary_with_a_map_rewrites_the_table_and_figures(small, capsys) -> Non
         for fig in ("cdf", "paired", "map"):
             assert (out / f"{fig}_{part}.png").stat().st_size > 10_000
     assert "| trajectories | gpi | 1 |" in (out / "summary.md").read_text()
+
+
+def _port_open(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def _wait_for(path: Path, text: str, proc: subprocess.Popen, timeout_s: float) -> bool:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and proc.poll() is None:
+        if text in path.read_text():
+            return True
+        time.sleep(0.2)
+    return text in path.read_text()
+
+
+def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> None:
+    # ray start --head --port 6379 --num-cpus 2; quadsitl campaign ... --ray 127.0.0.1:6379; ray stop.
+    # Swapped: a test port, the node on 127.0.0.1, no dashboard, and --block, so that the cluster is
+    # this test's own process group and ends with it: `ray stop` stops every Ray process on the
+    # machine (another test run's too), so the group is signalled instead.
+    out_pool, _, _ = small
+    ray = Path(sys.executable).with_name("ray")
+    assert ray.exists(), f"ray not installed beside {sys.executable} (the test extra installs it)"
+    log = tmp_path / "ray.log"
+    with open(log, "w") as f:
+        head = subprocess.Popen([str(ray), "start", "--head", "--port", str(RAY_PORT), "--num-cpus", "2",
+                                 "--node-ip-address", "127.0.0.1", "--include-dashboard", "false", "--block"],
+                                stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        assert _wait_for(log, "Ray runtime started", head, 120), log.read_text()
+        out = tmp_path / "campaigns" / "small-ray"
+        short = next(out_pool.parent.parent.glob("small.yaml"))
+        assert main(["campaign", str(short), "--out", str(out), "--ray", f"127.0.0.1:{RAY_PORT}",
+                     "--n-samples", "1", "--no-plots"]) == 0
+        assert "on ray" in capsys.readouterr().err
+    finally:
+        # the group's GCS, raylet and workers end on SIGTERM at once; `ray start --block` itself
+        # then waits up to 30 s (Ray's drain) before it leaves: it only waits, so it is killed
+        os.killpg(head.pid, signal.SIGTERM)
+        end = time.monotonic() + 20
+        while time.monotonic() < end and _port_open(RAY_PORT):
+            time.sleep(0.2)
+        os.killpg(head.pid, signal.SIGKILL)
+        head.wait(10)
+    on_ray, pool = (sorted(load_rows(d)[0], key=lambda r: r["row"]) for d in (out, out_pool))
+    assert json.dumps(_repeatable(on_ray)) == json.dumps(_repeatable(pool))  # the same rows, row order aside
+    assert not _port_open(RAY_PORT)  # the cluster's GCS is gone with it

@@ -2,6 +2,7 @@
 
     python bench/bench_gpi.py            # full: PID tuning grid, ~2 min on 2 cores
     python bench/bench_gpi.py --quick    # PID defaults only
+    python bench/bench_gpi.py --quick --duration 15   # what the test runs: each flight cut to 15 s
 
 Prints a table: RMS position error (true state, from 5 s into the helix) for GPI and for the
 PID on the same scenario file and seed (`mission/examples/gpi-helix-disturbed.yaml`), their
@@ -28,13 +29,16 @@ DISTURBED = ROOT / "mission" / "examples" / "gpi-helix-disturbed.yaml"
 CLEAN = ROOT / "mission" / "examples" / "gpi-helix.yaml"
 
 
-def fly_one(args: tuple[str, str, dict, int]) -> dict:
+def fly_one(args: tuple) -> dict:
+    """``(path, controller, profile, seed[, duration_s])``: one flight's figures."""
     from quadsitl.runtime.flight import build_flight, fly
     from quadsitl.scenario import load_scenario
 
-    path, controller, profile, seed = args
+    path, controller, profile, seed, *cut = args
     sc = load_scenario(path)
     sc = dataclasses.replace(sc, controller=controller, controller_profile=profile)
+    if cut and cut[0] is not None:
+        sc = dataclasses.replace(sc, duration_s=min(sc.duration_s, cut[0]))
     m = fly(build_flight(sc, seed=seed))
     return {"controller": controller, "profile": profile, "rms": m["rms_pos_err_m"],
             "max": m["max_pos_err_m"], "crashed": m["crashed"]}
@@ -123,14 +127,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seeds", default="", help="also fly GPI and the best PID on these seeds (e.g. 2,3,4)")
+    ap.add_argument("--duration", type=float, default=None, metavar="S", help="cut each flight to S simulated seconds")
     args = ap.parse_args(argv)
+
+    def cut(jobs: list[tuple]) -> list[tuple]:
+        return [(*j, args.duration) for j in jobs]
 
     jobs = [(str(DISTURBED), "gpi", {}, args.seed), (str(CLEAN), "gpi", {}, args.seed),
             (str(DISTURBED), "gpi", {"position_feedback": "filtered"}, args.seed),
             (str(DISTURBED), "gpi", {"rate_loop_rad_s": 0.0}, args.seed)]
     jobs += [(str(DISTURBED), "pid", prof, args.seed) for prof in pid_grid(args.quick)]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(fly_one, jobs))
+        results = list(pool.map(fly_one, cut(jobs)))
         gpi, gpi_clean, gpi_filt, gpi_plain = results[:4]
         pids = results[4:]
 
@@ -139,17 +147,19 @@ def main(argv: list[str] | None = None) -> int:
             return min(ok, key=lambda p: p["rms"]) if ok else rs[0]
 
         if not args.quick:
-            pids += list(pool.map(fly_one, [(str(DISTURBED), "pid", prof, args.seed) for prof in pid_refine(best_of(pids)["profile"])]))
+            pids += list(pool.map(fly_one, cut([(str(DISTURBED), "pid", prof, args.seed)
+                                                    for prof in pid_refine(best_of(pids)["profile"])])))
             for _ in range(2):  # coordinate search from the best so far
                 cands = _coordinate_candidates(best_of(pids)["profile"])
-                pids += list(pool.map(fly_one, [(str(DISTURBED), "pid", prof, args.seed) for prof in cands]))
+                pids += list(pool.map(fly_one, cut([(str(DISTURBED), "pid", prof, args.seed) for prof in cands])))
         best = best_of(pids)
         seeds = [int(x) for x in args.seeds.split(",") if x.strip()]
-        per_seed = list(pool.map(fly_one, [(str(DISTURBED), c, p, sd) for sd in seeds
-                                           for c, p in (("gpi", {}), ("pid", best["profile"]))]))
+        per_seed = list(pool.map(fly_one, cut([(str(DISTURBED), c, p, sd) for sd in seeds
+                                               for c, p in (("gpi", {}), ("pid", best["profile"]))])))
     default = pids[0]
 
-    print(f"scenario: {DISTURBED.relative_to(ROOT)}  seed {args.seed}  (RMS from 5 s into the helix, true state)")
+    cut_note = f", each flight cut to {args.duration:g} s" if args.duration is not None else ""
+    print(f"scenario: {DISTURBED.relative_to(ROOT)}  seed {args.seed}  (RMS from 5 s into the helix, true state{cut_note})")
     print(f"{'controller':<34} {'RMS [m]':>10} {'max [m]':>10}  crashed")
     rows = [("GPI (defaults)", gpi),
             ("GPI, no inner rate loop (ablation)", gpi_plain),

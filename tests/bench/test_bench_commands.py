@@ -123,7 +123,8 @@ def test_bench_logging_short() -> None:
 
 
 def test_bench_gpi_quick() -> None:
-    out = run_bench("bench/bench_gpi.py", "--quick")
+    out = run_bench("bench/bench_gpi.py", "--quick", "--duration", "15")
+    assert "each flight cut to 15 s" in out, out
     rows = dict((k.strip(), (float(rms), float(mx), crashed)) for k, rms, mx, crashed in
                 re.findall(rf"^(GPI \(defaults\)|GPI, no inner rate loop \(ablation\)|GPI, filtered position \(ablation\)|"
                            rf"PID \(defaults\))\s+{NUM}\s+{NUM}\s+(True|False)$", out, re.M))

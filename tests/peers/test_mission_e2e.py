@@ -141,7 +141,7 @@ def test_mavsdk_missionraw_imports_our_plan_and_uploads_it(tmp_path):
 
     with DaemonProcess(40, speed=SPEED) as d:
         imported = asyncio.run(go(d.api_port))
-        down = tmp_path / "down.yaml"
+        down = tmp_path / "out.plan"  # the README's `quadsitl mission download out.plan`
         assert main(["mission", "download", str(down), "--to", f"127.0.0.1:{d.api_port}"]) == 0
     assert [(i.command, i.frame, i.x, i.y) for i in imported] == [(o.command, o.frame, o.x, o.y) for o in ours]
     assert load_mission(down).items == ours  # what MAVSDK uploaded is what we wrote

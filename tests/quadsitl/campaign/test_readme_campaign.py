@@ -11,10 +11,12 @@ import io
 import json
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -138,10 +140,14 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
     ray = Path(sys.executable).with_name("ray")
     assert ray.exists(), f"ray not installed beside {sys.executable} (the test extra installs it)"
     log = tmp_path / "ray.log"
+    # its own Ray temp dir (short: Ray's Unix socket paths live there): `ray start` writes the
+    # machine's "current cluster" file, which a plain ray.init() elsewhere would then join
+    ray_tmp = Path(tempfile.mkdtemp(prefix="qsray-", dir="/tmp"))
     with open(log, "w") as f:
         head = subprocess.Popen([str(ray), "start", "--head", "--port", str(RAY_PORT), "--num-cpus", "2",
                                  "--node-ip-address", "127.0.0.1", "--include-dashboard", "false", "--block"],
-                                stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
+                                stdout=f, stderr=subprocess.STDOUT, start_new_session=True,
+                                env={**os.environ, "RAY_TMPDIR": str(ray_tmp)})
     try:
         assert _wait_for(log, "Ray runtime started", head, 120), log.read_text()
         out = tmp_path / "campaigns" / "small-ray"
@@ -158,6 +164,9 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
             time.sleep(0.2)
         os.killpg(head.pid, signal.SIGKILL)
         head.wait(10)
+        written = (ray_tmp / "ray" / "ray_current_cluster").exists()
+        shutil.rmtree(ray_tmp, ignore_errors=True)
+    assert written  # the cluster file went to the test's temp dir, not the machine's /tmp/ray
     on_ray, pool = (sorted(load_rows(d)[0], key=lambda r: r["row"]) for d in (out, out_pool))
     assert json.dumps(_repeatable(on_ray)) == json.dumps(_repeatable(pool))  # the same rows, row order aside
     assert not _port_open(RAY_PORT)  # the cluster's GCS is gone with it

@@ -31,7 +31,6 @@ SMALL = ROOT / "mission" / "examples" / "campaigns" / "small.yaml"
 DURATION_S = 7.0
 MAP = ("wind.steady_ned_m_s.horizontal_m_s", "reference.speed_m_s")
 PARTS = {"trajectories": ("pid", "gpi"), "paths": ("pid", "tfl")}
-RAY_PORT = 26379  # outside Ray's default worker-port range (10002-19999)
 
 
 def _repeatable(rows: list[dict]) -> list[dict]:
@@ -117,6 +116,12 @@ def test_summary_with_a_map_rewrites_the_table_and_figures(small, capsys) -> Non
     assert "| trajectories | gpi | 1 |" in (out / "summary.md").read_text()
 
 
+def _free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def _port_open(port: int) -> bool:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         return s.connect_ex(("127.0.0.1", port)) == 0
@@ -137,6 +142,7 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
     # this test's own process group and ends with it: `ray stop` stops every Ray process on the
     # machine (another test run's too), so the group is signalled instead.
     out_pool, _, _ = small
+    ray_port = _free_tcp_port()  # the kernel's ephemeral range, outside Ray's worker ports (10002-19999)
     ray = Path(sys.executable).with_name("ray")
     assert ray.exists(), f"ray not installed beside {sys.executable} (the test extra installs it)"
     log = tmp_path / "ray.log"
@@ -144,7 +150,7 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
     # machine's "current cluster" file, which a plain ray.init() elsewhere would then join
     ray_tmp = Path(tempfile.mkdtemp(prefix="qsray-", dir="/tmp"))
     with open(log, "w") as f:
-        head = subprocess.Popen([str(ray), "start", "--head", "--port", str(RAY_PORT), "--num-cpus", "2",
+        head = subprocess.Popen([str(ray), "start", "--head", "--port", str(ray_port), "--num-cpus", "2",
                                  "--node-ip-address", "127.0.0.1", "--include-dashboard", "false", "--block"],
                                 stdout=f, stderr=subprocess.STDOUT, start_new_session=True,
                                 env={**os.environ, "RAY_TMPDIR": str(ray_tmp)})
@@ -152,7 +158,7 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
         assert _wait_for(log, "Ray runtime started", head, 120), log.read_text()
         out = tmp_path / "campaigns" / "small-ray"
         short = next(out_pool.parent.parent.glob("small.yaml"))
-        assert main(["campaign", str(short), "--out", str(out), "--ray", f"127.0.0.1:{RAY_PORT}",
+        assert main(["campaign", str(short), "--out", str(out), "--ray", f"127.0.0.1:{ray_port}",
                      "--n-samples", "1", "--no-plots"]) == 0
         assert "on ray" in capsys.readouterr().err
     finally:
@@ -160,7 +166,7 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
         # then waits up to 30 s (Ray's drain) before it leaves: it only waits, so it is killed
         os.killpg(head.pid, signal.SIGTERM)
         end = time.monotonic() + 20
-        while time.monotonic() < end and _port_open(RAY_PORT):
+        while time.monotonic() < end and _port_open(ray_port):
             time.sleep(0.2)
         os.killpg(head.pid, signal.SIGKILL)
         head.wait(10)
@@ -169,4 +175,4 @@ def test_a_ray_cluster_flies_the_same_rows(small, tmp_path: Path, capsys) -> Non
     assert written  # the cluster file went to the test's temp dir, not the machine's /tmp/ray
     on_ray, pool = (sorted(load_rows(d)[0], key=lambda r: r["row"]) for d in (out, out_pool))
     assert json.dumps(_repeatable(on_ray)) == json.dumps(_repeatable(pool))  # the same rows, row order aside
-    assert not _port_open(RAY_PORT)  # the cluster's GCS is gone with it
+    assert not _port_open(ray_port)  # the cluster's GCS is gone with it

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -20,25 +21,31 @@ from pathlib import Path
 from quadsitl.log.readers import rrd_entities
 from quadsitl.log.rerun_layout import ENTITIES
 
-PORT = 19871
 DURATION_S = 2.0
+
+
+def _free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def test_up_rerun_streams_the_scene_and_plots_to_a_viewer(tmp_path: Path) -> None:
     rerun = Path(sys.executable).with_name("rerun")
     assert rerun.exists(), f"rerun not installed beside {sys.executable} (rerun-sdk installs it)"
+    port = _free_tcp_port()
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     saved = tmp_path / "live.rrd"
     log = tmp_path / "sink.log"
     with open(log, "w") as f:
-        sink = subprocess.Popen([str(rerun), "--serve-grpc", "--bind", "127.0.0.1", "--port", str(PORT),
+        sink = subprocess.Popen([str(rerun), "--serve-grpc", "--bind", "127.0.0.1", "--port", str(port),
                                  "--save", str(saved)], stdout=f, stderr=subprocess.STDOUT, env=env)
     try:
         end = time.monotonic() + 30
         while "Listening for gRPC" not in log.read_text() and time.monotonic() < end and sink.poll() is None:
             time.sleep(0.1)
         assert "Listening for gRPC" in log.read_text(), log.read_text()
-        up = subprocess.run([sys.executable, "-m", "quadsitl", "up", "--rerun", f"rerun+http://127.0.0.1:{PORT}/proxy",
+        up = subprocess.run([sys.executable, "-m", "quadsitl", "up", "--rerun", f"rerun+http://127.0.0.1:{port}/proxy",
                              "--instance", "76", "--no-boot-targets", "--duration", str(DURATION_S)],
                             capture_output=True, text=True, timeout=120, env=env, check=False)
         assert up.returncode == 0, up.stdout + up.stderr

@@ -26,7 +26,6 @@ from collections.abc import Sequence as Seq
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from mission.flat_reference import FlatReference, Trajectory, Vec3
 from mission.primitives import SMOOTHSTEP9, SMOOTHSTEP9_PEAK_ACC, SMOOTHSTEP9_PEAK_RATE, wrap_pi
@@ -146,6 +145,8 @@ class PolyChannel:
         if len(t) == 2:  # the spline through two points is exactly the smoothstep
             return cls.smoothstep(float(t[0]), float(t[1]), float(values[0]), float(values[1]))
         zero = [(k, 0.0) for k in range(1, 5)]
+        from scipy.interpolate import make_interp_spline  # lazy: ~1 s to import, set-up only
+
         spl = make_interp_spline(t, np.asarray(values, dtype=float), k=DEGREE, bc_type=(zero, zero))
         mids = 0.5 * (t[:-1] + t[1:])
         # one B-spline evaluation per derivative order over all mid-points (per point, it is

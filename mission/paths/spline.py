@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from mission.paths.curves import ArcTable, PathError, Vec3, _check_tangent
 
@@ -59,6 +58,8 @@ class WaypointSpline:
             bad = int(np.argmin(chords))
             raise PathError(f"spline: waypoints {bad} and {bad + 1} coincide")
         u = np.concatenate([[0.0], np.cumsum(chords)])
+        from scipy.interpolate import make_interp_spline  # lazy: ~1 s to import, set-up only
+
         if self.closed:
             bspl = make_interp_spline(u, pts, k=DEGREE, bc_type="periodic")
         else:

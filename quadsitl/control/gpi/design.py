@@ -49,7 +49,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from qsconfig import SchemaError
 from quadsitl.control.gpi.config import AxisPoles, Discretisation
@@ -62,6 +61,33 @@ class InjectedGains:
 
     k: tuple[float, float, float, float, float]
     poles: tuple[complex, ...]  # designed continuous closed-loop poles
+
+
+def _tf2ss(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The controllable canonical state space of the proper SISO transfer function num/den
+    (the form and arithmetic of ``scipy.signal.tf2ss``, here so that building a controller does
+    not import scipy.signal: about a second at every start)."""
+    den = np.atleast_1d(np.asarray(den, dtype=float))
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    num, den = num / den[0], den / den[0]
+    n = len(den) - 1
+    if len(num) > n + 1:
+        raise ValueError("improper transfer function")
+    num = np.concatenate((np.zeros(n + 1 - len(num)), num))
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[0]]])
+    a = np.vstack((-den[1:][None, :], np.eye(n - 1, n)))
+    b = np.eye(n, 1)
+    c = (num[1:] - num[0] * den[1:])[None, :]
+    return a, b, c, np.array([[num[0]]])
+
+
+def _ss2tf(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of the SISO system (a, b, c, d): den = det(sI − A),
+    num = det(sI − A + BC) + (d − 1) den (as ``scipy.signal.ss2tf``)."""
+    den = np.poly(a)
+    num = np.poly(a - b @ c) + (d - 1.0) * den
+    return num, den
 
 
 def design_injected(axis: AxisPoles, dt_s: float, path: str, thrust_mean: bool = False) -> InjectedGains:
@@ -178,10 +204,12 @@ def design_axis(axis: AxisPoles, order: int, dt_s: float, method: Discretisation
     if method is Discretisation.POLE_MATCHED:
         extra = np.full(axis.rolloff, -axis.rolloff_rad_s)
         wnum, wden = pole_matched(np.concatenate((roots, extra)), (order + 1) // 2, m, dt_s, thrust_mean, axis.rolloff)
-        aw, bw, cw, dw = signal.tf2ss(wnum, wden)
+        aw, bw, cw, dw = _tf2ss(wnum, wden)
         m += axis.rolloff
     else:
-        a, b, c, d = signal.tf2ss(num, den)
+        from scipy import signal  # lazy: the equivalents of C(s) are flown only for comparison
+
+        a, b, c, d = _tf2ss(num, den)
         ad, bd, cw, dw, _ = signal.cont2discrete((a, b, c, d), dt_s, method="bilinear" if method is Discretisation.TUSTIN else "zoh")
         aw, bw = (ad - np.eye(m)) / dt_s, bd / dt_s
     comp = DiscreteCompensator(
@@ -234,8 +262,8 @@ def pole_matched(roots: np.ndarray, plant_order: int, comp_order: int, dt_s: flo
     the denominator has order m + r and the numerator stays of order m (strictly proper for
     r > 0): still n + m + r unknowns for n + m + r equations, with r more roots given."""
     ap, bp, cc = _zoh_chain_delta(plant_order, dt_s, thrust_mean)
-    num_p, _ = signal.ss2tf(ap, bp, cc, np.zeros((1, 1)))
-    num_p = np.real(num_p[0])
+    num_p, _ = _ss2tf(ap, bp, cc, 0.0)
+    num_p = np.real(num_p)
     den_p = np.concatenate(([1.0], np.zeros(plant_order)))  # δⁿ
     target = np.real(np.poly((np.exp(np.asarray(roots) * dt_s) - 1.0) / dt_s))
     n, m, r = plant_order, comp_order, rolloff

@@ -24,7 +24,12 @@ class RotorModel:
     torque_per_thrust_m: float  # drag torque / thrust, N·m per N
     min_thrust_n: float
     max_thrust_n: float
-    time_constant_s: float
+    time_constant_s: float  # first-order thrust lag spinning up (s)
+    time_constant_down_s: float | None = None  # spinning down; None: the same as up
+
+    @property
+    def tau_down_s(self) -> float:
+        return self.time_constant_s if self.time_constant_down_s is None else self.time_constant_down_s
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

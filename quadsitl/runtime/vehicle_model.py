@@ -29,6 +29,7 @@ def vehicle_model_from_profile(
             min_thrust_n=r.min_thrust_n,
             max_thrust_n=r.max_thrust_n,
             time_constant_s=r.time_constant_s,
+            time_constant_down_s=r.time_constant_down_s,
         )
         for r in profile.rotors
     )

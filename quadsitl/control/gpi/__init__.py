@@ -47,6 +47,10 @@ PRESETS: dict[str, dict[str, object]] = {
         "reanchor_error_m": 2.0,
         "governor_rad_s": 4.0,
         "governor_fast_rad_s": 6.0,
+        # a position step below 2 m is flown by the loop itself (it rejoins faster than the
+        # governor's way back): on a take-off into a 1.6 m step, anchoring at the step gave
+        # 0.300 m RMS, 0.235 without (PID 0.256)
+        "jump_pos_m": None,
     },
 }
 

@@ -145,6 +145,25 @@ class GpiConfig:
     # knows no drag; carried along the slow (s + 1.2)⁴, 1 m/s³ of jerk becomes 0.13 m of
     # reference excursion and 1 m/s² becomes 0.63 m. None: one rate for all four.
     governor_fast_rad_s: float | None = 6.0
+    # Adaptive return rate (not in the paper): at each anchor the position and velocity offset
+    # returns at the fastest rate from ``governor_rad_s`` up to this (rad/s, on a 0.25 grid)
+    # whose (s + ω)⁴ response keeps its peak acceleration within ``governor_acc_frac`` of the
+    # tilt limit's g·tan(θ_max), less the reference's own horizontal acceleration, and its
+    # peak jerk within ``governor_jerk_m_s3`` (see ReferenceGovernor.choose_rate). The error
+    # is scored against y*, not y* + δ: at 5 rad/s a 0.8 m/s velocity-step entry leaves a
+    # return of 0.22 m peak and 0.46 s; small offsets can come back faster within the limits,
+    # large ones stay at ``governor_rad_s``. None: always ``governor_rad_s``.
+    governor_max_rad_s: float | None = 10.0
+    # The anchors in flight (a jump, a re-anchor; not engagement) take the acceleration offset
+    # from the estimator's velocity, differenced and low-passed at this (Hz), instead of the
+    # model's thrust vector (not in the paper). In wind the thrust's horizontal part holds the
+    # vehicle against the drag; the model, which knows no wind, reads it as an acceleration,
+    # and y* + δ then asked the vehicle to accelerate the wind's way, dropping its trim. On
+    # the envelope's first 20 mocap samples: a helix started in 5.2 m/s wind 0.178 → 0.100 m
+    # RMS (PID 0.117), median GPI : PID 1.10 → 1.04. None: the model's acceleration.
+    anchor_acc_hz: float | None = 5.0
+    governor_acc_frac: float = 0.8
+    governor_jerk_m_s3: float = 50.0
     position_feedback: PositionFeedback = PositionFeedback.RAW
     # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model
     # (``estimated``, the gps preset's; needs ``position_feedback: filtered``), see Derivatives.
@@ -183,10 +202,22 @@ class GpiConfig:
     jump_anchor: bool = True
     jump_vel_m_s: float = 0.05  # velocity change per tick beyond the acceleration's (m/s)
     jump_acc_m_s2: float = 0.5  # acceleration change per tick beyond the jerk's (m/s²)
+    # position change per tick beyond the velocity's (m): a position step (the step kind, a
+    # new setpoint) anchors at once too, also within ``reanchor_holdoff_s`` of the last anchor,
+    # where the error check waits; None: position steps only through ``reanchor_error_m``
+    jump_pos_m: float | None = 0.05
     anti_windup_rad_s: float = 20.0
     # Lead the collective thrust by the model's rotor time constant: u + τ u̇ (exact inverse
     # of a first-order lag, with u̇ from the dynamic extension).
     motor_lag_lead: bool = True
+    # Lead by the slower of the rotors' spin-up and spin-down constants (not in the paper;
+    # the simulator's rotors lag asymmetrically, ``time_constant_down_s``). Under-leading the
+    # slow side costs more than over-leading the fast one: an envelope sample spinning up in
+    # 18 ms and down in 58 ms flew with a 0.8 Hz vertical oscillation of 1.7 cm (thrust
+    # ±0.8 N; PID 0.3 cm) led by 18 ms, 1.0 cm by 58 ms (4.0 → 3.6 cm RMS); leading each
+    # direction by its own side's τ was worse where the spin-down is the faster (3.4 → 4.9 cm
+    # on a 44 / 21 ms sample). False: the spin-up τ.
+    motor_lag_slow_side: bool = True
     # The same for the torques, by the difference of the torque command (our own output, not
     # a measurement). Off by default: its gain τ/T (15–25 at 30–50 ms rotors) turns fix noise
     # into torque demands that saturate the allocation, which then cuts the collective thrust
@@ -213,6 +244,16 @@ class GpiConfig:
             raise ValueError("governor_rad_s must be > 0")
         if self.governor_fast_rad_s is not None and not self.governor_fast_rad_s > 0.0:
             raise ValueError("governor_fast_rad_s must be > 0 (or null)")
+        if self.governor_max_rad_s is not None and not self.governor_max_rad_s >= self.governor_rad_s:
+            raise ValueError("governor_max_rad_s must be ≥ governor_rad_s (or null)")
+        if self.anchor_acc_hz is not None and not self.anchor_acc_hz > 0.0:
+            raise ValueError("anchor_acc_hz must be > 0 (or null)")
+        if not 0.0 < self.governor_acc_frac <= 1.0:
+            raise ValueError("governor_acc_frac must be in (0, 1]")
+        if not self.governor_jerk_m_s3 > 0.0:
+            raise ValueError("governor_jerk_m_s3 must be > 0")
+        if self.jump_pos_m is not None and not self.jump_pos_m > 0.0:
+            raise ValueError("jump_pos_m must be > 0 (or null)")
         if not self.rate_ref_band_rad_s > 0.0:
             raise ValueError("rate_ref_band_rad_s must be > 0")
         if self.rate_loop_rad_s < 0.0:

@@ -30,30 +30,28 @@ Signal flow (frame P = NWU/FLU inside, see ``frames.py``; NED/FRD at the edges):
    then an inner body-rate loop following ω_ref = ∫ω̇*: τ = J (ω̇* + k_ω (ω_ref − ω)) + ω × Jω.
    With k_ω = 0 this is the paper's plain "torques are angular accelerations" through J.
    ω_ref stays within ``rate_ref_band_rad_s`` of ω (no wind-up where the body cannot turn).
-   Optionally (``torque_lag_lead``, off) the torque is led by the difference of successive
-   torque commands.
+   Optionally (``torque_lag_lead``, off) the torque is led by its command's difference.
+7. WrenchCommand(thrust, torque) → the shared allocation (``quadsitl.control.allocation``).
 
 Fix scheduling (``fix_schedule``): with a profile that names no preset, the ``gps`` preset
-is flown until the position fixes prove motion-capture fast; hand-overs keep the governed
-reference (``_take_over``).
-7. WrenchCommand(thrust, torque) → the shared allocation (``quadsitl.control.allocation``).
+is flown until the fixes prove motion-capture fast; hand-overs keep y* + δ (``_take_over``).
 
 Guards: u below u_min and |φ|, |θ| beyond ``singular_guard_rad`` use floors in N⁻¹ and W⁻¹
 (status DEGRADED, reason says which). Engagement is bumpless: u = the thrust being commanded,
 u̇ = 0, ω_ref = ω, the reference governor (below) anchored on the vehicle so the error is
 zero, and the compensator states zero (their steady state for zero error). Engaged below
-half the weight (on the ground, rotors idle), the controller first spools the thrust up to 0.95·m·g along a smoothstep (rates damped, no
-position feedback), waits there while the reference rests on the ground, and engages the
-GPI from that thrust when the reference starts to move — N is singular at u = 0. Engaged at
-low thrust but more than ``ground_clearance_m`` above home (a scenario that starts in the
-air, where no thrust was commanded yet), it starts from u = m·g directly.
+half the weight (on the ground, rotors idle), it first spools the thrust up to 0.95·m·g
+along a smoothstep (rates damped, no position feedback), waits while the reference rests on
+the ground, and engages the GPI when it moves — N is singular at u = 0. Engaged at low
+thrust more than ``ground_clearance_m`` above home (a scenario starting in the air), it
+starts from u = m·g.
 
-Reference governor (not in the paper, ``governor.py``): the GPI tracks y* + δ, with δ
-anchored on the vehicle (position from the fix, velocity from the estimator, acceleration
-and jerk from the model with u, u̇, attitude and rates) at engagement, beyond
-``reanchor_error_m`` and at steps in y*, and decaying along C⁴ responses.
-Stale-fix fallback (``stale_fix_s``): while the raw fix is stale (a dropout) the feedback
-takes the fused position; the change of source shifts δ (``_switch_source``).
+Reference governor (not in the paper, ``governor.py``): the GPI tracks y* + δ, δ anchored on
+the vehicle (position from the fix, velocity from the estimator, acceleration and jerk from
+the model with u, u̇, attitude and rates) at engagement, beyond ``reanchor_error_m`` and at
+steps in y*, and decaying along C⁴ responses (at a rate chosen per anchor within the limits,
+``governor_max_rad_s``). Stale-fix fallback (``stale_fix_s``): while the raw fix is stale the
+feedback takes the fused position; the change of source shifts δ (``_switch_source``).
 """
 
 from __future__ import annotations
@@ -65,9 +63,9 @@ from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.compensators import CompensatorBank
 from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward
-from quadsitl.control.gpi.flatness import body_acc_from_euler, euler_rates, invert, n_and_b
+from quadsitl.control.gpi.flatness import body_acc_from_euler, body_torque, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
-from quadsitl.control.gpi.governor import ReferenceGovernor
+from quadsitl.control.gpi.governor import AdaptiveRate, ReferenceGovernor
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -103,9 +101,13 @@ class GpiController:
         self.reanchor = cfg.reanchor_error_m
         self.holdoff_us = round(cfg.reanchor_holdoff_s * 1e6)
         self._t_anchor_us = -(10**15)
-        self.tau_motor = (
-            sum(r.time_constant_s for r in model.rotors) / len(model.rotors) if cfg.motor_lag_lead else 0.0
-        )
+        # the rotors' lag the thrust is led by: spin-up, or the slower side (GpiConfig.motor_lag_slow_side)
+        taus = [max(r.time_constant_s, r.tau_down_s) if cfg.motor_lag_slow_side else r.time_constant_s for r in model.rotors]
+        self.tau_motor = sum(taus) / len(taus) if cfg.motor_lag_lead else 0.0
+        hz = cfg.anchor_acc_hz
+        self.acc_alpha = None if hz is None else 1.0 - math.exp(-2.0 * math.pi * hz * dt_s)
+        self._vel_prev: tuple[float, float, float] | None = None  # _track_acc's, kept across engagements
+        self._acc_est: list[float] | None = None
         self.filtered = cfg.position_feedback is PositionFeedback.FILTERED
         self.stale_us = None if cfg.stale_fix_s is None else round(cfg.stale_fix_s * 1e6)
         drag = cfg.drag_ned_n_s_m if cfg.drag_ned_n_s_m is not None else drag_ned_feedforward(model)
@@ -113,7 +115,10 @@ class GpiController:
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
         ws = cfg.governor_rad_s
         wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws
-        self.governor = ReferenceGovernor(ws, wf, dt_s, cfg.jump_vel_m_s if cfg.jump_anchor else None, cfg.jump_acc_m_s2)
+        adaptive = None if cfg.governor_max_rad_s is None else AdaptiveRate(
+            cfg.governor_max_rad_s, cfg.governor_acc_frac * self.g * math.tan(self.max_tilt), cfg.governor_jerk_m_s3)
+        self.governor = ReferenceGovernor(ws, wf, dt_s, cfg.jump_vel_m_s if cfg.jump_anchor else None, cfg.jump_acc_m_s2,
+                                          cfg.jump_pos_m, adaptive)
         self._reset(0.0)
         self._fix_t_us: int | None = None
         self._fix_gaps_us: list[int] = []
@@ -237,7 +242,7 @@ class GpiController:
         thrust = u0 + (target - u0) * s
         p, q, r = est.rate_frd_rad_s
         k = self.k_rate if self.k_rate > 0.0 else 20.0
-        tq = self._torque((-k * p, -k * q, -k * r), (p, q, r))
+        tq = body_torque(self.inertia, (-k * p, -k * q, -k * r), (p, q, r))
         self.u = thrust
         return ControlOutput(
             wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tq),
@@ -247,22 +252,10 @@ class GpiController:
             signals=(("u_thrust_n", thrust), ("u_dot", 0.0), ("spool", tau)),
         )
 
-    def _torque(self, wdot: tuple[float, float, float], w: tuple[float, float, float]) -> tuple[float, float, float]:
-        """τ = J ω̇ + ω × J ω (body FRD)."""
-        j = self.inertia
-        a0, a1, a2 = wdot
-        p, q, r = w
-        h0 = j[0][0] * p + j[0][1] * q + j[0][2] * r
-        h1 = j[1][0] * p + j[1][1] * q + j[1][2] * r
-        h2 = j[2][0] * p + j[2][1] * q + j[2][2] * r
-        return (
-            j[0][0] * a0 + j[0][1] * a1 + j[0][2] * a2 + q * h2 - r * h1,
-            j[1][0] * a0 + j[1][1] * a1 + j[1][2] * a2 + r * h0 - p * h2,
-            j[2][0] * a0 + j[2][1] * a1 + j[2][2] * a2 + p * h1 - q * h0,
-        )
-
     def _gpi_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
         dt = self.dt
+        if self.acc_alpha is not None:
+            self._track_acc(est.vel_ned_m_s)
         # --- feedback (NED/FRD → P) ------------------------------------------------
         roll, pitch_n, yaw_n = quat_to_euler(est.q_ned_frd)
         p_r, q_r, r_r = est.rate_frd_rad_s
@@ -294,7 +287,7 @@ class GpiController:
             self._pending_bumpless = True
         elif self.governor.jumped(t_us, ref):
             # a velocity or acceleration step in y*: y* + δ starts continuous from the vehicle
-            self._anchor(est, ref, lag)
+            self._anchor(est, ref, lag, adaptive=True)
             self._pending_bumpless = True
         elif self.reanchor is not None and t_us - self._t_anchor_us >= self.holdoff_us:
             slack = self.reanchor + (abs(vr[0]) + abs(vr[1]) + abs(vr[2])) * lag
@@ -302,7 +295,7 @@ class GpiController:
             # measured against the governed reference
             far = max(abs(pm[i] - pr[i] - d0[i]) for i in range(3)) > slack
             if far:
-                self._anchor(est, ref, lag)
+                self._anchor(est, ref, lag, adaptive=True)
                 self._pending_bumpless = True
         if self._pending_bumpless:
             self._t_anchor_us = t_us
@@ -396,7 +389,7 @@ class GpiController:
                           min(max(wr[2] + dt * wd[2], r_r - band), r_r + band)]
         else:
             cmd = wd
-        torque = self._torque(cmd, (p_r, q_r, r_r))
+        torque = body_torque(self.inertia, cmd, (p_r, q_r, r_r))
         if self.tau_motor > 0.0 and self.cfg.torque_lag_lead:
             prev = self._last_torque
             self._last_torque = torque
@@ -423,35 +416,42 @@ class GpiController:
             status=status, reason=reason, target=ref, signals=signals,
         )
 
+    def _track_acc(self, vel: tuple[float, float, float]) -> None:
+        """The vehicle's acceleration (NED) for anchors (``anchor_acc_hz``): Δv̂/T, low-passed."""
+        prev, self._vel_prev = self._vel_prev, vel
+        if prev is not None:  # before a history, anchors take the model's acceleration
+            a, k, f = self._acc_est or [0.0, 0.0, 0.0], self.acc_alpha, 1.0 / self.dt
+            self._acc_est = [a[i] + k * ((vel[i] - prev[i]) * f - a[i]) for i in range(3)]  # type: ignore[operator]
+
     def _lag(self, t_us: int, t_meas_us: int) -> float:
         """Age (s) of a position measurement, the reference taken that far back (bounded)."""
         return min(max((t_us - t_meas_us) * 1e-6, 0.0), _MAX_FIX_AGE_S) if self.cfg.align_reference_to_fix else 0.0
 
     def _switch_source(self, e_meas: tuple[float, float, float], last: tuple[float, float, float]) -> None:
         """Stale-fix fallback (``GpiConfig.stale_fix_s``): the feedback changes between the raw
-        fix and the fused position. The two differ by the estimator's error (after a second of
-        dead-reckoning, centimetres to decimetres; the estimator snaps back within one tick of
-        the first new fix): the step between the last tick's measured error and this one's
-        goes into the governor's position offset, so the error the compensators see is
-        continuous, and the step is taken out along the governor's C⁴ response, with the
-        compensator states (the wind, a weak rotor) kept."""
+        fix and the fused position, which differ by the estimator's error. The step between the
+        last tick's measured error and this one's goes into the governor's position offset: the
+        compensators see a continuous error (their states, the wind, a weak rotor, kept) and
+        the step is taken out along the governor's C⁴ response."""
         self.governor.shift((e_meas[0] - last[0], e_meas[1] - last[1], e_meas[2] - last[2]))
 
-    def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False) -> None:
+    def _anchor(self, est: StateEstimate, ref: FlatReference, lag: float, on_ground: bool = False,
+                adaptive: bool = False) -> None:
         """Start the reference governor: δ = (vehicle − reference) in position, velocity,
-        acceleration and jerk, so the governed reference y* + δ starts where the vehicle is.
-        Position and velocity go into the slow chain, acceleration and jerk into the fast one
-        (``governor_fast_rad_s``): their sum starts at the vehicle's offset in all four.
-
-        Position is the fix brought forward by the estimator's velocity over its age;
-        acceleration and jerk come from the model and the controller's own states
-        (p̈ = g e₃ − (u/m) R e₃, p⃛ = R (−(u/m) q, (u/m) p, −u̇/m)), no differentiation.
-        Only this start uses the estimator's velocity; the GPI feedback never does. On the
-        ground (engaging after the spool-up) the vehicle is at rest: the ground, not the model,
-        carries the difference between weight and thrust, so acceleration and jerk are 0."""
+        acceleration and jerk, so y* + δ starts where the vehicle is. Position and velocity go
+        into the slow chain, acceleration and jerk into the fast one (``governor_fast_rad_s``).
+        Position: the fix brought forward by the estimator's velocity over its age. Jerk, and
+        the acceleration until the velocity has a history (``_track_acc``), from the model and
+        the controller's own states (``_model_acc_jerk_ned``, no differentiation). On the
+        ground (after the spool-up) the vehicle is at rest: the ground carries the difference
+        between weight and thrust, so acceleration and jerk are 0. ``adaptive`` (a jump in y*,
+        an error beyond ``reanchor_error_m``): the return's rate is chosen for this offset
+        (``governor_max_rad_s``); engagement returns at ``governor_rad_s``."""
         pm = est.pos_ned_m if self.filtered else est.pos_meas_ned_m
         v = est.vel_ned_m_s
         acc, jk = self._model_acc_jerk_ned(est)
+        if self._acc_est is not None and not on_ground:  # the vehicle's, not the thrust's
+            acc = (self._acc_est[0], self._acc_est[1], self._acc_est[2])
         if on_ground:
             acc, jk, v = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         r = ref
@@ -460,6 +460,7 @@ class GpiController:
             (v[0] - r.vel_ned_m_s[0], v[1] - r.vel_ned_m_s[1], v[2] - r.vel_ned_m_s[2]),
             (acc[0] - r.acc_ned_m_s2[0], acc[1] - r.acc_ned_m_s2[1], acc[2] - r.acc_ned_m_s2[2]),
             (jk[0] - r.jerk_ned_m_s3[0], jk[1] - r.jerk_ned_m_s3[1], jk[2] - r.jerk_ned_m_s3[2]),
+            math.hypot(r.acc_ned_m_s2[0], r.acc_ned_m_s2[1]) if adaptive else None,
         )
 
     def _model_acc_jerk_ned(self, est: StateEstimate) -> tuple[tuple[float, float, float], tuple[float, float, float]]:

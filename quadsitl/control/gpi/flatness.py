@@ -149,3 +149,17 @@ def body_acc_from_euler(
         cr * ddpitch + sr * cp * ddyaw - sr * droll * dpitch + cr * cp * droll * dyaw - sr * sp * dpitch * dyaw,
         -sr * ddpitch + cr * cp * ddyaw - cr * droll * dpitch - sr * cp * droll * dyaw - cr * sp * dpitch * dyaw,
     )
+
+
+def body_torque(j: tuple, wdot: tuple[float, float, float], w: tuple[float, float, float]) -> tuple[float, float, float]:
+    """τ = J ω̇ + ω × J ω (body FRD), J the inertia tensor."""
+    a0, a1, a2 = wdot
+    p, q, r = w
+    h0 = j[0][0] * p + j[0][1] * q + j[0][2] * r
+    h1 = j[1][0] * p + j[1][1] * q + j[1][2] * r
+    h2 = j[2][0] * p + j[2][1] * q + j[2][2] * r
+    return (
+        j[0][0] * a0 + j[0][1] * a1 + j[0][2] * a2 + q * h2 - r * h1,
+        j[1][0] * a0 + j[1][1] * a1 + j[1][2] * a2 + r * h0 - p * h2,
+        j[2][0] * a0 + j[2][1] * a1 + j[2][2] * a2 + p * h1 - q * h0,
+    )

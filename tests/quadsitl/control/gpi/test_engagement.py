@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -122,7 +123,7 @@ def test_signals_are_exposed():
 def test_thrust_lead_undoes_the_rotor_lag():
     # Given rotors with the model's 12.5 ms lag (up and down), climbing: the thrust the rotors deliver
     # follows the dynamic extension's u much more closely with the lead u + τ u̇ than without.
-    model = MODEL
+    model = model_of(scaled(IRIS, time_constant_s=0.0125))
     traj = trajectory_from_spec({"kind": "waypoints", "points_ned_m": [[0, 0, -2], [0, 0, -4]], "segment_s": [2.0]})
     gaps = {}
     for lead in (False, True):
@@ -137,6 +138,31 @@ def test_thrust_lead_undoes_the_rotor_lag():
         _fly(ctrl, plant, traj, 1.8, model.weight_n, watch)
         gaps[lead] = worst[0]
     assert gaps[True] < 0.2 * gaps[False], gaps
+
+
+def test_slow_side_lead_follows_an_asymmetric_rotor_lag_better():
+    # Given rotors spinning up in 15 ms and down in 45 ms, climbing 2 m and stopping (the thrust
+    # rises, then falls below the weight to brake): the delivered thrust follows u more closely
+    # led by the slower side's constant than by the spin-up one.
+    profile = dataclasses.replace(IRIS, rotors=tuple(
+        dataclasses.replace(r, time_constant_s=0.015, time_constant_down_s=0.045) for r in IRIS.rotors))
+    model = model_of(profile)
+    assert model.rotors[0].tau_down_s == 0.045
+    traj = trajectory_from_spec({"kind": "waypoints", "points_ned_m": [[0, 0, -2], [0, 0, -4]], "segment_s": [2.0]})
+    gaps = {}
+    for down in (False, True):
+        ctrl = make(model, {"motor_lag_slow_side": down, "torque_lag_lead": False}, DT)
+        plant = Plant(profile, pos=(0.0, 0.0, -2.0))
+        worst = [0.0]
+
+        def watch(t_us, out, ctrl=ctrl, plant=plant, worst=worst):
+            if 0.3e6 < t_us < 2.3e6:
+                worst[0] = max(worst[0], abs(sum(plant.rotor_thrust_n) - ctrl.u))
+
+        _fly(ctrl, plant, traj, 2.4, model.weight_n, watch)
+        gaps[down] = worst[0]
+    assert gaps[True] < 0.5 * gaps[False], gaps
+    assert math.isfinite(gaps[True])
 
 
 @pytest.mark.parametrize("profile", [{"preset": "gps"}, {}])

@@ -1,0 +1,81 @@
+"""The GPI reference governor's adaptive return rate and position-jump anchoring
+(``GpiConfig.governor_max_rad_s``, ``jump_pos_m``)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mission.trajectory_specs import trajectory_from_spec
+from qsconfig import SchemaError
+from quadsitl.control.gpi import make
+from quadsitl.control.gpi.governor import AdaptiveRate, ReferenceGovernor, governor_transition, unit_peaks
+
+sys.path.insert(0, str(Path(__file__).parents[1]))
+from plant import IRIS, model_of
+
+DT = 0.002
+BUDGET = AdaptiveRate(max_rad_s=10.0, acc_m_s2=5.0, jerk_m_s3=50.0)
+
+
+def _peaks(rate_rad_s: float, pos: float, vel: float) -> tuple[float, float]:
+    """Peak |δ̈|, |δ⃛| of the slow chain's response from (pos, vel, 0, 0), by its own Φ."""
+    phi = np.array(governor_transition(rate_rad_s, DT))
+    x, pa, pj = np.array([pos, vel, 0.0, 0.0]), 0.0, 0.0
+    for _ in range(round(4.0 / DT)):
+        pa, pj = max(pa, abs(x[2])), max(pj, abs(x[3]))
+        x = phi @ x
+    return pa, pj
+
+
+@pytest.mark.parametrize(("pos", "vel"), [(0.0, 0.3), (0.0, 0.9), (0.0, 3.0), (0.4, 0.0), (2.0, 0.0), (0.3, 0.6)])
+def test_the_chosen_rate_keeps_the_return_within_the_budgets(pos, vel):
+    gov = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05, BUDGET)
+    k = gov.choose_rate((pos, 0.0, 0.0), (0.0, vel, 0.0), 0.0)
+    w = gov.rates[k]
+    acc, jerk = _peaks(w, pos, vel)
+    if k > 0:  # faster than the base rate only within the budgets
+        assert acc <= BUDGET.acc_m_s2 + 1e-9 and jerk <= BUDGET.jerk_m_s3 + 1e-9, (w, acc, jerk)
+    if w < BUDGET.max_rad_s:  # and the next step up the grid would break one of the bounds
+        up = w + BUDGET.grid_rad_s
+        ap, av, jp, jv = gov.peaks
+        assert pos * up * up * ap + vel * up * av > BUDGET.acc_m_s2 or pos * up**3 * jp + vel * up * up * jv > BUDGET.jerk_m_s3
+
+
+def test_small_offsets_return_faster_and_the_reference_acceleration_uses_the_budget():
+    gov = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05, BUDGET)
+    small = gov.rates[gov.choose_rate((0.0, 0.0, 0.0), (0.5, 0.0, 0.0), 0.0)]
+    large = gov.rates[gov.choose_rate((0.0, 0.0, 0.0), (3.0, 0.0, 0.0), 0.0)]
+    busy = gov.rates[gov.choose_rate((0.0, 0.0, 0.0), (0.5, 0.0, 0.0), 4.5)]
+    assert small > 8.0 and large == 5.0 and busy < small, (small, large, busy)
+    # the fixed governor (governor_max_rad_s: null) has one rate
+    assert ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5).rates == (5.0,)
+
+
+def test_unit_peaks_match_the_sampled_response():
+    ap, av, jp, jv = unit_peaks()
+    acc_p, jerk_p = _peaks(1.0, 1.0, 0.0)
+    acc_v, jerk_v = _peaks(1.0, 0.0, 1.0)
+    assert (acc_p, acc_v, jerk_p, jerk_v) == pytest.approx((ap, av, jp, jv), rel=2e-3)
+
+
+def test_a_position_step_is_a_jump_and_a_smooth_move_is_not():
+    gov = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05)
+    step = trajectory_from_spec({"kind": "step", "start_ned_m": [0.0, 0.0, -2.0], "target_ned_m": [1.0, 0.0, -2.0], "t_step_s": 1.0})
+    moves = trajectory_from_spec({"kind": "waypoints", "points_ned_m": [[0, 0, -2], [3, 0, -2]], "segment_s": [2.0]})
+    jumps = [t for t in np.arange(0.0, 2.0, DT) if gov.jumped(round(t * 1e6), step.sample(float(t)))]
+    assert len(jumps) == 1 and abs(jumps[0] - 1.0) <= DT, jumps
+    gov.reset()
+    assert not any(gov.jumped(round(t * 1e6), moves.sample(float(t))) for t in np.arange(0.0, 2.5, DT))
+    off = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, None)
+    assert not any(off.jumped(round(t * 1e6), step.sample(float(t))) for t in np.arange(0.0, 2.0, DT))
+
+
+@pytest.mark.parametrize("bad", [{"governor_max_rad_s": 4.0}, {"governor_acc_frac": 0.0}, {"governor_jerk_m_s3": -1.0},
+                                 {"jump_pos_m": 0.0}])
+def test_bad_governor_settings_are_refused(bad):
+    with pytest.raises(SchemaError):
+        make(model_of(IRIS), bad, DT)

@@ -159,7 +159,7 @@ class GpiConfig:
     # model's thrust vector (not in the paper). In wind the thrust's horizontal part holds the
     # vehicle against the drag; the model, which knows no wind, reads it as an acceleration,
     # and y* + δ then asked the vehicle to accelerate the wind's way, dropping its trim. On
-    # the envelope's first 20 mocap samples: a helix started in 5.2 m/s wind 0.178 → 0.100 m
+    # the envelope's first 20 mocap samples: a helix started in 5.2 m/s wind 0.178 → 0.117 m
     # RMS (PID 0.117), median GPI : PID 1.10 → 1.04. None: the model's acceleration.
     anchor_acc_hz: float | None = 5.0
     governor_acc_frac: float = 0.8

@@ -27,6 +27,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 # Compiled kernels by function: one compilation per kernel and process.
 _COMPILED: dict[Callable[..., Any], Callable[..., Any]] = {}
+# Plain-Python functions compiled kernels may call (``callable_from_kernels``).
+_CALLABLE: set[Callable[..., Any]] = set()
 
 
 def jit_enabled() -> bool:
@@ -46,3 +48,17 @@ def compiled(fn: F, *warm: Any) -> F:
             kernel(*warm)
         _COMPILED[fn] = kernel
     return kernel  # type: ignore[return-value]
+
+
+def callable_from_kernels(*fns: Callable[..., Any]) -> None:
+    """Let compiled kernels call these plain-Python functions (numba's ``register_jitable``):
+    the helpers of a kernel whose package may not import numba (``mission``), or that stay
+    callable from Python as they are. No effect when :func:`jit_enabled` is false."""
+    if not jit_enabled():
+        return
+    from numba.extending import register_jitable
+
+    for fn in fns:
+        if fn not in _CALLABLE:
+            register_jitable(fn)
+            _CALLABLE.add(fn)

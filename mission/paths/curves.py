@@ -28,6 +28,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from mission.paths import kernel as _k
+from mission.paths.kernel import set_kernel_data
+
 Vec3 = tuple[float, float, float]
 
 
@@ -82,6 +85,8 @@ class Line:
     closed: bool = field(default=False, init=False)
     period: float | None = field(default=None, init=False)
     unit_speed: bool = field(default=True, init=False)
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = _norm(self.direction_ned)
@@ -91,6 +96,9 @@ class Line:
         d = (dn / n, de / n, dd / n)
         _check_tangent(d, "line")
         object.__setattr__(self, "direction_ned", d)
+        o = self.origin_ned_m
+        set_kernel_data(self, (_k.LINE, (float(o[0]), float(o[1]), float(o[2])) + d)
+                           + (_k._NONE,) * 5)
 
     @property
     def param_range(self) -> tuple[float, float]:
@@ -136,6 +144,8 @@ class Helix:
     unit_speed: bool = field(default=True, init=False)
     _rho: float = field(default=0.0, init=False, repr=False)
     _b: float = field(default=0.0, init=False, repr=False)
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.radius_m > 0.0:
@@ -149,6 +159,10 @@ class Helix:
         if self.climb_per_turn_m == 0.0:
             object.__setattr__(self, "closed", True)
             object.__setattr__(self, "period", 2.0 * math.pi * rho)
+        c = self.center_ned_m
+        P = (float(c[0]), float(c[1]), float(c[2]), float(self.radius_m), b, rho,
+             1.0 if self.clockwise else -1.0, float(self.start_angle_rad))
+        set_kernel_data(self, (_k.HELIX, P) + (_k._NONE,) * 5)
 
     @property
     def param_range(self) -> tuple[float, float]:
@@ -284,6 +298,8 @@ class PolyGraph:
     unit_speed: bool = field(default=False, init=False)
     _dcoeffs: tuple[tuple[float, ...], ...] = field(default=(), init=False, repr=False)
     _table: ArcTable = field(init=False, repr=False)  # set in __post_init__
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.coeffs:
@@ -300,6 +316,10 @@ class PolyGraph:
         grid = tuple(lo + (hi - lo) * i / n for i in range(n + 1))
         origin = min(max(0.0, lo), hi)  # s = 0 at x = 0 (or the nearest end of the range)
         object.__setattr__(self, "_table", ArcTable(grid, self._speed, origin))
+        nc = len(ders[0])
+        C = tuple(x for c in ders for x in c + (0.0,) * (nc - len(c)))  # each padded to nc
+        set_kernel_data(self, (_k.POLY, (float(self.z_m), float(nc)), C, _k._NONE,
+                                                 _k._NONE, self._table.grid, self._table.cum))
 
     def _poly(self, k: int, x: float) -> float:
         acc = 0.0

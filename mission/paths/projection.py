@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from mission.paths import kernel
 from mission.paths.curves import Vec3
 
 G_MARGIN = 0.2  # in the tube while G_λ/|σ′|² > this (distance < 80 % of the radius of curvature)
@@ -33,43 +34,39 @@ class Projection:
     reason: str = ""  # why not in the tube
 
 
-def _newton(curve, p: Vec3, lam: float, iters: int) -> tuple[float, float, float, bool]:
-    """Newton on Φ = 0 with a step limit; returns (λ, dist, G, converged)."""
-    g = 0.0
-    for _ in range(iters):
-        s0, s1, s2 = curve.derivs(lam, 2)
-        ex, ey, ez = s0[0] - p[0], s0[1] - p[1], s0[2] - p[2]
-        phi = ex * s1[0] + ey * s1[1] + ez * s1[2]
-        sp2 = s1[0] * s1[0] + s1[1] * s1[1] + s1[2] * s1[2]
-        g = sp2 + ex * s2[0] + ey * s2[1] + ez * s2[2]
-        lim = 0.5 * (1.0 + math.sqrt(ex * ex + ey * ey + ez * ez)) / math.sqrt(sp2)
-        if g > 1e-3 * sp2:
-            step = -phi / g
-        else:  # not a minimum here: walk downhill on the distance instead
-            step = -math.copysign(lim, phi)
-        if step > lim:
-            step = lim
-        elif step < -lim:
-            step = -lim
-        lam += step
-        if abs(step) < 1e-12 * (1.0 + abs(lam)):
-            s0 = curve.derivs(lam, 0)[0]
-            return lam, math.dist(s0, p), g, g > 0.0
-    s0 = curve.derivs(lam, 0)[0]
-    return lam, math.dist(s0, p), g, False
+class _Newton:
+    """The Newton solve ``project`` uses: the Python kernel, or the compiled one that
+    ``quadsitl.control.path_kernels.install`` puts here at set-up (``mission`` compiles
+    nothing itself). ``arrays``: whether it takes the curves' ``kernel_arrays``."""
+
+    solve = staticmethod(kernel.newton)
+    arrays = False
+
+
+def use_newton(solve, arrays: bool) -> None:
+    """Install the Newton solve (``kernel.newton`` compiled, or the Python kernel)."""
+    _Newton.solve, _Newton.arrays = staticmethod(solve), arrays
+
+
+def _newton(curve, p: Vec3, lam: float, iters: int) -> tuple[float, float, float, bool, float]:
+    """Newton on Φ = 0 with a step limit (``kernel.newton``); returns (λ, dist, G, converged,
+    |σ′|² at λ)."""
+    data = curve.kernel_arrays if _Newton.arrays else curve.kernel_data
+    return _Newton.solve(data, float(p[0]), float(p[1]), float(p[2]), float(lam), iters)
 
 
 def project(curve, p: Vec3, guess: float | None = None, *, tube_radius_m: float = math.inf,
             iters: int = 12) -> Projection:
     """Closest point of ``curve`` to ``p`` (NED m), warm-started from ``guess`` if given."""
     best = None
+    sp2 = math.nan
     if guess is not None:
-        lam, dist, g, ok = _newton(curve, p, guess, iters)
+        lam, dist, g, ok, sp2 = _newton(curve, p, guess, iters)
         if ok:
             best = (lam, dist, g)
     if best is None:
         for seed in curve.seeds(p):
-            lam, dist, g, ok = _newton(curve, p, seed, 3 * iters)
+            lam, dist, g, ok, _ = _newton(curve, p, seed, 3 * iters)
             if g > 0.0 and (best is None or dist < best[1] - 1e-12):
                 best = (lam, dist, g)
         if best is None:  # nothing converged: report the nearest seed, out of the tube
@@ -80,9 +77,9 @@ def project(curve, p: Vec3, guess: float | None = None, *, tube_radius_m: float 
             per = curve.period
             lam = best[0] + per * round((guess - best[0]) / per)
             best = (lam, best[1], best[2])
+        sp = curve.derivs(best[0], 1)[1]
+        sp2 = sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]
     lam, dist, g = best
-    sp = curve.derivs(lam, 1)[1]
-    sp2 = sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]
     lo, hi = curve.param_range
     beyond = (not curve.closed) and (lam < lo or lam > hi)
     reason = ""

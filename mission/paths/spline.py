@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
+from mission.paths import kernel
+from mission.paths.kernel import set_kernel_data
 from mission.paths.curves import ArcTable, PathError, Vec3, _check_tangent
 
 DEGREE = 7
@@ -40,6 +42,8 @@ class WaypointSpline:
     _coef: tuple = field(default=(), init=False, repr=False)
     _table: ArcTable = field(init=False, repr=False)  # set in __post_init__
     _samples: tuple[tuple[float, Vec3], ...] = field(default=(), init=False, repr=False)
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.waypoints_ned_m, dtype=float)
@@ -98,6 +102,11 @@ class WaypointSpline:
             grid += [float(a + (b - a) * j / 8) for j in range(8)]
         grid.append(float(u[-1]))
         object.__setattr__(self, "_table", ArcTable(tuple(grid), self._speed))
+        n = kernel.SPLINE_TAYLOR  # each Taylor polynomial padded to n coefficients
+        C = tuple(x for seg in coef for per_dim in seg for c in per_dim for x in c + (0.0,) * (n - len(c)))
+        P = (1.0 if self.closed else 0.0, float(self.period or 0.0), float(len(mids)))
+        set_kernel_data(self, (kernel.SPLINE, P, C, self._knots, self._mid,
+                                                 self._table.grid, self._table.cum))
 
     def _segment(self, lam: float) -> int:
         k = self._knots

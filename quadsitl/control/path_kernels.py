@@ -1,0 +1,32 @@
+"""The compiled path kernels (``mission.paths.kernel``): σ and its derivatives, the
+projection's Newton solve and the arc length, compiled at set-up (``quadsitl.kernels``).
+
+``mission`` may not import numba, so its kernels are plain Python and are compiled here;
+:func:`install` also hands the compiled Newton to ``mission.paths.projection.project``, so
+every caller of ``project`` (TFL, the PID's path follower, the path metrics, the mission
+runner) projects through it. With ``QUADSITL_JIT=0`` the Python kernels stay.
+"""
+
+from __future__ import annotations
+
+from mission.paths import kernel as pk
+from mission.paths.curves import Line
+from mission.paths.projection import use_newton
+from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
+
+_WARM_CURVE = Line(origin_ned_m=(0.0, 0.0, -1.0), direction_ned=(1.0, 0.0, 0.0))
+
+
+def install() -> None:
+    """Compile (or load from numba's cache) the path kernels and let ``project`` use them."""
+    if not jit_enabled():
+        use_newton(pk.newton, arrays=False)
+        return
+    callable_from_kernels(pk._horner, pk._bisect, pk.derivs, pk._speed, pk.newton, pk.arc_length)
+    data = _WARM_CURVE.kernel_arrays
+    use_newton(compiled(pk.newton, data, 0.1, 0.2, -1.0, 0.0, 12), arrays=True)
+
+
+def kernel_arrays_or_data(curve) -> tuple:
+    """The form of ``curve``'s data the installed kernels take."""
+    return curve.kernel_arrays if jit_enabled() else curve.kernel_data

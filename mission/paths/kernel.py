@@ -146,6 +146,16 @@ def _at(data, px, py, pz, lam, g, ok):
             s1[0] * s1[0] + s1[1] * s1[1] + s1[2] * s1[2])
 
 
+def yaw_profile(mode, yaw, amp, k, phase, s_m):
+    """f(s), f′(s), f″(s) of the yaw command (``YawCommand.profile``): mode 1 the sine
+    yaw + amp·sin(k·s + phase), otherwise (0, fixed) the constant yaw."""
+    if mode == 1:
+        a = k * s_m + phase
+        c, sn = math.cos(a), math.sin(a)
+        return (yaw + amp * sn, amp * k * c, -amp * k * k * sn)
+    return (yaw, 0.0, 0.0)
+
+
 def _speed(data, lam):
     d1 = derivs(data, lam)[1]
     return math.sqrt(d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2])
@@ -174,4 +184,4 @@ def arc_length(data, lam):
     return s
 
 
-__all__ = ["HELIX", "LINE", "POLY", "SPLINE", "arc_length", "set_kernel_data", "derivs", "newton", "_NONE"]
+__all__ = ["HELIX", "LINE", "POLY", "SPLINE", "arc_length", "set_kernel_data", "derivs", "newton", "yaw_profile", "_NONE"]

@@ -24,6 +24,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from mission.paths.curves import Circle, Curve, Helix, Line, PathError, PolyGraph, Vec3
+from mission.paths.kernel import yaw_profile
 from mission.paths.spline import WaypointSpline
 from qsconfig import SchemaError, from_mapping
 
@@ -78,13 +79,8 @@ class YawCommand:
 
     def profile(self, s_m: float) -> tuple[float, float, float]:
         """f(s), f′(s), f″(s) for FIXED and SINE (TANGENT is computed from the path)."""
-        if self.mode is YawMode.SINE:
-            k = self.wavenumber_rad_m
-            a = k * s_m + self.phase_rad
-            c, sn = math.cos(a), math.sin(a)
-            amp = self.amplitude_rad
-            return (self.yaw_rad + amp * sn, amp * k * c, -amp * k * k * sn)
-        return (self.yaw_rad, 0.0, 0.0)
+        return yaw_profile(1 if self.mode is YawMode.SINE else 0, self.yaw_rad, self.amplitude_rad,
+                           self.wavenumber_rad_m, self.phase_rad, s_m)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

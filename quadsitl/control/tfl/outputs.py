@@ -32,41 +32,52 @@ p⁽⁴⁾, gives L_f⁴. Every output's input coefficient at order 4 is ∇F(p)
 with analytic gradients ∇F. Tests check all of it against finite differences.
 det D = −(c_φ/c_θ) T² det[∇s₁; ∇s₂; ∇S] / (m³ I_x I_y I_z) for diagonal J (cf. eq. 13).
 
-Plain floats throughout: this runs every control tick.
+Plain floats throughout: this runs every control tick. ``outputs`` is the kernel: plain
+Python on floats and tuples, written so that numba compiles it unchanged (``tfl.kernels``);
+``evaluate`` is its entry from a curve object and a ``YawCommand``.
 """
 
 from __future__ import annotations
 
 import math
 
+from mission.paths.kernel import yaw_profile
 from mission.paths.path_reference import YawMode
 
 
-def _mul(a, b, n=5):
-    """Truncated product of two jets (coefficient lists) to ``n`` coefficients (4 or 5)."""
-    a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
-    b0, b1, b2, b3 = b[0], b[1], b[2], b[3]
-    out = [a0 * b0, a0 * b1 + a1 * b0, a0 * b2 + a1 * b1 + a2 * b0,
-           a0 * b3 + a1 * b2 + a2 * b1 + a3 * b0]
-    if n == 5:
-        out.append(a0 * b[4] + a1 * b3 + a2 * b2 + a3 * b1 + a[4] * b0)
-    return out
+def _mul(a, b):
+    """Truncated product of two jets (5 coefficients each; the first k of the product need
+    only the first k of each)."""
+    a0, a1, a2, a3, a4 = a[0], a[1], a[2], a[3], a[4]
+    b0, b1, b2, b3, b4 = b[0], b[1], b[2], b[3], b[4]
+    return (a0 * b0, a0 * b1 + a1 * b0, a0 * b2 + a1 * b1 + a2 * b0,
+            a0 * b3 + a1 * b2 + a2 * b1 + a3 * b0, a0 * b4 + a1 * b3 + a2 * b2 + a3 * b1 + a4 * b0)
 
 
-def _rsqrt(a, n=5):
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4])
+
+
+def _rsqrt(a):
     """Jet of a^(-1/2) (a[0] > 0)."""
     # y = a^(-1/2):  a y' = -½ a' y  → coefficient recurrence
-    y = [a[0] ** -0.5] + [0.0] * (n - 1)
-    for k in range(1, n):
+    y = [a[0] ** -0.5, 0.0, 0.0, 0.0, 0.0]
+    for k in range(1, 5):
         acc = 0.0
         for j in range(1, k + 1):
             acc += (-0.5 * j - (k - j)) * a[j] * y[k - j]  # from k a₀ y_k = Σ (−½ j − (k−j)) a_j y_{k−j}
         y[k] = acc / (k * a[0])
-    return y
+    return (y[0], y[1], y[2], y[3], y[4])
 
 
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _to_body(R, x):
+    """Rᵀx (R = R_ned_frd rows)."""
+    return (R[0][0] * x[0] + R[1][0] * x[1] + R[2][0] * x[2], R[0][1] * x[0] + R[1][1] * x[1] + R[2][1] * x[2],
+            R[0][2] * x[0] + R[1][2] * x[1] + R[2][2] * x[2])
 
 
 def _drag_jet(c, R, w, wd, K):
@@ -77,35 +88,27 @@ def _drag_jet(c, R, w, wd, K):
     ω × ḣ + K v̈_b). ω̇ (an input through τ) enters f̈ as R B_b ω̇ with B_b = K[v_b]× − [h]×:
     the drift ω̇ goes into the jet, B_b into D.
     """
-    r = ((R[0][0], R[1][0], R[2][0]), (R[0][1], R[1][1], R[2][1]), (R[0][2], R[1][2], R[2][2]))
-
-    def to_body(x):
-        return tuple(ri[0] * x[0] + ri[1] * x[1] + ri[2] * x[2] for ri in r)
-
-    def to_world(i, y):
-        return r[0][i] * y[0] + r[1][i] * y[1] + r[2][i] * y[2]
-
-    kx, ky, kz = K
-    vb = to_body((c[0][1], c[1][1], c[2][1]))
+    kx, ky, kz = K[0], K[1], K[2]
+    vb = _to_body(R, (c[0][1], c[1][1], c[2][1]))
     h = (kx * vb[0], ky * vb[1], kz * vb[2])
-    for i in range(3):
-        c[i][2] -= 0.5 * to_world(i, h)
-    ab = to_body((2.0 * c[0][2], 2.0 * c[1][2], 2.0 * c[2][2]))
+    for i in range(3):  # R y = Σ_k R[i][k] y_k, row by row
+        c[i][2] -= 0.5 * (R[i][0] * h[0] + R[i][1] * h[1] + R[i][2] * h[2])
+    ab = _to_body(R, (2.0 * c[0][2], 2.0 * c[1][2], 2.0 * c[2][2]))
     wv = _cross(w, vb)
     vbd = (ab[0] - wv[0], ab[1] - wv[1], ab[2] - wv[2])
     hd = (kx * vbd[0], ky * vbd[1], kz * vbd[2])
     wh = _cross(w, h)
     fb1 = (wh[0] + hd[0], wh[1] + hd[1], wh[2] + hd[2])
     for i in range(3):
-        c[i][3] -= to_world(i, fb1) / 6.0
-    jb = to_body((6.0 * c[0][3], 6.0 * c[1][3], 6.0 * c[2][3]))
+        c[i][3] -= (R[i][0] * fb1[0] + R[i][1] * fb1[1] + R[i][2] * fb1[2]) / 6.0
+    jb = _to_body(R, (6.0 * c[0][3], 6.0 * c[1][3], 6.0 * c[2][3]))
     wa, wdv, wvd = _cross(w, ab), _cross(wd, vb), _cross(w, vbd)
-    vbdd = tuple(jb[k] - wa[k] - wdv[k] - wvd[k] for k in range(3))
+    vbdd = (jb[0] - wa[0] - wdv[0] - wvd[0], jb[1] - wa[1] - wdv[1] - wvd[1], jb[2] - wa[2] - wdv[2] - wvd[2])
     a, b, e = _cross(w, fb1), _cross(wd, h), _cross(w, hd)
     fb2 = (a[0] + b[0] + e[0] + kx * vbdd[0], a[1] + b[1] + e[1] + ky * vbdd[1],
            a[2] + b[2] + e[2] + kz * vbdd[2])
     for i in range(3):
-        c[i][4] -= to_world(i, fb2) / 24.0
+        c[i][4] -= (R[i][0] * fb2[0] + R[i][1] * fb2[1] + R[i][2] * fb2[2]) / 24.0
     # B_b = K[v_b]× − [h]×, [x]× the cross-product matrix
     return ((0.0, -kx * vb[2] + h[2], kx * vb[1] - h[1]),
             (ky * vb[2] - h[2], 0.0, -ky * vb[0] + h[0]),
@@ -122,25 +125,61 @@ def _atan2_jet2(x0, x1, x2, y0, y1, y2):
     return math.atan2(y0, x0), rate, acc
 
 
+def _d_row(gF, b3, r1, r2, tm, m, Jinv, has_drag, drag_in):
+    """Row of D for an output with gradient ∇F (eq. 12)."""
+    gb = gF[0] * b3[0] + gF[1] * b3[1] + gF[2] * b3[2]
+    g1 = gF[0] * r1[0] + gF[1] * r1[1] + gF[2] * r1[2]
+    g2 = gF[0] * r2[0] + gF[1] * r2[1] + gF[2] * r2[2]
+    # ∂F⁽⁴⁾/∂ω̇ as a body row: thrust tilting (T/m)(−g₂, g₁, 0), plus drag (∇F)_bᵀ B_b
+    wr = [-tm * g2, tm * g1, 0.0]
+    if has_drag:
+        for k in range(3):
+            wr[k] += g1 * drag_in[0][k] + g2 * drag_in[1][k] + gb * drag_in[2][k]
+    return (-gb / m, -(wr[0] * Jinv[0][0] + wr[1] * Jinv[1][0] + wr[2] * Jinv[2][0]),
+            -(wr[0] * Jinv[0][1] + wr[1] * Jinv[1][1] + wr[2] * Jinv[2][1]),
+            -(wr[0] * Jinv[0][2] + wr[1] * Jinv[1][2] + wr[2] * Jinv[2][2]))
+
+
+YAW_TANGENT = 2  # ``yaw_mode`` codes of ``outputs``: those of ``mission.paths.kernel.yaw_profile``
+_YAW_CODES = {YawMode.FIXED: 0, YawMode.SINE: 1, YawMode.TANGENT: YAW_TANGENT}
+
+
+def yaw_code(yaw_cmd):
+    """(mode code, (yaw, amplitude, wavenumber, phase)) of a ``YawCommand``: the kernel's form."""
+    return _YAW_CODES[yaw_cmd.mode], (float(yaw_cmd.yaw_rad), float(yaw_cmd.amplitude_rad),
+                                      float(yaw_cmd.wavenumber_rad_m), float(yaw_cmd.phase_rad))
+
+
 def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_cmd, drag=None, dist=None):
+    """All TFL quantities at one state (plain floats): :func:`outputs` for a curve object and a
+    ``mission.paths.path_reference.YawCommand``; ``drag``, ``dist`` None for none."""
+    mode, par = yaw_code(yaw_cmd)
+    return outputs(path.derivs(lam0, 5), path.unit_speed, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav,
+                   J, Jinv, mode, par, drag is not None, drag or (0.0, 0.0, 0.0), dist is not None,
+                   dist or (0.0, 0.0, 0.0))
+
+
+def outputs(d, unit_speed, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_mode, yaw_par,
+            has_drag, drag, has_dist, dist):
     """All TFL quantities at one state (plain floats).
 
-    Parameters: ``path`` a curve; ``lam0`` = ϖ(p) and ``g_lam`` its G_λ; ``s0`` = S(lam0);
-    p, v NED; R = R_ned_frd rows; w body rate FRD; T, Tdot = ζ₁, ζ₂; m, grav; J, Jinv as
-    3×3 row tuples; ``yaw_cmd`` a ``mission.paths.path_reference.YawCommand``; ``drag`` None or
-    the body linear drag per kilogram K = (c_x, c_y, c_z)/m, 1/s (see the module docstring);
-    ``dist`` None or a constant NED acceleration (m/s²) the model adds to p̈ (the estimated
-    disturbance: it shifts p̈ only, its time derivatives are taken as zero).
+    Parameters: ``d`` = (σ, σ′, …, σ⁽⁵⁾) at ``lam0`` = ϖ(p) (``curve.derivs(lam0, 5)``),
+    ``unit_speed`` whether the curve's parameter is arc length, ``g_lam`` G_λ at lam0; ``s0`` =
+    S(lam0); p, v NED; R = R_ned_frd rows; w body rate FRD; T, Tdot = ζ₁, ζ₂; m, grav; J, Jinv
+    as 3×3 row tuples; ``yaw_mode``, ``yaw_par`` the yaw command (``yaw_code``); ``drag`` (if
+    ``has_drag``) the body linear drag per kilogram K = (c_x, c_y, c_z)/m, 1/s (see the module
+    docstring); ``dist`` (if ``has_dist``) a constant NED acceleration (m/s²) the model adds to
+    p̈ (the estimated disturbance: it shifts p̈ only, its time derivatives are taken as zero).
 
     Returns ``(xi1, xi2, eta1, eta2, lf4, D, extras)``: xi1, xi2, eta1 4-tuples
     (value, 1st, 2nd, 3rd time derivative), eta2 = (π₂, π̇₂), lf4 = (L_f⁴s₁, L_f⁴s₂, L_f⁴S,
-    L_f²π₂), D the 4×4 decoupling matrix (tuple of rows), extras = (ψ, f, ḟ, speed ṡ).
+    L_f²π₂), D the 4×4 decoupling matrix (tuple of rows), extras = (ψ, f, ḟ, speed ṡ, ∇F).
     """
     # ---- position jet of p(t) from the extended state (drift part at order 4)
     r1 = (R[0][0], R[1][0], R[2][0])
     r2 = (R[0][1], R[1][1], R[2][1])
     b3 = (R[0][2], R[1][2], R[2][2])
-    wx, wy, wz = w
+    wx, wy, wz = w[0], w[1], w[2]
     Jw = (J[0][0] * wx + J[0][1] * wy + J[0][2] * wz, J[1][0] * wx + J[1][1] * wy + J[1][2] * wz,
           J[2][0] * wx + J[2][1] * wy + J[2][2] * wz)
     cx, cy, cz = wy * Jw[2] - wz * Jw[1], wz * Jw[0] - wx * Jw[2], wx * Jw[1] - wy * Jw[0]
@@ -149,7 +188,7 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
     wdz = -(Jinv[2][0] * cx + Jinv[2][1] * cy + Jinv[2][2] * cz)
     tm, tdm = T / m, Tdot / m
     a1, a2, a3 = wx * wz, wy * wz, -(wx * wx + wy * wy)  # ω×(ω×e₃) in body
-    c = [[0.0] * 5 for _ in range(3)]
+    c = [[0.0, 0.0, 0.0, 0.0, 0.0] for _ in range(3)]
     for i in range(3):
         db3 = wy * r1[i] - wx * r2[i]
         ddb3 = a1 * r1[i] + a2 * r2[i] + a3 * b3[i] + wdy * r1[i] - wdx * r2[i]
@@ -158,16 +197,15 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
         snap = -2.0 * tdm * db3 - tm * ddb3
         ci = c[i]
         ci[0], ci[1], ci[2], ci[3], ci[4] = p[i], v[i], 0.5 * acc, jerk / 6.0, snap / 24.0
-    if dist is not None:
+    if has_dist:
         for i in range(3):
             c[i][2] += 0.5 * dist[i]
-    drag_in = None
-    if drag is not None:
+    drag_in = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    if has_drag:
         drag_in = _drag_jet(c, R, w, (wdx, wdy, wdz), drag)
 
     # ---- projection jet λ(t): solve Φ(t) = (σ(λ(t)) − p(t))·σ′(λ(t)) = 0 order by order
-    d = path.derivs(lam0, 5)
-    d0, d1, d2, d3, d4, d5 = d
+    d0, d1, d2, d3, d4, d5 = d[0], d[1], d[2], d[3], d[4], d[5]
     # e = p − σ(λ(t)) and g = σ′(λ(t)) jets; σ(λ₀ + δ) = Σ σ⁽ᵏ⁾ δᵏ/k!, with the coefficients of
     # δᵏ (k ≥ 2) at order n needing only λ₁ … λ_{n−1}
     e = [[c[i][0] - d0[i], c[i][1], c[i][2], c[i][3], c[i][4]] for i in range(3)]
@@ -196,23 +234,22 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
         for i in range(3):
             e[i][n] -= d1[i] * ln
             g[i][n] += d2[i] * ln
-    ex, ey, ez = e
-    gx, gy, gz = g
+    ex, ey, ez = e[0], e[1], e[2]
+    gx, gy, gz = g[0], g[1], g[2]
 
     # ---- transverse outputs s₁, s₂ and arc length S
-    h2 = [a + b for a, b in zip(_mul(gx, gx), _mul(gy, gy))]
+    h2 = _add(_mul(gx, gx), _mul(gy, gy))
     inv_h = _rsqrt(h2)
-    num1 = [a - b for a, b in zip(_mul(ey, gx), _mul(ex, gy))]
-    s1 = _mul(num1, inv_h)
-    if path.unit_speed:
-        speed = [1.0, 0.0, 0.0, 0.0, 0.0]
-        S = [s0, lam[1], lam[2], lam[3], lam[4]]
+    m1, m2 = _mul(ey, gx), _mul(ex, gy)
+    s1 = _mul((m1[0] - m2[0], m1[1] - m2[1], m1[2] - m2[2], m1[3] - m2[3], m1[4] - m2[4]), inv_h)
+    if unit_speed:
+        speed = (1.0, 0.0, 0.0, 0.0, 0.0)
+        S = (s0, lam[1], lam[2], lam[3], lam[4])
     else:
-        sp2 = [a + b for a, b in zip(h2, _mul(gz, gz))]
+        sp2 = _add(h2, _mul(gz, gz))
         speed = _mul(sp2, _rsqrt(sp2))  # |σ′(λ(t))|
-        lamdot = [lam[1], 2.0 * lam[2], 3.0 * lam[3], 4.0 * lam[4]]
-        q = _mul(speed, lamdot, 4)
-        S = [s0, q[0], 0.5 * q[1], q[2] / 3.0, 0.25 * q[3]]
+        q = _mul(speed, (lam[1], 2.0 * lam[2], 3.0 * lam[3], 4.0 * lam[4], 0.0))  # 4 coefficients used
+        S = (s0, q[0], 0.5 * q[1], q[2] / 3.0, 0.25 * q[3])
     s2 = _mul(ez, _mul(speed, inv_h))
 
     # ---- gradients ∇F(p) (λ held by the projection: ∇λ = σ′/G_λ)
@@ -242,33 +279,23 @@ def evaluate(path, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jinv, yaw_c
     dd = x0 * x0 + y0 * y0
     cyaw_y = (y0 * R[0][2] - x0 * R[1][2]) / dd  # ∂ψ̈/∂ω̇_y
     cyaw_z = (x0 * R[1][1] - y0 * R[0][1]) / dd  # ∂ψ̈/∂ω̇_z  (= c_φ/c_θ)
-    if yaw_cmd.mode is YawMode.TANGENT:
+    if yaw_mode == YAW_TANGENT:
         f, fd, fdd = _atan2_jet2(gx[0], gx[1], gx[2], gy[0], gy[1], gy[2])
-        f += yaw_cmd.yaw_rad
+        f += yaw_par[0]
     else:
-        f0, f1, f2 = yaw_cmd.profile(S[0])
+        f0, f1, f2 = yaw_profile(yaw_mode, yaw_par[0], yaw_par[1], yaw_par[2], yaw_par[3], S[0])
         sd, sdd = S[1], 2.0 * S[2]
         f, fd, fdd = f0, f1 * sd, f2 * sd * sd + f1 * sdd
     pi2 = (psi - f + math.pi) % (2.0 * math.pi) - math.pi
 
     # ---- decoupling matrix D (eq. 12) and L_f⁴ (eq. 16)
-    rows = []
-    for gF in grads:
-        gb = gF[0] * b3[0] + gF[1] * b3[1] + gF[2] * b3[2]
-        g1 = gF[0] * r1[0] + gF[1] * r1[1] + gF[2] * r1[2]
-        g2 = gF[0] * r2[0] + gF[1] * r2[1] + gF[2] * r2[2]
-        # ∂F⁽⁴⁾/∂ω̇ as a body row: thrust tilting (T/m)(−g₂, g₁, 0), plus drag (∇F)_bᵀ B_b
-        wr = [-tm * g2, tm * g1, 0.0]
-        if drag_in is not None:
-            for k in range(3):
-                wr[k] += g1 * drag_in[0][k] + g2 * drag_in[1][k] + gb * drag_in[2][k]
-        rows.append((-gb / m, -(wr[0] * Jinv[0][0] + wr[1] * Jinv[1][0] + wr[2] * Jinv[2][0]),
-                     -(wr[0] * Jinv[0][1] + wr[1] * Jinv[1][1] + wr[2] * Jinv[2][1]),
-                     -(wr[0] * Jinv[0][2] + wr[1] * Jinv[1][2] + wr[2] * Jinv[2][2])))
-    rows.append((0.0, cyaw_y * Jinv[1][0] + cyaw_z * Jinv[2][0],
-                 cyaw_y * Jinv[1][1] + cyaw_z * Jinv[2][1], cyaw_y * Jinv[1][2] + cyaw_z * Jinv[2][2]))
+    D = (_d_row(grads[0], b3, r1, r2, tm, m, Jinv, has_drag, drag_in),
+         _d_row(grads[1], b3, r1, r2, tm, m, Jinv, has_drag, drag_in),
+         _d_row(grads[2], b3, r1, r2, tm, m, Jinv, has_drag, drag_in),
+         (0.0, cyaw_y * Jinv[1][0] + cyaw_z * Jinv[2][0],
+          cyaw_y * Jinv[1][1] + cyaw_z * Jinv[2][1], cyaw_y * Jinv[1][2] + cyaw_z * Jinv[2][2]))
     xi1 = (s1[0], s1[1], 2.0 * s1[2], 6.0 * s1[3])
     xi2 = (s2[0], s2[1], 2.0 * s2[2], 6.0 * s2[3])
     eta1 = (S[0], S[1], 2.0 * S[2], 6.0 * S[3])
     lf4 = (24.0 * s1[4], 24.0 * s2[4], 24.0 * S[4], psidd - fdd)
-    return xi1, xi2, eta1, (pi2, psid - fd), lf4, tuple(rows), (psi, f, fd, S[1], grads)
+    return xi1, xi2, eta1, (pi2, psid - fd), lf4, D, (psi, f, fd, S[1], grads)

@@ -1,16 +1,24 @@
-"""µs per TFL controller step (projection + jets + D + solve + guards), plain Python floats.
+"""µs per TFL controller step (projection + jets + D + solve + guards), compiled and Python
+kernels, and the real-time factor of path flights (TFL and the PID's path follower).
 
-Run: python bench/bench_tfl.py [N]
-Flies nothing: steps the controller on a fixed set of states near each path (the paper's
-quartic, a circle, a closed waypoint spline) and prints the mean and best-of-5 cost, plus
-the cost of the pieces (projection, evaluate) to show where the time goes.
+Run: python bench/bench_tfl.py [N] [--seconds S] [--no-flights]
+Steps the controller on a fixed set of states near each path (the paper's quartic, a circle,
+a closed waypoint spline) and prints the best-of-5 cost per step, with the compiled kernels
+and with the Python ones (``QUADSITL_JIT=0``), plus the cost of the pieces (projection,
+outputs with D) to show where the time goes. Then it flies S simulated seconds of each
+``mission/examples/tfl-*.yaml`` path scenario (the ``quadsitl fly`` loop, lockstep) with TFL
+and with the PID and prints the real-time factor. Every figure is process CPU time
+(``time.process_time``): other processes' load on a shared machine does not count.
 """
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import math
-import sys
+import os
 import time
+from pathlib import Path
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
 from mission.paths import (
@@ -29,6 +37,10 @@ from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
 from quadsitl.control.tfl.outputs import evaluate
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _model() -> VehicleModel:
@@ -58,14 +70,19 @@ def _estimates(path, n: int) -> list[StateEstimate]:
 def _time(fn, n: int) -> float:
     best = math.inf
     for _ in range(5):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, (time.perf_counter() - t0) / n)
+        best = min(best, (time.process_time() - t0) / n)
     return best * 1e6
 
 
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n", nargs="?", type=int, default=2000, help="steps per timed run")
+    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per path flight")
+    ap.add_argument("--no-flights", action="store_true")
+    args = ap.parse_args()
+    n = args.n
     paths = {
         "paper quartic": (PolyGraph(coeffs=(0.0, -0.6, 0.11, -0.006, 1e-4), z_m=-3.0, x_range_m=(-20, 50)),
                           YawCommand(mode=YawMode.SINE)),
@@ -73,9 +90,28 @@ def main() -> None:
         "closed spline": (WaypointSpline(waypoints_ned_m=((0, 0, -2), (10, 0, -2), (12, 8, -4), (2, 10, -3)),
                                          closed=True), YawCommand(mode=YawMode.TANGENT)),
     }
-    print(f"TFL controller step, µs (best of 5 runs of {n} steps)")
-    for name, (path, yaw) in paths.items():
-        _bench_path(name, path, yaw, n)
+    for jit in ("1", "0"):
+        os.environ["QUADSITL_JIT"] = jit  # read when a controller builds its kernels
+        kind = "compiled kernels" if jit == "1" else "Python kernels (QUADSITL_JIT=0)"
+        print(f"TFL controller step, µs of CPU, {kind} (best of 5 runs of {n if jit == '1' else n // 4} steps)")
+        for name, (path, yaw) in paths.items():
+            _bench_path(name, path, yaw, n if jit == "1" else n // 4)
+    os.environ.pop("QUADSITL_JIT")
+    if not args.no_flights:
+        _bench_flights(args.seconds)
+
+
+def _bench_flights(seconds: float) -> None:
+    """Real-time factor (CPU) of each path example flown by TFL and by the PID."""
+    print(f"path flights, real-time factor on CPU time ({seconds:g} simulated s each, quadsitl fly loop)")
+    for path in sorted((ROOT / "mission/examples").glob("tfl-*.yaml")):
+        sc = dataclasses.replace(load_scenario(path), duration_s=seconds)
+        for ctrl in ("tfl", "pid"):
+            flight = build_flight(sc, controller=ctrl)  # compiles (or loads) the kernels here
+            t0 = time.process_time()
+            m = fly(flight)
+            cpu = time.process_time() - t0
+            print(f"  {path.stem:12s} {ctrl:4s} {seconds / cpu:7.1f}×   (crashed: {m['crashed']})", flush=True)
 
 
 def _bench_path(name: str, path, yaw, n: int) -> None:

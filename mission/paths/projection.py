@@ -34,6 +34,16 @@ class Projection:
     reason: str = ""  # why not in the tube
 
 
+def tube_reason(g_lam: float, sp2: float, dist_m: float, tube_radius_m: float) -> str:
+    """Why a projection with G_λ ``g_lam``, |σ′|² ``sp2`` at ``dist_m`` is not in the tube
+    ("" when it is)."""
+    if g_lam <= G_MARGIN * sp2:
+        return "too close to a centre of curvature (projection not smooth)"
+    if dist_m > tube_radius_m:
+        return f"{dist_m:.2f} m from the path, tube radius {tube_radius_m:.2f} m"
+    return ""
+
+
 class _Newton:
     """The Newton solve ``project`` uses: the Python kernel, or the compiled one that
     ``quadsitl.control.path_kernels.install`` puts here at set-up (``mission`` compiles
@@ -82,10 +92,6 @@ def project(curve, p: Vec3, guess: float | None = None, *, tube_radius_m: float 
     lam, dist, g = best
     lo, hi = curve.param_range
     beyond = (not curve.closed) and (lam < lo or lam > hi)
-    reason = ""
-    if g <= G_MARGIN * sp2:
-        reason = "too close to a centre of curvature (projection not smooth)"
-    elif dist > tube_radius_m:
-        reason = f"{dist:.2f} m from the path, tube radius {tube_radius_m:.2f} m"
+    reason = tube_reason(g, sp2, dist, tube_radius_m)
     return Projection(lam=lam, dist_m=dist, g_lam=g, in_tube=not reason, beyond_end=beyond,
                       reason=reason)

@@ -10,11 +10,12 @@ runner) projects through it. With ``QUADSITL_JIT=0`` the Python kernels stay.
 from __future__ import annotations
 
 from mission.paths import kernel as pk
-from mission.paths.curves import Line
+from mission.paths.curves import Line, PolyGraph
 from mission.paths.projection import use_newton
 from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 _WARM_CURVE = Line(origin_ned_m=(0.0, 0.0, -1.0), direction_ned=(1.0, 0.0, 0.0))
+_WARM_POLY = PolyGraph(coeffs=(0.0, 0.1), z_m=-1.0, x_range_m=(-2.0, 2.0))
 
 
 def install() -> None:
@@ -22,7 +23,7 @@ def install() -> None:
     if not jit_enabled():
         use_newton(pk.newton, arrays=False)
         return
-    callable_from_kernels(pk._horner, pk._bisect, pk.derivs, pk._speed, pk.newton, pk.arc_length)
+    callable_from_kernels(pk._horner, pk._bisect, pk.derivs, pk._at, pk._speed, pk.newton, pk.arc_length)
     data = _WARM_CURVE.kernel_arrays
     use_newton(compiled(pk.newton, data, 0.1, 0.2, -1.0, 0.0, 12), arrays=True)
 

@@ -29,51 +29,18 @@ import numpy as np
 from firmware_sim.rotations import quat_from_euler, quat_mul, quat_to_dcm
 from mission.flat_reference import FlatReference
 from mission.paths.path_reference import MotionMode, PathReference
-from mission.paths.projection import G_MARGIN, project
+from mission.paths.projection import G_MARGIN, project, tube_reason
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.tfl.config import ChainGains, TflConfig, chain_gains, nested_feedback
-from quadsitl.control.tfl.outputs import evaluate
+from quadsitl.control.path_kernels import kernel_arrays_or_data
+from quadsitl.control.tfl.kernels import kernels
+from quadsitl.control.tfl.outputs import yaw_code
 from quadsitl.estimation.estimate import StateEstimate
 
 _FIRST = {MotionMode.POINT: 0, MotionMode.SPEED: 1, MotionMode.ACCEL: 2}
 _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
 _GROUND_Z_M = 0.15
-
-
-def solve4(A, b):
-    """Solve the 4×4 system A x = b (partial pivoting); None if (numerically) singular."""
-    M = [list(A[i]) + [b[i]] for i in range(4)]
-    scale = 0.0
-    for row in A:
-        for v in row:
-            if abs(v) > scale:
-                scale = abs(v)
-    tol = 1e-9 * (scale or 1.0)
-    for col in range(4):
-        piv, best = col, abs(M[col][col])
-        for r in range(col + 1, 4):
-            if abs(M[r][col]) > best:
-                piv, best = r, abs(M[r][col])
-        if best < tol:
-            return None
-        M[col], M[piv] = M[piv], M[col]
-        pr = M[col]
-        inv = 1.0 / pr[col]
-        for r in range(col + 1, 4):
-            row = M[r]
-            f = row[col] * inv
-            if f != 0.0:
-                for k in range(col, 5):
-                    row[k] -= f * pr[k]
-    x = [0.0] * 4
-    for r in range(3, -1, -1):
-        row = M[r]
-        acc = row[4]
-        for k in range(r + 1, 4):
-            acc -= row[k] * x[k]
-        x[r] = acc / row[r]
-    return x
 
 
 def _chain_limits(g: ChainGains, first: int, by_order: dict[int, float]) -> tuple[float, ...]:
@@ -120,6 +87,11 @@ class TflController:
                        for n in (2, 3, 4)}
         self._ecoef = tuple(math.comb(4, i) * cfg.entry_filter_rad_s ** (4 - i) for i in range(4))
         self._hold_kp, self._hold_kd = _HOLD_WN ** 2, 2.0 * _HOLD_ZETA * _HOLD_WN
+        # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels
+        self._measure, self._solve4, self._newton = kernels()
+        self._yaw_cmd: object | None = None  # the yaw command of the last ref, and its kernel form
+        self._yaw: tuple = (0, (0.0, 0.0, 0.0, 0.0))
+        self._data: tuple = ()  # the path's data for the kernels (``kernel_arrays_or_data``)
         self._reset(model.weight_n)
 
     # ------------------------------------------------------------------ state
@@ -261,14 +233,26 @@ class TflController:
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
             self._xref = None
+            self._data = kernel_arrays_or_data(path)
+        if ref.yaw is not self._yaw_cmd:
+            self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
         p = est.pos_ned_m
         R = quat_to_dcm(est.q_ned_frd)
         tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
-        proj = project(path, p, self._lam, tube_radius_m=cfg.tube_radius_m)
+        ok = False
+        if self._lam is not None:  # warm start: the compiled Newton, no objects
+            lam, dist, g_lam, ok, sp2 = self._newton(self._data, p[0], p[1], p[2], self._lam, 12)
+        if ok:
+            why_out = tube_reason(g_lam, sp2, dist, cfg.tube_radius_m)
+        else:  # no warm start, or it failed: the global search
+            proj = project(path, p, self._lam, tube_radius_m=cfg.tube_radius_m)
+            lam, dist, g_lam, why_out = proj.lam, proj.dist_m, proj.g_lam, proj.reason
+            sp = path.derivs(lam, 1)[1]
+            sp2 = sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]
         if not self._engaged:
             why = ""
-            if not proj.in_tube or proj.dist_m > cfg.engage_max_dist_m:
-                why = proj.reason or f"{proj.dist_m:.2f} m from the path (limit {cfg.engage_max_dist_m:.2f} m)"
+            if why_out or dist > cfg.engage_max_dist_m:
+                why = why_out or f"{dist:.2f} m from the path (limit {cfg.engage_max_dist_m:.2f} m)"
             elif tilt > cfg.engage_max_tilt_rad:
                 why = f"tilt {tilt:.2f} rad above {cfg.engage_max_tilt_rad:.2f} rad"
             if why:
@@ -277,18 +261,17 @@ class TflController:
             self._engaged = True
         if tilt > cfg.singular_tilt_rad:
             return self._hold(est, ControlStatus.DEGRADED, f"tilt {tilt:.2f} rad near the singular attitude")
-        sp = path.derivs(proj.lam, 1)[1]
-        if proj.g_lam <= G_MARGIN * (sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]):
+        if g_lam <= G_MARGIN * sp2:
             self._lam = None
-            return self._hold(est, ControlStatus.DEGRADED, proj.reason)
-        self._lam = proj.lam
+            return self._hold(est, ControlStatus.DEGRADED, why_out)
+        self._lam = lam
         if not self._dhat_seeded:
             self._seed_observer(est, R)
-        s0 = proj.lam if path.unit_speed else path.arc_length(proj.lam)
-        xi1, xi2, eta1, eta2, lf4, D, extra = evaluate(
-            path, proj.lam, proj.g_lam, s0, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, ref.yaw, self._drag,
-            self._dhat if cfg.disturbance_observer_rad_s > 0.0 else None)
+        K, dh = self._drag, self._dhat
+        (xi1, xi2, eta1, eta2, lf4, D, extra), sig = self._measure(
+            self._data, path.unit_speed, lam, g_lam, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
+            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, self._yaw[0], self._yaw[1],
+            K is not None, K or (0.0, 0.0, 0.0), cfg.disturbance_observer_rad_s > 0.0, (dh[0], dh[1], dh[2]))
         mode, value = ref.motion_at(t_us * 1e-6)
         first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
         if mode is not self._mode:  # (re)start the prefilter where the vehicle is: bumpless
@@ -296,7 +279,7 @@ class TflController:
             self._filt = list(eta1[first:])
         if mode is MotionMode.SPEED and not path.closed:  # stop past the ends of an open path
             lo, hi = path.param_range
-            if (proj.lam >= hi and value > 0.0) or (proj.lam <= lo and value < 0.0):
+            if (lam >= hi and value > 0.0) or (lam <= lo and value < 0.0):
                 value = 0.0
         # ---- auxiliary controllers (eqs. 18–20)
         # Transverse (18) on the error to an entry reference ξⱼ* (``entry_filter_rad_s``):
@@ -344,8 +327,8 @@ class TflController:
         yerr = (eta2[0], eta2[1])
         v[3], _ = nested_feedback(gy, (self._iyaw,) + yerr if gy.integral else yerr, self._ylim)
         # ---- feedback (17)
-        u = solve4(D, [v[i] - lf4[i] for i in range(4)])
-        if u is None:
+        solved, u = self._solve4(D, (v[0] - lf4[0], v[1] - lf4[1], v[2] - lf4[2], v[3] - lf4[3]))
+        if not solved:
             return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")
         thrust = self._z1 + (self._tau_r * self._z2 if cfg.rotor_lag_compensation else 0.0)
         status, reason = ControlStatus.OK, ""
@@ -354,15 +337,15 @@ class TflController:
             # Rotor feasibility, every step: u is affine in v, so scale the auxiliary inputs
             # v → αv (α ∈ [0, 1], the largest that keeps every rotor in its limits) instead
             # of letting the allocation clip whatever it gets.
-            u0 = solve4(D, [-lf4[i] for i in range(4)])
+            _, u0 = self._solve4(D, (-lf4[0], -lf4[1], -lf4[2], -lf4[3]))
             f0 = self._rotor_thrusts(thrust, u0)
             alpha = self._max_alpha(f0, f_full)
             u = [a + alpha * (b - a) for a, b in zip(u0, u)]
             status = ControlStatus.SATURATED
             reason = f"rotor limits: auxiliary inputs scaled by {alpha:.2f}"
         tau = (u[1], u[2], u[3])
-        if not proj.in_tube and status is ControlStatus.OK:
-            status, reason = ControlStatus.DEGRADED, proj.reason
+        if why_out and status is ControlStatus.OK:
+            status, reason = ControlStatus.DEGRADED, why_out
         # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
         if status is ControlStatus.OK:
             # ∫ξ integrates the clipped error also beyond the clip: frozen there, a disturbance
@@ -394,7 +377,6 @@ class TflController:
                 status, reason = ControlStatus.SATURATED, "collective thrust at its limit"
         self._observe(est, R, dt)
         self._z1, self._z2 = z1, z2
-        sig = path.derivs(proj.lam, 0)[0]
         psi, f = extra[0], extra[1]
         ref_speed = value if mode is MotionMode.SPEED else 0.0
         shaped = refs[1 - first] if first <= 1 else eta1[1]  # the prefiltered speed reference
@@ -404,7 +386,7 @@ class TflController:
             ("eta21_yaw_rad", psi), ("eta21_ref_rad", f),
             ("xi_transverse_1_m", xi1[0]), ("xi_transverse_2_m", xi2[0]),
             ("zeta1_thrust_n", self._z1), ("zeta2_thrust_rate_n_s", self._z2),
-            ("path_param", proj.lam), ("path_dist_m", proj.dist_m), ("eta12_ref_shaped_m_s", shaped),
+            ("path_param", lam), ("path_dist_m", dist), ("eta12_ref_shaped_m_s", shaped),
             ("eta13_accel_m_s2", eta1[2]),
         )
         target = FlatReference(pos_ned_m=sig, yaw_rad=f)

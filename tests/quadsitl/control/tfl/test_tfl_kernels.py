@@ -1,0 +1,182 @@
+"""TFL's and the paths' compiled kernels against their Python kernels, on many states.
+
+Each kernel runs twice on the same inputs: as plain Python (the reference, what
+``QUADSITL_JIT=0`` flies) and compiled by numba. The states are seeded random ones around
+every curve kind plus the corners: on the curve, at λ = 0, at the knots and the seam of a
+closed spline, past the ends of an open one, vertical and zero rates, no drag / no
+disturbance, a singular D. The bound is stated per kernel: the arithmetic is the same, in
+the same order; only libm's cos/sin/atan2/pow may round differently from CPython's, which
+the measured differences stay far below (``ULP_BOUND``). The Python kernels themselves equal
+the curve classes and the former Python code to the bit (``test_paths``, the class checks here).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+from firmware_sim.rotations import quat_from_euler, quat_to_dcm
+from mission.paths import Circle, Helix, Line, PolyGraph, WaypointSpline, YawCommand, YawMode, project
+from mission.paths import kernel as pk
+from mission.paths.projection import _Newton
+from quadsitl import kernels as qk
+from quadsitl.control.tfl import kernels as tk
+from quadsitl.control.tfl.outputs import yaw_code
+
+# Measured on these states: every compiled result equals the Python one to the bit except a
+# few that differ in the last bit or two (libm); 64 ulp leaves room for another libm.
+ULP_BOUND = 64
+
+CURVES = {
+    "line": Line(origin_ned_m=(1.0, 2.0, -3.0), direction_ned=(1.0, 0.5, 0.1)),
+    "circle": Circle(center_ned_m=(1.0, 2.0, -3.0), radius_m=4.0),
+    "helix": Helix(center_ned_m=(0.0, 0.0, -3.0), radius_m=3.0, climb_per_turn_m=2.0, clockwise=False,
+                   start_angle_rad=0.4),
+    "paper": PolyGraph(coeffs=(0.0, -0.6, 0.11, -0.006, 1e-4), z_m=-3.0, x_range_m=(-20.0, 50.0)),
+    "closed spline": WaypointSpline(waypoints_ned_m=((0, 0, -2), (6, 1, -2.5), (8, 7, -3), (1, 8, -2)), closed=True),
+    "open spline": WaypointSpline(waypoints_ned_m=((0, 0, -1), (8, 2, -4), (14, 10, -5), (10, 18, -6)), closed=False),
+}
+J = ((0.029, 0.0005, -0.0002), (0.0005, 0.031, 0.0003), (-0.0002, 0.0003, 0.055))
+JINV = tuple(map(tuple, np.linalg.inv(np.array(J))))
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    assert qk.jit_enabled()  # numba is a declared dependency: these compare two different engines
+    measure, solve4, newton = tk.kernels()
+    assert measure is not tk.measure and solve4 is not tk.solve4 and newton is not pk.newton
+    return measure, solve4, newton
+
+
+def _ulps(a: float, b: float) -> int:
+    if a == b or (math.isnan(a) and math.isnan(b)):
+        return 0
+    ia = np.array(a, dtype=np.float64).view(np.int64).item()
+    ib = np.array(b, dtype=np.float64).view(np.int64).item()
+    if (ia < 0) != (ib < 0):  # across zero: count from zero on both sides
+        return abs(ia & 0x7FFFFFFFFFFFFFFF) + abs(ib & 0x7FFFFFFFFFFFFFFF)
+    return abs(ia - ib)
+
+
+def _flat(x):
+    if isinstance(x, (tuple, list)):
+        for y in x:
+            yield from _flat(y)
+    else:
+        yield float(x)
+
+
+def _worst(a, b) -> int:
+    fa, fb = list(_flat(a)), list(_flat(b))
+    assert len(fa) == len(fb)
+    return max((_ulps(x, y) for x, y in zip(fa, fb)), default=0)
+
+
+def _params(curve, rng: random.Random, n: int) -> list[float]:
+    """Random λ plus the corners: 0, the knots and midpoints (splines), the ends and beyond."""
+    data = curve.kernel_data
+    lams = [rng.uniform(-30.0, 60.0) for _ in range(n)] + [0.0, -0.0, 1e-12]
+    if data[0] == pk.SPLINE:
+        knots = data[3]
+        lams += list(knots) + list(data[4]) + [knots[-1] + 1e-9, knots[0] - 1e-9, 3.0 * knots[-1]]
+    lo, hi = curve.param_range
+    lams += [x for x in (lo, hi, lo - 1.0, hi + 1.0) if math.isfinite(x)]
+    return lams
+
+
+@pytest.mark.parametrize("name", list(CURVES))
+def test_path_kernels_equal_the_classes_and_compile_to_the_same(name: str, compiled) -> None:
+    curve = CURVES[name]
+    rng = random.Random(hash(name) % 1000)
+    k_derivs = qk.compiled(pk.derivs, curve.kernel_arrays, 0.5)
+    k_arc = qk.compiled(pk.arc_length, curve.kernel_arrays, 0.5)
+    for lam in _params(curve, rng, 300):
+        ref = tuple(curve.derivs(lam, 5))
+        assert pk.derivs(curve.kernel_data, lam) == ref  # the Python kernel is the class, bit for bit
+        assert _worst(k_derivs(curve.kernel_arrays, lam), ref) <= ULP_BOUND
+        if not (curve.closed or math.isinf(curve.param_range[0])) and not (
+                curve.param_range[0] <= lam <= curve.param_range[1]):
+            continue  # the arc-length table covers the domain only
+        s = curve.arc_length(lam)
+        assert pk.arc_length(curve.kernel_data, lam) == s
+        assert _ulps(k_arc(curve.kernel_arrays, lam), s) <= ULP_BOUND * max(1, int(abs(s)))
+
+
+@pytest.mark.parametrize("name", list(CURVES))
+def test_projection_newton_compiled_equals_python(name: str, compiled) -> None:
+    newton = compiled[2]
+    curve = CURVES[name]
+    rng = random.Random(7)
+    worst = 0
+    for lam in _params(curve, rng, 200):
+        s = curve.derivs(lam, 0)[0]
+        for off in ((0.0, 0.0, 0.0), tuple(rng.uniform(-1.5, 1.5) for _ in range(3)), (0.0, 0.0, -3.0)):
+            p = (s[0] + off[0], s[1] + off[1], s[2] + off[2])
+            guess = lam + rng.uniform(-0.5, 0.5)
+            a = pk.newton(curve.kernel_data, p[0], p[1], p[2], guess, 12)
+            b = newton(curve.kernel_arrays, p[0], p[1], p[2], guess, 12)
+            assert a[3] == b[3]
+            worst = max(worst, _worst(a[:3] + a[4:], b[:3] + b[4:]))
+    assert worst <= ULP_BOUND
+    assert _Newton.arrays and _Newton.solve is newton  # project() goes through the compiled one
+
+
+def _states(rng: random.Random, n: int):
+    """(curve name, yaw, drag, dist, p, v, R, w, T, Tdot) near each curve, corners included."""
+    yaws = (YawCommand(mode=YawMode.SINE, amplitude_rad=0.7, wavenumber_rad_m=0.9, phase_rad=0.3),
+            YawCommand(mode=YawMode.TANGENT, yaw_rad=0.2), YawCommand(mode=YawMode.FIXED, yaw_rad=-1.0))
+    for name, curve in CURVES.items():
+        for i in range(n):
+            lam = rng.uniform(0.0, 12.0)
+            s = curve.derivs(lam, 0)[0]
+            corner = i < 4  # on the path, level, at rest; then random
+            p = s if corner else tuple(x + rng.uniform(-1.0, 1.0) for x in s)
+            eul = (0.0, 0.0, 0.0) if corner else (rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-3, 3))
+            v = (0.0, 0.0, 0.0) if corner else tuple(rng.uniform(-4, 4) for _ in range(3))
+            w = (0.0, 0.0, 0.0) if corner else tuple(rng.uniform(-3, 3) for _ in range(3))
+            drag = None if i % 2 else (0.37, 0.42, 0.07)
+            dist = None if i % 3 == 0 else tuple(rng.uniform(-3, 3) for _ in range(3))
+            yield (name, yaws[i % 3], drag, dist, p, v, quat_to_dcm(quat_from_euler(*eul)), w,
+                   rng.uniform(3.0, 30.0), 0.0 if corner else rng.uniform(-20, 20))
+
+
+def test_tfl_measure_compiled_equals_python(compiled) -> None:
+    """The outputs, jets and D (``outputs.outputs`` via ``measure``) on ≈ 1200 states."""
+    measure = compiled[0]
+    rng = random.Random(11)
+    worst, n = 0, 0
+    for name, yaw, drag, dist, p, v, R, w, T, Td in _states(rng, 200):
+        curve = CURVES[name]
+        pr = project(curve, p, None)
+        if not pr.in_tube:
+            continue
+        mode, par = yaw_code(yaw)
+        tail = (p, v, R, w, T, Td, 1.5, 9.81, J, JINV, mode, par, drag is not None, drag or (0.0, 0.0, 0.0),
+                dist is not None, dist or (0.0, 0.0, 0.0))
+        a = tk.measure(curve.kernel_data, curve.unit_speed, pr.lam, pr.g_lam, *tail)
+        b = measure(curve.kernel_arrays, curve.unit_speed, pr.lam, pr.g_lam, *tail)
+        worst = max(worst, _worst(a, b))
+        n += 1
+    assert n > 1000
+    assert worst <= ULP_BOUND
+
+
+def test_solve4_compiled_equals_python(compiled) -> None:
+    solve4 = compiled[1]
+    rng = random.Random(5)
+    mats = [tuple(tuple(rng.uniform(-5, 5) for _ in range(4)) for _ in range(4)) for _ in range(500)]
+    mats += [((1.0, 0, 0, 0), (0, 1.0, 0, 0), (0, 0, 1.0, 0), (0, 0, 0, 1.0)),  # identity
+             ((0.0, 1.0, 0, 0), (1.0, 0.0, 0, 0), (0, 0, 0, 2.0), (0, 0, 3.0, 0)),  # needs pivoting
+             ((1.0, 2.0, 3.0, 4.0), (2.0, 4.0, 6.0, 8.0), (0, 0, 1.0, 0), (0, 0, 0, 1.0)),  # singular
+             ((0.0,) * 4,) * 4]  # zero
+    for A in mats:
+        A = tuple(tuple(float(x) for x in row) for row in A)
+        b = tuple(rng.uniform(-10, 10) for _ in range(4))
+        ok_py, x_py = tk.solve4(A, b)
+        ok_c, x_c = solve4(A, b)
+        assert ok_py == ok_c
+        assert _worst(x_py, x_c) == 0  # no libm in it: the same bits
+    assert not tk.solve4(mats[-2], (1.0, 1.0, 1.0, 1.0))[0]

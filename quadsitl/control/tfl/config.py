@@ -149,18 +149,23 @@ def nested_feedback(g: ChainGains, errs, limits) -> tuple[float, bool]:
     """v = −Σ kᵢ eᵢ in nested form, v = −k_{n−1}(e_{n−1} − r_{n−1}), rᵢ = −(kᵢ₋₁/kᵢ)(eᵢ₋₁ −
     rᵢ₋₁) (r₀ = 0), each command rᵢ clipped to ``limits[i]`` (0: none). Unclipped it is the
     linear law term by term (expand the nest: the coefficient of eᵢ is kᵢ). Returns (v, whether
-    a clip was active). Plain floats: it runs every tick."""
-    ratio = g.ratio
+    a clip was active). Plain floats: it runs every tick (``nested``, the kernel)."""
+    return nested(g.k[-1], g.ratio, errs, len(errs), limits)
+
+
+def nested(k_top, ratio, errs, n, limits):
+    """``nested_feedback`` on sequences (the kernel form): ``k_top`` = k_{n−1}, the first ``n``
+    of ``errs``."""
     inner = errs[0]
     clipped = False
-    for i in range(1, len(errs)):
+    for i in range(1, n):
         r = -ratio[i] * inner
         lim = limits[i]
         if lim > 0.0 and (r > lim or r < -lim):
             r = lim if r > 0.0 else -lim
             clipped = True
         inner = errs[i] - r
-    return -g.k[-1] * inner, clipped
+    return -k_top * inner, clipped
 
 
 def chain_gains(poles: tuple[float, ...], chain_len: int, acc_index: int | None = None,

@@ -34,11 +34,15 @@ from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.tfl.config import ChainGains, TflConfig, chain_gains, nested_feedback
 from quadsitl.control.path_kernels import kernel_arrays_or_data
+from quadsitl.kernels import jit_enabled
+from quadsitl.control.tfl import kernels as tk
 from quadsitl.control.tfl.kernels import kernels
 from quadsitl.control.tfl.outputs import yaw_code
 from quadsitl.estimation.estimate import StateEstimate
 
 _FIRST = {MotionMode.POINT: 0, MotionMode.SPEED: 1, MotionMode.ACCEL: 2}
+_STATUS = {tk.OK: ControlStatus.OK, tk.SATURATED_ROTORS: ControlStatus.SATURATED,
+           tk.SATURATED_THRUST: ControlStatus.SATURATED, tk.DEGRADED: ControlStatus.DEGRADED}
 _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
 _GROUND_Z_M = 0.15
 
@@ -87,26 +91,77 @@ class TflController:
                        for n in (2, 3, 4)}
         self._ecoef = tuple(math.comb(4, i) * cfg.entry_filter_rad_s ** (4 - i) for i in range(4))
         self._hold_kp, self._hold_kd = _HOLD_WN ** 2, 2.0 * _HOLD_ZETA * _HOLD_WN
-        # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels
-        self._measure, self._solve4, self._newton = kernels()
+        # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels;
+        # its constants and state as flat sequences (arrays for the compiled kernels)
+        ks = kernels()
+        self._laws, self._newton = ks.laws, ks.newton
+        seq = np.array if jit_enabled() else list
+        self._C = seq(self._constants(model))
+        self._G = seq(self._chains())
+        self._st = seq([0.0] * tk.STATE_LEN)
         self._yaw_cmd: object | None = None  # the yaw command of the last ref, and its kernel form
         self._yaw: tuple = (0, (0.0, 0.0, 0.0, 0.0))
         self._data: tuple = ()  # the path's data for the kernels (``kernel_arrays_or_data``)
         self._reset(model.weight_n)
 
-    # ------------------------------------------------------------------ state
+    def _constants(self, model: VehicleModel) -> list[float]:
+        """The kernel's constants ``C`` (slots in ``tfl.kernels``)."""
+        cfg, wf = self.cfg, self.cfg.motion_filter_rad_s
+        K = self._drag or (0.0, 0.0, 0.0)
+        C = [self._m, self._g, self._tmin, self._tmax, self._tau_r if cfg.rotor_lag_compensation else 0.0,
+             cfg.transverse_clip_m, cfg.entry_filter_rad_s, wf, cfg.disturbance_observer_rad_s,
+             cfg.disturbance_limit_m_s2, 0.0 if self._drag is None else 1.0, *K, *self._ecoef,
+             *self._fcoef[2], *self._fcoef[3], *self._fcoef[4], wf ** 2, wf ** 3, wf ** 4, float(len(self._mix))]
+        assert len(C) == tk.C_MIX
+        for row in self._mix:
+            C += row
+        for lo, hi in self._rotor_lim:
+            C += (lo, hi)
+        return [float(x) for x in C]
+
+    def _chains(self) -> list[list[float]]:
+        """The kernel's chain gains ``G``: transverse, point, speed, acceleration, yaw."""
+        rows = []
+        for g, lim in ((self._gx, self._xlim), *((self._gmode[m], self._mlim[m]) for m in _FIRST), (self._gyaw, self._ylim)):
+            pad = (0.0,) * (5 - len(g.k))
+            rows.append([float(len(g.k)), 1.0 if g.integral else 0.0, g.integral_limit, *g.k, *pad,
+                         *g.ratio, *pad, *lim, *pad])
+        return rows
+
+    # ------------------------------------------------------------------ state (in ``_st``)
+    def _slot(i: int):  # type: ignore[misc]  # a property over one slot of the kernel state
+        return property(lambda self: float(self._st[i]), lambda self, x: self._st.__setitem__(i, x))
+
+    _z1, _z2 = _slot(tk.Z1), _slot(tk.Z2)
+    _ix1, _ix2, _ieta, _iyaw = _slot(tk.IX1), _slot(tk.IX2), _slot(tk.IETA), _slot(tk.IYAW)
+    del _slot
+
+    @property
+    def _dhat(self) -> tuple[float, float, float]:
+        """The disturbance observer's d̂, NED m/s²."""
+        return tuple(float(x) for x in self._st[tk.DHAT:tk.DHAT + 3])  # type: ignore[return-value]
+
+    @_dhat.setter
+    def _dhat(self, d) -> None:
+        self._st[tk.DHAT:tk.DHAT + 3] = d
+
+    def _restart_observer(self) -> None:
+        self._st[tk.VHAT_OK] = 0.0  # v̂ restarts at the next step's velocity (keeping d̂)
+
+    def _restart_entry(self) -> None:
+        self._st[tk.XREF_OK] = 0.0  # ξ* re-seeded at the vehicle's offset at the next step
+
     def _reset(self, thrust_n: float) -> None:
         self._z1 = min(max(thrust_n, self._tmin), self._tmax)
         self._z2 = 0.0
         self._lam: float | None = None
         self._path: object | None = None
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
-        self._xref: list[list[float]] | None = None  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
-        self._vhat: list[float] | None = None  # disturbance observer: velocity, NED m/s
-        self._dhat = [0.0, 0.0, 0.0]  # and the acceleration the model misses, NED m/s²
+        self._restart_entry()  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
+        self._restart_observer()  # disturbance observer: velocity, NED m/s
+        self._dhat = (0.0, 0.0, 0.0)  # and the acceleration the model misses, NED m/s²
         self._dhat_seeded = not self.cfg.observer_seed_at_trim  # ``observer_seed_at_trim``
-        self._mode: MotionMode | None = None
-        self._filt: list[float] = []
+        self._mode: MotionMode | None = None  # the prefilter (``_st``) starts on a new mode
         self._engaged = False
         self._last_t_us: int | None = None
 
@@ -119,16 +174,10 @@ class TflController:
         self._last_t_us = t_us
 
     # ------------------------------------------------------------------ disturbance observer
-    def _model_accel(self, v, R) -> list[float]:
-        """The model's acceleration at thrust ζ₁, NED: g e₃ − (ζ₁/m) b₃ − R K Rᵀ v."""
-        tm = self._z1 / self._m
-        a = [-tm * R[0][2], -tm * R[1][2], self._g - tm * R[2][2]]
+    def _model_accel(self, v, R) -> tuple[float, float, float]:
+        """The model's acceleration at thrust ζ₁, NED (``tfl.kernels.model_accel``)."""
         K = self._drag
-        if K is not None:  # − R K Rᵀ v
-            vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
-            for i in range(3):
-                a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
-        return a
+        return tk.model_accel(self._z1, self._m, self._g, K is not None, K or (0.0, 0.0, 0.0), v, R)
 
     def _seed_observer(self, est: StateEstimate, R) -> None:
         """``observer_seed_at_trim``: d̂ = −a_model, once, at the first engaged step in the air
@@ -137,43 +186,7 @@ class TflController:
         if self.cfg.disturbance_observer_rad_s <= 0.0 or est.pos_ned_m[2] > -_GROUND_Z_M:
             return
         lim = self.cfg.disturbance_limit_m_s2
-        self._dhat = [min(max(-a, -lim), lim) for a in self._model_accel(est.vel_ned_m_s, R)]
-
-    def _observe(self, est: StateEstimate, R, dt: float) -> None:
-        """One step of the extended-state observer (``disturbance_observer_rad_s``), with the
-        thrust ζ₁ this step asked for (the rotor-lag lead makes the rotors deliver it)."""
-        wo = self.cfg.disturbance_observer_rad_s
-        v = est.vel_ned_m_s
-        if wo <= 0.0:
-            return
-        if self._vhat is None:
-            self._vhat = list(v)
-            return
-        a = self._model_accel(v, R)
-        lim = self.cfg.disturbance_limit_m_s2
-        vh, dh = self._vhat, self._dhat
-        for i in range(3):
-            r = v[i] - vh[i]
-            vh[i] += (a[i] + dh[i] + 2.0 * wo * r) * dt
-            dh[i] = min(max(dh[i] + wo * wo * r * dt, -lim), lim)
-
-    # ------------------------------------------------------------------ rotor feasibility
-    def _rotor_thrusts(self, thrust: float, u) -> list[float]:
-        return [row[0] * thrust + row[1] * u[1] + row[2] * u[2] + row[3] * u[3] for row in self._mix]
-
-    def _feasible(self, f) -> bool:
-        return all(lo - 1e-9 <= x <= hi + 1e-9 for x, (lo, hi) in zip(f, self._rotor_lim))
-
-    def _max_alpha(self, f0, f1) -> float:
-        """Largest α ∈ [0, 1] with f0 + α(f1 − f0) inside every rotor's limits (0 if none)."""
-        alpha = 1.0
-        for a, b, (lo, hi) in zip(f0, f1, self._rotor_lim):
-            d = b - a
-            if d > 0.0 and b > hi:
-                alpha = min(alpha, max(0.0, (hi - a) / d))
-            elif d < 0.0 and b < lo:
-                alpha = min(alpha, max(0.0, (lo - a) / d))
-        return alpha
+        self._dhat = tuple(min(max(-a, -lim), lim) for a in self._model_accel(est.vel_ned_m_s, R))
 
     # ------------------------------------------------------------------ fallbacks
     def _hold(self, est: StateEstimate, status: ControlStatus, reason: str,
@@ -207,8 +220,8 @@ class TflController:
         thrust = min(max(thrust, self._tmin), self._tmax)
         self._z1, self._z2 = min(max(thrust, self._tmin), self._tmax), 0.0
         if not keep_entry:
-            self._xref = None  # wherever the hold leaves it, TFL re-enters from there
-        self._vhat = None  # the hold's thrust is not ζ₁: the observer restarts (keeping d̂)
+            self._restart_entry()  # wherever the hold leaves it, TFL re-enters from there
+        self._restart_observer()  # the hold's thrust is not ζ₁: the observer restarts (keeping d̂)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau),
                              status=status, reason=reason)
 
@@ -224,7 +237,7 @@ class TflController:
             # the nested clips turn into a bounded approach, and the estimate settles first.
             self._engaged = False
             return self._hold(est, ControlStatus.CANNOT_ENGAGE, "no valid attitude/position estimate",
-                              keep_entry=self.cfg.entry_kept_on_fix_loss and self._xref is not None)
+                              keep_entry=self.cfg.entry_kept_on_fix_loss and self._st[tk.XREF_OK] > 0.5)
         dt = self.dt_s
         if self._last_t_us is not None and t_us > self._last_t_us:
             dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)
@@ -232,7 +245,7 @@ class TflController:
         cfg, path = self.cfg, ref.path
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
-            self._xref = None
+            self._restart_entry()
             self._data = kernel_arrays_or_data(path)
         if ref.yaw is not self._yaw_cmd:
             self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
@@ -267,128 +280,55 @@ class TflController:
         self._lam = lam
         if not self._dhat_seeded:
             self._seed_observer(est, R)
-        K, dh = self._drag, self._dhat
-        (xi1, xi2, eta1, eta2, lf4, D, extra), sig = self._measure(
-            self._data, path.unit_speed, lam, g_lam, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-            self._z1, self._z2, self._m, self._g, self._J, self._Jinv, self._yaw[0], self._yaw[1],
-            K is not None, K or (0.0, 0.0, 0.0), cfg.disturbance_observer_rad_s > 0.0, (dh[0], dh[1], dh[2]))
         mode, value = ref.motion_at(t_us * 1e-6)
         first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
-        if mode is not self._mode:  # (re)start the prefilter where the vehicle is: bumpless
-            self._mode, self._ieta = mode, 0.0
-            self._filt = list(eta1[first:])
+        new_mode = mode is not self._mode  # (re)start the prefilter where the vehicle is: bumpless
+        self._mode = mode
         if mode is MotionMode.SPEED and not path.closed:  # stop past the ends of an open path
             lo, hi = path.param_range
             if (lam >= hi and value > 0.0) or (lam <= lo and value < 0.0):
                 value = 0.0
-        # ---- auxiliary controllers (eqs. 18–20)
-        # Transverse (18) on the error to an entry reference ξⱼ* (``entry_filter_rad_s``):
+        # The rest is ``tfl.kernels.laws``: the outputs (``outputs``), the auxiliary laws
+        # (18)–(20) and the feedback (17), rotor feasibility, integrators and the observer.
+        # Transverse (18) acts on the error to an entry reference ξⱼ* (``entry_filter_rad_s``):
         # seeded at the vehicle's offset ξⱼ (at rest), so the offset's error starts at zero,
         # and driven to the path by (s + w)⁴ with ξⱼ*⁽⁴⁾ fed forward: the error dynamics keep
         # the designed poles, and the vehicle approaches at the filter's pace, not the loop's.
         # The rates ξ̇ⱼ … are the loop's to remove: seeded too, a climb at the take-off hand-over
-        # coasted the slow reference (and the vehicle) 0.7 m above the path.
-        clip = cfg.transverse_clip_m
-        gx, xlim = self._gx, self._xlim
-        we = cfg.entry_filter_rad_s
-        xref = self._xref
-        if xref is None:
-            xref = self._xref = [[xi1[0] if we > 0.0 else 0.0, 0.0, 0.0, 0.0],
-                                 [xi2[0] if we > 0.0 else 0.0, 0.0, 0.0, 0.0]]
-        ec = self._ecoef
-        v = [0.0] * 4
-        xtop = [0.0, 0.0]
-        xerr = [0.0, 0.0]
-        for j, (xi, integ) in enumerate(((xi1, self._ix1), (xi2, self._ix2))):
-            r = xref[j]
-            if we > 0.0:
-                xtop[j] = -sum(c * x for c, x in zip(ec, r))
-            e0 = min(max(xi[0] - r[0], -clip), clip)
-            xerr[j] = e0
-            errs = (e0, xi[1] - r[1], xi[2] - r[2], xi[3] - r[3])
-            vj, _ = nested_feedback(gx, (integ,) + errs if gx.integral else errs, xlim)
-            v[j] = xtop[j] + vj
-        # Along the path (eq. 19) behind a reference prefilter (s + w)ⁿ: a step in s_ref, v_ref
-        # or a_ref becomes a smooth reference with derivatives, fed forward; w = 0 is the
-        # paper's law on the raw reference.
-        ge = self._gmode[mode]
-        filt = self._filt
-        n = len(filt)
-        wf = cfg.motion_filter_rad_s
-        if wf > 0.0:
-            top = wf ** n * value - sum(c * x for c, x in zip(self._fcoef[n], filt))
-            refs = filt
-        else:
-            top, refs = 0.0, [value] + [0.0] * (n - 1)
-        err = [eta1[first + i] - refs[i] for i in range(n)]
-        v2, _ = nested_feedback(ge, [self._ieta] + err if ge.integral else err, self._mlim[mode])
-        v[2] = top + v2
-        gy = self._gyaw
-        yerr = (eta2[0], eta2[1])
-        v[3], _ = nested_feedback(gy, (self._iyaw,) + yerr if gy.integral else yerr, self._ylim)
-        # ---- feedback (17)
-        solved, u = self._solve4(D, (v[0] - lf4[0], v[1] - lf4[1], v[2] - lf4[2], v[3] - lf4[3]))
-        if not solved:
+        # coasted the slow reference (and the vehicle) 0.7 m above the path. Along the path
+        # (19) behind a reference prefilter (s + w)ⁿ: a step in s_ref, v_ref or a_ref becomes a
+        # smooth reference with derivatives, fed forward; w = 0 is the paper's law on the raw
+        # reference. Rotor feasibility, every step: u is affine in v, so the auxiliary inputs
+        # are scaled v → αv (α ∈ [0, 1], the largest that keeps every rotor in its limits)
+        # instead of letting the allocation clip whatever it gets. ∫ξ integrates the clipped
+        # error also beyond the clip: frozen there, a disturbance that pushes the vehicle past
+        # the clip would win for good (the P term is capped).
+        r = self._laws(self._data, path.unit_speed, lam, g_lam, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
+                       self._J, self._Jinv, self._yaw[0], self._yaw[1], first, float(value), new_mode, bool(why_out),
+                       dt, self._C, self._G, self._st)
+        code = int(r[0])
+        if code == tk.SINGULAR:
             return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")
-        thrust = self._z1 + (self._tau_r * self._z2 if cfg.rotor_lag_compensation else 0.0)
-        status, reason = ControlStatus.OK, ""
-        f_full = self._rotor_thrusts(thrust, u)
-        if not self._feasible(f_full):
-            # Rotor feasibility, every step: u is affine in v, so scale the auxiliary inputs
-            # v → αv (α ∈ [0, 1], the largest that keeps every rotor in its limits) instead
-            # of letting the allocation clip whatever it gets.
-            _, u0 = self._solve4(D, (-lf4[0], -lf4[1], -lf4[2], -lf4[3]))
-            f0 = self._rotor_thrusts(thrust, u0)
-            alpha = self._max_alpha(f0, f_full)
-            u = [a + alpha * (b - a) for a, b in zip(u0, u)]
-            status = ControlStatus.SATURATED
-            reason = f"rotor limits: auxiliary inputs scaled by {alpha:.2f}"
-        tau = (u[1], u[2], u[3])
-        if why_out and status is ControlStatus.OK:
-            status, reason = ControlStatus.DEGRADED, why_out
-        # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
-        if status is ControlStatus.OK:
-            # ∫ξ integrates the clipped error also beyond the clip: frozen there, a disturbance
-            # that pushes the vehicle past the clip would win for good (the P term is capped)
-            lim = self._gx.integral_limit
-            self._ix1 = min(max(self._ix1 + xerr[0] * dt, -lim), lim)
-            self._ix2 = min(max(self._ix2 + xerr[1] * dt, -lim), lim)
-            lim = ge.integral_limit
-            self._ieta = min(max(self._ieta + err[0] * dt, -lim), lim)
-            lim = gy.integral_limit
-            self._iyaw = min(max(self._iyaw + eta2[0] * dt, -lim), lim)
-        if wf > 0.0:
-            for i in range(n - 1):
-                filt[i] += filt[i + 1] * dt
-            filt[n - 1] += top * dt
-        if we > 0.0:
-            for j in range(2):
-                r = xref[j]
-                r[0] += r[1] * dt
-                r[1] += r[2] * dt
-                r[2] += r[3] * dt
-                r[3] += xtop[j] * dt
-        z1 = self._z1 + self._z2 * dt + 0.5 * u[0] * dt * dt
-        z2 = self._z2 + u[0] * dt
-        if z1 < self._tmin or z1 > self._tmax:
-            z1 = min(max(z1, self._tmin), self._tmax)
-            z2 = 0.0
-            if status is ControlStatus.OK:
-                status, reason = ControlStatus.SATURATED, "collective thrust at its limit"
-        self._observe(est, R, dt)
-        self._z1, self._z2 = z1, z2
-        psi, f = extra[0], extra[1]
+        status, reason = _STATUS[code], ""
+        if code == tk.SATURATED_ROTORS:
+            reason = f"rotor limits: auxiliary inputs scaled by {r[1]:.2f}"
+        elif code == tk.SATURATED_THRUST:
+            reason = "collective thrust at its limit"
+        elif code == tk.DEGRADED:
+            reason = why_out
+        thrust, tau = r[2], (r[3], r[4], r[5])
+        eta11, eta12, psi, f = r[8], r[9], r[11], r[12]
         ref_speed = value if mode is MotionMode.SPEED else 0.0
-        shaped = refs[1 - first] if first <= 1 else eta1[1]  # the prefiltered speed reference
         signals = (
-            ("eta11_lambda_m", eta1[0]), ("eta11_ref_m", value if mode is MotionMode.POINT else eta1[0]),
-            ("eta12_speed_m_s", eta1[1]), ("eta12_ref_m_s", ref_speed if mode is MotionMode.SPEED else eta1[1]),
+            ("eta11_lambda_m", eta11), ("eta11_ref_m", value if mode is MotionMode.POINT else eta11),
+            ("eta12_speed_m_s", eta12), ("eta12_ref_m_s", ref_speed if mode is MotionMode.SPEED else eta12),
             ("eta21_yaw_rad", psi), ("eta21_ref_rad", f),
-            ("xi_transverse_1_m", xi1[0]), ("xi_transverse_2_m", xi2[0]),
+            ("xi_transverse_1_m", r[6]), ("xi_transverse_2_m", r[7]),
             ("zeta1_thrust_n", self._z1), ("zeta2_thrust_rate_n_s", self._z2),
-            ("path_param", lam), ("path_dist_m", dist), ("eta12_ref_shaped_m_s", shaped),
-            ("eta13_accel_m_s2", eta1[2]),
+            ("path_param", lam), ("path_dist_m", dist), ("eta12_ref_shaped_m_s", r[13]),
+            ("eta13_accel_m_s2", r[10]),
         )
+        sig = (r[14], r[15], r[16])
         target = FlatReference(pos_ned_m=sig, yaw_rad=f)
         return ControlOutput(wrench=WrenchCommand(thrust_n=thrust, torque_frd_n_m=tau), status=status,
                              reason=reason, target=target, signals=signals)

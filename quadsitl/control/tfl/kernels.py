@@ -4,6 +4,11 @@
   derivatives (``mission.paths.kernel.derivs``), the arc length S(λ) and the outputs, their
   Lie derivatives and D (``outputs.outputs``), in one call.
 - :func:`solve4`: the decoupling solve u = D⁻¹(v − L_f⁴) (partial pivoting).
+- :func:`laws`: the rest of one step after the projection: ``measure``, the auxiliary laws
+  (18)–(20) in nested form, the feedback (17), the rotor-feasibility scaling, the
+  integrators, the prefilters, the dynamic extension (7) and the disturbance observer. The
+  controller's state lives in one flat float sequence (``st``, slots below) and its
+  constants in two (``C``, ``G``, built once by the controller): no object per tick.
 
 Plain Python on floats and tuples (the readable reference, run as it is with
 ``QUADSITL_JIT=0``); :func:`kernels` compiles them at set-up, with the path kernels
@@ -13,9 +18,15 @@ many states.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
 from mission.paths import kernel as pk
 from quadsitl.control import path_kernels
 from quadsitl.control.tfl import outputs as out
+from quadsitl.control.tfl.config import nested
 from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 
@@ -66,27 +77,261 @@ def solve4(A, b):
     return True, (x[0], x[1], x[2], x[3])
 
 
+# ---- the state ``st``: slots
+Z1, Z2, IX1, IX2, IETA, IYAW = 0, 1, 2, 3, 4, 5  # ζ₁, ζ₂ and the integrators ∫ξ₁, ∫ξ₂, ∫η, ∫π₂
+XREF = 6  # the transverse entry references (ξⱼ*, ξ̇ⱼ*, ξ̈ⱼ*, ξ⃛ⱼ*), j = 1, 2: 8 slots
+XREF_OK = 14  # 1.0 while they are seeded
+FILT = 15  # the along-path prefilter's state (up to 4 slots)
+VHAT, VHAT_OK, DHAT = 19, 22, 23  # observer: v̂ (3), whether it runs (1.0), d̂ (3)
+STATE_LEN = 26
+
+# ---- the constants ``C``: slots
+C_M, C_G, C_TMIN, C_TMAX, C_LEAD = 0, 1, 2, 3, 4  # mass, gravity, ζ₁ limits, rotor-lag lead τ_r (0: off)
+C_CLIP, C_WE, C_WF, C_WO, C_DLIM = 5, 6, 7, 8, 9  # transverse clip, entry / motion filter, observer, d̂ clamp
+C_DRAG = 10  # 1.0 with the drag model, then K (3)
+C_ECOEF = 14  # the entry filter's (s + w)⁴ coefficients (4)
+C_FCOEF = 18  # the motion prefilter's (s + w)ⁿ coefficients: n = 2 at 18, 3 at 20, 4 at 23
+C_WFN = 25  # w_f²,  w_f³, w_f⁴ at 27, 28, 29 (slot 25 + n)
+C_NROT = 30  # the number of rotors, then the mixer rows (4 each) and the rotor limits (lo, hi)
+C_MIX = 31
+
+# ---- the chains ``G``: one row each; columns
+G_TRANSVERSE, G_YAW = 0, 4  # rows; the along-path chain of a motion mode is row 1 + its first order
+G_N, G_INT, G_ILIM, G_K, G_RATIO, G_LIM = 0, 1, 2, 3, 8, 13  # len(k), integral, clamp, k (5), ratio (5), clips (5)
+G_COLS = 18
+
+RESULT_LEN = 17
+OK, SATURATED_ROTORS, SATURATED_THRUST, DEGRADED, SINGULAR = 0, 1, 2, 3, 4  # ``laws`` status codes
+
+
+def model_accel(z1, m, grav, has_drag, K, v, R):
+    """The model's acceleration at thrust ζ₁, NED: g e₃ − (ζ₁/m) b₃ − R K Rᵀ v."""
+    tm = z1 / m
+    a = [-tm * R[0][2], -tm * R[1][2], grav - tm * R[2][2]]
+    if has_drag:  # − R K Rᵀ v
+        vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
+        for i in range(3):
+            a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
+    return a[0], a[1], a[2]
+
+
+def _clamp(x, lo, hi):
+    return min(max(x, lo), hi)
+
+
+def _chain(G, row, errs, n, integ):
+    """The nested law (``config.nested``) of chain ``row`` on ``errs`` (with ``integ`` first
+    when the chain has integral action)."""
+    e = [integ] + errs if G[row][G_INT] > 0.5 else errs
+    k_top = G[row][G_K + int(G[row][G_N]) - 1]
+    return nested(k_top, G[row][G_RATIO:G_RATIO + 5], e, len(e), G[row][G_LIM:G_LIM + 5])[0]
+
+
+def _rotor_thrusts(C, thrust, u):
+    n = int(C[C_NROT])
+    f = [0.0] * n
+    for i in range(n):
+        o = C_MIX + 4 * i
+        f[i] = C[o] * thrust + C[o + 1] * u[1] + C[o + 2] * u[2] + C[o + 3] * u[3]
+    return f
+
+
+def _feasible(C, f):
+    n = int(C[C_NROT])
+    lim = C_MIX + 4 * n
+    for i in range(n):
+        if not (C[lim + 2 * i] - 1e-9 <= f[i] <= C[lim + 2 * i + 1] + 1e-9):
+            return False
+    return True
+
+
+def _max_alpha(C, f0, f1):
+    """Largest α ∈ [0, 1] with f0 + α(f1 − f0) inside every rotor's limits (0 if none)."""
+    n = int(C[C_NROT])
+    lim = C_MIX + 4 * n
+    alpha = 1.0
+    for i in range(n):
+        a, b, lo, hi = f0[i], f1[i], C[lim + 2 * i], C[lim + 2 * i + 1]
+        d = b - a
+        if d > 0.0 and b > hi:
+            alpha = min(alpha, max(0.0, (hi - a) / d))
+        elif d < 0.0 and b < lo:
+            alpha = min(alpha, max(0.0, (lo - a) / d))
+    return alpha
+
+
+def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, first, value, reset_filter,
+         degraded, dt, C, G, st):
+    """One TFL step after the projection (see the module docstring). ``first``: the motion
+    mode's lowest order (0 point, 1 speed, 2 acceleration), ``value`` its reference;
+    ``reset_filter``: (re)start the prefilter where the vehicle is (a new mode); ``degraded``:
+    the projection is out of the tube. Updates ``st``; returns (status code, α, thrust,
+    τ (3), ξ₁, ξ₂, η₁₁, η₁₂, η₁₃, ψ, f, the prefiltered speed reference, σ(λ) (3))."""
+    z1, z2 = st[Z1], st[Z2]
+    has_drag = C[C_DRAG] > 0.5
+    K = (C[C_DRAG + 1], C[C_DRAG + 2], C[C_DRAG + 3])
+    wo = C[C_WO]
+    dh = (st[DHAT], st[DHAT + 1], st[DHAT + 2])
+    res, sig = measure(data, unit_speed, lam, g_lam, p, v, R, w, z1, z2, C[C_M], C[C_G], J, Jinv,
+                       yaw_mode, yaw_par, has_drag, K, wo > 0.0, dh)
+    xi1, xi2, eta1, eta2, lf4, D, extra = res
+    n = 4 - first  # the along-path chain's length
+    if reset_filter:  # bumpless: the prefilter starts where the vehicle is
+        st[IETA] = 0.0
+        for i in range(n):
+            st[FILT + i] = eta1[first + i]
+    # ---- auxiliary controllers (eqs. 18–20); see ``TflController.step`` for the why of each
+    clip, we = C[C_CLIP], C[C_WE]
+    if st[XREF_OK] < 0.5:  # the entry references start at the vehicle's offset, at rest
+        st[XREF_OK] = 1.0
+        for i in range(8):
+            st[XREF + i] = 0.0
+        st[XREF] = xi1[0] if we > 0.0 else 0.0
+        st[XREF + 4] = xi2[0] if we > 0.0 else 0.0
+    vv = [0.0, 0.0, 0.0, 0.0]
+    xtop = [0.0, 0.0]
+    xerr = [0.0, 0.0]
+    for j in range(2):
+        xi = xi1 if j == 0 else xi2
+        r = XREF + 4 * j
+        if we > 0.0:
+            acc = 0.0
+            for i in range(4):
+                acc += C[C_ECOEF + i] * st[r + i]
+            xtop[j] = -acc
+        e0 = _clamp(xi[0] - st[r], -clip, clip)
+        xerr[j] = e0
+        errs = [e0, xi[1] - st[r + 1], xi[2] - st[r + 2], xi[3] - st[r + 3]]
+        vv[j] = xtop[j] + _chain(G, G_TRANSVERSE, errs, 4, st[IX1 + j])
+    # along the path (eq. 19) behind the prefilter (s + w)ⁿ
+    wf = C[C_WF]
+    fc = C_FCOEF + (n * (n - 1)) // 2 - 1  # n = 2 → 18, 3 → 20, 4 → 23
+    top = 0.0
+    if wf > 0.0:
+        acc = 0.0
+        for i in range(n):
+            acc += C[fc + i] * st[FILT + i]
+        top = C[C_WFN + n] * value - acc
+        refs = [st[FILT + i] for i in range(n)]
+    else:
+        refs = [value] + [0.0] * (n - 1)
+    err = [eta1[first + i] - refs[i] for i in range(n)]
+    vv[2] = top + _chain(G, 1 + first, err, n, st[IETA])
+    vv[3] = _chain(G, G_YAW, [eta2[0], eta2[1]], 2, st[IYAW])
+    # ---- feedback (17)
+    solved, u = solve4(D, (vv[0] - lf4[0], vv[1] - lf4[1], vv[2] - lf4[2], vv[3] - lf4[3]))
+    psi, f = extra[0], extra[1]
+    if not solved:
+        return (float(SINGULAR), 0.0, 0.0, 0.0, 0.0, 0.0, xi1[0], xi2[0], eta1[0], eta1[1], eta1[2], psi, f,
+                0.0, sig[0], sig[1], sig[2])
+    thrust = z1 + C[C_LEAD] * z2
+    status, alpha = OK, 1.0
+    f_full = _rotor_thrusts(C, thrust, u)
+    if not _feasible(C, f_full):  # scale the auxiliary inputs v → αv into the rotors' limits
+        u0 = solve4(D, (-lf4[0], -lf4[1], -lf4[2], -lf4[3]))[1]
+        alpha = _max_alpha(C, _rotor_thrusts(C, thrust, u0), f_full)
+        u = (u0[0] + alpha * (u[0] - u0[0]), u0[1] + alpha * (u[1] - u0[1]), u0[2] + alpha * (u[2] - u0[2]),
+             u0[3] + alpha * (u[3] - u0[3]))
+        status = SATURATED_ROTORS
+    if degraded and status == OK:
+        status = DEGRADED
+    # ---- integrators (frozen while saturated: anti-windup) and the dynamic extension (7)
+    if status == OK:
+        lim = G[G_TRANSVERSE][G_ILIM]
+        st[IX1] = _clamp(st[IX1] + xerr[0] * dt, -lim, lim)
+        st[IX2] = _clamp(st[IX2] + xerr[1] * dt, -lim, lim)
+        lim = G[1 + first][G_ILIM]
+        st[IETA] = _clamp(st[IETA] + err[0] * dt, -lim, lim)
+        lim = G[G_YAW][G_ILIM]
+        st[IYAW] = _clamp(st[IYAW] + eta2[0] * dt, -lim, lim)
+    if wf > 0.0:
+        for i in range(n - 1):
+            st[FILT + i] += st[FILT + i + 1] * dt
+        st[FILT + n - 1] += top * dt
+    if we > 0.0:
+        for j in range(2):
+            r = XREF + 4 * j
+            st[r] += st[r + 1] * dt
+            st[r + 1] += st[r + 2] * dt
+            st[r + 2] += st[r + 3] * dt
+            st[r + 3] += xtop[j] * dt
+    nz1 = z1 + z2 * dt + 0.5 * u[0] * dt * dt
+    nz2 = z2 + u[0] * dt
+    tmin, tmax = C[C_TMIN], C[C_TMAX]
+    if nz1 < tmin or nz1 > tmax:
+        nz1 = _clamp(nz1, tmin, tmax)
+        nz2 = 0.0
+        if status == OK:
+            status = SATURATED_THRUST
+    # ---- the disturbance observer, with the thrust ζ₁ this step asked for
+    if wo > 0.0:
+        if st[VHAT_OK] < 0.5:
+            st[VHAT_OK] = 1.0
+            st[VHAT], st[VHAT + 1], st[VHAT + 2] = v[0], v[1], v[2]
+        else:
+            a = model_accel(z1, C[C_M], C[C_G], has_drag, K, v, R)
+            dlim = C[C_DLIM]
+            for i in range(3):
+                r = v[i] - st[VHAT + i]
+                st[VHAT + i] += (a[i] + st[DHAT + i] + 2.0 * wo * r) * dt
+                st[DHAT + i] = _clamp(st[DHAT + i] + wo * wo * r * dt, -dlim, dlim)
+    st[Z1], st[Z2] = nz1, nz2
+    shaped = eta1[1]  # the prefiltered speed reference, after this step's prefilter update
+    if first <= 1:
+        shaped = st[FILT + 1 - first] if wf > 0.0 else refs[1 - first]
+    return (float(status), alpha, thrust, u[1], u[2], u[3], xi1[0], xi2[0], eta1[0], eta1[1], eta1[2], psi, f,
+            shaped, sig[0], sig[1], sig[2])
+
+
 _I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
-def kernels():
-    """(measure, solve4, newton): compiled (once per process, cached on disk) where
-    :func:`jit_enabled`, else the Python kernels. Also installs the compiled projection."""
+@dataclass(frozen=True, slots=True)
+class Kernels:
+    """The TFL kernels a process flies with: compiled, or the Python ones."""
+
+    measure: Callable
+    solve4: Callable
+    laws: Callable
+    newton: Callable  # ``mission.paths.kernel.newton``
+
+
+_CACHE: dict[bool, Kernels] = {}
+
+
+def kernels() -> Kernels:
+    """The kernels: compiled (once per process, cached on disk) where :func:`jit_enabled`,
+    else the Python ones. Also installs the matching projection (``path_kernels.install``)."""
     path_kernels.install()
-    if not jit_enabled():
-        return measure, solve4, pk.newton
+    jit = jit_enabled()
+    if jit in _CACHE:
+        return _CACHE[jit]
+    if not jit:
+        _CACHE[jit] = Kernels(measure, solve4, laws, pk.newton)
+        return _CACHE[jit]
     callable_from_kernels(out._mul, out._add, out._rsqrt, out._cross, out._to_body, out._drag_jet,
-                          out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile)
+                          out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp,
+                          _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4)
     from mission.paths.projection import _Newton
 
     z3 = (0.0, 0.0, 0.0)
-    warm = []
-    for data, unit in ((path_kernels._WARM_CURVE.kernel_arrays, True), (path_kernels._WARM_POLY.kernel_arrays, False)):
-        warm.append((data, unit, 0.5, 1.0, (1.0, 2.0, -2.0), (1.0, 0.0, 0.0), _I3, z3, 9.8, 0.0, 1.0, 9.8,
-                     _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), True, (0.5, 0.5, 0.1), True, (0.1, 0.1, 0.1)))
-    k_measure = compiled(measure, *warm[0])
-    for args in warm[1:]:
-        k_measure(*args)  # the other unit_speed specialisation (same types: no new one)
+    line, poly = path_kernels._WARM_CURVE.kernel_arrays, path_kernels._WARM_POLY.kernel_arrays
+    tail = ((1.0, 2.0, -2.0), (1.0, 0.0, 0.0), _I3, z3)
+    k_measure = compiled(measure, line, True, 0.5, 1.0, *tail, 9.8, 0.0, 1.0, 9.8, _I3, _I3, 2,
+                         (0.0, 0.0, 0.0, 0.0), True, (0.5, 0.5, 0.1), True, (0.1, 0.1, 0.1))
     eye4 = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
     k_solve = compiled(solve4, eye4, (1.0, 2.0, 3.0, 4.0))
-    return k_measure, k_solve, _Newton.solve
+    C = np.zeros(C_MIX + 6 * 4)
+    C[C_M], C[C_G], C[C_TMAX], C[C_NROT] = 1.0, 9.8, 100.0, 4.0
+    C[C_MIX:C_MIX + 16] = np.eye(4).ravel()
+    C[C_MIX + 16:C_MIX + 24] = (-100.0, 100.0) * 4
+    G = np.zeros((5, G_COLS))
+    G[:, G_N] = 2.0
+    G[:, G_K:G_K + 2] = 1.0
+    st = np.zeros(STATE_LEN)
+    st[Z1] = 9.8
+    k_laws = compiled(laws, line, True, 0.5, 1.0, *tail, _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False,
+                      0.002, C, G, st)
+    k_laws(poly, False, 0.5, 1.0, *tail, _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False, 0.002, C, G, st)
+    _CACHE[jit] = Kernels(k_measure, k_solve, k_laws, _Newton.solve)
+    return _CACHE[jit]

@@ -24,6 +24,8 @@ from mission.paths import kernel as pk
 from mission.paths.projection import _Newton
 from quadsitl import kernels as qk
 from quadsitl.control.tfl import kernels as tk
+from quadsitl.control.model import RotorModel, VehicleModel
+from quadsitl.control.tfl import make
 from quadsitl.control.tfl.outputs import yaw_code
 
 # Measured on these states: every compiled result equals the Python one to the bit except a
@@ -46,9 +48,10 @@ JINV = tuple(map(tuple, np.linalg.inv(np.array(J))))
 @pytest.fixture(scope="module")
 def compiled():
     assert qk.jit_enabled()  # numba is a declared dependency: these compare two different engines
-    measure, solve4, newton = tk.kernels()
-    assert measure is not tk.measure and solve4 is not tk.solve4 and newton is not pk.newton
-    return measure, solve4, newton
+    ks = tk.kernels()
+    assert ks.measure is not tk.measure and ks.solve4 is not tk.solve4 and ks.newton is not pk.newton
+    assert ks.laws is not tk.laws
+    return ks.measure, ks.solve4, ks.newton, ks.laws
 
 
 def _ulps(a: float, b: float) -> int:
@@ -180,3 +183,51 @@ def test_solve4_compiled_equals_python(compiled) -> None:
         assert ok_py == ok_c
         assert _worst(x_py, x_c) == 0  # no libm in it: the same bits
     assert not tk.solve4(mats[-2], (1.0, 1.0, 1.0, 1.0))[0]
+
+
+def _iris_like() -> VehicleModel:
+    rotors = tuple(RotorModel(pos_frd_m=(0.18 * math.cos(a), 0.18 * math.sin(a), 0.0), yaw_torque_sign=sg,
+                              torque_per_thrust_m=0.016, min_thrust_n=0.0, max_thrust_n=7.0, time_constant_s=0.03)
+                   for a, sg in ((0.25 * math.pi, 1), (0.75 * math.pi, -1), (1.25 * math.pi, 1), (1.75 * math.pi, -1)))
+    return VehicleModel(mass_kg=1.5, inertia_kg_m2=J, gravity_m_s2=9.81, rotors=rotors, max_tilt_rad=0.6,
+                        linear_drag_frd_n_s_m=(0.555, 0.555, 0.1))
+
+
+@pytest.mark.parametrize("profile", [{}, {"motion_filter_rad_s": 0.0, "entry_filter_rad_s": 0.0,
+                                          "disturbance_observer_rad_s": 0.0, "drag_model": False,
+                                          "rotor_lag_compensation": False, "transverse_poles": (-4.0, -4.5, -5.0, -5.5)}])
+def test_tfl_laws_compiled_equals_python(profile, compiled) -> None:
+    """The whole step after the projection (``laws``: outputs, (17)–(20), rotor scaling,
+    integrators, prefilters, observer) on ≈ 1200 states, each mode, fresh and running state,
+    rotor saturation included (7 N rotors), with the C and G of a real controller."""
+    laws = compiled[3]
+    ctrl = make(_iris_like(), profile, 0.002)
+    C, G = [float(x) for x in ctrl._C], [[float(x) for x in row] for row in ctrl._G]
+    Ca, Ga = np.array(C), np.array(G)
+    rng = random.Random(13)
+    worst, n, codes = 0, 0, set()
+    st = [0.0] * tk.STATE_LEN
+    st[tk.Z1] = 14.7
+    for name, yaw, _, _, p, v, R, w, T, Td in _states(rng, 200):
+        curve = CURVES[name]
+        pr = project(curve, p, None)
+        if not pr.in_tube:
+            continue
+        first = rng.choice((0, 1, 2))
+        fresh = rng.random() < 0.3
+        if not fresh:  # a running state: integrators, references, observer, within their ranges
+            st = [rng.uniform(-0.5, 0.5) for _ in range(tk.STATE_LEN)]
+            st[tk.XREF_OK], st[tk.VHAT_OK] = 1.0, 1.0
+        st[tk.Z1], st[tk.Z2] = T, Td
+        mode, par = yaw_code(yaw)
+        args = (pr.lam, pr.g_lam, p, v, R, w, J, JINV, mode, par, first, rng.uniform(-2, 2), fresh,
+                rng.random() < 0.1, 0.002)
+        st_py, st_c = list(st), np.array(st)
+        a = tk.laws(curve.kernel_data, curve.unit_speed, *args, C, G, st_py)
+        b = laws(curve.kernel_arrays, curve.unit_speed, *args, Ca, Ga, st_c)
+        worst = max(worst, _worst(a, b), _worst(st_py, [float(x) for x in st_c]))
+        codes.add(int(a[0]))
+        n += 1
+    assert n > 1000
+    assert worst <= ULP_BOUND
+    assert {tk.OK, tk.SATURATED_ROTORS} <= codes  # both branches of the rotor scaling compared

@@ -94,7 +94,7 @@ class TflController:
         # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels;
         # its constants and state as flat sequences (arrays for the compiled kernels)
         ks = kernels()
-        self._laws, self._newton = ks.laws, ks.newton
+        self._laws, self._newton, self._engaged_step = ks.laws, ks.newton, ks.engaged_step
         seq = np.array if jit_enabled() else list
         self._C = seq(self._constants(model))
         self._G = seq(self._chains())
@@ -243,6 +243,10 @@ class TflController:
             dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)
         self._last_t_us = t_us
         cfg, path = self.cfg, ref.path
+        if self._engaged and self._lam is not None and path is self._path and self._dhat_seeded:
+            out = self._fast_step(t_us, est, ref, dt)
+            if out is not None:
+                return out
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
             self._restart_entry()
@@ -306,6 +310,33 @@ class TflController:
         r = self._laws(self._data, path.unit_speed, lam, g_lam, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
                        self._J, self._Jinv, self._yaw[0], self._yaw[1], first, float(value), new_mode, bool(why_out),
                        dt, self._C, self._G, self._st)
+        return self._output(est, r, mode, value, lam, dist, why_out)
+
+    def _fast_step(self, t_us: int, est: StateEstimate, ref: PathReference, dt: float) -> ControlOutput | None:
+        """The step of an engaged controller with a warm start, in one kernel call
+        (``tfl.kernels.engaged_step``); None (nothing changed) where it does not apply."""
+        cfg, path = self.cfg, ref.path
+        if ref.yaw is not self._yaw_cmd:
+            self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
+        mode, value = ref.motion_at(t_us * 1e-6)
+        lo, hi = path.param_range
+        r = self._engaged_step(self._data, path.unit_speed, path.closed, lo, hi, self._lam, est.pos_ned_m,
+                               est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._J, self._Jinv,
+                               self._yaw[0], self._yaw[1], _FIRST[mode], float(value), mode is not self._mode,
+                               dt, cfg.tube_radius_m, cfg.singular_tilt_rad, G_MARGIN, self._C, self._G, self._st)
+        if r[0] == tk.BAIL:
+            return None
+        self._mode = mode
+        lam, dist, g_lam, sp2 = r[tk.RESULT_LEN:]
+        self._lam = lam
+        if mode is MotionMode.SPEED and not path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
+            value = 0.0
+        why_out = tube_reason(g_lam, sp2, dist, cfg.tube_radius_m) if int(r[0]) == tk.DEGRADED else ""
+        return self._output(est, r, mode, value, lam, dist, why_out)
+
+    def _output(self, est: StateEstimate, r, mode: MotionMode, value: float, lam: float, dist: float,
+                why_out: str) -> ControlOutput:
+        """The ControlOutput of a step from the kernel's result ``r`` (``laws``)."""
         code = int(r[0])
         if code == tk.SINGULAR:
             return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")

@@ -18,11 +18,13 @@ many states.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from firmware_sim.rotations import quat_to_dcm
 from mission.paths import kernel as pk
 from quadsitl.control import path_kernels
 from quadsitl.control.tfl import outputs as out
@@ -283,6 +285,30 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, f
             shaped, sig[0], sig[1], sig[2])
 
 
+BAIL = -1.0  # ``engaged_step``: not for the fast path, take the controller's full step
+
+
+def engaged_step(data, unit_speed, closed, lo, hi, lam_guess, p, v, q, w, J, Jinv, yaw_mode, yaw_par, first,
+                 value, new_mode, dt, tube_radius_m, singular_tilt_rad, g_margin, C, G, st):
+    """One whole step of an engaged controller with a warm start, in one call: the attitude,
+    the projection (Newton from ``lam_guess``), the singular-tilt and centre-of-curvature
+    guards, the stop past the ends of an open path, then :func:`laws`. Returns ``laws``'s
+    tuple and (λ, distance, G_λ, |σ′|²); or (``BAIL``, …) *before changing anything* when
+    Newton fails or a guard trips: the controller's full step then decides (hold, global
+    search), exactly as it would have from the start."""
+    R = quat_to_dcm(q)
+    tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
+    lam, dist, g_lam, ok, sp2 = pk.newton(data, p[0], p[1], p[2], lam_guess, 12)
+    if tilt > singular_tilt_rad or not ok or g_lam <= g_margin * sp2:
+        return (BAIL, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                lam, dist, g_lam, sp2)  # RESULT_LEN + 4
+    if first == 1 and not closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
+        value = 0.0  # SPEED: stop past the ends of an open path
+    r = laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, first, value, new_mode,
+             dist > tube_radius_m, dt, C, G, st)
+    return r + (lam, dist, g_lam, sp2)
+
+
 _I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
@@ -294,6 +320,7 @@ class Kernels:
     solve4: Callable
     laws: Callable
     newton: Callable  # ``mission.paths.kernel.newton``
+    engaged_step: Callable
 
 
 _CACHE: dict[bool, Kernels] = {}
@@ -307,11 +334,11 @@ def kernels() -> Kernels:
     if jit in _CACHE:
         return _CACHE[jit]
     if not jit:
-        _CACHE[jit] = Kernels(measure, solve4, laws, pk.newton)
+        _CACHE[jit] = Kernels(measure, solve4, laws, pk.newton, engaged_step)
         return _CACHE[jit]
     callable_from_kernels(out._mul, out._add, out._rsqrt, out._cross, out._to_body, out._drag_jet,
                           out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp,
-                          _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4)
+                          _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4, laws, quat_to_dcm)
     from mission.paths.projection import _Newton
 
     z3 = (0.0, 0.0, 0.0)
@@ -333,5 +360,8 @@ def kernels() -> Kernels:
     k_laws = compiled(laws, line, True, 0.5, 1.0, *tail, _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False,
                       0.002, C, G, st)
     k_laws(poly, False, 0.5, 1.0, *tail, _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False, 0.002, C, G, st)
-    _CACHE[jit] = Kernels(k_measure, k_solve, k_laws, _Newton.solve)
+    q0 = (1.0, 0.0, 0.0, 0.0)
+    k_step = compiled(engaged_step, line, True, False, -1.0, 1.0, 0.5, (1.0, 2.0, -2.0), (1.0, 0.0, 0.0), q0, z3,
+                      _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, 0.002, 10.0, 1.2, 0.2, C, G, st)
+    _CACHE[jit] = Kernels(k_measure, k_solve, k_laws, _Newton.solve, k_step)
     return _CACHE[jit]

@@ -6,8 +6,9 @@ Steps the controller on a fixed set of states near each path (the paper's quarti
 a closed waypoint spline) and prints the best-of-5 cost per step, with the compiled kernels
 and with the Python ones (``QUADSITL_JIT=0``), plus the cost of the pieces (projection,
 outputs with D) to show where the time goes. Then it flies S simulated seconds of each
-``mission/examples/tfl-*.yaml`` path scenario (the ``quadsitl fly`` loop, lockstep) with TFL
-and with the PID and prints the real-time factor. Every figure is process CPU time
+``mission/examples/tfl-*.yaml`` path scenario and of RotorPy's circle as a path
+(``bench/scenarios/rotorpy-circle-tfl.yaml``) in the ``quadsitl fly`` loop (lockstep), with
+TFL and with the PID, and prints the real-time factor. Every figure is process CPU time
 (``time.process_time``): other processes' load on a shared machine does not count.
 """
 
@@ -104,14 +105,14 @@ def main() -> None:
 def _bench_flights(seconds: float) -> None:
     """Real-time factor (CPU) of each path example flown by TFL and by the PID."""
     print(f"path flights, real-time factor on CPU time ({seconds:g} simulated s each, quadsitl fly loop)")
-    for path in sorted((ROOT / "mission/examples").glob("tfl-*.yaml")):
+    for path in [*sorted((ROOT / "mission/examples").glob("tfl-*.yaml")), ROOT / "bench/scenarios/rotorpy-circle-tfl.yaml"]:
         sc = dataclasses.replace(load_scenario(path), duration_s=seconds)
         for ctrl in ("tfl", "pid"):
             flight = build_flight(sc, controller=ctrl)  # compiles (or loads) the kernels here
             t0 = time.process_time()
             m = fly(flight)
             cpu = time.process_time() - t0
-            print(f"  {path.stem:12s} {ctrl:4s} {seconds / cpu:7.1f}×   (crashed: {m['crashed']})", flush=True)
+            print(f"  {path.stem:18s} {ctrl:4s} {seconds / cpu:7.1f}×   (crashed: {m['crashed']})", flush=True)
 
 
 def _bench_path(name: str, path, yaw, n: int) -> None:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from firmware_sim.rotations import Vec3, quat_to_euler, tilt_rad, wrap_pi
 from mission.paths.path_reference import MotionMode, PathReference, YawMode
 from mission.paths.projection import project
+from quadsitl.control import path_kernels
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -119,11 +120,10 @@ class PathMetrics:
         self._lam = proj.lam
         if t_s < self.after_s:
             return
-        d = path.derivs(proj.lam, 1)
-        d1 = d[1]
+        d1 = path_kernels.derivs(path, proj.lam)[1]  # the compiled kernels where installed
         rho = math.sqrt(d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2)
         speed = rho * (d1[0] * v[0] + d1[1] * v[1] + d1[2] * v[2]) / proj.g_lam
-        s = proj.lam if path.unit_speed else path.arc_length(proj.lam)
+        s = proj.lam if path.unit_speed else path_kernels.arc_length(path, proj.lam)
         yaw = quat_to_euler(truth.q_ned_frd)[2]
         if ref.yaw.mode is YawMode.TANGENT:
             f = math.atan2(d1[1], d1[0]) + ref.yaw.yaw_rad

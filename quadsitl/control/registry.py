@@ -28,6 +28,7 @@ import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from quadsitl.control import path_kernels
 from quadsitl.control.base import Controller
 from quadsitl.control.model import VehicleModel
 
@@ -126,5 +127,7 @@ def make_controller(
         raise UnknownControllerName(
             f"unknown controller {name!r} (known: {', '.join(REGISTRY)})"
         )
+    if RefKind.PATH in info.flies:  # the projection every path follower runs: compiled at set-up
+        path_kernels.install()
     module = importlib.import_module(info.module)
     return module.make(model, cfg, dt_s)

@@ -33,7 +33,6 @@ from mission.paths.projection import G_MARGIN, project, tube_reason
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.tfl.config import ChainGains, TflConfig, chain_gains, nested_feedback
-from quadsitl.control.path_kernels import kernel_arrays_or_data
 from quadsitl.kernels import jit_enabled
 from quadsitl.control.tfl import kernels as tk
 from quadsitl.control.tfl.kernels import kernels
@@ -95,13 +94,14 @@ class TflController:
         # its constants and state as flat sequences (arrays for the compiled kernels)
         ks = kernels()
         self._laws, self._newton, self._engaged_step = ks.laws, ks.newton, ks.engaged_step
-        seq = np.array if jit_enabled() else list
+        self._arrays = jit_enabled()  # the compiled kernels take the curves' arrays
+        seq = np.array if self._arrays else list
         self._C = seq(self._constants(model))
         self._G = seq(self._chains())
         self._st = seq([0.0] * tk.STATE_LEN)
         self._yaw_cmd: object | None = None  # the yaw command of the last ref, and its kernel form
         self._yaw: tuple = (0, (0.0, 0.0, 0.0, 0.0))
-        self._data: tuple = ()  # the path's data for the kernels (``kernel_arrays_or_data``)
+        self._data: tuple = ()  # the path's data for the kernels (``mission.paths.kernel``)
         self._reset(model.weight_n)
 
     def _constants(self, model: VehicleModel) -> list[float]:
@@ -250,7 +250,7 @@ class TflController:
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
             self._restart_entry()
-            self._data = kernel_arrays_or_data(path)
+            self._data = path.kernel_arrays if self._arrays else path.kernel_data
         if ref.yaw is not self._yaw_cmd:
             self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
         p = est.pos_ned_m

@@ -150,13 +150,13 @@ def nested_feedback(g: ChainGains, errs, limits) -> tuple[float, bool]:
     rᵢ₋₁) (r₀ = 0), each command rᵢ clipped to ``limits[i]`` (0: none). Unclipped it is the
     linear law term by term (expand the nest: the coefficient of eᵢ is kᵢ). Returns (v, whether
     a clip was active). Plain floats: it runs every tick (``nested``, the kernel)."""
-    return nested(g.k[-1], g.ratio, errs, len(errs), limits)
+    return nested(g.k[-1], g.ratio, errs, 0, len(errs), limits)
 
 
-def nested(k_top, ratio, errs, n, limits):
-    """``nested_feedback`` on sequences (the kernel form): ``k_top`` = k_{n−1}, the first ``n``
-    of ``errs``."""
-    inner = errs[0]
+def nested(k_top, ratio, errs, start, n, limits):
+    """``nested_feedback`` on sequences (the kernel form): ``k_top`` = k_{n−1}, the errors
+    ``errs[start:start + n]``."""
+    inner = errs[start]
     clipped = False
     for i in range(1, n):
         r = -ratio[i] * inner
@@ -164,7 +164,7 @@ def nested(k_top, ratio, errs, n, limits):
         if lim > 0.0 and (r > lim or r < -lim):
             r = lim if r > 0.0 else -lim
             clipped = True
-        inner = errs[i] - r
+        inner = errs[start + i] - r
     return -k_top * inner, clipped
 
 

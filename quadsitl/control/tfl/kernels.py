@@ -109,24 +109,28 @@ OK, SATURATED_ROTORS, SATURATED_THRUST, DEGRADED, SINGULAR = 0, 1, 2, 3, 4  # ``
 def model_accel(z1, m, grav, has_drag, K, v, R):
     """The model's acceleration at thrust ζ₁, NED: g e₃ − (ζ₁/m) b₃ − R K Rᵀ v."""
     tm = z1 / m
-    a = [-tm * R[0][2], -tm * R[1][2], grav - tm * R[2][2]]
-    if has_drag:  # − R K Rᵀ v
-        vb = [R[0][k] * v[0] + R[1][k] * v[1] + R[2][k] * v[2] for k in range(3)]
-        for i in range(3):
-            a[i] -= R[i][0] * K[0] * vb[0] + R[i][1] * K[1] * vb[1] + R[i][2] * K[2] * vb[2]
-    return a[0], a[1], a[2]
+    a0, a1, a2 = -tm * R[0][2], -tm * R[1][2], grav - tm * R[2][2]
+    if has_drag:  # − R K Rᵀ v, with Rᵀv = v_b
+        vb0 = R[0][0] * v[0] + R[1][0] * v[1] + R[2][0] * v[2]
+        vb1 = R[0][1] * v[0] + R[1][1] * v[1] + R[2][1] * v[2]
+        vb2 = R[0][2] * v[0] + R[1][2] * v[1] + R[2][2] * v[2]
+        a0 -= R[0][0] * K[0] * vb0 + R[0][1] * K[1] * vb1 + R[0][2] * K[2] * vb2
+        a1 -= R[1][0] * K[0] * vb0 + R[1][1] * K[1] * vb1 + R[1][2] * K[2] * vb2
+        a2 -= R[2][0] * K[0] * vb0 + R[2][1] * K[1] * vb1 + R[2][2] * K[2] * vb2
+    return a0, a1, a2
 
 
 def _clamp(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-def _chain(G, row, errs, n, integ):
-    """The nested law (``config.nested``) of chain ``row`` on ``errs`` (with ``integ`` first
-    when the chain has integral action)."""
-    e = [integ] + errs if G[row][G_INT] > 0.5 else errs
-    k_top = G[row][G_K + int(G[row][G_N]) - 1]
-    return nested(k_top, G[row][G_RATIO:G_RATIO + 5], e, len(e), G[row][G_LIM:G_LIM + 5])[0]
+def _chain(G, row, errs, n):
+    """The nested law (``config.nested``) of chain ``row`` on ``errs`` = (∫e₀, e₀, …, e_{n−1}):
+    the integral counts where the chain has integral action."""
+    g = G[row]
+    start = 0 if g[G_INT] > 0.5 else 1
+    k_top = g[G_K + int(g[G_N]) - 1]
+    return nested(k_top, g[G_RATIO:G_RATIO + 5], errs, start, n + 1 - start, g[G_LIM:G_LIM + 5])[0]
 
 
 def _rotor_thrusts(C, thrust, u):
@@ -203,8 +207,8 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, f
             xtop[j] = -acc
         e0 = _clamp(xi[0] - st[r], -clip, clip)
         xerr[j] = e0
-        errs = [e0, xi[1] - st[r + 1], xi[2] - st[r + 2], xi[3] - st[r + 3]]
-        vv[j] = xtop[j] + _chain(G, G_TRANSVERSE, errs, 4, st[IX1 + j])
+        errs = [st[IX1 + j], e0, xi[1] - st[r + 1], xi[2] - st[r + 2], xi[3] - st[r + 3]]
+        vv[j] = xtop[j] + _chain(G, G_TRANSVERSE, errs, 4)
     # along the path (eq. 19) behind the prefilter (s + w)ⁿ
     wf = C[C_WF]
     fc = C_FCOEF + (n * (n - 1)) // 2 - 1  # n = 2 → 18, 3 → 20, 4 → 23
@@ -217,9 +221,12 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, f
         refs = [st[FILT + i] for i in range(n)]
     else:
         refs = [value] + [0.0] * (n - 1)
-    err = [eta1[first + i] - refs[i] for i in range(n)]
-    vv[2] = top + _chain(G, 1 + first, err, n, st[IETA])
-    vv[3] = _chain(G, G_YAW, [eta2[0], eta2[1]], 2, st[IYAW])
+    err = [0.0] * (n + 1)  # (∫e₀, e₀, …)
+    err[0] = st[IETA]
+    for i in range(n):
+        err[1 + i] = eta1[first + i] - refs[i]
+    vv[2] = top + _chain(G, 1 + first, err, n)
+    vv[3] = _chain(G, G_YAW, [st[IYAW], eta2[0], eta2[1]], 2)
     # ---- feedback (17)
     solved, u = solve4(D, (vv[0] - lf4[0], vv[1] - lf4[1], vv[2] - lf4[2], vv[3] - lf4[3]))
     psi, f = extra[0], extra[1]
@@ -243,7 +250,7 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, f
         st[IX1] = _clamp(st[IX1] + xerr[0] * dt, -lim, lim)
         st[IX2] = _clamp(st[IX2] + xerr[1] * dt, -lim, lim)
         lim = G[1 + first][G_ILIM]
-        st[IETA] = _clamp(st[IETA] + err[0] * dt, -lim, lim)
+        st[IETA] = _clamp(st[IETA] + err[1] * dt, -lim, lim)
         lim = G[G_YAW][G_ILIM]
         st[IYAW] = _clamp(st[IYAW] + eta2[0] * dt, -lim, lim)
     if wf > 0.0:

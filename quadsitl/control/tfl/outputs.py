@@ -81,7 +81,8 @@ def _to_body(R, x):
 
 
 def _drag_jet(c, R, w, wd, K):
-    """Add the body linear drag to the position jet ``c`` in place; return B_b (body 3×3).
+    """Add the body linear drag to the position jet ``c`` (flat: axis i's coefficient k at
+    5i + k) in place; return B_b (body 3×3).
 
     f = R K Rᵀ v is the drag acceleration (p̈ gets −f); with body coordinates x_b = Rᵀx and
     ẋ_b = Rᵀẋ − ω × x_b: ḟ = R(ω × h + K v̇_b), h = K v_b, and f̈ = R(ω × f_b1 + ω̇ × h +
@@ -89,26 +90,26 @@ def _drag_jet(c, R, w, wd, K):
     the drift ω̇ goes into the jet, B_b into D.
     """
     kx, ky, kz = K[0], K[1], K[2]
-    vb = _to_body(R, (c[0][1], c[1][1], c[2][1]))
+    vb = _to_body(R, (c[1], c[6], c[11]))
     h = (kx * vb[0], ky * vb[1], kz * vb[2])
     for i in range(3):  # R y = Σ_k R[i][k] y_k, row by row
-        c[i][2] -= 0.5 * (R[i][0] * h[0] + R[i][1] * h[1] + R[i][2] * h[2])
-    ab = _to_body(R, (2.0 * c[0][2], 2.0 * c[1][2], 2.0 * c[2][2]))
+        c[5 * i + 2] -= 0.5 * (R[i][0] * h[0] + R[i][1] * h[1] + R[i][2] * h[2])
+    ab = _to_body(R, (2.0 * c[2], 2.0 * c[7], 2.0 * c[12]))
     wv = _cross(w, vb)
     vbd = (ab[0] - wv[0], ab[1] - wv[1], ab[2] - wv[2])
     hd = (kx * vbd[0], ky * vbd[1], kz * vbd[2])
     wh = _cross(w, h)
     fb1 = (wh[0] + hd[0], wh[1] + hd[1], wh[2] + hd[2])
     for i in range(3):
-        c[i][3] -= (R[i][0] * fb1[0] + R[i][1] * fb1[1] + R[i][2] * fb1[2]) / 6.0
-    jb = _to_body(R, (6.0 * c[0][3], 6.0 * c[1][3], 6.0 * c[2][3]))
+        c[5 * i + 3] -= (R[i][0] * fb1[0] + R[i][1] * fb1[1] + R[i][2] * fb1[2]) / 6.0
+    jb = _to_body(R, (6.0 * c[3], 6.0 * c[8], 6.0 * c[13]))
     wa, wdv, wvd = _cross(w, ab), _cross(wd, vb), _cross(w, vbd)
     vbdd = (jb[0] - wa[0] - wdv[0] - wvd[0], jb[1] - wa[1] - wdv[1] - wvd[1], jb[2] - wa[2] - wdv[2] - wvd[2])
     a, b, e = _cross(w, fb1), _cross(wd, h), _cross(w, hd)
     fb2 = (a[0] + b[0] + e[0] + kx * vbdd[0], a[1] + b[1] + e[1] + ky * vbdd[1],
            a[2] + b[2] + e[2] + kz * vbdd[2])
     for i in range(3):
-        c[i][4] -= (R[i][0] * fb2[0] + R[i][1] * fb2[1] + R[i][2] * fb2[2]) / 24.0
+        c[5 * i + 4] -= (R[i][0] * fb2[0] + R[i][1] * fb2[1] + R[i][2] * fb2[2]) / 24.0
     # B_b = K[v_b]× − [h]×, [x]× the cross-product matrix
     return ((0.0, -kx * vb[2] + h[2], kx * vb[1] - h[1]),
             (ky * vb[2] - h[2], 0.0, -ky * vb[0] + h[0]),
@@ -131,13 +132,14 @@ def _d_row(gF, b3, r1, r2, tm, m, Jinv, has_drag, drag_in):
     g1 = gF[0] * r1[0] + gF[1] * r1[1] + gF[2] * r1[2]
     g2 = gF[0] * r2[0] + gF[1] * r2[1] + gF[2] * r2[2]
     # ∂F⁽⁴⁾/∂ω̇ as a body row: thrust tilting (T/m)(−g₂, g₁, 0), plus drag (∇F)_bᵀ B_b
-    wr = [-tm * g2, tm * g1, 0.0]
+    w0, w1, w2 = -tm * g2, tm * g1, 0.0
     if has_drag:
-        for k in range(3):
-            wr[k] += g1 * drag_in[0][k] + g2 * drag_in[1][k] + gb * drag_in[2][k]
-    return (-gb / m, -(wr[0] * Jinv[0][0] + wr[1] * Jinv[1][0] + wr[2] * Jinv[2][0]),
-            -(wr[0] * Jinv[0][1] + wr[1] * Jinv[1][1] + wr[2] * Jinv[2][1]),
-            -(wr[0] * Jinv[0][2] + wr[1] * Jinv[1][2] + wr[2] * Jinv[2][2]))
+        w0 += g1 * drag_in[0][0] + g2 * drag_in[1][0] + gb * drag_in[2][0]
+        w1 += g1 * drag_in[0][1] + g2 * drag_in[1][1] + gb * drag_in[2][1]
+        w2 += g1 * drag_in[0][2] + g2 * drag_in[1][2] + gb * drag_in[2][2]
+    return (-gb / m, -(w0 * Jinv[0][0] + w1 * Jinv[1][0] + w2 * Jinv[2][0]),
+            -(w0 * Jinv[0][1] + w1 * Jinv[1][1] + w2 * Jinv[2][1]),
+            -(w0 * Jinv[0][2] + w1 * Jinv[1][2] + w2 * Jinv[2][2]))
 
 
 YAW_TANGENT = 2  # ``yaw_mode`` codes of ``outputs``: those of ``mission.paths.kernel.yaw_profile``
@@ -188,18 +190,18 @@ def outputs(d, unit_speed, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jin
     wdz = -(Jinv[2][0] * cx + Jinv[2][1] * cy + Jinv[2][2] * cz)
     tm, tdm = T / m, Tdot / m
     a1, a2, a3 = wx * wz, wy * wz, -(wx * wx + wy * wy)  # ω×(ω×e₃) in body
-    c = [[0.0, 0.0, 0.0, 0.0, 0.0] for _ in range(3)]
+    c = [0.0] * 15  # the jets of p, flat: axis i's coefficient k at 5i + k
     for i in range(3):
         db3 = wy * r1[i] - wx * r2[i]
         ddb3 = a1 * r1[i] + a2 * r2[i] + a3 * b3[i] + wdy * r1[i] - wdx * r2[i]
         acc = -tm * b3[i] + (grav if i == 2 else 0.0)
         jerk = -tdm * b3[i] - tm * db3
         snap = -2.0 * tdm * db3 - tm * ddb3
-        ci = c[i]
-        ci[0], ci[1], ci[2], ci[3], ci[4] = p[i], v[i], 0.5 * acc, jerk / 6.0, snap / 24.0
+        o = 5 * i
+        c[o], c[o + 1], c[o + 2], c[o + 3], c[o + 4] = p[i], v[i], 0.5 * acc, jerk / 6.0, snap / 24.0
     if has_dist:
         for i in range(3):
-            c[i][2] += 0.5 * dist[i]
+            c[5 * i + 2] += 0.5 * dist[i]
     drag_in = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     if has_drag:
         drag_in = _drag_jet(c, R, w, (wdx, wdy, wdz), drag)
@@ -208,8 +210,11 @@ def outputs(d, unit_speed, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jin
     d0, d1, d2, d3, d4, d5 = d[0], d[1], d[2], d[3], d[4], d[5]
     # e = p − σ(λ(t)) and g = σ′(λ(t)) jets; σ(λ₀ + δ) = Σ σ⁽ᵏ⁾ δᵏ/k!, with the coefficients of
     # δᵏ (k ≥ 2) at order n needing only λ₁ … λ_{n−1}
-    e = [[c[i][0] - d0[i], c[i][1], c[i][2], c[i][3], c[i][4]] for i in range(3)]
-    g = [[d1[i], 0.0, 0.0, 0.0, 0.0] for i in range(3)]
+    e = c  # (flat as c; c is not needed any more)
+    g = [0.0] * 15
+    for i in range(3):
+        e[5 * i] = c[5 * i] - d0[i]
+        g[5 * i] = d1[i]
     lam = [lam0, 0.0, 0.0, 0.0, 0.0]
     inv_g = 1.0 / g_lam
     for n in range(1, 5):
@@ -224,18 +229,18 @@ def outputs(d, unit_speed, lam0, g_lam, s0, p, v, R, w, T, Tdot, m, grav, J, Jin
             p2 = p3 = p4 = 0.0
         phi = 0.0
         for i in range(3):
-            ei, gi = e[i], g[i]
-            ei[n] -= 0.5 * d2[i] * p2 + d3[i] * p3 / 6.0 + d4[i] * p4 / 24.0
-            gi[n] = 0.5 * d3[i] * p2 + d4[i] * p3 / 6.0 + d5[i] * p4 / 24.0
+            o = 5 * i
+            e[o + n] -= 0.5 * d2[i] * p2 + d3[i] * p3 / 6.0 + d4[i] * p4 / 24.0
+            g[o + n] = 0.5 * d3[i] * p2 + d4[i] * p3 / 6.0 + d5[i] * p4 / 24.0
             for j in range(n + 1):
-                phi -= ei[j] * gi[n - j]
+                phi -= e[o + j] * g[o + n - j]
         ln = -phi * inv_g  # Φₙ is linear in λₙ with slope G_λ
         lam[n] = ln
         for i in range(3):
-            e[i][n] -= d1[i] * ln
-            g[i][n] += d2[i] * ln
-    ex, ey, ez = e[0], e[1], e[2]
-    gx, gy, gz = g[0], g[1], g[2]
+            e[5 * i + n] -= d1[i] * ln
+            g[5 * i + n] += d2[i] * ln
+    ex, ey, ez = (e[0], e[1], e[2], e[3], e[4]), (e[5], e[6], e[7], e[8], e[9]), (e[10], e[11], e[12], e[13], e[14])
+    gx, gy, gz = (g[0], g[1], g[2], g[3], g[4]), (g[5], g[6], g[7], g[8], g[9]), (g[10], g[11], g[12], g[13], g[14])
 
     # ---- transverse outputs s₁, s₂ and arc length S
     h2 = _add(_mul(gx, gx), _mul(gy, gy))

@@ -40,6 +40,7 @@ from quadsitl.control.tfl.outputs import yaw_code
 from quadsitl.estimation.estimate import StateEstimate
 
 _FIRST = {MotionMode.POINT: 0, MotionMode.SPEED: 1, MotionMode.ACCEL: 2}
+_POINT, _SPEED = MotionMode.POINT, MotionMode.SPEED
 _STATUS = {tk.OK: ControlStatus.OK, tk.SATURATED_ROTORS: ControlStatus.SATURATED,
            tk.SATURATED_THRUST: ControlStatus.SATURATED, tk.DEGRADED: ControlStatus.DEGRADED}
 _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
@@ -102,6 +103,7 @@ class TflController:
         self._yaw_cmd: object | None = None  # the yaw command of the last ref, and its kernel form
         self._yaw: tuple = (0, (0.0, 0.0, 0.0, 0.0))
         self._data: tuple = ()  # the path's data for the kernels (``mission.paths.kernel``)
+        self._range = (0.0, 0.0)  # and its param_range
         self._reset(model.weight_n)
 
     def _constants(self, model: VehicleModel) -> list[float]:
@@ -111,7 +113,9 @@ class TflController:
         C = [self._m, self._g, self._tmin, self._tmax, self._tau_r if cfg.rotor_lag_compensation else 0.0,
              cfg.transverse_clip_m, cfg.entry_filter_rad_s, wf, cfg.disturbance_observer_rad_s,
              cfg.disturbance_limit_m_s2, 0.0 if self._drag is None else 1.0, *K, *self._ecoef,
-             *self._fcoef[2], *self._fcoef[3], *self._fcoef[4], wf ** 2, wf ** 3, wf ** 4, float(len(self._mix))]
+             *self._fcoef[2], *self._fcoef[3], *self._fcoef[4], wf ** 2, wf ** 3, wf ** 4,
+             *(x for row in self._J for x in row), *(x for row in self._Jinv for x in row),
+             cfg.tube_radius_m, cfg.singular_tilt_rad, G_MARGIN, float(len(self._mix))]
         assert len(C) == tk.C_MIX
         for row in self._mix:
             C += row
@@ -251,6 +255,7 @@ class TflController:
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
             self._restart_entry()
             self._data = path.kernel_arrays if self._arrays else path.kernel_data
+            self._range = path.param_range
         if ref.yaw is not self._yaw_cmd:
             self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
         p = est.pos_ned_m
@@ -308,30 +313,32 @@ class TflController:
         # error also beyond the clip: frozen there, a disturbance that pushes the vehicle past
         # the clip would win for good (the P term is capped).
         r = self._laws(self._data, path.unit_speed, lam, g_lam, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-                       self._J, self._Jinv, self._yaw[0], self._yaw[1], first, float(value), new_mode, bool(why_out),
+                       self._yaw[0], self._yaw[1], first, float(value), new_mode, bool(why_out),
                        dt, self._C, self._G, self._st)
         return self._output(est, r, mode, value, lam, dist, why_out)
 
     def _fast_step(self, t_us: int, est: StateEstimate, ref: PathReference, dt: float) -> ControlOutput | None:
         """The step of an engaged controller with a warm start, in one kernel call
         (``tfl.kernels.engaged_step``); None (nothing changed) where it does not apply."""
-        cfg, path = self.cfg, ref.path
+        path = ref.path
         if ref.yaw is not self._yaw_cmd:
             self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
         mode, value = ref.motion_at(t_us * 1e-6)
-        lo, hi = path.param_range
+        lo, hi = self._range
+        first = 1 if mode is _SPEED else 0 if mode is _POINT else 2
         r = self._engaged_step(self._data, path.unit_speed, path.closed, lo, hi, self._lam, est.pos_ned_m,
-                               est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._J, self._Jinv,
-                               self._yaw[0], self._yaw[1], _FIRST[mode], float(value), mode is not self._mode,
-                               dt, cfg.tube_radius_m, cfg.singular_tilt_rad, G_MARGIN, self._C, self._G, self._st)
+                               est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0], self._yaw[1],
+                               first, float(value), mode is not self._mode, dt, self._C, self._G, self._st)
         if r[0] == tk.BAIL:
             return None
         self._mode = mode
-        lam, dist, g_lam, sp2 = r[tk.RESULT_LEN:]
+        lam, dist = r[tk.RESULT_LEN], r[tk.RESULT_LEN + 1]
         self._lam = lam
-        if mode is MotionMode.SPEED and not path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
+        if first == 1 and not path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
             value = 0.0
-        why_out = tube_reason(g_lam, sp2, dist, cfg.tube_radius_m) if int(r[0]) == tk.DEGRADED else ""
+        why_out = ""
+        if r[0] == tk.DEGRADED:
+            why_out = tube_reason(r[tk.RESULT_LEN + 2], r[tk.RESULT_LEN + 3], dist, self.cfg.tube_radius_m)
         return self._output(est, r, mode, value, lam, dist, why_out)
 
     def _output(self, est: StateEstimate, r, mode: MotionMode, value: float, lam: float, dist: float,

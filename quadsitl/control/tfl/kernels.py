@@ -94,8 +94,10 @@ C_DRAG = 10  # 1.0 with the drag model, then K (3)
 C_ECOEF = 14  # the entry filter's (s + w)⁴ coefficients (4)
 C_FCOEF = 18  # the motion prefilter's (s + w)ⁿ coefficients: n = 2 at 18, 3 at 20, 4 at 23
 C_WFN = 25  # w_f²,  w_f³, w_f⁴ at 27, 28, 29 (slot 25 + n)
-C_NROT = 30  # the number of rotors, then the mixer rows (4 each) and the rotor limits (lo, hi)
-C_MIX = 31
+C_J, C_JINV = 30, 39  # the inertia and its inverse, row by row (9 each)
+C_TUBE, C_TILT, C_GMARGIN = 48, 49, 50  # tube radius, singular tilt, the projection's G margin
+C_NROT = 51  # the number of rotors, then the mixer rows (4 each) and the rotor limits (lo, hi)
+C_MIX = 52
 
 # ---- the chains ``G``: one row each; columns
 G_TRANSVERSE, G_YAW = 0, 4  # rows; the along-path chain of a motion mode is row 1 + its first order
@@ -166,7 +168,11 @@ def _max_alpha(C, f0, f1):
     return alpha
 
 
-def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, first, value, reset_filter,
+def _mat3(C, o):
+    return ((C[o], C[o + 1], C[o + 2]), (C[o + 3], C[o + 4], C[o + 5]), (C[o + 6], C[o + 7], C[o + 8]))
+
+
+def laws(data, unit_speed, lam, g_lam, p, v, R, w, yaw_mode, yaw_par, first, value, reset_filter,
          degraded, dt, C, G, st):
     """One TFL step after the projection (see the module docstring). ``first``: the motion
     mode's lowest order (0 point, 1 speed, 2 acceleration), ``value`` its reference;
@@ -178,7 +184,7 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, f
     K = (C[C_DRAG + 1], C[C_DRAG + 2], C[C_DRAG + 3])
     wo = C[C_WO]
     dh = (st[DHAT], st[DHAT + 1], st[DHAT + 2])
-    res, sig = measure(data, unit_speed, lam, g_lam, p, v, R, w, z1, z2, C[C_M], C[C_G], J, Jinv,
+    res, sig = measure(data, unit_speed, lam, g_lam, p, v, R, w, z1, z2, C[C_M], C[C_G], _mat3(C, C_J), _mat3(C, C_JINV),
                        yaw_mode, yaw_par, has_drag, K, wo > 0.0, dh)
     xi1, xi2, eta1, eta2, lf4, D, extra = res
     n = 4 - first  # the along-path chain's length
@@ -295,8 +301,8 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, f
 BAIL = -1.0  # ``engaged_step``: not for the fast path, take the controller's full step
 
 
-def engaged_step(data, unit_speed, closed, lo, hi, lam_guess, p, v, q, w, J, Jinv, yaw_mode, yaw_par, first,
-                 value, new_mode, dt, tube_radius_m, singular_tilt_rad, g_margin, C, G, st):
+def engaged_step(data, unit_speed, closed, lo, hi, lam_guess, p, v, q, w, yaw_mode, yaw_par, first, value,
+                 new_mode, dt, C, G, st):
     """One whole step of an engaged controller with a warm start, in one call: the attitude,
     the projection (Newton from ``lam_guess``), the singular-tilt and centre-of-curvature
     guards, the stop past the ends of an open path, then :func:`laws`. Returns ``laws``'s
@@ -306,13 +312,13 @@ def engaged_step(data, unit_speed, closed, lo, hi, lam_guess, p, v, q, w, J, Jin
     R = quat_to_dcm(q)
     tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
     lam, dist, g_lam, ok, sp2 = pk.newton(data, p[0], p[1], p[2], lam_guess, 12)
-    if tilt > singular_tilt_rad or not ok or g_lam <= g_margin * sp2:
+    if tilt > C[C_TILT] or not ok or g_lam <= C[C_GMARGIN] * sp2:
         return (BAIL, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 lam, dist, g_lam, sp2)  # RESULT_LEN + 4
     if first == 1 and not closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
         value = 0.0  # SPEED: stop past the ends of an open path
-    r = laws(data, unit_speed, lam, g_lam, p, v, R, w, J, Jinv, yaw_mode, yaw_par, first, value, new_mode,
-             dist > tube_radius_m, dt, C, G, st)
+    r = laws(data, unit_speed, lam, g_lam, p, v, R, w, yaw_mode, yaw_par, first, value, new_mode,
+             dist > C[C_TUBE], dt, C, G, st)
     return r + (lam, dist, g_lam, sp2)
 
 
@@ -344,7 +350,7 @@ def kernels() -> Kernels:
         _CACHE[jit] = Kernels(measure, solve4, laws, pk.newton, engaged_step)
         return _CACHE[jit]
     callable_from_kernels(out._mul, out._add, out._rsqrt, out._cross, out._to_body, out._drag_jet,
-                          out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp,
+                          out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp, _mat3,
                           _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4, laws, quat_to_dcm)
     from mission.paths.projection import _Newton
 
@@ -357,6 +363,8 @@ def kernels() -> Kernels:
     k_solve = compiled(solve4, eye4, (1.0, 2.0, 3.0, 4.0))
     C = np.zeros(C_MIX + 6 * 4)
     C[C_M], C[C_G], C[C_TMAX], C[C_NROT] = 1.0, 9.8, 100.0, 4.0
+    C[C_J:C_J + 9] = C[C_JINV:C_JINV + 9] = np.eye(3).ravel()
+    C[C_TUBE], C[C_TILT], C[C_GMARGIN] = 10.0, 1.2, 0.2
     C[C_MIX:C_MIX + 16] = np.eye(4).ravel()
     C[C_MIX + 16:C_MIX + 24] = (-100.0, 100.0) * 4
     G = np.zeros((5, G_COLS))
@@ -364,11 +372,11 @@ def kernels() -> Kernels:
     G[:, G_K:G_K + 2] = 1.0
     st = np.zeros(STATE_LEN)
     st[Z1] = 9.8
-    k_laws = compiled(laws, line, True, 0.5, 1.0, *tail, _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False,
+    k_laws = compiled(laws, line, True, 0.5, 1.0, *tail, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False,
                       0.002, C, G, st)
-    k_laws(poly, False, 0.5, 1.0, *tail, _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False, 0.002, C, G, st)
+    k_laws(poly, False, 0.5, 1.0, *tail, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False, 0.002, C, G, st)
     q0 = (1.0, 0.0, 0.0, 0.0)
     k_step = compiled(engaged_step, line, True, False, -1.0, 1.0, 0.5, (1.0, 2.0, -2.0), (1.0, 0.0, 0.0), q0, z3,
-                      _I3, _I3, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, 0.002, 10.0, 1.2, 0.2, C, G, st)
+                      2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, 0.002, C, G, st)
     _CACHE[jit] = Kernels(k_measure, k_solve, k_laws, _Newton.solve, k_step)
     return _CACHE[jit]

@@ -220,7 +220,7 @@ def test_tfl_laws_compiled_equals_python(profile, compiled) -> None:
             st[tk.XREF_OK], st[tk.VHAT_OK] = 1.0, 1.0
         st[tk.Z1], st[tk.Z2] = T, Td
         mode, par = yaw_code(yaw)
-        args = (pr.lam, pr.g_lam, p, v, R, w, J, JINV, mode, par, first, rng.uniform(-2, 2), fresh,
+        args = (pr.lam, pr.g_lam, p, v, R, w, mode, par, first, rng.uniform(-2, 2), fresh,
                 rng.random() < 0.1, 0.002)
         st_py, st_c = list(st), np.array(st)
         a = tk.laws(curve.kernel_data, curve.unit_speed, *args, C, G, st_py)

@@ -4,8 +4,8 @@ kernels, and the real-time factor of path flights (TFL and the PID's path follow
 Run: python bench/bench_tfl.py [N] [--seconds S] [--no-flights]
 Steps the controller on a fixed set of states near each path (the paper's quartic, a circle,
 a closed waypoint spline) and prints the best-of-5 cost per step, with the compiled kernels
-and with the Python ones (``QUADSITL_JIT=0``), plus the cost of the pieces (projection,
-outputs with D) to show where the time goes. Then it flies S simulated seconds of each
+and with the Python ones (``QUADSITL_JIT=0``), plus the cost of the pieces (``project``, and
+the outputs with D: ``tfl.kernels.measure``) to show where the time goes. Then it flies S simulated seconds of each
 ``mission/examples/tfl-*.yaml`` path scenario and of RotorPy's circle as a path
 (``bench/scenarios/rotorpy-circle-tfl.yaml``) in the ``quadsitl fly`` loop (lockstep), with
 TFL and with the PID, and prints the real-time factor. Every figure is process CPU time
@@ -36,8 +36,10 @@ from mission.paths import (
 )
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import make
-from quadsitl.control.tfl.outputs import evaluate
+from quadsitl.control.tfl.kernels import kernels
+from quadsitl.control.tfl.outputs import yaw_code
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.kernels import jit_enabled
 from quadsitl.runtime.flight import build_flight, fly
 from quadsitl.scenario import load_scenario
 
@@ -134,13 +136,16 @@ def _bench_path(name: str, path, yaw, n: int) -> None:
 
     pr = project(path, ests[0].pos_ned_m)
     R = quat_to_dcm(ests[0].q_ned_frd)
-    s0 = path.arc_length(pr.lam)
-    J = ((1.0, 0, 0), (0, 1.0, 0), (0, 0, 1.0))
+    J = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    measure = kernels().measure  # the kernels this controller flies (compiled or Python)
+    data = path.kernel_arrays if jit_enabled() else path.kernel_data
+    mode, par = yaw_code(yaw)
 
     def run_eval():
         for _ in range(n):
-            evaluate(path, pr.lam, pr.g_lam, s0, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R, (0.01, -0.02, 0.03),
-                     9.8, 0.0, 1.0, 9.8, J, J, yaw, (0.555, 0.555, 0.1), (0.1, -0.2, 0.05))
+            measure(data, path.unit_speed, pr.lam, pr.g_lam, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R,
+                    (0.01, -0.02, 0.03), 9.8, 0.0, 1.0, 9.8, J, J, mode, par, True, (0.555, 0.555, 0.1), True,
+                    (0.1, -0.2, 0.05))
 
     print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
           f"   outputs+D {_time(run_eval, n):6.1f}")

@@ -16,7 +16,9 @@ Protocol every curve implements (plain floats, the controller calls it every tic
 - ``arc_length(lam)``, ``param_at_arc(s_m)``: for closed curves λ is unwrapped (λ + k·period
   maps to s + k·length_m);
 - ``seeds(p) -> tuple[float, ...]``: native parameters to start a global projection search
-  from (see ``mission.paths.projection``).
+  from (see ``mission.paths.projection``);
+- ``kernel_data`` / ``kernel_arrays``: the curve as flat data for the per-tick kernels
+  (``mission.paths.kernel``), as tuples and as float64 arrays.
 
 Frames: NED metres. A curve whose tangent is vertical somewhere is refused (the TFL
 transverse frame is built from the tangent and the vertical, see ``mission.paths.frame``).
@@ -47,6 +49,10 @@ class Curve(Protocol):
     def param_range(self) -> tuple[float, float]: ...
     @property
     def length_m(self) -> float: ...
+    @property
+    def kernel_data(self) -> tuple: ...  # the curve as data (``mission.paths.kernel``), tuples
+    @property
+    def kernel_arrays(self) -> tuple: ...  # the same as float64 arrays, for compiled kernels
     def derivs(self, lam: float, order: int = 5) -> tuple[Vec3, ...]: ...
     def arc_length(self, lam: float) -> float: ...
     def param_at_arc(self, s_m: float) -> float: ...

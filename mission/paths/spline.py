@@ -21,8 +21,8 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from mission.paths import kernel
-from mission.paths.kernel import set_kernel_data
 from mission.paths.curves import ArcTable, PathError, Vec3, _check_tangent
+from mission.paths.kernel import set_kernel_data
 
 DEGREE = 7
 _SAMPLES_PER_SEGMENT = 16

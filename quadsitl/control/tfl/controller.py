@@ -32,12 +32,12 @@ from mission.paths.path_reference import MotionMode, PathReference
 from mission.paths.projection import G_MARGIN, project, tube_reason
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
-from quadsitl.control.tfl.config import ChainGains, TflConfig, chain_gains, nested_feedback
-from quadsitl.kernels import jit_enabled
 from quadsitl.control.tfl import kernels as tk
+from quadsitl.control.tfl.config import ChainGains, TflConfig, chain_gains
 from quadsitl.control.tfl.kernels import kernels
 from quadsitl.control.tfl.outputs import yaw_code
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.kernels import jit_enabled
 
 _FIRST = {MotionMode.POINT: 0, MotionMode.SPEED: 1, MotionMode.ACCEL: 2}
 _POINT, _SPEED = MotionMode.POINT, MotionMode.SPEED

@@ -19,13 +19,11 @@ import numpy as np
 import pytest
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
-from mission.paths import Circle, Helix, Line, PolyGraph, WaypointSpline, YawCommand, YawMode, project
-from mission.paths import kernel as pk
+from mission.paths import Circle, Helix, Line, PolyGraph, WaypointSpline, YawCommand, YawMode, kernel as pk, project
 from mission.paths.projection import _Newton
 from quadsitl import kernels as qk
-from quadsitl.control.tfl import kernels as tk
 from quadsitl.control.model import RotorModel, VehicleModel
-from quadsitl.control.tfl import make
+from quadsitl.control.tfl import kernels as tk, make
 from quadsitl.control.tfl.outputs import yaw_code
 
 # Measured on these states: every compiled result equals the Python one to the bit except a

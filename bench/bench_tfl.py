@@ -35,11 +35,10 @@ from mission.paths import (
     project,
 )
 from quadsitl.control.model import RotorModel, VehicleModel
-from quadsitl.control.tfl import make
-from quadsitl.control.tfl.kernels import kernels
+from quadsitl.control.tfl import kernels as tk, make
 from quadsitl.control.tfl.outputs import yaw_code
 from quadsitl.estimation.estimate import StateEstimate
-from quadsitl.kernels import jit_enabled
+from quadsitl.kernels import compiled, jit_enabled
 from quadsitl.runtime.flight import build_flight, fly
 from quadsitl.scenario import load_scenario
 
@@ -137,15 +136,15 @@ def _bench_path(name: str, path, yaw, n: int) -> None:
     pr = project(path, ests[0].pos_ned_m)
     R = quat_to_dcm(ests[0].q_ned_frd)
     J = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-    measure = kernels().measure  # the kernels this controller flies (compiled or Python)
     data = path.kernel_arrays if jit_enabled() else path.kernel_data
     mode, par = yaw_code(yaw)
+    args = (data, path.unit_speed, pr.lam, pr.g_lam, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R, (0.01, -0.02, 0.03),
+            9.8, 0.0, 1.0, 9.8, J, J, mode, par, True, (0.555, 0.555, 0.1), True, (0.1, -0.2, 0.05))
+    measure = compiled(tk.measure, *args)  # the outputs with D alone (the controller's kernel inlines it)
 
     def run_eval():
         for _ in range(n):
-            measure(data, path.unit_speed, pr.lam, pr.g_lam, ests[0].pos_ned_m, (1.0, 0.1, 0.0), R,
-                    (0.01, -0.02, 0.03), 9.8, 0.0, 1.0, 9.8, J, J, mode, par, True, (0.555, 0.555, 0.1), True,
-                    (0.1, -0.2, 0.05))
+            measure(*args)
 
     print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
           f"   outputs+D {_time(run_eval, n):6.1f}")

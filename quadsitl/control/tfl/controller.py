@@ -94,7 +94,7 @@ class TflController:
         # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels;
         # its constants and state as flat sequences (arrays for the compiled kernels)
         ks = kernels()
-        self._laws, self._newton, self._engaged_step = ks.laws, ks.newton, ks.engaged_step
+        self._kernel, self._newton = ks.step, ks.newton
         self._arrays = jit_enabled()  # the compiled kernels take the curves' arrays
         seq = np.array if self._arrays else list
         self._C = seq(self._constants(model))
@@ -312,23 +312,24 @@ class TflController:
         # instead of letting the allocation clip whatever it gets. ∫ξ integrates the clipped
         # error also beyond the clip: frozen there, a disturbance that pushes the vehicle past
         # the clip would win for good (the P term is capped).
-        r = self._laws(self._data, path.unit_speed, lam, g_lam, p, est.vel_ned_m_s, R, est.rate_frd_rad_s,
-                       self._yaw[0], self._yaw[1], first, float(value), new_mode, bool(why_out),
-                       dt, self._C, self._G, self._st)
+        lo, hi = self._range
+        r = self._kernel(self._data, path.unit_speed, path.closed, lo, hi, lam, g_lam, dist, bool(why_out), False,
+                         p, est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0], self._yaw[1], first,
+                         float(value), new_mode, dt, self._C, self._G, self._st)
         return self._output(est, r, mode, value, lam, dist, why_out)
 
     def _fast_step(self, t_us: int, est: StateEstimate, ref: PathReference, dt: float) -> ControlOutput | None:
         """The step of an engaged controller with a warm start, in one kernel call
-        (``tfl.kernels.engaged_step``); None (nothing changed) where it does not apply."""
+        (``tfl.kernels.tfl_step``, warm); None (nothing changed) where it does not apply."""
         path = ref.path
         if ref.yaw is not self._yaw_cmd:
             self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
         mode, value = ref.motion_at(t_us * 1e-6)
         lo, hi = self._range
         first = 1 if mode is _SPEED else 0 if mode is _POINT else 2
-        r = self._engaged_step(self._data, path.unit_speed, path.closed, lo, hi, self._lam, est.pos_ned_m,
-                               est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0], self._yaw[1],
-                               first, float(value), mode is not self._mode, dt, self._C, self._G, self._st)
+        r = self._kernel(self._data, path.unit_speed, path.closed, lo, hi, self._lam, 0.0, 0.0, False, True,
+                         est.pos_ned_m, est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0],
+                         self._yaw[1], first, float(value), mode is not self._mode, dt, self._C, self._G, self._st)
         if r[0] == tk.BAIL:
             return None
         self._mode = mode

@@ -298,27 +298,36 @@ def laws(data, unit_speed, lam, g_lam, p, v, R, w, yaw_mode, yaw_par, first, val
             shaped, sig[0], sig[1], sig[2])
 
 
-BAIL = -1.0  # ``engaged_step``: not for the fast path, take the controller's full step
+BAIL = -1.0  # ``tfl_step``: not for the fast path, take the controller's full step
 
 
-def engaged_step(data, unit_speed, closed, lo, hi, lam_guess, p, v, q, w, yaw_mode, yaw_par, first, value,
-                 new_mode, dt, C, G, st):
-    """One whole step of an engaged controller with a warm start, in one call: the attitude,
-    the projection (Newton from ``lam_guess``), the singular-tilt and centre-of-curvature
-    guards, the stop past the ends of an open path, then :func:`laws`. Returns ``laws``'s
-    tuple and (λ, distance, G_λ, |σ′|²); or (``BAIL``, …) *before changing anything* when
+def tfl_step(data, unit_speed, closed, lo, hi, lam0, g0, dist0, out0, warm, p, v, q, w, yaw_mode, yaw_par,
+             first, value, new_mode, dt, C, G, st):
+    """One TFL step in one call, from the attitude on: R from ``q``, then either
+
+    - ``warm``: the projection by Newton from ``lam0``, the singular-tilt and
+      centre-of-curvature guards (the engaged controller's step), or
+    - not ``warm``: the projection the controller made (λ ``lam0``, G_λ ``g0``, distance
+      ``dist0``, ``out0`` out of the tube) after its own guards,
+
+    then the stop past the ends of an open path and :func:`laws`. Returns ``laws``'s tuple and
+    (λ, distance, G_λ, |σ′|²); or (``BAIL``, …) *before changing anything* when the warm
     Newton fails or a guard trips: the controller's full step then decides (hold, global
-    search), exactly as it would have from the start."""
+    search), exactly as it would have from the start. The only compiled entry of the
+    controller (one compilation: each entry compiles its callees again)."""
     R = quat_to_dcm(q)
-    tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
-    lam, dist, g_lam, ok, sp2 = pk.newton(data, p[0], p[1], p[2], lam_guess, 12)
-    if tilt > C[C_TILT] or not ok or g_lam <= C[C_GMARGIN] * sp2:
-        return (BAIL, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                lam, dist, g_lam, sp2)  # RESULT_LEN + 4
+    lam, dist, g_lam, sp2, degraded = lam0, dist0, g0, 0.0, out0
+    if warm:
+        tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
+        lam, dist, g_lam, ok, sp2 = pk.newton(data, p[0], p[1], p[2], lam0, 12)
+        if tilt > C[C_TILT] or not ok or g_lam <= C[C_GMARGIN] * sp2:
+            return (BAIL, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    lam, dist, g_lam, sp2)  # RESULT_LEN + 4
+        degraded = dist > C[C_TUBE]
     if first == 1 and not closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
         value = 0.0  # SPEED: stop past the ends of an open path
-    r = laws(data, unit_speed, lam, g_lam, p, v, R, w, yaw_mode, yaw_par, first, value, new_mode,
-             dist > C[C_TUBE], dt, C, G, st)
+    r = laws(data, unit_speed, lam, g_lam, p, v, R, w, yaw_mode, yaw_par, first, value, new_mode, degraded, dt,
+             C, G, st)
     return r + (lam, dist, g_lam, sp2)
 
 
@@ -329,11 +338,8 @@ _I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 class Kernels:
     """The TFL kernels a process flies with: compiled, or the Python ones."""
 
-    measure: Callable
-    solve4: Callable
-    laws: Callable
+    step: Callable  # ``tfl_step``
     newton: Callable  # ``mission.paths.kernel.newton``
-    engaged_step: Callable
 
 
 _CACHE: dict[bool, Kernels] = {}
@@ -347,20 +353,14 @@ def kernels() -> Kernels:
     if jit in _CACHE:
         return _CACHE[jit]
     if not jit:
-        _CACHE[jit] = Kernels(measure, solve4, laws, pk.newton, engaged_step)
+        _CACHE[jit] = Kernels(tfl_step, pk.newton)
         return _CACHE[jit]
     callable_from_kernels(out._mul, out._add, out._rsqrt, out._cross, out._to_body, out._drag_jet,
                           out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp, _mat3,
                           _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4, laws, quat_to_dcm)
     from mission.paths.projection import _Newton
 
-    z3 = (0.0, 0.0, 0.0)
     line, poly = path_kernels._WARM_CURVE.kernel_arrays, path_kernels._WARM_POLY.kernel_arrays
-    tail = ((1.0, 2.0, -2.0), (1.0, 0.0, 0.0), _I3, z3)
-    k_measure = compiled(measure, line, True, 0.5, 1.0, *tail, 9.8, 0.0, 1.0, 9.8, _I3, _I3, 2,
-                         (0.0, 0.0, 0.0, 0.0), True, (0.5, 0.5, 0.1), True, (0.1, 0.1, 0.1))
-    eye4 = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
-    k_solve = compiled(solve4, eye4, (1.0, 2.0, 3.0, 4.0))
     C = np.zeros(C_MIX + 6 * 4)
     C[C_M], C[C_G], C[C_TMAX], C[C_NROT] = 1.0, 9.8, 100.0, 4.0
     C[C_J:C_J + 9] = C[C_JINV:C_JINV + 9] = np.eye(3).ravel()
@@ -372,11 +372,9 @@ def kernels() -> Kernels:
     G[:, G_K:G_K + 2] = 1.0
     st = np.zeros(STATE_LEN)
     st[Z1] = 9.8
-    k_laws = compiled(laws, line, True, 0.5, 1.0, *tail, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False,
-                      0.002, C, G, st)
-    k_laws(poly, False, 0.5, 1.0, *tail, 2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, False, 0.002, C, G, st)
-    q0 = (1.0, 0.0, 0.0, 0.0)
-    k_step = compiled(engaged_step, line, True, False, -1.0, 1.0, 0.5, (1.0, 2.0, -2.0), (1.0, 0.0, 0.0), q0, z3,
-                      2, (0.0, 0.0, 0.0, 0.0), 1, 1.0, True, 0.002, C, G, st)
-    _CACHE[jit] = Kernels(k_measure, k_solve, k_laws, _Newton.solve, k_step)
+    state = ((1.0, 2.0, -2.0), (1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 2, (0.0, 0.0, 0.0, 0.0), 1,
+             1.0, True, 0.002, C, G, st)
+    k_step = compiled(tfl_step, line, True, False, -1.0, 1.0, 0.5, 1.0, 0.0, False, True, *state)
+    k_step(poly, False, False, -2.0, 2.0, 0.5, 1.0, 0.0, False, False, *state)  # same types: no new compile
+    _CACHE[jit] = Kernels(k_step, _Newton.solve)
     return _CACHE[jit]

@@ -47,9 +47,9 @@ JINV = tuple(map(tuple, np.linalg.inv(np.array(J))))
 def compiled():
     assert qk.jit_enabled()  # numba is a declared dependency: these compare two different engines
     ks = tk.kernels()
-    assert ks.measure is not tk.measure and ks.solve4 is not tk.solve4 and ks.newton is not pk.newton
-    assert ks.laws is not tk.laws
-    return ks.measure, ks.solve4, ks.newton, ks.laws
+    assert ks.step is not tk.tfl_step and ks.newton is not pk.newton
+    eye4 = tuple(tuple(1.0 if i == j else 0.0 for j in range(4)) for i in range(4))
+    return None, qk.compiled(tk.solve4, eye4, (1.0, 2.0, 3.0, 4.0)), ks.newton, ks.step
 
 
 def _ulps(a: float, b: float) -> int:
@@ -144,27 +144,6 @@ def _states(rng: random.Random, n: int):
                    rng.uniform(3.0, 30.0), 0.0 if corner else rng.uniform(-20, 20))
 
 
-def test_tfl_measure_compiled_equals_python(compiled) -> None:
-    """The outputs, jets and D (``outputs.outputs`` via ``measure``) on ≈ 1200 states."""
-    measure = compiled[0]
-    rng = random.Random(11)
-    worst, n = 0, 0
-    for name, yaw, drag, dist, p, v, R, w, T, Td in _states(rng, 200):
-        curve = CURVES[name]
-        pr = project(curve, p, None)
-        if not pr.in_tube:
-            continue
-        mode, par = yaw_code(yaw)
-        tail = (p, v, R, w, T, Td, 1.5, 9.81, J, JINV, mode, par, drag is not None, drag or (0.0, 0.0, 0.0),
-                dist is not None, dist or (0.0, 0.0, 0.0))
-        a = tk.measure(curve.kernel_data, curve.unit_speed, pr.lam, pr.g_lam, *tail)
-        b = measure(curve.kernel_arrays, curve.unit_speed, pr.lam, pr.g_lam, *tail)
-        worst = max(worst, _worst(a, b))
-        n += 1
-    assert n > 1000
-    assert worst <= ULP_BOUND
-
-
 def test_solve4_compiled_equals_python(compiled) -> None:
     solve4 = compiled[1]
     rng = random.Random(5)
@@ -194,11 +173,12 @@ def _iris_like() -> VehicleModel:
 @pytest.mark.parametrize("profile", [{}, {"motion_filter_rad_s": 0.0, "entry_filter_rad_s": 0.0,
                                           "disturbance_observer_rad_s": 0.0, "drag_model": False,
                                           "rotor_lag_compensation": False, "transverse_poles": (-4.0, -4.5, -5.0, -5.5)}])
-def test_tfl_laws_compiled_equals_python(profile, compiled) -> None:
-    """The whole step after the projection (``laws``: outputs, (17)–(20), rotor scaling,
+def test_tfl_step_compiled_equals_python(profile, compiled) -> None:
+    """The whole step (``tfl_step``: the warm projection and guards, or the controller's
+    projection; then ``laws``: the outputs, jets and D, (17)–(20), the solve, rotor scaling,
     integrators, prefilters, observer) on ≈ 1200 states, each mode, fresh and running state,
     rotor saturation included (7 N rotors), with the C and G of a real controller."""
-    laws = compiled[3]
+    step = compiled[3]
     ctrl = make(_iris_like(), profile, 0.002)
     C, G = [float(x) for x in ctrl._C], [[float(x) for x in row] for row in ctrl._G]
     Ca, Ga = np.array(C), np.array(G)
@@ -206,7 +186,9 @@ def test_tfl_laws_compiled_equals_python(profile, compiled) -> None:
     worst, n, codes = 0, 0, set()
     st = [0.0] * tk.STATE_LEN
     st[tk.Z1] = 14.7
-    for name, yaw, _, _, p, v, R, w, T, Td in _states(rng, 200):
+    for i, (name, yaw, _, _, p, v, _, w, T, Td) in enumerate(_states(rng, 200)):
+        roll = 1.4 if i % 25 == 0 else rng.uniform(-0.6, 0.6)  # 1.4 rad: past the singular tilt, a bail-out
+        q = quat_from_euler(roll, rng.uniform(-0.6, 0.6), rng.uniform(-3.0, 3.0))
         curve = CURVES[name]
         pr = project(curve, p, None)
         if not pr.in_tube:
@@ -218,14 +200,17 @@ def test_tfl_laws_compiled_equals_python(profile, compiled) -> None:
             st[tk.XREF_OK], st[tk.VHAT_OK] = 1.0, 1.0
         st[tk.Z1], st[tk.Z2] = T, Td
         mode, par = yaw_code(yaw)
-        args = (pr.lam, pr.g_lam, p, v, R, w, mode, par, first, rng.uniform(-2, 2), fresh,
-                rng.random() < 0.1, 0.002)
+        warm = rng.random() < 0.5
+        lo, hi = curve.param_range
+        guess = pr.lam + rng.uniform(-0.3, 0.3) if warm else pr.lam
+        args = (curve.unit_speed, curve.closed, lo, hi, guess, pr.g_lam, pr.dist_m, rng.random() < 0.1, warm,
+                p, v, q, w, mode, par, first, rng.uniform(-2, 2), fresh, 0.002)
         st_py, st_c = list(st), np.array(st)
-        a = tk.laws(curve.kernel_data, curve.unit_speed, *args, C, G, st_py)
-        b = laws(curve.kernel_arrays, curve.unit_speed, *args, Ca, Ga, st_c)
+        a = tk.tfl_step(curve.kernel_data, *args, C, G, st_py)
+        b = step(curve.kernel_arrays, *args, Ca, Ga, st_c)
         worst = max(worst, _worst(a, b), _worst(st_py, [float(x) for x in st_c]))
         codes.add(int(a[0]))
         n += 1
     assert n > 1000
     assert worst <= ULP_BOUND
-    assert {tk.OK, tk.SATURATED_ROTORS} <= codes  # both branches of the rotor scaling compared
+    assert {tk.OK, tk.SATURATED_ROTORS, tk.BAIL} <= codes  # both rotor-scaling branches, and bail-outs

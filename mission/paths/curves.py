@@ -247,19 +247,7 @@ class ArcTable:
         return h * sum(w * sp(a + x * h) for x, w in zip(_GL_X, _GL_W))
 
     def _index(self, lam: float) -> int:
-        g = self.grid
-        lo, hi = 0, len(g) - 2
-        if lam <= g[0]:
-            return 0
-        if lam >= g[-1]:
-            return hi
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            if g[mid] <= lam:
-                lo = mid
-            else:
-                hi = mid - 1
-        return lo
+        return _k.bisect(self.grid, len(self.grid), lam)
 
     def s(self, lam: float) -> float:
         i = self._index(lam)
@@ -268,13 +256,7 @@ class ArcTable:
     def lam(self, s_m: float) -> float:
         """Inverse by bisection on the table, then Newton (|σ′| > 0 on a regular curve)."""
         cum = self.cum
-        lo, hi = 0, len(cum) - 2
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            if cum[mid] <= s_m:
-                lo = mid
-            else:
-                hi = mid - 1
+        lo = _k.bisect(cum, len(cum), s_m)
         g = self.grid
         frac = (s_m - cum[lo]) / max(cum[lo + 1] - cum[lo], 1e-300)
         lam = g[lo] + frac * (g[lo + 1] - g[lo])

@@ -54,7 +54,7 @@ def _horner(C, base, n, h):
     return acc
 
 
-def _bisect(xs, n, x):
+def bisect(xs, n, x):
     """Index i of the interval [xs[i], xs[i+1]) holding x, clamped to 0 … n − 2."""
     lo, hi = 0, n - 2
     if x <= xs[0]:
@@ -101,7 +101,7 @@ def derivs(data, lam):
     x = lam
     if P[0] > 0.5:  # closed: wrap onto one period
         x = lam - math.floor(lam / P[1]) * P[1]
-    i = _bisect(knots, int(P[2]) + 1, x)
+    i = bisect(knots, int(P[2]) + 1, x)
     h = x - mids[i]
     base = i * 6 * 3 * SPLINE_TAYLOR
     out = []
@@ -172,7 +172,7 @@ def arc_length(data, lam):
         laps = math.floor(lam / P[1])
         x = lam - laps * P[1]
     n = len(grid)
-    i = _bisect(grid, n, x)
+    i = bisect(grid, n, x)
     a = grid[i]
     h = x - a
     acc = 0.0
@@ -184,4 +184,4 @@ def arc_length(data, lam):
     return s
 
 
-__all__ = ["HELIX", "LINE", "POLY", "SPLINE", "arc_length", "set_kernel_data", "derivs", "newton", "yaw_profile", "_NONE"]
+__all__ = ["HELIX", "LINE", "POLY", "SPLINE", "arc_length", "bisect", "set_kernel_data", "derivs", "newton", "yaw_profile", "_NONE"]

@@ -109,19 +109,7 @@ class WaypointSpline:
                                                  self._table.grid, self._table.cum))
 
     def _segment(self, lam: float) -> int:
-        k = self._knots
-        lo, hi = 0, len(k) - 2
-        if lam <= k[0]:
-            return 0
-        if lam >= k[-1]:
-            return hi
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            if k[mid] <= lam:
-                lo = mid
-            else:
-                hi = mid - 1
-        return lo
+        return kernel.bisect(self._knots, len(self._knots), lam)
 
     def _speed(self, lam: float) -> float:
         d1 = self.derivs(lam, 1)[1]

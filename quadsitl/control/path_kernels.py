@@ -33,7 +33,7 @@ def install() -> None:
         _Installed.derivs, _Installed.arc_length = staticmethod(pk.derivs), staticmethod(pk.arc_length)
         _Installed.arrays = False
         return
-    callable_from_kernels(pk._horner, pk._bisect, pk.derivs, pk._at, pk._speed, pk.newton, pk.arc_length)
+    callable_from_kernels(pk._horner, pk.bisect, pk.derivs, pk._at, pk._speed, pk.newton, pk.arc_length)
     data = _WARM_CURVE.kernel_arrays
     use_newton(compiled(pk.newton, data, 0.1, 0.2, -1.0, 0.0, 12), arrays=True)
     _Installed.derivs = staticmethod(compiled(pk.derivs, data, 0.5))

@@ -14,6 +14,11 @@ Plain Python on floats and tuples (the readable reference, run as it is with
 ``QUADSITL_JIT=0``); :func:`kernels` compiles them at set-up, with the path kernels
 (``quadsitl.control.path_kernels``). Tests compare the compiled and the Python kernels on
 many states.
+
+numba's disk cache checks only the file of the compiled entry (this one) for changes, not
+its callees' (``outputs``, ``config.nested``, ``mission.paths.kernel``): after editing one
+of those, touch this file (or delete its ``__pycache__/*.nbi``), or the old compiled code
+loads. The compiled-vs-Python tests fail when that happens.
 """
 
 from __future__ import annotations

@@ -3,11 +3,12 @@
 Each kernel runs twice on the same inputs: as plain Python (the reference, what
 ``QUADSITL_JIT=0`` flies) and compiled by numba. The states are seeded random ones around
 every curve kind plus the corners: on the curve, at λ = 0, at the knots and the seam of a
-closed spline, past the ends of an open one, vertical and zero rates, no drag / no
-disturbance, a singular D. The bound is stated per kernel: the arithmetic is the same, in
-the same order; only libm's cos/sin/atan2/pow may round differently from CPython's, which
-the measured differences stay far below (``ULP_BOUND``). The Python kernels themselves equal
-the curve classes and the former Python code to the bit (``test_paths``, the class checks here).
+closed spline, past the ends of an open one, zero rates, past the singular tilt (a
+bail-out), no drag / no disturbance, a singular D. The bound is bit for bit: the arithmetic
+is the same, in the same order, without fast-math, and numba calls the same libm for
+cos/sin/atan2/pow as CPython (measured: 0 ulp on every state here). The Python kernels
+themselves equal the curve classes to the bit (checked here), and fly the former controller's
+flights to the bit (the TFL scenario metrics, before and after).
 """
 
 from __future__ import annotations
@@ -26,9 +27,8 @@ from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import kernels as tk, make
 from quadsitl.control.tfl.outputs import yaw_code
 
-# Measured on these states: every compiled result equals the Python one to the bit except a
-# few that differ in the last bit or two (libm); 64 ulp leaves room for another libm.
-ULP_BOUND = 64
+# Measured on these states: every compiled result equals the Python one to the bit.
+ULP_BOUND = 0
 
 CURVES = {
     "line": Line(origin_ned_m=(1.0, 2.0, -3.0), direction_ned=(1.0, 0.5, 0.1)),
@@ -103,7 +103,7 @@ def test_path_kernels_equal_the_classes_and_compile_to_the_same(name: str, compi
             continue  # the arc-length table covers the domain only
         s = curve.arc_length(lam)
         assert pk.arc_length(curve.kernel_data, lam) == s
-        assert _ulps(k_arc(curve.kernel_arrays, lam), s) <= ULP_BOUND * max(1, int(abs(s)))
+        assert _ulps(k_arc(curve.kernel_arrays, lam), s) <= ULP_BOUND
 
 
 @pytest.mark.parametrize("name", list(CURVES))

@@ -123,7 +123,7 @@ class PathMetrics:
         d1 = path_kernels.derivs(path, proj.lam)[1]  # the compiled kernels where installed
         rho = math.sqrt(d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2)
         speed = rho * (d1[0] * v[0] + d1[1] * v[1] + d1[2] * v[2]) / proj.g_lam
-        s = proj.lam if path.unit_speed else path_kernels.arc_length(path, proj.lam)
+        s = proj.lam if path.unit_speed else path.arc_length(proj.lam)
         yaw = quat_to_euler(truth.q_ned_frd)[2]
         if ref.yaw.mode is YawMode.TANGENT:
             f = math.atan2(d1[1], d1[0]) + ref.yaw.yaw_rad

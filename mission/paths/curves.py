@@ -334,7 +334,8 @@ class PolyGraph:
         return tuple(out[: order + 1])
 
     def arc_length(self, lam: float) -> float:
-        return self._table.s(lam)
+        """S(λ) = ``_table.s(λ)``, through the installed kernel (``kernel.arc_length``)."""
+        return _k.Installed.arc_length(_k.Installed.data(self), float(lam))
 
     def param_at_arc(self, s_m: float) -> float:
         return self._table.lam(s_m)

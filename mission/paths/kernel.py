@@ -184,4 +184,27 @@ def arc_length(data, lam):
     return s
 
 
-__all__ = ["HELIX", "LINE", "POLY", "SPLINE", "arc_length", "bisect", "set_kernel_data", "derivs", "newton", "yaw_profile", "_NONE"]
+class Installed:
+    """The path kernels in use: these Python ones, or the compiled ones that
+    ``quadsitl.control.path_kernels.install`` puts here at set-up (``mission`` compiles
+    nothing itself); ``project`` and the curves' ``arc_length`` call through here, so every
+    caller gets the compiled kernels once a path-flying controller is built. ``arrays``:
+    whether they take the curves' ``kernel_arrays`` (compiled) or ``kernel_data``."""
+
+    newton = staticmethod(newton)
+    derivs = staticmethod(derivs)
+    arc_length = staticmethod(arc_length)
+    arrays = False
+
+    @classmethod
+    def use(cls, newton, derivs, arc_length, arrays: bool) -> None:
+        cls.newton, cls.derivs, cls.arc_length = staticmethod(newton), staticmethod(derivs), staticmethod(arc_length)
+        cls.arrays = arrays
+
+    @classmethod
+    def data(cls, curve) -> tuple:
+        """``curve``'s data in the form the installed kernels take."""
+        return curve.kernel_arrays if cls.arrays else curve.kernel_data
+
+
+__all__ = ["Installed", "HELIX", "LINE", "POLY", "SPLINE", "arc_length", "bisect", "set_kernel_data", "derivs", "newton", "yaw_profile", "_NONE"]

@@ -44,25 +44,11 @@ def tube_reason(g_lam: float, sp2: float, dist_m: float, tube_radius_m: float) -
     return ""
 
 
-class _Newton:
-    """The Newton solve ``project`` uses: the Python kernel, or the compiled one that
-    ``quadsitl.control.path_kernels.install`` puts here at set-up (``mission`` compiles
-    nothing itself). ``arrays``: whether it takes the curves' ``kernel_arrays``."""
-
-    solve = staticmethod(kernel.newton)
-    arrays = False
-
-
-def use_newton(solve, arrays: bool) -> None:
-    """Install the Newton solve (``kernel.newton`` compiled, or the Python kernel)."""
-    _Newton.solve, _Newton.arrays = staticmethod(solve), arrays
-
-
 def _newton(curve, p: Vec3, lam: float, iters: int) -> tuple[float, float, float, bool, float]:
     """Newton on Φ = 0 with a step limit (``kernel.newton``); returns (λ, dist, G, converged,
     |σ′|² at λ)."""
-    data = curve.kernel_arrays if _Newton.arrays else curve.kernel_data
-    return _Newton.solve(data, float(p[0]), float(p[1]), float(p[2]), float(lam), iters)
+    return kernel.Installed.newton(kernel.Installed.data(curve), float(p[0]), float(p[1]), float(p[2]),
+                                   float(lam), iters)
 
 
 def project(curve, p: Vec3, guess: float | None = None, *, tube_radius_m: float = math.inf,

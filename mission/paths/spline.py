@@ -147,8 +147,9 @@ class WaypointSpline:
         return tuple(out)
 
     def arc_length(self, lam: float) -> float:
-        x, k = self._wrap(lam)
-        return k * self.length_m + self._table.s(x)
+        """S(λ) = laps · length + ``_table.s`` on the wrapped λ, through the installed kernel
+        (``kernel.arc_length``)."""
+        return kernel.Installed.arc_length(kernel.Installed.data(self), float(lam))
 
     def param_at_arc(self, s_m: float) -> float:
         if self.closed:

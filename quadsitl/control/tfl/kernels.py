@@ -363,8 +363,6 @@ def kernels() -> Kernels:
     callable_from_kernels(out._mul, out._add, out._rsqrt, out._cross, out._to_body, out._drag_jet,
                           out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp, _mat3,
                           _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4, laws, quat_to_dcm)
-    from mission.paths.projection import _Newton
-
     line, poly = path_kernels._WARM_CURVE.kernel_arrays, path_kernels._WARM_POLY.kernel_arrays
     C = np.zeros(C_MIX + 6 * 4)
     C[C_M], C[C_G], C[C_TMAX], C[C_NROT] = 1.0, 9.8, 100.0, 4.0
@@ -381,5 +379,5 @@ def kernels() -> Kernels:
              1.0, True, 0.002, C, G, st)
     k_step = compiled(tfl_step, line, True, False, -1.0, 1.0, 0.5, 1.0, 0.0, False, True, *state)
     k_step(poly, False, False, -2.0, 2.0, 0.5, 1.0, 0.0, False, False, *state)  # same types: no new compile
-    _CACHE[jit] = Kernels(k_step, _Newton.solve)
+    _CACHE[jit] = Kernels(k_step, pk.Installed.newton)
     return _CACHE[jit]

@@ -21,7 +21,6 @@ import pytest
 
 from firmware_sim.rotations import quat_from_euler, quat_to_dcm
 from mission.paths import Circle, Helix, Line, PolyGraph, WaypointSpline, YawCommand, YawMode, kernel as pk, project
-from mission.paths.projection import _Newton
 from quadsitl import kernels as qk
 from quadsitl.control.model import RotorModel, VehicleModel
 from quadsitl.control.tfl import kernels as tk, make
@@ -88,6 +87,14 @@ def _params(curve, rng: random.Random, n: int) -> list[float]:
     return lams
 
 
+def _table_arc_length(curve, lam: float) -> float:
+    """S(λ) from the curve's arc-length table (``curves.ArcTable``), laps added."""
+    if not hasattr(curve, "_table"):
+        return lam  # unit speed
+    x, laps = curve._wrap(lam) if isinstance(curve, WaypointSpline) else (lam, 0)
+    return laps * curve.length_m + curve._table.s(x)
+
+
 @pytest.mark.parametrize("name", list(CURVES))
 def test_path_kernels_equal_the_classes_and_compile_to_the_same(name: str, compiled) -> None:
     curve = CURVES[name]
@@ -101,8 +108,9 @@ def test_path_kernels_equal_the_classes_and_compile_to_the_same(name: str, compi
         if not (curve.closed or math.isinf(curve.param_range[0])) and not (
                 curve.param_range[0] <= lam <= curve.param_range[1]):
             continue  # the arc-length table covers the domain only
-        s = curve.arc_length(lam)
-        assert pk.arc_length(curve.kernel_data, lam) == s
+        s = _table_arc_length(curve, lam)
+        assert pk.arc_length(curve.kernel_data, lam) == s  # the Python kernel is the table, bit for bit
+        assert curve.arc_length(lam) == s
         assert _ulps(k_arc(curve.kernel_arrays, lam), s) <= ULP_BOUND
 
 
@@ -122,7 +130,7 @@ def test_projection_newton_compiled_equals_python(name: str, compiled) -> None:
             assert a[3] == b[3]
             worst = max(worst, _worst(a[:3] + a[4:], b[:3] + b[4:]))
     assert worst <= ULP_BOUND
-    assert _Newton.arrays and _Newton.solve is newton  # project() goes through the compiled one
+    assert pk.Installed.arrays and pk.Installed.newton is newton  # project() goes through the compiled one
 
 
 def _states(rng: random.Random, n: int):

@@ -89,6 +89,7 @@ RUN_BY: dict[str, tuple[str, ...]] = {
     "python bench/bench_gpi.py": (f"{BENCH}::test_bench_gpi_quick",),
     "python bench/bench_fuzz_link.py --count 1000000": ("tests/peers/test_fuzz_daemon.py::test_ten_thousand_fuzzed_datagrams_against_the_daemon",),
     "python bench/bench_logging.py": (f"{BENCH}::test_bench_logging_short",),
+    "python bench/bench_tfl.py": (f"{BENCH}::test_bench_tfl_short",),
 }
 
 

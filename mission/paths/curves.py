@@ -16,7 +16,9 @@ Protocol every curve implements (plain floats, the controller calls it every tic
 - ``arc_length(lam)``, ``param_at_arc(s_m)``: for closed curves λ is unwrapped (λ + k·period
   maps to s + k·length_m);
 - ``seeds(p) -> tuple[float, ...]``: native parameters to start a global projection search
-  from (see ``mission.paths.projection``).
+  from (see ``mission.paths.projection``);
+- ``kernel_data`` / ``kernel_arrays``: the curve as flat data for the per-tick kernels
+  (``mission.paths.kernel``), as tuples and as float64 arrays.
 
 Frames: NED metres. A curve whose tangent is vertical somewhere is refused (the TFL
 transverse frame is built from the tangent and the vertical, see ``mission.paths.frame``).
@@ -27,6 +29,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import Protocol
+
+from mission.paths import kernel as _k
+from mission.paths.kernel import set_kernel_data
 
 Vec3 = tuple[float, float, float]
 
@@ -44,6 +49,10 @@ class Curve(Protocol):
     def param_range(self) -> tuple[float, float]: ...
     @property
     def length_m(self) -> float: ...
+    @property
+    def kernel_data(self) -> tuple: ...  # the curve as data (``mission.paths.kernel``), tuples
+    @property
+    def kernel_arrays(self) -> tuple: ...  # the same as float64 arrays, for compiled kernels
     def derivs(self, lam: float, order: int = 5) -> tuple[Vec3, ...]: ...
     def arc_length(self, lam: float) -> float: ...
     def param_at_arc(self, s_m: float) -> float: ...
@@ -82,6 +91,8 @@ class Line:
     closed: bool = field(default=False, init=False)
     period: float | None = field(default=None, init=False)
     unit_speed: bool = field(default=True, init=False)
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = _norm(self.direction_ned)
@@ -91,6 +102,9 @@ class Line:
         d = (dn / n, de / n, dd / n)
         _check_tangent(d, "line")
         object.__setattr__(self, "direction_ned", d)
+        o = self.origin_ned_m
+        set_kernel_data(self, (_k.LINE, (float(o[0]), float(o[1]), float(o[2])) + d)
+                           + (_k._NONE,) * 5)
 
     @property
     def param_range(self) -> tuple[float, float]:
@@ -136,6 +150,8 @@ class Helix:
     unit_speed: bool = field(default=True, init=False)
     _rho: float = field(default=0.0, init=False, repr=False)
     _b: float = field(default=0.0, init=False, repr=False)
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.radius_m > 0.0:
@@ -149,6 +165,10 @@ class Helix:
         if self.climb_per_turn_m == 0.0:
             object.__setattr__(self, "closed", True)
             object.__setattr__(self, "period", 2.0 * math.pi * rho)
+        c = self.center_ned_m
+        P = (float(c[0]), float(c[1]), float(c[2]), float(self.radius_m), b, rho,
+             1.0 if self.clockwise else -1.0, float(self.start_angle_rad))
+        set_kernel_data(self, (_k.HELIX, P) + (_k._NONE,) * 5)
 
     @property
     def param_range(self) -> tuple[float, float]:
@@ -227,19 +247,7 @@ class ArcTable:
         return h * sum(w * sp(a + x * h) for x, w in zip(_GL_X, _GL_W))
 
     def _index(self, lam: float) -> int:
-        g = self.grid
-        lo, hi = 0, len(g) - 2
-        if lam <= g[0]:
-            return 0
-        if lam >= g[-1]:
-            return hi
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            if g[mid] <= lam:
-                lo = mid
-            else:
-                hi = mid - 1
-        return lo
+        return _k.bisect(self.grid, len(self.grid), lam)
 
     def s(self, lam: float) -> float:
         i = self._index(lam)
@@ -248,13 +256,7 @@ class ArcTable:
     def lam(self, s_m: float) -> float:
         """Inverse by bisection on the table, then Newton (|σ′| > 0 on a regular curve)."""
         cum = self.cum
-        lo, hi = 0, len(cum) - 2
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            if cum[mid] <= s_m:
-                lo = mid
-            else:
-                hi = mid - 1
+        lo = _k.bisect(cum, len(cum), s_m)
         g = self.grid
         frac = (s_m - cum[lo]) / max(cum[lo + 1] - cum[lo], 1e-300)
         lam = g[lo] + frac * (g[lo + 1] - g[lo])
@@ -284,6 +286,8 @@ class PolyGraph:
     unit_speed: bool = field(default=False, init=False)
     _dcoeffs: tuple[tuple[float, ...], ...] = field(default=(), init=False, repr=False)
     _table: ArcTable = field(init=False, repr=False)  # set in __post_init__
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.coeffs:
@@ -300,6 +304,10 @@ class PolyGraph:
         grid = tuple(lo + (hi - lo) * i / n for i in range(n + 1))
         origin = min(max(0.0, lo), hi)  # s = 0 at x = 0 (or the nearest end of the range)
         object.__setattr__(self, "_table", ArcTable(grid, self._speed, origin))
+        nc = len(ders[0])
+        C = tuple(x for c in ders for x in c + (0.0,) * (nc - len(c)))  # each padded to nc
+        set_kernel_data(self, (_k.POLY, (float(self.z_m), float(nc)), C, _k._NONE,
+                                                 _k._NONE, self._table.grid, self._table.cum))
 
     def _poly(self, k: int, x: float) -> float:
         acc = 0.0
@@ -326,7 +334,8 @@ class PolyGraph:
         return tuple(out[: order + 1])
 
     def arc_length(self, lam: float) -> float:
-        return self._table.s(lam)
+        """S(λ) = ``_table.s(λ)``, through the installed kernel (``kernel.arc_length``)."""
+        return _k.Installed.arc_length(_k.Installed.data(self), float(lam))
 
     def param_at_arc(self, s_m: float) -> float:
         return self._table.lam(s_m)

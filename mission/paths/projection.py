@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from mission.paths import kernel
 from mission.paths.curves import Vec3
 
 G_MARGIN = 0.2  # in the tube while G_λ/|σ′|² > this (distance < 80 % of the radius of curvature)
@@ -33,43 +34,35 @@ class Projection:
     reason: str = ""  # why not in the tube
 
 
-def _newton(curve, p: Vec3, lam: float, iters: int) -> tuple[float, float, float, bool]:
-    """Newton on Φ = 0 with a step limit; returns (λ, dist, G, converged)."""
-    g = 0.0
-    for _ in range(iters):
-        s0, s1, s2 = curve.derivs(lam, 2)
-        ex, ey, ez = s0[0] - p[0], s0[1] - p[1], s0[2] - p[2]
-        phi = ex * s1[0] + ey * s1[1] + ez * s1[2]
-        sp2 = s1[0] * s1[0] + s1[1] * s1[1] + s1[2] * s1[2]
-        g = sp2 + ex * s2[0] + ey * s2[1] + ez * s2[2]
-        lim = 0.5 * (1.0 + math.sqrt(ex * ex + ey * ey + ez * ez)) / math.sqrt(sp2)
-        if g > 1e-3 * sp2:
-            step = -phi / g
-        else:  # not a minimum here: walk downhill on the distance instead
-            step = -math.copysign(lim, phi)
-        if step > lim:
-            step = lim
-        elif step < -lim:
-            step = -lim
-        lam += step
-        if abs(step) < 1e-12 * (1.0 + abs(lam)):
-            s0 = curve.derivs(lam, 0)[0]
-            return lam, math.dist(s0, p), g, g > 0.0
-    s0 = curve.derivs(lam, 0)[0]
-    return lam, math.dist(s0, p), g, False
+def tube_reason(g_lam: float, sp2: float, dist_m: float, tube_radius_m: float) -> str:
+    """Why a projection with G_λ ``g_lam``, |σ′|² ``sp2`` at ``dist_m`` is not in the tube
+    ("" when it is)."""
+    if g_lam <= G_MARGIN * sp2:
+        return "too close to a centre of curvature (projection not smooth)"
+    if dist_m > tube_radius_m:
+        return f"{dist_m:.2f} m from the path, tube radius {tube_radius_m:.2f} m"
+    return ""
+
+
+def _newton(curve, p: Vec3, lam: float, iters: int) -> tuple[float, float, float, bool, float]:
+    """Newton on Φ = 0 with a step limit (``kernel.newton``); returns (λ, dist, G, converged,
+    |σ′|² at λ)."""
+    return kernel.Installed.newton(kernel.Installed.data(curve), float(p[0]), float(p[1]), float(p[2]),
+                                   float(lam), iters)
 
 
 def project(curve, p: Vec3, guess: float | None = None, *, tube_radius_m: float = math.inf,
             iters: int = 12) -> Projection:
     """Closest point of ``curve`` to ``p`` (NED m), warm-started from ``guess`` if given."""
     best = None
+    sp2 = math.nan
     if guess is not None:
-        lam, dist, g, ok = _newton(curve, p, guess, iters)
+        lam, dist, g, ok, sp2 = _newton(curve, p, guess, iters)
         if ok:
             best = (lam, dist, g)
     if best is None:
         for seed in curve.seeds(p):
-            lam, dist, g, ok = _newton(curve, p, seed, 3 * iters)
+            lam, dist, g, ok, _ = _newton(curve, p, seed, 3 * iters)
             if g > 0.0 and (best is None or dist < best[1] - 1e-12):
                 best = (lam, dist, g)
         if best is None:  # nothing converged: report the nearest seed, out of the tube
@@ -80,15 +73,11 @@ def project(curve, p: Vec3, guess: float | None = None, *, tube_radius_m: float 
             per = curve.period
             lam = best[0] + per * round((guess - best[0]) / per)
             best = (lam, best[1], best[2])
+        sp = curve.derivs(best[0], 1)[1]
+        sp2 = sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]
     lam, dist, g = best
-    sp = curve.derivs(lam, 1)[1]
-    sp2 = sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]
     lo, hi = curve.param_range
     beyond = (not curve.closed) and (lam < lo or lam > hi)
-    reason = ""
-    if g <= G_MARGIN * sp2:
-        reason = "too close to a centre of curvature (projection not smooth)"
-    elif dist > tube_radius_m:
-        reason = f"{dist:.2f} m from the path, tube radius {tube_radius_m:.2f} m"
+    reason = tube_reason(g, sp2, dist, tube_radius_m)
     return Projection(lam=lam, dist_m=dist, g_lam=g, in_tube=not reason, beyond_end=beyond,
                       reason=reason)

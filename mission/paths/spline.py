@@ -19,7 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mission.paths import kernel
 from mission.paths.curves import ArcTable, PathError, Vec3, _check_tangent
+from mission.paths.kernel import set_kernel_data
 
 DEGREE = 7
 _SAMPLES_PER_SEGMENT = 16
@@ -39,6 +41,8 @@ class WaypointSpline:
     _coef: tuple = field(default=(), init=False, repr=False)
     _table: ArcTable = field(init=False, repr=False)  # set in __post_init__
     _samples: tuple[tuple[float, Vec3], ...] = field(default=(), init=False, repr=False)
+    kernel_data: tuple = field(default=(), init=False, repr=False, compare=False)  # ``kernel``
+    kernel_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.waypoints_ned_m, dtype=float)
@@ -99,21 +103,14 @@ class WaypointSpline:
             grid += [float(a + (b - a) * j / 8) for j in range(8)]
         grid.append(float(u[-1]))
         object.__setattr__(self, "_table", ArcTable(tuple(grid), self._speed))
+        n = kernel.SPLINE_TAYLOR  # each Taylor polynomial padded to n coefficients
+        C = tuple(x for seg in coef for per_dim in seg for c in per_dim for x in c + (0.0,) * (n - len(c)))
+        P = (1.0 if self.closed else 0.0, float(self.period or 0.0), float(len(mids)))
+        set_kernel_data(self, (kernel.SPLINE, P, C, self._knots, self._mid,
+                                                 self._table.grid, self._table.cum))
 
     def _segment(self, lam: float) -> int:
-        k = self._knots
-        lo, hi = 0, len(k) - 2
-        if lam <= k[0]:
-            return 0
-        if lam >= k[-1]:
-            return hi
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            if k[mid] <= lam:
-                lo = mid
-            else:
-                hi = mid - 1
-        return lo
+        return kernel.bisect(self._knots, len(self._knots), lam)
 
     def _speed(self, lam: float) -> float:
         d1 = self.derivs(lam, 1)[1]
@@ -151,8 +148,9 @@ class WaypointSpline:
         return tuple(out)
 
     def arc_length(self, lam: float) -> float:
-        x, k = self._wrap(lam)
-        return k * self.length_m + self._table.s(x)
+        """S(λ) = laps · length + ``_table.s`` on the wrapped λ, through the installed kernel
+        (``kernel.arc_length``)."""
+        return kernel.Installed.arc_length(kernel.Installed.data(self), float(lam))
 
     def param_at_arc(self, s_m: float) -> float:
         if self.closed:

@@ -138,3 +138,17 @@ def test_bench_gpi_quick() -> None:
     cost = re.search(rf"^µs per controller step \(plain Python, this machine\): GPI {NUM}  PID {NUM}$", out, re.M)
     assert cost, out
     _positive(float(cost.group(1)), float(cost.group(2)))
+
+
+def test_bench_tfl_short() -> None:
+    out = run_bench("bench/bench_tfl.py", "100", "--seconds", "1")
+    steps = re.findall(rf"^  (paper quartic|circle|closed spline)\s+step\s+{NUM}\s+projection\s+{NUM}\s+outputs\+D\s+{NUM}$",
+                       out, re.M)
+    assert [s[0] for s in steps] == ["paper quartic", "circle", "closed spline"] * 2, out  # compiled, then Python
+    for _, *figures in steps:
+        _positive(*(float(x) for x in figures))
+    flights = re.findall(rf"^  (\S+)\s+(tfl|pid)\s+{NUM}×\s+\(crashed: (True|False)\)$", out, re.M)
+    assert [f[1] for f in flights] == ["tfl", "pid"] * 4, out  # the three TFL examples and RotorPy's circle
+    for _, _, rtf, crashed in flights:
+        _positive(float(rtf))
+        assert crashed == "False"

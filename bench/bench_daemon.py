@@ -1,17 +1,23 @@
-"""Daemon figures: real-time factor at --speed max, deadline misses when paced, mission upload.
+"""Daemon figures: real-time factor at --speed max hovering and flying a mission, telemetry on.
 
 The daemon runs as its own process (``quadsitl up``, all telemetry streams on at their
-defaults); a pymavlink client arms it, takes off and, while it hovers, uploads a
-500-item mission. Printed:
+defaults); a pymavlink client arms it, takes off and, while it hovers, measures; then it
+uploads a waypoint mission (a few laps of a square), starts it and measures again while the
+mission flies; last it uploads a 500-item mission and times the upload. Printed per speed:
 
-- real-time factor while hovering (simulated s / wall s, from the telemetry's time_boot_ms),
+- real-time factor hovering and flying the mission: simulated s (from the telemetry's
+  time_boot_ms) per wall s, and per CPU s of the daemon process (``/proc/PID/stat``, Linux):
+  on a machine other jobs load, the CPU figure is the one that says what the code costs;
+- messages per wall second reaching the client, and per simulated second (the stream rates
+  are in simulated time: the second figure must not change with the speed);
 - the daemon's own summary on SIGTERM: deadline misses of the paced loop
   (``runtime.clock.Pacer``, 5 ms tolerance; none are possible at ``max``), link counters,
-- wall time to upload 500 items (MISSION_COUNT → final MISSION_ACK),
+- wall time to upload 500 items (MISSION_COUNT → final MISSION_ACK).
 
-at ``--speed max``, ``--speed N`` and ``--speed 1``.
+``--profile FILE`` runs the daemon (the first speed only) under cProfile, writes the profile
+to FILE and prints its top functions by own time.
 
-    python bench/bench_daemon.py [--speed-paced 5] [--seconds 10] [--instance 29]
+    python bench/bench_daemon.py [--speeds max,5,1] [--seconds 10] [--instance 29] [--profile F]
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import pstats
 import signal
 import subprocess
 import sys
@@ -28,6 +35,8 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
 ML = mavutil.mavlink
+LAT0, LON0 = 47.397742, 8.545594  # the daemon's default --home
+PX4_SUB_MISSION = 4  # custom_mode >> 24 in AUTO (quadsitl.link.convert)
 
 
 def client(port: int):
@@ -53,14 +62,28 @@ def command(m, cmd: int, *p: float) -> int:
     raise RuntimeError(f"no ack for {cmd}")
 
 
-def upload(m, n: int) -> float:
-    lat0, lon0 = 47.397742, 8.545594
-    items = [dict(seq=i, frame=ML.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=ML.MAV_CMD_NAV_WAYPOINT,
-                  current=int(i == 0), autocontinue=1, param1=0.0, param2=1.0, param3=0.0, param4=math.nan,
-                  x=int((lat0 + 1e-5 * (i % 50)) * 1e7), y=int((lon0 + 1e-5 * (i // 50)) * 1e7), z=10.0,
-                  mission_type=0) for i in range(n)]
+def waypoint(i: int, north_m: float, east_m: float, alt_m: float) -> dict:
+    lat = LAT0 + north_m / 111_195.0
+    lon = LON0 + east_m / (111_195.0 * math.cos(math.radians(LAT0)))
+    return dict(seq=i, frame=ML.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=ML.MAV_CMD_NAV_WAYPOINT,
+                current=int(i == 0), autocontinue=1, param1=0.0, param2=1.0, param3=0.0, param4=math.nan,
+                x=int(round(lat * 1e7)), y=int(round(lon * 1e7)), z=alt_m, mission_type=0)
+
+
+def grid_items(n: int) -> list[dict]:
+    """``n`` waypoints 1.1 m apart in rows of 50 (the large upload)."""
+    return [waypoint(i, 1.112 * (i % 50), 1.112 * (i // 50), 10.0) for i in range(n)]
+
+
+def square_items(laps: int, side_m: float = 30.0, alt_m: float = 10.0) -> list[dict]:
+    """``laps`` laps of a square (the mission flown while measuring)."""
+    corners = ((side_m, 0.0), (side_m, side_m), (0.0, side_m), (0.0, 0.0))
+    return [waypoint(i, *corners[i % 4], alt_m) for i in range(4 * laps)]
+
+
+def upload(m, items: list[dict]) -> float:
     t0 = time.perf_counter()
-    m.mav.mission_count_send(m.target_system, 1, n, 0)
+    m.mav.mission_count_send(m.target_system, 1, len(items), 0)
     while time.perf_counter() - t0 < 120:
         msg = m.recv_match(type=["MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True, timeout=1.0)
         if msg is None or msg.target_system != 255:
@@ -73,10 +96,66 @@ def upload(m, n: int) -> float:
     raise RuntimeError("upload timed out")
 
 
-def fly_and_measure(speed: str, seconds: float, instance: int, n_items: int) -> dict:
+def cpu_s(pid: int) -> float:
+    """User + system CPU time of process ``pid`` so far (Linux ``/proc``)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def measure(m, pid: int, seconds: float, *, until_mission_ends: bool = False) -> dict:
+    """Read telemetry for ``seconds`` of wall time (or until the mission is over): simulated
+    time per wall second and per CPU second of the daemon, messages per wall and simulated s."""
+    while m.recv_match(blocking=False) is not None:
+        pass  # start the window on fresh messages
+    first = last = None
+    alt = math.nan
+    received = 0
+    in_mission = False
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:  # keep reading: telemetry is consumed, as by a GCS
+        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        ended = False
+        while (msg := m.recv_match(blocking=False)) is not None:
+            kind = msg.get_type()
+            if first is not None:
+                received += 1
+            if kind == "LOCAL_POSITION_NED":
+                alt = -msg.z
+            elif kind == "HEARTBEAT" and msg.get_srcSystem() == m.target_system:
+                mission_now = (msg.custom_mode >> 24) == PX4_SUB_MISSION
+                ended = until_mission_ends and in_mission and not mission_now
+                in_mission = in_mission or mission_now
+            elif kind == "ATTITUDE":
+                now = (msg.time_boot_ms, time.perf_counter(), cpu_s(pid))
+                if first is None:
+                    first = now
+                last = now
+        if ended:
+            break
+        time.sleep(0.01)
+    if first is None or last is None or last[0] == first[0]:
+        raise RuntimeError("no telemetry in the window")
+    sim_s = (last[0] - first[0]) * 1e-3
+    return {
+        "rtf": sim_s / (last[1] - first[1]),
+        "rtf_cpu": sim_s / max(last[2] - first[2], 1e-9),
+        "sim_s": sim_s,
+        "msgs_per_wall_s": received / (last[1] - first[1]),
+        "msgs_per_sim_s": received / sim_s,
+        "alt_m": alt,
+    }
+
+
+def fly_and_measure(speed: str, seconds: float, instance: int, n_items: int, laps: int,
+                    profile: str | None = None) -> dict:
     """Run ``quadsitl up --speed SPEED`` as its own process (no GIL shared with the client)."""
     cmd = [sys.executable, "-m", "quadsitl.cli", "up", "--instance", str(instance), "--speed", speed,
            "--no-boot-targets", "--log-level", "WARNING"]
+    if profile:
+        # through -c, not -m cProfile: the planner's spawned worker must not re-run __main__
+        cmd[1:3] = ["-c", f"import cProfile, sys; from quadsitl.cli import main; "
+                          f"cProfile.run('main(sys.argv[1:])', {profile!r})"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         while True:
@@ -88,52 +167,45 @@ def fly_and_measure(speed: str, seconds: float, instance: int, n_items: int) -> 
         assert command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == ML.MAV_RESULT_ACCEPTED
         assert command(m, ML.MAV_CMD_NAV_TAKEOFF) == ML.MAV_RESULT_ACCEPTED
         time.sleep(1.0)
-        while m.recv_match(blocking=False) is not None:
-            pass  # start the window on fresh messages
-        first = last = None
-        alt = math.nan
-        received = 0
-        t0 = time.perf_counter()
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end:  # keep reading: telemetry is consumed, as by a GCS
-            m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            while (msg := m.recv_match(blocking=False)) is not None:
-                received += 1
-                if msg.get_type() == "LOCAL_POSITION_NED":
-                    alt = -msg.z
-                if msg.get_type() == "ATTITUDE":
-                    if first is None:
-                        first = (msg.time_boot_ms, time.perf_counter())
-                    last = (msg.time_boot_ms, time.perf_counter())
-            time.sleep(0.02)
-        wall = time.perf_counter() - t0
-        up_s = upload(m, n_items)
+        hover = measure(m, proc.pid, seconds)
+        upload(m, square_items(laps))
+        assert command(m, ML.MAV_CMD_MISSION_START, 0, 0) == ML.MAV_RESULT_ACCEPTED
+        mission = measure(m, proc.pid, seconds, until_mission_ends=True)
+        up_s = upload(m, grid_items(n_items))
     finally:
         proc.send_signal(signal.SIGTERM)
-        out, _ = proc.communicate(timeout=20)
+        out, _ = proc.communicate(timeout=60)
     summary = [ln for ln in out.splitlines() if ln.startswith("stopped at")]
-    return {
-        "rtf": (last[0] - first[0]) * 1e-3 / (last[1] - first[1]),
-        "msgs_per_wall_s": received / wall,
-        "upload_s": up_s,
-        "alt_m": alt,
-        "summary": summary[-1] if summary else out[-500:],
-    }
+    return {"hover": hover, "mission": mission, "upload_s": up_s,
+            "summary": summary[-1] if summary else out[-500:]}
+
+
+def line(label: str, r: dict) -> str:
+    return (f"  {label}: real-time factor {r['rtf']:.1f} wall, {r['rtf_cpu']:.1f} CPU "
+            f"(over {r['sim_s']:.0f} s simulated), {r['msgs_per_wall_s']:.0f} messages/wall s, "
+            f"{r['msgs_per_sim_s']:.1f} messages/simulated s")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--speed-paced", type=float, default=5.0)
-    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--speeds", default="max,5,1", help="comma-separated --speed values to run")
+    ap.add_argument("--seconds", type=float, default=10.0, help="wall seconds per measuring window")
     ap.add_argument("--instance", type=int, default=29)
     ap.add_argument("--items", type=int, default=500)
+    ap.add_argument("--laps", type=int, default=12, help="laps of the 30 m square flown while measuring")
+    ap.add_argument("--profile", metavar="FILE", help="cProfile the daemon at the first speed, into FILE")
+    ap.add_argument("--top", type=int, default=25, help="functions of the profile printed")
     a = ap.parse_args()
-    for speed in ("max", f"{a.speed_paced:g}", "1"):
-        r = fly_and_measure(speed, a.seconds, a.instance, a.items)
-        print(f"--speed {speed}, hovering at {r['alt_m']:.1f} m, telemetry on: real-time factor {r['rtf']:.2f} "
-              f"(from time_boot_ms), {r['msgs_per_wall_s']:.0f} messages/s to the client, "
-              f"{a.items}-item mission upload {r['upload_s']:.2f} s")
-        print(f"  daemon: {r['summary']}")
+    for k, speed in enumerate(a.speeds.split(",")):
+        prof = a.profile if k == 0 else None
+        r = fly_and_measure(speed, a.seconds, a.instance, a.items, a.laps, prof)
+        print(f"--speed {speed}, telemetry on{' (under cProfile)' if prof else ''}:")
+        print(line(f"hovering at {r['hover']['alt_m']:.1f} m", r["hover"]))
+        print(line(f"flying {4 * a.laps} waypoints", r["mission"]))
+        print(f"  {a.items}-item mission upload {r['upload_s']:.2f} s")
+        print(f"  daemon: {r['summary']}", flush=True)
+        if prof:
+            pstats.Stats(prof).sort_stats("tottime").print_stats(a.top)
 
 
 if __name__ == "__main__":

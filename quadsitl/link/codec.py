@@ -165,12 +165,20 @@ class Codec:
         return out
 
     # ---------------------------------------------------------------- encode
-    def encode(self, msg: mavlink.MAVLink_message) -> bytes:
+    def encode(self, msg) -> bytes:
+        """One frame: a pymavlink message through its own encoder, a ``fastpack.Packed`` (the hot
+        telemetry) through its precompiled layout — the same bytes either way."""
         mav = self.tx
-        if mav.signing.sign_outgoing:
+        sig = mav.signing
+        if sig.sign_outgoing:
             assert self.verifier is not None  # a key comes with its verifier (see set_key's callers)
-            mav.signing.timestamp = self.verifier.next_timestamp()
-        buf = msg.pack(mav)
+            sig.timestamp = self.verifier.next_timestamp()
+        layout = getattr(msg, "layout", None)
+        if layout is not None:
+            signing = (sig.secret_key, sig.link_id, sig.timestamp) if sig.sign_outgoing else None
+            buf = layout.frame(msg.values, mav.seq, self.system_id, self.component_id, signing)
+        else:
+            buf = msg.pack(mav)
         mav.seq = (mav.seq + 1) % 256
         self.stats.sent += 1
         return bytes(buf)

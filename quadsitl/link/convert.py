@@ -21,6 +21,7 @@ from quadsitl.commander.offboard import OffboardTarget
 from quadsitl.commander.state import Mode, Result
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.link.codec import M
+from quadsitl.link.fastpack import Packed, packed
 from quadsitl.params import ParamType
 
 # --------------------------------------------------------------------------- modes
@@ -104,7 +105,7 @@ def _i16(v: float) -> int:
     return max(-32768, min(32767, int(round(v))))
 
 
-def heartbeat(cmdr: Commander) -> M.MAVLink_message:
+def heartbeat(cmdr: Commander) -> Packed:
     base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     if cmdr.armed:
         base |= M.MAV_MODE_FLAG_SAFETY_ARMED
@@ -114,9 +115,9 @@ def heartbeat(cmdr: Commander) -> M.MAVLink_message:
     elif cmdr.mode is Mode.OFFBOARD:
         base |= M.MAV_MODE_FLAG_GUIDED_ENABLED
     status = M.MAV_STATE_ACTIVE if cmdr.armed else M.MAV_STATE_STANDBY
-    return M.MAVLink_heartbeat_message(
+    return packed(M.MAVLINK_MSG_ID_HEARTBEAT, (
         M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, px4_custom_mode(cmdr.mode), status, 3
-    )
+    ))
 
 
 _SENSOR_BITS = {
@@ -133,7 +134,7 @@ _CONTROL_BITS = (
 )
 
 
-def sys_status(v: VehicleView, drop_rate: float) -> M.MAVLink_message:
+def sys_status(v: VehicleView, drop_rate: float) -> Packed:
     present = _CONTROL_BITS | M.MAV_SYS_STATUS_PREARM_CHECK
     health = _CONTROL_BITS
     st = v.sensor_status
@@ -150,58 +151,58 @@ def sys_status(v: VehicleView, drop_rate: float) -> M.MAVLink_message:
     if cmdr.armed or cmdr.prearm_reason() is None:
         health |= M.MAV_SYS_STATUS_PREARM_CHECK
     bat = cmdr.battery
-    return M.MAVLink_sys_status_message(
+    return packed(M.MAVLINK_MSG_ID_SYS_STATUS, (
         present, present, health, max(0, min(1000, int(v.load * 1000))),
         int(bat.voltage_v * 1000), int(bat.current_a * 100), round(bat.soc * 100),
         min(10000, int(drop_rate * 10000)), 0,
         # errors_count1: the paced loop's deadline misses since boot; errors_count2: its
         # largest lateness in ms over the last second (both autopilot-specific fields)
         min(65535, int(getattr(v, "deadline_misses", 0))), min(65535, int(getattr(v, "recent_lateness_ms", 0.0))), 0, 0,
-    )
+    ))
 
 
-def attitude(t_us: int, est: StateEstimate) -> M.MAVLink_message:
+def attitude(t_us: int, est: StateEstimate) -> Packed:
     r, p, y = quat_to_euler(est.q_ned_frd)
     w = est.rate_frd_rad_s
-    return M.MAVLink_attitude_message(_ms(t_us), r, p, y, w[0], w[1], w[2])
+    return packed(M.MAVLINK_MSG_ID_ATTITUDE, (_ms(t_us), r, p, y, w[0], w[1], w[2]))
 
 
-def attitude_quaternion(t_us: int, est: StateEstimate) -> M.MAVLink_message:
+def attitude_quaternion(t_us: int, est: StateEstimate) -> Packed:
     q = est.q_ned_frd
     w = est.rate_frd_rad_s
-    return M.MAVLink_attitude_quaternion_message(_ms(t_us), q[0], q[1], q[2], q[3], w[0], w[1], w[2], [1.0, 0.0, 0.0, 0.0])
+    return packed(M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, (_ms(t_us), q[0], q[1], q[2], q[3], w[0], w[1], w[2], [1.0, 0.0, 0.0, 0.0]))
 
 
-def local_position_ned(t_us: int, est: StateEstimate) -> M.MAVLink_message:
+def local_position_ned(t_us: int, est: StateEstimate) -> Packed:
     p, u = est.pos_ned_m, est.vel_ned_m_s
-    return M.MAVLink_local_position_ned_message(_ms(t_us), p[0], p[1], p[2], u[0], u[1], u[2])
+    return packed(M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, (_ms(t_us), p[0], p[1], p[2], u[0], u[1], u[2]))
 
 
-def global_position_int(t_us: int, est: StateEstimate, home: GeoPoint) -> M.MAVLink_message:
+def global_position_int(t_us: int, est: StateEstimate, home: GeoPoint) -> Packed:
     lat, lon, alt = geodetic_from_ned(est.pos_ned_m, home)
     u = est.vel_ned_m_s
     hdg = int(round(math.degrees(est.yaw_rad) % 360.0 * 100)) % 36000
-    return M.MAVLink_global_position_int_message(
+    return packed(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, (
         _ms(t_us), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
         int(round(-est.pos_ned_m[2] * 1000)), _i16(u[0] * 100), _i16(u[1] * 100), _i16(u[2] * 100), hdg,
-    )
+    ))
 
 
-def gps_raw_int(t_us: int, est: StateEstimate, home: GeoPoint, healthy: bool) -> M.MAVLink_message:
+def gps_raw_int(t_us: int, est: StateEstimate, home: GeoPoint, healthy: bool) -> Packed:
     lat, lon, alt = geodetic_from_ned(est.pos_meas_ned_m, home)
     u = est.vel_ned_m_s
     speed = math.hypot(u[0], u[1])
     cog = int(round(math.degrees(math.atan2(u[1], u[0])) % 360.0 * 100)) % 36000 if speed > 0.2 else 65535
     fix = M.GPS_FIX_TYPE_3D_FIX if healthy else M.GPS_FIX_TYPE_NO_FIX
-    return M.MAVLink_gps_raw_int_message(
+    return packed(M.MAVLINK_MSG_ID_GPS_RAW_INT, (
         t_us, fix, int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
         80, 120, int(speed * 100), cog, 12 if healthy else 0,
         int(round(alt * 1000)), 500, 800, 200, 0, 0,
-    )
+    ))
 
 
-def extended_sys_state(cmdr: Commander) -> M.MAVLink_message:
-    return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, int(cmdr.landed_state))
+def extended_sys_state(cmdr: Commander) -> Packed:
+    return packed(M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, (M.MAV_VTOL_STATE_UNDEFINED, int(cmdr.landed_state)))
 
 
 def home_position(t_us: int, home: GeoPoint) -> M.MAVLink_message:
@@ -211,29 +212,29 @@ def home_position(t_us: int, home: GeoPoint) -> M.MAVLink_message:
     )
 
 
-def battery_status(cmdr: Commander) -> M.MAVLink_message:
+def battery_status(cmdr: Commander) -> Packed:
     bat = cmdr.battery
     cell_mv = int(bat.voltage_v / bat.n_cells * 1000)
     cells = [cell_mv if i < bat.n_cells else 65535 for i in range(10)]
-    return M.MAVLink_battery_status_message(
+    return packed(M.MAVLINK_MSG_ID_BATTERY_STATUS, (
         0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 32767, cells,
         int(bat.current_a * 100), int(bat.consumed_mah), -1, round(bat.soc * 100), 0,
         M.MAV_BATTERY_CHARGE_STATE_OK, [0, 0, 0, 0], 0, 0,
-    )
+    ))
 
 
-def mission_current(cmdr: Commander) -> M.MAVLink_message:
-    return M.MAVLink_mission_current_message(
+def mission_current(cmdr: Commander) -> Packed:
+    return packed(M.MAVLINK_MSG_ID_MISSION_CURRENT, (
         cmdr.mission_seq, len(cmdr.mission), int(cmdr.mission_state), 1 if cmdr.mode is Mode.MISSION else 0
-    )
+    ))
 
 
-def position_target_local_ned(t_us: int, ref: FlatReference) -> M.MAVLink_message:
+def position_target_local_ned(t_us: int, ref: FlatReference) -> Packed:
     p, u, a = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
-    return M.MAVLink_position_target_local_ned_message(
+    return packed(M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, (
         _ms(t_us), M.MAV_FRAME_LOCAL_NED, 0, p[0], p[1], p[2], u[0], u[1], u[2], a[0], a[1], a[2],
         ref.yaw_rad, ref.yaw_rate_rad_s,
-    )
+    ))
 
 
 CAPABILITIES = (
@@ -278,24 +279,24 @@ def statustext(severity: int, text: str, chunk_id: int) -> list[M.MAVLink_messag
     return [M.MAVLink_statustext_message(severity, c, chunk_id & 0xFFFF, i) for i, c in enumerate(chunks)]
 
 
-def named_value_float(t_us: int, name: str, value: float) -> M.MAVLink_message:
-    return M.MAVLink_named_value_float_message(_ms(t_us), name.encode()[:10], value)
+def named_value_float(t_us: int, name: str, value: float) -> Packed:
+    return packed(M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, (_ms(t_us), name.encode()[:10], value))
 
 
-def named_value_int(t_us: int, name: str, value: int) -> M.MAVLink_message:
-    return M.MAVLink_named_value_int_message(_ms(t_us), name.encode()[:10], value)
+def named_value_int(t_us: int, name: str, value: int) -> Packed:
+    return packed(M.MAVLINK_MSG_ID_NAMED_VALUE_INT, (_ms(t_us), name.encode()[:10], value))
 
 
-def sim_state(pos_ned_m, vel_ned_m_s, q_ned_frd, home: GeoPoint) -> M.MAVLink_message:
+def sim_state(pos_ned_m, vel_ned_m_s, q_ned_frd, home: GeoPoint) -> Packed:
     """SIM_STATE (as ArduPilot's SITL sends it): the simulator's true pose, for test and
     analysis peers only. Plain tuples in: the link never sees the simulator's types."""
     lat, lon, alt = geodetic_from_ned(pos_ned_m, home)
     roll, pitch, yaw = quat_to_euler(q_ned_frd)
     w, x, y, z = q_ned_frd
-    return M.MAVLink_sim_state_message(
+    return packed(M.MAVLINK_MSG_ID_SIM_STATE, (
         w, x, y, z, roll, pitch, yaw, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, lat, lon, alt, 0.0, 0.0,
         vel_ned_m_s[0], vel_ned_m_s[1], vel_ned_m_s[2], int(round(lat * 1e7)), int(round(lon * 1e7)),
-    )
+    ))
 
 
 # --------------------------------------------------------------------------- inbound

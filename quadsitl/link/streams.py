@@ -10,14 +10,17 @@ tick. Event messages (STATUSTEXT, MISSION_ITEM_REACHED) are produced by the link
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TypeAlias
 
 from firmware_sim.bus import SensorId
 from mission.mavlink_items import CONTROLLERS
 from quadsitl.commander.state import Result
 from quadsitl.link import convert
 from quadsitl.link.codec import LinkStats, M
+from quadsitl.link.fastpack import Packed
 
-Builder = Callable[[int], "M.MAVLink_message | None"]
+Outgoing: TypeAlias = "M.MAVLink_message | Packed"  # the hot messages are Packed (link/fastpack.py)
+Builder = Callable[[int], Outgoing | None]
 
 # message id → default rate (Hz; 0 = only on request)
 DEFAULT_RATES_HZ: dict[int, float] = {
@@ -120,8 +123,8 @@ class Streams:
         return Result.ACCEPTED
 
     # ---------------------------------------------------------------- tick
-    def on_tick(self, t_us: int) -> list[M.MAVLink_message]:
-        out: list[M.MAVLink_message] = []
+    def on_tick(self, t_us: int) -> list[Outgoing]:
+        out: list[Outgoing] = []
         builders = self.builders
         for mid in self._pending:
             m = builders[mid](t_us)

@@ -113,8 +113,11 @@ def measure(m, pid: int, seconds: float, *, until_mission_ends: bool = False) ->
     received = 0
     in_mission = False
     t_end = time.monotonic() + seconds
+    next_hb = 0.0
     while time.monotonic() < t_end:  # keep reading: telemetry is consumed, as by a GCS
-        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        if time.monotonic() >= next_hb:  # a GCS's heartbeat, 1 Hz of wall time
+            m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            next_hb = time.monotonic() + 1.0
         ended = False
         while (msg := m.recv_match(blocking=False)) is not None:
             kind = msg.get_type()

@@ -47,7 +47,7 @@ from quadsitl.link.heartbeat import HeartbeatService
 from quadsitl.link.mission import MissionServer
 from quadsitl.link.params import ParamService
 from quadsitl.link.signing import Verdict, Verifier
-from quadsitl.link.streams import Streams, controller_number
+from quadsitl.link.streams import Outgoing, Streams, controller_number
 from quadsitl.params import ParamTable
 
 READ_COMMANDS = frozenset({
@@ -296,14 +296,22 @@ class LinkCore:
 
     # ---------------------------------------------------------------- time
     def tick(self, t_us: int) -> list[bytes]:
-        out = self.streams.on_tick(t_us)
-        out += self.params.on_tick(t_us)
+        return self.tick_streams(t_us) + self.tick_services(t_us)
+
+    def tick_streams(self, t_us: int) -> list[bytes]:
+        """The telemetry streams due at ``t_us`` (the daemon runs this inside the simulation, at
+        the observer's rate, so the rates hold in simulated time whatever the chunk length)."""
+        return self.encode(self.streams.on_tick(t_us))
+
+    def tick_services(self, t_us: int) -> list[bytes]:
+        """Parameter list pacing, mission re-requests and the commander's events."""
+        out = self.params.on_tick(t_us)
         out += self.mission.on_tick(t_us)
         out += self._events(t_us)
         return self.encode(out)
 
-    def _events(self, t_us: int) -> list[M.MAVLink_message]:
-        out: list[M.MAVLink_message] = []
+    def _events(self, t_us: int) -> list[Outgoing]:
+        out: list[Outgoing] = []
         for ev in self.commander.drain_events():
             if isinstance(ev, StatusText):
                 # one sanitising sink for every text that reaches a log, the link or a recording
@@ -327,7 +335,7 @@ class LinkCore:
             out.append(convert.mission_current(self.commander))
         return out
 
-    def encode(self, msgs: list[M.MAVLink_message]) -> list[bytes]:
+    def encode(self, msgs: list) -> list[bytes]:
         enc = self.codec.encode
         out = []
         for m in msgs:

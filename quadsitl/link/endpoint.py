@@ -24,6 +24,12 @@ Received datagrams are queued per source (bounded per source and in total: a flo
 and dropped, never allowed to grow memory or starve the control loop) and drained round-robin
 across sources between simulation chunks (``drain``), so one source flooding the port delays
 nobody else.
+
+Sent frames are joined into datagrams of up to ``MAX_SEND_DATAGRAM`` bytes (what one chunk of
+simulated time says goes out in a few sendto calls, not one per message, as PX4 batches its
+UDP output); a pending peer still gets one frame per datagram, within its credit. Sending
+never waits: what a transport cannot pass on queues in it only up to ``send_buffer_limit``
+bytes, beyond which datagrams are dropped and counted (``send_dropped``).
 """
 
 from __future__ import annotations
@@ -41,6 +47,8 @@ API_PORT_BASE = 14580
 QGC_PORT = 14550
 API_TARGET_BASE = 14540
 MAX_DATAGRAM = 1024  # bytes: 3 of the largest MAVLink 2 frames (280 bytes, signed)
+MAX_SEND_DATAGRAM = 1400  # bytes of frames joined into one datagram sent (under an Ethernet MTU)
+SEND_BUFFER_LIMIT = 256 * 1024  # bytes a transport may hold unsent before datagrams are dropped
 
 
 def px4_ports(instance: int) -> tuple[int, int]:
@@ -92,6 +100,7 @@ class UdpEndpoint:
         max_peers: int = 32,  # per link
         max_datagram: int = MAX_DATAGRAM,
         credit_cap: int = 1024,
+        send_buffer_limit: int = SEND_BUFFER_LIMIT,
     ) -> None:
         self.bind_host = bind_host
         self.links = [_Link(name, port, tuple(targets)) for name, port, targets in links]
@@ -109,6 +118,8 @@ class UdpEndpoint:
         self.evicted = 0
         self.overflow = 0
         self.send_errors = 0
+        self.send_buffer_limit = send_buffer_limit
+        self.send_dropped = 0  # datagrams dropped because a transport's send buffer was full
         self.datagrams_in = 0
         self.datagrams_out = 0
         self.new_peers: list[tuple[str, Addr]] = []
@@ -211,25 +222,35 @@ class UdpEndpoint:
                 seen.setdefault(addr)
         return list(seen)
 
-    def send(self, datagrams: list[bytes]) -> None:
-        if not datagrams:
+    def send(self, frames: list[bytes]) -> None:
+        """``frames`` to every boot target and admitted peer, joined into datagrams of at most
+        ``MAX_SEND_DATAGRAM`` bytes (one sendto per datagram, not per frame); to a pending peer
+        one frame per datagram, within its credit. A peer that does not keep up cannot make
+        the loop wait or grow memory: past ``send_buffer_limit`` bytes queued in a transport,
+        datagrams are dropped and counted (``send_dropped``)."""
+        if not frames:
             return
+        datagrams = _joined(frames) if len(frames) > 1 else frames
+        limit = self.send_buffer_limit
         for link in self.links:
             tr = link.transport
             if tr is None:
                 continue
-            full = self.targets(link)
-            for addr in full:
+            queued = tr.get_write_buffer_size  # type: ignore[attr-defined]  # asyncio's datagram transports have it
+            for addr in self.targets(link):
                 for d in datagrams:
+                    if queued() > limit:
+                        self.send_dropped += 1
+                        continue
                     try:
                         tr.sendto(d, addr)
                     except OSError:
                         self.send_errors += 1
-                self.datagrams_out += len(datagrams)
+                    self.datagrams_out += 1
             for addr, peer in link.peers.items():
                 if peer.admitted or addr in link.boot_targets:
                     continue
-                for d in datagrams:
+                for d in frames:
                     if len(d) > peer.credit:
                         self.withheld += 1
                         continue
@@ -239,3 +260,20 @@ class UdpEndpoint:
                     except OSError:
                         self.send_errors += 1
                     self.datagrams_out += 1
+
+
+def _joined(frames: list[bytes]) -> list[bytes]:
+    """Consecutive frames joined into datagrams of at most MAX_SEND_DATAGRAM bytes (a frame is
+    never split; MAVLink parsers read every frame of a datagram, and PX4 sends so too)."""
+    out: list[bytes] = []
+    batch: list[bytes] = []
+    size = 0
+    for f in frames:
+        if batch and size + len(f) > MAX_SEND_DATAGRAM:
+            out.append(b"".join(batch))
+            batch, size = [], 0
+        batch.append(f)
+        size += len(f)
+    if batch:
+        out.append(b"".join(batch))
+    return out

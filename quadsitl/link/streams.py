@@ -20,7 +20,7 @@ from quadsitl.link.codec import LinkStats, M
 from quadsitl.link.fastpack import Packed
 
 Outgoing: TypeAlias = "M.MAVLink_message | Packed"  # the hot messages are Packed (link/fastpack.py)
-Builder = Callable[[int], Outgoing | None]
+Builder = Callable[[int], "Outgoing | None"]
 
 # message id → default rate (Hz; 0 = only on request)
 DEFAULT_RATES_HZ: dict[int, float] = {
@@ -61,6 +61,7 @@ class Streams:
         self.interval_us: dict[int, int | None] = dict(self.default_us)
         self._next_us: dict[int, int] = {mid: 0 for mid in self.interval_us}
         self._pending: list[int] = []
+        self._earliest_us = 0  # no stream is due before this (0: look at every stream)
         v = vehicle
         self.builders: dict[int, Builder] = {
             M.MAVLINK_MSG_ID_HEARTBEAT: lambda t: convert.heartbeat(v.commander),
@@ -85,6 +86,7 @@ class Streams:
         self.builders[msg_id] = builder
         self.default_us[msg_id] = self.interval_us[msg_id] = _period_us(default_hz)
         self._next_us[msg_id] = 0
+        self._earliest_us = 0
 
     def _drop_rate(self) -> float:
         s = self.stats
@@ -110,6 +112,7 @@ class Streams:
         else:
             self.interval_us[msg_id] = max(1000, int(interval_us))  # at most 1 kHz
         self._next_us[msg_id] = t_us
+        self._earliest_us = 0
         return Result.ACCEPTED
 
     def message_interval(self, msg_id: int) -> M.MAVLink_message:
@@ -124,6 +127,8 @@ class Streams:
 
     # ---------------------------------------------------------------- tick
     def on_tick(self, t_us: int) -> list[Outgoing]:
+        if t_us < self._earliest_us and not self._pending:
+            return []  # nothing due before the earliest stream (most ticks at 50 Hz)
         out: list[Outgoing] = []
         builders = self.builders
         for mid in self._pending:
@@ -141,4 +146,5 @@ class Streams:
             m = builders[mid](t_us)
             if m is not None:
                 out.append(m)
+        self._earliest_us = min((nxt[mid] for mid, iv in self.interval_us.items() if iv is not None), default=2**63)
         return out

@@ -5,12 +5,15 @@ loop (paced by ``runtime.clock.Pacer``) and a housekeeping loop (peer expiry, re
 factor, state saving). The simulation runs in chunks of simulated time; between chunks it
 awaits, so the sockets are served, and it processes at most a bounded number of queued
 datagrams per chunk, so a flood of traffic cannot stall the control loop either. At
-``--speed max`` each chunk is followed by a zero-length sleep.
+``--speed max`` (lockstep) each chunk of ``MAX_SPEED_CHUNK_US`` is followed by a zero-length
+sleep, the only yield, so the sockets are read.
 
 Per chunk: drain datagrams → ``LinkCore.receive`` (and tell the endpoint what each datagram
 proved about its source: peer admission); step the simulator (the commander is the
 runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz observer);
-``LinkCore.tick`` → send to every peer.
+the telemetry streams, sampled in simulated time by an observer after it; at the chunk's end
+``LinkCore.tick_services`` and everything queued go to every peer, frames joined into few
+datagrams (``UdpEndpoint.send``).
 
 The vehicle is built in ``runtime/wiring.py`` (simulator, stack, controllers, commander); the
 50 Hz observer and the telemetry view are ``runtime/observer.py``. This module is the loop,
@@ -52,6 +55,10 @@ log = logging.getLogger("quadsitl.daemon")
 DATAGRAMS_PER_CHUNK = 256
 NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
+# --speed max: simulated time per chunk. The streams run inside it (at the observer's rate), so
+# its length sets only how often the sockets are served: 0.1 s simulated is under a millisecond
+# of wall time at 150x, and few enough chunks that serving them costs little.
+MAX_SPEED_CHUNK_US = 100_000
 LATE_REPORT_S = 5.0  # a STATUSTEXT on missed deadlines at most this often (SYS_STATUS says it each second)
 
 
@@ -140,6 +147,8 @@ class Daemon:
         self._misses_told = 0
         self._late_told_s = -math.inf
         self._late_max_ms = 0.0  # largest lateness since the last STATUSTEXT about it
+        self._outbox: list[bytes] = []  # telemetry frames of the chunk under way
+        self._streaming = False
         self.es.add_observer(OBSERVER_PERIOD_US, self.observer.observe)
         for w in self.warnings:
             log.warning("%s", w)
@@ -355,8 +364,12 @@ class Daemon:
     def _chunk_us(self) -> int:
         speed = self.cfg.speed
         if speed is None:
-            return 20_000
+            return MAX_SPEED_CHUNK_US
         return int(min(50_000, max(10_000, 10_000 * speed)) // 1000 * 1000)
+
+    def _telemetry(self, es) -> None:
+        """The streams due now, queued for the chunk's end (an observer of the simulation)."""
+        self._outbox += self.link.tick_streams(es.t_us)
 
     def _serve_network(self, t_us: int, budget_s: float = NETWORK_BUDGET_S) -> None:
         """Queued datagrams, for at most ``budget_s`` of wall time (a flood waits in the bounded
@@ -401,6 +414,10 @@ class Daemon:
     async def _sim_loop(self) -> None:
         es = self.es
         chunk = self._chunk_us()
+        if not self._streaming:
+            # telemetry is sampled in simulated time, after the observer refreshed the view
+            es.add_observer(OBSERVER_PERIOD_US, self._telemetry)
+            self._streaming = True
         end_us = None if self.cfg.duration_s is None else int(self.cfg.duration_s * 1e6)
         self.pacer.reanchor(es.t_us)
         while not self._stop.is_set():
@@ -413,7 +430,8 @@ class Daemon:
             w0 = self.pacer.wall_s()
             es.run_until(t0 + chunk)
             self._busy_s += self.pacer.wall_s() - w0
-            self._send(self.link.tick(es.t_us))
+            out, self._outbox = self._outbox, []
+            self._send(out + self.link.tick_services(es.t_us))
             if self.observer.announce:
                 self._announce_params()
             self.chunks += 1

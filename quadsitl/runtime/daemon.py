@@ -57,8 +57,12 @@ NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slac
 MAX_CATCH_UP_S = 0.5
 # --speed max: simulated time per chunk. The streams run inside it (at the observer's rate), so
 # its length sets only how often the sockets are served: 0.1 s simulated is under a millisecond
-# of wall time at 150x, and few enough chunks that serving them costs little.
+# of wall time at 150x, and few enough chunks that serving them costs little. While a peer
+# talks (a datagram served in the last TALK_WINDOW_S of wall time), chunks are short, so a
+# request-reply exchange such as a mission upload is not paced by long chunks.
 MAX_SPEED_CHUNK_US = 100_000
+MAX_SPEED_TALK_CHUNK_US = 20_000
+TALK_WINDOW_S = 0.05
 LATE_REPORT_S = 5.0  # a STATUSTEXT on missed deadlines at most this often (SYS_STATUS says it each second)
 
 
@@ -148,6 +152,7 @@ class Daemon:
         self._late_told_s = -math.inf
         self._late_max_ms = 0.0  # largest lateness since the last STATUSTEXT about it
         self._outbox: list[bytes] = []  # telemetry frames of the chunk under way
+        self._served_wall_s = -math.inf  # wall time a datagram was last served
         self._streaming = False
         self.es.add_observer(OBSERVER_PERIOD_US, self.observer.observe)
         for w in self.warnings:
@@ -399,6 +404,8 @@ class Daemon:
                     level = link.last_admission
                     endpoint.heard(name, addr, len(data), level >= Admission.ADMIT, level is Admission.SIGNED)
                 out += replies
+        if served:
+            self._served_wall_s = stop_s - budget_s
         if self.verifier is not None and self.verifier.new_stream:
             self._persist_signing()  # a new stream is saved at once; the rest once a second
         self._send(out)
@@ -414,6 +421,7 @@ class Daemon:
     async def _sim_loop(self) -> None:
         es = self.es
         chunk = self._chunk_us()
+        lockstep = self.cfg.speed is None
         if not self._streaming:
             # telemetry is sampled in simulated time, after the observer refreshed the view
             es.add_observer(OBSERVER_PERIOD_US, self._telemetry)
@@ -428,7 +436,8 @@ class Daemon:
                 await asyncio.sleep(0.002)
                 self._serve_network(t0)
             w0 = self.pacer.wall_s()
-            es.run_until(t0 + chunk)
+            talking = lockstep and w0 - self._served_wall_s < TALK_WINDOW_S
+            es.run_until(t0 + (MAX_SPEED_TALK_CHUNK_US if talking else chunk))
             self._busy_s += self.pacer.wall_s() - w0
             out, self._outbox = self._outbox, []
             self._send(out + self.link.tick_services(es.t_us))

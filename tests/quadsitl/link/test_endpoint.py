@@ -109,3 +109,61 @@ def test_pending_peer_gets_no_more_than_it_sent_and_table_is_bounded():
                 s.close()
 
     asyncio.run(main())
+
+
+def test_frames_are_joined_into_datagrams_under_the_size_limit_and_parse_whole():
+    from quadsitl.link.codec import Codec, M, new_parser
+    from quadsitl.link.endpoint import MAX_SEND_DATAGRAM
+    from quadsitl.link.fastpack import packed
+
+    codec = Codec(3)
+    frames = [codec.encode(packed(M.MAVLINK_MSG_ID_ATTITUDE, (k, 0.1 * k, 0.2, 0.3, 0.01, 0.02, 0.03)))
+              for k in range(60)]  # 60 frames of 39 bytes: more than one datagram's worth
+
+    async def main():
+        listener = _sock()
+        gcs_port, api_port = px4_ports(27)
+        ep = UdpEndpoint("127.0.0.1", [("gcs", gcs_port, (listener.getsockname(),)), ("api", api_port, ())])
+        await ep.start()
+        try:
+            ep.send(frames)
+            got = []
+            while (d := await _recv(listener, 0.3)) is not None:
+                got.append(d)
+            return got, ep.datagrams_out
+        finally:
+            ep.close()
+            listener.close()
+
+    got, out = asyncio.run(main())
+    assert len(frames[1]) == 40 and len(got) == out == 2  # 35 frames of 40 bytes fill the first
+    assert all(len(d) <= MAX_SEND_DATAGRAM for d in got)
+    assert b"".join(got) == b"".join(frames)  # in order, no frame split across datagrams
+    parser = new_parser(255, 190)
+    msgs = [m for d in got for m in parser.parse_buffer(d)]
+    assert [m.time_boot_ms for m in msgs] == list(range(60))
+
+
+class _StuckTransport:
+    """A transport whose peer does not keep up: everything sent stays queued in it."""
+
+    def __init__(self) -> None:
+        self.queued = 0
+        self.sent = 0
+
+    def get_write_buffer_size(self) -> int:
+        return self.queued
+
+    def sendto(self, data: bytes, addr) -> None:
+        self.queued += len(data)
+        self.sent += 1
+
+
+def test_a_peer_that_does_not_keep_up_has_datagrams_dropped_never_queued_without_bound():
+    ep = UdpEndpoint("127.0.0.1", [("gcs", 1, (("127.0.0.1", 9),))], send_buffer_limit=10_000)
+    tr = _StuckTransport()
+    ep.links[0].transport = tr  # type: ignore[assignment]
+    for _ in range(1000):
+        ep.send([b"f" * 100])
+    assert tr.queued <= 10_000 + 100  # bounded: the limit plus the last datagram let through
+    assert tr.sent == 101 and ep.send_dropped == 1000 - 101

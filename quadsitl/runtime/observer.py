@@ -115,12 +115,12 @@ class Observer:
 
     def _report_controller(self) -> None:
         """Whatever engages is announced (STATUSTEXT; NAMED_VALUE_INT CTRL follows the view)."""
-        from quadsitl.control.registry import REGISTRY
-
         stack = self.es.stack
         active = stack.active
         self.view.controller = active
         if active is not None and stack.engagements != self._engagements_told:
+            from quadsitl.control.registry import REGISTRY  # here, not per observation: an import costs
+
             self._engagements_told = stack.engagements
             self.commander.say(Severity.INFO, f"Controller {active}: {REGISTRY[active].title}")
 
@@ -141,15 +141,16 @@ class Observer:
         thrust = out.wrench.thrust_n if self.commander.flying else 0.0
         # ground contact from the estimate and the commanded thrust, never the simulator's truth
         on_ground = self.land_detector.update(es.t_us, est, thrust, self.commander.flying)
+        sensor_status = es.sensor_status  # built by the simulator on each read: read once
         try:
-            self.commander.update(es.t_us, est, on_ground, es.sensor_status, thrust)
+            self.commander.update(es.t_us, est, on_ground, sensor_status, thrust)
         except Exception as exc:
             log.exception("commander update failed")
             self.commander.fault(es.t_us, f"{type(exc).__name__}: {exc}")
         v = self.view
         v.t_us = es.t_us
         v.estimate = est
-        v.sensor_status = es.sensor_status
+        v.sensor_status = sensor_status
         v.on_ground = on_ground
         target = out.target
         if target is None and self.commander.flying:

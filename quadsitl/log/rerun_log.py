@@ -427,6 +427,20 @@ class RerunLogger:
         return tuple(sorted(self._signal_names))
 
 
+def daemon_logger(model, es, *, rrd_path: Path | None, live: bool, url: str | None) -> RerunLogger:
+    """The daemon's recording of the embedded simulator ``es`` (to ``rrd_path``, or live to a
+    viewer). The recording is opened by the logger: on its worker thread when live, since
+    connecting to an absent viewer blocks for seconds and must not stall the loop."""
+    try:
+        af = airframe_from(model)
+    except Exception:  # noqa: BLE001 - a vehicle without a drawable airframe is still recorded
+        af = None
+    logger = RerunLogger(lambda: open_recording(rrd_path=rrd_path, live=live, url=url), airframe=af,
+                         threaded=live, max_latency_s=0.2 if live else 1.0)
+    logger.attach(es, 20_000)
+    return logger
+
+
 def _jsonable(o: Any) -> Any:
     return getattr(o, "value", str(o))
 

@@ -5,15 +5,13 @@ loop (paced by ``runtime.clock.Pacer``) and a housekeeping loop (peer expiry, re
 factor, state saving). The simulation runs in chunks of simulated time; between chunks it
 awaits, so the sockets are served, and it processes at most a bounded number of queued
 datagrams per chunk, so a flood of traffic cannot stall the control loop either. At
-``--speed max`` (lockstep) each chunk of ``MAX_SPEED_CHUNK_US`` is followed by a zero-length
-sleep, the only yield, so the sockets are read.
+``--speed max`` each chunk is followed by a zero-length sleep, its only yield.
 
 Per chunk: drain datagrams → ``LinkCore.receive`` (and tell the endpoint what each datagram
 proved about its source: peer admission); step the simulator (the commander is the
 runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz observer);
-the telemetry streams, sampled in simulated time by an observer after it; at the chunk's end
-``LinkCore.tick_services`` and everything queued go to every peer, frames joined into few
-datagrams (``UdpEndpoint.send``).
+the streams, sampled in simulated time by an observer after it; at the chunk's end all that is
+queued and ``LinkCore.tick_services`` → every peer, frames joined (``UdpEndpoint.send``).
 
 The vehicle is built in ``runtime/wiring.py`` (simulator, stack, controllers, commander); the
 50 Hz observer and the telemetry view are ``runtime/observer.py``. This module is the loop,
@@ -55,11 +53,9 @@ log = logging.getLogger("quadsitl.daemon")
 DATAGRAMS_PER_CHUNK = 256
 NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
-# --speed max: simulated time per chunk. The streams run inside it (at the observer's rate), so
-# its length sets only how often the sockets are served: 0.1 s simulated is under a millisecond
-# of wall time at 150x, and few enough chunks that serving them costs little. While a peer
-# talks (a datagram served in the last TALK_WINDOW_S of wall time), chunks are short, so a
-# request-reply exchange such as a mission upload is not paced by long chunks.
+# --speed max: simulated time per chunk (the streams run inside it: this sets how often the sockets
+# are served; 0.1 s is under 1 ms of wall time at 150x); while a peer talks (a datagram served in
+# the last TALK_WINDOW_S of wall time), short chunks, so an upload's round trips stay quick.
 MAX_SPEED_CHUNK_US = 100_000
 MAX_SPEED_TALK_CHUNK_US = 20_000
 TALK_WINDOW_S = 0.05
@@ -153,7 +149,6 @@ class Daemon:
         self._late_max_ms = 0.0  # largest lateness since the last STATUSTEXT about it
         self._outbox: list[bytes] = []  # telemetry frames of the chunk under way
         self._served_wall_s = -math.inf  # wall time a datagram was last served
-        self._streaming = False
         self.es.add_observer(OBSERVER_PERIOD_US, self.observer.observe)
         for w in self.warnings:
             log.warning("%s", w)
@@ -305,26 +300,13 @@ class Daemon:
                 log.warning("rerun close failed: %s", err)
 
     def _start_rerun(self) -> None:
-        try:
-            from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
-        except ImportError as exc:
-            log.warning("rerun logging unavailable: %s", exc)
-            return
         cfg = self.cfg
         try:
-            try:
-                af = airframe_from(self.model)
-            except Exception:  # noqa: BLE001
-                af = None
-            # The recording is opened by the logger: on its worker thread when live, since
-            # connecting to an absent viewer blocks for seconds and must not stall the loop.
-            self.rerun = RerunLogger(
-                lambda: open_recording(rrd_path=cfg.rrd, live=cfg.rerun_live, url=cfg.rerun_url),
-                airframe=af,
-                threaded=cfg.rerun_live,
-                max_latency_s=0.2 if cfg.rerun_live else 1.0,
-            )
-            self.rerun.attach(self.es, 20_000)
+            from quadsitl.log.rerun_log import daemon_logger
+
+            self.rerun = daemon_logger(self.model, self.es, rrd_path=cfg.rrd, live=cfg.rerun_live, url=cfg.rerun_url)
+        except ImportError as exc:
+            log.warning("rerun logging unavailable: %s", exc)
         except Exception as exc:  # noqa: BLE001 - logging must never stop the vehicle
             log.warning("rerun logging disabled: %s", exc)
             self.rerun = None
@@ -355,6 +337,7 @@ class Daemon:
         # for 40-75 ms, each a burst of missed deadlines (bench/bench_daemon.py at --speed 1).
         gc.collect()
         gc.freeze()
+        self.es.add_observer(OBSERVER_PERIOD_US, self._telemetry)  # streams in simulated time, after the view
         try:
             async with asyncio.TaskGroup() as tg:
                 sim = tg.create_task(self._sim_loop())
@@ -421,11 +404,6 @@ class Daemon:
     async def _sim_loop(self) -> None:
         es = self.es
         chunk = self._chunk_us()
-        lockstep = self.cfg.speed is None
-        if not self._streaming:
-            # telemetry is sampled in simulated time, after the observer refreshed the view
-            es.add_observer(OBSERVER_PERIOD_US, self._telemetry)
-            self._streaming = True
         end_us = None if self.cfg.duration_s is None else int(self.cfg.duration_s * 1e6)
         self.pacer.reanchor(es.t_us)
         while not self._stop.is_set():
@@ -436,7 +414,7 @@ class Daemon:
                 await asyncio.sleep(0.002)
                 self._serve_network(t0)
             w0 = self.pacer.wall_s()
-            talking = lockstep and w0 - self._served_wall_s < TALK_WINDOW_S
+            talking = self.cfg.speed is None and w0 - self._served_wall_s < TALK_WINDOW_S
             es.run_until(t0 + (MAX_SPEED_TALK_CHUNK_US if talking else chunk))
             self._busy_s += self.pacer.wall_s() - w0
             out, self._outbox = self._outbox, []

@@ -18,7 +18,11 @@ from __future__ import annotations
 import argparse
 import asyncio
 import socket
+import sys
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the checkout this script is in
 
 from quadsitl.link.fastpack import Packed
 from quadsitl.runtime.daemon import MAX_SPEED_CHUNK_US, Daemon, DaemonConfig
@@ -29,13 +33,13 @@ def _as_pymavlink(msgs: list) -> list:
     return [m.message() if isinstance(m, Packed) else m for m in msgs]
 
 
-async def main(seconds: float) -> None:
+async def main(seconds: float, instance: int) -> None:
     sinks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2)]
     for s in sinks:
         s.bind(("127.0.0.1", 0))
         s.setblocking(False)
     targets = tuple((s.getsockname(),) for s in sinks)
-    cfg = DaemonConfig(speed=None, instance=47, boot_targets=targets)  # type: ignore[arg-type]
+    cfg = DaemonConfig(speed=None, instance=instance, boot_targets=targets)  # type: ignore[arg-type]
     d = Daemon(cfg)
     await d.endpoint.start()
     try:
@@ -111,4 +115,6 @@ async def main(seconds: float) -> None:
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=60.0)
-    asyncio.run(main(ap.parse_args().seconds))
+    ap.add_argument("--instance", type=int, default=47)
+    a = ap.parse_args()
+    asyncio.run(main(a.seconds, a.instance))

@@ -89,6 +89,9 @@ RUN_BY: dict[str, tuple[str, ...]] = {
     "python bench/bench_gpi.py": (f"{BENCH}::test_bench_gpi_quick",),
     "python bench/bench_fuzz_link.py --count 1000000": ("tests/peers/test_fuzz_daemon.py::test_ten_thousand_fuzzed_datagrams_against_the_daemon",),
     "python bench/bench_logging.py": (f"{BENCH}::test_bench_logging_short",),
+    "python bench/bench_daemon.py": (f"{BENCH}::test_bench_daemon_short",),
+    "python bench/bench_telemetry.py": (f"{BENCH}::test_bench_telemetry_short",),
+    "python bench/bench_clock.py": (f"{BENCH}::test_bench_clock_short",),
 }
 
 

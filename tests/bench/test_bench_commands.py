@@ -138,3 +138,33 @@ def test_bench_gpi_quick() -> None:
     cost = re.search(rf"^µs per controller step \(plain Python, this machine\): GPI {NUM}  PID {NUM}$", out, re.M)
     assert cost, out
     _positive(float(cost.group(1)), float(cost.group(2)))
+
+
+def test_bench_daemon_short() -> None:
+    out = run_bench("bench/bench_daemon.py", "--speeds", "max", "--seconds", "2", "--items", "20", "--laps", "1",
+                    "--instance", "75")
+    rows = re.findall(rf"^  (hovering at {NUM} m|flying 4 waypoints): real-time factor {NUM} wall, {NUM} CPU "
+                      rf"\(over {NUM} s simulated\), {NUM} messages/wall s, {NUM} messages/simulated s$", out, re.M)
+    assert len(rows) == 2, out
+    for row in rows:
+        _positive(*map(float, row[2:]))
+        assert 50 < float(row[-1]) < 90  # the default streams, ~70 per simulated second at any speed
+    assert re.search(rf"^  20-item mission upload {NUM} s$", out, re.M), out
+    assert re.search(r"^  daemon: stopped at t=", out, re.M), out
+
+
+def test_bench_telemetry_short() -> None:
+    out = run_bench("bench/bench_telemetry.py", "--seconds", "5", "--instance", "76")
+    assert re.search(r"frames of both paths identical: True$", out, re.M), out
+    costs = re.findall(rf"^  (.+?):\s+{NUM} ms CPU per simulated s", out, re.M)
+    assert len(costs) == 4, out
+    _positive(*(float(c[1]) for c in costs))
+
+
+def test_bench_clock_short() -> None:
+    out = run_bench("bench/bench_clock.py", "--seconds", "3", "--instance", "77")
+    n = re.search(rf"^--speed 1, hovering, (\d+) ATTITUDE over {NUM} s", out, re.M)
+    assert n and 40 <= int(n.group(1)) <= 80, out  # 20 Hz for 3 s of the client's clock
+    dev = re.search(rf"p50 {NUM} ms, p99 {NUM} ms, max {NUM} ms$", out, re.M)
+    assert dev and 0 <= float(dev.group(1)) <= float(dev.group(2)) <= float(dev.group(3)), out
+    assert re.search(rf"^  drift: {NUM} ms per minute", out, re.M), out

@@ -122,8 +122,8 @@ def test_frames_are_joined_into_datagrams_under_the_size_limit_and_parse_whole()
 
     async def main():
         listener = _sock()
-        gcs_port, api_port = px4_ports(27)
-        ep = UdpEndpoint("127.0.0.1", [("gcs", gcs_port, (listener.getsockname(),)), ("api", api_port, ())])
+        # ports the system picks: no other test's (or a parallel run's) vehicle can hold them
+        ep = UdpEndpoint("127.0.0.1", [("gcs", 0, (listener.getsockname(),)), ("api", 0, ())])
         await ep.start()
         try:
             ep.send(frames)

@@ -5,12 +5,13 @@ loop (paced by ``runtime.clock.Pacer``) and a housekeeping loop (peer expiry, re
 factor, state saving). The simulation runs in chunks of simulated time; between chunks it
 awaits, so the sockets are served, and it processes at most a bounded number of queued
 datagrams per chunk, so a flood of traffic cannot stall the control loop either. At
-``--speed max`` each chunk is followed by a zero-length sleep.
+``--speed max`` each chunk is followed by a zero-length sleep, its only yield.
 
 Per chunk: drain datagrams → ``LinkCore.receive`` (and tell the endpoint what each datagram
 proved about its source: peer admission); step the simulator (the commander is the
 runtime's SetpointSource; its ``update`` and the telemetry view run as a 50 Hz observer);
-``LinkCore.tick`` → send to every peer.
+the streams, sampled in simulated time by an observer after it; at the chunk's end all that is
+queued and ``LinkCore.tick_services`` → every peer, frames joined (``UdpEndpoint.send``).
 
 The vehicle is built in ``runtime/wiring.py`` (simulator, stack, controllers, commander); the
 50 Hz observer and the telemetry view are ``runtime/observer.py``. This module is the loop,
@@ -52,6 +53,12 @@ log = logging.getLogger("quadsitl.daemon")
 DATAGRAMS_PER_CHUNK = 256
 NETWORK_BUDGET_S = 0.002  # wall time for datagrams at a chunk's start; the slack before a deadline is theirs too
 MAX_CATCH_UP_S = 0.5
+# --speed max: simulated time per chunk (the streams run inside it: this sets how often the sockets
+# are served; 0.1 s is under 1 ms of wall time at 150x); while a peer talks (a datagram served in
+# the last TALK_WINDOW_S of wall time), short chunks, so an upload's round trips stay quick.
+MAX_SPEED_CHUNK_US = 100_000
+MAX_SPEED_TALK_CHUNK_US = 20_000
+TALK_WINDOW_S = 0.05
 LATE_REPORT_S = 5.0  # a STATUSTEXT on missed deadlines at most this often (SYS_STATUS says it each second)
 
 
@@ -140,6 +147,8 @@ class Daemon:
         self._misses_told = 0
         self._late_told_s = -math.inf
         self._late_max_ms = 0.0  # largest lateness since the last STATUSTEXT about it
+        self._outbox: list[bytes] = []  # telemetry frames of the chunk under way
+        self._served_wall_s = -math.inf  # wall time a datagram was last served
         self.es.add_observer(OBSERVER_PERIOD_US, self.observer.observe)
         for w in self.warnings:
             log.warning("%s", w)
@@ -291,26 +300,13 @@ class Daemon:
                 log.warning("rerun close failed: %s", err)
 
     def _start_rerun(self) -> None:
-        try:
-            from quadsitl.log.rerun_log import RerunLogger, airframe_from, open_recording
-        except ImportError as exc:
-            log.warning("rerun logging unavailable: %s", exc)
-            return
         cfg = self.cfg
         try:
-            try:
-                af = airframe_from(self.model)
-            except Exception:  # noqa: BLE001
-                af = None
-            # The recording is opened by the logger: on its worker thread when live, since
-            # connecting to an absent viewer blocks for seconds and must not stall the loop.
-            self.rerun = RerunLogger(
-                lambda: open_recording(rrd_path=cfg.rrd, live=cfg.rerun_live, url=cfg.rerun_url),
-                airframe=af,
-                threaded=cfg.rerun_live,
-                max_latency_s=0.2 if cfg.rerun_live else 1.0,
-            )
-            self.rerun.attach(self.es, 20_000)
+            from quadsitl.log.rerun_log import daemon_logger
+
+            self.rerun = daemon_logger(self.model, self.es, rrd_path=cfg.rrd, live=cfg.rerun_live, url=cfg.rerun_url)
+        except ImportError as exc:
+            log.warning("rerun logging unavailable: %s", exc)
         except Exception as exc:  # noqa: BLE001 - logging must never stop the vehicle
             log.warning("rerun logging disabled: %s", exc)
             self.rerun = None
@@ -341,6 +337,7 @@ class Daemon:
         # for 40-75 ms, each a burst of missed deadlines (bench/bench_daemon.py at --speed 1).
         gc.collect()
         gc.freeze()
+        self.es.add_observer(OBSERVER_PERIOD_US, self._telemetry)  # streams in simulated time, after the view
         try:
             async with asyncio.TaskGroup() as tg:
                 sim = tg.create_task(self._sim_loop())
@@ -355,8 +352,12 @@ class Daemon:
     def _chunk_us(self) -> int:
         speed = self.cfg.speed
         if speed is None:
-            return 20_000
+            return MAX_SPEED_CHUNK_US
         return int(min(50_000, max(10_000, 10_000 * speed)) // 1000 * 1000)
+
+    def _telemetry(self, es) -> None:
+        """The streams due now, queued for the chunk's end (an observer of the simulation)."""
+        self._outbox += self.link.tick_streams(es.t_us)
 
     def _serve_network(self, t_us: int, budget_s: float = NETWORK_BUDGET_S) -> None:
         """Queued datagrams, for at most ``budget_s`` of wall time (a flood waits in the bounded
@@ -386,6 +387,8 @@ class Daemon:
                     level = link.last_admission
                     endpoint.heard(name, addr, len(data), level >= Admission.ADMIT, level is Admission.SIGNED)
                 out += replies
+        if served:
+            self._served_wall_s = stop_s - budget_s
         if self.verifier is not None and self.verifier.new_stream:
             self._persist_signing()  # a new stream is saved at once; the rest once a second
         self._send(out)
@@ -411,9 +414,11 @@ class Daemon:
                 await asyncio.sleep(0.002)
                 self._serve_network(t0)
             w0 = self.pacer.wall_s()
-            es.run_until(t0 + chunk)
+            talking = self.cfg.speed is None and w0 - self._served_wall_s < TALK_WINDOW_S
+            es.run_until(t0 + (MAX_SPEED_TALK_CHUNK_US if talking else chunk))
             self._busy_s += self.pacer.wall_s() - w0
-            self._send(self.link.tick(es.t_us))
+            out, self._outbox = self._outbox, []
+            self._send(out + self.link.tick_services(es.t_us))
             if self.observer.announce:
                 self._announce_params()
             self.chunks += 1

@@ -41,6 +41,7 @@ class _TimedAllocator:
     # Allocator is slotted, so its method cannot be wrapped in place.
     def __init__(self, inner, acc: dict, clock) -> None:
         self.allocate = _timed(inner.allocate, acc, "allocation", clock)
+        self.allocate_floats = _timed(inner.allocate_floats, acc, "allocation", clock)
 
 
 def breakdown(path: Path, seconds: float, controller: str | None, clock=time.perf_counter) -> None:
@@ -59,7 +60,8 @@ def breakdown(path: Path, seconds: float, controller: str | None, clock=time.per
     stack.estimator.estimate = _timed(stack.estimator.estimate, acc, "estimator: publish", clock)
     es.source.setpoint = _timed(es.source.setpoint, acc, "setpoint source (reference sample)", clock)
     ctrl = stack.controllers[flight.controller]
-    ctrl.step = _timed(ctrl.step, acc, f"controller step ({flight.controller})", clock)
+    name = "step_wrench" if hasattr(ctrl, "step_wrench") else "step"  # what the stack calls per tick
+    setattr(ctrl, name, _timed(getattr(ctrl, name), acc, f"controller step ({flight.controller})", clock))
     stack.allocator = _TimedAllocator(stack.allocator, acc, clock)
     t0 = clock()
     m = fly(flight)

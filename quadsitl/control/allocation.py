@@ -127,6 +127,10 @@ class Allocator:
         tx, ty, tz = wrench.torque_frd_n_m
         return self._fast(wrench.thrust_n, tx, ty, tz)
 
+    def allocate_floats(self, thrust_n: float, tx: float, ty: float, tz: float) -> tuple[float, ...]:
+        """:meth:`allocate` of the wrench given as floats (the flight stack's per-tick path)."""
+        return self._fast(thrust_n, tx, ty, tz)
+
     def allocate_general(self, thrust: float, tx: float, ty: float, tz: float) -> tuple[float, ...]:
         """``allocate`` for any rotor count, in loops over the rotor rows: the reference the
         generated ``_fast`` is tested against, and where it hands over when roll and pitch

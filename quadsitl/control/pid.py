@@ -32,7 +32,8 @@ A ``PathReference`` (TFL's reference) is flown by tracking its projection with f
 ``engage`` is bumpless: the vertical velocity integrator is set so the first step commands
 the collective thrust the vehicle already has (within the integrator limit).
 
-All of ``step`` is plain float arithmetic (see STYLE.md, hot loop).
+The arithmetic of ``step`` is ``pid_kernel.pid_step``: plain floats, one kernel, compiled at
+construction (``quadsitl.kernels``; ``QUADSITL_JIT=0`` flies the Python reference).
 """
 
 from __future__ import annotations
@@ -41,14 +42,18 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
+import numpy as np
+
 from mission.flat_reference import FlatReference
 from qsconfig import from_mapping
+from quadsitl.control import pid_kernel as K
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.pid_config import PidConfig
 from quadsitl.control.pid_path import PathTracker
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.kernels import compiled, jit_enabled
 
 __all__ = ["PidConfig", "PidController", "make"]
 
@@ -56,10 +61,6 @@ __all__ = ["PidConfig", "PidController", "make"]
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> PidController:
     """Build the baseline from the scenario's ``controller_profile:`` mapping (may be empty)."""
     return PidController(model, from_mapping(PidConfig, cfg, "controller_profile"), dt_s)
-
-
-def _lpf_alpha(cutoff_hz: float, dt_s: float) -> float:
-    return 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt_s)
 
 
 class PidController:
@@ -88,346 +89,137 @@ class PidController:
         self.dt_s = dt_s
         self._m = model.mass_kg
         self._g = model.gravity_m_s2
-        (self._i00, self._i01, self._i02), (self._i10, self._i11, self._i12), (
-            self._i20, self._i21, self._i22) = model.inertia_kg_m2
         tilt = model.max_tilt_rad if cfg.tilt_max_deg is None else math.radians(cfg.tilt_max_deg)
         self.tilt_max_rad = tilt
-        self._tan_tilt = math.tan(tilt)
         self.thrust_min_n = cfg.thrust_min_frac * model.max_total_thrust_n
         self.thrust_max_n = cfg.thrust_max_frac * model.max_total_thrust_n
         kp_rp = 0.5 * (cfg.att_p_roll + cfg.att_p_pitch)
-        self._att_p = (cfg.att_p_roll, cfg.att_p_pitch, kp_rp)
-        self._yaw_w = min(1.0, max(0.0, cfg.att_p_yaw / kp_rp))
-        self._arw_xy = 2.0 / cfg.vel_p_xy
-        # square-root controller: linear below e_lin = a / k², where both branches meet in
-        # value and slope
-        self._sqrt_lin_xy = cfg.brake_acc_xy_m_s2 / (cfg.pos_p_xy * cfg.pos_p_xy)
-        self._sqrt_lin_xy2 = self._sqrt_lin_xy * self._sqrt_lin_xy
-        self._sqrt_lin_z = cfg.brake_acc_z_m_s2 / (cfg.pos_p_z * cfg.pos_p_z)
+        sqrt_lin_xy = cfg.brake_acc_xy_m_s2 / (cfg.pos_p_xy * cfg.pos_p_xy)
         self._path = PathTracker(k_point=cfg.pos_p_xy, v_max=cfg.vel_max_xy_m_s,
                                  brake_acc_m_s2=cfg.brake_acc_xy_m_s2)
-        self._dt_lo, self._dt_hi = 0.25 * dt_s, 10.0 * dt_s
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = model.inertia_kg_m2
+        params = [0.0] * K.N_PARAM
+        for index, value in (
+            (K.KP_XY, cfg.pos_p_xy), (K.KP_Z, cfg.pos_p_z), (K.BRAKE_XY, cfg.brake_acc_xy_m_s2),
+            # square-root controller: linear below e_lin = a / k², where both branches meet
+            # in value and slope
+            (K.SQRT_LIN_XY, sqrt_lin_xy), (K.SQRT_LIN_XY2, sqrt_lin_xy * sqrt_lin_xy),
+            (K.BRAKE_Z, cfg.brake_acc_z_m_s2), (K.SQRT_LIN_Z, cfg.brake_acc_z_m_s2 / (cfg.pos_p_z * cfg.pos_p_z)),
+            (K.VMAX_XY, cfg.vel_max_xy_m_s), (K.VMAX_UP, cfg.vel_max_up_m_s), (K.VMAX_DOWN, cfg.vel_max_down_m_s),
+            (K.ACC_D_HZ, cfg.acc_d_cutoff_hz), (K.RATE_D_HZ, cfg.rate_d_cutoff_hz),
+            (K.KV_XY, cfg.vel_p_xy), (K.KV_Z, cfg.vel_p_z), (K.KD_XY, cfg.vel_d_xy), (K.KD_Z, cfg.vel_d_z),
+            (K.MASS, model.mass_kg), (K.G, model.gravity_m_s2), (K.IMAX_Z, cfg.vel_i_max_z_m_s2),
+            (K.BLEND_S, cfg.engage_blend_s), (K.TMAX, self.thrust_max_n), (K.TMIN, self.thrust_min_n),
+            (K.TAN_TILT, math.tan(tilt)), (K.ARW_XY, 2.0 / cfg.vel_p_xy), (K.EMAX, cfg.vel_i_err_max_m_s),
+            (K.BAND, cfg.vel_i_band_m), (K.KI_XY, cfg.vel_i_xy), (K.IMAX_XY, cfg.vel_i_max_xy_m_s2),
+            (K.KI_Z, cfg.vel_i_z), (K.ATT_R, cfg.att_p_roll), (K.ATT_P, cfg.att_p_pitch), (K.ATT_Y, kp_rp),
+            (K.YAW_W, min(1.0, max(0.0, cfg.att_p_yaw / kp_rp))),
+            (K.RMAX_RP, cfg.rate_max_rp_rad_s), (K.RMAX_YAW, cfg.rate_max_yaw_rad_s),
+            (K.KR_RP, cfg.rate_p_rp), (K.KR_YAW, cfg.rate_p_yaw), (K.KRD_RP, cfg.rate_d_rp),
+            (K.KRD_YAW, cfg.rate_d_yaw), (K.RIMAX_RP, cfg.rate_i_max_rp_rad_s2), (K.KRI_RP, cfg.rate_i_rp),
+            (K.RIMAX_YAW, cfg.rate_i_max_yaw_rad_s2), (K.KRI_YAW, cfg.rate_i_yaw),
+            (K.I00, i00), (K.I01, i01), (K.I02, i02), (K.I10, i10), (K.I11, i11), (K.I12, i12),
+            (K.I20, i20), (K.I21, i21), (K.I22, i22),
+            (K.DT, dt_s), (K.DT_LO, 0.25 * dt_s), (K.DT_HI, 10.0 * dt_s),
+        ):
+            params[index] = float(value)
+        state = [0.0] * K.N_STATE
         # Per-step factors that depend only on a time step, recomputed when it changes (the
-        # steps are nearly always nominal): derivative low-pass alphas, the engage fade.
-        self._alpha_dte = -1.0
-        self._alpha_acc = self._alpha_rate = 0.0
-        self._fade_dt = -1.0
-        self._fade_k = 1.0
-        self._yaw_sp = math.nan  # yaw of the cached (−sin, cos) pair
-        self._yaw_c = (0.0, 1.0)
+        # steps are nearly always nominal): derivative low-pass alphas, the engage fade; and
+        # the yaw of the cached (−sin, cos) pair.
+        state[K.ALPHA_DTE] = state[K.FADE_DT] = -1.0
+        state[K.FADE_K] = 1.0
+        state[K.YAW_SP] = math.nan
+        state[K.YAW_CY] = 1.0
         self._engaged = False
-        self._engage_pending = False
-        self._engage_thrust = 0.0
+        if jit_enabled():
+            # Arrays for the compiled kernel, warmed (compiled or loaded from the cache) now
+            # on a copy of the state, flying level at the hover thrust.
+            self._s, self._p = np.array(state), np.array(params)
+            warm = self._s.copy()
+            warm[K.ENGAGE_PENDING], warm[K.ENGAGE_THRUST] = 1.0, self._m * self._g
+            self._kernel = compiled(K.pid_step, warm, self._p, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                    1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, True, 0.0, 0.0, 0.0,
+                                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        else:
+            self._s, self._p = state, params  # lists: faster to index from Python
+            self._kernel = K.pid_step
         self._reset_state()
 
     def _reset_state(self) -> None:
-        self._ivx = self._ivy = self._ivz = 0.0  # velocity integrators [m/s²]
-        self._bump_z = 0.0  # engage transfer term [m/s²], fades out
-        self._irx = self._iry = self._irz = 0.0  # rate integrators [rad/s²]
-        self._t_prev: int | None = None
-        self._v_prev = (0.0, 0.0, 0.0)
-        self._acc_f = (0.0, 0.0, 0.0)  # low-passed measured acceleration
-        self._w_prev = (0.0, 0.0, 0.0)
-        self._wdot_f = (0.0, 0.0, 0.0)  # low-passed measured angular acceleration
-        self._te_prev: int | None = None  # t_us of the last estimate differentiated
+        s = self._s
+        # velocity [m/s²] and rate [rad/s²] integrators, the engage transfer term (fades
+        # out), the filters and their last samples
+        for i in (K.IVX, K.IVY, K.IVZ, K.BUMP_Z, K.IRX, K.IRY, K.IRZ, K.VPX, K.VPY, K.VPZ, K.AFX, K.AFY,
+                  K.AFZ, K.WPX, K.WPY, K.WPZ, K.DWX, K.DWY, K.DWZ, K.ENGAGE_PENDING):
+            s[i] = 0.0
+        s[K.T_PREV] = s[K.TE_PREV] = math.nan  # no previous step, no estimate differentiated
 
     # ------------------------------------------------------------------ engage
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         """Bumpless start: the first step reproduces ``thrust_n`` (within the integrator limit)."""
         self._reset_state()
         self._path.reset()
-        self._t_prev = None
-        self._v_prev = est.vel_ned_m_s
-        self._w_prev = est.rate_frd_rad_s
-        self._te_prev = est.t_us
+        s = self._s
+        s[K.VPX], s[K.VPY], s[K.VPZ] = est.vel_ned_m_s
+        s[K.WPX], s[K.WPY], s[K.WPZ] = est.rate_frd_rad_s
+        s[K.TE_PREV] = est.t_us
         self._engaged = True
-        self._engage_thrust = max(0.0, min(float(thrust_n), self.thrust_max_n)) if math.isfinite(thrust_n) else 0.0
-        self._engage_pending = True
+        s[K.ENGAGE_THRUST] = max(0.0, min(float(thrust_n), self.thrust_max_n)) if math.isfinite(thrust_n) else 0.0
+        s[K.ENGAGE_PENDING] = 1.0
 
     # ------------------------------------------------------------------ step
     def step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
-        cfg = self.cfg
+        self.step_wrench(t_us, est, ref)
+        return self.last_output()
+
+    def step_wrench(self, t_us: int, est: StateEstimate, ref: FlatReference) -> tuple[float, float, float, float]:
+        """:meth:`step` without building its message: ``(thrust, τx, τy, τz)`` as floats (the
+        flight stack's per-tick path); :meth:`last_output` builds the message when read."""
         if not self._engaged:
             self.engage(t_us, est, self._m * self._g)
         if type(ref) is not FlatReference:
             # A PathReference (what TFL flies): track its projected point (see pid_path).
             ref = self._path.flat(t_us, est.pos_ned_m, est.vel_ned_m_s, ref)
-        # dt from the timestamps, clamped to a sane range around the nominal period
-        tp = self._t_prev
-        dt = self.dt_s if tp is None else (t_us - tp) * 1e-6
-        if dt < self._dt_lo:
-            dt = self._dt_lo
-        elif dt > self._dt_hi:
-            dt = self._dt_hi
-        self._t_prev = t_us
-
         px, py, pz = est.pos_ned_m
         vx, vy, vz = est.vel_ned_m_s
+        w, x, y, z = est.q_ned_frd
+        ox, oy, oz = est.rate_frd_rad_s
         rpx, rpy, rpz = ref.pos_ned_m
         rvx, rvy, rvz = ref.vel_ned_m_s
         rax, ray, raz = ref.acc_ned_m_s2
+        out = self._kernel(self._s, self._p, t_us, px, py, pz, vx, vy, vz, w, x, y, z, ox, oy, oz,
+                           est.t_us, est.position_valid, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz,
+                           ref.yaw_rad, ref.yaw_rate_rad_s, ref.yaw_acc_rad_s2)
+        self._last = (out, ref)
+        return out[0], out[1], out[2], out[3]
 
-        # ---- 1. position P → velocity setpoint (with feed-forward), limited
-        kp, kpz = cfg.pos_p_xy, cfg.pos_p_z
-        epx, epy, epz = rpx - px, rpy - py, rpz - pz
-        en2 = epx * epx + epy * epy
-        if en2 > self._sqrt_lin_xy2:
-            en = math.sqrt(en2)
-            s = math.sqrt(2.0 * cfg.brake_acc_xy_m_s2 * (en - 0.5 * self._sqrt_lin_xy)) / en
-        else:
-            s = kp
-        vsx = s * epx + rvx
-        vsy = s * epy + rvy
-        if epz > self._sqrt_lin_z or epz < -self._sqrt_lin_z:
-            ez_abs = abs(epz)
-            s = math.sqrt(2.0 * cfg.brake_acc_z_m_s2 * (ez_abs - 0.5 * self._sqrt_lin_z)) / ez_abs
-        else:
-            s = kpz
-        vsz = s * epz + rvz
-        vmax = cfg.vel_max_xy_m_s
-        n2 = vsx * vsx + vsy * vsy
-        if n2 > vmax * vmax:
-            s = vmax / math.sqrt(n2)
-            vsx *= s
-            vsy *= s
-        if vsz < -cfg.vel_max_up_m_s:
-            vsz = -cfg.vel_max_up_m_s
-        elif vsz > cfg.vel_max_down_m_s:
-            vsz = cfg.vel_max_down_m_s
-
-        # ---- 2. velocity PID → acceleration setpoint
-        # Derivatives on measurement, over the estimate's own time step: the estimator may run
-        # slower than the controller, and a repeated estimate is no new information.
-        te_prev = self._te_prev
-        te = est.t_us
-        fax, fay, faz = self._acc_f
-        fresh = te_prev is None or te > te_prev
-        if fresh:
-            dte = dt if te_prev is None else (te - te_prev) * 1e-6
-            self._te_prev = te
-            lvx, lvy, lvz = self._v_prev
-            self._v_prev = est.vel_ned_m_s
-            if dte != self._alpha_dte:
-                self._alpha_dte = dte
-                self._alpha_acc = _lpf_alpha(cfg.acc_d_cutoff_hz, dte)
-                self._alpha_rate = _lpf_alpha(cfg.rate_d_cutoff_hz, dte)
-            a = self._alpha_acc
-            inv_dte = 1.0 / dte
-            fax += a * ((vx - lvx) * inv_dte - fax)
-            fay += a * ((vy - lvy) * inv_dte - fay)
-            faz += a * ((vz - lvz) * inv_dte - faz)
-            self._acc_f = (fax, fay, faz)
-        evx, evy, evz = vsx - vx, vsy - vy, vsz - vz
-        kvp, kvpz = cfg.vel_p_xy, cfg.vel_p_z
-        asx = kvp * evx + self._ivx - cfg.vel_d_xy * fax + rax
-        asy = kvp * evy + self._ivy - cfg.vel_d_xy * fay + ray
-        asz = kvpz * evz - cfg.vel_d_z * faz + raz
-        no_fix = not est.position_valid
-        if no_fix:
-            # No position fix for the estimator's timeout: the dead-reckoned horizontal state
-            # drifts, so hold level (PX4's fallback to altitude mode); z stays on the baro.
-            asx = asy = 0.0
-        m, g = self._m, self._g
-        if self._engage_pending:
-            # Bumpless: the first vertical force −T cos(tilt) = m (a_z − g) must be the
-            # current one. The integrator takes the steady part (current thrust vs. weight,
-            # as a thrust-model error would); the rest — what cancels the P term of a large
-            # error at engage — goes into a term that fades out over engage_blend_s.
-            self._engage_pending = False
-            w, x, y, z = est.q_ned_frd
-            c22 = 1.0 - 2.0 * (x * x + y * y)
-            target = g - self._engage_thrust * max(c22, 0.1) / m
-            lim = cfg.vel_i_max_z_m_s2
-            iz = target - raz
-            if abs(iz) > 0.3 * g:
-                # Idle rotors on the ground (or a spool-up): the current thrust says nothing
-                # about the model's error; leave the integrator empty.
-                iz = 0.0
-            self._ivz = lim if iz > lim else -lim if iz < -lim else iz
-            self._bump_z = target - asz - self._ivz
-        else:
-            if dt != self._fade_dt:
-                self._fade_dt = dt
-                self._fade_k = math.exp(-dt / cfg.engage_blend_s)
-            self._bump_z *= self._fade_k
-        asz += self._ivz + self._bump_z
-
-        # ---- 3. thrust vector with vertical priority, tilt and thrust limits
-        fz = m * (asz - g)  # NED: negative is up
-        tmax, tmin = self.thrust_max_n, self.thrust_min_n
-        sat_z = 0
-        if fz < -tmax:
-            fz, sat_z = -tmax, -1  # wants more upward thrust than available
-        elif fz > -tmin:
-            fz, sat_z = -tmin, 1
-        fx, fy = m * asx, m * asy
-        fxy2 = fx * fx + fy * fy
-        lim_xy = -fz * self._tan_tilt
-        rem2 = tmax * tmax - fz * fz
-        if rem2 < lim_xy * lim_xy:
-            lim_xy = math.sqrt(rem2) if rem2 > 0.0 else 0.0
-        sat_xy = fxy2 > lim_xy * lim_xy
-        if sat_xy:
-            s = lim_xy / math.sqrt(fxy2)
-            fx *= s
-            fy *= s
-        # anti-windup: horizontal tracking ARW, vertical conditional integration
-        if sat_xy:
-            ex_aw = evx - self._arw_xy * (asx - fx / m)
-            ey_aw = evy - self._arw_xy * (asy - fy / m)
-        else:
-            ex_aw, ey_aw = evx, evy
-        emax = cfg.vel_i_err_max_m_s
-        ex_aw = emax if ex_aw > emax else -emax if ex_aw < -emax else ex_aw
-        ey_aw = emax if ey_aw > emax else -emax if ey_aw < -emax else ey_aw
-        # Integrate only what pushes toward the position reference: while braking into a
-        # setpoint the velocity error opposes the position error and is a transient, not a
-        # disturbance (a steady disturbance gives both the same sign).
-        if ex_aw * epx < 0.0:
-            ex_aw = 0.0
-        if ey_aw * epy < 0.0:
-            ey_aw = 0.0
-        band2 = cfg.vel_i_band_m * cfg.vel_i_band_m
-        if en2 > band2 or no_fix:
-            ex_aw = ey_aw = 0.0
-        ki, lim = cfg.vel_i_xy * dt, cfg.vel_i_max_xy_m_s2
-        ivx = self._ivx + ki * ex_aw
-        ivy = self._ivy + ki * ey_aw
-        self._ivx = lim if ivx > lim else -lim if ivx < -lim else ivx
-        self._ivy = lim if ivy > lim else -lim if ivy < -lim else ivy
-        if not ((sat_z < 0 and evz < 0.0) or (sat_z > 0 and evz > 0.0)):
-            lim = cfg.vel_i_max_z_m_s2
-            ez_i = emax if evz > emax else -emax if evz < -emax else evz
-            if ez_i * epz < 0.0 or epz * epz > band2:
-                ez_i = 0.0
-            ivz = self._ivz + cfg.vel_i_z * dt * ez_i
-            self._ivz = lim if ivz > lim else -lim if ivz < -lim else ivz
-        thrust = math.sqrt(fx * fx + fy * fy + fz * fz)
-        inv = 1.0 / thrust
-        bzx, bzy, bzz = -fx * inv, -fy * inv, -fz * inv  # desired body z (down) in NED
-
-        # ---- 4. attitude: desired attitude from body z and yaw, PX4 reduced-attitude P
-        yaw_sp = ref.yaw_rad
-        if yaw_sp != self._yaw_sp:
-            self._yaw_sp = yaw_sp
-            self._yaw_c = (-math.sin(yaw_sp), math.cos(yaw_sp))
-        qd = _bodyz_yaw_to_quat(bzx, bzy, bzz, self._yaw_c)
-        w, x, y, z = est.q_ned_frd
-        # current body z in NED (third column of R)
-        ezx = 2.0 * (x * z + w * y)
-        ezy = 2.0 * (y * z - w * x)
-        ezz = 1.0 - 2.0 * (x * x + y * y)
-        # shortest rotation taking e_z to e_z,d (world frame)
-        dot = ezx * bzx + ezy * bzy + ezz * bzz
-        cx = ezy * bzz - ezz * bzy
-        cy = ezz * bzx - ezx * bzz
-        cz = ezx * bzy - ezy * bzx
-        if dot > -0.999:
-            rw = 1.0 + dot
-            n = 1.0 / math.sqrt(rw * rw + cx * cx + cy * cy + cz * cz)
-            rw, rx_, ry_, rz_ = rw * n, cx * n, cy * n, cz * n
-            # reduced setpoint: q_red = q_rot ⊗ q
-            qrw = rw * w - rx_ * x - ry_ * y - rz_ * z
-            qrx = rw * x + rx_ * w + ry_ * z - rz_ * y
-            qry = rw * y - rx_ * z + ry_ * w + rz_ * x
-            qrz = rw * z + rx_ * y - ry_ * x + rz_ * w
-            # q_mix = q_red⁻¹ ⊗ q_d : a rotation about body z
-            dw, dx, dy, dz = qd
-            mw = qrw * dw + qrx * dx + qry * dy + qrz * dz
-            mz = qrw * dz - qrz * dw - qrx * dy + qry * dx
-            if mw < 0.0:
-                mw, mz = -mw, -mz
-            mw = 1.0 if mw > 1.0 else mw
-            mz = 1.0 if mz > 1.0 else -1.0 if mz < -1.0 else mz
-            yw = self._yaw_w
-            c = math.cos(yw * math.acos(mw))
-            s = math.sin(yw * math.asin(mz))
-            # q_d ← q_red ⊗ (c, 0, 0, s)
-            dw = qrw * c - qrz * s
-            dx = qrx * c + qry * s
-            dy = qry * c - qrx * s
-            dz = qrz * c + qrw * s
-        else:
-            dw, dx, dy, dz = qd  # ~180° away: PX4 falls back to the full attitude
-        # attitude error in body: q_e = q⁻¹ ⊗ q_d, e = 2 sign(w) vec
-        ew = w * dw + x * dx + y * dy + z * dz
-        ex = w * dx - x * dw - y * dz + z * dy
-        ey = w * dy + x * dz - y * dw - z * dx
-        ez = w * dz - x * dy + y * dx - z * dw
-        k2 = 2.0 if ew >= 0.0 else -2.0
-        pr, pp, pyw = self._att_p
-        wsx = pr * k2 * ex
-        wsy = pp * k2 * ey
-        wsz = pyw * k2 * ez
-        # yaw-rate feed-forward: world z rate seen in the body (third row of R)
-        yr = ref.yaw_rate_rad_s
-        if yr != 0.0:
-            wsx += 2.0 * (x * z - w * y) * yr
-            wsy += 2.0 * (y * z + w * x) * yr
-            wsz += (1.0 - 2.0 * (x * x + y * y)) * yr
-        rmax, ymax = cfg.rate_max_rp_rad_s, cfg.rate_max_yaw_rad_s
-        wsx = rmax if wsx > rmax else -rmax if wsx < -rmax else wsx
-        wsy = rmax if wsy > rmax else -rmax if wsy < -rmax else wsy
-        wsz = ymax if wsz > ymax else -ymax if wsz < -ymax else wsz
-
-        # ---- 5. rate PID → angular acceleration → torque
-        ox, oy, oz = est.rate_frd_rad_s
-        dwx, dwy, dwz = self._wdot_f
-        if fresh:
-            lwx, lwy, lwz = self._w_prev
-            self._w_prev = est.rate_frd_rad_s
-            a = self._alpha_rate
-            dwx += a * ((ox - lwx) * inv_dte - dwx)
-            dwy += a * ((oy - lwy) * inv_dte - dwy)
-            dwz += a * ((oz - lwz) * inv_dte - dwz)
-            self._wdot_f = (dwx, dwy, dwz)
-        erx, ery, erz = wsx - ox, wsy - oy, wsz - oz
-        krp, kry = cfg.rate_p_rp, cfg.rate_p_yaw
-        alx = krp * erx + self._irx - cfg.rate_d_rp * dwx
-        aly = krp * ery + self._iry - cfg.rate_d_rp * dwy
-        alz = kry * erz + self._irz - cfg.rate_d_yaw * dwz + ref.yaw_acc_rad_s2
-        lim = cfg.rate_i_max_rp_rad_s2
-        k = cfg.rate_i_rp * dt
-        irx = self._irx + k * erx
-        iry = self._iry + k * ery
-        self._irx = lim if irx > lim else -lim if irx < -lim else irx
-        self._iry = lim if iry > lim else -lim if iry < -lim else iry
-        lim = cfg.rate_i_max_yaw_rad_s2
-        irz = self._irz + cfg.rate_i_yaw * dt * erz
-        self._irz = lim if irz > lim else -lim if irz < -lim else irz
-        # τ = I α + ω × I ω
-        i00, i01, i02 = self._i00, self._i01, self._i02
-        i10, i11, i12 = self._i10, self._i11, self._i12
-        i20, i21, i22 = self._i20, self._i21, self._i22
-        hx = i00 * ox + i01 * oy + i02 * oz
-        hy = i10 * ox + i11 * oy + i12 * oz
-        hz = i20 * ox + i21 * oy + i22 * oz
-        tqx = i00 * alx + i01 * aly + i02 * alz + (oy * hz - oz * hy)
-        tqy = i10 * alx + i11 * aly + i12 * alz + (oz * hx - ox * hz)
-        tqz = i20 * alx + i21 * aly + i22 * alz + (ox * hy - oy * hx)
-
+    def last_output(self) -> ControlOutput:
+        """The last step's wrench, status, target and logged signals, as a message."""
+        (thrust, tqx, tqy, tqz, vsx, vsy, vsz, acx, acy, tilt, status), ref = self._last
         wrench = WrenchCommand(thrust_n=thrust, torque_frd_n_m=(tqx, tqy, tqz))
         signals = (("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy), ("vel_sp_d_m_s", vsz),
-                   ("acc_sp_n_m_s2", fx / m), ("acc_sp_e_m_s2", fy / m),
-                   ("tilt_sp_rad", math.acos(bzz if bzz < 1.0 else 1.0)))
-        if no_fix:
+                   ("acc_sp_n_m_s2", acx), ("acc_sp_e_m_s2", acy), ("tilt_sp_rad", tilt))
+        if status == K.OK:
+            return ControlOutput(wrench=wrench, target=ref, signals=signals)
+        if status == K.NO_FIX:
             return ControlOutput(wrench=wrench, status=ControlStatus.DEGRADED,
                                  reason="no position fix: holding level, altitude on the baro",
                                  target=ref, signals=signals)
-        if sat_z or sat_xy:
-            reason = "thrust limit" if sat_z else "tilt/thrust limit on horizontal acceleration"
-            return ControlOutput(wrench=wrench, status=ControlStatus.SATURATED, reason=reason,
-                                 target=ref, signals=signals)
-        return ControlOutput(wrench=wrench, target=ref, signals=signals)
+        reason = "thrust limit" if status == K.THRUST_LIMIT else "tilt/thrust limit on horizontal acceleration"
+        return ControlOutput(wrench=wrench, status=ControlStatus.SATURATED, reason=reason,
+                             target=ref, signals=signals)
 
     # ------------------------------------------------------------------ introspection
     @property
     def velocity_integrator_m_s2(self) -> tuple[float, float, float]:
-        return (self._ivx, self._ivy, self._ivz)
+        s = self._s
+        return (float(s[K.IVX]), float(s[K.IVY]), float(s[K.IVZ]))
 
     @property
     def rate_integrator_rad_s2(self) -> tuple[float, float, float]:
-        return (self._irx, self._iry, self._irz)
+        s = self._s
+        return (float(s[K.IRX]), float(s[K.IRY]), float(s[K.IRZ]))
 
 
 def _roll_pitch_authority(model: VehicleModel) -> float:
@@ -442,42 +234,3 @@ def _roll_pitch_authority(model: VehicleModel) -> float:
         best = min(best, abs(w.torque_frd_n_m[axis]) / model.inertia_kg_m2[axis][axis])
     return best
 
-
-def _bodyz_yaw_to_quat(bzx: float, bzy: float, bzz: float,
-                       yaw_y: tuple[float, float]) -> tuple[float, float, float, float]:
-    """Attitude whose body z is ``bz`` (unit, NED) and whose heading is ``yaw`` (PX4 bodyzToAttitude).
-
-    ``yaw_y`` is ``(−sin yaw, cos yaw)``: the yaw direction's y axis, which the body y is
-    kept closest to (in the plane orthogonal to bz).
-    """
-    ycx, ycy = yaw_y
-    # body x = y_C × body_z
-    bxx = ycy * bzz
-    bxy = -ycx * bzz
-    bxz = ycx * bzy - ycy * bzx
-    if bzz < 0.0:  # upside down: keep the heading meaningful
-        bxx, bxy, bxz = -bxx, -bxy, -bxz
-    n2 = bxx * bxx + bxy * bxy + bxz * bxz
-    if n2 < 1e-12:  # body z horizontal: any x orthogonal to it
-        bxx, bxy, bxz = 0.0, 0.0, 1.0
-    else:
-        n = 1.0 / math.sqrt(n2)
-        bxx, bxy, bxz = bxx * n, bxy * n, bxz * n
-    # body y = body z × body x
-    byx = bzy * bxz - bzz * bxy
-    byy = bzz * bxx - bzx * bxz
-    byz = bzx * bxy - bzy * bxx
-    # R columns (bx, by, bz) → quaternion (Shepperd)
-    r00, r11, r22 = bxx, byy, bzz
-    tr = r00 + r11 + r22
-    if tr > 0.0:
-        s = 0.5 / math.sqrt(tr + 1.0)
-        return (0.25 / s, (byz - bzy) * s, (bzx - bxz) * s, (bxy - byx) * s)
-    if r00 > r11 and r00 > r22:
-        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
-        return ((byz - bzy) / s, 0.25 * s, (byx + bxy) / s, (bzx + bxz) / s)
-    if r11 > r22:
-        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
-        return ((bzx - bxz) / s, (byx + bxy) / s, 0.25 * s, (bzy + byz) / s)
-    s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
-    return ((bxy - byx) / s, (bzx + bxz) / s, (bzy + byz) / s, 0.25 * s)

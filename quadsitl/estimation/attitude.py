@@ -16,18 +16,27 @@ magnitude (an acceleration the estimate does not know about). Heading comes from
 ``heading_rad`` as a rotation about world down (so it never disturbs the tilt), applied by
 :meth:`correct_heading` at the magnetometer's rate.
 
-Plain floats throughout: :meth:`update` runs once per IMU sample (1 kHz).
+The update itself, once per IMU batch, is written out (with the estimator's propagation it
+belongs to) in ``propagation.propagate``, the compiled kernel's reference; this class holds
+the alignment, the heading correction and the state, in entries of the estimator's state
+vector (``propagation.W`` … ``BZ``).
 """
 
 from __future__ import annotations
 
 import math
 
+from quadsitl.estimation.propagation import BX, BY, BZ, N_STATE, W, X, Y, Z, vector_field
+
 
 class MahonyFilter:
-    __slots__ = ("w", "x", "y", "z", "bx", "by", "bz", "bias_max", "g", "acc_gate")
+    __slots__ = ("_s", "bias_max", "g", "acc_gate")
+    w, x, y, z = vector_field(W), vector_field(X), vector_field(Y), vector_field(Z)
+    bx, by, bz = vector_field(BX), vector_field(BY), vector_field(BZ)
 
-    def __init__(self, *, gravity_m_s2: float, acc_gate_m_s2: float, bias_max_rad_s: float) -> None:
+    def __init__(self, state=None, *, gravity_m_s2: float, acc_gate_m_s2: float, bias_max_rad_s: float) -> None:
+        """``state``: the estimator's state vector (this filter's own when None)."""
+        self._s = [0.0] * N_STATE if state is None else state
         self.w, self.x, self.y, self.z = 1.0, 0.0, 0.0, 0.0
         self.bx = self.by = self.bz = 0.0
         self.bias_max = bias_max_rad_s
@@ -52,58 +61,6 @@ class MahonyFilter:
         self.x = sr * cp * cy - cr * sp * sy
         self.y = cr * sp * cy + sr * cp * sy
         self.z = cr * cp * sy - sr * sp * cy
-
-    # ------------------------------------------------------------------ per IMU sample
-    def update(
-        self,
-        gx: float, gy: float, gz: float,
-        ax: float, ay: float, az: float,
-        rn: float, re: float, rd: float,
-        dt_s: float, kp: float, ki: float,
-    ) -> tuple[float, float, float]:
-        """Integrate one gyro/accelerometer sample; return the bias-corrected body rate.
-
-        ``(rn, re, rd)`` is the specific force expected in NED: ``a_kin − g`` with ``a_kin`` the
-        kinematic acceleration (0 in hover, or an estimate from the position filter, as in
-        PX4's attitude_estimator_q), so sustained accelerations do not tilt the estimate.
-        """
-        w, x, y, z = self.w, self.x, self.y, self.z
-        ex = ey = ez = 0.0
-        fn = math.sqrt(ax * ax + ay * ay + az * az)
-        refn = math.sqrt(rn * rn + re * re + rd * rd)
-        if fn > 1e-3 and refn > 1e-3:
-            dev = abs(fn - refn)
-            gate = self.acc_gate
-            if dev < gate:
-                weight = (1.0 - dev / gate) / (fn * refn)
-                # predicted specific force in body: R^T r (rotate by q*)
-                tx = 2.0 * (-y * rd + z * re)
-                ty = 2.0 * (-z * rn + x * rd)
-                tz = 2.0 * (-x * re + y * rn)
-                ux = rn + w * tx + (-y * tz + z * ty)
-                uy = re + w * ty + (-z * tx + x * tz)
-                uz = rd + w * tz + (-x * ty + y * tx)
-                ex = (ay * uz - az * uy) * weight
-                ey = (az * ux - ax * uz) * weight
-                ez = (ax * uy - ay * ux) * weight
-        if ki > 0.0:
-            self._integrate_bias(ex, ey, ez, ki * dt_s)
-        rx = gx - self.bx
-        ry = gy - self.by
-        rz = gz - self.bz
-        ox = rx + kp * ex
-        oy = ry + kp * ey
-        oz = rz + kp * ez
-        h = 0.5 * dt_s
-        # q ⊗ (0, ω) · dt/2, first order, then renormalise (error ~θ³/12 per step, θ = |ω| dt:
-        # 5e-9 rad at 1 rad/s over the 4 ms the estimator propagates)
-        nw = w + h * (-x * ox - y * oy - z * oz)
-        nx = x + h * (w * ox + y * oz - z * oy)
-        ny = y + h * (w * oy - x * oz + z * ox)
-        nz = z + h * (w * oz + x * oy - y * ox)
-        inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-        self.w, self.x, self.y, self.z = nw * inv, nx * inv, ny * inv, nz * inv
-        return rx, ry, rz
 
     def _integrate_bias(self, ex: float, ey: float, ez: float, k: float) -> None:
         lim = self.bias_max

@@ -28,20 +28,26 @@ every sample (the reference the tests compare the batched filter with).
 
 Non-finite samples are refused and counted; dropouts only make the estimate coast (and
 ``position_valid``/``attitude_valid`` turn false after their timeouts); nothing turns NaN.
-Hot path (``on_imu``, ``estimate``) in plain floats.
+Hot path (``on_imu``, ``estimate``) in plain floats; the propagation and the extrapolation of
+the estimate are the kernels of ``propagation.py``, compiled at construction
+(``quadsitl.kernels``), on one state vector the attitude and position filters share.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import Vec3
+from quadsitl.estimation import propagation as P
 from quadsitl.estimation.attitude import MahonyFilter
 from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.history import StateHistory
 from quadsitl.estimation.position_kf import PositionKf
+from quadsitl.kernels import compiled, jit_enabled
 
 __all__ = ["Estimator", "EstimatorConfig"]
 
@@ -58,11 +64,23 @@ class Estimator:
         initial_yaw_rad: float = 0.0,
     ) -> None:
         self.cfg = cfg
-        self._g = cfg.gravity_m_s2
-        self.att = MahonyFilter(gravity_m_s2=cfg.gravity_m_s2, acc_gate_m_s2=cfg.acc_gate_m_s2,
+        self._g = g = cfg.gravity_m_s2
+        # The state the kernels propagate (attitude, position means, what is carried between
+        # propagations): a float64 array for the compiled kernels, a list for the Python ones.
+        jit = jit_enabled()
+        self._s = state = np.zeros(P.N_STATE) if jit else [0.0] * P.N_STATE
+        consts = [0.0] * P.N_CONST
+        for i, v in ((P.G, g), (P.ACC_GATE, cfg.acc_gate_m_s2), (P.BIAS_MAX, cfg.gyro_bias_max_rad_s),
+                     (P.KP, cfg.att_kp), (P.KI, cfg.att_ki), (P.KP_ALIGN, cfg.att_kp * cfg.align_gain),
+                     (P.ACC_LPF, 1.0 / cfg.acc_kin_tau_s),
+                     # at rest: |f| within 5 % of g (and a small rate)
+                     (P.REST_LO2, (0.95 * g) ** 2), (P.REST_HI2, (1.05 * g) ** 2)):
+            consts[i] = float(v)
+        self._c = np.array(consts) if jit else consts
+        self.att = MahonyFilter(state, gravity_m_s2=cfg.gravity_m_s2, acc_gate_m_s2=cfg.acc_gate_m_s2,
                                 bias_max_rad_s=cfg.gyro_bias_max_rad_s)
         self.att.align((0.0, 0.0, -cfg.gravity_m_s2), initial_yaw_rad)
-        self.kf = PositionKf(initial_pos_ned_m, pos_std_m=cfg.init_pos_std_m,
+        self.kf = PositionKf(initial_pos_ned_m, state, pos_std_m=cfg.init_pos_std_m,
                              vel_std_m_s=cfg.init_vel_std_m_s, bias_std_m_s2=cfg.init_bias_std_m_s2,
                              accel_noise=cfg.accel_noise_m_s2, bias_noise=cfg.accel_bias_noise,
                              bias_max_m_s2=cfg.accel_bias_max_m_s2)
@@ -72,7 +90,6 @@ class Estimator:
         self._dt_max_us = int(cfg.imu_dt_max_s * 1e6)
         self._align_us = int(cfg.align_s * 1e6)
         self._pos_timeout_us = int(cfg.position_timeout_s * 1e6)
-        self._acc_lpf_per_s = 1.0 / cfg.acc_kin_tau_s
         # IMU bookkeeping
         self._t_imu: int | None = None  # the filter's time: the newest sample propagated
         self._t_in: int | None = None  # the newest sample accepted (maybe not yet propagated)
@@ -84,10 +101,6 @@ class Estimator:
         self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._t_first_imu = 0
         self._n_imu = 0
-        self._rate: Vec3 = (0.0, 0.0, 0.0)
-        self._acc_ned: Vec3 = (0.0, 0.0, 0.0)  # last R f + g (bias not removed)
-        self._acc_kin: Vec3 = (0.0, 0.0, 0.0)  # low-passed d/dt of the filter velocity
-        self._v_last: Vec3 = (0.0, 0.0, 0.0)
         self._t_cov: int | None = None  # time the covariances were last propagated to
         # The propagated states and the corrections since: for delayed measurements
         self.history = StateHistory(cfg.history_s, self._dt_max_us)
@@ -102,6 +115,15 @@ class Estimator:
         self.n_refused = 0  # non-finite or malformed samples
         self.n_gated = 0  # innovations beyond the gate
         self.n_resets = 0
+        # The kernels, compiled (or loaded from numba's cache) now, warmed on a copy.
+        if jit:
+            warm = state.copy()
+            warm[P.W] = 1.0
+            self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,
+                                              0.004, 4, 0.0, 0.0, 0.0, True, False)
+            self._extrapolate = compiled(P.extrapolate, warm, 0.001)
+        else:
+            self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
 
     # ================================================================= IMU (hot path)
     def on_imu(self, s: ImuSample) -> None:
@@ -144,99 +166,39 @@ class Estimator:
             self._propagate()
 
     def _propagate(self) -> None:
-        """Propagate attitude and position over the accumulated IMU interval (if any)."""
+        """Propagate attitude and position over the accumulated IMU interval (if any).
+
+        The arithmetic is ``propagation.propagate``. What it relies on: the mean specific
+        force belongs to the body frame at the interval's centroid, c before its end
+        (c = (T − h)/2, h the raw sample spacing: n counts an integrating IMU's raw samples;
+        0 for a single one). A world-fixed vector seen from the body turns as −ω × f, so the
+        mean is carried to the frame each consumer pairs it with — the attitude one sample
+        after the interval's start for the Mahony correction (as per-sample propagation pairs
+        them), the end attitude for the rotation to NED. The Mahony reference is a_kin − g,
+        with a_kin from the position filter while it is anchored by fixes (else plain
+        gravity). Aligning at rest: fast proportional correction, no bias integration (a
+        large initial error would wind the bias up); once moving (a take-off inside the
+        alignment window), the boosted gain would lock onto a wrong reference. The history
+        then gets the state with its rates, for delayed samples between propagations.
+        """
         dt = self._pdt
         if dt <= 0.0:
             return
-        inv = 1.0 / dt
-        # Mean rate and specific force over the interval (the delta angle / velocity over dt).
-        gx, gy, gz = self._sgx * inv, self._sgy * inv, self._sgz * inv
-        ax, ay, az = self._sax * inv, self._say * inv, self._saz * inv
-        self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
-        self._pdt = 0.0
         n = self._pn
         self._n_imu += n
-        self._pn = 0
-        # The mean specific force belongs to the body frame at the interval's centroid, c
-        # before its end (c = (T − h)/2, h the raw sample spacing: n counts an integrating
-        # IMU's raw samples; 0 for a single one). A world-fixed vector seen from the body
-        # turns as −ω × f: carry the mean to the frame each consumer pairs it with — the attitude one sample after the interval's start
-        # for the Mahony correction (as per-sample propagation pairs them), the end attitude
-        # for the rotation to NED.
-        c = 0.5 * (dt - dt / n)
-        wfx = c * (gy * az - gz * ay)
-        wfy = c * (gz * ax - gx * az)
-        wfz = c * (gx * ay - gy * ax)
         t = self._t_in
         assert t is not None  # dt > 0: an IMU sample was accepted
-        cfg = self.cfg
-        att = self.att
-        g0 = self._g
-        # Expected specific force in NED: a_kin − g, with a_kin from the position filter while
-        # it is anchored by fixes (else 0: plain gravity reference).
-        if self._t_fix is not None and t - self._t_fix <= self._pos_timeout_us:
-            kn, ke, kd = self._acc_kin
-            kd -= g0
-        else:
-            kn, ke, kd = 0.0, 0.0, -g0
-        if t - self._t_first_imu < self._align_us and self._at_rest(gx, gy, gz, ax, ay, az):
-            # Aligning at rest: fast proportional correction, no bias integration (a large
-            # initial error would wind the bias up). Once moving (a take-off inside the
-            # alignment window), the boosted gain would lock onto a wrong reference.
-            att.update(gx, gy, gz, ax + wfx, ay + wfy, az + wfz, kn, ke, kd, dt,
-                       cfg.att_kp * cfg.align_gain, 0.0)
-        else:
-            att.update(gx, gy, gz, ax + wfx, ay + wfy, az + wfz, kn, ke, kd, dt,
-                       cfg.att_kp, cfg.att_ki)
-        # Published rate: the newest gyro sample minus the bias (no averaging delay).
+        t_fix = self._t_fix
         lx, ly, lz = self._gyro_last
-        self._rate = (lx - att.bx, ly - att.by, lz - att.bz)
-        self._propagate_position(t, dt, ax - wfx, ay - wfy, az - wfz, gy, gz)
-
-    def _propagate_position(self, t: int, dt: float, ax: float, ay: float, az: float,
-                            gy: float, gz: float) -> None:
-        """Position KF mean over ``dt`` under the specific force ``a`` (body, at the new attitude)."""
-        att = self.att
-        # Specific force to NED (q ⊗ f ⊗ q*), plus gravity: the kinematic acceleration.
-        g0 = self._g
-        w, x, y, z = att.w, att.x, att.y, att.z
-        tx = 2.0 * (y * az - z * ay)
-        ty = 2.0 * (z * ax - x * az)
-        tz = 2.0 * (x * ay - y * ax)
-        an = ax + w * tx + (y * tz - z * ty)
-        ae = ay + w * ty + (z * tx - x * tz)
-        ad = az + w * tz + (x * ty - y * tx) + g0
-        kf = self.kf
-        kf.predict(an, ae, ad, dt)
-        # Kinematic acceleration: low-passed derivative of the filter's velocity, corrections
-        # included (that is what anchors it to the fixes rather than to the attitude).
-        vx, vy, vz = kf.vx, kf.vy, kf.vz
-        lvx, lvy, lvz = self._v_last
-        c = self._acc_lpf_per_s
-        kn, ke, kd = self._acc_kin
-        self._acc_kin = (
-            kn + c * ((vx - lvx) - kn * dt),
-            ke + c * ((vy - lvy) - ke * dt),
-            kd + c * ((vz - lvz) - kd * dt),
-        )
-        self._v_last = (vx, vy, vz)
+        entry = self._propagate_kernel(
+            self._s, self._c, self._sgx, self._sgy, self._sgz, self._sax, self._say, self._saz, dt, n,
+            lx, ly, lz, t_fix is not None and t - t_fix <= self._pos_timeout_us,
+            t - self._t_first_imu < self._align_us)
+        self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
+        self._pdt = 0.0
+        self._pn = 0
         self._t_imu = t
-        self._acc_ned = (an, ae, ad)
-        # With the state, its rates (bias-free NED acceleration, Euler yaw rate
-        # ψ̇ = (R₃₂ q + R₃₃ r) / (1 − R₃₁²)): delayed samples fall between propagations, up
-        # to one batch after an entry.
-        r31 = 2.0 * (x * z - w * y)
-        cos2 = 1.0 - r31 * r31
-        yaw_rate = 0.0 if cos2 < 1e-6 else (
-            2.0 * (y * z + w * x) * (gy - att.by) + (1.0 - 2.0 * (x * x + y * y)) * (gz - att.bz)) / cos2
-        self.history.append(t, (kf.px, kf.py, kf.pz, vx, vy, vz,
-                                math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
-                                an - kf.bx, ae - kf.by, ad - kf.bz, yaw_rate))
-
-    def _at_rest(self, gx: float, gy: float, gz: float, ax: float, ay: float, az: float) -> bool:
-        fn2 = ax * ax + ay * ay + az * az
-        g = self._g
-        return (0.95 * g) ** 2 < fn2 < (1.05 * g) ** 2 and gx * gx + gy * gy + gz * gz < 0.01
+        self.history.append(t, entry)
 
     def _first_imu(self, t: int, gx: float, gy: float, gz: float,
                    ax: float, ay: float, az: float) -> None:
@@ -246,7 +208,8 @@ class Estimator:
         self._t_cov = t
         self._gyro_last = (gx, gy, gz)
         self._n_imu = 1
-        self._rate = (gx, gy, gz)
+        s = self._s
+        s[P.RX], s[P.RY], s[P.RZ] = gx, gy, gz
         kf = self.kf
         self.history.append(t, (kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0))
 
@@ -342,7 +305,8 @@ class Estimator:
         vel_var = _vel_var(s) if vel is not None else None
         for ax in kf.axes:
             ax.reset(pos_var=pos_var, vel_var=vel_var)
-        self._v_last = (kf.vx, kf.vy, kf.vz)  # a reset is not an acceleration
+        s = self._s
+        s[P.LVX], s[P.LVY], s[P.LVZ] = kf.vx, kf.vy, kf.vz  # a reset is not an acceleration
         # The history no longer describes this trajectory: restart it at the reset.
         self.history.restart(self._t_imu, (kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(),
                                            0.0, 0.0, 0.0, 0.0))
@@ -399,38 +363,17 @@ class Estimator:
         if self._pn:
             self._propagate()
         cfg = self.cfg
-        att = self.att
-        kf = self.kf
-        w, x, y, z = att.w, att.x, att.y, att.z
-        px, py, pz, vx, vy, vz = kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz
-        rx, ry, rz = self._rate
         t_imu = self._t_imu
+        d = 0.0
         if t_imu is not None and t_us > t_imu:
             # Extrapolate from the newest IMU sample to the requested time (bounded).
             d = (t_us - t_imu) * 1e-6
             if d > cfg.max_extrapolation_s:
                 d = cfg.max_extrapolation_s
-            an = self._acc_ned[0] - kf.bx
-            ae = self._acc_ned[1] - kf.by
-            ad = self._acc_ned[2] - kf.bz
-            h = 0.5 * d * d
-            px += vx * d + an * h
-            py += vy * d + ae * h
-            pz += vz * d + ad * h
-            vx += an * d
-            vy += ae * d
-            vz += ad * d
-            hd = 0.5 * d
-            nw = w + hd * (-x * rx - y * ry - z * rz)
-            nx = x + hd * (w * rx + y * rz - z * ry)
-            ny = y + hd * (w * ry - x * rz + z * rx)
-            nz = z + hd * (w * rz + x * ry - y * rx)
-            inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-            w, x, y, z = nw * inv, nx * inv, ny * inv, nz * inv
+        px, py, pz, vx, vy, vz, w, x, y, z, rx, ry, rz, yaw = self._extrapolate(self._s, d)
         att_ok = t_imu is not None and self._n_imu >= 10 and t_us - t_imu <= cfg.imu_timeout_s * 1e6
         t_fix = self._t_fix
         pos_ok = t_fix is not None and t_us - t_fix <= cfg.position_timeout_s * 1e6
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
         heading = self._heading
         return StateEstimate(
             t_us=t_us,

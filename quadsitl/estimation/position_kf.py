@@ -12,13 +12,16 @@ Discretised exactly over any interval T: ``Φ = [[1, T, −T²/2], [0, 1, −T],
     Q = σ_a² [[T³/3, T²/2, 0], [T²/2, T, 0], [0, 0, 0]]
       + σ_b² [[T⁵/20, T⁴/8, −T³/6], [T⁴/8, T³/3, −T²/2], [−T³/6, −T²/2, T]].
 
-The mean is propagated on every IMU sample (six multiply-adds); the covariance only when a
+The mean is propagated on every IMU batch (six multiply-adds, in ``propagation.propagate``,
+on the estimator's state vector where the means live); the covariance only when a
 measurement arrives, over the whole interval since the last one (exact for this
 time-invariant model, and much cheaper). Measurements are scalar (a position or a velocity
 component), so the update is a rank-one correction in plain floats.
 """
 
 from __future__ import annotations
+
+from quadsitl.estimation.propagation import ABX, ABY, ABZ, N_STATE, PX, PY, PZ, VX, VY, VZ, vector_field
 
 
 class AxisKf:
@@ -97,11 +100,16 @@ class AxisKf:
 class PositionKf:
     """Means of the three axes plus their covariances; see the module docstring."""
 
-    __slots__ = ("px", "py", "pz", "vx", "vy", "vz", "bx", "by", "bz", "axes", "bias_max")
+    __slots__ = ("_s", "axes", "bias_max")
+    px, py, pz = vector_field(PX), vector_field(PY), vector_field(PZ)
+    vx, vy, vz = vector_field(VX), vector_field(VY), vector_field(VZ)
+    bx, by, bz = vector_field(ABX), vector_field(ABY), vector_field(ABZ)
 
-    def __init__(self, pos_ned_m: tuple[float, float, float], *, pos_std_m: float,
+    def __init__(self, pos_ned_m: tuple[float, float, float], state=None, *, pos_std_m: float,
                  vel_std_m_s: float, bias_std_m_s2: float, accel_noise: float,
                  bias_noise: float, bias_max_m_s2: float) -> None:
+        """``state``: the estimator's state vector, where the means live (own when None)."""
+        self._s = [0.0] * N_STATE if state is None else state
         self.px, self.py, self.pz = (float(v) for v in pos_ned_m)
         self.vx = self.vy = self.vz = 0.0
         self.bx = self.by = self.bz = 0.0
@@ -111,19 +119,6 @@ class PositionKf:
                    accel_noise=accel_noise, bias_noise=bias_noise)
             for _ in range(3)
         )
-
-    def predict(self, ax: float, ay: float, az: float, dt_s: float) -> None:
-        """Mean propagation under NED acceleration ``a`` (bias not yet removed) over ``dt_s``."""
-        ax -= self.bx
-        ay -= self.by
-        az -= self.bz
-        h = 0.5 * dt_s * dt_s
-        self.px += self.vx * dt_s + ax * h
-        self.py += self.vy * dt_s + ay * h
-        self.pz += self.vz * dt_s + az * h
-        self.vx += ax * dt_s
-        self.vy += ay * dt_s
-        self.vz += az * dt_s
 
     def apply(self, axis: int, dp: float, dv: float, db: float) -> None:
         """Add a correction (already carried to the filter's current time) to one axis."""

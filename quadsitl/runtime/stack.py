@@ -4,6 +4,11 @@ Pure and synchronous (no clock, no I/O): the embedded runtime and the daemon cal
 their tick. It owns which controller is active and makes every switch bumpless: a controller
 is engaged on its first step and whenever the selected one changes or the vehicle is
 re-armed, with the collective thrust currently commanded.
+
+Per tick the wrench goes from the controller to the allocation as plain floats where the
+controller offers ``step_wrench`` (and ``last_output``); its ``ControlOutput`` message is
+built only when something reads :attr:`FlightStack.output` (telemetry, logging, at their
+rates), once per step.
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ class FlightStack:
         self.active: str | None = None  # the controller flying (None: rotors idle)
         self.engagements = 0  # counts every engagement, so an observer sees each switch
         self.estimate: StateEstimate | None = None
-        self.output: ControlOutput = _IDLE_OUTPUT
+        self._output: ControlOutput | None = _IDLE_OUTPUT  # None: the active controller's, unbuilt
         self.command = ActuatorCommand(
             t_us=0, rotor_thrust_n=initial_rotor_thrust_n or (0.0,) * self._n_rotors
         )
@@ -70,7 +75,7 @@ class FlightStack:
             est = self.update_estimate(t_us)
         if not setpoint.armed:
             self.active = None
-            self.output = _IDLE_OUTPUT
+            self._output = _IDLE_OUTPUT
             self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=(0.0,) * self._n_rotors)
             return self.command
         ctrl = self.controllers.get(setpoint.controller)
@@ -83,7 +88,20 @@ class FlightStack:
             ctrl.engage(t_us, est, sum(self.command.rotor_thrust_n))
             self.active = setpoint.controller
             self.engagements += 1
-        self.output = ctrl.step(t_us, est, setpoint.ref)
-        thrusts = self.allocator.allocate(self.output.wrench)
+        fast = getattr(ctrl, "step_wrench", None)
+        if fast is not None:
+            self._output = None
+            thrusts = self.allocator.allocate_floats(*fast(t_us, est, setpoint.ref))
+        else:
+            out = self._output = ctrl.step(t_us, est, setpoint.ref)
+            thrusts = self.allocator.allocate(out.wrench)
         self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=thrusts)
         return self.command
+
+    @property
+    def output(self) -> ControlOutput:
+        """The last control step's message (idle while disarmed), built on first read."""
+        out = self._output
+        if out is None:
+            out = self._output = self.controllers[self.active].last_output()  # type: ignore[index]
+        return out

@@ -1,0 +1,127 @@
+"""Time per call of the PID step and of each estimator stage, replayed from a real flight.
+
+    python bench/bench_kernels.py [SCENARIO] [--seconds S] [--repeat N]
+
+It flies SCENARIO (default: bench/rotorpy_circle.yaml, the PID on RotorPy's circle) once,
+recording every sample the estimator gets and every (time, estimate, reference) the
+controller gets; then it replays each kind of call into a fresh estimator / controller and
+prints the per-call time in µs: each call timed alone (``perf_counter``, less the timer's own
+cost), the median over the flight's calls, the best of N runs:
+
+- ``pid step``: ``PidController.step`` (the wrench and its ControlOutput message), and
+  ``step_wrench`` where the controller has it (what the flight stack calls per tick);
+- ``estimator``: ``on_imu`` split into the accumulating calls and the ones that propagate
+  (every ``imu_batch_s``), ``on_position``, ``on_baro``, ``on_mag``, ``estimate``.
+
+Run it with ``QUADSITL_JIT=0`` for the Python kernels. The replayed estimator is fed the
+recorded samples in their order (all of them, once per run), so its state follows the flight's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
+from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+KINDS = {ImuSample: "on_imu", PositionFixSample: "on_position", BaroSample: "on_baro", MagSample: "on_mag"}
+
+
+def _record(path: Path, seconds: float):
+    sc = dataclasses.replace(load_scenario(path), duration_s=seconds)
+    flight = build_flight(sc)
+    stack = flight.es.stack
+    est, ctrl = stack.estimator, stack.controllers[flight.controller]
+    samples: list = []
+    steps: list = []
+    for kind in KINDS.values():
+        fn = getattr(est, kind)
+        setattr(est, kind, lambda s, fn=fn: (samples.append(s), fn(s))[1])
+    update = stack.update_estimate
+    stack.update_estimate = lambda t: (samples.append(t), update(t))[1]
+    for name in ("step", "step_wrench"):
+        fn = getattr(ctrl, name, None)
+        if fn is not None:
+            setattr(ctrl, name, lambda t, e, r, fn=fn: (steps.append((t, e, r)), fn(t, e, r))[1])
+    fly(flight)
+    return sc, flight, est, ctrl, samples, steps
+
+
+def _timer_cost(clock) -> float:
+    ts = []
+    for _ in range(20000):
+        t0 = clock()
+        ts.append(clock() - t0)
+    return sorted(ts)[len(ts) // 2]
+
+
+def _replay_estimator(sc, flight, samples, clock) -> dict[str, list[float]]:
+    """Each call's CPU time, by kind (on_imu split by whether it propagated)."""
+    fresh = build_flight(sc).es.stack.estimator
+    times: dict[str, list[float]] = {}
+    for s in samples:
+        if isinstance(s, int):
+            t0 = clock()
+            fresh.estimate(s)
+            times.setdefault("estimate", []).append(clock() - t0)
+            continue
+        kind = KINDS[type(s)]
+        fn = getattr(fresh, kind)
+        if kind == "on_imu":
+            before = fresh._t_imu
+            t0 = clock()
+            fn(s)
+            dt = clock() - t0
+            kind = "on_imu (propagates)" if fresh._t_imu != before else "on_imu (accumulates)"
+        else:
+            t0 = clock()
+            fn(s)
+            dt = clock() - t0
+        times.setdefault(kind, []).append(dt)
+    return times
+
+
+def _replay_controller(sc, steps, name: str, clock) -> float:
+    ctrl = build_flight(sc).es.stack.controllers[build_flight(sc).controller]
+    fn = getattr(ctrl, name)
+    ts = []
+    for t, e, r in steps:
+        t0 = clock()
+        fn(t, e, r)
+        ts.append(clock() - t0)
+    return sorted(ts)[len(ts) // 2]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", nargs="?", default=str(ROOT / "bench/rotorpy_circle.yaml"))
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    clock = time.perf_counter
+    sc, flight, _est, ctrl, samples, steps = _record(Path(args.scenario), args.seconds)
+    print(f"{Path(args.scenario).name} [{flight.controller}], {args.seconds:.0f} s: "
+          f"{len(steps)} controller steps, {len(samples)} estimator calls; median µs per call, best of {args.repeat}")
+    overhead = _timer_cost(clock)
+    names = ["step"] + (["step_wrench"] if hasattr(ctrl, "step_wrench") else [])
+    for name in names:
+        best = min(_replay_controller(sc, steps, name, clock) for _ in range(args.repeat))
+        print(f"  {flight.controller} {name:28s} {1e6 * (best - overhead):7.2f}")
+    per_kind: dict[str, float] = {}
+    counts: dict[str, int] = {}
+    for _ in range(args.repeat):
+        for kind, ts in _replay_estimator(sc, flight, samples, clock).items():
+            med = sorted(ts)[len(ts) // 2] - overhead
+            per_kind[kind] = min(per_kind.get(kind, med), med)
+            counts[kind] = len(ts)
+    for kind in sorted(per_kind):
+        print(f"  estimator {kind:24s} {1e6 * per_kind[kind]:7.2f}   ({counts[kind]} calls)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""The estimator's compiled kernels fly the same bits as their Python reference
+(``estimation/propagation.py``): per kernel on seeded random states, and the whole
+estimator (propagation, fixes, baro, heading, published estimates) on a noisy flight."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import random
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from firmware_sim.bus import FixKind
+from firmware_sim.rotations import quat_from_euler
+from quadsitl import kernels
+from quadsitl.estimation import propagation as P
+from quadsitl.estimation.estimator import Estimator, EstimatorConfig
+
+_spec = importlib.util.spec_from_file_location("est_synthetic_k", Path(__file__).with_name("synthetic.py"))
+syn = importlib.util.module_from_spec(_spec)
+sys.modules["est_synthetic_k"] = syn
+_spec.loader.exec_module(syn)
+
+CFG = EstimatorConfig(gravity_m_s2=syn.G)
+
+
+def _random_state(rng: random.Random) -> list[float]:
+    x = [rng.uniform(-3.0, 3.0) for _ in range(P.N_STATE)]
+    q = [rng.gauss(0.0, 1.0) for _ in range(4)]
+    n = math.sqrt(sum(v * v for v in q))
+    x[P.W], x[P.X], x[P.Y], x[P.Z] = (v / n for v in q)
+    for i in (P.BX, P.BY, P.BZ):
+        x[i] *= 0.01  # within the bias limit, mostly
+    return x
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_propagation_equals_the_python_kernel_bit_for_bit(seed: int) -> None:
+    assert kernels.jit_enabled()
+    est = Estimator(CFG)  # holds the compiled kernels and the constants
+    assert est._propagate_kernel is not P.propagate and est._extrapolate is not P.extrapolate
+    c = est._c
+    c_py = [float(v) for v in c]
+    rng = random.Random(seed)
+    for _ in range(400):
+        x_py = _random_state(rng)
+        x_c = np.array(x_py)
+        g = 9.81 if rng.random() < 0.7 else rng.uniform(0.0, 20.0)  # near 1 g: the gate and rest test pass
+        dt = rng.choice((0.004, 0.001, 0.0037, rng.uniform(1e-4, 0.05)))
+        f = [rng.gauss(0.0, 0.3) * dt for _ in range(3)]
+        f[2] -= g * dt
+        gyro = [rng.gauss(0.0, 0.05 if rng.random() < 0.5 else 2.0) * dt for _ in range(3)]
+        args = (*gyro, *f, dt, rng.choice((1, 4, 10)), *(rng.uniform(-2.0, 2.0) for _ in range(3)),
+                rng.random() < 0.5, rng.random() < 0.5)
+        assert est._propagate_kernel(x_c, c, *args) == P.propagate(x_py, c_py, *args)
+        assert x_c.tolist() == x_py
+        d = rng.choice((0.0, 0.002, rng.uniform(0.0, 0.05)))
+        assert est._extrapolate(x_c, d) == P.extrapolate(x_py, d)
+
+
+def _fly(monkeypatch, jit: bool, kind: FixKind) -> list:
+    monkeypatch.setenv("QUADSITL_JIT", "1" if jit else "0")
+    est = Estimator(CFG, initial_pos_ned_m=(0.5, -0.2, 0.0), initial_yaw_rad=0.3)
+    assert (est._propagate_kernel is P.propagate) is not jit
+    truth = syn.constant_acceleration(quat_from_euler(0.05, -0.08, 0.4), (0.4, -0.3, -0.2))
+    st = syn.Streams(gyro_noise=0.003, accel_noise=0.03, gyro_bias=(0.01, -0.004, 0.002), fix_kind=kind,
+                     fix_latency_us=20_000, mag_noise=0.01, mag_latency_us=8000, baro_period_us=20_000,
+                     baro_std=0.05, seed=5)
+    out: list = []
+    syn.run(est, truth, 6.0, st, on_step=lambda t: out.append(est.estimate(t)) if t % 2000 == 0 else None,
+            fix_dropout=(3_000_000, 3_700_000))
+    return out
+
+
+@pytest.mark.parametrize("kind", [FixKind.MOCAP, FixKind.GPS])
+def test_the_whole_estimator_flies_the_same_bits_compiled_and_in_python(monkeypatch, kind: FixKind) -> None:
+    compiled_run = _fly(monkeypatch, True, kind)
+    python_run = _fly(monkeypatch, False, kind)
+    assert len(compiled_run) == 3001
+    assert compiled_run == python_run
+    assert all(type(v) is float for v in compiled_run[-1].pos_ned_m + compiled_run[-1].q_ned_frd)

@@ -14,11 +14,11 @@ specific force expected from the kinematic acceleration ``a`` (zero, or the posi
 filter's estimate); the correction is weighted down as ``|f|`` departs from the expected
 magnitude (an acceleration the estimate does not know about). Heading comes from the magnetometer's
 ``heading_rad`` as a rotation about world down (so it never disturbs the tilt), applied by
-:meth:`correct_heading` at the magnetometer's rate.
+:func:`correct_heading` at the magnetometer's rate.
 
 The update itself, once per IMU batch, is written out (with the estimator's propagation it
 belongs to) in ``propagation.propagate``, the compiled kernel's reference; this class holds
-the alignment, the heading correction and the state, in entries of the estimator's state
+the alignment and the state, in entries of the estimator's state
 vector (``propagation.W`` … ``BZ``).
 """
 
@@ -26,22 +26,45 @@ from __future__ import annotations
 
 import math
 
-from quadsitl.estimation.propagation import BX, BY, BZ, N_STATE, W, X, Y, Z, vector_field
+from quadsitl.estimation.propagation import BIAS_MAX, BX, BY, BZ, N_STATE, W, X, Y, Z, vector_field
+
+
+def correct_heading(s, c, yaw_err_rad: float, fraction: float, ki_dt: float) -> float:
+    """Rotate the attitude in ``s`` about world down by ``fraction`` of the heading error; feed
+    the gyro bias (``ki_dt``). Returns the yaw applied (for the latency bookkeeping)."""
+    w, x, y, z = s[W], s[X], s[Y], s[Z]
+    if ki_dt > 0.0:
+        # The world-down error seen in the body: R^T (0, 0, e) = e · (row 3 of R); ḃ = −k_I e.
+        e = yaw_err_rad
+        ex, ey, ez = 2.0 * (x * z - w * y) * e, 2.0 * (y * z + w * x) * e, (1.0 - 2.0 * (x * x + y * y)) * e
+        lim = c[BIAS_MAX]
+        bx = s[BX] - ki_dt * ex
+        by = s[BY] - ki_dt * ey
+        bz = s[BZ] - ki_dt * ez
+        s[BX] = lim if bx > lim else -lim if bx < -lim else bx
+        s[BY] = lim if by > lim else -lim if by < -lim else by
+        s[BZ] = lim if bz > lim else -lim if bz < -lim else bz
+    a = 0.5 * fraction * yaw_err_rad
+    ca, sa = math.cos(a), math.sin(a)
+    # (c, 0, 0, s) ⊗ q : a rotation about NED z applied on the world side
+    s[W] = ca * w - sa * z
+    s[X] = ca * x - sa * y
+    s[Y] = ca * y + sa * x
+    s[Z] = ca * z + sa * w
+    return fraction * yaw_err_rad
 
 
 class MahonyFilter:
-    __slots__ = ("_s", "bias_max", "g", "acc_gate")
+    __slots__ = ("_s", "g")
     w, x, y, z = vector_field(W), vector_field(X), vector_field(Y), vector_field(Z)
     bx, by, bz = vector_field(BX), vector_field(BY), vector_field(BZ)
 
-    def __init__(self, state=None, *, gravity_m_s2: float, acc_gate_m_s2: float, bias_max_rad_s: float) -> None:
+    def __init__(self, state=None, *, gravity_m_s2: float) -> None:
         """``state``: the estimator's state vector (this filter's own when None)."""
         self._s = [0.0] * N_STATE if state is None else state
         self.w, self.x, self.y, self.z = 1.0, 0.0, 0.0, 0.0
         self.bx = self.by = self.bz = 0.0
-        self.bias_max = bias_max_rad_s
         self.g = gravity_m_s2
-        self.acc_gate = acc_gate_m_s2
 
     # ------------------------------------------------------------------ initialisation
     def align(self, accel_frd_m_s2: tuple[float, float, float], yaw_rad: float) -> None:
@@ -62,37 +85,7 @@ class MahonyFilter:
         self.y = cr * sp * cy + sr * cp * sy
         self.z = cr * cp * sy - sr * sp * cy
 
-    def _integrate_bias(self, ex: float, ey: float, ez: float, k: float) -> None:
-        lim = self.bias_max
-        bx = self.bx - k * ex
-        by = self.by - k * ey
-        bz = self.bz - k * ez
-        self.bx = lim if bx > lim else -lim if bx < -lim else bx
-        self.by = lim if by > lim else -lim if by < -lim else by
-        self.bz = lim if bz > lim else -lim if bz < -lim else bz
-
     # ------------------------------------------------------------------ heading
     def yaw(self) -> float:
         w, x, y, z = self.w, self.x, self.y, self.z
         return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-    def correct_heading(self, yaw_err_rad: float, fraction: float, ki_dt: float) -> float:
-        """Rotate about world down by ``fraction`` of the heading error; feed the bias.
-
-        Returns the yaw actually applied (for the estimator's latency bookkeeping).
-        """
-        w, x, y, z = self.w, self.x, self.y, self.z
-        if ki_dt > 0.0:
-            # The world-down error seen in the body: R^T (0, 0, e) = e · (row 3 of R).
-            e = yaw_err_rad
-            self._integrate_bias(
-                2.0 * (x * z - w * y) * e, 2.0 * (y * z + w * x) * e, (1.0 - 2.0 * (x * x + y * y)) * e, ki_dt
-            )
-        a = 0.5 * fraction * yaw_err_rad
-        c, s = math.cos(a), math.sin(a)
-        # (c, 0, 0, s) ⊗ q : a rotation about NED z applied on the world side
-        self.w = c * w - s * z
-        self.x = c * x - s * y
-        self.y = c * y + s * x
-        self.z = c * z + s * w
-        return fraction * yaw_err_rad

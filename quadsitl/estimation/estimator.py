@@ -42,11 +42,11 @@ import numpy as np
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import Vec3
 from quadsitl.estimation import propagation as P
-from quadsitl.estimation.attitude import MahonyFilter
+from quadsitl.estimation.attitude import MahonyFilter, correct_heading
 from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.history import StateHistory
-from quadsitl.estimation.position_kf import PositionKf
+from quadsitl.estimation.position_kf import PositionKf, correct, propagate_covariance
 from quadsitl.kernels import compiled, jit_enabled
 
 __all__ = ["Estimator", "EstimatorConfig"]
@@ -74,16 +74,16 @@ class Estimator:
                      (P.KP, cfg.att_kp), (P.KI, cfg.att_ki), (P.KP_ALIGN, cfg.att_kp * cfg.align_gain),
                      (P.ACC_LPF, 1.0 / cfg.acc_kin_tau_s),
                      # at rest: |f| within 5 % of g (and a small rate)
-                     (P.REST_LO2, (0.95 * g) ** 2), (P.REST_HI2, (1.05 * g) ** 2)):
+                     (P.REST_LO2, (0.95 * g) ** 2), (P.REST_HI2, (1.05 * g) ** 2),
+                     (P.QA, cfg.accel_noise_m_s2**2), (P.QB, cfg.accel_bias_noise**2),
+                     (P.GATE2, cfg.innovation_gate_sigma * cfg.innovation_gate_sigma),
+                     (P.ACC_BIAS_MAX, cfg.accel_bias_max_m_s2)):
             consts[i] = float(v)
         self._c = np.array(consts) if jit else consts
-        self.att = MahonyFilter(state, gravity_m_s2=cfg.gravity_m_s2, acc_gate_m_s2=cfg.acc_gate_m_s2,
-                                bias_max_rad_s=cfg.gyro_bias_max_rad_s)
+        self.att = MahonyFilter(state, gravity_m_s2=cfg.gravity_m_s2)
         self.att.align((0.0, 0.0, -cfg.gravity_m_s2), initial_yaw_rad)
         self.kf = PositionKf(initial_pos_ned_m, state, pos_std_m=cfg.init_pos_std_m,
-                             vel_std_m_s=cfg.init_vel_std_m_s, bias_std_m_s2=cfg.init_bias_std_m_s2,
-                             accel_noise=cfg.accel_noise_m_s2, bias_noise=cfg.accel_bias_noise,
-                             bias_max_m_s2=cfg.accel_bias_max_m_s2)
+                             vel_std_m_s=cfg.init_vel_std_m_s, bias_std_m_s2=cfg.init_bias_std_m_s2)
         self._initial_pos = tuple(float(v) for v in initial_pos_ned_m)
         self._yaw0 = float(initial_yaw_rad)
         self._dt_max = cfg.imu_dt_max_s
@@ -122,8 +122,13 @@ class Estimator:
             self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,
                                               0.004, 4, 0.0, 0.0, 0.0, True, False)
             self._extrapolate = compiled(P.extrapolate, warm, 0.001)
+            self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01)
+            self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True)
+            self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001)
         else:
             self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
+            self._propagate_cov_kernel, self._correct_kernel = propagate_covariance, correct
+            self._heading_kernel = correct_heading
 
     # ================================================================= IMU (hot path)
     def on_imu(self, s: ImuSample) -> None:
@@ -218,28 +223,17 @@ class Estimator:
         t = self._t_imu
         if self._t_cov is None or t is None or t <= self._t_cov:
             return
-        T = (t - self._t_cov) * 1e-6
-        for ax in self.kf.axes:
-            ax.propagate(T)
+        self._propagate_cov_kernel(self._s, self._c, (t - self._t_cov) * 1e-6)
         self._t_cov = t
 
     def _correct(self, axis: int, kind: int, innov: float, r: float, t_m: int, gate: bool) -> bool:
         """Scalar update of one axis (kind 0: position, 1: velocity) from a delayed sample."""
-        ak = self.kf.axes[axis]
-        k0, k1, k2, s = ak.gain_pos(r) if kind == 0 else ak.gain_vel(r)
-        if gate:
-            g = self.cfg.innovation_gate_sigma
-            if innov * innov > g * g * s:
-                self.n_gated += 1
-                return False
-        dp, dv, db = k0 * innov, k1 * innov, k2 * innov
         delay = (self._t_imu - t_m) * 1e-6  # type: ignore[operator]
-        # Carry the correction from t_m to now through Φ(delay).
-        self.kf.apply(axis, dp + dv * delay - 0.5 * db * delay * delay, dv - db * delay, db)
-        if kind == 0:
-            ak.update_pos(s)
-        else:
-            ak.update_vel(s)
+        # The correction is carried from t_m to now through Φ(delay) (position_kf.correct).
+        ok, dp, dv, db = self._correct_kernel(self._s, self._c, axis, kind, innov, r, delay, gate)
+        if not ok:
+            self.n_gated += 1
+            return False
         self.history.record((t_m, self._t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
         return True
 
@@ -303,8 +297,7 @@ class Estimator:
         kf.pz = s.pos_ned_m[2] + kf.vz * delay_s
         pos_var = _pos_var(s)
         vel_var = _vel_var(s) if vel is not None else None
-        for ax in kf.axes:
-            ax.reset(pos_var=pos_var, vel_var=vel_var)
+        kf.reset(pos_var=pos_var, vel_var=vel_var)
         s = self._s
         s[P.LVX], s[P.LVY], s[P.LVZ] = kf.vx, kf.vy, kf.vz  # a reset is not an acceleration
         # The history no longer describes this trajectory: restart it at the reset.
@@ -355,7 +348,7 @@ class Estimator:
             ki = 0.0
         yaw_then = self.history.state_at(t_m)[6]
         err = (h - yaw_then + math.pi) % _TWO_PI - math.pi
-        applied = self.att.correct_heading(err, 1.0 - math.exp(-kp * dt), ki * dt)
+        applied = self._heading_kernel(self._s, self._c, err, 1.0 - math.exp(-kp * dt), ki * dt)
         self.history.record((t_m, self._t_imu, 3, applied, 0.0, 0.0))  # type: ignore[arg-type]
 
     # ================================================================= output

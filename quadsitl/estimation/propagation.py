@@ -1,12 +1,13 @@
-"""The estimator's per-tick arithmetic as kernels: the propagation over one IMU batch and the
-extrapolation of a published estimate. Readable Python here (the reference), compiled by
+"""The estimator's state vector and its per-tick kernels: the propagation over one IMU batch
+and the extrapolation of a published estimate (the corrections are kernels too, beside their
+filters: ``position_kf.correct``, ``position_kf.propagate_covariance``,
+``attitude.correct_heading``). Readable Python (the reference), compiled by
 ``quadsitl.kernels`` (``QUADSITL_JIT=0`` flies this code as it stands), tested bit for bit.
 
-The state both read and write is one float vector ``x`` (a float64 array when compiled, a
-list otherwise) indexed by the names below: the attitude quaternion and gyro bias of
-``attitude.MahonyFilter``, the means of ``position_kf.PositionKf``, and what the estimator
-carries between propagations. Those classes read and correct the same vector; the
-covariances stay in ``position_kf.AxisKf`` (they change only with a measurement).
+The state all of them read and write is one float vector ``x`` (a float64 array when
+compiled, a list otherwise) indexed by the names below: the attitude quaternion and gyro bias
+of ``attitude.MahonyFilter``, the means and covariances of ``position_kf.PositionKf``, and
+what the estimator carries between propagations. ``c`` holds the constants.
 
 ``propagate`` is, in order: the mean rate and specific force over the batch, Mahony's update
 (Mahony, Hamel & Pflimlin 2008; the equations are in ``attitude.py``), the specific force to
@@ -26,11 +27,16 @@ import math
  LVX, LVY, LVZ,  # the velocity at the last propagation
  AN, AE, AD,  # the last R f + g (accelerometer bias not removed)
  RX, RY, RZ) = range(28)  # the published body rate: newest gyro sample minus the bias
-N_STATE = 28
+# Covariance of axis a (north, east, down) of [p, v, b]: P00 … P22 at COV + 6 a + (0 … 5).
+COV = 28
+P00, P01, P02, P11, P12, P22 = range(6)
+N_STATE = COV + 18
 
-# ---- constants
-(G, ACC_GATE, BIAS_MAX, KP, KI, KP_ALIGN, ACC_LPF, REST_LO2, REST_HI2) = range(9)
-N_CONST = 9
+# ---- constants: gravity, the Mahony filter's, the position filter's (noise densities
+# squared, the innovation gate in σ squared, the accelerometer-bias limit)
+(G, ACC_GATE, BIAS_MAX, KP, KI, KP_ALIGN, ACC_LPF, REST_LO2, REST_HI2, QA, QB, GATE2,
+ ACC_BIAS_MAX) = range(13)
+N_CONST = 13
 
 
 def propagate(

@@ -1,5 +1,6 @@
 """The estimator's compiled kernels fly the same bits as their Python reference
-(``estimation/propagation.py``): per kernel on seeded random states, and the whole
+(``estimation/propagation.py``, ``position_kf.py``, ``attitude.py``): per kernel on seeded
+random states, and the whole
 estimator (propagation, fixes, baro, heading, published estimates) on a noisy flight."""
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from firmware_sim.bus import FixKind
 from firmware_sim.rotations import quat_from_euler
 from quadsitl import kernels
 from quadsitl.estimation import propagation as P
+from quadsitl.estimation.attitude import correct_heading
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
+from quadsitl.estimation.position_kf import correct, propagate_covariance
 
 _spec = importlib.util.spec_from_file_location("est_synthetic_k", Path(__file__).with_name("synthetic.py"))
 syn = importlib.util.module_from_spec(_spec)
@@ -29,6 +32,12 @@ CFG = EstimatorConfig(gravity_m_s2=syn.G)
 
 def _random_state(rng: random.Random) -> list[float]:
     x = [rng.uniform(-3.0, 3.0) for _ in range(P.N_STATE)]
+    for axis in range(3):  # a covariance: positive definite, some small, some large
+        i = P.COV + 6 * axis
+        a = [[rng.gauss(0.0, rng.choice((0.01, 1.0))) for _ in range(3)] for _ in range(3)]
+        m = [[sum(a[r][k] * a[c][k] for k in range(3)) + (1e-6 if r == c else 0.0) for c in range(3)] for r in range(3)]
+        x[i + P.P00], x[i + P.P01], x[i + P.P02] = m[0]
+        x[i + P.P11], x[i + P.P12], x[i + P.P22] = m[1][1], m[1][2], m[2][2]
     q = [rng.gauss(0.0, 1.0) for _ in range(4)]
     n = math.sqrt(sum(v * v for v in q))
     x[P.W], x[P.X], x[P.Y], x[P.Z] = (v / n for v in q)
@@ -82,3 +91,25 @@ def test_the_whole_estimator_flies_the_same_bits_compiled_and_in_python(monkeypa
     assert len(compiled_run) == 3001
     assert compiled_run == python_run
     assert all(type(v) is float for v in compiled_run[-1].pos_ned_m + compiled_run[-1].q_ned_frd)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_corrections_equal_the_python_kernels_bit_for_bit(seed: int) -> None:
+    est = Estimator(CFG)
+    c, c_py = est._c, [float(v) for v in est._c]
+    assert est._correct_kernel is not correct and est._heading_kernel is not correct_heading
+    rng = random.Random(100 + seed)
+    for _ in range(300):
+        x_py = _random_state(rng)
+        x_c = np.array(x_py)
+        t_s = rng.choice((0.0, 0.01, rng.uniform(0.0, 1.0)))
+        est._propagate_cov_kernel(x_c, c, t_s)
+        propagate_covariance(x_py, c_py, t_s)
+        assert x_c.tolist() == x_py
+        args = (rng.randrange(3), rng.randrange(2), rng.gauss(0.0, rng.choice((0.01, 3.0))),
+                rng.choice((1e-8, 1e-4, 0.3)), rng.uniform(0.0, 0.2), rng.random() < 0.7)
+        assert est._correct_kernel(x_c, c, *args) == correct(x_py, c_py, *args)
+        assert x_c.tolist() == x_py
+        args = (rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 1.0), rng.choice((0.0, rng.uniform(0.0, 0.01))))
+        assert est._heading_kernel(x_c, c, *args) == correct_heading(x_py, c_py, *args)
+        assert x_c.tolist() == x_py

@@ -41,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -132,6 +133,8 @@ class PidController:
         state[K.YAW_SP] = math.nan
         state[K.YAW_CY] = 1.0
         self._engaged = False
+        self._s: Any
+        self._p: Any
         if jit_enabled():
             # Arrays for the compiled kernel, warmed (compiled or loaded from the cache) now
             # on a copy of the state, flying level at the hover thrust.

@@ -213,8 +213,8 @@ class Estimator:
         self._t_cov = t
         self._gyro_last = (gx, gy, gz)
         self._n_imu = 1
-        s = self._s
-        s[P.RX], s[P.RY], s[P.RZ] = gx, gy, gz
+        sv = self._s
+        sv[P.RX], sv[P.RY], sv[P.RZ] = gx, gy, gz
         kf = self.kf
         self.history.append(t, (kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(), 0.0, 0.0, 0.0, 0.0))
 
@@ -298,8 +298,8 @@ class Estimator:
         pos_var = _pos_var(s)
         vel_var = _vel_var(s) if vel is not None else None
         kf.reset(pos_var=pos_var, vel_var=vel_var)
-        s = self._s
-        s[P.LVX], s[P.LVY], s[P.LVZ] = kf.vx, kf.vy, kf.vz  # a reset is not an acceleration
+        sv = self._s
+        sv[P.LVX], sv[P.LVY], sv[P.LVZ] = kf.vx, kf.vy, kf.vz  # a reset is not an acceleration
         # The history no longer describes this trajectory: restart it at the reset.
         self.history.restart(self._t_imu, (kf.px, kf.py, kf.pz, kf.vx, kf.vy, kf.vz, self.att.yaw(),
                                            0.0, 0.0, 0.0, 0.0))

@@ -151,3 +151,33 @@ def test_run_until_ticks_exactly_as_repeated_step() -> None:
     assert t_us == 101_000 and len(steps) == 51
     assert [t for n, t in seen if n == "late"] == [35_000, 42_000, 49_000, 56_000, 63_000, 70_000,
                                                    77_000, 84_000, 91_000, 98_000]
+
+
+def test_the_pid_flies_through_step_wrench_and_its_output_is_built_when_read() -> None:
+    # The stack takes the PID's wrench as floats; the ControlOutput telemetry reads is the one
+    # `step` returns for the same inputs, built once per step and only when read.
+    from quadsitl.control import pid
+
+    profile = load_vehicle_profile("iris")
+    model = vehicle_model_from_profile(profile)
+    flying, twin = pid.make(model, {}, 0.002), pid.make(model, {}, 0.002)
+    calls: list[str] = []
+    built = flying.last_output
+    flying.last_output = lambda: (calls.append("built"), built())[1]
+    stack = FlightStack(model, Estimator(EstimatorConfig(), (0.0, 0.0, 0.0), 0.0), {"pid": flying})
+    src = Source()
+    src.controller = "pid"
+    es = EmbeddedSim(Simulator(profile, seed=1), stack, src, Rates())
+    outputs = []
+    for k in range(50):
+        t = k * 2000
+        es.run_until(t + 1000)  # the control tick at t has run
+        if k == 0:
+            twin.engage(t, stack.estimate, 0.0)  # as the stack engaged the flying one
+        expected = twin.step(t, stack.estimate, FlatReference(pos_ned_m=(0.0, 0.0, -1.0)))
+        if k % 10 == 0:
+            outputs.append((stack.output, expected))
+            assert stack.output is outputs[-1][0]  # built once per step
+    assert calls == ["built"] * 5
+    assert all(got == want for got, want in outputs)
+    assert es.stack.command.rotor_thrust_n == stack.allocator.allocate(expected.wrench)

@@ -28,9 +28,11 @@ every sample (the reference the tests compare the batched filter with).
 
 Non-finite samples are refused and counted; dropouts only make the estimate coast (and
 ``position_valid``/``attitude_valid`` turn false after their timeouts); nothing turns NaN.
-Hot path (``on_imu``, ``estimate``) in plain floats; the propagation and the extrapolation of
-the estimate are the kernels of ``propagation.py``, compiled at construction
-(``quadsitl.kernels``), on one state vector the attitude and position filters share.
+Hot path (``on_imu``, ``estimate``) in plain floats. The arithmetic of the propagation, the
+published estimate and the corrections is in kernels (``propagation.py``,
+``position_kf.correct`` / ``propagate_covariance``, ``attitude.correct_heading``), compiled
+at construction (``quadsitl.kernels``), on one state vector the attitude and position
+filters share.
 """
 
 from __future__ import annotations

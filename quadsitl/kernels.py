@@ -34,9 +34,13 @@ def jit_enabled() -> bool:
     return numba is not None and os.environ.get("QUADSITL_JIT", "1") != "0"
 
 
-def compiled(fn: F, *warm: Any) -> F:
+def compiled(fn: F, *warm: Any, one_signature: bool = False) -> F:
     """``fn`` compiled (once per process, cached on disk), called once with ``warm`` so that
-    its signature is compiled now; ``fn`` itself when :func:`jit_enabled` is false."""
+    its signature is compiled now; ``fn`` itself when :func:`jit_enabled` is false.
+
+    ``one_signature``: the warm call's signature is the kernel's only one; a later call
+    converts its arguments to it (an int where the warm call had a float) instead of
+    compiling another specialisation in flight, which would stall the loop for seconds."""
     if not jit_enabled():
         return fn
     kernel = _COMPILED.get(fn)
@@ -44,5 +48,7 @@ def compiled(fn: F, *warm: Any) -> F:
         kernel = numba.njit(cache=True)(fn)
         if warm:
             kernel(*warm)
+        if one_signature:
+            kernel.disable_compile()
         _COMPILED[fn] = kernel
     return kernel  # type: ignore[return-value]

@@ -143,7 +143,7 @@ class PidController:
             warm[K.ENGAGE_PENDING], warm[K.ENGAGE_THRUST] = 1.0, self._m * self._g
             self._kernel = compiled(K.pid_step, warm, self._p, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                                     1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, True, 0.0, 0.0, 0.0,
-                                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, one_signature=True)
         else:
             self._s, self._p = state, params  # lists: faster to index from Python
             self._kernel = K.pid_step

@@ -122,11 +122,11 @@ class Estimator:
             warm = state.copy()
             warm[P.W] = 1.0
             self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,
-                                              0.004, 4, 0.0, 0.0, 0.0, True, False)
-            self._extrapolate = compiled(P.extrapolate, warm, 0.001)
-            self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01)
-            self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True)
-            self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001)
+                                              0.004, 4, 0.0, 0.0, 0.0, True, False, one_signature=True)
+            self._extrapolate = compiled(P.extrapolate, warm, 0.001, one_signature=True)
+            self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01, one_signature=True)
+            self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True, one_signature=True)
+            self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001, one_signature=True)
         else:
             self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
             self._propagate_cov_kernel, self._correct_kernel = propagate_covariance, correct

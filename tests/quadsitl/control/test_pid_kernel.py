@@ -71,3 +71,21 @@ def test_python_kernel_flies_when_compiling_is_off(monkeypatch) -> None:
     assert ctrl._kernel is K.pid_step and isinstance(ctrl._s, list)
     on = _controller(monkeypatch, jit=True)
     assert isinstance(on._s, np.ndarray)
+
+
+def test_an_int_input_converts_instead_of_compiling_in_flight(monkeypatch) -> None:
+    # A reference written with ints (yaw 0, a position (0, 0, -2)) must not make numba
+    # compile a second specialisation mid-flight (seconds of stall): it converts.
+    from mission.flat_reference import FlatReference
+    from quadsitl.estimation.estimate import StateEstimate
+
+    ctrl = _controller(monkeypatch, jit=True)
+    twin = _controller(monkeypatch, jit=True)
+    est = StateEstimate(t_us=0, pos_ned_m=(0.1, 0.0, -1.9), vel_ned_m_s=(0.0, 0.0, 0.0), q_ned_frd=(1.0, 0.0, 0.0, 0.0),
+                        rate_frd_rad_s=(0.0, 0.0, 0.0), yaw_rad=0.0, pos_meas_ned_m=(0.1, 0.0, -1.9), pos_meas_t_us=0,
+                        heading_meas_rad=0.0, attitude_valid=True, position_valid=True)
+    signatures = len(ctrl._kernel.signatures)
+    got = ctrl.step_wrench(0, est, FlatReference(pos_ned_m=(0, 0, -2), yaw_rad=0))
+    want = twin.step_wrench(0, est, FlatReference(pos_ned_m=(0.0, 0.0, -2.0), yaw_rad=0.0))
+    assert got == want
+    assert len(ctrl._kernel.signatures) == signatures == 1

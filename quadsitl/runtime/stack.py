@@ -46,7 +46,8 @@ class FlightStack:
         self.active: str | None = None  # the controller flying (None: rotors idle)
         self.engagements = 0  # counts every engagement, so an observer sees each switch
         self.estimate: StateEstimate | None = None
-        self._output: ControlOutput | None = _IDLE_OUTPUT  # None: the active controller's, unbuilt
+        self._output: ControlOutput | None = _IDLE_OUTPUT  # None: not built yet, from …
+        self._output_of: Controller | None = None  # … the controller whose last step it is
         self.command = ActuatorCommand(
             t_us=0, rotor_thrust_n=initial_rotor_thrust_n or (0.0,) * self._n_rotors
         )
@@ -90,8 +91,8 @@ class FlightStack:
             self.engagements += 1
         fast = getattr(ctrl, "step_wrench", None)
         if fast is not None:
-            self._output = None
             thrusts = self.allocator.allocate_floats(*fast(t_us, est, setpoint.ref))
+            self._output, self._output_of = None, ctrl  # (a step that raised keeps the last)
         else:
             out = self._output = ctrl.step(t_us, est, setpoint.ref)
             thrusts = self.allocator.allocate(out.wrench)
@@ -103,5 +104,5 @@ class FlightStack:
         """The last control step's message (idle while disarmed), built on first read."""
         out = self._output
         if out is None:
-            out = self._output = self.controllers[self.active].last_output()  # type: ignore[index]
+            out = self._output = self._output_of.last_output()  # type: ignore[union-attr]
         return out

@@ -61,6 +61,12 @@ def _rotorpy_flight(seconds: float):
     return run
 
 
+def quadsitl_flight(ctrl: str, seconds: float):
+    """A callable that flies `quadsitl fly` on the same circle once with ``ctrl``; its metrics."""
+    sc = dataclasses.replace(load_scenario(ROOT / "bench" / SCENARIOS[ctrl]), duration_s=seconds)
+    return lambda: fly(build_flight(sc, controller=ctrl))
+
+
 def _timed(fn) -> tuple[float, float, object]:
     w0, c0 = time.perf_counter(), time.process_time()
     out = fn()
@@ -77,12 +83,12 @@ def main() -> None:
     rotorpy()  # imports and first-call costs out of the timing
     medians = {}
     for ctrl in args.controller:
-        sc = dataclasses.replace(load_scenario(ROOT / "bench" / SCENARIOS[ctrl]), duration_s=args.seconds)
-        fly(build_flight(dataclasses.replace(sc, duration_s=0.1), controller=ctrl))  # kernels compiled/loaded
+        ours = quadsitl_flight(ctrl, args.seconds)
+        quadsitl_flight(ctrl, 0.1)()  # kernels compiled or loaded now
         ratios_wall, ratios_cpu = [], []
         for k in range(args.repeat):
             rw, rc, rms_r = _timed(rotorpy)
-            qw, qc, m = _timed(lambda sc=sc, ctrl=ctrl: fly(build_flight(sc, controller=ctrl)))
+            qw, qc, m = _timed(ours)
             s = args.seconds
             ratios_wall.append(rw / qw)
             ratios_cpu.append(rc / qc)

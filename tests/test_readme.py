@@ -87,6 +87,11 @@ RUN_BY: dict[str, tuple[str, ...]] = {
     "python bench/bench_planning.py --daemon": (f"{BENCH}::test_bench_planning_quick_with_the_daemon",),
     "python bench/bench_planning.py": (f"{BENCH}::test_bench_planning_quick_with_the_daemon",),  # its first part
     "python bench/bench_gpi.py": (f"{BENCH}::test_bench_gpi_quick",),
+    "python bench/bench_kernels.py": ("tests/bench/test_bench_kernels_rotorpy.py::test_bench_kernels_short",),
+    'pip install -e ".[bench]" && python bench/bench_rotorpy.py': (
+        "tests/bench/test_bench_kernels_rotorpy.py::test_the_bench_extra_pins_rotorpy_and_the_test_extra_does_not_carry_it",
+        "tests/bench/test_bench_kernels_rotorpy.py::test_without_rotorpy_the_script_says_how_to_install_it",
+        "tests/bench/test_bench_kernels_rotorpy.py::test_the_quadsitl_half_flies_the_circle"),
     "python bench/bench_fuzz_link.py --count 1000000": ("tests/peers/test_fuzz_daemon.py::test_ten_thousand_fuzzed_datagrams_against_the_daemon",),
     "python bench/bench_logging.py": (f"{BENCH}::test_bench_logging_short",),
 }

@@ -153,10 +153,14 @@ def ray_rows(tasks: Sequence[dict], backend: Backend, *, fn: Callable[[dict], di
             for ref in done:
                 yield ray.get(ref)
     finally:
-        for ref in pending:
-            ray.cancel(ref, force=True)
-        if started:
+        if started:  # our own instance: shutting it down stops its workers with it
             ray.shutdown()
+        else:  # a cluster that lives on: its flights of ours must not
+            # (not done for our own instance: a forced cancel racing a task's reply trips a
+            # check in Ray's core worker, "Tried to complete task that was not pending", and
+            # the driver dies with exit 1 instead of the campaign's 130 after Ctrl-C)
+            for ref in pending:
+                ray.cancel(ref, force=True)
 
 
 BACKENDS: dict[str, Callable[[Sequence[dict], Backend], Iterator[dict]]] = {

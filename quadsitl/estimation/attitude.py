@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 
-from quadsitl.estimation.propagation import BIAS_MAX, BX, BY, BZ, N_STATE, W, X, Y, Z, vector_field
+from quadsitl.estimation.propagation import BIAS_MAX, BX, BY, BZ, N_STATE, W, X, Y, Z, feed_bias, vector_field
 
 
 def correct_heading(s, c, yaw_err_rad: float, fraction: float, ki_dt: float) -> float:
@@ -37,13 +37,7 @@ def correct_heading(s, c, yaw_err_rad: float, fraction: float, ki_dt: float) -> 
         # The world-down error seen in the body: R^T (0, 0, e) = e · (row 3 of R); ḃ = −k_I e.
         e = yaw_err_rad
         ex, ey, ez = 2.0 * (x * z - w * y) * e, 2.0 * (y * z + w * x) * e, (1.0 - 2.0 * (x * x + y * y)) * e
-        lim = c[BIAS_MAX]
-        bx = s[BX] - ki_dt * ex
-        by = s[BY] - ki_dt * ey
-        bz = s[BZ] - ki_dt * ez
-        s[BX] = lim if bx > lim else -lim if bx < -lim else bx
-        s[BY] = lim if by > lim else -lim if by < -lim else by
-        s[BZ] = lim if bz > lim else -lim if bz < -lim else bz
+        feed_bias(s, ki_dt, ex, ey, ez, c[BIAS_MAX])
     a = 0.5 * fraction * yaw_err_rad
     ca, sa = math.cos(a), math.sin(a)
     # (c, 0, 0, s) ⊗ q : a rotation about NED z applied on the world side

@@ -49,7 +49,7 @@ from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.history import StateHistory
 from quadsitl.estimation.position_kf import PositionKf, correct, propagate_covariance
-from quadsitl.kernels import compiled, jit_enabled
+from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 __all__ = ["Estimator", "EstimatorConfig"]
 
@@ -119,6 +119,7 @@ class Estimator:
         self.n_resets = 0
         # The kernels, compiled (or loaded from numba's cache) now, warmed on a copy.
         if jit:
+            callable_from_kernels(P.quat_advance, P.feed_bias)  # the kernels' shared helpers
             warm = state.copy()
             warm[P.W] = 1.0
             self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,

@@ -39,6 +39,32 @@ N_STATE = COV + 18
 N_CONST = 13
 
 
+def quat_advance(w: float, qx: float, qy: float, qz: float, rx: float, ry: float, rz: float,
+                 h: float) -> tuple[float, float, float, float]:
+    """q + h · q ⊗ (0, ω), renormalised: the first-order attitude step over 2h at body rate ω
+    (rad/s). Shared by ``propagate`` and ``extrapolate``; callable from their compiled forms
+    (``callable_from_kernels``)."""
+    nw = w + h * (-qx * rx - qy * ry - qz * rz)
+    nx = qx + h * (w * rx + qy * rz - qz * ry)
+    ny = qy + h * (w * ry - qx * rz + qz * rx)
+    nz = qz + h * (w * rz + qx * ry - qy * rx)
+    inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    return nw * inv, nx * inv, ny * inv, nz * inv
+
+
+def feed_bias(x, k: float, ex: float, ey: float, ez: float, lim: float) -> None:
+    """The gyro bias in ``x`` moved by −k · e and clamped to ±lim per axis (in place): the
+    integral term of the Mahony update and of the heading correction (``attitude.py``).
+    A change here needs the kernels of both files recompiled (touch them: numba's cache
+    checks only the entry's own file)."""
+    bx = x[BX] - k * ex
+    by = x[BY] - k * ey
+    bz = x[BZ] - k * ez
+    x[BX] = lim if bx > lim else -lim if bx < -lim else bx
+    x[BY] = lim if by > lim else -lim if by < -lim else by
+    x[BZ] = lim if bz > lim else -lim if bz < -lim else bz
+
+
 def propagate(
     x, c, sgx: float, sgy: float, sgz: float, sax: float, say: float, saz: float,
     dt: float, n: int, lx: float, ly: float, lz: float, anchored: bool, aligning: bool,
@@ -93,26 +119,14 @@ def propagate(
             ey = (fz * ux - fx * uz) * weight
             ez = (fx * uy - fy * ux) * weight
     if ki > 0.0:  # ḃ = −k_I e, clamped
-        k = ki * dt
-        lim = c[BIAS_MAX]
-        bx = x[BX] - k * ex
-        by = x[BY] - k * ey
-        bz = x[BZ] - k * ez
-        x[BX] = lim if bx > lim else -lim if bx < -lim else bx
-        x[BY] = lim if by > lim else -lim if by < -lim else by
-        x[BZ] = lim if bz > lim else -lim if bz < -lim else bz
+        feed_bias(x, ki * dt, ex, ey, ez, c[BIAS_MAX])
     ox = gx - x[BX] + kp * ex
     oy = gy - x[BY] + kp * ey
     oz = gz - x[BZ] + kp * ez
     h = 0.5 * dt
     # q ⊗ (0, ω) · dt/2, first order, then renormalise (error ~θ³/12 per step, θ = |ω| dt:
     # 5e-9 rad at 1 rad/s over the 4 ms the estimator propagates)
-    nw = w + h * (-qx * ox - qy * oy - qz * oz)
-    nx = qx + h * (w * ox + qy * oz - qz * oy)
-    ny = qy + h * (w * oy - qx * oz + qz * ox)
-    nz = qz + h * (w * oz + qx * oy - qy * ox)
-    inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-    w, qx, qy, qz = nw * inv, nx * inv, ny * inv, nz * inv
+    w, qx, qy, qz = quat_advance(w, qx, qy, qz, ox, oy, oz, h)
     x[W], x[X], x[Y], x[Z] = w, qx, qy, qz
     # Published rate: the newest gyro sample minus the bias (no averaging delay).
     x[RX], x[RY], x[RZ] = lx - x[BX], ly - x[BY], lz - x[BZ]
@@ -173,13 +187,7 @@ def extrapolate(x, d: float) -> tuple[float, float, float, float, float, float, 
         vx += an * d
         vy += ae * d
         vz += ad * d
-        hd = 0.5 * d
-        nw = w + hd * (-qx * rx - qy * ry - qz * rz)
-        nx = qx + hd * (w * rx + qy * rz - qz * ry)
-        ny = qy + hd * (w * ry - qx * rz + qz * rx)
-        nz = qz + hd * (w * rz + qx * ry - qy * rx)
-        inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-        w, qx, qy, qz = nw * inv, nx * inv, ny * inv, nz * inv
+        w, qx, qy, qz = quat_advance(w, qx, qy, qz, rx, ry, rz, 0.5 * d)
     yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     return px, py, pz, vx, vy, vz, w, qx, qy, qz, rx, ry, rz, yaw
 

@@ -98,20 +98,14 @@ def correct(x, c, axis: int, kind: int, innov: float, r: float, delay_s: float,
     b = x[ABX + axis] + db
     x[ABX + axis] = lim if b > lim else -lim if b < -lim else b
     inv = 1.0 / s
-    if kind == 0:  # h = e_p
-        x[i + P00] = p00 - p00 * p00 * inv
-        x[i + P01] = p01 - p00 * p01 * inv
-        x[i + P02] = p02 - p00 * p02 * inv
-        x[i + P11] = p11 - p01 * p01 * inv
-        x[i + P12] = p12 - p01 * p02 * inv
-        x[i + P22] = p22 - p02 * p02 * inv
-    else:  # h = e_v
-        x[i + P00] = p00 - p01 * p01 * inv
-        x[i + P01] = p01 - p01 * p11 * inv
-        x[i + P02] = p02 - p01 * p12 * inv
-        x[i + P11] = p11 - p11 * p11 * inv
-        x[i + P12] = p12 - p11 * p12 * inv
-        x[i + P22] = p22 - p12 * p12 * inv
+    # P ← P − (P h)(P h)ᵀ / s, with P h the covariance's column of the measured state
+    c0, c1, c2 = (p00, p01, p02) if kind == 0 else (p01, p11, p12)  # h = e_p, else h = e_v
+    x[i + P00] = p00 - c0 * c0 * inv
+    x[i + P01] = p01 - c0 * c1 * inv
+    x[i + P02] = p02 - c0 * c2 * inv
+    x[i + P11] = p11 - c1 * c1 * inv
+    x[i + P12] = p12 - c1 * c2 * inv
+    x[i + P22] = p22 - c2 * c2 * inv
     return True, dp, dv, db
 
 

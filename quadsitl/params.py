@@ -8,16 +8,17 @@ Names the real clients touch keep their PX4 names (MIS_TAKEOFF_ALT, MPC_XY_CRUIS
 RTL_RETURN_ALT, COM_DL_LOSS_T, NAV_DLL_ACT, GF_*); quadsitl's own are prefixed ``QS_``.
 
 ``QS_CTRL`` chooses the controllers that fly (numbers as USER_4_CONTROLLER's param1; what each
-choice flies is tabled in ``quadsitl.control.registry``): 0 = the cascaded PID baseline for
-everything (paths by tracking their projection), 1 = GPI for everything (spline runs become
-trajectory knots, circles are refused), 2 = TFL (waypoint runs become paths too; trajectories
-with GPI), 3 = the paper controllers: GPI for trajectories — waypoints, take-off, landing,
-RTL, offboard, the commander's own moves — and TFL for paths (spline runs, circles). The
-default stays 0 until the paper controllers fly the envelope without a crash: on
-``mission/examples/campaigns/envelope.yaml`` (800 flights) they crashed 1-12 % of the flights
-of a part where the PID crashed none (README, "Which controller flies what").
+choice flies is tabled in ``quadsitl.control.registry``): 3 = the paper controllers, the
+default: GPI for trajectories — waypoints, take-off, landing, RTL, offboard, the commander's
+own moves — and TFL for paths (spline runs, circles); 0 = the cascaded PID baseline for
+everything (paths by tracking their projection); 1 = GPI for everything (spline runs become
+trajectory knots, circles are refused); 2 = TFL (waypoint runs become paths too; trajectories
+with GPI). The paper controllers are the default since they fly the envelope campaign
+(``mission/examples/campaigns/envelope.yaml``) without a crash (README, "Which controller
+flies what", has the figures and the one exception: the descent without a position fix is
+always the PID's, ``quadsitl.commander.failsafe``).
 ``QS_CTRL_GND`` chooses the trajectory controller of the take-off and landing phases the
-same way (default 0: the PID). The controller flying now is reported on the wire, see
+same way (default 3: GPI; 0: the PID). The controller flying now is reported on the wire, see
 ``quadsitl.link.streams`` (NAMED_VALUE_INT ``CTRL``) and a STATUSTEXT at every change.
 
 Units: SI (metres, seconds, m/s) unless the unit column says otherwise.
@@ -66,8 +67,8 @@ def _p(name: str, t: ParamType, default: float, lo: float, hi: float, unit: str,
 
 PARAMS: tuple[ParamSpec, ...] = (
     # --- controller choice and limits
-    _p("QS_CTRL", _I, 0, 0, len(CONTROLLERS) - 1, "", "Controllers: 0=pid, 1=gpi, 2=tfl (+waypoint paths), 3=paper (gpi trajectories, tfl paths)"),
-    _p("QS_CTRL_GND", _I, 0, 0, len(CONTROLLERS) - 1, "", "Take-off/landing controller: 0=pid, 1..3=gpi"),
+    _p("QS_CTRL", _I, 3, 0, len(CONTROLLERS) - 1, "", "Controllers: 3=paper (gpi trajectories, tfl paths; default), 0=pid baseline, 1=gpi, 2=tfl (+waypoint paths)"),
+    _p("QS_CTRL_GND", _I, 3, 0, len(CONTROLLERS) - 1, "", "Take-off/landing controller: 1..3=gpi (default 3), 0=pid baseline"),
     _p("QS_TRACK_WARN", _F, 2.0, 0.1, 50.0, "m", "Tracking error that raises a STATUSTEXT warning"),
     # --- controller gains and limits (passed to the controllers' config, see CONTROLLER_GAINS)
     _p("QS_PID_POS_P_XY", _F, 1.0, 0.1, 10.0, "1/s", "pid: horizontal position gain"),

@@ -66,7 +66,7 @@ def add_parser(subparsers) -> None:
     q.add_argument("file")
     q.add_argument("--profile", default="iris", help="vehicle profile: builtin name or YAML (default iris)")
     q.add_argument("--cruise", type=float, default=None, metavar="M_S", help="cruise speed (default MPC_XY_CRUISE)")
-    q.add_argument("--controller", choices=("pid", "gpi", "tfl", "paper"), default=None, help="controller choice (QS_CTRL; default: the parameter's default, pid; paper: gpi trajectories, tfl paths)")
+    q.add_argument("--controller", choices=("pid", "gpi", "tfl", "paper"), default=None, help="controller choice (QS_CTRL; default: the parameter's default, paper: gpi trajectories, tfl paths; pid: the baseline)")
     q.add_argument("--home", type=_home, default=None, metavar="LAT,LON,ALT", help="home (default: the file's, else the daemon's)")
     q = sub.add_parser("convert", help="convert between mission file formats")
     q.add_argument("input")

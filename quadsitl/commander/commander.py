@@ -111,7 +111,10 @@ class Commander:
         if self.moves.taking_off or self.moves.landing:
             choice = self.params.controller_choice("QS_CTRL_GND")
         if self.position_lost:
-            return "pid"  # the descent without a fix: PID holds level on the baro (failsafe.py)
+            # the descent without a fix, whatever QS_CTRL says: the PID holds level and flies
+            # z on the baro; GPI and TFL close their loops on position, which now dead-reckons
+            # away (failsafe.py; README "Which controller flies what")
+            return "pid"
         name = controller_for(choice, RefKind.TRAJECTORY)
         assert name is not None  # every choice flies trajectories (control/registry.py)
         return name

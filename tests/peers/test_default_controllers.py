@@ -1,5 +1,6 @@
 """The daemon's default flight, seen by pymavlink over loopback: QGroundControl missions
-(``.plan``) on GPS, flown by GPI (waypoints) and TFL (splines) without any controller item.
+(``.plan``) on GPS, flown by GPI (waypoints) and TFL (splines) with no parameter set and no
+controller item (the test reads QS_CTRL and QS_CTRL_GND: their defaults, 3).
 
 ``mission/examples/missions/waypoints.yaml`` and ``splines.yaml``, converted to ``.plan``.
 Instances 46–47, ``--speed 8``, the iris profile's GPS with its default noise. The vehicle's
@@ -50,11 +51,10 @@ def _command(m, cmd: int, *params: float) -> None:
     m.mav.command_long_send(m.target_system, 1, cmd, 0, *p)
 
 
-def _choose_paper_controllers(m) -> None:
-    """QS_CTRL 3 and QS_CTRL_GND 3 (the paper controllers; the default is still the PID),
-    each confirmed by the vehicle's PARAM_VALUE echo."""
+def _read_default_controllers(m) -> None:
+    """QS_CTRL and QS_CTRL_GND as the vehicle reports them, never set: 3, the paper controllers."""
     for name in (b"QS_CTRL", b"QS_CTRL_GND"):
-        m.mav.param_set_send(m.target_system, 1, name, 3.0, ML.MAV_PARAM_TYPE_REAL32)
+        m.mav.param_request_read_send(m.target_system, 1, name, -1)
         echo = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=5.0,
                             condition=f"PARAM_VALUE.param_id == '{name.decode()}'")
         assert echo is not None, name
@@ -90,7 +90,7 @@ def _fly(tmp_path: Path, instance: int, example: str, wall_s: float = 60.0) -> d
         m = connect(d.gcs_port, timeout_s=15.0)
         m.mav.command_long_send(m.target_system, 1, ML.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
                                 ML.MAVLINK_MSG_ID_SIM_STATE, 50_000, 0, 0, 0, 0, 0)  # 20 Hz simulated
-        _choose_paper_controllers(m)
+        _read_default_controllers(m)
         time.sleep(1.0)
         _command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
         _command(m, ML.MAV_CMD_MISSION_START, 0.0, 0.0)
@@ -141,7 +141,7 @@ def test_a_qgc_waypoint_mission_on_gps_is_flown_by_gpi(tmp_path):
     print("waypoint: controller, true error when reached, after 1.5 s of hold:", report)
     print("waypoint: closest true approach while GPI flew:", closest)
     assert all(ctrl == "gpi" for _, ctrl, _, _ in report), report
-    # measured (2 runs, QS_CTRL 3): closest approach 0.027-0.060 m (GPS fixes, the profile's noise)
+    # measured (2 runs): closest approach 0.027-0.060 m (GPS fixes, the profile's noise)
     assert max(e for _, e in closest) < 0.18, closest
     # measured (6 runs): reached 0.11–0.29 m, settled 0.10–0.20 m (GPS fixes with the profile's noise)
     assert max(e for _, _, e, _ in report) < 0.6, report

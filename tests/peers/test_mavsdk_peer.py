@@ -109,7 +109,7 @@ def test_mavsdk_mission_flight(tmp_path):
     h = r["health"]
     assert h.is_global_position_ok and h.is_local_position_ok and h.is_home_position_ok
     assert r["cruise"] == pytest.approx(4.0)
-    assert r["qs_ctrl"] == 0  # the default: the PID baseline (README: "Which controller flies what")
+    assert r["qs_ctrl"] == 3  # the default: the paper controllers (README: "Which controller flies what")
     assert r["takeoff_alt"] == pytest.approx(4.0)
     from quadsitl.params import PARAMS
 
@@ -142,13 +142,7 @@ async def _actions(port: int) -> dict:
     pv = await first(tel.subscribe_position_velocity_ned(), lambda p: p.position.down_m < -2.9, 30.0)
     r["takeoff_down_m"] = pv.position.down_m
     await asyncio.sleep(1.0)
-    # Offboard is flown by the PID baseline (QS_CTRL 0, set here as a GCS would): GPI, the
-    # default, loses control following an offboard position step today (a strict xfail in
-    # tests/scenarios/test_daemon_defaults.py). Take-off and the return fly the defaults (GPI).
-    from mavsdk.asyncio.plugins.param import ParamAsync
-
-    param = ParamAsync(system)
-    await asyncio.wait_for(param.set_param_int("QS_CTRL", 0), 10.0)
+    # Take-off, offboard and the return are flown by the defaults (GPI), no parameter set
     await asyncio.wait_for(offboard.set_position_ned(PositionNedYaw(5.0, -4.0, -4.0, 90.0)), 5.0)
     await asyncio.wait_for(offboard.start(), 10.0)
     pv = await first(tel.subscribe_position_velocity_ned(),
@@ -158,7 +152,6 @@ async def _actions(port: int) -> dict:
 
     r["flight_mode_offboard"] = int(await asyncio.wait_for(tel.flight_mode(), 5.0)) == int(FlightMode.OFFBOARD)
     await asyncio.wait_for(offboard.stop(), 10.0)
-    await asyncio.wait_for(param.set_param_int("QS_CTRL", 3), 10.0)
     await asyncio.wait_for(action.return_to_launch(), 10.0)
     r["landed"] = await first(tel.subscribe_in_air(), lambda v: not v, 90.0) is False
     r["disarmed"] = await first(tel.subscribe_armed(), lambda v: not v, 30.0) is False

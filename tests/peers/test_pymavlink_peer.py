@@ -345,11 +345,7 @@ def test_offboard_position_stream_then_hold_when_it_stops():
     with DaemonProcess(17, str(SPEED)) as d:
         m = connect(d.gcs_port, d.sysid)
         assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
-        # The offboard protocol is flown with the PID baseline (QS_CTRL 0, set as a GCS would):
-        # GPI, the default, loses control following an offboard position step today
-        # (tests/scenarios/test_daemon_defaults.py, a strict xfail).
-        m.mav.param_set_send(d.sysid, 1, b"QS_CTRL", 0.0, ML.MAV_PARAM_TYPE_REAL32)
-        assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL" and v.param_value == 0.0)
+        # the offboard protocol, flown by the default controller (GPI)
         mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
         target = (4.0, -3.0, -5.0)
 

@@ -1,4 +1,4 @@
-"""The paper controllers flying the daemon (QS_CTRL 3; the default is still the PID) on motion capture, in process and in lockstep (seeded,
+"""The daemon's default controllers (the paper's: QS_CTRL 3, never set here) on motion capture, in process and in lockstep (seeded,
 no sockets): the vehicle `quadsitl up --position-source mocap` builds, flying missions with
 no controller item. Errors are measured on the simulator's truth at each waypoint.
 
@@ -21,8 +21,6 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missi
 
 def _fly(example: str, *, sim_s: float = 90.0) -> dict:
     d = Daemon(DaemonConfig(speed=None, instance=59, boot_targets=((), ()), position_source="mocap"))
-    d.params.set("QS_CTRL", 3)  # the paper controllers (the default is still the PID)
-    d.params.set("QS_CTRL_GND", 3)
     items = load_mission(EXAMPLES / example).items
     es, c = d.es, d.commander
     c.set_mission(items, 0)
@@ -89,8 +87,6 @@ def test_an_offboard_position_step_is_flown_by_gpi_on_gps() -> None:
     from quadsitl.commander.state import Mode
 
     d = Daemon(DaemonConfig(speed=None, instance=59, boot_targets=((), ())))
-    d.params.set("QS_CTRL", 3)  # the paper controllers (the default is still the PID)
-    d.params.set("QS_CTRL_GND", 3)
     es, c = d.es, d.commander
     es.run_until(3_000_000)
     assert c.arm(es.t_us).ok and c.takeoff(es.t_us, 5.0).ok

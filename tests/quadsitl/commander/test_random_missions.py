@@ -65,8 +65,7 @@ def test_random_mission_finishes_or_is_refused(seed):
     items = _random_items(rng)
     if not items:
         pytest.skip("no valid item drawn")
-    params = ParamTable()
-    params.set("QS_CTRL", 0)  # the baseline flies every piece (USER_4 may switch)
+    params = ParamTable()  # the default controller choice (USER_4 may switch)
     v = Perfect(Commander(params, HOME, model=MODEL))
     c = v.c
     c.set_mission(items, v.t)

@@ -261,5 +261,5 @@ def test_param_set_int_wire_type_on_a_real32_parameter_means_the_integer():
     assert w.params.get("MIS_TAKEOFF_ALT") == 7.0
     assert of_type(out, "PARAM_VALUE")[0].param_value == pytest.approx(7.0)
     out = w.send(M.MAVLink_param_set_message(1, 1, b"QS_CTRL", 1.5, M.MAV_PARAM_TYPE_REAL32))
-    assert w.params.get_int("QS_CTRL") == 0  # not an integer: refused, the default (pid) kept
+    assert w.params.get_int("QS_CTRL") == 3  # not an integer: refused, the default (paper) kept
     assert "not an integer" in "".join(t.text for t in of_type(out, "STATUSTEXT"))  # chunked

@@ -208,6 +208,12 @@ def test_gps_failure_in_flight_descends_lands_and_ok_restores(ftype) -> None:
     assert g.d.commander.mode is Mode.LAND
     assert g.latest("HEARTBEAT").custom_mode == convert.px4_custom_mode(Mode.LAND)
     assert any("Position estimate lost" in t for t in g.texts)
+    # the descent without a fix is the PID's whatever QS_CTRL says (its horizontal loops hold
+    # level on the attitude; GPI closes its loop on position), and the vehicle says so
+    assert g.d.params.controller_choice() == "paper" and g.es.stack.active == "pid"
+    ctrl = [m.value for m in g.inbox if m.get_type() == "NAMED_VALUE_INT" and m.name.rstrip("\x00") == "CTRL"]
+    assert 1 in ctrl and ctrl[-1] == 0  # GPI took off; the PID descends
+    assert "Controller pid: cascaded PID baseline" in g.texts
     for mode in (Mode.HOLD, Mode.POSITION, Mode.RTL, Mode.MISSION):  # all need a position
         assert not g.d.commander.set_mode(mode, g.es.t_us).ok
     assert not g.d.commander.reposition(g.es.t_us, (5.0, 0.0, -8.0), None, None).ok

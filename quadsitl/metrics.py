@@ -122,7 +122,7 @@ class PathMetrics:
             return
         d1 = path_kernels.derivs(path, proj.lam)[1]  # the compiled kernels where installed
         rho = math.sqrt(d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2)
-        speed = rho * (d1[0] * v[0] + d1[1] * v[1] + d1[2] * v[2]) / proj.g_lam
+        speed = rho * (d1[0] * v[0] + d1[1] * v[1] + d1[2] * v[2]) / proj.g_lam if proj.in_tube else 0.0
         s = proj.lam if path.unit_speed else path.arc_length(proj.lam)
         yaw = quat_to_euler(truth.q_ned_frd)[2]
         if ref.yaw.mode is YawMode.TANGENT:
@@ -136,7 +136,8 @@ class PathMetrics:
         self._last_t = proj.dist_m
         self._sum_y2 += ey * ey
         mode, value = ref.motion_at(t_s)
-        if mode is MotionMode.SPEED:
+        if mode is MotionMode.SPEED and proj.in_tube:
+            # (at a centre of curvature the projection has no along-path speed: G_λ = 0)
             self._n_speed += 1
             self._sum_v2 += (speed - value) ** 2
 

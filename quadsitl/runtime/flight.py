@@ -128,6 +128,7 @@ def _build_flight(scenario: Scenario, controller: str | None, seed: int | None) 
         from mission.paths import path_reference_from_spec
 
         path_ref = path_reference_from_spec(scenario.reference_spec)
+        _check_engagement(name, ctrl, path_ref.path, scenario.start_pos_ned_m)
         source: Any = PathSource(name, path_ref)
     else:
         from mission.trajectory_specs import trajectory_from_spec
@@ -142,6 +143,23 @@ def _build_flight(scenario: Scenario, controller: str | None, seed: int | None) 
         scenario=scenario, controller=name, seed=seed, model=model, es=es,
         trajectory=trajectory, path_ref=path_ref,
     )
+
+
+def _check_engagement(name: str, ctrl: Controller, path, start_pos_ned_m) -> None:
+    """TFL engages only within ``engage_max_dist_m`` of its path, away from a centre of
+    curvature; nothing brings a scenario's vehicle nearer, so a start outside that would hold
+    the whole flight (status cannot_engage) and exit 0: refused before flight instead."""
+    if name != "tfl":
+        return  # the PID approaches a path first; GPI's governor joins a trajectory from anywhere
+    from mission.paths import project
+    from qsconfig import SchemaError
+
+    cfg = ctrl.cfg  # type: ignore[attr-defined]  # TflConfig
+    proj = project(path, start_pos_ned_m, tube_radius_m=cfg.tube_radius_m)
+    why = proj.reason or (f"{proj.dist_m:.2f} m from the path (engage_max_dist_m {cfg.engage_max_dist_m:.2f} m)"
+                          if proj.dist_m > cfg.engage_max_dist_m else "")
+    if why:
+        raise SchemaError("start.pos_ned_m", f"tfl cannot engage the path from the start: {why}")
 
 
 def fly(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -171,6 +172,27 @@ def test_fly_refuses_gains_that_do_not_build_naming_the_key(tmp_path, capsys) ->
     p = _write(tmp_path, "controller: gpi\ncontroller_profile: {x: {omega_rad_s: -1}}\n" + HOVER)
     assert main(["fly", str(p)]) == 2
     assert "controller_profile.x: omega_rad_s must be > 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("start", "said"), [
+    ("[0, 0, 0]", "too close to a centre of curvature"),  # on the circle's axis
+    ("[30, 0, -2]", "27.00 m from the path"),
+])
+def test_fly_refuses_a_path_tfl_cannot_engage_from_the_start_and_the_pid_flies_it(tmp_path, capsys, start, said) -> None:
+    # TFL engages only near its path and nothing in a scenario brings the vehicle nearer: it
+    # held the whole flight (status cannot_engage) and exited 0; the metrics' along-path speed
+    # divided by G_λ = 0 on the axis (ZeroDivisionError). Now: exit 2 before flight, with why.
+    from quadsitl.cli import main
+
+    body = f"start: {{pos_ned_m: {start}}}\nduration_s: 2\n" + CIRCLE.replace("radius_m: 2", "radius_m: 3")
+    p = _write(tmp_path, body)
+    assert main(["fly", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert "start.pos_ned_m: tfl cannot engage the path from the start" in err and said in err, err
+    # the PID approaches a path first: it flies the same file, and its metrics are numbers
+    assert main(["fly", str(p), "--controller", "pid", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["controller"] == "pid" and all(math.isfinite(out[k]) for k in ("rms_transverse_err_m", "rms_speed_err_m_s"))
 
 
 @pytest.mark.parametrize(("scenario", "profile", "file", "said"), [

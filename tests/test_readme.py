@@ -98,6 +98,7 @@ RUN_BY: dict[str, tuple[str, ...]] = {
     "python bench/bench_daemon.py": (f"{BENCH}::test_bench_daemon_short",),
     "python bench/bench_telemetry.py": (f"{BENCH}::test_bench_telemetry_short",),
     "python bench/bench_clock.py": (f"{BENCH}::test_bench_clock_short",),
+    "python bench/bench_default_cpu.py": (f"{BENCH}::test_bench_default_cpu_quick",),
 }
 
 

@@ -182,3 +182,13 @@ def test_bench_clock_short() -> None:
     dev = re.search(rf"p50 {NUM} ms, p99 {NUM} ms, max {NUM} ms$", out, re.M)
     assert dev and 0 <= float(dev.group(1)) <= float(dev.group(2)) <= float(dev.group(3)), out
     assert re.search(rf"^  drift: {NUM} ms per minute", out, re.M), out
+
+
+def test_bench_default_cpu_quick() -> None:
+    out = run_bench("bench/bench_default_cpu.py", "--quick")
+    rows = re.findall(rf"^(.+): pid \(QS_CTRL 0\) {NUM} ms CPU per simulated s, defaults \(paper\) {NUM} ms, "
+                      rf"ratio {NUM}$", out, re.M)
+    assert [r[0] for r in rows] == ["commander moves"], out
+    for _, pid_ms, paper_ms, ratio in rows:
+        _positive(float(pid_ms), float(paper_ms))
+        assert float(ratio) == pytest.approx(float(paper_ms) / float(pid_ms), abs=0.01)

@@ -132,11 +132,13 @@ class _Flight:
         self.warnings: list[str] = []
         self.seq = 0  # MISSION_CURRENT
 
-    def run(self, seconds: float, phase: object = None, until=None) -> None:
+    def run(self, seconds: float, phase: object = None, until=None, *, gcs: bool = True) -> None:
+        """``gcs``: a ground station's heartbeats reach the vehicle (False: the link is lost)."""
         es, end = self.es, self.es.t_us + round(seconds * 1e6)
         while es.t_us < end and not (until and until()):
             es.run_until(es.t_us + 20_000)
-            self.c.on_gcs_heartbeat(es.t_us)
+            if gcs:
+                self.c.on_gcs_heartbeat(es.t_us)
             key = self.seq if phase is None else phase
             self.flown.setdefault(key, set()).add(es.stack.active)
             for data in self.d.link.tick(es.t_us):
@@ -193,6 +195,32 @@ def test_the_commanders_own_flights_are_flown_and_reported_by_gpi_by_default(sou
     bound = {"gps": 0.45, "mocap": 0.004}[source]
     assert goto_err_m < bound and offboard_err_m < bound, (goto_err_m, offboard_err_m)
     assert math.hypot(*es.truth.pos_ned_m[:2]) < {"gps": 0.3, "mocap": 0.002}[source]
+
+
+def test_the_link_loss_return_is_flown_and_reported_by_gpi_by_default() -> None:
+    """A failsafe's own flight (GCS link lost: NAV_DLL_ACT 2, return and land) is the
+    commander's like any other: GPI flies it, and the vehicle says so."""
+    from quadsitl.commander.state import Mode
+
+    f = _Flight("gps")
+    es, c = f.es, f.c
+    c.time_scale = 1.0  # link timers in simulated seconds here (lockstep: no wall clock to scale by)
+    f.d.params.set("COM_DL_LOSS_T", 2.0)
+    f.d.params.set("RTL_RETURN_ALT", 6.0)
+    f.run(3.0, "idle")
+    assert c.arm(es.t_us).ok and c.takeoff(es.t_us, 4.0).ok
+    f.run(10.0, "takeoff")
+    assert c.reposition(es.t_us, (5.0, 0.0, -4.0), None, None).ok
+    f.run(6.0, "goto")
+    f.run(3.0, "lost", gcs=False)
+    assert c.mode is Mode.RTL, c.mode
+    f.run(40.0, "return", until=lambda: not c.armed, gcs=False)
+    assert not c.armed and es.truth.on_ground
+    assert f.flown["lost"] == f.flown["return"] - {None} == {"gpi"} and f.ctrl["lost"] == {1}
+    assert f.ctrl["return"] == {1, -1} and f.engaged == [GPI_TEXT]
+    landed_m = math.hypot(*es.truth.pos_ned_m[:2])
+    print("landed", landed_m, "m from home", f.warnings)
+    assert landed_m < 0.5  # measured: 0.18 m (GPS)
 
 
 MIXED = """

@@ -4,8 +4,8 @@ that do not build refused where they are set (in process, lockstep, no sockets).
 from __future__ import annotations
 
 import dataclasses
-import math
 import json
+import math
 
 import pytest
 

@@ -78,7 +78,13 @@ def breakdown(profile, quick: bool = False) -> list[tuple[str, float, float]]:
     rows.append(("IMU raw sample (sums for the 250 Hz mean)", per_call_us(raw_sample, 100_000),
                  1e6 / sim.sensors.imu_raw_period_us))
     cmd_t = (h,) * nrot
-    rows.append(("rotor lag + limits + wrench", per_call_us(lambda: sim._rotors.step_fast(cmd_t), 50_000), 1000))
+    bank = sim._rotors
+    rotor_step, physics = sim._rotor_step, sim._physics
+    rows.append(("rotor lag + limits + wrench (compiled)",
+                 per_call_us(lambda: rotor_step(bank.state, bank.loss, cmd_t), 50_000), 1000))
+    rows.append(("motors+RK4+specific force, one call (flown; not again)",
+                 per_call_us(lambda: physics(s, bank.state, bank.loss, cmd_t, 0.0, 0.0, 0.0, 0.001),
+                             50_000), 0))
     rows.append(("wind, steady", per_call_us(lambda: sim._wind.wind_ned(0), 100_000), 1000))
     turb = Simulator(profile, wind=WindConfig(dryden=DrydenConfig(intensity_m_s=1.0)), seed=1)
     tt = [0]

@@ -197,6 +197,44 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     Returns ``(rk4_step, specific_force)``; ``specific_force(state, thrust_n, wn, we, wd)`` is
     what an ideal accelerometer reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD.
     """
+    c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
+                  drag_angular_frd)
+    src = _rk4_source(c) + "\n\n" + _specific_force_source(c)
+    kernels = _kernels(src, ("rk4_step", "specific_force"), jit)
+    return kernels["rk4_step"], kernels["specific_force"]
+
+
+def make_physics(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
+                 drag_linear_frd: Vec3, drag_quadratic_frd: Vec3, drag_angular_frd: Vec3,
+                 rotor_source: str, *, jit: bool = True) -> dict[str, Callable]:
+    """:func:`make_rk4`'s kernels and the rotor table's ``rotor_step`` (``rotor_source``,
+    from ``firmware_sim.rotors.RotorBank.kernel_source``) in one generated module, with the
+    step the simulator flies while airborne as one call::
+
+        physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt)
+            -> (s', rotor_state', thrust_n, specific_force_frd)
+
+    the motors, the RK4 and the accelerometer's truth at the step's end: exactly the three
+    kernels called in turn (the same operations, so the same bits), without the interpreter
+    between them. Returns the kernels by name: ``physics_step``, ``rotor_step``,
+    ``rk4_step``, ``specific_force``.
+    """
+    c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
+                  drag_angular_frd)
+    src = "\n\n".join((_rk4_source(c), _specific_force_source(c), rotor_source, _PHYSICS_STEP))
+    return _kernels(src, ("rotor_step", "rk4_step", "specific_force", "physics_step"), jit)
+
+
+_PHYSICS_STEP = """def physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt):
+    rotor_state, thrust, tx, ty, tz = rotor_step(rotor_state, rotor_loss, cmd_n)
+    s = rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt)
+    return s, rotor_state, thrust, specific_force(s, thrust, wn, we, wd)
+"""
+
+
+def _airframe(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float, drag_linear_frd: Vec3,
+              drag_quadratic_frd: Vec3, drag_angular_frd: Vec3) -> dict:
+    """The airframe's constants as the source generators read them."""
     c = {
         "inv_m": 1.0 / float(mass_kg),
         "g": float(gravity_m_s2),
@@ -208,14 +246,19 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     }
     c["drag"] = any(c["cl"]) or any(c["cq"])
     c["diagonal"] = all(c["J"][i][j] == 0.0 for i in range(3) for j in range(3) if i != j)
-    src = _rk4_source(c) + "\n\n" + _specific_force_source(c)
+    return c
+
+
+def _kernels(src: str, names: tuple[str, ...], jit: bool) -> dict[str, Callable]:
+    """The functions ``names`` of the generated ``src``: compiled (:func:`_compiled`) when
+    ``jit`` and numba is installed, else the Python functions (``rk4_source`` holds ``src``)."""
     ns: dict = {}
     exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
-    rk4_step, specific_force = ns["rk4_step"], ns["specific_force"]
-    rk4_step.rk4_source = src
+    kernels = {name: ns[name] for name in names}
+    kernels["rk4_step"].rk4_source = src
     if jit and numba is not None:
-        rk4_step, specific_force = _compiled(src, rk4_step, specific_force)
-    return rk4_step, specific_force
+        kernels = _compiled(src, names, kernels)
+    return kernels
 
 
 def _specific_force_source(c: dict) -> str:
@@ -234,9 +277,10 @@ def _specific_force_source(c: dict) -> str:
     return "\n".join(["def specific_force(s, thrust, wn, we, wd):", *("    " + x for x in body), ""])
 
 
-def _compiled(src: str, step: Callable, specific_force: Callable) -> tuple[Callable, Callable]:
-    """The numba-compiled ``rk4_step`` and ``specific_force`` of ``src``, compiled once per
-    process and cached on disk.
+def _compiled(src: str, names: tuple[str, ...],
+              python: dict[str, Callable]) -> dict[str, Callable]:
+    """The numba-compiled functions ``names`` of ``src``, compiled once per process and
+    cached on disk.
 
     The generated source is written to a module in the kernel cache directory
     (``$QUADSITL_KERNEL_CACHE``, else ``~/.cache/quadsitl/kernels``) so that numba's own
@@ -246,23 +290,39 @@ def _compiled(src: str, step: Callable, specific_force: Callable) -> tuple[Calla
     """
     kernels = _JIT_KERNELS.get(src)
     if kernels is None:
-        kernels = _cached_kernel(src)
+        kernels = _cached_kernel(src, names)
         if kernels is None:
-            kernels = (numba.njit(step), numba.njit(specific_force))
+            # in memory: each function's globals are the exec namespace, so the jitted
+            # callees replace the Python ones there before their callers compile
+            ns = python[names[0]].__globals__
+            kernels = {}
+            for name in names:
+                kernels[name] = ns[name] = numba.njit(python[name])
             _warm(kernels)
         _JIT_KERNELS[src] = kernels
     return kernels
 
 
-def _warm(kernels: tuple[Callable, Callable]) -> None:
-    """Compile (or load) each kernel's one signature now: 13 floats, then floats."""
+def _warm(kernels: dict[str, Callable]) -> None:
+    """Compile (or load) each kernel's one signature now: 13 floats, then floats (and the
+    four-rotor tuples of the physics step)."""
     s = (0.0,) * 6 + (1.0, 0.0, 0.0, 0.0) + (0.0,) * 3
-    step, specific_force = kernels
-    step(s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
-    specific_force(s, 0.0, 0.0, 0.0, 0.0)
+    kernels["rk4_step"](s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
+    kernels["specific_force"](s, 0.0, 0.0, 0.0, 0.0)
+    if "physics_step" in kernels:
+        n = _rotor_count(kernels)
+        th = (0.0,) * n
+        kernels["rotor_step"](th, (1.0,) * n, th)
+        kernels["physics_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001)
 
 
-def _cached_kernel(src: str) -> tuple[Callable, Callable] | None:
+def _rotor_count(kernels: dict[str, Callable]) -> int:
+    """How many rotors the generated ``rotor_step`` unpacks (its ``th0 … thN`` names)."""
+    names = kernels["rotor_step"].py_func.__code__.co_varnames
+    return sum(1 for v in names if v.startswith("th") and v[2:].isdigit())
+
+
+def _cached_kernel(src: str, names: tuple[str, ...]) -> dict[str, Callable] | None:
     import hashlib
     import importlib.util
     import os
@@ -287,8 +347,13 @@ def _cached_kernel(src: str) -> tuple[Callable, Callable] | None:
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
             sys.modules[mod_name] = module  # numba's cache re-imports the module by name
-        kernels = (numba.njit(cache=True)(module.rk4_step),
-                   numba.njit(cache=True)(module.specific_force))
+        kernels = {}
+        for fn in names:  # callees first: the module's globals become the jitted kernels
+            kernel = getattr(module, fn)
+            if not hasattr(kernel, "py_func"):  # (not yet jitted in this process)
+                kernel = numba.njit(cache=True)(kernel)
+                setattr(module, fn, kernel)
+            kernels[fn] = kernel
         _warm(kernels)
         return kernels
     except Exception:  # noqa: BLE001 - an unwritable home or a numba cache error: compile in memory

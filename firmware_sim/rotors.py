@@ -168,11 +168,16 @@ def wrench_from_thrusts(
 class RotorBank:
     """Motor states: commanded thrust → clipped → first-order lag → thrust loss → wrench.
 
-    Plain floats; :meth:`step` runs once per physics tick.
+    Plain floats: ``state`` (each rotor's thrust after the lag, before any loss) and ``loss``
+    (the fraction each delivers) are tuples. :meth:`step` is the readable loop; the simulator
+    flies ``kernel_source``, the same arithmetic unrolled for this rotor table as a pure
+    function ``rotor_step(state, loss, cmd_n) -> (state', thrust, τx, τy, τz)`` (compiled
+    with the rigid body, ``firmware_sim.rigid_body.make_physics``); :meth:`step_fast` runs
+    its Python form.
     """
 
-    __slots__ = ("rotors", "n", "thrust_n", "_lo", "_hi", "_a_up", "_a_down", "_loss",
-                 "_cx", "_cy", "_cz", "_dt_s", "step_fast")
+    __slots__ = ("rotors", "n", "state", "loss", "_lo", "_hi", "_a_up", "_a_down",
+                 "_cx", "_cy", "_cz", "_dt_s", "kernel_source", "_kernel")
 
     def __init__(self, rotors: Sequence[RotorSpec], dt_s: float,
                  initial_thrust_n: Sequence[float] | None = None) -> None:
@@ -184,29 +189,40 @@ class RotorBank:
         # exact discretisation of dT/dt = (T_cmd − T)/τ with T_cmd held over the step
         self._a_up = [1.0 - math.exp(-dt_s / r.time_constant_s) for r in self.rotors]
         self._a_down = [1.0 - math.exp(-dt_s / r.tau_down_s) for r in self.rotors]
-        self._loss = [1.0] * self.n
+        self.loss = (1.0,) * self.n
         m = wrench_matrix(self.rotors)
         self._cx, self._cy, self._cz = list(m[1]), list(m[2]), list(m[3])
-        self.thrust_n = [0.0] * self.n if initial_thrust_n is None else [float(t) for t in initial_thrust_n]
-        if len(self.thrust_n) != self.n:
+        self.state = ((0.0,) * self.n if initial_thrust_n is None
+                      else tuple(float(t) for t in initial_thrust_n))
+        if len(self.state) != self.n:
             raise ValueError(f"expected {self.n} initial rotor thrusts")
-        self.step_fast = self._compiled_step()
+        self.kernel_source = self._kernel_source()
+        ns: dict = {}
+        exec(compile(self.kernel_source, "<firmware_sim.rotors step>", "exec"), ns)  # noqa: S102
+        self._kernel = ns["rotor_step"]
+
+    @property
+    def thrust_n(self) -> list[float]:
+        """Each rotor's thrust after the lag, before any thrust loss (a copy)."""
+        return list(self.state)
 
     def set_thrust_loss(self, rotor_index: int, fraction: float) -> None:
         if not 0 <= rotor_index < self.n:
             raise ValueError(f"rotor_index {rotor_index} out of range 0..{self.n - 1}")
         if not 0.0 <= fraction <= 1.0:
             raise ValueError("thrust loss fraction must be in [0, 1]")
-        self._loss[rotor_index] = 1.0 - fraction
+        loss = list(self.loss)
+        loss[rotor_index] = 1.0 - fraction
+        self.loss = tuple(loss)
 
     def step(self, cmd_n: Sequence[float]) -> tuple[float, float, float, float]:
         """Advance the motors one step; return the wrench (thrust, τx, τy, τz) they deliver.
 
-        Replaced in ``__init__`` by the same computation generated as straight-line code for
-        this rotor table (``_step_source``); tests check the two agree.
+        The readable loop; ``kernel_source`` is the same computation as straight-line code
+        for this rotor table, and tests check the two agree.
         """
-        th = self.thrust_n
-        lo, hi, aup, adn, loss = self._lo, self._hi, self._a_up, self._a_down, self._loss
+        th = list(self.state)
+        lo, hi, aup, adn, loss = self._lo, self._hi, self._a_up, self._a_down, self.loss
         cx, cy, cz = self._cx, self._cy, self._cz
         f = tx = ty = tz = 0.0
         for i in range(self.n):
@@ -223,30 +239,38 @@ class RotorBank:
             tx += cx[i] * t
             ty += cy[i] * t
             tz += cz[i] * t
+        self.state = tuple(th)
         return f, tx, ty, tz
 
-    def _compiled_step(self):
-        """``step`` unrolled for this rotor table, constants as literals (≈ 40 % cheaper)."""
-        L = ["def step(cmd_n):", "    th = bank.thrust_n; loss = bank._loss"]
-        for i in range(self.n):
+    def step_fast(self, cmd_n: Sequence[float]) -> tuple[float, float, float, float]:
+        """:meth:`step` through the unrolled kernel (its Python form)."""
+        self.state, f, tx, ty, tz = self._kernel(self.state, self.loss, cmd_n)
+        return f, tx, ty, tz
+
+    def _kernel_source(self) -> str:
+        """``rotor_step(state, loss, cmd_n)``: :meth:`step` unrolled for this rotor table,
+        constants as literals, no loop and no list (≈ 40 % cheaper in Python; compilable)."""
+        n = self.n
+        th = ", ".join(f"th{i}" for i in range(n)) + ("," if n == 1 else "")
+        ls = ", ".join(f"l{i}" for i in range(n)) + ("," if n == 1 else "")
+        L = ["def rotor_step(state, loss, cmd_n):", f"    {th} = state", f"    {ls} = loss"]
+        for i in range(n):
             lo, hi, au, ad = self._lo[i], self._hi[i], self._a_up[i], self._a_down[i]
             L += [f"    c = cmd_n[{i}]",
                   f"    if not c >= {lo!r}: c = {lo!r}",
                   f"    elif c > {hi!r}: c = {hi!r}",
-                  f"    t = th[{i}]",
+                  f"    t = th{i}",
                   f"    t += (c - t) * ({au!r} if c > t else {ad!r})",
-                  f"    th[{i}] = t",
-                  f"    t{i} = t * loss[{i}]"]
+                  f"    th{i} = t",
+                  f"    t{i} = t * l{i}"]
 
         def lin(coefs) -> str:
             return " + ".join(f"{c!r} * t{i}" for i, c in enumerate(coefs) if c) or "0.0"
 
-        total = " + ".join(f"t{i}" for i in range(self.n))
-        L.append(f"    return ({total}, {lin(self._cx)}, {lin(self._cy)}, {lin(self._cz)})")
-        ns: dict = {"bank": self}
-        exec(compile("\n".join(L) + "\n", "<firmware_sim.rotors step>", "exec"), ns)  # noqa: S102
-        return ns["step"]
+        total = " + ".join(f"t{i}" for i in range(n))
+        L.append(f"    return ({th}), {total}, {lin(self._cx)}, {lin(self._cy)}, {lin(self._cz)}")
+        return "\n".join(L) + "\n"
 
     def delivered_thrust_n(self) -> tuple[float, ...]:
         """Actual thrust per rotor after the lag and any thrust-loss fault."""
-        return tuple(t * k for t, k in zip(self.thrust_n, self._loss))
+        return tuple(t * k for t, k in zip(self.state, self.loss))

@@ -54,7 +54,7 @@ from firmware_sim.bus import (
 )
 from firmware_sim.environment import WindConfig, WindModel
 from firmware_sim.profile import VehicleProfile
-from firmware_sim.rigid_body import make_rk4, make_state
+from firmware_sim.rigid_body import make_physics, make_state
 from firmware_sim.rotations import Quat, Vec3, quat_from_euler, quat_normalize
 from firmware_sim.rotors import RotorBank
 from firmware_sim.sensors import SEED_SLOTS, SensorBus
@@ -94,11 +94,13 @@ class Simulator:
         self._wind_rng = np.random.default_rng(seeds["wind"])
         self._wind = WindModel(self.wind_config, self._wind_rng)
         d = profile.drag
-        self._rk4, self._specific_force = make_rk4(
-            profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
-            d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad)
         self._rotors = RotorBank(profile.rotors, self._dt_s, initial_rotor_thrust_n)
-        self._rotor_step = self._rotors.step_fast
+        # one compiled call per airborne step: motors + RK4 + the accelerometer's truth
+        k = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
+                         d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad,
+                         self._rotors.kernel_source)
+        self._physics, self._rotor_step = k["physics_step"], k["rotor_step"]
+        self._rk4, self._specific_force = k["rk4_step"], k["specific_force"]
         self._n_rotors = self._rotors.n
         self._wind_at = self._wind.wind_ned
         self._g = profile.gravity_m_s2
@@ -113,7 +115,7 @@ class Simulator:
         if self._on_ground:
             self._state = self._rest(self._state)
         self._t_us = 0
-        self._thrust = sum(self._rotors.thrust_n)
+        self._thrust = sum(self._rotors.state)
         self._wind_now = self._wind.wind_ned(0)
         self._events: list[GroundEvent] = []
         _check_faults(faults, len(profile.rotors))
@@ -201,30 +203,39 @@ class Simulator:
             raise ValueError(f"ActuatorCommand has {len(thrusts)} rotors, vehicle has {self._n_rotors}")
         if self._rotor_faults and self._rotor_faults[0].start_us <= t_us:
             self._apply_rotor_faults(t_us)
-        thrust, tx, ty, tz = self._rotor_step(thrusts)
+        if type(thrusts) is not tuple:  # the kernels take the rotors as a tuple
+            thrusts = tuple(thrusts)
         wn, we, wd = self._wind_now = self._wind_at(t_us)
-        self._thrust = thrust
         t_next = t_us + self.physics_period_us
+        bank = self._rotors
+        sf = None
         if self._on_ground:
+            bank.state, thrust, tx, ty, tz = self._rotor_step(bank.state, bank.loss, thrusts)
+            self._thrust = thrust
             if self._lifts_off(self._state, thrust):
                 self._on_ground = False
                 self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.LIFTOFF,
                                                 impact_speed_m_s=0.0))
-        if not self._on_ground:  # (else: held by the ground, the state does not change)
-            s = self._rk4(self._state, thrust, tx, ty, tz, wn, we, wd, self._dt_s)
+                s = self._rk4(self._state, thrust, tx, ty, tz, wn, we, wd, self._dt_s)
+                if s[2] > 0.0 and self._ground:
+                    s = self._touchdown(s, t_next)
+                self._state = s
+            # (else: held by the ground, the state does not change)
+        else:
+            s, bank.state, thrust, sf = self._physics(self._state, bank.state, bank.loss, thrusts,
+                                                      wn, we, wd, self._dt_s)
+            self._thrust = thrust
             if s[2] > 0.0 and self._ground:
                 s = self._touchdown(s, t_next)
+                sf = None  # resting now: the ground carries the weight
             self._state = s
         self._t_us = t_next
         self._truth = None
-        self._sf = None
+        self._sf = sf
         if self._imu_raw_us and not t_next % self._imu_raw_us:
-            state = self._state
-            if self._on_ground:
+            if sf is None:
                 sf = self.specific_force_frd()
-            else:  # specific_force_frd() inlined: this runs on every physics step
-                sf = self._sf = self._specific_force(state, thrust, wn, we, wd)
-            self._imu_raw(t_next, state, sf)
+            self._imu_raw(t_next, self._state, sf)
 
     # ------------------------------------------------------------------ the world, live
 

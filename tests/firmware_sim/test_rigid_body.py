@@ -10,7 +10,8 @@ from scipy.spatial.transform import Rotation
 
 from firmware_sim.bus import ActuatorCommand
 from firmware_sim.profile import load_vehicle_profile
-from firmware_sim.rigid_body import make_rk4, make_state
+from firmware_sim.rigid_body import make_physics, make_rk4, make_state
+from firmware_sim.rotors import RotorBank
 from firmware_sim.simulator import Simulator
 
 # --------------------------------------------------------------------------- reference
@@ -184,9 +185,9 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
 
     monkeypatch.setenv("QUADSITL_KERNEL_CACHE", str(tmp_path))
     py_step, py_sf = make_rk4(1.3, J_FULL.tolist(), 9.8, (0.5, 0.6, 0.1), (0.03, 0.04, 0.13), jit=False)
-    kernels = rigid_body._cached_kernel(py_step.rk4_source)
+    kernels = rigid_body._cached_kernel(py_step.rk4_source, ("rk4_step", "specific_force"))
     assert kernels is not None
-    kernel, sf = kernels
+    kernel, sf = kernels["rk4_step"], kernels["specific_force"]
     written = list(tmp_path.glob("rk4_*.py"))
     assert len(written) == 1 and written[0].read_text() == py_step.rk4_source
     assert list((tmp_path / "__pycache__").glob("*.nbi")), "numba wrote no cache index"
@@ -197,3 +198,34 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
     np.testing.assert_allclose(kernel(s, *args), py_step(s, *args), rtol=1e-14, atol=1e-15)
     np.testing.assert_allclose(sf(s, 12.0, 1.0, -0.5, 0.2), py_sf(s, 12.0, 1.0, -0.5, 0.2),
                                rtol=1e-14, atol=1e-15)
+
+
+@pytest.mark.parametrize("vehicle", ["iris", "tfl-paper"])
+def test_physics_step_is_the_three_kernels_in_turn_bit_for_bit(vehicle: str) -> None:
+    # The airborne step the simulator flies (one compiled call) against the rotor step's
+    # Python form, then the compiled RK4 and specific force, as the simulator called them
+    # before: same operations, so the same bits (==), on seeded states and commands.
+
+    p = load_vehicle_profile(vehicle)
+    d = p.drag
+    bank = RotorBank(p.rotors, dt_s=0.001)
+    bank.set_thrust_loss(1, 0.25)
+    args = (p.mass_kg, p.inertia_kg_m2, p.gravity_m_s2, d.linear_frd_n_s_m,
+            d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source)
+    jit = make_physics(*args)
+    py = make_physics(*args, jit=False)
+    assert hasattr(jit["physics_step"], "py_func"), "the physics step is not compiled"
+    rng = np.random.default_rng(3)
+    state, loss = bank.state, bank.loss
+    for _ in range(300):
+        q = rng.normal(size=4)
+        s = tuple(float(x) for x in (*rng.normal(size=6), *(q / np.linalg.norm(q)),
+                                     *rng.normal(size=3)))
+        cmd = tuple(float(x) for x in rng.uniform(-1.0, 1.2 * p.rotors[0].max_thrust_n, len(p.rotors)))
+        wind = tuple(float(x) for x in rng.normal(size=3))
+        got = jit["physics_step"](s, state, loss, cmd, *wind, 0.001)
+        th, thrust, tx, ty, tz = py["rotor_step"](state, loss, cmd)
+        assert jit["rotor_step"](state, loss, cmd) == (th, thrust, tx, ty, tz)
+        s1 = jit["rk4_step"](s, thrust, tx, ty, tz, *wind, 0.001)
+        assert got == (s1, th, thrust, jit["specific_force"](s1, thrust, *wind))
+        state = th

@@ -28,6 +28,7 @@ from mission.flat_reference import FlatReference, Trajectory, Vec3
 from mission.primitives import ramp_phase, smoothstep9
 
 _HEADING_MIN_SPEED_M_S = 1e-3
+_HEADING_MIN_SPEED2 = _HEADING_MIN_SPEED_M_S**2  # (a constant here, so kernels compare the same)
 
 
 # ---------------------------------------------------------------------------------------
@@ -38,7 +39,7 @@ def heading_from_motion(vel: Vec3, acc: Vec3, jerk: Vec3, fallback_rad: float) -
     """Yaw following the horizontal velocity, with exact ψ̇ and ψ̈ (see module docstring)."""
     vn, ve = vel[0], vel[1]
     h2 = vn * vn + ve * ve
-    if h2 < _HEADING_MIN_SPEED_M_S**2:
+    if h2 < _HEADING_MIN_SPEED2:
         return (fallback_rad, 0.0, 0.0)
     an, ae = acc[0], acc[1]
     jn, je = jerk[0], jerk[1]
@@ -124,31 +125,70 @@ class Helix:
     def duration_s(self) -> float:
         return self.duration
 
-    def sample(self, t_s: float) -> FlatReference:
-        ph, w1, w2, w3, w4 = ramp_phase(t_s, self.omega_rad_s, self.ramp_s)
-        h, h1, h2, h3, h4 = ramp_phase(t_s, self.climb_m_s, self.ramp_s)
-        phi = self.phase0_rad + ph
-        c, s, r = math.cos(phi), math.sin(phi), self.radius_m
-        # derivatives of (cos φ, sin φ) by the chain rule (Faà di Bruno up to order 4)
-        # d/dt cos φ = −s φ', d²: −c φ'² − s φ'', d³: s φ'³ − 3c φ'φ'' − s φ''',
-        # d⁴: c φ'⁴ + 6 s φ'²φ'' − 3c φ''² − 4c φ'φ''' − s φ''''
-        c1, s1 = -s * w1, c * w1
-        c2 = -c * w1 * w1 - s * w2
-        s2 = -s * w1 * w1 + c * w2
-        c3 = s * w1**3 - 3.0 * c * w1 * w2 - s * w3
-        s3 = -c * w1**3 - 3.0 * s * w1 * w2 + c * w3
-        c4 = c * w1**4 + 6.0 * s * w1 * w1 * w2 - 3.0 * c * w2 * w2 - 4.0 * c * w1 * w3 - s * w4
-        s4 = s * w1**4 - 6.0 * c * w1 * w1 * w2 - 3.0 * s * w2 * w2 - 4.0 * s * w1 * w3 + c * w4
+    # helix_flat's arguments after t_s, as floats (built once; the setpoint source samples
+    # 600 times a simulated second)
+    _args: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
         cx, cy, cz = self.center_ned_m
-        return _with_yaw(
-            (cx + r * c, cy + r * s, cz - h),
-            (r * c1, r * s1, -h1),
-            (r * c2, r * s2, -h2),
-            (r * c3, r * s3, -h3),
-            (r * c4, r * s4, -h4),
-            self.yaw_rad,
-            phi + (math.pi / 2 if self.omega_rad_s >= 0.0 else -math.pi / 2),
-        )
+        heading = self.yaw_rad is None
+        object.__setattr__(self, "_args", (
+            float(cx), float(cy), float(cz), float(self.radius_m), float(self.omega_rad_s),
+            float(self.climb_m_s), float(self.phase0_rad), float(self.ramp_s), heading,
+            0.0 if heading else float(self.yaw_rad)))  # type: ignore[arg-type]
+
+    def sample(self, t_s: float) -> FlatReference:
+        f = Kernels.helix(float(t_s), *self._args)
+        return FlatReference(
+            pos_ned_m=(f[0], f[1], f[2]), vel_ned_m_s=(f[3], f[4], f[5]),
+            acc_ned_m_s2=(f[6], f[7], f[8]), jerk_ned_m_s3=(f[9], f[10], f[11]),
+            snap_ned_m_s4=(f[12], f[13], f[14]), yaw_rad=f[15], yaw_rate_rad_s=f[16],
+            yaw_acc_rad_s2=f[17])
+
+
+def helix_flat(t_s: float, cx: float, cy: float, cz: float, r: float, omega: float,
+               climb: float, phase0: float, ramp_s: float, heading: bool,
+               yaw_rad: float) -> tuple[float, ...]:
+    """``Helix.sample`` as 18 floats (position, velocity, acceleration, jerk, snap, then ψ,
+    ψ̇, ψ̈): a kernel of floats, compiled at set-up by ``quadsitl.control.trajectory_kernels``
+    (into ``Kernels``); this readable form is the reference. ``heading``: the yaw follows
+    the heading (``yaw_rad`` unused)."""
+    ph, w1, w2, w3, w4 = ramp_phase(t_s, omega, ramp_s)
+    h, h1, h2, h3, h4 = ramp_phase(t_s, climb, ramp_s)
+    phi = phase0 + ph
+    c, s = math.cos(phi), math.sin(phi)
+    # derivatives of (cos φ, sin φ) by the chain rule (Faà di Bruno up to order 4)
+    # d/dt cos φ = −s φ', d²: −c φ'² − s φ'', d³: s φ'³ − 3c φ'φ'' − s φ''',
+    # d⁴: c φ'⁴ + 6 s φ'²φ'' − 3c φ''² − 4c φ'φ''' − s φ''''
+    # (float exponents: libm's pow both in Python and compiled, so the same bits)
+    w1_3, w1_4 = w1**3.0, w1**4.0
+    c1, s1 = -s * w1, c * w1
+    c2 = -c * w1 * w1 - s * w2
+    s2 = -s * w1 * w1 + c * w2
+    c3 = s * w1_3 - 3.0 * c * w1 * w2 - s * w3
+    s3 = -c * w1_3 - 3.0 * s * w1 * w2 + c * w3
+    c4 = c * w1_4 + 6.0 * s * w1 * w1 * w2 - 3.0 * c * w2 * w2 - 4.0 * c * w1 * w3 - s * w4
+    s4 = s * w1_4 - 6.0 * c * w1 * w1 * w2 - 3.0 * s * w2 * w2 - 4.0 * s * w1 * w3 + c * w4
+    vel, acc, jerk = (r * c1, r * s1, -h1), (r * c2, r * s2, -h2), (r * c3, r * s3, -h3)
+    if heading:
+        fallback = phi + (math.pi / 2 if omega >= 0.0 else -math.pi / 2)
+        psi, dpsi, ddpsi = heading_from_motion(vel, acc, jerk, fallback)
+    else:
+        psi, dpsi, ddpsi = yaw_rad, 0.0, 0.0
+    return (cx + r * c, cy + r * s, cz - h, vel[0], vel[1], vel[2], acc[0], acc[1], acc[2],
+            jerk[0], jerk[1], jerk[2], r * c4, r * s4, -h4, psi, dpsi, ddpsi)
+
+
+class Kernels:
+    """The trajectory kernels in use: the Python ones here, or the compiled ones that
+    ``quadsitl.control.trajectory_kernels.install`` puts here at set-up (``mission``
+    compiles nothing itself)."""
+
+    helix = staticmethod(helix_flat)
+
+    @classmethod
+    def use(cls, helix) -> None:
+        cls.helix = staticmethod(helix)
 
 
 def Circle(**kw: object) -> Helix:

@@ -63,10 +63,11 @@ def smoothstep9(tau: float) -> tuple[float, float, float, float, float]:
     if tau >= 1.0:
         return (1.0, 0.0, 0.0, 0.0, 0.0)
     t = tau
-    s = t**5 * (126.0 + t * (-420.0 + t * (540.0 + t * (-315.0 + 70.0 * t))))
-    d1 = t**4 * (630.0 + t * (-2520.0 + t * (3780.0 + t * (-2520.0 + 630.0 * t))))
-    d2 = t**3 * (2520.0 + t * (-12600.0 + t * (22680.0 + t * (-17640.0 + 5040.0 * t))))
-    d3 = t**2 * (7560.0 + t * (-50400.0 + t * (113400.0 + t * (-105840.0 + 35280.0 * t))))
+    # float exponents: libm's pow in Python and in the compiled trajectory kernels alike
+    s = t**5.0 * (126.0 + t * (-420.0 + t * (540.0 + t * (-315.0 + 70.0 * t))))
+    d1 = t**4.0 * (630.0 + t * (-2520.0 + t * (3780.0 + t * (-2520.0 + 630.0 * t))))
+    d2 = t**3.0 * (2520.0 + t * (-12600.0 + t * (22680.0 + t * (-17640.0 + 5040.0 * t))))
+    d3 = t**2.0 * (7560.0 + t * (-50400.0 + t * (113400.0 + t * (-105840.0 + 35280.0 * t))))
     d4 = t * (15120.0 + t * (-151200.0 + t * (453600.0 + t * (-529200.0 + 211680.0 * t))))
     return (s, d1, d2, d3, d4)
 
@@ -82,10 +83,10 @@ def ramp_phase(t_s: float, rate: float, ramp_s: float) -> tuple[float, float, fl
     tau = t_s / ramp_s
     # ∫₀^τ s, a polynomial of degree 10 (SMOOTHSTEP9_INTEGRAL_POLY in closed form)
     t = tau
-    integ = t**6 * (21.0 + t * (-60.0 + t * (67.5 + t * (-35.0 + 7.0 * t))))
+    integ = t**6.0 * (21.0 + t * (-60.0 + t * (67.5 + t * (-35.0 + 7.0 * t))))
     s, d1, d2, d3, _ = smoothstep9(tau)
     inv = 1.0 / ramp_s
-    return (rate * ramp_s * integ, rate * s, rate * d1 * inv, rate * d2 * inv * inv, rate * d3 * inv**3)
+    return (rate * ramp_s * integ, rate * s, rate * d1 * inv, rate * d2 * inv * inv, rate * d3 * inv**3.0)
 
 
 def wrap_pi(a: float) -> float:

@@ -28,7 +28,7 @@ import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from quadsitl.control import path_kernels
+from quadsitl.control import path_kernels, trajectory_kernels
 from quadsitl.control.base import Controller
 from quadsitl.control.model import VehicleModel
 
@@ -129,5 +129,7 @@ def make_controller(
         )
     if RefKind.PATH in info.flies:  # the projection every path follower runs: compiled at set-up
         path_kernels.install()
+    if RefKind.TRAJECTORY in info.flies:  # the trajectory sample, likewise
+        trajectory_kernels.install()
     module = importlib.import_module(info.module)
     return module.make(model, cfg, dt_s)

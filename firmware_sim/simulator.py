@@ -196,9 +196,13 @@ class Simulator:
 
     def step_physics(self, t_us: int, cmd: ActuatorCommand) -> None:
         """Advance the truth from ``t_us`` to ``t_us + physics_period_us`` under ``cmd``."""
+        self.step_thrusts(t_us, cmd.rotor_thrust_n)
+
+    def step_thrusts(self, t_us: int, thrusts: Sequence[float]) -> None:
+        """:meth:`step_physics` under the rotor thrusts commanded (N, rotor order), as the
+        runtime's tick hands them over (no message per tick)."""
         if t_us != self._t_us:
             raise ValueError(f"step_physics(t_us={t_us}) but the simulator is at {self._t_us}")
-        thrusts = cmd.rotor_thrust_n
         if len(thrusts) != self._n_rotors:
             raise ValueError(f"ActuatorCommand has {len(thrusts)} rotors, vehicle has {self._n_rotors}")
         if self._rotor_faults and self._rotor_faults[0].start_us <= t_us:

@@ -56,7 +56,7 @@ class EmbeddedSim:
         self.last_setpoint: Setpoint | None = None
         self.stop_requested = False
         self._events: list[GroundEvent] = []
-        self._cmd = stack.command
+        self._thrusts = stack.thrusts  # the rotor command in force (a tuple, N)
         self._sched = Scheduler()
         self._table: tuple[tuple[Callable[[int], None], ...], ...] = ()
         self._table_version = -1
@@ -99,7 +99,7 @@ class EmbeddedSim:
         est = self.stack.estimate
         sp = self.source.setpoint(t_us, est)
         self.last_setpoint = sp
-        self._cmd = self.stack.control(t_us, sp)
+        self._thrusts = self.stack.control_thrusts(t_us, sp)
 
     # ---------------------------------------------------------------- public
     def add_observer(self, period_us: int, fn: Callable[[EmbeddedSim], None]) -> None:
@@ -111,7 +111,7 @@ class EmbeddedSim:
     def step(self) -> None:
         t = self.t_us
         self._sched.run(t)
-        self.sim.step_physics(t, self._cmd)
+        self.sim.step_thrusts(t, self._thrusts)
         self.t_us = t + self.dt_us
 
     def request_stop(self) -> None:
@@ -123,7 +123,7 @@ class EmbeddedSim:
 
         The same ticks as repeated :meth:`step`, in a tighter loop: the scheduler's
         hyperperiod table is walked directly (re-read if a task adds a task), and the
-        simulator's ``step_physics`` is looked up once per call.
+        simulator's ``step_thrusts`` is looked up once per call.
         """
         sched = self._sched
         table = self._tick_table()
@@ -137,7 +137,7 @@ class EmbeddedSim:
         n = len(table)
         adv = self.dt_us // tick
         dt = self.dt_us
-        step_physics = self.sim.step_physics
+        step_thrusts = self.sim.step_thrusts
         t = self.t_us
         k = (t // tick) % n
         while t < t_end_us:
@@ -145,7 +145,7 @@ class EmbeddedSim:
                 break
             for fn in table[k]:
                 fn(t)
-            step_physics(t, self._cmd)
+            step_thrusts(t, self._thrusts)
             t += dt
             self.t_us = t
             k += adv

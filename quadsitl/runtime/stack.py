@@ -8,7 +8,9 @@ re-armed, with the collective thrust currently commanded.
 Per tick the wrench goes from the controller to the allocation as plain floats where the
 controller offers ``step_wrench`` (and ``last_output``); its ``ControlOutput`` message is
 built only when something reads :attr:`FlightStack.output` (telemetry, logging, at their
-rates), once per step.
+rates), once per step. Likewise the rotor thrusts go to the plant as a tuple
+(:meth:`FlightStack.control_thrusts`); the ``ActuatorCommand`` message is built when read
+(:attr:`FlightStack.command`).
 """
 
 from __future__ import annotations
@@ -48,9 +50,9 @@ class FlightStack:
         self.estimate: StateEstimate | None = None
         self._output: ControlOutput | None = _IDLE_OUTPUT  # None: not built yet, from …
         self._output_of: Controller | None = None  # … the controller whose last step it is
-        self.command = ActuatorCommand(
-            t_us=0, rotor_thrust_n=initial_rotor_thrust_n or (0.0,) * self._n_rotors
-        )
+        self.thrusts: tuple[float, ...] = initial_rotor_thrust_n or (0.0,) * self._n_rotors
+        self._thrusts_t_us = 0  # when ``thrusts`` was commanded
+        self._command: ActuatorCommand | None = None  # built from the two on first read
 
     # ---------------------------------------------------------------- estimation
     def on_sample(self, sample: SensorSample) -> None:
@@ -71,14 +73,19 @@ class FlightStack:
 
     # ---------------------------------------------------------------- control
     def control(self, t_us: int, setpoint: Setpoint) -> ActuatorCommand:
+        """One control step; the rotor command as a message (:meth:`control_thrusts`)."""
+        self.control_thrusts(t_us, setpoint)
+        return self.command
+
+    def control_thrusts(self, t_us: int, setpoint: Setpoint) -> tuple[float, ...]:
+        """One control step; the rotor thrusts commanded (N), as the plant takes them."""
         est = self.estimate
         if est is None:
             est = self.update_estimate(t_us)
         if not setpoint.armed:
             self.active = None
             self._output = _IDLE_OUTPUT
-            self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=(0.0,) * self._n_rotors)
-            return self.command
+            return self._commanded(t_us, (0.0,) * self._n_rotors)
         ctrl = self.controllers.get(setpoint.controller)
         if ctrl is None:
             raise UnknownControllerError(
@@ -86,7 +93,7 @@ class FlightStack:
                 f"(loaded: {', '.join(sorted(self.controllers))})"
             )
         if self.active != setpoint.controller:
-            ctrl.engage(t_us, est, sum(self.command.rotor_thrust_n))
+            ctrl.engage(t_us, est, sum(self.thrusts))
             self.active = setpoint.controller
             self.engagements += 1
         fast = getattr(ctrl, "step_wrench", None)
@@ -96,8 +103,19 @@ class FlightStack:
         else:
             out = self._output = ctrl.step(t_us, est, setpoint.ref)
             thrusts = self.allocator.allocate(out.wrench)
-        self.command = ActuatorCommand(t_us=t_us, rotor_thrust_n=thrusts)
-        return self.command
+        return self._commanded(t_us, thrusts)
+
+    def _commanded(self, t_us: int, thrusts: tuple[float, ...]) -> tuple[float, ...]:
+        self.thrusts, self._thrusts_t_us, self._command = thrusts, t_us, None
+        return thrusts
+
+    @property
+    def command(self) -> ActuatorCommand:
+        """The last rotor command as a message, built on first read."""
+        cmd = self._command
+        if cmd is None:
+            cmd = self._command = ActuatorCommand(t_us=self._thrusts_t_us, rotor_thrust_n=self.thrusts)
+        return cmd
 
     @property
     def output(self) -> ControlOutput:

@@ -50,7 +50,7 @@ class PolyChannel:
     arrays rather than tens of thousands of float objects made while the GIL is held.
     """
 
-    __slots__ = ("knots", "_mids", "_coefs", "_rows")
+    __slots__ = ("knots", "_mids", "_coefs", "_rows", "packed")
 
     def __init__(self, knots: Seq[float], mids: Seq[float], taylor: Seq[Seq[float]]) -> None:
         # taylor[i][k] = f⁽ᵏ⁾(mid_i)/k!  (exact for polynomials of degree ≤ 9)
@@ -66,6 +66,7 @@ class PolyChannel:
             coefs.append(tuple(per_deriv))
         self._coefs: list[tuple[tuple[float, ...], ...] | None] = list(coefs)
         self._rows = None
+        self.packed = _pack(*self.__getstate__())
 
     def __getstate__(self) -> tuple:
         rows = np.array([[v for d in self._seg(i) for v in d] for i in range(len(self._coefs))], dtype=float)
@@ -77,6 +78,7 @@ class PolyChannel:
         self._mids = tuple(mids.tolist())
         self._rows = rows
         self._coefs = [None] * len(rows)
+        self.packed = _pack(knots, mids, rows)
 
     def _seg(self, i: int) -> tuple[tuple[float, ...], ...]:
         c = self._coefs[i]
@@ -156,6 +158,68 @@ class PolyChannel:
         return cls(tuple(t), tuple(mids), taylor)
 
 
+def _pack(knots: np.ndarray, mids: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """A channel as one float array for the compiled sample: n segments, the n + 1 knots,
+    the n mid-points, then each segment's row (``__getstate__``: the 10, 9, 8, 7, 6 Horner
+    coefficients of the value and its four derivatives)."""
+    n = len(mids)
+    return np.concatenate(([float(n)], knots, mids, np.asarray(rows, dtype=float).reshape(n * _ROW)))
+
+
+_ROW = 40  # coefficients per segment in a packed row: 10 + 9 + 8 + 7 + 6
+
+
+def channel_eval(t: float, packed: np.ndarray) -> tuple[float, float, float, float, float]:
+    """``PolyChannel.eval`` on the channel's ``packed`` array: the same segment search
+    (``bisect_right``'s comparisons) and the same Horner sums, as a kernel the compiled
+    sample inlines (``quadsitl.control.trajectory_kernels``)."""
+    n = int(packed[0])
+    lo, hi = 0, n + 1
+    while lo < hi:  # bisect_right over the knots packed[1 : n + 2]
+        mid = (lo + hi) // 2
+        if t < packed[1 + mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    i = min(max(lo - 1, 0), n - 1)
+    u = t - packed[n + 2 + i]
+    row = 2 * n + 2 + _ROW * i
+    d0 = d1 = d2 = d3 = d4 = 0.0
+    for k in range(10):
+        d0 = d0 * u + packed[row + k]
+    for k in range(10, 19):
+        d1 = d1 * u + packed[row + k]
+    for k in range(19, 27):
+        d2 = d2 * u + packed[row + k]
+    for k in range(27, 34):
+        d3 = d3 * u + packed[row + k]
+    for k in range(34, 40):
+        d4 = d4 * u + packed[row + k]
+    return d0, d1, d2, d3, d4
+
+
+def spline_sample(t: float, x: np.ndarray, y: np.ndarray, z: np.ndarray,
+                  yaw: np.ndarray) -> tuple[float, ...]:
+    """The four channels at ``t`` (already clamped), 5 values each in the order x, y, z, ψ:
+    what ``SplineTrajectory.sample`` reads, as a kernel."""
+    a0, a1, a2, a3, a4 = channel_eval(t, x)
+    b0, b1, b2, b3, b4 = channel_eval(t, y)
+    c0, c1, c2, c3, c4 = channel_eval(t, z)
+    w0, w1, w2, _, _ = channel_eval(t, yaw)
+    return (a0, a1, a2, a3, a4, b0, b1, b2, b3, b4, c0, c1, c2, c3, c4, w0, w1, w2)
+
+
+class SplineKernels:
+    """The compiled ``spline_sample`` once ``quadsitl.control.trajectory_kernels.install``
+    has put it here (``mission`` compiles nothing itself); None: the Python channels."""
+
+    sample = None
+
+    @classmethod
+    def use(cls, sample) -> None:
+        cls.sample = None if sample is None else staticmethod(sample)
+
+
 @dataclass(frozen=True, slots=True)
 class SplineTrajectory:
     """x, y, z, ψ channels on [0, duration]; sample clamps t to that interval."""
@@ -184,6 +248,14 @@ class SplineTrajectory:
 
     def sample(self, t_s: float) -> FlatReference:
         t = min(max(t_s, 0.0), self.x.knots[-1])
+        compiled = SplineKernels.sample
+        if compiled is not None:  # the same Horner sums, compiled (quadsitl sets it up)
+            f = compiled(float(t), self.x.packed, self.y.packed, self.z.packed, self.yaw.packed)
+            return FlatReference(
+                pos_ned_m=(f[0], f[5], f[10]), vel_ned_m_s=(f[1], f[6], f[11]),
+                acc_ned_m_s2=(f[2], f[7], f[12]), jerk_ned_m_s3=(f[3], f[8], f[13]),
+                snap_ned_m_s4=(f[4], f[9], f[14]), yaw_rad=f[15], yaw_rate_rad_s=f[16],
+                yaw_acc_rad_s2=f[17])
         x, y, z, w = self.x.eval(t), self.y.eval(t), self.z.eval(t), self.yaw.eval(t)
         return FlatReference(
             pos_ned_m=(x[0], y[0], z[0]),

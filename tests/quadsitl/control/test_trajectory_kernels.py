@@ -41,3 +41,39 @@ def test_helix_sample_flies_the_same_through_either_kernel(yaw) -> None:
         assert [h.sample(t) for t in ts] == fast
     finally:
         trajectory_kernels.install()
+
+
+def _splines():
+    from mission.trajectory import point_to_point, through_waypoints
+
+    rng = np.random.default_rng(5)
+    pts = [tuple(float(c) for c in rng.uniform(-5.0, 5.0, 3)) for _ in range(7)]
+    yield through_waypoints(pts, cruise_speed_m_s=2.0)
+    yield through_waypoints(pts[:2], cruise_speed_m_s=1.5)
+    yield point_to_point(pts[0], pts[1], max_speed_m_s=3.0, yaw_goal_rad=2.0)
+
+
+def test_spline_kernel_equals_the_python_channels_bit_for_bit() -> None:
+    import pickle
+
+    from mission import trajectory as tr
+
+    trajectory_kernels.install()
+    kernel = tr.SplineKernels.sample
+    assert kernel is not None and kernel is not tr.spline_sample
+    for traj in _splines():
+        # a plan made in a worker process arrives pickled: its packed channels too
+        for t_ in (traj, pickle.loads(pickle.dumps(traj))):
+            chans = (t_.x, t_.y, t_.z, t_.yaw)
+            d = t_.duration_s
+            for t in [0.0, d, *t_.knots_s, *np.linspace(-1.0, d + 1.0, 301).tolist()]:
+                want = tuple(v for c in chans for v in c.eval(t))
+                want = want[:18]  # ψ: value, rate, acceleration
+                assert tr.spline_sample(t, *(c.packed for c in chans)) == want
+                assert kernel(t, *(c.packed for c in chans)) == want
+            try:
+                fast = [t_.sample(t) for t in np.linspace(0.0, d, 97).tolist()]
+                tr.SplineKernels.use(None)
+                assert [t_.sample(t) for t in np.linspace(0.0, d, 97).tolist()] == fast
+            finally:
+                trajectory_kernels.install()

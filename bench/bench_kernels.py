@@ -11,7 +11,12 @@ cost), the median over the flight's calls, the best of N runs:
 - ``pid step``: ``PidController.step`` (the wrench and its ControlOutput message), and
   ``step_wrench`` where the controller has it (what the flight stack calls per tick);
 - ``estimator``: ``on_imu`` split into the accumulating calls and the ones that propagate
-  (every ``imu_batch_s``), ``on_position``, ``on_baro``, ``on_mag``, ``estimate``.
+  (every ``imu_batch_s``), ``on_position``, ``on_baro``, ``on_mag``, ``estimate``;
+- ``tick``: the rest of the tick, on the flight's own inputs: the airborne physics step
+  (motors, RK4 and the accelerometer's truth in one compiled call, on the flight's last
+  state and command), ``Simulator.step_thrusts`` around it (wind, ground, the IMU's raw
+  sample), and the trajectory sample at each control step's time (what the setpoint
+  source asks; a path flight has none).
 
 Run it with ``QUADSITL_JIT=0`` for the Python kernels. The replayed estimator is fed the
 recorded samples in their order (all of them, once per run), so its state follows the flight's.
@@ -97,6 +102,35 @@ def _replay_controller(sc, steps, name: str, clock) -> float:
     return sorted(ts)[len(ts) // 2]
 
 
+def _tick_rows(flight, steps, clock) -> dict[str, float]:
+    """Median seconds per call of the tick's plant and reference pieces (module docstring)."""
+    sim = flight.es.sim
+    bank, thrusts = sim._rotors, flight.es.stack.thrusts
+    rows: dict[str, float] = {}
+    ts = []
+    for _ in range(2000):
+        s = sim.state
+        t0 = clock()
+        sim._physics(s, bank.state, bank.loss, thrusts, 0.0, 0.0, 0.0, 0.001)
+        ts.append(clock() - t0)
+    rows["physics_step (one compiled call)"] = sorted(ts)[len(ts) // 2]
+    ts = []
+    for _ in range(2000):
+        t = sim.t_us
+        t0 = clock()
+        sim.step_thrusts(t, thrusts)
+        ts.append(clock() - t0)
+    rows["step_thrusts (the physics tick)"] = sorted(ts)[len(ts) // 2]
+    if flight.trajectory is not None:
+        sample, ts = flight.trajectory.sample, []
+        for t_us, _e, _r in steps:
+            t0 = clock()
+            sample(t_us * 1e-6)
+            ts.append(clock() - t0)
+        rows[f"{type(flight.trajectory).__name__}.sample"] = sorted(ts)[len(ts) // 2]
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", nargs="?", default=str(ROOT / "bench/rotorpy_circle.yaml"))
@@ -121,6 +155,12 @@ def main() -> None:
             counts[kind] = len(ts)
     for kind in sorted(per_kind):
         print(f"  estimator {kind:24s} {1e6 * per_kind[kind]:7.2f}   ({counts[kind]} calls)")
+    tick: dict[str, float] = {}
+    for _ in range(args.repeat):
+        for name, med in _tick_rows(flight, steps, clock).items():
+            tick[name] = min(tick.get(name, med), med - overhead)
+    for name, best in tick.items():
+        print(f"  tick {name:34s} {1e6 * best:7.2f}")
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ kernels are checked against, for every branch of the generator.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
     numba = None  # type: ignore[assignment]  # the module or None, tested where used
 
 # Compiled kernels by generated source: one compilation per airframe and process.
-_JIT_KERNELS: dict[str, tuple[Callable, Callable]] = {}
+_JIT_KERNELS: dict[str, dict[str, Callable]] = {}
 
 State = tuple[float, ...]  # 13 floats, order as in the module docstring
 
@@ -318,7 +319,8 @@ def _warm(kernels: dict[str, Callable]) -> None:
 
 def _rotor_count(kernels: dict[str, Callable]) -> int:
     """How many rotors the generated ``rotor_step`` unpacks (its ``th0 … thN`` names)."""
-    names = kernels["rotor_step"].py_func.__code__.co_varnames
+    step: Any = kernels["rotor_step"]  # numba's dispatcher keeps the Python function
+    names = step.py_func.__code__.co_varnames
     return sum(1 for v in names if v.startswith("th") and v[2:].isdigit())
 
 

@@ -10,9 +10,7 @@ and the splines' sample (the commander's moves and missions, ``mission.trajector
 
 from __future__ import annotations
 
-from mission import analytic_trajectories as at
-from mission import primitives
-from mission import trajectory as tr
+from mission import analytic_trajectories as at, primitives, trajectory as tr
 from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 

@@ -12,7 +12,10 @@ constant but for jitter; printed:
 
 Target (issue 14): within 2 ms p99, no drift.
 
-    python bench/bench_clock.py [--seconds 60] [--instance 31]
+    python bench/bench_clock.py [--seconds 60] [--settle 8] [--instance 31]
+
+``--settle`` is the wait after the take-off before measuring (climbed and hovering); the
+test's short form cuts it, as it cuts ``--seconds``: it only shows the script runs.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ def percentile(xs: list[float], q: float) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--settle", type=float, default=8.0, help="wall seconds after the take-off before measuring")
     ap.add_argument("--instance", type=int, default=31)
     a = ap.parse_args()
     cmd = [sys.executable, "-m", "quadsitl.cli", "up", "--instance", str(a.instance), "--speed", "1",
@@ -49,7 +53,7 @@ def main() -> None:
         m = client(18570 + a.instance)
         assert command(m, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == ML.MAV_RESULT_ACCEPTED
         assert command(m, ML.MAV_CMD_NAV_TAKEOFF) == ML.MAV_RESULT_ACCEPTED
-        time.sleep(8.0)  # climbed and hovering
+        time.sleep(a.settle)  # by default climbed and hovering
         while m.recv_match(blocking=False) is not None:
             pass
         t_end = time.monotonic() + a.seconds
@@ -72,7 +76,8 @@ def main() -> None:
     slope, _ = statistics.linear_regression(xs, offs_ms)  # ms per client s
     head = [o for x, o in zip(xs, offs_ms, strict=True) if x < 10.0]
     tail = [o for x, o in zip(xs, offs_ms, strict=True) if x > xs[-1] - 10.0]
-    print(f"--speed 1, hovering, {len(samples)} ATTITUDE over {xs[-1]:.1f} s of the client's clock:")
+    print(f"--speed 1, from {a.settle:g} s after the take-off, {len(samples)} ATTITUDE over {xs[-1]:.1f} s of the "
+          "client's clock:")
     print(f"  offset change from its median: p50 {percentile(dev, 0.5):.2f} ms, p99 {percentile(dev, 0.99):.2f} ms, "
           f"max {max(dev):.2f} ms")
     print(f"  drift: {slope * 60:.3f} ms per minute ({slope * 1e3:.1f} ppm); median offset last 10 s − first 10 s: "

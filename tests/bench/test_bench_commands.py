@@ -95,10 +95,10 @@ def test_bench_planning_quick_with_the_daemon() -> None:
     assert [p[0] for p in plans] == ["20", "50"], out
     for _, cpu, pieces, flight in plans:
         assert float(cpu) >= 0 and int(pieces) >= 1 and int(flight) > 0
-    quiet = re.search(rf"^quiet 2 s: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
+    quiet = re.search(rf"^quiet 1 s: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
     assert quiet and float(quiet.group(1)) > 0, out
     up = re.search(rf"^50-item upload \(ACK (\d+) after {NUM} s, {NUM} s of it after the last item\), planning, start, "
-                   rf"3 s of flight: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
+                   rf"1 s of flight: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
     assert up, out
     assert int(up.group(1)) == 0  # MAV_MISSION_ACCEPTED
     assert float(up.group(2)) >= float(up.group(3)) >= 0 and float(up.group(4)) > 0
@@ -176,8 +176,10 @@ def test_bench_telemetry_short() -> None:
 
 
 def test_bench_clock_short() -> None:
-    out = run_bench("bench/bench_clock.py", "--seconds", "3", "--instance", "77")
-    n = re.search(rf"^--speed 1, hovering, (\d+) ATTITUDE over {NUM} s", out, re.M)
+    # measured from 1 s after the take-off (the bench waits 8 s, until it hovers): the offset of
+    # time_boot_ms does not depend on the flight phase, and the short form only shows it runs
+    out = run_bench("bench/bench_clock.py", "--seconds", "3", "--settle", "1", "--instance", "77")
+    n = re.search(rf"^--speed 1, from 1 s after the take-off, (\d+) ATTITUDE over {NUM} s", out, re.M)
     assert n and 40 <= int(n.group(1)) <= 80, out  # 20 Hz for 3 s of the client's clock
     dev = re.search(rf"p50 {NUM} ms, p99 {NUM} ms, max {NUM} ms$", out, re.M)
     assert dev and 0 <= float(dev.group(1)) <= float(dev.group(2)) <= float(dev.group(3)), out

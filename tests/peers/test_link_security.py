@@ -173,32 +173,46 @@ def _param(m, name: str):
 
 
 def test_kill_9_right_after_each_echo_or_ack_keeps_what_was_acknowledged(tmp_path):
+    # one pass over every kind of acknowledgement, each followed at once by kill -9 (it was two
+    # rounds of the same three kills: 7 daemon starts, now 5): a parameter's echo, a first
+    # mission's ACK, a second (replacing) mission's ACK with a second parameter value set
+    # before it, and a clear's ACK
     from mission.client import clear, download, upload
 
     state = tmp_path / "state"
     d = DaemonProcess(23, "5", state_dir=state).start()
+
+    def param_set(value: float) -> None:
+        m = _conn(d.api_port)
+        _hello(m)
+        m.mav.param_set_send(m.target_system, 1, b"MPC_XY_CRUISE", value, ML.MAV_PARAM_TYPE_REAL32)
+        echo = _wait(m, "PARAM_VALUE", 3.0, lambda p: p.param_id == "MPC_XY_CRUISE" and abs(p.param_value - value) < 1e-6)
+        assert echo is not None
+
+    def param_kept() -> float:
+        m = _conn(d.api_port)
+        _hello(m)
+        return _param(m, "MPC_XY_CRUISE").param_value
+
+    def kill_9_and_start() -> None:
+        d.stop(sig=signal.SIGKILL)
+        d.start()
+
     try:
-        for round_ in range(2):
-            m = _conn(d.api_port)
-            _hello(m)
-            value = 3.0 + round_ + 0.25
-            m.mav.param_set_send(m.target_system, 1, b"MPC_XY_CRUISE", value, ML.MAV_PARAM_TYPE_REAL32)
-            echo = _wait(m, "PARAM_VALUE", 3.0, lambda p, value=value: p.param_id == "MPC_XY_CRUISE" and abs(p.param_value - value) < 1e-6)
-            assert echo is not None
-            d.stop(sig=signal.SIGKILL)  # at once after the echo
-            d.start()
-            m = _conn(d.api_port)
-            _hello(m)
-            assert _param(m, "MPC_XY_CRUISE").param_value == pytest.approx(value)
-            items = ITEMS[: 6 + 3 * round_]
-            asyncio.run(upload("127.0.0.1", d.api_port, items, timeout_s=10.0))
-            d.stop(sig=signal.SIGKILL)  # at once after the final MISSION_ACK
-            d.start()
-            assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == items
-            asyncio.run(clear("127.0.0.1", d.api_port, timeout_s=10.0))
-            d.stop(sig=signal.SIGKILL)  # at once after the clear's ACK
-            d.start()
-            assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ()
+        param_set(3.25)
+        kill_9_and_start()  # at once after the echo
+        assert param_kept() == pytest.approx(3.25)
+        asyncio.run(upload("127.0.0.1", d.api_port, ITEMS[:6], timeout_s=10.0))
+        kill_9_and_start()  # at once after the final MISSION_ACK
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ITEMS[:6]
+        param_set(4.25)  # a stored value replaced
+        asyncio.run(upload("127.0.0.1", d.api_port, ITEMS[:9], timeout_s=10.0))  # a stored mission replaced
+        kill_9_and_start()  # at once after the final MISSION_ACK
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ITEMS[:9]
+        assert param_kept() == pytest.approx(4.25)
+        asyncio.run(clear("127.0.0.1", d.api_port, timeout_s=10.0))
+        kill_9_and_start()  # at once after the clear's ACK
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ()
     finally:
         d.stop()
 

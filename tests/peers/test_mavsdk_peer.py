@@ -1,4 +1,4 @@
-"""MAVSDK-Python 4.x against ``quadsitl up`` (instance 14, API port 14594, --speed 5).
+"""MAVSDK-Python 4.x against ``quadsitl up`` (instance 14, API port 14594, --speed 10).
 
 Discover, all health flags, parameters read/written, a 4-waypoint mission uploaded, armed,
 started and finished (``is_mission_finished``), every waypoint passed within 1 m, land,
@@ -103,7 +103,7 @@ async def _fly(port: int) -> dict:
 
 
 def test_mavsdk_mission_flight(tmp_path):
-    with DaemonProcess(14, "5", state_dir=tmp_path) as d:
+    with DaemonProcess(14, "10", state_dir=tmp_path) as d:
         r = asyncio.run(asyncio.wait_for(_fly(d.api_port), 150.0))
     assert r["health_all_ok"] is True
     h = r["health"]
@@ -168,7 +168,7 @@ async def _actions(port: int) -> dict:
 
 
 def test_mavsdk_takeoff_offboard_return_to_launch():
-    with DaemonProcess(19, "5") as d:
+    with DaemonProcess(19, "10") as d:
         r = asyncio.run(asyncio.wait_for(_actions(d.api_port), 150.0))
     assert r["takeoff_down_m"] < -2.9
     assert r["offboard_reached"] and r["flight_mode_offboard"]

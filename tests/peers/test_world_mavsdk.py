@@ -1,4 +1,4 @@
-"""MAVSDK-Python's Failure plugin against ``quadsitl up`` (instance 60, --speed 5), PX4-style.
+"""MAVSDK-Python's Failure plugin against ``quadsitl up`` (instance 60, --speed 10), PX4-style.
 
 With ``SYS_FAILURE_EN`` 0 the injection is refused (MAVSDK reads the parameter, as it does on
 PX4, and answers DISABLED). With 1: in flight at 8 m, GPS off → GPS info reports no fix, the
@@ -87,7 +87,7 @@ async def _scenario(port: int) -> dict:
 
 
 def test_mavsdk_failure_plugin_gps_off_in_flight(tmp_path):
-    with DaemonProcess(60, "5", state_dir=tmp_path) as d:
+    with DaemonProcess(60, "10", state_dir=tmp_path) as d:
         r = asyncio.run(asyncio.wait_for(_scenario(d.api_port), 240.0))
     FR, FT = r["FailureResult"], r["FixType"]
     assert r["enabled_before"] == 0

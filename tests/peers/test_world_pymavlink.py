@@ -1,4 +1,4 @@
-"""pymavlink steering the simulated world of ``quadsitl up`` (instance 61, --speed 5, --tlog).
+"""pymavlink steering the simulated world of ``quadsitl up`` (instance 61, --speed 10, --tlog).
 
 SIM_WIND_SPD raised while hovering: the attitude estimate (ATTITUDE_QUATERNION) leans into
 the wind by the angle the vehicle profile's drag model gives for that wind, and the change is
@@ -92,7 +92,7 @@ def param_set(m, name: str, value: float) -> float:
 
 def test_wind_raised_in_flight_tilts_the_hover_by_the_drag_model(tmp_path):
     tlog = tmp_path / "flight.tlog"
-    with DaemonProcess(61, "5", extra=["--tlog", str(tlog)]) as d:
+    with DaemonProcess(61, "10", extra=["--tlog", str(tlog)]) as d:
         m = connect(d.gcs_port, d.sysid)
         # the daemon's own refusal (SYS_FAILURE_EN 0 by default)
         assert command(m, ML.MAV_CMD_INJECT_FAILURE, ML.FAILURE_UNIT_SENSOR_GPS, ML.FAILURE_TYPE_OFF, 0) == ML.MAV_RESULT_DENIED

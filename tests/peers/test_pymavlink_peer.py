@@ -309,20 +309,24 @@ def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
     assert ss.drop_rate_comm > 0
 
 
-def test_two_instances_side_by_side():
-    with DaemonProcess(12, str(SPEED)) as a, DaemonProcess(13, str(SPEED)) as b:
+def test_two_instances_side_by_side(daemon):
+    # the module's vehicle is one of the two (one daemon start less); the parameter is set on
+    # the new one, so the module's vehicle is left as it was
+    with DaemonProcess(13, str(SPEED)) as b:
+        a = daemon
         assert a.sysid != b.sysid
         ma = connect(a.gcs_port, a.sysid)
         mb = connect(b.api_port, b.sysid)
-        drain(ma)
-        ma.mav.param_set_send(a.sysid, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
-        pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
-        assert pa is not None and pa.param_value == pytest.approx(3.0)
         drain(mb)
-        mb.mav.param_request_read_send(b.sysid, 1, b"MPC_XY_CRUISE", -1)
+        mb.mav.param_set_send(b.sysid, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
         pb = wait(mb, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
-        assert pb is not None and pb.param_value == pytest.approx(5.0)  # its own table
+        assert pb is not None and pb.param_value == pytest.approx(3.0)
         assert pb.get_srcSystem() == b.sysid
+        drain(ma)
+        ma.mav.param_request_read_send(a.sysid, 1, b"MPC_XY_CRUISE", -1)
+        pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
+        assert pa is not None and pa.param_value == pytest.approx(5.0)  # its own table
+        assert pa.get_srcSystem() == a.sysid
 
 
 def test_params_and_mission_survive_a_restart(tmp_path):
@@ -341,47 +345,49 @@ def test_params_and_mission_survive_a_restart(tmp_path):
         assert same(items, download(m))
 
 
-def test_offboard_position_stream_then_hold_when_it_stops():
-    with DaemonProcess(17, str(SPEED)) as d:
-        m = connect(d.gcs_port, d.sysid)
-        assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
-        # The offboard protocol is flown with the PID baseline (QS_CTRL 0, set as a GCS would):
-        # GPI, the default, loses control following an offboard position step today
-        # (tests/scenarios/test_daemon_defaults.py, a strict xfail).
-        m.mav.param_set_send(d.sysid, 1, b"QS_CTRL", 0.0, ML.MAV_PARAM_TYPE_REAL32)
-        assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL" and v.param_value == 0.0)
-        mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
-        target = (4.0, -3.0, -5.0)
+def test_offboard_position_stream_then_hold_when_it_stops(daemon):
+    # the module's vehicle (one daemon start less): the last test here to use it, as it leaves
+    # it flying (the module's teardown stops it)
+    d = daemon
+    m = connect(d.gcs_port, d.sysid)
+    assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
+    # The offboard protocol is flown with the PID baseline (QS_CTRL 0, set as a GCS would):
+    # GPI, the default, loses control following an offboard position step today
+    # (tests/scenarios/test_daemon_defaults.py, a strict xfail).
+    m.mav.param_set_send(d.sysid, 1, b"QS_CTRL", 0.0, ML.MAV_PARAM_TYPE_REAL32)
+    assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL" and v.param_value == 0.0)
+    mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
+    target = (4.0, -3.0, -5.0)
 
-        def stream(n: int) -> None:
-            for _ in range(n):
-                m.mav.set_position_target_local_ned_send(0, d.sysid, 1, ML.MAV_FRAME_LOCAL_NED, mask, *target,
-                                                         0, 0, 0, 0, 0, 0, 0.5, 0)
-                m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                time.sleep(0.05)
-
-        stream(5)
-        m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-        assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_COMPONENT_ARM_DISARM).result == ML.MAV_RESULT_ACCEPTED
-        m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
-        assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_DO_SET_MODE).result == ML.MAV_RESULT_ACCEPTED
-        lp = None
-        t_end = time.monotonic() + 30.0  # bounded; normally ~25 s simulated ≈ 5 s wall
-        while time.monotonic() < t_end:
-            stream(20)  # 20 Hz setpoints (wall clock)
-            lp = latest(m, "LOCAL_POSITION_NED")
-            if math.dist((lp.x, lp.y, lp.z), target) < 0.5:
-                break
-        assert math.dist((lp.x, lp.y, lp.z), target) < 0.5
-        hb = latest(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
-        assert hb.custom_mode == 6 << 16  # OFFBOARD
-        # stop streaming: after COM_OF_LOSS_T the vehicle holds (PX4's proof-of-life rule)
-        t0 = time.monotonic()
-        hold = None
-        while time.monotonic() - t0 < 5.0 and hold is None:
+    def stream(n: int) -> None:
+        for _ in range(n):
+            m.mav.set_position_target_local_ned_send(0, d.sysid, 1, ML.MAV_FRAME_LOCAL_NED, mask, *target,
+                                                     0, 0, 0, 0, 0, 0, 0.5, 0)
             m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            hold = wait(m, "HEARTBEAT", timeout_s=0.5, cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 0x03040000)
-        assert hold is not None
+            time.sleep(0.05)
+
+    stream(5)
+    m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_COMPONENT_ARM_DISARM).result == ML.MAV_RESULT_ACCEPTED
+    m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
+    assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_DO_SET_MODE).result == ML.MAV_RESULT_ACCEPTED
+    lp = None
+    t_end = time.monotonic() + 30.0  # bounded; normally ~25 s simulated ≈ 5 s wall
+    while time.monotonic() < t_end:
+        stream(20)  # 20 Hz setpoints (wall clock)
+        lp = latest(m, "LOCAL_POSITION_NED")
+        if math.dist((lp.x, lp.y, lp.z), target) < 0.5:
+            break
+    assert math.dist((lp.x, lp.y, lp.z), target) < 0.5
+    hb = latest(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
+    assert hb.custom_mode == 6 << 16  # OFFBOARD
+    # stop streaming: after COM_OF_LOSS_T the vehicle holds (PX4's proof-of-life rule)
+    t0 = time.monotonic()
+    hold = None
+    while time.monotonic() - t0 < 5.0 and hold is None:
+        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hold = wait(m, "HEARTBEAT", timeout_s=0.5, cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 0x03040000)
+    assert hold is not None
 
 
 def test_tlog_records_both_directions_and_sigint_stops_cleanly(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -104,21 +105,34 @@ class DaemonProcess:
         self.stop()
 
 
-def bytes_back(port: int, datagrams: list[bytes], listen_s: float = 1.5) -> int:
+def bytes_back(port: int, datagrams: list[bytes], listen_s: float = 1.5, *, enough: int | None = None) -> int:
     """Bytes that come back to a fresh source address for ``datagrams`` within ``listen_s``
-    (what a spoofed source would reflect onto its victim)."""
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    s.settimeout(0.05)
+    (what a spoofed source would reflect onto its victim); with ``enough``, the count as soon
+    as it exceeds that."""
+    return bytes_back_each(port, [datagrams], listen_s, enough=enough)[0]
+
+
+def bytes_back_each(port: int, probes: list[list[bytes]], listen_s: float = 1.5, *,
+                    enough: int | None = None) -> list[int]:
+    """``bytes_back`` for several probes at once, each from its own fresh source address,
+    listened to over the same ``listen_s`` window."""
+    socks = []
     try:
-        for d in datagrams:
-            s.sendto(d, ("127.0.0.1", port))
-        got, end = 0, time.monotonic() + listen_s
-        while time.monotonic() < end:
-            try:
-                got += len(s.recv(65536))
-            except TimeoutError:
-                pass
+        for datagrams in probes:
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            socks.append(s)
+            s.bind(("127.0.0.1", 0))
+            s.setblocking(False)
+            for d in datagrams:
+                s.sendto(d, ("127.0.0.1", port))
+        got, end = [0] * len(socks), time.monotonic() + listen_s
+        while (now := time.monotonic()) < end:
+            if enough is not None and all(g > enough for g in got):
+                break
+            ready, _, _ = select.select(socks, [], [], min(0.05, end - now))
+            for s in ready:
+                got[socks.index(s)] += len(s.recv(65536))
         return got
     finally:
-        s.close()
+        for s in socks:
+            s.close()

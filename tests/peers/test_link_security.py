@@ -21,7 +21,7 @@ from pymavlink import mavutil
 from mission.mavlink_items import Cmd, Frame, MissionItem
 from quadsitl.link.signing import load_key, new_key_file, write_key
 
-from .daemon_proc import DaemonProcess, bytes_back
+from .daemon_proc import DaemonProcess, bytes_back, bytes_back_each
 from .test_pymavlink_peer import wait as _wait
 
 pytestmark = pytest.mark.peer
@@ -152,14 +152,15 @@ def test_mavproxy_signing_key_passphrase(tmp_path):
 # ------------------------------------------------------------------ no reflection, no amplification
 def test_unadmitted_sources_get_back_no_more_than_they_sent():
     with DaemonProcess(22, "5") as d:
-        assert bytes_back(d.gcs_port, [b"\x00"]) == 0
         probe = _conn(d.gcs_port)
         req = bytes(probe.mav.param_request_list_encode(d.sysid, 1).pack(probe.mav))
-        back = bytes_back(d.gcs_port, [req], 2.0)
+        # the three probes at once, each from its own fresh address, over one 2 s window
+        one, back, oversized = bytes_back_each(d.gcs_port, [[b"\x00"], [req], [b"\xfd" + bytes(64_999)]], 2.0)
+        assert one == 0
         assert back <= len(req), (back, len(req))
-        assert bytes_back(d.gcs_port, [b"\xfd" + bytes(64_999)]) == 0  # oversized: dropped undecoded
+        assert oversized == 0  # oversized: dropped undecoded
         hb = bytes(probe.mav.heartbeat_encode(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(probe.mav))
-        assert bytes_back(d.gcs_port, [hb], 1.5) > 1000  # admitted by its HEARTBEAT: telemetry flows
+        assert bytes_back(d.gcs_port, [hb], 1.5, enough=1000) > 1000  # admitted by its HEARTBEAT: telemetry flows
 
 
 # ------------------------------------------------------------------ durable before acknowledged

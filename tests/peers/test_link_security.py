@@ -270,17 +270,19 @@ class LossyRelay:
         self.back.close()
 
 
-def test_mission_client_uploads_and_downloads_40_items_through_30_percent_loss():
-    # 40 items (it was 100, 65 s of the suite): every item's request and reply still meets the
-    # loss each way, so each kind of retry (a lost request, a lost item, a lost count or ACK)
-    # happens many times over; the loss is drawn from a fixed seed
+def test_mission_client_uploads_and_downloads_20_items_through_30_percent_loss():
+    # 20 items over real UDP (it was 100, then 40: 27 s of the suite, each lost datagram costing
+    # a 250 ms retry): every item's request and reply still meets the loss each way, so the
+    # retries happen many times over; that every kind of loss is recovered from (a lost count,
+    # request, item or ACK) is shown deterministically by tests/mission/test_client_protocol.py,
+    # 100 items both ways at 30 % loss on 5 seeds. The loss here is drawn from a fixed seed.
     from mission.client import download, upload
     from mission.formats.common import renumber
 
     items = tuple(renumber([MissionItem(seq=0, frame=Frame.GLOBAL_RELATIVE_ALT_INT, command=Cmd.NAV_WAYPOINT,
                                         x=473977420 + 30 * i, y=85455940 + 20 * (i % 9), z=5.0 + i % 4)
-                            for i in range(40)]))
+                            for i in range(20)]))
     with DaemonProcess(24, "1") as d, LossyRelay(d.api_port, 0.3, seed=13) as relay:
         asyncio.run(upload("127.0.0.1", relay.port, items, timeout_s=10.0))
         assert asyncio.run(download("127.0.0.1", relay.port, timeout_s=10.0)) == items
-        assert relay.dropped > 40  # the loss was real: about 0.3 of the 2 × 2 × 40 datagrams at least
+        assert relay.dropped > 20  # the loss was real: about 0.3 of the 2 × 2 × 20 datagrams at least

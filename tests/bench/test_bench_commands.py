@@ -155,7 +155,7 @@ def test_bench_tfl_short() -> None:
 
 
 def test_bench_daemon_short() -> None:
-    out = run_bench("bench/bench_daemon.py", "--speeds", "max", "--seconds", "2", "--items", "20", "--laps", "1",
+    out = run_bench("bench/bench_daemon.py", "--speeds", "max", "--seconds", "1", "--items", "20", "--laps", "1",
                     "--instance", "75")
     rows = re.findall(rf"^  (hovering at {NUM} m|flying 4 waypoints): real-time factor {NUM} wall, {NUM} CPU "
                       rf"\(over {NUM} s simulated\), {NUM} messages/wall s, {NUM} messages/simulated s$", out, re.M)

@@ -1,4 +1,4 @@
-"""Missions end to end over loopback against ``quadsitl up`` (instances 40–43, --speed 8).
+"""Missions end to end over loopback against ``quadsitl up`` (instances 40–43, --speed 10).
 
 - MAVSDK-Python's MissionRaw imports a ``.plan`` written by ``quadsitl mission convert
   --global`` and uploads it; our client downloads exactly the items we wrote.
@@ -31,7 +31,7 @@ from .daemon_proc import DaemonProcess
 
 pytestmark = pytest.mark.peer
 EXAMPLES = Path(__file__).resolve().parents[2] / "mission" / "examples" / "missions"
-SPEED = "8"
+SPEED = "10"
 # Bounds on the TRUE position's closest approach to each knot / corner, about 3x what is flown
 # (measured on this branch with the profile's default sensor noise: 0.104, 0.130, 0.071 m).
 # Before, these tests bounded the vehicle's own TRK_ERR (reference to estimate) at 0.3 m.

@@ -72,17 +72,19 @@ def test_world_file_errors_of_its_own(tmp_path) -> None:
         load_world(tmp_path / "absent.yaml", n_rotors=4)
 
 
-def test_quadsitl_up_world_flag(tmp_path) -> None:
+def test_quadsitl_up_world_flag(tmp_path, capsys) -> None:
     """``quadsitl up --world``: a broken file is a clear error and exit 2; a good one runs."""
     import subprocess
     import sys
 
+    from quadsitl.cli import main
+
     bad = _write(tmp_path, "bad.yaml", "faults: [{kind: rotor_thrust_loss, rotor_index: 9}]\n")
-    cmd = [sys.executable, "-m", "quadsitl.cli", "up", "--instance", "62", "--no-boot-targets",
-           "--speed", "max", "--duration", "0.5", "--log-level", "ERROR"]
-    r = subprocess.run(cmd + ["--world", str(bad)], capture_output=True, text=True, timeout=60, check=False)
-    assert r.returncode == 2
-    assert f"{bad}: faults[0].rotor_index: must be in [0, 3]" in r.stderr
+    argv = ["up", "--instance", "62", "--no-boot-targets", "--speed", "max", "--duration", "0.5", "--log-level", "ERROR"]
+    # refused before anything starts: through the console script's function, in this process
+    assert main([*argv, "--world", str(bad)]) == 2
+    assert f"{bad}: faults[0].rotor_index: must be in [0, 3]" in capsys.readouterr().err
+    cmd = [sys.executable, "-m", "quadsitl.cli", *argv]
     good = _write(tmp_path, "good.yaml", WORLD)
     r = subprocess.run(cmd + ["--world", str(good)], capture_output=True, text=True, timeout=60, check=False)
     assert r.returncode == 0, r.stderr

@@ -81,12 +81,11 @@ def test_fly_cli_overrides_the_controller_and_the_seed(capsys) -> None:
     assert float(table["final_pos_err_m"]) < 0.1 and float(table["rms_pos_err_m"]) < 0.45
 
 
-def test_fly_cli_refuses_a_bad_scenario_with_the_key_path(tmp_path) -> None:
+def test_fly_cli_refuses_a_bad_scenario_with_the_key_path(tmp_path, capsys) -> None:
+    # through the console script's function (a process of its own only added its start-up)
     sc = tmp_path / "bad.yaml"
     sc.write_text("reference: {kind: hover, pos_ned_m: [0, 0, -1]}\nduration_s: fast\n")
-    out = subprocess.run(
-        [sys.executable, "-m", "quadsitl.cli", "fly", str(sc), "--json"],
-        capture_output=True, text=True, timeout=60, check=False,
-    )
-    assert out.returncode == 2
-    assert "duration_s" in out.stderr and "must be a number" in out.stderr
+    assert main(["fly", str(sc), "--json"]) == 2
+    out = capsys.readouterr()
+    assert "duration_s" in out.err and "must be a number" in out.err
+    assert out.out == ""  # --json: nothing on stdout but a result

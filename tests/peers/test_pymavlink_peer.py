@@ -27,8 +27,14 @@ HOME = (47.397742, 8.545594, 488.0)
 
 
 @pytest.fixture(scope="module")
-def daemon():
-    d = DaemonProcess(10, str(SPEED)).start()
+def module_tlog(tmp_path_factory):
+    return tmp_path_factory.mktemp("tlog") / "flight.tlog"
+
+
+@pytest.fixture(scope="module")
+def daemon(module_tlog):
+    # with --tlog: the module's last test reads it, and stops this vehicle with SIGINT
+    d = DaemonProcess(10, str(SPEED), extra=["--tlog", str(module_tlog)]).start()
     yield d
     assert d.stop() == 0, "".join(d.output)
 
@@ -346,8 +352,8 @@ def test_params_and_mission_survive_a_restart(tmp_path):
 
 
 def test_offboard_position_stream_then_hold_when_it_stops(daemon):
-    # the module's vehicle (one daemon start less): the last test here to use it, as it leaves
-    # it flying (the module's teardown stops it)
+    # the module's vehicle (one daemon start less); it leaves it flying, so only the tlog test,
+    # which stops it, comes after
     d = daemon
     m = connect(d.gcs_port, d.sysid)
     assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
@@ -390,13 +396,15 @@ def test_offboard_position_stream_then_hold_when_it_stops(daemon):
     assert hold is not None
 
 
-def test_tlog_records_both_directions_and_sigint_stops_cleanly(tmp_path):
+def test_tlog_records_both_directions_and_sigint_stops_cleanly(daemon, module_tlog):
+    # the module's vehicle, started with --tlog (one daemon start less); the module's last
+    # test, as it stops that vehicle
     import signal
 
     from quadsitl.log.tlog import read_tlog
 
-    tlog = tmp_path / "flight.tlog"
-    d = DaemonProcess(18, str(SPEED), extra=["--tlog", str(tlog)]).start()
+    tlog = module_tlog
+    d = daemon
     try:
         m = connect(d.gcs_port, d.sysid)
         m.mav.param_request_read_send(d.sysid, 1, b"MPC_XY_CRUISE", -1)

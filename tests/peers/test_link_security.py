@@ -150,17 +150,26 @@ def test_mavproxy_signing_key_passphrase(tmp_path):
 
 
 # ------------------------------------------------------------------ no reflection, no amplification
-def test_unadmitted_sources_get_back_no_more_than_they_sent():
-    with DaemonProcess(22, "5") as d:
-        probe = _conn(d.gcs_port)
-        req = bytes(probe.mav.param_request_list_encode(d.sysid, 1).pack(probe.mav))
-        # the three probes at once, each from its own fresh address, over one 2 s window
-        one, back, oversized = bytes_back_each(d.gcs_port, [[b"\x00"], [req], [b"\xfd" + bytes(64_999)]], 2.0)
-        assert one == 0
-        assert back <= len(req), (back, len(req))
-        assert oversized == 0  # oversized: dropped undecoded
-        hb = bytes(probe.mav.heartbeat_encode(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(probe.mav))
-        assert bytes_back(d.gcs_port, [hb], 1.5, enough=1000) > 1000  # admitted by its HEARTBEAT: telemetry flows
+@pytest.fixture(scope="module")
+def plain():
+    """A vehicle with no key and no state, at --speed 1: the probes and the lossy relay share it
+    (one daemon start less; neither changes what the other sees)."""
+    d = DaemonProcess(24, "1").start()
+    yield d
+    assert d.stop() == 0, "".join(d.output)
+
+
+def test_unadmitted_sources_get_back_no_more_than_they_sent(plain):
+    d = plain
+    probe = _conn(d.gcs_port)
+    req = bytes(probe.mav.param_request_list_encode(d.sysid, 1).pack(probe.mav))
+    # the three probes at once, each from its own fresh address, over one 2 s window
+    one, back, oversized = bytes_back_each(d.gcs_port, [[b"\x00"], [req], [b"\xfd" + bytes(64_999)]], 2.0)
+    assert one == 0
+    assert back <= len(req), (back, len(req))
+    assert oversized == 0  # oversized: dropped undecoded
+    hb = bytes(probe.mav.heartbeat_encode(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(probe.mav))
+    assert bytes_back(d.gcs_port, [hb], 1.5, enough=1000) > 1000  # admitted by its HEARTBEAT: telemetry flows
 
 
 # ------------------------------------------------------------------ durable before acknowledged
@@ -270,7 +279,7 @@ class LossyRelay:
         self.back.close()
 
 
-def test_mission_client_uploads_and_downloads_20_items_through_30_percent_loss():
+def test_mission_client_uploads_and_downloads_20_items_through_30_percent_loss(plain):
     # 20 items over real UDP (it was 100, then 40: 27 s of the suite, each lost datagram costing
     # a 250 ms retry): every item's request and reply still meets the loss each way, so the
     # retries happen many times over; that every kind of loss is recovered from (a lost count,
@@ -282,7 +291,7 @@ def test_mission_client_uploads_and_downloads_20_items_through_30_percent_loss()
     items = tuple(renumber([MissionItem(seq=0, frame=Frame.GLOBAL_RELATIVE_ALT_INT, command=Cmd.NAV_WAYPOINT,
                                         x=473977420 + 30 * i, y=85455940 + 20 * (i % 9), z=5.0 + i % 4)
                             for i in range(20)]))
-    with DaemonProcess(24, "1") as d, LossyRelay(d.api_port, 0.3, seed=13) as relay:
+    with LossyRelay(plain.api_port, 0.3, seed=13) as relay:
         asyncio.run(upload("127.0.0.1", relay.port, items, timeout_s=10.0))
         assert asyncio.run(download("127.0.0.1", relay.port, timeout_s=10.0)) == items
         assert relay.dropped > 20  # the loss was real: about 0.3 of the 2 × 2 × 20 datagrams at least

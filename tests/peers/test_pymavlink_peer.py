@@ -12,6 +12,7 @@ import select
 import socket
 import threading
 import time
+from contextlib import nullcontext
 
 import pytest
 
@@ -354,46 +355,46 @@ def test_params_and_mission_survive_a_restart(tmp_path):
 def test_offboard_position_stream_then_hold_when_it_stops(daemon):
     # the module's vehicle (one daemon start less); it leaves it flying, so only the tlog test,
     # which stops it, comes after
-    d = daemon
-    m = connect(d.gcs_port, d.sysid)
-    assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
-    # The offboard protocol is flown with the PID baseline (QS_CTRL 0, set as a GCS would):
-    # GPI, the default, loses control following an offboard position step today
-    # (tests/scenarios/test_daemon_defaults.py, a strict xfail).
-    m.mav.param_set_send(d.sysid, 1, b"QS_CTRL", 0.0, ML.MAV_PARAM_TYPE_REAL32)
-    assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL" and v.param_value == 0.0)
-    mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
-    target = (4.0, -3.0, -5.0)
+    with nullcontext(daemon) as d:
+        m = connect(d.gcs_port, d.sysid)
+        assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
+        # The offboard protocol is flown with the PID baseline (QS_CTRL 0, set as a GCS would):
+        # GPI, the default, loses control following an offboard position step today
+        # (tests/scenarios/test_daemon_defaults.py, a strict xfail).
+        m.mav.param_set_send(d.sysid, 1, b"QS_CTRL", 0.0, ML.MAV_PARAM_TYPE_REAL32)
+        assert wait(m, "PARAM_VALUE", cond=lambda v: v.param_id == "QS_CTRL" and v.param_value == 0.0)
+        mask = 0b0000_1001_1111_1000  # position + yaw only (velocity, acceleration, yaw rate ignored)
+        target = (4.0, -3.0, -5.0)
 
-    def stream(n: int) -> None:
-        for _ in range(n):
-            m.mav.set_position_target_local_ned_send(0, d.sysid, 1, ML.MAV_FRAME_LOCAL_NED, mask, *target,
-                                                     0, 0, 0, 0, 0, 0, 0.5, 0)
+        def stream(n: int) -> None:
+            for _ in range(n):
+                m.mav.set_position_target_local_ned_send(0, d.sysid, 1, ML.MAV_FRAME_LOCAL_NED, mask, *target,
+                                                         0, 0, 0, 0, 0, 0, 0.5, 0)
+                m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                time.sleep(0.05)
+
+        stream(5)
+        m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_COMPONENT_ARM_DISARM).result == ML.MAV_RESULT_ACCEPTED
+        m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
+        assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_DO_SET_MODE).result == ML.MAV_RESULT_ACCEPTED
+        lp = None
+        t_end = time.monotonic() + 30.0  # bounded; normally ~25 s simulated ≈ 5 s wall
+        while time.monotonic() < t_end:
+            stream(20)  # 20 Hz setpoints (wall clock)
+            lp = latest(m, "LOCAL_POSITION_NED")
+            if math.dist((lp.x, lp.y, lp.z), target) < 0.5:
+                break
+        assert math.dist((lp.x, lp.y, lp.z), target) < 0.5
+        hb = latest(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
+        assert hb.custom_mode == 6 << 16  # OFFBOARD
+        # stop streaming: after COM_OF_LOSS_T the vehicle holds (PX4's proof-of-life rule)
+        t0 = time.monotonic()
+        hold = None
+        while time.monotonic() - t0 < 5.0 and hold is None:
             m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            time.sleep(0.05)
-
-    stream(5)
-    m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-    assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_COMPONENT_ARM_DISARM).result == ML.MAV_RESULT_ACCEPTED
-    m.mav.command_long_send(d.sysid, 1, ML.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
-    assert wait(m, "COMMAND_ACK", cond=lambda a: a.command == ML.MAV_CMD_DO_SET_MODE).result == ML.MAV_RESULT_ACCEPTED
-    lp = None
-    t_end = time.monotonic() + 30.0  # bounded; normally ~25 s simulated ≈ 5 s wall
-    while time.monotonic() < t_end:
-        stream(20)  # 20 Hz setpoints (wall clock)
-        lp = latest(m, "LOCAL_POSITION_NED")
-        if math.dist((lp.x, lp.y, lp.z), target) < 0.5:
-            break
-    assert math.dist((lp.x, lp.y, lp.z), target) < 0.5
-    hb = latest(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
-    assert hb.custom_mode == 6 << 16  # OFFBOARD
-    # stop streaming: after COM_OF_LOSS_T the vehicle holds (PX4's proof-of-life rule)
-    t0 = time.monotonic()
-    hold = None
-    while time.monotonic() - t0 < 5.0 and hold is None:
-        m.mav.heartbeat_send(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        hold = wait(m, "HEARTBEAT", timeout_s=0.5, cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 0x03040000)
-    assert hold is not None
+            hold = wait(m, "HEARTBEAT", timeout_s=0.5, cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 0x03040000)
+        assert hold is not None
 
 
 def test_tlog_records_both_directions_and_sigint_stops_cleanly(daemon, module_tlog):

@@ -10,17 +10,11 @@ later process (daemons, flights, campaign workers) loads.
 
 from __future__ import annotations
 
-import os
+from quadsitl.cli import one_blas_thread
 
-# BLAS on one thread, in this process and in every process a test starts (daemons, CLI runs,
-# campaign workers and bench scripts inherit the environment), unless the caller chose
-# otherwise. The suite's matrices are tiny (4×4 to 12×12) and OpenBLAS's threads add only
-# their hand-offs, which on a busy 2-core machine cost up to 600×: scipy's expm of a 6×6
-# matrix took 15.7 ms of wall time instead of 0.025 ms, and every GPI controller built (each
-# flight, each daemon start, each campaign sample checked) computes 24 of them. Set here,
-# before anything imports numpy.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+# BLAS on one thread in this process and every process a test starts, as in every quadsitl
+# process (``quadsitl.cli.one_blas_thread``, which says why); before anything imports numpy.
+one_blas_thread()
 
 
 def pytest_sessionstart(session) -> None:

@@ -45,7 +45,7 @@ from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
 from quadsitl.runtime.observer import OBSERVER_PERIOD_US, Observer
 from quadsitl.runtime.persistence import DurableWriter, StateStore
-from quadsitl.runtime.planner import PlanningDesk
+from quadsitl.runtime.planner import PlannerWorker, PlanningDesk
 from quadsitl.runtime.wiring import build_vehicle
 
 log = logging.getLogger("quadsitl.daemon")
@@ -98,7 +98,19 @@ class Daemon:
             stored_mission, w = self.store.load_mission()
             self.warnings += w
         self.verifier = self._load_signing()  # a bad key stops here, before anything is built
-        self.es, self.commander, self.model, self.sim_world, built = build_vehicle(cfg, self.params)
+        # The planner's worker process starts before the vehicle is built: its interpreter and
+        # imports (about a second) run on the other core while this one builds the vehicle,
+        # instead of after it (__aenter__ waits for it to be warm).
+        worker = PlannerWorker()
+        try:
+            self.es, self.commander, self.model, self.sim_world, built = build_vehicle(cfg, self.params)
+        except BaseException:
+            worker.close()
+            raise
+        self._worker: PlannerWorker | None = worker
+        if self.model is None:  # no plans to make
+            worker.close()
+            self._worker = None
         self.warnings += [f"Param refused at boot: {w}" for w in built]
         self.fix_kind = self.es.sim.sensors.fix_cfg.kind
         if stored_mission:
@@ -266,9 +278,9 @@ class Daemon:
     # ---------------------------------------------------------------- lifecycle
     async def __aenter__(self) -> Daemon:
         self._loop = asyncio.get_running_loop()
-        if self.model is not None:
+        if self._worker is not None:  # there is a model
             # plans are made at upload, in a worker process; the mission start flies them
-            self.planning = PlanningDesk(self.commander, self.link)
+            self.planning = PlanningDesk(self.commander, self.link, self._worker)
             self.link.mission.check = self.planning.check
             self.commander.handoff.off_loop = True
             try:

@@ -161,8 +161,8 @@ PLAN_BUDGET_S = 0.001  # wall time per chunk for taking in a worker's plan
 class PlanningDesk:
     """The worker's requests and answers, between the mission server and the commander."""
 
-    def __init__(self, commander, link) -> None:
-        self.worker = PlannerWorker()
+    def __init__(self, commander, link, worker: PlannerWorker | None = None) -> None:
+        self.worker = worker if worker is not None else PlannerWorker()
         self.commander = commander
         self.link = link
         self._check_req: PlanRequest | None = None  # the request of the upload being checked

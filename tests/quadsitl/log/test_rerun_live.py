@@ -31,15 +31,21 @@ def _free_tcp_port() -> int:
 
 
 def test_up_rerun_streams_the_scene_and_plots_to_a_viewer(tmp_path: Path) -> None:
-    rerun = Path(sys.executable).with_name("rerun")
-    assert rerun.exists(), f"rerun not installed beside {sys.executable} (rerun-sdk installs it)"
+    # the binary itself, not the ``rerun`` console script: that wrapper runs the binary as its
+    # child and SIGKILLs it on Ctrl-C (the file then lacks its footer), or leaves it running
+    # when the wrapper is killed
+    import rerun_cli
+
+    rerun = Path(rerun_cli.__file__).with_name("rerun")
+    assert rerun.exists(), f"no rerun binary at {rerun} (rerun-sdk installs it)"
     port = _free_tcp_port()
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     saved = tmp_path / "live.rrd"
     log = tmp_path / "sink.log"
     with open(log, "w") as f:
         sink = subprocess.Popen([str(rerun), "--serve-grpc", "--bind", "127.0.0.1", "--port", str(port),
-                                 "--save", str(saved)], stdout=f, stderr=subprocess.STDOUT, env=env)
+                                 "--save", str(saved)], stdout=f, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True)
     try:
         end = time.monotonic() + 30
         while "Listening for gRPC" not in log.read_text() and time.monotonic() < end and sink.poll() is None:
@@ -51,11 +57,11 @@ def test_up_rerun_streams_the_scene_and_plots_to_a_viewer(tmp_path: Path) -> Non
         assert up.returncode == 0, up.stdout + up.stderr
         assert "stopped at t=2.0 s simulated" in up.stdout + up.stderr
     finally:
-        sink.send_signal(signal.SIGINT)  # its Ctrl-C: the file is complete when it exits
+        os.killpg(sink.pid, signal.SIGINT)  # its Ctrl-C: the file is complete when it exits
         try:
             sink.wait(20)
         except subprocess.TimeoutExpired:
-            sink.kill()
+            os.killpg(sink.pid, signal.SIGKILL)
             sink.wait(5)
     ents = rrd_entities(saved)
     missing = [e for e in ENTITIES if e not in ents]

@@ -41,9 +41,13 @@ PRESETS: dict[str, dict[str, object]] = {
     "gps": {
         "position_feedback": "filtered",
         "derivatives": "estimated",
-        "x": {"omega_rad_s": 4.0},
-        "y": {"omega_rad_s": 4.0},
-        "z": {"omega_rad_s": 4.0},
+        # the inner pair (AxisPoles.inner_rad_s) faster than the outer poles: the loop follows
+        # its estimate more tightly without more gain on the fixes. First 20 GPS samples of
+        # the envelope: median GPI : PID 1.07 → 1.04, wins 25 → 40 %, 0 crashes; x, y at 7
+        # crashed a 3.8 m/s circle on 46 ms rotors; z alone at 7: 1.07 (no gain)
+        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
+        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
+        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0},
         "reanchor_error_m": 2.0,
         "governor_rad_s": 4.0,
         "governor_fast_rad_s": 6.0,

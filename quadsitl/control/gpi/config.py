@@ -25,8 +25,21 @@ class AxisPoles:
     # ``rolloff`` more at −rolloff_rad_s. 0 is the paper's eq. 51 (bi-proper, C(∞) = k₃).
     rolloff: int = 0
     rolloff_rad_s: float = 60.0
+    # Inner pair (``derivatives: estimated`` with ``omega_rad_s`` only; not in the paper): the
+    # injected loop's 5 poles become (s² + 2ζωs + ω²)(s + ω)(s² + 2ζω_i s + ω_i²), ω_i this,
+    # instead of (s² + 2ζωs + ω²)²(s + ω). The second pair is the one the two highest states
+    # (ë, e⃛: the attitude and its rate, on z the thrust and its rate) settle on, as a cascade's
+    # inner loop; from the model's u, u̇, attitude and rates, not the fixes, so a faster pair
+    # stiffens the loop on its estimate without feeding GPS noise harder (at ω = 4 the loop
+    # asked 8.3 m/s² per metre and 4.0 per m/s where the PID asks 15 and 6; GPS sample 18
+    # followed its own estimate to 0.113 m, the PID to 0.070 m). Bounded by the unmodelled
+    # torque lag: x, y at 7 rad/s crashed the envelope's 3.8 m/s circle on 46 ms rotors, at 10
+    # most of the slow-rotor flights. None: ω (one pair twice, the former design).
+    inner_rad_s: float | None = None
 
     def __post_init__(self) -> None:
+        if self.inner_rad_s is not None and not (self.inner_rad_s > 0.0 and self.omega_rad_s is not None):
+            raise ValueError("inner_rad_s must be > 0 and needs omega_rad_s")
         if not 0 <= self.rolloff <= 3:
             raise ValueError(f"rolloff must be 0 … 3, got {self.rolloff}")
         if not self.rolloff_rad_s > 0.0:

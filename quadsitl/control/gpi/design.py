@@ -10,6 +10,8 @@ s⁷ + k₆s⁶ + k₅s⁵ + k₄s⁴ + k₃s³ + k₂s² + k₁s + k₀. For ψ
 coefficients of the desired characteristic polynomial, which the profile gives per axis as
 
 - ``omega_rad_s`` and ``zeta``: (s² + 2ζωs + ω²)³ (s + ω) (translation), (s² + 2ζωs + ω²)(s + ω) (yaw);
+  the injected loop (``derivatives: estimated``) (s² + 2ζωs + ω²)(s + ω)(s² + 2ζω_i s + ω_i²),
+  ω_i = ``inner_rad_s`` (default ω);
 - ``poles``: explicit roots as ``[re, im]`` pairs (complex ones with their conjugates);
 - ``coefficients``: the k's themselves, highest power first (k₆ … k₀, or k₂ … k₀).
 
@@ -172,10 +174,14 @@ def characteristic(axis: AxisPoles, order: int, path: str) -> tuple[np.ndarray, 
         poly = np.real(np.poly(roots))
     else:
         w, z = float(axis.omega_rad_s), axis.zeta  # type: ignore[arg-type]
-        pair = np.array([1.0, 2.0 * z * w, w * w])
+        pairs = [w] * ((order - 1) // 2)
+        if axis.inner_rad_s is not None:
+            if order != 5:
+                raise SchemaError(f"{path}.inner_rad_s", "needs derivatives: estimated (the injected loop's 5 poles)")
+            pairs[-1] = float(axis.inner_rad_s)
         poly = np.array([1.0])
-        for _ in range((order - 1) // 2):
-            poly = np.polymul(poly, pair)
+        for wp in pairs:
+            poly = np.polymul(poly, [1.0, 2.0 * z * wp, wp * wp])
         poly = np.polymul(poly, [1.0, w])
         roots = np.roots(poly)
     worst = max(roots, key=lambda r: r.real)

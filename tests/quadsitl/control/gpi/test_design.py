@@ -43,6 +43,8 @@ POLES_XY_BAD_INJ = [[-1.0, 0.0]] * 7  # seven poles for the 5th-order injected l
         ({"derivatives": "estimated", "position_feedback": "filtered", "x": {"poles": POLES_XY_BAD_INJ}}, "controller_profile.x.poles", "needs 5"),
         ({"derivatives": "estimated", "position_feedback": "filtered", "x": {"omega_rad_s": 3.0, "rolloff": 1}}, "controller_profile.x.rolloff", "reconstructed"),
         ({"derivatives": "estimated"}, "controller_profile", "filtered"),
+        ({"x": {"omega_rad_s": 6.0, "inner_rad_s": 9.0}}, "controller_profile.x.inner_rad_s", "estimated"),
+        ({"preset": "gps", "x": {"omega_rad_s": None, "poles": POLES_XY_BAD_INJ[:5]}}, "controller_profile.x", "needs omega_rad_s"),
     ],
 )
 def test_bad_pole_choices_are_refused_with_the_key(profile, key, words):
@@ -107,14 +109,23 @@ POLES_Z_INJ = [[-3.0, 0.0], [-2.2, 1.5], [-2.2, -1.5], [-3.2, 2.6], [-3.2, -2.6]
 # The plant (IDEAL) has no drag: neither has the model the injected states are built with.
 PROFILE_INJ = {**PROFILE, "x": {"poles": POLES_XY_INJ}, "y": {"poles": POLES_XY_INJ}, "z": {"poles": POLES_Z_INJ},
                "derivatives": "estimated", "position_feedback": "filtered", "drag_ned_n_s_m": [0.0, 0.0, 0.0]}
+# the gps preset's form: ω and ζ with a faster inner pair (AxisPoles.inner_rad_s)
+INNER_XY, INNER_Z = {"omega_rad_s": 2.0, "zeta": 0.9, "inner_rad_s": 3.0}, {"omega_rad_s": 2.5, "zeta": 0.9, "inner_rad_s": 4.0}
+PROFILE_INNER = {**PROFILE_INJ, "x": INNER_XY, "y": INNER_XY, "z": INNER_Z}
 
 
-@pytest.mark.parametrize(("rolloff", "injected"), [(0, False), (1, False), (0, True)])
+def _inner_poles(axis):
+    w, z, wi = axis["omega_rad_s"], axis["zeta"], axis["inner_rad_s"]
+    pair = lambda v: [[-z * v, v * math.sqrt(1 - z * z)], [-z * v, -v * math.sqrt(1 - z * z)]]  # noqa: E731
+    return pair(w) + [[-w, 0.0]] + pair(wi)
+
+
+@pytest.mark.parametrize(("rolloff", "injected"), [(0, False), (1, False), (0, True), (0, "inner")])
 def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injected):
     # Given the controller's own model as the plant (no lag), hovering at ψ = 0.4 rad
     model = IDEAL_MODEL
     if injected:  # e, ė from the estimate, ë, e⃛ from the model, one integral per axis
-        profile = PROFILE_INJ
+        profile = PROFILE_INNER if injected == "inner" else PROFILE_INJ
     else:
         profile = {k: (dict(v, rolloff=rolloff, rolloff_rad_s=30.0) if k in "xyz" else v) for k, v in PROFILE.items()}
     ctrl = make(model, profile, DT)
@@ -139,6 +150,8 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injecte
     s_poles = np.log(np.linalg.eigvals(jac).astype(complex)) / DT
     # Then every designed pole (x, y, z: eq. 53; ψ: Fig. 2) is there within 1 %
     xy, z = (POLES_XY_INJ, POLES_Z_INJ) if injected else (POLES_XY, POLES_Z)
+    if injected == "inner":
+        xy, z = _inner_poles(INNER_XY), _inner_poles(INNER_Z)
     designed = [complex(*p) for p in xy * 2 + z + POLES_YAW] + [complex(-30.0)] * (3 * rolloff)
     remaining = list(s_poles)
     for p in designed:

@@ -19,9 +19,12 @@ def test_gps_preset_feeds_back_the_fused_position_and_velocity() -> None:
     assert ctrl.cfg.position_feedback is PositionFeedback.FILTERED
     assert ctrl.cfg.derivatives is Derivatives.ESTIMATED and ctrl.injected is not None
     assert ctrl.cfg.x.omega_rad_s == 4.0 and ctrl.cfg.reanchor_error_m == 2.0
-    # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)²(s + ω)
-    want = np.polymul(np.polymul([1, 7.2, 16], [1, 7.2, 16]), [1, 4])[1:][::-1]
-    np.testing.assert_allclose(ctrl.injected[0].k, want, rtol=0.02)
+    # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)(s + ω) with the
+    # inner pair (s² + 2ζω_i s + ω_i²): x at ω_i = 5.5, z at 7 (AxisPoles.inner_rad_s)
+    assert (ctrl.cfg.x.inner_rad_s, ctrl.cfg.z.inner_rad_s) == (5.5, 7.0)
+    for axis, wi in ((0, 5.5), (2, 7.0)):
+        want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, 4])[1:][::-1]
+        np.testing.assert_allclose(ctrl.injected[axis].k, want, rtol=0.03)  # δ-form gains: O(ωT) off
 
 
 def test_profile_keys_override_the_preset_key_by_key() -> None:

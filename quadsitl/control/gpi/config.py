@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from quadsitl.control.model import VehicleModel
 
@@ -34,10 +34,18 @@ class AxisPoles:
     # asked 8.3 m/s² per metre and 4.0 per m/s where the PID asks 15 and 6; GPS sample 18
     # followed its own estimate to 0.113 m, the PID to 0.070 m). Bounded by the unmodelled
     # torque lag: x, y at 7 rad/s crashed the envelope's 3.8 m/s circle on 46 ms rotors, at 10
-    # most of the slow-rotor flights. None: ω (one pair twice, the former design).
+    # most of the slow-rotor flights. None: ω (one pair twice, the former design). Capped at
+    # ``inner_lag_product``/τ (τ the rotors' slower lag, the model's; never below ω): on the
+    # envelope's 100 GPS samples x, y at 5.5 flew 69 rows > 2 % better, but a 1.15 m step on
+    # 49 ms rotors 0.27 → 1.79 m and a velocity step on 46 ms 0.23 → 1.25 m (the torque
+    # demands saturated the allocation, the collective sagged, the vehicle sank 3 m);
+    # 5.5 rad/s × 36 ms = 0.2. 0: no cap.
     inner_rad_s: float | None = None
+    inner_lag_product: float = 0.2
 
     def __post_init__(self) -> None:
+        if self.inner_lag_product < 0.0:
+            raise ValueError("inner_lag_product must be ≥ 0")
         if self.inner_rad_s is not None and not (self.inner_rad_s > 0.0 and self.omega_rad_s is not None):
             raise ValueError("inner_rad_s must be > 0 and needs omega_rad_s")
         if not 0 <= self.rolloff <= 3:
@@ -297,6 +305,15 @@ class GpiConfig:
             raise ValueError("lift_off_m must be > 0 (or null)")
         if self.derivatives is Derivatives.ESTIMATED and self.position_feedback is not PositionFeedback.FILTERED:
             raise ValueError("derivatives: estimated needs position_feedback: filtered (e and ė from the same estimate)")
+
+
+def inner_capped(cfg: GpiConfig, tau_s: float) -> GpiConfig:
+    """``cfg`` with each axis's ``inner_rad_s`` capped at ``inner_lag_product``/τ (AxisPoles)."""
+    def cap(a: AxisPoles) -> AxisPoles:
+        if a.inner_rad_s is None or a.inner_lag_product <= 0.0 or tau_s <= 0.0:
+            return a
+        return replace(a, inner_rad_s=max(float(a.omega_rad_s), min(a.inner_rad_s, a.inner_lag_product / tau_s)))  # type: ignore[arg-type]
+    return replace(cfg, x=cap(cfg.x), y=cap(cfg.y), z=cap(cfg.z))
 
 
 def drag_ned_feedforward(model: VehicleModel) -> tuple[float, float, float]:

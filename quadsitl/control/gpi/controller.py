@@ -62,7 +62,7 @@ from firmware_sim.rotations import quat_rotate, quat_to_euler, wrap_pi
 from mission.flat_reference import FlatReference
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.gpi.compensators import CompensatorBank
-from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward
+from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward, inner_capped
 from quadsitl.control.gpi.flatness import body_acc_from_euler, body_torque, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
 from quadsitl.control.gpi.governor import AdaptiveRate, ReferenceGovernor
@@ -83,7 +83,8 @@ class GpiController:
         self.fast_fix_us = round(cfg.fast_fix_interval_s * 1e6)
         self.cfg = cfg
         self.dt = dt_s
-        self.bank = CompensatorBank(cfg, dt_s, path)
+        taus = [max(r.time_constant_s, r.tau_down_s) if cfg.motor_lag_slow_side else r.time_constant_s for r in model.rotors]
+        self.bank = CompensatorBank(inner_capped(cfg, max(max(r.time_constant_s, r.tau_down_s) for r in model.rotors)), dt_s, path)
         self.injected = self.bank.injected
         self.aw = cfg.anti_windup
         self.mass = model.mass_kg
@@ -102,7 +103,6 @@ class GpiController:
         self.holdoff_us = round(cfg.reanchor_holdoff_s * 1e6)
         self._t_anchor_us = -(10**15)
         # the rotors' lag the thrust is led by: spin-up, or the slower side (GpiConfig.motor_lag_slow_side)
-        taus = [max(r.time_constant_s, r.tau_down_s) if cfg.motor_lag_slow_side else r.time_constant_s for r in model.rotors]
         self.tau_motor = sum(taus) / len(taus) if cfg.motor_lag_lead else 0.0
         hz = cfg.anchor_acc_hz
         self.acc_alpha = None if hz is None else 1.0 - math.exp(-2.0 * math.pi * hz * dt_s)

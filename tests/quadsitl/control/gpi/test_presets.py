@@ -37,3 +37,16 @@ def test_unknown_preset_is_refused_with_its_key() -> None:
     with pytest.raises(SchemaError) as info:
         make(MODEL, {"preset": "lidar"}, 0.002)
     assert info.value.key_path == "controller_profile.preset"
+
+
+@pytest.mark.parametrize(("tau_s", "inner_xy", "inner_z"), [(0.02, 5.5, 7.0), (0.04, 5.0, 5.0), (0.06, 4.0, 4.0)])
+def test_inner_pair_is_capped_by_the_rotor_lag(tau_s, inner_xy, inner_z) -> None:
+    # slower rotors: ω_i ≤ inner_lag_product / τ (0.2), never below ω (4 rad/s)
+    import dataclasses
+
+    prof = load_vehicle_profile("iris")
+    rotors = tuple(dataclasses.replace(r, time_constant_s=tau_s, time_constant_down_s=None) for r in prof.rotors)
+    ctrl = make(vehicle_model_from_profile(dataclasses.replace(prof, rotors=rotors, layout=None)), {"preset": "gps"}, 0.002)
+    for axis, wi in ((0, inner_xy), (2, inner_z)):
+        want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, 4])[1:][::-1]
+        np.testing.assert_allclose(ctrl.injected[axis].k, want, rtol=0.03)

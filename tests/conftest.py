@@ -10,6 +10,12 @@ later process (daemons, flights, campaign workers) loads.
 
 from __future__ import annotations
 
+from quadsitl.cli import one_blas_thread
+
+# BLAS on one thread in this process and every process a test starts, as in every quadsitl
+# process (``quadsitl.cli.one_blas_thread``, which says why); before anything imports numpy.
+one_blas_thread()
+
 
 def pytest_sessionstart(session) -> None:
     from quadsitl.params import ParamTable

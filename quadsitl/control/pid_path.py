@@ -27,12 +27,13 @@ from mission.paths import MotionMode, YawMode, project
 class PathTracker:
     """Per-controller state (the warm-start λ, the ACCEL speed command)."""
 
-    __slots__ = ("_lam", "_v_cmd", "_t_prev", "k_point", "v_max", "brake_acc", "fade_start_m",
+    __slots__ = ("_curve", "_lam", "_v_cmd", "_t_prev", "k_point", "v_max", "brake_acc", "fade_start_m",
                  "fade_end_m")
 
     def __init__(self, *, k_point: float, v_max: float, brake_acc_m_s2: float,
                  fade_start_m: float = 0.5, fade_end_m: float = 2.0) -> None:
         self.brake_acc = brake_acc_m_s2
+        self._curve: object | None = None  # the curve ``_lam`` is on
         self._lam: float | None = None
         self._v_cmd: float | None = None
         self._t_prev: int | None = None
@@ -42,12 +43,18 @@ class PathTracker:
         self.fade_end_m = fade_end_m
 
     def reset(self) -> None:
+        self._curve = None
         self._lam = None
         self._v_cmd = None
         self._t_prev = None
 
     def flat(self, t_us: int, pos_ned_m, vel_ned_m_s, ref) -> FlatReference:
         curve = ref.path
+        if curve is not self._curve:
+            # a new path (the PID flies a mission's paths without re-engaging): the last one's λ
+            # is no warm start here; on a closed curve it picked the branch a lap on, and the
+            # end's point command flew the lap back
+            self._curve, self._lam, self._v_cmd = curve, None, None
         pr = project(curve, pos_ned_m, self._lam)
         lam = pr.lam
         # An open curve ends at its parameter range; a closed one has no ends: λ stays

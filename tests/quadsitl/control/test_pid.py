@@ -332,6 +332,32 @@ def test_point_mode_stops_at_the_arc_length_target() -> None:
     assert max(s) < 6.02  # no overshoot past the target (flown: 5.99)
 
 
+def test_a_new_path_is_projected_afresh_not_from_the_last_ones_lambda() -> None:
+    # Given the baseline flying a line out to 17 m (λ = 17 there: on the 18.8 m circle that
+    # follows, as a mission's spline run then circle, a warm start near the lap's end)
+    from mission.paths import Circle, Line, project
+
+    line = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.0, 0.0))
+    loop = Loop(pos=(0.0, 0.0, -2.0))
+    loop.run(14.0, _path_ref(line, mode="point", target_s=17.0))
+    assert math.dist(loop.plant.pos, (17.0, 0.0, -2.0)) < 0.05
+    # When it is handed a closed circle starting there, to fly one lap and stop at its end
+    circle = Circle(center_ned_m=(17.0, 3.0, -2.0), radius_m=3.0, start_angle_rad=1.5 * math.pi)
+    lap = circle.length_m
+    n0 = len(loop.log)
+    loop.run((lap - 3.0) / 2.0, _path_ref(circle, mode="speed", speed=2.0))  # to 2-3 m short of the end
+    loop.run(6.0, _path_ref(circle, mode="point", target_s=lap))
+    # Then it flew the lap forward once and stopped at the end (it used to keep the line's λ,
+    # take the circle's branch a lap on, and fly the lap back at full speed to stop there)
+    lam, s = None, []
+    for e in loop.log[n0::50]:  # every 0.1 s
+        lam = project(circle, e[1], lam).lam
+        s.append(lam)
+    assert min(s) > -0.5 and max(s) < lap + 0.5, (min(s), max(s))
+    assert min(b - a for a, b in zip(s, s[1:])) > -0.02  # never backwards (flown: −0.2 mm per 0.1 s at worst)
+    assert math.dist(loop.plant.pos, (17.0, 0.0, -2.0)) < 0.1  # flown: 3.4 cm
+
+
 def test_gains_scale_down_with_control_authority() -> None:
     # The TFL paper's vehicle: 1 kg, I = 1 kg m², + layout with 0.3 m arms, 4 × 10 N
     from firmware_sim.profile import load_vehicle_profile

@@ -206,6 +206,9 @@ class Helix:
         sign = 1.0 if self.clockwise else -1.0
         base = sign * (th - self.start_angle_rad) * self._rho
         if self.closed:
+            # the branch nearest λ = 0: atan2's (−π, π] against θ₀ put a point at the start
+            # at λ = −L (a start bearing of 270°), and a follower engaging there flew a lap more
+            base = math.remainder(base, self.length_m)
             return (base, base + 0.5 * self.length_m)
         turn = 2.0 * math.pi * self._rho
         lam_z = (cz[2] - p[2]) * self._rho / self._b  # the turn whose height matches p

@@ -96,6 +96,20 @@ def test_projection_unwraps_lambda_on_closed_curves_and_never_jumps_branch() -> 
     assert lams[-1] - lams[0] == pytest.approx(-3 * c.length_m, rel=1e-3)  # counter-clockwise ⇒ λ decreases
 
 
+@pytest.mark.parametrize("bearing_deg", [0.0, 90.0, 180.0, 270.0, 359.0])
+@pytest.mark.parametrize("clockwise", [True, False])
+def test_a_circle_projects_its_start_at_lambda_zero_from_any_start_bearing(bearing_deg, clockwise) -> None:
+    # A follower engaging at a closed circle's start (no warm start) must be at λ = 0, not a
+    # lap before it: at 270° (atan2's −π/2 against θ₀ = 3π/2) it was λ = −L, and TFL flew a
+    # 1-turn mission circle 1.6 turns until the mission cut it off 4 m from the end
+    c = Circle(center_ned_m=(0.0, 3.0, -3.0), radius_m=3.0, clockwise=clockwise,
+               start_angle_rad=math.radians(bearing_deg))
+    start = c.derivs(0.0, 0)[0]
+    for dx, dy in ((0.0, 0.0), (0.02, 0.01), (-0.02, -0.01)):
+        lam = project(c, (start[0] + dx, start[1] + dy, start[2])).lam
+        assert abs(lam) < 0.05, (dx, dy, lam)
+
+
 def test_projection_reports_leaving_the_tube() -> None:
     c = CURVES["circle"]
     pr = project(c, (0.3, 0.2, -2.0))  # near the centre of curvature

@@ -52,7 +52,7 @@ from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.pid_config import PidConfig
-from quadsitl.control.pid_path import PathTracker
+from quadsitl.control.pid_path import PathTracker, flat_reference
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.kernels import compiled, jit_enabled
 
@@ -181,25 +181,33 @@ class PidController:
         flight stack's per-tick path); :meth:`last_output` builds the message when read."""
         if not self._engaged:
             self.engage(t_us, est, self._m * self._g)
-        if type(ref) is not FlatReference:
-            # A PathReference (what TFL flies): track its projected point (see pid_path).
-            ref = self._path.flat(t_us, est.pos_ned_m, est.vel_ned_m_s, ref)
+        target: FlatReference | tuple
+        if type(ref) is FlatReference:
+            rpx, rpy, rpz = ref.pos_ned_m
+            rvx, rvy, rvz = ref.vel_ned_m_s
+            rax, ray, raz = ref.acc_ned_m_s2
+            yaw, yaw_rate, yaw_acc = ref.yaw_rad, ref.yaw_rate_rad_s, ref.yaw_acc_rad_s2
+            target = ref
+        else:
+            # A PathReference (what TFL flies): track its projected point (see pid_path), as
+            # floats; the FlatReference is built when read (``last_output``).
+            target = self._path.flat_floats(t_us, est.pos_ned_m, est.vel_ned_m_s, ref)
+            rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, yaw, yaw_rate = target
+            yaw_acc = 0.0
         px, py, pz = est.pos_ned_m
         vx, vy, vz = est.vel_ned_m_s
         w, x, y, z = est.q_ned_frd
         ox, oy, oz = est.rate_frd_rad_s
-        rpx, rpy, rpz = ref.pos_ned_m
-        rvx, rvy, rvz = ref.vel_ned_m_s
-        rax, ray, raz = ref.acc_ned_m_s2
         out = self._kernel(self._s, self._p, t_us, px, py, pz, vx, vy, vz, w, x, y, z, ox, oy, oz,
                            est.t_us, est.position_valid, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz,
-                           ref.yaw_rad, ref.yaw_rate_rad_s, ref.yaw_acc_rad_s2)
-        self._last = (out, ref)
+                           yaw, yaw_rate, yaw_acc)
+        self._last = (out, target)
         return out[0], out[1], out[2], out[3]
 
     def last_output(self) -> ControlOutput:
         """The last step's wrench, status, target and logged signals, as a message."""
-        (thrust, tqx, tqy, tqz, vsx, vsy, vsz, acx, acy, tilt, status), ref = self._last
+        (thrust, tqx, tqy, tqz, vsx, vsy, vsz, acx, acy, tilt, status), target = self._last
+        ref = target if type(target) is FlatReference else flat_reference(target)
         wrench = WrenchCommand(thrust_n=thrust, torque_frd_n_m=(tqx, tqy, tqz))
         signals = (("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy), ("vel_sp_d_m_s", vsz),
                    ("acc_sp_n_m_s2", acx), ("acc_sp_e_m_s2", acy), ("tilt_sp_rad", tilt))

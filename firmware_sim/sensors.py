@@ -39,6 +39,7 @@ profile by ``k`` from the next sample on (the σ a fix claims scales with it).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from collections.abc import Sequence
@@ -72,6 +73,58 @@ SEED_SLOTS = ("imu", "gps", "mocap", "baro", "mag", "wind", "faults", "spare2")
 
 _END = 1 << 62
 _IMU, _POSITION, _BARO, _MAG = SensorId.IMU, SensorId.POSITION, SensorId.BARO, SensorId.MAG
+
+
+# The per-sample messages, built through their slots: the frozen dataclass's ``__init__`` sets
+# each field by name through ``object.__setattr__``, which costs more than the sensor's
+# arithmetic. Same objects as ``cls(**fields)`` (a test compares whole flights); only for these
+# four messages (frozen, slotted, no ``__post_init__``), every field given, in field order.
+_new = object.__new__
+
+
+def _slot_setters(cls) -> tuple:
+    return tuple(getattr(cls, f.name).__set__ for f in dataclasses.fields(cls))
+
+
+_SET_IMU, _SET_FIX, _SET_BARO, _SET_MAG = (_slot_setters(c) for c in (ImuSample, PositionFixSample, BaroSample,
+                                                                        MagSample))
+
+
+def _new_imu(t_us, accel, gyro, n, _set=_SET_IMU):
+    s = _new(ImuSample)
+    _set[0](s, t_us)
+    _set[1](s, accel)
+    _set[2](s, gyro)
+    _set[3](s, n)
+    return s
+
+
+def _new_fix(t_us, kind, pos, vel, pos_std, vel_std, _set=_SET_FIX):
+    s = _new(PositionFixSample)
+    _set[0](s, t_us)
+    _set[1](s, kind)
+    _set[2](s, pos)
+    _set[3](s, vel)
+    _set[4](s, pos_std)
+    _set[5](s, vel_std)
+    return s
+
+
+def _new_baro(t_us, pressure, alt, temperature, _set=_SET_BARO):
+    s = _new(BaroSample)
+    _set[0](s, t_us)
+    _set[1](s, pressure)
+    _set[2](s, alt)
+    _set[3](s, temperature)
+    return s
+
+
+def _new_mag(t_us, heading, field, _set=_SET_MAG):
+    s = _new(MagSample)
+    _set[0](s, t_us)
+    _set[1](s, heading)
+    _set[2](s, field)
+    return s
 
 
 def _grid_period_us(sid: SensorId, rate_hz: float, physics_period_us: int) -> int:
@@ -370,18 +423,18 @@ class SensorBus:
         self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
         # 12 normals a sample, always: white noise (gyro, accel) then bias steps (gyro, accel)
         b, i = self._n_imu.take(12)
+        wg0, wg1, wg2, wa0, wa1, wa2, rg0, rg1, rg2, ra0, ra1, ra2 = b[i:i + 12]
         bg, ba = self.gyro_bias, self.accel_bias
         sg, sa, kg, ka = self._sg, self._sa, self._kg, self._ka
-        gyro = (mgx + bg[0] + sg * b[i], mgy + bg[1] + sg * b[i + 1], mgz + bg[2] + sg * b[i + 2])
-        accel = (mfx + ba[0] + sa * b[i + 3], mfy + ba[1] + sa * b[i + 4],
-                 mfz + ba[2] + sa * b[i + 5])
-        bg[0] += kg * b[i + 6]
-        bg[1] += kg * b[i + 7]
-        bg[2] += kg * b[i + 8]
-        ba[0] += ka * b[i + 9]
-        ba[1] += ka * b[i + 10]
-        ba[2] += ka * b[i + 11]
-        return ImuSample(t_us=t_us, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro, samples_averaged=n)
+        gyro = (mgx + bg[0] + sg * wg0, mgy + bg[1] + sg * wg1, mgz + bg[2] + sg * wg2)
+        accel = (mfx + ba[0] + sa * wa0, mfy + ba[1] + sa * wa1, mfz + ba[2] + sa * wa2)
+        bg[0] += kg * rg0
+        bg[1] += kg * rg1
+        bg[2] += kg * rg2
+        ba[0] += ka * ra0
+        ba[1] += ka * ra1
+        ba[2] += ka * ra2
+        return _new_imu(t_us, accel, gyro, n)
 
     def _fix(self, t_us: int, s) -> PositionFixSample:
         c = self.fix_cfg
@@ -394,8 +447,7 @@ class SensorBus:
             m1, m2, m3 = self._n_fix.next3()
             sw = k * c.vel_noise_std_m_s
             vel = (s[3] + sw * m1, s[4] + sw * m2, s[5] + sw * m3)
-        return PositionFixSample(t_us=t_us, kind=c.kind, pos_ned_m=pos, vel_ned_m_s=vel,
-                                 pos_std_m=sh, vel_std_m_s=k * c.vel_noise_std_m_s)
+        return _new_fix(t_us, c.kind, pos, vel, sh, k * c.vel_noise_std_m_s)
 
     def _baro(self, t_us: int, s) -> BaroSample:
         c = self.baro_cfg
@@ -418,15 +470,13 @@ class SensorBus:
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (yy + zz))
         heading = yaw + self._nk * c.heading_noise_std_rad * self._n_mag.next()
         heading = (heading + math.pi) % (2.0 * math.pi) - math.pi
-        return MagSample(t_us=t_us, heading_rad=heading,
-                         field_frd_gauss=(fx + sf * n1, fy + sf * n2, fz + sf * n3))
+        return _new_mag(t_us, heading, (fx + sf * n1, fy + sf * n2, fz + sf * n3))
 
 
 def _baro_sample(t_us: int, alt_m: float, c: BaroConfig) -> BaroSample:
     base = 1.0 - 2.25577e-5 * alt_m
     p = c.home_pressure_pa * (base ** 5.25588 if base > 0.0 else 0.0)
-    return BaroSample(t_us=t_us, pressure_pa=p, alt_m=alt_m,
-                      temperature_c=c.temperature_c - 0.0065 * alt_m)
+    return _new_baro(t_us, p, alt_m, c.temperature_c - 0.0065 * alt_m)
 
 
 def _restamp(sample: SensorSample, t_us: int) -> SensorSample:

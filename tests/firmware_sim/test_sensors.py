@@ -256,3 +256,40 @@ def test_rate_that_misses_the_physics_grid_is_refused() -> None:
     p = with_sensors(load_vehicle_profile("iris"), imu={"rate_hz": 400.0, "output_rate_hz": None})
     with pytest.raises(ValueError, match="imu: rate 400 Hz"):
         Simulator(p)
+
+
+def test_samples_built_through_the_slots_equal_the_dataclass_constructor(monkeypatch) -> None:
+    # Given a flight of every sensor (GPS with velocity), once with the sample builders the
+    # bus uses (``_positional``: through the slots) and once through the dataclasses' own
+    # constructors, from the same seed, the vehicle climbing and turning
+    from firmware_sim import bus, sensors
+
+    def flown() -> list:
+        sim = Simulator(load_vehicle_profile("iris"), seed=5, position_source=FixKind.GPS)
+        hover = sim.profile.mass_kg * 9.80665 / len(sim.profile.rotors)
+        out = []
+        for k in range(3000):  # 3 s
+            t = sim.t_us
+            for sid in SensorId:
+                period = sim.sensor_period_us(sid)
+                if period and t % period == 0:
+                    s = sim.poll(sid, t)
+                    if s is not None:
+                        out.append(s)
+            thrusts = tuple(hover * (1.2 + 0.05 * ((i + k // 500) % 2)) for i in range(len(sim.profile.rotors)))
+            sim.step_thrusts(t, thrusts)
+        return out
+
+    fast = flown()
+    for name, cls in (("_new_imu", bus.ImuSample), ("_new_fix", bus.PositionFixSample),
+                      ("_new_baro", bus.BaroSample), ("_new_mag", bus.MagSample)):
+        names = [f.name for f in dataclasses.fields(cls)]
+        monkeypatch.setattr(sensors, name, lambda *v, cls=cls, names=names: cls(**dict(zip(names, v))))
+    slow = flown()
+    # Then both flights delivered the same samples, of the same types, field for field
+    assert len(fast) > 1000 and {type(s) for s in fast} == {bus.ImuSample, bus.PositionFixSample,
+                                                             bus.BaroSample, bus.MagSample}
+    assert fast == slow and [repr(s) for s in fast] == [repr(s) for s in slow]
+    # and a sample built through the slots is as frozen as any
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast[0].t_us = 0

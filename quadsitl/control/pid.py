@@ -207,7 +207,7 @@ class PidController:
     def last_output(self) -> ControlOutput:
         """The last step's wrench, status, target and logged signals, as a message."""
         (thrust, tqx, tqy, tqz, vsx, vsy, vsz, acx, acy, tilt, status), target = self._last
-        ref = target if type(target) is FlatReference else flat_reference(target)
+        ref = flat_reference(target) if isinstance(target, tuple) else target
         wrench = WrenchCommand(thrust_n=thrust, torque_frd_n_m=(tqx, tqy, tqz))
         signals = (("vel_sp_n_m_s", vsx), ("vel_sp_e_m_s", vsy), ("vel_sp_d_m_s", vsz),
                    ("acc_sp_n_m_s2", acx), ("acc_sp_e_m_s2", acy), ("tilt_sp_rad", tilt))

@@ -78,7 +78,8 @@ _IMU, _POSITION, _BARO, _MAG = SensorId.IMU, SensorId.POSITION, SensorId.BARO, S
 # The per-sample messages, built through their slots: the frozen dataclass's ``__init__`` sets
 # each field by name through ``object.__setattr__``, which costs more than the sensor's
 # arithmetic. Same objects as ``cls(**fields)`` (a test compares whole flights); only for these
-# four messages (frozen, slotted, no ``__post_init__``), every field given, in field order.
+# four messages (frozen, slotted, no ``__post_init__``): ``_newN(cls, its setters, *N fields in
+# field order)``.
 _new = object.__new__
 
 
@@ -90,40 +91,31 @@ _SET_IMU, _SET_FIX, _SET_BARO, _SET_MAG = (_slot_setters(c) for c in (ImuSample,
                                                                         MagSample))
 
 
-def _new_imu(t_us, accel, gyro, n, _set=_SET_IMU):
-    s = _new(ImuSample)
-    _set[0](s, t_us)
-    _set[1](s, accel)
-    _set[2](s, gyro)
-    _set[3](s, n)
+def _new3(cls, put, a, b, c):
+    s = _new(cls)
+    put[0](s, a)
+    put[1](s, b)
+    put[2](s, c)
     return s
 
 
-def _new_fix(t_us, kind, pos, vel, pos_std, vel_std, _set=_SET_FIX):
-    s = _new(PositionFixSample)
-    _set[0](s, t_us)
-    _set[1](s, kind)
-    _set[2](s, pos)
-    _set[3](s, vel)
-    _set[4](s, pos_std)
-    _set[5](s, vel_std)
+def _new4(cls, put, a, b, c, d):
+    s = _new(cls)
+    put[0](s, a)
+    put[1](s, b)
+    put[2](s, c)
+    put[3](s, d)
     return s
 
 
-def _new_baro(t_us, pressure, alt, temperature, _set=_SET_BARO):
-    s = _new(BaroSample)
-    _set[0](s, t_us)
-    _set[1](s, pressure)
-    _set[2](s, alt)
-    _set[3](s, temperature)
-    return s
-
-
-def _new_mag(t_us, heading, field, _set=_SET_MAG):
-    s = _new(MagSample)
-    _set[0](s, t_us)
-    _set[1](s, heading)
-    _set[2](s, field)
+def _new6(cls, put, a, b, c, d, e, f):
+    s = _new(cls)
+    put[0](s, a)
+    put[1](s, b)
+    put[2](s, c)
+    put[3](s, d)
+    put[4](s, e)
+    put[5](s, f)
     return s
 
 
@@ -434,7 +426,7 @@ class SensorBus:
         ba[0] += ka * ra0
         ba[1] += ka * ra1
         ba[2] += ka * ra2
-        return _new_imu(t_us, accel, gyro, n)
+        return _new4(ImuSample, _SET_IMU, t_us, accel, gyro, n)
 
     def _fix(self, t_us: int, s) -> PositionFixSample:
         c = self.fix_cfg
@@ -447,7 +439,7 @@ class SensorBus:
             m1, m2, m3 = self._n_fix.next3()
             sw = k * c.vel_noise_std_m_s
             vel = (s[3] + sw * m1, s[4] + sw * m2, s[5] + sw * m3)
-        return _new_fix(t_us, c.kind, pos, vel, sh, k * c.vel_noise_std_m_s)
+        return _new6(PositionFixSample, _SET_FIX, t_us, c.kind, pos, vel, sh, k * c.vel_noise_std_m_s)
 
     def _baro(self, t_us: int, s) -> BaroSample:
         c = self.baro_cfg
@@ -470,13 +462,13 @@ class SensorBus:
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (yy + zz))
         heading = yaw + self._nk * c.heading_noise_std_rad * self._n_mag.next()
         heading = (heading + math.pi) % (2.0 * math.pi) - math.pi
-        return _new_mag(t_us, heading, (fx + sf * n1, fy + sf * n2, fz + sf * n3))
+        return _new3(MagSample, _SET_MAG, t_us, heading, (fx + sf * n1, fy + sf * n2, fz + sf * n3))
 
 
 def _baro_sample(t_us: int, alt_m: float, c: BaroConfig) -> BaroSample:
     base = 1.0 - 2.25577e-5 * alt_m
     p = c.home_pressure_pa * (base ** 5.25588 if base > 0.0 else 0.0)
-    return _new_baro(t_us, p, alt_m, c.temperature_c - 0.0065 * alt_m)
+    return _new4(BaroSample, _SET_BARO, t_us, p, alt_m, c.temperature_c - 0.0065 * alt_m)
 
 
 def _restamp(sample: SensorSample, t_us: int) -> SensorSample:

@@ -260,7 +260,7 @@ def test_rate_that_misses_the_physics_grid_is_refused() -> None:
 
 def test_samples_built_through_the_slots_equal_the_dataclass_constructor(monkeypatch) -> None:
     # Given a flight of every sensor (GPS with velocity), once with the sample builders the
-    # bus uses (``_positional``: through the slots) and once through the dataclasses' own
+    # bus uses (``_new3`` … ``_new6``: through the slots) and once through the dataclasses' own
     # constructors, from the same seed, the vehicle climbing and turning
     from firmware_sim import bus, sensors
 
@@ -281,10 +281,11 @@ def test_samples_built_through_the_slots_equal_the_dataclass_constructor(monkeyp
         return out
 
     fast = flown()
-    for name, cls in (("_new_imu", bus.ImuSample), ("_new_fix", bus.PositionFixSample),
-                      ("_new_baro", bus.BaroSample), ("_new_mag", bus.MagSample)):
-        names = [f.name for f in dataclasses.fields(cls)]
-        monkeypatch.setattr(sensors, name, lambda *v, cls=cls, names=names: cls(**dict(zip(names, v))))
+    def through_init(cls, _setters, *values):
+        return cls(**dict(zip((f.name for f in dataclasses.fields(cls)), values)))
+
+    for name in ("_new3", "_new4", "_new6"):
+        monkeypatch.setattr(sensors, name, through_init)
     slow = flown()
     # Then both flights delivered the same samples, of the same types, field for field
     assert len(fast) > 1000 and {type(s) for s in fast} == {bus.ImuSample, bus.PositionFixSample,

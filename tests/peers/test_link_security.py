@@ -21,7 +21,7 @@ from pymavlink import mavutil
 from mission.mavlink_items import Cmd, Frame, MissionItem
 from quadsitl.link.signing import load_key, new_key_file, write_key
 
-from .daemon_proc import DaemonProcess, bytes_back
+from .daemon_proc import DaemonProcess, bytes_back, bytes_back_each
 from .test_pymavlink_peer import wait as _wait
 
 pytestmark = pytest.mark.peer
@@ -150,16 +150,26 @@ def test_mavproxy_signing_key_passphrase(tmp_path):
 
 
 # ------------------------------------------------------------------ no reflection, no amplification
-def test_unadmitted_sources_get_back_no_more_than_they_sent():
-    with DaemonProcess(22, "5") as d:
-        assert bytes_back(d.gcs_port, [b"\x00"]) == 0
-        probe = _conn(d.gcs_port)
-        req = bytes(probe.mav.param_request_list_encode(d.sysid, 1).pack(probe.mav))
-        back = bytes_back(d.gcs_port, [req], 2.0)
-        assert back <= len(req), (back, len(req))
-        assert bytes_back(d.gcs_port, [b"\xfd" + bytes(64_999)]) == 0  # oversized: dropped undecoded
-        hb = bytes(probe.mav.heartbeat_encode(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(probe.mav))
-        assert bytes_back(d.gcs_port, [hb], 1.5) > 1000  # admitted by its HEARTBEAT: telemetry flows
+@pytest.fixture(scope="module")
+def plain():
+    """A vehicle with no key and no state, at --speed 1: the probes and the lossy relay share it
+    (one daemon start less; neither changes what the other sees)."""
+    d = DaemonProcess(24, "1").start()
+    yield d
+    assert d.stop() == 0, "".join(d.output)
+
+
+def test_unadmitted_sources_get_back_no_more_than_they_sent(plain):
+    d = plain
+    probe = _conn(d.gcs_port)
+    req = bytes(probe.mav.param_request_list_encode(d.sysid, 1).pack(probe.mav))
+    # the three probes at once, each from its own fresh address, over one 2 s window
+    one, back, oversized = bytes_back_each(d.gcs_port, [[b"\x00"], [req], [b"\xfd" + bytes(64_999)]], 2.0)
+    assert one == 0
+    assert back <= len(req), (back, len(req))
+    assert oversized == 0  # oversized: dropped undecoded
+    hb = bytes(probe.mav.heartbeat_encode(ML.MAV_TYPE_GCS, ML.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(probe.mav))
+    assert bytes_back(d.gcs_port, [hb], 1.5, enough=1000) > 1000  # admitted by its HEARTBEAT: telemetry flows
 
 
 # ------------------------------------------------------------------ durable before acknowledged
@@ -173,32 +183,46 @@ def _param(m, name: str):
 
 
 def test_kill_9_right_after_each_echo_or_ack_keeps_what_was_acknowledged(tmp_path):
+    # one pass over every kind of acknowledgement, each followed at once by kill -9 (it was two
+    # rounds of the same three kills: 7 daemon starts, now 5): a parameter's echo, a first
+    # mission's ACK, a second (replacing) mission's ACK with a second parameter value set
+    # before it, and a clear's ACK
     from mission.client import clear, download, upload
 
     state = tmp_path / "state"
     d = DaemonProcess(23, "5", state_dir=state).start()
+
+    def param_set(value: float) -> None:
+        m = _conn(d.api_port)
+        _hello(m)
+        m.mav.param_set_send(m.target_system, 1, b"MPC_XY_CRUISE", value, ML.MAV_PARAM_TYPE_REAL32)
+        echo = _wait(m, "PARAM_VALUE", 3.0, lambda p: p.param_id == "MPC_XY_CRUISE" and abs(p.param_value - value) < 1e-6)
+        assert echo is not None
+
+    def param_kept() -> float:
+        m = _conn(d.api_port)
+        _hello(m)
+        return _param(m, "MPC_XY_CRUISE").param_value
+
+    def kill_9_and_start() -> None:
+        d.stop(sig=signal.SIGKILL)
+        d.start()
+
     try:
-        for round_ in range(2):
-            m = _conn(d.api_port)
-            _hello(m)
-            value = 3.0 + round_ + 0.25
-            m.mav.param_set_send(m.target_system, 1, b"MPC_XY_CRUISE", value, ML.MAV_PARAM_TYPE_REAL32)
-            echo = _wait(m, "PARAM_VALUE", 3.0, lambda p, value=value: p.param_id == "MPC_XY_CRUISE" and abs(p.param_value - value) < 1e-6)
-            assert echo is not None
-            d.stop(sig=signal.SIGKILL)  # at once after the echo
-            d.start()
-            m = _conn(d.api_port)
-            _hello(m)
-            assert _param(m, "MPC_XY_CRUISE").param_value == pytest.approx(value)
-            items = ITEMS[: 6 + 3 * round_]
-            asyncio.run(upload("127.0.0.1", d.api_port, items, timeout_s=10.0))
-            d.stop(sig=signal.SIGKILL)  # at once after the final MISSION_ACK
-            d.start()
-            assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == items
-            asyncio.run(clear("127.0.0.1", d.api_port, timeout_s=10.0))
-            d.stop(sig=signal.SIGKILL)  # at once after the clear's ACK
-            d.start()
-            assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ()
+        param_set(3.25)
+        kill_9_and_start()  # at once after the echo
+        assert param_kept() == pytest.approx(3.25)
+        asyncio.run(upload("127.0.0.1", d.api_port, ITEMS[:6], timeout_s=10.0))
+        kill_9_and_start()  # at once after the final MISSION_ACK
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ITEMS[:6]
+        param_set(4.25)  # a stored value replaced
+        asyncio.run(upload("127.0.0.1", d.api_port, ITEMS[:9], timeout_s=10.0))  # a stored mission replaced
+        kill_9_and_start()  # at once after the final MISSION_ACK
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ITEMS[:9]
+        assert param_kept() == pytest.approx(4.25)
+        asyncio.run(clear("127.0.0.1", d.api_port, timeout_s=10.0))
+        kill_9_and_start()  # at once after the clear's ACK
+        assert asyncio.run(download("127.0.0.1", d.api_port, timeout_s=10.0)) == ()
     finally:
         d.stop()
 
@@ -255,17 +279,19 @@ class LossyRelay:
         self.back.close()
 
 
-def test_mission_client_uploads_and_downloads_40_items_through_30_percent_loss():
-    # 40 items (it was 100, 65 s of the suite): every item's request and reply still meets the
-    # loss each way, so each kind of retry (a lost request, a lost item, a lost count or ACK)
-    # happens many times over; the loss is drawn from a fixed seed
+def test_mission_client_uploads_and_downloads_20_items_through_30_percent_loss(plain):
+    # 20 items over real UDP (it was 100, then 40: 27 s of the suite, each lost datagram costing
+    # a 250 ms retry): every item's request and reply still meets the loss each way, so the
+    # retries happen many times over; that every kind of loss is recovered from (a lost count,
+    # request, item or ACK) is shown deterministically by tests/mission/test_client_protocol.py,
+    # 100 items both ways at 30 % loss on 5 seeds. The loss here is drawn from a fixed seed.
     from mission.client import download, upload
     from mission.formats.common import renumber
 
     items = tuple(renumber([MissionItem(seq=0, frame=Frame.GLOBAL_RELATIVE_ALT_INT, command=Cmd.NAV_WAYPOINT,
                                         x=473977420 + 30 * i, y=85455940 + 20 * (i % 9), z=5.0 + i % 4)
-                            for i in range(40)]))
-    with DaemonProcess(24, "1") as d, LossyRelay(d.api_port, 0.3, seed=13) as relay:
+                            for i in range(20)]))
+    with LossyRelay(plain.api_port, 0.3, seed=13) as relay:
         asyncio.run(upload("127.0.0.1", relay.port, items, timeout_s=10.0))
         assert asyncio.run(download("127.0.0.1", relay.port, timeout_s=10.0)) == items
-        assert relay.dropped > 40  # the loss was real: about 0.3 of the 2 × 2 × 40 datagrams at least
+        assert relay.dropped > 20  # the loss was real: about 0.3 of the 2 × 2 × 20 datagrams at least

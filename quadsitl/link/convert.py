@@ -156,8 +156,10 @@ def sys_status(v: VehicleView, drop_rate: float) -> Packed:
         int(bat.voltage_v * 1000), int(bat.current_a * 100), round(bat.soc * 100),
         min(10000, int(drop_rate * 10000)), 0,
         # errors_count1: the paced loop's deadline misses since boot; errors_count2: its
-        # largest lateness in ms over the last second (both autopilot-specific fields)
-        min(65535, int(getattr(v, "deadline_misses", 0))), min(65535, int(getattr(v, "recent_lateness_ms", 0.0))), 0, 0,
+        # largest lateness in ms over the last second; errors_count3: the loop thread's CPU ms
+        # on its costliest chunk of the last second (all autopilot-specific fields)
+        min(65535, int(getattr(v, "deadline_misses", 0))), min(65535, int(getattr(v, "recent_lateness_ms", 0.0))),
+        min(65535, int(getattr(v, "recent_chunk_cpu_ms", 0.0))), 0,
     ))
 
 

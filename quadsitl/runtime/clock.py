@@ -27,6 +27,12 @@ def cpu_time_s() -> float:
     return time.process_time()
 
 
+def thread_cpu_s() -> float:
+    """CPU time of the calling thread: what the paced loop itself spends on a chunk, which a
+    busy machine's other processes do not inflate (they make it late, not longer)."""
+    return time.thread_time()
+
+
 def unix_time_us() -> int:
     """Calendar time in integer microseconds, exact (a ``.tlog`` record's timestamp)."""
     return time.time_ns() // 1000

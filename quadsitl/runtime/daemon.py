@@ -41,7 +41,7 @@ from quadsitl.link.core import Admission, LinkCore
 from quadsitl.link.endpoint import Addr, UdpEndpoint, px4_boot_targets, px4_ports
 from quadsitl.link.signing import Verifier, load_key, write_key
 from quadsitl.params import ParamTable
-from quadsitl.runtime.clock import Pacer, Stopwatch, unix_time_s
+from quadsitl.runtime.clock import Pacer, Stopwatch, thread_cpu_s, unix_time_s
 from quadsitl.runtime.failure_injection import FailureInjector
 from quadsitl.runtime.observer import OBSERVER_PERIOD_US, Observer
 from quadsitl.runtime.persistence import DurableWriter, StateStore
@@ -150,6 +150,7 @@ class Daemon:
         self._rtf = cfg.speed or 1.0
         self._rtf_measured = False
         self._busy_s = 0.0
+        self._chunk_cpu_max_s = 0.0  # the loop thread's CPU on its costliest chunk since the last report
         self.chunks = 0
         self.wall = Stopwatch()
         self.tlog = None
@@ -266,6 +267,7 @@ class Daemon:
         v = self.view
         v.deadline_misses = p.missed_deadlines
         v.recent_lateness_ms = p.take_window() * 1e3
+        v.recent_chunk_cpu_ms, self._chunk_cpu_max_s = self._chunk_cpu_max_s * 1e3, 0.0
         self._late_max_ms = max(self._late_max_ms, v.recent_lateness_ms)
         now = self.wall.elapsed_s()
         if p.missed_deadlines > self._misses_told and now - self._late_told_s >= LATE_REPORT_S:
@@ -420,6 +422,7 @@ class Daemon:
         self.pacer.reanchor(es.t_us)
         while not self._stop.is_set():
             t0 = es.t_us
+            c0 = thread_cpu_s()
             self._serve_network(t0)
             while self.cfg.speed is None and self.planning is not None and self.planning.pending and not self._stop.is_set():
                 # lockstep: simulated time waits for the worker (runs repeat bit for bit)
@@ -433,6 +436,7 @@ class Daemon:
             self._send(out + self.link.tick_services(es.t_us))
             if self.observer.announce:
                 self._announce_params()
+            self._chunk_cpu_max_s = max(self._chunk_cpu_max_s, thread_cpu_s() - c0)
             self.chunks += 1
             if end_us is not None and es.t_us >= end_us:
                 self._stop.set()

@@ -53,6 +53,7 @@ class VehicleState:
         self.load = 0.0
         self.deadline_misses = 0  # SYS_STATUS errors_count1
         self.recent_lateness_ms = 0.0  # SYS_STATUS errors_count2
+        self.recent_chunk_cpu_ms = 0.0  # SYS_STATUS errors_count3
 
 
 class Observer:

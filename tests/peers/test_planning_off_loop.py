@@ -3,9 +3,13 @@
 A real pymavlink client uploads a 500-item mission (a take-off, then random waypoints in a
 100 m square) to ``quadsitl up --speed 1``; the vehicle plans it in its worker while the loop
 keeps its rate, acknowledges it, and flies it when started. Measured over the upload, the
-planning and the first seconds of the mission: heartbeat gaps under 1.1 s and the loop's
-lateness under 5 ms, as the vehicle reports it (SYS_STATUS errors_count1: deadline misses,
-i.e. chunks later than 5 ms; errors_count2: the largest lateness of the last second, ms).
+planning and the first seconds of the mission: heartbeat gaps under 1.1 s, and no chunk of
+the loop costing its thread 5 ms of CPU or more, as the vehicle reports it (SYS_STATUS
+errors_count3: the loop thread's CPU ms on its costliest chunk of the last second; a chunk
+is 10 ms of simulated time at --speed 1). A plan made or unpickled on the loop would cost it
+hundreds of ms. The loop's lateness (errors_count1/2, wall time) is the machine's as much as
+the loop's, so a loaded machine makes it late with no planning at all: it is reported in the
+failure message here, and measured by ``bench/bench_planning.py --daemon``.
 Then an upload with a waypoint after a LAND is refused (MISSION_ACK INVALID, a STATUSTEXT
 naming the item) and the 500-item mission is still the one stored.
 """
@@ -43,6 +47,8 @@ class Watch:
         self.misses_at_boot: int | None = None
         self.misses = 0  # since the first SYS_STATUS seen after ``reset``
         self.max_late_ms = 0
+        self.max_chunk_cpu_ms = 0
+        self.sys_status_seen = 0
         self.texts: list[str] = []
         self._gcs_hb = 0.0
         self._last_item_s = 0.0
@@ -69,6 +75,8 @@ class Watch:
                         self.misses_at_boot = msg.errors_count1
                     self.misses = max(self.misses, msg.errors_count1 - self.misses_at_boot)
                     self.max_late_ms = max(self.max_late_ms, msg.errors_count2)
+                    self.max_chunk_cpu_ms = max(self.max_chunk_cpu_ms, msg.errors_count3)
+                    self.sys_status_seen += 1
                 elif t == "STATUSTEXT":
                     self.texts.append(msg.text)
                 if kind is None or t in kind:
@@ -79,7 +87,7 @@ class Watch:
     def reset(self) -> None:
         """Measure from now on."""
         self.misses_at_boot = None
-        self.misses = self.max_late_ms = 0
+        self.misses = self.max_late_ms = self.max_chunk_cpu_ms = self.sys_status_seen = 0
         self.max_gap_s = 0.0
 
     def upload(self, items, timeout_s: float = 30.0) -> int:
@@ -155,7 +163,8 @@ def test_500_items_planned_off_the_loop_and_an_unflyable_upload_refused():
         assert "Mode mission" in w.texts, w.texts
         assert not any("not flyable" in t or "planner failed" in t for t in w.texts), w.texts
         assert w.max_gap_s < 1.1, (w.max_gap_s, w.texts)
-        assert w.misses == 0 and w.max_late_ms < 5, (w.misses, w.max_late_ms, w.texts)
+        assert w.sys_status_seen >= 20, w.sys_status_seen  # 2 Hz over the ~15 s measured
+        assert w.max_chunk_cpu_ms < 5, (w.max_chunk_cpu_ms, w.misses, w.max_late_ms, w.texts)
         # an upload with a waypoint after LAND: refused, the 500 items kept
         bad = [items[0], (ML.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, ML.MAV_CMD_NAV_LAND, 0, 0, 0.0), items[1]]
         w.texts.clear()

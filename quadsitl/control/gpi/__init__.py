@@ -8,6 +8,9 @@
 - ``compensators.py`` the compensator bank (eq. 51, Fig. 2) and its anti-windup
 - ``governor.py``    the reference governor (y* + δ, C⁴ returns; not in the paper)
 - ``controller.py``  the per-tick step: feedback, eq. 35, limits, dynamic extension, rate loop
+- ``kernel.py``      that step's common tick as one kernel on floats and arrays (compiled)
+- ``engaged.py``     the controller the stack flies: the kernel where it applies, the wrench
+                     as floats (``step_wrench``), its message built when read
 
 ``make(model, cfg, dt_s)`` builds it from a scenario's ``controller_profile:`` mapping.
 """
@@ -19,6 +22,7 @@ from collections.abc import Mapping
 from qsconfig import SchemaError, from_mapping
 from quadsitl.control.gpi.config import AxisPoles, GpiConfig, drag_ned_feedforward
 from quadsitl.control.gpi.controller import GpiController
+from quadsitl.control.gpi.engaged import EngagedGpi
 from quadsitl.control.model import VehicleModel
 
 __all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedforward", "gps_profile", "make"]
@@ -71,14 +75,14 @@ def _with_preset(cfg: Mapping[str, object]) -> Mapping[str, object]:
     return out
 
 
-def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> GpiController:
+def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> EngagedGpi:
     """The controller for ``model`` at period ``dt_s``; profile errors are SchemaError."""
     config = from_mapping(GpiConfig, _with_preset(cfg), "controller_profile")
     slow = None
     if config.fix_schedule and "preset" not in cfg:
         slow_cfg = from_mapping(GpiConfig, _with_preset(gps_profile(model)), "controller_profile (gps preset)")
-        slow = GpiController(model, slow_cfg, dt_s)
-    return GpiController(model, config, dt_s, slow_fix=slow)
+        slow = EngagedGpi(model, slow_cfg, dt_s)
+    return EngagedGpi(model, config, dt_s, slow_fix=slow)
 
 
 def gps_profile(model: VehicleModel) -> dict[str, object]:

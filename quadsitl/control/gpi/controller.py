@@ -208,7 +208,7 @@ class GpiController:
             else:
                 self._take_over(slow)
             self._on_slow = want_slow
-        return slow.step(t_us, est, ref) if want_slow else self._own_step(t_us, est, ref)
+        return slow._own_step(t_us, est, ref) if want_slow else self._own_step(t_us, est, ref)
 
     def _own_step(self, t_us: int, est: StateEstimate, ref: FlatReference) -> ControlOutput:
         if self.spool is not None:

@@ -90,14 +90,16 @@ def n_and_b(
     (b0, b1, b2), d, dt, dp = b_yaw_frame(mass, u, du, theta, phi, dtheta, dphi, dpsi, tau_psi)
     c, s = math.cos(psi), math.sin(psi)
     im = 1.0 / mass
-    cols = (d, tuple(u * x for x in dt), tuple(u * x for x in dp))
-    np_rows = tuple(tuple(im * cols[j][i] for j in range(3)) for i in range(3))
+    # N_p's rows: (1/m) [ d | u d_θ | u d_φ ] (written out: the compiled GPI step calls this)
+    n0 = (im * d[0], im * (u * dt[0]), im * (u * dp[0]))
+    n1 = (im * d[1], im * (u * dt[1]), im * (u * dp[1]))
+    n2 = (im * d[2], im * (u * dt[2]), im * (u * dp[2]))
     n = (
-        tuple(c * np_rows[0][j] - s * np_rows[1][j] for j in range(3)),
-        tuple(s * np_rows[0][j] + c * np_rows[1][j] for j in range(3)),
-        np_rows[2],
+        (c * n0[0] - s * n1[0], c * n0[1] - s * n1[1], c * n0[2] - s * n1[2]),
+        (s * n0[0] + c * n1[0], s * n0[1] + c * n1[1], s * n0[2] + c * n1[2]),
+        n2,
     )
-    return n, (c * b0 - s * b1, s * b0 + c * b1, b2)  # type: ignore[return-value]
+    return n, (c * b0 - s * b1, s * b0 + c * b1, b2)
 
 
 def invert(

@@ -17,6 +17,7 @@ floats: this runs every control tick.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -27,6 +28,7 @@ from mission.flat_reference import FlatReference
 Vec3 = tuple[float, float, float]
 
 
+@functools.cache  # pure; a controller's set-up asks for the same rates again
 def governor_transition(omega_rad_s: float, dt_s: float) -> tuple[tuple[float, ...], ...]:
     """Φ = exp(A T) of the governor's δ⁽⁴⁾ = −(s + ω)⁴-companion dynamics, states (δ, δ̇, δ̈, δ⃛)."""
     from scipy.linalg import expm
@@ -38,6 +40,7 @@ def governor_transition(omega_rad_s: float, dt_s: float) -> tuple[tuple[float, .
     return tuple(tuple(float(v) for v in row) for row in expm(a * dt_s))
 
 
+@functools.cache
 def unit_peaks() -> tuple[float, float, float, float]:
     """Peak |δ̈| and |δ⃛| of the (s + 1)⁴ response from a unit position offset (1, 0, 0, 0)
     and from a unit velocity offset (0, 1, 0, 0): (acc_p, acc_v, jerk_p, jerk_v). At rate ω

@@ -1,0 +1,210 @@
+"""GPI's compiled step (``gpi/kernel.py`` through ``gpi/engaged.py``) flies the same bits as
+the readable controller.
+
+- Example flights (and variants: a step, a figure eight, a helix in wind, the ``gps`` preset,
+  a GPS take-off, the mocap default) flown with ``QUADSITL_JIT=0`` (the Python step on every
+  tick) and with the kernel: every command and every ``ControlOutput`` equal (``==``).
+- Seeded random sequences of estimates and references (large errors, reference steps, fix
+  dropouts, tilt and thrust limits, the ground): the reference controller against the
+  compiled one, output by output; and the kernel's Python form against its compiled form,
+  result and state, on the same ticks.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from pathlib import Path
+
+import pytest
+import yaml
+
+from firmware_sim.profile import load_vehicle_profile
+from firmware_sim.rotations import quat_from_euler
+from mission.flat_reference import FlatReference
+from quadsitl.control import gpi
+from quadsitl.control.gpi import engaged, kernel as K
+from quadsitl.control.gpi.controller import GpiController
+from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.scenario import scenario_from_mapping
+
+EXAMPLES = Path(__file__).resolve().parents[4] / "mission" / "examples"
+FIGURE8 = {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m": 2.0, "width_m": 1.0,
+           "omega_rad_s": 0.8, "ramp_s": 1.0, "yaw": "heading"}
+STEP = {"kind": "step", "start_ned_m": [2.0, 0.0, -2.0], "target_ned_m": [2.6, 0.3, -2.2], "t_step_s": 0.8}
+
+WIND = {"steady_ned_m_s": [4.0, -2.5, 0.3], "dryden": {"intensity_m_s": 0.5, "length_scale_m": 100.0, "airspeed_m_s": 5.0}}
+DROPOUT = [{"kind": "sensor_dropout", "sensor": "position", "start_s": 1.5, "end_s": 1.9},
+           {"kind": "rotor_thrust_loss", "rotor_index": 1, "fraction": 0.1, "start_s": 2.2}]
+
+# (scenario, keys changed, seconds flown): each exercises other branches of the step
+FLIGHTS = {
+    "mocap-default-helix": ("gpi-helix.yaml", {}, 2.5),
+    "step": ("gpi-helix.yaml", {"reference": STEP}, 2.5),
+    "figure-eight": ("gpi-helix.yaml", {"reference": FIGURE8}, 2.5),
+    "helix-in-wind-dropout": ("gpi-helix.yaml", {"wind": WIND, "faults": DROPOUT}, 3.0),
+    "gps-take-off": ("gpi-takeoff-helix-gps.yaml", {}, 4.0),
+    "gps-preset-figure-eight": ("gpi-helix.yaml", {"reference": FIGURE8, "controller_profile": {"preset": "gps"},
+                                                   "vehicle_overrides": {"sensors": {"position_source": "gps"}}}, 3.0),
+    "mocap-take-off-gust": ("gpi-helix-disturbed.yaml", {}, 3.5),
+}
+
+
+def _fly(monkeypatch, jit: bool, name: str) -> tuple[list, int]:
+    monkeypatch.setenv("QUADSITL_JIT", "1" if jit else "0")
+    path, changes, seconds = FLIGHTS[name]
+    data = yaml.safe_load((EXAMPLES / path).read_text())
+    data.update(changes, duration_s=seconds)
+    flight = build_flight(scenario_from_mapping(data, EXAMPLES / path))
+    stack = flight.es.stack
+    ctrl = stack.controllers[flight.controller]
+    assert isinstance(ctrl, engaged.EngagedGpi) and (ctrl._kernel is not None) == jit
+    seen: list = []
+    kernel_ticks = [0]
+    control = stack.control
+
+    def record(t_us, setpoint):
+        cmd = control(t_us, setpoint)
+        kernel_ticks[0] += ctrl._last[1] is engaged._KERNEL_FLEW
+        seen.append((cmd.rotor_thrust_n, stack.output))
+        return cmd
+
+    stack.control = record
+    fly(flight)
+    return seen, kernel_ticks[0]
+
+
+@pytest.mark.parametrize("name", sorted(FLIGHTS))
+def test_flights_with_the_kernel_equal_the_python_step(monkeypatch, name: str) -> None:
+    python, none = _fly(monkeypatch, False, name)
+    kernel, ticks = _fly(monkeypatch, True, name)
+    assert none == 0 and ticks > len(kernel) // 3  # the kernel flew most engaged ticks
+    assert len(python) == len(kernel)
+    for i, (a, b) in enumerate(zip(python, kernel)):
+        assert a == b, f"tick {i}"
+
+
+# ---------------------------------------------------------------- seeded random states
+def _model():
+    return vehicle_model_from_profile(load_vehicle_profile("iris"))
+
+
+def _controllers(monkeypatch, profile: dict) -> tuple[GpiController, engaged.EngagedGpi]:
+    monkeypatch.setenv("QUADSITL_JIT", "1")
+    fast = gpi.make(_model(), profile, 0.002)
+    assert fast._kernel is not None
+    with monkeypatch.context() as m:  # the readable controller alone, built as make builds it
+        m.setattr(gpi, "EngagedGpi", GpiController)
+        ref = gpi.make(_model(), profile, 0.002)
+    assert type(ref) is GpiController
+    return ref, fast
+
+
+def _sequence(rng: random.Random, n: int, on_ground: bool):
+    """(t, estimate, reference) ticks: a moving reference with steps, an estimate near it
+    with jumps, fixes at 100 Hz with latency and dropouts, tilts up to the limits."""
+    t_us, fix_t, fix_pos = 0, 0, (0.0, 0.0, 0.0)
+    off = [rng.uniform(-0.05, 0.05) for _ in range(3)]
+    step = [0.0, 0.0, 0.0]
+    for k in range(n):
+        t_us += 2000
+        s = t_us * 1e-6
+        if rng.random() < 0.01:
+            step = [rng.uniform(-1.0, 1.0) for _ in range(3)]  # a position step in y*
+        w = 0.6
+        moving = not on_ground or k > 200
+        amp = 1.5 if moving else 0.0
+        pos = (amp * math.cos(w * s) + step[0], amp * math.sin(w * s) + step[1], (-2.0 if not on_ground else 0.0) + step[2] * moving)
+        vel = (-amp * w * math.sin(w * s), amp * w * math.cos(w * s), 0.0)
+        acc = (-amp * w * w * math.cos(w * s), -amp * w * w * math.sin(w * s), 0.0)
+        jerk = (amp * w**3 * math.sin(w * s), -amp * w**3 * math.cos(w * s), 0.0)
+        snap = (amp * w**4 * math.cos(w * s), amp * w**4 * math.sin(w * s), 0.0)
+        ref = FlatReference(pos_ned_m=pos, vel_ned_m_s=vel, acc_ned_m_s2=acc, jerk_ned_m_s3=jerk, snap_ned_m_s4=snap,
+                            yaw_rad=0.3 * s, yaw_rate_rad_s=0.3, yaw_acc_rad_s2=0.0)
+        if rng.random() < 0.01:
+            off = [rng.uniform(-1.5, 1.5) for _ in range(3)]  # far from the reference: re-anchors
+        else:
+            off = [0.99 * o + rng.gauss(0.0, 0.002) for o in off]
+        true = tuple(pos[i] + off[i] for i in range(3))
+        dropout = (k // 60) % 5 == 3  # 0.12 s without fixes, every 0.6 s: stale-fix fallback
+        if t_us - fix_t >= 10_000 and not dropout:
+            fix_t, fix_pos = t_us - 4000, true
+        tilt = 1.2 if rng.random() < 0.02 else 0.15  # now and then beyond the tilt limit
+        q = quat_from_euler(rng.uniform(-tilt, tilt), rng.uniform(-tilt, tilt), 0.3 * s + rng.uniform(-0.1, 0.1))
+        est = StateEstimate(
+            t_us=t_us - 1000, pos_ned_m=true, vel_ned_m_s=tuple(v + rng.gauss(0.0, 0.05) for v in vel),
+            q_ned_frd=q, rate_frd_rad_s=tuple(rng.gauss(0.0, 0.3) for _ in range(3)), yaw_rad=0.3 * s,
+            pos_meas_ned_m=fix_pos, pos_meas_t_us=fix_t, heading_meas_rad=0.3 * s + rng.gauss(0.0, 0.01),
+            attitude_valid=True, position_valid=True)
+        yield t_us, est, ref
+
+
+PROFILES = {"default": {}, "gps": {"preset": "gps"}, "freeze": {"anti_windup": "freeze"},
+            "lead": {"torque_lag_lead": True, "rate_loop_rad_s": 0.0}}
+
+
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+@pytest.mark.parametrize("seed", range(3))
+def test_random_ticks_compiled_equal_the_readable_controller(monkeypatch, profile: str, seed: int) -> None:
+    ref, fast = _controllers(monkeypatch, PROFILES[profile])
+    rng = random.Random(seed)
+    on_ground = seed == 2
+    first = True
+    kernel_ticks = 0
+    # the kernel's Python form against the compiled one, on every tick the kernel flies
+    compiled = fast._kernel
+    sides = [fast] + ([fast.slow_fix] if fast.slow_fix is not None else [])
+    checked = [0]
+
+    def both(*args):
+        st = args[-1]
+        st_py = st.copy()
+        r_c = compiled(*args)
+        r_py = K.gpi_step(*args[:-1], st_py)
+        assert r_c == tuple(float(x) for x in r_py)
+        assert st.tolist() == st_py.tolist()
+        checked[0] += r_c[0] != K.BAIL
+        return r_c
+
+    for side in sides:
+        side._kernel = both
+    for t_us, est, r in _sequence(rng, 700, on_ground):
+        if first:
+            thrust = 0.0 if on_ground else rng.uniform(0.8, 1.2) * ref.weight
+            ref.engage(t_us, est, thrust)
+            fast.engage(t_us, est, thrust)
+            first = False
+        a = ref.step(t_us, est, r)
+        if t_us % 194_000 == 0:  # now and then the reference's own entry, on the same controller
+            b = fast.step(t_us, est, r)
+        else:
+            fast.step_wrench(t_us, est, r)
+            b = fast.last_output()
+        kernel_ticks += fast._last[1] is engaged._KERNEL_FLEW
+        assert a == b
+    assert kernel_ticks > (100 if on_ground else 200) and checked[0] == kernel_ticks
+    assert ref.u == fast.u or fast._in_array  # (the objects are stale while the array holds the state)
+
+
+def test_state_round_trips_through_the_array(monkeypatch) -> None:
+    _, fast = _controllers(monkeypatch, {})
+    rng = random.Random(5)
+    seq = _sequence(rng, 400, False)
+    t_us, est, r = next(seq)
+    fast.engage(t_us, est, fast.weight)
+    for t_us, est, r in seq:
+        fast.step_wrench(t_us, est, r)
+    side = fast.slow_fix if fast._on_slow else fast
+    side._to_objects()
+    st = side._st.copy()
+    side._to_array()
+    assert side._st.tolist() == st.tolist()
+    assert isinstance(side.u, float) and isinstance(side.bank.xc[0][0], float)
+
+
+def test_python_step_flies_when_compiling_is_off(monkeypatch) -> None:
+    monkeypatch.setenv("QUADSITL_JIT", "0")
+    ctrl = gpi.make(_model(), {}, 0.002)
+    assert ctrl._kernel is None and ctrl.slow_fix._kernel is None

@@ -1,6 +1,6 @@
-"""Time per call of the PID step and of each estimator stage, replayed from a real flight.
+"""Time per call of the PID and GPI steps and of each estimator stage, replayed from real flights.
 
-    python bench/bench_kernels.py [SCENARIO] [--seconds S] [--repeat N]
+    python bench/bench_kernels.py [SCENARIO] [--gpi SCENARIO] [--seconds S] [--repeat N] [--cpu]
 
 It flies SCENARIO (default: bench/rotorpy_circle.yaml, the PID on RotorPy's circle) once,
 recording every sample the estimator gets and every (time, estimate, reference) the
@@ -10,10 +10,14 @@ cost), the median over the flight's calls, the best of N runs:
 
 - ``pid step``: ``PidController.step`` (the wrench and its ControlOutput message), and
   ``step_wrench`` where the controller has it (what the flight stack calls per tick);
+- ``gpi step``: the same replay of a GPI flight (``--gpi``, default
+  ``mission/examples/gpi-helix.yaml``): ``step`` is the readable Python controller (the
+  reference), ``step_wrench`` the compiled kernel (``control/gpi/kernel.py``) the stack flies;
 - ``estimator``: ``on_imu`` split into the accumulating calls and the ones that propagate
   (every ``imu_batch_s``), ``on_position``, ``on_baro``, ``on_mag``, ``estimate``.
 
-Run it with ``QUADSITL_JIT=0`` for the Python kernels. The replayed estimator is fed the
+``--cpu`` times on process CPU time (``time.process_time``) instead of the wall clock: on a
+loaded machine. Run it with ``QUADSITL_JIT=0`` for the Python kernels. The replayed estimator is fed the
 recorded samples in their order (all of them, once per run), so its state follows the flight's.
 """
 
@@ -87,7 +91,8 @@ def _replay_estimator(sc, flight, samples, clock) -> dict[str, list[float]]:
 
 
 def _replay_controller(sc, steps, name: str, clock) -> float:
-    ctrl = build_flight(sc).es.stack.controllers[build_flight(sc).controller]
+    flight = build_flight(sc)
+    ctrl = flight.es.stack.controllers[flight.controller]
     fn = getattr(ctrl, name)
     ts = []
     for t, e, r in steps:
@@ -102,16 +107,17 @@ def main() -> None:
     ap.add_argument("scenario", nargs="?", default=str(ROOT / "bench/rotorpy_circle.yaml"))
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--gpi", default=str(ROOT / "mission/examples/gpi-helix.yaml"),
+                    help="the GPI flight whose steps are replayed")
+    ap.add_argument("--cpu", action="store_true", help="process CPU time instead of the wall clock")
     args = ap.parse_args()
-    clock = time.perf_counter
+    clock = time.process_time if args.cpu else time.perf_counter
+    overhead = _timer_cost(clock)
     sc, flight, _est, ctrl, samples, steps = _record(Path(args.scenario), args.seconds)
     print(f"{Path(args.scenario).name} [{flight.controller}], {args.seconds:.0f} s: "
-          f"{len(steps)} controller steps, {len(samples)} estimator calls; median µs per call, best of {args.repeat}")
-    overhead = _timer_cost(clock)
-    names = ["step"] + (["step_wrench"] if hasattr(ctrl, "step_wrench") else [])
-    for name in names:
-        best = min(_replay_controller(sc, steps, name, clock) for _ in range(args.repeat))
-        print(f"  {flight.controller} {name:28s} {1e6 * (best - overhead):7.2f}")
+          f"{len(steps)} controller steps, {len(samples)} estimator calls; median µs per call, best of {args.repeat}"
+          f"{' (process CPU time)' if args.cpu else ''}")
+    _controller_rows(sc, flight, ctrl, steps, args.repeat, clock, overhead)
     per_kind: dict[str, float] = {}
     counts: dict[str, int] = {}
     for _ in range(args.repeat):
@@ -121,6 +127,16 @@ def main() -> None:
             counts[kind] = len(ts)
     for kind in sorted(per_kind):
         print(f"  estimator {kind:24s} {1e6 * per_kind[kind]:7.2f}   ({counts[kind]} calls)")
+    sc, flight, _est, ctrl, _samples, steps = _record(Path(args.gpi), args.seconds)
+    print(f"{Path(args.gpi).name} [{flight.controller}], {args.seconds:.0f} s: {len(steps)} controller steps")
+    _controller_rows(sc, flight, ctrl, steps, args.repeat, clock, overhead)
+
+
+def _controller_rows(sc, flight, ctrl, steps, repeat: int, clock, overhead: float) -> None:
+    names = ["step"] + (["step_wrench"] if hasattr(ctrl, "step_wrench") else [])
+    for name in names:
+        best = min(_replay_controller(sc, steps, name, clock) for _ in range(repeat))
+        print(f"  {flight.controller} {name:28s} {1e6 * (best - overhead):7.2f}")
 
 
 if __name__ == "__main__":

@@ -55,16 +55,15 @@ class EngagedGpi(GpiController):
         self._kernel: Any = None
         self._use_kernel = False  # this tick: step_wrench's (the kernel) or step's (the reference)
         if jit_enabled():
-            self._C, self._K, self._KI = self._constants()
+            self._C = self._constants()
             self._st = np.zeros(K.N_STATE)
             K.register()
-            warm = (0, 0, 0, (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0),
-                    (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, -1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
-                    (0.0, 0.0, 0.0), 0.0, 0.0, 0.0, self._C, self._K, self._KI, self._st.copy())
+            warm = (0, 0, 0, 0.0, 0.0, -1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    0.0, 0.0, -1.0) + (0.0,) * 15 + (self._C, self._st.copy())
             self._kernel = compiled(K.gpi_step, *warm, one_signature=True)
 
-    def _constants(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``C``, ``K``, ``KI`` of ``kernel.py`` from this controller's set-up."""
+    def _constants(self) -> np.ndarray:
+        """``C`` of ``kernel.py`` from this controller's set-up."""
         cfg, C = self.cfg, np.zeros(K.N_CONST)
         C[K.C_DT], C[K.C_MASS], C[K.C_G], C[K.C_UMIN], C[K.C_UMAX] = self.dt, self.mass, self.g, self.u_min, self.u_max
         C[K.C_TILT], C[K.C_CGUARD], C[K.C_KB1], C[K.C_KB2] = self.max_tilt, self.cguard, self.kb1, self.kb2
@@ -81,7 +80,7 @@ class EngagedGpi(GpiController):
         C[K.C_JUMP_ON], C[K.C_JUMP_V], C[K.C_JUMP_A] = _flag(gov.jump_v), gov.jump_v or 0.0, gov.jump_a
         C[K.C_JUMP_P_ON], C[K.C_JUMP_P] = _flag(gov.jump_p), gov.jump_p or 0.0
         bank = self.bank
-        rows = np.zeros((4, K.K_COLS))
+        rows = C[K.C_K:K.C_KI].reshape(4, K.K_COLS)  # a view: written into C
         axes = (3,) if self.injected is not None else (0, 1, 2, 3)
         for i in axes:
             c = bank.comps[-1] if i == 3 else bank.comps[i]
@@ -94,12 +93,11 @@ class EngagedGpi(GpiController):
                 r[K.K_L:K.K_L + n] = bank.aw_gain[i]
             for j in range(n):
                 r[K.K_A + K.NMAX * j:K.K_A + K.NMAX * j + n] = c.a[j]
-        ki = np.zeros((3, 5))
         if self.injected is not None:
             for i in range(3):
                 rows[i, K.K_N] = 1.0
-                ki[i] = self.injected[i].k
-        return C, rows, ki
+                C[K.C_KI + 5 * i:K.C_KI + 5 * i + 5] = self.injected[i].k
+        return C
 
     # ------------------------------------------------------------------ state: objects ↔ array
     def _to_array(self) -> None:
@@ -178,10 +176,11 @@ class EngagedGpi(GpiController):
         if self._use_kernel and kernel is not None and self.spool is None and not self._pending_bumpless:
             if not self._in_array:
                 self._to_array()
-            r = kernel(t_us, est.t_us, est.pos_meas_t_us, est.pos_ned_m, est.pos_meas_ned_m, est.vel_ned_m_s,
-                       est.q_ned_frd, est.rate_frd_rad_s, est.heading_meas_rad, ref.pos_ned_m, ref.vel_ned_m_s,
-                       ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4, ref.yaw_rad, ref.yaw_rate_rad_s,
-                       ref.yaw_acc_rad_s2, self._C, self._K, self._KI, self._st)
+            # the floats star-unpacked into the call: cheaper than unpacking them first
+            r = kernel(t_us, est.t_us, est.pos_meas_t_us, *est.pos_ned_m, *est.pos_meas_ned_m, *est.vel_ned_m_s,
+                       *est.q_ned_frd, *est.rate_frd_rad_s, est.heading_meas_rad, *ref.pos_ned_m, *ref.vel_ned_m_s,
+                       *ref.acc_ned_m_s2, *ref.jerk_ned_m_s3, *ref.snap_ned_m_s4, ref.yaw_rad, ref.yaw_rate_rad_s,
+                       ref.yaw_acc_rad_s2, self._C, self._st)
             if r[0] != K.BAIL:
                 self._r = r
                 return _KERNEL_FLEW
@@ -189,22 +188,26 @@ class EngagedGpi(GpiController):
         return super()._own_step(t_us, est, ref)
 
     # ------------------------------------------------------------------ the stack's per-tick entry
-    def step_wrench(self, t_us: int, est: StateEstimate, ref: object) -> tuple[float, float, float, float]:
+    def step_wrench(self, t_us: int, est: StateEstimate, ref: FlatReference) -> tuple[float, float, float, float]:
         """:meth:`step` without building its message: ``(thrust, τx, τy, τz)`` as floats."""
-        assert isinstance(ref, FlatReference)
-        slow = self.slow_fix
         if not self._use_kernel:
             self._kernel_ticks(True)
-        side: GpiController = self
+        slow = self.slow_fix
+        side: GpiController
         if slow is None:
+            side = self
             out = self._own_step(t_us, est, ref)
+        elif est.pos_meas_t_us == self._fix_t_us:
+            # no new fix: the fix schedule's choice stands (it changes only with the gaps)
+            side = slow if self._on_slow else self
+            out = side._own_step(t_us, est, ref)
         else:
             out = self._fix_scheduled_step(slow, t_us, est, ref)
             side = slow if self._on_slow else self
         if out is _KERNEL_FLEW:
             r = side._r  # type: ignore[attr-defined]
             self._last = (side, out, ref)
-            if slow is not None:
+            if slow is not None:  # (as the reference's step keeps it)
                 self._last_thrust = r[1]
             return r[1], r[2], r[3], r[4]
         self._last = (side, out, None)
@@ -235,8 +238,9 @@ class EngagedGpi(GpiController):
         side, out, ref = self._last
         if out is not _KERNEL_FLEW:
             return out
-        (code, thrust, t0, t1, t2, v0, v1, v2, tau_psi, du, ddu, tau_th, tau_ph, e0, e1, e2, e_psi, governed,
-         sat_u) = side._r
+        code, thrust, t0, t1, t2 = side._r
+        v0, v1, v2, tau_psi, du, ddu, tau_th, tau_ph, e0, e1, e2, e_psi, governed, sat_u = (
+            side._st[K.S_OUT:K.S_OUT + K.N_OUT].tolist())
         status, reason = ControlStatus.OK, ""
         if code == K.DEGRADED:
             status, reason = ControlStatus.DEGRADED, _SINGULAR

@@ -35,16 +35,18 @@ NMAX = 8  # compensator states per axis, at most (3 + rolloff ≤ 6)
  C_REANCHOR, C_HOLDOFF_US, C_TAU_M, C_ACC_ON, C_ACC_ALPHA, C_FILTERED, C_STALE_ON, C_STALE_US,
  C_DRAG, _C1, _C2, C_J, *_CJ) = range(32)
 (C_INJECTED, C_AW, C_TQ_LEAD, C_ALIGN, C_JUMP_ON, C_JUMP_V, C_JUMP_A, C_JUMP_P_ON, C_JUMP_P) = range(32, 41)
-N_CONST = 41
 AW_OBSERVER, AW_FREEZE, AW_NONE = 0.0, 1.0, 2.0  # C[C_AW]: config.AntiWindup
-
-# ---- the compensator rows ``K`` (x, y, z, ψ; with the injected loop only ψ's is used)
+# the compensators, one row of K_COLS per axis x, y, z, ψ from C_K (the injected loop: only
+# ψ's, and the states' lengths); columns:
 K_N, K_D = 0, 1  # the state's length, D
 K_B = 2  # B (NMAX), then C (NMAX), the anti-windup gain L (NMAX), A row by row (NMAX²)
 K_C = K_B + NMAX
 K_L = K_C + NMAX
 K_A = K_L + NMAX
 K_COLS = K_A + NMAX * NMAX
+C_K = 41
+C_KI = C_K + 4 * K_COLS  # the injected loop's gains k₋₁ … k₃, 5 per axis x, y, z
+N_CONST = C_KI + 15
 
 # ---- state ``st`` (*_OK: 1.0 where the controller's attribute is not None)
 S_U, S_DU, S_WREF = 0, 1, 2  # u, u̇, ω_ref (3)
@@ -56,11 +58,14 @@ S_GOV_OK, S_GOV = 25, 26  # the governor's δ: 8 per NED axis
 S_PREV_OK, S_PREV = 50, 51  # the governor's last reference: t, pos, vel, acc, jerk (13)
 S_PHI_S, S_PHI_F, S_A_S, S_A_F = 64, 80, 96, 100  # its Φ (slow, fast; row by row) and (s + ω)⁴'s a
 S_XC = 104  # the compensator states, NMAX per axis x, y, z, ψ
-N_STATE = S_XC + 4 * NMAX
+# the step's logged signals (written by each step the kernel flies): v (3), τψ, u̇, ü, τθ, τφ,
+# e (3), e_ψ, governed, sat_u
+S_OUT = S_XC + 4 * NMAX
+N_OUT = 14
+N_STATE = S_OUT + N_OUT
 
-# ---- what ``gpi_step`` returns first (then thrust, τ (3), the logged signals)
+# ---- ``gpi_step``'s status (its first result; then thrust, τ (3))
 BAIL, OK, DEGRADED, SATURATED = -1.0, 0.0, 1.0, 2.0
-RESULT_LEN = 19
 
 
 def _max(a, b):
@@ -72,25 +77,25 @@ def _min(a, b):
     return b if b < a else a
 
 
-def _comp_output(K, i, st, e):
+def _comp_output(C, i, st, e):
     """v = C x + D e of axis ``i`` (compensators.compensator_kernels' ``output``: the sum from
     0.0, left to right)."""
     o = S_XC + NMAX * i
     acc = 0.0
-    for j in range(int(K[i, K_N])):
-        acc += K[i, K_C + j] * st[o + j]
-    return acc + K[i, K_D] * e
+    for j in range(int(C[C_K + K_COLS * i + K_N])):
+        acc += C[C_K + K_COLS * i + K_C + j] * st[o + j]
+    return acc + C[C_K + K_COLS * i + K_D] * e
 
 
-def _comp_advance(K, i, st, e, dt, x):
+def _comp_advance(C, i, st, e, dt, x):
     """x⁺ = x + T (A x + B e) of axis ``i`` into ``x`` (``advance``), from the states in ``st``."""
     o = S_XC + NMAX * i
-    n = int(K[i, K_N])
+    n = int(C[C_K + K_COLS * i + K_N])
     for r in range(n):
         acc = 0.0
         for j in range(n):
-            acc += K[i, K_A + NMAX * r + j] * st[o + j]
-        x[r] = st[o + r] + dt * (acc + K[i, K_B + r] * e)
+            acc += C[C_K + K_COLS * i + K_A + NMAX * r + j] * st[o + j]
+        x[r] = st[o + r] + dt * (acc + C[C_K + K_COLS * i + K_B + r] * e)
 
 
 def _model_acc_jerk_ned(C, q, rate, u, du, vel):
@@ -107,13 +112,16 @@ def _model_acc_jerk_ned(C, q, rate, u, du, vel):
     return acc, jk
 
 
-def gpi_step(t_us, est_t_us, fix_t_us, pos_ned, pos_meas, vel, q, rate, heading,
-             rp, rv, ra, rj, rs, yaw, yaw_rate, yaw_acc, C, K, KI, st):
-    """One engaged GPI step (``GpiController._gpi_step``, no anchor pending). Updates ``st``;
-    returns (status, thrust, τ (3), v (3), τψ, u̇, ü, τθ, τφ, e (3), e_ψ, governed, sat_u), or
-    (``BAIL``, …) with ``st`` untouched where the reference's step anchors or shifts the
-    governor."""
-    bail = (BAIL, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, heading,
+             rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, rjx, rjy, rjz, rsx, rsy, rsz, yaw, yaw_rate, yaw_acc, C, st):
+    """One engaged GPI step (``GpiController._gpi_step``, no anchor pending), on the estimate
+    (fused position, the fix, velocity, attitude, rate, heading) and the reference as floats
+    (plain floats cross into a compiled call cheaper than tuples). Updates ``st`` (the logged
+    signals at ``S_OUT``); returns (status, thrust, τ (3)), or (``BAIL``, …) with ``st``
+    untouched where the reference's step anchors or shifts the governor."""
+    bail = (BAIL, 0.0, 0.0, 0.0, 0.0)
+    pos_ned, pos_meas, vel, q, rate = (px, py, pz), (mx, my, mz), (vx, vy, vz), (qw, qx, qy, qz), (wx, wy, wz)
+    rp, rv, ra, rj, rs = (rpx, rpy, rpz), (rvx, rvy, rvz), (rax, ray, raz), (rjx, rjy, rjz), (rsx, rsy, rsz)
     dt = C[C_DT]
     # _track_acc, kept in locals until the bail checks are passed
     track = C[C_ACC_ON] > 0.5
@@ -232,13 +240,13 @@ def gpi_step(t_us, est_t_us, fix_t_us, pos_ned, pos_meas, vel, q, rate, heading,
         e = (e0, e1, e2)
         v = [0.0, 0.0, 0.0]
         for i in range(3):
-            v[i] = ff[i] - (KI[i, 0] * st[S_XC + NMAX * i] + KI[i, 1] * e[i] + KI[i, 2] * ev[i] + KI[i, 3] * ea[i]
-                            + KI[i, 4] * ej[i])
+            v[i] = ff[i] - (C[C_KI + 5 * i] * st[S_XC + NMAX * i] + C[C_KI + 5 * i + 1] * e[i] + C[C_KI + 5 * i + 2] * ev[i] + C[C_KI + 5 * i + 3] * ea[i]
+                            + C[C_KI + 5 * i + 4] * ej[i])
         if hold:
             v[0], v[1] = sp0, sp1
     else:
-        v = [sp0 - _comp_output(K, 0, st, e0), sp1 - _comp_output(K, 1, st, e1), sp2 - _comp_output(K, 2, st, e2)]
-    tau_psi = ddpsi_ref_p - _comp_output(K, 3, st, e_psi)
+        v = [sp0 - _comp_output(C, 0, st, e0), sp1 - _comp_output(C, 1, st, e1), sp2 - _comp_output(C, 2, st, e2)]
+    tau_psi = ddpsi_ref_p - _comp_output(C, 3, st, e_psi)
     # ---- input transformation (eq. 35)
     cg = C[C_CGUARD]
     ddu, tau_th, tau_ph, g_n = invert(C[C_MASS], u0, du0, th, ph, psi, dth, dph, dpsi, tau_psi,
@@ -286,18 +294,18 @@ def gpi_step(t_us, est_t_us, fix_t_us, pos_ned, pos_meas, vel, q, rate, heading,
         for i in range(3):
             ups = nm[i][0] * ddu_app + nm[i][1] * tau_th + nm[i][2] * tau_ph + bm[i]
             corr = (sp[i] - ups) - (sp[i] - v[i])
-            _comp_advance(K, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt, x)
-            for j in range(int(K[i, K_N])):
-                st[S_XC + NMAX * i + j] = x[j] + dt * K[i, K_L + j] * corr
+            _comp_advance(C, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt, x)
+            for j in range(int(C[C_K + K_COLS * i + K_N])):
+                st[S_XC + NMAX * i + j] = x[j] + dt * C[C_K + K_COLS * i + K_L + j] * corr
     else:
         for i in range(3):
             if C[C_AW] == AW_FREEZE and (sat_u or (sat_xy and i < 2)):
                 continue
-            _comp_advance(K, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt, x)
-            for j in range(int(K[i, K_N])):
+            _comp_advance(C, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt, x)
+            for j in range(int(C[C_K + K_COLS * i + K_N])):
                 st[S_XC + NMAX * i + j] = x[j]
-    _comp_advance(K, 3, st, e_psi, dt, x)
-    for j in range(int(K[3, K_N])):
+    _comp_advance(C, 3, st, e_psi, dt, x)
+    for j in range(int(C[C_K + K_COLS * 3 + K_N])):
         st[S_XC + 3 * NMAX + j] = x[j]
     # ---- rotational realisation (FRD)
     wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, tau_ph, -tau_th, -tau_psi)
@@ -326,8 +334,11 @@ def gpi_step(t_us, est_t_us, fix_t_us, pos_ned, pos_meas, vel, q, rate, heading,
         status = DEGRADED
     elif sat_u or sat_xy:
         status = SATURATED
-    return (status, thrust, torque[0], torque[1], torque[2], v[0], v[1], v[2], tau_psi, du1, ddu, tau_th, tau_ph,
-            e0, e1, e2, e_psi, 1.0 if gov_on else 0.0, 1.0 if sat_u else 0.0)
+    o = S_OUT
+    st[o], st[o + 1], st[o + 2], st[o + 3], st[o + 4], st[o + 5], st[o + 6] = v[0], v[1], v[2], tau_psi, du1, ddu, tau_th
+    st[o + 7], st[o + 8], st[o + 9], st[o + 10], st[o + 11] = tau_ph, e0, e1, e2, e_psi
+    st[o + 12], st[o + 13] = 1.0 if gov_on else 0.0, 1.0 if sat_u else 0.0
+    return (status, thrust, torque[0], torque[1], torque[2])
 
 
 def register() -> None:

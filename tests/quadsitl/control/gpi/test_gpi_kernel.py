@@ -198,9 +198,9 @@ def test_state_round_trips_through_the_array(monkeypatch) -> None:
         fast.step_wrench(t_us, est, r)
     side = fast.slow_fix if fast._on_slow else fast
     side._to_objects()
-    st = side._st.copy()
+    st = side._st[:K.S_OUT].copy()  # (then the last step's logged signals)
     side._to_array()
-    assert side._st.tolist() == st.tolist()
+    assert side._st[:K.S_OUT].tolist() == st.tolist()
     assert isinstance(side.u, float) and isinstance(side.bank.xc[0][0], float)
 
 
@@ -208,3 +208,17 @@ def test_python_step_flies_when_compiling_is_off(monkeypatch) -> None:
     monkeypatch.setenv("QUADSITL_JIT", "0")
     ctrl = gpi.make(_model(), {}, 0.002)
     assert ctrl._kernel is None and ctrl.slow_fix._kernel is None
+
+
+def test_an_int_reference_converts_instead_of_compiling_in_flight(monkeypatch) -> None:
+    # a reference written with ints must not make numba compile a second specialisation
+    # mid-flight (seconds of stall): the kernel has one signature, the ints convert
+    ref, fast = _controllers(monkeypatch, {"fix_schedule": False})
+    seq = _sequence(random.Random(1), 50, False)
+    t_us, est, _ = next(seq)
+    ref.engage(t_us, est, ref.weight)
+    fast.engage(t_us, est, fast.weight)
+    for t_us, est, _ in seq:
+        r = FlatReference(pos_ned_m=(1, 0, -2), vel_ned_m_s=(0, 1, 0), yaw_rad=0)
+        assert ref.step(t_us, est, r) == (fast.step_wrench(t_us, est, r), fast.last_output())[1]
+    assert len(fast._kernel.signatures) == 1

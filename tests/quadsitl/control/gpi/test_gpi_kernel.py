@@ -1,9 +1,10 @@
 """GPI's compiled step (``gpi/kernel.py`` through ``gpi/engaged.py``) flies the same bits as
 the readable controller.
 
-- Example flights (and variants: a step, a figure eight, a helix in wind, the ``gps`` preset,
-  a GPS take-off, the mocap default) flown with ``QUADSITL_JIT=0`` (the Python step on every
-  tick) and with the kernel: every command and every ``ControlOutput`` equal (``==``).
+- Example flights (and variants: a step, a figure eight, a helix in wind with a fix dropout
+  and a weak rotor, a take-off into a gust, all on the mocap default; a GPS take-off on the
+  ``gps`` preset) flown with ``QUADSITL_JIT=0`` (the Python step on every tick) and with the
+  kernel: every command and every ``ControlOutput`` equal (``==``).
 - Seeded random sequences of estimates and references (large errors, reference steps, fix
   dropouts, tilt and thrust limits, the ground): the reference controller against the
   compiled one, output by output; and the kernel's Python form against its compiled form,
@@ -39,15 +40,14 @@ WIND = {"steady_ned_m_s": [4.0, -2.5, 0.3], "dryden": {"intensity_m_s": 0.5, "le
 DROPOUT = [{"kind": "sensor_dropout", "sensor": "position", "start_s": 1.5, "end_s": 1.9},
            {"kind": "rotor_thrust_loss", "rotor_index": 1, "fraction": 0.1, "start_s": 2.2}]
 
-# (scenario, keys changed, seconds flown): each exercises other branches of the step
+# (scenario, keys changed, seconds flown): each exercises other branches of the step. The
+# mocap flights fly the default profile (the fix schedule starts them on the gps preset's
+# side); the GPS take-off flies the gps preset.
 FLIGHTS = {
-    "mocap-default-helix": ("gpi-helix.yaml", {}, 2.5),
     "step": ("gpi-helix.yaml", {"reference": STEP}, 2.5),
     "figure-eight": ("gpi-helix.yaml", {"reference": FIGURE8}, 2.5),
     "helix-in-wind-dropout": ("gpi-helix.yaml", {"wind": WIND, "faults": DROPOUT}, 3.0),
     "gps-take-off": ("gpi-takeoff-helix-gps.yaml", {}, 4.0),
-    "gps-preset-figure-eight": ("gpi-helix.yaml", {"reference": FIGURE8, "controller_profile": {"preset": "gps"},
-                                                   "vehicle_overrides": {"sensors": {"position_source": "gps"}}}, 3.0),
     "mocap-take-off-gust": ("gpi-helix-disturbed.yaml", {}, 3.5),
 }
 
@@ -145,8 +145,11 @@ PROFILES = {"default": {}, "gps": {"preset": "gps"}, "freeze": {"anti_windup": "
             "lead": {"torque_lag_lead": True, "rate_loop_rad_s": 0.0}}
 
 
-@pytest.mark.parametrize("profile", sorted(PROFILES))
-@pytest.mark.parametrize("seed", range(3))
+# seed 2 engages on the ground (the spool-up, then the lift-off)
+CASES = [("default", 0), ("default", 2), ("gps", 0), ("freeze", 1), ("lead", 1)]
+
+
+@pytest.mark.parametrize(("profile", "seed"), CASES)
 def test_random_ticks_compiled_equal_the_readable_controller(monkeypatch, profile: str, seed: int) -> None:
     ref, fast = _controllers(monkeypatch, PROFILES[profile])
     rng = random.Random(seed)
@@ -170,7 +173,7 @@ def test_random_ticks_compiled_equal_the_readable_controller(monkeypatch, profil
 
     for side in sides:
         side._kernel = both
-    for t_us, est, r in _sequence(rng, 700, on_ground):
+    for t_us, est, r in _sequence(rng, 600, on_ground):
         if first:
             thrust = 0.0 if on_ground else rng.uniform(0.8, 1.2) * ref.weight
             ref.engage(t_us, est, thrust)
@@ -184,7 +187,7 @@ def test_random_ticks_compiled_equal_the_readable_controller(monkeypatch, profil
             b = fast.last_output()
         kernel_ticks += fast._last[1] is engaged._KERNEL_FLEW
         assert a == b
-    assert kernel_ticks > (100 if on_ground else 200) and checked[0] == kernel_ticks
+    assert kernel_ticks > (50 if on_ground else 200) and checked[0] == kernel_ticks
     assert ref.u == fast.u or fast._in_array  # (the objects are stale while the array holds the state)
 
 

@@ -31,7 +31,10 @@ def test_bench_kernels_short() -> None:
     stages = {k.strip(): (float(v), int(n)) for k, v, n in re.findall(rf"^  estimator (.+?)\s+{NUM}\s+\((\d+) calls\)$", out, re.M)}
     assert {"estimate", "on_imu (propagates)", "on_position", "on_baro", "on_mag"} <= set(stages), out
     assert stages["estimate"][1] == 250  # 250 Hz for 1 s
-    for v in [float(x) for x in pid.values()] + [v for v, _ in stages.values()]:
+    assert re.search(r"^gpi-helix\.yaml \[gpi\], 1 s: 500 controller steps$", out, re.M), out
+    gpi = dict(re.findall(rf"^  gpi (step|step_wrench)\s+{NUM}$", out, re.M))
+    assert set(gpi) == {"step", "step_wrench"}, out
+    for v in [float(x) for x in (*pid.values(), *gpi.values())] + [v for v, _ in stages.values()]:
         assert math.isfinite(v), out
 
 

@@ -98,6 +98,18 @@ def _comp_advance(C, i, st, e, dt, x):
         x[r] = st[o + r] + dt * (acc + C[C_K + K_COLS * i + K_B + r] * e)
 
 
+def _tilt_barrier(C, tau, angle, rate):
+    """The Euler acceleration ``tau`` braked by the tilt barrier of ``angle`` (and whether it was)."""
+    lim, kb1, kb2 = C[C_TILT], C[C_KB1], C[C_KB2]
+    hi = kb1 * (lim - angle) - kb2 * rate
+    lo = -kb1 * (lim + angle) - kb2 * rate
+    if tau > hi:
+        return hi, True
+    if tau < lo:
+        return lo, True
+    return tau, False
+
+
 def _model_acc_jerk_ned(C, q, rate, u, du, vel):
     """``GpiController._model_acc_jerk_ned``."""
     p, qr = rate[0], rate[1]
@@ -252,20 +264,9 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
     ddu, tau_th, tau_ph, g_n = invert(C[C_MASS], u0, du0, th, ph, psi, dth, dph, dpsi, tau_psi,
                                       (v[0], v[1], v[2]), C[C_UMIN], cg * cg)
     # ---- limits
-    sat_xy = False
-    lim, kb1, kb2 = C[C_TILT], C[C_KB1], C[C_KB2]
-    hi = kb1 * (lim - th) - kb2 * dth
-    lo = -kb1 * (lim + th) - kb2 * dth
-    if tau_th > hi:
-        tau_th, sat_xy = hi, True
-    elif tau_th < lo:
-        tau_th, sat_xy = lo, True
-    hi = kb1 * (lim - ph) - kb2 * dph
-    lo = -kb1 * (lim + ph) - kb2 * dph
-    if tau_ph > hi:
-        tau_ph, sat_xy = hi, True
-    elif tau_ph < lo:
-        tau_ph, sat_xy = lo, True
+    tau_th, sat_th = _tilt_barrier(C, tau_th, th, dth)
+    tau_ph, sat_ph = _tilt_barrier(C, tau_ph, ph, dph)
+    sat_xy = sat_th or sat_ph
     u1 = u0 + dt * du0 + 0.5 * dt * dt * ddu
     du1 = du0 + dt * ddu
     thrust = u0 + 0.5 * dt * du0 + dt * dt * ddu / 6.0
@@ -344,4 +345,5 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
 def register() -> None:
     """Let the compiled ``gpi_step`` call its helpers (no effect with compiling off)."""
     callable_from_kernels(quat_rotate, quat_to_euler, wrap_pi, tilt_axis, b_yaw_frame, n_and_b, invert, euler_rates,
-                          body_acc_from_euler, body_torque, _max, _min, _comp_output, _comp_advance, _model_acc_jerk_ned)
+                          body_acc_from_euler, body_torque, _max, _min, _comp_output, _comp_advance, _tilt_barrier,
+                          _model_acc_jerk_ned)

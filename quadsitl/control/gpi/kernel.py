@@ -98,6 +98,25 @@ def _comp_advance(C, i, st, e, dt, x):
         x[r] = st[o + r] + dt * (acc + C[C_K + K_COLS * i + K_B + r] * e)
 
 
+def _governor_axis(st, i):
+    """δ of NED axis ``i`` at this tick, (δ, δ̇, δ̈, δ⃛, δ⁽⁴⁾), and its advance by one period in
+    ``st`` (``ReferenceGovernor.governed`` and ``_advance``); second: the advanced states' max |·|."""
+    o = S_GOV + 8 * i
+    g0, g1, g2, g3, g4, g5, g6, g7 = st[o], st[o + 1], st[o + 2], st[o + 3], st[o + 4], st[o + 5], st[o + 6], st[o + 7]
+    a, b = S_A_S, S_A_F
+    d = (g0 + g4, g1 + g5, g2 + g6, g3 + g7,
+         -(st[a] * g0 + st[a + 1] * g1 + st[a + 2] * g2 + st[a + 3] * g3
+           + st[b] * g4 + st[b + 1] * g5 + st[b + 2] * g6 + st[b + 3] * g7))
+    big = 0.0
+    for r in range(4):
+        ps, pf = S_PHI_S + 4 * r, S_PHI_F + 4 * r
+        st[o + r] = st[ps] * g0 + st[ps + 1] * g1 + st[ps + 2] * g2 + st[ps + 3] * g3
+        st[o + 4 + r] = st[pf] * g4 + st[pf + 1] * g5 + st[pf + 2] * g6 + st[pf + 3] * g7
+    for j in range(8):
+        big = _max(big, abs(st[o + j]))
+    return d, big
+
+
 def _tilt_barrier(C, tau, angle, rate):
     """The Euler acceleration ``tau`` braked by the tilt barrier of ``angle`` (and whether it was)."""
     lim, kb1, kb2 = C[C_TILT], C[C_KB1], C[C_KB2]
@@ -201,29 +220,15 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
     pr0, pr1, pr2, vr0, vr1, vr2, ar0, ar1, ar2 = rp[0], rp[1], rp[2], rv[0], rv[1], rv[2], ra[0], ra[1], ra[2]
     jr0, jr1, jr2, sr0, sr1, sr2 = rj[0], rj[1], rj[2], rs[0], rs[1], rs[2]
     if gov_on:
-        a0, a1, a2, a3 = st[S_A_S], st[S_A_S + 1], st[S_A_S + 2], st[S_A_S + 3]
-        b0, b1, b2, b3 = st[S_A_F], st[S_A_F + 1], st[S_A_F + 2], st[S_A_F + 3]
-        dd = [[0.0] * 5 for _ in range(3)]
-        for i in range(3):
-            g = st[S_GOV + 8 * i:S_GOV + 8 * i + 8]
-            dd[i][0], dd[i][1], dd[i][2], dd[i][3] = g[0] + g[4], g[1] + g[5], g[2] + g[6], g[3] + g[7]
-            dd[i][4] = -(a0 * g[0] + a1 * g[1] + a2 * g[2] + a3 * g[3] + b0 * g[4] + b1 * g[5] + b2 * g[6] + b3 * g[7])
-        pr0, pr1, pr2 = pr0 + dd[0][0], pr1 + dd[1][0], pr2 + dd[2][0]
-        vr0, vr1, vr2 = vr0 + dd[0][1], vr1 + dd[1][1], vr2 + dd[2][1]
-        ar0, ar1, ar2 = ar0 + dd[0][2], ar1 + dd[1][2], ar2 + dd[2][2]
-        jr0, jr1, jr2 = jr0 + dd[0][3], jr1 + dd[1][3], jr2 + dd[2][3]
-        sr0, sr1, sr2 = sr0 + dd[0][4], sr1 + dd[1][4], sr2 + dd[2][4]
-        big = 0.0
-        for i in range(3):
-            o = S_GOV + 8 * i
-            g = st[o:o + 8].copy()
-            for r in range(4):
-                ps, pf = S_PHI_S + 4 * r, S_PHI_F + 4 * r
-                st[o + r] = st[ps] * g[0] + st[ps + 1] * g[1] + st[ps + 2] * g[2] + st[ps + 3] * g[3]
-                st[o + 4 + r] = st[pf] * g[4] + st[pf + 1] * g[5] + st[pf + 2] * g[6] + st[pf + 3] * g[7]
-            for j in range(8):
-                big = _max(big, abs(st[o + j]))
-        if big < 1e-9:
+        d0, big0 = _governor_axis(st, 0)
+        d1, big1 = _governor_axis(st, 1)
+        d2, big2 = _governor_axis(st, 2)
+        pr0, pr1, pr2 = pr0 + d0[0], pr1 + d1[0], pr2 + d2[0]
+        vr0, vr1, vr2 = vr0 + d0[1], vr1 + d1[1], vr2 + d2[1]
+        ar0, ar1, ar2 = ar0 + d0[2], ar1 + d1[2], ar2 + d2[2]
+        jr0, jr1, jr2 = jr0 + d0[3], jr1 + d1[3], jr2 + d2[3]
+        sr0, sr1, sr2 = sr0 + d0[4], sr1 + d1[4], sr2 + d2[4]
+        if _max(_max(big0, big1), big2) < 1e-9:  # spent (ReferenceGovernor._advance)
             st[S_GOV_OK] = 0.0
             for j in range(24):
                 st[S_GOV + j] = 0.0
@@ -346,4 +351,4 @@ def register() -> None:
     """Let the compiled ``gpi_step`` call its helpers (no effect with compiling off)."""
     callable_from_kernels(quat_rotate, quat_to_euler, wrap_pi, tilt_axis, b_yaw_frame, n_and_b, invert, euler_rates,
                           body_acc_from_euler, body_torque, _max, _min, _comp_output, _comp_advance, _tilt_barrier,
-                          _model_acc_jerk_ned)
+                          _governor_axis, _model_acc_jerk_ned)

@@ -13,6 +13,7 @@ the readable controller.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 from pathlib import Path
@@ -225,3 +226,20 @@ def test_an_int_reference_converts_instead_of_compiling_in_flight(monkeypatch) -
         r = FlatReference(pos_ned_m=(1, 0, -2), vel_ned_m_s=(0, 1, 0), yaw_rad=0)
         assert ref.step(t_us, est, r) == (fast.step_wrench(t_us, est, r), fast.last_output())[1]
     assert len(fast._kernel.signatures) == 1
+
+
+def test_non_finite_inputs_give_the_same_outputs(monkeypatch) -> None:
+    # a NaN fix and an infinite velocity for a few ticks: the kernel's min/max/abs follow
+    # Python's on NaN too (``kernel._max``), so both carry on identically (compared by repr:
+    # NaN != NaN)
+    ref, fast = _controllers(monkeypatch, {})
+    seq = _sequence(random.Random(3), 300, False)
+    t_us, est, _ = next(seq)
+    ref.engage(t_us, est, ref.weight)
+    fast.engage(t_us, est, fast.weight)
+    for k, (t_us, est, r) in enumerate(seq):
+        if 150 <= k < 153:
+            est = dataclasses.replace(est, pos_meas_ned_m=(math.nan, 0.0, -2.0), vel_ned_m_s=(math.inf, 0.0, 0.0))
+        a = ref.step(t_us, est, r)
+        fast.step_wrench(t_us, est, r)
+        assert repr(a) == repr(fast.last_output()), k

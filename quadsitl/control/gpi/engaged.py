@@ -50,7 +50,7 @@ class EngagedGpi(GpiController):
                  slow_fix: GpiController | None = None) -> None:
         super().__init__(model, cfg, dt_s, path, slow_fix)
         self._in_array = False  # where the state is: the array ``st`` or the attributes
-        self._r: tuple = ()  # the kernel's last result (``kernel.gpi_step``)
+        self._r: tuple = ()  # the kernel's last wrench (``kernel.gpi_step``)
         self._last: tuple[Any, ControlOutput, FlatReference | None] = (self, _KERNEL_FLEW, None)
         self._kernel: Any = None
         self._use_kernel = False  # this tick: step_wrench's (the kernel) or step's (the reference)
@@ -208,8 +208,8 @@ class EngagedGpi(GpiController):
             r = side._r  # type: ignore[attr-defined]
             self._last = (side, out, ref)
             if slow is not None:  # (as the reference's step keeps it)
-                self._last_thrust = r[1]
-            return r[1], r[2], r[3], r[4]
+                self._last_thrust = r[0]
+            return r
         self._last = (side, out, None)
         w = out.wrench
         if slow is not None:
@@ -238,9 +238,9 @@ class EngagedGpi(GpiController):
         side, out, ref = self._last
         if out is not _KERNEL_FLEW:
             return out
-        code, thrust, t0, t1, t2 = side._r
-        v0, v1, v2, tau_psi, du, ddu, tau_th, tau_ph, e0, e1, e2, e_psi, governed, sat_u = (
-            side._st[K.S_OUT:K.S_OUT + K.N_OUT].tolist())
+        thrust, t0, t1, t2 = side._r
+        v0, v1, v2, tau_psi, du, ddu, tau_th, tau_ph, e0, e1, e2, e_psi, governed, sat_u, code = (
+            side._st[K.S_OUT:K.S_STATUS + 1].tolist())
         status, reason = ControlStatus.OK, ""
         if code == K.DEGRADED:
             status, reason = ControlStatus.DEGRADED, _SINGULAR

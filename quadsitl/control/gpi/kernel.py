@@ -59,13 +59,14 @@ S_PREV_OK, S_PREV = 50, 51  # the governor's last reference: t, pos, vel, acc, j
 S_PHI_S, S_PHI_F, S_A_S, S_A_F = 64, 80, 96, 100  # its Φ (slow, fast; row by row) and (s + ω)⁴'s a
 S_XC = 104  # the compensator states, NMAX per axis x, y, z, ψ
 # the step's logged signals (written by each step the kernel flies): v (3), τψ, u̇, ü, τθ, τφ,
-# e (3), e_ψ, governed, sat_u
+# e (3), e_ψ, governed, sat_u; then its status
 S_OUT = S_XC + 4 * NMAX
 N_OUT = 14
-N_STATE = S_OUT + N_OUT
+S_STATUS = S_OUT + N_OUT
+N_STATE = S_STATUS + 1
 
-# ---- ``gpi_step``'s status (its first result; then thrust, τ (3))
-BAIL, OK, DEGRADED, SATURATED = -1.0, 0.0, 1.0, 2.0
+OK, DEGRADED, SATURATED = 0.0, 1.0, 2.0  # st[S_STATUS]
+BAIL = -1.0  # the thrust ``gpi_step`` returns when it leaves the tick to the Python step
 
 
 def _max(a, b):
@@ -148,9 +149,10 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
     """One engaged GPI step (``GpiController._gpi_step``, no anchor pending), on the estimate
     (fused position, the fix, velocity, attitude, rate, heading) and the reference as floats
     (plain floats cross into a compiled call cheaper than tuples). Updates ``st`` (the logged
-    signals at ``S_OUT``); returns (status, thrust, τ (3)), or (``BAIL``, …) with ``st``
-    untouched where the reference's step anchors or shifts the governor."""
-    bail = (BAIL, 0.0, 0.0, 0.0, 0.0)
+    signals at ``S_OUT``, the status at ``S_STATUS``); returns (thrust, τ (3)) as the stack
+    takes them, or (``BAIL``, …) with ``st`` untouched where the reference's step anchors or
+    shifts the governor (a thrust the step never commands: it is at least ``u_min`` > 0)."""
+    bail = (BAIL, 0.0, 0.0, 0.0)
     pos_ned, pos_meas, vel, q, rate = (px, py, pz), (mx, my, mz), (vx, vy, vz), (qw, qx, qy, qz), (wx, wy, wz)
     rp, rv, ra, rj, rs = (rpx, rpy, rpz), (rvx, rvy, rvz), (rax, ray, raz), (rjx, rjy, rjz), (rsx, rsy, rsz)
     dt = C[C_DT]
@@ -343,8 +345,8 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
     o = S_OUT
     st[o], st[o + 1], st[o + 2], st[o + 3], st[o + 4], st[o + 5], st[o + 6] = v[0], v[1], v[2], tau_psi, du1, ddu, tau_th
     st[o + 7], st[o + 8], st[o + 9], st[o + 10], st[o + 11] = tau_ph, e0, e1, e2, e_psi
-    st[o + 12], st[o + 13] = 1.0 if gov_on else 0.0, 1.0 if sat_u else 0.0
-    return (status, thrust, torque[0], torque[1], torque[2])
+    st[o + 12], st[o + 13], st[S_STATUS] = 1.0 if gov_on else 0.0, 1.0 if sat_u else 0.0, status
+    return (thrust, torque[0], torque[1], torque[2])
 
 
 def register() -> None:

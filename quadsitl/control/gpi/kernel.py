@@ -206,7 +206,9 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
         far = 0.0
         for i in range(3):
             d0 = st[S_GOV + 8 * i] + st[S_GOV + 8 * i + 4] if gov_on else 0.0
-            far = _max(far, abs(pm[i] - rp[i] - d0)) if i > 0 else abs(pm[i] - rp[i] - d0)
+            x = abs(pm[i] - rp[i] - d0)
+            if i == 0 or x > far:  # Python's max(): the first, replaced only by a greater one
+                far = x
         if far > slack:
             return bail  # far from the governed reference: anchors
     # ---- from here on the step commits: the bookkeeping of the checks above

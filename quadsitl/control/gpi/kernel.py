@@ -63,7 +63,8 @@ S_XC = 104  # the compensator states, NMAX per axis x, y, z, ψ
 S_OUT = S_XC + 4 * NMAX
 N_OUT = 14
 S_STATUS = S_OUT + N_OUT
-N_STATE = S_STATUS + 1
+S_SCRATCH = S_STATUS + 1  # NMAX slots: a compensator's states before its advance
+N_STATE = S_SCRATCH + NMAX
 
 OK, DEGRADED, SATURATED = 0.0, 1.0, 2.0  # st[S_STATUS]
 BAIL = -1.0  # the thrust ``gpi_step`` returns when it leaves the tick to the Python step
@@ -88,15 +89,23 @@ def _comp_output(C, i, st, e):
     return acc + C[C_K + K_COLS * i + K_D] * e
 
 
-def _comp_advance(C, i, st, e, dt, x):
-    """x⁺ = x + T (A x + B e) of axis ``i`` into ``x`` (``advance``), from the states in ``st``."""
-    o = S_XC + NMAX * i
+def _comp_advance(C, i, st, e, dt):
+    """x⁺ = x + T (A x + B e) of axis ``i``'s states in ``st`` (``advance``)."""
+    o, x = S_XC + NMAX * i, S_SCRATCH
     n = int(C[C_K + K_COLS * i + K_N])
+    for j in range(n):
+        st[x + j] = st[o + j]
     for r in range(n):
         acc = 0.0
         for j in range(n):
-            acc += C[C_K + K_COLS * i + K_A + NMAX * r + j] * st[o + j]
-        x[r] = st[o + r] + dt * (acc + C[C_K + K_COLS * i + K_B + r] * e)
+            acc += C[C_K + K_COLS * i + K_A + NMAX * r + j] * st[x + j]
+        st[o + r] = st[x + r] + dt * (acc + C[C_K + K_COLS * i + K_B + r] * e)
+
+
+def _injected_axis(C, i, st, ff, e, ev, ea, ej):
+    """Υ of axis ``i`` in the injected loop (``CompensatorBank.injected_snap``)."""
+    k = C_KI + 5 * i
+    return ff - (C[k] * st[S_XC + NMAX * i] + C[k + 1] * e + C[k + 2] * ev + C[k + 3] * ea + C[k + 4] * ej)
 
 
 def _governor_axis(st, i):
@@ -196,9 +205,9 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
         jv, ja = C[C_JUMP_V], C[C_JUMP_A]
         jp = C[C_JUMP_P] if C[C_JUMP_P_ON] > 0.5 else math.inf
         for i in range(3):
-            p0, v0, a0, j0 = pv[1 + i], pv[4 + i], pv[7 + i], pv[10 + i]
-            if (abs(rv[i] - v0 - dtj * 0.5 * (a0 + ra[i])) > jv or abs(ra[i] - a0 - dtj * j0) > ja
-                    or abs(rp[i] - p0 - dtj * 0.5 * (v0 + rv[i])) > jp):
+            p_1, v_1, a_1, j_1 = pv[1 + i], pv[4 + i], pv[7 + i], pv[10 + i]  # the last tick's
+            if (abs(rv[i] - v_1 - dtj * 0.5 * (a_1 + ra[i])) > jv or abs(ra[i] - a_1 - dtj * j_1) > ja
+                    or abs(rp[i] - p_1 - dtj * 0.5 * (v_1 + rv[i])) > jp):
                 return bail  # a step in y*: anchors
     gov_on = st[S_GOV_OK] > 0.5
     if C[C_REANCHOR_ON] > 0.5 and t_us - st[S_T_ANCHOR] >= C[C_HOLDOFF_US]:
@@ -258,20 +267,18 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
         ea = (acc[0] - ar0, -(acc[1] - ar1), -(acc[2] - ar2))
         ej = (jk[0] - jr0, -(jk[1] - jr1), -(jk[2] - jr2))
         ff = (sr0 + kd0 * jk[0], -(sr1 + kd1 * jk[1]), -(sr2 + kd2 * jk[2]))
-        e = (e0, e1, e2)
-        v = [0.0, 0.0, 0.0]
-        for i in range(3):
-            v[i] = ff[i] - (C[C_KI + 5 * i] * st[S_XC + NMAX * i] + C[C_KI + 5 * i + 1] * e[i] + C[C_KI + 5 * i + 2] * ev[i] + C[C_KI + 5 * i + 3] * ea[i]
-                            + C[C_KI + 5 * i + 4] * ej[i])
+        v0 = _injected_axis(C, 0, st, ff[0], e0, ev[0], ea[0], ej[0])
+        v1 = _injected_axis(C, 1, st, ff[1], e1, ev[1], ea[1], ej[1])
+        v2 = _injected_axis(C, 2, st, ff[2], e2, ev[2], ea[2], ej[2])
         if hold:
-            v[0], v[1] = sp0, sp1
+            v0, v1 = sp0, sp1
     else:
-        v = [sp0 - _comp_output(C, 0, st, e0), sp1 - _comp_output(C, 1, st, e1), sp2 - _comp_output(C, 2, st, e2)]
+        v0, v1, v2 = sp0 - _comp_output(C, 0, st, e0), sp1 - _comp_output(C, 1, st, e1), sp2 - _comp_output(C, 2, st, e2)
     tau_psi = ddpsi_ref_p - _comp_output(C, 3, st, e_psi)
     # ---- input transformation (eq. 35)
     cg = C[C_CGUARD]
     ddu, tau_th, tau_ph, g_n = invert(C[C_MASS], u0, du0, th, ph, psi, dth, dph, dpsi, tau_psi,
-                                      (v[0], v[1], v[2]), C[C_UMIN], cg * cg)
+                                      (v0, v1, v2), C[C_UMIN], cg * cg)
     # ---- limits
     tau_th, sat_th = _tilt_barrier(C, tau_th, th, dth)
     tau_ph, sat_ph = _tilt_barrier(C, tau_ph, ph, dph)
@@ -292,7 +299,6 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
         thrust, sat_u = umin, True
     st[S_U], st[S_DU] = u1, du1
     # ---- compensator state update (CompensatorBank.update)
-    x = [0.0] * NMAX
     if injected:
         for i in range(3):
             if not (sat_u or (i < 2 and (sat_xy or hold))):
@@ -300,23 +306,19 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
     elif (sat_u or sat_xy) and C[C_AW] == AW_OBSERVER:
         ddu_app = (du1 - du0) / dt if sat_u else ddu
         nm, bm = n_and_b(C[C_MASS], _max(u0, umin), du0, th, ph, psi, dth, dph, dpsi, tau_psi)
-        sp = (sp0, sp1, sp2)
+        sp, v = (sp0, sp1, sp2), (v0, v1, v2)
         for i in range(3):
             ups = nm[i][0] * ddu_app + nm[i][1] * tau_th + nm[i][2] * tau_ph + bm[i]
             corr = (sp[i] - ups) - (sp[i] - v[i])
-            _comp_advance(C, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt, x)
+            _comp_advance(C, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt)
             for j in range(int(C[C_K + K_COLS * i + K_N])):
-                st[S_XC + NMAX * i + j] = x[j] + dt * C[C_K + K_COLS * i + K_L + j] * corr
+                st[S_XC + NMAX * i + j] = st[S_XC + NMAX * i + j] + dt * C[C_K + K_COLS * i + K_L + j] * corr
     else:
         for i in range(3):
             if C[C_AW] == AW_FREEZE and (sat_u or (sat_xy and i < 2)):
                 continue
-            _comp_advance(C, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt, x)
-            for j in range(int(C[C_K + K_COLS * i + K_N])):
-                st[S_XC + NMAX * i + j] = x[j]
-    _comp_advance(C, 3, st, e_psi, dt, x)
-    for j in range(int(C[C_K + K_COLS * 3 + K_N])):
-        st[S_XC + 3 * NMAX + j] = x[j]
+            _comp_advance(C, i, st, e0 if i == 0 else e1 if i == 1 else e2, dt)
+    _comp_advance(C, 3, st, e_psi, dt)
     # ---- rotational realisation (FRD)
     wd = body_acc_from_euler(roll, pitch_n, droll, dpitch_n, dyaw_n, tau_ph, -tau_th, -tau_psi)
     k = C[C_KRATE]
@@ -345,7 +347,7 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
     elif sat_u or sat_xy:
         status = SATURATED
     o = S_OUT
-    st[o], st[o + 1], st[o + 2], st[o + 3], st[o + 4], st[o + 5], st[o + 6] = v[0], v[1], v[2], tau_psi, du1, ddu, tau_th
+    st[o], st[o + 1], st[o + 2], st[o + 3], st[o + 4], st[o + 5], st[o + 6] = v0, v1, v2, tau_psi, du1, ddu, tau_th
     st[o + 7], st[o + 8], st[o + 9], st[o + 10], st[o + 11] = tau_ph, e0, e1, e2, e_psi
     st[o + 12], st[o + 13], st[S_STATUS] = 1.0 if gov_on else 0.0, 1.0 if sat_u else 0.0, status
     return (thrust, torque[0], torque[1], torque[2])
@@ -354,5 +356,5 @@ def gpi_step(t_us, est_t_us, fix_t_us, px, py, pz, mx, my, mz, vx, vy, vz, qw, q
 def register() -> None:
     """Let the compiled ``gpi_step`` call its helpers (no effect with compiling off)."""
     callable_from_kernels(quat_rotate, quat_to_euler, wrap_pi, tilt_axis, b_yaw_frame, n_and_b, invert, euler_rates,
-                          body_acc_from_euler, body_torque, _max, _min, _comp_output, _comp_advance, _tilt_barrier,
+                          body_acc_from_euler, body_torque, _max, _min, _comp_output, _comp_advance, _injected_axis, _tilt_barrier,
                           _governor_axis, _model_acc_jerk_ned)

@@ -143,11 +143,16 @@ def _sequence(rng: random.Random, n: int, on_ground: bool):
 
 
 PROFILES = {"default": {}, "gps": {"preset": "gps"}, "freeze": {"anti_windup": "freeze"},
-            "lead": {"torque_lag_lead": True, "rate_loop_rad_s": 0.0}}
+            "lead": {"torque_lag_lead": True, "rate_loop_rad_s": 0.0},
+            # the additions switched off, the fused position fed back
+            "plain": {"position_feedback": "filtered", "reanchor_error_m": None, "jump_anchor": False,
+                      "governor_max_rad_s": None, "anchor_acc_hz": None, "stale_fix_s": None,
+                      "align_reference_to_fix": False, "motor_lag_lead": False, "anti_windup": "none",
+                      "fix_schedule": False}}
 
 
 # seed 2 engages on the ground (the spool-up, then the lift-off)
-CASES = [("default", 0), ("default", 2), ("gps", 0), ("freeze", 1), ("lead", 1)]
+CASES = [("default", 0), ("default", 2), ("gps", 0), ("freeze", 1), ("lead", 1), ("plain", 1)]
 
 
 @pytest.mark.parametrize(("profile", "seed"), CASES)

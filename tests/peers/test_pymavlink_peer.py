@@ -12,6 +12,7 @@ import select
 import socket
 import threading
 import time
+from contextlib import nullcontext
 
 import pytest
 
@@ -27,8 +28,14 @@ HOME = (47.397742, 8.545594, 488.0)
 
 
 @pytest.fixture(scope="module")
-def daemon():
-    d = DaemonProcess(10, str(SPEED)).start()
+def module_tlog(tmp_path_factory):
+    return tmp_path_factory.mktemp("tlog") / "flight.tlog"
+
+
+@pytest.fixture(scope="module")
+def daemon(module_tlog):
+    # with --tlog: the module's last test reads it, and stops this vehicle with SIGINT
+    d = DaemonProcess(10, str(SPEED), extra=["--tlog", str(module_tlog)]).start()
     yield d
     assert d.stop() == 0, "".join(d.output)
 
@@ -309,20 +316,24 @@ def test_garbage_burst_leaves_heartbeats_and_control_loop_running(daemon):
     assert ss.drop_rate_comm > 0
 
 
-def test_two_instances_side_by_side():
-    with DaemonProcess(12, str(SPEED)) as a, DaemonProcess(13, str(SPEED)) as b:
+def test_two_instances_side_by_side(daemon):
+    # the module's vehicle is one of the two (one daemon start less); the parameter is set on
+    # the new one, so the module's vehicle is left as it was
+    with DaemonProcess(13, str(SPEED)) as b:
+        a = daemon
         assert a.sysid != b.sysid
         ma = connect(a.gcs_port, a.sysid)
         mb = connect(b.api_port, b.sysid)
-        drain(ma)
-        ma.mav.param_set_send(a.sysid, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
-        pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
-        assert pa is not None and pa.param_value == pytest.approx(3.0)
         drain(mb)
-        mb.mav.param_request_read_send(b.sysid, 1, b"MPC_XY_CRUISE", -1)
+        mb.mav.param_set_send(b.sysid, 1, b"MPC_XY_CRUISE", 3.0, ML.MAV_PARAM_TYPE_REAL32)
         pb = wait(mb, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
-        assert pb is not None and pb.param_value == pytest.approx(5.0)  # its own table
+        assert pb is not None and pb.param_value == pytest.approx(3.0)
         assert pb.get_srcSystem() == b.sysid
+        drain(ma)
+        ma.mav.param_request_read_send(a.sysid, 1, b"MPC_XY_CRUISE", -1)
+        pa = wait(ma, "PARAM_VALUE", cond=lambda v: v.param_id == "MPC_XY_CRUISE")
+        assert pa is not None and pa.param_value == pytest.approx(5.0)  # its own table
+        assert pa.get_srcSystem() == a.sysid
 
 
 def test_params_and_mission_survive_a_restart(tmp_path):
@@ -341,8 +352,10 @@ def test_params_and_mission_survive_a_restart(tmp_path):
         assert same(items, download(m))
 
 
-def test_offboard_position_stream_then_hold_when_it_stops():
-    with DaemonProcess(17, str(SPEED)) as d:
+def test_offboard_position_stream_then_hold_when_it_stops(daemon):
+    # the module's vehicle (one daemon start less); it leaves it flying, so only the tlog test,
+    # which stops it, comes after
+    with nullcontext(daemon) as d:
         m = connect(d.gcs_port, d.sysid)
         assert wait(m, "SYS_STATUS", cond=lambda s: s.onboard_control_sensors_health & ML.MAV_SYS_STATUS_PREARM_CHECK)
         # The offboard protocol is flown with the PID baseline (QS_CTRL 0, set as a GCS would):
@@ -384,13 +397,15 @@ def test_offboard_position_stream_then_hold_when_it_stops():
         assert hold is not None
 
 
-def test_tlog_records_both_directions_and_sigint_stops_cleanly(tmp_path):
+def test_tlog_records_both_directions_and_sigint_stops_cleanly(daemon, module_tlog):
+    # the module's vehicle, started with --tlog (one daemon start less); the module's last
+    # test, as it stops that vehicle
     import signal
 
     from quadsitl.log.tlog import read_tlog
 
-    tlog = tmp_path / "flight.tlog"
-    d = DaemonProcess(18, str(SPEED), extra=["--tlog", str(tlog)]).start()
+    tlog = module_tlog
+    d = daemon
     try:
         m = connect(d.gcs_port, d.sysid)
         m.mav.param_request_read_send(d.sysid, 1, b"MPC_XY_CRUISE", -1)

@@ -64,15 +64,15 @@ def _fly(monkeypatch, jit: bool, name: str) -> tuple[list, int]:
     assert isinstance(ctrl, engaged.EngagedGpi) and (ctrl._kernel is not None) == jit
     seen: list = []
     kernel_ticks = [0]
-    control = stack.control
+    control = stack.control_thrusts  # what the flight loop calls per tick
 
     def record(t_us, setpoint):
-        cmd = control(t_us, setpoint)
+        thrusts = control(t_us, setpoint)
         kernel_ticks[0] += ctrl._last[1] is engaged._KERNEL_FLEW
-        seen.append((cmd.rotor_thrust_n, stack.output))
-        return cmd
+        seen.append((thrusts, stack.output))
+        return thrusts
 
-    stack.control = record
+    stack.control_thrusts = record
     fly(flight)
     return seen, kernel_ticks[0]
 

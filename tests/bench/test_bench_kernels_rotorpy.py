@@ -34,7 +34,10 @@ def test_bench_kernels_short() -> None:
     tick = dict((k.strip(), float(v)) for k, v in re.findall(rf"^  tick (.+?)\s+{NUM}$", out, re.M))
     assert set(tick) == {"physics_step (one compiled call)", "step_thrusts (the physics tick)",
                          "Helix.sample"}, out
-    for v in [float(x) for x in pid.values()] + [v for v, _ in stages.values()] + list(tick.values()):
+    assert re.search(r"^gpi-helix\.yaml \[gpi\], 1 s: 500 controller steps$", out, re.M), out
+    gpi = dict(re.findall(rf"^  gpi (step|step_wrench)\s+{NUM}$", out, re.M))
+    assert set(gpi) == {"step", "step_wrench"}, out
+    for v in [float(x) for x in (*pid.values(), *gpi.values())] + [v for v, _ in stages.values()] + list(tick.values()):
         assert math.isfinite(v), out
 
 

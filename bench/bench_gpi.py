@@ -6,8 +6,9 @@
 
 Prints a table: RMS position error (true state, from 5 s into the helix) for GPI and for the
 PID on the same scenario file and seed (`mission/examples/gpi-helix-disturbed.yaml`), their
-ratio, and µs per controller step (GPI and PID, plain Python on this machine: noisy, shared
-cores). The PID is flown with its defaults, over a grid of stiffer position / velocity
+ratio, and µs per controller ``step`` call on this machine (noisy, shared cores): GPI's
+``step`` is its readable Python step, the PID's runs its compiled kernel; the compiled GPI
+step the stack flies (``step_wrench``) is in ``bench/bench_kernels.py``. The PID is flown with its defaults, over a grid of stiffer position / velocity
 gains, stiffer attitude / rate gains around the best of those, and two passes of a
 coordinate search (each gain × 1.5 and × 0.67); the best PID is what the ratio uses — the
 baseline is never detuned to make the GPI look better.
@@ -180,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         for sd, g, p in zip(seeds, per_seed[0::2], per_seed[1::2]):
             print(f"{'':58}{sd:>4} {g['rms']:>8.4f} {p['rms']:>8.4f} {g['rms'] / p['rms']:>6.3f}")
     print(f"clean helix ({CLEAN.relative_to(ROOT)}), GPI RMS: {gpi_clean['rms']:.4f} m")
-    print(f"µs per controller step (plain Python, this machine): GPI {step_cost_us('gpi'):.1f}  PID {step_cost_us('pid'):.1f}")
+    print(f"µs per controller step call (this machine; GPI readable, PID compiled): GPI {step_cost_us('gpi'):.1f}  PID {step_cost_us('pid'):.1f}")
     return 0
 
 

@@ -135,7 +135,7 @@ def test_bench_gpi_quick() -> None:
     assert ratio and float(ratio.group(1)) == pytest.approx(rows["GPI (defaults)"][0] / rows["PID (defaults)"][0], rel=0.01)
     clean = re.search(rf"^clean helix \(.*\), GPI RMS: {NUM} m$", out, re.M)
     assert clean and 0 <= float(clean.group(1)) < rows["GPI (defaults)"][0], out
-    cost = re.search(rf"^µs per controller step \(plain Python, this machine\): GPI {NUM}  PID {NUM}$", out, re.M)
+    cost = re.search(rf"^µs per controller step call \(this machine; GPI readable, PID compiled\): GPI {NUM}  PID {NUM}$", out, re.M)
     assert cost, out
     _positive(float(cost.group(1)), float(cost.group(2)))
 

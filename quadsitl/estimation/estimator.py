@@ -119,7 +119,7 @@ class Estimator:
         self.n_resets = 0
         # The kernels, compiled (or loaded from numba's cache) now, warmed on a copy.
         if jit:
-            callable_from_kernels(P.quat_advance, P.feed_bias)  # the kernels' shared helpers
+            callable_from_kernels(P.quat_advance, P.coast, P.feed_bias)  # the kernels' shared helpers
             warm = state.copy()
             warm[P.W] = 1.0
             self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,

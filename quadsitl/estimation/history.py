@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from bisect import bisect_right
 
+from quadsitl.estimation.propagation import coast
+
 # one entry: px, py, pz, vx, vy, vz, yaw, a_n, a_e, a_d (bias-free), yaw rate
 State = tuple[float, ...]
 # one correction: measured at, applied at (filter time), axis (0-2 position/velocity, 3 yaw),
@@ -89,13 +91,7 @@ class StateHistory:
         px, py, pz, vx, vy, vz, yaw, an, ae, ad, yaw_rate = self.states[i]
         d = (t_m - te) * 1e-6
         if d > 0.0:
-            h = 0.5 * d * d
-            px += vx * d + an * h
-            py += vy * d + ae * h
-            pz += vz * d + ad * h
-            vx += an * d
-            vy += ae * d
-            vz += ad * d
+            px, py, pz, vx, vy, vz = coast(px, py, pz, vx, vy, vz, an, ae, ad, d)
             yaw += yaw_rate * d
         p = [px, py, pz]
         v = [vx, vy, vz]

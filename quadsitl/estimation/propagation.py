@@ -52,6 +52,16 @@ def quat_advance(w: float, qx: float, qy: float, qz: float, rx: float, ry: float
     return nw * inv, nx * inv, ny * inv, nz * inv
 
 
+def coast(px: float, py: float, pz: float, vx: float, vy: float, vz: float,
+          an: float, ae: float, ad: float, d: float) -> tuple[float, float, float, float, float, float]:
+    """Position and velocity (NED) carried ``d`` s on at the constant acceleration (an, ae, ad):
+    the extrapolation past the last IMU sample and the history's replay to a fix's time.
+    Callable from the compiled kernels (``callable_from_kernels``)."""
+    h = 0.5 * d * d
+    return (px + (vx * d + an * h), py + (vy * d + ae * h), pz + (vz * d + ad * h),
+            vx + an * d, vy + ae * d, vz + ad * d)
+
+
 def feed_bias(x, k: float, ex: float, ey: float, ez: float, lim: float) -> None:
     """The gyro bias in ``x`` moved by −k · e and clamped to ±lim per axis (in place): the
     integral term of the Mahony update and of the heading correction (``attitude.py``).
@@ -177,16 +187,8 @@ def extrapolate(x, d: float) -> tuple[float, float, float, float, float, float, 
     w, qx, qy, qz = x[W], x[X], x[Y], x[Z]
     rx, ry, rz = x[RX], x[RY], x[RZ]
     if d > 0.0:
-        an = x[AN] - x[ABX]
-        ae = x[AE] - x[ABY]
-        ad = x[AD] - x[ABZ]
-        h = 0.5 * d * d
-        px += vx * d + an * h
-        py += vy * d + ae * h
-        pz += vz * d + ad * h
-        vx += an * d
-        vy += ae * d
-        vz += ad * d
+        px, py, pz, vx, vy, vz = coast(px, py, pz, vx, vy, vz,
+                                       x[AN] - x[ABX], x[AE] - x[ABY], x[AD] - x[ABZ], d)
         w, qx, qy, qz = quat_advance(w, qx, qy, qz, rx, ry, rz, 0.5 * d)
     yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     return px, py, pz, vx, vy, vz, w, qx, qy, qz, rx, ry, rz, yaw

@@ -54,7 +54,7 @@ from quadsitl.control.model import VehicleModel
 from quadsitl.control.pid_config import PidConfig
 from quadsitl.control.pid_path import PathTracker, flat_reference
 from quadsitl.estimation.estimate import StateEstimate
-from quadsitl.kernels import compiled, jit_enabled
+from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 __all__ = ["PidConfig", "PidController", "make"]
 
@@ -139,6 +139,7 @@ class PidController:
             # Arrays for the compiled kernel, warmed (compiled or loaded from the cache) now
             # on a copy of the state, flying level at the hover thrust.
             self._s, self._p = np.array(state), np.array(params)
+            callable_from_kernels(K.derivative_lowpass)  # the kernel's shared helper
             warm = self._s.copy()
             warm[K.ENGAGE_PENDING], warm[K.ENGAGE_THRUST] = 1.0, self._m * self._g
             self._kernel = compiled(K.pid_step, warm, self._p, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,

@@ -33,6 +33,20 @@ N_PARAM = 55
 OK, THRUST_LIMIT, TILT_LIMIT, NO_FIX = 0, 1, 2, 3
 
 
+def derivative_lowpass(s, last: int, filt: int, x: float, y: float, z: float, a: float,
+                       inv_dte: float) -> tuple[float, float, float]:
+    """A fresh sample (x, y, z) differenced against the last one (``s[last:last+3]``) and
+    low-passed into ``s[filt:filt+3]`` with gain ``a``; both updated in place, the filtered
+    derivative returned: the velocity's (acceleration) and the gyro's (angular acceleration)
+    derivative terms. Callable from the compiled kernel (``callable_from_kernels``)."""
+    fx = s[filt] + a * ((x - s[last]) * inv_dte - s[filt])
+    fy = s[filt + 1] + a * ((y - s[last + 1]) * inv_dte - s[filt + 1])
+    fz = s[filt + 2] + a * ((z - s[last + 2]) * inv_dte - s[filt + 2])
+    s[last], s[last + 1], s[last + 2] = x, y, z
+    s[filt], s[filt + 1], s[filt + 2] = fx, fy, fz
+    return fx, fy, fz
+
+
 def pid_step(
     s, p, t_us: int,
     px: float, py: float, pz: float, vx: float, vy: float, vz: float,
@@ -91,18 +105,12 @@ def pid_step(
     if fresh:
         dte = dt if no_prev else (te - te_prev) * 1e-6
         s[TE_PREV] = te
-        lvx, lvy, lvz = s[VPX], s[VPY], s[VPZ]
-        s[VPX], s[VPY], s[VPZ] = vx, vy, vz
         if dte != s[ALPHA_DTE]:
             s[ALPHA_DTE] = dte
             s[ALPHA_ACC] = 1.0 - math.exp(-2.0 * math.pi * p[ACC_D_HZ] * dte)
             s[ALPHA_RATE] = 1.0 - math.exp(-2.0 * math.pi * p[RATE_D_HZ] * dte)
-        a = s[ALPHA_ACC]
         inv_dte = 1.0 / dte
-        fax += a * ((vx - lvx) * inv_dte - fax)
-        fay += a * ((vy - lvy) * inv_dte - fay)
-        faz += a * ((vz - lvz) * inv_dte - faz)
-        s[AFX], s[AFY], s[AFZ] = fax, fay, faz
+        fax, fay, faz = derivative_lowpass(s, VPX, AFX, vx, vy, vz, s[ALPHA_ACC], inv_dte)
     evx, evy, evz = vsx - vx, vsy - vy, vsz - vz
     kvp, kvpz = p[KV_XY], p[KV_Z]
     asx = kvp * evx + s[IVX] - p[KD_XY] * fax + rax
@@ -284,13 +292,7 @@ def pid_step(
     # ---- 5. rate PID → angular acceleration → torque
     dwx, dwy, dwz = s[DWX], s[DWY], s[DWZ]
     if fresh:
-        lwx, lwy, lwz = s[WPX], s[WPY], s[WPZ]
-        s[WPX], s[WPY], s[WPZ] = ox, oy, oz
-        a = s[ALPHA_RATE]
-        dwx += a * ((ox - lwx) * inv_dte - dwx)
-        dwy += a * ((oy - lwy) * inv_dte - dwy)
-        dwz += a * ((oz - lwz) * inv_dte - dwz)
-        s[DWX], s[DWY], s[DWZ] = dwx, dwy, dwz
+        dwx, dwy, dwz = derivative_lowpass(s, WPX, DWX, ox, oy, oz, s[ALPHA_RATE], inv_dte)
     erx, ery, erz = wsx - ox, wsy - oy, wsz - oz
     krp, kry = p[KR_RP], p[KR_YAW]
     alx = krp * erx + s[IRX] - p[KRD_RP] * dwx

@@ -1,6 +1,6 @@
 """Time per call of the PID and GPI steps and of each estimator stage, replayed from real flights.
 
-    python bench/bench_kernels.py [SCENARIO] [--gpi SCENARIO] [--seconds S] [--repeat N] [--cpu]
+    python bench/bench_kernels.py [SCENARIO] [--gpi SCENARIO] [--tfl SCENARIO] [--seconds S] [--repeat N] [--cpu]
 
 It flies SCENARIO (default: bench/rotorpy_circle.yaml, the PID on RotorPy's circle) once,
 recording every sample the estimator gets and every (time, estimate, reference) the
@@ -13,6 +13,9 @@ cost), the median over the flight's calls, the best of N runs:
 - ``gpi step``: the same replay of a GPI flight (``--gpi``, default
   ``mission/examples/gpi-helix.yaml``): ``step`` is the readable Python controller (the
   reference), ``step_wrench`` the compiled kernel (``control/gpi/kernel.py``) the stack flies;
+- ``tfl step``: the same replay of a TFL path flight (``--tfl``, default
+  ``mission/examples/tfl-circle.yaml``): ``step`` builds its ControlOutput every step,
+  ``step_wrench`` (what the stack calls) returns the floats and builds it only when read;
 - ``estimator``: ``on_imu`` split into the accumulating calls and the ones that propagate
   (every ``imu_batch_s``), ``on_position``, ``on_baro``, ``on_mag``, ``estimate``;
 - ``tick``: the rest of the tick, on the flight's own inputs: the airborne physics step
@@ -143,6 +146,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--gpi", default=str(ROOT / "mission/examples/gpi-helix.yaml"),
                     help="the GPI flight whose steps are replayed")
+    ap.add_argument("--tfl", default=str(ROOT / "mission/examples/tfl-circle.yaml"),
+                    help="the TFL path flight whose steps are replayed")
     ap.add_argument("--cpu", action="store_true", help="process CPU time instead of the wall clock")
     args = ap.parse_args()
     clock = time.process_time if args.cpu else time.perf_counter
@@ -167,9 +172,10 @@ def main() -> None:
             tick[name] = min(tick.get(name, med), med - overhead)
     for name, best in tick.items():
         print(f"  tick {name:34s} {1e6 * best:7.2f}")
-    sc, flight, _est, ctrl, _samples, steps = _record(Path(args.gpi), args.seconds)
-    print(f"{Path(args.gpi).name} [{flight.controller}], {args.seconds:.0f} s: {len(steps)} controller steps")
-    _controller_rows(sc, flight, ctrl, steps, args.repeat, clock, overhead)
+    for other in (args.gpi, args.tfl):
+        sc, flight, _est, ctrl, _samples, steps = _record(Path(other), args.seconds)
+        print(f"{Path(other).name} [{flight.controller}], {args.seconds:.0f} s: {len(steps)} controller steps")
+        _controller_rows(sc, flight, ctrl, steps, args.repeat, clock, overhead)
 
 
 def _controller_rows(sc, flight, ctrl, steps, repeat: int, clock, overhead: float) -> None:

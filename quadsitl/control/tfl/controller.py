@@ -44,6 +44,8 @@ _POINT, _SPEED = MotionMode.POINT, MotionMode.SPEED
 _STATUS = {tk.OK: ControlStatus.OK, tk.SATURATED_ROTORS: ControlStatus.SATURATED,
            tk.SATURATED_THRUST: ControlStatus.SATURATED, tk.DEGRADED: ControlStatus.DEGRADED}
 _HOLD_WN, _HOLD_ZETA, _HOLD_KV = 4.0, 0.8, 2.0
+_NOT_STEPPED = ControlOutput(wrench=WrenchCommand(thrust_n=0.0, torque_frd_n_m=(0.0, 0.0, 0.0)),
+                             status=ControlStatus.CANNOT_ENGAGE, reason="not stepped yet")
 _GROUND_Z_M = 0.15
 
 
@@ -94,17 +96,65 @@ class TflController:
         # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels;
         # its constants and state as flat sequences (arrays for the compiled kernels)
         ks = kernels()
-        self._kernel, self._newton = ks.step, ks.newton
+        self._kernel, self._newton, self._arena_kernel = ks.step, ks.newton, ks.arena_step
         self._arrays = jit_enabled()  # the compiled kernels take the curves' arrays
-        seq = np.array if self._arrays else list
-        self._C = seq(self._constants(model))
-        self._G = seq(self._chains())
-        self._st = seq([0.0] * tk.STATE_LEN)
+        C = self._constants(model)
+        self._A: np.ndarray | None = None  # the compiled step's arena (``tfl.kernels.arena_step``)
+        if self._arena_kernel is not None:  # C, G and st are views of it
+            self._A = np.zeros(tk.arena_layout(len(C))[2])
+            self._A[tk.A_NC] = len(C)
+            self._arena_views()
+            self._C[:], self._G[:] = C, self._chains()
+        else:
+            self._C, self._G, self._st = C, self._chains(), [0.0] * tk.STATE_LEN
         self._yaw_cmd: object | None = None  # the yaw command of the last ref, and its kernel form
         self._yaw: tuple = (0, (0.0, 0.0, 0.0, 0.0))
         self._data: tuple = ()  # the path's data for the kernels (``mission.paths.kernel``)
         self._range = (0.0, 0.0)  # and its param_range
+        # the last step's message (``last_output``), or None: built from the kernel's result
+        # ``_r`` and ``_pending`` (mode, value, λ, distance, why out of the tube) when read
+        self._last: ControlOutput | None = _NOT_STEPPED
+        self._r: tuple = ()
+        self._pending: tuple = ()
         self._reset(model.weight_n)
+
+    def _arena_views(self) -> None:
+        A = self._A
+        assert A is not None
+        g, s, _ = tk.arena_layout(int(A[tk.A_NC]))
+        self._C, self._G, self._st = A[tk.A_HEAD:g], A[g:s].reshape(5, tk.G_COLS), A[s:s + tk.STATE_LEN]
+
+    def _load_path(self, path) -> None:
+        """A new curve: its data for the kernels (and into the arena, grown if it has no room)."""
+        self._data = data = path.kernel_arrays if self._arrays else path.kernel_data
+        self._range = path.param_range
+        A = self._A
+        if A is None:
+            return
+        n = tk.arena_size(int(A[tk.A_NC]), data)
+        if len(A) < n:
+            head = tk.arena_layout(int(A[tk.A_NC]))[2]
+            self._A = np.zeros(n)
+            self._A[:head] = A[:head]
+            self._arena_views()
+        tk.arena_load_path(self._A, data, path.unit_speed, path.closed, *self._range)
+
+    def _load_yaw(self, yaw: object) -> None:
+        self._yaw_cmd, self._yaw = yaw, yaw_code(yaw)  # type: ignore[arg-type]
+        if self._A is not None:
+            self._A[tk.A_YAW] = self._yaw[0]
+            self._A[tk.A_YAW + 1:tk.A_YAW + 5] = self._yaw[1]
+
+    def _run(self, path, lam0: float, g0: float, dist0: float, out0: bool, warm: bool, est: StateEstimate,
+             first: int, value: float, new_mode: bool, dt: float) -> tuple:
+        """``tfl.kernels.tfl_step``: compiled on the arena, or the Python kernel."""
+        if self._A is not None:
+            return self._arena_kernel(self._A, lam0, g0, dist0, out0, warm, est.pos_ned_m, est.vel_ned_m_s,
+                                      est.q_ned_frd, est.rate_frd_rad_s, first, value, new_mode, dt)
+        lo, hi = self._range
+        return self._kernel(self._data, path.unit_speed, path.closed, lo, hi, lam0, g0, dist0, out0, warm,
+                            est.pos_ned_m, est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0],
+                            self._yaw[1], first, value, new_mode, dt, self._C, self._G, self._st)
 
     def _constants(self, model: VehicleModel) -> list[float]:
         """The kernel's constants ``C`` (slots in ``tfl.kernels``)."""
@@ -171,6 +221,7 @@ class TflController:
 
     def engage(self, t_us: int, est: StateEstimate, thrust_n: float) -> None:
         """Bumpless start: ζ₁ = the thrust handed over (hover thrust if it is too small)."""
+        self.last_output()  # the last step's message, from the state it left
         if not thrust_n >= self._tmin:
             r22 = 1.0 - 2.0 * (est.q_ned_frd[1] ** 2 + est.q_ned_frd[2] ** 2)
             thrust_n = self._weight / max(r22, 0.5)
@@ -231,6 +282,22 @@ class TflController:
 
     # ------------------------------------------------------------------ step
     def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
+        self.step_wrench(t_us, est, ref)
+        return self.last_output()
+
+    def step_wrench(self, t_us: int, est: StateEstimate, ref: object) -> tuple[float, float, float, float]:
+        """:meth:`step` without building its message (the flight stack's per-tick entry):
+        ``(thrust, τx, τy, τz)`` as floats; :meth:`last_output` builds the message when read."""
+        out = self._last = self._step(t_us, est, ref)
+        if out is None:  # the kernel flew the step
+            r = self._r
+            return r[2], r[3], r[4], r[5]
+        w = out.wrench
+        tq = w.torque_frd_n_m
+        return w.thrust_n, tq[0], tq[1], tq[2]
+
+    def _step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput | None:
+        """One step: its message, or None where the kernel flew it (``_flew``)."""
         if not isinstance(ref, PathReference):
             return self._hold(est, ControlStatus.CANNOT_ENGAGE, "tfl needs a PathReference")
         if not (est.attitude_valid and est.position_valid):
@@ -248,16 +315,24 @@ class TflController:
         self._last_t_us = t_us
         cfg, path = self.cfg, ref.path
         if self._engaged and self._lam is not None and path is self._path and self._dhat_seeded:
-            out = self._fast_step(t_us, est, ref, dt)
-            if out is not None:
-                return out
+            # engaged, with a warm start: the projection and its guards are the kernel's
+            # (``tfl.kernels.tfl_step``, warm); where they trip it changes nothing, and the rest
+            # of this step decides
+            if ref.yaw is not self._yaw_cmd:
+                self._load_yaw(ref.yaw)
+            mode, value = ref.motion_at(t_us * 1e-6)
+            first = 1 if mode is _SPEED else 0 if mode is _POINT else 2
+            r = self._run(path, self._lam, 0.0, 0.0, False, True, est, first, float(value), mode is not self._mode, dt)
+            if r[0] != tk.BAIL:
+                self._mode = mode
+                self._lam = r[tk.RESULT_LEN]
+                return self._flew(est, r, mode, value, None)
         if path is not self._path:  # a new curve (e.g. the next mission piece): λ of the old
             self._path, self._lam, self._mode = path, None, None  # one means nothing here
             self._restart_entry()
-            self._data = path.kernel_arrays if self._arrays else path.kernel_data
-            self._range = path.param_range
+            self._load_path(path)
         if ref.yaw is not self._yaw_cmd:
-            self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
+            self._load_yaw(ref.yaw)
         p = est.pos_ned_m
         R = quat_to_dcm(est.q_ned_frd)
         tilt = math.acos(max(-1.0, min(1.0, R[2][2])))
@@ -312,42 +387,36 @@ class TflController:
         # instead of letting the allocation clip whatever it gets. ∫ξ integrates the clipped
         # error also beyond the clip: frozen there, a disturbance that pushes the vehicle past
         # the clip would win for good (the P term is capped).
-        lo, hi = self._range
-        r = self._kernel(self._data, path.unit_speed, path.closed, lo, hi, lam, g_lam, dist, bool(why_out), False,
-                         p, est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0], self._yaw[1], first,
-                         float(value), new_mode, dt, self._C, self._G, self._st)
-        return self._output(est, r, mode, value, lam, dist, why_out)
+        r = self._run(path, lam, g_lam, dist, bool(why_out), False, est, first, float(value), new_mode, dt)
+        return self._flew(est, r, mode, value, why_out)
 
-    def _fast_step(self, t_us: int, est: StateEstimate, ref: PathReference, dt: float) -> ControlOutput | None:
-        """The step of an engaged controller with a warm start, in one kernel call
-        (``tfl.kernels.tfl_step``, warm); None (nothing changed) where it does not apply."""
-        path = ref.path
-        if ref.yaw is not self._yaw_cmd:
-            self._yaw_cmd, self._yaw = ref.yaw, yaw_code(ref.yaw)
-        mode, value = ref.motion_at(t_us * 1e-6)
-        lo, hi = self._range
-        first = 1 if mode is _SPEED else 0 if mode is _POINT else 2
-        r = self._kernel(self._data, path.unit_speed, path.closed, lo, hi, self._lam, 0.0, 0.0, False, True,
-                         est.pos_ned_m, est.vel_ned_m_s, est.q_ned_frd, est.rate_frd_rad_s, self._yaw[0],
-                         self._yaw[1], first, float(value), mode is not self._mode, dt, self._C, self._G, self._st)
-        if r[0] == tk.BAIL:
-            return None
-        self._mode = mode
-        lam, dist = r[tk.RESULT_LEN], r[tk.RESULT_LEN + 1]
-        self._lam = lam
-        if first == 1 and not path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
-            value = 0.0
-        why_out = ""
-        if r[0] == tk.DEGRADED:
-            why_out = tube_reason(r[tk.RESULT_LEN + 2], r[tk.RESULT_LEN + 3], dist, self.cfg.tube_radius_m)
-        return self._output(est, r, mode, value, lam, dist, why_out)
+    def _flew(self, est: StateEstimate, r: tuple, mode: MotionMode, value: float,
+              why_out: str | None) -> ControlOutput | None:
+        """The kernel's result ``r`` kept for :meth:`last_output` (None), or the hold a singular
+        D asks for. ``why_out`` None: the warm step's (the message derives it from ``r``)."""
+        if r[0] == tk.SINGULAR:
+            return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")
+        self._r, self._pending = r, (mode, value, why_out)
+        return None
 
-    def _output(self, est: StateEstimate, r, mode: MotionMode, value: float, lam: float, dist: float,
-                why_out: str) -> ControlOutput:
+    def last_output(self) -> ControlOutput:
+        """The last step's message: built from the kernel's result on first read."""
+        out = self._last
+        if out is None:
+            out = self._last = self._output(self._r, *self._pending)
+        return out
+
+    def _output(self, r: tuple, mode: MotionMode, value: float, why_out: str | None) -> ControlOutput:
         """The ControlOutput of a step from the kernel's result ``r`` (``laws``)."""
         code = int(r[0])
-        if code == tk.SINGULAR:
-            return self._hold(est, ControlStatus.DEGRADED, "decoupling matrix singular")
+        lam, dist = r[tk.RESULT_LEN], r[tk.RESULT_LEN + 1]
+        if why_out is None:  # the warm step's: as the full step derives them
+            lo, hi = self._range
+            if mode is _SPEED and not self._path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):  # type: ignore[attr-defined]
+                value = 0.0
+            why_out = ""
+            if code == tk.DEGRADED:
+                why_out = tube_reason(r[tk.RESULT_LEN + 2], r[tk.RESULT_LEN + 3], dist, self.cfg.tube_radius_m)
         status, reason = _STATUS[code], ""
         if code == tk.SATURATED_ROTORS:
             reason = f"rotor limits: auxiliary inputs scaled by {r[1]:.2f}"

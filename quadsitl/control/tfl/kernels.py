@@ -336,6 +336,57 @@ def tfl_step(data, unit_speed, closed, lo, hi, lam0, g0, dist0, out0, warm, p, v
     return r + (lam, dist, g_lam, sp2)
 
 
+# ---- the compiled step's one array ``A`` (``arena_step``): what stays the same from one step
+# to the next, in one float64 array, so that a call unboxes one array instead of the curve's
+# six, C, G and st: the path's scalars and the yaw command, the offsets below, then C, G
+# (row by row), st and the curve's data. The controller's ``_C``, ``_G`` and ``_st`` are
+# views of it (its full step and its fast one share the state).
+A_KIND, A_UNIT, A_CLOSED, A_LO, A_HI = 0, 1, 2, 3, 4  # the curve's kind, unit speed, closed, param_range
+A_YAW = 5  # the yaw command's code, then its 4 parameters (``outputs.yaw_code``)
+A_NC = 10  # len(C)
+A_DATA = 11  # where each of the curve's 6 arrays starts, and where the last ends (7 slots)
+A_HEAD = 18  # C starts here; G at A_HEAD + len(C), st after it, the curve's data after st
+
+
+def arena_layout(nc: int) -> tuple[int, int, int]:
+    """Where G, st and the curve's data start in an arena whose C has ``nc`` floats."""
+    g = A_HEAD + nc
+    s = g + 5 * G_COLS
+    return g, s, s + STATE_LEN
+
+
+def arena_load_path(A, data, unit_speed, closed, lo, hi) -> None:
+    """Write a curve (its ``kernel_data`` or ``kernel_arrays``) into ``A``, which must have
+    room for it (``arena_size``)."""
+    o = arena_layout(int(A[A_NC]))[2]
+    A[A_KIND], A[A_UNIT], A[A_CLOSED], A[A_LO], A[A_HI] = data[0], float(unit_speed), float(closed), lo, hi
+    for i in range(6):
+        x = data[1 + i]
+        A[A_DATA + i] = o
+        A[o:o + len(x)] = x
+        o += len(x)
+    A[A_DATA + 6] = o
+
+
+def arena_size(nc: int, data) -> int:
+    return arena_layout(nc)[2] + sum(len(x) for x in data[1:])
+
+
+def arena_step(A, lam0, g0, dist0, out0, warm, p, v, q, w, first, value, new_mode, dt):
+    """:func:`tfl_step` on the arena ``A`` (its curve, path scalars, yaw command, C, G and st;
+    st updated in place): the same arithmetic on the same floats, the same result."""
+    nc = int(A[A_NC])
+    g, s, _ = arena_layout(nc)
+    o = A_DATA
+    data = (int(A[A_KIND]), A[int(A[o]):int(A[o + 1])], A[int(A[o + 1]):int(A[o + 2])],
+            A[int(A[o + 2]):int(A[o + 3])], A[int(A[o + 3]):int(A[o + 4])], A[int(A[o + 4]):int(A[o + 5])],
+            A[int(A[o + 5]):int(A[o + 6])])
+    yaw_par = (A[A_YAW + 1], A[A_YAW + 2], A[A_YAW + 3], A[A_YAW + 4])
+    return tfl_step(data, A[A_UNIT] > 0.5, A[A_CLOSED] > 0.5, A[A_LO], A[A_HI], lam0, g0, dist0, out0, warm,
+                    p, v, q, w, int(A[A_YAW]), yaw_par, first, value, new_mode, dt, A[A_HEAD:g],
+                    A[g:s].reshape((5, G_COLS)), A[s:s + STATE_LEN])
+
+
 _I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
@@ -343,11 +394,33 @@ _I3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 class Kernels:
     """The TFL kernels a process flies with: compiled, or the Python ones."""
 
-    step: Callable  # ``tfl_step``
+    step: Callable  # ``tfl_step``: the Python one (``QUADSITL_JIT=0``)
     newton: Callable  # ``mission.paths.kernel.newton``
+    arena_step: Callable | None  # ``arena_step`` compiled: the controller's step where it is
 
 
 _CACHE: dict[bool, Kernels] = {}
+
+
+def warm_arena(data, unit_speed: bool, closed: bool, lo: float, hi: float) -> np.ndarray:
+    """An arena for the warm-up calls: a 4-rotor unit vehicle with unit gains, on ``data``."""
+    nc = C_MIX + 6 * 4
+    A = np.zeros(arena_size(nc, data))
+    A[A_NC] = nc
+    C = A[A_HEAD:A_HEAD + nc]
+    C[C_M], C[C_G], C[C_TMAX], C[C_NROT] = 1.0, 9.8, 100.0, 4.0
+    C[C_J:C_J + 9] = C[C_JINV:C_JINV + 9] = np.eye(3).ravel()
+    C[C_TUBE], C[C_TILT], C[C_GMARGIN] = 10.0, 1.2, 0.2
+    C[C_MIX:C_MIX + 16] = np.eye(4).ravel()
+    C[C_MIX + 16:C_MIX + 24] = (-100.0, 100.0) * 4
+    g, s, _ = arena_layout(nc)
+    G = A[g:s].reshape(5, G_COLS)
+    G[:, G_N] = 2.0
+    G[:, G_K:G_K + 2] = 1.0
+    A[s + Z1] = 9.8
+    A[A_YAW] = 2.0
+    arena_load_path(A, data, unit_speed, closed, lo, hi)
+    return A
 
 
 def kernels() -> Kernels:
@@ -358,26 +431,16 @@ def kernels() -> Kernels:
     if jit in _CACHE:
         return _CACHE[jit]
     if not jit:
-        _CACHE[jit] = Kernels(tfl_step, pk.newton)
+        _CACHE[jit] = Kernels(tfl_step, pk.newton, None)
         return _CACHE[jit]
     callable_from_kernels(out._mul, out._add, out._rsqrt, out._cross, out._to_body, out._drag_jet,
                           out._atan2_jet2, out._d_row, out.outputs, pk.yaw_profile, nested, model_accel, _clamp, _mat3,
-                          _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4, laws, quat_to_dcm)
-    line, poly = path_kernels._WARM_CURVE.kernel_arrays, path_kernels._WARM_POLY.kernel_arrays
-    C = np.zeros(C_MIX + 6 * 4)
-    C[C_M], C[C_G], C[C_TMAX], C[C_NROT] = 1.0, 9.8, 100.0, 4.0
-    C[C_J:C_J + 9] = C[C_JINV:C_JINV + 9] = np.eye(3).ravel()
-    C[C_TUBE], C[C_TILT], C[C_GMARGIN] = 10.0, 1.2, 0.2
-    C[C_MIX:C_MIX + 16] = np.eye(4).ravel()
-    C[C_MIX + 16:C_MIX + 24] = (-100.0, 100.0) * 4
-    G = np.zeros((5, G_COLS))
-    G[:, G_N] = 2.0
-    G[:, G_K:G_K + 2] = 1.0
-    st = np.zeros(STATE_LEN)
-    st[Z1] = 9.8
-    state = ((1.0, 2.0, -2.0), (1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 2, (0.0, 0.0, 0.0, 0.0), 1,
-             1.0, True, 0.002, C, G, st)
-    k_step = compiled(tfl_step, line, True, False, -1.0, 1.0, 0.5, 1.0, 0.0, False, True, *state)
-    k_step(poly, False, False, -2.0, 2.0, 0.5, 1.0, 0.0, False, False, *state)  # same types: no new compile
-    _CACHE[jit] = Kernels(k_step, pk.Installed.newton)
+                          _chain, _rotor_thrusts, _feasible, _max_alpha, measure, solve4, laws, quat_to_dcm,
+                          arena_layout, tfl_step)
+    A = warm_arena(path_kernels._WARM_CURVE.kernel_arrays, True, False, -1.0, 1.0)
+    args = ((1.0, 2.0, -2.0), (1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1, 1.0, True, 0.002)
+    k_step = compiled(arena_step, A, 0.5, 1.0, 0.0, False, True, *args, one_signature=True)
+    k_step(warm_arena(path_kernels._WARM_POLY.kernel_arrays, False, False, -2.0, 2.0), 0.5, 1.0, 0.0, False,
+           False, *args)  # a curve of another kind, the controller's projection: no new compile
+    _CACHE[jit] = Kernels(tfl_step, pk.Installed.newton, k_step)
     return _CACHE[jit]

@@ -46,9 +46,9 @@ JINV = tuple(map(tuple, np.linalg.inv(np.array(J))))
 def compiled():
     assert qk.jit_enabled()  # numba is a declared dependency: these compare two different engines
     ks = tk.kernels()
-    assert ks.step is not tk.tfl_step and ks.newton is not pk.newton
+    assert ks.arena_step is not None and ks.newton is not pk.newton
     eye4 = tuple(tuple(1.0 if i == j else 0.0 for j in range(4)) for i in range(4))
-    return None, qk.compiled(tk.solve4, eye4, (1.0, 2.0, 3.0, 4.0)), ks.newton, ks.step
+    return None, qk.compiled(tk.solve4, eye4, (1.0, 2.0, 3.0, 4.0)), ks.newton, ks.arena_step
 
 
 def _ulps(a: float, b: float) -> int:
@@ -178,11 +178,23 @@ def _iris_like() -> VehicleModel:
                         linear_drag_frd_n_s_m=(0.555, 0.555, 0.1))
 
 
+def _arena(curve, C, G, st, yaw_mode: int, yaw_par) -> tuple[np.ndarray, np.ndarray]:
+    """``arena_step``'s array for these constants, state, curve and yaw, and its state's view."""
+    A = np.zeros(tk.arena_size(len(C), curve.kernel_arrays))
+    A[tk.A_NC] = len(C)
+    g, s, _ = tk.arena_layout(len(C))
+    A[tk.A_HEAD:g], A[g:s], A[s:s + tk.STATE_LEN] = C, np.ravel(G), st
+    A[tk.A_YAW], A[tk.A_YAW + 1:tk.A_YAW + 5] = yaw_mode, yaw_par
+    tk.arena_load_path(A, curve.kernel_arrays, curve.unit_speed, curve.closed, *curve.param_range)
+    return A, A[s:s + tk.STATE_LEN]
+
+
 @pytest.mark.parametrize("profile", [{}, {"motion_filter_rad_s": 0.0, "entry_filter_rad_s": 0.0,
                                           "disturbance_observer_rad_s": 0.0, "drag_model": False,
                                           "rotor_lag_compensation": False, "transverse_poles": (-4.0, -4.5, -5.0, -5.5)}])
 def test_tfl_step_compiled_equals_python(profile, compiled) -> None:
-    """The whole step (``tfl_step``: the warm projection and guards, or the controller's
+    """The whole step (``tfl_step``, compiled as the controller flies it: ``arena_step``; the
+    warm projection and guards, or the controller's
     projection; then ``laws``: the outputs, jets and D, (17)–(20), the solve, rotor scaling,
     integrators, prefilters, observer) on ≈ 1200 states, each mode, fresh and running state,
     rotor saturation included (7 N rotors), with the C and G of a real controller."""
@@ -213,9 +225,10 @@ def test_tfl_step_compiled_equals_python(profile, compiled) -> None:
         guess = pr.lam + rng.uniform(-0.3, 0.3) if warm else pr.lam
         args = (curve.unit_speed, curve.closed, lo, hi, guess, pr.g_lam, pr.dist_m, rng.random() < 0.1, warm,
                 p, v, q, w, mode, par, first, rng.uniform(-2, 2), fresh, 0.002)
-        st_py, st_c = list(st), np.array(st)
+        st_py = list(st)
         a = tk.tfl_step(curve.kernel_data, *args, C, G, st_py)
-        b = step(curve.kernel_arrays, *args, Ca, Ga, st_c)
+        A, st_c = _arena(curve, Ca, Ga, st, mode, par)
+        b = step(A, *args[4:13], *args[15:])  # less what the arena holds
         worst = max(worst, _worst(a, b), _worst(st_py, [float(x) for x in st_c]))
         codes.add(int(a[0]))
         n += 1

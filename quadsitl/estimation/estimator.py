@@ -102,6 +102,9 @@ class Estimator:
         self._pdt = 0.0
         self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._t_first_imu = 0
+        # a sample that is a whole batch propagates in one call (``on_imu``); False: through
+        # the sums, as the batches of several samples (the tests compare the two)
+        self._sample_batches = True
         self._n_imu = 0
         self._t_cov: int | None = None  # time the covariances were last propagated to
         # The propagated states and the corrections since: for delayed measurements
@@ -119,17 +122,20 @@ class Estimator:
         self.n_resets = 0
         # The kernels, compiled (or loaded from numba's cache) now, warmed on a copy.
         if jit:
-            callable_from_kernels(P.quat_advance, P.coast, P.feed_bias)  # the kernels' shared helpers
+            callable_from_kernels(P.quat_advance, P.coast, P.feed_bias, P.propagate)  # the kernels' shared helpers
             warm = state.copy()
             warm[P.W] = 1.0
             self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,
                                               0.004, 4, 0.0, 0.0, 0.0, True, False, one_signature=True)
+            self._propagate_sample = compiled(P.propagate_sample, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g, 0.004, 4,
+                                              True, False, one_signature=True)
             self._extrapolate = compiled(P.extrapolate, warm, 0.001, one_signature=True)
             self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01, one_signature=True)
             self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True, one_signature=True)
             self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001, one_signature=True)
         else:
             self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
+            self._propagate_sample = P.propagate_sample
             self._propagate_cov_kernel, self._correct_kernel = propagate_covariance, correct
             self._heading_kernel = correct_heading
 
@@ -161,6 +167,16 @@ class Estimator:
             dt = self._dt_max
         self._t_in = t
         self._gyro_last = g
+        if not self._pdt and dt >= self._batch_s and self._sample_batches:
+            # this sample is the whole batch (nothing accumulated): propagate on it, in one call
+            # that forms its sums as ``_propagate`` would have (``propagation.propagate_sample``)
+            n = s.samples_averaged
+            t_fix = self._t_fix
+            entry = self._propagate_sample(
+                self._s, self._c, gx, gy, gz, ax, ay, az, dt, n,
+                t_fix is not None and t - t_fix <= self._pos_timeout_us, t - self._t_first_imu < self._align_us)
+            self._propagated(t, n, entry)
+            return
         self._pn += s.samples_averaged  # raw samples: an integrating IMU's one is a mean
         self._sgx += gx * dt
         self._sgy += gy * dt
@@ -193,7 +209,6 @@ class Estimator:
         if dt <= 0.0:
             return
         n = self._pn
-        self._n_imu += n
         t = self._t_in
         assert t is not None  # dt > 0: an IMU sample was accepted
         t_fix = self._t_fix
@@ -205,6 +220,11 @@ class Estimator:
         self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._pdt = 0.0
         self._pn = 0
+        self._propagated(t, n, entry)
+
+    def _propagated(self, t: int, n: int, entry: tuple) -> None:
+        """The filter is now at ``t``, ``n`` raw samples on; its state (``entry``) into the history."""
+        self._n_imu += n
         self._t_imu = t
         self.history.append(t, entry)
 

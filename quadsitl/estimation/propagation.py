@@ -179,6 +179,17 @@ def propagate(
             an - x[ABX], ae - x[ABY], ad - x[ABZ], yaw_rate)
 
 
+def propagate_sample(
+    x, c, gx: float, gy: float, gz: float, ax: float, ay: float, az: float, dt: float, n: int,
+    anchored: bool, aligning: bool,
+) -> tuple[float, float, float, float, float, float, float, float, float, float, float]:
+    """:func:`propagate` over a batch that is one sample (rates ``g``, specific force ``a``,
+    ``dt`` s, ``n`` raw samples): its sums are 0.0 + x·dt, as accumulated from zero, and the
+    newest gyro sample is its own."""
+    return propagate(x, c, 0.0 + gx * dt, 0.0 + gy * dt, 0.0 + gz * dt, 0.0 + ax * dt, 0.0 + ay * dt,
+                     0.0 + az * dt, dt, n, gx, gy, gz, anchored, aligning)
+
+
 def extrapolate(x, d: float) -> tuple[float, float, float, float, float, float, float, float,
                                        float, float, float, float, float, float]:
     """Position, velocity, attitude, body rate and yaw ``d`` s past the newest sample (``d``

@@ -66,6 +66,12 @@ def test_compiled_propagation_equals_the_python_kernel_bit_for_bit(seed: int) ->
                 rng.random() < 0.5, rng.random() < 0.5)
         assert est._propagate_kernel(x_c, c, *args) == P.propagate(x_py, c_py, *args)
         assert x_c.tolist() == x_py
+        # one sample that is the whole batch: its sums formed from zero, its own gyro the newest
+        n, flags = rng.choice((1, 4)), args[-2:]
+        sums = tuple(0.0 + v * dt for v in (*gyro, *f))
+        assert est._propagate_sample(x_c, c, *gyro, *f, dt, n, *flags) == P.propagate(x_py, c_py, *sums, dt, n, *gyro,
+                                                                                        *flags)
+        assert x_c.tolist() == x_py
         d = rng.choice((0.0, 0.002, rng.uniform(0.0, 0.05)))
         assert est._extrapolate(x_c, d) == P.extrapolate(x_py, d)
 
@@ -91,6 +97,26 @@ def test_the_whole_estimator_flies_the_same_bits_compiled_and_in_python(monkeypa
     assert len(compiled_run) == 3001
     assert compiled_run == python_run
     assert all(type(v) is float for v in compiled_run[-1].pos_ned_m + compiled_run[-1].q_ned_frd)
+
+
+@pytest.mark.parametrize("batch_s", [0.004, 0.0])
+def test_a_sample_that_is_a_whole_batch_propagates_as_through_the_sums(batch_s: float) -> None:
+    """IMU samples 4 ms apart, each one a batch (and with ``imu_batch_s`` 0): propagated in one
+    call (``propagate_sample``) or through the sums, as batches of several samples are: the
+    same estimates, every 2 ms, through fixes, a dropout, heading and baro."""
+    runs = []
+    for sample_batches in (True, False):
+        est = Estimator(EstimatorConfig(gravity_m_s2=syn.G, imu_batch_s=batch_s), initial_pos_ned_m=(0.5, -0.2, 0.0))
+        est._sample_batches = sample_batches
+        truth = syn.constant_acceleration(quat_from_euler(0.05, -0.08, 0.4), (0.4, -0.3, -0.2))
+        st = syn.Streams(imu_period_us=4000, gyro_noise=0.003, accel_noise=0.03, gyro_bias=(0.01, -0.004, 0.002),
+                         fix_kind=FixKind.GPS, fix_latency_us=20_000, mag_noise=0.01, mag_latency_us=8000,
+                         baro_period_us=20_000, baro_std=0.05, seed=7)
+        out: list = []
+        syn.run(est, truth, 4.0, st, on_step=lambda t: out.append(est.estimate(t)) if t % 2000 == 0 else None,
+                fix_dropout=(2_000_000, 2_600_000))
+        runs.append(out)
+    assert len(runs[0]) == 2001 and runs[0] == runs[1]
 
 
 @pytest.mark.parametrize("seed", range(4))

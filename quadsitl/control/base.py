@@ -52,7 +52,7 @@ class Controller(Protocol):
     def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
         """One control step; ``ref`` is a FlatReference (GPI, PID) or a PathReference (TFL)."""
 
-    # Optional, for the per-tick path (the PID has them): ``step_wrench(t_us, est, ref)`` is
+    # Optional, for the per-tick path (the PID, GPI and TFL have them): ``step_wrench(t_us, est, ref)`` is
     # ``step`` returning ``(thrust_n, τx, τy, τz)`` as floats, and ``last_output()`` builds
     # that step's ControlOutput when the flight stack's ``output`` is read.
 

@@ -37,7 +37,10 @@ def test_bench_kernels_short() -> None:
     assert re.search(r"^gpi-helix\.yaml \[gpi\], 1 s: 500 controller steps$", out, re.M), out
     gpi = dict(re.findall(rf"^  gpi (step|step_wrench)\s+{NUM}$", out, re.M))
     assert set(gpi) == {"step", "step_wrench"}, out
-    for v in [float(x) for x in (*pid.values(), *gpi.values())] + [v for v, _ in stages.values()] + list(tick.values()):
+    assert re.search(r"^tfl-circle\.yaml \[tfl\], 1 s: 500 controller steps$", out, re.M), out
+    tfl = dict(re.findall(rf"^  tfl (step|step_wrench)\s+{NUM}$", out, re.M))
+    assert set(tfl) == {"step", "step_wrench"}, out
+    for v in [float(x) for x in (*pid.values(), *gpi.values(), *tfl.values())] + [v for v, _ in stages.values()] + list(tick.values()):
         assert math.isfinite(v), out
 
 

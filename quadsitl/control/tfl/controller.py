@@ -18,11 +18,18 @@ auxiliary inputs are scaled down (v → αv, the largest feasible α; SATURATED,
 frozen). It engages (ζ₁ = the
 thrust it is handed, or hover thrust; ζ₂ = 0; integrators 0) only near the path and near
 level, else CANNOT_ENGAGE with the reason.
+
+Per tick the flight stack calls ``step_wrench``: the wrench as four floats, the step's
+``ControlOutput`` built by ``last_output`` when something reads it (telemetry, logging);
+``step`` is the two. The arithmetic is ``tfl.kernels`` (compiled on one array, the arena,
+that holds the curve, the constants and the state; ``_C``, ``_G`` and ``_st`` are views of
+it), the guards, holds and messages are here.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -96,10 +103,14 @@ class TflController:
         # the per-tick arithmetic (``tfl.kernels``): compiled here, at set-up, or the Python kernels;
         # its constants and state as flat sequences (arrays for the compiled kernels)
         ks = kernels()
-        self._kernel, self._newton, self._arena_kernel = ks.step, ks.newton, ks.arena_step
+        self._kernel, self._newton = ks.step, ks.newton
+        self._arena_kernel: Any = ks.arena_step
         self._arrays = jit_enabled()  # the compiled kernels take the curves' arrays
         C = self._constants(model)
         self._A: np.ndarray | None = None  # the compiled step's arena (``tfl.kernels.arena_step``)
+        self._C: Any
+        self._G: Any
+        self._st: Any  # lists for the Python kernels, views of the arena for the compiled one
         if self._arena_kernel is not None:  # C, G and st are views of it
             self._A = np.zeros(tk.arena_layout(len(C))[2])
             self._A[tk.A_NC] = len(C)
@@ -140,7 +151,7 @@ class TflController:
         tk.arena_load_path(self._A, data, path.unit_speed, path.closed, *self._range)
 
     def _load_yaw(self, yaw: object) -> None:
-        self._yaw_cmd, self._yaw = yaw, yaw_code(yaw)  # type: ignore[arg-type]
+        self._yaw_cmd, self._yaw = yaw, yaw_code(yaw)
         if self._A is not None:
             self._A[tk.A_YAW] = self._yaw[0]
             self._A[tk.A_YAW + 1:tk.A_YAW + 5] = self._yaw[1]
@@ -209,7 +220,7 @@ class TflController:
         self._z1 = min(max(thrust_n, self._tmin), self._tmax)
         self._z2 = 0.0
         self._lam: float | None = None
-        self._path: object | None = None
+        self._path: Any = None  # the curve of the last step
         self._ix1 = self._ix2 = self._ieta = self._iyaw = 0.0
         self._restart_entry()  # transverse entry references, (ξⱼ, ξ̇ⱼ, ξ̈ⱼ, ξ⃛ⱼ)
         self._restart_observer()  # disturbance observer: velocity, NED m/s
@@ -412,7 +423,7 @@ class TflController:
         lam, dist = r[tk.RESULT_LEN], r[tk.RESULT_LEN + 1]
         if why_out is None:  # the warm step's: as the full step derives them
             lo, hi = self._range
-            if mode is _SPEED and not self._path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):  # type: ignore[attr-defined]
+            if mode is _SPEED and not self._path.closed and ((lam >= hi and value > 0.0) or (lam <= lo and value < 0.0)):
                 value = 0.0
             why_out = ""
             if code == tk.DEGRADED:

@@ -10,8 +10,15 @@
   controller's state lives in one flat float sequence (``st``, slots below) and its
   constants in two (``C``, ``G``, built once by the controller): no object per tick.
 
+- :func:`tfl_step`: one whole step in one call (the warm projection and its guards, or the
+  controller's projection; then ``laws``).
+- :func:`arena_step`: ``tfl_step`` on one array (the arena: the curve's data, the path's
+  scalars, the yaw command, ``C``, ``G`` and ``st``), the compiled entry the controller
+  calls: numba unboxes one array per call instead of the curve's six, ``C``, ``G`` and ``st``
+  (≈ 3 µs of a 5.7 µs call, measured), the same floats in the same arithmetic.
+
 Plain Python on floats and tuples (the readable reference, run as it is with
-``QUADSITL_JIT=0``); :func:`kernels` compiles them at set-up, with the path kernels
+``QUADSITL_JIT=0``); :func:`kernels` compiles ``arena_step`` at set-up, with the path kernels
 (``quadsitl.control.path_kernels``). Tests compare the compiled and the Python kernels on
 many states.
 
@@ -318,8 +325,9 @@ def tfl_step(data, unit_speed, closed, lo, hi, lam0, g0, dist0, out0, warm, p, v
     then the stop past the ends of an open path and :func:`laws`. Returns ``laws``'s tuple and
     (λ, distance, G_λ, |σ′|²); or (``BAIL``, …) *before changing anything* when the warm
     Newton fails or a guard trips: the controller's full step then decides (hold, global
-    search), exactly as it would have from the start. The only compiled entry of the
-    controller (one compilation: each entry compiles its callees again)."""
+    search), exactly as it would have from the start. Compiled through :func:`arena_step`,
+    the controller's only compiled entry (one compilation: each entry compiles its callees
+    again)."""
     R = quat_to_dcm(q)
     lam, dist, g_lam, sp2, degraded = lam0, dist0, g0, 0.0, out0
     if warm:

@@ -113,8 +113,8 @@ def test_a_sample_that_is_a_whole_batch_propagates_as_through_the_sums(batch_s: 
                          fix_kind=FixKind.GPS, fix_latency_us=20_000, mag_noise=0.01, mag_latency_us=8000,
                          baro_period_us=20_000, baro_std=0.05, seed=7)
         out: list = []
-        syn.run(est, truth, 4.0, st, on_step=lambda t: out.append(est.estimate(t)) if t % 2000 == 0 else None,
-                fix_dropout=(2_000_000, 2_600_000))
+        syn.run(est, truth, 4.0, st, fix_dropout=(2_000_000, 2_600_000),
+                on_step=lambda t, est=est, out=out: out.append(est.estimate(t)) if t % 2000 == 0 else None)
         runs.append(out)
     assert len(runs[0]) == 2001 and runs[0] == runs[1]
 

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import yaml
 
 from firmware_sim.bus import ActuatorCommand
 from firmware_sim.environment import WindConfig
@@ -20,9 +23,20 @@ from firmware_sim.rotations import Vec3, quat_to_euler
 from firmware_sim.simulator import Simulator
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
+from quadsitl.runtime.flight import Flight, build_flight
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+from quadsitl.scenario import scenario_from_mapping
 
 IRIS = load_vehicle_profile("iris")
+EXAMPLES = Path(__file__).resolve().parents[3] / "mission" / "examples"
+
+
+def example_flight(name: str, changes: Mapping[str, object], seconds: float) -> Flight:
+    """The flight of ``mission/examples/NAME`` with ``changes`` (its top-level keys replaced),
+    ``seconds`` long, built and not flown: for the tests that fly a controller both ways."""
+    data = yaml.safe_load((EXAMPLES / name).read_text())
+    data.update(changes, duration_s=seconds)
+    return build_flight(scenario_from_mapping(data, EXAMPLES / name))
 
 
 def model_of(profile: VehicleProfile) -> VehicleModel:

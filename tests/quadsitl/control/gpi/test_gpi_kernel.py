@@ -16,10 +16,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import random
-from pathlib import Path
 
 import pytest
-import yaml
+from plant import example_flight
 
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.rotations import quat_from_euler
@@ -28,11 +27,9 @@ from quadsitl.control import gpi
 from quadsitl.control.gpi import engaged, kernel as K
 from quadsitl.control.gpi.controller import GpiController
 from quadsitl.estimation.estimate import StateEstimate
-from quadsitl.runtime.flight import build_flight, fly
+from quadsitl.runtime.flight import fly
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
-from quadsitl.scenario import scenario_from_mapping
 
-EXAMPLES = Path(__file__).resolve().parents[4] / "mission" / "examples"
 FIGURE8 = {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m": 2.0, "width_m": 1.0,
            "omega_rad_s": 0.8, "ramp_s": 1.0, "yaw": "heading"}
 STEP = {"kind": "step", "start_ned_m": [2.0, 0.0, -2.0], "target_ned_m": [2.6, 0.3, -2.2], "t_step_s": 0.8}
@@ -55,10 +52,7 @@ FLIGHTS = {
 
 def _fly(monkeypatch, jit: bool, name: str) -> tuple[list, int]:
     monkeypatch.setenv("QUADSITL_JIT", "1" if jit else "0")
-    path, changes, seconds = FLIGHTS[name]
-    data = yaml.safe_load((EXAMPLES / path).read_text())
-    data.update(changes, duration_s=seconds)
-    flight = build_flight(scenario_from_mapping(data, EXAMPLES / path))
+    flight = example_flight(*FLIGHTS[name])
     stack = flight.es.stack
     ctrl = stack.controllers[flight.controller]
     assert isinstance(ctrl, engaged.EngagedGpi) and (ctrl._kernel is not None) == jit

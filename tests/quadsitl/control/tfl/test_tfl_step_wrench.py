@@ -11,16 +11,12 @@ when read. And ``step`` is ``step_wrench`` then ``last_output``.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
-import yaml
+from plant import example_flight
 
 from quadsitl.control.tfl import TflController
-from quadsitl.runtime.flight import build_flight, fly
-from quadsitl.scenario import scenario_from_mapping
+from quadsitl.runtime.flight import fly
 
-EXAMPLES = Path(__file__).resolve().parents[4] / "mission" / "examples"
 WIND = {"steady_ned_m_s": [3.0, -2.0, 0.2], "dryden": {"intensity_m_s": 0.5, "length_scale_m": 100.0, "airspeed_m_s": 5.0}}
 FAULTS = [{"kind": "sensor_dropout", "sensor": "position", "start_s": 1.5, "end_s": 2.9},
           {"kind": "rotor_thrust_loss", "rotor_index": 1, "fraction": 0.1, "start_s": 3.0}]
@@ -37,10 +33,7 @@ FLIGHTS = {
 
 def _fly(monkeypatch, jit: bool, name: str) -> tuple[list, int, int]:
     monkeypatch.setenv("QUADSITL_JIT", "1" if jit else "0")
-    path, changes, seconds = FLIGHTS[name]
-    data = yaml.safe_load((EXAMPLES / path).read_text())
-    data.update(changes, duration_s=seconds)
-    flight = build_flight(scenario_from_mapping(data, EXAMPLES / path))
+    flight = example_flight(*FLIGHTS[name])
     stack = flight.es.stack
     ctrl = stack.controllers[flight.controller]
     assert isinstance(ctrl, TflController) and (ctrl._A is not None) == jit
@@ -78,15 +71,12 @@ def test_step_is_step_wrench_then_its_message(monkeypatch) -> None:
     """Two controllers on the same ticks: ``step`` on one, ``step_wrench`` then
     ``last_output`` on the other (read at every tick, or only at every third)."""
     seen: list = []
-    path, changes, seconds = FLIGHTS["paper-in-wind-dropout"]
-    data = yaml.safe_load((EXAMPLES / path).read_text())
-    data.update(changes, duration_s=seconds)
-    flight = build_flight(scenario_from_mapping(data, EXAMPLES / path))
+    flight = example_flight(*FLIGHTS["paper-in-wind-dropout"])
     ctrl = flight.es.stack.controllers[flight.controller]
     step_wrench = ctrl.step_wrench
     ctrl.step_wrench = lambda t, e, r: (seen.append((t, e, r)), step_wrench(t, e, r))[1]  # type: ignore[method-assign]
     fly(flight)
-    a, b = (build_flight(scenario_from_mapping(data, EXAMPLES / path)).es.stack.controllers["tfl"] for _ in range(2))
+    a, b = (example_flight(*FLIGHTS["paper-in-wind-dropout"]).es.stack.controllers["tfl"] for _ in range(2))
     assert isinstance(a, TflController) and isinstance(b, TflController)
     a.engage(*seen[0][:2], 0.0)
     b.engage(*seen[0][:2], 0.0)

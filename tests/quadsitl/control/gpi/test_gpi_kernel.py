@@ -16,9 +16,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import random
+import sys
+from pathlib import Path
 
 import pytest
-from plant import example_flight
 
 from firmware_sim.profile import load_vehicle_profile
 from firmware_sim.rotations import quat_from_euler
@@ -29,6 +30,9 @@ from quadsitl.control.gpi.controller import GpiController
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.runtime.flight import fly
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
+
+sys.path.insert(0, str(Path(__file__).parents[1]))
+from plant import example_flight
 
 FIGURE8 = {"kind": "figure8", "center_ned_m": [0.0, 0.0, -2.0], "half_length_m": 2.0, "width_m": 1.0,
            "omega_rad_s": 0.8, "ramp_s": 1.0, "yaw": "heading"}

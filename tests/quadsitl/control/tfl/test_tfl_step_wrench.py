@@ -11,11 +11,16 @@ when read. And ``step`` is ``step_wrench`` then ``last_output``.
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import pytest
-from plant import example_flight
 
 from quadsitl.control.tfl import TflController
 from quadsitl.runtime.flight import fly
+
+sys.path.insert(0, str(Path(__file__).parents[1]))
+from plant import example_flight
 
 WIND = {"steady_ned_m_s": [3.0, -2.0, 0.2], "dryden": {"intensity_m_s": 0.5, "length_scale_m": 100.0, "airspeed_m_s": 5.0}}
 FAULTS = [{"kind": "sensor_dropout", "sensor": "position", "start_s": 1.5, "end_s": 2.9},

@@ -3,7 +3,8 @@ kernels, and the real-time factor of path flights (TFL and the PID's path follow
 
 Run: python bench/bench_tfl.py [N] [--seconds S] [--no-flights]
 Steps the controller on a fixed set of states near each path (the paper's quartic, a circle,
-a closed waypoint spline) and prints the best-of-5 cost per step, with the compiled kernels
+a closed waypoint spline) and prints the best-of-5 cost per step (``step``, with its message;
+``step_wrench``, what the flight stack calls per tick, the message built when read), with the compiled kernels
 and with the Python ones (``QUADSITL_JIT=0``), plus the cost of the pieces (``project``, and
 the outputs with D: ``tfl.kernels.measure``) to show where the time goes. Then it flies S simulated seconds of each
 ``mission/examples/tfl-*.yaml`` path scenario and of RotorPy's circle as a path
@@ -128,6 +129,10 @@ def _bench_path(name: str, path, yaw, n: int) -> None:
         for e in ests:
             ctrl.step(e.t_us, e, ref)
 
+    def run_wrench():  # what the flight stack calls per tick: the message built only when read
+        for e in ests:
+            ctrl.step_wrench(e.t_us, e, ref)
+
     def run_proj():
         lam = None
         for e in ests:
@@ -146,7 +151,8 @@ def _bench_path(name: str, path, yaw, n: int) -> None:
         for _ in range(n):
             measure(*args)
 
-    print(f"  {name:14s}  step {_time(run_step, n):7.1f}   projection {_time(run_proj, n):6.1f}"
+    print(f"  {name:14s}  step {_time(run_step, n):7.1f}   step_wrench {_time(run_wrench, n):7.1f}"
+          f"   projection {_time(run_proj, n):6.1f}"
           f"   outputs+D {_time(run_eval, n):6.1f}")
 
 

@@ -142,7 +142,7 @@ def test_bench_gpi_quick() -> None:
 
 def test_bench_tfl_short() -> None:
     out = run_bench("bench/bench_tfl.py", "100", "--seconds", "1")
-    steps = re.findall(rf"^  (paper quartic|circle|closed spline)\s+step\s+{NUM}\s+projection\s+{NUM}\s+outputs\+D\s+{NUM}$",
+    steps = re.findall(rf"^  (paper quartic|circle|closed spline)\s+step\s+{NUM}\s+step_wrench\s+{NUM}\s+projection\s+{NUM}\s+outputs\+D\s+{NUM}$",
                        out, re.M)
     assert [s[0] for s in steps] == ["paper quartic", "circle", "closed spline"] * 2, out  # compiled, then Python
     for _, *figures in steps:

@@ -35,7 +35,7 @@ import numpy as np
 
 from firmware_sim.rotations import quat_from_euler, quat_mul, quat_to_dcm
 from mission.flat_reference import FlatReference
-from mission.paths.path_reference import MotionMode, PathReference
+from mission.paths.path_reference import MotionCommand, MotionMode, PathReference
 from mission.paths.projection import G_MARGIN, project, tube_reason
 from quadsitl.control.base import ControlOutput, ControlStatus, WrenchCommand
 from quadsitl.control.model import VehicleModel
@@ -119,6 +119,8 @@ class TflController:
         else:
             self._C, self._G, self._st = C, self._chains(), [0.0] * tk.STATE_LEN
         self._yaw_cmd: object | None = None  # the yaw command of the last ref, and its kernel form
+        self._motion_cmd: MotionCommand | None = None  # and its motion command, and (``_load_motion``)
+        self._motion_const: tuple[MotionMode, float] | None = None
         self._yaw: tuple = (0, (0.0, 0.0, 0.0, 0.0))
         self._data: tuple = ()  # the path's data for the kernels (``mission.paths.kernel``)
         self._range = (0.0, 0.0)  # and its param_range
@@ -155,6 +157,14 @@ class TflController:
         if self._A is not None:
             self._A[tk.A_YAW] = self._yaw[0]
             self._A[tk.A_YAW + 1:tk.A_YAW + 5] = self._yaw[1]
+
+    def _load_motion(self, m: MotionCommand) -> None:
+        """A new motion command: ``motion_at``'s (mode, value) where it does not depend on the
+        time (POINT; one speed or acceleration, a profile without breaks), else None."""
+        prof = m.speed if m.mode is _SPEED else m.accel
+        self._motion_cmd = m
+        self._motion_const = ((m.mode, m.target_s_m) if m.mode is _POINT else
+                              (m.mode, prof.values[0]) if not prof.breaks_s else None)
 
     def _run(self, path, lam0: float, g0: float, dist0: float, out0: bool, warm: bool, est: StateEstimate,
              first: int, value: float, new_mode: bool, dt: float) -> tuple:
@@ -331,7 +341,9 @@ class TflController:
             # of this step decides
             if ref.yaw is not self._yaw_cmd:
                 self._load_yaw(ref.yaw)
-            mode, value = ref.motion_at(t_us * 1e-6)
+            if ref.motion is not self._motion_cmd:
+                self._load_motion(ref.motion)
+            mode, value = self._motion_const or ref.motion_at(t_us * 1e-6)
             first = 1 if mode is _SPEED else 0 if mode is _POINT else 2
             r = self._run(path, self._lam, 0.0, 0.0, False, True, est, first, float(value), mode is not self._mode, dt)
             if r[0] != tk.BAIL:
@@ -375,7 +387,9 @@ class TflController:
         self._lam = lam
         if not self._dhat_seeded:
             self._seed_observer(est, R)
-        mode, value = ref.motion_at(t_us * 1e-6)
+        if ref.motion is not self._motion_cmd:
+            self._load_motion(ref.motion)
+        mode, value = self._motion_const or ref.motion_at(t_us * 1e-6)
         first = _FIRST[mode]  # η₁ chain: POINT from η₁₁, SPEED from η₁₂, ACCEL from η₁₃
         new_mode = mode is not self._mode  # (re)start the prefilter where the vehicle is: bumpless
         self._mode = mode

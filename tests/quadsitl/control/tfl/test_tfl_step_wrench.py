@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from mission.paths import Circle, MotionCommand, MotionMode, PathReference, PiecewiseProfile
 from quadsitl.control.tfl import TflController
 from quadsitl.runtime.flight import fly
 
@@ -91,3 +92,23 @@ def test_step_is_step_wrench_then_its_message(monkeypatch) -> None:
         assert w == (out.wrench.thrust_n, *out.wrench.torque_frd_n_m)
         if i % 3 == 0:
             assert b.last_output() == out, f"tick {i}"
+
+
+def test_the_remembered_motion_is_motion_at() -> None:
+    """``_load_motion`` keeps (mode, value) only where ``motion_at`` does not depend on the
+    time; else the step asks ``motion_at``: the same (mode, value) at every time."""
+    ctrl = example_flight(*FLIGHTS["circle"]).es.stack.controllers["tfl"]
+    assert isinstance(ctrl, TflController)
+    commands = [MotionCommand(mode=MotionMode.POINT, target_s_m=3.0),
+                MotionCommand(mode=MotionMode.SPEED, speed=PiecewiseProfile(values=(1.5,))),
+                MotionCommand(mode=MotionMode.SPEED, speed=PiecewiseProfile(breaks_s=(1.0,), values=(1.0, -0.5))),
+                MotionCommand(mode=MotionMode.ACCEL, accel=PiecewiseProfile(values=(0.2,))),
+                MotionCommand(mode=MotionMode.ACCEL, accel=PiecewiseProfile(breaks_s=(0.5, 2.0), values=(0.1, 0.0, -0.1)))]
+    path = Circle(center_ned_m=(0.0, 0.0, -2.0), radius_m=5.0)
+    for m in commands:
+        ref = PathReference(path=path, motion=m, start_t_s=0.3)
+        ctrl._load_motion(m)
+        breaks = (m.speed if m.mode is MotionMode.SPEED else m.accel).breaks_s
+        assert (ctrl._motion_const is None) == (m.mode is not MotionMode.POINT and bool(breaks))
+        for t_s in (0.0, 0.4, 0.9, 1.31, 1.5, 2.5, 10.0):
+            assert (ctrl._motion_const or ref.motion_at(t_s)) == ref.motion_at(t_s)

@@ -125,7 +125,7 @@ class TflController:
         self._data: tuple = ()  # the path's data for the kernels (``mission.paths.kernel``)
         self._range = (0.0, 0.0)  # and its param_range
         # the last step's message (``last_output``), or None: built from the kernel's result
-        # ``_r`` and ``_pending`` (mode, value, λ, distance, why out of the tube) when read
+        # ``_r`` and ``_pending`` (mode, value, why out of the tube) when read
         self._last: ControlOutput | None = _NOT_STEPPED
         self._r: tuple = ()
         self._pending: tuple = ()

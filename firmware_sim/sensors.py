@@ -39,7 +39,6 @@ profile by ``k`` from the next sample on (the σ a fix claims scales with it).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import deque
 from collections.abc import Sequence
@@ -66,6 +65,7 @@ from firmware_sim.bus import (
 )
 from firmware_sim.noise import NormalStream, UniformStream
 from firmware_sim.profile import BaroConfig, ImuConfig, MagConfig, PositionFixConfig, SensorsConfig
+from qsconfig.positional import positional_builder
 
 # Order of the per-source generators spawned from the run's seed; fixed, so adding a sensor
 # or a gust never changes the noise another source sees.
@@ -75,48 +75,13 @@ _END = 1 << 62
 _IMU, _POSITION, _BARO, _MAG = SensorId.IMU, SensorId.POSITION, SensorId.BARO, SensorId.MAG
 
 
-# The per-sample messages, built through their slots: the frozen dataclass's ``__init__`` sets
-# each field by name through ``object.__setattr__``, which costs more than the sensor's
-# arithmetic. Same objects as ``cls(**fields)`` (a test compares whole flights); only for these
-# four messages (frozen, slotted, no ``__post_init__``): ``_newN(cls, its setters, *N fields in
-# field order)``.
-_new = object.__new__
-
-
-def _slot_setters(cls) -> tuple:
-    return tuple(getattr(cls, f.name).__set__ for f in dataclasses.fields(cls))
-
-
-_SET_IMU, _SET_FIX, _SET_BARO, _SET_MAG = (_slot_setters(c) for c in (ImuSample, PositionFixSample, BaroSample,
-                                                                        MagSample))
-
-
-def _new3(cls, put, a, b, c):
-    s = _new(cls)
-    put[0](s, a)
-    put[1](s, b)
-    put[2](s, c)
-    return s
-
-
-def _new4(cls, put, a, b, c, d):
-    s = _new(cls)
-    put[0](s, a)
-    put[1](s, b)
-    put[2](s, c)
-    put[3](s, d)
-    return s
-
-
-def _new6(cls, put, a, b, c, d, e, f):
-    s = _new(cls)
-    put[0](s, a)
-    put[1](s, b)
-    put[2](s, c)
-    put[3](s, d)
-    put[4](s, e)
-    put[5](s, f)
-    return s
+# The per-sample messages, built positionally through their slots (qsconfig.positional):
+# the frozen dataclass's ``__init__`` costs more than the sensor's arithmetic. Same objects as
+# ``cls(**fields)`` (a test compares whole flights).
+_imu_sample = positional_builder(ImuSample)
+_fix_sample = positional_builder(PositionFixSample)
+_baro_sample_of = positional_builder(BaroSample)
+_mag_sample = positional_builder(MagSample)
 
 
 def _grid_period_us(sid: SensorId, rate_hz: float, physics_period_us: int) -> int:
@@ -426,7 +391,7 @@ class SensorBus:
         ba[0] += ka * ra0
         ba[1] += ka * ra1
         ba[2] += ka * ra2
-        return _new4(ImuSample, _SET_IMU, t_us, accel, gyro, n)
+        return _imu_sample(t_us, accel, gyro, n)
 
     def _fix(self, t_us: int, s) -> PositionFixSample:
         c = self.fix_cfg
@@ -439,7 +404,7 @@ class SensorBus:
             m1, m2, m3 = self._n_fix.next3()
             sw = k * c.vel_noise_std_m_s
             vel = (s[3] + sw * m1, s[4] + sw * m2, s[5] + sw * m3)
-        return _new6(PositionFixSample, _SET_FIX, t_us, c.kind, pos, vel, sh, k * c.vel_noise_std_m_s)
+        return _fix_sample(t_us, c.kind, pos, vel, sh, k * c.vel_noise_std_m_s)
 
     def _baro(self, t_us: int, s) -> BaroSample:
         c = self.baro_cfg
@@ -462,13 +427,13 @@ class SensorBus:
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (yy + zz))
         heading = yaw + self._nk * c.heading_noise_std_rad * self._n_mag.next()
         heading = (heading + math.pi) % (2.0 * math.pi) - math.pi
-        return _new3(MagSample, _SET_MAG, t_us, heading, (fx + sf * n1, fy + sf * n2, fz + sf * n3))
+        return _mag_sample(t_us, heading, (fx + sf * n1, fy + sf * n2, fz + sf * n3))
 
 
 def _baro_sample(t_us: int, alt_m: float, c: BaroConfig) -> BaroSample:
     base = 1.0 - 2.25577e-5 * alt_m
     p = c.home_pressure_pa * (base ** 5.25588 if base > 0.0 else 0.0)
-    return _new4(BaroSample, _SET_BARO, t_us, p, alt_m, c.temperature_c - 0.0065 * alt_m)
+    return _baro_sample_of(t_us, p, alt_m, c.temperature_c - 0.0065 * alt_m)
 
 
 def _restamp(sample: SensorSample, t_us: int) -> SensorSample:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from mission.flat_reference import FlatReference, Trajectory, Vec3
+from mission.flat_reference import FlatReference, Trajectory, Vec3, flat_reference
 from mission.primitives import ramp_phase, smoothstep9
 
 _HEADING_MIN_SPEED_M_S = 1e-3
@@ -54,10 +54,7 @@ def _with_yaw(pos: Vec3, vel: Vec3, acc: Vec3, jerk: Vec3, snap: Vec3, yaw: floa
         psi, dpsi, ddpsi = heading_from_motion(vel, acc, jerk, fallback)
     else:
         psi, dpsi, ddpsi = yaw, 0.0, 0.0
-    return FlatReference(
-        pos_ned_m=pos, vel_ned_m_s=vel, acc_ned_m_s2=acc, jerk_ned_m_s3=jerk, snap_ned_m_s4=snap,
-        yaw_rad=psi, yaw_rate_rad_s=dpsi, yaw_acc_rad_s2=ddpsi,
-    )
+    return flat_reference(pos, vel, acc, jerk, snap, psi, dpsi, ddpsi)
 
 
 # ---------------------------------------------------------------------------------------
@@ -139,11 +136,8 @@ class Helix:
 
     def sample(self, t_s: float) -> FlatReference:
         f = Kernels.helix(float(t_s), *self._args)
-        return FlatReference(
-            pos_ned_m=(f[0], f[1], f[2]), vel_ned_m_s=(f[3], f[4], f[5]),
-            acc_ned_m_s2=(f[6], f[7], f[8]), jerk_ned_m_s3=(f[9], f[10], f[11]),
-            snap_ned_m_s4=(f[12], f[13], f[14]), yaw_rad=f[15], yaw_rate_rad_s=f[16],
-            yaw_acc_rad_s2=f[17])
+        return flat_reference((f[0], f[1], f[2]), (f[3], f[4], f[5]), (f[6], f[7], f[8]),
+                              (f[9], f[10], f[11]), (f[12], f[13], f[14]), f[15], f[16], f[17])
 
 
 def helix_flat(t_s: float, cx: float, cy: float, cz: float, r: float, omega: float,
@@ -288,10 +282,7 @@ class Waypoints:
             y0 = self.yaws_rad[k]
             dy = (self.yaws_rad[k + 1] - y0 + math.pi) % (2 * math.pi) - math.pi
             psi, dpsi, ddpsi = y0 + dy * s, dy * sc[0], dy * sc[1]
-        return FlatReference(
-            pos_ned_m=pos, vel_ned_m_s=der[0], acc_ned_m_s2=der[1], jerk_ned_m_s3=der[2],  # type: ignore[arg-type]
-            snap_ned_m_s4=der[3], yaw_rad=psi, yaw_rate_rad_s=dpsi, yaw_acc_rad_s2=ddpsi,  # type: ignore[arg-type]
-        )
+        return flat_reference(pos, der[0], der[1], der[2], der[3], psi, dpsi, ddpsi)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -15,6 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+from qsconfig.positional import positional_builder
+
 Vec3 = tuple[float, float, float]
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
@@ -32,6 +34,10 @@ class FlatReference:
     yaw_rate_rad_s: float = 0.0
     yaw_acc_rad_s2: float = 0.0
 
+
+# FlatReference(pos, vel, acc, jerk, snap, ψ, ψ̇, ψ̈) positionally, for the samplers that run
+# every control tick (the same object as the keyword form, at half its cost)
+flat_reference = positional_builder(FlatReference)
 
 class Trajectory(Protocol):
     """A time-parameterised reference; ``t_s`` is seconds since the trajectory started."""

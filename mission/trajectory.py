@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mission.flat_reference import FlatReference, Trajectory, Vec3
+from mission.flat_reference import FlatReference, Trajectory, Vec3, flat_reference
 from mission.primitives import SMOOTHSTEP9, SMOOTHSTEP9_PEAK_ACC, SMOOTHSTEP9_PEAK_RATE, wrap_pi
 
 DEGREE = 9
@@ -251,11 +251,8 @@ class SplineTrajectory:
         compiled = SplineKernels.sample
         if compiled is not None:  # the same Horner sums, compiled (quadsitl sets it up)
             f = compiled(float(t), self.x.packed, self.y.packed, self.z.packed, self.yaw.packed)
-            return FlatReference(
-                pos_ned_m=(f[0], f[5], f[10]), vel_ned_m_s=(f[1], f[6], f[11]),
-                acc_ned_m_s2=(f[2], f[7], f[12]), jerk_ned_m_s3=(f[3], f[8], f[13]),
-                snap_ned_m_s4=(f[4], f[9], f[14]), yaw_rad=f[15], yaw_rate_rad_s=f[16],
-                yaw_acc_rad_s2=f[17])
+            return flat_reference((f[0], f[5], f[10]), (f[1], f[6], f[11]), (f[2], f[7], f[12]),
+                                  (f[3], f[8], f[13]), (f[4], f[9], f[14]), f[15], f[16], f[17])
         x, y, z, w = self.x.eval(t), self.y.eval(t), self.z.eval(t), self.yaw.eval(t)
         return FlatReference(
             pos_ned_m=(x[0], y[0], z[0]),
@@ -442,16 +439,9 @@ class TimeScaled:
         r = self.base.sample(t_s / self.scale)
         k1 = 1.0 / self.scale
         k2, k3, k4 = k1 * k1, k1 * k1 * k1, k1 * k1 * k1 * k1
-        return FlatReference(
-            pos_ned_m=r.pos_ned_m,
-            vel_ned_m_s=_scaled(r.vel_ned_m_s, k1),
-            acc_ned_m_s2=_scaled(r.acc_ned_m_s2, k2),
-            jerk_ned_m_s3=_scaled(r.jerk_ned_m_s3, k3),
-            snap_ned_m_s4=_scaled(r.snap_ned_m_s4, k4),
-            yaw_rad=r.yaw_rad,
-            yaw_rate_rad_s=r.yaw_rate_rad_s * k1,
-            yaw_acc_rad_s2=r.yaw_acc_rad_s2 * k2,
-        )
+        return flat_reference(r.pos_ned_m, _scaled(r.vel_ned_m_s, k1), _scaled(r.acc_ned_m_s2, k2),
+                              _scaled(r.jerk_ned_m_s3, k3), _scaled(r.snap_ned_m_s4, k4), r.yaw_rad,
+                              r.yaw_rate_rad_s * k1, r.yaw_acc_rad_s2 * k2)
 
 
 def _scaled(v: Vec3, k: float) -> Vec3:

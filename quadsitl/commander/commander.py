@@ -40,7 +40,7 @@ from quadsitl.commander.offboard import OffboardFilter, OffboardTarget
 from quadsitl.commander.plan_handoff import PlanHandoff, estimated_pose, ground_start, plan_request
 from quadsitl.commander.sequencer import Goto, Land, Progress, Sequencer, StartPlan, Step, Stop, Then, climb_steps, land_steps, rtl_steps
 from quadsitl.commander.state import OK, Event, LandedState, MissionState, Mode, Need, Reply, Result, Severity, StatusText, check_transition
-from quadsitl.control.base import Setpoint
+from quadsitl.control.base import Setpoint, setpoint_of
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, controller_for
 from quadsitl.estimation.estimate import StateEstimate
@@ -92,7 +92,7 @@ class Commander:
         """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
         if self.runner.flying:
             ctrl, ref = self.runner.setpoint(t_us)
-            return Setpoint(controller=ctrl, ref=ref, armed=self.armed and self.flying)
+            return setpoint_of(ctrl, ref, self.armed and self.flying)
         if self.mode is Mode.OFFBOARD and self._offboard is not None:
             ref = self._offboard.step(t_us)
         else:

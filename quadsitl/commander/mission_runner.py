@@ -40,7 +40,7 @@ import enum
 import math
 from collections.abc import Sequence
 
-from mission.flat_reference import FlatReference, Vec3
+from mission.flat_reference import FlatReference, Vec3, flat_reference
 from mission.mavlink_items import MissionItem
 from mission.paths import project
 from quadsitl.commander.state import Event, ItemReached, MissionState, Severity, StatusText
@@ -66,16 +66,11 @@ def time_scaled(ref: FlatReference, r: float, r_dot: float) -> FlatReference:
     """The reference of a trajectory flown at rate dτ/dt = r (chain rule; r̈ neglected)."""
     v, a, j, s = ref.vel_ned_m_s, ref.acc_ned_m_s2, ref.jerk_ned_m_s3, ref.snap_ned_m_s4
     r2 = r * r
-    return FlatReference(
-        pos_ned_m=ref.pos_ned_m,
-        vel_ned_m_s=(v[0] * r, v[1] * r, v[2] * r),
-        acc_ned_m_s2=(a[0] * r2 + v[0] * r_dot, a[1] * r2 + v[1] * r_dot, a[2] * r2 + v[2] * r_dot),
-        jerk_ned_m_s3=(j[0] * r2 * r, j[1] * r2 * r, j[2] * r2 * r),
-        snap_ned_m_s4=(s[0] * r2 * r2, s[1] * r2 * r2, s[2] * r2 * r2),
-        yaw_rad=ref.yaw_rad,
-        yaw_rate_rad_s=ref.yaw_rate_rad_s * r,
-        yaw_acc_rad_s2=ref.yaw_acc_rad_s2 * r2 + ref.yaw_rate_rad_s * r_dot,
-    )
+    return flat_reference(
+        ref.pos_ned_m, (v[0] * r, v[1] * r, v[2] * r),
+        (a[0] * r2 + v[0] * r_dot, a[1] * r2 + v[1] * r_dot, a[2] * r2 + v[2] * r_dot),
+        (j[0] * r2 * r, j[1] * r2 * r, j[2] * r2 * r), (s[0] * r2 * r2, s[1] * r2 * r2, s[2] * r2 * r2),
+        ref.yaw_rad, ref.yaw_rate_rad_s * r, ref.yaw_acc_rad_s2 * r2 + ref.yaw_rate_rad_s * r_dot)
 
 
 class MissionRunner:

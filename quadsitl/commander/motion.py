@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mission.flat_reference import FlatReference, Vec3
+from mission.flat_reference import FlatReference, Vec3, flat_reference
 from mission.primitives import (
     SMOOTHSTEP9_DERIVS as _SD,
     SMOOTHSTEP9_INTEGRAL_POLY as _S_INT,
@@ -96,16 +96,9 @@ class Move:
         p0 = self.p0
         k = self._k
         der = [(d[0] * s[i] * k[i], d[1] * s[i] * k[i], d[2] * s[i] * k[i]) for i in range(5)]
-        return FlatReference(
-            pos_ned_m=(p0[0] + der[0][0], p0[1] + der[0][1], p0[2] + der[0][2]),
-            vel_ned_m_s=der[1],
-            acc_ned_m_s2=der[2],
-            jerk_ned_m_s3=der[3],
-            snap_ned_m_s4=der[4],
-            yaw_rad=wrap_pi(self.yaw0 + self.dyaw * s[0]),
-            yaw_rate_rad_s=self.dyaw * s[1] * k[1],
-            yaw_acc_rad_s2=self.dyaw * s[2] * k[2],
-        )
+        return flat_reference((p0[0] + der[0][0], p0[1] + der[0][1], p0[2] + der[0][2]),
+                              der[1], der[2], der[3], der[4], wrap_pi(self.yaw0 + self.dyaw * s[0]),
+                              self.dyaw * s[1] * k[1], self.dyaw * s[2] * k[2])
 
 
 class Descend:
@@ -134,14 +127,8 @@ class Descend:
             dz = v * T * 0.5 + v * (t - T)
             vz, az, jz, sz = v, 0.0, 0.0, 0.0
         x, y, z = self.p0
-        return FlatReference(
-            pos_ned_m=(x, y, z + dz),
-            vel_ned_m_s=(0.0, 0.0, vz),
-            acc_ned_m_s2=(0.0, 0.0, az),
-            jerk_ned_m_s3=(0.0, 0.0, jz),
-            snap_ned_m_s4=(0.0, 0.0, sz),
-            yaw_rad=self.end_yaw_rad,
-        )
+        return flat_reference((x, y, z + dz), (0.0, 0.0, vz), (0.0, 0.0, az), (0.0, 0.0, jz),
+                              (0.0, 0.0, sz), self.end_yaw_rad, 0.0, 0.0)
 
 
 class Brake:
@@ -169,8 +156,5 @@ class Brake:
             g = (T * 0.5, 0.0, 0.0, 0.0, 0.0)
         p0, v0 = self.p0, self.v0
         d = [(v0[0] * k, v0[1] * k, v0[2] * k) for k in g]
-        return FlatReference(
-            pos_ned_m=(p0[0] + d[0][0], p0[1] + d[0][1], p0[2] + d[0][2]),
-            vel_ned_m_s=d[1], acc_ned_m_s2=d[2], jerk_ned_m_s3=d[3], snap_ned_m_s4=d[4],
-            yaw_rad=self.end_yaw_rad,
-        )
+        return flat_reference((p0[0] + d[0][0], p0[1] + d[0][1], p0[2] + d[0][2]),
+                              d[1], d[2], d[3], d[4], self.end_yaw_rad, 0.0, 0.0)

@@ -14,6 +14,7 @@ from typing import Protocol
 
 from firmware_sim.rotations import Vec3
 from mission.flat_reference import FlatReference
+from qsconfig.positional import positional_builder
 from quadsitl.estimation.estimate import StateEstimate
 
 
@@ -64,6 +65,10 @@ class Setpoint:
     controller: str  # "pid" | "gpi" | "tfl"
     ref: object  # FlatReference (pid, gpi) or mission.paths.PathReference (tfl)
     armed: bool = True  # False → rotors commanded to zero
+
+
+# Setpoint(controller, ref, armed) positionally: the sources build one per control tick
+setpoint_of = positional_builder(Setpoint)
 
 
 class SetpointSource(Protocol):

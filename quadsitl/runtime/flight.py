@@ -15,7 +15,7 @@ from typing import Any
 from firmware_sim.bus import GroundEventKind
 from firmware_sim.simulator import Simulator
 from mission.flat_reference import FlatReference, Trajectory
-from quadsitl.control.base import Controller, Setpoint
+from quadsitl.control.base import Controller, Setpoint, setpoint_of
 from quadsitl.control.model import VehicleModel
 from quadsitl.control.registry import RefKind, make_controller, resolve_controller
 from quadsitl.estimation.estimate import StateEstimate
@@ -43,7 +43,7 @@ class TrajectorySource:
         last = self._last
         if last is not None and last.ref is ref:  # a constant reference: reuse the setpoint
             return last
-        self._last = last = Setpoint(controller=self.controller, ref=ref)
+        self._last = last = setpoint_of(self.controller, ref, True)
         return last
 
 

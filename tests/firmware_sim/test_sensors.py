@@ -260,8 +260,8 @@ def test_rate_that_misses_the_physics_grid_is_refused() -> None:
 
 def test_samples_built_through_the_slots_equal_the_dataclass_constructor(monkeypatch) -> None:
     # Given a flight of every sensor (GPS with velocity), once with the sample builders the
-    # bus uses (``_new3`` … ``_new6``: through the slots) and once through the dataclasses' own
-    # constructors, from the same seed, the vehicle climbing and turning
+    # bus uses (``qsconfig.positional`` builders: through the slots) and once through the
+    # dataclasses' own constructors, from the same seed, the vehicle climbing and turning
     from firmware_sim import bus, sensors
 
     def flown() -> list:
@@ -281,11 +281,13 @@ def test_samples_built_through_the_slots_equal_the_dataclass_constructor(monkeyp
         return out
 
     fast = flown()
-    def through_init(cls, _setters, *values):
-        return cls(**dict(zip((f.name for f in dataclasses.fields(cls)), values)))
 
-    for name in ("_new3", "_new4", "_new6"):
-        monkeypatch.setattr(sensors, name, through_init)
+    def through_init(cls):
+        return lambda *values: cls(**dict(zip((f.name for f in dataclasses.fields(cls)), values)))
+
+    for name, cls in (("_imu_sample", bus.ImuSample), ("_fix_sample", bus.PositionFixSample),
+                      ("_baro_sample_of", bus.BaroSample), ("_mag_sample", bus.MagSample)):
+        monkeypatch.setattr(sensors, name, through_init(cls))
     slow = flown()
     # Then both flights delivered the same samples, of the same types, field for field
     assert len(fast) > 1000 and {type(s) for s in fast} == {bus.ImuSample, bus.PositionFixSample,

@@ -20,6 +20,7 @@ import dataclasses
 import time
 from pathlib import Path
 
+from quadsitl.runtime.embedded import EmbeddedSim
 from quadsitl.runtime.flight import build_flight, fly
 from quadsitl.scenario import load_scenario
 
@@ -63,6 +64,8 @@ def breakdown(path: Path, seconds: float, controller: str | None, clock=time.per
     name = "step_wrench" if hasattr(ctrl, "step_wrench") else "step"  # what the stack calls per tick
     setattr(ctrl, name, _timed(getattr(ctrl, name), acc, f"controller step ({flight.controller})", clock))
     stack.allocator = _TimedAllocator(stack.allocator, acc, clock)
+    # the tick's tasks bind their callees once, when built: build them again over the timed ones
+    flight.es = EmbeddedSim(sim, stack, es.source, es.rates)
     t0 = clock()
     m = fly(flight)
     wall = clock() - t0

@@ -41,7 +41,8 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -242,6 +243,20 @@ class SensorBus:
         """Whether ``sid`` is unhealthy at ``t_us`` (as ``status`` says; cheap when it never was)."""
         ch = self.channels[sid]
         return ch.flagged and ch.unhealthy(t_us)
+
+    def healthy_poller(self, sid: SensorId) -> Callable[[int, Sequence[float], Any], SensorSample | None]:
+        """``poll(sid, …)`` of one sensor that withholds a sample while ``unhealthy(sid, t_us)``
+        (what the stack's driver rejects), bound once: the runtime's per-sample task."""
+        ch = self.channels[sid]
+        poll = self.poll
+
+        def poll_healthy(t_us: int, state: Sequence[float], sim: Any) -> SensorSample | None:
+            sample = poll(sid, t_us, state, sim)
+            if sample is not None and ch.flagged and ch.unhealthy(t_us):
+                return None
+            return sample
+
+        return poll_healthy
 
     def clear_faults(self, sensor: SensorId, t_us: int) -> None:
         """End every fault of ``sensor`` at ``t_us`` (failure injection's ``ok``)."""

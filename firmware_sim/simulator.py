@@ -32,7 +32,7 @@ the simulator's current ``t_us`` on, between two physics steps.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -193,6 +193,12 @@ class Simulator:
     def poll(self, sensor: SensorId, t_us: int) -> SensorSample | None:
         """Measure ``sensor`` if it is due at ``t_us``; deliver what its latency releases."""
         return self.sensors.poll(sensor, t_us, self._state, self)
+
+    def healthy_poller(self, sensor: SensorId) -> Callable[[int], SensorSample | None]:
+        """``poll(sensor, t_us)``, returning None for a sample taken while the sensor is
+        unhealthy (``sensor_unhealthy``): the runtime's per-sample task, bound once."""
+        poll = self.sensors.healthy_poller(sensor)
+        return lambda t_us: poll(t_us, self._state, self)
 
     def step_physics(self, t_us: int, cmd: ActuatorCommand) -> None:
         """Advance the truth from ``t_us`` to ``t_us + physics_period_us`` under ``cmd``."""

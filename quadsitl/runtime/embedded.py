@@ -21,12 +21,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from firmware_sim.bus import GroundEvent, SensorId, SensorStatus, TrueState
+from firmware_sim.bus import BaroSample, GroundEvent, ImuSample, MagSample, PositionFixSample, SensorId, SensorStatus, TrueState
 from firmware_sim.simulator import Simulator
 from quadsitl.control.base import ControlOutput, Setpoint, SetpointSource
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.runtime.scheduler import Scheduler, period_us_from_hz
 from quadsitl.runtime.stack import FlightStack
+
+_SAMPLE_KIND = {SensorId.IMU: ImuSample, SensorId.POSITION: PositionFixSample, SensorId.BARO: BaroSample,
+                SensorId.MAG: MagSample}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -81,13 +84,14 @@ class EmbeddedSim:
         pass
 
     def _make_poll(self, sensor: SensorId) -> Callable[[int], None]:
-        poll = self.sim.poll
-        on_sample = self.stack.on_sample
-        unhealthy = self.sim.sensor_unhealthy
+        # bound once per sensor: its poll with the health check, and the estimator's entry
+        # for its one kind of sample (``FlightStack.on_sample`` without the dispatch)
+        poll = self.sim.healthy_poller(sensor)
+        on_sample = self.stack.sample_handler(_SAMPLE_KIND[sensor])
 
         def task(t_us: int) -> None:
-            sample = poll(sensor, t_us)
-            if sample is not None and not unhealthy(sensor):
+            sample = poll(t_us)
+            if sample is not None:
                 on_sample(sample)
 
         return task

@@ -15,7 +15,7 @@ rates), once per step. Likewise the rotor thrusts go to the plant as a tuple
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from firmware_sim.bus import ActuatorCommand, BaroSample, ImuSample, MagSample, PositionFixSample, SensorSample
 from quadsitl.control.allocation import Allocator
@@ -66,6 +66,14 @@ class FlightStack:
             est.on_baro(sample)
         elif type(sample) is MagSample:
             est.on_mag(sample)
+
+    def sample_handler(self, kind: type) -> Callable[[SensorSample], None]:
+        """The estimator's entry for samples of type ``kind`` (what ``on_sample`` dispatches
+        to), for a task that only ever delivers that one kind."""
+        est = self.estimator
+        handlers = {ImuSample: est.on_imu, PositionFixSample: est.on_position, BaroSample: est.on_baro,
+                    MagSample: est.on_mag}
+        return handlers[kind]  # type: ignore[return-value]
 
     def update_estimate(self, t_us: int) -> StateEstimate:
         self.estimate = self.estimator.estimate(t_us)

@@ -66,6 +66,7 @@ def test_rates_of_controller_and_sensors_over_one_second() -> None:
             return attr
 
     es.stack.estimator = Counting()
+    es = EmbeddedSim(es.sim, es.stack, es.source, es.rates)  # its tasks bind the estimator when built
     es.run_until(1_000_000)
     assert len(ctrl.steps) == 500 and ctrl.steps[:3] == [0, 2000, 4000]
     imu_period = es.sim.sensor_period_us(SensorId.IMU)

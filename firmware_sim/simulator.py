@@ -58,6 +58,10 @@ from firmware_sim.rigid_body import make_physics, make_state
 from firmware_sim.rotations import Quat, Vec3, quat_from_euler, quat_normalize
 from firmware_sim.rotors import RotorBank
 from firmware_sim.sensors import SEED_SLOTS, SensorBus
+from qsconfig.positional import positional_builder
+
+# TrueState positionally (qsconfig.positional): the metrics and telemetry read it at 50-100 Hz
+_true_state = positional_builder(TrueState)
 
 
 class Simulator:
@@ -175,12 +179,9 @@ class Simulator:
         tr = self._truth
         if tr is None:
             s = self._state
-            tr = TrueState(
-                t_us=self._t_us, pos_ned_m=(s[0], s[1], s[2]), vel_ned_m_s=(s[3], s[4], s[5]),
-                q_ned_frd=(s[6], s[7], s[8], s[9]), rate_frd_rad_s=(s[10], s[11], s[12]),
-                specific_force_frd_m_s2=self.specific_force_frd(),
-                rotor_thrust_n=self._rotors.delivered_thrust_n(), wind_ned_m_s=self._wind_now,
-                on_ground=self._on_ground)
+            tr = _true_state(self._t_us, (s[0], s[1], s[2]), (s[3], s[4], s[5]), (s[6], s[7], s[8], s[9]),
+                             (s[10], s[11], s[12]), self.specific_force_frd(),
+                             self._rotors.delivered_thrust_n(), self._wind_now, self._on_ground)
             self._truth = tr
         return tr
 

@@ -51,3 +51,16 @@ def test_refuses_classes_it_would_build_wrongly() -> None:
     for cls in (Checked, Mutable, Unslotted):
         with pytest.raises(TypeError, match=cls.__name__):
             positional_builder(cls)
+
+
+def test_the_simulators_truth_equals_the_keyword_form() -> None:
+    from firmware_sim.bus import TrueState
+    from firmware_sim.profile import load_vehicle_profile
+    from firmware_sim.simulator import Simulator
+
+    sim = Simulator(load_vehicle_profile("iris"), seed=3, initial_pos_ned_m=(0.0, 0.0, -2.0))
+    for _ in range(50):
+        sim.step_thrusts(sim.t_us, (2.0, 2.1, 1.9, 2.0))
+    tr = sim.truth
+    fields = {f.name: getattr(tr, f.name) for f in dataclasses.fields(TrueState)}
+    assert type(tr) is TrueState and tr == TrueState(**fields) and not tr.on_ground

@@ -61,6 +61,10 @@ def test_the_simulators_truth_equals_the_keyword_form() -> None:
     sim = Simulator(load_vehicle_profile("iris"), seed=3, initial_pos_ned_m=(0.0, 0.0, -2.0))
     for _ in range(50):
         sim.step_thrusts(sim.t_us, (2.0, 2.1, 1.9, 2.0))
-    tr = sim.truth
-    fields = {f.name: getattr(tr, f.name) for f in dataclasses.fields(TrueState)}
-    assert type(tr) is TrueState and tr == TrueState(**fields) and not tr.on_ground
+    tr, s = sim.truth, sim.state
+    # each field is what it names (a builder taking them out of order would swap them)
+    assert type(tr) is TrueState and tr == TrueState(
+        t_us=sim.t_us, pos_ned_m=s[0:3], vel_ned_m_s=s[3:6], q_ned_frd=s[6:10], rate_frd_rad_s=s[10:13],
+        specific_force_frd_m_s2=sim.specific_force_frd(), rotor_thrust_n=tr.rotor_thrust_n,
+        wind_ned_m_s=(0.0, 0.0, 0.0), on_ground=False)
+    assert len(tr.rotor_thrust_n) == 4 and all(1.5 < t < 2.5 for t in tr.rotor_thrust_n)

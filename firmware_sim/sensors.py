@@ -279,7 +279,9 @@ class SensorBus:
     # ------------------------------------------------------------------ status
 
     def status(self, t_us: int) -> SensorStatus:
-        bad = frozenset(s for s, ch in self.channels.items() if ch.unhealthy(t_us))
+        # (only a flagged channel has the windows that make it unhealthy: the others are skipped;
+        # read at 50 Hz by the commander, each set of unhealthy sensors built once)
+        bad = frozenset(s for s, ch in self.channels.items() if ch.flagged and ch.unhealthy(t_us))
         st = self._status_cache.get(bad)
         if st is None:
             st = SensorStatus(present=self._present, healthy=self._present - bad)

@@ -37,14 +37,24 @@ class TrajectorySource:
         self.controller = controller
         self.trajectory = trajectory
         self._last: Setpoint | None = None
+        self._last_t_us = -1  # when ``_last`` was sampled
 
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
         ref = self.trajectory.sample(t_us * 1e-6)
+        self._last_t_us = t_us
         last = self._last
         if last is not None and last.ref is ref:  # a constant reference: reuse the setpoint
             return last
         self._last = last = setpoint_of(self.controller, ref, True)
         return last
+
+    def reference_at(self, t_us: int) -> FlatReference:
+        """The trajectory at ``t_us``: the control tick's own sample when it was taken at
+        ``t_us`` (the metrics observer runs after control in the same tick), else sampled."""
+        last = self._last
+        if last is not None and self._last_t_us == t_us:
+            return last.ref  # type: ignore[return-value]
+        return self.trajectory.sample(t_us * 1e-6)
 
 
 class PathSource:
@@ -173,6 +183,10 @@ def fly(
     pos_acc = PositionErrorAccumulator(sc.metrics_after_s)
     path_acc = _path_metrics(flight)
     traj = flight.trajectory
+    src = es.source
+    reference_at: Callable[[int], FlatReference] = (
+        src.reference_at if isinstance(src, TrajectorySource) and src.trajectory is traj
+        else lambda t_us: traj.sample(t_us * 1e-6))  # type: ignore[union-attr]
     state = {"impact": 0.0}
 
     def observe(e: EmbeddedSim) -> None:
@@ -182,7 +196,7 @@ def fly(
             if ev.kind is GroundEventKind.HARD_IMPACT or ev.kind is GroundEventKind.TOUCHDOWN:
                 state["impact"] = max(state["impact"], ev.impact_speed_m_s)
         if traj is not None:
-            ref: FlatReference = traj.sample(t_s)
+            ref: FlatReference = reference_at(e.t_us)
             pos_acc.add(t_s, truth.pos_ned_m, ref.pos_ned_m)
         if path_acc is not None:
             path_acc.add(t_s, truth, flight.path_ref)

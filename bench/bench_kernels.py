@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
+from quadsitl.runtime.embedded import EmbeddedSim
 from quadsitl.runtime.flight import build_flight, fly
 from quadsitl.scenario import load_scenario
 
@@ -51,6 +52,9 @@ def _record(path: Path, seconds: float):
     for kind in KINDS.values():
         fn = getattr(est, kind)
         setattr(est, kind, lambda s, fn=fn: (samples.append(s), fn(s))[1])
+    # the tick's sensor tasks bind the estimator's entries when built: build them over these
+    es = flight.es
+    flight.es = EmbeddedSim(es.sim, stack, es.source, es.rates)
     update = stack.update_estimate
     stack.update_estimate = lambda t: (samples.append(t), update(t))[1]
     for name in ("step", "step_wrench"):

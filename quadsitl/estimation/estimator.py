@@ -110,6 +110,7 @@ class Estimator:
         self._t_fix: int | None = None
         self._fix_pos: Vec3 = self._initial_pos  # type: ignore[assignment]
         self._fix_t_us = 0
+        self._fix_still = False
         self._rejects = 0
         self._heading: float | None = None
         self._t_mag: int | None = None
@@ -198,10 +199,15 @@ class Estimator:
         assert t is not None  # dt > 0: an IMU sample was accepted
         t_fix = self._t_fix
         lx, ly, lz = self._gyro_last
+        # The newest fix says the vehicle stands still: the accelerometer then reads gravity
+        # alone (no a_kin), and is trusted at the alignment gain. This re-levels an attitude
+        # error the gyro never saw (a tilted touchdown the ground levels), which a_kin cannot:
+        # the velocity the tilt drags off moves a_kin with it (envelope row 888).
+        still = self._fix_still
         entry = self._propagate_kernel(
             self._s, self._c, self._sgx, self._sgy, self._sgz, self._sax, self._say, self._saz, dt, n,
-            lx, ly, lz, t_fix is not None and t - t_fix <= self._pos_timeout_us,
-            t - self._t_first_imu < self._align_us)
+            lx, ly, lz, not still and t_fix is not None and t - t_fix <= self._pos_timeout_us,
+            still or t - self._t_first_imu < self._align_us)
         self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._pdt = 0.0
         self._pn = 0
@@ -251,6 +257,7 @@ class Estimator:
             self.n_refused += 1
             return
         self._fix_pos = (px, py, pz)
+        self._fix_still = vel is not None and vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2] < STILL_SPEED2
         self._fix_t_us = s.t_us
         if self._pn:
             self._propagate()
@@ -403,6 +410,8 @@ class Estimator:
             self._propagate()
         return (self.kf.bx, self.kf.by, self.kf.bz)
 
+
+STILL_SPEED2 = 0.2 * 0.2
 
 # A source may claim to be exact (a noise-free simulated sensor claims σ = 0); the filter
 # still needs a non-zero measurement variance, so claims are floored.

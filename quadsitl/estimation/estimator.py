@@ -26,6 +26,11 @@ history used for latency compensation then holds one entry per propagation, with
 acceleration and yaw rate to extrapolate between entries. ``imu_batch_s = 0`` propagates on
 every sample (the reference the tests compare the batched filter with).
 
+Standing still on GPS (its velocity under 0.2 m/s for 0.2 s), an attitude 10° or more off the
+accelerometer's tilt is re-levelled on it (``Estimator._releveling``): an error the gyro
+never saw, such as a tilted touchdown the ground levels, is otherwise never levelled (a_kin
+follows the velocity the tilt drags off).
+
 Non-finite samples are refused and counted; dropouts only make the estimate coast (and
 ``position_valid``/``attitude_valid`` turn false after their timeouts); nothing turns NaN.
 Hot path (``on_imu``, ``estimate``) in plain floats. The arithmetic of the propagation, the
@@ -110,7 +115,9 @@ class Estimator:
         self._t_fix: int | None = None
         self._fix_pos: Vec3 = self._initial_pos  # type: ignore[assignment]
         self._fix_t_us = 0
-        self._fix_still = False
+        self._still_since_us: int | None = None  # the first of the still fixes in a row
+        self._fix_still = False  # the fixes have said so for STILL_FOR_US
+        self._relevel = False
         self._rejects = 0
         self._heading: float | None = None
         self._t_mag: int | None = None
@@ -199,11 +206,7 @@ class Estimator:
         assert t is not None  # dt > 0: an IMU sample was accepted
         t_fix = self._t_fix
         lx, ly, lz = self._gyro_last
-        # The newest fix says the vehicle stands still: the accelerometer then reads gravity
-        # alone (no a_kin), and is trusted at the alignment gain. This re-levels an attitude
-        # error the gyro never saw (a tilted touchdown the ground levels), which a_kin cannot:
-        # the velocity the tilt drags off moves a_kin with it (envelope row 888).
-        still = self._fix_still
+        still = self._fix_still and self._releveling(dt)
         entry = self._propagate_kernel(
             self._s, self._c, self._sgx, self._sgy, self._sgz, self._sax, self._say, self._saz, dt, n,
             lx, ly, lz, not still and t_fix is not None and t - t_fix <= self._pos_timeout_us,
@@ -213,6 +216,28 @@ class Estimator:
         self._pn = 0
         self._t_imu = t
         self.history.append(t, entry)
+
+    def _releveling(self, dt: float) -> bool:
+        """Whether to re-level the attitude on the accelerometer now, the fixes saying the
+        vehicle stands still: once the accelerometer's tilt is 10° off the estimate's
+        (``RELEVEL_COS_ENTER``), until it is within 1° (``RELEVEL_COS_EXIT``). Standing still,
+        the accelerometer reads gravity alone, so it is the reference (not a_kin), at the
+        alignment gain. This levels an attitude error the gyro never saw (a tilted touchdown
+        the ground levels), which a_kin cannot: the velocity the tilt drags off moves a_kin
+        with it (envelope row 888). Smaller disagreements (a slow vehicle accelerating, a
+        hover in turbulence) are left to the flight's own correction."""
+        sv = self._s
+        w, qx, qy, qz = sv[P.W], sv[P.X], sv[P.Y], sv[P.Z]
+        ax, ay, az = self._sax / dt, self._say / dt, self._saz / dt
+        # the cosine between the mean specific force and Rᵀ (0, 0, −1), where gravity points
+        # the estimate says
+        f = math.sqrt(ax * ax + ay * ay + az * az)
+        if f < 1e-3:
+            return False
+        cos = -(2.0 * (qx * qz - w * qy) * ax + 2.0 * (qy * qz + w * qx) * ay
+                + (1.0 - 2.0 * (qx * qx + qy * qy)) * az) / f
+        self._relevel = cos < (RELEVEL_COS_EXIT if self._relevel else RELEVEL_COS_ENTER)
+        return self._relevel
 
     def _first_imu(self, t: int, gx: float, gy: float, gz: float,
                    ax: float, ay: float, az: float) -> None:
@@ -257,7 +282,13 @@ class Estimator:
             self.n_refused += 1
             return
         self._fix_pos = (px, py, pz)
-        self._fix_still = vel is not None and vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2] < STILL_SPEED2
+        if vel is not None and vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2] < STILL_SPEED2:
+            if self._still_since_us is None:
+                self._still_since_us = s.t_us
+            self._fix_still = s.t_us - self._still_since_us >= STILL_FOR_US
+        else:
+            self._still_since_us = None
+            self._fix_still = self._relevel = False
         self._fix_t_us = s.t_us
         if self._pn:
             self._propagate()
@@ -411,7 +442,12 @@ class Estimator:
         return (self.kf.bx, self.kf.by, self.kf.bz)
 
 
+# A fix this slow says the vehicle stands still; then an attitude this far from the
+# accelerometer's tilt is re-levelled on it, down to the exit angle (Estimator._releveling).
 STILL_SPEED2 = 0.2 * 0.2
+STILL_FOR_US = 200_000
+RELEVEL_COS_ENTER = math.cos(math.radians(10.0))
+RELEVEL_COS_EXIT = math.cos(math.radians(1.0))
 
 # A source may claim to be exact (a noise-free simulated sensor claims σ = 0); the filter
 # still needs a non-zero measurement variance, so claims are floored.

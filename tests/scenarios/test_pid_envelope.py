@@ -23,6 +23,6 @@ def test_pid_hop_in_wind_on_gps_does_not_leave_a_tilted_estimate_to_fly_away_on(
     flight = build_flight(load_scenario(CORNERS / "gps-hop-in-wind.yaml"))
     m = fly(flight)
     assert m["crashed"] is False, m["crash_reason"]
-    assert m["rms_pos_err_m"] < 0.27  # measured 0.091 m (GPI on the same sample: 0.099 m)
-    assert m["max_pos_err_m"] < 0.45  # measured 0.152 m
+    assert m["rms_pos_err_m"] < 0.27  # measured 0.0945 m (GPI on the same sample: 0.098 m)
+    assert m["max_pos_err_m"] < 0.45  # measured 0.153 m
     assert flight.es.stack.estimator.n_resets == 0  # the fixes were never given up on

@@ -290,7 +290,8 @@ def test_batched_imu_propagation_matches_per_sample_propagation() -> None:
 def test_a_tilt_error_at_rest_is_levelled_out_by_the_still_gps_fix() -> None:
     # Given a level vehicle at rest on GPS (velocity 0 in every fix), long after the alignment
     # window, whose attitude estimate is knocked 15° off (as a touchdown that the simulator
-    # levels without the gyro seeing the rotation does: envelope row 888, a PID hop in wind)
+    # levels without the gyro seeing the rotation does: envelope row 888, a PID hop in wind;
+    # an error under 10° is left to the flight's own correction)
     q = quat_from_euler(0.0, 0.0, 0.4)
     truth = syn.constant_attitude(q)
     est = Estimator(CFG, (0.0, 0.0, 0.0), 0.4)
@@ -299,7 +300,7 @@ def test_a_tilt_error_at_rest_is_levelled_out_by_the_still_gps_fix() -> None:
     syn.run(est, truth, 3.0, st)
     est.att.w, est.att.x, est.att.y, est.att.z = quat_from_euler(math.radians(12.0), math.radians(-9.0), 0.4)
     syn.run(est, truth, 4.0, st, t0_us=3_001_000)
-    # Then the still fix lets the accelerometer re-level it at the alignment gain within 1 s
-    # (flown: 0.66°; at the flight gain, against an a_kin the tilt's own velocity drift
-    # drags along, it was still 11.8° off)
-    assert syn.att_error_rad(est.estimate(4_000_000).q_ned_frd, q) < math.radians(1.0)
+    # Then the still fixes let the accelerometer re-level it at the alignment gain within 1 s
+    # (flown: 0.80°; at the flight gain, against an a_kin the tilt's own velocity drift drags
+    # along, it was still 11.8° off)
+    assert syn.att_error_rad(est.estimate(4_000_000).q_ned_frd, q) < math.radians(1.5)

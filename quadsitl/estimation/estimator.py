@@ -180,9 +180,11 @@ class Estimator:
             # that forms its sums as ``_propagate`` would have (``propagation.propagate_sample``)
             n = s.samples_averaged
             t_fix = self._t_fix
+            still = self._fix_still and self._releveling(ax, ay, az)
             entry = self._propagate_sample(
                 self._s, self._c, gx, gy, gz, ax, ay, az, dt, n,
-                t_fix is not None and t - t_fix <= self._pos_timeout_us, t - self._t_first_imu < self._align_us)
+                not still and t_fix is not None and t - t_fix <= self._pos_timeout_us,
+                still or t - self._t_first_imu < self._align_us)
             self._propagated(t, n, entry)
             return
         self._pn += s.samples_averaged  # raw samples: an integrating IMU's one is a mean
@@ -221,7 +223,7 @@ class Estimator:
         assert t is not None  # dt > 0: an IMU sample was accepted
         t_fix = self._t_fix
         lx, ly, lz = self._gyro_last
-        still = self._fix_still and self._releveling(dt)
+        still = self._fix_still and self._releveling(self._sax / dt, self._say / dt, self._saz / dt)
         entry = self._propagate_kernel(
             self._s, self._c, self._sgx, self._sgy, self._sgz, self._sax, self._say, self._saz, dt, n,
             lx, ly, lz, not still and t_fix is not None and t - t_fix <= self._pos_timeout_us,
@@ -237,9 +239,9 @@ class Estimator:
         self._t_imu = t
         self.history.append(t, entry)
 
-    def _releveling(self, dt: float) -> bool:
-        """Whether to re-level the attitude on the accelerometer now, the fixes saying the
-        vehicle stands still: once the accelerometer's tilt is 10° off the estimate's
+    def _releveling(self, ax: float, ay: float, az: float) -> bool:
+        """Whether to re-level the attitude on the accelerometer now (``a*``: the interval's
+        mean specific force, body frame), the fixes saying the vehicle stands still: once the accelerometer's tilt is 10° off the estimate's
         (``RELEVEL_COS_ENTER``), until it is within 1° (``RELEVEL_COS_EXIT``). Standing still,
         the accelerometer reads gravity alone, so it is the reference (not a_kin), at the
         alignment gain. This levels an attitude error the gyro never saw (a tilted touchdown
@@ -248,7 +250,6 @@ class Estimator:
         hover in turbulence) are left to the flight's own correction."""
         sv = self._s
         w, qx, qy, qz = sv[P.W], sv[P.X], sv[P.Y], sv[P.Z]
-        ax, ay, az = self._sax / dt, self._say / dt, self._saz / dt
         # the cosine between the mean specific force and Rᵀ (0, 0, −1), where gravity points
         # the estimate says
         f = math.sqrt(ax * ax + ay * ay + az * az)

@@ -59,6 +59,9 @@ PRESETS: dict[str, dict[str, object]] = {
         # governor's way back): on a take-off into a 1.6 m step, anchoring at the step gave
         # 0.300 m RMS, 0.235 without (PID 0.256)
         "jump_pos_m": None,
+        # the former barrier: at 12 rad/s (the motion-capture default) the first 30 GPS samples
+        # came out even (6 rows > 2 % better, 4 worse; a circle 1.23× worse), so GPS keeps 8
+        "tilt_barrier_rad_s": 8.0,
     },
 }
 

@@ -134,8 +134,16 @@ class GpiConfig:
     rate_ref_band_rad_s: float = 1.0
     # Tilt limit (rad); None: the vehicle model's max_tilt_rad.
     max_tilt_rad: float | None = None
-    # Bandwidth of the tilt barrier that brakes the Euler angles before the limit (rad/s).
-    tilt_barrier_rad_s: float = 8.0
+    # Bandwidth of the tilt barrier that brakes the Euler angles before the limit (rad/s):
+    # θ̈ ≤ ω_b²(θ_max − θ) − 2ω_b θ̇, a critically damped approach. At 8 rad/s it braked far
+    # short of the limit (at 20° and 2 rad/s it already asked −15 rad/s²), so GPI fought a
+    # strong wind at 23–28° where the PID used 31–35°: engaged at a hover in 5.4 m/s wind the
+    # wind carried it 0.6–1 m off and it caught up ~1 s later than the PID (envelope mocap
+    # samples 42, 61, 242). 12: on the envelope's first 60 mocap samples GPI : PID median
+    # 1.050 → 1.031, p90 0.465 → 0.392 m, 22 rows > 2 % better, 10 worse (at most 1.12×),
+    # 0 crashes; 16 won more at the tail but lost on 17 rows. The gps preset keeps 8 (a GPS
+    # circle flew 1.23× worse at 12).
+    tilt_barrier_rad_s: float = 12.0
     thrust_min_frac_weight: float = 0.1  # lower thrust limit and N's u-guard, × weight
     thrust_max_frac: float = 0.9  # upper thrust limit, × the rotors' total (torque headroom)
     singular_guard_rad: float = 1.3  # |φ|, |θ| beyond this: floors in N⁻¹ and W⁻¹

@@ -96,15 +96,28 @@ class TflConfig:
     # ~7 available) left the rotor-limit scaling nothing (scale 0: no feedback, the body kept
     # turning) and the iris rolled over. Clipped, a large error gives a bounded approach and
     # rotation rate, and the loop stays inside the rotors' authority. 0: no clip at that level.
+    # Acceleration 6 m/s² and jerk 30 m/s³ (formerly 3 and 10): those two were the active
+    # clips after a fix returns from a dropout in wind (0.25 m estimate jump), holding the
+    # approach back while ∫ξ wound up; it then overshot (row 1411 of the 250-sample envelope:
+    # 0.61 m peak, 6.7 cm transverse RMS, the PID 1.0 cm; 3.8 cm at 6 / 30). On the envelope's
+    # first 60 path samples: motion capture p99 6.0 → 4.3 cm, median ratio to the PID 0.97 →
+    # 0.92; GPS 1.07 → 1.05; 0 crashes. Without any clip (0, 0, 0) that flight rolls over.
     nested_speed_limit_m_s: float = 1.0
-    nested_accel_limit_m_s2: float = 3.0
-    nested_jerk_limit_m_s3: float = 10.0
+    nested_accel_limit_m_s2: float = 6.0
+    nested_jerk_limit_m_s3: float = 30.0
     nested_yaw_rate_limit_rad_s: float = 1.0
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
     # acceleration error of that chain), a yaw angular acceleration error of
     # ``integral_yaw_acc_limit_rad_s2`` needs ∫π₂ = α/k₀.
     integral_accel_limit_m_s2: float = 3.0
+    # The same clamp with the disturbance observer on (not the paper's): d̂ carries the steady
+    # wind, weak rotor and mass error, so the integrators only cancel what it misses, and a
+    # wide clamp lets a transient wind them up: after a fix dropout in wind a 0.3–0.6 m error
+    # for 1 s fills the 3 m/s² clamp (0.44 m s) and the recovery overshot 40 % (row 1411: 3.8 → 1.6 cm RMS, the PID
+    # 1.0 cm, at 0.5). First 60 envelope path samples: motion capture median ratio to the PID
+    # 0.92 → 0.89, GPS unchanged (1.05), no row more than 8 % worse. 0: ``integral_accel_limit_m_s2``.
+    observer_integral_accel_limit_m_s2: float = 0.5
     integral_yaw_acc_limit_rad_s2: float = 2.0
 
     def __post_init__(self) -> None:
@@ -123,6 +136,7 @@ class TflConfig:
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
         for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s",
+                     "observer_integral_accel_limit_m_s2",
                      "nested_speed_limit_m_s", "nested_accel_limit_m_s2", "nested_jerk_limit_m_s3",
                      "nested_yaw_rate_limit_rad_s"):
             if not getattr(self, name) >= 0.0:

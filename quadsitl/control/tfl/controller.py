@@ -76,7 +76,9 @@ class TflController:
                       [r.yaw_torque_sign * r.torque_per_thrust_m for r in model.rotors]])
         self._mix = tuple(tuple(float(v) for v in row) for row in np.linalg.pinv(W))
         self._rotor_lim = tuple((r.min_thrust_n, r.max_thrust_n) for r in model.rotors)
-        a_max = cfg.integral_accel_limit_m_s2
+        a_max = cfg.integral_accel_limit_m_s2  # the integrators' clamp, as an acceleration
+        if cfg.disturbance_observer_rad_s > 0.0 and cfg.observer_integral_accel_limit_m_s2 > 0.0:
+            a_max = cfg.observer_integral_accel_limit_m_s2  # d̂ carries the steady part
         self._gx = chain_gains(cfg.transverse_poles, 4, 2, a_max)
         self._gmode = {MotionMode.POINT: chain_gains(cfg.point_poles, 4, 2, a_max),
                        MotionMode.SPEED: chain_gains(cfg.speed_poles, 3, 1, a_max),

@@ -27,13 +27,13 @@ def _fly(name: str, controller: str | None = None) -> dict:
 
 # file: (rms bound, max bound) in metres, measured (rms, max) in the comment
 BOUNDS = {
-    "tight-spline.yaml": (0.0075, 0.018),  # 1.0 m bend at 1.5 m/s; measured 2.5 mm, 5.9 mm
-    "reversal-wind.yaml": (0.024, 0.075),  # measured 9.6 mm, 36.8 mm
-    "start-off-path.yaml": (0.008, 0.030),  # measured 2.8 mm, 10.2 mm (after the 10 s approach)
-    "rotor-loss.yaml": (0.027, 0.14),  # measured 8.9 mm, 46.1 mm
+    "tight-spline.yaml": (0.005, 0.012),  # 1.0 m bend at 1.5 m/s; measured 1.7 mm, 3.9 mm
+    "reversal-wind.yaml": (0.02, 0.074),  # measured 6.7 mm, 24.7 mm
+    "start-off-path.yaml": (0.0063, 0.021),  # measured 2.1 mm, 7.1 mm (after the 10 s approach)
+    "rotor-loss.yaml": (0.022, 0.11),  # measured 7.3 mm, 37.0 mm
     # the campaign's roll-over (row 451): 5.4 m/s wind, trimmed start 115° off the yaw, a rotor
-    # at −15 %; measured 61.6 mm, 183 mm (the PID's path follower: 91.6 mm, 363 mm)
-    "strong-wind-weak-rotor.yaml": (0.18, 0.55),
+    # at −15 %; measured 52.5 mm, 156 mm (the PID's path follower: 91.6 mm, 363 mm)
+    "strong-wind-weak-rotor.yaml": (0.16, 0.47),
 }
 
 
@@ -59,6 +59,6 @@ def test_tfl_flies_through_a_gps_fix_dropout_as_well_as_the_pid_path_follower() 
     # the campaign's roll-over as the fix came back (row 607): no crash, and within the PID's figure
     tfl = _fly("gps-fix-dropout.yaml")
     pid = _fly("gps-fix-dropout.yaml", controller="pid")
-    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.218 m
-    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.510 m
+    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.188 m
+    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.423 m
     assert tfl["rms_transverse_err_m"] < 2.0 * pid["rms_transverse_err_m"]  # PID measured 0.161 m

@@ -4,7 +4,7 @@
   1 cm (noise-free sensors, model 10 % / 1 % off), and the vehicle stops (20–40 s) and
   reverses (after 40 s) on the path, with η₁₂ and η₂₁ tracking their references (Fig. 3).
 - tfl-circle: a closed path, several laps at constant speed, yaw along the tangent.
-- tfl-spline: a waypoint spline with wind and sensor noise: transverse RMS under 1.8 cm.
+- tfl-spline: a waypoint spline with wind and sensor noise: transverse RMS under 1.25 cm.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def _fly(name: str):
 def test_tfl_paper_converges_to_the_path_stops_and_reverses() -> None:
     metrics, t, lam, speed, _, yaw, yaw_ref, status = _fly("tfl-paper.yaml")
     assert metrics["crashed"] is False
-    assert metrics["max_transverse_err_m"] < 4e-4  # after convergence (metrics_after_s = 15); measured 1.3e-4 m
+    assert metrics["max_transverse_err_m"] < 2.8e-4  # after convergence (metrics_after_s = 15); measured 9.4e-5 m
     assert metrics["rms_yaw_err_rad"] < 0.02  # measured 0.0063
     # moves forward, stops, reverses (η₁₁ = arc length)
     i20, i40 = np.searchsorted(t, 20.0), np.searchsorted(t, 40.0)
@@ -59,9 +59,9 @@ def test_tfl_paper_converges_to_the_path_stops_and_reverses() -> None:
 def test_tfl_circle_flies_laps_at_constant_speed_facing_the_tangent() -> None:
     metrics, t, lam, _, *_ = _fly("tfl-circle.yaml")
     assert metrics["crashed"] is False
-    assert metrics["rms_transverse_err_m"] < 0.002  # measured 0.69 mm
+    assert metrics["rms_transverse_err_m"] < 0.002  # measured 0.70 mm
     assert metrics["rms_speed_err_m_s"] < 0.006  # measured 0.0021 m/s
-    assert metrics["rms_yaw_err_rad"] < 0.002  # measured 0.00057 rad
+    assert metrics["rms_yaw_err_rad"] < 0.002  # measured 0.00059 rad
     laps = (lam[-1] - lam[0]) / (2 * math.pi * 5.0)
     assert laps > 2.0  # λ unwrapped across laps (several times the 31.4 m length)
     assert np.all(np.diff(lam[t > 12.0]) > 0.0)
@@ -70,8 +70,8 @@ def test_tfl_circle_flies_laps_at_constant_speed_facing_the_tangent() -> None:
 def test_tfl_spline_with_wind_and_noise_keeps_transverse_rms_under_2cm() -> None:
     metrics, t, lam, speed, *_ = _fly("tfl-spline.yaml")
     assert metrics["crashed"] is False
-    assert metrics["rms_transverse_err_m"] < 0.018  # measured 5.9 mm
-    assert metrics["max_transverse_err_m"] < 0.045  # measured 15.7 mm
+    assert metrics["rms_transverse_err_m"] < 0.0125  # measured 4.2 mm
+    assert metrics["max_transverse_err_m"] < 0.033  # measured 11.2 mm
     assert lam[np.searchsorted(t, 29.0)] > 35.0  # it did fly most of the 46 m path
     # and stopped on it: v_ref = 0 from 30 s; speed mode holds no position, so turbulence
     # moves it a little along the path, but it stays put to within a metre or two

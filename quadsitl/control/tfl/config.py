@@ -76,8 +76,15 @@ class TflConfig:
     # 3 m/s wind head/tail drag swung the along-path speed 0.5–4.4 m/s, transverse RMS 6.1 cm
     # (1.1 cm with it); on a 7.7 m ellipse in 4.6 m/s wind on GPS, speed ran to 6 m/s, the
     # centripetal demand saturated the rotors and the iris tipped over (12.6 cm, no crash,
-    # with it). 0: off (the paper).
-    disturbance_observer_rad_s: float = 5.0
+    # with it). 0: off (the paper). 10/s (formerly 5): a gust is a disturbance that changes in
+    # about a second, which a 5/s observer follows late (envelope row 1085, a 2.7 m/s gust on
+    # motion capture: 5–6 cm transverse for 2 s, the PID 1.4–2.8 cm). On the envelope's first
+    # 60 path samples (with the clips and clamp below): motion capture median ratio to the PID
+    # 0.89 → 0.81 → 0.74 at 5 → 10 → 15/s (wins 53 → 77 → 90 %); GPS 1.06 → 1.04 → 1.03; 0
+    # crashes. Not 15: the estimate's velocity step when a GPS fix returns from a dropout reads
+    # as a disturbance, and at 15/s the d̂ spike doubled one flight's error (row 1555, a 0.9 s
+    # dropout in 4.4 m/s wind: 0.106 → 0.130 → 0.224 m RMS at 5 → 10 → 15/s, the PID 0.104).
+    disturbance_observer_rad_s: float = 10.0
     disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
     # Observer seeded at the trim (not the paper's): on engaging in the air, d̂ starts at the
     # acceleration that makes the vehicle's present thrust and attitude an equilibrium (d̂ =

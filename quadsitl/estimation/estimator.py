@@ -26,6 +26,11 @@ history used for latency compensation then holds one entry per propagation, with
 acceleration and yaw rate to extrapolate between entries. ``imu_batch_s = 0`` propagates on
 every sample (the reference the tests compare the batched filter with).
 
+Standing still on GPS (its velocity under 0.2 m/s for 0.2 s), an attitude 10° or more off the
+accelerometer's tilt is re-levelled on it (``Estimator._releveling``): an error the gyro
+never saw, such as a tilted touchdown the ground levels, is otherwise never levelled (a_kin
+follows the velocity the tilt drags off).
+
 Non-finite samples are refused and counted; dropouts only make the estimate coast (and
 ``position_valid``/``attitude_valid`` turn false after their timeouts); nothing turns NaN.
 Hot path (``on_imu``, ``estimate``) in plain floats. The arithmetic of the propagation, the
@@ -102,6 +107,9 @@ class Estimator:
         self._pdt = 0.0
         self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._t_first_imu = 0
+        # a sample that is a whole batch propagates in one call (``on_imu``); False: through
+        # the sums, as the batches of several samples (the tests compare the two)
+        self._sample_batches = True
         self._n_imu = 0
         self._t_cov: int | None = None  # time the covariances were last propagated to
         # The propagated states and the corrections since: for delayed measurements
@@ -110,6 +118,9 @@ class Estimator:
         self._t_fix: int | None = None
         self._fix_pos: Vec3 = self._initial_pos  # type: ignore[assignment]
         self._fix_t_us = 0
+        self._still_since_us: int | None = None  # the first of the still fixes in a row
+        self._fix_still = False  # the fixes have said so for STILL_FOR_US
+        self._relevel = False
         self._rejects = 0
         self._heading: float | None = None
         self._t_mag: int | None = None
@@ -119,17 +130,20 @@ class Estimator:
         self.n_resets = 0
         # The kernels, compiled (or loaded from numba's cache) now, warmed on a copy.
         if jit:
-            callable_from_kernels(P.quat_advance, P.coast, P.feed_bias)  # the kernels' shared helpers
+            callable_from_kernels(P.quat_advance, P.coast, P.feed_bias, P.propagate)  # the kernels' shared helpers
             warm = state.copy()
             warm[P.W] = 1.0
             self._propagate_kernel = compiled(P.propagate, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g * 0.004,
                                               0.004, 4, 0.0, 0.0, 0.0, True, False, one_signature=True)
+            self._propagate_sample = compiled(P.propagate_sample, warm, self._c, 0.0, 0.0, 0.0, 0.0, 0.0, -g, 0.004, 4,
+                                              True, False, one_signature=True)
             self._extrapolate = compiled(P.extrapolate, warm, 0.001, one_signature=True)
             self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01, one_signature=True)
             self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True, one_signature=True)
             self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001, one_signature=True)
         else:
             self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
+            self._propagate_sample = P.propagate_sample
             self._propagate_cov_kernel, self._correct_kernel = propagate_covariance, correct
             self._heading_kernel = correct_heading
 
@@ -161,6 +175,16 @@ class Estimator:
             dt = self._dt_max
         self._t_in = t
         self._gyro_last = g
+        if not self._pdt and dt >= self._batch_s and self._sample_batches:
+            # this sample is the whole batch (nothing accumulated): propagate on it, in one call
+            # that forms its sums as ``_propagate`` would have (``propagation.propagate_sample``)
+            n = s.samples_averaged
+            t_fix = self._t_fix
+            entry = self._propagate_sample(
+                self._s, self._c, gx, gy, gz, ax, ay, az, dt, n,
+                t_fix is not None and t - t_fix <= self._pos_timeout_us, t - self._t_first_imu < self._align_us)
+            self._propagated(t, n, entry)
+            return
         self._pn += s.samples_averaged  # raw samples: an integrating IMU's one is a mean
         self._sgx += gx * dt
         self._sgy += gy * dt
@@ -193,20 +217,47 @@ class Estimator:
         if dt <= 0.0:
             return
         n = self._pn
-        self._n_imu += n
         t = self._t_in
         assert t is not None  # dt > 0: an IMU sample was accepted
         t_fix = self._t_fix
         lx, ly, lz = self._gyro_last
+        still = self._fix_still and self._releveling(dt)
         entry = self._propagate_kernel(
             self._s, self._c, self._sgx, self._sgy, self._sgz, self._sax, self._say, self._saz, dt, n,
-            lx, ly, lz, t_fix is not None and t - t_fix <= self._pos_timeout_us,
-            t - self._t_first_imu < self._align_us)
+            lx, ly, lz, not still and t_fix is not None and t - t_fix <= self._pos_timeout_us,
+            still or t - self._t_first_imu < self._align_us)
         self._sgx = self._sgy = self._sgz = self._sax = self._say = self._saz = 0.0
         self._pdt = 0.0
         self._pn = 0
+        self._propagated(t, n, entry)
+
+    def _propagated(self, t: int, n: int, entry: tuple) -> None:
+        """The filter is now at ``t``, ``n`` raw samples on; its state (``entry``) into the history."""
+        self._n_imu += n
         self._t_imu = t
         self.history.append(t, entry)
+
+    def _releveling(self, dt: float) -> bool:
+        """Whether to re-level the attitude on the accelerometer now, the fixes saying the
+        vehicle stands still: once the accelerometer's tilt is 10° off the estimate's
+        (``RELEVEL_COS_ENTER``), until it is within 1° (``RELEVEL_COS_EXIT``). Standing still,
+        the accelerometer reads gravity alone, so it is the reference (not a_kin), at the
+        alignment gain. This levels an attitude error the gyro never saw (a tilted touchdown
+        the ground levels), which a_kin cannot: the velocity the tilt drags off moves a_kin
+        with it (envelope row 888). Smaller disagreements (a slow vehicle accelerating, a
+        hover in turbulence) are left to the flight's own correction."""
+        sv = self._s
+        w, qx, qy, qz = sv[P.W], sv[P.X], sv[P.Y], sv[P.Z]
+        ax, ay, az = self._sax / dt, self._say / dt, self._saz / dt
+        # the cosine between the mean specific force and Rᵀ (0, 0, −1), where gravity points
+        # the estimate says
+        f = math.sqrt(ax * ax + ay * ay + az * az)
+        if f < 1e-3:
+            return False
+        cos = -(2.0 * (qx * qz - w * qy) * ax + 2.0 * (qy * qz + w * qx) * ay
+                + (1.0 - 2.0 * (qx * qx + qy * qy)) * az) / f
+        self._relevel = cos < (RELEVEL_COS_EXIT if self._relevel else RELEVEL_COS_ENTER)
+        return self._relevel
 
     def _first_imu(self, t: int, gx: float, gy: float, gz: float,
                    ax: float, ay: float, az: float) -> None:
@@ -251,6 +302,13 @@ class Estimator:
             self.n_refused += 1
             return
         self._fix_pos = (px, py, pz)
+        if vel is not None and vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2] < STILL_SPEED2:
+            if self._still_since_us is None:
+                self._still_since_us = s.t_us
+            self._fix_still = s.t_us - self._still_since_us >= STILL_FOR_US
+        else:
+            self._still_since_us = None
+            self._fix_still = self._relevel = False
         self._fix_t_us = s.t_us
         if self._pn:
             self._propagate()
@@ -403,6 +461,13 @@ class Estimator:
             self._propagate()
         return (self.kf.bx, self.kf.by, self.kf.bz)
 
+
+# A fix this slow says the vehicle stands still; then an attitude this far from the
+# accelerometer's tilt is re-levelled on it, down to the exit angle (Estimator._releveling).
+STILL_SPEED2 = 0.2 * 0.2
+STILL_FOR_US = 200_000
+RELEVEL_COS_ENTER = math.cos(math.radians(10.0))
+RELEVEL_COS_EXIT = math.cos(math.radians(1.0))
 
 # A source may claim to be exact (a noise-free simulated sensor claims σ = 0); the filter
 # still needs a non-zero measurement variance, so claims are floored.

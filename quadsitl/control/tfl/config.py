@@ -76,8 +76,15 @@ class TflConfig:
     # 3 m/s wind head/tail drag swung the along-path speed 0.5–4.4 m/s, transverse RMS 6.1 cm
     # (1.1 cm with it); on a 7.7 m ellipse in 4.6 m/s wind on GPS, speed ran to 6 m/s, the
     # centripetal demand saturated the rotors and the iris tipped over (12.6 cm, no crash,
-    # with it). 0: off (the paper).
-    disturbance_observer_rad_s: float = 5.0
+    # with it). 0: off (the paper). 10/s (formerly 5): a gust is a disturbance that changes in
+    # about a second, which a 5/s observer follows late (envelope row 1085, a 2.7 m/s gust on
+    # motion capture: 5–6 cm transverse for 2 s, the PID 1.4–2.8 cm). On the envelope's first
+    # 60 path samples (with the clips and clamp below): motion capture median ratio to the PID
+    # 0.89 → 0.81 → 0.74 at 5 → 10 → 15/s (wins 53 → 77 → 90 %); GPS 1.06 → 1.04 → 1.03; 0
+    # crashes. Not 15: the estimate's velocity step when a GPS fix returns from a dropout reads
+    # as a disturbance, and at 15/s the d̂ spike doubled one flight's error (row 1555, a 0.9 s
+    # dropout in 4.4 m/s wind: 0.106 → 0.130 → 0.224 m RMS at 5 → 10 → 15/s, the PID 0.104).
+    disturbance_observer_rad_s: float = 10.0
     disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
     # Observer seeded at the trim (not the paper's): on engaging in the air, d̂ starts at the
     # acceleration that makes the vehicle's present thrust and attitude an equilibrium (d̂ =
@@ -96,15 +103,28 @@ class TflConfig:
     # ~7 available) left the rotor-limit scaling nothing (scale 0: no feedback, the body kept
     # turning) and the iris rolled over. Clipped, a large error gives a bounded approach and
     # rotation rate, and the loop stays inside the rotors' authority. 0: no clip at that level.
+    # Acceleration 6 m/s² and jerk 30 m/s³ (formerly 3 and 10): those two were the active
+    # clips after a fix returns from a dropout in wind (0.25 m estimate jump), holding the
+    # approach back while ∫ξ wound up; it then overshot (row 1411 of the 250-sample envelope:
+    # 0.61 m peak, 6.7 cm transverse RMS, the PID 1.0 cm; 3.8 cm at 6 / 30). On the envelope's
+    # first 60 path samples: motion capture p99 6.0 → 4.3 cm, median ratio to the PID 0.97 →
+    # 0.92; GPS 1.07 → 1.05; 0 crashes. Without any clip (0, 0, 0) that flight rolls over.
     nested_speed_limit_m_s: float = 1.0
-    nested_accel_limit_m_s2: float = 3.0
-    nested_jerk_limit_m_s3: float = 10.0
+    nested_accel_limit_m_s2: float = 6.0
+    nested_jerk_limit_m_s3: float = 30.0
     nested_yaw_rate_limit_rad_s: float = 1.0
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the
     # acceleration error of that chain), a yaw angular acceleration error of
     # ``integral_yaw_acc_limit_rad_s2`` needs ∫π₂ = α/k₀.
     integral_accel_limit_m_s2: float = 3.0
+    # The same clamp with the disturbance observer on (not the paper's): d̂ carries the steady
+    # wind, weak rotor and mass error, so the integrators only cancel what it misses, and a
+    # wide clamp lets a transient wind them up: after a fix dropout in wind a 0.3–0.6 m error
+    # for 1 s fills the 3 m/s² clamp (0.44 m s) and the recovery overshot 40 % (row 1411: 3.8 → 1.6 cm RMS, the PID
+    # 1.0 cm, at 0.5). First 60 envelope path samples: motion capture median ratio to the PID
+    # 0.92 → 0.89, GPS unchanged (1.05), no row more than 8 % worse. 0: ``integral_accel_limit_m_s2``.
+    observer_integral_accel_limit_m_s2: float = 0.5
     integral_yaw_acc_limit_rad_s2: float = 2.0
 
     def __post_init__(self) -> None:
@@ -123,6 +143,7 @@ class TflConfig:
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
         for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s",
+                     "observer_integral_accel_limit_m_s2",
                      "nested_speed_limit_m_s", "nested_accel_limit_m_s2", "nested_jerk_limit_m_s3",
                      "nested_yaw_rate_limit_rad_s"):
             if not getattr(self, name) >= 0.0:

@@ -42,12 +42,20 @@ class AxisPoles:
     # 5.5 rad/s × 36 ms = 0.2. 0: no cap.
     inner_rad_s: float | None = None
     inner_lag_product: float = 0.2
+    # The real pole (``omega_rad_s`` only; not in the paper) at −``real_scale``·ω instead of
+    # −ω. In the injected loop it is the integral's pole, and the zeros of the estimate's
+    # path (k₋₁ + k₀ s + k₁ s²) follow it: the closed loop from the estimator's error to
+    # the true error, T(s), peaks less in the 0.15–0.3 Hz band where the GPS estimate's error
+    # lies, and a steady force is rejected harder (bench/gps_loop_response.py).
+    real_scale: float = 1.0
 
     def __post_init__(self) -> None:
         if self.inner_lag_product < 0.0:
             raise ValueError("inner_lag_product must be ≥ 0")
         if self.inner_rad_s is not None and not (self.inner_rad_s > 0.0 and self.omega_rad_s is not None):
             raise ValueError("inner_rad_s must be > 0 and needs omega_rad_s")
+        if not self.real_scale > 0.0:
+            raise ValueError("real_scale must be > 0")
         if not 0 <= self.rolloff <= 3:
             raise ValueError(f"rolloff must be 0 … 3, got {self.rolloff}")
         if not self.rolloff_rad_s > 0.0:

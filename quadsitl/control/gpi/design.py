@@ -9,9 +9,9 @@ s⁷ + k₆s⁶ + k₅s⁵ + k₄s⁴ + k₃s³ + k₂s² + k₁s + k₀. For ψ
 τψ − ψ̈* = −(k₁s + k₀)/(s + k₂) e_ψ, closes s³ + k₂s² + k₁s + k₀. So the k's are the
 coefficients of the desired characteristic polynomial, which the profile gives per axis as
 
-- ``omega_rad_s`` and ``zeta``: (s² + 2ζωs + ω²)³ (s + ω) (translation), (s² + 2ζωs + ω²)(s + ω) (yaw);
-  the injected loop (``derivatives: estimated``) (s² + 2ζωs + ω²)(s + ω)(s² + 2ζω_i s + ω_i²),
-  ω_i = ``inner_rad_s`` (default ω);
+- ``omega_rad_s`` and ``zeta``: (s² + 2ζωs + ω²)³ (s + ρω) (translation), (s² + 2ζωs + ω²)(s + ρω) (yaw);
+  the injected loop (``derivatives: estimated``) (s² + 2ζωs + ω²)(s + ρω)(s² + 2ζω_i s + ω_i²),
+  ω_i = ``inner_rad_s`` (default ω), ρ = ``real_scale`` (default 1);
 - ``poles``: explicit roots as ``[re, im]`` pairs (complex ones with their conjugates);
 - ``coefficients``: the k's themselves, highest power first (k₆ … k₀, or k₂ … k₀).
 
@@ -182,7 +182,7 @@ def characteristic(axis: AxisPoles, order: int, path: str) -> tuple[np.ndarray, 
         poly = np.array([1.0])
         for wp in pairs:
             poly = np.polymul(poly, [1.0, 2.0 * z * wp, wp * wp])
-        poly = np.polymul(poly, [1.0, w])
+        poly = np.polymul(poly, [1.0, axis.real_scale * w])
         roots = np.roots(poly)
     worst = max(roots, key=lambda r: r.real)
     if not worst.real < 0.0:

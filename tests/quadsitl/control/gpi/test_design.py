@@ -40,6 +40,7 @@ POLES_XY_BAD_INJ = [[-1.0, 0.0]] * 7  # seven poles for the 5th-order injected l
         ({"gain": 3}, "controller_profile.gain", "unknown key"),
         ({"discretisation": "tustin", "x": {"omega_rad_s": 3.0, "rolloff": 1}}, "controller_profile.x.rolloff", "pole_matched"),
         ({"x": {"omega_rad_s": 3.0, "rolloff": 5}}, "controller_profile.x", "rolloff"),
+        ({"x": {"omega_rad_s": 3.0, "real_scale": 0.0}}, "controller_profile.x", "real_scale"),
         ({"derivatives": "estimated", "position_feedback": "filtered", "x": {"poles": POLES_XY_BAD_INJ}}, "controller_profile.x.poles", "needs 5"),
         ({"derivatives": "estimated", "position_feedback": "filtered", "x": {"omega_rad_s": 3.0, "rolloff": 1}}, "controller_profile.x.rolloff", "reconstructed"),
         ({"derivatives": "estimated"}, "controller_profile", "filtered"),
@@ -112,20 +113,23 @@ PROFILE_INJ = {**PROFILE, "x": {"poles": POLES_XY_INJ}, "y": {"poles": POLES_XY_
 # the gps preset's form: ω and ζ with a faster inner pair (AxisPoles.inner_rad_s)
 INNER_XY, INNER_Z = {"omega_rad_s": 2.0, "zeta": 0.9, "inner_rad_s": 3.0}, {"omega_rad_s": 2.5, "zeta": 0.9, "inner_rad_s": 4.0}
 PROFILE_INNER = {**PROFILE_INJ, "x": INNER_XY, "y": INNER_XY, "z": INNER_Z}
+# ... and with the real (integral) pole moved out (AxisPoles.real_scale)
+REAL_XY, REAL_Z = {**INNER_XY, "real_scale": 2.0}, {**INNER_Z, "real_scale": 1.6}
+PROFILE_REAL = {**PROFILE_INJ, "x": REAL_XY, "y": REAL_XY, "z": REAL_Z}
 
 
 def _inner_poles(axis):
     w, z, wi = axis["omega_rad_s"], axis["zeta"], axis["inner_rad_s"]
     pair = lambda v: [[-z * v, v * math.sqrt(1 - z * z)], [-z * v, -v * math.sqrt(1 - z * z)]]  # noqa: E731
-    return pair(w) + [[-w, 0.0]] + pair(wi)
+    return pair(w) + [[-axis.get("real_scale", 1.0) * w, 0.0]] + pair(wi)
 
 
-@pytest.mark.parametrize(("rolloff", "injected"), [(0, False), (1, False), (0, True), (0, "inner")])
+@pytest.mark.parametrize(("rolloff", "injected"), [(0, False), (1, False), (0, True), (0, "inner"), (0, "real")])
 def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injected):
     # Given the controller's own model as the plant (no lag), hovering at ψ = 0.4 rad
     model = IDEAL_MODEL
     if injected:  # e, ė from the estimate, ë, e⃛ from the model, one integral per axis
-        profile = PROFILE_INNER if injected == "inner" else PROFILE_INJ
+        profile = {"inner": PROFILE_INNER, "real": PROFILE_REAL}.get(injected, PROFILE_INJ)
     else:
         profile = {k: (dict(v, rolloff=rolloff, rolloff_rad_s=30.0) if k in "xyz" else v) for k, v in PROFILE.items()}
     ctrl = make(model, profile, DT)
@@ -152,6 +156,8 @@ def test_linearised_discrete_closed_loop_has_the_designed_poles(rolloff, injecte
     xy, z = (POLES_XY_INJ, POLES_Z_INJ) if injected else (POLES_XY, POLES_Z)
     if injected == "inner":
         xy, z = _inner_poles(INNER_XY), _inner_poles(INNER_Z)
+    elif injected == "real":
+        xy, z = _inner_poles(REAL_XY), _inner_poles(REAL_Z)
     designed = [complex(*p) for p in xy * 2 + z + POLES_YAW] + [complex(-30.0)] * (3 * rolloff)
     remaining = list(s_poles)
     for p in designed:

@@ -46,12 +46,14 @@ class AxisPoles:
     # −ω. In the injected loop it is the integral's pole, and the zeros of the estimate's
     # path (k₋₁ + k₀ s + k₁ s²) follow it: the closed loop from the estimator's error to
     # the true error, T(s), peaks less in the 0.15–0.3 Hz band where the GPS estimate's error
-    # lies, and a steady force is rejected harder (bench/gps_loop_response.py).
+    # lies, and a steady force is rejected harder (bench/gps_loop_response.py). Above 1
+    # capped like ``inner_rad_s``, at ``real_lag_product``/τ (never below ω).
     real_scale: float = 1.0
+    real_lag_product: float = 0.3
 
     def __post_init__(self) -> None:
-        if self.inner_lag_product < 0.0:
-            raise ValueError("inner_lag_product must be ≥ 0")
+        if self.inner_lag_product < 0.0 or self.real_lag_product < 0.0:
+            raise ValueError("inner_lag_product and real_lag_product must be ≥ 0")
         if self.inner_rad_s is not None and not (self.inner_rad_s > 0.0 and self.omega_rad_s is not None):
             raise ValueError("inner_rad_s must be > 0 and needs omega_rad_s")
         if not self.real_scale > 0.0:
@@ -316,11 +318,18 @@ class GpiConfig:
 
 
 def inner_capped(cfg: GpiConfig, tau_s: float) -> GpiConfig:
-    """``cfg`` with each axis's ``inner_rad_s`` capped at ``inner_lag_product``/τ (AxisPoles)."""
+    """``cfg`` with each axis's poles faster than ω capped by the rotor lag τ (AxisPoles):
+    ``inner_rad_s`` at ``inner_lag_product``/τ, the real pole ``real_scale``·ω at
+    ``real_lag_product``/τ, never below ω (a product 0: no cap)."""
     def cap(a: AxisPoles) -> AxisPoles:
-        if a.inner_rad_s is None or a.inner_lag_product <= 0.0 or tau_s <= 0.0:
+        if a.omega_rad_s is None or tau_s <= 0.0:
             return a
-        return replace(a, inner_rad_s=max(float(a.omega_rad_s), min(a.inner_rad_s, a.inner_lag_product / tau_s)))  # type: ignore[arg-type]
+        w = float(a.omega_rad_s)
+        if a.inner_rad_s is not None and a.inner_lag_product > 0.0:
+            a = replace(a, inner_rad_s=max(w, min(a.inner_rad_s, a.inner_lag_product / tau_s)))
+        if a.real_scale > 1.0 and a.real_lag_product > 0.0:
+            a = replace(a, real_scale=max(1.0, min(a.real_scale, a.real_lag_product / (tau_s * w))))
+        return a
     return replace(cfg, x=cap(cfg.x), y=cap(cfg.y), z=cap(cfg.z))
 
 

@@ -15,7 +15,9 @@ Linear model (small angles, hover, x⁽²⁾ = g θ), rotors a first-order lag �
   (the true ones: a wind force is in x⁽²⁾ but not in them), the snap realised through the
   rate loop (25 rad/s on ∫ω̇*) and the rotor lag: s q = ω̇* (s + 25)/(τ s² + s + 25).
 
-    python bench/gps_loop_response.py [--tau 0.03] [--x-omega 4 --x-inner 5.5 --zeta 0.9]
+    python bench/gps_loop_response.py [--tau 0.03] [--omega 4 --inner 5.5 --zeta 0.9 --real 1]
+
+(the values as designed: the rotor-lag caps of inner_capped are not applied here.)
 """
 
 from __future__ import annotations
@@ -76,6 +78,7 @@ def main() -> None:
     ap.add_argument("--omega", type=float, default=4.0)
     ap.add_argument("--inner", type=float, default=5.5)
     ap.add_argument("--zeta", type=float, default=0.9)
+    ap.add_argument("--real", type=float, default=1.0, help="real_scale: the real pole at −real·ω")
     args = ap.parse_args()
     s = 2j * np.pi * np.asarray(FREQS_HZ)
     band = (np.asarray(FREQS_HZ) >= BAND_HZ[0]) & (np.asarray(FREQS_HZ) <= BAND_HZ[1])
@@ -83,9 +86,9 @@ def main() -> None:
     print(f"{'f (Hz)':<28}" + "".join(f"{f:7.2f}" for f in FREQS_HZ))
     t, d = pid_loop(s, args.tau)
     report("pid", t, d, band)
-    inj = design_injected(AxisPoles(omega_rad_s=args.omega, inner_rad_s=args.inner, zeta=args.zeta), DT_S, "x")
+    inj = design_injected(AxisPoles(omega_rad_s=args.omega, inner_rad_s=args.inner, zeta=args.zeta, real_scale=args.real), DT_S, "x")
     t, d = gpi_loop(s, args.tau, inj.k)
-    report(f"gpi ω {args.omega} ω_i {args.inner} ζ {args.zeta}", t, d, band)
+    report(f"gpi ω {args.omega} ω_i {args.inner} ζ {args.zeta} ρ {args.real}", t, d, band)
     worst = max(closed_loop_poles_gpi(args.tau, inj.k), key=lambda r: r.real)
     print(f"gpi gains (∫e, e, ė, ë, e⃛): {', '.join(f'{v:.4g}' for v in inj.k)}; slowest-decaying pole with the lag {worst:.3g}")
 

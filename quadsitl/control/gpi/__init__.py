@@ -48,17 +48,22 @@ PRESETS: dict[str, dict[str, object]] = {
         # the inner pair (AxisPoles.inner_rad_s) faster than the outer poles: the loop follows
         # its estimate more tightly without more gain on the fixes. First 20 GPS samples of
         # the envelope: median GPI : PID 1.07 → 1.04, wins 25 → 40 %, 0 crashes; x, y at 7
-        # crashed a 3.8 m/s circle on 46 ms rotors; z alone at 7: 1.07 (no gain)
-        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
-        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
-        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0},
+        # crashed a 3.8 m/s circle on 46 ms rotors; z alone at 7: 1.07 (no gain). The real
+        # (integral) pole at 2ω (AxisPoles.real_scale; ≤ 0.3/τ): the estimate error reaches
+        # the true position less (|T| 1.25 → 1.17 at 0.15–0.3 Hz on the model, PID 1.13;
+        # bench/gps_loop_response.py); with jump_pos_m below, first 120 GPS samples: median
+        # 1.098 → 1.060, 0 crashes; uncapped, a 3.8 m/s circle on 57 ms rotors crashed
+        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
+        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
+        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0, "real_scale": 2.0},
         "reanchor_error_m": 2.0,
         "governor_rad_s": 4.0,
         "governor_fast_rad_s": 6.0,
-        # a position step below 2 m is flown by the loop itself (it rejoins faster than the
-        # governor's way back): on a take-off into a 1.6 m step, anchoring at the step gave
-        # 0.300 m RMS, 0.235 without (PID 0.256)
-        "jump_pos_m": None,
+        # a position step anchors the governor at once (the default's): flown by the loop
+        # itself (null), a 1.15 m step on 49 ms rotors saturated the allocation and sank
+        # (0.286 m RMS, 0.174 anchored; 0.52 with the faster real pole, so both go together);
+        # a take-off into a 2.1 m step on 53 ms rotors: 0.235 → 0.297 anchored
+        "jump_pos_m": 0.05,
     },
 }
 

@@ -14,6 +14,7 @@ from typing import Protocol
 
 from firmware_sim.rotations import Vec3
 from mission.flat_reference import FlatReference
+from qsconfig.positional import positional_builder
 from quadsitl.estimation.estimate import StateEstimate
 
 
@@ -52,7 +53,7 @@ class Controller(Protocol):
     def step(self, t_us: int, est: StateEstimate, ref: object) -> ControlOutput:
         """One control step; ``ref`` is a FlatReference (GPI, PID) or a PathReference (TFL)."""
 
-    # Optional, for the per-tick path (the PID has them): ``step_wrench(t_us, est, ref)`` is
+    # Optional, for the per-tick path (the PID, GPI and TFL have them): ``step_wrench(t_us, est, ref)`` is
     # ``step`` returning ``(thrust_n, τx, τy, τz)`` as floats, and ``last_output()`` builds
     # that step's ControlOutput when the flight stack's ``output`` is read.
 
@@ -64,6 +65,10 @@ class Setpoint:
     controller: str  # "pid" | "gpi" | "tfl"
     ref: object  # FlatReference (pid, gpi) or mission.paths.PathReference (tfl)
     armed: bool = True  # False → rotors commanded to zero
+
+
+# Setpoint(controller, ref, armed) positionally: the sources build one per control tick
+setpoint_of = positional_builder(Setpoint)
 
 
 class SetpointSource(Protocol):

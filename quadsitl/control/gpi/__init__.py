@@ -64,6 +64,9 @@ PRESETS: dict[str, dict[str, object]] = {
         # (0.286 m RMS, 0.174 anchored; 0.52 with the faster real pole, so both go together);
         # a take-off into a 2.1 m step on 53 ms rotors: 0.235 → 0.297 anchored
         "jump_pos_m": 0.05,
+        # the former barrier: at 12 rad/s (the motion-capture default) the first 30 GPS samples
+        # came out even (6 rows > 2 % better, 4 worse; a circle 1.23× worse), so GPS keeps 8
+        "tilt_barrier_rad_s": 8.0,
     },
 }
 

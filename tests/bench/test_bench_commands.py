@@ -140,6 +140,19 @@ def test_bench_gpi_quick() -> None:
     _positive(float(cost.group(1)), float(cost.group(2)))
 
 
+def test_gps_loop_response_prints_both_loops() -> None:
+    out = run_bench("bench/gps_loop_response.py", "--real", "2")
+    rows = {}
+    for label, figures in re.findall(r"^(pid|gpi ω.*?ρ 2\.0)\s+((?:\d+\.\d+\s+){11})\| band", out, re.M):
+        rows[label.split()[0]] = [float(x) for x in figures.split()]
+    assert set(rows) == {"pid", "gpi"}, out
+    for t in rows.values():  # integral action: the estimate's slowest error reaches the vehicle whole
+        assert t[0] == pytest.approx(1.0, abs=0.01) and max(t) > 1.0, out
+    # the designed loop is stable with the rotors' lag in it (the slowest pole's real part < 0)
+    worst = re.search(r"slowest-decaying pole with the lag \(?(-?[\d.]+)", out)
+    assert worst and float(worst.group(1)) < 0.0, out
+
+
 def test_bench_tfl_short() -> None:
     out = run_bench("bench/bench_tfl.py", "100", "--seconds", "1")
     steps = re.findall(rf"^  (paper quartic|circle|closed spline)\s+step\s+{NUM}\s+step_wrench\s+{NUM}\s+projection\s+{NUM}\s+outputs\+D\s+{NUM}$",

@@ -49,20 +49,20 @@ PRESETS: dict[str, dict[str, object]] = {
         # its estimate more tightly without more gain on the fixes. First 20 GPS samples of
         # the envelope: median GPI : PID 1.07 → 1.04, wins 25 → 40 %, 0 crashes; x, y at 7
         # crashed a 3.8 m/s circle on 46 ms rotors; z alone at 7: 1.07 (no gain). The real
-        # (integral) pole at 2ω (AxisPoles.real_scale; ≤ 0.3/τ): the estimate error reaches
-        # the true position less (|T| 1.25 → 1.17 at 0.15–0.3 Hz on the model, PID 1.13;
-        # bench/gps_loop_response.py); with jump_pos_m below, first 120 GPS samples: median
-        # 1.098 → 1.060, 0 crashes; uncapped, a 3.8 m/s circle on 57 ms rotors crashed
-        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
-        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
-        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0, "real_scale": 2.0},
+        # (integral) pole stays at ω (AxisPoles.real_scale 1): at 2ω (capped at 0.3/τ) the
+        # first 120 GPS samples went 1.098 → 1.060 on the median, but over all 250 one mild
+        # figure eight (envelope row 759) sank 4 m after a 75 ms dropout (0.153 → 3.22 m RMS);
+        # at 1.5ω another flew 7.6× worse, and 2ω on x, y alone crashed one (row 959)
+        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
+        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
+        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0},
         "reanchor_error_m": 2.0,
         "governor_rad_s": 4.0,
         "governor_fast_rad_s": 6.0,
         # a position step anchors the governor at once (the default's): flown by the loop
         # itself (null), a 1.15 m step on 49 ms rotors saturated the allocation and sank
-        # (0.286 m RMS, 0.174 anchored; 0.52 with the faster real pole, so both go together);
-        # a take-off into a 2.1 m step on 53 ms rotors: 0.235 → 0.297 anchored
+        # (0.286 m RMS, 0.174 anchored); a take-off into a 2.1 m step on 53 ms rotors: 0.235 →
+        # 0.297 anchored. Over the 250 GPS samples of the envelope: median 1.076 (1.08 off)
         "jump_pos_m": 0.05,
         # the former barrier: at 12 rad/s (the motion-capture default) the first 30 GPS samples
         # came out even (6 rows > 2 % better, 4 worse; a circle 1.23× worse), so GPS keeps 8

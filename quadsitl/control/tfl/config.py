@@ -103,15 +103,15 @@ class TflConfig:
     # ~7 available) left the rotor-limit scaling nothing (scale 0: no feedback, the body kept
     # turning) and the iris rolled over. Clipped, a large error gives a bounded approach and
     # rotation rate, and the loop stays inside the rotors' authority. 0: no clip at that level.
-    # Acceleration 6 m/s² and jerk 30 m/s³ (formerly 3 and 10): those two were the active
-    # clips after a fix returns from a dropout in wind (0.25 m estimate jump), holding the
-    # approach back while ∫ξ wound up; it then overshot (row 1411 of the 250-sample envelope:
-    # 0.61 m peak, 6.7 cm transverse RMS, the PID 1.0 cm; 3.8 cm at 6 / 30). On the envelope's
-    # first 60 path samples: motion capture p99 6.0 → 4.3 cm, median ratio to the PID 0.97 →
-    # 0.92; GPS 1.07 → 1.05; 0 crashes. Without any clip (0, 0, 0) that flight rolls over.
+    # Acceleration 3 m/s² and jerk 10 m/s³, not 6 and 30: at 6 / 30 the recovery from a fix
+    # dropout in wind was quicker (row 1411 of the 250-sample envelope: 6.7 → 3.8 cm
+    # transverse RMS; first 60 path samples: motion capture p99 6.0 → 4.3 cm), but over all 250
+    # GPS path samples three flights rolled over or hit the ground (rows 1761, 1829: tilt past
+    # 90° at 3.3 s; 1873) that fly at 3 / 10 (0.079, 0.120, 0.135 m). The clips are what keeps
+    # a large error inside the rotors' authority, so they stay where they were.
     nested_speed_limit_m_s: float = 1.0
-    nested_accel_limit_m_s2: float = 6.0
-    nested_jerk_limit_m_s3: float = 30.0
+    nested_accel_limit_m_s2: float = 3.0
+    nested_jerk_limit_m_s3: float = 10.0
     nested_yaw_rate_limit_rad_s: float = 1.0
     # Integrator clamps, as the constant disturbance they may cancel: a steady acceleration
     # error of ``integral_accel_limit_m_s2`` needs ∫e = k_acc·a/k₀ (k_acc the gain on the

@@ -19,13 +19,13 @@ def test_gps_preset_feeds_back_the_fused_position_and_velocity() -> None:
     assert ctrl.cfg.position_feedback is PositionFeedback.FILTERED
     assert ctrl.cfg.derivatives is Derivatives.ESTIMATED and ctrl.injected is not None
     assert ctrl.cfg.x.omega_rad_s == 4.0 and ctrl.cfg.reanchor_error_m == 2.0
-    # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)(s + 2ω) with the
+    # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)(s + ω) with the
     # inner pair (s² + 2ζω_i s + ω_i²): x at ω_i = 5.5, z at 7 (AxisPoles.inner_rad_s), the real
-    # pole at 2ω (AxisPoles.real_scale; the Iris's 25 ms rotors leave it uncapped)
+    # pole at ω (AxisPoles.real_scale 1: at 2ω one envelope GPS flight sank 4 m)
     assert (ctrl.cfg.x.inner_rad_s, ctrl.cfg.z.inner_rad_s) == (5.5, 7.0)
-    assert ctrl.cfg.x.real_scale == ctrl.cfg.z.real_scale == 2.0
+    assert ctrl.cfg.x.real_scale == ctrl.cfg.z.real_scale == 1.0
     for axis, wi in ((0, 5.5), (2, 7.0)):
-        want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, 8])[1:][::-1]
+        want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, 4])[1:][::-1]
         np.testing.assert_allclose(ctrl.injected[axis].k, want, rtol=0.03)  # δ-form gains: O(ωT) off
 
 
@@ -44,13 +44,14 @@ def test_unknown_preset_is_refused_with_its_key() -> None:
 @pytest.mark.parametrize(("tau_s", "inner_xy", "inner_z", "real"),
                          [(0.02, 5.5, 7.0, 8.0), (0.04, 5.0, 5.0, 7.5), (0.06, 4.0, 4.0, 5.0), (0.1, 4.0, 4.0, 4.0)])
 def test_inner_pair_is_capped_by_the_rotor_lag(tau_s, inner_xy, inner_z, real) -> None:
-    # slower rotors: ω_i ≤ inner_lag_product / τ (0.2), the real pole ≤ real_lag_product / τ
-    # (0.3), never below ω (4 rad/s)
+    # slower rotors: ω_i ≤ inner_lag_product / τ (0.2), the real pole (2ω asked here) ≤
+    # real_lag_product / τ (0.3), never below ω (4 rad/s)
     import dataclasses
 
     prof = load_vehicle_profile("iris")
     rotors = tuple(dataclasses.replace(r, time_constant_s=tau_s, time_constant_down_s=None) for r in prof.rotors)
-    ctrl = make(vehicle_model_from_profile(dataclasses.replace(prof, rotors=rotors, layout=None)), {"preset": "gps"}, 0.002)
+    prof2 = {"preset": "gps", "x": {"real_scale": 2.0}, "z": {"real_scale": 2.0}}
+    ctrl = make(vehicle_model_from_profile(dataclasses.replace(prof, rotors=rotors, layout=None)), prof2, 0.002)
     for axis, wi in ((0, inner_xy), (2, inner_z)):
         want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, real])[1:][::-1]
         np.testing.assert_allclose(ctrl.injected[axis].k, want, rtol=0.03)

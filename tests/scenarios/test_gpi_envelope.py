@@ -129,13 +129,13 @@ BOUNDS = {
     "circle_30deg_noise": 0.07,  # 0.0249 (PID 0.0415)
     "velocity_step": 0.45,  # 0.1524, peak 0.76 m (PID 0.1187, peak 0.71 m); 0.1654, peak 0.82 m with tilt_barrier_rad_s: 8; 0.1571 before the adaptive governor
     "position_step_5m": 1.6,  # 1.2091 (PID 1.1971); 1.2393 with tilt_barrier_rad_s: 8
-    "gps_takeoff": 0.4,  # 0.1359 (PID 0.1305); 0.1385 before the gps preset's real pole at 2ω and step anchoring; 0.1423 without the gps preset's inner pair (inner_rad_s); 0.1546 with round 1's compensator on the fused position
-    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1791 (PID 0.1720; 0.1826 before the real pole at 2ω; 0.1873 without the inner pair); 8.94 with lift_off_m: null
+    "gps_takeoff": 0.4,  # 0.1385 (PID 0.1305); 0.1359 with the real pole at 2ω (real_scale 2); 0.1423 without the gps preset's inner pair (inner_rad_s); 0.1546 with round 1's compensator on the fused position
+    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1826 (PID 0.1720; 0.1791 with the real pole at 2ω; 0.1873 without the inner pair); 8.94 with lift_off_m: null
     "rotor_loss_15": 0.03,  # 0.0144 (PID 0.0240); 0.0105 with the rate loop at 40 rad/s
     "mocap_dropout": 0.15,  # 0.0582 (PID 0.0583; 0.0548 with tilt_barrier_rad_s: 8); 1.944 (peak 4.7 m) with stale_fix_s: null
     "velocity_step_wind_rotor": 0.9,  # 0.3108, peak 1.13 m (0.3574, peak 1.19 m with tilt_barrier_rad_s: 8; 0.3764 with that and anchor_acc_hz: null) (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
     "engaged_in_wind": 0.115,  # 0.0950, peak 0.31 m (PID 0.1021, peak 0.34 m); 0.1230, peak 0.40 m with tilt_barrier_rad_s: 8
-    "gps_circle_slow_rotors": 0.35,  # 0.1561 (PID 0.1505; 0.1604 before the real pole at 2ω); 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors); 0.469 with rate_loop_rad_s: 40 (it coned)
+    "gps_circle_slow_rotors": 0.35,  # 0.1604 (PID 0.1505; 0.1561 with the real pole at 2ω); 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors); 0.469 with rate_loop_rad_s: 40 (it coned)
 }
 
 

@@ -32,7 +32,7 @@ BOUNDS = {
     "start-off-path.yaml": (0.0063, 0.021),  # measured 2.1 mm, 7.1 mm (after the 10 s approach)
     "rotor-loss.yaml": (0.022, 0.11),  # measured 7.3 mm, 37.0 mm
     # the campaign's roll-over (row 451): 5.4 m/s wind, trimmed start 115° off the yaw, a rotor
-    # at −15 %; measured 52.5 mm, 156 mm (the PID's path follower: 91.6 mm, 363 mm)
+    # at −15 %; measured 52.5 mm, 160 mm (the PID's path follower: 91.6 mm, 363 mm)
     "strong-wind-weak-rotor.yaml": (0.16, 0.47),
 }
 
@@ -59,6 +59,6 @@ def test_tfl_flies_through_a_gps_fix_dropout_as_well_as_the_pid_path_follower() 
     # the campaign's roll-over as the fix came back (row 607): no crash, and within the PID's figure
     tfl = _fly("gps-fix-dropout.yaml")
     pid = _fly("gps-fix-dropout.yaml", controller="pid")
-    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.188 m
-    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.423 m
+    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.199 m
+    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.441 m
     assert tfl["rms_transverse_err_m"] < 2.0 * pid["rms_transverse_err_m"]  # PID measured 0.161 m

@@ -241,8 +241,9 @@ class Estimator:
 
     def _releveling(self, ax: float, ay: float, az: float) -> bool:
         """Whether to re-level the attitude on the accelerometer now (``a*``: the interval's
-        mean specific force, body frame), the fixes saying the vehicle stands still: once the accelerometer's tilt is 10° off the estimate's
-        (``RELEVEL_COS_ENTER``), until it is within 1° (``RELEVEL_COS_EXIT``). Standing still,
+        mean specific force, body frame), the fixes saying the vehicle stands still: once the
+        accelerometer's tilt is 10° off the estimate's (``RELEVEL_COS_ENTER``), until it is
+        within 1° (``RELEVEL_COS_EXIT``). Standing still,
         the accelerometer reads gravity alone, so it is the reference (not a_kin), at the
         alignment gain. This levels an attitude error the gyro never saw (a tilted touchdown
         the ground levels), which a_kin cannot: the velocity the tilt drags off moves a_kin

@@ -21,15 +21,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from firmware_sim.bus import BaroSample, GroundEvent, ImuSample, MagSample, PositionFixSample, SensorId, SensorStatus, TrueState
+from firmware_sim.bus import GroundEvent, SensorId, SensorStatus, TrueState
 from firmware_sim.simulator import Simulator
 from quadsitl.control.base import ControlOutput, Setpoint, SetpointSource
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.runtime.scheduler import Scheduler, period_us_from_hz
 from quadsitl.runtime.stack import FlightStack
-
-_SAMPLE_KIND = {SensorId.IMU: ImuSample, SensorId.POSITION: PositionFixSample, SensorId.BARO: BaroSample,
-                SensorId.MAG: MagSample}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -85,9 +82,9 @@ class EmbeddedSim:
 
     def _make_poll(self, sensor: SensorId) -> Callable[[int], None]:
         # bound once per sensor: its poll with the health check, and the estimator's entry
-        # for its one kind of sample (``FlightStack.on_sample`` without the dispatch)
+        # for that sensor's samples (no per-sample dispatch)
         poll = self.sim.healthy_poller(sensor)
-        on_sample = self.stack.sample_handler(_SAMPLE_KIND[sensor])
+        on_sample = self.stack.sample_handler(sensor)
 
         def task(t_us: int) -> None:
             sample = poll(t_us)

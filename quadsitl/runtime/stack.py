@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-from firmware_sim.bus import ActuatorCommand, BaroSample, ImuSample, MagSample, PositionFixSample, SensorSample
+from firmware_sim.bus import ActuatorCommand, SensorId, SensorSample
 from quadsitl.control.allocation import Allocator
 from quadsitl.control.base import Controller, ControlOutput, Setpoint, WrenchCommand
 from quadsitl.control.model import VehicleModel
@@ -55,25 +55,13 @@ class FlightStack:
         self._command: ActuatorCommand | None = None  # built from the two on first read
 
     # ---------------------------------------------------------------- estimation
-    def on_sample(self, sample: SensorSample) -> None:
+    def sample_handler(self, sensor: SensorId) -> Callable[[SensorSample], None]:
+        """The estimator's entry for ``sensor``'s samples: the runtime's per-sensor task binds
+        it once (so a stand-in or wrapped entry goes in before the task is built)."""
         est = self.estimator
-        # Dispatch by type once per sample; cheaper than a dict of bound methods per tick.
-        if type(sample) is ImuSample:
-            est.on_imu(sample)
-        elif type(sample) is PositionFixSample:
-            est.on_position(sample)
-        elif type(sample) is BaroSample:
-            est.on_baro(sample)
-        elif type(sample) is MagSample:
-            est.on_mag(sample)
-
-    def sample_handler(self, kind: type) -> Callable[[SensorSample], None]:
-        """The estimator's entry for samples of type ``kind`` (what ``on_sample`` dispatches
-        to), for a task that only ever delivers that one kind."""
-        est = self.estimator
-        handlers = {ImuSample: est.on_imu, PositionFixSample: est.on_position, BaroSample: est.on_baro,
-                    MagSample: est.on_mag}
-        return handlers[kind]  # type: ignore[return-value]
+        handlers = {SensorId.IMU: est.on_imu, SensorId.POSITION: est.on_position, SensorId.BARO: est.on_baro,
+                    SensorId.MAG: est.on_mag}
+        return handlers[sensor]  # type: ignore[return-value]
 
     def update_estimate(self, t_us: int) -> StateEstimate:
         self.estimate = self.estimator.estimate(t_us)

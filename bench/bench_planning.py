@@ -9,8 +9,10 @@
    largest heartbeat gap and the loop's deadline misses and largest lateness as the vehicle
    reports them (SYS_STATUS errors_count1/2). The quiet window is the machine's own share.
 
-``--quick`` (what the test runs): 20 and 50 waypoints, and for ``--daemon`` a 1 s quiet
-window, a 50-item upload and 1 s of flight: the same figures on a smaller mission.
+``--quick`` (what the test runs): 20 and 50 waypoints, and for ``--daemon`` a 1.5 s quiet
+window (it must hold a heartbeat of the 1 Hz stream for a gap to be measured: a 1 s window
+can fall between two), a 50-item upload and 1 s of flight: the same figures on a smaller
+mission.
 """
 
 from __future__ import annotations
@@ -88,7 +90,7 @@ def main() -> None:
     for n in a.items if a.items is not None else ([20, 50] if a.quick else [100, 500]):
         planner_cpu(n, a.seed)
     if a.daemon:
-        daemon_run(*((50, 1.0, 1.0) if a.quick else (500, 15.0, 12.0)), a.instance)
+        daemon_run(*((50, 1.5, 1.0) if a.quick else (500, 15.0, 12.0)), a.instance)
 
 
 if __name__ == "__main__":

@@ -95,7 +95,7 @@ def test_bench_planning_quick_with_the_daemon() -> None:
     assert [p[0] for p in plans] == ["20", "50"], out
     for _, cpu, pieces, flight in plans:
         assert float(cpu) >= 0 and int(pieces) >= 1 and int(flight) > 0
-    quiet = re.search(rf"^quiet 1 s: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
+    quiet = re.search(rf"^quiet 1.5 s: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)
     assert quiet and float(quiet.group(1)) > 0, out
     up = re.search(rf"^50-item upload \(ACK (\d+) after {NUM} s, {NUM} s of it after the last item\), planning, start, "
                    rf"1 s of flight: heartbeat gap {NUM} s, deadline misses (\d+), max lateness (\d+) ms$", out, re.M)

@@ -65,11 +65,14 @@ def vehicle_controller_profile(params: ParamTable, controller: str, fix: FixKind
     On GPS-grade fixes GPI flies its ``gps`` profile (``control.gpi.gps_profile``: the
     estimated-state loop on the fused estimate, the model's drag fed forward); on motion
     capture its defaults, whose fix schedule starts on that same side until the fixes prove
-    fast.
+    fast. TFL flies its ``gps`` preset on GPS (``control.tfl.PRESETS``: the disturbance
+    observer held through a fix dropout), its defaults on motion capture.
     """
     cfg = controller_profile(params, controller)
     if controller == "gpi" and fix is FixKind.GPS:
         cfg = {**gps_profile(model), **cfg}
+    elif controller == "tfl" and fix is FixKind.GPS:
+        cfg = {"preset": "gps", **cfg}
     return cfg
 
 

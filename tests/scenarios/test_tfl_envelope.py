@@ -62,3 +62,13 @@ def test_tfl_flies_through_a_gps_fix_dropout_as_well_as_the_pid_path_follower() 
     assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.199 m
     assert tfl["max_transverse_err_m"] < 1.2  # measured 0.441 m
     assert tfl["rms_transverse_err_m"] < 2.0 * pid["rms_transverse_err_m"]  # PID measured 0.161 m
+
+
+@pytest.mark.timeout(300)
+def test_tfl_on_gps_holds_its_disturbance_observer_through_a_fix_dropout_in_wind() -> None:
+    # the gps preset (the daemon's on GPS) on envelope row 1833: with the observer at 15/s and
+    # no hold the dead-reckoned drift and the returning fix's correction read as pushes:
+    # 0.162 m RMS, 0.79 m max (the PID's path follower: 0.132 m)
+    m = _fly("gps-dropout-in-wind.yaml")
+    assert m["rms_transverse_err_m"] < 0.12  # measured 0.0769 m
+    assert m["max_transverse_err_m"] < 0.45  # measured 0.176 m

@@ -74,6 +74,7 @@ parts:
       reference: &path {generate: path, speed_m_s: [0.3, 2.0], duration_s: 30.0}
   - name: paths-gps
     controllers: [pid, tfl]
+    controller_profiles: {tfl: {preset: gps}}   # what the daemon flies TFL with on GPS
     dimensions:
       <<: *gps
       duration_s: 30.0

@@ -78,13 +78,31 @@ class TflConfig:
     # centripetal demand saturated the rotors and the iris tipped over (12.6 cm, no crash,
     # with it). 0: off (the paper). 10/s (formerly 5): a gust is a disturbance that changes in
     # about a second, which a 5/s observer follows late (envelope row 1085, a 2.7 m/s gust on
-    # motion capture: 5–6 cm transverse for 2 s, the PID 1.4–2.8 cm). On the envelope's first
-    # 60 path samples (with the clips and clamp below): motion capture median ratio to the PID
-    # 0.89 → 0.81 → 0.74 at 5 → 10 → 15/s (wins 53 → 77 → 90 %); GPS 1.06 → 1.04 → 1.03; 0
-    # crashes. Not 15: the estimate's velocity step when a GPS fix returns from a dropout reads
-    # as a disturbance, and at 15/s the d̂ spike doubled one flight's error (row 1555, a 0.9 s
-    # dropout in 4.4 m/s wind: 0.106 → 0.130 → 0.224 m RMS at 5 → 10 → 15/s, the PID 0.104).
-    disturbance_observer_rad_s: float = 10.0
+    # motion capture: 5–6 cm transverse for 2 s, the PID 1.4–2.8 cm). 15/s (formerly 10): over
+    # the envelope's 250 motion-capture path samples median ratio to the PID 0.74 → MOCAP_MED,
+    # wins 76 → MOCAP_WIN %, 0 crashes. On GPS 15/s alone made a few flights much worse (row 1833,
+    # a 0.65 s dropout in 4.6 m/s wind: 0.078 → 0.162 m RMS): the ``gps`` preset holds the
+    # observer through a dropout (``observer_fix_hold_s``), and then flies it at 15/s too.
+    disturbance_observer_rad_s: float = 15.0
+    # Observer held through a position-fix dropout (not the paper's, which has no estimator;
+    # the ``gps`` preset's): while the newest fix is older than ``observer_fix_gap_s`` the
+    # estimate dead-reckons, and on GPS its velocity drifts with the accelerometer's bias and
+    # the attitude error: a ramp the observer learns as a push; when the fix returns, the
+    # estimator's correction steps the velocity back, which it reads as a push again (d̂ moves
+    # by ~w·Δv). Both are the estimate's, not accelerations the model misses. Held, d̂ is kept
+    # and v̂ restarted at the estimate every step (the drift and the correction pass through
+    # v̂), through the dropout and for ``observer_fix_hold_s`` after the first fix that comes
+    # more than ``observer_fix_gap_s`` after the one before (the controller knows the fix's
+    # time from the estimate, ``StateEstimate.pos_meas_t_us``). Row 1833 at 15/s (GPS, a 0.65 s
+    # dropout in 4.6 m/s wind): 0.162 m RMS unheld, 0.150 held after the fix only, 0.077 held
+    # through (10/s unheld: 0.078). Not on motion capture, where the dead-reckoned estimate is
+    # good and holding d̂ loses the wind it follows: rows 1083 / 1091 (0.33 s dropouts in 4.3 /
+    # 5.9 m/s wind) 7.5 / 10.0 mm unheld, 13.0 / 15.3 mm held (first 55 motion-capture
+    # samples: wins 89 → 80 %). 0 (either): no hold (the default).
+    observer_fix_gap_s: float = 0.3
+    observer_fix_hold_s: float = 0.0
+    # False: held only after the fix returns, not while the estimate dead-reckons
+    observer_held_dead_reckoning: bool = True
     disturbance_limit_m_s2: float = 5.0  # |d̂| per axis clamp (6 m/s wind on the iris: ~3 m/s²)
     # Observer seeded at the trim (not the paper's): on engaging in the air, d̂ starts at the
     # acceleration that makes the vehicle's present thrust and attitude an equilibrium (d̂ =
@@ -143,6 +161,7 @@ class TflConfig:
         if not 0.0 < self.engage_max_tilt_rad < self.singular_tilt_rad < 0.5 * math.pi:
             raise ValueError("need 0 < engage_max_tilt_rad < singular_tilt_rad < π/2")
         for name in ("motion_filter_rad_s", "entry_filter_rad_s", "disturbance_observer_rad_s",
+                     "observer_fix_gap_s", "observer_fix_hold_s",
                      "observer_integral_accel_limit_m_s2",
                      "nested_speed_limit_m_s", "nested_accel_limit_m_s2", "nested_jerk_limit_m_s3",
                      "nested_yaw_rate_limit_rad_s"):

@@ -131,6 +131,14 @@ class TflController:
         self._last: ControlOutput | None = _NOT_STEPPED
         self._r: tuple = ()
         self._pending: tuple = ()
+        # ``observer_fix_gap_s``/``observer_fix_hold_s``: the newest fix's time seen, and the
+        # end of the observer's hold (µs); the gap and the hold in µs (a gap of 0: never)
+        self._fix_seen_us: int | None = None
+        self._obs_hold_end_us = 0
+        hold = cfg.observer_fix_hold_s > 0.0 and cfg.observer_fix_gap_s > 0.0
+        self._fix_gap_us = round(cfg.observer_fix_gap_s * 1e6) if hold else None
+        self._fix_hold_us = round(cfg.observer_fix_hold_s * 1e6)
+        self._hold_dead_reckoning = hold and cfg.observer_held_dead_reckoning
         self._reset(model.weight_n)
 
     def _arena_views(self) -> None:
@@ -336,6 +344,15 @@ class TflController:
         if self._last_t_us is not None and t_us > self._last_t_us:
             dt = min(max((t_us - self._last_t_us) * 1e-6, 0.2 * self.dt_s), 5.0 * self.dt_s)
         self._last_t_us = t_us
+        gap = self._fix_gap_us
+        if gap is not None:  # ``observer_fix_hold_s``: d̂ kept, v̂ at the estimate while held
+            t_fix = est.pos_meas_t_us
+            if t_fix != self._fix_seen_us:  # a new fix: the first after a dropout?
+                if self._fix_seen_us is not None and t_fix - self._fix_seen_us > gap:
+                    self._obs_hold_end_us = t_us + self._fix_hold_us
+                self._fix_seen_us = t_fix
+            if t_us < self._obs_hold_end_us or (self._hold_dead_reckoning and t_us - t_fix > gap):
+                self._restart_observer()
         cfg, path = self.cfg, ref.path
         if self._engaged and self._lam is not None and path is self._path and self._dhat_seeded:
             # engaged, with a warm start: the projection and its guards are the kernel's

@@ -37,3 +37,16 @@ def test_gpi_on_gps_feeds_forward_the_airframes_linear_drag() -> None:
     # a model without drag feeds none forward
     no_drag = dataclasses.replace(model, linear_drag_frd_n_s_m=(0.0, 0.0, 0.0))
     assert make_controller("gpi", no_drag, cfg, 0.002).drag_per_kg == (0.0, 0.0, 0.0)
+
+
+def test_tfl_on_gps_flies_its_gps_preset_and_params_still_override() -> None:
+    model = vehicle_model_from_profile(load_vehicle_profile("iris"))
+    params = ParamTable()
+    assert vehicle_controller_profile(params, "tfl", FixKind.MOCAP) == {}
+    cfg = vehicle_controller_profile(params, "tfl", FixKind.GPS)
+    assert cfg == {"preset": "gps"}
+    ctrl = make_controller("tfl", model, cfg, 0.002)
+    assert ctrl.cfg.observer_fix_hold_s == 0.5  # the preset's: the observer held through a dropout
+    assert make_controller("tfl", model, {}, 0.002).cfg.observer_fix_hold_s == 0.0
+    # a profile key overrides the preset's
+    assert make_controller("tfl", model, {"preset": "gps", "observer_fix_hold_s": 0.2}, 0.002).cfg.observer_fix_hold_s == 0.2

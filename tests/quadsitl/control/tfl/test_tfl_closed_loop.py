@@ -10,6 +10,7 @@ characteristic polynomial has the profile's poles — up to the O(dt) of samplin
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -250,3 +251,41 @@ def test_observer_seeded_at_the_trim_hands_over_a_vehicle_trimmed_in_wind_withou
     else:
         # without the seed, (17) first sees a 3 m/s² phantom acceleration and levels the vehicle
         assert max(err) > 0.06  # measured 0.175 m
+
+
+@pytest.mark.parametrize("hold", [True, False])
+def test_observer_held_when_a_fix_returns_does_not_read_the_estimates_correction_as_a_push(hold: bool) -> None:
+    # Given a vehicle holding a point on a line against a steady 2 m/s² push from the east,
+    # the observer at 15/s, and a 0.8 s position-fix dropout from 2.0 s: the estimate's
+    # velocity dead-reckons 0.3 m/s off (a ramp, as an accelerometer error integrates) and
+    # steps back to the truth when the fix returns (the estimator's correction)
+    path = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.0, 0.0))
+    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.POINT, target_s_m=0.0),
+                        yaw=YawCommand(mode=YawMode.FIXED, yaw_rad=0.0))
+    push = (0.0, -2.0, 0.0)
+    roll = math.atan2(-push[1], G)
+    x = np.concatenate([[0.0, 0.0, -2.0], [0.0, 0.0, 0.0], quat_from_euler(roll, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    ctrl = make(_model(), {"rotor_lag_compensation": False, "disturbance_observer_rad_s": 15.0,
+                           "observer_fix_hold_s": 0.5 if hold else 0.0}, DT)
+    ctrl.engage(0, _est(0, x), M * math.hypot(G, push[1]))
+    t_drop, t_back, dv = 2_000_000, 2_800_000, 0.3
+    dhat = []
+    for i in range(4000):
+        t = i * 1000
+        e = _est(t, x)
+        if t_drop <= t < t_back:  # no fix: the last one's time, the velocity drifting
+            drift = dv * (t - t_drop) / (t_back - t_drop)
+            e = replace(e, vel_ned_m_s=(e.vel_ned_m_s[0], e.vel_ned_m_s[1] + drift, e.vel_ned_m_s[2]),
+                        pos_meas_t_us=t_drop)
+        out = ctrl.step(t, e, ref)
+        dhat.append(ctrl._dhat[1])
+        x = _rk4(x, out.wrench.thrust_n, np.array(out.wrench.torque_frd_n_m), push)
+    i_back, i_end = t_back // 1000, (t_back + 500_000) // 1000
+    jump = max(abs(d - dhat[i_back - 1]) for d in dhat[i_back:i_end])
+    if hold:
+        # Then d̂ is held through the fix's return: the correction never reaches it
+        assert jump == 0.0
+        assert abs(dhat[-1] - push[1]) < 0.01  # and it is back at the push after the hold
+    else:
+        # without the hold, the correction's 0.3 m/s step reads as a push (the d̂ spike)
+        assert jump > 0.6  # measured 1.77 m/s²

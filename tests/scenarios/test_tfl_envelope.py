@@ -27,13 +27,13 @@ def _fly(name: str, controller: str | None = None) -> dict:
 
 # file: (rms bound, max bound) in metres, measured (rms, max) in the comment
 BOUNDS = {
-    "tight-spline.yaml": (0.005, 0.012),  # 1.0 m bend at 1.5 m/s; measured 1.7 mm, 3.9 mm
-    "reversal-wind.yaml": (0.02, 0.074),  # measured 6.7 mm, 24.7 mm
-    "start-off-path.yaml": (0.0063, 0.021),  # measured 2.1 mm, 7.1 mm (after the 10 s approach)
-    "rotor-loss.yaml": (0.022, 0.11),  # measured 7.3 mm, 37.0 mm
+    "tight-spline.yaml": (0.0045, 0.011),  # 1.0 m bend at 1.5 m/s; measured 1.45 mm, 3.6 mm
+    "reversal-wind.yaml": (0.017, 0.06),  # measured 5.5 mm, 19.8 mm
+    "start-off-path.yaml": (0.0057, 0.018),  # measured 1.9 mm, 6.0 mm (after the 10 s approach)
+    "rotor-loss.yaml": (0.02, 0.10),  # measured 6.8 mm, 33.4 mm
     # the campaign's roll-over (row 451): 5.4 m/s wind, trimmed start 115° off the yaw, a rotor
-    # at −15 %; measured 52.5 mm, 160 mm (the PID's path follower: 91.6 mm, 363 mm)
-    "strong-wind-weak-rotor.yaml": (0.16, 0.47),
+    # at −15 %; measured 49.7 mm, 150 mm (the PID's path follower: 91.6 mm, 363 mm)
+    "strong-wind-weak-rotor.yaml": (0.15, 0.45),
 }
 
 
@@ -50,7 +50,7 @@ def test_tfl_flies_the_corner_within_its_bound(name: str) -> None:
 def test_tfl_climbing_path_on_gps_is_as_good_as_the_pid_path_follower() -> None:
     tfl = _fly("climb-gps.yaml")
     pid = _fly("climb-gps.yaml", controller="pid")
-    assert tfl["rms_transverse_err_m"] < 0.30  # measured 0.100 m (the GPS estimate's error)
+    assert tfl["rms_transverse_err_m"] < 0.30  # measured 0.0992 m (the GPS estimate's error)
     assert tfl["rms_transverse_err_m"] < 1.2 * pid["rms_transverse_err_m"]  # PID measured 0.113 m
 
 
@@ -59,8 +59,8 @@ def test_tfl_flies_through_a_gps_fix_dropout_as_well_as_the_pid_path_follower() 
     # the campaign's roll-over as the fix came back (row 607): no crash, and within the PID's figure
     tfl = _fly("gps-fix-dropout.yaml")
     pid = _fly("gps-fix-dropout.yaml", controller="pid")
-    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.199 m
-    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.441 m
+    assert tfl["rms_transverse_err_m"] < 0.50  # measured 0.201 m
+    assert tfl["max_transverse_err_m"] < 1.2  # measured 0.443 m
     assert tfl["rms_transverse_err_m"] < 2.0 * pid["rms_transverse_err_m"]  # PID measured 0.161 m
 
 

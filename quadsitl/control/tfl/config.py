@@ -79,10 +79,10 @@ class TflConfig:
     # with it). 0: off (the paper). 10/s (formerly 5): a gust is a disturbance that changes in
     # about a second, which a 5/s observer follows late (envelope row 1085, a 2.7 m/s gust on
     # motion capture: 5–6 cm transverse for 2 s, the PID 1.4–2.8 cm). 15/s (formerly 10): over
-    # the envelope's 250 motion-capture path samples median ratio to the PID 0.74 → MOCAP_MED,
-    # wins 76 → MOCAP_WIN %, 0 crashes. On GPS 15/s alone made a few flights much worse (row 1833,
-    # a 0.65 s dropout in 4.6 m/s wind: 0.078 → 0.162 m RMS): the ``gps`` preset holds the
-    # observer through a dropout (``observer_fix_hold_s``), and then flies it at 15/s too.
+    # the envelope's 250 motion-capture path samples median ratio to the PID 0.74 → 0.68,
+    # wins 76 → 85 %, 0 crashes, no flight more than 1.35× worse. On GPS 15/s alone flew one
+    # flight 2.1× worse (row 1833, a 0.65 s fix dropout in 4.6 m/s wind: 0.078 → 0.162 m RMS):
+    # the ``gps`` preset holds the observer through a dropout (``observer_fix_hold_s``).
     disturbance_observer_rad_s: float = 15.0
     # Observer held through a position-fix dropout (not the paper's, which has no estimator;
     # the ``gps`` preset's): while the newest fix is older than ``observer_fix_gap_s`` the

@@ -227,17 +227,24 @@ def test_nested_form_is_the_linear_law_until_a_command_is_clipped_and_then_bound
     assert -sum(k * e for k, e in zip(g.k, (0.0, 2.0, 0.0, 0.0, 0.0))) == pytest.approx(-2.0 * 1551.875)
 
 
+def _trimmed_on_a_line(push: tuple[float, float, float]):
+    """A point to hold on a line along north and the vehicle there, trimmed against a steady
+    ``push`` from the east (tilted into it, the thrust balancing gravity and push): (ref, x,
+    thrust)."""
+    path = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.0, 0.0))
+    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.POINT, target_s_m=0.0),
+                        yaw=YawCommand(mode=YawMode.FIXED, yaw_rad=0.0))
+    roll = math.atan2(-push[1], G)  # b₃ = (0, −sin φ, cos φ) along (0, push, g)/|…|
+    x = np.concatenate([[0.0, 0.0, -2.0], [0.0, 0.0, 0.0], quat_from_euler(roll, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    return ref, x, M * math.hypot(G, push[1])
+
+
 @pytest.mark.parametrize("seed", [True, False])
 def test_observer_seeded_at_the_trim_hands_over_a_vehicle_trimmed_in_wind_without_a_transient(seed: bool) -> None:
     # Given a vehicle hovering on a line, trimmed against a steady 3 m/s² push from the east
     # (a 5–6 m/s wind on the iris): tilted into it, the thrust balancing gravity and push
-    path = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.0, 0.0))
-    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.POINT, target_s_m=0.0),
-                        yaw=YawCommand(mode=YawMode.FIXED, yaw_rad=0.0))
     push = (0.0, -3.0, 0.0)
-    thrust = M * math.hypot(G, push[1])
-    roll = math.atan2(-push[1], G)  # b₃ = (0, −sin φ, cos φ) along (0, −3, g)/|…|
-    x = np.concatenate([[0.0, 0.0, -2.0], [0.0, 0.0, 0.0], quat_from_euler(roll, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    ref, x, thrust = _trimmed_on_a_line(push)
     ctrl = make(_model(), {"rotor_lag_compensation": False, "observer_seed_at_trim": seed}, DT)
     ctrl.engage(0, _est(0, x), thrust)
     err = []
@@ -254,20 +261,16 @@ def test_observer_seeded_at_the_trim_hands_over_a_vehicle_trimmed_in_wind_withou
 
 
 @pytest.mark.parametrize("hold", [True, False])
-def test_observer_held_when_a_fix_returns_does_not_read_the_estimates_correction_as_a_push(hold: bool) -> None:
+def test_observer_held_through_a_fix_dropout_does_not_read_the_estimates_drift_and_correction_as_pushes(hold: bool) -> None:
     # Given a vehicle holding a point on a line against a steady 2 m/s² push from the east,
     # the observer at 15/s, and a 0.8 s position-fix dropout from 2.0 s: the estimate's
     # velocity dead-reckons 0.3 m/s off (a ramp, as an accelerometer error integrates) and
     # steps back to the truth when the fix returns (the estimator's correction)
-    path = Line(origin_ned_m=(0.0, 0.0, -2.0), direction_ned=(1.0, 0.0, 0.0))
-    ref = PathReference(path=path, motion=MotionCommand(mode=MotionMode.POINT, target_s_m=0.0),
-                        yaw=YawCommand(mode=YawMode.FIXED, yaw_rad=0.0))
     push = (0.0, -2.0, 0.0)
-    roll = math.atan2(-push[1], G)
-    x = np.concatenate([[0.0, 0.0, -2.0], [0.0, 0.0, 0.0], quat_from_euler(roll, 0.0, 0.0), [0.0, 0.0, 0.0]])
+    ref, x, thrust = _trimmed_on_a_line(push)
     ctrl = make(_model(), {"rotor_lag_compensation": False, "disturbance_observer_rad_s": 15.0,
                            "observer_fix_hold_s": 0.5 if hold else 0.0}, DT)
-    ctrl.engage(0, _est(0, x), M * math.hypot(G, push[1]))
+    ctrl.engage(0, _est(0, x), thrust)
     t_drop, t_back, dv = 2_000_000, 2_800_000, 0.3
     dhat = []
     for i in range(4000):
@@ -283,7 +286,7 @@ def test_observer_held_when_a_fix_returns_does_not_read_the_estimates_correction
     i_back, i_end = t_back // 1000, (t_back + 500_000) // 1000
     jump = max(abs(d - dhat[i_back - 1]) for d in dhat[i_back:i_end])
     if hold:
-        # Then d̂ is held through the fix's return: the correction never reaches it
+        # Then d̂ is held through the dropout and the fix's return: the correction never reaches it
         assert jump == 0.0
         assert abs(dhat[-1] - push[1]) < 0.01  # and it is back at the push after the hold
     else:

@@ -80,7 +80,7 @@ def main() -> None:
     samples = samples[:a.limit]
     total = {c: dict.fromkeys(WINDOWS, 0.0) for c in ("pid", a.controller)}
     print(f"{'sample':>6} {'row':>5} {'family':14} {'pid RMS':>8} {a.controller + ' RMS':>8}   excess m²·s: "
-          + " ".join(f"{w:>8}" for w in WINDOWS))
+          + " ".join(f"{w:>9}" for w in WINDOWS))
     for s in samples:
         rms, win = {}, {}
         for c in ("pid", a.controller):
@@ -92,10 +92,10 @@ def main() -> None:
         if by[(s, a.controller)].get("reference.takeoff"):
             fam += "+takeoff"
         print(f"{s:6d} {by[(s, a.controller)]['row']:5d} {fam:14} {rms['pid']:8.4f} {rms[a.controller]:8.4f}   "
-              + " ".join(f"{win[a.controller][w] - win['pid'][w]:+8.3f}" for w in WINDOWS), flush=True)
+              + " ".join(f"{win[a.controller][w] - win['pid'][w]:+9.5f}" for w in WINDOWS), flush=True)
     print(f"{len(samples)} flights, squared error integrated per window (m²·s), pid → {a.controller}:")
     for w in WINDOWS:
-        print(f"  {w:8} {total['pid'][w]:8.3f} → {total[a.controller][w]:8.3f}")
+        print(f"  {w:8} {total['pid'][w]:9.5f} → {total[a.controller][w]:9.5f}")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ figures themselves belong to the benches."""
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import subprocess
@@ -12,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 NUM = r"(-?[\d.]+|inf)"
@@ -207,3 +209,27 @@ def test_bench_default_cpu_quick() -> None:
     for _, pid_ms, paper_ms, ratio in rows:
         _positive(float(pid_ms), float(paper_ms))
         assert float(ratio) == pytest.approx(float(paper_ms) / float(pid_ms), abs=0.01)
+
+
+def test_error_budget_splits_the_squared_error_by_window(tmp_path: Path) -> None:
+    # a campaign directory of one sample, flown by the PID and GPI: gpi-helix.yaml cut to 4 s,
+    # scored from 1 s, in a 3 m/s wind, with a position dropout 2.0-2.3 s (its window runs to 3.8 s)
+    scenario = yaml.safe_load((ROOT / "mission/examples/gpi-helix.yaml").read_text())
+    scenario.update(duration_s=4.0, metrics_after_s=1.0, wind={"steady_ned_m_s": [3.0, 0.0, 0.0]}, faults=[
+        {"kind": "sensor_dropout", "sensor": "position", "start_s": 2.0, "end_s": 2.3}])
+    rows = [{"row": i, "part": "p", "sample": 0, "controller": c, "reference.family": "helix",
+             "scenario_yaml": yaml.safe_dump({**scenario, "controller": c})} for i, c in enumerate(("pid", "gpi"))]
+    (tmp_path / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    out = run_bench("bench/error_budget.py", str(tmp_path), "--part", "p")
+    m = re.search(rf"^\s+0\s+1 helix\s+{NUM}\s+{NUM}\s+{NUM}\s+{NUM}\s+{NUM}$", out, re.M)
+    assert m, out
+    rms = {"pid": float(m.group(1)), "gpi": float(m.group(2))}
+    excess = [float(x) for x in m.group(3, 4, 5)]
+    totals = re.findall(rf"^  (engage|dropout|rest)\s+{NUM} →\s+{NUM}$", out, re.M)
+    assert [t[0] for t in totals] == ["engage", "dropout", "rest"], out
+    for (_, pid, gpi), ex in zip(totals, excess):
+        assert float(pid) > 0.0 and float(gpi) > 0.0, out  # each window has scored time, and an error
+        assert float(gpi) - float(pid) == pytest.approx(ex, abs=2e-5), out
+    # the windows partition the 3 s scored: their sum is the RMS² × 3 s (50 Hz samples)
+    for i, c in enumerate(("pid", "gpi")):
+        assert sum(float(t[1 + i]) for t in totals) == pytest.approx(rms[c] ** 2 * 3.0, rel=0.05), out

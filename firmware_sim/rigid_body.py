@@ -217,19 +217,34 @@ def make_physics(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
 
     the motors, the RK4 and the accelerometer's truth at the step's end: exactly the three
     kernels called in turn (the same operations, so the same bits), without the interpreter
-    between them. Returns the kernels by name: ``physics_step``, ``rotor_step``,
+    between them. And the step that ends on the IMU's raw grid, which also adds the raw
+    sample (the body rates and that specific force) to the IMU's running sums
+    ``(Σωx, Σωy, Σωz, Σfx, Σfy, Σfz)``, as ``firmware_sim.sensors.SensorBus.imu_raw`` does::
+
+        physics_imu_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, imu_sums)
+            -> (s', rotor_state', thrust_n, specific_force_frd, imu_sums')
+
+    Returns the kernels by name: ``physics_step``, ``physics_imu_step``, ``rotor_step``,
     ``rk4_step``, ``specific_force``.
     """
     c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
                   drag_angular_frd)
     src = "\n\n".join((_rk4_source(c), _specific_force_source(c), rotor_source, _PHYSICS_STEP))
-    return _kernels(src, ("rotor_step", "rk4_step", "specific_force", "physics_step"), jit)
+    return _kernels(src, ("rotor_step", "rk4_step", "specific_force", "physics_step",
+                          "physics_imu_step"), jit)
 
 
 _PHYSICS_STEP = """def physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt):
     rotor_state, thrust, tx, ty, tz = rotor_step(rotor_state, rotor_loss, cmd_n)
     s = rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt)
     return s, rotor_state, thrust, specific_force(s, thrust, wn, we, wd)
+
+
+def physics_imu_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, imu_sums):
+    s, rotor_state, thrust, f = physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt)
+    gx, gy, gz, ax, ay, az = imu_sums
+    sums = (gx + s[10], gy + s[11], gz + s[12], ax + f[0], ay + f[1], az + f[2])
+    return s, rotor_state, thrust, f, sums
 """
 
 
@@ -315,6 +330,7 @@ def _warm(kernels: dict[str, Callable]) -> None:
         th = (0.0,) * n
         kernels["rotor_step"](th, (1.0,) * n, th)
         kernels["physics_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001)
+        kernels["physics_imu_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001, (0.0,) * 6)
 
 
 def _rotor_count(kernels: dict[str, Callable]) -> int:

@@ -104,9 +104,9 @@ class Simulator:
                          d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad,
                          self._rotors.kernel_source)
         self._physics, self._rotor_step = k["physics_step"], k["rotor_step"]
+        self._physics_imu = k["physics_imu_step"]
         self._rk4, self._specific_force = k["rk4_step"], k["specific_force"]
         self._n_rotors = self._rotors.n
-        self._wind_at = self._wind.wind_ned
         self._g = profile.gravity_m_s2
         self._inv_m = 1.0 / profile.mass_kg
         self._ground = profile.ground.enabled
@@ -120,7 +120,8 @@ class Simulator:
             self._state = self._rest(self._state)
         self._t_us = 0
         self._thrust = sum(self._rotors.state)
-        self._wind_now = self._wind.wind_ned(0)
+        # the wind in force and the instant it may change (asked again only from then on)
+        self._wind_now, self._wind_until = self._wind.wind_held(0)
         self._events: list[GroundEvent] = []
         _check_faults(faults, len(profile.rotors))
         self._rotor_faults = sorted((f for f in faults if isinstance(f, RotorThrustLoss)),
@@ -133,6 +134,7 @@ class Simulator:
         # The IMU samples the truth each step that ends on its raw grid (0: IMU disabled)
         self._imu_raw_us = self.sensors.imu_raw_period_us if profile.sensors.imu.enabled else 0
         self._imu_raw = self.sensors.imu_raw
+        self._bus = self.sensors
 
     # ------------------------------------------------------------------ queries
 
@@ -198,8 +200,7 @@ class Simulator:
     def healthy_poller(self, sensor: SensorId) -> Callable[[int], SensorSample | None]:
         """``poll(sensor, t_us)``, returning None for a sample taken while the sensor is
         unhealthy (``sensor_unhealthy``): the runtime's per-sample task, bound once."""
-        poll = self.sensors.healthy_poller(sensor)
-        return lambda t_us: poll(t_us, self._state, self)
+        return self.sensors.healthy_poller(sensor, self)
 
     def step_physics(self, t_us: int, cmd: ActuatorCommand) -> None:
         """Advance the truth from ``t_us`` to ``t_us + physics_period_us`` under ``cmd``."""
@@ -216,11 +217,31 @@ class Simulator:
             self._apply_rotor_faults(t_us)
         if type(thrusts) is not tuple:  # the kernels take the rotors as a tuple
             thrusts = tuple(thrusts)
-        wn, we, wd = self._wind_now = self._wind_at(t_us)
+        if t_us >= self._wind_until:
+            self._wind_now, self._wind_until = self._wind.wind_held(t_us)
+        wn, we, wd = self._wind_now
         t_next = t_us + self.physics_period_us
         bank = self._rotors
         sf = None
-        if self._on_ground:
+        # the raw IMU sample of the step's end is due (every step of a 1 kHz IMU)
+        raw = bool(self._imu_raw_us) and not t_next % self._imu_raw_us
+        bus = self._bus
+        if raw and not self._on_ground and bus.imu_raw_t_us != t_next:
+            # airborne: the motors, the RK4, the specific force and the IMU's raw sums in one
+            # compiled call
+            s, bank.state, thrust, sf, sums = self._physics_imu(
+                self._state, bank.state, bank.loss, thrusts, wn, we, wd, self._dt_s, bus.imu_sums)
+            self._thrust = thrust
+            if s[2] > 0.0 and self._ground:
+                s = self._touchdown(s, t_next)
+                sf = None  # resting now: the raw sample below reads the ground's support
+            else:
+                bus.imu_sums = sums
+                bus.imu_raw_n += 1
+                bus.imu_raw_t_us = t_next
+                raw = False  # taken
+            self._state = s
+        elif self._on_ground:
             bank.state, thrust, tx, ty, tz = self._rotor_step(bank.state, bank.loss, thrusts)
             self._thrust = thrust
             if self._lifts_off(self._state, thrust):
@@ -243,7 +264,7 @@ class Simulator:
         self._t_us = t_next
         self._truth = None
         self._sf = sf
-        if self._imu_raw_us and not t_next % self._imu_raw_us:
+        if raw:
             if sf is None:
                 sf = self.specific_force_frd()
             self._imu_raw(t_next, self._state, sf)
@@ -256,8 +277,7 @@ class Simulator:
         with the same changes at the same instants repeats)."""
         self.wind_config = cfg
         self._wind = WindModel(cfg, self._wind_rng, start_us=self._t_us)
-        self._wind_at = self._wind.wind_ned
-        self._wind_now = self._wind_at(self._t_us)
+        self._wind_now, self._wind_until = self._wind.wind_held(self._t_us)
         self._truth = None
         self._sf = None
 

@@ -172,7 +172,9 @@ class SensorBus:
 
     def __init__(self, cfg: SensorsConfig, *, position_source: FixKind | None,
                  physics_period_us: int, seeds: dict[str, np.random.SeedSequence],
-                 faults: Sequence[object] = ()) -> None:
+                 faults: Sequence[object] = (), imu_sums: np.ndarray | None = None) -> None:
+        """``imu_sums``: 6 float64s to keep the IMU's raw sums in (the simulator's arena,
+        where its physics kernel adds the raw samples); zeros of its own if None."""
         self.cfg = cfg
         self.imu_cfg: ImuConfig = cfg.imu
         self.fix_cfg: PositionFixConfig = cfg.position(position_source)
@@ -205,10 +207,13 @@ class SensorBus:
         self._n_mag = NormalStream(gens["mag"][0])
         # Raw IMU samples since the last delivery: count, newest instant, and the sums
         # (Σωx, Σωy, Σωz, Σfx, Σfy, Σfz); the simulator's physics kernel adds the samples at
-        # the ends of its steps (``physics_imu_step``), :meth:`imu_raw` any other
+        # the ends of its steps (``physics_arena``), :meth:`imu_raw` any other
         self.imu_raw_n = 0
         self.imu_raw_t_us = -1
-        self.imu_sums: tuple[float, float, float, float, float, float] = (0.0,) * 6
+        self.imu_sums = np.zeros(6) if imu_sums is None else imu_sums
+        if self.imu_sums.shape != (6,) or self.imu_sums.dtype != np.float64:
+            raise ValueError("imu_sums: 6 float64s")
+        self.imu_sums[:] = 0.0
         self.gyro_bias = list(ic.gyro_initial_bias_rad_s)
         self.accel_bias = list(ic.accel_initial_bias_m_s2)
         self.baro_drift_m = 0.0
@@ -369,8 +374,8 @@ class SensorBus:
             return
         self.imu_raw_t_us = t_us
         self.imu_raw_n += 1
-        gx, gy, gz, ax, ay, az = self.imu_sums
-        self.imu_sums = (gx + s[10], gy + s[11], gz + s[12], ax + sf[0], ay + sf[1], az + sf[2])
+        gx, gy, gz, ax, ay, az = self.imu_sums.tolist()
+        self.imu_sums[:] = (gx + s[10], gy + s[11], gz + s[12], ax + sf[0], ay + sf[1], az + sf[2])
 
     def _measure(self, sid, ch: _Channel, t_us: int, state, sim) -> SensorSample | None:
         sample: SensorSample
@@ -423,11 +428,11 @@ class SensorBus:
         """Deliver the mean of the raw samples taken since the last delivery, plus noise."""
         n = self.imu_raw_n
         inv = 1.0 / n
-        gx, gy, gz, ax, ay, az = self.imu_sums
+        gx, gy, gz, ax, ay, az = self.imu_sums.tolist()
         mgx, mgy, mgz = gx * inv, gy * inv, gz * inv
         mfx, mfy, mfz = ax * inv, ay * inv, az * inv
         self.imu_raw_n = 0
-        self.imu_sums = (0.0,) * 6
+        self.imu_sums[:] = 0.0
         # 12 normals a sample, always: white noise (gyro, accel) then bias steps (gyro, accel)
         b, i = self._n_imu.take(12)
         wg0, wg1, wg2, wa0, wa1, wa2, rg0, rg1, rg2, ra0, ra1, ra2 = b[i:i + 12]

@@ -17,6 +17,7 @@ from firmware_sim.bus import (
 )
 from firmware_sim.environment import DrydenConfig, GustConfig, WindConfig
 from firmware_sim.profile import load_vehicle_profile
+from firmware_sim.rigid_body import arena_slots
 from firmware_sim.simulator import Simulator
 
 WIND = WindConfig(steady_ned_m_s=(1.0, 0.5, 0.0), dryden=DrydenConfig(intensity_m_s=0.7),
@@ -59,18 +60,25 @@ def _fly_polled(bound: bool, source: FixKind, split_physics: bool = False) -> li
     """Take off, fly, land, with faults added mid-run; every sensor polled as the runtime
     does, through the bound pollers (``bound``) or through ``poll`` and the health check;
     ``split_physics``: the raw IMU sample taken in Python after the physics step, as before
-    the physics kernel took it (``physics_imu_step``)."""
+    the physics kernel took it (``physics_arena``)."""
     p = load_vehicle_profile("iris")
     sim = Simulator(p, wind=WIND, faults=FAULTS, seed=5, position_source=source)
     if split_physics:
-        physics = sim._physics
+        # the step as the simulator took it before its arena kernel: the compiled physics step
+        # on tuples, then the raw sample added to the sums in Python (SensorBus.imu_raw)
+        physics, n = sim._physics, len(p.rotors)
+        o_r, o_l, o_m, o_f, o_t, _ = arena_slots(n)
 
-        def physics_then_raw(s, st, loss, cmd, wn, we, wd, dt, sums):
-            s1, st1, thrust, f = physics(s, st, loss, cmd, wn, we, wd, dt)
-            gx, gy, gz, ax, ay, az = sums  # as SensorBus.imu_raw adds them
-            return s1, st1, thrust, f, (gx + s1[10], gy + s1[11], gz + s1[12], ax + f[0], ay + f[1], az + f[2])
+        def physics_then_raw(a, cmd, wn, we, wd, dt, take, ground):
+            s, st, loss = (tuple(a[i:j].tolist()) for i, j in ((0, 13), (o_r, o_l), (o_l, o_m)))
+            s1, st1, thrust, sf = physics(s, st, loss, cmd, wn, we, wd, dt)
+            a[:13], a[o_r:o_l], a[o_f:o_t], a[o_t] = s1, st1, sf, thrust
+            if take and not (ground and s1[2] > 0.0):
+                gx, gy, gz, ax, ay, az = a[o_m:o_f].tolist()
+                a[o_m:o_f] = (gx + s1[10], gy + s1[11], gz + s1[12], ax + sf[0], ay + sf[1], az + sf[2])
+            return s1[2]
 
-        sim._physics_imu = physics_then_raw
+        sim._physics_arena = physics_then_raw
     sensors = [sid for sid in SensorId if sim.sensor_period_us(sid)]
     pollers = {sid: sim.healthy_poller(sid) for sid in sensors}
     h = p.hover_thrust_per_rotor_n

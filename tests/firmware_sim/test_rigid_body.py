@@ -257,9 +257,11 @@ def test_physics_imu_step_is_the_physics_step_and_the_imu_sums_bit_for_bit(vehic
             state, sums = th, got
 
 
-def test_physics_arena_is_the_tuple_steps_in_place_bit_for_bit() -> None:
+@pytest.mark.parametrize("jit", [True, False])
+def test_physics_arena_is_the_tuple_steps_in_place_bit_for_bit(jit: bool) -> None:
     # The simulator's arena step against the tuple kernels it wraps: the same state, rotor
-    # state, specific force, thrust and (unless it ends below the ground) IMU sums (==).
+    # state, specific force, thrust and (unless it ends below the ground) IMU sums (==);
+    # compiled, and as Python (where numba is missing).
     p = load_vehicle_profile("iris")
     d = p.drag
     bank = RotorBank(p.rotors, dt_s=0.001)
@@ -267,7 +269,7 @@ def test_physics_arena_is_the_tuple_steps_in_place_bit_for_bit() -> None:
     r, lo, m, f, t, size = arena_slots(n)
     args = (p.mass_kg, p.inertia_kg_m2, p.gravity_m_s2, d.linear_frd_n_s_m,
             d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source)
-    k = make_physics(*args)
+    k = make_physics(*args, jit=jit)
     rng = np.random.default_rng(11)
     a = np.zeros(size)
     for i in range(300):

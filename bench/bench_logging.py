@@ -61,7 +61,10 @@ def one_run(scenario, variant: str, log_period_us: int, tmp: Path) -> tuple[floa
     for close in closers:
         close()
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return wall, cpu, sum(t.spent_s for t in timed) + (time.perf_counter() - t1)
+    # closing counts only when there is something to close: with no recorder the interval
+    # would be a preemption of this process on a loaded machine (2 ms seen), not the loggers'
+    closing_s = time.perf_counter() - t1 if closers else 0.0
+    return wall, cpu, sum(t.spent_s for t in timed) + closing_s
 
 
 def main() -> None:

@@ -15,7 +15,12 @@ Linear model (small angles, hover, x⁽²⁾ = g θ), rotors a first-order lag �
   (the true ones: a wind force is in x⁽²⁾ but not in them), the snap realised through the
   rate loop (25 rad/s on ∫ω̇*) and the rotor lag: s q = ω̇* (s + 25)/(τ s² + s + 25).
 
-    python bench/gps_loop_response.py [--tau 0.03] [--omega 4 --inner 5.5 --zeta 0.9 --real 1]
+    python bench/gps_loop_response.py [--tau 0.03] [--omega 4 --inner 5.5 --zeta 0.9 --real 1] [--rate-loop 10]
+
+It also prints the loop's least-damped pole with the rotor lag: the attitude mode (k₃, k₂
+with the rate loop and the rotors' lag, 4-6 Hz), which the design does not place. Its damping
+falls with the rate loop's gain and with real_scale: at 25 rad/s, ρ 2 and 38 ms rotors ζ 0.09,
+the mode the envelope's GPS row 759 rang on until the allocation saturated (see the gps preset).
 
 (the values as designed: the rotor-lag caps of inner_capped are not applied here.)
 """
@@ -79,6 +84,7 @@ def main() -> None:
     ap.add_argument("--inner", type=float, default=5.5)
     ap.add_argument("--zeta", type=float, default=0.9)
     ap.add_argument("--real", type=float, default=1.0, help="real_scale: the real pole at −real·ω")
+    ap.add_argument("--rate-loop", type=float, default=25.0, help="rate_loop_rad_s")
     args = ap.parse_args()
     s = 2j * np.pi * np.asarray(FREQS_HZ)
     band = (np.asarray(FREQS_HZ) >= BAND_HZ[0]) & (np.asarray(FREQS_HZ) <= BAND_HZ[1])
@@ -87,10 +93,13 @@ def main() -> None:
     t, d = pid_loop(s, args.tau)
     report("pid", t, d, band)
     inj = design_injected(AxisPoles(omega_rad_s=args.omega, inner_rad_s=args.inner, zeta=args.zeta, real_scale=args.real), DT_S, "x")
-    t, d = gpi_loop(s, args.tau, inj.k)
-    report(f"gpi ω {args.omega} ω_i {args.inner} ζ {args.zeta} ρ {args.real}", t, d, band)
-    worst = max(closed_loop_poles_gpi(args.tau, inj.k), key=lambda r: r.real)
-    print(f"gpi gains (∫e, e, ė, ë, e⃛): {', '.join(f'{v:.4g}' for v in inj.k)}; slowest-decaying pole with the lag {worst:.3g}")
+    t, d = gpi_loop(s, args.tau, inj.k, args.rate_loop)
+    report(f"gpi ω {args.omega} ω_i {args.inner} ζ {args.zeta} ρ {args.real} r {args.rate_loop:g}", t, d, band)
+    poles = closed_loop_poles_gpi(args.tau, inj.k, args.rate_loop)
+    worst = max(poles, key=lambda r: r.real)
+    ringing = min(poles, key=lambda r: -r.real / abs(r))
+    print(f"gpi gains (∫e, e, ė, ë, e⃛): {', '.join(f'{v:.4g}' for v in inj.k)}; slowest-decaying pole with the lag {worst:.3g}; "
+          f"least damped {ringing:.3g} (ζ {-ringing.real / abs(ringing):.2f}, {abs(ringing.imag) / (2 * np.pi):.1f} Hz)")
 
 
 if __name__ == "__main__":

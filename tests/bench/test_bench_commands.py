@@ -143,7 +143,7 @@ def test_bench_gpi_quick() -> None:
 def test_gps_loop_response_prints_both_loops() -> None:
     out = run_bench("bench/gps_loop_response.py", "--real", "2")
     rows = {}
-    for label, figures in re.findall(r"^(pid|gpi ω.*?ρ 2\.0)\s+((?:\d+\.\d+\s+){11})\| band", out, re.M):
+    for label, figures in re.findall(r"^(pid|gpi ω.*?ρ 2\.0 r \S+)\s+((?:\d+\.\d+\s+){11})\| band", out, re.M):
         rows[label.split()[0]] = [float(x) for x in figures.split()]
     assert set(rows) == {"pid", "gpi"}, out
     for t in rows.values():  # integral action: the estimate's slowest error reaches the vehicle whole
@@ -151,6 +151,15 @@ def test_gps_loop_response_prints_both_loops() -> None:
     # the designed loop is stable with the rotors' lag in it (the slowest pole's real part < 0)
     worst = re.search(r"slowest-decaying pole with the lag \(?(-?[\d.]+)", out)
     assert worst and float(worst.group(1)) < 0.0, out
+    # the attitude mode (rate loop, k₃ and the rotors' lag) is better damped with the gps
+    # preset's rate loop at 10 rad/s than at the default's 25 (38 ms rotors, real pole at 2ω)
+    zeta = {}
+    for rate in ("10", "25"):
+        out = run_bench("bench/gps_loop_response.py", "--tau", "0.038", "--real", "2", "--rate-loop", rate)
+        m = re.search(r"least damped .*?\(ζ (-?[\d.]+), ([\d.]+) Hz\)", out)
+        assert m and 3.0 < float(m.group(2)) < 6.0, out
+        zeta[rate] = float(m.group(1))
+    assert zeta["25"] < 0.12 and zeta["10"] > 0.14, zeta
 
 
 def test_bench_tfl_short() -> None:

@@ -120,6 +120,59 @@ CORNERS = {
                    "ramp_s": 1.0, "yaw": "heading"},
         wind={"steady_ned_m_s": [-1.5, -1.8, 0.0]},
         duration_s=15.0, metrics_after_s=2.0),
+    # envelope row 759 (trajectories-gps sample 129, its values to 4 digits): a mild GPS figure
+    # eight on 38 ms rotors with 1.37 m of vertical fix noise; five fixes are gated and at
+    # 10.5 s the estimator resets to one 1 m off in z. The step rings the injected loop's
+    # attitude mode (rate loop, k₃ and the rotors' lag): with the real pole at 2ω and the rate
+    # loop at 25 rad/s the torque saturated the allocation, which cut the collective, and the
+    # vehicle sank 4 m onto the ground
+    "gps_figure8_estimator_reset": dict(
+        vehicle_overrides={"rotors": {"time_constant_s": 0.03781, "time_constant_down_s": 0.03544},
+                           "sensors": {"imu": {"gyro_noise_density_rad_s_rthz": 0.0001822,
+                                               "gyro_bias_random_walk_rad_s2_rthz": 4.755e-05,
+                                               "accel_noise_density_m_s2_rthz": 0.001653,
+                                               "accel_bias_random_walk_m_s3_rthz": 0.009192},
+                                       "baro": {"alt_noise_std_m": 0.06097},
+                                       "mag": {"heading_noise_std_rad": 0.016, "field_noise_std_gauss": 0.00669},
+                                       "position_source": "gps",
+                                       "gps": {"pos_noise_std_m": 0.2647, "pos_noise_std_vertical_m": 1.374,
+                                               "vel_noise_std_m_s": 0.08351}}},
+        model_error={"mass_scale": 1.001, "inertia_scale": 0.9972, "arm_scale": 0.9617},
+        controller_profile={"preset": "gps"}, seed=1536769533,
+        start={"pos_ned_m": [0.0, 0.0, -4.096], "yaw_deg": 35.06},
+        reference={"kind": "figure8", "center_ned_m": [0.0, 0.0, -4.096], "half_length_m": 2.256, "width_m": 1.583,
+                   "omega_rad_s": 1.055, "ramp_s": 3.0, "yaw": "heading"},
+        wind={"steady_ned_m_s": [-0.2751, -0.1046, -0.09757],
+              "gusts": [{"start_s": 6.146, "duration_s": 2.257, "peak_ned_m_s": [-1.052, 0.1859, 0.3555]}],
+              "dryden": {"intensity_m_s": 0.06831, "length_scale_m": 100.0}},
+        faults=[{"kind": "rotor_thrust_loss", "rotor_index": 1, "fraction": 0.03501, "start_s": 6.597},
+                {"kind": "sensor_dropout", "sensor": "position", "start_s": 12.31, "end_s": 12.39}],
+        duration_s=25.0, metrics_after_s=2.0),
+    # envelope row 679 (trajectories-gps sample 89, to 4 digits): a 4.5 m circle on GPS
+    # (0.72 m / 1.22 m noise) in 4.8 m/s wind with Dryden 0.49, 23/31 ms rotors, −12 % inertia,
+    # a 0.76 s dropout at 15.7 s and rotor 3 11 % weak from 18.2 s
+    "gps_circle_wind": dict(
+        vehicle_overrides={"rotors": {"time_constant_s": 0.02306, "time_constant_down_s": 0.03071},
+                           "sensors": {"imu": {"gyro_noise_density_rad_s_rthz": 0.000259,
+                                               "gyro_bias_random_walk_rad_s2_rthz": 3.979e-05,
+                                               "accel_noise_density_m_s2_rthz": 0.002056,
+                                               "accel_bias_random_walk_m_s3_rthz": 0.0103},
+                                       "baro": {"alt_noise_std_m": 0.1579},
+                                       "mag": {"heading_noise_std_rad": 0.01004, "field_noise_std_gauss": 0.007835},
+                                       "position_source": "gps",
+                                       "gps": {"pos_noise_std_m": 0.7158, "pos_noise_std_vertical_m": 1.218,
+                                               "vel_noise_std_m_s": 0.1401}}},
+        model_error={"mass_scale": 0.9949, "inertia_scale": 0.8796, "arm_scale": 0.9602},
+        controller_profile={"preset": "gps"}, seed=1520194657,
+        start={"pos_ned_m": [-4.494, -0.0348, -4.417], "yaw_deg": -86.35},
+        reference={"kind": "circle", "center_ned_m": [0.0, 0.0, -4.417], "radius_m": 4.494, "omega_rad_s": 0.7735,
+                   "phase0_rad": 3.149, "ramp_s": 3.0, "yaw": -1.507},
+        wind={"steady_ned_m_s": [-4.654, -1.268, -0.251],
+              "gusts": [{"start_s": 7.319, "duration_s": 2.077, "peak_ned_m_s": [-0.2524, -0.08441, 0.4138]}],
+              "dryden": {"intensity_m_s": 0.4907, "length_scale_m": 100.0}},
+        faults=[{"kind": "rotor_thrust_loss", "rotor_index": 3, "fraction": 0.1127, "start_s": 18.23},
+                {"kind": "sensor_dropout", "sensor": "position", "start_s": 15.68, "end_s": 16.44}],
+        duration_s=25.0, metrics_after_s=2.0),
 }
 
 # RMS (m) flown on this branch, seed 1 (unless the corner names one), GPI defaults (PID defaults on the same file) → bound.
@@ -127,15 +180,17 @@ CORNERS = {
 BOUNDS = {
     "liftoff_wind6_gust": 0.03,  # 0.0101 (PID 0.0426)
     "circle_30deg_noise": 0.07,  # 0.0249 (PID 0.0415)
-    "velocity_step": 0.45,  # 0.1524, peak 0.76 m (PID 0.1187, peak 0.71 m); 0.1654, peak 0.82 m with tilt_barrier_rad_s: 8; 0.1571 before the adaptive governor
+    "velocity_step": 0.45,  # 0.1514, peak 0.77 m (0.1524 with the former gps preset, the fix schedule's side at engagement) (PID 0.1187, peak 0.71 m); 0.1654, peak 0.82 m with tilt_barrier_rad_s: 8; 0.1571 before the adaptive governor
     "position_step_5m": 1.6,  # 1.2091 (PID 1.1971); 1.2393 with tilt_barrier_rad_s: 8
-    "gps_takeoff": 0.4,  # 0.1385 (PID 0.1305); 0.1359 with the real pole at 2ω (real_scale 2); 0.1423 without the gps preset's inner pair (inner_rad_s); 0.1546 with round 1's compensator on the fused position
-    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1826 (PID 0.1720; 0.1791 with the real pole at 2ω; 0.1873 without the inner pair); 8.94 with lift_off_m: null
+    "gps_takeoff": 0.4,  # 0.1358 (PID 0.1305); 0.1385 with the former gps preset (real pole at ω, rate loop 25 rad/s); 0.1423 without the gps preset's inner pair (inner_rad_s); 0.1546 with round 1's compensator on the fused position
+    "gps_takeoff_noisy_waypoints": 0.5,  # 0.1790 (PID 0.1720; 0.1826 with the former gps preset; 0.1873 without the inner pair); 8.94 with lift_off_m: null
     "rotor_loss_15": 0.03,  # 0.0144 (PID 0.0240); 0.0105 with the rate loop at 40 rad/s
-    "mocap_dropout": 0.15,  # 0.0582 (PID 0.0583; 0.0548 with tilt_barrier_rad_s: 8); 1.944 (peak 4.7 m) with stale_fix_s: null
-    "velocity_step_wind_rotor": 0.9,  # 0.3108, peak 1.13 m (0.3574, peak 1.19 m with tilt_barrier_rad_s: 8; 0.3764 with that and anchor_acc_hz: null) (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
-    "engaged_in_wind": 0.115,  # 0.0950, peak 0.31 m (PID 0.1021, peak 0.34 m); 0.1230, peak 0.40 m with tilt_barrier_rad_s: 8
-    "gps_circle_slow_rotors": 0.35,  # 0.1604 (PID 0.1505; 0.1561 with the real pole at 2ω); 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors); 0.469 with rate_loop_rad_s: 40 (it coned)
+    "mocap_dropout": 0.15,  # 0.0580 (PID 0.0583; 0.0548 with tilt_barrier_rad_s: 8); 1.944 (peak 4.7 m) with stale_fix_s: null
+    "velocity_step_wind_rotor": 0.9,  # 0.3093, peak 1.13 m (0.3108 with the former gps preset) (0.3574, peak 1.19 m with tilt_barrier_rad_s: 8; 0.3764 with that and anchor_acc_hz: null) (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
+    "engaged_in_wind": 0.115,  # 0.0906, peak 0.30 m (0.0950 with the former gps preset) (PID 0.1021, peak 0.34 m); 0.1230, peak 0.40 m with tilt_barrier_rad_s: 8
+    "gps_circle_slow_rotors": 0.35,  # 0.1536 (PID 0.1505; 0.1604 with the former gps preset); with the former preset 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors) and 0.469 with rate_loop_rad_s: 40 (it coned)
+    "gps_figure8_estimator_reset": 0.3,  # 0.1493, peak 0.34 m (PID 0.1385); 0.932, peak 2.53 m with rate_loop_rad_s: 25 (the real pole at 2ω rang the attitude mode; the full-precision row sat on the ground, 3.22 m); 0.1533 with the former preset (real pole at ω, 25 rad/s)
+    "gps_circle_wind": 0.24,  # 0.1959 (PID 0.1996); 0.2674 with the former preset (real pole at ω, rate loop 25 rad/s); 0.2077 with the rate loop at 25
 }
 
 

@@ -49,13 +49,22 @@ PRESETS: dict[str, dict[str, object]] = {
         # its estimate more tightly without more gain on the fixes. First 20 GPS samples of
         # the envelope: median GPI : PID 1.07 → 1.04, wins 25 → 40 %, 0 crashes; x, y at 7
         # crashed a 3.8 m/s circle on 46 ms rotors; z alone at 7: 1.07 (no gain). The real
-        # (integral) pole stays at ω (AxisPoles.real_scale 1): at 2ω (capped at 0.3/τ) the
-        # first 120 GPS samples went 1.098 → 1.060 on the median, but over all 250 one mild
-        # figure eight (envelope row 759) sank 4 m after a 75 ms dropout (0.153 → 3.22 m RMS);
-        # at 1.5ω another flew 7.6× worse, and 2ω on x, y alone crashed one (row 959)
-        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
-        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5},
-        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0},
+        # (integral) pole at 2ω (AxisPoles.real_scale, capped at 0.3/τ): T(s) from the
+        # estimate's error to the true error 1.25 → 1.17 at 0.15–0.3 Hz (PID 1.13), with the
+        # rate loop below
+        "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
+        "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
+        "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0, "real_scale": 2.0},
+        # the rate loop at 10 rad/s (the default's 25): the injected loop's attitude mode (k₃,
+        # k₂ through the rate loop and the rotors' torque lag, 4–5 Hz; not a designed pole) is
+        # damped ζ 0.13 at 25 rad/s on 38 ms rotors, 0.09 with the real pole at 2ω, 0.16 at 10
+        # (bench/gps_loop_response.py). Rung at 2ω by an estimator reset (envelope row 759:
+        # five gated fixes, then the filter took a fix 1 m off in z at 10.5 s), ±2 N·m of
+        # torque saturated the allocation, which cut the collective to 14.1 N, and the figure
+        # eight sank 4 m onto the ground (0.153 → 3.22 m RMS); at 10 rad/s: 0.149. Over all
+        # 250 GPS samples of the envelope, both changes: median GPI : PID 1.076 → 1.039, wins
+        # 28 → 36 %, 0 crashes, 152 rows > 2 % better, 9 worse (at most 1.49×, a step)
+        "rate_loop_rad_s": 10.0,
         "reanchor_error_m": 2.0,
         "governor_rad_s": 4.0,
         "governor_fast_rad_s": 6.0,

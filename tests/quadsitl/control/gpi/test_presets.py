@@ -8,7 +8,7 @@ import pytest
 from firmware_sim.profile import load_vehicle_profile
 from qsconfig import SchemaError
 from quadsitl.control.gpi import make
-from quadsitl.control.gpi.config import Derivatives, PositionFeedback
+from quadsitl.control.gpi.config import Derivatives, PositionFeedback, inner_capped
 from quadsitl.runtime.vehicle_model import vehicle_model_from_profile
 
 MODEL = vehicle_model_from_profile(load_vehicle_profile("iris"))
@@ -21,11 +21,16 @@ def test_gps_preset_feeds_back_the_fused_position_and_velocity() -> None:
     assert ctrl.cfg.x.omega_rad_s == 4.0 and ctrl.cfg.reanchor_error_m == 2.0
     # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)(s + ω) with the
     # inner pair (s² + 2ζω_i s + ω_i²): x at ω_i = 5.5, z at 7 (AxisPoles.inner_rad_s), the real
-    # pole at ω (AxisPoles.real_scale 1: at 2ω one envelope GPS flight sank 4 m)
+    # pole at 2ω (AxisPoles.real_scale 2), each capped by the rotors' lag (inner_capped), with
+    # the rate loop at 10 rad/s (at 25 its attitude mode rang with the real pole at 2ω)
     assert (ctrl.cfg.x.inner_rad_s, ctrl.cfg.z.inner_rad_s) == (5.5, 7.0)
-    assert ctrl.cfg.x.real_scale == ctrl.cfg.z.real_scale == 1.0
-    for axis, wi in ((0, 5.5), (2, 7.0)):
-        want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, 4])[1:][::-1]
+    assert ctrl.cfg.x.real_scale == ctrl.cfg.z.real_scale == 2.0 and ctrl.cfg.rate_loop_rad_s == 10.0
+    tau = max(max(r.time_constant_s, r.tau_down_s) for r in MODEL.rotors)
+    capped = inner_capped(ctrl.cfg, tau)
+    for axis, a in ((0, capped.x), (2, capped.z)):
+        wi, rho = a.inner_rad_s, a.real_scale
+        assert 1.0 < rho <= 2.0 and 4.0 <= wi <= 7.0
+        want = np.polymul(np.polymul([1, 7.2, 16], [1, 1.8 * wi, wi * wi]), [1, 4 * rho])[1:][::-1]
         np.testing.assert_allclose(ctrl.injected[axis].k, want, rtol=0.03)  # δ-form gains: O(ωT) off
 
 

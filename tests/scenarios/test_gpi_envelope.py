@@ -32,6 +32,21 @@ CIRCLE_30DEG = {"kind": "circle", "center_ned_m": [0.0, 0.0, -2.0], "radius_m": 
                 "ramp_s": 3.0, "yaw": 0.0}
 ENTRY = [5.0 * math.cos(5.22), 5.0 * math.sin(5.22), -2.0]  # on the circle below, at its phase 5.22
 
+
+def _sampled_on_gps(rotors_s: tuple[float, float], imu: tuple[float, float, float, float], baro_m: float,
+                    mag: tuple[float, float], gps: tuple[float, float, float]) -> dict:
+    """``vehicle_overrides`` of an envelope GPS sample: rotor lags (up, down; s), the IMU's gyro
+    and accelerometer noise densities and bias walks, the baro and magnetometer noise, and the
+    GPS horizontal, vertical and velocity noise, as the campaign's row lists them."""
+    return {"rotors": {"time_constant_s": rotors_s[0], "time_constant_down_s": rotors_s[1]},
+            "sensors": {"imu": dict(zip(("gyro_noise_density_rad_s_rthz", "gyro_bias_random_walk_rad_s2_rthz",
+                                         "accel_noise_density_m_s2_rthz", "accel_bias_random_walk_m_s3_rthz"), imu)),
+                        "baro": {"alt_noise_std_m": baro_m},
+                        "mag": {"heading_noise_std_rad": mag[0], "field_noise_std_gauss": mag[1]},
+                        "position_source": "gps",
+                        "gps": dict(zip(("pos_noise_std_m", "pos_noise_std_vertical_m", "vel_noise_std_m_s"), gps))}}
+
+
 CORNERS = {
     # lift-off from the ground into a figure eight in 6 m/s wind, a 2.5 m/s gust during the
     # lift-off, Dryden 0.8, model +3 % mass and +12 % inertia, 30/40 ms rotors
@@ -127,16 +142,8 @@ CORNERS = {
     # loop at 25 rad/s the torque saturated the allocation, which cut the collective, and the
     # vehicle sank 4 m onto the ground
     "gps_figure8_estimator_reset": dict(
-        vehicle_overrides={"rotors": {"time_constant_s": 0.03781, "time_constant_down_s": 0.03544},
-                           "sensors": {"imu": {"gyro_noise_density_rad_s_rthz": 0.0001822,
-                                               "gyro_bias_random_walk_rad_s2_rthz": 4.755e-05,
-                                               "accel_noise_density_m_s2_rthz": 0.001653,
-                                               "accel_bias_random_walk_m_s3_rthz": 0.009192},
-                                       "baro": {"alt_noise_std_m": 0.06097},
-                                       "mag": {"heading_noise_std_rad": 0.016, "field_noise_std_gauss": 0.00669},
-                                       "position_source": "gps",
-                                       "gps": {"pos_noise_std_m": 0.2647, "pos_noise_std_vertical_m": 1.374,
-                                               "vel_noise_std_m_s": 0.08351}}},
+        vehicle_overrides=_sampled_on_gps((0.03781, 0.03544), (0.0001822, 4.755e-05, 0.001653, 0.009192), 0.06097,
+                                          (0.016, 0.00669), (0.2647, 1.374, 0.08351)),
         model_error={"mass_scale": 1.001, "inertia_scale": 0.9972, "arm_scale": 0.9617},
         controller_profile={"preset": "gps"}, seed=1536769533,
         start={"pos_ned_m": [0.0, 0.0, -4.096], "yaw_deg": 35.06},
@@ -152,16 +159,8 @@ CORNERS = {
     # (0.72 m / 1.22 m noise) in 4.8 m/s wind with Dryden 0.49, 23/31 ms rotors, −12 % inertia,
     # a 0.76 s dropout at 15.7 s and rotor 3 11 % weak from 18.2 s
     "gps_circle_wind": dict(
-        vehicle_overrides={"rotors": {"time_constant_s": 0.02306, "time_constant_down_s": 0.03071},
-                           "sensors": {"imu": {"gyro_noise_density_rad_s_rthz": 0.000259,
-                                               "gyro_bias_random_walk_rad_s2_rthz": 3.979e-05,
-                                               "accel_noise_density_m_s2_rthz": 0.002056,
-                                               "accel_bias_random_walk_m_s3_rthz": 0.0103},
-                                       "baro": {"alt_noise_std_m": 0.1579},
-                                       "mag": {"heading_noise_std_rad": 0.01004, "field_noise_std_gauss": 0.007835},
-                                       "position_source": "gps",
-                                       "gps": {"pos_noise_std_m": 0.7158, "pos_noise_std_vertical_m": 1.218,
-                                               "vel_noise_std_m_s": 0.1401}}},
+        vehicle_overrides=_sampled_on_gps((0.02306, 0.03071), (0.000259, 3.979e-05, 0.002056, 0.0103), 0.1579,
+                                          (0.01004, 0.007835), (0.7158, 1.218, 0.1401)),
         model_error={"mass_scale": 0.9949, "inertia_scale": 0.8796, "arm_scale": 0.9602},
         controller_profile={"preset": "gps"}, seed=1520194657,
         start={"pos_ned_m": [-4.494, -0.0348, -4.417], "yaw_deg": -86.35},

@@ -88,6 +88,7 @@ RUN_BY: dict[str, tuple[str, ...]] = {
     "python bench/bench_planning.py": (f"{BENCH}::test_bench_planning_quick_with_the_daemon",),  # its first part
     "python bench/bench_gpi.py": (f"{BENCH}::test_bench_gpi_quick",),
     "python bench/gps_loop_response.py": (f"{BENCH}::test_gps_loop_response_prints_both_loops",),
+    "python bench/gps_loop_response.py --tau 0.038 --real 2 --rate-loop 25": (f"{BENCH}::test_gps_loop_response_prints_both_loops",),
     "python bench/bench_kernels.py": ("tests/bench/test_bench_kernels_rotorpy.py::test_bench_kernels_short",),
     'pip install -e ".[bench]" && python bench/bench_rotorpy.py': (
         "tests/bench/test_bench_kernels_rotorpy.py::test_the_bench_extra_pins_rotorpy_and_the_test_extra_does_not_carry_it",

@@ -152,14 +152,14 @@ def test_gps_loop_response_prints_both_loops() -> None:
     worst = re.search(r"slowest-decaying pole with the lag \(?(-?[\d.]+)", out)
     assert worst and float(worst.group(1)) < 0.0, out
     # the attitude mode (rate loop, k₃ and the rotors' lag) is better damped with the gps
-    # preset's rate loop at 10 rad/s than at the default's 25 (38 ms rotors, real pole at 2ω)
+    # preset's rate loop at 15 rad/s than at the default's 25 (38 ms rotors, real pole at 2ω)
     zeta = {}
-    for rate in ("10", "25"):
+    for rate in ("15", "25"):
         out = run_bench("bench/gps_loop_response.py", "--tau", "0.038", "--real", "2", "--rate-loop", rate)
         m = re.search(r"least damped .*?\(ζ (-?[\d.]+), ([\d.]+) Hz\)", out)
         assert m and 3.0 < float(m.group(2)) < 6.0, out
         zeta[rate] = float(m.group(1))
-    assert zeta["25"] < 0.12 and zeta["10"] > 0.14, zeta
+    assert zeta["25"] < 0.11 and zeta["15"] > 0.12, zeta
 
 
 def test_bench_tfl_short() -> None:

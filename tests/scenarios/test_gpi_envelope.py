@@ -179,17 +179,17 @@ CORNERS = {
 BOUNDS = {
     "liftoff_wind6_gust": 0.03,  # 0.0101 (PID 0.0426)
     "circle_30deg_noise": 0.07,  # 0.0249 (PID 0.0415)
-    "velocity_step": 0.45,  # 0.1514, peak 0.77 m (0.1524 with the former gps preset, the fix schedule's side at engagement) (PID 0.1187, peak 0.71 m); 0.1654, peak 0.82 m with tilt_barrier_rad_s: 8; 0.1571 before the adaptive governor
+    "velocity_step": 0.45,  # 0.1516, peak 0.76 m (0.1524 with the former gps preset, the fix schedule's side at engagement) (PID 0.1187, peak 0.71 m); 0.1654, peak 0.82 m with tilt_barrier_rad_s: 8; 0.1571 before the adaptive governor
     "position_step_5m": 1.6,  # 1.2091 (PID 1.1971); 1.2393 with tilt_barrier_rad_s: 8
-    "gps_takeoff": 0.4,  # 0.1358 (PID 0.1305); 0.1385 with the former gps preset (real pole at ω, rate loop 25 rad/s); 0.1423 without the gps preset's inner pair (inner_rad_s); 0.1546 with round 1's compensator on the fused position
+    "gps_takeoff": 0.4,  # 0.1359 (PID 0.1305); 0.1385 with the former gps preset (real pole at ω, rate loop 25 rad/s); 0.1423 without the gps preset's inner pair (inner_rad_s); 0.1546 with round 1's compensator on the fused position
     "gps_takeoff_noisy_waypoints": 0.5,  # 0.1790 (PID 0.1720; 0.1826 with the former gps preset; 0.1873 without the inner pair); 8.94 with lift_off_m: null
     "rotor_loss_15": 0.03,  # 0.0144 (PID 0.0240); 0.0105 with the rate loop at 40 rad/s
-    "mocap_dropout": 0.15,  # 0.0580 (PID 0.0583; 0.0548 with tilt_barrier_rad_s: 8); 1.944 (peak 4.7 m) with stale_fix_s: null
-    "velocity_step_wind_rotor": 0.9,  # 0.3093, peak 1.13 m (0.3108 with the former gps preset) (0.3574, peak 1.19 m with tilt_barrier_rad_s: 8; 0.3764 with that and anchor_acc_hz: null) (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
-    "engaged_in_wind": 0.115,  # 0.0906, peak 0.30 m (0.0950 with the former gps preset) (PID 0.1021, peak 0.34 m); 0.1230, peak 0.40 m with tilt_barrier_rad_s: 8
-    "gps_circle_slow_rotors": 0.35,  # 0.1536 (PID 0.1505; 0.1604 with the former gps preset); with the former preset 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors) and 0.469 with rate_loop_rad_s: 40 (it coned)
-    "gps_figure8_estimator_reset": 0.3,  # 0.1493, peak 0.34 m (PID 0.1385); 0.932, peak 2.53 m with rate_loop_rad_s: 25 (the real pole at 2ω rang the attitude mode; the full-precision row sat on the ground, 3.22 m); 0.1533 with the former preset (real pole at ω, 25 rad/s)
-    "gps_circle_wind": 0.24,  # 0.1959 (PID 0.1996); 0.2674 with the former preset (real pole at ω, rate loop 25 rad/s); 0.2077 with the rate loop at 25
+    "mocap_dropout": 0.15,  # 0.0581 (PID 0.0583; 0.0548 with tilt_barrier_rad_s: 8); 1.944 (peak 4.7 m) with stale_fix_s: null
+    "velocity_step_wind_rotor": 0.9,  # 0.3099, peak 1.13 m (0.3108 with the former gps preset) (0.3574, peak 1.19 m with tilt_barrier_rad_s: 8; 0.3764 with that and anchor_acc_hz: null) (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
+    "engaged_in_wind": 0.115,  # 0.0916, peak 0.30 m (0.0950 with the former gps preset) (PID 0.1021, peak 0.34 m); 0.1230, peak 0.40 m with tilt_barrier_rad_s: 8
+    "gps_circle_slow_rotors": 0.35,  # 0.1547 (PID 0.1505; 0.1604 with the former gps preset); with the former preset 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors) and 0.469 with rate_loop_rad_s: 40 (it coned)
+    "gps_figure8_estimator_reset": 0.3,  # 0.1490, peak 0.34 m (PID 0.1385); 0.932, peak 2.53 m with rate_loop_rad_s: 25 (the real pole at 2ω rang the attitude mode; the full-precision row sat on the ground, 3.22 m); 0.1533 with the former preset (real pole at ω, 25 rad/s)
+    "gps_circle_wind": 0.24,  # 0.2013 (PID 0.1996); 0.2674 with the former preset (real pole at ω, rate loop 25 rad/s); 0.2077 with the rate loop at 25
 }
 
 

@@ -55,16 +55,18 @@ PRESETS: dict[str, dict[str, object]] = {
         "x": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
         "y": {"omega_rad_s": 4.0, "inner_rad_s": 5.5, "real_scale": 2.0},
         "z": {"omega_rad_s": 4.0, "inner_rad_s": 7.0, "real_scale": 2.0},
-        # the rate loop at 10 rad/s (the default's 25): the injected loop's attitude mode (k₃,
+        # the rate loop at 15 rad/s (the default's 25): the injected loop's attitude mode (k₃,
         # k₂ through the rate loop and the rotors' torque lag, 4–5 Hz; not a designed pole) is
-        # damped ζ 0.13 at 25 rad/s on 38 ms rotors, 0.09 with the real pole at 2ω, 0.16 at 10
-        # (bench/gps_loop_response.py). Rung at 2ω by an estimator reset (envelope row 759:
-        # five gated fixes, then the filter took a fix 1 m off in z at 10.5 s), ±2 N·m of
+        # damped ζ 0.13 at 25 rad/s on 38 ms rotors, 0.09 with the real pole at 2ω, 0.13 again
+        # at 15 (bench/gps_loop_response.py). Rung at 2ω by an estimator reset (envelope row
+        # 759: five gated fixes, then the filter took a fix 1 m off in z at 10.5 s), ±2 N·m of
         # torque saturated the allocation, which cut the collective to 14.1 N, and the figure
-        # eight sank 4 m onto the ground (0.153 → 3.22 m RMS); at 10 rad/s: 0.149. Over all
-        # 250 GPS samples of the envelope, both changes: median GPI : PID 1.076 → 1.039, wins
-        # 28 → 36 %, 0 crashes, 152 rows > 2 % better, 9 worse (at most 1.49×, a step)
-        "rate_loop_rad_s": 10.0,
+        # eight sank 4 m onto the ground (0.153 → 3.22 m RMS); at 15 rad/s: 0.149. 10 rad/s
+        # (ζ 0.16) flew the envelope as well (median 1.039) but let a 20 %-weak rotor tilt a
+        # daemon flight to 35.8°, past the 35° limit (26.8° at 15). Over all 250 GPS samples
+        # of the envelope, both changes: median GPI : PID 1.076 → 1.042, wins 28 → 36 %,
+        # 0 crashes, 151 rows > 2 % better, 9 worse (at most 1.25×, a step)
+        "rate_loop_rad_s": 15.0,
         "reanchor_error_m": 2.0,
         "governor_rad_s": 4.0,
         "governor_fast_rad_s": 6.0,

@@ -48,7 +48,7 @@ class AxisPoles:
     # the true error, T(s), peaks less in the 0.15–0.3 Hz band where the GPS estimate's error
     # lies, and a steady force is rejected harder (bench/gps_loop_response.py). Above 1
     # capped like ``inner_rad_s``, at ``real_lag_product``/τ (never below ω). The gps preset:
-    # 2, with its rate loop at 10 rad/s (at 25 the attitude mode rang, see PRESETS).
+    # 2, with its rate loop at 15 rad/s (at 25 the attitude mode rang, see PRESETS).
     real_scale: float = 1.0
     real_lag_product: float = 0.3
 
@@ -137,7 +137,7 @@ class GpiConfig:
     discretisation: Discretisation = Discretisation.POLE_MATCHED
     # Inner body-rate loop realising the commanded angular acceleration (rad/s); 0 feeds the
     # Euler accelerations straight through the inverse inertia (the paper's plain form). The
-    # gps preset flies 10: with the injected loop's rate gain k₃ and the rotors' lag it forms
+    # gps preset flies 15: with the injected loop's rate gain k₃ and the rotors' lag it forms
     # a 4–5 Hz attitude mode whose damping falls as this rises (see PRESETS).
     rate_loop_rad_s: float = 25.0
     # The rate loop's reference ω_ref = ∫ω̇* stays within this of the measured body rate

@@ -22,9 +22,9 @@ def test_gps_preset_feeds_back_the_fused_position_and_velocity() -> None:
     # the gains are the 5th-order characteristic polynomial's, (s² + 2ζωs + ω²)(s + ω) with the
     # inner pair (s² + 2ζω_i s + ω_i²): x at ω_i = 5.5, z at 7 (AxisPoles.inner_rad_s), the real
     # pole at 2ω (AxisPoles.real_scale 2), each capped by the rotors' lag (inner_capped), with
-    # the rate loop at 10 rad/s (at 25 its attitude mode rang with the real pole at 2ω)
+    # the rate loop at 15 rad/s (at 25 its attitude mode rang with the real pole at 2ω)
     assert (ctrl.cfg.x.inner_rad_s, ctrl.cfg.z.inner_rad_s) == (5.5, 7.0)
-    assert ctrl.cfg.x.real_scale == ctrl.cfg.z.real_scale == 2.0 and ctrl.cfg.rate_loop_rad_s == 10.0
+    assert ctrl.cfg.x.real_scale == ctrl.cfg.z.real_scale == 2.0 and ctrl.cfg.rate_loop_rad_s == 15.0
     tau = max(max(r.time_constant_s, r.tau_down_s) for r in MODEL.rotors)
     capped = inner_capped(ctrl.cfg, tau)
     for axis, a in ((0, capped.x), (2, capped.z)):

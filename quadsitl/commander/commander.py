@@ -69,6 +69,8 @@ class Commander:
         self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
         self._t_us = 0
         self._last_setpoint: Setpoint | None = None
+        self._controller_key: tuple | None = None  # what ``_controller`` was chosen for
+        self._controller = ""
 
     # ================================================================ the parts' state, read
     armed = property(lambda self: self.modes.armed)
@@ -106,7 +108,16 @@ class Commander:
 
     def controller_name(self) -> str:
         """The controller of the commander's own moves (trajectories), from QS_CTRL;
-        QS_CTRL_GND near the ground (take-off climbs and landings)."""
+        QS_CTRL_GND near the ground (take-off climbs and landings).
+
+        Asked at the control rate, it changes only with what it is a function of: the
+        parameters (their ``version``), the move (a frozen step) and the position loss."""
+        key = (self.params.version, self.moves.step, self.failsafe.position_lost)
+        if key != self._controller_key:
+            self._controller_key, self._controller = key, self._choose_controller()
+        return self._controller
+
+    def _choose_controller(self) -> str:
         choice = self.params.controller_choice()
         if self.moves.taking_off or self.moves.landing:
             choice = self.params.controller_choice("QS_CTRL_GND")

@@ -9,6 +9,7 @@ from firmware_sim.rotations import Quat, Vec3
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class StateEstimate:
+    # (``Estimator.estimate`` builds it positionally, in this field order, at 250 Hz)
     t_us: int
     pos_ned_m: Vec3  # filtered position, relative to home
     vel_ned_m_s: Vec3

@@ -48,6 +48,7 @@ import numpy as np
 
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import Vec3
+from qsconfig.positional import positional_builder
 from quadsitl.estimation import propagation as P
 from quadsitl.estimation.attitude import MahonyFilter, correct_heading
 from quadsitl.estimation.config import EstimatorConfig
@@ -59,6 +60,7 @@ from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 __all__ = ["Estimator", "EstimatorConfig"]
 
 _TWO_PI = 2.0 * math.pi
+_state_estimate = positional_builder(StateEstimate)
 
 
 class Estimator:
@@ -97,6 +99,10 @@ class Estimator:
         self._dt_max_us = int(cfg.imu_dt_max_s * 1e6)
         self._align_us = int(cfg.align_s * 1e6)
         self._pos_timeout_us = int(cfg.position_timeout_s * 1e6)
+        # the published estimate's bounds (``estimate``), as the floats it compares with
+        self._max_extrapolation_s = cfg.max_extrapolation_s
+        self._imu_timeout_us = cfg.imu_timeout_s * 1e6
+        self._pos_timeout_us_f = cfg.position_timeout_s * 1e6
         # IMU bookkeeping
         self._t_imu: int | None = None  # the filter's time: the newest sample propagated
         self._t_in: int | None = None  # the newest sample accepted (maybe not yet propagated)
@@ -418,32 +424,23 @@ class Estimator:
     def estimate(self, t_us: int) -> StateEstimate:
         if self._pn:
             self._propagate()
-        cfg = self.cfg
         t_imu = self._t_imu
         d = 0.0
         if t_imu is not None and t_us > t_imu:
             # Extrapolate from the newest IMU sample to the requested time (bounded).
             d = (t_us - t_imu) * 1e-6
-            if d > cfg.max_extrapolation_s:
-                d = cfg.max_extrapolation_s
+            if d > self._max_extrapolation_s:
+                d = self._max_extrapolation_s
         px, py, pz, vx, vy, vz, w, x, y, z, rx, ry, rz, yaw = self._extrapolate(self._s, d)
-        att_ok = t_imu is not None and self._n_imu >= 10 and t_us - t_imu <= cfg.imu_timeout_s * 1e6
+        att_ok = t_imu is not None and self._n_imu >= 10 and t_us - t_imu <= self._imu_timeout_us
         t_fix = self._t_fix
-        pos_ok = t_fix is not None and t_us - t_fix <= cfg.position_timeout_s * 1e6
+        pos_ok = t_fix is not None and t_us - t_fix <= self._pos_timeout_us_f
         heading = self._heading
-        return StateEstimate(
-            t_us=t_us,
-            pos_ned_m=(px, py, pz),
-            vel_ned_m_s=(vx, vy, vz),
-            q_ned_frd=(w, x, y, z),
-            rate_frd_rad_s=(rx, ry, rz),
-            yaw_rad=yaw,
-            pos_meas_ned_m=self._fix_pos,
-            pos_meas_t_us=self._fix_t_us,
-            heading_meas_rad=yaw if heading is None else heading,
-            attitude_valid=att_ok,
-            position_valid=pos_ok,
-        )
+        # StateEstimate's fields in order (t_us, pos, vel, q, rate, yaw, pos_meas,
+        # pos_meas_t_us, heading_meas, attitude_valid, position_valid): built at 250 Hz
+        return _state_estimate(t_us, (px, py, pz), (vx, vy, vz), (w, x, y, z), (rx, ry, rz), yaw,
+                               self._fix_pos, self._fix_t_us, yaw if heading is None else heading,
+                               att_ok, pos_ok)
 
     # ================================================================= diagnostics
     @property

@@ -415,7 +415,7 @@ class Estimator:
         if t_m - self._t_first_imu < self._align_us:
             kp *= cfg.align_gain
             ki = 0.0
-        yaw_then = self.history.state_at(t_m)[6]
+        yaw_then = self.history.yaw_at(t_m)
         err = (h - yaw_then + math.pi) % _TWO_PI - math.pi
         applied = self._heading_kernel(self._s, self._c, err, 1.0 - math.exp(-kp * dt), ki * dt)
         self.history.record((t_m, self._t_imu, 3, applied, 0.0, 0.0))  # type: ignore[arg-type]

@@ -81,15 +81,31 @@ class StateHistory:
         t0 = self.t_us[0]
         return t0 if t_us < t0 else t_us  # older than the history (just after a reset)
 
-    def state_at(self, t_m: int) -> tuple[float, ...]:
-        """(p, v, yaw) the filter would have had at ``t_m`` given every correction so far."""
+    def _entry_at(self, t_m: int) -> tuple[int, State, float]:
+        """The newest entry at or before ``t_m`` (the oldest if none): its time, its state,
+        and how far past it ``t_m`` is (s)."""
         ht = self.t_us
         i = bisect_right(ht, t_m) - 1
         if i < 0:
             i = 0
         te = ht[i]
-        px, py, pz, vx, vy, vz, yaw, an, ae, ad, yaw_rate = self.states[i]
-        d = (t_m - te) * 1e-6
+        return te, self.states[i], (t_m - te) * 1e-6
+
+    def yaw_at(self, t_m: int) -> float:
+        """``state_at(t_m)``'s yaw alone (the magnetometer's comparison), the same sums."""
+        te, st, d = self._entry_at(t_m)
+        yaw = st[6]
+        if d > 0.0:
+            yaw += st[10] * d
+        for tm, ta, axis, dp, _dv, _db in self.log:
+            if axis == 3 and ta >= te and tm <= t_m:
+                yaw += dp
+        return yaw
+
+    def state_at(self, t_m: int) -> tuple[float, ...]:
+        """(p, v, yaw) the filter would have had at ``t_m`` given every correction so far."""
+        te, st, d = self._entry_at(t_m)
+        px, py, pz, vx, vy, vz, yaw, an, ae, ad, yaw_rate = st
         if d > 0.0:
             px, py, pz, vx, vy, vz = coast(px, py, pz, vx, vy, vz, an, ae, ad, d)
             yaw += yaw_rate * d

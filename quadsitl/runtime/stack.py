@@ -99,7 +99,8 @@ class FlightStack:
         else:
             out = self._output = ctrl.step(t_us, est, setpoint.ref)
             thrusts = self.allocator.allocate(out.wrench)
-        return self._commanded(t_us, thrusts)
+        self.thrusts, self._thrusts_t_us, self._command = thrusts, t_us, None  # (_commanded, inline)
+        return thrusts
 
     def _commanded(self, t_us: int, thrusts: tuple[float, ...]) -> tuple[float, ...]:
         self.thrusts, self._thrusts_t_us, self._command = thrusts, t_us, None

@@ -139,3 +139,23 @@ def test_compiled_corrections_equal_the_python_kernels_bit_for_bit(seed: int) ->
         args = (rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 1.0), rng.choice((0.0, rng.uniform(0.0, 0.01))))
         assert est._heading_kernel(x_c, c, *args) == correct_heading(x_py, c_py, *args)
         assert x_c.tolist() == x_py
+
+
+def test_the_history_yaw_is_the_yaw_of_the_whole_state() -> None:
+    """``StateHistory.yaw_at`` (what the magnetometer compares with) is ``state_at``'s yaw, bit
+    for bit, at the measurement times the sensors ask for and between the entries."""
+    est = Estimator(CFG, initial_pos_ned_m=(0.5, -0.2, 0.0))
+    truth = syn.constant_rate(quat_from_euler(0.02, -0.03, 0.3), (0.0, 0.0, 0.4))
+    st = syn.Streams(gyro_noise=0.003, accel_noise=0.03, fix_kind=FixKind.GPS, fix_latency_us=20_000,
+                     mag_noise=0.02, mag_latency_us=8000, baro_period_us=20_000, baro_std=0.05, seed=3)
+    compared = []
+
+    def check(t_us: int) -> None:
+        h = est.history
+        if t_us % 10_000 == 0 and h.log and any(c[2] == 3 for c in h.log):
+            for t_m in (t_us - 30_000, t_us - 8000, t_us - 8500, t_us):
+                compared.append((h.yaw_at(t_m), h.state_at(t_m)[6]))
+
+    syn.run(est, truth, 3.0, st, on_step=check)
+    assert len(compared) > 400
+    assert all(a == b for a, b in compared)

@@ -54,7 +54,7 @@ from quadsitl.estimation.attitude import MahonyFilter, correct_heading
 from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.history import StateHistory
-from quadsitl.estimation.position_kf import PositionKf, correct, propagate_covariance
+from quadsitl.estimation.position_kf import PositionKf, correct, correct_axes, propagate_covariance
 from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 __all__ = ["Estimator", "EstimatorConfig"]
@@ -146,11 +146,15 @@ class Estimator:
             self._extrapolate = compiled(P.extrapolate, warm, 0.001, one_signature=True)
             self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01, one_signature=True)
             self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True, one_signature=True)
+            callable_from_kernels(correct)  # correct_axes calls it
+            self._correct_axes_kernel = compiled(correct_axes, warm, self._c, 0, 0.01, 0.01, 0.01, 1e-4, 0.01, True,
+                                                 one_signature=True)
             self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001, one_signature=True)
         else:
             self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
             self._propagate_sample = P.propagate_sample
             self._propagate_cov_kernel, self._correct_kernel = propagate_covariance, correct
+            self._correct_axes_kernel = correct_axes
             self._heading_kernel = correct_heading
 
     # ================================================================= IMU (hot path)
@@ -299,6 +303,22 @@ class Estimator:
         self.history.record((t_m, self._t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
         return True
 
+    def _correct_axes(self, kind: int, i0: float, i1: float, i2: float, r: float, t_m: int) -> bool:
+        """:meth:`_correct` of the three axes, gated one by one, in one kernel call
+        (``position_kf.correct_axes``): whether all three were applied."""
+        t_imu = self._t_imu
+        res = self._correct_axes_kernel(self._s, self._c, kind, i0, i1, i2, r,
+                                        (t_imu - t_m) * 1e-6, True)  # type: ignore[operator]
+        ok = True
+        for axis in range(3):
+            applied, dp, dv, db = res[4 * axis:4 * axis + 4]
+            if applied:
+                self.history.record((t_m, t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
+            else:
+                self.n_gated += 1
+                ok = False
+        return ok
+
     # ================================================================= position fixes
     def on_position(self, s: PositionFixSample) -> None:
         px, py, pz = s.pos_ned_m
@@ -341,15 +361,10 @@ class Estimator:
             self._rejects = 0
             return
         hist = self.history.state_at(t_m)
-        r = _pos_var(s)
-        ok = True
-        for axis, z in enumerate((px, py, pz)):
-            ok &= self._correct(axis, 0, z - hist[axis], r, t_m, True)
+        ok = self._correct_axes(0, px - hist[0], py - hist[1], pz - hist[2], _pos_var(s), t_m)
         if vel is not None:
             hist = self.history.state_at(t_m)
-            rv = _vel_var(s)
-            for axis, z in enumerate(vel):
-                ok &= self._correct(axis, 1, z - hist[3 + axis], rv, t_m, True)
+            ok &= self._correct_axes(1, vel[0] - hist[3], vel[1] - hist[4], vel[2] - hist[5], _vel_var(s), t_m)
         if ok:
             self._rejects = 0
             self._t_fix = self._t_imu

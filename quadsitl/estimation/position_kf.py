@@ -109,6 +109,17 @@ def correct(x, c, axis: int, kind: int, innov: float, r: float, delay_s: float,
     return True, dp, dv, db
 
 
+def correct_axes(x, c, kind: int, innov0: float, innov1: float, innov2: float, r: float,
+                 delay_s: float, gate: bool) -> tuple:
+    """``correct`` of the three axes in turn (north, east, down), one measurement of each of
+    the same kind and variance (a fix's position, or its velocity): one call for the three.
+    Returns ``correct``'s four values per axis, in axis order (12 values)."""
+    ok0, dp0, dv0, db0 = correct(x, c, 0, kind, innov0, r, delay_s, gate)
+    ok1, dp1, dv1, db1 = correct(x, c, 1, kind, innov1, r, delay_s, gate)
+    ok2, dp2, dv2, db2 = correct(x, c, 2, kind, innov2, r, delay_s, gate)
+    return ok0, dp0, dv0, db0, ok1, dp1, dv1, db1, ok2, dp2, dv2, db2
+
+
 class PositionKf:
     """The means and covariances of the three axes, in the estimator's state vector."""
 

@@ -20,7 +20,7 @@ from quadsitl import kernels
 from quadsitl.estimation import propagation as P
 from quadsitl.estimation.attitude import correct_heading
 from quadsitl.estimation.estimator import Estimator, EstimatorConfig
-from quadsitl.estimation.position_kf import correct, propagate_covariance
+from quadsitl.estimation.position_kf import correct, correct_axes, propagate_covariance
 
 _spec = importlib.util.spec_from_file_location("est_synthetic_k", Path(__file__).with_name("synthetic.py"))
 syn = importlib.util.module_from_spec(_spec)
@@ -139,6 +139,15 @@ def test_compiled_corrections_equal_the_python_kernels_bit_for_bit(seed: int) ->
         args = (rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 1.0), rng.choice((0.0, rng.uniform(0.0, 0.01))))
         assert est._heading_kernel(x_c, c, *args) == correct_heading(x_py, c_py, *args)
         assert x_c.tolist() == x_py
+        # a fix's three axes in one call: compiled as in Python, and as ``correct`` axis by axis
+        big = rng.choice((0.01, 3.0))
+        args = (rng.randrange(2), rng.gauss(0.0, big), rng.gauss(0.0, big), rng.gauss(0.0, big),
+                rng.choice((1e-8, 1e-4, 0.3)), rng.uniform(0.0, 0.2), rng.random() < 0.7)
+        kind, innovs, rest = args[0], args[1:4], args[4:]
+        x_each = list(x_py)
+        each = sum((correct(x_each, c_py, axis, kind, innovs[axis], *rest) for axis in range(3)), ())
+        assert est._correct_axes_kernel(x_c, c, *args) == correct_axes(x_py, c_py, *args) == each
+        assert x_c.tolist() == x_py == x_each
 
 
 def test_the_history_yaw_is_the_yaw_of_the_whole_state() -> None:

@@ -92,14 +92,16 @@ class Commander:
     # ================================================================ runtime side
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
         """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
+        modes = self.modes  # (read directly: this runs at the control rate)
+        armed = modes.armed and modes.flying
         if self.runner.flying:
             ctrl, ref = self.runner.setpoint(t_us)
-            return setpoint_of(ctrl, ref, self.armed and self.flying)
-        if self.mode is Mode.OFFBOARD and self._offboard is not None:
+            return setpoint_of(ctrl, ref, armed)
+        if modes.mode is Mode.OFFBOARD and self._offboard is not None:
             ref = self._offboard.step(t_us)
         else:
             ref = self.moves.sample(t_us)
-        ctrl, armed = self.controller_name(), self.armed and self.flying
+        ctrl = self.controller_name()
         last = self._last_setpoint
         if last is not None and last.ref is ref and last.controller == ctrl and last.armed == armed:
             return last  # a hold or a finished move: the same reference object every tick

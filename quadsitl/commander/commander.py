@@ -69,6 +69,8 @@ class Commander:
         self._takeoff_alt_m: float | None = None  # of the last NAV_TAKEOFF (None: MIS_TAKEOFF_ALT)
         self._t_us = 0
         self._last_setpoint: Setpoint | None = None
+        self._controller_key: tuple | None = None  # what ``_controller`` was chosen for
+        self._controller = ""
 
     # ================================================================ the parts' state, read
     armed = property(lambda self: self.modes.armed)
@@ -90,14 +92,16 @@ class Commander:
     # ================================================================ runtime side
     def setpoint(self, t_us: int, est: StateEstimate) -> Setpoint:
         """SetpointSource: the reference to fly now (cheap: samples the current trajectory)."""
+        modes = self.modes  # (read directly: this runs at the control rate)
+        armed = modes.armed and modes.flying
         if self.runner.flying:
             ctrl, ref = self.runner.setpoint(t_us)
-            return setpoint_of(ctrl, ref, self.armed and self.flying)
-        if self.mode is Mode.OFFBOARD and self._offboard is not None:
+            return setpoint_of(ctrl, ref, armed)
+        if modes.mode is Mode.OFFBOARD and self._offboard is not None:
             ref = self._offboard.step(t_us)
         else:
             ref = self.moves.sample(t_us)
-        ctrl, armed = self.controller_name(), self.armed and self.flying
+        ctrl = self.controller_name()
         last = self._last_setpoint
         if last is not None and last.ref is ref and last.controller == ctrl and last.armed == armed:
             return last  # a hold or a finished move: the same reference object every tick
@@ -106,7 +110,16 @@ class Commander:
 
     def controller_name(self) -> str:
         """The controller of the commander's own moves (trajectories), from QS_CTRL;
-        QS_CTRL_GND near the ground (take-off climbs and landings)."""
+        QS_CTRL_GND near the ground (take-off climbs and landings).
+
+        Asked at the control rate, it changes only with what it is a function of: the
+        parameters (their ``version``), the move (a frozen step) and the position loss."""
+        key = (self.params.version, self.moves.step, self.failsafe.position_lost)
+        if key != self._controller_key:
+            self._controller_key, self._controller = key, self._choose_controller()
+        return self._controller
+
+    def _choose_controller(self) -> str:
         choice = self.params.controller_choice()
         if self.moves.taking_off or self.moves.landing:
             choice = self.params.controller_choice("QS_CTRL_GND")

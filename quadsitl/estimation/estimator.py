@@ -48,17 +48,19 @@ import numpy as np
 
 from firmware_sim.bus import BaroSample, ImuSample, MagSample, PositionFixSample
 from firmware_sim.rotations import Vec3
+from qsconfig.positional import positional_builder
 from quadsitl.estimation import propagation as P
 from quadsitl.estimation.attitude import MahonyFilter, correct_heading
 from quadsitl.estimation.config import EstimatorConfig
 from quadsitl.estimation.estimate import StateEstimate
 from quadsitl.estimation.history import StateHistory
-from quadsitl.estimation.position_kf import PositionKf, correct, propagate_covariance
+from quadsitl.estimation.position_kf import PositionKf, correct, correct_axes, propagate_covariance
 from quadsitl.kernels import callable_from_kernels, compiled, jit_enabled
 
 __all__ = ["Estimator", "EstimatorConfig"]
 
 _TWO_PI = 2.0 * math.pi
+_state_estimate = positional_builder(StateEstimate)
 
 
 class Estimator:
@@ -97,6 +99,10 @@ class Estimator:
         self._dt_max_us = int(cfg.imu_dt_max_s * 1e6)
         self._align_us = int(cfg.align_s * 1e6)
         self._pos_timeout_us = int(cfg.position_timeout_s * 1e6)
+        # the published estimate's bounds (``estimate``), as the floats it compares with
+        self._max_extrapolation_s = cfg.max_extrapolation_s
+        self._imu_timeout_us = cfg.imu_timeout_s * 1e6
+        self._pos_timeout_us_f = cfg.position_timeout_s * 1e6
         # IMU bookkeeping
         self._t_imu: int | None = None  # the filter's time: the newest sample propagated
         self._t_in: int | None = None  # the newest sample accepted (maybe not yet propagated)
@@ -140,11 +146,15 @@ class Estimator:
             self._extrapolate = compiled(P.extrapolate, warm, 0.001, one_signature=True)
             self._propagate_cov_kernel = compiled(propagate_covariance, warm, self._c, 0.01, one_signature=True)
             self._correct_kernel = compiled(correct, warm, self._c, 0, 0, 0.01, 1e-4, 0.01, True, one_signature=True)
+            callable_from_kernels(correct)  # correct_axes calls it
+            self._correct_axes_kernel = compiled(correct_axes, warm, self._c, 0, 0.01, 0.01, 0.01, 1e-4, 0.01, True,
+                                                 one_signature=True)
             self._heading_kernel = compiled(correct_heading, warm, self._c, 0.01, 0.1, 0.001, one_signature=True)
         else:
             self._propagate_kernel, self._extrapolate = P.propagate, P.extrapolate
             self._propagate_sample = P.propagate_sample
             self._propagate_cov_kernel, self._correct_kernel = propagate_covariance, correct
+            self._correct_axes_kernel = correct_axes
             self._heading_kernel = correct_heading
 
     # ================================================================= IMU (hot path)
@@ -293,6 +303,22 @@ class Estimator:
         self.history.record((t_m, self._t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
         return True
 
+    def _correct_axes(self, kind: int, i0: float, i1: float, i2: float, r: float, t_m: int) -> bool:
+        """:meth:`_correct` of the three axes, gated one by one, in one kernel call
+        (``position_kf.correct_axes``): whether all three were applied."""
+        t_imu = self._t_imu
+        res = self._correct_axes_kernel(self._s, self._c, kind, i0, i1, i2, r,
+                                        (t_imu - t_m) * 1e-6, True)  # type: ignore[operator]
+        ok = True
+        for axis in range(3):
+            applied, dp, dv, db = res[4 * axis:4 * axis + 4]
+            if applied:
+                self.history.record((t_m, t_imu, axis, dp, dv, db))  # type: ignore[arg-type]
+            else:
+                self.n_gated += 1
+                ok = False
+        return ok
+
     # ================================================================= position fixes
     def on_position(self, s: PositionFixSample) -> None:
         px, py, pz = s.pos_ned_m
@@ -335,15 +361,10 @@ class Estimator:
             self._rejects = 0
             return
         hist = self.history.state_at(t_m)
-        r = _pos_var(s)
-        ok = True
-        for axis, z in enumerate((px, py, pz)):
-            ok &= self._correct(axis, 0, z - hist[axis], r, t_m, True)
+        ok = self._correct_axes(0, px - hist[0], py - hist[1], pz - hist[2], _pos_var(s), t_m)
         if vel is not None:
             hist = self.history.state_at(t_m)
-            rv = _vel_var(s)
-            for axis, z in enumerate(vel):
-                ok &= self._correct(axis, 1, z - hist[3 + axis], rv, t_m, True)
+            ok &= self._correct_axes(1, vel[0] - hist[3], vel[1] - hist[4], vel[2] - hist[5], _vel_var(s), t_m)
         if ok:
             self._rejects = 0
             self._t_fix = self._t_imu
@@ -409,7 +430,7 @@ class Estimator:
         if t_m - self._t_first_imu < self._align_us:
             kp *= cfg.align_gain
             ki = 0.0
-        yaw_then = self.history.state_at(t_m)[6]
+        yaw_then = self.history.yaw_at(t_m)
         err = (h - yaw_then + math.pi) % _TWO_PI - math.pi
         applied = self._heading_kernel(self._s, self._c, err, 1.0 - math.exp(-kp * dt), ki * dt)
         self.history.record((t_m, self._t_imu, 3, applied, 0.0, 0.0))  # type: ignore[arg-type]
@@ -418,32 +439,23 @@ class Estimator:
     def estimate(self, t_us: int) -> StateEstimate:
         if self._pn:
             self._propagate()
-        cfg = self.cfg
         t_imu = self._t_imu
         d = 0.0
         if t_imu is not None and t_us > t_imu:
             # Extrapolate from the newest IMU sample to the requested time (bounded).
             d = (t_us - t_imu) * 1e-6
-            if d > cfg.max_extrapolation_s:
-                d = cfg.max_extrapolation_s
+            if d > self._max_extrapolation_s:
+                d = self._max_extrapolation_s
         px, py, pz, vx, vy, vz, w, x, y, z, rx, ry, rz, yaw = self._extrapolate(self._s, d)
-        att_ok = t_imu is not None and self._n_imu >= 10 and t_us - t_imu <= cfg.imu_timeout_s * 1e6
+        att_ok = t_imu is not None and self._n_imu >= 10 and t_us - t_imu <= self._imu_timeout_us
         t_fix = self._t_fix
-        pos_ok = t_fix is not None and t_us - t_fix <= cfg.position_timeout_s * 1e6
+        pos_ok = t_fix is not None and t_us - t_fix <= self._pos_timeout_us_f
         heading = self._heading
-        return StateEstimate(
-            t_us=t_us,
-            pos_ned_m=(px, py, pz),
-            vel_ned_m_s=(vx, vy, vz),
-            q_ned_frd=(w, x, y, z),
-            rate_frd_rad_s=(rx, ry, rz),
-            yaw_rad=yaw,
-            pos_meas_ned_m=self._fix_pos,
-            pos_meas_t_us=self._fix_t_us,
-            heading_meas_rad=yaw if heading is None else heading,
-            attitude_valid=att_ok,
-            position_valid=pos_ok,
-        )
+        # StateEstimate's fields in order (t_us, pos, vel, q, rate, yaw, pos_meas,
+        # pos_meas_t_us, heading_meas, attitude_valid, position_valid): built at 250 Hz
+        return _state_estimate(t_us, (px, py, pz), (vx, vy, vz), (w, x, y, z), (rx, ry, rz), yaw,
+                               self._fix_pos, self._fix_t_us, yaw if heading is None else heading,
+                               att_ok, pos_ok)
 
     # ================================================================= diagnostics
     @property

@@ -65,7 +65,7 @@ from quadsitl.control.gpi.compensators import CompensatorBank
 from quadsitl.control.gpi.config import AntiWindup, GpiConfig, PositionFeedback, drag_ned_feedforward, inner_capped
 from quadsitl.control.gpi.flatness import body_acc_from_euler, body_torque, euler_rates, invert, n_and_b
 from quadsitl.control.gpi.frames import euler_ned_to_p, euler_p_to_ned, vec_ned_to_p, yaw_ned_to_p
-from quadsitl.control.gpi.governor import AdaptiveRate, ReferenceGovernor
+from quadsitl.control.gpi.governor import ReferenceGovernor, adaptive_rate
 from quadsitl.control.model import VehicleModel
 from quadsitl.estimation.estimate import StateEstimate
 
@@ -115,10 +115,8 @@ class GpiController:
         # two chains per axis: (position, velocity) back at ω_s, (acceleration, jerk) out at ω_f
         ws = cfg.governor_rad_s
         wf = cfg.governor_fast_rad_s if cfg.governor_fast_rad_s is not None else ws
-        adaptive = None if cfg.governor_max_rad_s is None else AdaptiveRate(
-            cfg.governor_max_rad_s, cfg.governor_acc_frac * self.g * math.tan(self.max_tilt), cfg.governor_jerk_m_s3)
         self.governor = ReferenceGovernor(ws, wf, dt_s, cfg.jump_vel_m_s if cfg.jump_anchor else None, cfg.jump_acc_m_s2,
-                                          cfg.jump_pos_m, adaptive)
+                                          cfg.jump_pos_m, adaptive_rate(cfg, model, self.max_tilt))
         self._reset(0.0)
         self._fix_t_us: int | None = None
         self._fix_gaps_us: list[int] = []

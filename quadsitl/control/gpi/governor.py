@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.flat_reference import FlatReference
+from quadsitl.control.gpi.config import GpiConfig
+from quadsitl.control.model import VehicleModel
 
 Vec3 = tuple[float, float, float]
 
@@ -61,6 +63,16 @@ def unit_peaks() -> tuple[float, float, float, float]:
     return out[0][0], out[1][0], out[0][1], out[1][1]
 
 
+def tilt_acc_authority_rad_s2(model: VehicleModel) -> float:
+    """The roll or pitch acceleration (rad/s², the smaller) the rotors give from a hover: each
+    rotor moved from m·g/n by its margin to the nearer thrust limit, the two sides opposed."""
+    hover_n = model.mass_kg * model.gravity_m_s2 / len(model.rotors)
+    margins = [(r, min(r.max_thrust_n - hover_n, hover_n - r.min_thrust_n)) for r in model.rotors]
+    roll = sum(abs(r.pos_frd_m[1]) * m for r, m in margins) / model.inertia_kg_m2[0][0]
+    pitch = sum(abs(r.pos_frd_m[0]) * m for r, m in margins) / model.inertia_kg_m2[1][1]
+    return max(0.0, min(roll, pitch))
+
+
 @dataclass(frozen=True, slots=True)
 class AdaptiveRate:
     """``GpiConfig.governor_max_rad_s`` and its budgets: the slow chain's rate chosen per
@@ -69,7 +81,17 @@ class AdaptiveRate:
     max_rad_s: float
     acc_m_s2: float  # the return's peak acceleration may use this (less the reference's own)
     jerk_m_s3: float  # … and this peak jerk (g × the tilt rate it asks for)
+    snap_m_s4: float | None = None  # … and this peak snap (g × the tilt acceleration); None: unbounded
     grid_rad_s: float = 0.25  # rates are taken on this grid, rounded down (Φ precomputed)
+
+
+def adaptive_rate(cfg: GpiConfig, model: VehicleModel, max_tilt_rad: float) -> AdaptiveRate | None:
+    """``cfg``'s adaptive return rate and its budgets for this model; None: off."""
+    if cfg.governor_max_rad_s is None:
+        return None
+    g = model.gravity_m_s2
+    snap = None if cfg.governor_snap_frac is None else cfg.governor_snap_frac * g * tilt_acc_authority_rad_s2(model)
+    return AdaptiveRate(cfg.governor_max_rad_s, cfg.governor_acc_frac * g * math.tan(max_tilt_rad), cfg.governor_jerk_m_s3, snap)
 
 
 class ReferenceGovernor:
@@ -117,7 +139,8 @@ class ReferenceGovernor:
         """Index of the fastest rate on the grid (``governor_rad_s`` … ``governor_max_rad_s``)
         whose return from this offset stays within the budgets: the triangle bound
         peak |δ̈| ≤ |δ₀| ω² A_p + |δ̇₀| ω A_v, peak |δ⃛| ≤ |δ₀| ω³ J_p + |δ̇₀| ω² J_v (``unit_peaks``),
-        the acceleration budget less what the reference itself asks for. The acceleration
+        the acceleration budget less what the reference itself asks for; and the snap's,
+        |δ⁽⁴⁾| ≤ |δ₀| ω⁴ + 4 |δ̇₀| ω³ (its value at the anchor, its peak). The acceleration
         and jerk offsets return on the fast chain and are not counted."""
         ad = self.adaptive
         if ad is None:
@@ -126,9 +149,11 @@ class ReferenceGovernor:
         v = math.sqrt(vel[0] ** 2 + vel[1] ** 2 + vel[2] ** 2)
         ap, av, jp, jv = self.peaks
         acc_budget = ad.acc_m_s2 - ref_acc_m_s2
+        snap_budget = math.inf if ad.snap_m_s4 is None else ad.snap_m_s4
         best = 0
         for k, w in enumerate(self.rates):
-            if p * w * w * ap + v * w * av <= acc_budget and p * w**3 * jp + v * w * w * jv <= ad.jerk_m_s3:
+            if (p * w * w * ap + v * w * av <= acc_budget and p * w**3 * jp + v * w * w * jv <= ad.jerk_m_s3
+                    and p * w**4 + 4.0 * v * w**3 <= snap_budget):
                 best = k
             else:
                 break

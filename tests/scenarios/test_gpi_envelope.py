@@ -101,6 +101,13 @@ CORNERS = {
         wind={"steady_ned_m_s": [-3.5, 3.5, 0.0]},
         faults=[{"kind": "rotor_thrust_loss", "rotor_index": 1, "fraction": 0.10, "start_s": 1.0}],
         duration_s=12.0, metrics_after_s=0.0),
+    # a 1 m circle entered at 0.9 m/s from a hover (envelope row 257): a small velocity step,
+    # where the adaptive governor returns fast; its snap budget keeps that within the rotors
+    "slow_velocity_step": dict(
+        vehicle_overrides={"sensors": MOCAP}, start={"pos_ned_m": [-0.777, 0.632, -3.0]},
+        reference={"kind": "circle", "center_ned_m": [0.0, 0.0, -3.0], "radius_m": 1.0, "omega_rad_s": 0.9,
+                   "phase0_rad": 2.46, "ramp_s": 0.0, "delay_s": 2.0, "yaw": "heading"},
+        duration_s=12.0, metrics_after_s=0.0),
     # engaged at a hover, level, in 5.3 m/s of steady wind (the start of every envelope flight
     # in strong wind): the tilt barrier must let the tilt reach what holding against it takes
     "engaged_in_wind": dict(
@@ -134,6 +141,7 @@ BOUNDS = {
     "rotor_loss_15": 0.03,  # 0.0144 (PID 0.0240); 0.0105 with the rate loop at 40 rad/s
     "mocap_dropout": 0.15,  # 0.0582 (PID 0.0583; 0.0548 with tilt_barrier_rad_s: 8); 1.944 (peak 4.7 m) with stale_fix_s: null
     "velocity_step_wind_rotor": 0.9,  # 0.3108, peak 1.13 m (0.3574, peak 1.19 m with tilt_barrier_rad_s: 8; 0.3764 with that and anchor_acc_hz: null) (PID 0.2798, peak 1.10 m); 0.3965 with jump_anchor: false
+    "slow_velocity_step": 0.08,  # 0.0563, peak 0.26 m (PID 0.0359, peak 0.18 m); 0.0923, peak 0.38 m with governor_snap_frac: null
     "engaged_in_wind": 0.115,  # 0.0950, peak 0.31 m (PID 0.1021, peak 0.34 m); 0.1230, peak 0.40 m with tilt_barrier_rad_s: 8
     "gps_circle_slow_rotors": 0.35,  # 0.1604 (PID 0.1505; 0.1561 with the real pole at 2ω); 0.1939 with the inner pair uncapped (inner_lag_product: 0; 57 ms rotors); 0.469 with rate_loop_rad_s: 40 (it coned)
 }

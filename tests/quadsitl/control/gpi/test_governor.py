@@ -1,5 +1,5 @@
 """The GPI reference governor's adaptive return rate and position-jump anchoring
-(``GpiConfig.governor_max_rad_s``, ``jump_pos_m``)."""
+(``GpiConfig.governor_max_rad_s``, ``governor_snap_frac``, ``jump_pos_m``)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import pytest
 from mission.trajectory_specs import trajectory_from_spec
 from qsconfig import SchemaError
 from quadsitl.control.gpi import make
-from quadsitl.control.gpi.governor import AdaptiveRate, ReferenceGovernor, governor_transition, unit_peaks
+from quadsitl.control.gpi.governor import (AdaptiveRate, ReferenceGovernor, governor_transition, tilt_acc_authority_rad_s2,
+                                           unit_peaks)
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
 from plant import IRIS, model_of
@@ -55,6 +56,41 @@ def test_small_offsets_return_faster_and_the_reference_acceleration_uses_the_bud
     assert ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5).rates == (5.0,)
 
 
+def _peak_snap(rate_rad_s: float, pos: float, vel: float) -> float:
+    """Peak |δ⁽⁴⁾| of the slow chain's response from (pos, vel, 0, 0), sampled."""
+    w, phi = rate_rad_s, np.array(governor_transition(rate_rad_s, DT))
+    a = np.array([w**4, 4.0 * w**3, 6.0 * w**2, 4.0 * w])
+    x, peak = np.array([pos, vel, 0.0, 0.0]), 0.0
+    for _ in range(round(4.0 / DT)):
+        peak = max(peak, abs(float(a @ x)))
+        x = phi @ x
+    return peak
+
+
+@pytest.mark.parametrize(("pos", "vel"), [(0.0, 0.9), (0.5, 0.0), (0.3, 0.6), (0.0, 0.2)])
+def test_the_snap_budget_holds_the_rate_where_the_return_asks_for_more_than_the_rotors_give(pos, vel):
+    snap = AdaptiveRate(max_rad_s=10.0, acc_m_s2=5.0, jerk_m_s3=50.0, snap_m_s4=300.0)
+    free = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05, BUDGET)
+    held = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05, snap)
+    w_free = free.rates[free.choose_rate((pos, 0.0, 0.0), (0.0, vel, 0.0), 0.0)]
+    k = held.choose_rate((pos, 0.0, 0.0), (0.0, vel, 0.0), 0.0)
+    w = held.rates[k]
+    assert w <= w_free
+    if k > 0:  # above the base rate only within the snap budget, its peak at the anchor
+        assert _peak_snap(w, pos, vel) <= 300.0 + 1e-6
+    if w < w_free:  # held by the snap: one step up the grid would break it
+        assert _peak_snap(w + snap.grid_rad_s, pos, vel) > 300.0
+    assert _peak_snap(w, pos, vel) == pytest.approx(pos * w**4 + 4.0 * vel * w**3, rel=1e-9)
+    # a 0.9 m/s velocity-step entry (envelope row 257): above 8 rad/s free, the base rate held
+    if (pos, vel) == (0.0, 0.9):
+        assert w_free > 8.0 and w == 5.0, (w_free, w)
+
+
+def test_the_tilt_acceleration_authority_of_the_iris():
+    # pitch: four rotors 0.13 m from the y axis, (7.066 − 3.677) N of margin each, Iyy 0.029125
+    assert tilt_acc_authority_rad_s2(model_of(IRIS)) == pytest.approx(4 * 0.13 * (7.0664 - 1.5 * 9.80665 / 4) / 0.029125, rel=0.02)
+
+
 def test_unit_peaks_match_the_sampled_response():
     ap, av, jp, jv = unit_peaks()
     acc_p, jerk_p = _peaks(1.0, 1.0, 0.0)
@@ -75,7 +111,7 @@ def test_a_position_step_is_a_jump_and_a_smooth_move_is_not():
 
 
 @pytest.mark.parametrize("bad", [{"governor_max_rad_s": 4.0}, {"governor_acc_frac": 0.0}, {"governor_jerk_m_s3": -1.0},
-                                 {"jump_pos_m": 0.0}])
+                                 {"governor_snap_frac": 0.0}, {"jump_pos_m": 0.0}])
 def test_bad_governor_settings_are_refused(bad):
     with pytest.raises(SchemaError):
         make(model_of(IRIS), bad, DT)

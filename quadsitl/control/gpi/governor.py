@@ -139,8 +139,8 @@ class ReferenceGovernor:
         """Index of the fastest rate on the grid (``governor_rad_s`` … ``governor_max_rad_s``)
         whose return from this offset stays within the budgets: the triangle bound
         peak |δ̈| ≤ |δ₀| ω² A_p + |δ̇₀| ω A_v, peak |δ⃛| ≤ |δ₀| ω³ J_p + |δ̇₀| ω² J_v (``unit_peaks``),
-        the acceleration budget less what the reference itself asks for; and the snap's,
-        |δ⁽⁴⁾| ≤ |δ₀| ω⁴ + 4 |δ̇₀| ω³ (its value at the anchor, its peak). The acceleration
+        the acceleration budget less what the reference itself asks for; and the velocity
+        offset's snap, 4 |δ̇₀| ω³ (its value at the anchor, its peak; ``governor_snap_frac``). The acceleration
         and jerk offsets return on the fast chain and are not counted."""
         ad = self.adaptive
         if ad is None:
@@ -153,7 +153,7 @@ class ReferenceGovernor:
         best = 0
         for k, w in enumerate(self.rates):
             if (p * w * w * ap + v * w * av <= acc_budget and p * w**3 * jp + v * w * w * jv <= ad.jerk_m_s3
-                    and p * w**4 + 4.0 * v * w**3 <= snap_budget):
+                    and 4.0 * v * w**3 <= snap_budget):
                 best = k
             else:
                 break

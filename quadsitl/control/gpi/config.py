@@ -203,14 +203,16 @@ class GpiConfig:
     anchor_acc_hz: float | None = 5.0
     governor_acc_frac: float = 0.8
     governor_jerk_m_s3: float = 50.0
-    # … and its peak snap within this fraction of g × the tilt acceleration the rotors give
-    # from a hover (``tilt_acc_authority_rad_s2``; the iris: 60 rad/s² in pitch, so 0.5 is
-    # 295 m/s⁴). Snap is the flat outputs' input: the (s + ω)⁴ return asks for
-    # |δ₀|ω⁴ + 4|δ̇₀|ω³ of it at once, and a 0.9 m/s velocity-step entry at 8 rad/s asked for
-    # 1860 m/s⁴ (190 rad/s² of pitch). The rotors could not give it, the vehicle lagged the
-    # governed reference while the compensators' reconstructed derivatives assumed it
-    # followed, and it fell 0.3-0.45 m behind at level attitude (envelope row 257: 0.077 m
-    # RMS, PID 0.028; 0.033 with this). None: the snap unbounded.
+    # … and the velocity offset's peak snap, 4|δ̇₀|ω³ at the anchor, within this fraction of
+    # g × the tilt acceleration the rotors give from a hover (``tilt_acc_authority_rad_s2``;
+    # the iris: 60 rad/s² in pitch, so 0.5 is 297 m/s⁴). Snap is the flat outputs' input: a
+    # 0.9 m/s velocity-step entry returned at 8 rad/s asked for 1860 m/s⁴ at once (190 rad/s²
+    # of pitch). The rotors could not give it, the vehicle lagged the governed reference while
+    # the compensators' reconstructed derivatives assumed it followed, and it fell 0.3-0.45 m
+    # behind the moving reference at level attitude (envelope row 257: 0.077 m RMS, PID
+    # 0.028; 0.036 with this). A position offset's ω⁴|δ₀| is not bounded: the vehicle starts
+    # at rest on a fixed target, and small steps returned faster fly better (a 0.6 m step
+    # 0.076 m free, 0.090 bounded). None: the snap unbounded.
     governor_snap_frac: float | None = 0.5
     position_feedback: PositionFeedback = PositionFeedback.RAW
     # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model

@@ -67,8 +67,8 @@ def _peak_snap(rate_rad_s: float, pos: float, vel: float) -> float:
     return peak
 
 
-@pytest.mark.parametrize(("pos", "vel"), [(0.0, 0.9), (0.5, 0.0), (0.3, 0.6), (0.0, 0.2)])
-def test_the_snap_budget_holds_the_rate_where_the_return_asks_for_more_than_the_rotors_give(pos, vel):
+@pytest.mark.parametrize(("pos", "vel"), [(0.0, 0.9), (0.0, 0.2), (0.0, 1.5), (0.5, 0.0), (0.3, 0.6)])
+def test_the_snap_budget_holds_the_rate_where_the_velocity_offset_asks_for_more_than_the_rotors_give(pos, vel):
     snap = AdaptiveRate(max_rad_s=10.0, acc_m_s2=5.0, jerk_m_s3=50.0, snap_m_s4=300.0)
     free = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05, BUDGET)
     held = ReferenceGovernor(5.0, 6.0, DT, 0.05, 0.5, 0.05, snap)
@@ -76,10 +76,13 @@ def test_the_snap_budget_holds_the_rate_where_the_return_asks_for_more_than_the_
     k = held.choose_rate((pos, 0.0, 0.0), (0.0, vel, 0.0), 0.0)
     w = held.rates[k]
     assert w <= w_free
-    if k > 0:  # above the base rate only within the snap budget, its peak at the anchor
-        assert _peak_snap(w, pos, vel) <= 300.0 + 1e-6
+    if k > 0:  # above the base rate only within the budget: the velocity part's sampled peak snap
+        assert _peak_snap(w, 0.0, vel) <= 300.0 + 1e-6
     if w < w_free:  # held by the snap: one step up the grid would break it
-        assert _peak_snap(w + snap.grid_rad_s, pos, vel) > 300.0
+        assert _peak_snap(w + snap.grid_rad_s, 0.0, vel) > 300.0
+    if vel == 0.0:  # a position offset alone: the snap is not what holds it
+        assert w == w_free
+    # the peak is at the anchor: |δ₀|ω⁴ + 4|δ̇₀|ω³ of the same signs
     assert _peak_snap(w, pos, vel) == pytest.approx(pos * w**4 + 4.0 * vel * w**3, rel=1e-9)
     # a 0.9 m/s velocity-step entry (envelope row 257): above 8 rad/s free, the base rate held
     if (pos, vel) == (0.0, 0.9):

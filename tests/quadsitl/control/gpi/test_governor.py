@@ -12,8 +12,7 @@ import pytest
 from mission.trajectory_specs import trajectory_from_spec
 from qsconfig import SchemaError
 from quadsitl.control.gpi import make
-from quadsitl.control.gpi.governor import (AdaptiveRate, ReferenceGovernor, governor_transition, tilt_acc_authority_rad_s2,
-                                           unit_peaks)
+from quadsitl.control.gpi.governor import AdaptiveRate, ReferenceGovernor, governor_transition, tilt_acc_authority_rad_s2, unit_peaks
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
 from plant import IRIS, model_of

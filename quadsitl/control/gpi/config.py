@@ -212,7 +212,9 @@ class GpiConfig:
     # behind the moving reference at level attitude (envelope row 257: 0.077 m RMS, PID
     # 0.028; 0.036 with this). A position offset's ω⁴|δ₀| is not bounded: the vehicle starts
     # at rest on a fixed target, and small steps returned faster fly better (a 0.6 m step
-    # 0.076 m free, 0.090 bounded). None: the snap unbounded.
+    # 0.076 m free, 0.090 bounded). Only with ``derivatives: reconstructed``: the injected
+    # loop (the gps preset) measures ė and sees the lag; bounded there, 8 of the first 138
+    # GPS samples' velocity steps flew 1-5 % worse. None: the snap unbounded.
     governor_snap_frac: float | None = 0.5
     position_feedback: PositionFeedback = PositionFeedback.RAW
     # ė, ë, e⃛ rebuilt by eq. 51 (the paper) or injected from the estimate and the model

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mission.flat_reference import FlatReference
-from quadsitl.control.gpi.config import GpiConfig
+from quadsitl.control.gpi.config import Derivatives, GpiConfig
 from quadsitl.control.model import VehicleModel
 
 Vec3 = tuple[float, float, float]
@@ -86,11 +86,14 @@ class AdaptiveRate:
 
 
 def adaptive_rate(cfg: GpiConfig, model: VehicleModel, max_tilt_rad: float) -> AdaptiveRate | None:
-    """``cfg``'s adaptive return rate and its budgets for this model; None: off."""
+    """``cfg``'s adaptive return rate and its budgets for this model; None: off. The snap
+    budget is for the reconstructed derivatives (``governor_snap_frac``): the injected loop
+    (``derivatives: estimated``) measures ė and sees the vehicle lag."""
     if cfg.governor_max_rad_s is None:
         return None
     g = model.gravity_m_s2
-    snap = None if cfg.governor_snap_frac is None else cfg.governor_snap_frac * g * tilt_acc_authority_rad_s2(model)
+    snap = None if cfg.governor_snap_frac is None or cfg.derivatives is not Derivatives.RECONSTRUCTED \
+        else cfg.governor_snap_frac * g * tilt_acc_authority_rad_s2(model)
     return AdaptiveRate(cfg.governor_max_rad_s, cfg.governor_acc_frac * g * math.tan(max_tilt_rad), cfg.governor_jerk_m_s3, snap)
 
 

@@ -93,6 +93,14 @@ def test_the_tilt_acceleration_authority_of_the_iris():
     assert tilt_acc_authority_rad_s2(model_of(IRIS)) == pytest.approx(4 * 0.13 * (7.0664 - 1.5 * 9.80665 / 4) / 0.029125, rel=0.02)
 
 
+def test_the_snap_budget_is_the_reconstructed_loops_only():
+    # the defaults (eq. 51's reconstructed derivatives): 0.5 × g × the iris's 60.5 rad/s²
+    assert make(model_of(IRIS), {}, DT).governor.adaptive.snap_m_s4 == pytest.approx(0.5 * 9.80665 * 60.5, rel=0.01)
+    # the gps preset's injected loop measures ė; and the setting switches it off
+    assert make(model_of(IRIS), {"preset": "gps"}, DT).governor.adaptive.snap_m_s4 is None
+    assert make(model_of(IRIS), {"governor_snap_frac": None}, DT).governor.adaptive.snap_m_s4 is None
+
+
 def test_unit_peaks_match_the_sampled_response():
     ap, av, jp, jv = unit_peaks()
     acc_p, jerk_p = _peaks(1.0, 1.0, 0.0)

@@ -19,11 +19,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from qsconfig import SchemaError, from_mapping
+from qsconfig import from_mapping
 from quadsitl.control.gpi.config import AxisPoles, GpiConfig, drag_ned_feedforward
 from quadsitl.control.gpi.controller import GpiController
 from quadsitl.control.gpi.engaged import EngagedGpi
 from quadsitl.control.model import VehicleModel
+from quadsitl.control.presets import with_preset
 
 __all__ = ["AxisPoles", "GpiConfig", "GpiController", "PRESETS", "drag_ned_feedforward", "gps_profile", "make"]
 
@@ -82,28 +83,12 @@ PRESETS: dict[str, dict[str, object]] = {
 }
 
 
-def _with_preset(cfg: Mapping[str, object]) -> Mapping[str, object]:
-    if "preset" not in cfg:
-        return cfg
-    name = cfg["preset"]
-    if name not in PRESETS:
-        raise SchemaError("controller_profile.preset",
-                          f"must be one of {', '.join(map(repr, PRESETS))}, got {name!r}")
-    out: dict[str, object] = {k: (dict(v) if isinstance(v, dict) else v) for k, v in PRESETS[name].items()}
-    for key, value in cfg.items():
-        if key == "preset":
-            continue
-        base = out.get(key)
-        out[key] = {**base, **value} if isinstance(base, dict) and isinstance(value, Mapping) else value
-    return out
-
-
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> EngagedGpi:
     """The controller for ``model`` at period ``dt_s``; profile errors are SchemaError."""
-    config = from_mapping(GpiConfig, _with_preset(cfg), "controller_profile")
+    config = from_mapping(GpiConfig, with_preset(cfg, PRESETS), "controller_profile")
     slow = None
     if config.fix_schedule and "preset" not in cfg:
-        slow_cfg = from_mapping(GpiConfig, _with_preset(gps_profile(model)), "controller_profile (gps preset)")
+        slow_cfg = from_mapping(GpiConfig, with_preset(gps_profile(model), PRESETS), "controller_profile (gps preset)")
         slow = EngagedGpi(model, slow_cfg, dt_s)
     return EngagedGpi(model, config, dt_s, slow_fix=slow)
 

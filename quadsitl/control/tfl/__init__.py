@@ -13,8 +13,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from qsconfig import SchemaError, from_mapping
+from qsconfig import from_mapping
 from quadsitl.control.model import VehicleModel
+from quadsitl.control.presets import with_preset
 from quadsitl.control.tfl.config import TflConfig
 from quadsitl.control.tfl.controller import TflController
 
@@ -30,14 +31,7 @@ PRESETS: dict[str, dict[str, object]] = {
 
 
 def make(model: VehicleModel, cfg: Mapping[str, object], dt_s: float) -> TflController:
-    cfg = dict(cfg or {})
-    if "preset" in cfg:
-        name = cfg.pop("preset")
-        if name not in PRESETS:
-            raise SchemaError("controller_profile.preset",
-                              f"must be one of {', '.join(map(repr, PRESETS))}, got {name!r}")
-        cfg = {**PRESETS[str(name)], **cfg}
-    return TflController(model, from_mapping(TflConfig, cfg, "controller_profile"), dt_s)
+    return TflController(model, from_mapping(TflConfig, with_preset(cfg or {}, PRESETS), "controller_profile"), dt_s)
 
 
 __all__ = ["PRESETS", "TflConfig", "TflController", "make"]

@@ -1,11 +1,10 @@
 """Plant benchmark: real-time factor of the simulator alone, and what one tick costs.
 
-Runs the vehicle (physics at 1 kHz) with every sensor polled at its profile rate through the
-pollers the runtime binds (``Simulator.healthy_poller``), under an open-loop hover command, in
-lockstep as fast as the CPU allows; then times each piece of a tick on its own. Timings are
-wall-clock on a shared machine (rerun for stable figures), or process CPU time with ``--cpu``.
+Runs the vehicle (physics at 1 kHz) with every sensor polled at its profile rate, under an
+open-loop hover command, in lockstep as fast as the CPU allows; then times each piece of a
+tick on its own. Timings are wall-clock on a shared machine: rerun for stable figures.
 
-    python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3] [--quick] [--cpu]
+    python bench/bench_plant.py [--profile iris] [--seconds 20] [--repeat 3] [--quick]
 
 ``--quick`` (what the test runs): 0.5 s simulated once, and each piece timed over 1 % of the
 calls, best of 3: the same figures, noisier.
@@ -24,36 +23,34 @@ from firmware_sim.rigid_body import make_rk4
 from firmware_sim.simulator import Simulator
 
 
-def run_plant(profile, wind: WindConfig, seconds: float, poll_truth: bool = False,
-              clock=time.perf_counter) -> float:
-    """Return the seconds (of ``clock``) to simulate ``seconds`` of flight (physics + all sensors)."""
+def run_plant(profile, wind: WindConfig, seconds: float, poll_truth: bool = False) -> float:
+    """Return wall seconds to simulate ``seconds`` of flight (physics + all sensors)."""
     h = profile.hover_thrust_per_rotor_n
     sim = Simulator(profile, wind=wind, seed=1, initial_pos_ned_m=(0.0, 0.0, -2.0),
                     initial_rotor_thrust_n=(h,) * len(profile.rotors))
     cmd = ActuatorCommand(t_us=0, rotor_thrust_n=(h,) * len(profile.rotors))
-    sensors = [(sim.healthy_poller(sid), sim.sensor_period_us(sid)) for sid in SensorId
-               if sim.sensor_period_us(sid)]
+    sensors = [(sid, sim.sensor_period_us(sid)) for sid in SensorId]
     n = round(seconds * 1e6 / sim.physics_period_us)
-    step = sim.step_physics
-    t0 = clock()
+    poll, step = sim.poll, sim.step_physics
+    t0 = time.perf_counter()
     t = 0
     for _ in range(n):
-        for poll, period in sensors:
+        for sid, period in sensors:
             if t % period == 0:
-                poll(t)
+                poll(sid, t)
         step(t, cmd)
         if poll_truth:
             _ = sim.truth  # the property builds the true state, as a run's observers make it
         t += 1000
-    return clock() - t0
+    return time.perf_counter() - t0
 
 
-def breakdown(profile, quick: bool = False, clock=time.perf_counter) -> list[tuple[str, float, float]]:
+def breakdown(profile, quick: bool = False) -> list[tuple[str, float, float]]:
     """(piece, µs per call, calls per simulated second); ``quick``: 1 % of the calls, best of 3."""
 
     def per_call_us(fn, number: int) -> float:
         number, repeat = (max(1, number // 100), 3) if quick else (number, 7)
-        return min(timeit.repeat(fn, number=number, repeat=repeat, timer=clock)) / number * 1e6
+        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
 
     h = profile.hover_thrust_per_rotor_n
     nrot = len(profile.rotors)
@@ -85,36 +82,18 @@ def breakdown(profile, quick: bool = False, clock=time.perf_counter) -> list[tup
     rotor_step, physics = sim._rotor_step, sim._physics
     rows.append(("rotor lag + limits + wrench (compiled)",
                  per_call_us(lambda: rotor_step(bank.state, bank.loss, cmd_t), 50_000), 1000))
-    rows.append(("motors+RK4+specific force, one call on tuples (not again)",
+    rows.append(("motors+RK4+specific force, one call (flown; not again)",
                  per_call_us(lambda: physics(s, bank.state, bank.loss, cmd_t, 0.0, 0.0, 0.0, 0.001),
                              50_000), 0))
-    physics_imu, sums = getattr(sim, "_physics_imu", None), (0.0,) * 6
-    if physics_imu is not None:  # (absent before the simulator took the raw IMU sample in it)
-        rows.append(("the same + the IMU's raw sums, tuples in and out (not again)",
-                     per_call_us(lambda: physics_imu(s, bank.state, bank.loss, cmd_t, 0.0, 0.0, 0.0, 0.001,
-                                                     sums), 50_000), 0))
-        arena = sim._arena.copy()
-        physics_arena = sim._physics_arena
-        rows.append(("the same on the simulator's arena, in place (flown; not again)",
-                     per_call_us(lambda: physics_arena(arena, cmd_t, 0.0, 0.0, 0.0, 0.001, True, False),
-                                 50_000), 0))
-    rows.append(("wind, steady (asked once)", per_call_us(lambda: sim._wind.wind_ned(0), 100_000), 0))
+    rows.append(("wind, steady", per_call_us(lambda: sim._wind.wind_ned(0), 100_000), 1000))
     turb = Simulator(profile, wind=WindConfig(dryden=DrydenConfig(intensity_m_s=1.0)), seed=1)
     tt = [0]
 
-    wind = turb._wind
-    held = getattr(wind, "wind_held", None)
-    until = [0]
-
     def wind_turb():
         tt[0] += 1000
-        if held is None:
-            return wind.wind_ned(tt[0])
-        if tt[0] >= until[0]:  # as the simulator asks: only when the wind may change
-            until[0] = held(tt[0])[1]
-        return None
+        return turb._wind.wind_ned(tt[0])
 
-    rows.append(("wind, Dryden (100 Hz update, amortised per step)", per_call_us(wind_turb, 50_000), 1000))
+    rows.append(("wind, Dryden (100 Hz update, amortised)", per_call_us(wind_turb, 50_000), 1000))
     cmd = ActuatorCommand(t_us=0, rotor_thrust_n=cmd_t)
     sim2 = Simulator(profile, seed=1, initial_pos_ned_m=(0.0, 0.0, -2.0), initial_rotor_thrust_n=cmd_t)
     tp = [0]
@@ -127,11 +106,10 @@ def breakdown(profile, quick: bool = False, clock=time.perf_counter) -> list[tup
     for sid in SensorId:
         period = sim.sensor_period_us(sid)
         k = [0]
-        bound = sim.healthy_poller(sid)  # as the runtime's task polls
 
-        def poll(bound=bound, period=period, k=k):
+        def poll(sid=sid, period=period, k=k):
             k[0] += period
-            bound(k[0])
+            sim.poll(sid, k[0])
             sim._sf = None  # force the specific-force recomputation each IMU sample, as in a run
 
         rows.append((f"poll {sid.value} (measure + noise + sample)", per_call_us(poll, 20_000), 1e6 / period))
@@ -152,10 +130,7 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=None, help="simulated seconds per run (default 20; --quick 0.5)")
     ap.add_argument("--repeat", type=int, default=None, help="runs per case, best kept (default 3; --quick 1)")
     ap.add_argument("--quick", action="store_true", help="a short run: the same figures, noisier")
-    ap.add_argument("--cpu", action="store_true", help="process CPU time instead of wall (a shared machine)")
     args = ap.parse_args()
-    clock = time.process_time if args.cpu else time.perf_counter
-    kind = "CPU" if args.cpu else "wall"
     if args.seconds is None:
         args.seconds = 0.5 if args.quick else 20.0
     if args.repeat is None:
@@ -167,13 +142,13 @@ def main() -> int:
              ("Dryden turbulence", WindConfig(dryden=DrydenConfig(intensity_m_s=1.0)), False),
              ("calm air, truth read every tick", WindConfig(), True)]
     for label, wind, truth in cases:
-        wall = min(run_plant(profile, wind, args.seconds, truth, clock) for _ in range(args.repeat))
-        print(f"  {label:34s}: {args.seconds:g} s simulated in {wall:.3f} s {kind} -> "  # best of --repeat
+        wall = min(run_plant(profile, wind, args.seconds, truth) for _ in range(args.repeat))
+        print(f"  {label:34s}: {args.seconds:g} s simulated in {wall:.3f} s wall -> "  # best of --repeat
               f"real-time factor {args.seconds / wall:6.1f}x  ({wall / args.seconds * 1e3:.1f} µs per tick)")
     print(f"cost per simulated second, by piece (best of {3 if args.quick else 7}; pieces are timed alone, so the")
     print("components of step_physics need not add up exactly to its total on a busy machine):")
     total = 0.0
-    for name, us, per_s in breakdown(profile, args.quick, clock):
+    for name, us, per_s in breakdown(profile, args.quick):
         share = us * per_s
         if name.startswith(("step_physics", "poll")):
             total += share

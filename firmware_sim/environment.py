@@ -27,7 +27,6 @@ from firmware_sim.noise import NormalStream
 from firmware_sim.rotations import Vec3
 
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
-FOREVER_US = 1 << 62  # "never changes again", as an instant in µs
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -157,23 +156,3 @@ class WindModel:
                     k = 0.5 * (1.0 - math.cos(2.0 * math.pi * (t - start) / dur))
                     wn, we, wd = wn + k * pn, we + k * pe, wd + k * pd
         return (wn, we, wd)
-
-    def wind_held(self, t_us: int) -> tuple[Vec3, int]:
-        """``(wind_ned(t_us), until_us)``: the wind now and an instant before which it stays
-        the same value (the same bits): the next turbulence update, or the first instant a
-        gust may begin; inside a gust it changes every instant (``t_us + 1``). The simulator
-        asks again only from ``until_us`` on, instead of every physics step."""
-        w = self.wind_ned(t_us)
-        if self._constant:
-            return w, FOREVER_US
-        until = self._next_turb_us if self._shapers else FOREVER_US
-        if self._gusts:
-            t = t_us * 1e-6
-            for start, dur, _ in self._gusts:
-                if t > start + dur:
-                    continue  # over for good: time only moves forward
-                if start <= t:
-                    return w, t_us + 1
-                if start * 1e6 < FOREVER_US:  # a µs short of the start (t·1e-6 rounds far less)
-                    until = min(until, math.floor(start * 1e6) - 1)
-        return w, until

@@ -217,83 +217,19 @@ def make_physics(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
 
     the motors, the RK4 and the accelerometer's truth at the step's end: exactly the three
     kernels called in turn (the same operations, so the same bits), without the interpreter
-    between them. And the step that ends on the IMU's raw grid, which also adds the raw
-    sample (the body rates and that specific force) to the IMU's running sums
-    ``(Σωx, Σωy, Σωz, Σfx, Σfy, Σfz)``, as ``firmware_sim.sensors.SensorBus.imu_raw`` does::
-
-        physics_imu_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, imu_sums)
-            -> (s', rotor_state', thrust_n, specific_force_frd, imu_sums')
-
-    And both as the simulator flies them, on its arena (:func:`arena_slots`: one float64
-    array holding the state, the rotors' state and loss, the IMU's sums, the specific force
-    and the thrust), updated in place: numba unboxes one array instead of five tuples and
-    boxes one float instead of nested tuples::
-
-        physics_arena(arena, cmd_n, wn, we, wd, dt, raw, ground) -> pd'
-
-    ``raw``: the IMU's raw sample is due (``physics_imu_step``), its sums are updated unless
-    the step ends below the ground while ``ground`` is on (the simulator then takes the
-    resting vehicle's sample). Returns the kernels by name: ``physics_step``,
-    ``physics_imu_step``, ``physics_arena``, ``rotor_step``, ``rk4_step``, ``specific_force``.
+    between them. Returns the kernels by name: ``physics_step``, ``rotor_step``,
+    ``rk4_step``, ``specific_force``.
     """
     c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
                   drag_angular_frd)
-    n = _rotors_of(rotor_source)
-    src = "\n\n".join((_rk4_source(c), _specific_force_source(c), rotor_source, _PHYSICS_STEP,
-                        _arena_source(n)))
-    return _kernels(src, ("rotor_step", "rk4_step", "specific_force", "physics_step",
-                          "physics_imu_step", "physics_arena"), jit)
-
-
-def arena_slots(n_rotors: int) -> tuple[int, int, int, int, int, int]:
-    """Offsets in the simulator's arena: ``(rotor_state, rotor_loss, imu_sums,
-    specific_force, thrust, size)``; the 13 state floats come first."""
-    r = 13
-    loss = r + n_rotors
-    sums = loss + n_rotors
-    return r, loss, sums, sums + 6, sums + 9, sums + 10
-
-
-def _rotors_of(rotor_source: str) -> int:
-    """How many rotors the generated ``rotor_step`` unpacks (``th0, …, thN = state``)."""
-    line = next(x for x in rotor_source.splitlines() if x.strip().endswith("= state"))
-    return sum(1 for v in line.split("=")[0].split(",") if v.strip())
-
-
-def _arena_source(n: int) -> str:
-    """``physics_arena``: :data:`_PHYSICS_STEP`'s steps on the arena, read and written in place."""
-    r, loss, sums, f, t, _ = arena_slots(n)
-
-    def tup(start: int, k: int) -> str:
-        return "(" + ", ".join(f"a[{start + i}]" for i in range(k)) + ("," if k == 1 else "") + ")"
-
-    L = ["def physics_arena(a, cmd_n, wn, we, wd, dt, raw, ground):",
-         f"    s = {tup(0, 13)}", f"    rs = {tup(r, n)}", f"    loss = {tup(loss, n)}",
-         "    if raw:",
-         f"        s, rs, thrust, f, m = physics_imu_step(s, rs, loss, cmd_n, wn, we, wd, dt, {tup(sums, 6)})",
-         "        if not (ground and s[2] > 0.0):",
-         *(f"            a[{sums + i}] = m[{i}]" for i in range(6)),
-         "    else:",
-         "        s, rs, thrust, f = physics_step(s, rs, loss, cmd_n, wn, we, wd, dt)",
-         *(f"    a[{i}] = s[{i}]" for i in range(13)),
-         *(f"    a[{r + i}] = rs[{i}]" for i in range(n)),
-         *(f"    a[{f + i}] = f[{i}]" for i in range(3)),
-         f"    a[{t}] = thrust",
-         "    return s[2]"]
-    return "\n".join(L) + "\n"
+    src = "\n\n".join((_rk4_source(c), _specific_force_source(c), rotor_source, _PHYSICS_STEP))
+    return _kernels(src, ("rotor_step", "rk4_step", "specific_force", "physics_step"), jit)
 
 
 _PHYSICS_STEP = """def physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt):
     rotor_state, thrust, tx, ty, tz = rotor_step(rotor_state, rotor_loss, cmd_n)
     s = rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt)
     return s, rotor_state, thrust, specific_force(s, thrust, wn, we, wd)
-
-
-def physics_imu_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, imu_sums):
-    s, rotor_state, thrust, f = physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt)
-    gx, gy, gz, ax, ay, az = imu_sums
-    sums = (gx + s[10], gy + s[11], gz + s[12], ax + f[0], ay + f[1], az + f[2])
-    return s, rotor_state, thrust, f, sums
 """
 
 
@@ -379,10 +315,6 @@ def _warm(kernels: dict[str, Callable]) -> None:
         th = (0.0,) * n
         kernels["rotor_step"](th, (1.0,) * n, th)
         kernels["physics_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001)
-        kernels["physics_imu_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001, (0.0,) * 6)
-        arena = np.zeros(arena_slots(n)[-1])
-        arena[6] = 1.0
-        kernels["physics_arena"](arena, th, 0.0, 0.0, 0.0, 0.001, True, True)
 
 
 def _rotor_count(kernels: dict[str, Callable]) -> int:

@@ -100,7 +100,7 @@ class _Channel:
 
     __slots__ = ("sid", "enabled", "period_us", "latency_us", "next_us", "queue", "dropouts",
                  "stucks", "biases", "last_good", "drop_p", "uniform", "garbage", "intermittent",
-                 "slow", "delayed", "runtime", "slow_count", "flagged", "plain")
+                 "slow", "delayed", "runtime", "slow_count", "flagged")
 
     def __init__(self, sid: SensorId, enabled: bool, rate_hz: float, latency_s: float,
                  physics_period_us: int, drop_p: float, rng: np.random.Generator | None) -> None:
@@ -125,16 +125,9 @@ class _Channel:
         self.runtime = False
         self.slow_count = 0
         self.flagged = False  # ever given a fault that can mark it unhealthy (cheap test first)
-        self.plain = False
-        self.refresh()
 
     def refresh(self) -> None:
         self.runtime = bool(self.garbage or self.intermittent or self.slow or self.delayed)
-        # nothing between measuring and the latency queue: no fault ever, no dropout draw
-        # (the bound poller's shortcut)
-        self.plain = self.enabled and not (
-            self.runtime or self.flagged or self.dropouts or self.stucks or self.biases
-            or self.uniform is not None)
 
     def clear(self, t_us: int) -> None:
         """End every fault of this sensor at ``t_us`` (samples measured from then are healthy)."""
@@ -172,9 +165,7 @@ class SensorBus:
 
     def __init__(self, cfg: SensorsConfig, *, position_source: FixKind | None,
                  physics_period_us: int, seeds: dict[str, np.random.SeedSequence],
-                 faults: Sequence[object] = (), imu_sums: np.ndarray | None = None) -> None:
-        """``imu_sums``: 6 float64s to keep the IMU's raw sums in (the simulator's arena,
-        where its physics kernel adds the raw samples); zeros of its own if None."""
+                 faults: Sequence[object] = ()) -> None:
         self.cfg = cfg
         self.imu_cfg: ImuConfig = cfg.imu
         self.fix_cfg: PositionFixConfig = cfg.position(position_source)
@@ -205,15 +196,10 @@ class SensorBus:
         self._n_fix = NormalStream(gens[fix_slot][0])
         self._n_baro = NormalStream(gens["baro"][0])
         self._n_mag = NormalStream(gens["mag"][0])
-        # Raw IMU samples since the last delivery: count, newest instant, and the sums
-        # (Σωx, Σωy, Σωz, Σfx, Σfy, Σfz); the simulator's physics kernel adds the samples at
-        # the ends of its steps (``physics_arena``), :meth:`imu_raw` any other
-        self.imu_raw_n = 0
-        self.imu_raw_t_us = -1
-        self.imu_sums = np.zeros(6) if imu_sums is None else imu_sums
-        if self.imu_sums.shape != (6,) or self.imu_sums.dtype != np.float64:
-            raise ValueError("imu_sums: 6 float64s")
-        self.imu_sums[:] = 0.0
+        # Raw IMU samples since the last delivery: count, newest instant, Σ rate, Σ specific force
+        self._raw_n = 0
+        self._raw_t_us = -1
+        self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
         self.gyro_bias = list(ic.gyro_initial_bias_rad_s)
         self.accel_bias = list(ic.accel_initial_bias_m_s2)
         self.baro_drift_m = 0.0
@@ -234,7 +220,6 @@ class SensorBus:
         if isinstance(f, SensorBiasStep):
             bx, by, bz = f.bias
             ch.biases.append((f.start_us, (float(bx), float(by), float(bz))))
-            ch.refresh()
             return
         if not isinstance(f, SensorWindow):
             return  # no other fault names a sensor
@@ -259,43 +244,17 @@ class SensorBus:
         ch = self.channels[sid]
         return ch.flagged and ch.unhealthy(t_us)
 
-    def healthy_poller(self, sid: SensorId, sim: Any) -> Callable[[int], SensorSample | None]:
-        """``poll(sid, t_us, sim.state, sim)`` of one sensor that withholds a sample while
-        ``unhealthy(sid, t_us)`` (what the stack's driver rejects), bound once: the runtime's
-        per-sample task. While the sensor is plain (``_Channel.plain``: no fault, no dropout
-        draw) it measures and queues as :meth:`poll` does then (the same samples, the same
-        draws), without its dispatch and fault checks."""
+    def healthy_poller(self, sid: SensorId) -> Callable[[int, Sequence[float], Any], SensorSample | None]:
+        """``poll(sid, …)`` of one sensor that withholds a sample while ``unhealthy(sid, t_us)``
+        (what the stack's driver rejects), bound once: the runtime's per-sample task."""
         ch = self.channels[sid]
         poll = self.poll
-        period, latency, queue = ch.period_us, ch.latency_us, ch.queue
-        if sid is _IMU:
-            imu_raw, imu = self.imu_raw, self._imu
 
-            def measure(t_us: int) -> SensorSample:
-                if self.imu_raw_t_us != t_us:
-                    imu_raw(t_us, sim.state, sim.specific_force_frd())
-                return imu(t_us)
-        else:
-            of_state = self._fix if sid is _POSITION else self._baro if sid is _BARO else self._mag
-
-            def measure(t_us: int) -> SensorSample:
-                return of_state(t_us, sim.state)
-
-        def poll_healthy(t_us: int) -> SensorSample | None:
-            if ch.plain:
-                if t_us >= ch.next_us:
-                    ch.next_us = (t_us // period + 1) * period
-                    sample = ch.last_good = measure(t_us)
-                    if not latency and not queue:
-                        return sample
-                    queue.append((t_us + latency, sample))
-                if queue and queue[0][0] <= t_us:
-                    return queue.popleft()[1]
+        def poll_healthy(t_us: int, state: Sequence[float], sim: Any) -> SensorSample | None:
+            sample = poll(sid, t_us, state, sim)
+            if sample is not None and ch.flagged and ch.unhealthy(t_us):
                 return None
-            polled = poll(sid, t_us, sim.state, sim)
-            if polled is not None and ch.flagged and ch.unhealthy(t_us):
-                return None
-            return polled
+            return sample
 
         return poll_healthy
 
@@ -370,17 +329,21 @@ class SensorBus:
         ``s`` and specific force ``sf``, true values only: the noise is drawn per delivered
         sample. The simulator calls this after each physics step that ends on the raw grid;
         a delivery takes its own instant's sample if that has not been taken."""
-        if t_us == self.imu_raw_t_us:
+        if t_us == self._raw_t_us:
             return
-        self.imu_raw_t_us = t_us
-        self.imu_raw_n += 1
-        gx, gy, gz, ax, ay, az = self.imu_sums.tolist()
-        self.imu_sums[:] = (gx + s[10], gy + s[11], gz + s[12], ax + sf[0], ay + sf[1], az + sf[2])
+        self._raw_t_us = t_us
+        self._raw_n += 1
+        self._raw_gx += s[10]
+        self._raw_gy += s[11]
+        self._raw_gz += s[12]
+        self._raw_ax += sf[0]
+        self._raw_ay += sf[1]
+        self._raw_az += sf[2]
 
     def _measure(self, sid, ch: _Channel, t_us: int, state, sim) -> SensorSample | None:
         sample: SensorSample
         if sid is _IMU:
-            if self.imu_raw_t_us != t_us:
+            if self._raw_t_us != t_us:
                 self.imu_raw(t_us, state, sim.specific_force_frd())
             sample = self._imu(t_us)
         elif sid is _POSITION:
@@ -426,13 +389,12 @@ class SensorBus:
 
     def _imu(self, t_us: int) -> ImuSample:
         """Deliver the mean of the raw samples taken since the last delivery, plus noise."""
-        n = self.imu_raw_n
+        n = self._raw_n
         inv = 1.0 / n
-        gx, gy, gz, ax, ay, az = self.imu_sums.tolist()
-        mgx, mgy, mgz = gx * inv, gy * inv, gz * inv
-        mfx, mfy, mfz = ax * inv, ay * inv, az * inv
-        self.imu_raw_n = 0
-        self.imu_sums[:] = 0.0
+        mgx, mgy, mgz = self._raw_gx * inv, self._raw_gy * inv, self._raw_gz * inv
+        mfx, mfy, mfz = self._raw_ax * inv, self._raw_ay * inv, self._raw_az * inv
+        self._raw_n = 0
+        self._raw_gx = self._raw_gy = self._raw_gz = self._raw_ax = self._raw_ay = self._raw_az = 0.0
         # 12 normals a sample, always: white noise (gyro, accel) then bias steps (gyro, accel)
         b, i = self._n_imu.take(12)
         wg0, wg1, wg2, wa0, wa1, wa2, rg0, rg1, rg2, ra0, ra1, ra2 = b[i:i + 12]

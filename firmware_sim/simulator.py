@@ -54,7 +54,7 @@ from firmware_sim.bus import (
 )
 from firmware_sim.environment import WindConfig, WindModel
 from firmware_sim.profile import VehicleProfile
-from firmware_sim.rigid_body import arena_slots, make_physics, make_state
+from firmware_sim.rigid_body import make_physics, make_state
 from firmware_sim.rotations import Quat, Vec3, quat_from_euler, quat_normalize
 from firmware_sim.rotors import RotorBank
 from firmware_sim.sensors import SEED_SLOTS, SensorBus
@@ -99,22 +99,14 @@ class Simulator:
         self._wind = WindModel(self.wind_config, self._wind_rng)
         d = profile.drag
         self._rotors = RotorBank(profile.rotors, self._dt_s, initial_rotor_thrust_n)
-        # one compiled call per airborne step: motors + RK4 + the accelerometer's truth (+ the
-        # IMU's raw sample), on the arena: the per-tick numbers in one float64 array, updated
-        # in place; the tuples the rest of the code reads are made from it when read
+        # one compiled call per airborne step: motors + RK4 + the accelerometer's truth
         k = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
                          d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad,
                          self._rotors.kernel_source)
         self._physics, self._rotor_step = k["physics_step"], k["rotor_step"]
-        self._physics_imu, self._physics_arena = k["physics_imu_step"], k["physics_arena"]
         self._rk4, self._specific_force = k["rk4_step"], k["specific_force"]
-        self._n_rotors = n = self._rotors.n
-        self._ar, self._al, self._am, self._af, self._at, size = arena_slots(n)
-        self._arena = np.zeros(size)
-        self._s: tuple[float, ...] | None = None  # the state tuple, None: read the arena
-        self._rotors_stale = False  # the arena's rotor state is newer than the bank's
-        self._sf_arena = False  # the arena holds the specific force of the current state
-        self._arena_loss: tuple[float, ...] | None = None  # the bank's loss the arena holds
+        self._n_rotors = self._rotors.n
+        self._wind_at = self._wind.wind_ned
         self._g = profile.gravity_m_s2
         self._inv_m = 1.0 / profile.mass_kg
         self._ground = profile.ground.enabled
@@ -128,22 +120,19 @@ class Simulator:
             self._state = self._rest(self._state)
         self._t_us = 0
         self._thrust = sum(self._rotors.state)
-        self._arena[self._ar:self._al] = self._rotors.state
-        # the wind in force and the instant it may change (asked again only from then on)
-        self._wind_now, self._wind_until = self._wind.wind_held(0)
+        self._wind_now = self._wind.wind_ned(0)
         self._events: list[GroundEvent] = []
         _check_faults(faults, len(profile.rotors))
         self._rotor_faults = sorted((f for f in faults if isinstance(f, RotorThrustLoss)),
                                     key=lambda f: f.start_us)
         self.sensors = SensorBus(profile.sensors, position_source=position_source,
                                  physics_period_us=self.physics_period_us, seeds=seeds,
-                                 faults=faults, imu_sums=self._arena[self._am:self._af])
+                                 faults=faults)
         self._truth: TrueState | None = None
         self._sf: Vec3 | None = None
         # The IMU samples the truth each step that ends on its raw grid (0: IMU disabled)
         self._imu_raw_us = self.sensors.imu_raw_period_us if profile.sensors.imu.enabled else 0
         self._imu_raw = self.sensors.imu_raw
-        self._bus = self.sensors
 
     # ------------------------------------------------------------------ queries
 
@@ -159,34 +148,6 @@ class Simulator:
     def state(self) -> tuple[float, ...]:
         """The raw 13-float state (pos NED, vel NED, q_ned_frd, rate FRD)."""
         return self._state
-
-    @property
-    def _state(self) -> tuple[float, ...]:
-        s = self._s
-        if s is None:
-            s = self._s = tuple(self._arena[:13].tolist())
-        return s
-
-    @_state.setter
-    def _state(self, s: tuple[float, ...]) -> None:
-        self._s = s
-        self._arena[:13] = s
-
-    @property
-    def _thrust(self) -> float:
-        return float(self._arena[self._at])
-
-    @_thrust.setter
-    def _thrust(self, thrust: float) -> None:
-        self._arena[self._at] = thrust
-
-    def _bank(self) -> RotorBank:
-        """The rotor bank, its state brought up to the arena's."""
-        bank = self._rotors
-        if self._rotors_stale:
-            bank.state = tuple(self._arena[self._ar:self._al].tolist())
-            self._rotors_stale = False
-        return bank
 
     def sensor_period_us(self, sensor: SensorId) -> int:
         """The sensor's measurement period in µs (a multiple of the physics period); 0 if the
@@ -208,8 +169,6 @@ class Simulator:
                 g = -self._g
                 sf = (2.0 * (qx * qz - qw * qy) * g, 2.0 * (qy * qz + qw * qx) * g,
                       (1.0 - 2.0 * (qx * qx + qy * qy)) * g)
-            elif self._sf_arena:  # the step's kernel computed it
-                sf = tuple(self._arena[self._af:self._at].tolist())
             else:
                 sf = self._specific_force(s, self._thrust, *self._wind_now)
             self._sf = sf
@@ -222,7 +181,7 @@ class Simulator:
             s = self._state
             tr = _true_state(self._t_us, (s[0], s[1], s[2]), (s[3], s[4], s[5]), (s[6], s[7], s[8], s[9]),
                              (s[10], s[11], s[12]), self.specific_force_frd(),
-                             self._bank().delivered_thrust_n(), self._wind_now, self._on_ground)
+                             self._rotors.delivered_thrust_n(), self._wind_now, self._on_ground)
             self._truth = tr
         return tr
 
@@ -239,7 +198,8 @@ class Simulator:
     def healthy_poller(self, sensor: SensorId) -> Callable[[int], SensorSample | None]:
         """``poll(sensor, t_us)``, returning None for a sample taken while the sensor is
         unhealthy (``sensor_unhealthy``): the runtime's per-sample task, bound once."""
-        return self.sensors.healthy_poller(sensor, self)
+        poll = self.sensors.healthy_poller(sensor)
+        return lambda t_us: poll(t_us, self._state, self)
 
     def step_physics(self, t_us: int, cmd: ActuatorCommand) -> None:
         """Advance the truth from ``t_us`` to ``t_us + physics_period_us`` under ``cmd``."""
@@ -256,38 +216,12 @@ class Simulator:
             self._apply_rotor_faults(t_us)
         if type(thrusts) is not tuple:  # the kernels take the rotors as a tuple
             thrusts = tuple(thrusts)
-        if t_us >= self._wind_until:
-            self._wind_now, self._wind_until = self._wind.wind_held(t_us)
-        wn, we, wd = self._wind_now
+        wn, we, wd = self._wind_now = self._wind_at(t_us)
         t_next = t_us + self.physics_period_us
-        # the raw IMU sample of the step's end is due (every step of a 1 kHz IMU)
-        raw = bool(self._imu_raw_us) and not t_next % self._imu_raw_us
-        self._sf = None
-        self._sf_arena = False
-        if not self._on_ground:
-            # airborne: the motors, the RK4, the specific force and the IMU's raw sums in one
-            # compiled call, on the arena
-            bus = self._bus
-            take = raw and bus.imu_raw_t_us != t_next
-            loss = self._rotors.loss
-            if loss is not self._arena_loss:  # a thrust-loss fault changed it
-                self._arena[self._al:self._am] = self._arena_loss = loss
-            pd = self._physics_arena(self._arena, thrusts, wn, we, wd, self._dt_s, take, self._ground)
-            self._s = None
-            self._rotors_stale = True
-            if pd > 0.0 and self._ground:
-                # resting now: the raw sample below reads the ground's support
-                self._state = self._touchdown(self._state, t_next)
-            else:
-                self._sf_arena = True
-                if take:
-                    bus.imu_raw_n += 1
-                    bus.imu_raw_t_us = t_next
-                    raw = False  # taken
-        else:
-            bank = self._bank()
+        bank = self._rotors
+        sf = None
+        if self._on_ground:
             bank.state, thrust, tx, ty, tz = self._rotor_step(bank.state, bank.loss, thrusts)
-            self._arena[self._ar:self._al] = bank.state
             self._thrust = thrust
             if self._lifts_off(self._state, thrust):
                 self._on_ground = False
@@ -298,10 +232,21 @@ class Simulator:
                     s = self._touchdown(s, t_next)
                 self._state = s
             # (else: held by the ground, the state does not change)
+        else:
+            s, bank.state, thrust, sf = self._physics(self._state, bank.state, bank.loss, thrusts,
+                                                      wn, we, wd, self._dt_s)
+            self._thrust = thrust
+            if s[2] > 0.0 and self._ground:
+                s = self._touchdown(s, t_next)
+                sf = None  # resting now: the ground carries the weight
+            self._state = s
         self._t_us = t_next
         self._truth = None
-        if raw:
-            self._imu_raw(t_next, self._state, self.specific_force_frd())
+        self._sf = sf
+        if self._imu_raw_us and not t_next % self._imu_raw_us:
+            if sf is None:
+                sf = self.specific_force_frd()
+            self._imu_raw(t_next, self._state, sf)
 
     # ------------------------------------------------------------------ the world, live
 
@@ -311,10 +256,10 @@ class Simulator:
         with the same changes at the same instants repeats)."""
         self.wind_config = cfg
         self._wind = WindModel(cfg, self._wind_rng, start_us=self._t_us)
-        self._wind_now, self._wind_until = self._wind.wind_held(self._t_us)
+        self._wind_at = self._wind.wind_ned
+        self._wind_now = self._wind_at(self._t_us)
         self._truth = None
         self._sf = None
-        self._sf_arena = False  # (the step's was in the old wind)
 
     def add_fault(self, fault: object) -> None:
         """Add a fault (checked as the constructor checks them); it acts from its ``start_us``."""

@@ -61,30 +61,3 @@ def test_wind_config_loads_from_a_scenario_mapping() -> None:
         from_mapping(WindConfig, {"gusts": [{"start_s": 1, "duration_s": 0, "peak_ned_m_s": [0, 3, 0]}]},
                      "wind")
     assert info.value.key_path == "wind.gusts[0]" and "duration_s" in info.value.reason
-
-
-@pytest.mark.parametrize("cfg", [
-    WindConfig(steady_ned_m_s=(1.0, -0.5, 0.1)),
-    WindConfig(gusts=(GustConfig(start_s=0.2503, duration_s=0.3, peak_ned_m_s=(2.0, 1.0, 0.0)),
-                      GustConfig(start_s=0.4, duration_s=0.1, peak_ned_m_s=(0.0, -1.0, 0.5)))),
-    WindConfig(steady_ned_m_s=(0.5, 0.0, 0.0), dryden=DrydenConfig(intensity_m_s=0.8, update_hz=100.0),
-               gusts=(GustConfig(start_s=0.6, duration_s=0.2, peak_ned_m_s=(1.0, 1.0, 0.0)),)),
-])
-def test_held_wind_is_the_wind_of_every_instant_bit_for_bit(cfg: WindConfig) -> None:
-    # The simulator asks the wind again only from ``until_us`` on: what it holds meanwhile
-    # must be the very value a model asked at every physics step gives (==), and the
-    # turbulence must draw the same noise either way.
-    every = WindModel(cfg, np.random.default_rng(9))
-    held = WindModel(cfg, np.random.default_rng(9))
-    w, until = held.wind_held(0)
-    asked = 1
-    for t_us in range(0, 1_200_000, 1000):
-        if t_us >= until:
-            w, until = held.wind_held(t_us)
-            asked += 1
-        assert until > t_us
-        assert w == every.wind_ned(t_us)
-    if not cfg.gusts and cfg.dryden is None:
-        assert asked == 1  # steady: asked once
-    else:
-        assert asked < 1200  # held between turbulence updates and outside the gusts

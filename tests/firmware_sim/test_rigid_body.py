@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from firmware_sim.bus import ActuatorCommand
 from firmware_sim.profile import load_vehicle_profile
-from firmware_sim.rigid_body import arena_slots, make_physics, make_rk4, make_state
+from firmware_sim.rigid_body import make_physics, make_rk4, make_state
 from firmware_sim.rotors import RotorBank
 from firmware_sim.simulator import Simulator
 
@@ -229,63 +229,3 @@ def test_physics_step_is_the_three_kernels_in_turn_bit_for_bit(vehicle: str) -> 
         s1 = jit["rk4_step"](s, thrust, tx, ty, tz, *wind, 0.001)
         assert got == (s1, th, thrust, jit["specific_force"](s1, thrust, *wind))
         state = th
-
-
-@pytest.mark.parametrize("vehicle", ["iris", "tfl-paper"])
-def test_physics_imu_step_is_the_physics_step_and_the_imu_sums_bit_for_bit(vehicle: str) -> None:
-    # The step that ends on the IMU's raw grid (one compiled call) against the physics step
-    # and the raw sums as SensorBus.imu_raw adds them in Python: the same bits (==).
-    p = load_vehicle_profile(vehicle)
-    d = p.drag
-    bank = RotorBank(p.rotors, dt_s=0.001)
-    args = (p.mass_kg, p.inertia_kg_m2, p.gravity_m_s2, d.linear_frd_n_s_m,
-            d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source)
-    for kernels in (make_physics(*args), make_physics(*args, jit=False)):
-        rng = np.random.default_rng(5)
-        state, loss = bank.state, (1.0, 0.8, 1.0, 1.0)
-        sums = (0.0,) * 6
-        for _ in range(200):
-            q = rng.normal(size=4)
-            s = tuple(float(x) for x in (*rng.normal(size=6), *(q / np.linalg.norm(q)),
-                                         *rng.normal(size=3)))
-            cmd = tuple(float(x) for x in rng.uniform(0.0, p.rotors[0].max_thrust_n, len(p.rotors)))
-            wind = tuple(float(x) for x in rng.normal(size=3))
-            s1, th, thrust, f, got = kernels["physics_imu_step"](s, state, loss, cmd, *wind, 0.001, sums)
-            assert (s1, th, thrust, f) == kernels["physics_step"](s, state, loss, cmd, *wind, 0.001)
-            gx, gy, gz, ax, ay, az = sums
-            assert got == (gx + s1[10], gy + s1[11], gz + s1[12], ax + f[0], ay + f[1], az + f[2])
-            state, sums = th, got
-
-
-@pytest.mark.parametrize("jit", [True, False])
-def test_physics_arena_is_the_tuple_steps_in_place_bit_for_bit(jit: bool) -> None:
-    # The simulator's arena step against the tuple kernels it wraps: the same state, rotor
-    # state, specific force, thrust and (unless it ends below the ground) IMU sums (==);
-    # compiled, and as Python (where numba is missing).
-    p = load_vehicle_profile("iris")
-    d = p.drag
-    bank = RotorBank(p.rotors, dt_s=0.001)
-    n = len(p.rotors)
-    r, lo, m, f, t, size = arena_slots(n)
-    args = (p.mass_kg, p.inertia_kg_m2, p.gravity_m_s2, d.linear_frd_n_s_m,
-            d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source)
-    k = make_physics(*args, jit=jit)
-    rng = np.random.default_rng(11)
-    a = np.zeros(size)
-    for i in range(300):
-        q = rng.normal(size=4)
-        s = tuple(float(x) for x in (*rng.normal(size=6), *(q / np.linalg.norm(q)), *rng.normal(size=3)))
-        st = tuple(float(x) for x in rng.uniform(0.0, 5.0, n))
-        loss = (1.0, 1.0, 0.7, 1.0)
-        sums = tuple(float(x) for x in rng.normal(size=6))
-        cmd = tuple(float(x) for x in rng.uniform(0.0, p.rotors[0].max_thrust_n, n))
-        wind = tuple(float(x) for x in rng.normal(size=3))
-        raw, ground = bool(i % 2), bool(i % 3)
-        a[:13], a[r:lo], a[lo:m], a[m:f] = s, st, loss, sums
-        pd = k["physics_arena"](a, cmd, *wind, 0.001, raw, ground)
-        s1, st1, thrust, sf, sums1 = k["physics_imu_step"](s, st, loss, cmd, *wind, 0.001, sums)
-        assert pd == s1[2]
-        assert tuple(a[:13].tolist()) == s1 and tuple(a[r:lo].tolist()) == st1
-        assert tuple(a[f:t].tolist()) == sf and a[t] == thrust
-        kept = raw and not (ground and s1[2] > 0.0)
-        assert tuple(a[m:f].tolist()) == (sums1 if kept else sums)

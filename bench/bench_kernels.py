@@ -123,7 +123,7 @@ def _tick_rows(flight, steps, clock) -> dict[str, float]:
     for _ in range(2000):
         s = sim.state
         t0 = clock()
-        sim._physics(s, bank.state, bank.loss, thrusts, 0.0, 0.0, 0.0, 0.001)
+        sim._physics(s, bank.state, bank.loss, thrusts, 0.0, 0.0, 0.0, 0.001, sim._k, sim._kr)
         ts.append(clock() - t0)
     rows["physics_step (one compiled call)"] = sorted(ts)[len(ts) // 2]
     ts = []

@@ -19,7 +19,7 @@ import timeit
 from firmware_sim.bus import ActuatorCommand, SensorId
 from firmware_sim.environment import DrydenConfig, WindConfig
 from firmware_sim.profile import load_vehicle_profile
-from firmware_sim.rigid_body import make_rk4
+from firmware_sim.rigid_body import make_physics
 from firmware_sim.simulator import Simulator
 
 
@@ -56,18 +56,19 @@ def breakdown(profile, quick: bool = False) -> list[tuple[str, float, float]]:
     nrot = len(profile.rotors)
     sim = Simulator(profile, seed=1, initial_pos_ned_m=(0.0, 0.0, -2.0), initial_rotor_thrust_n=(h,) * nrot)
     s = sim.state
-    rk4 = sim._rk4
+    rk4, k, kr = sim._rk4, sim._k, sim._kr
     rows = []
     rows.append(("RK4 step (4 derivative evaluations)",
-                 per_call_us(lambda: rk4(s, 4 * h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001), 50_000), 1000))
+                 per_call_us(lambda: rk4(s, 4 * h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001, k), 50_000), 1000))
     sf = sim._specific_force
     rows.append(("specific force (the IMU's raw truth, compiled)",
-                 per_call_us(lambda: sf(s, 4 * h, 0.0, 0.0, 0.0), 100_000), 1000))
+                 per_call_us(lambda: sf(s, 4 * h, 0.0, 0.0, 0.0, k), 100_000), 1000))
     d = profile.drag
-    _, sf_py = make_rk4(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
-                        d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, jit=False)
+    py, _ = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2, d.linear_frd_n_s_m,
+                         d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, sim._rotors.kernel_source, kr, jit=False)
+    sf_py = py["specific_force"]
     rows.append(("specific force, the same in Python (jit=False; not run)",
-                 per_call_us(lambda: sf_py(s, 4 * h, 0.0, 0.0, 0.0), 100_000), 0))
+                 per_call_us(lambda: sf_py(s, 4 * h, 0.0, 0.0, 0.0, k), 100_000), 0))
     imu_raw, f0 = sim.sensors.imu_raw, (0.0, 0.0, -9.8)
     ti = [0]
 
@@ -81,9 +82,9 @@ def breakdown(profile, quick: bool = False) -> list[tuple[str, float, float]]:
     bank = sim._rotors
     rotor_step, physics = sim._rotor_step, sim._physics
     rows.append(("rotor lag + limits + wrench (compiled)",
-                 per_call_us(lambda: rotor_step(bank.state, bank.loss, cmd_t), 50_000), 1000))
+                 per_call_us(lambda: rotor_step(bank.state, bank.loss, cmd_t, kr), 50_000), 1000))
     rows.append(("motors+RK4+specific force, one call (flown; not again)",
-                 per_call_us(lambda: physics(s, bank.state, bank.loss, cmd_t, 0.0, 0.0, 0.0, 0.001),
+                 per_call_us(lambda: physics(s, bank.state, bank.loss, cmd_t, 0.0, 0.0, 0.0, 0.001, k, kr),
                              50_000), 0))
     rows.append(("wind, steady", per_call_us(lambda: sim._wind.wind_ned(0), 100_000), 1000))
     turb = Simulator(profile, wind=WindConfig(dryden=DrydenConfig(intensity_m_s=1.0)), seed=1)

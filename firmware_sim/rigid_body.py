@@ -13,11 +13,16 @@ Equations (Newton–Euler, body forces held constant over a step):
 - ``J ω̇ = τ − ω × J ω − c_ang ∘ ω`` with the full inertia tensor ``J``.
 
 RK4 at a fixed step; the quaternion is renormalised after each step. The kernel is plain
-Python floats: one RK4 step is four derivative evaluations of ~120 flops, generated once per
-airframe as straight-line code (see ``make_rk4``), ≈ 5.5 µs on this machine; numpy on
-3-vectors costs 10–20× more (STYLE.md). The same generated function is then compiled with
-numba where it is installed (≈ 0.65 µs per step, equal to the Python kernel to the last
-bit or two; ≈ 1 s to compile, once per airframe, cached on disk across processes); ``jit=False`` or an absent numba keeps the Python kernel. The
+Python floats: one RK4 step is four derivative evaluations of ~120 flops, generated as
+straight-line code (see ``make_rk4``), ≈ 5.5 µs on this machine; numpy on 3-vectors costs
+10–20× more (STYLE.md). The source depends only on the airframe's structure (drag or not,
+diagonal inertia or not, which coefficients are zero); its constants (1/m, g, J, J⁻¹, drag)
+are the kernels' last argument, one tuple of floats built at set-up, the same doubles the
+literals of a per-airframe source would be, in the same operations (same bits). The same
+generated function is then compiled with numba where it is installed (≈ 0.65 µs per step,
+equal to the Python kernel to the last bit or two; ≈ 1 s to compile, once per structure,
+cached on disk across processes), so a campaign's sampled vehicles share one compile;
+``jit=False`` or an absent numba keeps the Python kernel. The
 readable numpy form lives in ``tests/firmware_sim/test_rigid_body.py`` as the reference both
 kernels are checked against, for every branch of the generator.
 """
@@ -51,27 +56,50 @@ def make_state(pos_ned_m: Vec3 = (0.0, 0.0, 0.0), vel_ned_m_s: Vec3 = (0.0, 0.0,
     return tuple(float(x) for x in (*pos_ned_m, *vel_ned_m_s, *q_ned_frd, *rate_frd_rad_s))
 
 
-def _lin(terms: list[tuple[float, str]]) -> str:
-    """``c1*x1 + c2*x2 ...`` as source, dropping zero coefficients (exact: they add 0.0)."""
+class KernelConstants:
+    """A generated kernel's constants as its source names them (``k_…``), in order of first
+    use: the source depends only on which terms are present, the values travel as one tuple
+    of floats the kernel unpacks (the same doubles literals would be: the same bits). Used
+    for the body here and the rotor table (``firmware_sim.rotors``)."""
+
+    def __init__(self) -> None:
+        self.names: list[str] = []
+        self.values: list[float] = []
+
+    def __call__(self, name: str, value: float) -> str:
+        name = "k_" + name
+        if name not in self.names:
+            self.names.append(name)
+            self.values.append(float(value))
+        return name
+
+    def unpack_line(self, arg: str) -> str:
+        """``k_a, k_b, … = arg``, the first line of a kernel's body."""
+        return "    " + ", ".join(self.names) + ("," if len(self.names) == 1 else "") + f" = {arg}"
+
+
+def _lin(terms: list[tuple[float, str, str]], k: KernelConstants) -> str:
+    """``c1*x1 + c2*x2 ...`` as source for terms ``(c, name, x)``, dropping zero coefficients
+    (exact: they add 0.0) and multiplications by one: which are dropped is the structure."""
     parts = []
-    for c, x in terms:
+    for c, name, x in terms:
         if c == 0.0:
             continue
-        parts.append(x if c == 1.0 else f"{c!r} * {x}")
+        parts.append(x if c == 1.0 else f"{k(name, c)} * {x}")
     return " + ".join(parts) if parts else "0.0"
 
 
-def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
+def _stage_source(k: int, v: tuple[str, ...], c: dict, K: KernelConstants) -> list[str]:
     """Source lines of one derivative evaluation; inputs are the names ``v`` of
     (vn, ve, vd, qw, qx, qy, qz, wx, wy, wz); outputs ``a{k}n a{k}e a{k}d`` (accel NED),
     ``d{k}w..d{k}z`` (2 q̇ = q ⊗ (0, ω): the ½ is folded into the step sizes),
     ``e{k}x..e{k}z`` (ω̇). Per-step constants come from the preamble of ``_rk4_source``:
-    ``ft = −T/m``, ``tix..tiz = J⁻¹ τ``."""
+    ``ft = −T/m``, ``tix..tiz = J⁻¹ τ``; the airframe's constants are named by ``K``."""
     vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = v
     L = _attitude_lines(qw, qx, qy, qz)
-    g = repr(c["g"])
+    g = K("g", c["g"])
     if c["drag"]:
-        L += _drag_lines(vn, ve, vd, c)
+        L += _drag_lines(vn, ve, vd, c, K)
         L += [
             "fz += ft",
             f"a{k}n = r00 * fx + r01 * fy + r02 * fz",
@@ -88,21 +116,21 @@ def _stage_source(k: int, v: tuple[str, ...], c: dict) -> list[str]:
             kgyr = (J[a][a] - J[b][b]) / J[i][i]
             terms = [f"ti{ax}"]
             if kgyr:
-                terms.append(f"{kgyr!r} * {w[a]} * {w[b]}")
+                terms.append(f"{K(f'gyr{ax}', kgyr)} * {w[a]} * {w[b]}")
             if ca[i]:
-                terms.append(f"{-ca[i] / J[i][i]!r} * {w[i]}")
+                terms.append(f"{K(f'damp{ax}', -ca[i] / J[i][i])} * {w[i]}")
             L.append(f"e{k}{ax} = " + " + ".join(terms))
     else:
         for i, hv in enumerate(("hx", "hy", "hz")):
-            L.append(f"{hv} = " + _lin([(J[i][j], w[j]) for j in range(3)]))
+            L.append(f"{hv} = " + _lin([(J[i][j], f"j{i}{j}", w[j]) for j in range(3)], K))
         L += [
-            f"mx = ({wz} * hy - {wy} * hz)" + (f" - {ca[0]!r} * {wx}" if ca[0] else ""),
-            f"my = ({wx} * hz - {wz} * hx)" + (f" - {ca[1]!r} * {wy}" if ca[1] else ""),
-            f"mz = ({wy} * hx - {wx} * hy)" + (f" - {ca[2]!r} * {wz}" if ca[2] else ""),
+            f"mx = ({wz} * hy - {wy} * hz)" + (f" - {K('ca0', ca[0])} * {wx}" if ca[0] else ""),
+            f"my = ({wx} * hz - {wz} * hx)" + (f" - {K('ca1', ca[1])} * {wy}" if ca[1] else ""),
+            f"mz = ({wy} * hx - {wx} * hy)" + (f" - {K('ca2', ca[2])} * {wz}" if ca[2] else ""),
         ]
         for i, ax in enumerate("xyz"):
             L.append(f"e{k}{ax} = ti{ax} + "
-                     + _lin([(Ji[i][j], m) for j, m in enumerate(("mx", "my", "mz"))]))
+                     + _lin([(Ji[i][j], f"ji{i}{j}", m) for j, m in enumerate(("mx", "my", "mz"))], K))
     L += [
         f"d{k}w = -{qx} * {wx} - {qy} * {wy} - {qz} * {wz}",
         f"d{k}x = {qw} * {wx} + {qy} * {wz} - {qz} * {wy}",
@@ -122,7 +150,7 @@ def _attitude_lines(qw: str, qx: str, qy: str, qz: str) -> list[str]:
     ]
 
 
-def _drag_lines(vn: str, ve: str, vd: str, c: dict) -> list[str]:
+def _drag_lines(vn: str, ve: str, vd: str, c: dict, K: KernelConstants) -> list[str]:
     """After ``_attitude_lines``: the rest of R, the air-relative velocity in FRD
     ``b = Rᵀ (v − wind)`` and the drag per unit mass ``fx, fy, fz`` along the body axes."""
     L = [
@@ -136,26 +164,43 @@ def _drag_lines(vn: str, ve: str, vd: str, c: dict) -> list[str]:
     ]
     for i, (ax, bv) in enumerate(zip("xyz", ("bx", "by", "bz"))):
         cl, cq = c["cl"][i] * c["inv_m"], c["cq"][i] * c["inv_m"]
-        damp = repr(cl) if cq == 0.0 else f"({cl!r} + {cq!r} * abs({bv}))"
-        L.append(f"f{ax} = -{damp} * {bv}" if (cl or cq) else f"f{ax} = 0.0")
+        if not (cl or cq):
+            L.append(f"f{ax} = 0.0")
+            continue
+        damp = K(f"cl{ax}", cl)
+        if cq != 0.0:
+            damp = f"({damp} + {K(f'cq{ax}', cq)} * abs({bv}))"
+        L.append(f"f{ax} = -{damp} * {bv}")
     return L
 
 
-def _rk4_source(c: dict) -> str:
+def _body_source(c: dict) -> tuple[str, tuple[float, ...]]:
+    """``rk4_step`` and ``specific_force`` for the airframe ``c``: the source, which depends
+    only on its structure (drag or not, diagonal inertia or not, which coefficients are zero
+    or one), and the constants both take as their last argument ``k``."""
+    K = KernelConstants()
+    rk4, sf = _rk4_source(c, K), _specific_force_source(c, K)
+    unpack = K.unpack_line("k")
+    src = "\n\n".join("\n".join((f[0], unpack, *f[1:])) for f in (rk4, sf))
+    return src, tuple(K.values)
+
+
+def _rk4_source(c: dict, K: KernelConstants) -> list[str]:
+    """``rk4_step``'s lines but the constants' unpacking (see :func:`_body_source`)."""
     state = ("vn", "ve", "vd", "qw", "qx", "qy", "qz", "wx", "wy", "wz")
     Ji = c["Ji"]
-    L = ["def rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt):",
+    L = ["def rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt, k):",
          "    pn, pe, pd, vn, ve, vd, qw, qx, qy, qz, wx, wy, wz = s",
          # constant over the step: thrust per unit mass, J⁻¹ τ, and the step sizes
          # (quaternion rates are carried doubled, hence the quarter steps)
-         f"    ft = -thrust * {c['inv_m']!r}",
-         *(f"    ti{ax} = " + _lin([(Ji[i][j], t) for j, t in enumerate(("tx", "ty", "tz"))])
+         f"    ft = -thrust * {K('inv_m', c['inv_m'])}",
+         *(f"    ti{ax} = " + _lin([(Ji[i][j], f"ji{i}{j}", t) for j, t in enumerate(("tx", "ty", "tz"))], K)
            for i, ax in enumerate("xyz")),
          "    h = 0.5 * dt; hq = 0.25 * dt; dq = 0.5 * dt"]
     body: list[str] = []
     inputs: tuple[str, ...] = state
     for k, step, qstep in ((1, "h", "hq"), (2, "h", "hq"), (3, "dt", "dq"), (4, None, None)):
-        body += _stage_source(k, inputs, c)
+        body += _stage_source(k, inputs, c, K)
         if step is None:
             break
         nxt = tuple(f"{n}_{k + 1}" for n in state)
@@ -179,8 +224,8 @@ def _rk4_source(c: dict) -> str:
           "        wx + s6 * (e1x + 2.0 * (e2x + e3x) + e4x),",
           "        wy + s6 * (e1y + 2.0 * (e2y + e3y) + e4y),",
           "        wz + s6 * (e1z + 2.0 * (e2z + e3z) + e4z),",
-          "    )"]
-    return "\n".join(L) + "\n"
+          "    )", ""]
+    return L
 
 
 def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
@@ -189,47 +234,69 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
              jit: bool = True) -> tuple[StepFn, Callable]:
     """Build the RK4 step and the body specific-force function for one airframe.
 
-    The step is generated as straight-line source with the airframe's constants as literals
-    and its zero terms left out (a diagonal inertia skips the products of inertia, a
-    drag-free body skips the air-velocity rotation): no inner calls, no tuples between
-    stages: about 25 % cheaper than the same arithmetic as a derivative function called four
-    times (7.8 → 6.0 µs per step measured here). ``rk4_source`` on the returned function holds the generated text.
+    The step is generated as straight-line source with its zero terms left out (a diagonal
+    inertia skips the products of inertia, a drag-free body skips the air-velocity
+    rotation): no inner calls, no tuples between stages: about 25 % cheaper than the same
+    arithmetic as a derivative function called four times (7.8 → 6.0 µs per step measured
+    here). The airframe's constants are the kernels' last argument (:func:`make_physics`);
+    the two functions returned have them bound. ``rk4_source`` and ``constants`` on the
+    returned step hold the generated text and the constants.
 
     Returns ``(rk4_step, specific_force)``; ``specific_force(state, thrust_n, wn, we, wd)`` is
     what an ideal accelerometer reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD.
     """
     c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
                   drag_angular_frd)
-    src = _rk4_source(c) + "\n\n" + _specific_force_source(c)
-    kernels = _kernels(src, ("rk4_step", "specific_force"), jit)
-    return kernels["rk4_step"], kernels["specific_force"]
+    src, k = _body_source(c)
+    kernels = _kernels(src, ("rk4_step", "specific_force"), jit, k)
+    rk4, sf = kernels["rk4_step"], kernels["specific_force"]
+
+    def rk4_step(s: State, thrust: float, tx: float, ty: float, tz: float,
+                 wn: float, we: float, wd: float, dt: float) -> State:
+        return rk4(s, thrust, tx, ty, tz, wn, we, wd, dt, k)
+
+    def specific_force(s: State, thrust: float, wn: float, we: float, wd: float) -> Vec3:
+        return sf(s, thrust, wn, we, wd, k)
+
+    rk4_step.rk4_source = src  # type: ignore[attr-defined]
+    rk4_step.constants = k  # type: ignore[attr-defined]
+    return rk4_step, specific_force
 
 
 def make_physics(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
                  drag_linear_frd: Vec3, drag_quadratic_frd: Vec3, drag_angular_frd: Vec3,
-                 rotor_source: str, *, jit: bool = True) -> dict[str, Callable]:
+                 rotor_source: str, rotor_constants: tuple[float, ...], *,
+                 jit: bool = True) -> tuple[dict[str, Callable], tuple[float, ...]]:
     """:func:`make_rk4`'s kernels and the rotor table's ``rotor_step`` (``rotor_source``,
     from ``firmware_sim.rotors.RotorBank.kernel_source``) in one generated module, with the
     step the simulator flies while airborne as one call::
 
-        physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt)
+        physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, k, kr)
             -> (s', rotor_state', thrust_n, specific_force_frd)
 
     the motors, the RK4 and the accelerometer's truth at the step's end: exactly the three
     kernels called in turn (the same operations, so the same bits), without the interpreter
-    between them. Returns the kernels by name: ``physics_step``, ``rotor_step``,
-    ``rk4_step``, ``specific_force``.
+    between them. ``k`` is the airframe's constants, ``kr`` the rotor table's
+    (``RotorBank.kernel_constants``): the source depends only on the airframe's structure,
+    so one compile (and one disk-cache entry) serves every airframe of that structure, a
+    campaign's sampled vehicles among them.
+
+    Returns the kernels by name (``physics_step``; ``rotor_step(state, loss, cmd_n, kr)``;
+    ``rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt, k)``;
+    ``specific_force(s, thrust, wn, we, wd, k)``) and ``k``.
     """
     c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
                   drag_angular_frd)
-    src = "\n\n".join((_rk4_source(c), _specific_force_source(c), rotor_source, _PHYSICS_STEP))
-    return _kernels(src, ("rotor_step", "rk4_step", "specific_force", "physics_step"), jit)
+    body, k = _body_source(c)
+    src = "\n\n".join((body, rotor_source, _PHYSICS_STEP))
+    names = ("rotor_step", "rk4_step", "specific_force", "physics_step")
+    return _kernels(src, names, jit, k, rotor_constants), k
 
 
-_PHYSICS_STEP = """def physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt):
-    rotor_state, thrust, tx, ty, tz = rotor_step(rotor_state, rotor_loss, cmd_n)
-    s = rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt)
-    return s, rotor_state, thrust, specific_force(s, thrust, wn, we, wd)
+_PHYSICS_STEP = """def physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, k, kr):
+    rotor_state, thrust, tx, ty, tz = rotor_step(rotor_state, rotor_loss, cmd_n, kr)
+    s = rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt, k)
+    return s, rotor_state, thrust, specific_force(s, thrust, wn, we, wd, k)
 """
 
 
@@ -250,36 +317,39 @@ def _airframe(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float, drag_lin
     return c
 
 
-def _kernels(src: str, names: tuple[str, ...], jit: bool) -> dict[str, Callable]:
-    """The functions ``names`` of the generated ``src``: compiled (:func:`_compiled`) when
-    ``jit`` and numba is installed, else the Python functions (``rk4_source`` holds ``src``)."""
+def _kernels(src: str, names: tuple[str, ...], jit: bool, k: tuple[float, ...],
+             kr: tuple[float, ...] = ()) -> dict[str, Callable]:
+    """The functions ``names`` of the generated ``src``: compiled (:func:`_compiled`, warmed
+    on the constants ``k`` and the rotor table's ``kr``) when ``jit`` and numba is installed,
+    else the Python functions (``rk4_source`` holds ``src``)."""
     ns: dict = {}
     exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
     kernels = {name: ns[name] for name in names}
     kernels["rk4_step"].rk4_source = src
     if jit and numba is not None:
-        kernels = _compiled(src, names, kernels)
+        kernels = _compiled(src, names, kernels, k, kr)
     return kernels
 
 
-def _specific_force_source(c: dict) -> str:
-    """``specific_force(state, thrust_n, wind_n, wind_e, wind_d)``: what an ideal accelerometer
-    reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD, the drag on the air-relative
-    velocity in FRD exactly as the derivative of ``_stage_source`` computes it. Generated
-    beside the step and compiled with it: the IMU asks for it on every raw sample."""
-    ft = f"-thrust * {c['inv_m']!r}"
+def _specific_force_source(c: dict, K: KernelConstants) -> list[str]:
+    """``specific_force(state, thrust_n, wind_n, wind_e, wind_d, k)``: what an ideal
+    accelerometer reads in free flight, ``(F_drag + (0, 0, −T)) / m`` in FRD, the drag on the
+    air-relative velocity in FRD exactly as the derivative of ``_stage_source`` computes it.
+    Generated beside the step and compiled with it: the IMU asks for it on every raw sample.
+    Its lines but the constants' unpacking (see :func:`_body_source`)."""
+    ft = f"-thrust * {K('inv_m', c['inv_m'])}"
+    head = "def specific_force(s, thrust, wn, we, wd, k):"
     if not c["drag"]:
-        return "\n".join(["def specific_force(s, thrust, wn, we, wd):",
-                          f"    return (0.0, 0.0, {ft})", ""])
+        return [head, f"    return (0.0, 0.0, {ft})", ""]
     body = ["qw = s[6]; qx = s[7]; qy = s[8]; qz = s[9]",
             *_attitude_lines("qw", "qx", "qy", "qz"),
-            *_drag_lines("s[3]", "s[4]", "s[5]", c),
+            *_drag_lines("s[3]", "s[4]", "s[5]", c, K),
             f"return (fx, fy, fz + {ft})"]
-    return "\n".join(["def specific_force(s, thrust, wn, we, wd):", *("    " + x for x in body), ""])
+    return [head, *("    " + x for x in body), ""]
 
 
-def _compiled(src: str, names: tuple[str, ...],
-              python: dict[str, Callable]) -> dict[str, Callable]:
+def _compiled(src: str, names: tuple[str, ...], python: dict[str, Callable],
+              k: tuple[float, ...], kr: tuple[float, ...]) -> dict[str, Callable]:
     """The numba-compiled functions ``names`` of ``src``, compiled once per process and
     cached on disk.
 
@@ -291,7 +361,7 @@ def _compiled(src: str, names: tuple[str, ...],
     """
     kernels = _JIT_KERNELS.get(src)
     if kernels is None:
-        kernels = _cached_kernel(src, names)
+        kernels = _cached_kernel(src, names, k, kr)
         if kernels is None:
             # in memory: each function's globals are the exec namespace, so the jitted
             # callees replace the Python ones there before their callers compile
@@ -299,22 +369,22 @@ def _compiled(src: str, names: tuple[str, ...],
             kernels = {}
             for name in names:
                 kernels[name] = ns[name] = numba.njit(python[name])
-            _warm(kernels)
+            _warm(kernels, k, kr)
         _JIT_KERNELS[src] = kernels
     return kernels
 
 
-def _warm(kernels: dict[str, Callable]) -> None:
+def _warm(kernels: dict[str, Callable], k: tuple[float, ...], kr: tuple[float, ...]) -> None:
     """Compile (or load) each kernel's one signature now: 13 floats, then floats (and the
-    four-rotor tuples of the physics step)."""
+    rotor tuples of the physics step), then the constants (their count is the structure's)."""
     s = (0.0,) * 6 + (1.0, 0.0, 0.0, 0.0) + (0.0,) * 3
-    kernels["rk4_step"](s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001)
-    kernels["specific_force"](s, 0.0, 0.0, 0.0, 0.0)
+    kernels["rk4_step"](s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001, k)
+    kernels["specific_force"](s, 0.0, 0.0, 0.0, 0.0, k)
     if "physics_step" in kernels:
         n = _rotor_count(kernels)
         th = (0.0,) * n
-        kernels["rotor_step"](th, (1.0,) * n, th)
-        kernels["physics_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001)
+        kernels["rotor_step"](th, (1.0,) * n, th, kr)
+        kernels["physics_step"](s, th, (1.0,) * n, th, 0.0, 0.0, 0.0, 0.001, k, kr)
 
 
 def _rotor_count(kernels: dict[str, Callable]) -> int:
@@ -324,7 +394,8 @@ def _rotor_count(kernels: dict[str, Callable]) -> int:
     return sum(1 for v in names if v.startswith("th") and v[2:].isdigit())
 
 
-def _cached_kernel(src: str, names: tuple[str, ...]) -> dict[str, Callable] | None:
+def _cached_kernel(src: str, names: tuple[str, ...], k: tuple[float, ...],
+                  kr: tuple[float, ...] = ()) -> dict[str, Callable] | None:
     import hashlib
     import importlib.util
     import os
@@ -356,7 +427,7 @@ def _cached_kernel(src: str, names: tuple[str, ...]) -> dict[str, Callable] | No
                 kernel = numba.njit(cache=True)(kernel)
                 setattr(module, fn, kernel)
             kernels[fn] = kernel
-        _warm(kernels)
+        _warm(kernels, k, kr)
         return kernels
     except Exception:  # noqa: BLE001 - an unwritable home or a numba cache error: compile in memory
         return None

@@ -31,6 +31,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from firmware_sim.rigid_body import KernelConstants
 from firmware_sim.rotations import Vec3
 
 
@@ -171,13 +172,13 @@ class RotorBank:
     Plain floats: ``state`` (each rotor's thrust after the lag, before any loss) and ``loss``
     (the fraction each delivers) are tuples. :meth:`step` is the readable loop; the simulator
     flies ``kernel_source``, the same arithmetic unrolled for this rotor table as a pure
-    function ``rotor_step(state, loss, cmd_n) -> (state', thrust, τx, τy, τz)`` (compiled
+    function ``rotor_step(state, loss, cmd_n, kernel_constants) -> (state', thrust, τx, τy, τz)`` (compiled
     with the rigid body, ``firmware_sim.rigid_body.make_physics``); :meth:`step_fast` runs
     its Python form.
     """
 
     __slots__ = ("rotors", "n", "state", "loss", "_lo", "_hi", "_a_up", "_a_down",
-                 "_cx", "_cy", "_cz", "_dt_s", "kernel_source", "_kernel")
+                 "_cx", "_cy", "_cz", "_dt_s", "kernel_source", "kernel_constants", "_kernel")
 
     def __init__(self, rotors: Sequence[RotorSpec], dt_s: float,
                  initial_thrust_n: Sequence[float] | None = None) -> None:
@@ -196,7 +197,7 @@ class RotorBank:
                       else tuple(float(t) for t in initial_thrust_n))
         if len(self.state) != self.n:
             raise ValueError(f"expected {self.n} initial rotor thrusts")
-        self.kernel_source = self._kernel_source()
+        self.kernel_source, self.kernel_constants = self._kernel_source()
         ns: dict = {}
         exec(compile(self.kernel_source, "<firmware_sim.rotors step>", "exec"), ns)  # noqa: S102
         self._kernel = ns["rotor_step"]
@@ -244,32 +245,38 @@ class RotorBank:
 
     def step_fast(self, cmd_n: Sequence[float]) -> tuple[float, float, float, float]:
         """:meth:`step` through the unrolled kernel (its Python form)."""
-        self.state, f, tx, ty, tz = self._kernel(self.state, self.loss, cmd_n)
+        self.state, f, tx, ty, tz = self._kernel(self.state, self.loss, cmd_n, self.kernel_constants)
         return f, tx, ty, tz
 
-    def _kernel_source(self) -> str:
-        """``rotor_step(state, loss, cmd_n)``: :meth:`step` unrolled for this rotor table,
-        constants as literals, no loop and no list (≈ 40 % cheaper in Python; compilable)."""
+    def _kernel_source(self) -> tuple[str, tuple[float, ...]]:
+        """``rotor_step(state, loss, cmd_n, k)``: :meth:`step` unrolled for this rotor table,
+        no loop and no list (≈ 40 % cheaper in Python; compilable), and its constants ``k``.
+        The source depends only on the rotor count and which wrench coefficients are zero
+        (those terms are left out); limits, lags and coefficients are in ``k``."""
         n = self.n
         th = ", ".join(f"th{i}" for i in range(n)) + ("," if n == 1 else "")
         ls = ", ".join(f"l{i}" for i in range(n)) + ("," if n == 1 else "")
-        L = ["def rotor_step(state, loss, cmd_n):", f"    {th} = state", f"    {ls} = loss"]
+        const = KernelConstants()
+        L = []
         for i in range(n):
-            lo, hi, au, ad = self._lo[i], self._hi[i], self._a_up[i], self._a_down[i]
+            lo, hi = const(f"lo{i}", self._lo[i]), const(f"hi{i}", self._hi[i])
+            au, ad = const(f"au{i}", self._a_up[i]), const(f"ad{i}", self._a_down[i])
             L += [f"    c = cmd_n[{i}]",
-                  f"    if not c >= {lo!r}: c = {lo!r}",
-                  f"    elif c > {hi!r}: c = {hi!r}",
+                  f"    if not c >= {lo}: c = {lo}",
+                  f"    elif c > {hi}: c = {hi}",
                   f"    t = th{i}",
-                  f"    t += (c - t) * ({au!r} if c > t else {ad!r})",
+                  f"    t += (c - t) * ({au} if c > t else {ad})",
                   f"    th{i} = t",
                   f"    t{i} = t * l{i}"]
 
-        def lin(coefs) -> str:
-            return " + ".join(f"{c!r} * t{i}" for i, c in enumerate(coefs) if c) or "0.0"
+        def lin(axis: str, coefs: list[float]) -> str:
+            return " + ".join(f"{const(f'c{axis}{i}', c)} * t{i}" for i, c in enumerate(coefs) if c) or "0.0"
 
         total = " + ".join(f"t{i}" for i in range(n))
-        L.append(f"    return ({th}), {total}, {lin(self._cx)}, {lin(self._cy)}, {lin(self._cz)}")
-        return "\n".join(L) + "\n"
+        L.append(f"    return ({th}), {total}, {lin('x', self._cx)}, {lin('y', self._cy)}, {lin('z', self._cz)}")
+        head = ["def rotor_step(state, loss, cmd_n, k):", const.unpack_line("k"),
+                f"    {th} = state", f"    {ls} = loss"]
+        return "\n".join(head + L) + "\n", tuple(const.values)
 
     def delivered_thrust_n(self) -> tuple[float, ...]:
         """Actual thrust per rotor after the lag and any thrust-loss fault."""

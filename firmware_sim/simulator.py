@@ -100,9 +100,11 @@ class Simulator:
         d = profile.drag
         self._rotors = RotorBank(profile.rotors, self._dt_s, initial_rotor_thrust_n)
         # one compiled call per airborne step: motors + RK4 + the accelerometer's truth
-        k = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
-                         d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad,
-                         self._rotors.kernel_source)
+        # (the kernels' source is the airframe's structure; its constants are the arguments)
+        k, self._k = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
+                                  d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad,
+                                  self._rotors.kernel_source, self._rotors.kernel_constants)
+        self._kr = self._rotors.kernel_constants
         self._physics, self._rotor_step = k["physics_step"], k["rotor_step"]
         self._rk4, self._specific_force = k["rk4_step"], k["specific_force"]
         self._n_rotors = self._rotors.n
@@ -170,7 +172,7 @@ class Simulator:
                 sf = (2.0 * (qx * qz - qw * qy) * g, 2.0 * (qy * qz + qw * qx) * g,
                       (1.0 - 2.0 * (qx * qx + qy * qy)) * g)
             else:
-                sf = self._specific_force(s, self._thrust, *self._wind_now)
+                sf = self._specific_force(s, self._thrust, *self._wind_now, self._k)
             self._sf = sf
         return sf
 
@@ -221,20 +223,20 @@ class Simulator:
         bank = self._rotors
         sf = None
         if self._on_ground:
-            bank.state, thrust, tx, ty, tz = self._rotor_step(bank.state, bank.loss, thrusts)
+            bank.state, thrust, tx, ty, tz = self._rotor_step(bank.state, bank.loss, thrusts, self._kr)
             self._thrust = thrust
             if self._lifts_off(self._state, thrust):
                 self._on_ground = False
                 self._events.append(GroundEvent(t_us=t_us, kind=GroundEventKind.LIFTOFF,
                                                 impact_speed_m_s=0.0))
-                s = self._rk4(self._state, thrust, tx, ty, tz, wn, we, wd, self._dt_s)
+                s = self._rk4(self._state, thrust, tx, ty, tz, wn, we, wd, self._dt_s, self._k)
                 if s[2] > 0.0 and self._ground:
                     s = self._touchdown(s, t_next)
                 self._state = s
             # (else: held by the ground, the state does not change)
         else:
             s, bank.state, thrust, sf = self._physics(self._state, bank.state, bank.loss, thrusts,
-                                                      wn, we, wd, self._dt_s)
+                                                      wn, we, wd, self._dt_s, self._k, self._kr)
             self._thrust = thrust
             if s[2] > 0.0 and self._ground:
                 s = self._touchdown(s, t_next)

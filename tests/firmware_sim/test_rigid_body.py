@@ -185,7 +185,8 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
 
     monkeypatch.setenv("QUADSITL_KERNEL_CACHE", str(tmp_path))
     py_step, py_sf = make_rk4(1.3, J_FULL.tolist(), 9.8, (0.5, 0.6, 0.1), (0.03, 0.04, 0.13), jit=False)
-    kernels = rigid_body._cached_kernel(py_step.rk4_source, ("rk4_step", "specific_force"))
+    k = py_step.constants
+    kernels = rigid_body._cached_kernel(py_step.rk4_source, ("rk4_step", "specific_force"), k)
     assert kernels is not None
     kernel, sf = kernels["rk4_step"], kernels["specific_force"]
     written = list(tmp_path.glob("rk4_*.py"))
@@ -195,8 +196,8 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
     s = s[:6] + tuple(c / math.sqrt(sum(q * q for q in s[6:10])) for c in s[6:10]) + s[10:]
     args = (12.0, 0.01, -0.02, 0.005, 1.0, -0.5, 0.2, 0.001)
     # the same operations; LLVM may round the last bit differently (e.g. ** 0.5 vs sqrt)
-    np.testing.assert_allclose(kernel(s, *args), py_step(s, *args), rtol=1e-14, atol=1e-15)
-    np.testing.assert_allclose(sf(s, 12.0, 1.0, -0.5, 0.2), py_sf(s, 12.0, 1.0, -0.5, 0.2),
+    np.testing.assert_allclose(kernel(s, *args, k), py_step(s, *args), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(sf(s, 12.0, 1.0, -0.5, 0.2, k), py_sf(s, 12.0, 1.0, -0.5, 0.2),
                                rtol=1e-14, atol=1e-15)
 
 
@@ -211,9 +212,11 @@ def test_physics_step_is_the_three_kernels_in_turn_bit_for_bit(vehicle: str) -> 
     bank = RotorBank(p.rotors, dt_s=0.001)
     bank.set_thrust_loss(1, 0.25)
     args = (p.mass_kg, p.inertia_kg_m2, p.gravity_m_s2, d.linear_frd_n_s_m,
-            d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source)
-    jit = make_physics(*args)
-    py = make_physics(*args, jit=False)
+            d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source, bank.kernel_constants)
+    jit, k = make_physics(*args)
+    py, k_py = make_physics(*args, jit=False)
+    kr = bank.kernel_constants
+    assert k == k_py
     assert hasattr(jit["physics_step"], "py_func"), "the physics step is not compiled"
     rng = np.random.default_rng(3)
     state, loss = bank.state, bank.loss
@@ -223,9 +226,51 @@ def test_physics_step_is_the_three_kernels_in_turn_bit_for_bit(vehicle: str) -> 
                                      *rng.normal(size=3)))
         cmd = tuple(float(x) for x in rng.uniform(-1.0, 1.2 * p.rotors[0].max_thrust_n, len(p.rotors)))
         wind = tuple(float(x) for x in rng.normal(size=3))
-        got = jit["physics_step"](s, state, loss, cmd, *wind, 0.001)
-        th, thrust, tx, ty, tz = py["rotor_step"](state, loss, cmd)
-        assert jit["rotor_step"](state, loss, cmd) == (th, thrust, tx, ty, tz)
-        s1 = jit["rk4_step"](s, thrust, tx, ty, tz, *wind, 0.001)
-        assert got == (s1, th, thrust, jit["specific_force"](s1, thrust, *wind))
+        got = jit["physics_step"](s, state, loss, cmd, *wind, 0.001, k, kr)
+        th, thrust, tx, ty, tz = py["rotor_step"](state, loss, cmd, kr)
+        assert jit["rotor_step"](state, loss, cmd, kr) == (th, thrust, tx, ty, tz)
+        s1 = jit["rk4_step"](s, thrust, tx, ty, tz, *wind, 0.001, k)
+        assert got == (s1, th, thrust, jit["specific_force"](s1, thrust, *wind, k))
         state = th
+
+
+def test_airframes_of_one_structure_share_one_compiled_kernel(tmp_path, monkeypatch) -> None:
+    # A campaign samples mass, inertia, arm length and rotor lags: the generated source is
+    # the airframe's structure only, its constants are arguments, so every such vehicle flies
+    # the one compile (one disk-cache module) on its own constants, as its Python kernel does.
+    import dataclasses
+
+    from firmware_sim import rigid_body
+
+    monkeypatch.setenv("QUADSITL_KERNEL_CACHE", str(tmp_path))
+    p = load_vehicle_profile("iris")
+    d = p.drag
+    (jx, _, _), (_, jy, _), (_, _, jz) = p.inertia_kg_m2
+    variants = []
+    for scale in (1.0, 1.3):
+        rotors = [dataclasses.replace(r, pos_frd_m=tuple(scale * x for x in r.pos_frd_m),
+                                      time_constant_s=scale * r.time_constant_s) for r in p.rotors]
+        bank = RotorBank(rotors, dt_s=0.001)
+        inertia = ((scale * jx, 0.0, 0.0), (0.0, scale * 1.1 * jy, 0.0), (0.0, 0.0, scale * jz))
+        args = (scale * p.mass_kg, inertia, p.gravity_m_s2, d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2,
+                d.angular_frd_n_m_s_rad, bank.kernel_source, bank.kernel_constants)
+        variants.append((bank, make_physics(*args), make_physics(*args, jit=False)))
+    (b1, (jit1, k1), (py1, _)), (b2, (jit2, k2), (py2, _)) = variants
+    assert b1.kernel_source == b2.kernel_source and b1.kernel_constants != b2.kernel_constants
+    assert py1["rk4_step"].rk4_source == py2["rk4_step"].rk4_source and k1 != k2
+    assert all(jit1[n] is jit2[n] for n in jit1), "the second airframe compiled its own kernels"
+    assert len(jit1["physics_step"].signatures) == 1
+    assert len(list(tmp_path.glob("rk4_*.py"))) <= 1  # (0 if an earlier test compiled it in memory)
+    s = make_state((1.0, 2.0, -3.0), (0.5, -0.2, 0.1), (0.9, 0.1, -0.2, 0.3), (0.4, -0.5, 0.6))
+    s = s[:6] + tuple(c / math.sqrt(sum(q * q for q in s[6:10])) for c in s[6:10]) + s[10:]
+    cmd, wind = (3.0, 5.0, 4.0, 6.0), (1.0, -0.5, 0.2)
+    out = []
+    for bank, (jit, k), (py, _) in variants:
+        got = jit["physics_step"](s, bank.state, bank.loss, cmd, *wind, 0.001, k, bank.kernel_constants)
+        ref = py["physics_step"](s, bank.state, bank.loss, cmd, *wind, 0.001, k, bank.kernel_constants)
+        assert got[1:3] == ref[1:3]  # the motors: the same bits
+        np.testing.assert_allclose(got[0], ref[0], rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(got[3], ref[3], rtol=1e-14, atol=1e-15)
+        out.append(got)
+    assert out[0][0] != out[1][0] and out[0][1] != out[1][1]  # each flew its own constants
+    assert rigid_body._JIT_KERNELS[py1["rk4_step"].rk4_source]["physics_step"] is jit1["physics_step"]

@@ -64,11 +64,11 @@ def breakdown(profile, quick: bool = False) -> list[tuple[str, float, float]]:
     rows.append(("specific force (the IMU's raw truth, compiled)",
                  per_call_us(lambda: sf(s, 4 * h, 0.0, 0.0, 0.0, k), 100_000), 1000))
     d = profile.drag
-    py, _ = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2, d.linear_frd_n_s_m,
-                         d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, sim._rotors.kernel_source, kr, jit=False)
+    py, k_py, _ = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2, d.linear_frd_n_s_m,
+                         d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, sim._rotors.kernel_source, sim._rotors.kernel_constants, jit=False)
     sf_py = py["specific_force"]
     rows.append(("specific force, the same in Python (jit=False; not run)",
-                 per_call_us(lambda: sf_py(s, 4 * h, 0.0, 0.0, 0.0, k), 100_000), 0))
+                 per_call_us(lambda: sf_py(s, 4 * h, 0.0, 0.0, 0.0, k_py), 100_000), 0))
     imu_raw, f0 = sim.sensors.imu_raw, (0.0, 0.0, -9.8)
     ti = [0]
 

@@ -46,6 +46,10 @@ _JIT_KERNELS: dict[str, dict[str, Callable]] = {}
 
 State = tuple[float, ...]  # 13 floats, order as in the module docstring
 
+# A generated kernel's constants: a tuple of floats (Python kernels) or a float64
+# array (compiled ones); see ``_kernels``
+Constants = tuple[float, ...] | np.ndarray
+
 # (state, thrust_n, tx, ty, tz, wind_n, wind_e, wind_d, dt_s) -> state
 StepFn = Callable[[State, float, float, float, float, float, float, float, float], State]
 
@@ -247,8 +251,8 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
     """
     c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
                   drag_angular_frd)
-    src, k = _body_source(c)
-    kernels = _kernels(src, ("rk4_step", "specific_force"), jit, k)
+    src, constants = _body_source(c)
+    kernels, k, _ = _kernels(src, ("rk4_step", "specific_force"), jit, constants)
     rk4, sf = kernels["rk4_step"], kernels["specific_force"]
 
     def rk4_step(s: State, thrust: float, tx: float, ty: float, tz: float,
@@ -259,14 +263,14 @@ def make_rk4(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
         return sf(s, thrust, wn, we, wd, k)
 
     rk4_step.rk4_source = src  # type: ignore[attr-defined]
-    rk4_step.constants = k  # type: ignore[attr-defined]
+    rk4_step.constants = constants  # type: ignore[attr-defined]
     return rk4_step, specific_force
 
 
 def make_physics(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
                  drag_linear_frd: Vec3, drag_quadratic_frd: Vec3, drag_angular_frd: Vec3,
                  rotor_source: str, rotor_constants: tuple[float, ...], *,
-                 jit: bool = True) -> tuple[dict[str, Callable], tuple[float, ...]]:
+                 jit: bool = True) -> tuple[dict[str, Callable], Constants, Constants]:
     """:func:`make_rk4`'s kernels and the rotor table's ``rotor_step`` (``rotor_source``,
     from ``firmware_sim.rotors.RotorBank.kernel_source``) in one generated module, with the
     step the simulator flies while airborne as one call::
@@ -283,14 +287,15 @@ def make_physics(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float,
 
     Returns the kernels by name (``physics_step``; ``rotor_step(state, loss, cmd_n, kr)``;
     ``rk4_step(s, thrust, tx, ty, tz, wn, we, wd, dt, k)``;
-    ``specific_force(s, thrust, wn, we, wd, k)``) and ``k``.
+    ``specific_force(s, thrust, wn, we, wd, k)``), then ``k`` and ``kr`` in the form these
+    kernels take (see :func:`_kernels`): the caller holds them and passes them on each call.
     """
     c = _airframe(mass_kg, inertia_kg_m2, gravity_m_s2, drag_linear_frd, drag_quadratic_frd,
                   drag_angular_frd)
     body, k = _body_source(c)
     src = "\n\n".join((body, rotor_source, _PHYSICS_STEP))
     names = ("rotor_step", "rk4_step", "specific_force", "physics_step")
-    return _kernels(src, names, jit, k, rotor_constants), k
+    return _kernels(src, names, jit, k, rotor_constants)
 
 
 _PHYSICS_STEP = """def physics_step(s, rotor_state, rotor_loss, cmd_n, wn, we, wd, dt, k, kr):
@@ -318,17 +323,27 @@ def _airframe(mass_kg: float, inertia_kg_m2: Mat3, gravity_m_s2: float, drag_lin
 
 
 def _kernels(src: str, names: tuple[str, ...], jit: bool, k: tuple[float, ...],
-             kr: tuple[float, ...] = ()) -> dict[str, Callable]:
-    """The functions ``names`` of the generated ``src``: compiled (:func:`_compiled`, warmed
-    on the constants ``k`` and the rotor table's ``kr``) when ``jit`` and numba is installed,
-    else the Python functions (``rk4_source`` holds ``src``)."""
+             kr: tuple[float, ...] = ()) -> tuple[dict[str, Callable], Constants, Constants]:
+    """The functions ``names`` of the generated ``src`` and the constants ``k`` (the body's)
+    and ``kr`` (the rotor table's) as they take them: compiled (:func:`_compiled`) when
+    ``jit`` and numba is installed, the constants then float64 arrays (numba
+    unboxes a tuple of 40 floats in ≈ 0.8 µs per call, an array in ≈ 0.1 µs); else the
+    Python functions on the tuples (array items would be numpy scalars there).
+    ``rk4_source`` on ``rk4_step`` holds ``src``."""
     ns: dict = {}
     exec(compile(src, "<firmware_sim.rigid_body rk4>", "exec"), ns)  # noqa: S102 - our own text
     kernels = {name: ns[name] for name in names}
     kernels["rk4_step"].rk4_source = src
-    if jit and numba is not None:
-        kernels = _compiled(src, names, kernels, k, kr)
-    return kernels
+    if not (jit and numba is not None):
+        return kernels, k, kr
+    ka, kra = constants_array(k), constants_array(kr)
+    return _compiled(src, names, kernels, ka, kra), ka, kra
+
+
+def constants_array(values: tuple[float, ...]) -> np.ndarray:
+    """Constants as a compiled kernel takes them: a float64 array, one type, so one
+    signature whoever builds it (writable: numba unboxes a read-only one ≈ 60 ns slower)."""
+    return np.array(values, dtype=np.float64)
 
 
 def _specific_force_source(c: dict, K: KernelConstants) -> list[str]:
@@ -349,7 +364,7 @@ def _specific_force_source(c: dict, K: KernelConstants) -> list[str]:
 
 
 def _compiled(src: str, names: tuple[str, ...], python: dict[str, Callable],
-              k: tuple[float, ...], kr: tuple[float, ...]) -> dict[str, Callable]:
+              k: np.ndarray, kr: np.ndarray) -> dict[str, Callable]:
     """The numba-compiled functions ``names`` of ``src``, compiled once per process and
     cached on disk.
 
@@ -374,7 +389,7 @@ def _compiled(src: str, names: tuple[str, ...], python: dict[str, Callable],
     return kernels
 
 
-def _warm(kernels: dict[str, Callable], k: tuple[float, ...], kr: tuple[float, ...]) -> None:
+def _warm(kernels: dict[str, Callable], k: np.ndarray, kr: np.ndarray) -> None:
     """Compile (or load) each kernel's one signature now: 13 floats, then floats (and the
     rotor tuples of the physics step), then the constants (their count is the structure's)."""
     s = (0.0,) * 6 + (1.0, 0.0, 0.0, 0.0) + (0.0,) * 3
@@ -394,8 +409,8 @@ def _rotor_count(kernels: dict[str, Callable]) -> int:
     return sum(1 for v in names if v.startswith("th") and v[2:].isdigit())
 
 
-def _cached_kernel(src: str, names: tuple[str, ...], k: tuple[float, ...],
-                  kr: tuple[float, ...] = ()) -> dict[str, Callable] | None:
+def _cached_kernel(src: str, names: tuple[str, ...], k: np.ndarray,
+                  kr: np.ndarray | None = None) -> dict[str, Callable] | None:
     import hashlib
     import importlib.util
     import os
@@ -427,7 +442,7 @@ def _cached_kernel(src: str, names: tuple[str, ...], k: tuple[float, ...],
                 kernel = numba.njit(cache=True)(kernel)
                 setattr(module, fn, kernel)
             kernels[fn] = kernel
-        _warm(kernels, k, kr)
+        _warm(kernels, k, constants_array(()) if kr is None else kr)
         return kernels
     except Exception:  # noqa: BLE001 - an unwritable home or a numba cache error: compile in memory
         return None

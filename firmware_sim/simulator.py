@@ -101,10 +101,10 @@ class Simulator:
         self._rotors = RotorBank(profile.rotors, self._dt_s, initial_rotor_thrust_n)
         # one compiled call per airborne step: motors + RK4 + the accelerometer's truth
         # (the kernels' source is the airframe's structure; its constants are the arguments)
-        k, self._k = make_physics(profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2,
-                                  d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad,
-                                  self._rotors.kernel_source, self._rotors.kernel_constants)
-        self._kr = self._rotors.kernel_constants
+        k, self._k, self._kr = make_physics(
+            profile.mass_kg, profile.inertia_kg_m2, profile.gravity_m_s2, d.linear_frd_n_s_m,
+            d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, self._rotors.kernel_source,
+            self._rotors.kernel_constants)
         self._physics, self._rotor_step = k["physics_step"], k["rotor_step"]
         self._rk4, self._specific_force = k["rk4_step"], k["specific_force"]
         self._n_rotors = self._rotors.n

@@ -185,7 +185,7 @@ def test_compiled_kernel_is_cached_on_disk_and_agrees_with_python(tmp_path, monk
 
     monkeypatch.setenv("QUADSITL_KERNEL_CACHE", str(tmp_path))
     py_step, py_sf = make_rk4(1.3, J_FULL.tolist(), 9.8, (0.5, 0.6, 0.1), (0.03, 0.04, 0.13), jit=False)
-    k = py_step.constants
+    k = rigid_body.constants_array(py_step.constants)
     kernels = rigid_body._cached_kernel(py_step.rk4_source, ("rk4_step", "specific_force"), k)
     assert kernels is not None
     kernel, sf = kernels["rk4_step"], kernels["specific_force"]
@@ -213,10 +213,9 @@ def test_physics_step_is_the_three_kernels_in_turn_bit_for_bit(vehicle: str) -> 
     bank.set_thrust_loss(1, 0.25)
     args = (p.mass_kg, p.inertia_kg_m2, p.gravity_m_s2, d.linear_frd_n_s_m,
             d.quadratic_frd_n_s2_m2, d.angular_frd_n_m_s_rad, bank.kernel_source, bank.kernel_constants)
-    jit, k = make_physics(*args)
-    py, k_py = make_physics(*args, jit=False)
-    kr = bank.kernel_constants
-    assert k == k_py
+    jit, k, kr = make_physics(*args)
+    py, k_py, kr_py = make_physics(*args, jit=False)
+    assert tuple(k) == k_py and tuple(kr) == kr_py == bank.kernel_constants
     assert hasattr(jit["physics_step"], "py_func"), "the physics step is not compiled"
     rng = np.random.default_rng(3)
     state, loss = bank.state, bank.loss
@@ -227,7 +226,7 @@ def test_physics_step_is_the_three_kernels_in_turn_bit_for_bit(vehicle: str) -> 
         cmd = tuple(float(x) for x in rng.uniform(-1.0, 1.2 * p.rotors[0].max_thrust_n, len(p.rotors)))
         wind = tuple(float(x) for x in rng.normal(size=3))
         got = jit["physics_step"](s, state, loss, cmd, *wind, 0.001, k, kr)
-        th, thrust, tx, ty, tz = py["rotor_step"](state, loss, cmd, kr)
+        th, thrust, tx, ty, tz = py["rotor_step"](state, loss, cmd, kr_py)
         assert jit["rotor_step"](state, loss, cmd, kr) == (th, thrust, tx, ty, tz)
         s1 = jit["rk4_step"](s, thrust, tx, ty, tz, *wind, 0.001, k)
         assert got == (s1, th, thrust, jit["specific_force"](s1, thrust, *wind, k))
@@ -255,9 +254,9 @@ def test_airframes_of_one_structure_share_one_compiled_kernel(tmp_path, monkeypa
         args = (scale * p.mass_kg, inertia, p.gravity_m_s2, d.linear_frd_n_s_m, d.quadratic_frd_n_s2_m2,
                 d.angular_frd_n_m_s_rad, bank.kernel_source, bank.kernel_constants)
         variants.append((bank, make_physics(*args), make_physics(*args, jit=False)))
-    (b1, (jit1, k1), (py1, _)), (b2, (jit2, k2), (py2, _)) = variants
+    (b1, (jit1, k1, _), (py1, _, _)), (b2, (jit2, k2, _), (py2, _, _)) = variants
     assert b1.kernel_source == b2.kernel_source and b1.kernel_constants != b2.kernel_constants
-    assert py1["rk4_step"].rk4_source == py2["rk4_step"].rk4_source and k1 != k2
+    assert py1["rk4_step"].rk4_source == py2["rk4_step"].rk4_source and tuple(k1) != tuple(k2)
     assert all(jit1[n] is jit2[n] for n in jit1), "the second airframe compiled its own kernels"
     assert len(jit1["physics_step"].signatures) == 1
     assert len(list(tmp_path.glob("rk4_*.py"))) <= 1  # (0 if an earlier test compiled it in memory)
@@ -265,9 +264,9 @@ def test_airframes_of_one_structure_share_one_compiled_kernel(tmp_path, monkeypa
     s = s[:6] + tuple(c / math.sqrt(sum(q * q for q in s[6:10])) for c in s[6:10]) + s[10:]
     cmd, wind = (3.0, 5.0, 4.0, 6.0), (1.0, -0.5, 0.2)
     out = []
-    for bank, (jit, k), (py, _) in variants:
-        got = jit["physics_step"](s, bank.state, bank.loss, cmd, *wind, 0.001, k, bank.kernel_constants)
-        ref = py["physics_step"](s, bank.state, bank.loss, cmd, *wind, 0.001, k, bank.kernel_constants)
+    for bank, (jit, k, kr), (py, k_py, kr_py) in variants:
+        got = jit["physics_step"](s, bank.state, bank.loss, cmd, *wind, 0.001, k, kr)
+        ref = py["physics_step"](s, bank.state, bank.loss, cmd, *wind, 0.001, k_py, kr_py)
         assert got[1:3] == ref[1:3]  # the motors: the same bits
         np.testing.assert_allclose(got[0], ref[0], rtol=1e-14, atol=1e-15)
         np.testing.assert_allclose(got[3], ref[3], rtol=1e-14, atol=1e-15)

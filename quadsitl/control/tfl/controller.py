@@ -131,10 +131,7 @@ class TflController:
         self._last: ControlOutput | None = _NOT_STEPPED
         self._r: tuple = ()
         self._pending: tuple = ()
-        # ``observer_fix_gap_s``/``observer_fix_hold_s``: the newest fix's time seen, and the
-        # end of the observer's hold (µs); the gap and the hold in µs (a gap of 0: never)
-        self._fix_seen_us: int | None = None
-        self._obs_hold_end_us = 0
+        # ``observer_fix_gap_s``/``observer_fix_hold_s``: the gap and the hold in µs (None: off)
         hold = cfg.observer_fix_hold_s > 0.0 and cfg.observer_fix_gap_s > 0.0
         self._fix_gap_us = round(cfg.observer_fix_gap_s * 1e6) if hold else None
         self._fix_hold_us = round(cfg.observer_fix_hold_s * 1e6)
@@ -246,6 +243,10 @@ class TflController:
         self._restart_observer()  # disturbance observer: velocity, NED m/s
         self._dhat = (0.0, 0.0, 0.0)  # and the acceleration the model misses, NED m/s²
         self._dhat_seeded = not self.cfg.observer_seed_at_trim  # ``observer_seed_at_trim``
+        # the newest fix's time seen and the end of the observer's hold (µs), from this
+        # engagement on: steps missed while another controller flew are not a fix gap
+        self._fix_seen_us: int | None = None
+        self._obs_hold_end_us = 0
         self._mode: MotionMode | None = None  # the prefilter (``_st``) starts on a new mode
         self._engaged = False
         self._last_t_us: int | None = None

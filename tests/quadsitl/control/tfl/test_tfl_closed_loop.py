@@ -292,3 +292,32 @@ def test_observer_held_through_a_fix_dropout_does_not_read_the_estimates_drift_a
     else:
         # without the hold, the correction's 0.3 m/s step reads as a push (the d̂ spike)
         assert jump > 0.6  # measured 1.77 m/s²
+
+
+def test_a_re_engagement_is_not_taken_for_a_fix_dropout() -> None:
+    # Given the observer hold on (the gps preset's) and a controller that flew 1 s with a fix
+    # every 0.1 s, then was disengaged for 2 s while another controller flew (no steps)
+    push = (0.0, -2.0, 0.0)
+    ref, x, thrust = _trimmed_on_a_line(push)
+    held = make(_model(), {"rotor_lag_compensation": False, "observer_fix_hold_s": 0.5}, DT)
+    plain = make(_model(), {"rotor_lag_compensation": False}, DT)
+
+    def fly(ctrl, t0_us: int, n: int) -> list[float]:
+        out = []
+        for i in range(n):
+            t = t0_us + i * 1000
+            ctrl.step(t, replace(_est(t, x), pos_meas_t_us=t - t % 100_000), ref)
+            out.append(ctrl._dhat[1])
+        return out
+
+    for ctrl in (held, plain):
+        ctrl.engage(0, _est(0, x), thrust)
+        fly(ctrl, 0, 1000)
+    # When it is engaged again at 3 s, the fixes arriving as before
+    for ctrl in (held, plain):
+        ctrl.engage(3_000_000, _est(3_000_000, x), thrust)
+    d_held, d_plain = fly(held, 3_000_000, 500), fly(plain, 3_000_000, 500)
+    # Then no hold starts (the 2 s without steps were not 2 s without fixes), and the observer
+    # runs exactly as without the hold
+    assert held._obs_hold_end_us <= 3_000_000
+    assert d_held == d_plain

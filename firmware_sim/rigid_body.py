@@ -17,8 +17,9 @@ Python floats: one RK4 step is four derivative evaluations of ~120 flops, genera
 straight-line code (see ``make_rk4``), ≈ 5.5 µs on this machine; numpy on 3-vectors costs
 10–20× more (STYLE.md). The source depends only on the airframe's structure (drag or not,
 diagonal inertia or not, which coefficients are zero); its constants (1/m, g, J, J⁻¹, drag)
-are the kernels' last argument, one tuple of floats built at set-up, the same doubles the
-literals of a per-airframe source would be, in the same operations (same bits). The same
+are the kernels' last argument, built once at set-up (a tuple of floats for the Python
+kernels, a float64 array for the compiled ones), the same doubles the literals of a
+per-airframe source would be, in the same operations (same bits). The same
 generated function is then compiled with numba where it is installed (≈ 0.65 µs per step,
 equal to the Python kernel to the last bit or two; ≈ 1 s to compile, once per structure,
 cached on disk across processes), so a campaign's sampled vehicles share one compile;
@@ -62,8 +63,8 @@ def make_state(pos_ned_m: Vec3 = (0.0, 0.0, 0.0), vel_ned_m_s: Vec3 = (0.0, 0.0,
 
 class KernelConstants:
     """A generated kernel's constants as its source names them (``k_…``), in order of first
-    use: the source depends only on which terms are present, the values travel as one tuple
-    of floats the kernel unpacks (the same doubles literals would be: the same bits). Used
+    use: the source depends only on which terms are present, the values travel as one
+    argument the kernel unpacks (tuple or float64 array, see ``_kernels``) (the same doubles literals would be: the same bits). Used
     for the body here and the rotor table (``firmware_sim.rotors``)."""
 
     def __init__(self) -> None:

@@ -81,6 +81,7 @@ RUN_BY: dict[str, tuple[str, ...]] = {
     "quadsitl report tfl.npz --out report/": (f"{FLIGHT}::test_report_of_the_tfl_flight_draws_fig3_from_tfl_signals",),
     # Benchmarks
     "python bench/bench_plant.py": (f"{BENCH}::test_bench_plant_quick",),
+    "python bench/bench_build.py": (f"{BENCH}::test_bench_build_short",),
     "python bench/bench_fly.py": (f"{BENCH}::test_bench_fly_short",),
     "python bench/bench_campaign.py": (f"{BENCH}::test_bench_campaign_on_a_short_small_campaign",),
     "python bench/bench_config.py": (f"{BENCH}::test_bench_config_one_scenario",),

@@ -242,3 +242,15 @@ def test_error_budget_splits_the_squared_error_by_window(tmp_path: Path) -> None
     # the windows partition the 3 s scored: their sum is the RMS² × 3 s (50 Hz samples)
     for i, c in enumerate(("pid", "gpi")):
         assert sum(float(t[1 + i]) for t in totals) == pytest.approx(rms[c] ** 2 * 3.0, rel=0.05), out
+
+
+def test_bench_build_short() -> None:
+    # three sampled airframes (different mass, inertia, arm, rotor lags) share one plant kernel
+    out = run_bench("bench/bench_build.py", "--n-samples", "3")
+    builds = re.findall(rf"^  trajectories-mocap sample (\d+): build {NUM} s CPU$", out, re.M)
+    assert [int(s) for s, _ in builds] == [0, 1, 2], out
+    assert all(float(c) >= 0.0 for _, c in builds), out  # (a loaded kernel may build in 0.00 s)
+    m = re.search(rf"^3 never-flown vehicles: build median {NUM} s CPU, max {NUM} s; plant-kernel sources in the cache: (\d+)$",
+                  out, re.M)
+    assert m and float(m.group(1)) <= float(m.group(2)), out
+    assert int(m.group(3)) == 1, out  # one per airframe structure, not one per airframe

@@ -21,12 +21,12 @@ GPI on motion capture: which disturbance it rejects worse than the PID.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from quadsitl.campaign.results import campaign_source, load_rows
 from quadsitl.campaign.runner import fly_scenario
 from quadsitl.log.series import SeriesRecorder
 
@@ -70,7 +70,8 @@ def main() -> None:
     ap.add_argument("--samples", type=int, nargs="*", help="only these samples")
     ap.add_argument("--limit", type=int, default=20, help="at most this many samples")
     a = ap.parse_args()
-    rows = [json.loads(line) for line in (a.campaign_dir / "rows.jsonl").open()]
+    rows, out_dir = load_rows(a.campaign_dir)
+    source = campaign_source(out_dir)  # what the rows' relative names resolve beside, as replay's
     by = {(r["sample"], r["controller"]): r for r in rows if r["part"] == a.part}
     samples = sorted({s for s, c in by if c == a.controller and (s, "pid") in by})
     if a.family:
@@ -85,7 +86,7 @@ def main() -> None:
         rms, win = {}, {}
         for c in ("pid", a.controller):
             row = by[(s, c)]
-            rms[c], win[c] = squared_error_by_window(yaml.safe_load(row["scenario_yaml"]), f"row {row['row']}")
+            rms[c], win[c] = squared_error_by_window(yaml.safe_load(row["scenario_yaml"]), source)
             for w in WINDOWS:
                 total[c][w] += win[c][w]
         fam = by[(s, a.controller)].get("reference.family") or "?"

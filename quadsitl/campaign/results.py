@@ -200,6 +200,15 @@ def load_rows(results: str | Path) -> tuple[list[dict], Path]:
     return sorted(rows, key=lambda r: int(r["row"])), out_dir
 
 
+def campaign_source(out_dir: Path) -> str:
+    """The campaign file a results directory's scenarios resolve their relative names beside
+    (``campaign.json``'s ``campaign``; else a ``campaign.yaml`` in the directory): what a
+    re-flight of a row passes as its source."""
+    meta_path = out_dir / "campaign.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    return meta.get("campaign") or str(out_dir.resolve() / "campaign.yaml")
+
+
 def same_metrics(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[str]:
     """The metric columns on which two rows differ (NaN equals NaN), wall-clock ones aside."""
     bad = []

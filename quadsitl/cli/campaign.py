@@ -201,13 +201,13 @@ def _summary(a: argparse.Namespace) -> int:
 def _replay(a: argparse.Namespace) -> int:
     import yaml
 
-    from quadsitl.campaign.results import ResultsError, same_metrics
+    from quadsitl.campaign.results import ResultsError, campaign_source, same_metrics
     from quadsitl.campaign.runner import fly_scenario
     from quadsitl.cli.fly import attach_recorders
     from quadsitl.runtime.scheduler import period_us_from_hz
 
     try:
-        rows, _, meta = _load(a.results)
+        rows, out, _ = _load(a.results)
     except (ResultsError, OSError) as exc:
         return _err(exc)
     row = next((r for r in rows if int(r["row"]) == a.row), None)
@@ -217,7 +217,7 @@ def _replay(a: argparse.Namespace) -> int:
     scenario = yaml.safe_load(row["scenario_yaml"])
     if a.scenario_out:
         Path(a.scenario_out).write_text(yaml.safe_dump(scenario, sort_keys=False))
-    source = meta.get("campaign") or str(Path(a.results).resolve() / "campaign.yaml")
+    source = campaign_source(out)
     finish = None
 
     def attach(flight: Any) -> None:
